@@ -1,0 +1,97 @@
+cmake_minimum_required(VERSION 3.22)
+project(egohumanoid VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_package(Threads REQUIRED)
+find_program(LCM_GEN lcm-gen REQUIRED)
+
+# --- ruckig (fetched as source by scripts/setup.sh through the package index) ---------------
+set(RUCKIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/third_party/ruckig)
+if(NOT EXISTS ${RUCKIG_DIR}/CMakeLists.txt)
+  message(FATAL_ERROR "ruckig source missing in third_party/ruckig: run scripts/setup.sh (make build)")
+endif()
+set(BUILD_CLOUD_CLIENT OFF CACHE BOOL "" FORCE)
+set(BUILD_PYTHON_MODULE OFF CACHE BOOL "" FORCE)
+set(BUILD_TESTS OFF CACHE BOOL "" FORCE)
+set(BUILD_EXAMPLES OFF CACHE BOOL "" FORCE)
+set(BUILD_SHARED_LIBS OFF CACHE BOOL "" FORCE)
+add_subdirectory(${RUCKIG_DIR} ${CMAKE_BINARY_DIR}/ruckig EXCLUDE_FROM_ALL SYSTEM)
+
+# --- LCM types, generated at build time for C++ and Python (never committed) ------------------
+file(GLOB LCM_TYPES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lcm_types/*.lcm)
+set(LCM_CPP_OUT ${CMAKE_BINARY_DIR}/lcmgen/cpp)
+set(LCM_PY_OUT ${CMAKE_CURRENT_SOURCE_DIR}/python)   # python/egolcm/ (git-ignored)
+set(LCM_STAMP ${CMAKE_BINARY_DIR}/lcmgen/stamp)
+add_custom_command(
+  OUTPUT ${LCM_STAMP}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${LCM_CPP_OUT}
+  COMMAND ${LCM_GEN} --cpp --cpp-hpath ${LCM_CPP_OUT} --python --ppath ${LCM_PY_OUT} ${LCM_TYPES}
+  COMMAND ${CMAKE_COMMAND} -E touch ${LCM_STAMP}
+  DEPENDS ${LCM_TYPES}
+  COMMENT "lcm-gen: C++ and Python message types")
+add_custom_target(lcm_types ALL DEPENDS ${LCM_STAMP})
+add_library(egolcm_types INTERFACE)
+target_include_directories(egolcm_types INTERFACE ${LCM_CPP_OUT})
+add_dependencies(egolcm_types lcm_types)
+
+# --- warnings for our code only -----------------------------------------------------------------
+add_library(ego_warnings INTERFACE)
+target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+# --- core library: every cpp/src/<area>/*.cpp -------------------------------------------------
+file(GLOB_RECURSE EGO_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+add_library(egohumanoid_core STATIC ${EGO_CORE_SOURCES})
+target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include
+                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+target_link_libraries(egohumanoid_core
+  PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES} ruckig::ruckig egolcm_types
+         PkgConfig::LCM Threads::Threads
+  PRIVATE ego_warnings)
+target_include_directories(egohumanoid_core SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
+target_compile_definitions(egohumanoid_core PUBLIC
+  EGO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# --- C ABI shared library for Python (ctypes): every cpp/capi/*.cpp --------------------------
+file(GLOB EGO_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi/*.cpp)
+if(EGO_CAPI_SOURCES)
+  add_library(egohumanoid_c SHARED ${EGO_CAPI_SOURCES})
+  target_link_libraries(egohumanoid_c PRIVATE egohumanoid_core ego_warnings)
+  target_include_directories(egohumanoid_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi)
+  set_target_properties(egohumanoid_c PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib CXX_VISIBILITY_PRESET hidden)
+endif()
+
+# --- executables: every cpp/apps/*.cpp is one program -----------------------------------------
+file(GLOB EGO_APPS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/apps/*.cpp)
+foreach(app_src ${EGO_APPS})
+  get_filename_component(app ${app_src} NAME_WE)
+  add_executable(${app} ${app_src})
+  target_link_libraries(${app} PRIVATE egohumanoid_core ego_warnings)
+  set_target_properties(${app} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endforeach()
+
+# --- tests: every tests/cpp/test_*.cpp is one GoogleTest binary under ctest -------------------
+enable_testing()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB EGO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_*.cpp)
+foreach(test_src ${EGO_TESTS})
+  get_filename_component(test ${test_src} NAME_WE)
+  add_executable(${test} ${test_src})
+  target_link_libraries(${test} PRIVATE egohumanoid_core GTest::gtest_main ego_warnings)
+  target_include_directories(${test} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+  set_target_properties(${test} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${test} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} DISCOVERY_TIMEOUT 30)
+endforeach()

@@ -1,0 +1,41 @@
+/* The C ABI of the egohumanoid C++ core, for Python (ctypes) and any other FFI.
+ *
+ * Conventions: opaque handles with *_create / *_destroy (destroy accepts NULL); every call returns
+ * an int status (EGO_OK = 0, negatives grouped by kind); results come back through pointer
+ * parameters; ego_last_error() returns a thread-local message for the last failing call on this
+ * thread; no C++ exception ever crosses the boundary. Poses are 4x4 row-major doubles.
+ * Each area has its own header section below and its own shim file cpp/capi/<area>_capi.cpp.
+ */
+#ifndef EGOHUMANOID_C_H
+#define EGOHUMANOID_C_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EGO_ABI_VERSION 1
+
+#define EGO_EXPORT __attribute__((visibility("default")))
+
+enum ego_status {
+  EGO_OK = 0,
+  EGO_ERR_ARG = -1,        /* bad argument: null pointer, wrong size, non-finite value */
+  EGO_ERR_FILE = -10,      /* a file could not be read or parsed */
+  EGO_ERR_MODEL = -11,     /* the robot model lacks something required */
+  EGO_ERR_UNREACHABLE = -20, /* IK: closest solution returned, target not reached */
+  EGO_ERR_REJECTED = -30,  /* a chunk or message was rejected (see last error for the rule) */
+  EGO_ERR_INTERNAL = -99   /* an unexpected C++ exception, message in ego_last_error() */
+};
+
+/* --- common (cpp/capi/common_capi.cpp) ---------------------------------------------------- */
+EGO_EXPORT int ego_abi_version(void);
+EGO_EXPORT const char* ego_last_error(void);
+/* The action layout as compiled into C++, for cross-checking against config/action_space.yaml:
+ * out[0]=dim, [1]=chunk length, [2]=left wrist, [3]=right wrist, [4]=locomotion, [5]=gripper,
+ * [6]=delta height, [7]=body joints, [8]=hand joints. n must be >= 9. */
+EGO_EXPORT int ego_action_layout(int* out, int n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,86 @@
+"""The ``egohumanoid`` command line.
+
+Each leaf command lives in its own module, which defines ``add_arguments(parser)`` and
+``main(args) -> int``. Modules are imported only when their command runs, so a missing optional
+dependency of one command never breaks another. To add a command, add a line to ``COMMANDS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+#: (group, name) -> (module, one-line help). A group of None is a top-level command.
+COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
+    (None, "demo"): ("egohumanoid.deploy.demo", "the main job: closed-loop demo in the sim (see README)"),
+    (None, "run"): ("egohumanoid.deploy.run_cli", "run controller + MuJoCo fake G1 + policy client over LCM"),
+    ("bench", "controller"): ("egohumanoid.bench.controller", "IK, control-cycle, ruckig and LCM latency benchmark"),
+    ("bench", "loop"): ("egohumanoid.bench.loop", "closed-loop sim real-time factor and latencies"),
+    ("bench", "align"): ("egohumanoid.bench.align", "action-alignment throughput"),
+    ("bench", "view"): ("egohumanoid.bench.view", "view-alignment quality and speed against ground truth"),
+    ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
+    ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
+    ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
+    ("export", "lerobot"): ("egohumanoid.data.export_cli", "write a LeRobot v2.1 dataset"),
+    ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF and URDF from the model spec"),
+}
+
+GROUP_HELP = {
+    "bench": "benchmarks (JSON with --json)",
+    "align": "human-to-humanoid alignment",
+    "export": "dataset export",
+    "model": "the project's G1 model",
+}
+
+
+def _load(module: str):
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as e:
+        if e.name and module.startswith(e.name):
+            return None
+        raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="egohumanoid", description=__doc__.splitlines()[0])
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    top = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    groups: dict[str, argparse._SubParsersAction] = {}
+    for (group, name), (module, help_) in COMMANDS.items():
+        if group is None:
+            sub = top.add_parser(name, help=help_, description=help_)
+        else:
+            if group not in groups:
+                gp = top.add_parser(group, help=GROUP_HELP.get(group, group))
+                groups[group] = gp.add_subparsers(dest="subcommand", metavar="SUBCOMMAND", required=True)
+            sub = groups[group].add_parser(name, help=help_, description=help_)
+        sub.set_defaults(_module=module)
+        mod = _load(module)
+        if mod is not None:
+            mod.add_arguments(sub)
+        else:
+            sub.set_defaults(_missing=True)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if getattr(args, "_missing", False):
+        print(f"egohumanoid: command not available in this build ({args._module} is missing)", file=sys.stderr)
+        return 2
+    mod = importlib.import_module(args._module)
+    try:
+        return int(mod.main(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""egohumanoid.native"""
