@@ -15,6 +15,7 @@ find_package(urdfdom REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
 find_program(LCM_GEN lcm-gen REQUIRED)
 
 # --- ruckig (fetched as source by scripts/setup.sh through the package index) ---------------
@@ -57,7 +58,7 @@ target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/c
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
 target_link_libraries(egohumanoid_core
   PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES} ruckig::ruckig egolcm_types
-         PkgConfig::LCM Threads::Threads
+         PkgConfig::LCM Threads::Threads yaml-cpp
   PRIVATE ego_warnings)
 target_include_directories(egohumanoid_core SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
 target_compile_definitions(egohumanoid_core PUBLIC

@@ -1,0 +1,48 @@
+#pragma once
+// Plain, fixed-size message structs used inside the controller (the LCM bridge converts the wire
+// types in lcm_types/ to and from these). Trivially copyable so they pass through SpscQueue.
+// Joint order: Unitree SDK (29 body joints); hands left 7 then right 7 (Dex3 SDK order).
+
+#include <array>
+#include <cstdint>
+
+#include "egohumanoid/action_spec.hpp"
+
+namespace egohumanoid {
+
+using BodyVec = std::array<double, spec::kNumBodyJoints>;
+using HandVec = std::array<double, spec::kNumHandJoints>;
+
+struct RobotState {
+  int64_t timestamp_us = 0;          // capture time [us] on the controller's clock base
+  BodyVec q{}, dq{}, tau{};          // [rad], [rad/s], [N m]
+  HandVec hand_q{}, hand_dq{};       // [rad], [rad/s]
+  std::array<double, 3> base_pos{};  // world [m]
+  std::array<double, 4> base_quat{1, 0, 0, 0};  // world, w x y z
+  std::array<double, 3> base_lin_vel{};         // world [m/s]
+  std::array<double, 3> base_ang_vel{};         // pelvis frame [rad/s]
+};
+
+struct JointCommand {
+  int64_t timestamp_us = 0;
+  BodyVec q{}, dq{}, kp{}, kd{};     // targets [rad], [rad/s], gains
+  HandVec hand_q{}, hand_kp{}, hand_kd{};
+};
+
+struct LocomotionCommand {
+  int64_t timestamp_us = 0;
+  double vx = 0, vy = 0, yaw_rate = 0;  // base frame [m/s], [rad/s]
+  double base_height = 0;               // [m]
+};
+
+enum class OperatorAction : int8_t { kStart = 1, kHold = 2, kEstop = 3, kReset = 4 };
+
+struct OperatorCommand {
+  int64_t timestamp_us = 0;
+  OperatorAction action = OperatorAction::kHold;
+};
+
+enum class Mode : int8_t { kIdle = 0, kRunning = 1, kHold = 2, kFault = 3, kEstop = 4 };
+const char* mode_name(Mode m);
+
+}  // namespace egohumanoid

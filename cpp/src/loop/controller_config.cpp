@@ -1,0 +1,190 @@
+#include "egohumanoid/controller_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+namespace egohumanoid {
+namespace {
+
+// Levenshtein distance, for "did you mean" suggestions.
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+using Setter = std::function<void(ControllerConfig&, const YAML::Node&)>;
+
+template <class T>
+Setter scalar(T ControllerConfig::*field) {
+  return [field](ControllerConfig& c, const YAML::Node& n) { c.*field = n.as<T>(); };
+}
+Setter vec3(std::array<double, 3> ControllerConfig::*field) {
+  return [field](ControllerConfig& c, const YAML::Node& n) {
+    if (!n.IsSequence() || n.size() != 3) throw std::runtime_error("expected a list of 3 numbers");
+    for (size_t i = 0; i < 3; ++i) (c.*field)[i] = n[i].as<double>();
+  };
+}
+
+const std::map<std::string, std::map<std::string, Setter>>& schema() {
+  using C = ControllerConfig;
+  static const std::map<std::string, std::map<std::string, Setter>> s = {
+      {"model", {{"urdf", scalar(&C::urdf)}}},
+      {"loop",
+       {{"rate_hz", scalar(&C::rate_hz)},
+        {"realtime_priority", scalar(&C::realtime_priority)},
+        {"require_realtime", scalar(&C::require_realtime)},
+        {"status_rate_hz", scalar(&C::status_rate_hz)}}},
+      {"timeouts",
+       {{"chunk_timeout_ms", scalar(&C::chunk_timeout_ms)},
+        {"state_timeout_ms", scalar(&C::state_timeout_ms)},
+        {"auto_start", scalar(&C::auto_start)}}},
+      {"chunk",
+       {{"num_steps", scalar(&C::num_steps)},
+        {"max_overlap", scalar(&C::max_overlap)},
+        {"max_age_ms", scalar(&C::max_age_ms)},
+        {"max_future_ms", scalar(&C::max_future_ms)},
+        {"max_wrist_translation_m", scalar(&C::max_wrist_translation_m)},
+        {"max_wrist_rotation_rad", scalar(&C::max_wrist_rotation_rad)},
+        {"max_delta_height_m", scalar(&C::max_delta_height_m)}}},
+      {"locomotion",
+       {{"vx_forward_m_s", scalar(&C::vx_forward_m_s)},
+        {"vx_backward_m_s", scalar(&C::vx_backward_m_s)},
+        {"vy_m_s", scalar(&C::vy_m_s)},
+        {"yaw_rad_s", scalar(&C::yaw_rad_s)},
+        {"max_accel_m_s2", scalar(&C::loco_max_accel)},
+        {"max_jerk_m_s3", scalar(&C::loco_max_jerk)},
+        {"base_height_m", scalar(&C::base_height_m)},
+        {"min_base_height_m", scalar(&C::min_base_height_m)},
+        {"max_base_height_m", scalar(&C::max_base_height_m)}}},
+      {"workspace",
+       {{"left_min_m", vec3(&C::left_min_m)},
+        {"left_max_m", vec3(&C::left_max_m)},
+        {"right_min_m", vec3(&C::right_min_m)},
+        {"right_max_m", vec3(&C::right_max_m)}}},
+      {"limits",
+       {{"arm_max_vel_rad_s", scalar(&C::arm_max_vel_rad_s)},
+        {"arm_max_acc_rad_s2", scalar(&C::arm_max_acc_rad_s2)},
+        {"arm_max_jerk_rad_s3", scalar(&C::arm_max_jerk_rad_s3)},
+        {"hand_max_vel_rad_s", scalar(&C::hand_max_vel_rad_s)},
+        {"hand_max_acc_rad_s2", scalar(&C::hand_max_acc_rad_s2)},
+        {"hand_max_jerk_rad_s3", scalar(&C::hand_max_jerk_rad_s3)},
+        {"position_margin_rad", scalar(&C::position_margin_rad)}}},
+      {"gains",
+       {{"waist_kp", scalar(&C::waist_kp)},
+        {"waist_kd", scalar(&C::waist_kd)},
+        {"arm_kp", scalar(&C::arm_kp)},
+        {"arm_kd", scalar(&C::arm_kd)},
+        {"hand_kp", scalar(&C::hand_kp)},
+        {"hand_kd", scalar(&C::hand_kd)},
+        {"estop_kd", scalar(&C::estop_kd)}}},
+      {"ik",
+       {{"position_weight", scalar(&C::ik_position_weight)},
+        {"orientation_weight", scalar(&C::ik_orientation_weight)}}},
+  };
+  return s;
+}
+
+template <class M>
+std::string suggest(const std::string& key, const M& options) {
+  std::string best;
+  size_t best_d = 1000;
+  for (const auto& [name, _] : options) {
+    const size_t d = edit_distance(key, name);
+    if (d < best_d) best_d = d, best = name;
+  }
+  return best_d <= std::max<size_t>(3, key.size() / 3) ? " (did you mean '" + best + "'?)" : "";
+}
+
+void validate(const ControllerConfig& c, const std::string& where) {
+  auto req = [&](bool ok, const std::string& what) {
+    if (!ok) throw std::runtime_error(where + ": " + what);
+  };
+  req(c.rate_hz > 0 && c.rate_hz <= 5000, "loop.rate_hz must be in (0, 5000]");
+  req(c.status_rate_hz > 0 && c.status_rate_hz <= c.rate_hz, "loop.status_rate_hz must be in (0, rate_hz]");
+  req(c.chunk_timeout_ms > 0 && c.state_timeout_ms > 0, "timeouts must be > 0");
+  req(c.num_steps > 0 && c.num_steps <= 256, "chunk.num_steps must be in [1, 256]");
+  req(c.max_overlap >= 1, "chunk.max_overlap must be >= 1");
+  req(c.min_base_height_m <= c.base_height_m && c.base_height_m <= c.max_base_height_m,
+      "locomotion: need min_base_height_m <= base_height_m <= max_base_height_m");
+  for (int i = 0; i < 3; ++i)
+    req(c.left_min_m[i] < c.left_max_m[i] && c.right_min_m[i] < c.right_max_m[i],
+        "workspace: each *_min_m must be below its *_max_m");
+  req(c.arm_max_vel_rad_s > 0 && c.arm_max_acc_rad_s2 > 0 && c.arm_max_jerk_rad_s3 > 0 && c.hand_max_vel_rad_s > 0 &&
+          c.hand_max_acc_rad_s2 > 0 && c.hand_max_jerk_rad_s3 > 0,
+      "limits must be > 0");
+  req(c.loco_max_accel > 0 && c.loco_max_jerk > 0, "locomotion accel/jerk limits must be > 0");
+}
+
+ControllerConfig from_node(const YAML::Node& root, const std::string& where) {
+  ControllerConfig c;
+  if (!root || root.IsNull()) return c;
+  if (!root.IsMap()) throw std::runtime_error(where + ": the top level must be a mapping of sections");
+  const auto& s = schema();
+  for (const auto& sec : root) {
+    const auto name = sec.first.as<std::string>();
+    auto it = s.find(name);
+    if (it == s.end()) throw std::runtime_error(where + ": unknown section '" + name + "'" + suggest(name, s));
+    if (sec.second.IsNull()) continue;
+    if (!sec.second.IsMap()) throw std::runtime_error(where + ": section '" + name + "' must be a mapping");
+    for (const auto& kv : sec.second) {
+      const auto key = kv.first.as<std::string>();
+      auto f = it->second.find(key);
+      if (f == it->second.end())
+        throw std::runtime_error(where + ": unknown key '" + name + "." + key + "'" + suggest(key, it->second));
+      try {
+        f->second(c, kv.second);
+      } catch (const YAML::Exception& e) {
+        throw std::runtime_error(where + ": bad value for '" + name + "." + key + "': " + e.msg);
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error(where + ": bad value for '" + name + "." + key + "': " + e.what());
+      }
+    }
+  }
+  validate(c, where);
+  return c;
+}
+
+}  // namespace
+
+ControllerConfig parse_controller_config(const std::string& text, const std::string& where) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(where + ": YAML syntax error: " + e.what());
+  }
+  return from_node(root, where);
+}
+
+ControllerConfig load_controller_config(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw std::runtime_error("cannot read controller config '" + path + "'");
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": YAML syntax error: " + e.what());
+  }
+  return from_node(root, path);
+}
+
+std::string resolve_repo_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (fs::path(path).is_absolute() || fs::exists(path)) return path;
+  return (fs::path(EGO_SOURCE_DIR) / path).string();
+}
+
+}  // namespace egohumanoid
