@@ -35,6 +35,19 @@ struct LocomotionCommand {
   double base_height = 0;               // [m]
 };
 
+// An action chunk as received (capacity kMaxChunkSteps; the blender checks the shape it expects).
+inline constexpr int kMaxChunkSteps = 64;
+struct ChunkMessage {
+  int64_t seq = 0;
+  int64_t obs_timestamp_us = 0;      // observation the chunk was computed from [us]
+  int64_t publish_timestamp_us = 0;  // [us], the policy's clock
+  int64_t receive_timestamp_us = 0;  // [us], when the bridge decoded it (controller clock)
+  float step_period_s = 0.05f;
+  int32_t num_steps = 0;
+  int32_t action_dim = 0;
+  std::array<float, kMaxChunkSteps * spec::kActionDim> actions{};  // row-major [step][dim]
+};
+
 enum class OperatorAction : int8_t { kStart = 1, kHold = 2, kEstop = 3, kReset = 4 };
 
 struct OperatorCommand {
