@@ -1,0 +1,255 @@
+#include "egohumanoid/lcm_bridge.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+#include "egolcm/action_chunk_t.hpp"
+#include "egolcm/controller_status_t.hpp"
+#include "egolcm/joint_command_t.hpp"
+#include "egolcm/locomotion_command_t.hpp"
+#include "egolcm/operator_command_t.hpp"
+#include "egolcm/robot_state_t.hpp"
+#include "egolcm/sim_clock_t.hpp"
+
+namespace egohumanoid {
+namespace {
+
+template <class T>
+bool all_finite(const T* p, size_t n) {
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(p[i])) return false;
+  return true;
+}
+
+template <class Msg>
+bool decode(const lcm::ReceiveBuffer* rbuf, Msg& msg) {
+  return msg.decode(rbuf->data, 0, rbuf->data_size) >= 0;
+}
+
+double percentile(std::vector<int64_t> v, double p) {
+  if (v.empty()) return 0.0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return static_cast<double>(v[k]);
+}
+
+}  // namespace
+
+BridgeChannels BridgeChannels::with_suffix(const std::string& s) {
+  BridgeChannels c;
+  for (std::string* name : {&c.action_chunk, &c.robot_state, &c.joint_command, &c.locomotion_command,
+                            &c.controller_status, &c.operator_command, &c.sim_clock})
+    *name += s;
+  return c;
+}
+
+LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock)
+    : lcm_(url), ch_(std::move(channels)), clock_(clock), sim_clock_(sim_clock) {
+  if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
+  lcm_.subscribe(ch_.robot_state, &LcmBridge::on_state, this);
+  lcm_.subscribe(ch_.action_chunk, &LcmBridge::on_chunk, this);
+  lcm_.subscribe(ch_.operator_command, &LcmBridge::on_operator, this);
+  if (sim_clock_ != nullptr) lcm_.subscribe(ch_.sim_clock, &LcmBridge::on_clock, this);
+}
+
+LcmBridge::~LcmBridge() { stop(); }
+
+void LcmBridge::start() {
+  if (running_.exchange(true)) return;
+  rx_thread_ = std::thread(&LcmBridge::receive_loop, this);
+  tx_thread_ = std::thread(&LcmBridge::publish_loop, this);
+}
+
+void LcmBridge::stop() {
+  if (!running_.exchange(false)) return;
+  notify();
+  if (rx_thread_.joinable()) rx_thread_.join();
+  if (tx_thread_.joinable()) tx_thread_.join();
+}
+
+void LcmBridge::notify() noexcept {
+  out_signal_.fetch_add(1, std::memory_order_release);
+  out_signal_.notify_one();
+}
+
+std::string LcmBridge::last_error() const {
+  std::lock_guard<std::mutex> lk(err_mu_);
+  return last_error_;
+}
+
+void LcmBridge::reject(const std::string& what, std::atomic<int64_t>& counter) {
+  counter.fetch_add(1);
+  std::lock_guard<std::mutex> lk(err_mu_);
+  last_error_ = what;
+}
+
+void LcmBridge::receive_loop() {
+  while (running_.load()) lcm_.handleTimeout(20);
+}
+
+void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  egolcm::robot_state_t m{};
+  if (!decode(rbuf, m)) return reject(ch_.robot_state + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (!all_finite(m.q, 29) || !all_finite(m.dq, 29) || !all_finite(m.tau, 29) || !all_finite(m.hand_q, 14) ||
+      !all_finite(m.hand_dq, 14) || !all_finite(m.base_pos, 3) || !all_finite(m.base_quat, 4) ||
+      !all_finite(m.base_lin_vel, 3) || !all_finite(m.base_ang_vel, 3))
+    return reject(ch_.robot_state + ": non-finite value", counters_.rejected_messages);
+  const double qn = std::sqrt(m.base_quat[0] * m.base_quat[0] + m.base_quat[1] * m.base_quat[1] +
+                              m.base_quat[2] * m.base_quat[2] + m.base_quat[3] * m.base_quat[3]);
+  if (std::abs(qn - 1.0) > 1e-3) return reject(ch_.robot_state + ": base_quat is not a unit quaternion", counters_.rejected_messages);
+  if (m.timestamp_us <= 0) return reject(ch_.robot_state + ": timestamp_us must be > 0", counters_.rejected_messages);
+  RobotState s;
+  s.timestamp_us = m.timestamp_us;
+  std::copy_n(m.q, 29, s.q.begin());
+  std::copy_n(m.dq, 29, s.dq.begin());
+  std::copy_n(m.tau, 29, s.tau.begin());
+  std::copy_n(m.hand_q, 14, s.hand_q.begin());
+  std::copy_n(m.hand_dq, 14, s.hand_dq.begin());
+  std::copy_n(m.base_pos, 3, s.base_pos.begin());
+  std::copy_n(m.base_quat, 4, s.base_quat.begin());
+  std::copy_n(m.base_lin_vel, 3, s.base_lin_vel.begin());
+  std::copy_n(m.base_ang_vel, 3, s.base_ang_vel.begin());
+  counters_.states.fetch_add(1);
+  if (!states.try_push(s)) counters_.queue_full_drops.fetch_add(1);
+}
+
+void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  egolcm::action_chunk_t m{};
+  if (!decode(rbuf, m)) return reject(ch_.action_chunk + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  counters_.chunks.fetch_add(1);
+  if (m.action_dim != spec::kActionDim || m.num_steps <= 0 || m.num_steps > kMaxChunkSteps)
+    return reject(ch_.action_chunk + ": shape (" + std::to_string(m.num_steps) + ", " + std::to_string(m.action_dim) +
+                      ") is not (<= " + std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
+                  counters_.rejected_chunk_shape);
+  if (!std::isfinite(m.step_period_s) || m.step_period_s <= 0)
+    return reject(ch_.action_chunk + ": step_period_s must be finite and > 0", counters_.rejected_chunk_nonfinite);
+  ChunkMessage c;
+  c.seq = m.seq;
+  c.obs_timestamp_us = m.obs_timestamp_us;
+  c.publish_timestamp_us = m.publish_timestamp_us;
+  c.receive_timestamp_us = clock_.now_us();
+  c.step_period_s = m.step_period_s;
+  c.num_steps = m.num_steps;
+  c.action_dim = m.action_dim;
+  for (int i = 0; i < m.num_steps; ++i)
+    std::copy_n(m.actions[static_cast<size_t>(i)].data(), spec::kActionDim, c.actions.begin() + i * spec::kActionDim);
+  if (!sim_clock_) {  // transport latency, on the shared wall clock
+    std::lock_guard<std::mutex> lk(lat_mu_);
+    lat_ring_[lat_count_++ % 512] = c.receive_timestamp_us - c.publish_timestamp_us;
+  }
+  if (!chunks.try_push(c)) counters_.queue_full_drops.fetch_add(1);
+}
+
+void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  egolcm::operator_command_t m{};
+  if (!decode(rbuf, m)) return reject(ch_.operator_command + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (m.command < 1 || m.command > 4)
+    return reject(ch_.operator_command + ": unknown command " + std::to_string(m.command) + " (1 START, 2 HOLD, 3 ESTOP, 4 RESET)",
+                  counters_.rejected_messages);
+  counters_.operator_commands.fetch_add(1);
+  OperatorCommand c{m.timestamp_us, static_cast<OperatorAction>(m.command)};
+  if (!operator_commands.try_push(c)) counters_.queue_full_drops.fetch_add(1);
+}
+
+void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  egolcm::sim_clock_t m{};
+  if (!decode(rbuf, m)) return reject(ch_.sim_clock + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (m.timestamp_us < 0 || !sim_clock_->set(m.timestamp_us))
+    return reject(ch_.sim_clock + ": time went backwards (" + std::to_string(m.timestamp_us) + " us)", counters_.rejected_messages);
+  counters_.clock_ticks.fetch_add(1);
+}
+
+void LcmBridge::publish_loop() {
+  egolcm::joint_command_t jm{};
+  egolcm::locomotion_command_t lm{};
+  JointCommand jc;
+  LocomotionCommand lc;
+  StatusSnapshot st;
+  uint32_t seen = out_signal_.load(std::memory_order_acquire);
+  while (true) {
+    bool any = false;
+    while (joint_out.try_pop(jc)) {
+      any = true;
+      jm.timestamp_us = jc.timestamp_us;
+      jm.seq = out_seq_;
+      std::copy(jc.q.begin(), jc.q.end(), jm.q);
+      std::copy(jc.dq.begin(), jc.dq.end(), jm.dq);
+      std::copy(jc.kp.begin(), jc.kp.end(), jm.kp);
+      std::copy(jc.kd.begin(), jc.kd.end(), jm.kd);
+      std::copy(jc.hand_q.begin(), jc.hand_q.end(), jm.hand_q);
+      std::copy(jc.hand_kp.begin(), jc.hand_kp.end(), jm.hand_kp);
+      std::copy(jc.hand_kd.begin(), jc.hand_kd.end(), jm.hand_kd);
+      // Locomotion first: a lock-step simulator steps on the joint command.
+      if (loco_out.try_pop(lc)) {
+        lm.timestamp_us = lc.timestamp_us;
+        lm.seq = out_seq_;
+        lm.vx = lc.vx;
+        lm.vy = lc.vy;
+        lm.yaw_rate = lc.yaw_rate;
+        lm.base_height = lc.base_height;
+        lcm_.publish(ch_.locomotion_command, &lm);
+      }
+      lcm_.publish(ch_.joint_command, &jm);
+      ++out_seq_;
+    }
+    while (loco_out.try_pop(lc)) {
+      any = true;
+      lm.timestamp_us = lc.timestamp_us;
+      lm.seq = out_seq_++;
+      lm.vx = lc.vx;
+      lm.vy = lc.vy;
+      lm.yaw_rate = lc.yaw_rate;
+      lm.base_height = lc.base_height;
+      lcm_.publish(ch_.locomotion_command, &lm);
+    }
+    while (status_out.try_pop(st)) {
+      any = true;
+      publish_status(st);
+    }
+    if (any) continue;
+    if (!running_.load()) break;
+    out_signal_.wait(seen, std::memory_order_acquire);
+    seen = out_signal_.load(std::memory_order_acquire);
+  }
+}
+
+void LcmBridge::publish_status(const StatusSnapshot& s) {
+  egolcm::controller_status_t m{};
+  m.timestamp_us = s.timestamp_us;
+  m.mode = static_cast<int8_t>(s.mode);
+  m.mode_name = mode_name(s.mode);
+  m.cycles = s.cycles;
+  m.overruns = s.overruns;
+  m.chunks_received = counters_.chunks.load();
+  m.chunks_accepted = s.chunks_accepted;
+  m.reject_stale = s.reject_stale;
+  m.reject_nonfinite = s.reject_nonfinite + counters_.rejected_chunk_nonfinite.load();
+  m.reject_shape = s.reject_shape + counters_.rejected_chunk_shape.load();
+  m.reject_bounds = s.reject_bounds;
+  m.chunks_rejected = m.reject_stale + m.reject_nonfinite + m.reject_shape + m.reject_bounds;
+  m.messages_rejected = counters_.rejected_messages.load();
+  m.ik_unreachable = s.ik_unreachable;
+  m.active_chunk_seq = s.active_chunk_seq;
+  m.last_chunk_age_us = s.last_chunk_age_us;
+  m.state_age_us = s.state_age_us;
+  m.cycle_mean_us = s.cycle_mean_us;
+  m.cycle_p99_us = s.cycle_p99_us;
+  m.cycle_max_us = s.cycle_max_us;
+  m.realtime_priority = s.realtime_priority;
+  {
+    std::lock_guard<std::mutex> lk(lat_mu_);
+    std::vector<int64_t> v(lat_ring_, lat_ring_ + std::min<int64_t>(lat_count_, 512));
+    m.chunk_latency_p50_us = percentile(v, 0.5);
+    m.chunk_latency_p99_us = percentile(std::move(v), 0.99);
+  }
+  // The newest error wins: the control thread's (chunk rules, IK, mode) or the bridge's (messages).
+  std::string bridge_err = last_error();
+  m.last_error = s.last_error[0] ? std::string(s.last_error) : bridge_err;
+  lcm_.publish(ch_.controller_status, &m);
+}
+
+}  // namespace egohumanoid
