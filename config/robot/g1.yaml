@@ -147,9 +147,12 @@ camera:
   pitch_down_deg: 40.0
   fovy_deg: 70.0
 
-# Contacts: geoms with role `collision` (feet contact spheres, palm, finger links) collide with the
-# world (contype 2, conaffinity 1: world geoms have the default contype 1); robot geoms never collide
-# with each other, so the model cannot explode from self-contacts. Visual geoms are contype 0.
+# Contacts: geoms with role `collision` (every link's primitive except the feet's display boxes;
+# the feet touch the ground through the four sole contact points of Unitree's model) collide with
+# the world (contype 2, conaffinity 1: floor and objects have MuJoCo's default contype 1), and
+# robot geoms never collide with each other (2 & 1 = 0), so overlapping primitives at the joints
+# cannot produce self-contact explosions. Hands (palm, fingers) get condim 4 (torsional friction)
+# for grasping.
 contact:
   hand_condim: 4
   hand_friction: [1.0, 0.02, 0.0001]
@@ -167,14 +170,14 @@ bodies:
     parent: null
     inertial: {mass: 3.813, pos: [0, 0, -0.07605], quat: [1, 0, -0.000399148, 0], diaginertia: [0.010549, 0.0093089, 0.0079184]}
     geoms:
-      - {type: box, pos: [0, 0, -0.07], half_size: [0.045, 0.065, 0.07], role: visual, color: dark}
+      - {type: box, pos: [0, 0, -0.07], half_size: [0.045, 0.065, 0.07], role: collision, color: dark}
   left_hip_pitch_link:
     parent: pelvis
     pos: [0, 0.064452, -0.1027]
     joint: {name: left_hip_pitch_joint, axis: [0, 1, 0], range: [-2.5307, 2.8798], motor: hip}
     inertial: {mass: 1.35, pos: [0.002741, 0.047791, -0.02606], quat: [0.954862, 0.293964, 0.0302556, 0.030122], diaginertia: [0.00181517, 0.00153422, 0.00116212]}
     geoms:
-      - {type: cylinder, fromto: [0, 0.015, 0, 0, 0.085, 0], radius: 0.04, role: visual, color: dark}
+      - {type: cylinder, fromto: [0, 0.015, 0, 0, 0.085, 0], radius: 0.04, role: collision, color: dark}
   left_hip_roll_link:
     parent: left_hip_pitch_link
     pos: [0, 0.052, -0.030465]
@@ -182,14 +185,14 @@ bodies:
     joint: {name: left_hip_roll_joint, axis: [1, 0, 0], range: [-0.5236, 2.9671], motor: hip}
     inertial: {mass: 1.52, pos: [0.029812, -0.001045, -0.087934], quat: [0.977808, -1.97119e-05, 0.205576, -0.0403793], diaginertia: [0.00254986, 0.00241169, 0.00148755]}
     geoms:
-      - {type: capsule, fromto: [0.025, 0, -0.01, 0.025, 0, -0.115], radius: 0.04, role: visual, color: light}
+      - {type: capsule, fromto: [0.025, 0, -0.01, 0.025, 0, -0.115], radius: 0.04, role: collision, color: light}
   left_hip_yaw_link:
     parent: left_hip_roll_link
     pos: [0.025001, 0, -0.12412]
     joint: {name: left_hip_yaw_joint, axis: [0, 0, 1], range: [-2.7576, 2.7576], motor: hip}
     inertial: {mass: 1.702, pos: [-0.057709, -0.010981, -0.15078], quat: [0.600598, 0.15832, 0.223482, 0.751181], diaginertia: [0.00776166, 0.00717575, 0.00160139]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.03, -0.078273, 0.0021489, -0.17734], radius: 0.05, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.03, -0.078273, 0.0021489, -0.17734], radius: 0.05, role: collision, color: light}
   left_knee_link:
     parent: left_hip_yaw_link
     pos: [-0.078273, 0.0021489, -0.17734]
@@ -197,14 +200,14 @@ bodies:
     joint: {name: left_knee_joint, axis: [0, 1, 0], range: [-0.087267, 2.8798], motor: knee}
     inertial: {mass: 1.932, pos: [0.005457, 0.003964, -0.12074], quat: [0.923418, -0.0327699, 0.0158246, 0.382067], diaginertia: [0.0113804, 0.0112778, 0.00146458]}
     geoms:
-      - {type: capsule, fromto: [0, 0, 0, 0, 0, -0.28], radius: 0.038, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, 0, 0, 0, -0.28], radius: 0.038, role: collision, color: light}
   left_ankle_pitch_link:
     parent: left_knee_link
     pos: [0, -9.4445e-05, -0.30001]
     joint: {name: left_ankle_pitch_joint, axis: [0, 1, 0], range: [-0.87267, 0.5236], motor: ankle}
     inertial: {mass: 0.074, pos: [-0.007269, 0, 0.011137], quat: [0.603053, 0.369225, 0.369225, 0.603053], diaginertia: [1.89e-05, 1.40805e-05, 6.9195e-06]}
     geoms:
-      - {type: sphere, pos: [0, 0, 0], radius: 0.022, role: visual, color: light}
+      - {type: sphere, pos: [0, 0, 0], radius: 0.022, role: collision, color: light}
   left_ankle_roll_link:
     parent: left_ankle_pitch_link
     pos: [0, 0, -0.017558]
@@ -222,7 +225,7 @@ bodies:
     joint: {name: right_hip_pitch_joint, axis: [0, 1, 0], range: [-2.5307, 2.8798], motor: hip}
     inertial: {mass: 1.35, pos: [0.002741, -0.047791, -0.02606], quat: [0.954862, -0.293964, 0.0302556, -0.030122], diaginertia: [0.00181517, 0.00153422, 0.00116212]}
     geoms:
-      - {type: cylinder, fromto: [0, -0.015, 0, 0, -0.085, 0], radius: 0.04, role: visual, color: dark}
+      - {type: cylinder, fromto: [0, -0.015, 0, 0, -0.085, 0], radius: 0.04, role: collision, color: dark}
   right_hip_roll_link:
     parent: right_hip_pitch_link
     pos: [0, -0.052, -0.030465]
@@ -230,14 +233,14 @@ bodies:
     joint: {name: right_hip_roll_joint, axis: [1, 0, 0], range: [-2.9671, 0.5236], motor: hip}
     inertial: {mass: 1.52, pos: [0.029812, 0.001045, -0.087934], quat: [0.977808, 1.97119e-05, 0.205576, 0.0403793], diaginertia: [0.00254986, 0.00241169, 0.00148755]}
     geoms:
-      - {type: capsule, fromto: [0.025, 0, -0.01, 0.025, 0, -0.115], radius: 0.04, role: visual, color: light}
+      - {type: capsule, fromto: [0.025, 0, -0.01, 0.025, 0, -0.115], radius: 0.04, role: collision, color: light}
   right_hip_yaw_link:
     parent: right_hip_roll_link
     pos: [0.025001, 0, -0.12412]
     joint: {name: right_hip_yaw_joint, axis: [0, 0, 1], range: [-2.7576, 2.7576], motor: hip}
     inertial: {mass: 1.702, pos: [-0.057709, 0.010981, -0.15078], quat: [0.751181, 0.223482, 0.15832, 0.600598], diaginertia: [0.00776166, 0.00717575, 0.00160139]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.03, -0.078273, -0.0021489, -0.17734], radius: 0.05, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.03, -0.078273, -0.0021489, -0.17734], radius: 0.05, role: collision, color: light}
   right_knee_link:
     parent: right_hip_yaw_link
     pos: [-0.078273, -0.0021489, -0.17734]
@@ -245,14 +248,14 @@ bodies:
     joint: {name: right_knee_joint, axis: [0, 1, 0], range: [-0.087267, 2.8798], motor: knee}
     inertial: {mass: 1.932, pos: [0.005457, -0.003964, -0.12074], quat: [0.923439, 0.0345276, 0.0116333, -0.382012], diaginertia: [0.011374, 0.0112843, 0.00146452]}
     geoms:
-      - {type: capsule, fromto: [0, 0, 0, 0, 0, -0.28], radius: 0.038, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, 0, 0, 0, -0.28], radius: 0.038, role: collision, color: light}
   right_ankle_pitch_link:
     parent: right_knee_link
     pos: [0, 9.4445e-05, -0.30001]
     joint: {name: right_ankle_pitch_joint, axis: [0, 1, 0], range: [-0.87267, 0.5236], motor: ankle}
     inertial: {mass: 0.074, pos: [-0.007269, 0, 0.011137], quat: [0.603053, 0.369225, 0.369225, 0.603053], diaginertia: [1.89e-05, 1.40805e-05, 6.9195e-06]}
     geoms:
-      - {type: sphere, pos: [0, 0, 0], radius: 0.022, role: visual, color: light}
+      - {type: sphere, pos: [0, 0, 0], radius: 0.022, role: collision, color: light}
   right_ankle_roll_link:
     parent: right_ankle_pitch_link
     pos: [0, 0, -0.017558]
@@ -270,22 +273,22 @@ bodies:
     joint: {name: waist_yaw_joint, axis: [0, 0, 1], range: [-2.618, 2.618], motor: waist_yaw}
     inertial: {mass: 0.244, pos: [0.003964, 0, 0.018769], quat: [-0.0178291, 0.628464, 0.0282471, 0.777121], diaginertia: [0.000158561, 0.000124229, 9.67669e-05]}
     geoms:
-      - {type: cylinder, fromto: [0, 0, 0.002, 0, 0, 0.046], radius: 0.042, role: visual, color: light}
+      - {type: cylinder, fromto: [0, 0, 0.002, 0, 0, 0.046], radius: 0.042, role: collision, color: light}
   waist_roll_link:
     parent: waist_yaw_link
     pos: [-0.0039635, 0, 0.035]
     joint: {name: waist_roll_joint, axis: [1, 0, 0], range: [-0.52, 0.52], motor: waist}
     inertial: {mass: 0.047, pos: [0, -0.000236, 0.010111], quat: [0.99979, 0.020492, 0, 0], diaginertia: [7.515e-06, 6.4021e-06, 3.9839e-06]}
     geoms:
-      - {type: box, pos: [0, 0, 0.01], half_size: [0.02, 0.03, 0.012], role: visual, color: light}
+      - {type: box, pos: [0, 0, 0.01], half_size: [0.02, 0.03, 0.012], role: collision, color: light}
   torso_link:
     parent: waist_roll_link
     pos: [0, 0, 0.019]
     joint: {name: waist_pitch_joint, axis: [0, 1, 0], range: [-0.52, 0.52], motor: waist}
     inertial: {mass: 9.598, pos: [0.00331658, 0.000261533, 0.179856], quat: [0.999831, 0.000376204, 0.0179895, -0.00377704], diaginertia: [0.12407, 0.111951, 0.0325382]}
     geoms:
-      - {type: box, pos: [0.01, 0, 0.15], half_size: [0.068, 0.09, 0.15], role: visual, color: light}
-      - {type: capsule, fromto: [0.006, 0, 0.345, 0.006, 0, 0.405], radius: 0.07, role: visual, color: dark}
+      - {type: box, pos: [0.01, 0, 0.15], half_size: [0.068, 0.09, 0.15], role: collision, color: light}
+      - {type: capsule, fromto: [0.006, 0, 0.345, 0.006, 0, 0.405], radius: 0.07, role: collision, color: dark}
   left_shoulder_pitch_link:
     parent: torso_link
     pos: [0.0039563, 0.10022, 0.23778]
@@ -293,7 +296,7 @@ bodies:
     joint: {name: left_shoulder_pitch_joint, axis: [0, 1, 0], range: [-3.0892, 2.6704], motor: arm}
     inertial: {mass: 0.718, pos: [0, 0.035892, -0.011628], quat: [0.654152, 0.0130458, -0.326267, 0.68225], diaginertia: [0.000465864, 0.000432842, 0.000406394]}
     geoms:
-      - {type: capsule, fromto: [0, 0.012, -0.005, 0, 0.055, -0.012], radius: 0.035, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0.012, -0.005, 0, 0.055, -0.012], radius: 0.035, role: collision, color: light}
   left_shoulder_roll_link:
     parent: left_shoulder_pitch_link
     pos: [0, 0.038, -0.013831]
@@ -301,42 +304,42 @@ bodies:
     joint: {name: left_shoulder_roll_joint, axis: [1, 0, 0], range: [-1.5882, 2.2515], motor: arm}
     inertial: {mass: 0.643, pos: [-0.000227, 0.00727, -0.063243], quat: [0.701256, -0.0196223, -0.00710317, 0.712604], diaginertia: [0.000691311, 0.000618011, 0.000388977]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.015, -0.004, 0.006, -0.09], radius: 0.035, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.015, -0.004, 0.006, -0.09], radius: 0.035, role: collision, color: light}
   left_shoulder_yaw_link:
     parent: left_shoulder_roll_link
     pos: [0, 0.00624, -0.1032]
     joint: {name: left_shoulder_yaw_joint, axis: [0, 0, 1], range: [-2.618, 2.618], motor: arm}
     inertial: {mass: 0.734, pos: [0.010773, -0.002949, -0.072009], quat: [0.716879, -0.0964829, -0.0679942, 0.687134], diaginertia: [0.00106187, 0.00103217, 0.000400661]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.01, 0.012, 0, -0.075], radius: 0.034, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.01, 0.012, 0, -0.075], radius: 0.034, role: collision, color: light}
   left_elbow_link:
     parent: left_shoulder_yaw_link
     pos: [0.015783, 0, -0.080518]
     joint: {name: left_elbow_joint, axis: [0, 1, 0], range: [-1.0472, 2.0944], motor: arm}
     inertial: {mass: 0.6, pos: [0.064956, 0.004454, -0.010062], quat: [0.541765, 0.636132, 0.388821, 0.388129], diaginertia: [0.000443035, 0.000421612, 0.000259353]}
     geoms:
-      - {type: capsule, fromto: [0, 0, 0, 0.09, 0.0018879, -0.009], radius: 0.03, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, 0, 0.09, 0.0018879, -0.009], radius: 0.03, role: collision, color: light}
   left_wrist_roll_link:
     parent: left_elbow_link
     pos: [0.1, 0.00188791, -0.01]
     joint: {name: left_wrist_roll_joint, axis: [1, 0, 0], range: [-1.97222, 1.97222], motor: wrist_roll}
     inertial: {mass: 0.085445, pos: [0.0171394, 0.000537591, 4.886e-07], quat: [0.575338, 0.411667, -0.574906, 0.411094], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
     geoms:
-      - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: visual, color: light}
+      - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: collision, color: light}
   left_wrist_pitch_link:
     parent: left_wrist_roll_link
     pos: [0.038, 0, 0]
     joint: {name: left_wrist_pitch_joint, axis: [0, 1, 0], range: [-1.61443, 1.61443], motor: wrist}
     inertial: {mass: 0.48405, pos: [0.0229999, -0.00111685, -0.00111658], quat: [0.249998, 0.661363, 0.293036, 0.643608], diaginertia: [0.000430353, 0.000429873, 0.000164648]}
     geoms:
-      - {type: capsule, fromto: [0.005, 0, 0, 0.04, 0, 0], radius: 0.0285, role: visual, color: light}
+      - {type: capsule, fromto: [0.005, 0, 0, 0.04, 0, 0], radius: 0.0285, role: collision, color: light}
   left_wrist_yaw_link:
     parent: left_wrist_pitch_link
     pos: [0.046, 0, 0]
     joint: {name: left_wrist_yaw_joint, axis: [0, 0, 1], range: [-1.61443, 1.61443], motor: wrist}
     inertial: {mass: 0.254576, pos: [0.0708244, 0.000191745, 0.00161742], quat: [0.510571, 0.526295, 0.468078, 0.493188], diaginertia: [0.000646113, 0.000559993, 0.000147566]}
     geoms:
-      - {type: cylinder, fromto: [0, 0, 0, 0.0415, 0, 0], radius: 0.03, role: visual, color: light}
+      - {type: cylinder, fromto: [0, 0, 0, 0.0415, 0, 0], radius: 0.03, role: collision, color: light}
       - {type: box, pos: [0.0966, 0.003, 0], half_size: [0.055, 0.024, 0.043], role: collision, color: dark}
   left_hand_thumb_0_link:
     parent: left_wrist_yaw_link
@@ -394,7 +397,7 @@ bodies:
     joint: {name: right_shoulder_pitch_joint, axis: [0, 1, 0], range: [-3.0892, 2.6704], motor: arm}
     inertial: {mass: 0.718, pos: [0, -0.035892, -0.011628], quat: [0.68225, -0.326267, 0.0130458, 0.654152], diaginertia: [0.000465864, 0.000432842, 0.000406394]}
     geoms:
-      - {type: capsule, fromto: [0, -0.012, -0.005, 0, -0.055, -0.012], radius: 0.035, role: visual, color: light}
+      - {type: capsule, fromto: [0, -0.012, -0.005, 0, -0.055, -0.012], radius: 0.035, role: collision, color: light}
   right_shoulder_roll_link:
     parent: right_shoulder_pitch_link
     pos: [0, -0.038, -0.013831]
@@ -402,42 +405,42 @@ bodies:
     joint: {name: right_shoulder_roll_joint, axis: [1, 0, 0], range: [-2.2515, 1.5882], motor: arm}
     inertial: {mass: 0.643, pos: [-0.000227, -0.00727, -0.063243], quat: [0.712604, -0.00710317, -0.0196223, 0.701256], diaginertia: [0.000691311, 0.000618011, 0.000388977]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.015, -0.004, -0.006, -0.09], radius: 0.035, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.015, -0.004, -0.006, -0.09], radius: 0.035, role: collision, color: light}
   right_shoulder_yaw_link:
     parent: right_shoulder_roll_link
     pos: [0, -0.00624, -0.1032]
     joint: {name: right_shoulder_yaw_joint, axis: [0, 0, 1], range: [-2.618, 2.618], motor: arm}
     inertial: {mass: 0.734, pos: [0.010773, 0.002949, -0.072009], quat: [0.687134, -0.0679942, -0.0964829, 0.716879], diaginertia: [0.00106187, 0.00103217, 0.000400661]}
     geoms:
-      - {type: capsule, fromto: [0, 0, -0.01, 0.012, 0, -0.075], radius: 0.034, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, -0.01, 0.012, 0, -0.075], radius: 0.034, role: collision, color: light}
   right_elbow_link:
     parent: right_shoulder_yaw_link
     pos: [0.015783, 0, -0.080518]
     joint: {name: right_elbow_joint, axis: [0, 1, 0], range: [-1.0472, 2.0944], motor: arm}
     inertial: {mass: 0.6, pos: [0.064956, -0.004454, -0.010062], quat: [0.388129, 0.388821, 0.636132, 0.541765], diaginertia: [0.000443035, 0.000421612, 0.000259353]}
     geoms:
-      - {type: capsule, fromto: [0, 0, 0, 0.09, -0.0018879, -0.009], radius: 0.03, role: visual, color: light}
+      - {type: capsule, fromto: [0, 0, 0, 0.09, -0.0018879, -0.009], radius: 0.03, role: collision, color: light}
   right_wrist_roll_link:
     parent: right_elbow_link
     pos: [0.1, -0.00188791, -0.01]
     joint: {name: right_wrist_roll_joint, axis: [1, 0, 0], range: [-1.97222, 1.97222], motor: wrist_roll}
     inertial: {mass: 0.085445, pos: [0.0171394, -0.000537591, 4.886e-07], quat: [0.411667, 0.575338, -0.411094, 0.574906], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
     geoms:
-      - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: visual, color: light}
+      - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: collision, color: light}
   right_wrist_pitch_link:
     parent: right_wrist_roll_link
     pos: [0.038, 0, 0]
     joint: {name: right_wrist_pitch_joint, axis: [0, 1, 0], range: [-1.61443, 1.61443], motor: wrist}
     inertial: {mass: 0.48405, pos: [0.0229999, 0.00111685, -0.00111658], quat: [0.643608, 0.293036, 0.661363, 0.249998], diaginertia: [0.000430353, 0.000429873, 0.000164648]}
     geoms:
-      - {type: capsule, fromto: [0.005, 0, 0, 0.04, 0, 0], radius: 0.0285, role: visual, color: light}
+      - {type: capsule, fromto: [0.005, 0, 0, 0.04, 0, 0], radius: 0.0285, role: collision, color: light}
   right_wrist_yaw_link:
     parent: right_wrist_pitch_link
     pos: [0.046, 0, 0]
     joint: {name: right_wrist_yaw_joint, axis: [0, 0, 1], range: [-1.61443, 1.61443], motor: wrist}
     inertial: {mass: 0.254576, pos: [0.0708244, -0.000191745, 0.00161742], quat: [0.493188, 0.468078, 0.526295, 0.510571], diaginertia: [0.000646113, 0.000559993, 0.000147566]}
     geoms:
-      - {type: cylinder, fromto: [0, 0, 0, 0.0415, 0, 0], radius: 0.03, role: visual, color: light}
+      - {type: cylinder, fromto: [0, 0, 0, 0.0415, 0, 0], radius: 0.03, role: collision, color: light}
       - {type: box, pos: [0.0966, -0.003, 0], half_size: [0.055, 0.024, 0.043], role: collision, color: dark}
   right_hand_thumb_0_link:
     parent: right_wrist_yaw_link

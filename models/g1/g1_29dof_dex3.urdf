@@ -19,6 +19,12 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.07" rpy="0 0 0" />
+      <geometry>
+        <box size="0.09 0.13 0.14" />
+      </geometry>
+    </collision>
   </link>
   <link name="left_hip_pitch_link">
     <inertial>
@@ -33,6 +39,12 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0 0.05 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.04" length="0.07" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_hip_pitch_joint" type="revolute">
     <origin xyz="0 0.064452 -0.1027" rpy="0 0 0" />
@@ -55,6 +67,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.04" length="0.10500000000000001" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_hip_roll_joint" type="revolute">
     <origin xyz="0 0.052 -0.030465" rpy="0 -0.17489998429394246 0" />
@@ -77,6 +95,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="-0.0391365 0.00107445 -0.10367" rpy="-2.6533100393687623 -0.014583600204674384 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.05" length="0.16685429542031574" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_hip_yaw_joint" type="revolute">
     <origin xyz="0.025001 0 -0.12412" rpy="0 0 0" />
@@ -99,6 +123,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.038" length="0.28" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_knee_joint" type="revolute">
     <origin xyz="-0.078273 0.0021489 -0.17734" rpy="0 0.17489998429394246 0" />
@@ -121,6 +151,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.022" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_ankle_pitch_joint" type="revolute">
     <origin xyz="0 -9.4445e-05 -0.30001" rpy="0 0 0" />
@@ -217,6 +253,12 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0 -0.05 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.04" length="0.07" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_hip_pitch_joint" type="revolute">
     <origin xyz="0 -0.064452 -0.1027" rpy="0 0 0" />
@@ -239,6 +281,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.04" length="0.10500000000000001" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_hip_roll_joint" type="revolute">
     <origin xyz="0 -0.052 -0.030465" rpy="0 -0.17489998429394246 0" />
@@ -261,6 +309,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="-0.0391365 -0.00107445 -0.10367" rpy="-2.6533100393687623 0.014583600204674384 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.05" length="0.16685429542031574" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_hip_yaw_joint" type="revolute">
     <origin xyz="0.025001 0 -0.12412" rpy="0 0 0" />
@@ -283,6 +337,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.038" length="0.28" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_knee_joint" type="revolute">
     <origin xyz="-0.078273 -0.0021489 -0.17734" rpy="0 0.17489998429394246 0" />
@@ -305,6 +365,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0" />
+      <geometry>
+        <sphere radius="0.022" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_ankle_pitch_joint" type="revolute">
     <origin xyz="0 9.4445e-05 -0.30001" rpy="0 0 0" />
@@ -401,6 +467,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 0.024" rpy="0 0 -1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.042" length="0.044" />
+      </geometry>
+    </collision>
   </link>
   <joint name="waist_yaw_joint" type="revolute">
     <origin xyz="0 0 0" rpy="0 0 0" />
@@ -423,6 +495,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0 0.01" rpy="0 0 0" />
+      <geometry>
+        <box size="0.04 0.06 0.024" />
+      </geometry>
+    </collision>
   </link>
   <joint name="waist_roll_joint" type="revolute">
     <origin xyz="-0.0039635 0 0.035" rpy="0 0 0" />
@@ -452,6 +530,18 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0.01 0 0.15" rpy="0 0 0" />
+      <geometry>
+        <box size="0.136 0.18 0.3" />
+      </geometry>
+    </collision>
+    <collision>
+      <origin xyz="0.006 0 0.375" rpy="0 0 -1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.07" length="0.06000000000000005" />
+      </geometry>
+    </collision>
   </link>
   <joint name="waist_pitch_joint" type="revolute">
     <origin xyz="0 0 0.019" rpy="0 0 0" />
@@ -474,6 +564,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 0.0335 -0.0085" rpy="3.141592653589793 -1.4094212163742053 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.035" length="0.043566041821583926" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_shoulder_pitch_joint" type="revolute">
     <origin xyz="0.0039563 0.10022 0.23778" rpy="0.2793090626390551 5.494889853687405e-05 -0.00019158997789025698" />
@@ -496,6 +592,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="-0.002 0.003 -0.0525" rpy="-3.088479173606142 -0.07982998571223732 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.035" length="0.07534586916347837" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_shoulder_roll_joint" type="revolute">
     <origin xyz="0 0.038 -0.013831" rpy="-0.27925051896137393 0 0" />
@@ -518,6 +620,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.034" length="0.06609841147864297" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_shoulder_yaw_joint" type="revolute">
     <origin xyz="0 0.00624 -0.1032" rpy="0 0 0" />
@@ -540,6 +648,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.045 0.00094395 -0.0045" rpy="3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <geometry>
+        <cylinder radius="0.03" length="0.09046858110089932" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_elbow_joint" type="revolute">
     <origin xyz="0.015783 0 -0.080518" rpy="0 0 0" />
@@ -562,6 +676,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.03" length="0.04" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_wrist_roll_joint" type="revolute">
     <origin xyz="0.1 0.00188791 -0.01" rpy="0 0 0" />
@@ -584,6 +704,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.0285" length="0.035" />
+      </geometry>
+    </collision>
   </link>
   <joint name="left_wrist_pitch_joint" type="revolute">
     <origin xyz="0.038 0 0" rpy="0 0 0" />
@@ -613,6 +739,12 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.03" length="0.0415" />
+      </geometry>
+    </collision>
     <collision>
       <origin xyz="0.0966 0.003 0" rpy="0 0 0" />
       <geometry>
@@ -837,6 +969,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0 -0.0335 -0.0085" rpy="3.141592653589793 1.4094212163742053 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.035" length="0.043566041821583926" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_shoulder_pitch_joint" type="revolute">
     <origin xyz="0.0039563 -0.10021 0.23778" rpy="-0.2793090626390551 5.494889853687405e-05 0.00019158997789025698" />
@@ -859,6 +997,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="-0.002 -0.003 -0.0525" rpy="-3.088479173606142 0.07982998571223732 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.035" length="0.07534586916347837" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_shoulder_roll_joint" type="revolute">
     <origin xyz="0 -0.038 -0.013831" rpy="0.27925051896137393 0 0" />
@@ -881,6 +1025,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <geometry>
+        <cylinder radius="0.034" length="0.06609841147864297" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_shoulder_yaw_joint" type="revolute">
     <origin xyz="0 -0.00624 -0.1032" rpy="0 0 0" />
@@ -903,6 +1053,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.045 -0.00094395 -0.0045" rpy="-3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <geometry>
+        <cylinder radius="0.03" length="0.09046858110089932" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_elbow_joint" type="revolute">
     <origin xyz="0.015783 0 -0.080518" rpy="0 0 0" />
@@ -925,6 +1081,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.03" length="0.04" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_wrist_roll_joint" type="revolute">
     <origin xyz="0.1 -0.00188791 -0.01" rpy="0 0 0" />
@@ -947,6 +1109,12 @@
       </geometry>
       <material name="light" />
     </visual>
+    <collision>
+      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.0285" length="0.035" />
+      </geometry>
+    </collision>
   </link>
   <joint name="right_wrist_pitch_joint" type="revolute">
     <origin xyz="0.038 0 0" rpy="0 0 0" />
@@ -976,6 +1144,12 @@
       </geometry>
       <material name="dark" />
     </visual>
+    <collision>
+      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <geometry>
+        <cylinder radius="0.03" length="0.0415" />
+      </geometry>
+    </collision>
     <collision>
       <origin xyz="0.0966 -0.003 0" rpy="0 0 0" />
       <geometry>
