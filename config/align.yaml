@@ -1,0 +1,41 @@
+# Action alignment: human recordings (official HDF5) and robot LCM logs -> the 18-D action space.
+# Read by python/egohumanoid/align/config.py (frozen dataclasses; unknown keys are rejected).
+# Parameters from the paper's appendix unless marked "ours".
+resample:
+  rate_hz: 100.0             # uniform grid the raw streams are interpolated onto [Hz]
+  downsample: 5              # 100 Hz -> 20 Hz (the action rate of config/action_space.yaml)
+  max_gap_s: 0.5             # ours: a gap in the recording longer than this flags the frames in it [s]
+upper_body:
+  sg_window: 11              # Savitzky-Golay window on wrist translations and SO(3) tangent [samples at 100 Hz]
+  sg_order: 3                # polynomial order
+  max_interp_gap_s: 1.0      # ours: hand-tracking gaps up to this are bridged by interpolation in the base frame,
+                             # longer ones hold the last pose (both flagged) [s]
+locomotion:
+  sg_window: 11              # Savitzky-Golay window on the pelvis trajectory and heading [samples]
+  sg_order: 3
+  heading: facing            # facing (base frame x from the hip line, ours) | path_tangent (paper / official release)
+  gait_lowpass_hz: 0.6       # ours: zero-phase low-pass on vx, vy, yaw rate before binning, removes gait sway
+                             # (pelvis yaw +-5 deg and lateral sway at stride frequency ~1 Hz); 0 disables [Hz]
+  path_tangent_min_speed_m_s: 0.05  # path_tangent only: below this speed the heading is held [m/s]
+  vx_threshold_m_s: 0.04     # |mean vx| above this -> bin +-1
+  vy_threshold_m_s: 0.04
+  yaw_threshold_rad_s: 0.2
+gripper:
+  lowpass_hz: 6.0            # zero-phase Butterworth low-pass on the 26 hand joint positions [Hz]
+  sg_window: 11              # then Savitzky-Golay [samples]
+  sg_order: 3
+  fingers: [thumb, index, middle, ring, little]   # fingers averaged into the hand's bend
+  # Bend = curvature at the midpoint of a quadratic fitted to the finger polyline, times the polyline
+  # length (dimensionless, about the finger's total bend angle [rad]; hand-size independent).
+  close_above: 1.25          # hysteresis: open -> closed when the mean bend rises above this
+  open_below: 0.95           # closed -> open when it falls below this
+robot:
+  base_frame: gravity_aligned   # gravity_aligned (pelvis position, yaw of the pelvis; the spec's z up) | pelvis_link
+  gripper_source: state      # state (hand joint flexion) | command (commanded hand targets)
+  flexion_joints: [3, 4, 5, 6]            # Dex3 SDK indices of index_0, index_1, middle_0, middle_1
+  flexion_full_rad: [1.5708, 1.74533, 1.5708, 1.74533]  # |q| of those joints fully closed [rad]
+  left_flexion_sign: -1.0    # left hand closes toward negative angles, right toward positive (dex3_hand.md)
+  right_flexion_sign: 1.0
+  close_above: 0.5           # hysteresis on the mean flexion fraction
+  open_below: 0.35
+  loco_threshold_scale: 1.0  # commanded velocities are binned with the locomotion thresholds times this

@@ -1,0 +1,60 @@
+"""Action alignment, public entry points.
+
+``align_human_episode(hdf5_path, video=None, config=None)`` and
+``align_robot_episode(log_path, config=None, fk=None)`` both return an
+:class:`~egohumanoid.align.episode.AlignedEpisode` at the action rate (20 Hz).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from egohumanoid.align.config import AlignConfig, load_align_config
+from egohumanoid.align.episode import AlignedEpisode
+from egohumanoid.align.human_actions import align_human_recording
+
+
+def _config(config: AlignConfig | str | Path | dict | None) -> AlignConfig:
+    if config is None:
+        return load_align_config()
+    if isinstance(config, AlignConfig):
+        return config
+    if isinstance(config, dict):
+        return load_align_config(overrides=config)
+    return load_align_config(config)
+
+
+def align_human_episode(hdf5_path: str | Path, video: str | Path | None = None,
+                        config: AlignConfig | str | Path | dict | None = None,
+                        timestamp_unit: str = "ns") -> AlignedEpisode:
+    """Align one human episode (official HDF5) and, optionally, its ego video (mp4 or image folder).
+
+    ``config``: an AlignConfig, a YAML path, or a dict of overrides on config/align.yaml.
+    """
+    from egohumanoid.data.human_hdf5 import read_human_hdf5
+
+    cfg = _config(config)
+    rec = read_human_hdf5(hdf5_path, timestamp_unit=timestamp_unit)
+    video_times = None
+    if video is not None:
+        from egohumanoid.data.video import open_video
+
+        with open_video(video, recording_t0_ns=rec.t0_ns) as v:
+            video_times = v.timestamps_s
+    ep = align_human_recording(rec, cfg, video_times)
+    ep.meta["video"] = str(video) if video is not None else None
+    return ep
+
+
+def align_robot_episode(log_path: str | Path, config: AlignConfig | str | Path | dict | None = None,
+                        fk=None, channel_suffix: str | None = None) -> AlignedEpisode:
+    """Align one robot episode recorded by ``egohumanoid run --record`` (an LCM log, or the run
+    directory holding it). ``fk``: a callable (N, 29) joint positions -> (N, 2, 4, 4) EE poses in
+    the pelvis link frame (default: the project's MuJoCo model, models/g1/)."""
+    from egohumanoid.align.robot_actions import align_robot_recording
+    from egohumanoid.data.robot_lcm import read_robot_log
+
+    cfg = _config(config)
+    rec = read_robot_log(log_path, channel_suffix=channel_suffix)
+    ep = align_robot_recording(rec, cfg, fk=fk)
+    return ep

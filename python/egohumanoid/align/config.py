@@ -1,0 +1,104 @@
+"""Alignment settings (config/align.yaml) as frozen dataclasses; every field documents its unit."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from egohumanoid.config import load_dataclass, load_yaml
+from egohumanoid.paths import config_path
+
+
+@dataclass(frozen=True)
+class ResampleConfig:
+    rate_hz: float = 100.0          # uniform grid [Hz]
+    downsample: int = 5             # grid samples per action step (100 Hz -> 20 Hz)
+    max_gap_s: float = 0.5          # a recording gap longer than this flags its frames [s]
+
+
+@dataclass(frozen=True)
+class UpperBodyConfig:
+    sg_window: int = 11             # Savitzky-Golay window on translations and SO(3) tangent [samples]
+    sg_order: int = 3               # polynomial order
+    max_interp_gap_s: float = 1.0   # hand-tracking gaps up to this are interpolated, longer ones held [s]
+
+
+@dataclass(frozen=True)
+class LocomotionConfig:
+    sg_window: int = 11             # Savitzky-Golay window on the pelvis trajectory and heading [samples]
+    sg_order: int = 3
+    heading: str = "facing"         # "facing" (hip line) or "path_tangent" (the paper's variant)
+    gait_lowpass_hz: float = 0.6    # zero-phase low-pass on velocities before binning; 0 disables [Hz]
+    path_tangent_min_speed_m_s: float = 0.05  # path_tangent: hold the heading below this speed [m/s]
+    vx_threshold_m_s: float = 0.04  # bin thresholds
+    vy_threshold_m_s: float = 0.04
+    yaw_threshold_rad_s: float = 0.2
+
+
+@dataclass(frozen=True)
+class GripperConfig:
+    lowpass_hz: float = 6.0         # Butterworth low-pass on hand joint positions [Hz]
+    sg_window: int = 11             # Savitzky-Golay window [samples]
+    sg_order: int = 3
+    fingers: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
+    close_above: float = 1.25       # mean bend [rad-like, dimensionless]: open -> closed above this
+    open_below: float = 0.95        # closed -> open below this
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    base_frame: str = "gravity_aligned"   # or "pelvis_link"
+    gripper_source: str = "state"         # "state" (hand joint flexion) or "command"
+    flexion_joints: tuple[int, ...] = (3, 4, 5, 6)
+    flexion_full_rad: tuple[float, ...] = (1.5708, 1.74533, 1.5708, 1.74533)
+    left_flexion_sign: float = -1.0
+    right_flexion_sign: float = 1.0
+    close_above: float = 0.5        # flexion fraction thresholds (hysteresis)
+    open_below: float = 0.35
+    loco_threshold_scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class AlignConfig:
+    resample: ResampleConfig = field(default_factory=ResampleConfig)
+    upper_body: UpperBodyConfig = field(default_factory=UpperBodyConfig)
+    locomotion: LocomotionConfig = field(default_factory=LocomotionConfig)
+    gripper: GripperConfig = field(default_factory=GripperConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+
+    def __post_init__(self):
+        for name, c in (("upper_body", self.upper_body), ("locomotion", self.locomotion), ("gripper", self.gripper)):
+            if c.sg_window % 2 != 1 or c.sg_window <= c.sg_order:
+                raise ValueError(f"{name}.sg_window must be odd and larger than sg_order, got {c.sg_window}")
+        if self.locomotion.heading not in ("facing", "path_tangent"):
+            raise ValueError(f"locomotion.heading must be 'facing' or 'path_tangent', got '{self.locomotion.heading}'")
+        if self.gripper.open_below > self.gripper.close_above:
+            raise ValueError("gripper.open_below must not exceed gripper.close_above (hysteresis)")
+        if self.robot.base_frame not in ("gravity_aligned", "pelvis_link"):
+            raise ValueError(f"robot.base_frame must be 'gravity_aligned' or 'pelvis_link', got '{self.robot.base_frame}'")
+        if self.robot.gripper_source not in ("state", "command"):
+            raise ValueError(f"robot.gripper_source must be 'state' or 'command', got '{self.robot.gripper_source}'")
+        if self.resample.downsample < 1:
+            raise ValueError("resample.downsample must be >= 1")
+
+    @property
+    def step_s(self) -> float:
+        """Action step period [s]."""
+        return self.resample.downsample / self.resample.rate_hz
+
+
+def load_align_config(path: str | Path | None = None, overrides: dict | None = None) -> AlignConfig:
+    """config/align.yaml (or ``path``), then ``overrides`` (a nested dict) on top."""
+    cfg = load_yaml(AlignConfig, path or config_path("align.yaml"))
+    if overrides:
+        import dataclasses
+        merged = {}
+        for f in dataclasses.fields(cfg):
+            sub = dataclasses.asdict(getattr(cfg, f.name))
+            sub.update(overrides.get(f.name, {}))
+            merged[f.name] = sub
+        unknown = set(overrides) - set(merged)
+        if unknown:
+            raise ValueError(f"unknown config section(s) {sorted(unknown)}")
+        cfg = load_dataclass(AlignConfig, merged)
+    return cfg
