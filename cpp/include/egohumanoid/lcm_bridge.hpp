@@ -74,7 +74,7 @@ class LcmBridge {
   SpscQueue<OperatorCommand, 16> operator_commands;
   // Outputs: control thread -> publisher thread. Call notify() after pushing.
   SpscQueue<JointCommand, 32> joint_out;
-  SpscQueue<LocomotionCommand, 32> loco_out;
+  SpscQueue<LocoCommand, 32> loco_out;
   SpscQueue<StatusSnapshot, 8> status_out;
   void notify() noexcept;
 

@@ -29,7 +29,7 @@ struct JointCommand {
   HandVec hand_q{}, hand_kp{}, hand_kd{};
 };
 
-struct LocomotionCommand {
+struct LocoCommand {
   int64_t timestamp_us = 0;
   double vx = 0, vy = 0, yaw_rate = 0;  // base frame [m/s], [rad/s]
   double base_height = 0;               // [m]

@@ -167,7 +167,7 @@ void LcmBridge::publish_loop() {
   egolcm::joint_command_t jm{};
   egolcm::locomotion_command_t lm{};
   JointCommand jc;
-  LocomotionCommand lc;
+  LocoCommand lc;
   StatusSnapshot st;
   uint32_t seen = out_signal_.load(std::memory_order_acquire);
   while (true) {

@@ -1,0 +1,109 @@
+#pragma once
+// Controller: one control cycle of the G1 upper-body loop, with the mode machine. The executable
+// (cpp/apps/ego_controller.cpp) wraps it with the LCM bridge and a clock; tests drive it directly
+// with an injected time.
+//
+// Each cycle at time t [us]:
+//   inputs   robot states, chunks and operator commands handed over since the last cycle
+//   modes    IDLE     -> RUNNING  first accepted chunk (auto_start) or operator START, state fresh
+//            RUNNING  -> HOLD     no chunk accepted for chunk_timeout_ms, the plan ran out,
+//                                 robot state stale (> state_timeout_ms) or operator HOLD
+//            HOLD     -> RUNNING  a chunk accepted after entering HOLD, state fresh
+//            any      -> ESTOP    operator ESTOP (kp = 0, damping only, zero velocity)
+//            any      -> FAULT    internal failure (smoother error, non-finite IK input)
+//            FAULT/ESTOP -> IDLE  operator RESET only
+//   RUNNING  on each new 20 Hz grid step: blender action -> integrator (wrist targets in the pelvis
+//            frame, height, velocity bins, grippers) -> IK per arm (warm start) -> joint targets;
+//            every cycle: ruckig smoothing of arms + waist + hands, jerk-limited locomotion.
+//   IDLE/HOLD/FAULT hold the joint targets (the smoother brings the joints to rest there), zero
+//            velocity commands at once.
+// Anchoring: on entering RUNNING the integrator's wrist targets are set to the FK of the joint
+// positions currently commanded (equal to the measured ones at start-up), so deltas move the
+// wrists from where the controller already holds them, without a jump and without accumulating
+// the arms' tracking error.
+//
+// Thread: everything is called from the control thread. Allocation: only in the constructor.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "egohumanoid/blender.hpp"
+#include "egohumanoid/controller_config.hpp"
+#include "egohumanoid/ik.hpp"
+#include "egohumanoid/integrator.hpp"
+#include "egohumanoid/lcm_bridge.hpp"
+#include "egohumanoid/messages.hpp"
+#include "egohumanoid/robot_model.hpp"
+#include "egohumanoid/smoother.hpp"
+
+namespace egohumanoid {
+
+class Controller {
+ public:
+  // Builds every component from the config and the model (limits from the URDF). Throws
+  // std::invalid_argument / std::runtime_error naming what is wrong.
+  Controller(const ControllerConfig& cfg, const RobotModel& model);
+
+  void on_robot_state(const RobotState& s) noexcept;
+  void on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept;
+  void on_operator(const OperatorCommand& c, int64_t t_now_us) noexcept;
+
+  // One cycle at t_now_us. Returns true when jc/lc hold commands to publish (false until the
+  // first robot state arrived).
+  bool step(int64_t t_now_us, JointCommand& jc, LocoCommand& lc) noexcept;
+
+  // Cycle-time bookkeeping (the executable measures; tests may feed values).
+  void record_cycle(double cycle_us, bool overrun) noexcept;
+  void set_realtime(bool rt) noexcept { realtime_ = rt; }
+
+  StatusSnapshot status(int64_t t_now_us) const noexcept;
+  Mode mode() const noexcept { return mode_; }
+  const ChunkBlender& blender() const noexcept { return blender_; }
+  const ActionIntegrator& integrator() const noexcept { return integrator_; }
+  // Wrist targets of the integrator (pelvis frame) and the last IK results.
+  const IkResult& last_ik(Side s) const noexcept { return ik_result_[static_cast<int>(s)]; }
+
+ private:
+  void enter(Mode m, int64_t t_now_us, const char* why) noexcept;
+  void anchor() noexcept;
+  void apply_action(const float* action) noexcept;
+  void fill_commands(int64_t t_now_us, JointCommand& jc, LocoCommand& lc) noexcept;
+  void set_error(const char* fmt, ...) noexcept __attribute__((format(printf, 2, 3)));
+
+  ControllerConfig cfg_;
+  RobotModel model_;  // own copy: FK is not thread-safe across copies' users
+  ChunkBlender blender_;
+  ActionIntegrator integrator_;
+  JointSmoother smoother_;
+  LocomotionSmoother loco_smoother_;
+  ArmIk ik_left_, ik_right_;
+
+  Mode mode_ = Mode::kIdle;
+  bool have_state_ = false;
+  bool smoother_ready_ = false;
+  bool start_requested_ = false;
+  bool chunk_since_hold_ = false;
+  RobotState state_{};
+  int64_t last_accept_us_ = INT64_MIN;
+  int64_t mode_since_us_ = 0;
+
+  WaistQ waist_hold_ = WaistQ::Zero();
+  ArmQ ik_q_[2] = {ArmQ::Zero(), ArmQ::Zero()};
+  IkResult ik_result_[2];
+  JointSmootherInput smooth_in_{};
+  JointSmootherOutput smooth_out_{};
+  LocomotionCommand loco_target_{};
+  LocomotionCommand loco_out_{};
+  IntegratorOutput integ_out_{};
+
+  // counters
+  int64_t cycles_ = 0, overruns_ = 0, ik_unreachable_ = 0;
+  std::array<int64_t, 2001> cycle_hist_{};  // 1 us bins, last = overflow
+  double cycle_sum_us_ = 0, cycle_max_us_ = 0;
+  int64_t cycle_n_ = 0;
+  bool realtime_ = false;
+  char last_error_[160] = {0};
+};
+
+}  // namespace egohumanoid

@@ -1,0 +1,368 @@
+#include "egohumanoid/controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <stdexcept>
+
+#include "egohumanoid/se3.hpp"
+
+namespace egohumanoid {
+namespace {
+
+BlenderConfig blender_config(const ControllerConfig& c) {
+  BlenderConfig b;
+  b.rules.chunk_length = c.num_steps;
+  b.rules.max_wrist_translation_m = c.max_wrist_translation_m;
+  b.rules.max_wrist_rotation_rad = c.max_wrist_rotation_rad;
+  b.rules.max_delta_height_m = c.max_delta_height_m;
+  b.rules.max_obs_age_us = static_cast<int64_t>(c.max_age_ms * 1000.0);
+  b.rules.future_tolerance_us = static_cast<int64_t>(c.max_future_ms * 1000.0);
+  b.max_overlap = c.max_overlap;
+  return b;
+}
+
+IntegratorConfig integrator_config(const ControllerConfig& c) {
+  IntegratorConfig i;
+  for (int k = 0; k < 3; ++k) {
+    i.left_workspace.min_m[k] = c.left_min_m[static_cast<size_t>(k)];
+    i.left_workspace.max_m[k] = c.left_max_m[static_cast<size_t>(k)];
+    i.right_workspace.min_m[k] = c.right_min_m[static_cast<size_t>(k)];
+    i.right_workspace.max_m[k] = c.right_max_m[static_cast<size_t>(k)];
+  }
+  i.height_min_m = c.min_base_height_m;
+  i.height_max_m = c.max_base_height_m;
+  i.vx_forward_m_s = c.vx_forward_m_s;
+  i.vx_backward_m_s = c.vx_backward_m_s;
+  i.vy_m_s = c.vy_m_s;
+  i.yaw_rate_rad_s = c.yaw_rad_s;
+  return i;
+}
+
+JointSmootherConfig smoother_config(const ControllerConfig& c, const RobotModel& m) {
+  JointSmootherConfig s;
+  s.control_period_s = c.period_s();
+  s.limit_margin_rad = c.position_margin_rad;
+  for (int sdk = spec::kWaistFirst; sdk < spec::kWaistFirst + kSmoothedBodyJoints; ++sdk) {
+    const JointLimits& L = m.body_limits(sdk);
+    JointLimit& j = s.joints[static_cast<size_t>(smoothed_body_index(sdk))];
+    j.lower_rad = L.lower_rad;
+    j.upper_rad = L.upper_rad;
+    j.max_velocity_rad_s = L.velocity_rad_s > 0 ? std::min(c.arm_max_vel_rad_s, L.velocity_rad_s) : c.arm_max_vel_rad_s;
+    j.max_acceleration_rad_s2 = c.arm_max_acc_rad_s2;
+    j.max_jerk_rad_s3 = c.arm_max_jerk_rad_s3;
+  }
+  if (!m.has_hand_joints()) throw std::runtime_error(m.origin() + ": the model has no Dex3 hand joints");
+  for (int h = 0; h < spec::kNumHandJoints; ++h) {
+    const JointLimits& L = m.hand_limits(h);
+    JointLimit& j = s.joints[static_cast<size_t>(smoothed_hand_index(h))];
+    j.lower_rad = L.lower_rad;
+    j.upper_rad = L.upper_rad;
+    j.max_velocity_rad_s = L.velocity_rad_s > 0 ? std::min(c.hand_max_vel_rad_s, L.velocity_rad_s) : c.hand_max_vel_rad_s;
+    j.max_acceleration_rad_s2 = c.hand_max_acc_rad_s2;
+    j.max_jerk_rad_s3 = c.hand_max_jerk_rad_s3;
+    j.velocity_feedforward = 0.0;
+  }
+  return s;
+}
+
+LocomotionSmootherConfig loco_config(const ControllerConfig& c) {
+  LocomotionSmootherConfig l;
+  l.control_period_s = c.period_s();
+  l.max_speed = {std::max(c.vx_forward_m_s, c.vx_backward_m_s), c.vy_m_s, c.yaw_rad_s};
+  l.max_acceleration = {c.loco_max_accel, c.loco_max_accel, c.loco_max_accel};
+  l.max_jerk = {c.loco_max_jerk, c.loco_max_jerk, c.loco_max_jerk};
+  l.height_min_m = c.min_base_height_m;
+  l.height_max_m = c.max_base_height_m;
+  return l;
+}
+
+IkConfig ik_config(const ControllerConfig& c) {
+  IkConfig k;
+  k.pos_weight = c.ik_position_weight;
+  k.rot_weight = c.ik_orientation_weight;
+  return k;
+}
+
+BodyQ to_body(const BodyVec& v) {
+  BodyQ q;
+  for (int i = 0; i < kNumBodyJoints; ++i) q[i] = v[static_cast<size_t>(i)];
+  return q;
+}
+
+}  // namespace
+
+Controller::Controller(const ControllerConfig& cfg, const RobotModel& model)
+    : cfg_(cfg),
+      model_(model),
+      blender_(blender_config(cfg)),
+      integrator_(integrator_config(cfg)),
+      smoother_(smoother_config(cfg, model)),
+      loco_smoother_(loco_config(cfg)),
+      ik_left_(model_, Side::kLeft, ik_config(cfg)),
+      ik_right_(model_, Side::kRight, ik_config(cfg)) {
+  loco_smoother_.reset(cfg_.base_height_m);
+}
+
+void Controller::set_error(const char* fmt, ...) noexcept {
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(last_error_, sizeof(last_error_), fmt, ap);
+  va_end(ap);
+}
+
+void Controller::on_robot_state(const RobotState& s) noexcept {
+  if (have_state_ && s.timestamp_us < state_.timestamp_us) return;  // out of order: keep the newest
+  state_ = s;
+  if (!have_state_) {
+    have_state_ = true;
+    // First state: hold the measured posture.
+    JointVector q{}, dq{};
+    for (int sdk = spec::kWaistFirst; sdk < spec::kWaistFirst + kSmoothedBodyJoints; ++sdk) {
+      q[static_cast<size_t>(smoothed_body_index(sdk))] = s.q[static_cast<size_t>(sdk)];
+      dq[static_cast<size_t>(smoothed_body_index(sdk))] = s.dq[static_cast<size_t>(sdk)];
+    }
+    for (int h = 0; h < spec::kNumHandJoints; ++h) q[static_cast<size_t>(smoothed_hand_index(h))] = s.hand_q[static_cast<size_t>(h)];
+    smoother_.reset(q, &dq);
+    smooth_in_.target_position_rad = q;
+    smooth_in_.new_target = false;
+    smooth_out_.position_rad = q;
+    for (int i = 0; i < 3; ++i) waist_hold_[i] = s.q[static_cast<size_t>(spec::kWaistFirst + i)];
+    for (int i = 0; i < spec::kArmDof; ++i) {
+      ik_q_[0][i] = s.q[static_cast<size_t>(spec::kLeftArmFirst + i)];
+      ik_q_[1][i] = s.q[static_cast<size_t>(spec::kRightArmFirst + i)];
+    }
+    const double h = std::clamp(s.base_pos[2], cfg_.min_base_height_m, cfg_.max_base_height_m);
+    loco_smoother_.reset(h);
+    loco_target_ = {0, 0, 0, h};
+    smoother_ready_ = true;
+  }
+}
+
+void Controller::on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept {
+  ChunkView v;
+  v.seq = c.seq;
+  v.t_obs_us = c.obs_timestamp_us;
+  v.step_period_s = c.step_period_s;
+  v.num_steps = c.num_steps;
+  v.action_dim = c.action_dim;
+  v.actions = c.actions.data();
+  if (mode_ == Mode::kEstop || mode_ == Mode::kFault) {
+    // Still validated and counted, never executed until RESET.
+  }
+  const SubmitResult r = blender_.submit(v, t_now_us);
+  if (!r.accepted()) {
+    set_error("chunk seq %lld rejected: %s", static_cast<long long>(c.seq), reject_reason_name(r.reason));
+    return;
+  }
+  last_accept_us_ = t_now_us;
+  chunk_since_hold_ = true;
+}
+
+void Controller::on_operator(const OperatorCommand& c, int64_t t_now_us) noexcept {
+  switch (c.action) {
+    case OperatorAction::kStart: start_requested_ = true; break;
+    case OperatorAction::kHold:
+      if (mode_ == Mode::kRunning || mode_ == Mode::kIdle) enter(Mode::kHold, t_now_us, "operator HOLD");
+      start_requested_ = false;
+      break;
+    case OperatorAction::kEstop: enter(Mode::kEstop, t_now_us, "operator ESTOP"); break;
+    case OperatorAction::kReset:
+      if (mode_ == Mode::kEstop || mode_ == Mode::kFault || mode_ == Mode::kHold) {
+        blender_.reset();
+        enter(Mode::kIdle, t_now_us, "operator RESET");
+      }
+      break;
+  }
+}
+
+void Controller::enter(Mode m, int64_t t_now_us, const char* why) noexcept {
+  if (m == mode_) return;
+  if (m == Mode::kRunning) anchor();
+  if (m != Mode::kRunning) {
+    smoother_.hold();
+    integrator_.hold();
+    // Zero the velocity command at once (not ramped): HOLD/ESTOP/FAULT stop the base.
+    loco_smoother_.reset(loco_out_.height_m > 0 ? loco_out_.height_m : loco_target_.height_m);
+    loco_target_.vx_m_s = loco_target_.vy_m_s = loco_target_.yaw_rate_rad_s = 0.0;
+    chunk_since_hold_ = false;
+    start_requested_ = false;
+  }
+  if (m != Mode::kRunning && m != Mode::kIdle) set_error("%s -> %s: %s", mode_name(mode_), mode_name(m), why);
+  mode_ = m;
+  mode_since_us_ = t_now_us;
+}
+
+void Controller::anchor() noexcept {
+  // FK of the commanded arm positions (waist held) -> integrator targets.
+  BodyQ q = to_body(state_.q);
+  for (int i = 0; i < 3; ++i) q[spec::kWaistFirst + i] = smooth_out_.position_rad[static_cast<size_t>(i)];
+  for (int i = 0; i < spec::kArmDof; ++i) {
+    q[spec::kLeftArmFirst + i] = smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kLeftArmFirst + i))];
+    q[spec::kRightArmFirst + i] = smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kRightArmFirst + i))];
+    ik_q_[0][i] = q[spec::kLeftArmFirst + i];
+    ik_q_[1][i] = q[spec::kRightArmFirst + i];
+  }
+  for (int i = 0; i < 3; ++i) waist_hold_[i] = q[spec::kWaistFirst + i];
+  const FkResult fk = model_.fk(q);
+  const double h = loco_target_.height_m;
+  integrator_.reset(fk.left_ee, fk.right_ee, h, /*keep_grippers=*/true);
+  integ_out_ = integrator_.targets();
+}
+
+void Controller::apply_action(const float* action) noexcept {
+  if (!integrator_.step(action, integ_out_)) {
+    set_error("integrator refused a non-finite action");
+    return;
+  }
+  ArmIk* iks[2] = {&ik_left_, &ik_right_};
+  const Eigen::Isometry3d* targets[2] = {&integ_out_.left_wrist, &integ_out_.right_wrist};
+  for (int s = 0; s < 2; ++s) {
+    ArmQ q_out;
+    ik_result_[s] = iks[s]->solve(*targets[s], ik_q_[s], waist_hold_, q_out);
+    if (ik_result_[s].status == IkStatus::kBadInput) {
+      enter(Mode::kFault, mode_since_us_, "IK got a non-finite target");
+      return;
+    }
+    if (ik_result_[s].status == IkStatus::kUnreachable) {
+      ++ik_unreachable_;
+      set_error("%s wrist target unreachable: closest solution %.1f mm / %.2f deg off", s == 0 ? "left" : "right",
+                ik_result_[s].pos_error_m * 1e3, ik_result_[s].rot_error_rad * 57.2958);
+    }
+    ik_q_[s] = q_out;
+  }
+  JointVector& t = smooth_in_.target_position_rad;
+  for (int i = 0; i < 3; ++i) t[static_cast<size_t>(i)] = waist_hold_[i];
+  for (int i = 0; i < spec::kArmDof; ++i) {
+    t[static_cast<size_t>(smoothed_body_index(spec::kLeftArmFirst + i))] = ik_q_[0][i];
+    t[static_cast<size_t>(smoothed_body_index(spec::kRightArmFirst + i))] = ik_q_[1][i];
+  }
+  for (int h = 0; h < spec::kNumHandJoints; ++h)
+    t[static_cast<size_t>(smoothed_hand_index(h))] = integ_out_.hand_q_rad[static_cast<size_t>(h)];
+  smooth_in_.new_target = true;
+  loco_target_.vx_m_s = integ_out_.vx_m_s;
+  loco_target_.vy_m_s = integ_out_.vy_m_s;
+  loco_target_.yaw_rate_rad_s = integ_out_.yaw_rate_rad_s;
+  loco_target_.height_m = integ_out_.height_m;
+}
+
+bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
+  ++cycles_;
+  const bool fresh_state = have_state_ && (t - state_.timestamp_us) <= static_cast<int64_t>(cfg_.state_timeout_ms * 1000.0);
+  const bool fresh_chunk = last_accept_us_ != INT64_MIN && (t - last_accept_us_) <= static_cast<int64_t>(cfg_.chunk_timeout_ms * 1000.0);
+
+  switch (mode_) {
+    case Mode::kIdle:
+      if (fresh_state && (start_requested_ || (cfg_.auto_start && fresh_chunk)) && blender_.remaining_steps(t) > 0)
+        enter(Mode::kRunning, t, "start");
+      break;
+    case Mode::kRunning:
+      if (!fresh_state) enter(Mode::kHold, t, "robot state stale");
+      else if (!fresh_chunk) enter(Mode::kHold, t, "no fresh chunk");
+      break;
+    case Mode::kHold:
+      if (fresh_state && chunk_since_hold_ && fresh_chunk && blender_.remaining_steps(t) > 0) enter(Mode::kRunning, t, "resume");
+      break;
+    case Mode::kFault:
+    case Mode::kEstop: break;
+  }
+
+  smooth_in_.new_target = false;
+  if (mode_ == Mode::kRunning) {
+    StepAction sa;
+    blender_.next_action(t, sa);
+    if (!sa.available) {
+      enter(Mode::kHold, t, "chunk plan ran out");
+    } else if (sa.new_step) {
+      apply_action(sa.action.data());
+    }
+  }
+  if (!have_state_) return false;
+
+  smoother_.update(smooth_in_, smooth_out_);
+  if (smooth_out_.result < 0 && mode_ != Mode::kFault && mode_ != Mode::kEstop) enter(Mode::kFault, t, "joint smoother error");
+  loco_smoother_.update(loco_target_, loco_out_);
+  fill_commands(t, jc, lc);
+  return true;
+}
+
+void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
+  jc.timestamp_us = t;
+  const bool estop = mode_ == Mode::kEstop;
+  for (int i = 0; i < kNumBodyJoints; ++i) {
+    const auto u = static_cast<size_t>(i);
+    const int si = smoothed_body_index(i);
+    if (si < 0) {  // legs: owned by the locomotion controller
+      jc.q[u] = state_.q[u];
+      jc.dq[u] = 0.0;
+      jc.kp[u] = 0.0;
+      jc.kd[u] = 0.0;
+      continue;
+    }
+    const bool waist = i < spec::kLeftArmFirst;
+    jc.q[u] = smooth_out_.position_rad[static_cast<size_t>(si)];
+    jc.dq[u] = estop ? 0.0 : smooth_out_.velocity_rad_s[static_cast<size_t>(si)];
+    jc.kp[u] = estop ? 0.0 : (waist ? cfg_.waist_kp : cfg_.arm_kp);
+    jc.kd[u] = estop ? cfg_.estop_kd : (waist ? cfg_.waist_kd : cfg_.arm_kd);
+  }
+  for (int h = 0; h < spec::kNumHandJoints; ++h) {
+    const auto u = static_cast<size_t>(h);
+    jc.hand_q[u] = smooth_out_.position_rad[static_cast<size_t>(smoothed_hand_index(h))];
+    jc.hand_kp[u] = estop ? 0.0 : cfg_.hand_kp;
+    jc.hand_kd[u] = estop ? cfg_.hand_kd : cfg_.hand_kd;
+  }
+  lc.timestamp_us = t;
+  const bool moving = mode_ == Mode::kRunning;
+  lc.vx = moving ? loco_out_.vx_m_s : 0.0;
+  lc.vy = moving ? loco_out_.vy_m_s : 0.0;
+  lc.yaw_rate = moving ? loco_out_.yaw_rate_rad_s : 0.0;
+  lc.base_height = loco_out_.height_m;
+}
+
+void Controller::record_cycle(double us, bool overrun) noexcept {
+  if (overrun) ++overruns_;
+  const auto bin = static_cast<size_t>(std::clamp(us, 0.0, 2000.0));
+  ++cycle_hist_[bin];
+  cycle_sum_us_ += us;
+  cycle_max_us_ = std::max(cycle_max_us_, us);
+  ++cycle_n_;
+}
+
+StatusSnapshot Controller::status(int64_t t) const noexcept {
+  StatusSnapshot s;
+  s.timestamp_us = t;
+  s.mode = mode_;
+  s.cycles = cycles_;
+  s.overruns = overruns_;
+  const BlenderCounters& b = blender_.counters();
+  auto r = [&](RejectReason x) { return b.by_reason[static_cast<size_t>(x)]; };
+  s.chunks_accepted = b.accepted;
+  s.reject_stale = r(RejectReason::kStale) + r(RejectReason::kTooOld) + r(RejectReason::kFuture);
+  s.reject_nonfinite = r(RejectReason::kNonFinite);
+  s.reject_shape = r(RejectReason::kShape) + r(RejectReason::kStepPeriod);
+  s.reject_bounds = r(RejectReason::kDiscrete) + r(RejectReason::kWristTranslation) + r(RejectReason::kWristRotation) +
+                    r(RejectReason::kHeight);
+  s.ik_unreachable = ik_unreachable_;
+  s.active_chunk_seq = b.last_seq == INT64_MIN ? -1 : b.last_seq;
+  s.last_chunk_age_us = last_accept_us_ == INT64_MIN ? -1 : t - last_accept_us_;
+  s.state_age_us = have_state_ ? t - state_.timestamp_us : -1;
+  if (cycle_n_ > 0) {
+    s.cycle_mean_us = cycle_sum_us_ / static_cast<double>(cycle_n_);
+    s.cycle_max_us = cycle_max_us_;
+    const int64_t target = static_cast<int64_t>(std::ceil(0.99 * static_cast<double>(cycle_n_)));
+    int64_t acc = 0;
+    for (size_t i = 0; i < cycle_hist_.size(); ++i) {
+      acc += cycle_hist_[i];
+      if (acc >= target) {
+        s.cycle_p99_us = static_cast<double>(i) + 1.0;  // upper edge of the 1 us bin
+        break;
+      }
+    }
+  }
+  s.realtime_priority = realtime_;
+  std::snprintf(s.last_error, sizeof(s.last_error), "%s", last_error_);
+  return s;
+}
+
+}  // namespace egohumanoid
