@@ -1,0 +1,172 @@
+"""Robot recording (LCM log of this project's stack) -> AlignedEpisode.
+
+State at 500 Hz is resampled to 100 Hz; wrist poses come from forward kinematics of the joint
+state, expressed in the base frame (gravity-aligned by default: pelvis position, pelvis yaw, z up,
+the spec's base frame; or the pelvis link itself), smoothed like the human ones (Savitzky-Golay on
+translations, SO(3) tangent filter on rotations) and downsampled by 5 to 20 Hz. Locomotion bins
+come from the recorded locomotion commands, grippers from the hand joints' flexion (state or
+command), delta height from the pelvis height.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import yaml
+
+from egohumanoid import spec
+from egohumanoid.align.config import AlignConfig
+from egohumanoid.align.episode import AlignedEpisode, Flag
+from egohumanoid.align.frames import rot_z
+from egohumanoid.align.gripper import hysteresis
+from egohumanoid.align.human_actions import step_flags, video_frame_index
+from egohumanoid.align.locomotion import delta_height, quantise, window_mean
+from egohumanoid.align.resample import interp_index, lerp, uniform_grid
+from egohumanoid.align.so3 import make_poses, savgol
+from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
+from egohumanoid.paths import MODELS_DIR, config_path
+
+DEFAULT_MODEL = MODELS_DIR / "g1" / "g1_29dof_dex3.xml"
+EE_SITES = ("left_ee", "right_ee")
+
+
+def sdk_joint_order() -> tuple[str, ...]:
+    """The 29 body joint names in Unitree SDK order (config/robot/g1.yaml lists the 29 body joints
+    followed by the 14 Dex3 joints)."""
+    with open(config_path("robot", "g1.yaml")) as f:
+        names = tuple(yaml.safe_load(f)["sdk_joint_order"])
+    if len(names) not in (29, 43) or any("hand" in n for n in names[:29]):
+        raise ValueError(f"config/robot/g1.yaml: sdk_joint_order must list 29 body joints first (got {len(names)})")
+    return names[:29]
+
+
+class MujocoFK:
+    """EE poses in the pelvis frame from the project's MuJoCo model (sites left_ee / right_ee)."""
+
+    def __init__(self, model_path=DEFAULT_MODEL, sites: tuple[str, str] = EE_SITES):
+        import mujoco
+
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_path(str(model_path))
+        self.data = mujoco.MjData(self.model)
+        self.qadr = []
+        for name in sdk_joint_order():
+            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if jid < 0:
+                raise ValueError(f"{model_path}: no joint '{name}' (SDK order, config/robot/g1.yaml)")
+            self.qadr.append(int(self.model.jnt_qposadr[jid]))
+        self.sites = []
+        for s in sites:
+            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, s)
+            if sid < 0:
+                raise ValueError(f"{model_path}: no site '{s}'")
+            self.sites.append(sid)
+        self.root = int(self.model.jnt_qposadr[0]) if self.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE else None
+
+    def __call__(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=np.float64)
+        out = np.zeros((len(q), 2, 4, 4))
+        d = self.data
+        if self.root is not None:
+            d.qpos[self.root:self.root + 7] = (0, 0, 0, 1, 0, 0, 0)
+        for n in range(len(q)):
+            d.qpos[self.qadr] = q[n]
+            self._mj.mj_kinematics(self.model, d)
+            for k, sid in enumerate(self.sites):
+                out[n, k, :3, :3] = d.site_xmat[sid].reshape(3, 3)
+                out[n, k, :3, 3] = d.site_xpos[sid]
+        out[:, :, 3, 3] = 1.0
+        return out
+
+
+def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(q, scalar_first=True).as_matrix()
+
+
+def hand_flexion(hand_q: np.ndarray, cfg) -> np.ndarray:
+    """(N, 14) Dex3 joints (left 7, right 7) -> (N, 2) mean flexion fraction (0 open .. 1 closed)."""
+    idx = np.asarray(cfg.flexion_joints)
+    full = np.asarray(cfg.flexion_full_rad)
+    left = cfg.left_flexion_sign * hand_q[:, idx] / full
+    right = cfg.right_flexion_sign * hand_q[:, 7 + idx] / full
+    return np.stack([left.mean(axis=1), right.mean(axis=1)], axis=1)
+
+
+def _hold(t_src: np.ndarray, values: np.ndarray, grid: np.ndarray, before: float = 0.0) -> np.ndarray:
+    """Zero-order hold of command ``values`` at times ``t_src`` onto ``grid`` (``before`` before the first)."""
+    out = np.full((len(grid),) + values.shape[1:], before, dtype=np.float64)
+    if len(t_src):
+        j = np.searchsorted(t_src, grid, side="right") - 1
+        ok = j >= 0
+        out[ok] = values[j[ok]]
+    return out
+
+
+def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
+    rate = cfg.resample.rate_hz
+    step = cfg.resample.downsample
+    ub, rc = cfg.upper_body, cfg.robot
+    grid = uniform_grid(rec.state_t_s, rate)
+    n = len(grid)
+    i, a = interp_index(rec.state_t_s, grid)
+    sample_flags = np.zeros(n, dtype=np.uint8)
+    sample_flags[(rec.state_t_s[i + 1] - rec.state_t_s[i]) > cfg.resample.max_gap_s] |= np.uint8(Flag.RECORDING_GAP)
+    q = lerp(rec.q, i, a)
+    hq = lerp(rec.hand_q, i, a)
+    pos = lerp(rec.base_pos, i, a)
+    bq = rec.base_quat * np.sign(np.sum(rec.base_quat * rec.base_quat[:1], axis=1, keepdims=True) + 1e-12)
+    bq = lerp(bq, i, a)
+    bq /= np.linalg.norm(bq, axis=1, keepdims=True)
+    R_p = quat_wxyz_to_matrix(bq)
+    yaw = np.unwrap(np.arctan2(R_p[:, 1, 0], R_p[:, 0, 0]))
+
+    fk = fk or MujocoFK()
+    ee = np.asarray(fk(q))                                    # (N, 2, 4, 4) in the pelvis link frame
+    if ee.shape != (n, 2, 4, 4):
+        raise ValueError(f"fk returned shape {ee.shape}, expected {(n, 2, 4, 4)}")
+    if rc.base_frame == "gravity_aligned":
+        M = np.swapaxes(rot_z(yaw), -1, -2) @ R_p              # pelvis link -> gravity-aligned base
+        ee = make_poses(np.einsum("nij,nkjl->nkil", M, ee[..., :3, :3]),
+                        np.einsum("nij,nkj->nki", M, ee[..., :3, 3]))
+    steps = np.arange(0, n, step)
+    wrist_poses = np.stack([smooth_wrist_poses(ee[:, k, :3, :3], ee[:, k, :3, 3], ub.sg_window, ub.sg_order, steps)
+                            for k in range(2)], axis=1)
+
+    cmd = _hold(rec.loco_t_s, rec.loco[:, :3], grid)
+    vel = window_mean(cmd, steps, step)
+    s = rc.loco_threshold_scale
+    lo = cfg.locomotion
+    bins = quantise(vel, (lo.vx_threshold_m_s * s, lo.vy_threshold_m_s * s, lo.yaw_threshold_rad_s * s))
+
+    if rc.gripper_source == "command":
+        if len(rec.cmd_t_s) == 0:
+            raise ValueError(f"{rec.path}: gripper_source 'command' but the log has no joint commands")
+        flex = hand_flexion(_hold(rec.cmd_t_s, rec.cmd_hand_q, grid), rc)
+    else:
+        flex = hand_flexion(hq, rc)
+    grippers = np.stack([hysteresis(flex[:, k], rc.close_above, rc.open_below) for k in range(2)], axis=1)
+
+    z = savgol(pos[:, 2], cfg.locomotion.sg_window, cfg.locomotion.sg_order)
+    t_steps = grid[steps]
+    cam = rec.camera_t_s if len(rec.camera_t_s) else None
+    frame_index, far = video_frame_index(t_steps, cam, cfg.step_s)
+    flags = step_flags(sample_flags, step)
+    if cam is not None:
+        flags[far] |= np.uint8(Flag.NO_VIDEO_FRAME)
+    flags[-1] |= np.uint8(Flag.FINAL_STEP)
+
+    actions = spec.empty_actions(len(steps))
+    wa = wrist_actions(wrist_poses)
+    actions[:, spec.LEFT_WRIST] = wa[:, :6]
+    actions[:, spec.RIGHT_WRIST] = wa[:, 6:]
+    actions[:, spec.LOCOMOTION] = bins
+    actions[:, spec.GRIPPER] = grippers[steps]
+    actions[:, spec.DELTA_HEIGHT] = delta_height(z[steps])
+    base_poses = make_poses(rot_z(yaw[steps]), pos[steps])
+    return AlignedEpisode(
+        actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses, flags=flags,
+        source="robot", velocities=vel, grasp_signal=flex[steps], base_poses=base_poses,
+        meta={"path": rec.path, "raw_samples": int(len(rec.state_t_s)), "grid_samples": int(n),
+              "camera_frames": int(len(rec.camera_t_s)), "base_frame": rc.base_frame,
+              "gripper_source": rc.gripper_source})
