@@ -37,6 +37,8 @@
 # torso_link, URDF fixed link `head_camera_link` (child of torso_link) in the OpenCV optical
 # convention (x right, y down, z forward = the viewing direction). MuJoCo cameras look along their
 # -z with y up and x right, so R_torso_cv = R_torso_mujococam * diag(1, -1, -1) (flip y and z).
+# Intrinsics of a W x H render: fx = fy = (H/2) / tan(fovy/2), cx = W/2, cy = H/2 (MuJoCo's fovy is
+# vertical, pixels are square; RobotSpec.camera_intrinsics).
 #
 # Joint order everywhere outside MuJoCo's qpos = Unitree SDK order (sdk_joint_order below): the 29
 # body joints of LowCmd/LowState, then the left hand's 7 and the right hand's 7 in the Dex3 order

@@ -411,14 +411,15 @@ RENDER_SCRIPT = textwrap.dedent(
         r.update_scene(d, camera="head_camera"); img = r.render()
     fps = n / (time.perf_counter() - t)
     # project the palm centres with OpenCV intrinsics and look up what the segmentation shows there
+    from egohumanoid.model import load_robot_spec
     cam = m.camera("head_camera").id
     R_cv = d.cam_xmat[cam].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
-    f = (H / 2) / math.tan(math.radians(m.cam_fovy[cam]) / 2)
+    K = load_robot_spec().camera_intrinsics(W, H)
     r.enable_segmentation_rendering(); r.update_scene(d, camera="head_camera"); seg = r.render()
     hits = {}
     for side in ("left", "right"):
         pc = R_cv.T @ (d.site(side + "_ee").xpos - d.cam_xpos[cam])
-        u, v = f * pc[0] / pc[2] + W / 2, f * pc[1] / pc[2] + H / 2
+        u, v = (K @ (pc / pc[2]))[:2]
         gid = int(seg[int(v), int(u), 0])
         body = m.body(m.geom_bodyid[gid]).name if seg[int(v), int(u), 1] == mujoco.mjtObj.mjOBJ_GEOM else ""
         hits[side] = {"u": u, "v": v, "body": body}

@@ -271,6 +271,15 @@ class RobotSpec:
         """Rotation of the OpenCV optical frame (x right, y down, z forward) in the camera's parent body."""
         return self.camera_rotation_mujoco() @ R_MUJOCO_CAM_FROM_OPENCV
 
+    def camera_intrinsics(self, width: int, height: int) -> np.ndarray:
+        """OpenCV 3x3 camera matrix K of the head camera rendered at ``width`` x ``height`` [px].
+
+        MuJoCo's fovy is the vertical field of view and its pixels are square:
+        fy = fx = (height / 2) / tan(fovy / 2), principal point at the image centre.
+        """
+        f = (height / 2.0) / math.tan(math.radians(self.camera.fovy_deg) / 2.0)
+        return np.array([[f, 0.0, width / 2.0], [0.0, f, height / 2.0], [0.0, 0.0, 1.0]])
+
     def camera_pose_opencv(self, q: Mapping[str, float] | None = None) -> np.ndarray:
         """Pose (4x4) of the OpenCV optical frame of the head camera in the pelvis frame."""
         c = self.camera
