@@ -1,0 +1,72 @@
+# The MuJoCo fake G1 (python/egohumanoid/sim). Units in key names. Loaded by egohumanoid/sim/config.py
+# into frozen dataclasses that reject unknown keys. Override one value on the command line with
+# `--set section.key=value` (e.g. --set camera.width=320).
+model:
+  robot_mjcf: models/g1/g1_29dof_dex3.xml   # the project's G1 (relative to the repo root)
+  head_camera: head_camera                   # camera name in the MJCF
+  left_ee_site: left_ee                      # end-effector sites (palm centre, spec end_effector_frame)
+  right_ee_site: right_ee
+physics:
+  timestep_s: 0.002          # physics step; robot state is published every step (500 Hz)
+  state_every_n_steps: 1     # publish robot state every N physics steps
+pd:
+  # Used until the first valid joint command arrives (the command carries its own gains after that),
+  # and as the upper bound of commanded gains (a command above max_* is rejected as out of range).
+  waist_kp: 200.0            # [N m / rad] (G1 waist motors: order of 100-300)
+  waist_kd: 5.0              # [N m s / rad]
+  arm_kp: 100.0              # shoulders, elbows
+  arm_kd: 2.0
+  wrist_kp: 40.0
+  wrist_kd: 1.0
+  hand_kp: 2.0               # Dex3 fingers
+  hand_kd: 0.05
+  max_kp: 1000.0             # reject commands with a gain above this
+  max_kd: 100.0
+  torque_limit_scale: 1.0    # scale on the model's actuator force ranges (where present)
+base:
+  # The floating base stands in for the learned whole-body controller: it follows the commanded
+  # velocity and height with a first-order lag, within limits.
+  standing_height_m: 0.75    # pelvis height when standing (overridden by config/robot when it says)
+  min_height_m: 0.45         # squat limit
+  max_height_m: 0.80
+  vx_max_m_s: 0.6
+  vy_max_m_s: 0.4
+  yaw_rate_max_rad_s: 1.0
+  lag_s: 0.15                # first-order time constant for vx, vy, yaw rate
+  height_lag_s: 0.25         # first-order time constant for the height
+  accel_max_m_s2: 1.5        # limit on the lagged linear velocity's rate of change
+  yaw_accel_max_rad_s2: 3.0
+  height_rate_max_m_s: 0.3
+  # Commands beyond these are rejected (out of range) instead of clamped:
+  accept_speed_m_s: 3.0
+  accept_yaw_rate_rad_s: 5.0
+  accept_height_range_m: [0.2, 1.2]
+gait:
+  step_period_s: 0.8         # one full gait cycle (two steps)
+  step_height_m: 0.06        # swing foot lift
+  speed_threshold_m_s: 0.02  # below this (and yaw rate below yaw_threshold) the feet stand still
+  yaw_threshold_rad_s: 0.05
+  blend_s: 0.2               # time constant to fade the gait in and out
+grasp:
+  # Simplification of contact grasping: an object attaches to a hand when the hand's commanded
+  # closure passes close_threshold with the object's centre within zone_radius_m of the palm
+  # site, and detaches when the closure falls below open_threshold.
+  zone_radius_m: 0.07
+  close_threshold: 0.5       # closure in [0, 1]: mean over the curl joints of |q_cmd| / |limit|
+  open_threshold: 0.25
+camera:
+  width: 224
+  height: 224
+  rate_hz: 20.0
+  depth: false               # also publish EGO_CAMERA_DEPTH
+lockstep:
+  # In lock-step the sim publishes EGO_SIM_CLOCK each step and waits for the controller's joint and
+  # locomotion commands stamped >= the step's time (and, on policy frames, for the chunk computed
+  # from that frame) before stepping. Waits re-publish the step's messages every retry_s.
+  command_timeout_s: 2.0
+  chunk_timeout_s: 2.0
+  startup_timeout_s: 30.0    # the first step waits this long for the controller and the policy
+  retry_s: 0.05
+  policy_latency_steps: 0    # a chunk computed from frame k is due before the clock of step k + this
+realtime:
+  clock: realtime            # wire timestamps in real-time mode [us]: realtime (CLOCK_REALTIME, the controller's wall clock) | monotonic

@@ -1,0 +1,60 @@
+"""LCM channel names (config/channels.yaml) and the run's URL, with a per-run suffix."""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import dataclass
+
+import yaml
+
+from egohumanoid.paths import config_path
+
+with open(config_path("channels.yaml")) as _f:
+    _CH = yaml.safe_load(_f)
+
+DEFAULT_LCM_URL: str = _CH["lcm_url"]
+_URL_RE = re.compile(r"^udpm://(?P<addr>[0-9.]+):(?P<port>\d+)(\?.*)?$")
+
+
+@dataclass(frozen=True)
+class Channels:
+    """Channel names of one run (base names from config/channels.yaml + suffix)."""
+
+    suffix: str = ""
+
+    def __getattr__(self, key: str) -> str:
+        try:
+            return _CH["channels"][key]["name"] + self.suffix
+        except KeyError:
+            raise AttributeError(f"no channel '{key}' in config/channels.yaml "
+                                 f"(known: {', '.join(_CH['channels'])})") from None
+
+    def all(self) -> dict[str, str]:
+        return {k: v["name"] + self.suffix for k, v in _CH["channels"].items()}
+
+
+def lcm_url(port: int | None = None) -> str:
+    """The project's multicast URL (loopback only with ttl=0), optionally on another port."""
+    if port is None:
+        return DEFAULT_LCM_URL
+    return f"udpm://239.255.76.67:{int(port)}?ttl=0"
+
+
+def check_url(url: str) -> str:
+    """Refuse URLs that could leave the host: only udpm with ttl=0 (or memq) is allowed."""
+    if url.startswith("memq://"):
+        return url
+    m = _URL_RE.match(url)
+    if not m or "ttl=0" not in url:
+        raise ValueError(f"LCM URL '{url}' must be udpm://239.255.76.67:PORT?ttl=0 (ttl=0 keeps traffic on this host)")
+    return url
+
+
+def wall_us() -> int:
+    """CLOCK_REALTIME [us]: the controller's wall clock base (cpp/include/egohumanoid/clock.hpp)."""
+    return time.time_ns() // 1000
+
+
+def monotonic_us() -> int:
+    return time.monotonic_ns() // 1000

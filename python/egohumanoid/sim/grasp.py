@@ -1,0 +1,90 @@
+"""Grasping by attachment: a simplification of contact grasping.
+
+Contact-rich finger grasps are hard to simulate stably at 500 Hz on a CPU; the fake instead
+attaches an object to a hand when the hand's commanded closure passes ``close_threshold`` while
+the object's centre is within ``zone_radius_m`` of the palm site, and keeps the object's pose fixed
+relative to the palm (kinematic attachment) until the closure drops below ``open_threshold``; the
+object is then released with zero velocity and falls under physics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from egohumanoid.sim.config import GraspConfig
+from egohumanoid.sim.robot_model import HAND_CURL, JointMap
+
+
+@dataclass
+class _Held:
+    body: int
+    qpos_adr: int
+    dof_adr: int
+    rel_pos: np.ndarray    # object position in the palm frame [m]
+    rel_mat: np.ndarray    # object rotation in the palm frame
+
+
+class Grasp:
+    """Attach/detach objects to the two palm sites. One thread."""
+
+    def __init__(self, model: mujoco.MjModel, joints: JointMap, cfg: GraspConfig, sites: tuple[int, int],
+                 objects: dict[str, int]):
+        self.cfg = cfg
+        self.sites = sites
+        self.objects = {}
+        for name, body in objects.items():
+            j = model.body_jntadr[body]
+            if j < 0 or model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE:
+                raise ValueError(f"graspable object '{name}' needs a free joint")
+            self.objects[name] = (body, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
+        lim = np.max(np.abs(joints.hand_range), axis=1)
+        self._curl_lim = [lim[np.array(HAND_CURL) + 7 * h] for h in range(2)]
+        self.held: list[_Held | None] = [None, None]
+        self.closure = np.zeros(2)
+        self.events: list[tuple[float, str, str, str]] = []   # (time, hand, event, object)
+
+    def update(self, data: mujoco.MjData, hand_q_cmd: np.ndarray) -> None:
+        """Decide attach/detach from the commanded hand posture (14,) and the current poses."""
+        for h in range(2):
+            curl = np.abs(hand_q_cmd[np.array(HAND_CURL) + 7 * h]) / np.maximum(self._curl_lim[h], 1e-6)
+            self.closure[h] = float(np.clip(curl, 0, 1).mean())
+            hand = ("left", "right")[h]
+            if self.held[h] is None and self.closure[h] >= self.cfg.close_threshold:
+                site = self.sites[h]
+                p, r = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)
+                taken = {x.body for x in self.held if x is not None}
+                for name, (body, qadr, dadr) in self.objects.items():
+                    if body in taken:
+                        continue
+                    if np.linalg.norm(data.xpos[body] - p) <= self.cfg.zone_radius_m:
+                        rel_p = r.T @ (data.xpos[body] - p)
+                        rel_m = r.T @ data.xmat[body].reshape(3, 3)
+                        self.held[h] = _Held(body, qadr, dadr, rel_p, rel_m)
+                        self.events.append((float(data.time), hand, "attach", name))
+                        break
+            elif self.held[h] is not None and self.closure[h] < self.cfg.open_threshold:
+                self.events.append((float(data.time), hand, "detach", self._name(self.held[h].body)))
+                data.qvel[self.held[h].dof_adr:self.held[h].dof_adr + 6] = 0.0
+                self.held[h] = None
+
+    def apply(self, data: mujoco.MjData) -> None:
+        """Move held objects with their palms (call with current site poses)."""
+        for h, held in enumerate(self.held):
+            if held is None:
+                continue
+            site = self.sites[h]
+            p, r = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)
+            data.qpos[held.qpos_adr:held.qpos_adr + 3] = p + r @ held.rel_pos
+            q = np.empty(4)
+            mujoco.mju_mat2Quat(q, (r @ held.rel_mat).reshape(-1))
+            data.qpos[held.qpos_adr + 3:held.qpos_adr + 7] = q
+            data.qvel[held.dof_adr:held.dof_adr + 6] = 0.0
+
+    def holding(self, hand: int) -> str | None:
+        return None if self.held[hand] is None else self._name(self.held[hand].body)
+
+    def _name(self, body: int) -> str:
+        return next(n for n, (b, _, _) in self.objects.items() if b == body)
