@@ -49,10 +49,11 @@ name: g1_29dof_dex3
 
 # Motor groups: limits, default PD gains (used by the fake robot's position actuators), and the
 # joint's passive dynamics. effort_n_m = Unitree's actuatorfrcrange (body) / Dex3 torque limits;
-# velocity_rad_s = Unitree's published G1 motor speed limits (hip and waist-yaw motors 32 rad/s,
-# knee 20 rad/s, ankle and waist roll/pitch 37 rad/s, shoulder/elbow/wrist-roll 37 rad/s,
-# 5 N m wrist pitch/yaw motors 22 rad/s); Dex3 joints ~ 3.14 rad/s (order of magnitude, the hand's
-# servos close fully in about half a second). kp [N m/rad] / kd [N m s/rad] are of the order Unitree
+# velocity_rad_s = the joint velocity limits of Unitree's G1 URDF (hip and waist-yaw motors 32 rad/s,
+# knee 20 rad/s, ankle and waist roll/pitch 37 rad/s, shoulder/elbow/wrist-roll 37 rad/s, 5 N m
+# wrist pitch/yaw motors 22 rad/s; these are not in shared/reference, they are recalled from that
+# URDF: check against Unitree's documentation before trusting the last digit); Dex3 joints
+# ~ 3.14 rad/s (order of magnitude: the hand's servos close fully in about half a second). kp [N m/rad] / kd [N m s/rad] are of the order Unitree
 # uses on the G1 (legs 100-150 / 2-5, ankles 40 / 2, arms 40-80 / 1.5-3, Dex3 1.5 / 0.2).
 # armature [kg m^2], damping [N m s/rad], frictionloss [N m] as in the reference MJCF (body joints).
 motors:
@@ -62,7 +63,7 @@ motors:
   waist_yaw:    {effort_n_m: 88.0,  velocity_rad_s: 32.0, kp: 200.0, kd: 5.0, armature: 0.01,  damping: 0.05, frictionloss: 0.2}
   waist:        {effort_n_m: 50.0,  velocity_rad_s: 37.0, kp: 200.0, kd: 5.0, armature: 0.01,  damping: 0.05, frictionloss: 0.2}
   arm:          {effort_n_m: 25.0,  velocity_rad_s: 37.0, kp: 80.0,  kd: 3.0, armature: 0.01,  damping: 0.05, frictionloss: 0.2}
-  wrist_roll:   {effort_n_m: 25.0,  velocity_rad_s: 37.0, kp: 40.0,  kd: 1.5, armature: 0.01,  damping: 0.05, frictionloss: 0.1}
+  wrist_roll:   {effort_n_m: 25.0,  velocity_rad_s: 37.0, kp: 40.0,  kd: 1.5, armature: 0.01,  damping: 0.05, frictionloss: 0.2}
   wrist:        {effort_n_m: 5.0,   velocity_rad_s: 22.0, kp: 40.0,  kd: 1.5, armature: 0.01,  damping: 0.05, frictionloss: 0.1}
   hand_thumb_0: {effort_n_m: 2.45,  velocity_rad_s: 3.14, kp: 1.5,   kd: 0.2, armature: 0.001, damping: 0.01, frictionloss: 0.01}
   hand:         {effort_n_m: 1.4,   velocity_rad_s: 3.14, kp: 1.5,   kd: 0.2, armature: 0.001, damping: 0.01, frictionloss: 0.01}

@@ -689,7 +689,7 @@
     <child link="left_wrist_roll_link" />
     <axis xyz="1 0 0" />
     <limit lower="-1.97222" upper="1.97222" effort="25" velocity="37" />
-    <dynamics damping="0.05" friction="0.1" />
+    <dynamics damping="0.05" friction="0.2" />
   </joint>
   <link name="left_wrist_pitch_link">
     <inertial>
@@ -1094,7 +1094,7 @@
     <child link="right_wrist_roll_link" />
     <axis xyz="1 0 0" />
     <limit lower="-1.97222" upper="1.97222" effort="25" velocity="37" />
-    <dynamics damping="0.05" friction="0.1" />
+    <dynamics damping="0.05" friction="0.2" />
   </joint>
   <link name="right_wrist_pitch_link">
     <inertial>

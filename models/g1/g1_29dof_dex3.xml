@@ -115,7 +115,7 @@
                     <geom name="left_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="left_wrist_roll_link" pos="0.1 0.00188791 -0.01">
                       <inertial pos="0.0171394 0.000537591 4.886e-07" quat="0.5753383685604386 0.41166726371310447 -0.5749063682837002 0.41109426334604177" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
-                      <joint name="left_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-25 25" />
+                      <joint name="left_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="left_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="left_wrist_pitch_link" pos="0.038 0 0">
                         <inertial pos="0.0229999 -0.00111685 -0.00111658" quat="0.24999782840992438 0.6613625460630598 0.2930357988701134 0.6436075582494845" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648" />
@@ -187,7 +187,7 @@
                     <geom name="right_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 -0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="right_wrist_roll_link" pos="0.1 -0.00188791 -0.01">
                       <inertial pos="0.0171394 -0.000537591 4.886e-07" quat="0.41166726371310447 0.5753383685604386 -0.41109426334604177 0.5749063682837002" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
-                      <joint name="right_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-25 25" />
+                      <joint name="right_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="right_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="right_wrist_pitch_link" pos="0.038 0 0">
                         <inertial pos="0.0229999 0.00111685 -0.00111658" quat="0.6436075582494845 0.2930357988701134 0.6613625460630598 0.24999782840992438" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648" />

@@ -204,12 +204,16 @@ def test_urdf_matches_mjcf(spec, mjcf):
 
 
 def test_limits_against_reference(spec, reference):
-    """Ranges, axes, torque limits and body frames of the 29 body joints equal Unitree's model."""
+    """Ranges, axes, torque limits and passive dynamics of the 29 body joints equal Unitree's model."""
     for jn in spec.body_joint_names:
         j = _id(reference, mujoco.mjtObj.mjOBJ_JOINT, jn)
         np.testing.assert_allclose(spec.limits(jn), reference.jnt_range[j], atol=1e-12)
         np.testing.assert_allclose(spec.joints[jn].axis, reference.jnt_axis[j], atol=1e-12)
         assert spec.motor(jn).effort_n_m == pytest.approx(reference.jnt_actfrcrange[j, 1])
+        dof = reference.jnt_dofadr[j]
+        m = spec.motor(jn)
+        assert (m.armature, m.damping, m.frictionloss) == pytest.approx(
+            (reference.dof_armature[dof], reference.dof_damping[dof], reference.dof_frictionloss[dof])), jn
         assert 15.0 <= spec.motor(jn).velocity_rad_s <= 40.0
 
 
@@ -365,6 +369,16 @@ def test_base_frame_is_x_forward_y_left_z_up(spec):
 
 
 # ---- (f) mass -------------------------------------------------------------------------------------
+def test_inertials_match_reference(mjcf, reference):
+    """Every body of Unitree's model has the same mass, centre of mass and principal moments here."""
+    for i in range(1, reference.nbody):
+        name = reference.body(i).name
+        j = _id(mjcf, mujoco.mjtObj.mjOBJ_BODY, name)
+        assert mjcf.body_mass[j] == pytest.approx(reference.body_mass[i], abs=1e-12), name
+        np.testing.assert_allclose(mjcf.body_ipos[j], reference.body_ipos[i], atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(mjcf.body_inertia[j], reference.body_inertia[i], rtol=1e-9, err_msg=name)
+
+
 def test_total_mass(spec, mjcf, reference):
     ours = mjcf.body_subtreemass[_id(mjcf, mujoco.mjtObj.mjOBJ_BODY, "pelvis")]
     ref = reference.body_subtreemass[_id(reference, mujoco.mjtObj.mjOBJ_BODY, "pelvis")]
