@@ -1,0 +1,152 @@
+"""``egohumanoid align actions INPUT... --out DIR``: align many episodes in parallel.
+
+Inputs: human episodes (``*.hdf5`` / ``*.h5``; an ego video ``<stem>.mp4`` or image folder
+``<stem>/`` next to it is picked up), robot episodes (LCM logs, or run directories holding one),
+or folders of those. Each episode is written to ``DIR/<name>.npz`` (AlignedEpisode.save); bad
+files are reported by name with the reason and the rest go on. A summary table goes to stdout
+and ``DIR/summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+HUMAN_EXTS = (".hdf5", ".h5")
+
+
+def add_arguments(p) -> None:
+    p.add_argument("inputs", nargs="+", help="episode files or folders (HDF5 human, LCM log / run dir robot)")
+    p.add_argument("--out", required=True, help="output folder for <episode>.npz and summary.json")
+    p.add_argument("--config", default=None, help="alignment YAML (default config/align.yaml)")
+    p.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), help="worker processes")
+    p.add_argument("--heading", choices=("facing", "path_tangent"), default=None, help="override locomotion.heading")
+    p.add_argument("--no-video", action="store_true", help="do not look for ego videos next to HDF5 files")
+    p.add_argument("--timestamp-unit", default="ns", help="unit of local_timestamps_ns (ns, us, ms, s)")
+
+
+def _is_lcm_log(p: Path) -> bool:
+    try:
+        with open(p, "rb") as f:
+            return f.read(4) == b"\xed\xa1\xda\x01"
+    except OSError:
+        return False
+
+
+def discover(inputs: list[str]) -> list[tuple[str, Path]]:
+    """-> [(kind, path)] with kind 'human', 'robot' or 'unknown'."""
+    out: list[tuple[str, Path]] = []
+    for s in inputs:
+        p = Path(s)
+        if p.is_file():
+            out.append(("human" if p.suffix.lower() in HUMAN_EXTS else "robot" if _is_lcm_log(p) else "unknown", p))
+        elif p.is_dir():
+            humans = sorted(x for x in p.rglob("*") if x.suffix.lower() in HUMAN_EXTS)
+            logs = sorted(x for x in p.rglob("*") if x.is_file() and _is_lcm_log(x))
+            if not humans and not logs:
+                out.append(("unknown", p))
+            out += [("human", x) for x in humans] + [("robot", x) for x in logs]
+        else:
+            out.append(("unknown", p))
+    return out
+
+
+def find_video(h5: Path) -> Path | None:
+    for c in (h5.with_suffix(".mp4"), h5.with_suffix("")):
+        if c.exists() and (c.is_file() or c.is_dir()):
+            return c
+    return None
+
+
+def _episode_name(kind: str, p: Path, taken: set[str]) -> str:
+    base = p.stem if kind == "human" or p.parent.name in ("", ".") else f"{p.parent.name}_{p.stem}"
+    name, i = base, 1
+    while name in taken:
+        i += 1
+        name = f"{base}_{i}"
+    taken.add(name)
+    return name
+
+
+def _work(kind: str, path: str, out: str, config: str | None, overrides: dict, use_video: bool, unit: str) -> dict:
+    from egohumanoid.align.actions import align_human_episode, align_robot_episode
+    from egohumanoid.align.config import load_align_config
+
+    cfg = load_align_config(config, overrides=overrides)
+    if kind == "human":
+        video = find_video(Path(path)) if use_video else None
+        ep = align_human_episode(path, video=video, config=cfg, timestamp_unit=unit)
+    elif kind == "robot":
+        ep = align_robot_episode(path, config=cfg)
+    else:
+        raise ValueError("not an HDF5 human episode nor an LCM log (or a folder holding them)")
+    ep.save(out)
+    loco = ep.actions[:, 12:15]
+    return {"path": path, "out": out, "kind": kind, "steps": len(ep), "flagged_share": ep.flagged_share,
+            "bins": {d: {str(v): int(np.sum(loco[:, j] == v)) for v in (-1, 0, 1)} for j, d in enumerate(("vx", "vy", "yaw"))},
+            "gripper_closed_share": [float(x) for x in ep.actions[:, 15:17].mean(axis=0)],
+            "video": ep.meta.get("video")}
+
+
+def summary_table(results: list[dict], failures: list[dict]) -> str:
+    lines = [f"{'episode':40s} {'kind':6s} {'steps':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s}"]
+    for r in results:
+        b = r["bins"]
+        h = lambda d: "/".join(str(b[d][k]) for k in ("-1", "0", "1"))  # noqa: E731
+        lines.append(f"{Path(r['path']).name[:40]:40s} {r['kind']:6s} {r['steps']:7d} {100 * r['flagged_share']:7.1f}% "
+                     f"{h('vx'):>16s} {h('vy'):>16s} {h('yaw'):>16s} {r['gripper_closed_share'][0]:5.2f}/{r['gripper_closed_share'][1]:.2f}")
+    steps = sum(r["steps"] for r in results)
+    flagged = sum(r["steps"] * r["flagged_share"] for r in results) / max(steps, 1)
+    lines.append(f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} steps "
+                 f"({steps / 20.0 / 60.0:.1f} min at 20 Hz), flagged {100 * flagged:.1f}%")
+    for d in ("vx", "vy", "yaw"):
+        tot = {k: sum(r["bins"][d][k] for r in results) for k in ("-1", "0", "1")}
+        lines.append(f"  {d:4s} bins -1: {tot['-1']:7d}  0: {tot['0']:7d}  +1: {tot['1']:7d}")
+    for f in failures:
+        lines.append(f"FAILED {f['path']}: {f['error']}")
+    return "\n".join(lines)
+
+
+def main(args) -> int:
+    from tqdm import tqdm
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    overrides = {"locomotion": {"heading": args.heading}} if args.heading else {}
+    items = discover(args.inputs)
+    taken: set[str] = set()
+    jobs = [(kind, p, out / f"{_episode_name(kind, p, taken)}.npz") for kind, p in items]
+    results, failures = [], []
+    todo = [(k, str(p), str(o), args.config, overrides, not args.no_video, args.timestamp_unit) for k, p, o in jobs]
+    bar = tqdm(total=len(todo), desc="align actions", unit="episode", file=sys.stderr)
+    if args.jobs <= 1 or len(todo) <= 1:
+        for t in todo:
+            try:
+                results.append(_work(*t))
+            except Exception as e:  # a bad file must not stop the others; reported by name below
+                failures.append({"path": t[1], "error": f"{type(e).__name__}: {e}"})
+            bar.update()
+    else:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            futs = {pool.submit(_work, *t): t for t in todo}
+            for fut in as_completed(futs):
+                t = futs[fut]
+                try:
+                    results.append(fut.result())
+                except Exception as e:  # reported by name below
+                    failures.append({"path": t[1], "error": f"{type(e).__name__}: {e}"})
+                bar.update()
+    bar.close()
+    results.sort(key=lambda r: r["path"])
+    failures.sort(key=lambda f: f["path"])
+    print(summary_table(results, failures))
+    with open(out / "summary.json", "w") as f:
+        json.dump({"episodes": results, "failures": failures}, f, indent=1)
+    return 0 if not failures else (1 if results else 2)
