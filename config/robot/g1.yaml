@@ -281,7 +281,7 @@ bodies:
     parent: waist_yaw_link
     pos: [-0.0039635, 0, 0.035]
     joint: {name: waist_roll_joint, axis: [1, 0, 0], range: [-0.52, 0.52], motor: waist}
-    inertial: {mass: 0.047, pos: [0, -0.000236, 0.010111], quat: [0.99979, 0.020492, 0, 0], diaginertia: [7.515e-06, 6.4021e-06, 3.9839e-06]}
+    inertial: {mass: 0.047, pos: [0, -0.000236, 0.010111], quat: [0.99979, 0.020492, 0, 0], diaginertia: [7.515e-06, 6.40206e-06, 3.98394e-06]}
     geoms:
       - {type: box, pos: [0, 0, 0.01], half_size: [0.02, 0.03, 0.012], role: collision, color: light}
   torso_link:
@@ -326,7 +326,7 @@ bodies:
     parent: left_elbow_link
     pos: [0.1, 0.00188791, -0.01]
     joint: {name: left_wrist_roll_joint, axis: [1, 0, 0], range: [-1.97222, 1.97222], motor: wrist_roll}
-    inertial: {mass: 0.085445, pos: [0.0171394, 0.000537591, 4.886e-07], quat: [0.575338, 0.411667, -0.574906, 0.411094], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
+    inertial: {mass: 0.085445, pos: [0.0171394, 0.000537591, 4.8864e-07], quat: [0.575338, 0.411667, -0.574906, 0.411094], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
     geoms:
       - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: collision, color: light}
   left_wrist_pitch_link:
@@ -427,7 +427,7 @@ bodies:
     parent: right_elbow_link
     pos: [0.1, -0.00188791, -0.01]
     joint: {name: right_wrist_roll_joint, axis: [1, 0, 0], range: [-1.97222, 1.97222], motor: wrist_roll}
-    inertial: {mass: 0.085445, pos: [0.0171394, -0.000537591, 4.886e-07], quat: [0.411667, 0.575338, -0.411094, 0.574906], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
+    inertial: {mass: 0.085445, pos: [0.0171394, -0.000537591, 4.8864e-07], quat: [0.411667, 0.575338, -0.411094, 0.574906], diaginertia: [5.48211e-05, 4.96646e-05, 3.57798e-05]}
     geoms:
       - {type: cylinder, fromto: [0, 0, 0, 0.04, 0, 0], radius: 0.03, role: collision, color: light}
   right_wrist_pitch_link:

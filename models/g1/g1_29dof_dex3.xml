@@ -88,7 +88,7 @@
         <joint name="waist_yaw_joint" type="hinge" axis="0 0 1" range="-2.618 2.618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
         <geom name="waist_yaw_link_collision_0" type="cylinder" size="0.042" fromto="0 0 0.002 0 0 0.046" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
         <body name="waist_roll_link" pos="-0.0039635 0 0.035">
-          <inertial pos="0 -0.000236 0.010111" quat="0.9997900169144477 0.020492000346683668 0 0" mass="0.047" diaginertia="7.515e-06 6.4021e-06 3.9839e-06" />
+          <inertial pos="0 -0.000236 0.010111" quat="0.9997900169144477 0.020492000346683668 0 0" mass="0.047" diaginertia="7.515e-06 6.40206e-06 3.98394e-06" />
           <joint name="waist_roll_joint" type="hinge" axis="1 0 0" range="-0.52 0.52" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
           <geom name="waist_roll_link_collision_0" type="box" size="0.02 0.03 0.012" pos="0 0 0.01" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
           <body name="torso_link" pos="0 0 0.019">
@@ -114,7 +114,7 @@
                     <joint name="left_elbow_joint" type="hinge" axis="0 1 0" range="-1.0472 2.0944" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                     <geom name="left_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="left_wrist_roll_link" pos="0.1 0.00188791 -0.01">
-                      <inertial pos="0.0171394 0.000537591 4.886e-07" quat="0.5753383685604386 0.41166726371310447 -0.5749063682837002 0.41109426334604177" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
+                      <inertial pos="0.0171394 0.000537591 4.8864e-07" quat="0.5753383685604386 0.41166726371310447 -0.5749063682837002 0.41109426334604177" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
                       <joint name="left_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="left_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="left_wrist_pitch_link" pos="0.038 0 0">
@@ -186,7 +186,7 @@
                     <joint name="right_elbow_joint" type="hinge" axis="0 1 0" range="-1.0472 2.0944" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                     <geom name="right_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 -0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="right_wrist_roll_link" pos="0.1 -0.00188791 -0.01">
-                      <inertial pos="0.0171394 -0.000537591 4.886e-07" quat="0.41166726371310447 0.5753383685604386 -0.41109426334604177 0.5749063682837002" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
+                      <inertial pos="0.0171394 -0.000537591 4.8864e-07" quat="0.41166726371310447 0.5753383685604386 -0.41109426334604177 0.5749063682837002" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
                       <joint name="right_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="right_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="right_wrist_pitch_link" pos="0.038 0 0">
