@@ -1,0 +1,230 @@
+// The controller's mode machine and cycle under an injected clock (no LCM, no threads).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "egohumanoid/controller.hpp"
+#include "egohumanoid/controller_config.hpp"
+#include "egohumanoid/robot_model.hpp"
+
+using namespace egohumanoid;
+
+namespace {
+
+constexpr int64_t kPeriod = 2000;  // 500 Hz [us]
+constexpr int64_t kStep = 50000;   // 20 Hz [us]
+
+const RobotModel& model() {
+  static const RobotModel m = RobotModel::from_urdf_file(resolve_repo_path("models/g1/g1_29dof_dex3.urdf"));
+  return m;
+}
+
+RobotState standing(int64_t t) {
+  RobotState s;
+  s.timestamp_us = t;
+  s.q[18] = 0.3;  // elbows bent as in the default pose
+  s.q[25] = 0.3;
+  s.q[16] = 0.1;
+  s.q[23] = -0.1;
+  s.base_pos = {0, 0, 0.75};
+  return s;
+}
+
+ChunkMessage chunk(int64_t seq, int64_t t_obs, float left_dx = 0.0f, float vx_bin = 0.0f) {
+  ChunkMessage c;
+  c.seq = seq;
+  c.obs_timestamp_us = t_obs;
+  c.publish_timestamp_us = t_obs;
+  c.step_period_s = 0.05f;
+  c.num_steps = 50;
+  c.action_dim = 18;
+  for (int i = 0; i < 50; ++i) {
+    c.actions[static_cast<size_t>(i * 18 + 0)] = left_dx;
+    c.actions[static_cast<size_t>(i * 18 + 12)] = vx_bin;
+  }
+  return c;
+}
+
+struct Rig {
+  ControllerConfig cfg;
+  Controller ctl;
+  JointCommand jc;
+  LocoCommand lc;
+  int64_t t = 1'000'000;
+  Rig() : cfg(), ctl(cfg, model()) {}
+  explicit Rig(const ControllerConfig& c) : cfg(c), ctl(cfg, model()) {}
+  // Advance n cycles; the "robot" reports the commanded posture back (perfect tracking).
+  void run(int n, bool feed_state = true) {
+    for (int i = 0; i < n; ++i) {
+      t += kPeriod;
+      if (feed_state) {
+        RobotState s = standing(t);
+        if (have_cmd) {
+          s.q = jc.q;
+          s.hand_q = jc.hand_q;
+        }
+        ctl.on_robot_state(s);
+      }
+      have_cmd = ctl.step(t, jc, lc) || have_cmd;
+    }
+  }
+  bool have_cmd = false;
+};
+
+}  // namespace
+
+TEST(Controller, NoCommandsBeforeFirstState) {
+  Rig r;
+  EXPECT_FALSE(r.ctl.step(r.t, r.jc, r.lc));
+  EXPECT_EQ(r.ctl.mode(), Mode::kIdle);
+}
+
+TEST(Controller, IdleHoldsMeasuredPostureThenRunsOnChunk) {
+  Rig r;
+  r.run(5);
+  EXPECT_EQ(r.ctl.mode(), Mode::kIdle);
+  EXPECT_NEAR(r.jc.q[18], 0.3, 1e-9);  // left elbow held where measured
+  EXPECT_EQ(r.jc.kp[0], 0.0);           // legs belong to the locomotion controller
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+TEST(Controller, HoldWithoutFreshChunkZeroesVelocityAndResumes) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t, 0.0f, 1.0f), r.t);  // walk forward
+  r.run(50);                                       // 100 ms of cycles, chunk timeout 100 ms
+  ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
+  EXPECT_GT(r.lc.vx, 0.0);
+  r.run(5);  // past the timeout
+  EXPECT_EQ(r.ctl.mode(), Mode::kHold);
+  EXPECT_EQ(r.lc.vx, 0.0);
+  EXPECT_EQ(r.lc.vy, 0.0);
+  EXPECT_EQ(r.lc.yaw_rate, 0.0);
+  r.ctl.on_chunk(chunk(2, r.t), r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+TEST(Controller, StaleStateForcesHold) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(2);
+  ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
+  r.run(30, /*feed_state=*/false);  // 60 ms without state > 50 ms timeout
+  EXPECT_EQ(r.ctl.mode(), Mode::kHold);
+}
+
+TEST(Controller, EstopNeedsReset) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(2);
+  r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kEstop);
+  for (int i = 12; i < 29; ++i) EXPECT_EQ(r.jc.kp[static_cast<size_t>(i)], 0.0);
+  EXPECT_GT(r.jc.kd[20], 0.0);
+  r.ctl.on_chunk(chunk(2, r.t), r.t);  // chunks do not leave ESTOP
+  r.run(3);
+  EXPECT_EQ(r.ctl.mode(), Mode::kEstop);
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kIdle);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);  // numbering may restart after RESET
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+TEST(Controller, RejectionsAreCountedAndReported) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(5, r.t), r.t);
+  r.ctl.on_chunk(chunk(5, r.t), r.t);  // same seq: stale
+  ChunkMessage nan = chunk(6, r.t);
+  nan.actions[3] = std::nanf("");
+  r.ctl.on_chunk(nan, r.t);
+  ChunkMessage shape = chunk(7, r.t);
+  shape.num_steps = 20;
+  r.ctl.on_chunk(shape, r.t);
+  r.ctl.on_chunk(chunk(8, r.t, 0.5f), r.t);  // 0.5 m per step: out of bounds
+  const StatusSnapshot s = r.ctl.status(r.t);
+  EXPECT_EQ(s.chunks_accepted, 1);
+  EXPECT_EQ(s.reject_stale, 1);
+  EXPECT_EQ(s.reject_nonfinite, 1);
+  EXPECT_EQ(s.reject_shape, 1);
+  EXPECT_EQ(s.reject_bounds, 1);
+  EXPECT_NE(std::string(s.last_error).find("seq 8"), std::string::npos) << s.last_error;
+}
+
+TEST(Controller, LeftWristDeltasMoveTheCommandedWristInTheBaseFrame) {
+  ControllerConfig cfg;
+  cfg.chunk_timeout_ms = 5000;  // one chunk covers the whole motion
+  Rig r(cfg);
+  r.run(2);
+  BodyQ q0;
+  for (int i = 0; i < 29; ++i) q0[i] = r.jc.q[static_cast<size_t>(i)];
+  const Eigen::Isometry3d T0 = model().ee_pose(Side::kLeft, q0);
+  // 5 steps of 1 cm along the wrist's own x, then zeros: the wrist x axis is fixed (no rotation),
+  // so the displacement in the base frame is 5 cm along R0 * x (10 cm is beyond the G1 arm's reach here).
+  ChunkMessage c = chunk(1, r.t);
+  for (int i = 0; i < 5; ++i) c.actions[static_cast<size_t>(i * 18)] = 0.01f;
+  r.ctl.on_chunk(c, r.t);
+  r.run(750);  // 1.5 s: 0.5 s of motion, then settling
+  BodyQ q1;
+  for (int i = 0; i < 29; ++i) q1[i] = r.jc.q[static_cast<size_t>(i)];
+  const Eigen::Isometry3d T1 = model().ee_pose(Side::kLeft, q1);
+  const Eigen::Vector3d expect = T0.translation() + T0.linear() * Eigen::Vector3d(0.05, 0, 0);
+  EXPECT_LT((T1.translation() - expect).norm(), 2e-3)
+      << "moved " << (T1.translation() - T0.translation()).transpose() << " expected "
+      << (expect - T0.translation()).transpose() << " target "
+      << (r.ctl.integrator().targets().left_wrist.translation() - T0.translation()).transpose() << " ik status "
+      << static_cast<int>(r.ctl.last_ik(Side::kLeft).status) << " from " << T0.translation().transpose();
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+TEST(Controller, CommandsStayWithinJointLimitsUnderRandomChunks) {
+  Rig r;
+  r.run(2);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  const int n_chunks = std::getenv("EGO_TEST_N") ? std::atoi(std::getenv("EGO_TEST_N")) : 40;
+  BodyVec prev = r.jc.q;
+  for (int k = 0; k < n_chunks; ++k) {
+    ChunkMessage c = chunk(k + 1, r.t);
+    for (int i = 0; i < 50; ++i) {
+      for (int d = 0; d < 12; ++d) c.actions[static_cast<size_t>(i * 18 + d)] = (d % 6 < 3 ? 0.025f : 0.18f) * u(rng);
+      c.actions[static_cast<size_t>(i * 18 + 15)] = u(rng) > 0 ? 1.f : 0.f;
+    }
+    r.ctl.on_chunk(c, r.t);
+    for (int j = 0; j < 40; ++j) {
+      r.run(1);
+      for (int sdk = 12; sdk < 29; ++sdk) {
+        const JointLimits& L = model().body_limits(sdk);
+        const double q = r.jc.q[static_cast<size_t>(sdk)];
+        ASSERT_GE(q, L.lower_rad - 1e-9) << "joint " << sdk;
+        ASSERT_LE(q, L.upper_rad + 1e-9) << "joint " << sdk;
+        ASSERT_LE(std::abs(r.jc.dq[static_cast<size_t>(sdk)]), std::min(3.0, L.velocity_rad_s) + 1e-6) << "joint " << sdk;
+        ASSERT_LE(std::abs(q - prev[static_cast<size_t>(sdk)]), 3.0 * 0.002 + 1e-6) << "joint " << sdk;
+      }
+      prev = r.jc.q;
+    }
+  }
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
+  EXPECT_THROW(parse_controller_config("loop: {rate_hx: 500}"), std::runtime_error);
+  try {
+    parse_controller_config("loop: {rate_hx: 500}");
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'rate_hz'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_controller_config("timeouts: {chunk_timeout_ms: -1}"), std::runtime_error);
+  EXPECT_THROW(parse_controller_config("chunk: {num_steps: abc}"), std::runtime_error);
+  const ControllerConfig c = load_controller_config(resolve_repo_path("config/controller.yaml"));
+  EXPECT_DOUBLE_EQ(c.rate_hz, 500.0);
+}
