@@ -66,7 +66,8 @@ def find_video(h5: Path) -> Path | None:
 
 
 def _episode_name(kind: str, p: Path, taken: set[str]) -> str:
-    base = p.stem if kind == "human" or p.parent.name in ("", ".") else f"{p.parent.name}_{p.stem}"
+    generic = p.stem.lower() in ("lcm", "log", "lcmlog", "lcm_log", "recording", "episode")
+    base = f"{p.parent.name}_{p.stem}" if kind == "robot" and generic and p.parent.name else p.stem
     name, i = base, 1
     while name in taken:
         i += 1

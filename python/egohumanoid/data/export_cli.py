@@ -1,0 +1,107 @@
+"""``egohumanoid export lerobot INPUT... --out DIR --task TEXT``: a LeRobot v2.1 dataset.
+
+INPUT: aligned episodes (``.npz`` from ``egohumanoid align actions``) or raw ones (human HDF5,
+robot LCM log / run dir), aligned on the fly. Frames: the episode's own ego video (human: the
+video recorded in the aligned episode's meta or ``<stem>.mp4`` / ``<stem>/`` next to the HDF5;
+robot: the camera frames in the log), resized to 224x224; or, with ``--aligned-frames DIR``,
+the view-aligned frames ``DIR/<stem>.mp4`` (or an image folder ``DIR/<stem>/``) written by
+``egohumanoid align view``, one per step or one per source-video frame.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("inputs", nargs="+", help="aligned .npz episodes, or raw HDF5 / LCM logs")
+    p.add_argument("--out", required=True, help="dataset folder to create")
+    p.add_argument("--task", required=True, help="task instruction stored for every frame")
+    p.add_argument("--force", action="store_true", help="replace an existing dataset")
+    p.add_argument("--aligned-frames", default=None, help="folder of view-aligned frames per episode")
+    p.add_argument("--resize", choices=("stretch", "pad", "crop"), default="stretch",
+                   help="how frames become 224x224 (stretch, as the paper)")
+    p.add_argument("--codec", default="libx264", help="video codec (libx264 or libsvtav1)")
+    p.add_argument("--config", default=None, help="alignment YAML for raw inputs")
+
+
+def _load(path: Path, config):
+    from egohumanoid.align.actions import align_human_episode, align_robot_episode
+    from egohumanoid.align.actions_cli import find_video
+    from egohumanoid.align.episode import AlignedEpisode
+
+    if path.suffix == ".npz":
+        return AlignedEpisode.load(path)
+    if path.suffix.lower() in (".hdf5", ".h5"):
+        return align_human_episode(path, video=find_video(path), config=config)
+    return align_robot_episode(path, config=config)
+
+
+def frame_provider(ep, name: str, aligned_dir: str | None):
+    """A callable yielding one frame per step of ``ep``."""
+    from egohumanoid.data.video import VideoFrames
+
+    if aligned_dir is not None:
+        cands = [Path(aligned_dir) / f"{name}.mp4", Path(aligned_dir) / name]
+        src = next((c for c in cands if c.exists()), None)
+        if src is None:
+            raise FileNotFoundError(f"no aligned frames for '{name}' in {aligned_dir} (expected {name}.mp4 or {name}/)")
+        v = VideoFrames(src, recording_t0_ns=0, fps=20.0)
+        if len(v) == len(ep):
+            idx = np.arange(len(ep))
+        elif len(v) > int(ep.frame_index.max()) and ep.frame_index.min() >= 0:
+            idx = ep.frame_index
+        else:
+            raise ValueError(f"{src}: {len(v)} aligned frames match neither the {len(ep)} steps nor the source video")
+        return lambda: v.frames(idx)
+    if ep.frame_index.min() < 0:
+        raise ValueError(f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)")
+    if ep.source == "robot":
+        from egohumanoid.data.robot_lcm import read_robot_log
+
+        rec = read_robot_log(ep.meta["path"])
+        return lambda: rec.camera_frames(ep.frame_index)
+    video = ep.meta.get("video")
+    if not video or not Path(video).exists():
+        raise FileNotFoundError(f"episode '{name}': its video {video} is not there")
+    v = VideoFrames(video, recording_t0_ns=0)
+    return lambda: v.frames(ep.frame_index)
+
+
+def main(args) -> int:
+    from tqdm import tqdm
+
+    from egohumanoid.data.lerobot import ExportItem, write_lerobot
+
+    items, failures = [], []
+    for s in tqdm(args.inputs, desc="load episodes", unit="episode", file=sys.stderr):
+        p = Path(s)
+        try:
+            ep = _load(p, args.config)
+            items.append(ExportItem(actions=ep.actions, task=args.task, source=ep.source,
+                                    frames=frame_provider(ep, p.stem, args.aligned_frames), name=p.stem))
+        except Exception as e:  # reported by name; the others go on
+            failures.append((s, f"{type(e).__name__}: {e}"))
+    for s, err in failures:
+        print(f"FAILED {s}: {err}", file=sys.stderr)
+    if not items:
+        print("export lerobot: no episode could be loaded", file=sys.stderr)
+        return 2
+    bar = tqdm(total=len(items), desc="write episodes", unit="episode", file=sys.stderr)
+    try:
+        out = write_lerobot(items, args.out, force=args.force, resize=args.resize, codec=args.codec,
+                            progress=lambda e: bar.update())
+    except FileExistsError as e:
+        print(f"export lerobot: {e}", file=sys.stderr)
+        return 2
+    finally:
+        bar.close()
+    frames = sum(len(i.actions) for i in items)
+    print(f"wrote {out}: {len(items)} episodes, {frames} frames, verified; {len(failures)} input(s) failed")
+    return 0 if not failures else 1
