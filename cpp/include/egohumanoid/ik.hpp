@@ -40,11 +40,14 @@ struct IkConfig {
   double damping_scale = 1.0;        // initial scale of |e|^2 in lambda (adapted within an attempt)
   double damping_floor = 1e-6;       // lambda's constant part (keeps singular steps bounded)
   std::uint64_t restart_seed = 0x5eed1234abcdULL;  // restart configurations (fixed => deterministic)
+  // When no attempt converges: true returns the closest configuration reached from the seed (no
+  // branch flips while tracking a target beyond reach); false, the closest over all restarts.
+  bool closest_from_seed = true;
 };
 
 enum class IkStatus : int {
   kConverged = 0,    // within both tolerances
-  kUnreachable = 1,  // not within tolerance: q_out is the lowest-cost configuration found (flagged)
+  kUnreachable = 1,  // not within tolerance: q_out is the closest configuration found (see closest_from_seed)
   kBadInput = 2,     // non-finite target, seed or waist: q_out = seed clamped (or mid-range)
 };
 
@@ -82,12 +85,12 @@ class ArmIk {
   using Mat67 = Eigen::Matrix<double, 6, spec::kArmDof>;
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   struct Eval {
-    Eigen::Matrix3d R;
-    Eigen::Vector3d p;
-    Vec6 e;        // weighted error
-    double cost;   // 0.5 |e|^2
-    double pos_err;
-    double rot_err;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    Vec6 e = Vec6::Zero();  // weighted error
+    double cost = 0;        // 0.5 |e|^2
+    double pos_err = 0;     // [m]
+    double rot_err = 0;     // [rad]
   };
 
   void base_pose(const WaistQ& waist, Eigen::Matrix3d& R, Eigen::Vector3d& p) const;

@@ -136,6 +136,8 @@ IkResult ArmIk::solve(const Eigen::Isometry3d& target, const ArmQ& seed, const W
   ArmQ best_q = q;
   Eval best{};
   best.cost = std::numeric_limits<double>::infinity();
+  ArmQ seed_best_q = q;  // the closest reached in the seed's own attempt
+  Eval seed_best{};
   Eval ev{}, trial{};
   Mat67 J, J_trial;
   std::array<double, kMaxStallWindow> hist{};
@@ -199,8 +201,16 @@ IkResult ArmIk::solve(const Eigen::Isometry3d& target, const ArmQ& seed, const W
       }
       hist[k % kMaxStallWindow] = ev.cost;
     }
+    if (attempts == 1) {
+      seed_best = best;
+      seed_best_q = best_q;
+    }
   }
 
+  if (!converged(best) && c.closest_from_seed) {
+    best = seed_best;
+    best_q = seed_best_q;
+  }
   q_out = best_q;
   res.status = converged(best) ? IkStatus::kConverged : IkStatus::kUnreachable;
   res.iterations = iters;
