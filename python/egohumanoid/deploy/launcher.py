@@ -1,0 +1,231 @@
+"""Starts and watches the processes of one closed-loop run: lcm-logger, the C++ controller, the
+policy client and the MuJoCo fake robot.
+
+Each process gets its own log file in the run directory. ``wait()`` returns when the simulator has
+finished its duration; if any process dies before that, ``ProcessDied`` names it and carries the
+tail of its log. ``stop()`` (also on leaving the context manager) ends every process still
+running: SIGTERM, then SIGKILL after a grace period. Must run inside a network namespace where
+LCM multicast works (see deploy/netns.py).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from egohumanoid.deploy.channels import check_url
+from egohumanoid.paths import BUILD_DIR, CONFIG_DIR, REPO_ROOT
+
+log = logging.getLogger(__name__)
+
+
+class ProcessDied(RuntimeError):
+    def __init__(self, name: str, rc: int, tail: str):
+        super().__init__(f"{name} exited with status {rc} before the run ended; last lines of its log:\n{tail}")
+        self.name, self.rc, self.tail = name, rc, tail
+
+
+def controller_binary() -> Path:
+    """build/bin/ego_controller (EGOHUMANOID_BUILD_DIR overrides build/)."""
+    return BUILD_DIR / "bin" / "ego_controller"
+
+
+def lcm_logger_binary() -> str:
+    venv = Path(sys.executable).parent / "lcm-logger"
+    for c in (venv, REPO_ROOT / ".venv" / "bin" / "lcm-logger", shutil.which("lcm-logger")):
+        if c and Path(c).exists():
+            return str(c)
+    raise FileNotFoundError("lcm-logger not found (pip package lcm in .venv, or apt liblcm-bin)")
+
+
+def tail(path: Path, lines: int = 20) -> str:
+    try:
+        text = path.read_text(errors="replace").splitlines()
+    except FileNotFoundError:
+        return "(no log)"
+    return "\n".join(text[-lines:]) or "(empty log)"
+
+
+@dataclass
+class RunSpec:
+    """What to run. Timestamps and channels are private to the run (its own port and suffix)."""
+
+    run_dir: Path
+    lcm_url: str
+    suffix: str = ""
+    scene: str = "empty"
+    policy: str = "scripted:demo"
+    duration_s: float = 10.0
+    lockstep: bool = False
+    record: bool = True
+    controller_config: Path = CONFIG_DIR / "controller.yaml"
+    sim_overrides: list[str] = field(default_factory=list)
+    chunk_every_n_frames: int | None = None      # None: config/policy.yaml
+    depth: bool = False
+
+
+class Launcher:
+    """Owns the run's processes. Use as a context manager; one thread."""
+
+    GRACE_S = 3.0
+
+    def __init__(self, spec: RunSpec):
+        self.spec = spec
+        check_url(spec.lcm_url)
+        spec.run_dir.mkdir(parents=True, exist_ok=True)
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.logs: dict[str, Path] = {}
+        self._files = []
+        self.client_generation = 0
+        self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+
+    # ---- process management ------------------------------------------------------------------
+    def _spawn(self, name: str, argv: list[str], log_name: str | None = None) -> subprocess.Popen:
+        path = self.spec.run_dir / f"{log_name or name}.log"
+        f = open(path, "w")
+        self._files.append(f)
+        log.info("starting %s: %s", name, " ".join(argv))
+        p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
+                             start_new_session=True)
+        self.procs[name], self.logs[name] = p, path
+        return p
+
+    def _common(self) -> list[str]:
+        return ["--lcm-url", self.spec.lcm_url, "--channel-suffix", self.spec.suffix]
+
+    def start_logger(self) -> None:
+        self._spawn("lcm-logger", [lcm_logger_binary(), "-f", "-q", f"--lcm-url={self.spec.lcm_url}",
+                                   str(self.lcm_log)])
+
+    def start_controller(self) -> None:
+        exe = controller_binary()
+        if not exe.exists():
+            raise FileNotFoundError(f"{exe} not found: build the C++ controller first (make build)")
+        self._spawn("controller", [str(exe), "--config", str(self.spec.controller_config), *self._common(),
+                                   "--clock", "sim" if self.spec.lockstep else "wall"])
+
+    def client_argv(self, policy: str | None = None) -> list[str]:
+        argv = [sys.executable, "-m", "egohumanoid.deploy.policy_client", "--policy", policy or self.spec.policy,
+                *self._common(), "--summary", str(self.spec.run_dir / f"client_summary{self._gen_suffix()}.json")]
+        if self.spec.lockstep:
+            argv.append("--lockstep")
+        if self.spec.chunk_every_n_frames is not None:
+            argv += ["--every", str(self.spec.chunk_every_n_frames)]
+        return argv
+
+    def _gen_suffix(self) -> str:
+        return "" if self.client_generation == 0 else f"_{self.client_generation}"
+
+    def start_client(self, policy: str | None = None, wait_ready_s: float = 60.0) -> None:
+        p = self._spawn("client", self.client_argv(policy), log_name=f"client{self._gen_suffix()}")
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < wait_ready_s:
+            if "policy client ready" in self.logs["client"].read_text(errors="replace"):
+                return
+            if p.poll() is not None:
+                raise ProcessDied("client", p.returncode, tail(self.logs["client"]))
+            time.sleep(0.05)
+        raise TimeoutError(f"policy client not ready within {wait_ready_s} s; log:\n{tail(self.logs['client'])}")
+
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
+        """Kill one process now (tests use it to drop the policy client mid-run)."""
+        p = self.procs[name]
+        if p.poll() is None:
+            os.killpg(p.pid, sig)
+            p.wait(timeout=10)
+
+    def restart_client(self, policy: str | None = None) -> None:
+        if "client" in self.procs and self.procs["client"].poll() is None:
+            self.kill("client", signal.SIGTERM)
+        self.client_generation += 1
+        self.start_client(policy)
+
+    def start_sim(self) -> None:
+        s = self.spec
+        argv = [sys.executable, "-m", "egohumanoid.sim.node", "--scene", s.scene, *self._common(),
+                "--duration", str(s.duration_s), "--summary", str(self.sim_summary),
+                "--trajectory", str(s.run_dir / "trajectory.npy")]
+        if s.lockstep:
+            argv.append("--lockstep")
+            from egohumanoid.deploy.policy_client import load_client_config
+            every = s.chunk_every_n_frames or load_client_config().chunk_every_n_frames
+            argv += ["--await-chunk-every", str(every)]
+        if s.depth:
+            argv.append("--depth")
+        for o in s.sim_overrides:
+            argv += ["--set", o]
+        self._spawn("sim", argv)
+
+    @property
+    def lcm_log(self) -> Path:
+        return self.spec.run_dir / "lcm.log"
+
+    @property
+    def sim_summary(self) -> Path:
+        return self.spec.run_dir / "sim_summary.json"
+
+    def start(self) -> None:
+        """Logger, controller, policy client (waits until it is ready), then the simulator."""
+        if self.spec.record:
+            self.start_logger()
+        self.start_controller()
+        self.start_client()
+        time.sleep(0.2)
+        self.check()
+        self.start_sim()
+
+    def check(self, ignore: tuple[str, ...] = ()) -> None:
+        """Raise ProcessDied if a process other than a finished simulator has exited."""
+        for name, p in self.procs.items():
+            if name in ignore:
+                continue
+            rc = p.poll()
+            if rc is not None and not (name == "sim" and rc == 0):
+                raise ProcessDied(name, rc, tail(self.logs[name]))
+
+    def sim_done(self) -> bool:
+        p = self.procs.get("sim")
+        return p is not None and p.poll() == 0
+
+    def stop(self) -> dict[str, int | None]:
+        """Stop everything still running (the logger last, so it records the end). Returns exit codes."""
+        order = [n for n in ("sim", "client", "controller") if n in self.procs] + (
+            ["lcm-logger"] if "lcm-logger" in self.procs else [])
+        for name in order:
+            p = self.procs[name]
+            if p.poll() is None:
+                if name == "lcm-logger":
+                    time.sleep(0.3)    # let it write the last messages
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + self.GRACE_S
+        for name in order:
+            p = self.procs[name]
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                log.warning("%s did not stop on SIGTERM: killing it", name)
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait(timeout=5)
+        for f in self._files:
+            f.close()
+        self._files.clear()
+        return {n: p.returncode for n, p in self.procs.items()}
+
+    def __enter__(self) -> "Launcher":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -1,0 +1,63 @@
+"""Private network namespaces for runs: LCM multicast on loopback, nothing leaves the host.
+
+``reexec_in_netns(argv)`` re-executes the current command under ``unshare -n`` (root) or
+``unshare -rn`` with lo up and a multicast route (as scripts/netns.sh does);
+``enter_netns()`` moves the calling process itself into a new namespace (used by the test suite).
+``EGOHUMANOID_IN_NETNS=1`` marks a process that is already inside one.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import subprocess
+import sys
+
+ENV = "EGOHUMANOID_IN_NETNS"
+_CLONE_NEWNET = 0x40000000
+_CLONE_NEWUSER = 0x10000000
+
+
+def in_netns() -> bool:
+    return os.environ.get(ENV) == "1"
+
+
+def _setup_lo() -> None:
+    subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
+    subprocess.run(["ip", "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
+
+
+def reexec_in_netns(argv: list[str]) -> None:
+    """Replace this process by ``argv`` inside a fresh network namespace (does not return)."""
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        raise RuntimeError("'unshare' and 'ip' (util-linux, iproute2) are needed for the private network "
+                           "namespace; install them or pass --no-netns")
+    os.environ[ENV] = "1"
+    unshare = ["unshare", "-n"] if os.geteuid() == 0 else ["unshare", "-rn"]
+    cmd = unshare + ["bash", "-c", 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"', "netns"] + argv
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execvp(cmd[0], cmd)
+
+
+def enter_netns() -> None:
+    """Move this (single-threaded) process into a new network namespace with LCM on loopback.
+    Raises OSError when the kernel refuses (no privileges, user namespaces disabled)."""
+    if in_netns():
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    uid, gid = os.geteuid(), os.getegid()
+    flags = _CLONE_NEWNET if uid == 0 else (_CLONE_NEWNET | _CLONE_NEWUSER)
+    if libc.unshare(flags) != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, f"unshare(CLONE_NEWNET) failed: {os.strerror(err)}")
+    if uid != 0:
+        with open("/proc/self/setgroups", "w") as f:
+            f.write("deny")
+        with open("/proc/self/uid_map", "w") as f:
+            f.write(f"0 {uid} 1")
+        with open("/proc/self/gid_map", "w") as f:
+            f.write(f"0 {gid} 1")
+    _setup_lo()
+    os.environ[ENV] = "1"

@@ -1,0 +1,258 @@
+"""The policy client: camera + robot state in, action chunks out, over LCM.
+
+``python -m egohumanoid.deploy.policy_client --policy SPEC [options]``
+
+Subscribes EGO_CAMERA_RGB (and EGO_CAMERA_DEPTH), EGO_ROBOT_STATE; on every Nth frame
+(``client.chunk_every_n_frames`` in config/policy.yaml) builds an Observation (image, the newest
+state, the palm poses in the base frame by MuJoCo FK), calls ``policy.infer`` and publishes
+EGO_ACTION_CHUNK stamped with the frame's capture time, ``seq`` = the frame number (so chunks keep
+increasing across client restarts), and its measured inference time. When inference falls
+behind, the newest frame is used. In lock-step (``--lockstep``) every due frame is answered, each
+once (the simulator re-sends a frame it is waiting on; repeats are ignored).
+
+Malformed input (undecodable, an image whose size or encoding is wrong, a state with non-finite
+values) is rejected, counted and reported in the summary; the client goes on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import select
+import signal
+import sys
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import lcm
+import numpy as np
+
+from egohumanoid import spec
+from egohumanoid.config import load_yaml
+from egohumanoid.deploy.channels import Channels, check_url, lcm_url, wall_us
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy.base import Observation, Policy
+from egohumanoid.policy.registry import make_policy
+
+log = logging.getLogger("egohumanoid.policy_client")
+
+
+@dataclass(frozen=True)
+class ClientConfig:
+    chunk_every_n_frames: int = 1       # infer on every Nth camera frame
+    expected_width: int = 224           # reject images of another size (0: any) [px]
+    expected_height: int = 224
+    state_max_age_ms: float = 100.0     # newest state must be at most this older than the frame [ms]
+
+
+def load_client_config(path: str | Path | None = None) -> ClientConfig:
+    return load_yaml(ClientConfig, path or CONFIG_DIR / "policy.yaml", "client")
+
+
+def _stats(v: list[float]) -> dict:
+    if not v:
+        return {}
+    a = np.asarray(v)
+    return {"n": int(a.size), "mean": float(a.mean()), "p50": float(np.percentile(a, 50)),
+            "p99": float(np.percentile(a, 99)), "max": float(a.max())}
+
+
+class PolicyClient:
+    """One policy on one LCM link. Single-threaded: ``run()`` handles messages and infers."""
+
+    def __init__(self, policy: Policy, cfg: ClientConfig, url: str, suffix: str = "", lockstep: bool = False,
+                 with_kinematics: bool = True):
+        from egolcm import action_chunk_t, camera_image_t, robot_state_t
+        self.T_chunk, self.T_img, self.T_state = action_chunk_t, camera_image_t, robot_state_t
+        self.policy, self.cfg, self.lockstep = policy, cfg, lockstep
+        self.ch = Channels(suffix)
+        self.lc = lcm.LCM(check_url(url))
+        self.lc.subscribe(self.ch.camera_rgb, self._on_image)
+        self.lc.subscribe(self.ch.camera_depth, self._on_depth)
+        self.lc.subscribe(self.ch.robot_state, self._on_state)
+        self.kin = None
+        if with_kinematics:
+            from egohumanoid.sim.kinematics import EeKinematics
+            self.kin = EeKinematics()
+        self.rejected: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+        self.last_error = ""
+        self.frame = None            # newest unanswered (msg, image)
+        self.depth: dict[int, np.ndarray] = {}
+        self.state = None
+        self.last_answered = -1
+        self.frames = 0
+        self.chunks = 0
+        self.inference_ms: list[float] = []
+        self.image_latency_ms: list[float] = []
+        self.stop_requested = False
+
+    def _reject(self, channel: str, reason: str, detail: str) -> None:
+        n = self.rejected[channel][reason] = self.rejected[channel][reason] + 1
+        self.last_error = f"{channel}: {reason}: {detail}"
+        if n <= 5 or n % 1000 == 0:
+            log.warning("rejected message #%d on %s (%s): %s", n, channel, reason, detail)
+
+    def _decode_image(self, channel: str, data: bytes, encoding: str):
+        try:
+            m = self.T_img.decode(data)
+        except Exception as e:  # noqa: BLE001 - any decode failure is a malformed message
+            self._reject(channel, "decode", f"not a camera_image_t ({e})")
+            return None, None
+        if m.encoding != encoding:
+            self._reject(channel, "encoding", f"encoding '{m.encoding}', expected '{encoding}'")
+            return None, None
+        ew, eh = self.cfg.expected_width, self.cfg.expected_height
+        if m.width <= 0 or m.height <= 0 or (ew and m.width != ew) or (eh and m.height != eh):
+            self._reject(channel, "size", f"{m.width}x{m.height}, expected {ew}x{eh}")
+            return None, None
+        bpp = 3 if encoding == "rgb8" else 4
+        if m.size != m.width * m.height * bpp or len(m.data) != m.size:
+            self._reject(channel, "size", f"{len(m.data)} data bytes (size {m.size}) for a {m.width}x{m.height} "
+                         f"{encoding} image; expected {m.width * m.height * bpp}")
+            return None, None
+        if encoding == "rgb8":
+            img = np.frombuffer(m.data, dtype=np.uint8).reshape(m.height, m.width, 3)
+        else:
+            img = np.frombuffer(m.data, dtype="<f4").reshape(m.height, m.width)
+        return m, img
+
+    def _on_image(self, channel: str, data: bytes) -> None:
+        m, img = self._decode_image(channel, data, "rgb8")
+        if m is None:
+            return
+        if not self.lockstep:
+            self.image_latency_ms.append((wall_us() - m.timestamp_us) / 1e3)
+        if m.seq <= self.last_answered:
+            return     # a repeat of a frame already answered
+        self.frames += 1
+        self.frame = (m, img)
+
+    def _on_depth(self, channel: str, data: bytes) -> None:
+        m, img = self._decode_image(channel, data, "depth32f")
+        if m is not None:
+            self.depth = {m.seq: img}
+
+    def _on_state(self, channel: str, data: bytes) -> None:
+        try:
+            m = self.T_state.decode(data)
+        except Exception as e:  # noqa: BLE001
+            self._reject(channel, "decode", f"not a robot_state_t ({e})")
+            return
+        vals = np.concatenate([m.q, m.hand_q, m.base_pos, m.base_quat])
+        if not np.all(np.isfinite(vals)):
+            self._reject(channel, "nonfinite", "joint positions or base pose non-finite")
+            return
+        self.state = m
+
+    def _due(self, seq: int) -> bool:
+        n = self.cfg.chunk_every_n_frames
+        if self.lockstep:
+            return seq % n == 0
+        return self.last_answered < 0 or seq >= self.last_answered + n
+
+    def _observation(self, m, img) -> Observation:
+        s = self.state
+        if s is not None and (m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
+            s = None
+        q = np.asarray(s.q) if s is not None else None
+        hq = np.asarray(s.hand_q) if s is not None else None
+        ee = self.kin.poses(q, hq) if (self.kin is not None and q is not None) else None
+        return Observation(timestamp_us=int(m.timestamp_us), seq=int(m.seq), image=img, depth=self.depth.get(m.seq),
+                           q=q, hand_q=hq, base_pos=None if s is None else np.asarray(s.base_pos),
+                           base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee)
+
+    def answer(self) -> bool:
+        """Infer on the pending frame if it is due; True if a chunk was published."""
+        if self.frame is None:
+            return False
+        m, img = self.frame
+        self.frame = None
+        if not self._due(m.seq):
+            return False
+        obs = self._observation(m, img)
+        t0 = time.perf_counter()
+        chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
+        ms = (time.perf_counter() - t0) * 1e3
+        if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
+            raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
+                               f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
+        out = self.T_chunk()
+        out.seq = int(m.seq)
+        out.obs_timestamp_us = int(m.timestamp_us)
+        out.publish_timestamp_us = int(m.timestamp_us) if self.lockstep else wall_us()
+        out.step_period_s = spec.STEP_PERIOD_S
+        out.num_steps, out.action_dim = spec.CHUNK_LENGTH, spec.ACTION_DIM
+        out.actions = chunk.tolist()
+        out.inference_ms = ms
+        out.policy = self.policy.name
+        self.lc.publish(self.ch.action_chunk, out.encode())
+        self.last_answered = int(m.seq)
+        self.chunks += 1
+        self.inference_ms.append(ms)
+        return True
+
+    def run(self, duration_s: float | None = None) -> int:
+        fd = self.lc.fileno()
+        t_end = None if duration_s is None else time.monotonic() + duration_s
+        log.info("policy client ready: %s", self.policy.name)
+        print("policy client ready", flush=True)
+        while not self.stop_requested and (t_end is None or time.monotonic() < t_end):
+            r, _, _ = select.select([fd], [], [], 0.05)
+            if not r:
+                continue
+            self.lc.handle()
+            while select.select([fd], [], [], 0)[0]:   # drain: answer only the newest frame
+                self.lc.handle()
+                if self.lockstep and self.frame is not None:
+                    self.answer()
+            self.answer()
+        return 0
+
+    def summary(self) -> dict:
+        return {"policy": self.policy.name, "frames": self.frames, "chunks": self.chunks,
+                "inference_ms": _stats(self.inference_ms), "image_latency_ms": _stats(self.image_latency_ms),
+                "rejected": {k: dict(v) for k, v in self.rejected.items()},
+                "rejected_total": sum(sum(v.values()) for v in self.rejected.values()), "last_error": self.last_error}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", required=True, help="replay:PATH or scripted:NAME")
+    p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
+    p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
+    p.add_argument("--lcm-url", default=lcm_url())
+    p.add_argument("--channel-suffix", default="")
+    p.add_argument("--lockstep", action="store_true", help="answer every due frame exactly once (sim clock)")
+    p.add_argument("--summary", type=Path, default=None, help="write a JSON summary here at exit")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.deploy.policy_client", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    p.add_argument("-v", "--verbose", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(asctime)s %(levelname)s policy: %(message)s", stream=sys.stderr)
+    cfg = load_client_config(args.config)
+    if args.every is not None:
+        cfg = dataclasses.replace(cfg, chunk_every_n_frames=args.every)
+    client = PolicyClient(make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep)
+
+    def _stop(signum, frame):  # noqa: ARG001
+        client.stop_requested = True
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    try:
+        return client.run()
+    finally:
+        if args.summary:
+            args.summary.parent.mkdir(parents=True, exist_ok=True)
+            args.summary.write_text(json.dumps(client.summary(), indent=2))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

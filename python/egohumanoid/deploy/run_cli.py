@@ -1,0 +1,169 @@
+"""``egohumanoid run``: the C++ controller, the MuJoCo fake G1 and a policy client as real
+processes over LCM, inside a private network namespace (so a sim run can never command a robot
+on the network), recorded with lcm-logger, with a report and a trajectory plot at the end.
+
+Exit status: 0 when the run completed, 1 when a process died (named, with the tail of its log),
+2 for bad arguments, 130 on Ctrl-C. Every process is stopped on any exit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import select
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from egohumanoid.deploy import netns
+from egohumanoid.deploy.channels import Channels, lcm_url
+from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scene", default="empty", help="sim scene: empty, table")
+    p.add_argument("--policy", default="scripted:demo", help="replay:PATH or scripted:NAME (reach, walk, turn, "
+                   "squat, grasp, demo)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated seconds (default: the policy's length + 1 s, or 10 s)")
+    p.add_argument("--lockstep", action="store_true", help="deterministic: the sim's clock drives controller and policy")
+    p.add_argument("--record", type=Path, default=None, help="run directory (default runs/<UTC time>)")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
+    p.add_argument("--no-netns", action="store_true", help="do not enter a private network namespace")
+    p.add_argument("--port", type=int, default=None, help="LCM UDP port (default from config/channels.yaml)")
+    p.add_argument("--channel-suffix", default="", help="suffix for every channel name")
+    p.add_argument("--controller-config", type=Path, default=CONFIG_DIR / "controller.yaml")
+    p.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE", help="sim config override")
+    p.add_argument("--depth", action="store_true", help="the sim also publishes depth images")
+    p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+
+
+def default_duration(policy: str) -> float:
+    from egohumanoid.policy.registry import make_policy
+    from egohumanoid.policy.scripted import ScriptedPolicy, build_actions
+    pol = make_policy(policy)
+    if isinstance(pol, ScriptedPolicy):
+        return len(build_actions(pol.script)) / 20.0 + 1.0
+    if hasattr(pol, "duration_s"):
+        return float(pol.duration_s) + 1.0
+    return 10.0
+
+
+def _progress(launcher, spec, quiet: bool) -> None:
+    """Wait for the sim to finish, showing sim time and the controller's mode."""
+    import lcm
+    from tqdm import tqdm
+
+    from egolcm import controller_status_t
+    ch = Channels(spec.suffix)
+    lc = lcm.LCM(spec.lcm_url)
+    state = {"t0": None, "t": 0.0, "mode": "?"}
+
+    def on_status(_c, data):
+        try:
+            m = controller_status_t.decode(data)
+        except Exception:  # noqa: BLE001 - the report counts undecodable messages
+            return
+        if state["t0"] is None:
+            state["t0"] = m.timestamp_us
+        state["t"] = (m.timestamp_us - (0 if spec.lockstep else state["t0"])) / 1e6
+        state["mode"] = m.mode_name
+
+    lc.subscribe(ch.controller_status, on_status)
+    bar = tqdm(total=round(spec.duration_s, 2), unit="sim s", file=sys.stderr, disable=quiet,
+               bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
+    try:
+        while not launcher.sim_done():
+            launcher.check()
+            if select.select([lc.fileno()], [], [], 0.1)[0]:
+                lc.handle()
+            bar.n = min(spec.duration_s, round(state["t"], 2))
+            bar.set_postfix_str(f"controller {state['mode']}")
+    finally:
+        bar.close()
+
+
+def main(args: argparse.Namespace) -> int:
+    if not args.no_netns and not netns.in_netns():
+        netns.reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
+    from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec
+    from egohumanoid.deploy.report import build_report, plot_trajectories
+    try:
+        duration = args.duration if args.duration is not None else default_duration(args.policy)
+        from egohumanoid.sim.scenes import SCENES, get_scene  # noqa: F401 - validates the name below
+        if args.scene not in SCENES:
+            from egohumanoid.sim.config import load_sim_config
+            get_scene(args.scene, load_sim_config())
+    except (ValueError, FileNotFoundError) as e:
+        print(f"egohumanoid run: {e}", file=sys.stderr)
+        return 2
+    run_dir = args.record or REPO_ROOT / "runs" / datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    spec = RunSpec(run_dir=Path(run_dir), lcm_url=lcm_url(args.port), suffix=args.channel_suffix, scene=args.scene,
+                   policy=args.policy, duration_s=duration, lockstep=args.lockstep,
+                   controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth)
+    meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
+            "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
+            "netns": netns.in_netns()}
+    rc = 0
+    t0 = time.monotonic()
+    launcher = Launcher(spec)
+    try:
+        launcher.start()
+        _progress(launcher, spec, quiet=False)
+    except ProcessDied as e:
+        print(f"egohumanoid run: {e}", file=sys.stderr)
+        meta["failed"] = {"process": e.name, "exit_status": e.rc}
+        rc = 1
+    except FileNotFoundError as e:
+        print(f"egohumanoid run: {e}", file=sys.stderr)
+        launcher.stop()
+        return 2
+    except KeyboardInterrupt:
+        print("egohumanoid run: interrupted; stopping all processes", file=sys.stderr)
+        rc = 130
+    finally:
+        meta["exit_codes"] = launcher.stop()
+    meta["wall_time_s"] = time.monotonic() - t0
+    report = build_report(spec.run_dir, spec.suffix, meta)
+    (spec.run_dir / "report.json").write_text(json.dumps(report, indent=2))
+    traj_path = spec.run_dir / "trajectory.npy"
+    if not args.no_plot and traj_path.exists():
+        import numpy as np
+        plot_trajectories(np.load(traj_path), spec.run_dir / "trajectories.png",
+                          f"{spec.policy} in scene '{spec.scene}'" + (" (lock-step)" if spec.lockstep else ""))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_report(report), file=sys.stderr)
+    return rc
+
+
+def format_report(r: dict) -> str:
+    lines = [f"run: {r['run']['policy']} in '{r['run']['scene']}' -> {r['run']['run_dir']}"]
+    if r.get("final_base"):
+        b = r["final_base"]
+        lines.append(f"final base: x {b['pos'][0]:+.3f} y {b['pos'][1]:+.3f} z {b['pos'][2]:.3f} m, "
+                     f"yaw {b['yaw_rad']:+.3f} rad")
+        for h in ("left", "right"):
+            p = r["final_wrists_base"][h]["pos"]
+            lines.append(f"{h} wrist in base frame: ({p[0]:+.3f}, {p[1]:+.3f}, {p[2]:+.3f}) m")
+    c = r.get("controller") or {}
+    if c:
+        lines.append(f"controller: {c.get('mode_name')} cycles {c.get('cycles')} chunks accepted "
+                     f"{c.get('chunks_accepted')} rejected {c.get('chunks_rejected')} msgs rejected "
+                     f"{c.get('messages_rejected')} cycle p99 {c.get('cycle_p99_us', 0):.0f} us")
+    lat = r["latency"]["camera_to_first_joint_command_ms"]
+    if lat:
+        lines.append(f"camera frame -> first joint command: p50 {lat['p50']:.2f} ms p99 {lat['p99']:.2f} ms "
+                     f"({r['latency']['clock']})")
+    if r.get("sim"):
+        lines.append(f"sim: {r['sim']['sim_time_s']:.1f} s in {r['sim']['wall_time_s']:.1f} s wall "
+                     f"(real-time factor {r['sim']['real_time_factor'] or 0:.2f}), rejected {r['sim']['rejected_total']}")
+    if r["run"].get("failed"):
+        lines.append(f"FAILED: {r['run']['failed']['process']} died (status {r['run']['failed']['exit_status']})")
+    return "\n".join(lines)
