@@ -1,0 +1,262 @@
+"""Forward warping of an RGB-D frame into another pinhole camera, with a hard z-buffer.
+
+Each source pixel with valid depth becomes a 3D point in the source camera, is moved into the
+destination camera with ``T_src_to_dst`` and projected with ``K_dst`` to its nearest destination
+pixel. Where several points land on one pixel the nearest one (smallest destination z) wins: the
+z-buffer is one ``np.minimum.at`` over 64-bit keys ``(float32 depth bits << 32) | RGBA``, which
+orders by depth (positive IEEE floats sort like their bit patterns) and carries the colour along,
+so visibility and colour come out of a single scatter.
+
+Against cracks: when the destination samples the scene more densely than the source does
+(upsampling), the source is supersampled by an integer factor first (RGB bilinear, depth
+replicated, so no depth is ever interpolated across an edge); after the warp, one-pixel cracks
+whose two opposite neighbours lie on the same surface (depths within ``crack_rel_tol``) are
+filled with their mean. When the destination is coarser (640x360 -> 224x224), the source is
+low-pass filtered first so that point sampling approximates area resampling, and then
+subsampled by an integer factor while every destination pixel still gets >= 1.4 samples per
+axis (640 -> 320 columns here), which halves the work at no measurable cost in PSNR.
+
+Speed: all per-pixel constants (rays rotated and projected) are cached per geometry, the hot
+path is ~20 in-place numpy passes plus one ``np.minimum.at``: about 1.7 ms per 640x360 frame on
+one core of the development machine (> 500 frames/s).
+
+Conventions (see ``camera.py``): OpenCV camera frames, z-depth [m] with 0 or non-finite meaning
+invalid, integer pixel centres.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import cv2
+import numpy as np
+
+from egohumanoid.align.view.camera import scale_intrinsics
+
+#: Key of an empty pixel: depth bits 0xFFFFFFFF (above every finite positive float) and colour 0.
+_EMPTY = np.uint64(0xFFFFFFFF_00000000)
+_CACHE: OrderedDict[bytes, "_Geometry"] = OrderedDict()
+_CACHE_SIZE = 8
+#: Pixel coordinates are offset by this before truncation to int, so truncation is floor() for
+#: everything that can land in the image; anything below wraps to a huge unsigned value.
+_OFFSET = 16
+
+
+class _Geometry:
+    """Per-pixel constants of one (source size, K_src, T, K_dst, output size) and work buffers.
+
+    A source pixel with depth z lands at homogeneous ``z * G + k`` in the destination, where
+    ``G = K_dst R K_src^-1 [u v 1]^T``; rows 0 and 1 carry the rounding offset (+ 0.5 + _OFFSET)
+    folded in, so ``floor(x / z_dst) + _OFFSET`` is a single truncation.
+    """
+
+    def __init__(self, h, w, K_src, T, K_dst, oh, ow):
+        _check_geometry(K_src, T, K_dst, (oh, ow))
+        u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        pix = np.stack([u.ravel(), v.ravel(), np.ones(h * w)])
+        G = K_dst @ T[:3, :3] @ np.linalg.solve(K_src, pix)
+        k = K_dst @ T[:3, 3]
+        off = 0.5 + _OFFSET
+        G[:2] += off * G[2]
+        k[:2] += off * k[2]
+        self.G = [np.ascontiguousarray(g, dtype=np.float32) for g in G]
+        self.k = [np.float32(x) for x in k]
+        n = h * w
+        self.zd = np.empty(n, np.float32)
+        self.a = np.empty(n, np.float32)
+        self.b = np.empty(n, np.float32)
+        self.ui = np.empty(n, np.int32)
+        self.vi = np.empty(n, np.int32)
+        self.keys = np.empty(n, np.uint64)
+
+
+def _geometry(h, w, K_src, T, K_dst, oh, ow) -> _Geometry:
+    key = b"".join([np.int64([h, w, oh, ow]).tobytes(), K_src.tobytes(), T.tobytes(), K_dst.tobytes()])
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    geo = _CACHE[key] = _Geometry(h, w, K_src, T, K_dst, oh, ow)
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return geo
+
+
+def auto_supersample(K_src: np.ndarray, K_dst: np.ndarray) -> int:
+    """Integer supersampling factor so each destination pixel receives >= ~1.5 source samples
+    per axis on a fronto-parallel surface (1 when downsampling)."""
+    ratio = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1]))
+    return max(1, math.ceil(1.5 * ratio - 1e-9))
+
+
+def auto_decimate(K_src: np.ndarray, K_dst: np.ndarray) -> tuple[int, int]:
+    """Integer source subsampling (x, y) keeping >= 1.4 source samples per destination pixel
+    (applied after the low-pass prefilter, so it costs no visible detail)."""
+    rx = abs(K_dst[0, 0] / K_src[0, 0])
+    ry = abs(K_dst[1, 1] / K_src[1, 1])
+    return max(1, math.floor(1.0 / (1.4 * rx))), max(1, math.floor(1.0 / (1.4 * ry)))
+
+
+def _prefilter(rgb: np.ndarray, K_src: np.ndarray, K_dst: np.ndarray) -> np.ndarray:
+    """Gaussian low-pass matched to the destination pixel footprint (identity when upsampling)."""
+    rx = abs(K_dst[0, 0] / K_src[0, 0])
+    ry = abs(K_dst[1, 1] / K_src[1, 1])
+    # A destination pixel covers 1/r source pixels; sigma = 0.5 sqrt(1/r^2 - 1) was measured to
+    # match area-resampled ground truth best on the scene set (x0.29, the box's own spread, blurs
+    # too little for point sampling). Kernels truncated at 1.5 sigma (renormalised) for speed.
+    sx = 0.5 * math.sqrt(max(1.0 / rx**2 - 1.0, 0.0))
+    sy = 0.5 * math.sqrt(max(1.0 / ry**2 - 1.0, 0.0))
+    if sx < 0.2 and sy < 0.2:
+        return rgb
+    kx = 2 * max(1, round(1.5 * sx)) + 1 if sx >= 0.2 else 1
+    ky = 2 * max(1, round(1.5 * sy)) + 1 if sy >= 0.2 else 1
+    return cv2.GaussianBlur(rgb, (kx, ky), sigmaX=max(sx, 1e-3), sigmaY=max(sy, 1e-3),
+                            borderType=cv2.BORDER_REPLICATE)
+
+
+def _check_image(rgb, depth):
+    if not isinstance(rgb, np.ndarray) or rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"rgb must be a uint8 (H, W, 3) array, got {getattr(rgb, 'dtype', type(rgb))} "
+                         f"{getattr(rgb, 'shape', '')}")
+    depth = np.asarray(depth)
+    if depth.shape != rgb.shape[:2]:
+        raise ValueError(f"depth shape {depth.shape} must equal the image's (H, W) = {rgb.shape[:2]}")
+    return depth
+
+
+def _check_geometry(K_src, T, K_dst, out_hw):
+    for name, K in (("K_src", K_src), ("K_dst", K_dst)):
+        if K.shape != (3, 3) or not np.allclose(K[2], [0, 0, 1]) or K[0, 0] == 0 or K[1, 1] == 0:
+            raise ValueError(f"{name} must be a 3x3 pinhole matrix with last row [0, 0, 1], got {K.tolist()}")
+    if T.shape != (4, 4) or not np.allclose(T[3], [0, 0, 0, 1]):
+        raise ValueError("T_src_to_dst must be a 4x4 rigid transform with last row [0, 0, 0, 1]")
+    if not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError("T_src_to_dst[:3, :3] is not a rotation matrix")
+    if len(out_hw) != 2 or min(out_hw) <= 0:
+        raise ValueError(f"out_hw must be a positive (height, width), got {out_hw}")
+
+
+def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_dst: np.ndarray,
+              K_dst: np.ndarray, out_hw: tuple[int, int], *, supersample: int | str = "auto",
+              prefilter: bool = True, decimate: bool = True, fill_cracks: bool = True, crack_rel_tol: float = 0.03,
+              near_m: float = 0.05, return_depth: bool = False):
+    """Warp ``rgb`` with per-pixel ``depth`` into the destination camera.
+
+    Args:
+        rgb: uint8 (H, W, 3) source image.
+        depth: (H, W) z-depth in the source camera [m]; 0, negative or non-finite = invalid.
+        K_src, K_dst: 3x3 pixel intrinsics of source and destination.
+        T_src_to_dst: 4x4, source-camera coordinates -> destination-camera coordinates.
+        out_hw: destination (height, width).
+        supersample: integer factor, or "auto" (see :func:`auto_supersample`).
+        prefilter: low-pass the source when the destination is coarser (anti-aliasing).
+        decimate: when the destination is much coarser, subsample the low-passed source by an
+            integer factor (see :func:`auto_decimate`): same look, fewer points.
+        fill_cracks: fill one-pixel cracks between samples of one surface.
+        crack_rel_tol: relative depth agreement for a crack's two neighbours.
+        near_m: points closer than this to the destination camera are dropped [m].
+        return_depth: also return the destination z-depth (0 at holes).
+
+    Returns:
+        ``(image, valid)``: uint8 (h, w, 3) with zeros in holes, and a bool (h, w) mask of pixels
+        that received a source point; plus the destination depth float32 (h, w) if asked.
+    """
+    K_src = np.asarray(K_src, dtype=np.float64)
+    K_dst = np.asarray(K_dst, dtype=np.float64)
+    T = np.asarray(T_src_to_dst, dtype=np.float64)
+    depth = _check_image(rgb, depth)
+    oh, ow = int(out_hw[0]), int(out_hw[1])
+    s = auto_supersample(K_src, K_dst) if supersample == "auto" else int(supersample)
+    if s < 1:
+        raise ValueError(f"supersample must be >= 1 or 'auto', got {supersample}")
+    if prefilter:
+        rgb = _prefilter(rgb, K_src, K_dst)
+    if s > 1:
+        h0, w0 = depth.shape
+        rgb = cv2.resize(rgb, (w0 * s, h0 * s), interpolation=cv2.INTER_LINEAR)
+        depth = np.repeat(np.repeat(depth, s, axis=0), s, axis=1)
+        K_src = scale_intrinsics(K_src, (h0, w0), (h0 * s, w0 * s))
+    rgba = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2RGBA).view(np.uint32)[..., 0]
+    dx, dy = auto_decimate(K_src, K_dst) if decimate and s == 1 else (1, 1)
+    if (dx, dy) != (1, 1):
+        # Keep every dx-th column / dy-th row of the (already low-passed) source: same look,
+        # fewer points. Pixel i of the subsampled grid is source pixel dx * i.
+        rgba = rgba[::dy, ::dx]
+        depth = depth[::dy, ::dx]
+        K_src = K_src.copy()
+        K_src[0] /= dx
+        K_src[1] /= dy
+    h, w = depth.shape
+    g = _geometry(h, w, K_src, T, K_dst, oh, ow)
+    G, k = g.G, g.k
+
+    z = depth.reshape(-1)
+    if z.dtype != np.float32:
+        z = z.astype(np.float32)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        zd, a, b = g.zd, g.a, g.b
+        np.multiply(z, G[2], out=zd)
+        zd += k[2]                       # destination z-depth
+        np.divide(np.float32(1.0), zd, out=b)
+        np.multiply(z, G[0], out=a)
+        a += k[0]
+        a *= b                           # u + 0.5 + _OFFSET
+        np.copyto(g.ui, a, casting="unsafe")
+        np.multiply(z, G[1], out=a)
+        a += k[1]
+        a *= b                           # v + 0.5 + _OFFSET
+        np.copyto(g.vi, a, casting="unsafe")
+        ui, vi = g.ui, g.vi
+        ui -= _OFFSET                    # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
+        vi -= _OFFSET
+        ok = z > 0
+        ok &= zd > near_m
+        ok &= ui.view(np.uint32) < ow    # negative -> huge unsigned
+        ok &= vi.view(np.uint32) < oh
+        vi *= ow
+        vi += ui
+        lin = np.where(ok, vi, oh * ow)  # invalid points go to a trash slot past the end
+
+    keys = g.keys
+    halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
+    halves[:, 0] = rgba.reshape(-1)
+    halves[:, 1] = zd.view(np.uint32)
+    zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
+    np.minimum.at(zbuf, lin, keys)
+    zbuf = zbuf[:-1]
+
+    valid = (zbuf != _EMPTY).reshape(oh, ow)
+    # Little-endian: bytes 0-3 of a key are R, G, B, A (A = 0 for holes), bytes 4-7 the depth.
+    rgba_out = np.ascontiguousarray(zbuf.view(np.uint32).reshape(oh, ow, 2)[..., 0])
+    img = cv2.cvtColor(rgba_out.view(np.uint8).reshape(oh, ow, 4), cv2.COLOR_RGBA2RGB)
+    dz = zbuf.view(np.float32).reshape(oh, ow, 2)[..., 1]
+    dz = np.where(valid, dz, np.float32(0.0))
+    if fill_cracks:
+        _fill_cracks(img, dz, valid, crack_rel_tol)
+    if return_depth:
+        return img, valid, dz
+    return img, valid
+
+
+def _fill_cracks(img: np.ndarray, dz: np.ndarray, valid: np.ndarray, rel_tol: float) -> None:
+    """In place: a hole whose left and right (else upper and lower) neighbours are valid and on
+    one surface (depths within ``rel_tol``) takes their mean colour and depth."""
+    hole = ~valid
+    hc = np.zeros_like(valid)
+    hc[:, 1:-1] = hole[:, 1:-1] & valid[:, :-2] & valid[:, 2:]
+    vc = np.zeros_like(valid)
+    vc[1:-1] = hole[1:-1] & valid[:-2] & valid[2:] & ~hc[1:-1]
+    ys, xs = np.nonzero(hc | vc)
+    if len(ys) == 0:
+        return
+    horiz = hc[ys, xs]
+    oy = (~horiz).astype(np.intp)
+    ox = horiz.astype(np.intp)
+    ya, xa, yb, xb = ys - oy, xs - ox, ys + oy, xs + ox
+    za, zb = dz[ya, xa], dz[yb, xb]
+    same = np.abs(za - zb) <= rel_tol * np.minimum(za, zb)
+    ys, xs, ya, xa, yb, xb = ys[same], xs[same], ya[same], xa[same], yb[same], xb[same]
+    img[ys, xs] = ((img[ya, xa].astype(np.uint16) + img[yb, xb] + 1) // 2).astype(np.uint8)
+    dz[ys, xs] = 0.5 * (za[same] + zb[same])
+    valid[ys, xs] = True

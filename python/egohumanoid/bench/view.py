@@ -1,0 +1,108 @@
+"""``egohumanoid bench view --json``: view-alignment quality against MuJoCo ground truth, and speed.
+
+Quality: PSNR/SSIM of the aligned frame, the unaligned human frame and a 2D shift-and-crop
+heuristic against the true robot frame (all pixels, and the pixels the reprojection covers),
+hole fraction; the same under simulated depth error; floor-plane scale recovery error; flicker
+in inpainted regions over a short camera move with and without the temporal option.
+Speed: reprojection 640x360 -> 224x224 and OpenCV inpainting at 224x224, on ONE thread (torch,
+OpenCV and BLAS pools set to 1).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"  # effective when this module is imported before numpy's BLAS spins up
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--scenes", type=int, default=4, help="number of scene seeds (default 4)")
+    parser.add_argument("--views", type=int, default=3, help="view pairs per scene (default 3)")
+    parser.add_argument("--iterations", type=int, default=300, help="timing iterations (default 300)")
+    parser.add_argument("--flicker-frames", type=int, default=12, help="frames of the camera move (default 12)")
+    parser.add_argument("--config", default=None, help="view config (default config/view.yaml)")
+
+
+def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: int = 12,
+        config: str | None = None, progress: bool = True) -> dict:
+    import cv2
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    cv2.setNumThreads(1)
+    from egohumanoid.align.view import evaluate as ev
+    from egohumanoid.align.view.config import load_view_config
+
+    cfg = load_view_config(config)
+    t0 = time.perf_counter()
+    samples = ev.render_samples(range(scenes), views, progress=progress)
+    t_render = time.perf_counter() - t0
+    q = ev.quality(samples, cfg, progress=progress)
+    errors = ev.depth_error_study(samples, cfg, progress=progress)
+    scale = ev.floor_scale_study(samples)
+    fps = ev.reproject_fps(samples[0], cfg.out_hw, iterations)
+    inp = ev.inpaint_fps(samples, cfg, iterations)
+    flick = ev.flicker_study(0, cfg, flicker_frames, progress=progress)
+    # Machine-speed reference measured in the same run: a plain area resize 640x360 -> 224x224.
+    img = samples[0].human_rgb
+    t0 = time.perf_counter()
+    for _ in range(iterations):
+        cv2.resize(img, cfg.out_hw[::-1], interpolation=cv2.INTER_AREA)
+    resize_fps = iterations / (time.perf_counter() - t0)
+    result = {
+        "psnr_aligned": q["psnr_aligned"],
+        "psnr_unaligned": q["psnr_unaligned"],
+        "psnr_shift": q["psnr_shift"],
+        "psnr_aligned_valid": q["psnr_aligned_valid"],
+        "psnr_unaligned_valid": q["psnr_unaligned_valid"],
+        "psnr_shift_valid": q["psnr_shift_valid"],
+        "psnr_inpainted_holes": q["psnr_inpainted_holes"],
+        "ssim_aligned": q["ssim_aligned"],
+        "ssim_unaligned": q["ssim_unaligned"],
+        "ssim_shift": q["ssim_shift"],
+        "ssim_aligned_valid": q["ssim_aligned_valid"],
+        "ssim_unaligned_valid": q["ssim_unaligned_valid"],
+        "hole_fraction": q["hole_fraction"],
+        "gain_valid_db": q["gain_valid_db"],
+        "per_sample_min_gain_valid_db": q["per_sample_min_gain_valid_db"],
+        "psnr_under_depth_error": errors,
+        "floor_scale_recovery": scale,
+        "reproject_fps": fps,
+        "inpaint_fps": inp["inpaint_fps"],
+        "inpaint_with_paste_back_fps": inp["inpaint_with_paste_back_fps"],
+        "resize_reference_fps": resize_fps,
+        "flicker": flick,
+        "targets": {
+            "gain_valid_db_ge_6": bool(q["gain_valid_db"] >= 6.0),
+            "reproject_fps_ge_200": bool(fps >= 200.0),
+            "inpaint_fps_ge_100": bool(inp["inpaint_fps"] >= 100.0),
+        },
+        "setup": {
+            "scenes": scenes, "views_per_scene": views, "samples": len(samples),
+            "source_hw": list(samples[0].human_rgb.shape[:2]), "output_hw": list(cfg.out_hw),
+            "drop_m_range": [float(min(s.drop_m for s in samples)), float(max(s.drop_m for s in samples))],
+            "threads": 1, "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
+            "render_s": t_render, "machine": platform.machine(), "python": platform.python_version(),
+            "numpy": np.__version__, "opencv": cv2.__version__,
+        },
+    }
+    return result
+
+
+def main(args: argparse.Namespace) -> int:
+    res = run(args.scenes, args.views, args.iterations, args.flicker_frames, args.config, progress=True)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        for k, v in res.items():
+            print(f"{k}: {v}", file=sys.stdout)
+    return 0
