@@ -2,7 +2,9 @@
 // KDL's plain ChainIkSolverPos_NR_JL on the same poses in the same run, plus KDL FK timing.
 // Prints ONE JSON object on stdout; progress on stderr.
 //
-//   ego_bench_ik [--urdf PATH] [--n 10000] [--seed S]
+//   ego_bench_ik [--urdf PATH] [--n 10000] [--seed S] [--max-iterations N] [--max-attempts N]
+//
+// The last two override IkConfig's defaults (the solver's iteration budget and restarts).
 //
 // Poses: FK (KDL, RobotModel::ee_pose) of uniformly random in-limit arm and waist configurations,
 // sides alternating. Success: |dp| <= 1e-4 m and rotation angle <= 1e-3 rad, checked with KDL FK.
@@ -123,7 +125,24 @@ struct KdlBaseline {
 };
 
 void usage() {
-  std::fprintf(stderr, "usage: ego_bench_ik [--urdf PATH] [--n N] [--seed S]\n");
+  std::fprintf(stderr, "usage: ego_bench_ik [--urdf PATH] [--n N] [--seed S] [--max-iterations N] [--max-attempts N]\n");
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
 }
 
 }  // namespace
@@ -132,25 +151,26 @@ int main(int argc, char** argv) {
   std::string urdf = std::string(EGO_SOURCE_DIR) + "/models/g1/g1_29dof_dex3.urdf";
   long n = 10000;
   unsigned long seed = 1;
+  IkConfig config;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if ((a == "--urdf" || a == "--n" || a == "--seed") && i + 1 < argc) {
+    if ((a == "--urdf" || a == "--n" || a == "--seed" || a == "--max-iterations" || a == "--max-attempts") &&
+        i + 1 < argc) {
       const char* v = argv[++i];
       if (a == "--urdf") {
         urdf = v;
       } else {
         char* end = nullptr;
         const long x = std::strtol(v, &end, 10);
-        if (end == v || *end != '\0' || x < (a == "--n" ? 1 : 0)) {
-          std::fprintf(stderr, "ego_bench_ik: %s needs a %s integer, got '%s'\n", a.c_str(),
-                       a == "--n" ? "positive" : "non-negative", v);
+        const long min = a == "--seed" ? 0 : 1;
+        if (end == v || *end != '\0' || x < min || x > 1000000000L) {
+          std::fprintf(stderr, "ego_bench_ik: %s needs an integer >= %ld, got '%s'\n", a.c_str(), min, v);
           return 2;
         }
-        if (a == "--n") {
-          n = x;
-        } else {
-          seed = static_cast<unsigned long>(x);
-        }
+        if (a == "--n") n = x;
+        if (a == "--seed") seed = static_cast<unsigned long>(x);
+        if (a == "--max-iterations") config.max_iterations = static_cast<int>(x);
+        if (a == "--max-attempts") config.max_attempts = static_cast<int>(x);
       }
     } else {
       usage();
@@ -165,7 +185,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ego_bench_ik: %s\n", e.what());
     return 1;
   }
-  ArmIk ik[2] = {ArmIk(*model, Side::kLeft), ArmIk(*model, Side::kRight)};
+  ArmIk ik[2] = {ArmIk(*model, Side::kLeft, config), ArmIk(*model, Side::kRight, config)};
   KdlBaseline base[2] = {KdlBaseline(*model, Side::kLeft), KdlBaseline(*model, Side::kRight)};
 
   std::mt19937_64 rng(seed);
@@ -185,13 +205,13 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "ego_bench_ik: FK x %ld\n", n);
   std::vector<double> t_fk;
   t_fk.reserve(static_cast<std::size_t>(n));
-  double sink = 0;
+  volatile double sink = 0;  // keeps the FK calls from being optimised away
   for (long i = 0; i < n; ++i) {
     const BodyQ q = random_body();
     const auto t0 = Clock::now();
     const FkResult r = model->fk(q);
     t_fk.push_back(us_since(t0));
-    sink += r.left_ee.translation().x() + r.right_ee.translation().y() + r.head_camera.translation().z();
+    sink = sink + r.left_ee.translation().x() + r.right_ee.translation().y() + r.head_camera.translation().z();
   }
 
   // --- cold: ours and KDL NR_JL on the same poses ----------------------------------------------
@@ -275,10 +295,11 @@ int main(int argc, char** argv) {
       "\"ik_warm_mean_step_m\": %.4f, \"ik_warm_mean_step_deg\": %.3f, "
       "\"ik_baseline_success_rate\": %.6f, \"ik_baseline_mean_us\": %.3f, \"ik_baseline_p99_us\": %.3f, "
       "\"ik_cold_speedup_vs_baseline\": %.3f, \"fk_mean_us\": %.4f, \"fk_p99_us\": %.4f, "
-      "\"ik_tolerance_m\": %g, \"ik_tolerance_rad\": %g, \"seed\": %lu, \"urdf\": \"%s\", \"_sink\": %.1f}\n",
+      "\"ik_tolerance_m\": %g, \"ik_tolerance_rad\": %g, \"ik_max_iterations\": %d, \"ik_max_attempts\": %d, "
+      "\"seed\": %lu, \"urdf\": %s}\n",
       n, ok_cold / dn, ok_flag / dn, cold.mean, cold.p50, cold.p99, cold.max, iters_cold / dn, attempts_cold / dn,
       limit_violations, n, ok_warm / dn, warm.mean, warm.p50, warm.p99, warm.max, iters_warm / dn, step_m / dn,
       step_deg / dn, ok_base / dn, bl.mean, bl.p99, bl.mean / std::max(cold.mean, 1e-9), fk.mean, fk.p99, kTolPos,
-      kTolRot, seed, urdf.c_str(), sink > 1e300 ? sink : 0.0);
+      kTolRot, config.max_iterations, config.max_attempts, seed, json_string(urdf).c_str());
   return 0;
 }

@@ -336,8 +336,20 @@ TEST_F(ArmIkTest, NoAllocationAfterConstruction) {
   }
   (void)left.solve(far, left.mid_range(), WaistQ::Zero(), sol);
   (void)left.solve(bad, left.mid_range(), WaistQ::Zero(), sol);
+  const long after_ik = g_allocations.load();
+  // RobotModel's KDL FK does not allocate either.
+  BodyQ qb = BodyQ::Zero();
+  double sum = 0;
+  for (int t = 0; t < kN; ++t) {
+    qb.segment<7>(spec::kLeftArmFirst) = seeds[t];
+    qb.segment<3>(spec::kWaistFirst) = waists[t];
+    const FkResult f = model_->fk(qb);
+    sum += f.left_ee.translation().x() + f.head_camera.translation().z();
+  }
   const long after = g_allocations.load();
-  EXPECT_EQ(after - before, 0) << "solve() allocated";
+  EXPECT_EQ(after_ik - before, 0) << "solve() allocated";
+  EXPECT_EQ(after - after_ik, 0) << "RobotModel::fk() allocated";
+  EXPECT_TRUE(std::isfinite(sum));
   EXPECT_GT(converged, kN * 9 / 10);
   // The counter works: an allocation is seen.
   auto* p = new int(3);
