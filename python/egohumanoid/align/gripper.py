@@ -2,8 +2,9 @@
 number of grasps.
 
 Finger bend = curvature at the midpoint of a quadratic fitted (least squares) to the finger's
-joint polyline, times the polyline's length. For a circular arc that is exactly the arc's angle
-[rad], so the signal does not depend on hand size; a straight finger gives 0. The hand's signal is
+joint polyline, times the polyline's length: dimensionless, so it does not depend on hand size;
+0 for a straight finger, about the arc's angle [rad] for a circular arc up to ~1 rad (within 5%),
+monotonic (over-estimating) beyond. The hand's signal is
 the mean over the configured fingers. Tracking loss holds the last state.
 
 :func:`grasp_states` is the offline (zero-phase) version; :class:`CausalGripper` the streaming one,

@@ -9,7 +9,7 @@ from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import facing_heading, hand_frames, path_tangent_heading, rot_z
 from egohumanoid.align.gripper import grasp_states
-from egohumanoid.align.locomotion import bins_from_velocity, delta_height, local_velocities, window_mean
+from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
 from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
@@ -94,8 +94,8 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         loco_heading = path_tangent_heading(pelvis[:, :2], dt, lo.path_tangent_min_speed_m_s)
     else:
         loco_heading = heading
-    vel = local_velocities(pelvis[:, :2], loco_heading, dt)
-    vel_mean, bins = bins_from_velocity(vel, rate, step, lo)
+    vel = gait_filtered_velocities(pelvis[:, :2], loco_heading, rate, lo.gait_lowpass_hz)
+    vel_mean, bins = bins_from_velocity(vel, step, lo)
 
     t_steps = grid[steps]
     frame_index, far = video_frame_index(t_steps, video_times_s, cfg.step_s)

@@ -28,7 +28,7 @@ def lowpass(x: np.ndarray, cutoff_hz: float, rate_hz: float, order: int = 2) -> 
     padlen = 3 * (2 * len(sos) + 1)
     if len(x) <= padlen:
         return x
-    return sosfiltfilt(sos, x, axis=0, padtype="even")
+    return sosfiltfilt(sos, x, axis=0)
 
 
 def local_velocities(pos_xy: np.ndarray, heading: np.ndarray, dt: float) -> np.ndarray:
@@ -53,12 +53,18 @@ def quantise(vel: np.ndarray, thresholds: tuple[float, float, float]) -> np.ndar
     return (np.sign(vel) * (np.abs(vel) > th)).astype(np.float32)
 
 
-def bins_from_velocity(vel_grid: np.ndarray, rate_hz: float, step: int, cfg: LocomotionConfig,
+def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    """Velocities (N, 3) from the pelvis path and heading after a zero-phase low-pass that removes
+    gait sway (pelvis yaw and lateral sway at stride frequency). The low-pass acts on positions and
+    heading, before differentiation, so the noisy end samples are not amplified into a transient."""
+    return local_velocities(lowpass(pos_xy, cutoff_hz, rate_hz), lowpass(heading, cutoff_hz, rate_hz), 1.0 / rate_hz)
+
+
+def bins_from_velocity(vel_grid: np.ndarray, step: int, cfg: LocomotionConfig,
                        threshold_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """(N, 3) velocities on the grid -> (T, 3) window means and bins (T = ceil(N / step))."""
-    v = lowpass(vel_grid, cfg.gait_lowpass_hz, rate_hz)
     starts = np.arange(0, len(vel_grid), step)
-    mean = window_mean(v, starts, step)
+    mean = window_mean(vel_grid, starts, step)
     th = (cfg.vx_threshold_m_s * threshold_scale, cfg.vy_threshold_m_s * threshold_scale,
           cfg.yaw_threshold_rad_s * threshold_scale)
     return mean, quantise(mean, th)

@@ -90,7 +90,7 @@ class SyntheticTruth:
 
 
 # --- hand model in the EE frame (right hand; the left is mirrored in y) --------------------------
-_LATERAL = {"index": 0.025, "middle": 0.006, "ring": -0.013, "little": -0.031}
+_LATERAL = {"index": 0.023, "middle": 0.0, "ring": -0.018, "little": -0.034}  # middle on the x axis
 _SEGMENTS = (0.040, 0.025, 0.020)           # proximal, intermediate, distal phalanx [m]
 _THUMB_SEGMENTS = (0.040, 0.032, 0.025)     # metacarpal->proximal, proximal->distal, distal->tip
 
@@ -102,7 +102,7 @@ def hand_joints_in_ee(curl: np.ndarray, side: str) -> np.ndarray:
     theta = 0.12 + curl * 0.75                  # per-joint flexion [rad], relaxed open .. grasp
     P = np.zeros((n, 26, 3))
     P[:, HAND["palm"]] = 0.0
-    P[:, HAND["wrist"]] = (-0.045, 0.0, 0.005)
+    P[:, HAND["wrist"]] = (-0.045, 0.0, 0.0)       # wrist -> middle knuckle is the EE x axis exactly
     for name, y in _LATERAL.items():
         idx = FINGERS[name]
         P[:, idx[0]] = (-0.035, 0.5 * y, 0.0)

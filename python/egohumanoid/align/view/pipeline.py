@@ -93,7 +93,8 @@ def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int) -> np.ndarr
 def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
                cfg: ViewConfig | None = None, *, keys: Sequence[str] | None = None,
                K_src: np.ndarray | None = None, T_src_to_dst: np.ndarray | None = None,
-               training: bool = False, seed: int = 0, inpainter: Inpainter | None = None,
+               drops_m: Sequence[float] | None = None, training: bool = False, seed: int = 0,
+               inpainter: Inpainter | None = None, temporal: TemporalConsistency | None = None,
                details: bool = False):
     """Align an episode's human frames to the robot viewpoint.
 
@@ -104,9 +105,13 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
         keys: per-frame keys for the provider (default "000000", "000001", ...).
         K_src: source intrinsics (default: from cfg.camera for the frames' size).
         T_src_to_dst: fixed target transform (default: from cfg.target, with training noise).
+        drops_m: explicit per-frame camera drops [m] (e.g. drawn once for a whole episode that is
+            processed in batches); overrides ``training``.
         training: draw the drop with the paper's +-noise (per episode unless noise_per_frame).
         seed: seed of that draw (and of the inpainter).
         inpainter: override the configured inpainter.
+        temporal: video-consistency state to carry across calls (batches of one episode);
+            default: a fresh one when cfg.inpaint.temporal is set.
         details: return a :class:`ViewResult` instead of just the images.
 
     Returns:
@@ -128,12 +133,15 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
         transforms = [np.asarray(T_src_to_dst, dtype=np.float64)] * n
         drops = np.full(n, np.nan)
     else:
-        drops = sample_drops(cfg, n, training, seed)
+        drops = np.asarray(drops_m, dtype=np.float64) if drops_m is not None else sample_drops(cfg, n, training, seed)
+        if len(drops) != n:
+            raise ValueError(f"drops_m has {len(drops)} values for {n} frames")
         if cfg.target.T_src_to_dst:
             drops[:] = np.nan
         transforms = [cfg.target_transform(float(d)) for d in drops]
     inp = inpainter or make_inpainter_from_config(cfg)
-    temporal = TemporalConsistency(cfg.inpaint.temporal_alpha) if cfg.inpaint.temporal else None
+    if temporal is None and cfg.inpaint.temporal:
+        temporal = TemporalConsistency(cfg.inpaint.temporal_alpha)
     rc = cfg.reproject
     ss = rc.supersample if rc.supersample == "auto" else int(rc.supersample)
 

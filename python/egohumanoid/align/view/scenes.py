@@ -221,7 +221,7 @@ def build_scene_xml(seed: int) -> tuple[str, dict[str, np.ndarray], list[tuple[f
     ]
     assets = []
     for name in textures:
-        rep = {"floor": "3 3", "wall": "2 1"}.get(name, "1 1")
+        rep = {"floor": "3 3", "wall": "2 1", "wood": "2 2"}.get(name, "8 8" if name.startswith("obj") else "1 1")
         assets.append(f'<texture name="t_{name}" type="2d" builtin="flat" width="{TEX_SIZE}" '
                       f'height="{TEX_SIZE}" rgb1="1 1 1"/>')
         assets.append(f'<material name="{name}" texture="t_{name}" texrepeat="{rep}" texuniform="true" '
@@ -249,6 +249,34 @@ def build_scene_xml(seed: int) -> tuple[str, dict[str, np.ndarray], list[tuple[f
     return xml, textures, b.footprints
 
 
+def render_view(model: mujoco.MjModel, data: mujoco.MjData, renderer: mujoco.Renderer,
+                T_world_cam: np.ndarray, camera: str = "view") -> Frame:
+    """Render ``model`` from its world-body camera ``camera`` moved to ``T_world_cam`` (OpenCV
+    axes): RGB and z-depth [m] (distance along the optical axis; 0 where nothing was hit)."""
+    cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+    if cid < 0:
+        raise ValueError(f"model has no camera named '{camera}'")
+    R_mj = cam.opencv_to_mujoco_rotation(T_world_cam[:3, :3])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, R_mj.reshape(-1))
+    model.cam_pos[cid] = T_world_cam[:3, 3]
+    model.cam_quat[cid] = quat
+    mujoco.mj_forward(model, data)
+    renderer.update_scene(data, camera=camera)
+    scene = renderer.scene
+    scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+    scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+    rgb = renderer.render().copy()
+    renderer.enable_depth_rendering()
+    try:
+        depth = renderer.render().astype(np.float32)
+    finally:
+        renderer.disable_depth_rendering()
+    zfar = float(model.vis.map.zfar * model.stat.extent)
+    depth[~(depth < 0.999 * zfar)] = 0.0
+    return Frame(rgb, depth)
+
+
 class GroundTruthScene:
     """One procedurally generated room with a movable camera; renders RGB and z-depth."""
 
@@ -265,7 +293,6 @@ class GroundTruthScene:
         self.data = mujoco.MjData(self.model)
         self.renderer = mujoco.Renderer(self.model, self.height, self.width)
         self.K = cam.intrinsics_from_fovy(self.fovy_deg, self.width, self.height)
-        self._zfar = float(self.model.vis.map.zfar * self.model.stat.extent)
 
     def close(self) -> None:
         self.renderer.close()
@@ -278,24 +305,7 @@ class GroundTruthScene:
 
     def render(self, T_world_cam: np.ndarray) -> Frame:
         """RGB and z-depth [m] from the camera at ``T_world_cam`` (OpenCV axes)."""
-        R_mj = cam.opencv_to_mujoco_rotation(T_world_cam[:3, :3])
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, R_mj.reshape(-1))
-        self.model.cam_pos[0] = T_world_cam[:3, 3]
-        self.model.cam_quat[0] = quat
-        mujoco.mj_forward(self.model, self.data)
-        self.renderer.update_scene(self.data, camera="view")
-        scene = self.renderer.scene
-        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        rgb = self.renderer.render().copy()
-        self.renderer.enable_depth_rendering()
-        try:
-            depth = self.renderer.render().astype(np.float32)
-        finally:
-            self.renderer.disable_depth_rendering()
-        depth[~(depth < 0.999 * self._zfar)] = 0.0
-        return Frame(rgb, depth)
+        return render_view(self.model, self.data, self.renderer, T_world_cam)
 
     def _free(self, x: float, y: float, margin: float = 0.35) -> bool:
         if max(abs(x), abs(y)) > ROOM_HALF_M - 0.4:

@@ -1,0 +1,246 @@
+"""``egohumanoid align view INPUT --out DIR``: human frames to the robot viewpoint.
+
+INPUT is one episode: a folder of images (png/jpg, sorted by name), an mp4 file, or
+``sim:SEEDS`` (ground-truth MuJoCo scenes, e.g. ``sim:0-3`` or ``sim:0,2``; depth and the true
+robot view come from the simulator, and each pair's true robot offset is used).
+
+Writes ``DIR/frames/<key>.png`` (224x224 RGB, for the LeRobot exporter), with ``--preview``
+``DIR/previews/<key>.png`` (human | depth | reprojected with holes | inpainted | true robot view),
+and ``DIR/manifest.json`` (config, per-frame camera drop and hole fraction). Every file is
+written atomically (temporary name, then rename), so an interrupted run is resumed by running
+the same command again: finished frames are skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import os
+import re
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+log = logging.getLogger(__name__)
+
+IMAGE_EXTS = (".png", ".jpg", ".jpeg", ".bmp")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", help="folder of images, an .mp4 file, or sim:SEEDS (e.g. sim:0-3)")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--depth", default=None,
+                        help="file:DIR (recorded metric depth, <key>.npy or 16-bit png in mm), sim, or "
+                             "moge[:WEIGHTS] (default: config depth.provider; sim for sim: input)")
+    parser.add_argument("--config", default=None, help="view config (default config/view.yaml)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config value, e.g. --set target.drop_m=0.3 (repeatable)")
+    parser.add_argument("--inpaint", choices=("opencv", "sd2"), default=None, help="override inpaint.provider")
+    parser.add_argument("--training", action="store_true",
+                        help="apply the paper's +-noise to the camera drop (seeded by --seed)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the training-time draw")
+    parser.add_argument("--batch-size", type=int, default=None, help="frames per batch (default: config)")
+    parser.add_argument("--views", type=int, default=3, help="sim input: view pairs per scene (default 3)")
+    parser.add_argument("--preview", action="store_true", help="write a PNG grid per sample")
+    parser.add_argument("--preview-every", type=int, default=1, help="preview every N-th frame (default 1)")
+    parser.add_argument("--limit", type=int, default=None, help="process at most N frames")
+
+
+# ---------------------------------------------------------------------------------------------
+# Inputs
+
+
+@dataclasses.dataclass
+class _Item:
+    key: str
+    rgb: np.ndarray | None = None      # filled lazily for folders
+    path: Path | None = None
+    depth: np.ndarray | None = None    # sim only
+    robot: np.ndarray | None = None    # sim only
+    T: np.ndarray | None = None        # sim only: true human -> robot transform
+    K: np.ndarray | None = None        # sim only
+    drop_m: float = float("nan")
+
+
+def _parse_seeds(spec: str) -> list[int]:
+    seeds: list[int] = []
+    for part in spec.split(","):
+        m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
+        if not m:
+            raise ValueError(f"bad seed list '{spec}': use e.g. sim:0-3 or sim:0,2,5")
+        a, b = int(m.group(1)), int(m.group(2) or m.group(1))
+        seeds.extend(range(a, b + 1))
+    return seeds
+
+
+def _sim_items(spec: str, views: int) -> list[_Item]:
+    from egohumanoid.align.view.scenes import GroundTruthScene
+
+    items = []
+    for seed in tqdm(_parse_seeds(spec), desc="render scenes", leave=False):
+        with GroundTruthScene(seed) as scene:
+            for v, p in enumerate(scene.view_pairs(views)):
+                h, r = scene.render(p.T_world_human), scene.render(p.T_world_robot)
+                items.append(_Item(f"s{seed:03d}_v{v:02d}", h.rgb, depth=h.depth, robot=r.rgb,
+                                   T=p.T_human_to_robot, K=scene.K, drop_m=p.drop_m))
+    return items
+
+
+def _folder_items(folder: Path) -> list[_Item]:
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_EXTS)
+    if not files:
+        raise FileNotFoundError(f"no images ({', '.join(IMAGE_EXTS)}) in {folder}")
+    return [_Item(p.stem, path=p) for p in files]
+
+
+def _read_rgb(path: Path) -> np.ndarray:
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError(f"cannot read image {path}")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def _video_items(path: Path) -> list[_Item]:
+    import av
+
+    items = []
+    with av.open(str(path)) as container:
+        for i, frame in enumerate(container.decode(video=0)):
+            items.append(_Item(f"{i:06d}", frame.to_ndarray(format="rgb24")))
+    if not items:
+        raise ValueError(f"{path} has no video frames")
+    return items
+
+
+# ---------------------------------------------------------------------------------------------
+# Atomic writes
+
+
+def _write_png(path: Path, rgb: np.ndarray) -> None:
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    if not cv2.imwrite(str(tmp), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
+        raise OSError(f"could not write {tmp}")
+    os.replace(tmp, path)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def _load_config(args):
+    from egohumanoid.align.view.config import load_view_config
+    from egohumanoid.config import override
+
+    cfg = load_view_config(args.config)
+    for assignment in args.set:
+        cfg = override(cfg, assignment)
+    if args.inpaint:
+        cfg = dataclasses.replace(cfg, inpaint=dataclasses.replace(cfg.inpaint, provider=args.inpaint))
+    if args.batch_size:
+        cfg = dataclasses.replace(cfg, batch_size=args.batch_size)
+    return cfg.validate()
+
+
+def main(args: argparse.Namespace) -> int:
+    from egohumanoid.align.view.depth import ProviderUnavailable, SimDepth
+    from egohumanoid.align.view.inpaint import TemporalConsistency
+    from egohumanoid.align.view.pipeline import (align_view, make_depth_provider, make_inpainter_from_config,
+                                                 resize_to, sample_drops)
+    from egohumanoid.align.view.preview import preview_grid
+
+    cfg = _load_config(args)
+    out = Path(args.out)
+    frames_dir, prev_dir = out / "frames", out / "previews"
+    frames_dir.mkdir(parents=True, exist_ok=True)
+    if args.preview:
+        prev_dir.mkdir(exist_ok=True)
+    for stale in list(frames_dir.glob(".*.tmp.png")) + (list(prev_dir.glob(".*.tmp.png")) if args.preview else []):
+        stale.unlink()
+
+    sim = args.input.startswith("sim:")
+    src = Path(args.input)
+    try:
+        if sim:
+            if args.depth not in (None, "sim"):
+                raise ValueError("sim: input brings its own depth; drop --depth or use --depth sim")
+            items = _sim_items(args.input[4:], args.views)
+        elif args.depth == "sim":
+            raise ValueError("--depth sim needs INPUT sim:SEEDS (simulated frames come with their depth)")
+        elif src.is_dir():
+            items = _folder_items(src)
+        elif src.is_file() and src.suffix.lower() in (".mp4", ".mov", ".mkv", ".avi"):
+            items = _video_items(src)
+        else:
+            raise FileNotFoundError(f"INPUT {args.input} is neither a folder of images, a video, nor sim:SEEDS")
+    except (ValueError, FileNotFoundError) as e:
+        print(f"egohumanoid align view: {e}", file=sys.stderr)
+        return 2
+    if args.limit is not None:
+        items = items[: args.limit]
+
+    try:
+        inpainter = make_inpainter_from_config(cfg)
+        if sim:
+            provider = SimDepth({it.key: it.depth for it in items})
+        else:
+            first = items[0].rgb if items[0].rgb is not None else _read_rgb(items[0].path)
+            provider = make_depth_provider(cfg, args.depth, cfg.camera.K_for(first.shape[:2]))
+    except (ProviderUnavailable, ValueError, FileNotFoundError) as e:
+        print(f"egohumanoid align view: {e}", file=sys.stderr)
+        return 2
+
+    # One draw for the whole episode (or per frame), independent of batching and of resuming.
+    drops = np.array([it.drop_m for it in items]) if sim else sample_drops(cfg, len(items), args.training, args.seed)
+    manifest_path = out / "manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    frames_meta = manifest.get("frames", {})
+    todo = [i for i, it in enumerate(items) if not (frames_dir / f"{it.key}.png").exists()
+            or (args.preview and i % args.preview_every == 0 and not (prev_dir / f"{it.key}.png").exists())]
+    skipped = len(items) - len(todo)
+    if skipped:
+        log.info("resuming: %d of %d frames already done", skipped, len(items))
+    temporal = TemporalConsistency(cfg.inpaint.temporal_alpha) if cfg.inpaint.temporal else None
+
+    bar = tqdm(total=len(items), initial=skipped, desc="align view", unit="frame")
+    for start in range(0, len(todo), cfg.batch_size):
+        batch = [items[i] for i in todo[start: start + cfg.batch_size]]
+        rgbs = [it.rgb if it.rgb is not None else _read_rgb(it.path) for it in batch]
+        if sim:
+            results = [align_view([r], provider, cfg, keys=[it.key], K_src=it.K, T_src_to_dst=it.T,
+                                  inpainter=inpainter, details=True) for r, it in zip(rgbs, batch)]
+            per = [(res.images[0], res.reprojected[0], res.valid[0], res.depth[0]) for res in results]
+        else:
+            res = align_view(rgbs, provider, cfg, keys=[it.key for it in batch],
+                             drops_m=drops[todo[start: start + cfg.batch_size]], inpainter=inpainter,
+                             temporal=temporal, details=True)
+            per = [(res.images[j], res.reprojected[j], res.valid[j], res.depth[j]) for j in range(len(batch))]
+        for j, (it, (img, warped, valid, depth)) in enumerate(zip(batch, per)):
+            idx = todo[start + j]
+            _write_png(frames_dir / f"{it.key}.png", img)
+            if args.preview and idx % args.preview_every == 0:
+                robot = resize_to(it.robot, cfg.out_hw) if it.robot is not None else None
+                grid = preview_grid(rgbs[j], depth, warped, valid, img, robot,
+                                    title=f"{it.key}  drop {drops[idx]:.3f} m")
+                _write_png(prev_dir / f"{it.key}.png", grid)
+            frames_meta[it.key] = {"drop_m": None if np.isnan(drops[idx]) else float(drops[idx]),
+                                   "hole_fraction": float((~valid).mean())}
+        bar.update(len(batch))
+        manifest = {"input": args.input, "depth": args.depth or ("sim" if sim else cfg.depth.provider),
+                    "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
+                    "out_hw": list(cfg.out_hw), "config": dataclasses.asdict(cfg), "frames": frames_meta}
+        _write_json(manifest_path, manifest)
+    bar.close()
+    if not todo and not manifest_path.exists():
+        _write_json(manifest_path, {"input": args.input, "frames": frames_meta})
+    print(f"{len(items)} frames in {frames_dir} ({skipped} were already done)", file=sys.stderr)
+    return 0

@@ -1,0 +1,175 @@
+"""Human action alignment against the synthetic ground truth (egohumanoid.data.synthetic):
+bins, wrists after integrating the deltas, grippers, turning in place, the round trip through the
+controller's integrator, flags, and the video frame index."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from egohumanoid import spec
+from egohumanoid.align import AlignedEpisode, Flag, align_human_episode
+from egohumanoid.align import so3
+from egohumanoid.data.synthetic import SyntheticConfig, generate
+
+
+@pytest.fixture(scope="module", params=[11, 12])
+def aligned(request, tmp_path_factory):
+    path = tmp_path_factory.mktemp("human") / f"ep{request.param}.hdf5"
+    truth = generate(path, SyntheticConfig(seed=request.param))
+    return align_human_episode(path), truth, path
+
+
+def _common(ep, truth):
+    n = min(len(ep), len(truth.t_s))
+    assert abs(len(ep) - len(truth.t_s)) <= 1
+    assert np.allclose(ep.timestamps_s[:n] - ep.timestamps_s[0], truth.t_s[:n], atol=1e-6)
+    return n
+
+
+def test_output_shapes_and_spec(aligned):
+    ep, truth, _ = aligned
+    t = len(ep)
+    assert ep.actions.shape == (t, spec.ACTION_DIM) and ep.actions.dtype == np.float32
+    assert ep.wrist_poses.shape == (t, 2, 4, 4) and ep.flags.shape == (t,) and ep.frame_index.shape == (t,)
+    spec.validate_actions(ep.actions)
+    assert np.allclose(np.diff(ep.timestamps_s), spec.STEP_PERIOD_S, atol=1e-9)
+    assert ep.source == "human" and np.all(ep.frame_index == -1)     # no video given
+    assert np.all(ep.actions[-1, :12] == 0) and ep.flags[-1] & Flag.FINAL_STEP
+
+
+def test_locomotion_bins_agree_away_from_transitions(aligned):
+    ep, truth, _ = aligned
+    n = _common(ep, truth)
+    away = ~truth.near_transition[:n]
+    bins = ep.actions[:n, spec.LOCOMOTION]
+    agree = np.all(bins[away] == truth.bins[:n][away], axis=1).mean()
+    assert agree >= 0.95, agree
+    for j in range(3):                       # every bin value of every axis occurs in the script
+        assert set(np.unique(bins[away, j])) == {-1.0, 0.0, 1.0}
+
+
+def test_turning_in_place_is_detected_and_path_tangent_misses_it(aligned):
+    ep, truth, path = aligned
+    n = _common(ep, truth)
+    names = [truth.script[s].name for s in truth.segment[:n]]
+    for seg, sign in (("turn_in_place_left", 1), ("turn_in_place_right", -1)):
+        m = np.array([nm == seg for nm in names]) & ~truth.near_transition[:n]
+        assert m.sum() > 20
+        b = ep.actions[:n][m][:, spec.LOCOMOTION]
+        assert np.mean(b[:, 2] == sign) > 0.95 and np.mean(b[:, 0] == 0) > 0.95 and np.mean(b[:, 1] == 0) > 0.95
+    # The paper's path-tangent heading cannot see a turn without translation, nor a side step.
+    pt = align_human_episode(path, config={"locomotion": {"heading": "path_tangent"}})
+    # (during a turn in place its heading follows the sway of the pelvis, right only by chance)
+    m = np.array([nm.startswith("turn_in_place") for nm in names]) & ~truth.near_transition[:n]
+    assert np.mean(pt.actions[:n][m][:, 14] == truth.bins[:n][m][:, 2]) < 0.9
+    m = np.array([nm.startswith("side_step") for nm in names]) & ~truth.near_transition[:n]
+    assert np.mean(pt.actions[:n][m][:, 13] == truth.bins[:n][m][:, 1]) < 0.5
+    assert np.mean(pt.actions[:n][m][:, 12] != 0) > 0.9          # a side step comes out as walking
+
+
+def test_wrist_positions_after_integrating_deltas_within_1cm_over_10s(aligned):
+    ep, truth, _ = aligned
+    n = _common(ep, truth)
+    for start in range(0, n - 200, 200):            # every 10 s window of the episode
+        sl = slice(start, start + 201)
+        for k, ws in enumerate(spec.WRISTS):
+            T = so3.integrate_deltas(truth.wrist_poses[start, k], ep.actions[sl][:-1, ws].astype(np.float64))
+            ok = (ep.flags[sl] & np.uint8(Flag.LEFT_HAND_LOST << k)) == 0
+            err = np.linalg.norm(T[:, :3, 3] - truth.wrist_poses[sl, k, :3, 3], axis=1)
+            assert err[ok].max() < 0.01, (start, k, err[ok].max())
+
+
+def test_gripper_agrees(aligned):
+    ep, truth, _ = aligned
+    n = _common(ep, truth)
+    agree = (ep.actions[:n, spec.GRIPPER] == truth.grippers[:n]).mean(axis=0)
+    assert np.all(agree >= 0.95), agree
+    assert truth.grippers[:n].sum(axis=0).min() > 20          # there are grasps to agree with
+
+
+def test_delta_height_follows_the_squat(aligned):
+    ep, truth, _ = aligned
+    n = _common(ep, truth)
+    z_true = truth.base_poses[:n, 2, 3] - truth.base_poses[0, 2, 3]
+    z_est = np.cumsum(ep.actions[:n, spec.DELTA_HEIGHT])
+    assert ep.actions[0, spec.DELTA_HEIGHT] == 0.0
+    assert np.abs(z_est - z_true).max() < 0.01
+    assert z_true.min() < -0.2                                   # the script squats
+
+
+def test_dropouts_are_flagged_and_held(aligned):
+    ep, truth, _ = aligned
+    n = _common(ep, truth)
+    for k in range(2):
+        lost = (ep.flags[:n] & np.uint8(Flag.LEFT_HAND_LOST << k)) != 0
+        assert np.all(lost[truth.hand_lost[:n, k]])             # every lost step is flagged
+        assert lost.mean() < 0.1
+    assert 0 < ep.flagged_share < 0.15
+
+
+def _native_integrate(T0_left, T0_right, actions):
+    """Integrate with the controller's integrator through the C ABI, or skip with the reason."""
+    try:
+        from egohumanoid.native import actions as native_actions
+    except ImportError as e:
+        pytest.skip(f"egohumanoid.native.actions not available ({e})")
+    try:
+        return native_actions.integrate_wrists(T0_left, T0_right, actions)
+    except AttributeError:
+        pytest.skip("egohumanoid.native.actions has no integrate_wrists")
+    except Exception as e:  # library not built
+        if type(e).__name__ == "NativeLibraryMissing":
+            pytest.skip(str(e))
+        raise
+
+
+def test_round_trip_reference_integrator_reproduces_wrist_poses(aligned):
+    ep, _, _ = aligned
+    for k, ws in enumerate(spec.WRISTS):
+        T = so3.integrate_deltas(ep.wrist_poses[0, k], ep.actions[:-1, ws].astype(np.float64))
+        # float32 actions: 1e-6 holds per step; the accumulated drift over the episode stays small.
+        assert np.abs(T[:50] - ep.wrist_poses[:50, k]).max() < 1e-5
+        d64 = so3.pose_deltas(ep.wrist_poses[:, k])
+        T64 = so3.integrate_deltas(ep.wrist_poses[0, k], d64)
+        assert np.abs(T64 - ep.wrist_poses[:, k]).max() < 1e-6
+
+
+def test_round_trip_controller_integrator(aligned):
+    ep, _, _ = aligned
+    left, right = _native_integrate(ep.wrist_poses[0, 0], ep.wrist_poses[0, 1], ep.actions[:-1])
+    n = min(len(left), 60)
+    ref_l = so3.integrate_deltas(ep.wrist_poses[0, 0], ep.actions[:-1, spec.LEFT_WRIST].astype(np.float64))
+    assert np.abs(left[:n] - ref_l[:n]).max() < 1e-6
+    assert np.abs(left[:n] - ep.wrist_poses[:n, 0]).max() < 1e-5
+    ref_r = so3.integrate_deltas(ep.wrist_poses[0, 1], ep.actions[:-1, spec.RIGHT_WRIST].astype(np.float64))
+    assert np.abs(right[:n] - ref_r[:n]).max() < 1e-6
+
+
+def test_save_and_load(aligned, tmp_path):
+    ep, _, _ = aligned
+    p = ep.save(tmp_path / "ep.npz")
+    back = AlignedEpisode.load(p)
+    assert np.array_equal(back.actions, ep.actions) and np.array_equal(back.flags, ep.flags)
+    assert back.meta["path"] == ep.meta["path"] and back.source == "human"
+
+
+def test_video_frame_index_from_pts(aligned, tmp_path):
+    from egohumanoid.data.video import write_mp4
+
+    ep0, truth, path = aligned
+    fps = 30.0
+    dur = truth.t_s[-1] + 0.2
+    video = tmp_path / "ego.mp4"
+    write_mp4(video, (np.full((48, 64, 3), 0, np.uint8) for _ in range(int(dur * fps))), fps)
+    ep = align_human_episode(path, video=video)
+    expected = np.round((ep.timestamps_s - ep.timestamps_s[0]) * fps).astype(int)
+    assert np.abs(ep.frame_index - expected).max() <= 1
+    assert np.all(np.diff(ep.frame_index) >= 0)
+    assert not np.any(ep.flags & np.uint8(Flag.NO_VIDEO_FRAME))
+    # A video shorter than the recording flags the steps without a frame.
+    short = tmp_path / "short.mp4"
+    write_mp4(short, (np.zeros((48, 64, 3), np.uint8) for _ in range(int(10 * fps))), fps)
+    ep2 = align_human_episode(path, video=short)
+    far = (ep2.flags & np.uint8(Flag.NO_VIDEO_FRAME)) != 0
+    assert far[-10:].all() and not far[:150].any()
