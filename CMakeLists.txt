@@ -45,6 +45,9 @@ add_custom_command(
 add_custom_target(lcm_types ALL DEPENDS ${LCM_STAMP})
 add_library(egolcm_types INTERFACE)
 target_include_directories(egolcm_types INTERFACE ${LCM_CPP_OUT})
+# LCM 1.3.1's generated coders decode doubles through int64 pointer casts: with GCC's default strict
+# aliasing at -O2 some fields decode as zeros. Every user of the generated headers needs this flag.
+target_compile_options(egolcm_types INTERFACE -fno-strict-aliasing)
 add_dependencies(egolcm_types lcm_types)
 
 # --- warnings for our code only -----------------------------------------------------------------

@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <time.h>
 
 #include <atomic>
 #include <cmath>
@@ -140,7 +141,18 @@ int main(int argc, char** argv) {
   // First deadline: the next multiple of the period (wall), or the simulator's first tick.
   int64_t t_next;
   if (clock.external()) {
-    if (!clock.wait_until(0)) return 0;
+    // Until the simulator's first tick, announce readiness with a status every 100 ms (wall time),
+    // so a lock-step simulator knows it can start.
+    while (!sim.started() && !g_stop.load()) {
+      bridge->status_out.try_push(ctl->status(0));
+      bridge->notify();
+      timespec ts{0, 100'000'000};
+      nanosleep(&ts, nullptr);
+    }
+    if (g_stop.load()) {
+      bridge->stop();
+      return 0;
+    }
     t_next = (clock.now_us() + period - 1) / period * period;
   } else {
     t_next = (clock.now_us() / period + 1) * period;

@@ -100,7 +100,12 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
     return reject(ch_.robot_state + ": non-finite value", counters_.rejected_messages);
   const double qn = std::sqrt(m.base_quat[0] * m.base_quat[0] + m.base_quat[1] * m.base_quat[1] +
                               m.base_quat[2] * m.base_quat[2] + m.base_quat[3] * m.base_quat[3]);
-  if (std::abs(qn - 1.0) > 1e-3) return reject(ch_.robot_state + ": base_quat is not a unit quaternion", counters_.rejected_messages);
+  if (std::abs(qn - 1.0) > 1e-3) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": base_quat (%g, %g, %g, %g) is not a unit quaternion (w x y z)", m.base_quat[0],
+                  m.base_quat[1], m.base_quat[2], m.base_quat[3]);
+    return reject(ch_.robot_state + buf, counters_.rejected_messages);
+  }
   if (m.timestamp_us <= 0) return reject(ch_.robot_state + ": timestamp_us must be > 0", counters_.rejected_messages);
   RobotState s;
   s.timestamp_us = m.timestamp_us;

@@ -1,0 +1,255 @@
+"""The real ego_controller process over LCM (inside the private network namespace of `make test`).
+
+A small lock-step harness plays the robot: it publishes a robot state and the simulated clock for
+every 2 ms step, waits for the controller's joint command for that step, and feeds the commanded
+positions back as the next measured state (perfect tracking). Chunks go in over LCM like a policy's.
+"""
+
+from __future__ import annotations
+
+import uuid
+
+import numpy as np
+import pytest
+
+from egohumanoid import spec
+from egohumanoid.lcm_util import (ControllerProcess, channels, chunk_message, free_port, lcm_url,
+                                  multicast_available, state_message)
+from egohumanoid.paths import BUILD_DIR, MODELS_DIR
+
+lcm = pytest.importorskip("lcm")
+egolcm = pytest.importorskip("egolcm")
+
+pytestmark = pytest.mark.integration
+
+if not (BUILD_DIR / "bin" / "ego_controller").exists():
+    pytest.skip(f"{BUILD_DIR}/bin/ego_controller is not built (make build)", allow_module_level=True)
+_ok, _why = multicast_available()
+if not _ok:
+    pytest.skip(_why, allow_module_level=True)
+
+PERIOD_US = 2000
+
+
+class LockstepRobot:
+    """Plays the robot and the simulator clock for a controller started with --clock sim."""
+
+    def __init__(self, url: str, suffix: str):
+        self.lc = lcm.LCM(url)
+        self.ch = channels(suffix)
+        self.t_us = 0
+        q = np.zeros(29)
+        q[[16, 18, 23, 25]] = [0.1, 0.3, -0.1, 0.3]  # the model's default arm pose
+        self.q = q
+        self.hand_q = np.zeros(14)
+        self.joint_cmds: list = []
+        self.loco_cmds: list = []
+        self.status: list = []
+        self.lc.subscribe(self.ch["joint_command"], lambda c, d: self.joint_cmds.append(egolcm.joint_command_t.decode(d)))
+        self.lc.subscribe(self.ch["locomotion_command"], lambda c, d: self.loco_cmds.append(egolcm.locomotion_command_t.decode(d)))
+        self.lc.subscribe(self.ch["controller_status"], lambda c, d: self.status.append(egolcm.controller_status_t.decode(d)))
+
+    def wait_ready(self, timeout_s: float = 10.0) -> None:
+        """The controller announces itself with status messages before the first clock tick."""
+        import time
+
+        deadline = time.monotonic() + timeout_s
+        while not self.status:
+            self.lc.handle_timeout(50)
+            if time.monotonic() > deadline:
+                raise TimeoutError("the controller published no status within 10 s")
+
+    def publish_chunk(self, actions: np.ndarray, seq: int, obs_us: int | None = None) -> None:
+        obs = self.t_us if obs_us is None else obs_us
+        self.lc.publish(self.ch["action_chunk"], chunk_message(actions, seq, obs).encode())
+
+    def step(self, n: int = 1, timeout_ms: int = 2000) -> None:
+        for _ in range(n):
+            self.t_us += PERIOD_US
+            self.lc.publish(self.ch["robot_state"], state_message(self.t_us, self.q, self.hand_q).encode())
+            clock = egolcm.sim_clock_t()
+            clock.timestamp_us, clock.step = self.t_us, self.t_us // PERIOD_US
+            self.lc.publish(self.ch["sim_clock"], clock.encode())
+            waited = 0
+            while not (self.joint_cmds and self.joint_cmds[-1].timestamp_us >= self.t_us):
+                if self.lc.handle_timeout(50) == 0:
+                    waited += 50
+                    if waited >= timeout_ms:
+                        raise TimeoutError(f"no joint command for t={self.t_us} us within {timeout_ms} ms")
+            cmd = self.joint_cmds[-1]
+            self.q = np.array(cmd.q)
+            self.q[:12] = 0.0  # legs are not the controller's
+            self.hand_q = np.array(cmd.hand_q)
+
+    def drain(self, ms: int = 100) -> None:
+        for _ in range(ms // 10):
+            self.lc.handle_timeout(10)
+
+    def latest_status(self):
+        """The first status stamped at or after the current time (steps the clock until it comes:
+        status is published at 50 Hz)."""
+        t = self.t_us
+        for _ in range(40):
+            self.drain(10)
+            if self.status and self.status[-1].timestamp_us >= t:
+                return self.status[-1]
+            self.step(1)
+        raise TimeoutError(f"no controller status at or after t={t} us")
+
+
+@pytest.fixture
+def make_rig(tmp_path):
+    """make_rig(**config_sections) -> (controller process, lock-step robot); stopped after the test."""
+    started = []
+
+    def make(**overrides):
+        port, suffix = free_port(), f"_T{uuid.uuid4().hex[:8]}"
+        url = lcm_url(port)
+        overrides.setdefault("model", {"urdf": str(MODELS_DIR / "g1" / "g1_29dof_dex3.urdf")})
+        proc = ControllerProcess(url, suffix, clock="sim", log_dir=tmp_path, config_overrides=overrides)
+        robot = LockstepRobot(url, suffix)
+        proc.start()
+        started.append(proc)
+        robot.wait_ready()
+        return proc, robot
+
+    yield make
+    for proc in started:
+        rc = proc.stop()
+        print(proc.log_tail())
+        assert rc == 0, f"controller exited with {rc}:\n{proc.log_tail()}"
+
+
+@pytest.fixture
+def rig(make_rig):
+    return make_rig()
+
+
+def test_chunk_drives_left_wrist_and_walk_command(make_rig):
+    proc, robot = make_rig(timeouts={"chunk_timeout_ms": 5000.0})   # one chunk drives the whole motion
+    from egohumanoid.native.kinematics import RobotModel
+
+    robot.step(5)
+    assert robot.latest_status().mode_name == "IDLE"
+    q0 = robot.q.copy()
+    actions = np.zeros((50, 18), np.float32)
+    actions[:5, spec.LEFT_WRIST.start] = 0.01          # 5 cm along the wrist's x
+    actions[:, spec.LOCOMOTION.start] = 1              # walk forward
+    robot.publish_chunk(actions, seq=1)
+    robot.step(500)                                     # 1 s
+    st = robot.latest_status()
+    assert st.mode_name == "RUNNING", st.last_error
+    assert st.chunks_accepted == 1
+    vx = [m.vx for m in robot.loco_cmds]
+    assert max(vx) == pytest.approx(spec.LocomotionVelocity().vx_forward_m_s, abs=1e-6)
+    assert all(v >= -1e-9 for v in vx)
+    with RobotModel() as model:
+        T0, T1 = model.fk(q0)["left_ee"], model.fk(robot.q)["left_ee"]
+    moved = T1[:3, 3] - T0[:3, 3]
+    np.testing.assert_allclose(moved, 0.05 * T0[:3, 0], atol=2e-3)
+    # The right arm did not move.
+    np.testing.assert_allclose(robot.q[22:29], q0[22:29], atol=1e-6)
+
+
+def test_hold_when_chunks_stop_then_resume(rig):
+    proc, robot = rig
+    robot.step(2)
+    walk = np.zeros((50, 18), np.float32)
+    walk[:, spec.LOCOMOTION.start] = 1
+    for k in range(10):                                 # a policy at 20 Hz for 0.5 s
+        robot.publish_chunk(walk, seq=k + 1)
+        robot.step(25)
+    assert robot.latest_status().mode_name == "RUNNING"
+    t_last = robot.t_us
+    robot.step(60)                                      # 120 ms without chunks
+    st = robot.latest_status()
+    assert st.mode_name == "HOLD"
+    hold_t = next(m.timestamp_us for m in robot.loco_cmds if m.timestamp_us > t_last and m.vx == 0.0)
+    assert hold_t - t_last <= 102_000
+    assert all(m.vx == 0.0 for m in robot.loco_cmds if m.timestamp_us >= hold_t)
+    robot.publish_chunk(walk, seq=11)
+    robot.step(5)
+    assert robot.latest_status().mode_name == "RUNNING"
+
+
+def test_bad_messages_are_rejected_counted_and_survived(rig):
+    proc, robot = rig
+    robot.step(3)
+    good = np.zeros((50, 18), np.float32)
+    robot.publish_chunk(good, seq=10)
+    robot.step(2)
+    robot.publish_chunk(good, seq=10)                   # stale (same seq)
+    nan = good.copy()
+    nan[3, 2] = np.nan
+    robot.publish_chunk(nan, seq=11)                    # non-finite
+    robot.publish_chunk(good[:20], seq=12)              # wrong length
+    robot.publish_chunk(np.zeros((50, 17), np.float32), seq=13)  # wrong width
+    far = good.copy()
+    far[0, 6] = 0.5
+    robot.publish_chunk(far, seq=14)                    # 0.5 m in one step
+    bins = good.copy()
+    bins[0, 12] = 0.5
+    robot.publish_chunk(bins, seq=15)                   # not a bin value
+    ch = robot.ch
+    for name in ("action_chunk", "robot_state", "operator_command", "sim_clock"):
+        robot.lc.publish(ch[name], b"\x00garbage")     # undecodable
+    bad_state = state_message(robot.t_us + 1, q=np.full(29, np.nan))
+    robot.lc.publish(ch["robot_state"], bad_state.encode())
+    op = egolcm.operator_command_t()
+    op.command = 42
+    robot.lc.publish(ch["operator_command"], op.encode())
+    robot.step(30)
+    st = robot.latest_status()
+    assert st.chunks_accepted == 1
+    assert st.reject_stale == 1
+    assert st.reject_nonfinite == 1
+    assert st.reject_shape == 2
+    assert st.reject_bounds == 2
+    assert st.messages_rejected >= 6   # 4 undecodable + NaN state + unknown operator command
+    assert proc.alive()
+    robot.publish_chunk(good, seq=20)
+    robot.step(5)
+    assert robot.latest_status().chunks_accepted == 2
+
+
+def test_operator_estop_and_reset(rig):
+    proc, robot = rig
+    robot.step(2)
+    robot.publish_chunk(np.zeros((50, 18), np.float32), seq=1)
+    robot.step(5)
+    op = egolcm.operator_command_t()
+    op.command = egolcm.operator_command_t.ESTOP
+    robot.lc.publish(robot.ch["operator_command"], op.encode())
+    robot.step(3)
+    st = robot.latest_status()
+    assert st.mode_name == "ESTOP"
+    cmd = robot.joint_cmds[-1]
+    assert all(k == 0.0 for k in cmd.kp) and max(cmd.kd) > 0
+    op.command = egolcm.operator_command_t.RESET
+    robot.lc.publish(robot.ch["operator_command"], op.encode())
+    robot.step(3)
+    assert robot.latest_status().mode_name == "IDLE"
+
+
+def test_wall_clock_mode_publishes_at_control_rate(tmp_path):
+    import time
+
+    port, suffix = free_port(), f"_W{uuid.uuid4().hex[:8]}"
+    url = lcm_url(port)
+    robot = LockstepRobot(url, suffix)
+    with ControllerProcess(url, suffix, clock="wall", log_dir=tmp_path) as proc:
+        t_end = time.monotonic() + 1.0
+        from egohumanoid.lcm_util import now_us
+        sent_chunk = False
+        while time.monotonic() < t_end:
+            robot.lc.publish(robot.ch["robot_state"], state_message(now_us(), robot.q).encode())
+            if not sent_chunk and time.monotonic() > t_end - 0.8:
+                robot.lc.publish(robot.ch["action_chunk"], chunk_message(np.zeros((50, 18)), 1, now_us()).encode())
+                sent_chunk = True
+            robot.lc.handle_timeout(5)
+        robot.drain(100)
+        assert proc.alive(), proc.log_tail()
+    ts = [m.timestamp_us for m in robot.joint_cmds]
+    assert len(ts) > 300, f"only {len(ts)} joint commands in 1 s"
+    assert np.median(np.diff(ts)) == pytest.approx(PERIOD_US, abs=1)
+    assert any(s.mode_name == "RUNNING" for s in robot.status)
