@@ -5,7 +5,9 @@ destination camera with ``T_src_to_dst`` and projected with ``K_dst`` to its nea
 pixel. Where several points land on one pixel the nearest one (smallest destination z) wins: the
 z-buffer is one ``np.minimum.at`` over 64-bit keys ``(float32 depth bits << 32) | RGBA``, which
 orders by depth (positive IEEE floats sort like their bit patterns) and carries the colour along,
-so visibility and colour come out of a single scatter.
+so visibility and colour come out of a single scatter. The depth's lowest 8 mantissa bits carry
+the sample's distance to the pixel centre instead, so that among samples of one surface (depths
+equal to 3e-5) the most central one wins.
 
 Against cracks: when the destination samples the scene more densely than the source does
 (upsampling), the source is supersampled by an integer factor first (RGB bilinear, depth
@@ -17,7 +19,7 @@ subsampled by an integer factor while every destination pixel still gets >= 1.4 
 axis (640 -> 320 columns here), which halves the work at no measurable cost in PSNR.
 
 Speed: all per-pixel constants (rays rotated and projected) are cached per geometry, the hot
-path is ~20 in-place numpy passes plus one ``np.minimum.at``: about 1.7 ms per 640x360 frame on
+path is ~30 in-place numpy passes plus one ``np.minimum.at``: about 1.7 ms per 640x360 frame on
 one core of the development machine (> 500 frames/s).
 
 Conventions (see ``camera.py``): OpenCV camera frames, z-depth [m] with 0 or non-finite meaning
@@ -68,6 +70,8 @@ class _Geometry:
         self.b = np.empty(n, np.float32)
         self.ui = np.empty(n, np.int32)
         self.vi = np.empty(n, np.int32)
+        self.c = np.empty(n, np.float32)
+        self.q = np.empty(n, np.uint32)
         self.keys = np.empty(n, np.uint64)
 
 
@@ -203,11 +207,18 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         a += k[0]
         a *= b                           # u + 0.5 + _OFFSET
         np.copyto(g.ui, a, casting="unsafe")
+        ui, vi, c = g.ui, g.vi, g.c
+        np.subtract(a, ui, out=c)        # fractional position in the pixel, 0..1 (0.5 = centre)
+        c -= np.float32(0.5)
+        c *= c
         np.multiply(z, G[1], out=a)
         a += k[1]
         a *= b                           # v + 0.5 + _OFFSET
-        np.copyto(g.vi, a, casting="unsafe")
-        ui, vi = g.ui, g.vi
+        np.copyto(vi, a, casting="unsafe")
+        a -= vi
+        a -= np.float32(0.5)
+        a *= a
+        c += a                           # squared distance to the pixel centre, 0..0.5
         ui -= _OFFSET                    # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
         vi -= _OFFSET
         ok = z > 0
@@ -217,11 +228,19 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         vi *= ow
         vi += ui
         lin = np.where(ok, vi, oh * ow)  # invalid points go to a trash slot past the end
+        c *= np.float32(510.0)
+        np.copyto(g.q, c, casting="unsafe")
 
     keys = g.keys
     halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
     halves[:, 0] = rgba.reshape(-1)
-    halves[:, 1] = zd.view(np.uint32)
+    # High word: the depth's float bits with the lowest 8 mantissa bits (relative 3e-5) replaced
+    # by the sample's distance to the pixel centre, so among samples of one surface the most
+    # central one wins, not the one with the smallest colour value.
+    zbits = zd.view(np.uint32)
+    zbits &= np.uint32(0xFFFFFF00)
+    zbits |= g.q
+    halves[:, 1] = zbits
     zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
     np.minimum.at(zbuf, lin, keys)
     zbuf = zbuf[:-1]
@@ -231,7 +250,7 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     rgba_out = np.ascontiguousarray(zbuf.view(np.uint32).reshape(oh, ow, 2)[..., 0])
     img = cv2.cvtColor(rgba_out.view(np.uint8).reshape(oh, ow, 4), cv2.COLOR_RGBA2RGB)
     dz = zbuf.view(np.float32).reshape(oh, ow, 2)[..., 1]
-    dz = np.where(valid, dz, np.float32(0.0))
+    dz = np.where(valid, dz, np.float32(0.0))  # accurate to ~3e-5 relative (see above)
     if fill_cracks:
         _fill_cracks(img, dz, valid, crack_rel_tol)
     if return_depth:
