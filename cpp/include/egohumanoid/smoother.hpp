@@ -15,13 +15,16 @@
 //                 after reset(), after a gap longer than feedforward_timeout_factor periods, and for
 //                 the hands by default.
 // Position limits (ruckig's free version has none) are enforced here, three ways:
-//   1. targets are clamped into [lower + limit_margin_rad, upper - limit_margin_rad];
-//   2. a governor bounds the velocity toward each limit, every cycle, by the largest speed from
-//      which a jerk-limited stop is possible within the remaining distance:
-//      v_b(d) = (-a^2/j + sqrt(a^4/j^2 + 8 a d)) / 2   (d minus one cycle of travel; >= the exact
-//      stopping distance v^2/(2a) + v a/(2j)), passed to ruckig as max/min_velocity;
-//   3. a final guard clamps the produced state into the position and velocity limits (and counts
-//      it: `position_interventions`, `velocity_interventions`; zero in normal operation).
+//   1. targets are clamped into [lower + limit_margin_rad, upper - limit_margin_rad], and a
+//      target's feed-forward velocity is limited so that a stop inside the limits stays possible;
+//   2. stop guard: ruckig's next state is accepted only if the time-optimal jerk-limited full stop
+//      from it (closed form, the joint's a_max and j_max) ends inside the limits; otherwise the
+//      joint takes one cycle of that stop from its previous state instead (which, by the same
+//      rule, could stop in time), so jerk and acceleration limits hold while it brakes
+//      (`brake_interventions`, normal near limits);
+//   3. last resort: the produced state is clamped into the position and velocity limits
+//      (`position_interventions`, `velocity_interventions`: zero unless reset() starts in a state
+//      that cannot stop in time).
 // So no command ever leaves a joint's position or velocity limits.
 //
 // LocomotionSmoother: (vx, vy, yaw rate) through ruckig's velocity interface (jerk- and
@@ -85,7 +88,8 @@ struct JointSmootherOutput {
   int result = 0;                    // worst group result: 0 working, 1 all targets reached, < 0 a
                                      // ruckig error (that group holds its position, velocity 0)
   bool new_calculation = false;      // some group recomputed its trajectory this cycle
-  int position_interventions = 0;    // joints the final guard clamped this cycle
+  int brake_interventions = 0;       // joints the stop guard braked this cycle
+  int position_interventions = 0;    // joints the last-resort clamp moved this cycle
   int velocity_interventions = 0;
   int targets_clamped = 0;           // targets moved into the limits this cycle (new targets only)
 };
@@ -93,10 +97,13 @@ struct JointSmootherOutput {
 struct JointSmootherCounters {
   int64_t cycles = 0;
   int64_t recalculations = 0;  // cycles with at least one new ruckig calculation
+  int64_t brake_interventions = 0;
   int64_t position_interventions = 0;
   int64_t velocity_interventions = 0;
   int64_t targets_clamped = 0;
   int64_t errors = 0;          // cycles in which a group returned a ruckig error
+  int64_t sync_fallbacks = 0;  // group calculations retried unsynchronized after a ruckig
+                               // synchronization error (then unsynchronized until the next target)
 };
 
 class JointSmoother {

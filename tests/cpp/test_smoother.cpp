@@ -1,0 +1,372 @@
+// JointSmoother / LocomotionSmoother: seeded random target streams (count: EGO_TEST_ITERATIONS)
+// never leave position or velocity limits, respect acceleration and jerk limits within a
+// tolerance, converge to reachable targets, follow a 20 Hz stream on schedule, and never allocate.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include "egohumanoid/smoother.hpp"
+
+// --- allocation counter (whole binary); noinline keeps GCC from pairing malloc/free across calls
+static std::atomic<long> g_allocs{0};
+__attribute__((noinline)) void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+__attribute__((noinline)) void* operator new[](std::size_t n) { return operator new(n); }
+__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace egohumanoid;
+
+namespace {
+constexpr double kDt = 0.002;
+constexpr int kCyclesPerTarget = 25;  // 20 Hz targets at 500 Hz
+
+int iterations(int dflt) {
+  const char* env = std::getenv("EGO_TEST_ITERATIONS");
+  return env ? std::max(1, std::atoi(env)) : dflt;
+}
+
+// G1-like limits: waist, arms (position ranges as in the G1 reference model), Dex3 hands.
+JointSmootherConfig g1_like_config() {
+  JointSmootherConfig c;
+  const double lo[17] = {-2.618, -0.52, -0.52, -3.0892, -1.5882, -2.618, -1.0472, -1.97222, -1.61443, -1.61443,
+                         -3.0892, -2.2515, -2.618, -1.0472, -1.97222, -1.61443, -1.61443};
+  const double hi[17] = {2.618, 0.52, 0.52, 2.6704, 2.2515, 2.618, 2.0944, 1.97222, 1.61443, 1.61443,
+                         2.6704, 1.5882, 2.618, 2.0944, 1.97222, 1.61443, 1.61443};
+  for (int i = 0; i < 17; ++i) {
+    const bool wrist = (i >= 3 && (i - 3) % 7 >= 4);
+    c.joints[i] = {lo[i], hi[i], i < 3 ? 1.5 : (wrist ? 4.0 : 3.0), i < 3 ? 10.0 : (wrist ? 25.0 : 20.0),
+                   i < 3 ? 100.0 : (wrist ? 250.0 : 200.0), 1.0};
+  }
+  const double hlo[7] = {-1.0472, -0.724312, 0.0, -1.5708, -1.74533, -1.5708, -1.74533};
+  const double hhi[7] = {1.0472, 1.0472, 1.74533, 0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < 7; ++j) {
+    c.joints[17 + j] = {hlo[j], hhi[j], 5.0, 40.0, 400.0, 0.0};
+    const double s = j == 0 ? 1.0 : -1.0;  // right hand mirrors the left
+    const double a = s * hlo[j], b = s * hhi[j];
+    c.joints[24 + j] = {std::min(a, b), std::max(a, b), 5.0, 40.0, 400.0, 0.0};
+  }
+  return c;
+}
+
+struct Checker {
+  const JointSmootherConfig& c;
+  JointVector prev_a{};
+  bool have_prev = false;
+  double worst_acc_ratio = 0, worst_jerk_ratio = 0;
+  void check(const JointSmootherOutput& o) {
+    for (int i = 0; i < kSmoothedJoints; ++i) {
+      const JointLimit& L = c.joints[i];
+      ASSERT_GE(o.position_rad[i], L.lower_rad) << "joint " << i;
+      ASSERT_LE(o.position_rad[i], L.upper_rad) << "joint " << i;
+      ASSERT_LE(std::abs(o.velocity_rad_s[i]), L.max_velocity_rad_s) << "joint " << i;
+      worst_acc_ratio = std::max(worst_acc_ratio, std::abs(o.acceleration_rad_s2[i]) / L.max_acceleration_rad_s2);
+      if (have_prev) {
+        const double jerk = std::abs(o.acceleration_rad_s2[i] - prev_a[i]) / kDt;
+        worst_jerk_ratio = std::max(worst_jerk_ratio, jerk / L.max_jerk_rad_s3);
+      }
+    }
+    prev_a = o.acceleration_rad_s2;
+    have_prev = true;
+  }
+};
+}  // namespace
+
+TEST(JointSmoother, RandomStreamsStayWithinLimits) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  const int streams = iterations(20);
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  int64_t interventions = 0, brakes = 0;
+  double worst_acc = 0, worst_jerk = 0;
+  for (int s = 0; s < streams; ++s) {
+    JointVector q0;
+    for (int i = 0; i < kSmoothedJoints; ++i) {
+      q0[i] = c.joints[i].lower_rad + u01(rng) * (c.joints[i].upper_rad - c.joints[i].lower_rad);
+    }
+    sm.reset(q0);
+    Checker chk{c};
+    JointVector target = q0;
+    for (int k = 0; k < 120; ++k) {  // 6 s of 20 Hz targets
+      const double mode = u01(rng);
+      for (int i = 0; i < kSmoothedJoints; ++i) {
+        const JointLimit& L = c.joints[i];
+        const double range = L.upper_rad - L.lower_rad;
+        if (i >= kSmoothedBodyJoints) {  // hands: open/closed steps
+          if (u01(rng) < 0.05) target[i] = u01(rng) < 0.5 ? L.lower_rad : L.upper_rad;
+        } else if (mode < 0.1) {  // a jump anywhere, also beyond the limits
+          target[i] = L.lower_rad - 0.2 * range + 1.4 * range * u01(rng);
+        } else if (mode < 0.3) {  // a fast sweep into a limit
+          target[i] += (i % 2 ? 1.0 : -1.0) * 0.1;
+        } else {  // a random walk
+          target[i] += 0.08 * (u01(rng) - 0.5);
+        }
+      }
+      for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
+        in.target_position_rad = target;
+        in.new_target = cyc == 0;
+        sm.update(in, out);
+        ASSERT_GE(out.result, 0) << "ruckig error";
+        chk.check(out);
+        if (::testing::Test::HasFatalFailure()) return;
+        interventions += out.position_interventions + out.velocity_interventions;
+        brakes += out.brake_interventions;
+      }
+      for (int i = 0; i < kSmoothedJoints; ++i) {  // keep the walk inside a band around the range
+        target[i] = std::clamp(target[i], c.joints[i].lower_rad - 0.3, c.joints[i].upper_rad + 0.3);
+      }
+    }
+    worst_acc = std::max(worst_acc, chk.worst_acc_ratio);
+    worst_jerk = std::max(worst_jerk, chk.worst_jerk_ratio);
+  }
+  RecordProperty("worst_acc_ratio", std::to_string(worst_acc));
+  RecordProperty("worst_jerk_ratio", std::to_string(worst_jerk));
+  RecordProperty("interventions", std::to_string(interventions));
+  std::printf("streams %d: worst |a|/a_max %.4f, worst |jerk|/j_max %.4f, last-resort clamps %ld, stop-guard brakes %ld, "
+              "sync fallbacks %ld\n",
+              streams, worst_acc, worst_jerk, static_cast<long>(interventions), static_cast<long>(brakes),
+              static_cast<long>(sm.counters().sync_fallbacks));
+  EXPECT_EQ(interventions, 0) << "the stop guard should keep every state stoppable";
+  EXPECT_LE(worst_acc, 1.0 + 1e-6);
+  EXPECT_LE(worst_jerk, 1.0 + 1e-3);
+}
+
+TEST(JointSmoother, ConvergesToReachableTargets) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  for (int s = 0; s < iterations(20); ++s) {
+    JointVector q0, goal;
+    for (int i = 0; i < kSmoothedJoints; ++i) {
+      const JointLimit& L = c.joints[i];
+      q0[i] = L.lower_rad + u01(rng) * (L.upper_rad - L.lower_rad);
+      goal[i] = L.lower_rad + 0.01 + u01(rng) * (L.upper_rad - L.lower_rad - 0.02);
+    }
+    sm.reset(q0);
+    in.target_position_rad = goal;
+    for (int cyc = 0; cyc < 2500; ++cyc) {  // 5 s; a single target, no feed-forward
+      in.new_target = cyc == 0;
+      sm.update(in, out);
+    }
+    EXPECT_EQ(out.result, 1);  // every group finished
+    for (int i = 0; i < kSmoothedJoints; ++i) {
+      EXPECT_NEAR(out.position_rad[i], goal[i], 1e-9) << "joint " << i;
+      EXPECT_NEAR(out.velocity_rad_s[i], 0.0, 1e-9) << "joint " << i;
+    }
+  }
+}
+
+TEST(JointSmoother, TargetsBeyondLimitsStopInside) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  JointVector q0;
+  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
+  sm.reset(q0);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  for (int i = 0; i < kSmoothedJoints; ++i) in.target_position_rad[i] = c.joints[i].upper_rad + 1.0;
+  int clamped = 0;
+  for (int cyc = 0; cyc < 3000; ++cyc) {
+    in.new_target = cyc % kCyclesPerTarget == 0;
+    sm.update(in, out);
+    clamped += out.targets_clamped;
+    for (int i = 0; i < kSmoothedJoints; ++i) ASSERT_LE(out.position_rad[i], c.joints[i].upper_rad);
+  }
+  EXPECT_GT(clamped, 0);
+  for (int i = 0; i < kSmoothedJoints; ++i) {
+    EXPECT_NEAR(out.position_rad[i], c.joints[i].upper_rad - c.limit_margin_rad, 1e-6) << "joint " << i;
+  }
+  EXPECT_EQ(sm.counters().position_interventions, 0);
+}
+
+TEST(JointSmoother, FollowsA20HzRampOnSchedule) {
+  // A constant-velocity target stream: with the feed-forward and the minimum duration of one target
+  // period, the command reaches each target as the next one arrives, at the stream's velocity.
+  // (Limits high enough that one period suffices to settle; with the G1-like jerk limits the same
+  // stream settles over more periods.)
+  JointSmootherConfig c = g1_like_config();
+  for (auto& L : c.joints) {
+    L.max_acceleration_rad_s2 = 50.0;
+    L.max_jerk_rad_s3 = 5000.0;
+  }
+  JointSmoother sm(c);
+  JointVector q0;
+  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
+  sm.reset(q0);
+  const double v = 0.2;  // [rad/s]
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  in.target_position_rad = q0;
+  double worst_p = 0, worst_v = 0;
+  for (int k = 1; k <= 30; ++k) {
+    for (int i = 0; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + v * 0.05 * k;
+    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
+      in.new_target = cyc == 0;
+      sm.update(in, out);
+    }
+    if (k > 3) {  // after the start-up transient: on the target, at the stream's velocity
+      for (int i = 0; i < kSmoothedBodyJoints; ++i) {
+        worst_p = std::max(worst_p, std::abs(out.position_rad[i] - in.target_position_rad[i]));
+        worst_v = std::max(worst_v, std::abs(out.velocity_rad_s[i] - v));
+      }
+    }
+  }
+  EXPECT_LT(worst_p, 1e-9);
+  EXPECT_LT(worst_v, 1e-9);
+  // Targets stop: the joints settle on the last one (no overshoot left after the feed-forward).
+  for (int cyc = 0; cyc < 500; ++cyc) {
+    in.new_target = cyc % kCyclesPerTarget == 0;
+    sm.update(in, out);
+  }
+  for (int i = 0; i < kSmoothedBodyJoints; ++i) {
+    EXPECT_NEAR(out.position_rad[i], in.target_position_rad[i], 1e-9);
+    EXPECT_NEAR(out.velocity_rad_s[i], 0.0, 1e-9);
+  }
+}
+
+TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  JointVector q0;
+  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
+  sm.reset(q0);
+  const double v = 0.2;
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  in.target_position_rad = q0;
+  double worst_lag = 0;
+  for (int k = 1; k <= 30; ++k) {
+    for (int i = 3; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + v * 0.05 * k;  // arms
+    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
+      in.new_target = cyc == 0;
+      sm.update(in, out);
+    }
+    if (k > 15) {
+      for (int i = 3; i < kSmoothedBodyJoints; ++i) {
+        worst_lag = std::max(worst_lag, std::abs(out.position_rad[i] - in.target_position_rad[i]));
+      }
+    }
+  }
+  EXPECT_LT(worst_lag, 0.25 * v * 0.05) << "more than a quarter step behind";
+}
+
+TEST(JointSmoother, ResetClampsStateAndHoldStops) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  JointVector q, dq;
+  for (int i = 0; i < kSmoothedJoints; ++i) {
+    q[i] = c.joints[i].upper_rad + 0.1;
+    dq[i] = 10.0;
+  }
+  EXPECT_EQ(sm.reset(q, &dq), kSmoothedJoints);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  in.target_position_rad = q;
+  in.new_target = true;
+  sm.update(in, out);
+  for (int i = 0; i < kSmoothedJoints; ++i) {
+    EXPECT_LE(out.position_rad[i], c.joints[i].upper_rad);
+    EXPECT_LE(std::abs(out.velocity_rad_s[i]), c.joints[i].max_velocity_rad_s);
+  }
+  in.new_target = false;
+  sm.hold();
+  for (int cyc = 0; cyc < 2000; ++cyc) sm.update(in, out);
+  for (int i = 0; i < kSmoothedJoints; ++i) EXPECT_NEAR(out.velocity_rad_s[i], 0.0, 1e-9);
+}
+
+TEST(JointSmoother, ConfigValidation) {
+  JointSmootherConfig c;  // limits left empty
+  EXPECT_THROW({ JointSmoother s(c); }, std::invalid_argument);
+  c = g1_like_config();
+  c.joints[5].max_jerk_rad_s3 = 0;
+  try {
+    JointSmoother s(c);
+    FAIL() << "accepted a zero jerk limit";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("joints[5].max_jerk"), std::string::npos) << e.what();
+  }
+  c = g1_like_config();
+  c.target_period_s = 0.001;
+  EXPECT_THROW({ JointSmoother s(c); }, std::invalid_argument);
+}
+
+TEST(JointSmoother, NoAllocationAfterConstruction) {
+  const JointSmootherConfig c = g1_like_config();
+  JointSmoother sm(c);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  JointVector q0{};
+  const long before = g_allocs.load();
+  sm.reset(q0);
+  for (int cyc = 0; cyc < 5000; ++cyc) {
+    if (cyc % kCyclesPerTarget == 0) {
+      for (int i = 0; i < kSmoothedJoints; ++i) in.target_position_rad[i] = u(rng);
+    }
+    in.new_target = cyc % kCyclesPerTarget == 0;
+    sm.update(in, out);
+  }
+  sm.hold();
+  EXPECT_EQ(g_allocs.load() - before, 0);
+}
+
+TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
+  LocomotionSmootherConfig c;
+  LocomotionSmoother sm(c);
+  sm.reset(0.75);
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int> bin(-1, 1);
+  LocomotionCommand target, out, prev{};
+  double prev_a[3] = {0, 0, 0};
+  bool have = false;
+  const long before = g_allocs.load();
+  for (int k = 0; k < iterations(20) * 20; ++k) {
+    target.vx_m_s = 0.2 * bin(rng);
+    target.vy_m_s = 0.2 * bin(rng);
+    target.yaw_rate_rad_s = 0.3 * bin(rng);
+    target.height_m = 0.5 + 0.4 * (bin(rng) + 1) / 2.0;  // 0.5 .. 0.9: beyond the range too
+    for (int cyc = 0; cyc < 100; ++cyc) {
+      sm.update(target, out);
+      const double v[3] = {out.vx_m_s, out.vy_m_s, out.yaw_rate_rad_s};
+      const double pv[3] = {prev.vx_m_s, prev.vy_m_s, prev.yaw_rate_rad_s};
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_LE(std::abs(v[i]), c.max_speed[i]);
+        const double a = (v[i] - pv[i]) / kDt;
+        if (have) {
+          ASSERT_LE(std::abs(a), c.max_acceleration[i] * (1 + 1e-6) + 1e-9);
+          ASSERT_LE(std::abs(a - prev_a[i]) / kDt, c.max_jerk[i] * 2.0 + 1e-6);  // finite differences of v
+        }
+        prev_a[i] = a;
+      }
+      ASSERT_GE(out.height_m, c.height_min_m);
+      ASSERT_LE(out.height_m, c.height_max_m);
+      ASSERT_LE(std::abs(out.height_m - prev.height_m) / kDt, c.height_max_velocity_m_s * (1 + 1e-6) + (have ? 0 : 1e9));
+      prev = out;
+      have = true;
+    }
+  }
+  EXPECT_EQ(g_allocs.load() - before, 0);
+  // Converges: a held target is reached.
+  target = {0.2, -0.2, 0.3, 0.7};
+  for (int cyc = 0; cyc < 2000; ++cyc) sm.update(target, out);
+  EXPECT_NEAR(out.vx_m_s, 0.2, 1e-9);
+  EXPECT_NEAR(out.vy_m_s, -0.2, 1e-9);
+  EXPECT_NEAR(out.yaw_rate_rad_s, 0.3, 1e-9);
+  EXPECT_NEAR(out.height_m, 0.7, 1e-9);
+}
