@@ -144,7 +144,8 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
         except ValueError:
             bad += 1
     if len(st_t) < 2:
-        raise RobotLogError(f"{log_path}: fewer than 2 robot_state messages on '{names['robot_state']}'")
+        raise RobotLogError(f"{log_path}: fewer than 2 robot_state messages on '{names['robot_state']}' "
+                            f"(channels in the log: {sorted(seen)})")
 
     def order(t, *arrays):
         t = np.asarray(t, dtype=np.int64)

@@ -1,0 +1,109 @@
+"""Robot action alignment from an LCM log written like ``egohumanoid run --record`` does
+(synthetic joint trajectories and commands, egohumanoid.data.synthetic_robot)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("lcm")
+pytest.importorskip("egolcm")
+
+from egohumanoid import spec  # noqa: E402
+from egohumanoid.align import Flag, align_robot_episode  # noqa: E402
+from egohumanoid.align import so3  # noqa: E402
+from egohumanoid.align.frames import rot_z  # noqa: E402
+from egohumanoid.align.robot_actions import DEFAULT_MODEL, MujocoFK, quat_wxyz_to_matrix  # noqa: E402
+from egohumanoid.data.robot_lcm import RobotLogError, find_log, read_robot_log  # noqa: E402
+from egohumanoid.data.synthetic_robot import generate_robot_log  # noqa: E402
+
+
+def _fk():
+    if not DEFAULT_MODEL.exists():
+        pytest.skip(f"{DEFAULT_MODEL} not generated (make build / egohumanoid model generate)")
+    return MujocoFK()
+
+
+@pytest.fixture(scope="module")
+def robot_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("run")
+    truth = generate_robot_log(run / "lcm.log", suffix="_t42")
+    return run, truth
+
+
+def test_reader_finds_the_log_in_a_run_dir_and_detects_the_suffix(robot_run):
+    run, truth = robot_run
+    (run / "notes.txt").write_text("not a log")
+    assert find_log(run) == run / "lcm.log"
+    rec = read_robot_log(run)
+    assert rec.q.shape[1] == 29 and rec.hand_q.shape[1] == 14 and rec.base_quat.shape[1] == 4
+    assert len(rec.camera_t_s) == len(truth.camera_t_s)
+    frames = list(rec.camera_frames([0, 3, 7]))
+    assert frames[1].shape == (24, 32, 3) and frames[1][0, 0, 0] == 3 and frames[2][0, 0, 0] == 7
+    with pytest.raises(RobotLogError, match="messages on 'EGO_ROBOT_STATE_x'.*EGO_ROBOT_STATE_t42"):
+        read_robot_log(run, channel_suffix="_x")
+
+
+def test_robot_alignment_against_truth(robot_run):
+    run, truth = robot_run
+    fk = _fk()
+    ep = align_robot_episode(run, fk=fk)
+    assert ep.source == "robot"
+    n = min(len(ep), len(truth.t_s))
+    assert abs(len(ep) - len(truth.t_s)) <= 1
+    spec.validate_actions(ep.actions)
+    away = ~truth.near_transition[:n]
+    assert np.all(ep.actions[:n][away][:, spec.LOCOMOTION] == truth.bins[:n][away])
+    assert set(np.unique(ep.actions[:, 12])) == {-1.0, 0.0, 1.0}
+    assert (ep.actions[:n, spec.GRIPPER] == truth.grippers[:n]).mean() > 0.95
+    # Wrist poses = FK of the joint state in the gravity-aligned base frame (pelvis yaw, z up).
+    t = ep.timestamps_s[:n]
+    ee = fk(truth.q_at(t))
+    Rp = quat_wxyz_to_matrix(truth.base_quat_at(t))
+    yaw = np.arctan2(Rp[:, 1, 0], Rp[:, 0, 0])
+    M = np.swapaxes(rot_z(yaw), 1, 2) @ Rp
+    for k in range(2):
+        p_true = np.einsum("nij,nj->ni", M, ee[:, k, :3, 3])
+        R_true = M @ ee[:, k, :3, :3]
+        assert np.abs(ep.wrist_poses[:n, k, :3, 3] - p_true).max() < 2e-3
+        ang = np.linalg.norm(so3.so3_log(np.swapaxes(R_true, 1, 2) @ ep.wrist_poses[:n, k, :3, :3]), axis=1)
+        assert ang.max() < 0.01
+        # round trip of the deltas
+        T = so3.integrate_deltas(ep.wrist_poses[0, k], ep.actions[:-1, spec.WRISTS[k]].astype(np.float64))
+        assert np.abs(T[:40] - ep.wrist_poses[:40, k]).max() < 1e-5
+    # The base tilts (roll/pitch): in the pelvis-link frame the poses differ.
+    ep_link = align_robot_episode(run, fk=fk, config={"robot": {"base_frame": "pelvis_link"}})
+    assert np.abs(ep_link.wrist_poses[:, 0, :3, 3] - ep.wrist_poses[:, 0, :3, 3]).max() > 5e-3
+    # The camera frames line up with the steps.
+    assert np.array_equal(ep.frame_index[:n], np.arange(n)) and not np.any(ep.flags & np.uint8(Flag.NO_VIDEO_FRAME))
+    # Delta height follows the pelvis height.
+    z = np.cumsum(ep.actions[:, spec.DELTA_HEIGHT])
+    assert np.abs(z - (ep.base_poses[:, 2, 3] - ep.base_poses[0, 2, 3])).max() < 1e-3
+
+
+def test_gripper_from_commands(robot_run):
+    run, truth = robot_run
+    ep = align_robot_episode(run, fk=_fk(), config={"robot": {"gripper_source": "command"}})
+    n = min(len(ep), len(truth.t_s))
+    assert (ep.actions[:n, spec.GRIPPER] == truth.grippers[:n]).mean() > 0.97
+
+
+def test_any_fk_callable_and_bad_fk_shape(robot_run):
+    run, _ = robot_run
+    def fk(q):   # a toy FK: wrists translate with two joints
+        T = np.tile(np.eye(4), (len(q), 2, 1, 1))
+        T[:, 0, 0, 3] = 0.3 + 0.1 * q[:, 15]
+        T[:, 1, 0, 3] = 0.3 + 0.1 * q[:, 22]
+        return T
+    ep = align_robot_episode(run, fk=fk, config={"robot": {"base_frame": "pelvis_link"}})
+    rec = read_robot_log(run)
+    q15 = np.interp(ep.timestamps_s, rec.state_t_s, rec.q[:, 15])
+    assert np.abs(ep.wrist_poses[:, 0, 0, 3] - (0.3 + 0.1 * q15)).max() < 1e-3
+    with pytest.raises(ValueError, match="fk returned shape"):
+        align_robot_episode(run, fk=lambda q: np.zeros((len(q), 4, 4)))
+
+
+def test_not_a_log(tmp_path):
+    (tmp_path / "x.txt").write_text("hello")
+    with pytest.raises(RobotLogError, match="no LCM log"):
+        read_robot_log(tmp_path)

@@ -1,0 +1,145 @@
+"""LeRobot v2.1 export: layout, metadata, read-back, norm stats rule, atomic write, --force."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyarrow")
+pytest.importorskip("av")
+
+import pyarrow.parquet as pq  # noqa: E402
+
+from egohumanoid import spec  # noqa: E402
+from egohumanoid.align import align_human_episode  # noqa: E402
+from egohumanoid.cli import main as cli_main  # noqa: E402
+from egohumanoid.data import lerobot  # noqa: E402
+from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate  # noqa: E402
+from egohumanoid.data.video import VideoFrames, write_mp4  # noqa: E402
+
+SCRIPT = (Segment(1.0), Segment(2.0, vx=0.35), Segment(1.5, grasp=(0.0, 1.0)), Segment(0.5))
+
+
+@pytest.fixture(scope="module")
+def episodes(tmp_path_factory):
+    d = tmp_path_factory.mktemp("exp")
+    h5 = d / "human1.hdf5"
+    generate(h5, SyntheticConfig(seed=5, script=SCRIPT))
+    write_mp4(d / "human1.mp4", (np.full((54, 96, 3), i % 250, np.uint8) for i in range(5 * 30 + 10)), 30)
+    out = d / "aligned"
+    assert cli_main(["align", "actions", str(h5), "--out", str(out), "--jobs", "1"]) == 0
+    items = [out / "human1.npz"]
+    try:
+        pytest.importorskip("lcm")
+        from egohumanoid.data.synthetic_robot import generate_robot_log
+        generate_robot_log(d / "robot1.lcm", script=((1.0, 0.2, 0, 0, 0, 1), (1.0, 0, 0, 0.3, 0, 0)))
+        assert cli_main(["align", "actions", str(d / "robot1.lcm"), "--out", str(out), "--jobs", "1"]) == 0
+        items.append(out / "robot1.npz")
+    except pytest.skip.Exception:
+        pass
+    return d, items
+
+
+def test_export_layout_and_read_back(episodes, tmp_path):
+    d, items = episodes
+    ds = tmp_path / "ds"
+    rc = cli_main(["export", "lerobot", *map(str, items), "--out", str(ds), "--task", "walk and grasp"])
+    assert rc == 0
+    info = json.loads((ds / "meta" / "info.json").read_text())
+    assert info["codebase_version"] == "v2.1" and info["fps"] == 20 and info["total_episodes"] == len(items)
+    f = info["features"]
+    assert f["action"]["shape"] == [18] and f["action"]["names"] == list(spec.ACTION_NAMES)
+    assert f["observation.images.ego"]["dtype"] == "video" and f["observation.images.ego"]["shape"] == [224, 224, 3]
+    assert f["observation.images.ego"]["info"]["video.pix_fmt"] == "yuv420p"
+    for k in ("timestamp", "frame_index", "episode_index", "index", "task_index", "source"):
+        assert k in f
+    tasks = [json.loads(x) for x in (ds / "meta" / "tasks.jsonl").read_text().splitlines()]
+    assert tasks == [{"task_index": 0, "task": "walk and grasp"}]
+    eps = [json.loads(x) for x in (ds / "meta" / "episodes.jsonl").read_text().splitlines()]
+    t = pq.read_table(ds / "data" / "chunk-000" / "episode_000000.parquet")
+    assert t.num_rows == eps[0]["length"]
+    assert set(t.column("source").to_pylist()) == {"human"}
+    acts = np.asarray(t.column("action").to_pylist(), np.float32)
+    from egohumanoid.align import AlignedEpisode
+    assert np.array_equal(acts, AlignedEpisode.load(items[0]).actions)
+    assert np.allclose(np.diff(np.asarray(t.column("timestamp"))), 0.05, atol=1e-6)
+    with VideoFrames(ds / "videos" / "chunk-000" / "observation.images.ego" / "episode_000000.mp4",
+                     recording_t0_ns=0) as v:
+        assert len(v) == eps[0]["length"]
+        frames = list(v.frames([0, 40]))
+        assert frames[0].shape == (224, 224, 3)
+        # the human frame for step 40 (2 s at 30 fps -> frame 60) carries gray level 60
+        assert abs(int(frames[1].mean()) - 60) <= 3
+    st = [json.loads(x) for x in (ds / "meta" / "episodes_stats.jsonl").read_text().splitlines()]
+    assert np.array(st[0]["stats"]["observation.images.ego"]["mean"]).shape == (3, 1, 1)
+    agg = json.loads((ds / "meta" / "stats.json").read_text())
+    assert agg["action"]["count"] == [sum(e["length"] for e in eps)]
+    if len(items) > 1:
+        t1 = pq.read_table(ds / "data" / "chunk-000" / "episode_000001.parquet")
+        assert set(t1.column("source").to_pylist()) == {"robot"}
+        assert t1.column("index").to_pylist()[0] == eps[0]["length"]
+    lerobot.verify_lerobot(ds)
+
+
+def test_norm_stats_discrete_rule():
+    a = np.zeros((100, 18), np.float32)
+    a[:, 0] = np.linspace(-0.01, 0.01, 100)
+    a[50:, 12] = 1.0                                   # vx used, vy / yaw never: spread from the spec, not 0
+    ns = lerobot.norm_stats(a)["norm_stats"]["actions"]
+    for d in (12, 13, 14):
+        assert (ns["q01"][d], ns["q99"][d], ns["mean"][d], ns["std"][d]) == (-1.0, 1.0, 0.0, 1.0)
+    for d in (15, 16):
+        assert (ns["q01"][d], ns["q99"][d], ns["mean"][d], ns["std"][d]) == (0.0, 1.0, 0.5, 0.5)
+    assert ns["std"][17] >= lerobot.MIN_STD and ns["q99"][17] - ns["q01"][17] >= lerobot.MIN_QUANTILE_RANGE * 0.999
+    assert np.isclose(ns["std"][0], a[:, 0].std(), rtol=1e-5)
+    # both openpi normalisations map the bins onto [-1, 1]
+    q = (np.array([-1.0, 0.0, 1.0]) - ns["q01"][13]) / (ns["q99"][13] - ns["q01"][13]) * 2 - 1
+    assert np.allclose(q, [-1, 0, 1])
+
+
+def test_refuses_to_overwrite_and_force_replaces(episodes, tmp_path):
+    d, items = episodes
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    (ds / "keep.txt").write_text("x")
+    assert cli_main(["export", "lerobot", str(items[0]), "--out", str(ds), "--task", "t"]) == 2
+    assert (ds / "keep.txt").exists()
+    assert cli_main(["export", "lerobot", str(items[0]), "--out", str(ds), "--task", "t", "--force"]) == 0
+    assert not (ds / "keep.txt").exists() and (ds / "meta" / "info.json").exists()
+
+
+def test_atomic_on_failure(tmp_path):
+    def frames_short():
+        return iter([np.zeros((10, 10, 3), np.uint8)] * 3)     # fewer frames than actions
+    item = lerobot.ExportItem(actions=spec.empty_actions(5), task="t", source="human", frames=frames_short, name="e")
+    with pytest.raises(lerobot.ExportError, match="3 frames for 5 actions"):
+        lerobot.write_lerobot([item], tmp_path / "ds")
+    assert not (tmp_path / "ds").exists()
+    assert not any(p.name.startswith(".ds.tmp") for p in tmp_path.iterdir())
+
+
+def test_aligned_frames_are_used_when_given(episodes, tmp_path):
+    d, items = episodes
+    from egohumanoid.align import AlignedEpisode
+    ep = AlignedEpisode.load(items[0])
+    af = tmp_path / "aligned"
+    af.mkdir()
+    write_mp4(af / "human1.mp4", (np.full((224, 224, 3), 200, np.uint8) for _ in range(len(ep))), 20)
+    ds = tmp_path / "ds"
+    assert cli_main(["export", "lerobot", str(items[0]), "--out", str(ds), "--task", "t",
+                     "--aligned-frames", str(af)]) == 0
+    with VideoFrames(ds / "videos" / "chunk-000" / "observation.images.ego" / "episode_000000.mp4",
+                     recording_t0_ns=0) as v:
+        assert abs(next(iter(v.frames([5]))).mean() - 200) < 3
+
+
+def test_resize_modes():
+    img = np.zeros((100, 200, 3), np.uint8)
+    img[:, :100] = 255
+    assert lerobot.resize_frame(img, 224, "stretch").shape == (224, 224, 3)
+    pad = lerobot.resize_frame(img, 224, "pad")
+    assert pad[0].max() == 0 and pad[112].max() == 255        # letterbox bars top and bottom
+    crop = lerobot.resize_frame(img, 224, "crop")
+    assert crop.shape == (224, 224, 3)
