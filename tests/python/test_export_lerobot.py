@@ -143,3 +143,23 @@ def test_resize_modes():
     assert pad[0].max() == 0 and pad[112].max() == 255        # letterbox bars top and bottom
     crop = lerobot.resize_frame(img, 224, "crop")
     assert crop.shape == (224, 224, 3)
+
+
+def test_aligned_frames_in_the_view_cli_layout(episodes, tmp_path):
+    """``egohumanoid align view ego.mp4 --out DIR/<stem>`` writes DIR/<stem>/frames/000000.png ...,
+    one per source-video frame; the exporter indexes them like the source video."""
+    import cv2
+
+    d, items = episodes
+    frames_dir = tmp_path / "views" / "human1" / "frames"
+    frames_dir.mkdir(parents=True)
+    with VideoFrames(d / "human1.mp4", recording_t0_ns=0) as v:
+        n = len(v)
+    for i in range(n):
+        cv2.imwrite(str(frames_dir / f"{i:06d}.png"), np.full((224, 224, 3), i % 250, np.uint8))
+    ds = tmp_path / "ds"
+    assert cli_main(["export", "lerobot", str(items[0]), "--out", str(ds), "--task", "t",
+                     "--aligned-frames", str(tmp_path / "views")]) == 0
+    with VideoFrames(ds / "videos" / "chunk-000" / "observation.images.ego" / "episode_000000.mp4",
+                     recording_t0_ns=0) as v:
+        assert abs(next(iter(v.frames([40]))).mean() - 60) < 3      # step 40 -> source frame 60

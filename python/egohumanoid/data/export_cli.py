@@ -4,8 +4,9 @@ INPUT: aligned episodes (``.npz`` from ``egohumanoid align actions``) or raw one
 robot LCM log / run dir), aligned on the fly. Frames: the episode's own ego video (human: the
 video recorded in the aligned episode's meta or ``<stem>.mp4`` / ``<stem>/`` next to the HDF5;
 robot: the camera frames in the log), resized to 224x224; or, with ``--aligned-frames DIR``,
-the view-aligned frames ``DIR/<stem>.mp4`` (or an image folder ``DIR/<stem>/``) written by
-``egohumanoid align view``, one per step or one per source-video frame.
+the view-aligned frames of each episode: ``DIR/<stem>/frames/`` (what ``egohumanoid align view
+EGO_VIDEO --out DIR/<stem>`` writes), ``DIR/<stem>.mp4`` or an image folder ``DIR/<stem>/``; one
+frame per step, or one per source-video frame (then indexed like the source video).
 """
 
 from __future__ import annotations
@@ -48,10 +49,11 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
     from egohumanoid.data.video import VideoFrames
 
     if aligned_dir is not None:
-        cands = [Path(aligned_dir) / f"{name}.mp4", Path(aligned_dir) / name]
+        root = Path(aligned_dir)
+        cands = [root / f"{name}.mp4", root / name / "frames", root / name]
         src = next((c for c in cands if c.exists()), None)
         if src is None:
-            raise FileNotFoundError(f"no aligned frames for '{name}' in {aligned_dir} (expected {name}.mp4 or {name}/)")
+            raise FileNotFoundError(f"no aligned frames for '{name}' in {aligned_dir} (expected {name}/frames/, {name}.mp4 or {name}/)")
         v = VideoFrames(src, recording_t0_ns=0, fps=20.0)
         if len(v) == len(ep):
             idx = np.arange(len(ep))
