@@ -173,3 +173,21 @@ def test_video_frame_index_from_pts(aligned, tmp_path):
     ep2 = align_human_episode(path, video=short)
     far = (ep2.flags & np.uint8(Flag.NO_VIDEO_FRAME)) != 0
     assert far[-10:].all() and not far[:150].any()
+
+
+def test_edge_cases_short_episode_and_hand_never_tracked(tmp_path):
+    import h5py
+
+    from egohumanoid.data.synthetic import Segment
+
+    generate(tmp_path / "short.hdf5", SyntheticConfig(seed=1, script=(Segment(0.08),), dropouts_per_hand=0))
+    ep = align_human_episode(tmp_path / "short.hdf5")
+    assert len(ep) == 2 and np.all(np.isfinite(ep.actions))
+    generate(tmp_path / "lost.hdf5", SyntheticConfig(seed=1, script=(Segment(3.0, vx=0.3),), dropouts_per_hand=0))
+    with h5py.File(tmp_path / "lost.hdf5", "a") as f:
+        f["left_hand_active"][...] = 0
+    ep = align_human_episode(tmp_path / "lost.hdf5")
+    lost = np.uint8(Flag.LEFT_HAND_LOST | Flag.LEFT_HAND_HELD)
+    assert np.all(ep.flags & lost == lost)
+    assert np.all(ep.actions[:, spec.LEFT_WRIST] == 0) and np.all(ep.actions[:, 15] == 0)
+    assert np.any(ep.actions[:, spec.RIGHT_WRIST] != 0)

@@ -43,6 +43,14 @@ def test_quaternion_order_scalar_last_in_file_scalar_first_inside():
     R = Rotation.from_quat(q[0], scalar_first=True).as_matrix()
     assert np.allclose(R @ [1, 0, 0], C @ Rotation.from_quat(q_file).apply([1, 0, 0]))
     assert np.allclose(R @ [1, 0, 0], [1, 0, 0], atol=1e-12)
+    # Random rows: the vectorised product equals scipy's composition (up to the quaternion sign).
+    rq = Rotation.random(200, random_state=0)
+    rows = np.concatenate([np.zeros((200, 3)), rq.as_quat()], axis=1)
+    _, q = H.poses_y_up_to_z_up(rows)
+    R = Rotation.from_quat(q, scalar_first=True).as_matrix()
+    assert np.allclose(R, C @ rq.as_matrix(), atol=1e-12)
+    rows[0, 3:] = 0.0
+    assert np.all(np.isnan(H.poses_y_up_to_z_up(rows[:1])[1]))      # a zero quaternion is reported as NaN
     assert np.allclose(H.quat_xyzw_to_wxyz([1, 2, 3, 4]), [4, 1, 2, 3])
     assert np.allclose(H.quat_wxyz_to_xyzw([4, 1, 2, 3]), [1, 2, 3, 4])
 

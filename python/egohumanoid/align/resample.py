@@ -22,7 +22,12 @@ def interp_index(t: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def lerp(x: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:
     """Interpolate (N, ...) samples with the indices from :func:`interp_index`. NaN neighbours give NaN."""
     aa = a.reshape((-1,) + (1,) * (x.ndim - 1))
-    return x[i] * (1.0 - aa) + x[i + 1] * aa
+    x0 = x[i]
+    out = x[i + 1]
+    out -= x0
+    out *= aa
+    out += x0          # in place: two copies instead of five temporaries (this is the hot spot)
+    return out
 
 
 def valid_at(valid: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:

@@ -83,20 +83,29 @@ def quat_wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
     return np.concatenate([q[..., 1:4], q[..., 0:1]], axis=-1)
 
 
-def poses_y_up_to_z_up(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+_Q_C = Rotation.from_matrix(Y_UP_TO_Z_UP).as_quat(scalar_first=True)   # w x y z of the world change
+
+
+def poses_y_up_to_z_up(rows: np.ndarray, orientation: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """(..., 7) file rows ``x y z qx qy qz qw`` (y-up) -> positions (..., 3) and quaternions w x y z (z-up).
 
-    A pose's orientation R (body axes in the y-up world) becomes Y_UP_TO_Z_UP @ R.
+    A pose's orientation R (the tracker's axes in the y-up world) becomes Y_UP_TO_Z_UP @ R, i.e. the
+    quaternion q_C * q (vectorised Hamilton product). Rows with a zero or non-finite quaternion give NaN.
     """
     rows = np.asarray(rows, dtype=np.float64)
     pos = rows[..., :3] @ Y_UP_TO_Z_UP.T
-    q = rows[..., 3:7].reshape(-1, 4)
-    finite = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(q, axis=1) > 1e-9)
-    out = np.full((len(q), 4), np.nan)
-    if finite.any():
-        r = Rotation.from_matrix(Y_UP_TO_Z_UP) * Rotation.from_quat(q[finite])   # from_quat is x y z w
-        out[finite] = r.as_quat(scalar_first=True)
-    return pos, out.reshape(rows.shape[:-1] + (4,))
+    if not orientation:
+        return pos, None
+    v2, w2 = rows[..., 3:6], rows[..., 6:7]
+    norm = np.sqrt(np.sum(rows[..., 3:7] ** 2, axis=-1, keepdims=True))
+    w1, v1 = _Q_C[0], _Q_C[1:]
+    w = w1 * w2 - v2 @ v1[:, None]
+    v = w1 * v2 + w2 * v1 + np.cross(np.broadcast_to(v1, v2.shape), v2)
+    q = np.concatenate([w, v], axis=-1)
+    ok = np.isfinite(norm) & (norm > 1e-9)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = np.where(ok, q / np.where(ok, norm, 1.0), np.nan)
+    return pos, q
 
 
 def _check_time(raw: np.ndarray, unit: str, path: str) -> np.ndarray:
@@ -167,7 +176,7 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     valid = []
     for side in ("left", "right"):
         rows = data[f"{side}_hand_pose"][keep]
-        pos, _ = poses_y_up_to_z_up(rows)
+        pos, _ = poses_y_up_to_z_up(rows, orientation=False)   # frames come from positions
         ok = (np.asarray(data[f"{side}_hand_active"][keep]).astype(bool)
               & np.all(np.isfinite(pos), axis=(1, 2)))
         pos[~ok] = np.nan
