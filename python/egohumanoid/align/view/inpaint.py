@@ -147,7 +147,7 @@ def paste_back(known: np.ndarray, hole: np.ndarray, generated: np.ndarray, feath
     out = known.copy()
     if not hole.any():
         return out
-    if feather_px <= 0:
+    if feather_px <= 0 or base is generated:  # nothing to blend (e.g. OpenCV: the fill is the base)
         out[hole] = generated[hole]
         return out
     if base is None:

@@ -1,0 +1,174 @@
+"""View alignment against MuJoCo ground truth: quality targets, depth error, holes, pipeline, CLI."""
+
+import dataclasses
+import json
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from egohumanoid.align.view import align_view, load_view_config
+from egohumanoid.align.view import evaluate as ev
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_view_config()
+
+
+@pytest.fixture(scope="module")
+def samples():
+    return ev.render_samples(range(3), 3, progress=False)
+
+
+@pytest.fixture(scope="module")
+def quality(samples, cfg):
+    return ev.quality(samples, cfg, progress=False)
+
+
+def test_aligned_beats_unaligned_by_6_db_on_valid_pixels_with_true_depth(quality):
+    assert quality["gain_valid_db"] >= 6.0
+    assert quality["per_sample_min_gain_valid_db"] >= 6.0
+    assert quality["psnr_aligned_valid"] > quality["psnr_shift_valid"] + 6.0
+
+
+def test_aligned_frame_beats_both_baselines_on_all_pixels(quality):
+    assert quality["psnr_aligned"] > quality["psnr_unaligned"] + 3.0
+    assert quality["psnr_aligned"] > quality["psnr_shift"] + 3.0
+    assert quality["ssim_aligned"] > quality["ssim_unaligned"] + 0.2
+    assert 0.02 < quality["hole_fraction"] < 0.3
+
+
+def test_depth_error_degrades_gracefully(samples, cfg, quality):
+    from egohumanoid.align.view.depth import corrupt_depth
+
+    def q(**kw):
+        return ev.quality(samples, cfg, depth_fn=lambda s: corrupt_depth(s.human_depth, seed=s.seed, **kw),
+                          progress=False)
+
+    s3, s5 = q(scale=1.03), q(scale=1.05)
+    missing = q(holes=0.1)
+    assert quality["psnr_aligned_valid"] > s3["psnr_aligned_valid"] > s5["psnr_aligned_valid"]
+    # a few percent of scale error still leaves most of the gain
+    assert s5["psnr_aligned_valid"] > s5["psnr_unaligned_valid"] + 6.0
+    assert s5["psnr_aligned"] > quality["psnr_unaligned"] + 3.0
+    # missing depth only adds holes; covered pixels stay as good
+    assert missing["hole_fraction"] > quality["hole_fraction"] + 0.05
+    assert missing["psnr_aligned_valid"] > quality["psnr_aligned_valid"] - 1.5
+
+
+def test_holes_appear_where_a_lower_camera_sees_new_content(samples, cfg):
+    from egohumanoid.align.view.camera import scale_intrinsics
+    from egohumanoid.align.view import reproject
+
+    for s in samples:
+        K_dst = scale_intrinsics(s.K, s.human_rgb.shape[:2], cfg.out_hw)
+        _, valid = reproject(s.human_rgb, s.human_depth, s.K, s.T, K_dst, cfg.out_hw)
+        # the bottom rows show floor the human camera never saw; the top rows are covered
+        assert (~valid[-3:]).mean() > 0.95
+        assert valid[:20].mean() > 0.9
+
+
+def test_align_view_output_is_ready_for_the_exporter(samples, cfg):
+    s = samples[0]
+    frames = [s.human_rgb] * 3
+    out = align_view(frames, [s.human_depth] * 3, cfg, K_src=s.K)
+    assert out.shape == (3, 224, 224, 3) and out.dtype == np.uint8 and out.flags["C_CONTIGUOUS"]
+    res = align_view(frames, [s.human_depth] * 3, cfg, K_src=s.K, training=True, seed=3, details=True)
+    assert np.ptp(res.drops_m) == 0 and abs(res.drops_m[0] - 0.25) <= 0.05
+    per = dataclasses.replace(cfg, target=dataclasses.replace(cfg.target, noise_per_frame=True))
+    res = align_view(frames, [s.human_depth] * 3, per, K_src=s.K, training=True, seed=3, details=True)
+    assert np.ptp(res.drops_m) > 0 and np.all(np.abs(res.drops_m - 0.25) <= 0.05)
+    # a calibrated transform from config overrides the drop
+    calib = dataclasses.replace(cfg, target=dataclasses.replace(cfg.target, T_src_to_dst=tuple(s.T.reshape(-1))))
+    a = align_view([s.human_rgb], [s.human_depth], calib, K_src=s.K)
+    b = align_view([s.human_rgb], [s.human_depth], cfg, K_src=s.K, T_src_to_dst=s.T)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_temporal_option_reduces_flicker_without_losing_accuracy(cfg):
+    f = ev.flicker_study(0, cfg, frames=6, progress=False)
+    assert f["flicker_holes_temporal"] < f["flicker_holes_none"]
+    assert f["psnr_holes_temporal"] > f["psnr_holes_none"] - 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# CLI
+
+
+def _run(argv):
+    from egohumanoid.cli import main
+    return main(argv)
+
+
+def test_cli_sim_input_previews_and_resume(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert _run(["align", "view", "sim:0", "--views", "2", "--out", str(out), "--preview"]) == 0
+    frames = sorted(p.name for p in (out / "frames").iterdir())
+    assert frames == ["s000_v00.png", "s000_v01.png"]
+    grid = cv2.imread(str(out / "previews" / "s000_v00.png"))
+    assert grid.shape[0] > 224 and grid.shape[1] > 4 * 224  # five labelled tiles in a row
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert set(manifest["frames"]) == {"s000_v00", "s000_v01"}
+    first = (out / "frames" / "s000_v01.png").stat().st_mtime_ns
+    (out / "frames" / "s000_v00.png").unlink()  # as if interrupted before this frame was written
+    assert _run(["align", "view", "sim:0", "--views", "2", "--out", str(out), "--preview"]) == 0
+    assert "1 were already done" in capsys.readouterr().err
+    assert (out / "frames" / "s000_v00.png").exists()
+    assert (out / "frames" / "s000_v01.png").stat().st_mtime_ns == first  # not redone
+    assert not list(out.rglob(".*.tmp*"))
+
+
+def _write_episode(tmp_path, samples, video=False):
+    src, dep = tmp_path / "frames_in", tmp_path / "depth_in"
+    src.mkdir()
+    dep.mkdir()
+    for i, s in enumerate(samples[:3]):
+        cv2.imwrite(str(src / f"{i:06d}.png"), cv2.cvtColor(s.human_rgb, cv2.COLOR_RGB2BGR))
+        np.save(dep / f"{i:06d}.npy", s.human_depth)
+    if video:
+        import av
+        path = tmp_path / "ep.mp4"
+        with av.open(str(path), "w") as c:
+            st = c.add_stream("libx264", rate=20)
+            st.width, st.height, st.pix_fmt = 640, 360, "yuv420p"
+            st.options = {"crf": "0"}
+            for s in samples[:3]:
+                for pkt in st.encode(av.VideoFrame.from_ndarray(s.human_rgb, format="rgb24")):
+                    c.mux(pkt)
+            for pkt in st.encode():
+                c.mux(pkt)
+        return path, dep
+    return src, dep
+
+
+def test_cli_folder_with_file_depth_matches_the_library(tmp_path, samples, cfg):
+    src, dep = _write_episode(tmp_path, samples)
+    out = tmp_path / "out"
+    assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--batch-size", "2",
+                 "--set", "camera.pitch_down_deg=30"]) == 0
+    direct = align_view([s.human_rgb for s in samples[:3]], [s.human_depth for s in samples[:3]], cfg)
+    for i in range(3):
+        got = cv2.cvtColor(cv2.imread(str(out / "frames" / f"{i:06d}.png")), cv2.COLOR_BGR2RGB)
+        np.testing.assert_array_equal(got, direct[i])
+
+
+def test_cli_mp4_input(tmp_path, samples):
+    path, dep = _write_episode(tmp_path, samples, video=True)
+    out = tmp_path / "out"
+    assert _run(["align", "view", str(path), "--depth", f"file:{dep}", "--out", str(out), "--preview",
+                 "--training", "--seed", "4"]) == 0
+    assert sorted(p.name for p in (out / "frames").iterdir()) == ["000000.png", "000001.png", "000002.png"]
+    drops = {v["drop_m"] for v in json.loads((out / "manifest.json").read_text())["frames"].values()}
+    assert len(drops) == 1 and abs(drops.pop() - 0.25) <= 0.05
+
+
+def test_cli_errors_are_clear(tmp_path, samples, capsys):
+    src, _ = _write_episode(tmp_path, samples)
+    assert _run(["align", "view", str(src), "--depth", "sim", "--out", str(tmp_path / "o")]) == 2
+    assert "sim:SEEDS" in capsys.readouterr().err
+    assert _run(["align", "view", str(src), "--depth", "moge", "--out", str(tmp_path / "o")]) == 2
+    assert "MoGe" in capsys.readouterr().err
+    assert _run(["align", "view", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
+    assert "neither" in capsys.readouterr().err
