@@ -59,5 +59,12 @@ gains:                            # PD gains sent with the joint command
   estop_kd: 3.0                   # ESTOP: kp = 0, this damping only
 
 ik:
-  position_weight: 1.0
-  orientation_weight: 0.5
+  position_weight: 1.0            # weighted pose error: [1/m]
+  orientation_weight: 0.5         #   and [1/rad]
+  max_iterations: 150             # per solve (warm start at 20 Hz converges in a few); bounds the cycle
+  max_attempts: 1                 # warm start only: restarts could jump to another IK branch (a joint-space
+                                  # leap the arm would really make); unreachable -> closest on this branch
+  anti_windup: true               # unreachable target: re-anchor that wrist's target at the reached pose,
+                                  # so later deltas move from where the hand really is,
+  windup_position_m: 0.005        #   when the closest solution misses by more than this
+  windup_rotation_rad: 0.05       #   or this

@@ -228,3 +228,29 @@ TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
   const ControllerConfig c = load_controller_config(resolve_repo_path("config/controller.yaml"));
   EXPECT_DOUBLE_EQ(c.rate_hz, 500.0);
 }
+
+TEST(Controller, AntiWindupUnreachableTargetRestartsFromTheReachedPose) {
+  ControllerConfig cfg;
+  cfg.chunk_timeout_ms = 5000;
+  cfg.left_max_m = {2.0, 2.0, 2.0};  // let the target leave the arm's reach (no workspace clamp)
+  Rig r(cfg);
+  r.run(2);
+  ChunkMessage c = chunk(1, r.t);
+  for (int i = 0; i < 20; ++i) c.actions[static_cast<size_t>(i * 18)] = 0.015f;        // +30 cm: out of reach
+  for (int i = 40; i < 45; ++i) c.actions[static_cast<size_t>(i * 18)] = -0.01f;      // rest, then back 5 cm
+  r.ctl.on_chunk(c, r.t);
+  r.run(25 * 40);  // out and rest
+  BodyQ q_far;
+  for (int i = 0; i < 29; ++i) q_far[i] = r.jc.q[static_cast<size_t>(i)];
+  const Eigen::Isometry3d T_far = model().ee_pose(Side::kLeft, q_far);
+  const int64_t unreachable_far = r.ctl.status(r.t).ik_unreachable;
+  r.run(25 * 9 + 500);  // the 5 return steps, then settling (the plan runs out: HOLD)
+  BodyQ q_back;
+  for (int i = 0; i < 29; ++i) q_back[i] = r.jc.q[static_cast<size_t>(i)];
+  const Eigen::Isometry3d T_back = model().ee_pose(Side::kLeft, q_back);
+  const double back = (T_far.translation() - T_back.translation()).dot(T_far.linear().col(0));
+  EXPECT_GT(unreachable_far, 0);
+  EXPECT_EQ(r.ctl.status(r.t).ik_unreachable, unreachable_far) << "the way back is reachable";
+  EXPECT_LT((r.ctl.integrator().targets().left_wrist.translation() - T_back.translation()).norm(), 2e-3);
+  EXPECT_NEAR(back, 0.05, 0.01) << "the wrist should come back 5 cm at once, not wait for the target to return";
+}

@@ -66,6 +66,11 @@ struct ControllerConfig {
   // IK weights
   double ik_position_weight = 1.0;
   double ik_orientation_weight = 0.5;
+  int ik_max_iterations = 150;       // per solve, all attempts (bounds the cycle time)
+  int ik_max_attempts = 1;           // 1: warm start only (no jumps to another IK branch)
+  bool ik_anti_windup = true;        // unreachable: re-anchor that wrist's target at the reached pose
+  double ik_windup_pos_m = 0.005;    //   when the closest solution is this far off [m]
+  double ik_windup_rot_rad = 0.05;   //   or this far off [rad]
 
   double period_s() const { return 1.0 / rate_hz; }
 };

@@ -82,6 +82,13 @@ IkConfig ik_config(const ControllerConfig& c) {
   IkConfig k;
   k.pos_weight = c.ik_position_weight;
   k.rot_weight = c.ik_orientation_weight;
+  k.max_iterations = c.ik_max_iterations;
+  k.max_attempts = c.ik_max_attempts;
+  k.attempt_iterations = std::min(k.attempt_iterations, c.ik_max_iterations);
+  if (c.ik_max_attempts == 1) {  // a single warm-started attempt: use the whole budget, never give up early
+    k.attempt_iterations = c.ik_max_iterations;
+    k.stall_ratio = 0.0;
+  }
   return k;
 }
 
@@ -218,6 +225,7 @@ void Controller::apply_action(const float* action) noexcept {
   }
   ArmIk* iks[2] = {&ik_left_, &ik_right_};
   const Eigen::Isometry3d* targets[2] = {&integ_out_.left_wrist, &integ_out_.right_wrist};
+  bool windup = false;
   for (int s = 0; s < 2; ++s) {
     ArmQ q_out;
     ik_result_[s] = iks[s]->solve(*targets[s], ik_q_[s], waist_hold_, q_out);
@@ -229,8 +237,25 @@ void Controller::apply_action(const float* action) noexcept {
       ++ik_unreachable_;
       set_error("%s wrist target unreachable: closest solution %.1f mm / %.2f deg off", s == 0 ? "left" : "right",
                 ik_result_[s].pos_error_m * 1e3, ik_result_[s].rot_error_rad * 57.2958);
+      windup = windup || (cfg_.ik_anti_windup && (ik_result_[s].pos_error_m > cfg_.ik_windup_pos_m ||
+                                                   ik_result_[s].rot_error_rad > cfg_.ik_windup_rot_rad));
     }
     ik_q_[s] = q_out;
+  }
+  if (windup) {
+    // Anti-windup: the unreachable wrist's target restarts from the pose actually reached, so the
+    // target never runs away from the arm (the other wrist keeps its exact target).
+    auto far = [&](int s) {
+      return ik_result_[s].status == IkStatus::kUnreachable &&
+             (ik_result_[s].pos_error_m > cfg_.ik_windup_pos_m || ik_result_[s].rot_error_rad > cfg_.ik_windup_rot_rad);
+    };
+    const Eigen::Isometry3d left = far(0) ? ik_left_.fk(ik_q_[0], waist_hold_) : integ_out_.left_wrist;
+    const Eigen::Isometry3d right = far(1) ? ik_right_.fk(ik_q_[1], waist_hold_) : integ_out_.right_wrist;
+    IntegratorOutput keep = integ_out_;
+    integrator_.reset(left, right, keep.height_m, /*keep_grippers=*/true);
+    integ_out_ = keep;
+    integ_out_.left_wrist = left;
+    integ_out_.right_wrist = right;
   }
   JointVector& t = smooth_in_.target_position_rad;
   for (int i = 0; i < 3; ++i) t[static_cast<size_t>(i)] = waist_hold_[i];

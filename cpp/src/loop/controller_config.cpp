@@ -92,7 +92,12 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"estop_kd", scalar(&C::estop_kd)}}},
       {"ik",
        {{"position_weight", scalar(&C::ik_position_weight)},
-        {"orientation_weight", scalar(&C::ik_orientation_weight)}}},
+        {"orientation_weight", scalar(&C::ik_orientation_weight)},
+        {"max_iterations", scalar(&C::ik_max_iterations)},
+        {"max_attempts", scalar(&C::ik_max_attempts)},
+        {"anti_windup", scalar(&C::ik_anti_windup)},
+        {"windup_position_m", scalar(&C::ik_windup_pos_m)},
+        {"windup_rotation_rad", scalar(&C::ik_windup_rot_rad)}}},
   };
   return s;
 }
@@ -125,6 +130,7 @@ void validate(const ControllerConfig& c, const std::string& where) {
   req(c.arm_max_vel_rad_s > 0 && c.arm_max_acc_rad_s2 > 0 && c.arm_max_jerk_rad_s3 > 0 && c.hand_max_vel_rad_s > 0 &&
           c.hand_max_acc_rad_s2 > 0 && c.hand_max_jerk_rad_s3 > 0,
       "limits must be > 0");
+  req(c.ik_max_iterations >= 1 && c.ik_max_attempts >= 1, "ik.max_iterations and ik.max_attempts must be >= 1");
   req(c.loco_max_accel > 0 && c.loco_max_jerk > 0, "locomotion accel/jerk limits must be > 0");
 }
 
