@@ -6,7 +6,9 @@ x = y cross z, the facing direction. It is heading-only, so its rotation is Rz(h
 End-effector frame (spec): origin at the palm centre, x toward the fingers (wrist -> middle
 knuckle), z out of the back of the hand, y = z cross x. The across-hand direction is
 index knuckle - little knuckle for the right hand and its negative for the left, so the same
-formula gives the back-of-hand normal for both.
+formula gives the back-of-hand normal for both. Knuckles (OpenXR "proximal" joints) rather than
+the metacarpal joints: those sit at the bases of the metacarpal bones, close together near the
+wrist, and give a short, noisy across-hand baseline.
 """
 
 from __future__ import annotations
@@ -33,7 +35,12 @@ def rot_z(heading: np.ndarray) -> np.ndarray:
 
 def facing_heading(body_pos: np.ndarray) -> np.ndarray:
     """(N, 24, 3) z-up body joints -> (N,) unwrapped facing heading [rad] from the hip line."""
-    y = body_pos[:, BODY["left_hip"], :2] - body_pos[:, BODY["right_hip"], :2]
+    return hip_line_heading(body_pos[:, BODY["left_hip"]], body_pos[:, BODY["right_hip"]])
+
+
+def hip_line_heading(left_hip: np.ndarray, right_hip: np.ndarray) -> np.ndarray:
+    """(N, 3) hip positions -> (N,) unwrapped heading of x = y cross z, y = left - right made horizontal."""
+    y = left_hip[:, :2] - right_hip[:, :2]
     # x = y cross z = (y_y, -y_x): heading = atan2(x_y, x_x).
     return np.unwrap(np.arctan2(-y[:, 0], y[:, 1]))
 

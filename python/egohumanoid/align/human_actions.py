@@ -7,7 +7,7 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import facing_heading, hand_frames, path_tangent_heading, rot_z
+from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rot_z
 from egohumanoid.align.gripper import grasp_states
 from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
@@ -62,9 +62,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     # Base frame: pelvis and hip line only (3 of the 24 joints).
     body = lerp(rec.body_pos[:, [BODY["pelvis"], BODY["left_hip"], BODY["right_hip"]]], i, a)
     pelvis = savgol(body[:, 0], lo.sg_window, lo.sg_order)
-    hips = np.zeros((n, 24, 3))
-    hips[:, BODY["left_hip"]], hips[:, BODY["right_hip"]] = body[:, 1], body[:, 2]
-    heading = savgol(facing_heading(hips), lo.sg_window, lo.sg_order)
+    heading = savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.sg_window, lo.sg_order)
     R_base = rot_z(heading)
     steps = np.arange(0, n, step)
 
