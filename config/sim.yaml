@@ -68,5 +68,6 @@ lockstep:
   startup_timeout_s: 30.0    # the first step waits this long for the controller and the policy
   retry_s: 0.05
   policy_latency_steps: 0    # a chunk computed from frame k is due before the clock of step k + this
+  start_time_us: 1000000     # simulated time of step 0 on the wire [us] (the controller rejects times <= 0)
 realtime:
   clock: realtime            # wire timestamps in real-time mode [us]: realtime (CLOCK_REALTIME, the controller's wall clock) | monotonic

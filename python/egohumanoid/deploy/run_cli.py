@@ -13,6 +13,7 @@ import json
 import logging
 import os
 import select
+import signal
 import sys
 import time
 from datetime import datetime, timezone
@@ -71,12 +72,15 @@ def _progress(launcher, spec, quiet: bool) -> None:
             return
         if state["t0"] is None:
             state["t0"] = m.timestamp_us
-        state["t"] = (m.timestamp_us - (0 if spec.lockstep else state["t0"])) / 1e6
+        state["t"] = (m.timestamp_us - state["t0"]) / 1e6
         state["mode"] = m.mode_name
 
     lc.subscribe(ch.controller_status, on_status)
-    bar = tqdm(total=round(spec.duration_s, 2), unit="sim s", file=sys.stderr, disable=quiet,
+    bar = tqdm(total=round(spec.duration_s, 2), unit="sim s", file=sys.stderr,
+               disable=quiet or not sys.stderr.isatty(), mininterval=0.5,
                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}] {postfix}")
+    plain = not quiet and not sys.stderr.isatty()
+    next_line = time.monotonic() + 5.0
     try:
         while not launcher.sim_done():
             launcher.check()
@@ -84,6 +88,9 @@ def _progress(launcher, spec, quiet: bool) -> None:
                 lc.handle()
             bar.n = min(spec.duration_s, round(state["t"], 2))
             bar.set_postfix_str(f"controller {state['mode']}")
+            if plain and time.monotonic() > next_line:   # no terminal: a line every 5 s instead of a bar
+                print(f"run: {state['t']:.1f}/{spec.duration_s:.1f} sim s, controller {state['mode']}", file=sys.stderr)
+                next_line += 5.0
     finally:
         bar.close()
 
@@ -111,6 +118,11 @@ def main(args: argparse.Namespace) -> int:
             "netns": netns.in_netns()}
     rc = 0
     t0 = time.monotonic()
+
+    def _term(signum, frame):  # noqa: ARG001 - SIGTERM stops the run like Ctrl-C
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _term)
     launcher = Launcher(spec)
     try:
         launcher.start()

@@ -90,6 +90,7 @@ class LockstepConfig:
     startup_timeout_s: float = 30.0    # the first waits (processes still starting) [s]
     retry_s: float = 0.05              # re-publish period while waiting [s]
     policy_latency_steps: int = 0      # chunk from frame k is due before the clock of step k + this
+    start_time_us: int = 1_000_000     # simulated time of step 0 on the wire [us] (must be > 0)
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ carry the run's suffix.
 Real time: physics is paced to the wall clock (absolute deadlines; a lag over 50 ms re-syncs and
 is counted); timestamps are CLOCK_REALTIME [us] (the controller's wall clock).
 
-Lock-step protocol, per physics step k at simulated time t_k = k * dt (timestamps in sim time [us]):
+Lock-step protocol, per physics step k at simulated time t_k = start_time_us + k * dt (sim time [us];
+start_time_us = 1 s because the controller rejects timestamps <= 0):
   1. publish EGO_ROBOT_STATE(t_k), and on camera steps EGO_CAMERA_RGB(t_k, seq = frame number);
   2. if a policy frame is due (frame seq % await_chunk_every == 0, latency policy_latency_steps),
      wait for an EGO_ACTION_CHUNK with obs_timestamp_us >= its t (re-publishing the frame every
@@ -137,7 +138,8 @@ class SimNode:
 
     # ---- time --------------------------------------------------------------------------------
     def sim_us(self) -> int:
-        return self.robot.step_count * self.dt_us
+        """Simulated time on the wire [us]: lockstep.start_time_us + steps * dt."""
+        return self.cfg.lockstep.start_time_us + self.robot.step_count * self.dt_us
 
     def now_us(self) -> int:
         if self.lockstep:

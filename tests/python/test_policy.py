@@ -1,0 +1,176 @@
+"""Policies (replay, scripted, registry) and the policy client's input handling, without LCM."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from egohumanoid import spec
+from egohumanoid.policy.base import Observation, Policy
+from egohumanoid.policy.registry import make_policy
+from egohumanoid.policy.replay import ReplayPolicy, load_actions, save_actions
+from egohumanoid.policy.scripted import ScriptedPolicy, build_actions, script_names
+
+
+def _obs(t_us: int, ee=None) -> Observation:
+    return Observation(timestamp_us=t_us, seq=t_us // 50_000, image=None, ee_poses_base=ee)
+
+
+def _actions(n: int) -> np.ndarray:
+    a = spec.empty_actions(n)
+    a[:, 0] = np.arange(n) * 1e-4          # a marker per step
+    a[n // 2:, spec.GRIPPER.start] = 1      # left gripper closes half way
+    return a
+
+
+@pytest.mark.parametrize("suffix", [".npy", ".csv"])
+def test_replay_round_trip_and_chunks_from_current_step(tmp_path, suffix):
+    a = _actions(80)
+    path = save_actions(tmp_path / f"a{suffix}", a)
+    np.testing.assert_allclose(load_actions(path), a, atol=1e-9)
+    pol = make_policy(f"replay:{path}")
+    assert isinstance(pol, ReplayPolicy) and isinstance(pol, Policy)
+    t0 = 1_000_000
+    c = pol.infer(_obs(t0))
+    assert c.shape == (spec.CHUNK_LENGTH, spec.ACTION_DIM) and c.dtype == np.float32
+    np.testing.assert_allclose(c[:, 0], a[:50, 0], atol=1e-9)
+    c = pol.infer(_obs(t0 + 10 * 50_000 + 2_000))   # 10 steps later (rounded)
+    np.testing.assert_allclose(c[0, 0], a[10, 0], atol=1e-9)
+    c = pol.infer(_obs(t0 + 60 * 50_000))            # past the end: hold, last gripper state
+    np.testing.assert_allclose(c[:20, 0], a[60:, 0], atol=1e-9)
+    assert np.all(c[20:, :spec.GRIPPER.start] == 0) and np.all(c[20:, spec.GRIPPER.start] == 1)
+    pol.reset()
+    np.testing.assert_allclose(pol.infer(_obs(5_000_000))[:, 0], a[:50, 0], atol=1e-9)
+
+
+def test_replay_rejects_bad_files(tmp_path):
+    np.save(tmp_path / "shape.npy", np.zeros((5, 17)))
+    with pytest.raises(ValueError, match=r"shape \(T, 18\)"):
+        load_actions(tmp_path / "shape.npy")
+    bad = spec.empty_actions(4)
+    bad[2, 3] = np.nan
+    np.save(tmp_path / "nan.npy", bad)
+    with pytest.raises(ValueError, match="non-finite value at step 2"):
+        load_actions(tmp_path / "nan.npy")
+    bins = spec.empty_actions(3)
+    bins[1, 12] = 0.5
+    np.save(tmp_path / "bins.npy", bins)
+    with pytest.raises(ValueError, match="locomotion bins"):
+        load_actions(tmp_path / "bins.npy")
+    (tmp_path / "a.txt").write_text("1")
+    with pytest.raises(ValueError, match=".npy"):
+        load_actions(tmp_path / "a.txt")
+    with pytest.raises(FileNotFoundError):
+        make_policy(f"replay:{tmp_path / 'missing.npy'}")
+
+
+def test_registry_suggests_on_typos():
+    with pytest.raises(ValueError, match="did you mean 'scripted"):
+        make_policy("scriptd:walk")
+    with pytest.raises(ValueError, match="did you mean 'scripted:walk'"):
+        make_policy("scripted:wlak")
+    with pytest.raises(ValueError, match="needs an argument"):
+        make_policy("replay")
+
+
+def _rot(axis: str, deg: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_euler(axis, deg, degrees=True).as_matrix()
+
+
+@pytest.mark.parametrize("name", script_names())
+def test_scripts_are_valid_and_bounded(name):
+    a = build_actions(name, _rot("x", -90), _rot("x", 90))
+    spec.validate_actions(a)
+    assert len(a) > 40
+    assert np.abs(a[:, :3]).max() <= 0.05 and np.abs(a[:, 17]).max() <= 0.03, "per-step bounds of the controller"
+
+
+def test_scripted_motions_compose_to_base_frame_targets():
+    rl, rr = _rot("xyz", [-80, 10, 5]), _rot("xyz", [80, -5, 20])
+    a = build_actions("reach", rl, rr)
+    # wrist-frame translations composed with a constant rotation -> base-frame displacement
+    half = a[: len(a) // 2]
+    np.testing.assert_allclose(rl @ half[:, 0:3].sum(0), [0.10, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(rr @ half[:, 6:9].sum(0), [0.10, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(a[:, 0:3].sum(0), 0, atol=1e-6)
+    walk = build_actions("walk")
+    v = spec.LocomotionVelocity().to_velocity(walk[:, spec.LOCOMOTION])
+    assert v[:, 0].sum() * spec.STEP_PERIOD_S == pytest.approx(1.0, abs=1e-6)
+    turn = build_actions("turn")
+    w = spec.LocomotionVelocity().to_velocity(turn[:, spec.LOCOMOTION])
+    assert w[:, 2].sum() * spec.STEP_PERIOD_S == pytest.approx(np.pi / 2, abs=0.02)
+    sq = build_actions("squat")
+    assert sq[:, 17].sum() == pytest.approx(0.0, abs=1e-6) and sq[:, 17].cumsum().min() == pytest.approx(-0.15, abs=1e-6)
+    g = build_actions("grasp")
+    assert g[-1, spec.GRIPPER.start] == 1 and g[0, spec.GRIPPER.start] == 0
+
+
+def test_scripted_policy_needs_wrist_poses_and_plays_from_first_observation():
+    pol = make_policy("scripted:reach")
+    assert isinstance(pol, ScriptedPolicy)
+    with pytest.raises(ValueError, match="ee_poses_base"):
+        pol.infer(_obs(0))
+    ee = np.tile(np.eye(4), (2, 1, 1))
+    c0 = pol.infer(_obs(7_000_000, ee))
+    c1 = pol.infer(_obs(7_000_000 + 20 * 50_000, ee))
+    full = build_actions("reach")
+    np.testing.assert_allclose(c0, full[:50], atol=1e-7)
+    np.testing.assert_allclose(c1, full[20:70], atol=1e-7)
+
+
+# ---- the policy client's input validation (handlers called directly, no network needed) -----------
+def _client():
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    from egohumanoid.deploy.policy_client import ClientConfig, PolicyClient
+    from egohumanoid.policy.sequence import SequencePolicy
+    return PolicyClient(SequencePolicy(_actions(60), "test"), ClientConfig(), "memq://", with_kinematics=False)
+
+
+def _image(w=224, h=224, enc="rgb8", size=None, data=None, seq=0, ts=0):
+    from egolcm import camera_image_t
+    m = camera_image_t()
+    m.timestamp_us, m.seq, m.width, m.height, m.encoding = ts, seq, w, h, enc
+    raw = data if data is not None else bytes(w * h * 3)
+    m.size = len(raw) if size is None else size
+    m.data = raw
+    return m
+
+
+def test_client_rejects_bad_images_and_goes_on():
+    c = _client()
+    ch = c.ch.camera_rgb
+    c._on_image(ch, b"\x00garbage")
+    c._on_image(ch, _image(w=100, h=100, data=bytes(100 * 100 * 3)).encode())
+    c._on_image(ch, _image(data=bytes(10)).encode())
+    c._on_image(ch, _image(enc="bgr8").encode())
+    assert c.rejected[ch] == {"decode": 1, "size": 2, "encoding": 1}
+    assert c.frame is None
+    c._on_image(ch, _image(seq=3, ts=150_000).encode())
+    assert c.frame is not None and c.frame[1].shape == (224, 224, 3)
+
+
+def test_client_rejects_nonfinite_state_and_answers_each_frame_once():
+    from egolcm import robot_state_t
+    c = _client()
+    c.lockstep = True
+    s = robot_state_t()
+    s.q = [float("nan")] + [0.0] * 28
+    s.base_quat = [1.0, 0, 0, 0]
+    c._on_state(c.ch.robot_state, s.encode())
+    c._on_state(c.ch.robot_state, b"\x01\x02")
+    assert c.rejected[c.ch.robot_state] == {"nonfinite": 1, "decode": 1}
+    assert c.state is None
+    from egolcm import action_chunk_t
+    published = []
+    c.lc.subscribe(c.ch.action_chunk, lambda ch, data: published.append(action_chunk_t.decode(data)))  # memq: in-process
+    c._on_image(c.ch.camera_rgb, _image(seq=4, ts=200_000).encode())
+    assert c.answer()
+    c.lc.handle_timeout(200)
+    assert len(published) == 1
+    m = published[0]
+    assert (m.seq, m.obs_timestamp_us, m.num_steps, m.action_dim) == (4, 200_000, 50, 18)
+    c._on_image(c.ch.camera_rgb, _image(seq=4, ts=200_000).encode())   # the sim re-sends a frame it waits on
+    assert not c.answer()
+    c.lc.handle_timeout(50)
+    assert len(published) == 1
