@@ -1,0 +1,132 @@
+"""`egohumanoid bench controller`: IK, full control cycle, ruckig smoothing and LCM chunk latency.
+
+Runs the C++ benchmark executables (build/bin/ego_bench_ik, ego_bench_cycle, ego_bench_smoother),
+then the real ego_controller process over LCM in a private network namespace, and prints one JSON
+object (with --json) holding every figure, the issue's targets and whether each is met. The IK
+baseline (KDL's ChainIkSolverPos_NR_JL) is measured on the same poses in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from egohumanoid.paths import REPO_ROOT, build_binary
+
+log = logging.getLogger(__name__)
+
+#: Targets of the foundation issue on the reference machine (2 cores, no GPU).
+TARGETS = {
+    "ik_cold_success_rate": (">=", 0.995),
+    "ik_cold_mean_us": ("<=", 300.0),
+    "ik_warm_mean_us": ("<=", 30.0),
+    "ik_warm_p99_us": ("<=", 100.0),
+    "cycle_p99_us": ("<=", 250.0),
+}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--ik-n", type=int, default=10000, help="random reachable poses for the cold IK figures")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--cycle-seconds", type=float, default=20.0, help="simulated seconds of control cycles")
+    p.add_argument("--lcm-chunks", type=int, default=200, help="chunks sent to the real controller process")
+    p.add_argument("--no-netns", action="store_true", help="use the host network for the LCM part")
+
+
+def _run_json(cmd: list[str], what: str) -> dict:
+    log.info("running %s", " ".join(cmd))
+    res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
+    line = res.stdout.strip().splitlines()[-1] if res.stdout.strip() else ""
+    try:
+        return json.loads(line)
+    except json.JSONDecodeError:
+        raise RuntimeError(f"{what} printed no JSON (exit {res.returncode}):\n{res.stderr[-2000:]}") from None
+
+
+def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
+    """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures."""
+    import uuid
+
+    import lcm
+
+    from egolcm import controller_status_t
+    from egohumanoid.lcm_util import ControllerProcess, channels, chunk_message, free_port, lcm_url, now_us
+
+    url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
+    ch = channels(suffix)
+    lc = lcm.LCM(url)
+    status: list = []
+    lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
+    actions = np.zeros((50, 18), np.float32)
+    with ControllerProcess(url, suffix, clock="wall", log_dir=REPO_ROOT / "build" / "logs") as proc:
+        t_end = time.monotonic() + 10.0
+        while not status and time.monotonic() < t_end:  # wait until the controller is up
+            lc.handle_timeout(50)
+        if not status:
+            raise RuntimeError(f"ego_controller sent no status:\n{proc.log_tail()}")
+        for seq in range(1, n_chunks + 1):
+            t = now_us()
+            lc.publish(ch["action_chunk"], chunk_message(actions, seq, t, t).encode())
+            t_next = time.monotonic() + 1.0 / rate_hz
+            while time.monotonic() < t_next:
+                lc.handle_timeout(max(1, int((t_next - time.monotonic()) * 1000)))
+        n0 = len(status)
+        while len(status) < n0 + 3:
+            lc.handle_timeout(50)
+        st = status[-1]
+    return {"lcm_chunk_latency_p50_us": st.chunk_latency_p50_us, "lcm_chunk_latency_p99_us": st.chunk_latency_p99_us,
+            "lcm_chunks_sent": n_chunks, "lcm_chunks_received": st.chunks_received,
+            "controller_cycle_mean_us": st.cycle_mean_us, "controller_cycle_p99_us": st.cycle_p99_us,
+            "controller_overruns": st.overruns, "controller_cycles": st.cycles,
+            "controller_realtime_priority": bool(st.realtime_priority)}
+
+
+def run(args: argparse.Namespace) -> dict:
+    urdf = str(REPO_ROOT / "models" / "g1" / "g1_29dof_dex3.urdf")
+    out: dict = {"machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+                 "cores": __import__("os").cpu_count()}
+    steps = [
+        ("IK (cold, warm, KDL NR_JL baseline)", [str(build_binary("ego_bench_ik")), "--urdf", urdf, "--n",
+                                                 str(args.ik_n), "--seed", str(args.seed)]),
+        ("control cycle", [str(build_binary("ego_bench_cycle")), "--seconds", str(args.cycle_seconds),
+                           "--seed", str(args.seed)]),
+        ("ruckig smoother", [str(build_binary("ego_bench_smoother")), "--seed", str(args.seed)]),
+    ]
+    for i, (what, cmd) in enumerate(steps, 1):
+        print(f"[{i}/{len(steps) + 1}] {what} ...", file=sys.stderr, flush=True)
+        res = _run_json(cmd, what)
+        if what == "ruckig smoother":  # its counters get the prefix too ("cycles" -> "ruckig_cycles")
+            res = {k if k.startswith("ruckig_") else f"ruckig_{k}": v for k, v in res.items()}
+        out.update(res)
+    print(f"[{len(steps) + 1}/{len(steps) + 1}] LCM chunk latency through ego_controller ...", file=sys.stderr, flush=True)
+    out.update(lcm_chunk_latency(args.lcm_chunks))
+    checks = {}
+    for key, (op, bound) in TARGETS.items():
+        v = out.get(key)
+        checks[key] = None if v is None else (v >= bound if op == ">=" else v <= bound)
+    out["targets"] = {k: f"{op} {b}" for k, (op, b) in TARGETS.items()}
+    out["targets_met"] = checks
+    return out
+
+
+def main(args: argparse.Namespace) -> int:
+    if not args.no_netns:
+        from egohumanoid.netns import ensure_private_network
+
+        ensure_private_network()
+    out = run(args)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        width = max(len(k) for k in out)
+        for k, v in out.items():
+            print(f"{k:<{width}}  {v}")
+    return 0
