@@ -25,6 +25,7 @@ output:
 reproject:
   supersample: auto           # integer factor or "auto" (only when upsampling)
   prefilter: true             # anti-alias when the output is coarser than the input
+  decimate: true              # then subsample the source (2x faster warp, ~0.5 dB PSNR)
   fill_cracks: true           # close one-pixel cracks on continuous surfaces
   near_m: 0.05                # drop points closer than this to the robot camera [m]
 

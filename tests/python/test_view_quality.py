@@ -162,6 +162,12 @@ def test_cli_mp4_input(tmp_path, samples):
     assert sorted(p.name for p in (out / "frames").iterdir()) == ["000000.png", "000001.png", "000002.png"]
     drops = {v["drop_m"] for v in json.loads((out / "manifest.json").read_text())["frames"].values()}
     assert len(drops) == 1 and abs(drops.pop() - 0.25) <= 0.05
+    # resume in the middle of a video: the redone frame is identical (same decode, same draw)
+    before = (out / "frames" / "000001.png").read_bytes()
+    (out / "frames" / "000001.png").unlink()
+    assert _run(["align", "view", str(path), "--depth", f"file:{dep}", "--out", str(out),
+                 "--training", "--seed", "4"]) == 0
+    assert (out / "frames" / "000001.png").read_bytes() == before
 
 
 def test_cli_errors_are_clear(tmp_path, samples, capsys):

@@ -49,7 +49,9 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     q = ev.quality(samples, cfg, progress=progress)
     errors = ev.depth_error_study(samples, cfg, progress=progress)
     scale = ev.floor_scale_study(samples)
-    fps = ev.reproject_fps(samples[0], cfg.out_hw, iterations)
+    rc = cfg.reproject
+    fps = ev.reproject_fps(samples[0], cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=rc.decimate)
+    fps_full = ev.reproject_fps(samples[0], cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=False)
     inp = ev.inpaint_fps(samples, cfg, iterations)
     flick = ev.flicker_study(0, cfg, flicker_frames, progress=progress)
     # Machine-speed reference measured in the same run: a plain area resize 640x360 -> 224x224.
@@ -77,6 +79,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         "psnr_under_depth_error": errors,
         "floor_scale_recovery": scale,
         "reproject_fps": fps,
+        "reproject_fps_no_decimation": fps_full,
         "inpaint_fps": inp["inpaint_fps"],
         "inpaint_with_paste_back_fps": inp["inpaint_with_paste_back_fps"],
         "resize_reference_fps": resize_fps,

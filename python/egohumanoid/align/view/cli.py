@@ -58,7 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 @dataclasses.dataclass
 class _Item:
     key: str
-    rgb: np.ndarray | None = None      # filled lazily for folders
+    rgb: np.ndarray | None = None      # sim only; folders and videos are read while processing
     path: Path | None = None
     depth: np.ndarray | None = None    # sim only
     robot: np.ndarray | None = None    # sim only
@@ -98,6 +98,32 @@ def _folder_items(folder: Path) -> list[_Item]:
     return [_Item(p.stem, path=p) for p in files]
 
 
+class _Frames:
+    """RGB of item i: in memory (sim), read from its file (folder), or decoded in order (video)."""
+
+    def __init__(self, items: list[_Item], video: Path | None = None):
+        self.items = items
+        self._video = _video_frames(video) if video is not None else None
+        self._next = 0
+
+    def get(self, i: int) -> np.ndarray:
+        it = self.items[i]
+        if it.rgb is not None:
+            return it.rgb
+        if self._video is None:
+            return _read_rgb(it.path)
+        if i < self._next:
+            raise RuntimeError("video frames must be requested in increasing order")
+        for _ in range(i - self._next):
+            next(self._video)
+        try:
+            frame = next(self._video)
+        except StopIteration:
+            raise ValueError(f"{it.path} ended before frame {i}") from None
+        self._next = i + 1
+        return frame
+
+
 def _read_rgb(path: Path) -> np.ndarray:
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
@@ -105,16 +131,25 @@ def _read_rgb(path: Path) -> np.ndarray:
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
-def _video_items(path: Path) -> list[_Item]:
+def _video_frames(path: Path):
+    """Decoded RGB frames of a video, one at a time (an episode need not fit in memory)."""
     import av
 
-    items = []
     with av.open(str(path)) as container:
-        for i, frame in enumerate(container.decode(video=0)):
-            items.append(_Item(f"{i:06d}", frame.to_ndarray(format="rgb24")))
-    if not items:
+        for frame in container.decode(video=0):
+            yield frame.to_ndarray(format="rgb24")
+
+
+def _video_items(path: Path) -> list[_Item]:
+    """One item per frame (keys 000000, ...), without pixels: they are decoded while processing."""
+    import av
+
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        n = stream.frames or sum(1 for _ in container.demux(stream) if _.size)
+    if not n:
         raise ValueError(f"{path} has no video frames")
-    return items
+    return [_Item(f"{i:06d}", path=path) for i in range(n)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -187,13 +222,15 @@ def main(args: argparse.Namespace) -> int:
         return 2
     if args.limit is not None:
         items = items[: args.limit]
+    frames = _Frames(items, src if (not sim and src.is_file()) else None)
 
     try:
         inpainter = make_inpainter_from_config(cfg)
         if sim:
             provider = SimDepth({it.key: it.depth for it in items})
         else:
-            first = items[0].rgb if items[0].rgb is not None else _read_rgb(items[0].path)
+            first = items[0].rgb if items[0].rgb is not None else (
+                next(_video_frames(src)) if src.is_file() else _read_rgb(items[0].path))
             provider = make_depth_provider(cfg, args.depth, cfg.camera.K_for(first.shape[:2]))
     except (ProviderUnavailable, ValueError, FileNotFoundError) as e:
         print(f"egohumanoid align view: {e}", file=sys.stderr)
@@ -214,7 +251,7 @@ def main(args: argparse.Namespace) -> int:
     bar = tqdm(total=len(items), initial=skipped, desc="align view", unit="frame")
     for start in range(0, len(todo), cfg.batch_size):
         batch = [items[i] for i in todo[start: start + cfg.batch_size]]
-        rgbs = [it.rgb if it.rgb is not None else _read_rgb(it.path) for it in batch]
+        rgbs = [frames.get(i) for i in todo[start: start + cfg.batch_size]]
         if sim:
             results = [align_view([r], provider, cfg, keys=[it.key], K_src=it.K, T_src_to_dst=it.T,
                                   inpainter=inpainter, details=True) for r, it in zip(rgbs, batch)]

@@ -49,6 +49,7 @@ class OutputConfig:
 class ReprojectConfig:
     supersample: str | int = "auto"  # integer factor or "auto"
     prefilter: bool = True           # anti-alias when downsampling
+    decimate: bool = True            # subsample the low-passed source (2x faster, ~0.5 dB)
     fill_cracks: bool = True         # close one-pixel cracks
     near_m: float = 0.05             # near clip of the robot camera [m]
 

@@ -128,13 +128,18 @@ def floor_scale_study(samples, unknown_factor: float = 1.7) -> dict:
             "max_rel_error": float(np.max(errs))}
 
 
-def reproject_fps(sample: Sample, out_hw, iterations: int = 300) -> float:
+def reproject_fps(sample: Sample, out_hw, iterations: int = 300, **options) -> float:
+    """Frames/s of :func:`reproject` on one sample (best of 5 rounds: the machine is shared)."""
     K_dst = cam.scale_intrinsics(sample.K, sample.human_rgb.shape[:2], out_hw)
-    reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw)  # warm cache
-    t0 = time.perf_counter()
-    for _ in range(iterations):
-        reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw)
-    return iterations / (time.perf_counter() - t0)
+    reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw, **options)  # warm cache
+    per_round = max(1, iterations // 5)
+    best = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(per_round):
+            reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw, **options)
+        best = min(best, (time.perf_counter() - t0) / per_round)
+    return 1.0 / best
 
 
 def inpaint_fps(samples, cfg: ViewConfig, iterations: int = 300) -> dict:

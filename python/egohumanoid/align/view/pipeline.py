@@ -79,15 +79,18 @@ def make_inpainter_from_config(cfg: ViewConfig) -> Inpainter:
                         ic.seed, ic.sd2_device, batch_size=cfg.batch_size)
 
 
-def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int) -> np.ndarray:
-    """Camera drop per frame [m]: the configured one, plus the paper's uniform noise in training."""
+def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int, start: int = 0) -> np.ndarray:
+    """Camera drop [m] of frames ``start .. start + n - 1``: the configured one, plus the paper's
+    uniform noise in training, drawn once per episode (seeded by ``seed``) or, with
+    ``noise_per_frame``, per frame from ``(seed, frame index)``, so any slice of an episode
+    gets the same values however it is batched or resumed."""
     t = cfg.target
     if not training or t.train_noise_m == 0:
         return np.full(n, t.drop_m)
-    rng = np.random.default_rng(seed)
+    a = t.train_noise_m
     if t.noise_per_frame:
-        return t.drop_m + rng.uniform(-t.train_noise_m, t.train_noise_m, n)
-    return np.full(n, t.drop_m + rng.uniform(-t.train_noise_m, t.train_noise_m))
+        return np.array([t.drop_m + np.random.default_rng([seed, i]).uniform(-a, a) for i in range(start, start + n)])
+    return np.full(n, t.drop_m + np.random.default_rng(seed).uniform(-a, a))
 
 
 def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
@@ -155,7 +158,8 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
         for i in idx:
             d = provider.depth(frames[i], keys[i])
             w, v = reproject(frames[i], d, K, transforms[i], K_dst, cfg.out_hw, supersample=ss,
-                             prefilter=rc.prefilter, fill_cracks=rc.fill_cracks, near_m=rc.near_m)
+                             prefilter=rc.prefilter, decimate=rc.decimate, fill_cracks=rc.fill_cracks,
+                             near_m=rc.near_m)
             ws.append(w)
             vs.append(v)
             if details:

@@ -16,7 +16,8 @@ whose two opposite neighbours lie on the same surface (depths within ``crack_rel
 filled with their mean. When the destination is coarser (640x360 -> 224x224), the source is
 low-pass filtered first so that point sampling approximates area resampling, and then
 subsampled by an integer factor while every destination pixel still gets >= 1.4 samples per
-axis (640 -> 320 columns here), which halves the work at no measurable cost in PSNR.
+axis (640 -> 320 columns here), which halves the work for ~0.5 dB of PSNR on the scene set
+(``decimate=False`` keeps every sample).
 
 Speed: all per-pixel constants (rays rotated and projected) are cached per geometry, the hot
 path is ~30 in-place numpy passes plus one ``np.minimum.at``: about 1.7 ms per 640x360 frame on
