@@ -108,42 +108,43 @@ def test_dropouts_are_flagged_and_held(aligned):
     assert 0 < ep.flagged_share < 0.15
 
 
-def _native_integrate(T0_left, T0_right, actions):
-    """Integrate with the controller's integrator through the C ABI, or skip with the reason."""
+def native_integrate(T0_left, T0_right, actions):
+    """The controller's integrator (C++, through the C ABI; no clamping), or skip with the reason."""
     try:
         from egohumanoid.native import actions as native_actions
+        from egohumanoid.native._lib import NativeLibraryMissing
     except ImportError as e:
         pytest.skip(f"egohumanoid.native.actions not available ({e})")
     try:
-        return native_actions.integrate_wrists(T0_left, T0_right, actions)
-    except AttributeError:
-        pytest.skip("egohumanoid.native.actions has no integrate_wrists")
-    except Exception as e:  # library not built
-        if type(e).__name__ == "NativeLibraryMissing":
-            pytest.skip(str(e))
-        raise
+        left, right, heights, clamps = native_actions.integrate_deltas(T0_left, T0_right, actions)
+    except NativeLibraryMissing as e:
+        pytest.skip(str(e))
+    except AttributeError as e:      # a library built before the actions ABI existed
+        pytest.skip(f"the C library lacks the actions ABI, rebuild it (make build): {e}")
+    assert clamps == 0
+    return left, right, heights
 
 
 def test_round_trip_reference_integrator_reproduces_wrist_poses(aligned):
     ep, _, _ = aligned
     for k, ws in enumerate(spec.WRISTS):
+        # The stored float32 actions, integrated over the whole episode, stay within 1e-6.
         T = so3.integrate_deltas(ep.wrist_poses[0, k], ep.actions[:-1, ws].astype(np.float64))
-        # float32 actions: 1e-6 holds per step; the accumulated drift over the episode stays small.
-        assert np.abs(T[:50] - ep.wrist_poses[:50, k]).max() < 1e-5
-        d64 = so3.pose_deltas(ep.wrist_poses[:, k])
-        T64 = so3.integrate_deltas(ep.wrist_poses[0, k], d64)
-        assert np.abs(T64 - ep.wrist_poses[:, k]).max() < 1e-6
+        assert np.abs(T - ep.wrist_poses[:, k]).max() < 1e-6
+        T64 = so3.integrate_deltas(ep.wrist_poses[0, k], so3.pose_deltas(ep.wrist_poses[:, k]))
+        assert np.abs(T64 - ep.wrist_poses[:, k]).max() < 1e-9
 
 
 def test_round_trip_controller_integrator(aligned):
+    """Deltas integrated by the controller's own integrator reproduce wrist_poses within 1e-6."""
     ep, _, _ = aligned
-    left, right = _native_integrate(ep.wrist_poses[0, 0], ep.wrist_poses[0, 1], ep.actions[:-1])
-    n = min(len(left), 60)
-    ref_l = so3.integrate_deltas(ep.wrist_poses[0, 0], ep.actions[:-1, spec.LEFT_WRIST].astype(np.float64))
-    assert np.abs(left[:n] - ref_l[:n]).max() < 1e-6
-    assert np.abs(left[:n] - ep.wrist_poses[:n, 0]).max() < 1e-5
-    ref_r = so3.integrate_deltas(ep.wrist_poses[0, 1], ep.actions[:-1, spec.RIGHT_WRIST].astype(np.float64))
-    assert np.abs(right[:n] - ref_r[:n]).max() < 1e-6
+    left, right, heights = native_integrate(ep.wrist_poses[0, 0], ep.wrist_poses[0, 1], ep.actions[:-1])
+    assert np.abs(left - ep.wrist_poses[:, 0]).max() < 1e-6
+    assert np.abs(right - ep.wrist_poses[:, 1]).max() < 1e-6
+    ref = so3.integrate_deltas(ep.wrist_poses[0, 0], ep.actions[:-1, spec.LEFT_WRIST].astype(np.float64))
+    assert np.abs(left - ref).max() < 1e-12                      # same math as the numpy reference
+    dz = np.concatenate([[0.0], np.cumsum(ep.actions[:-1, spec.DELTA_HEIGHT].astype(np.float64))])
+    assert np.abs(heights - heights[0] - dz).max() < 1e-9
 
 
 def test_save_and_load(aligned, tmp_path):

@@ -68,9 +68,9 @@ def test_robot_alignment_against_truth(robot_run):
         assert np.abs(ep.wrist_poses[:n, k, :3, 3] - p_true).max() < 2e-3
         ang = np.linalg.norm(so3.so3_log(np.swapaxes(R_true, 1, 2) @ ep.wrist_poses[:n, k, :3, :3]), axis=1)
         assert ang.max() < 0.01
-        # round trip of the deltas
+        # round trip of the deltas (numpy reference; the controller's integrator below)
         T = so3.integrate_deltas(ep.wrist_poses[0, k], ep.actions[:-1, spec.WRISTS[k]].astype(np.float64))
-        assert np.abs(T[:40] - ep.wrist_poses[:40, k]).max() < 1e-5
+        assert np.abs(T - ep.wrist_poses[:, k]).max() < 1e-6
     # The base tilts (roll/pitch): in the pelvis-link frame the poses differ.
     ep_link = align_robot_episode(run, fk=fk, config={"robot": {"base_frame": "pelvis_link"}})
     assert np.abs(ep_link.wrist_poses[:, 0, :3, 3] - ep.wrist_poses[:, 0, :3, 3]).max() > 5e-3
@@ -79,6 +79,16 @@ def test_robot_alignment_against_truth(robot_run):
     # Delta height follows the pelvis height.
     z = np.cumsum(ep.actions[:, spec.DELTA_HEIGHT])
     assert np.abs(z - (ep.base_poses[:, 2, 3] - ep.base_poses[0, 2, 3])).max() < 1e-3
+
+
+def test_round_trip_controller_integrator_robot(robot_run):
+    from test_align_human import native_integrate
+
+    run, _ = robot_run
+    ep = align_robot_episode(run, fk=_fk())
+    left, right, _ = native_integrate(ep.wrist_poses[0, 0], ep.wrist_poses[0, 1], ep.actions[:-1])
+    assert np.abs(left - ep.wrist_poses[:, 0]).max() < 1e-6
+    assert np.abs(right - ep.wrist_poses[:, 1]).max() < 1e-6
 
 
 def test_gripper_from_commands(robot_run):
