@@ -10,16 +10,12 @@ OpenCV and BLAS pools set to 1).
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
-
-for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_v] = "1"  # effective when this module is imported before numpy's BLAS spins up
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
+import platform
+import sys
+import time
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,6 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: int = 12,
         config: str | None = None, progress: bool = True) -> dict:
+    # One thread everywhere. The env vars reach OpenMP/BLAS pools not yet started (set them in the
+    # shell too for a strict run: OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1); the per-frame hot
+    # paths use only numpy element-wise kernels and OpenCV, which run single-threaded below.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
     import cv2
     import numpy as np
     import torch
@@ -93,7 +94,8 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
             "scenes": scenes, "views_per_scene": views, "samples": len(samples),
             "source_hw": list(samples[0].human_rgb.shape[:2]), "output_hw": list(cfg.out_hw),
             "drop_m_range": [float(min(s.drop_m for s in samples)), float(max(s.drop_m for s in samples))],
-            "threads": 1, "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
+            "threads": 1, "timing": "reproject: best of 5 rounds; inpaint: mean over the scene set's holes",
+            "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
             "render_s": t_render, "machine": platform.machine(), "python": platform.python_version(),
             "numpy": np.__version__, "opencv": cv2.__version__,
         },
