@@ -265,6 +265,39 @@ TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
   EXPECT_LT(worst_lag, 0.25 * v * 0.05) << "more than a quarter step behind";
 }
 
+TEST(JointSmoother, HoldStopsOnTheLastTargetWithoutExtrapolating) {
+  JointSmootherConfig c = g1_like_config();
+  for (auto& L : c.joints) {
+    L.max_acceleration_rad_s2 = 50.0;
+    L.max_jerk_rad_s3 = 5000.0;
+  }
+  JointSmoother sm(c);
+  JointVector q0;
+  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
+  sm.reset(q0);
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  in.target_position_rad = q0;
+  for (int k = 1; k <= 10; ++k) {
+    for (int i = 3; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + 0.2 * 0.05 * k;
+    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
+      in.new_target = cyc == 0;
+      sm.update(in, out);
+    }
+  }
+  sm.hold();  // on the last target, moving at 0.2 rad/s: stop there
+  in.new_target = false;
+  double overshoot = 0;
+  for (int cyc = 0; cyc < 500; ++cyc) {
+    sm.update(in, out);
+    for (int i = 3; i < kSmoothedBodyJoints; ++i) overshoot = std::max(overshoot, out.position_rad[i] - in.target_position_rad[i]);
+  }
+  // A jerk-limited stop from 0.2 rad/s (a = 50, j = 5000) needs at most v^2/2a + v a/2j = 1.4 mrad;
+  // extrapolating the feed-forward until its 1.5-period timeout would run 15 mrad past.
+  EXPECT_LT(overshoot, 1.4e-3);
+  for (int i = 3; i < kSmoothedBodyJoints; ++i) EXPECT_NEAR(out.position_rad[i], in.target_position_rad[i], 1e-9);
+}
+
 TEST(JointSmoother, ResetClampsStateAndHoldStops) {
   const JointSmootherConfig c = g1_like_config();
   JointSmoother sm(c);
@@ -350,7 +383,7 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
         const double a = (v[i] - pv[i]) / kDt;
         if (have) {
           ASSERT_LE(std::abs(a), c.max_acceleration[i] * (1 + 1e-6) + 1e-9);
-          ASSERT_LE(std::abs(a - prev_a[i]) / kDt, c.max_jerk[i] * 2.0 + 1e-6);  // finite differences of v
+          ASSERT_LE(std::abs(a - prev_a[i]) / kDt, c.max_jerk[i] * (1 + 1e-6) + 1e-6);  // of cycle-mean accelerations
         }
         prev_a[i] = a;
       }

@@ -4,9 +4,6 @@
 #include <string>
 
 #include <ruckig/ruckig.hpp>
-#ifdef EGO_SMOOTHER_DEBUG
-#include <cstdio>
-#endif
 
 #include "egohumanoid/smoother.hpp"
 
@@ -179,8 +176,9 @@ class Group {
   }
 
   void hold() {
-    for (size_t i = 0; i < N; ++i) vff_[i] = 0.0;
+    for (size_t i = 0; i < N; ++i) vff_[i] = in_.target_velocity[i] = 0.0;
     have_prev_ = false;
+    new_target_ = true;  // recompute now: come to rest on the current targets
   }
 
   // One cycle; writes N values into p/v/a. Returns the ruckig result.
@@ -238,11 +236,6 @@ class Group {
         ++brake_int;
       }
       // Last resort (an unstoppable start from reset): the hard limits.
-#ifdef EGO_SMOOTHER_DEBUG
-      if (pi > L.upper_rad || pi < L.lower_rad || std::abs(vi) > L.max_velocity_rad_s)
-        std::fprintf(stderr, "last N=%zu j=%zu ok=%d prev=(%.6f %.5f %.4f) -> (%.6f %.5f %.4f) lim=[%.4f %.4f] vmax=%.3f\n", N, i, ok,
-                     in_.current_position[i], in_.current_velocity[i], in_.current_acceleration[i], pi, vi, ai, L.lower_rad, L.upper_rad, L.max_velocity_rad_s);
-#endif
       if (pi > L.upper_rad || pi < L.lower_rad) {
         pi = std::clamp(pi, L.lower_rad, L.upper_rad);
         if ((pi >= L.upper_rad && vi > 0) || (pi <= L.lower_rad && vi < 0)) vi = 0.0;
