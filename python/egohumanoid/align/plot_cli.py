@@ -63,8 +63,10 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     for k, (c, side) in enumerate(zip("mc", ("left", "right"))):
         ax[4].step(t, ep.actions[:, spec.GRIPPER.start + k] + 0.03 * k, c, where="post", lw=1.5, label=f"{side} closed")
         if ep.grasp_signal is not None:
-            s = ep.grasp_signal[:, k]
-            ax[4].plot(t, s / max(np.nanmax(np.abs(s)), 1e-9), c, lw=0.6, alpha=0.6, label=f"{side} signal (norm.)")
+            # scaled so that the close threshold sits at 0.5 (the dotted line)
+            close = float(ep.meta.get("grasp_close_above", 1.0))
+            ax[4].plot(t, ep.grasp_signal[:, k] * 0.5 / close, c, lw=0.6, alpha=0.6, label=f"{side} signal")
+    ax[4].axhline(0.5, color="k", ls=":", lw=0.6)
     ax[4].set_ylabel("gripper")
     ax[4].legend(ncol=4, fontsize=7, loc="upper right")
     ax[5].plot(t, np.cumsum(ep.actions[:, spec.DELTA_HEIGHT]), "k", lw=1, label="cumulative delta height [m]")

@@ -169,4 +169,5 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
         source="robot", velocities=vel, grasp_signal=flex[steps], base_poses=base_poses,
         meta={"path": rec.path, "raw_samples": int(len(rec.state_t_s)), "grid_samples": int(n),
               "camera_frames": int(len(rec.camera_t_s)), "base_frame": rc.base_frame,
-              "gripper_source": rc.gripper_source})
+              "gripper_source": rc.gripper_source,
+              "grasp_close_above": rc.close_above, "grasp_open_below": rc.open_below})
