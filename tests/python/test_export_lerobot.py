@@ -13,7 +13,6 @@ pytest.importorskip("av")
 import pyarrow.parquet as pq  # noqa: E402
 
 from egohumanoid import spec  # noqa: E402
-from egohumanoid.align import align_human_episode  # noqa: E402
 from egohumanoid.cli import main as cli_main  # noqa: E402
 from egohumanoid.data import lerobot  # noqa: E402
 from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate  # noqa: E402
