@@ -84,6 +84,7 @@ class Launcher:
         self.logs: dict[str, Path] = {}
         self._files = []
         self.client_generation = 0
+        self.killed: set[str] = set()      # stopped on purpose (kill()): not reported as died
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
 
     # ---- process management ------------------------------------------------------------------
@@ -137,6 +138,7 @@ class Launcher:
     def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
         """Kill one process now (tests use it to drop the policy client mid-run)."""
         p = self.procs[name]
+        self.killed.add(name)
         if p.poll() is None:
             os.killpg(p.pid, sig)
             p.wait(timeout=10)
@@ -146,6 +148,7 @@ class Launcher:
             self.kill("client", signal.SIGTERM)
         self.client_generation += 1
         self.start_client(policy)
+        self.killed.discard("client")
 
     def start_sim(self) -> None:
         s = self.spec
@@ -184,7 +187,7 @@ class Launcher:
     def check(self, ignore: tuple[str, ...] = ()) -> None:
         """Raise ProcessDied if a process other than a finished simulator has exited."""
         for name, p in self.procs.items():
-            if name in ignore:
+            if name in ignore or name in self.killed:
                 continue
             rc = p.poll()
             if rc is not None and not (name == "sim" and rc == 0):

@@ -37,7 +37,9 @@ def analyse_log(path: Path, suffix: str) -> dict:
     """Controller status (last, mode changes), message counts, camera-to-command latency."""
     counts: dict[str, int] = {}
     undecodable: dict[str, int] = {}
-    last_status = None
+    last_status = None          # the last status while the robot was still publishing state
+    final_status = None         # the very last status (after the sim stopped, real time: HOLD on stale state)
+    last_state_ts = None
     modes: list[tuple[float, str]] = []
     pending_obs: int | None = None
     cam_to_cmd_ms: list[float] = []
@@ -48,12 +50,16 @@ def analyse_log(path: Path, suffix: str) -> dict:
         if msg is None:
             undecodable[key] = undecodable.get(key, 0) + 1
             continue
-        if key == "controller_status":
+        if key == "robot_state":
+            last_state_ts = msg.timestamp_us
+        elif key == "controller_status":
             if t0 is None:
                 t0 = msg.timestamp_us
             if not modes or modes[-1][1] != msg.mode_name:
                 modes.append((msg.timestamp_us, msg.mode_name))
-            last_status = msg
+            final_status = msg
+            if last_state_ts is not None and msg.timestamp_us - last_state_ts < 40_000:
+                last_status = msg
         elif key == "action_chunk":
             if pending_obs is None:
                 pending_obs = msg.obs_timestamp_us
@@ -63,6 +69,7 @@ def analyse_log(path: Path, suffix: str) -> dict:
     return {
         "messages": counts, "undecodable_messages": undecodable,
         "controller": status_dict(last_status) if last_status is not None else None,
+        "controller_final": status_dict(final_status) if final_status is not None else None,
         "mode_changes": [{"timestamp_us": t, "mode": m} for t, m in modes],
         "camera_to_first_joint_command_ms": _pct(cam_to_cmd_ms),
     }
@@ -84,6 +91,7 @@ def build_report(run_dir: Path, suffix: str, meta: dict) -> dict:
         "final_wrists_base": sim["final_wrists_base"] if sim else None,
         "initial_wrists_base": sim["initial_wrists_base"] if sim else None,
         "controller": ctl,
+        "controller_after_sim_stopped": lg.get("controller_final"),
         "mode_changes": lg.get("mode_changes", []),
         "latency": {
             "camera_to_first_joint_command_ms": lg.get("camera_to_first_joint_command_ms", {}),

@@ -116,6 +116,7 @@ class SimNode:
         self.seen_command = False
         self.seen_chunk = False
         self.frame_seq = 0
+        self.frame_times: deque[int] = deque(maxlen=400)   # capture times of recent frames [us]
         self.state_seq = 0
         self.render_ms: list[float] = []
         self.step_us: list[float] = []
@@ -218,6 +219,8 @@ class SimNode:
             m = self.T_chunk.decode(data)
         except Exception:  # noqa: BLE001 - the controller rejects and counts bad chunks; we only watch
             return
+        if int(m.obs_timestamp_us) not in self.frame_times:
+            return     # not computed from one of our frames (a stray or malformed chunk): no lock-step effect
         self.last_chunk_obs_ts = max(self.last_chunk_obs_ts, int(m.obs_timestamp_us))
         self.chunks_seen += 1
         self.seen_chunk = True
@@ -339,6 +342,7 @@ class SimNode:
             frames: list[tuple[str, bytes]] = []
             if k % self.cam_every == 0:
                 frames = self.capture(ts)
+                self.frame_times.append(ts)
                 for ch, raw in frames:
                     self.lc.publish(ch, raw)
                 if self.lockstep and self.frame_seq % self.await_every == 0:

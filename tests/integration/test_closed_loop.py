@@ -1,0 +1,266 @@
+"""The closed loop with real processes: C++ controller + MuJoCo fake G1 + policy client over LCM.
+
+Lock-step runs (the simulator's clock drives the controller and the policy) are deterministic
+and faster than real time here; one short run checks the real-time path.
+"""
+
+from __future__ import annotations
+
+import json
+import select
+import signal
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from egohumanoid import spec as aspec
+from egohumanoid.deploy.lcmlog import read_log
+from egohumanoid.deploy.launcher import Launcher
+from egohumanoid.deploy.report import analyse_log
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy.replay import save_actions
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+START_US = 1_000_000      # config/sim.yaml lockstep.start_time_us
+
+
+def _wait_sim(launcher: Launcher, timeout_s: float) -> None:
+    t0 = time.monotonic()
+    while not launcher.sim_done():
+        launcher.check()
+        if time.monotonic() - t0 > timeout_s:
+            raise TimeoutError(f"simulator not done within {timeout_s} s")
+        time.sleep(0.05)
+
+
+def _run(spec, timeout_s: float = 120.0) -> dict:
+    with Launcher(spec) as la:
+        la.start()
+        _wait_sim(la, timeout_s)
+    return json.loads(la.sim_summary.read_text())
+
+
+def _status_listener(spec):
+    import lcm
+    from egolcm import controller_status_t
+    from egohumanoid.deploy.channels import Channels
+    lc = lcm.LCM(spec.lcm_url)
+    seen: list = []
+    lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))
+
+    def pump(seconds: float = 0.05) -> None:
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            if select.select([lc.fileno()], [], [], 0.01)[0]:
+                lc.handle()
+    return lc, seen, pump
+
+
+def _standing_left_wrist_rotation() -> tuple[np.ndarray, np.ndarray]:
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.fake_robot import FakeRobot
+    from egohumanoid.sim.scenes import get_scene
+    cfg = load_sim_config()
+    r = FakeRobot(get_scene("empty", cfg), cfg)
+    r.forward_kinematics()
+    left, right = r.ee_poses_base()
+    return left, right
+
+
+def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
+    """Left wrist +10 cm along the base x over 2 s, then walk forward 1 m (bins at 0.2 m/s for 5 s)."""
+    left0, right0 = _standing_left_wrist_rotation()
+    n_reach, n_walk, n_hold = 40, 100, 30
+    a = aspec.empty_actions(n_reach + n_walk + n_hold)
+    a[:n_reach, 0:3] = left0[:3, :3].T @ np.array([0.10, 0.0, 0.0]) / n_reach   # base-frame x in the wrist frame
+    a[n_reach:n_reach + n_walk, aspec.LOCOMOTION] = (1, 0, 0)
+    path = save_actions(tmp_path / "reach_walk.npy", a)
+    spec = run_spec(policy=f"replay:{path}", lockstep=True, duration_s=len(a) / 20 + 1.0)
+    summ = _run(spec)
+    commanded_left = left0[:3, 3] + [0.10, 0.0, 0.0]
+    final_left = np.array(summ["final_wrists_base"]["left"]["pos"])
+    final_right = np.array(summ["final_wrists_base"]["right"]["pos"])
+    err = np.linalg.norm(final_left - commanded_left)
+    assert err < 0.015, f"left wrist {final_left} vs commanded {commanded_left}: {err * 100:.2f} cm off"
+    assert np.linalg.norm(final_right - right0[:3, 3]) < 0.015, "the right wrist holds its pose"
+    commanded_fwd = n_walk * aspec.STEP_PERIOD_S * aspec.LocomotionVelocity().vx_forward_m_s
+    fwd = summ["final_base"]["pos"][0]
+    assert abs(fwd - commanded_fwd) <= 0.10 * commanded_fwd, f"walked {fwd:.3f} m of {commanded_fwd:.3f} m"
+    assert abs(summ["final_base"]["pos"][1]) < 0.02 and abs(summ["final_base"]["yaw_rad"]) < 0.02
+    lg = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
+    ctl = lg["controller"]
+    assert ctl["mode_name"] == "RUNNING" and ctl["chunks_rejected"] == 0 and ctl["messages_rejected"] == 0
+    assert summ["rejected_total"] == 0 and summ["lockstep_waits"]["command_timeouts"] == 0
+
+
+def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
+    chunk_timeout_s = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["chunk_timeout_ms"] / 1e3
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=5.0,
+                    sim_overrides=["lockstep.chunk_timeout_s=0.5"])
+    lc, seen, pump = _status_listener(spec)
+    with Launcher(spec) as la:
+        la.start()
+        t0 = time.monotonic()
+        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 2_000_000):
+            pump()
+            la.check()
+            assert time.monotonic() - t0 < 60, "never reached 2 s of RUNNING"
+        la.kill("client", signal.SIGKILL)
+        while not (seen and seen[-1].mode_name == "HOLD"):
+            pump()
+            la.check()
+            assert time.monotonic() - t0 < 60, "the controller never went to HOLD after the client died"
+        t_hold_seen = seen[-1].timestamp_us
+        while seen[-1].timestamp_us < t_hold_seen + 300_000:    # stay in HOLD a while (sim time)
+            pump()
+            la.check()
+        la.restart_client()
+        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us > t_hold_seen):
+            pump()
+            la.check()
+            assert time.monotonic() - t0 < 90, "the controller did not resume RUNNING with a new client"
+        _wait_sim(la, 60)
+    summ = json.loads(la.sim_summary.read_text())
+    # From the recorded log: the last chunk of the first client, the first HOLD status, loco commands.
+    chunks, statuses, loco = [], [], []
+    for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix,
+                              ("action_chunk", "controller_status", "locomotion_command")):
+        if m is None:
+            continue
+        (chunks if key == "action_chunk" else statuses if key == "controller_status" else loco).append(m)
+    hold = next(s for s in statuses if s.mode_name == "HOLD")
+    resume = next(s for s in statuses if s.mode_name == "RUNNING" and s.timestamp_us > hold.timestamp_us)
+    last_before = max(c.obs_timestamp_us for c in chunks if c.obs_timestamp_us < hold.timestamp_us)
+    first_zero = next(m for m in loco if m.timestamp_us > last_before and m.vx == 0 and m.vy == 0 and m.yaw_rate == 0)
+    t_hold = (first_zero.timestamp_us - last_before) / 1e6
+    assert t_hold <= chunk_timeout_s + 0.005, f"HOLD {t_hold * 1e3:.0f} ms after the last chunk"
+    assert t_hold <= 0.1 + 0.005, f"HOLD must come within 100 ms of simulated time, took {t_hold * 1e3:.0f} ms"
+    assert hold.timestamp_us - first_zero.timestamp_us <= 20_000, "status (50 Hz) reports the HOLD"
+    in_hold = [m for m in loco if first_zero.timestamp_us <= m.timestamp_us < resume.timestamp_us - 20_000]
+    assert len(in_hold) > 100 and all(m.vx == 0 and m.vy == 0 and m.yaw_rate == 0 for m in in_hold), \
+        "zero velocity commands throughout HOLD"
+    walking_before = [m.vx for m in loco if last_before - 500_000 < m.timestamp_us < last_before]
+    assert max(walking_before) > 0.15, "the robot was walking when the client died"
+    q = summ["final_base"]["quat_wxyz"]
+    assert abs(q[1]) < 1e-9 and abs(q[2]) < 1e-9 and summ["final_base"]["pos"][2] > 0.6, "upright"
+    assert summ["lockstep_waits"]["chunk_timeouts"] == 1
+
+
+def _commands(spec) -> list[tuple[str, int, bytes]]:
+    import lcm
+    from egohumanoid.deploy.channels import Channels
+    names = {Channels(spec.suffix).joint_command: "joint", Channels(spec.suffix).locomotion_command: "loco"}
+    out = []
+    for ev in lcm.EventLog(str(spec.run_dir / "lcm.log"), "r"):
+        if ev.channel in names:
+            out.append((names[ev.channel], ev.data))
+    return out
+
+
+def test_two_lockstep_runs_record_the_same_commands(run_spec):
+    specs = [run_spec(policy="scripted:demo", lockstep=True, duration_s=3.0) for _ in range(2)]
+    for s in specs:
+        _run(s)
+    a, b = (_commands(s) for s in specs)
+    n = int(3.0 / 0.002)
+    assert len(a) >= 2 * n - 4, f"expected ~{2 * n} commands, recorded {len(a)}"
+    assert [x[0] for x in a] == [x[0] for x in b]
+    diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+    assert not diff and len(a) == len(b), f"{len(diff)} of {len(a)} commands differ (first at {diff[:1]})"
+
+
+def _publish_malformed(spec, seen) -> None:
+    """One or more bad messages on every input channel of the controller, the sim and the client."""
+    import lcm
+    from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, operator_command_t,
+                        robot_state_t)
+    from egohumanoid.deploy.channels import Channels
+    ch = Channels(spec.suffix)
+    lc = lcm.LCM(spec.lcm_url)
+    garbage = b"\x00\x01garbage"
+    for name in (ch.joint_command, ch.locomotion_command, ch.action_chunk, ch.robot_state, ch.operator_command,
+                 ch.sim_clock, ch.camera_rgb):
+        lc.publish(name, garbage)
+    jc = joint_command_t()
+    jc.q = [float("nan")] * 29
+    lc.publish(ch.joint_command, jc.encode())
+    jc = joint_command_t()
+    jc.kp = [1e6] * 29
+    lc.publish(ch.joint_command, jc.encode())
+    loco = locomotion_command_t()
+    loco.vx, loco.base_height = float("nan"), 0.75
+    lc.publish(ch.locomotion_command, loco.encode())
+    loco = locomotion_command_t()
+    loco.vx, loco.base_height = 100.0, 0.75
+    lc.publish(ch.locomotion_command, loco.encode())
+    now = seen[-1].timestamp_us - 7_000     # never a frame time (frames are 50 ms apart from 1 s)
+
+    def chunk(steps=50, dim=18, fill=0.0):
+        c = action_chunk_t()
+        c.seq, c.obs_timestamp_us, c.publish_timestamp_us = 10 ** 12, now, now
+        c.step_period_s, c.num_steps, c.action_dim = 0.05, steps, dim
+        c.actions = [[fill] * dim for _ in range(steps)]
+        c.policy = "malformed"
+        return c
+    lc.publish(ch.action_chunk, chunk(fill=float("nan")).encode())
+    lc.publish(ch.action_chunk, chunk(steps=3).encode())
+    lc.publish(ch.action_chunk, chunk(fill=0.5).encode())   # 0.5 m per step: beyond the bounds (bins too)
+    st = robot_state_t()
+    st.timestamp_us, st.q, st.base_quat = now, [float("nan")] * 29, [1.0, 0, 0, 0]
+    lc.publish(ch.robot_state, st.encode())
+    op = operator_command_t()
+    op.timestamp_us, op.command, op.reason = now, 99, "malformed"
+    lc.publish(ch.operator_command, op.encode())
+    img = camera_image_t()
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 10, 10, "rgb8"
+    img.size, img.data = 7, b"\x00" * 7
+    lc.publish(ch.camera_rgb, img.encode())
+
+
+def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=4.0)
+    lc, seen, pump = _status_listener(spec)
+    with Launcher(spec) as la:
+        la.start()
+        t0 = time.monotonic()
+        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 1_500_000):
+            pump()
+            la.check()
+            assert time.monotonic() - t0 < 60
+        before = seen[-1]
+        _publish_malformed(spec, seen)
+        _wait_sim(la, 60)
+        la.check()          # everyone still alive: the run went on
+        clients = [p for p in (spec.run_dir,)]
+    del clients
+    summ = json.loads(la.sim_summary.read_text())
+    rj = summ["rejected"]
+    assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
+    assert rj[f"EGO_LOCO_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
+    client = json.loads((spec.run_dir / "client_summary.json").read_text())
+    assert client["rejected"][f"EGO_CAMERA_RGB{spec.suffix}"] == {"decode": 1, "size": 1}
+    assert client["rejected"][f"EGO_ROBOT_STATE{spec.suffix}"] == {"decode": 1, "nonfinite": 1}
+    lg = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
+    after = lg["controller"]
+    # controller: state (garbage, NaN), operator (garbage, unknown), clock (garbage), chunk (garbage)
+    assert after["messages_rejected"] - before.messages_rejected >= 6
+    assert after["reject_nonfinite"] - before.reject_nonfinite >= 1
+    assert after["reject_shape"] - before.reject_shape >= 1
+    assert after["reject_bounds"] - before.reject_bounds >= 1
+    assert after["mode_name"] == "RUNNING", "the run goes on"
+    assert summ["final_base"]["pos"][0] > 0.5, "and the robot kept walking"
+    assert summ["steps"] == int(round(4.0 / 0.002))
+
+
+def test_realtime_run(run_spec):
+    spec = run_spec(policy="scripted:walk", lockstep=False, duration_s=3.0)
+    summ = _run(spec, timeout_s=30)
+    assert summ["real_time_factor"] > 0.9
+    lg = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
+    assert lg["controller"]["mode_name"] == "RUNNING"
+    assert lg["messages"]["camera_rgb"] >= 55 and lg["messages"]["robot_state"] >= 1400
+    assert summ["final_base"]["pos"][0] > 0.3
+    lat = lg["camera_to_first_joint_command_ms"]
+    assert 0 < lat["p50"] < 50, lat
