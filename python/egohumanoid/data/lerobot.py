@@ -164,7 +164,8 @@ def _write_parquet(path: Path, actions: np.ndarray, ep_index: int, start: int, t
 
     t = len(actions)
     table = pa.table({
-        "action": pa.array(list(actions.astype(np.float32)), type=pa.list_(pa.float32())),
+        # fixed_size_list<float>[18]: the Arrow type of datasets.Sequence(length=18), as LeRobot writes it
+        "action": pa.FixedSizeListArray.from_arrays(pa.array(actions.astype(np.float32).ravel()), spec.ACTION_DIM),
         "timestamp": pa.array((np.arange(t) / fps).astype(np.float32)),
         "frame_index": pa.array(np.arange(t, dtype=np.int64)),
         "episode_index": pa.array(np.full(t, ep_index, dtype=np.int64)),
