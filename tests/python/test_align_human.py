@@ -192,3 +192,22 @@ def test_edge_cases_short_episode_and_hand_never_tracked(tmp_path):
     assert np.all(ep.flags & lost == lost)
     assert np.all(ep.actions[:, spec.LEFT_WRIST] == 0) and np.all(ep.actions[:, 15] == 0)
     assert np.any(ep.actions[:, spec.RIGHT_WRIST] != 0)
+
+
+def test_video_image_folder_named_by_ns_timestamps(aligned, tmp_path):
+    import cv2
+
+    _, truth, path = aligned
+    t0 = SyntheticConfig().t0_ns
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    period_ns = 40_000_000                                  # 25 fps, starting 0.5 s after the recording
+    for i in range(200):
+        cv2.imwrite(str(folder / f"{t0 + 500_000_000 + i * period_ns}.jpg"), np.zeros((8, 8, 3), np.uint8))
+    ep = align_human_episode(path, video=folder)
+    rel = ep.timestamps_s - ep.timestamps_s[0]
+    inside = (rel > 0.55) & (rel < 0.5 + 199 * 0.04 - 0.05)
+    expected = np.round((rel - 0.5) / 0.04).clip(0, 199)
+    assert np.abs(ep.frame_index[inside] - expected[inside]).max() <= 1
+    far = (ep.flags & np.uint8(Flag.NO_VIDEO_FRAME)) != 0
+    assert far[rel < 0.44].all() and not far[inside].any()
