@@ -192,6 +192,14 @@ def test_edge_cases_short_episode_and_hand_never_tracked(tmp_path):
     assert np.all(ep.flags & lost == lost)
     assert np.all(ep.actions[:, spec.LEFT_WRIST] == 0) and np.all(ep.actions[:, 15] == 0)
     assert np.any(ep.actions[:, spec.RIGHT_WRIST] != 0)
+    # Zero rows flagged active (a tracker glitch) count as a loss, not as a degenerate frame.
+    with h5py.File(tmp_path / "lost.hdf5", "a") as f:
+        rows = f["right_hand_pose"][()]
+        rows[100:120] = 0.0
+        f["right_hand_pose"][...] = rows
+    ep = align_human_episode(tmp_path / "lost.hdf5")
+    assert np.all(np.isfinite(ep.actions))
+    assert np.all(ep.flags[20:24] & np.uint8(Flag.RIGHT_HAND_LOST))
 
 
 def test_video_image_folder_named_by_ns_timestamps(aligned, tmp_path):

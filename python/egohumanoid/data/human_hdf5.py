@@ -177,8 +177,10 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     for side in ("left", "right"):
         rows = data[f"{side}_hand_pose"][keep]
         pos, _ = poses_y_up_to_z_up(rows, orientation=False)   # frames come from positions
-        ok = (np.asarray(data[f"{side}_hand_active"][keep]).astype(bool)
-              & np.all(np.isfinite(pos), axis=(1, 2)))
+        finite = np.all(np.isfinite(pos), axis=(1, 2))
+        # A collapsed hand (all joints within 1 cm, e.g. zero rows flagged active) is a loss too.
+        extent = np.where(finite, np.ptp(np.where(finite[:, None, None], pos, 0.0), axis=1).max(axis=1), 0.0)
+        ok = np.asarray(data[f"{side}_hand_active"][keep]).astype(bool) & finite & (extent > 0.01)
         pos[~ok] = np.nan
         hands.append(pos)
         valid.append(ok)
