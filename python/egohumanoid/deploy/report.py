@@ -71,6 +71,7 @@ def analyse_log(path: Path, suffix: str) -> dict:
         "controller": status_dict(last_status) if last_status is not None else None,
         "controller_final": status_dict(final_status) if final_status is not None else None,
         "mode_changes": [{"timestamp_us": t, "mode": m} for t, m in modes],
+        "last_state_timestamp_us": last_state_ts,
         "camera_to_first_joint_command_ms": _pct(cam_to_cmd_ms),
     }
 
@@ -93,6 +94,7 @@ def build_report(run_dir: Path, suffix: str, meta: dict) -> dict:
         "controller": ctl,
         "controller_after_sim_stopped": lg.get("controller_final"),
         "mode_changes": lg.get("mode_changes", []),
+        "last_state_timestamp_us": lg.get("last_state_timestamp_us"),
         "latency": {
             "camera_to_first_joint_command_ms": lg.get("camera_to_first_joint_command_ms", {}),
             "chunk_transport_us": {"p50": ctl.get("chunk_latency_p50_us"), "p99": ctl.get("chunk_latency_p99_us")},

@@ -151,12 +151,12 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report))
     else:
-        print(format_report(report), file=sys.stderr)
+        print(format_report(report))
     return rc
 
 
 def format_report(r: dict) -> str:
-    lines = [f"run: {r['run']['policy']} in '{r['run']['scene']}' -> {r['run']['run_dir']}"]
+    lines = [f"run: {r['run']['policy']} in '{r['run']['scene']}' -> {r['run']['run_dir']} (report.json, trajectories.png)"]
     if r.get("final_base"):
         b = r["final_base"]
         lines.append(f"final base: x {b['pos'][0]:+.3f} y {b['pos'][1]:+.3f} z {b['pos'][2]:.3f} m, "
