@@ -16,7 +16,8 @@ timeouts:
 
 chunk:
   num_steps: 50                  # expected chunk length
-  max_overlap: 50                # upper bound of the blended overlap m [steps]
+  max_overlap: 10                # upper bound of the blended overlap m [steps]: the paper gives none; the
+                                 # whole remainder (~45 steps) would make a new chunk take over only after ~1 s
   max_age_ms: 1000.0             # reject chunks computed from observations older than this
   max_future_ms: 50.0            # reject chunks stamped further than this in the future (clock skew)
   max_wrist_translation_m: 0.05  # per-step wrist delta bound (|dx,dy,dz|); 1 m/s at 20 Hz

@@ -24,7 +24,7 @@ struct ControllerConfig {
 
   // chunk validation and blending
   int num_steps = 50;
-  int max_overlap = 50;              // [steps]
+  int max_overlap = 10;              // [steps]
   double max_age_ms = 1000.0;
   double max_future_ms = 50.0;
   double max_wrist_translation_m = 0.05;  // per step

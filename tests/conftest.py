@@ -1,0 +1,6 @@
+"""Shared test set-up: headless MuJoCo rendering for every test, whatever imports mujoco first."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
