@@ -12,18 +12,7 @@
 
 #include "egohumanoid/blender.hpp"
 
-// --- allocation counter (whole binary); noinline keeps GCC from pairing malloc/free across calls
-static std::atomic<long> g_allocs{0};
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void* operator new[](std::size_t n) { return operator new(n); }
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 using namespace egohumanoid;
 namespace s = egohumanoid::spec;
@@ -455,7 +444,7 @@ TEST(Blender, RandomStreamNoAllocationAndInvariants) {
   ChunkBlender b(cfg(10));
   int64_t t = 0, seq = 0;
   StepAction a;
-  const long before = g_allocs.load();
+  const long before = g_allocations.load();
   for (int it = 0; it < iters; ++it) {
     TestChunk& c = pool[static_cast<size_t>(it) % pool.size()];
     c.seq = ++seq;
@@ -478,5 +467,5 @@ TEST(Blender, RandomStreamNoAllocationAndInvariants) {
     ASSERT_TRUE(a.available);
     t = t_arrive + gap(rng);
   }
-  EXPECT_EQ(g_allocs.load() - before, 0) << "allocation after construction";
+  EXPECT_EQ(g_allocations.load() - before, 0) << "allocation after construction";
 }

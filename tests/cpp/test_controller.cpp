@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "alloc_counter.hpp"
 #include "egohumanoid/controller.hpp"
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
@@ -253,4 +254,25 @@ TEST(Controller, AntiWindupUnreachableTargetRestartsFromTheReachedPose) {
   EXPECT_EQ(r.ctl.status(r.t).ik_unreachable, unreachable_far) << "the way back is reachable";
   EXPECT_LT((r.ctl.integrator().targets().left_wrist.translation() - T_back.translation()).norm(), 2e-3);
   EXPECT_NEAR(back, 0.05, 0.01) << "the wrist should come back 5 cm at once, not wait for the target to return";
+}
+
+TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
+  Rig r;
+  r.run(2);
+  ChunkMessage c = chunk(1, r.t, 0.004f, 1.0f);
+  for (int i = 0; i < 50; ++i) c.actions[static_cast<size_t>(i * 18 + 15)] = i % 10 < 5 ? 1.f : 0.f;
+  r.ctl.on_chunk(c, r.t);  // warm-up: one chunk through every path
+  r.run(60);
+  const long before = g_allocations.load();
+  for (int k = 0; k < 10; ++k) {
+    c.seq = 2 + k;
+    c.obs_timestamp_us = r.t;
+    r.ctl.on_chunk(c, r.t);
+    r.run(25);
+    (void)r.ctl.status(r.t);
+  }
+  r.run(100);  // into HOLD (no fresh chunk) and through it
+  r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
+  r.run(5);
+  EXPECT_EQ(g_allocations.load() - before, 0) << "the control cycle allocated";
 }

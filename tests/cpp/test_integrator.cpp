@@ -13,18 +13,7 @@
 #include "egohumanoid/integrator.hpp"
 #include "egohumanoid/se3.hpp"
 
-// --- allocation counter (whole binary); noinline keeps GCC from pairing malloc/free across calls
-static std::atomic<long> g_allocs{0};
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void* operator new[](std::size_t n) { return operator new(n); }
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 using namespace egohumanoid;
 namespace s = egohumanoid::spec;
@@ -282,7 +271,7 @@ TEST(Integrator, NoAllocationPerStep) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-0.01, 0.01);
   IntegratorOutput o;
-  const long before = g_allocs.load();
+  const long before = g_allocations.load();
   integ.reset(Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(), 0.7);
   for (int t = 0; t < 10000; ++t) {
     Action a{};
@@ -295,5 +284,5 @@ TEST(Integrator, NoAllocationPerStep) {
       integ.step(f.data(), o);
     }
   }
-  EXPECT_EQ(g_allocs.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }

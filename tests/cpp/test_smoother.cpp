@@ -11,18 +11,7 @@
 
 #include "egohumanoid/smoother.hpp"
 
-// --- allocation counter (whole binary); noinline keeps GCC from pairing malloc/free across calls
-static std::atomic<long> g_allocs{0};
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void* operator new[](std::size_t n) { return operator new(n); }
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 using namespace egohumanoid;
 
@@ -346,7 +335,7 @@ TEST(JointSmoother, NoAllocationAfterConstruction) {
   JointSmootherInput in;
   JointSmootherOutput out;
   JointVector q0{};
-  const long before = g_allocs.load();
+  const long before = g_allocations.load();
   sm.reset(q0);
   for (int cyc = 0; cyc < 5000; ++cyc) {
     if (cyc % kCyclesPerTarget == 0) {
@@ -356,7 +345,7 @@ TEST(JointSmoother, NoAllocationAfterConstruction) {
     sm.update(in, out);
   }
   sm.hold();
-  EXPECT_EQ(g_allocs.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
@@ -368,7 +357,7 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
   LocomotionCommand target, out, prev{};
   double prev_a[3] = {0, 0, 0};
   bool have = false;
-  const long before = g_allocs.load();
+  const long before = g_allocations.load();
   for (int k = 0; k < iterations(20) * 20; ++k) {
     target.vx_m_s = 0.2 * bin(rng);
     target.vy_m_s = 0.2 * bin(rng);
@@ -394,7 +383,7 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
       have = true;
     }
   }
-  EXPECT_EQ(g_allocs.load() - before, 0);
+  EXPECT_EQ(g_allocations.load() - before, 0);
   // Converges: a held target is reached.
   target = {0.2, -0.2, 0.3, 0.7};
   for (int cyc = 0; cyc < 2000; ++cyc) sm.update(target, out);
