@@ -148,14 +148,14 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     assert summ["lockstep_waits"]["chunk_timeouts"] == 1
 
 
-def _commands(spec) -> list[tuple[str, int, bytes]]:
-    import lcm
-    from egohumanoid.deploy.channels import Channels
-    names = {Channels(spec.suffix).joint_command: "joint", Channels(spec.suffix).locomotion_command: "loco"}
-    out = []
-    for ev in lcm.EventLog(str(spec.run_dir / "lcm.log"), "r"):
-        if ev.channel in names:
-            out.append((names[ev.channel], ev.data))
+def _commands(spec) -> dict[str, list[tuple]]:
+    """Joint and locomotion commands from the log, every field but ``seq`` (the controller's
+    publisher numbers joint and locomotion messages from one counter in thread-timing order)."""
+    out: dict[str, list[tuple]] = {"joint_command": [], "locomotion_command": []}
+    for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, tuple(out)):
+        assert m is not None
+        out[key].append(tuple(tuple(v) if isinstance(v, list) else v
+                              for f, v in ((f, getattr(m, f)) for f in m.__slots__) if f != "seq"))
     return out
 
 
@@ -164,11 +164,13 @@ def test_two_lockstep_runs_record_the_same_commands(run_spec):
     for s in specs:
         _run(s)
     a, b = (_commands(s) for s in specs)
-    n = int(3.0 / 0.002)
-    assert len(a) >= 2 * n - 4, f"expected ~{2 * n} commands, recorded {len(a)}"
-    assert [x[0] for x in a] == [x[0] for x in b]
-    diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
-    assert not diff and len(a) == len(b), f"{len(diff)} of {len(a)} commands differ (first at {diff[:1]})"
+    n = int(round(3.0 / 0.002))
+    for key in a:
+        assert len(a[key]) == len(b[key]) == n, f"{key}: {len(a[key])} and {len(b[key])} recorded, {n} expected"
+        diff = [i for i, (x, y) in enumerate(zip(a[key], b[key])) if x != y]
+        assert not diff, f"{key}: {len(diff)} of {n} commands differ (first at step {diff[0]})"
+    moving = {round(m[1], 6) for m in a["locomotion_command"]}       # vx
+    assert len(moving) > 10, "the compared run moves (not a trivially constant command stream)"
 
 
 def _publish_malformed(spec, seen) -> None:

@@ -34,11 +34,19 @@ class Channels:
         return {k: v["name"] + self.suffix for k, v in _CH["channels"].items()}
 
 
+#: Receive buffer asked for by every process of a run [bytes]: 20 Hz images (150 kB each) plus the
+#: 500 Hz streams overflow the kernel's default (~200 kB) when a process is descheduled for a few
+#: milliseconds, and UDP then drops messages (the logger loses some). Capped by net.core.rmem_max.
+RECV_BUF_BYTES = 4 * 1024 * 1024
+
+
 def lcm_url(port: int | None = None) -> str:
-    """The project's multicast URL (loopback only with ttl=0), optionally on another port."""
+    """The run's multicast URL (loopback only with ttl=0; a 4 MB receive buffer), by default on the
+    port of config/channels.yaml."""
     if port is None:
-        return DEFAULT_LCM_URL
-    return f"udpm://239.255.76.67:{int(port)}?ttl=0"
+        m = _URL_RE.match(DEFAULT_LCM_URL)
+        port = int(m.group("port")) if m else 7667
+    return f"udpm://239.255.76.67:{int(port)}?ttl=0&recv_buf_size={RECV_BUF_BYTES}"
 
 
 def check_url(url: str) -> str:

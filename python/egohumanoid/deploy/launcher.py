@@ -69,6 +69,7 @@ class RunSpec:
     sim_overrides: list[str] = field(default_factory=list)
     chunk_every_n_frames: int | None = None      # None: config/policy.yaml
     depth: bool = False
+    logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
 
 
 class Launcher:
@@ -102,8 +103,26 @@ class Launcher:
         return ["--lcm-url", self.spec.lcm_url, "--channel-suffix", self.spec.suffix]
 
     def start_logger(self) -> None:
-        self._spawn("lcm-logger", [lcm_logger_binary(), "-f", "-q", f"--lcm-url={self.spec.lcm_url}",
-                                   str(self.lcm_log)])
+        """Record all traffic of the run into lcm.log (lcm-logger's format). ``spec.logger``:
+        "recorder" (default, deploy/recorder.py: a deep subscription queue, no drops) or
+        "lcm-logger" (LCM's own tool; keeps LCM's 30-message queue and drops under load)."""
+        if self.spec.logger == "lcm-logger":
+            argv = [lcm_logger_binary(), "-f", "-q", f"--lcm-url={self.spec.lcm_url}", str(self.lcm_log)]
+        else:
+            argv = [sys.executable, "-m", "egohumanoid.deploy.recorder", "--lcm-url", self.spec.lcm_url,
+                    str(self.lcm_log)]
+        p = self._spawn("lcm-logger", argv)
+        try:     # a recorder that is descheduled falls behind; keep it scheduled where permitted
+            os.setpriority(os.PRIO_PGRP, p.pid, -10)
+        except (PermissionError, ProcessLookupError) as e:
+            log.info("cannot raise the recorder's priority (%s)", e)
+        t0 = time.monotonic()
+        while self.spec.logger != "lcm-logger" and time.monotonic() - t0 < 20:
+            if "recorder ready" in self.logs["lcm-logger"].read_text(errors="replace"):
+                break
+            if p.poll() is not None:
+                raise ProcessDied("lcm-logger", p.returncode, tail(self.logs["lcm-logger"]))
+            time.sleep(0.05)
 
     def start_controller(self) -> None:
         exe = controller_binary()

@@ -42,6 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE", help="sim config override")
     p.add_argument("--depth", action="store_true", help="the sim also publishes depth images")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+    p.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
+                   help="what records lcm.log: the project's recorder (default; LCM's lcm-logger keeps a "
+                        "30-message queue and drops messages on a loaded machine) or lcm-logger")
 
 
 def default_duration(policy: str) -> float:
@@ -112,7 +115,8 @@ def main(args: argparse.Namespace) -> int:
     run_dir = args.record or REPO_ROOT / "runs" / datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     spec = RunSpec(run_dir=Path(run_dir), lcm_url=lcm_url(args.port), suffix=args.channel_suffix, scene=args.scene,
                    policy=args.policy, duration_s=duration, lockstep=args.lockstep,
-                   controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth)
+                   controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
+                   logger=args.logger)
     meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
             "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
             "netns": netns.in_netns()}
