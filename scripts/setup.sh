@@ -8,7 +8,7 @@ STAMPS=build/.stamps
 mkdir -p "$STAMPS"
 
 APT_PKGS="cmake g++ make pkg-config libeigen3-dev liborocos-kdl-dev liburdfdom-dev liblcm-dev liblcm-bin \
-libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux ffmpeg"
+libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux"
 RUCKIG_VERSION=0.19.4
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
@@ -31,7 +31,13 @@ fi
 PY=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
   log "creating .venv"
-  "$PY" -m venv .venv
+  if ! "$PY" -m venv .venv 2>/dev/null; then
+    # Debian's system Python keeps venv in a separate package.
+    rm -rf .venv
+    SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends python3-venv
+    "$PY" -m venv .venv
+  fi
 fi
 REQ_HASH=$(cat requirements.txt pyproject.toml | sha256sum | cut -c1-16)
 if [ "$(cat "$STAMPS/pip" 2>/dev/null)" != "$REQ_HASH" ]; then
