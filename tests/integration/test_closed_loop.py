@@ -257,12 +257,22 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
 
 
 def test_realtime_run(run_spec):
-    spec = run_spec(policy="scripted:walk", lockstep=False, duration_s=3.0)
+    spec = run_spec(policy="scripted:walk", lockstep=False, duration_s=3.0, depth=True)
     summ = _run(spec, timeout_s=30)
     assert summ["real_time_factor"] > 0.9
     lg = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
     assert lg["controller"]["mode_name"] == "RUNNING"
     assert lg["messages"]["camera_rgb"] >= 55 and lg["messages"]["robot_state"] >= 1400
+    depth = [m for k, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("camera_depth",))]
+    assert len(depth) >= 55 and depth[0].encoding == "depth32f" and depth[0].size == 224 * 224 * 4
     assert summ["final_base"]["pos"][0] > 0.3
     lat = lg["camera_to_first_joint_command_ms"]
     assert 0 < lat["p50"] < 50, lat
+
+
+def test_scripted_grasp_lifts_the_box(run_spec):
+    spec = run_spec(scene="table", policy="scripted:grasp", lockstep=True, duration_s=7.5)
+    summ = _run(spec)
+    assert [e["event"] for e in summ["grasp_events"]] == ["attach"] and summ["holding"]["left"] == "bottle"
+    lift = summ["objects_world"]["bottle"][2] - summ["initial_objects_world"]["bottle"][2]
+    assert lift > 0.08, f"the box rose {lift * 100:.1f} cm (commanded 10 cm)"

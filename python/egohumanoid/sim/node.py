@@ -136,6 +136,7 @@ class SimNode:
                 log.warning("--viewer: no display (DISPLAY unset); running headless")
         self.robot.forward_kinematics()
         self.initial_ee = [p.copy() for p in self.robot.ee_poses_base()]
+        self.initial_objects = {n: self.robot.data.xpos[b].tolist() for n, b in self.scene.objects.items()}
 
     # ---- time --------------------------------------------------------------------------------
     def sim_us(self) -> int:
@@ -407,6 +408,8 @@ class SimNode:
             "initial_wrists_base": {"left": pose(self.initial_ee[0]), "right": pose(self.initial_ee[1])},
             "grasp_events": [{"t_s": t, "hand": h, "event": e, "object": o} for t, h, e, o in self.robot.grasp.events],
             "holding": {"left": self.robot.grasp.holding(0), "right": self.robot.grasp.holding(1)},
+            "objects_world": {n: self.robot.data.xpos[b].tolist() for n, b in self.scene.objects.items()},
+            "initial_objects_world": self.initial_objects,
         }
 
     def trajectory(self) -> np.ndarray:
