@@ -70,6 +70,7 @@ class RunSpec:
     chunk_every_n_frames: int | None = None      # None: config/policy.yaml
     depth: bool = False
     logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
+    viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
 
 
 class Launcher:
@@ -181,6 +182,8 @@ class Launcher:
             argv += ["--await-chunk-every", str(every)]
         if s.depth:
             argv.append("--depth")
+        if s.viewer:
+            argv.append("--viewer")
         for o in s.sim_overrides:
             argv += ["--set", o]
         self._spawn("sim", argv)

@@ -41,6 +41,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller-config", type=Path, default=CONFIG_DIR / "controller.yaml")
     p.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE", help="sim config override")
     p.add_argument("--depth", action="store_true", help="the sim also publishes depth images")
+    p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer on the sim (needs a display)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
     p.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
                    help="what records lcm.log: the project's recorder (default; LCM's lcm-logger keeps a "
@@ -116,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
     spec = RunSpec(run_dir=Path(run_dir), lcm_url=lcm_url(args.port), suffix=args.channel_suffix, scene=args.scene,
                    policy=args.policy, duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
-                   logger=args.logger)
+                   logger=args.logger, viewer=args.viewer)
     meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
             "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
             "netns": netns.in_netns()}
