@@ -127,6 +127,9 @@ def _check_image(rgb, depth):
     depth = np.asarray(depth)
     if depth.shape != rgb.shape[:2]:
         raise ValueError(f"depth shape {depth.shape} must equal the image's (H, W) = {rgb.shape[:2]}")
+    if not np.issubdtype(depth.dtype, np.floating):
+        raise ValueError(f"depth must be a float array in metres, got {depth.dtype} (16-bit depth images in "
+                         "millimetres: pass depth.astype(np.float32) * 0.001)")
     return depth
 
 
@@ -134,12 +137,15 @@ def _check_geometry(K_src, T, K_dst, out_hw):
     for name, K in (("K_src", K_src), ("K_dst", K_dst)):
         if K.shape != (3, 3) or not np.allclose(K[2], [0, 0, 1]) or K[0, 0] == 0 or K[1, 1] == 0:
             raise ValueError(f"{name} must be a 3x3 pinhole matrix with last row [0, 0, 1], got {K.tolist()}")
+    for name, M in (("K_src", K_src), ("T_src_to_dst", T), ("K_dst", K_dst)):
+        if not np.isfinite(M).all():
+            raise ValueError(f"{name} has non-finite entries (NaN or inf)")
     if T.shape != (4, 4) or not np.allclose(T[3], [0, 0, 0, 1]):
         raise ValueError("T_src_to_dst must be a 4x4 rigid transform with last row [0, 0, 0, 1]")
     if not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
         raise ValueError("T_src_to_dst[:3, :3] is not a rotation matrix")
-    if len(out_hw) != 2 or min(out_hw) <= 0:
-        raise ValueError(f"out_hw must be a positive (height, width), got {out_hw}")
+    if (len(out_hw) != 2 or any(not float(x).is_integer() for x in out_hw) or min(out_hw) <= 0):
+        raise ValueError(f"out_hw must be a positive integer (height, width), got {out_hw}")
 
 
 def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_dst: np.ndarray,
@@ -171,6 +177,7 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     K_dst = np.asarray(K_dst, dtype=np.float64)
     T = np.asarray(T_src_to_dst, dtype=np.float64)
     depth = _check_image(rgb, depth)
+    _check_geometry(K_src, T, K_dst, out_hw)
     oh, ow = int(out_hw[0]), int(out_hw[1])
     s = auto_supersample(K_src, K_dst) if supersample == "auto" else int(supersample)
     if s < 1:
@@ -179,7 +186,10 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         rgb = _prefilter(rgb, K_src, K_dst)
     if s > 1:
         h0, w0 = depth.shape
-        rgb = cv2.resize(rgb, (w0 * s, h0 * s), interpolation=cv2.INTER_LINEAR)
+        # RGB bilinear only where the destination really magnifies; otherwise (supersampling just
+        # against cracks) each sub-sample keeps its pixel's colour, so a pure-identity warp stays exact.
+        magnify = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1])) > 1.0 + 1e-6
+        rgb = cv2.resize(rgb, (w0 * s, h0 * s), interpolation=cv2.INTER_LINEAR if magnify else cv2.INTER_NEAREST_EXACT)
         depth = np.repeat(np.repeat(depth, s, axis=0), s, axis=1)
         K_src = scale_intrinsics(K_src, (h0, w0), (h0 * s, w0 * s))
     rgba = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2RGBA).view(np.uint32)[..., 0]
