@@ -8,7 +8,9 @@ and reports from the recorded LCM log and the processes' summaries:
   the count of lag re-syncs and the physics step time;
 - ``camera_to_first_joint_command_ms`` p50/p99: from a frame's capture time to the first joint
   command recorded after the chunk computed from it (CLOCK_REALTIME on both; includes rendering);
-- ``image_message_latency_ms`` p50/p99: capture time to receipt by the policy client;
+- ``image_message_latency_ms`` p50/p99: capture time to receipt by the policy client (includes the
+  render, ``render_ms``), and ``image_transport_ms`` p50/p99: the sim's publish call to receipt by
+  the recorder, per frame (LCM transport of a 150 kB image alone);
 - baselines in the same run: ``lockstep_real_time_factor`` (the same processes driven by the
   sim clock, as fast as they go) and ``sim_alone_capacity_rtf`` (the fake robot stepping with
   the camera in-process, no LCM, no other processes: the simulator's own ceiling).
@@ -58,6 +60,18 @@ def _sim_alone(seconds: float = 3.0) -> float:
     return seconds / wall
 
 
+def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
+    import numpy as np
+
+    from egohumanoid.deploy.lcmlog import read_log
+    published = {seq: pub for seq, _, pub in sim.get("frame_publish_us", [])}
+    lat = [(t_recv - published[m.seq]) / 1e3 for _, t_recv, m in read_log(run_dir / "lcm.log", suffix, ("camera_rgb",))
+           if m is not None and m.seq in published]
+    if not lat:
+        return {}
+    return {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99))}
+
+
 def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dict, dict]:
     from egohumanoid.deploy.channels import lcm_url
     from egohumanoid.deploy.launcher import Launcher, RunSpec
@@ -70,7 +84,9 @@ def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dic
             la.check()
             time.sleep(0.1)
     rep = build_report(run_dir, spec.suffix, {"lockstep": lockstep})
-    return rep, json.loads(la.sim_summary.read_text())
+    sim = json.loads(la.sim_summary.read_text())
+    rep["image_transport_ms"] = {} if lockstep else _image_transport_ms(run_dir, spec.suffix, sim)
+    return rep, sim
 
 
 def main(args: argparse.Namespace) -> int:
@@ -97,6 +113,7 @@ def main(args: argparse.Namespace) -> int:
         "realtime_lag_resyncs": rt_sim["realtime_resyncs"],
         **_pct(lat["camera_to_first_joint_command_ms"], "camera_to_first_joint_command_ms"),
         **_pct(img, "image_message_latency_ms"),
+        **_pct(rt["image_transport_ms"], "image_transport_ms"),
         **_pct(rt_sim["render_ms"], "render_ms"),
         **_pct(rt_sim["step_us"], "sim_step_us"),
         "chunk_transport_p50_us": lat["chunk_transport_us"]["p50"],

@@ -117,6 +117,7 @@ class SimNode:
         self.seen_chunk = False
         self.frame_seq = 0
         self.frame_times: deque[int] = deque(maxlen=400)   # capture times of recent frames [us]
+        self.frame_publish: deque[tuple[int, int, int]] = deque(maxlen=2000)  # (seq, capture, published) [us]
         self.state_seq = 0
         self.render_ms: list[float] = []
         self.step_us: list[float] = []
@@ -346,6 +347,8 @@ class SimNode:
                 self.frame_times.append(ts)
                 for ch, raw in frames:
                     self.lc.publish(ch, raw)
+                if not self.lockstep:
+                    self.frame_publish.append((self.frame_seq, ts, self.now_us()))
                 if self.lockstep and self.frame_seq % self.await_every == 0:
                     self.pending_chunks.append((k + lat, ts))
                 self.frame_seq += 1
@@ -400,6 +403,8 @@ class SimNode:
             "camera_frames": self.frame_seq, "camera": {"width": self.camera.width, "height": self.camera.height,
                                                         "rate_hz": self.cfg.camera.rate_hz, "depth": self.cfg.camera.depth},
             "render_ms": stats(self.render_ms), "step_us": stats(self.step_us),
+            "frame_publish_delay_ms": stats([(p - c) / 1e3 for _, c, p in self.frame_publish]),
+            "frame_publish_us": [list(x) for x in self.frame_publish],
             "joint_commands": self.joint_cmds, "locomotion_commands": self.loco_cmds, "chunks_seen": self.chunks_seen,
             "rejected": self.rej.as_dict(), "rejected_total": self.rej.total(), "last_error": self.rej.last_error,
             "lockstep_waits": self.waits, "realtime_resyncs": self.realtime_resyncs,
