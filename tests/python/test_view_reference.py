@@ -239,3 +239,20 @@ def test_dtype_and_shape_errors():
     b, _ = reproject(np.ascontiguousarray(bgr[..., ::-1]), d, K, np.eye(4), K, (30, 40))
     np.testing.assert_array_equal(a, b)
     assert math.isfinite(float(a.mean()))
+
+
+def test_concurrent_calls_with_one_geometry_are_independent():
+    # the per-geometry work buffers are shared: threads (a thread-pool data loader) must not mix frames
+    from concurrent.futures import ThreadPoolExecutor
+    rng = np.random.default_rng(8)
+    h, w = 180, 320
+    K = random_intrinsics(rng, h, w)
+    scenes = [random_scene(rng, h, w, K) for _ in range(6)]
+    T = rigid((2, -5, 1), (0.0, 0.25, 0.0))
+    K_dst = scale_intrinsics(K, (h, w), (112, 112))
+    serial = [reproject(r, d, K, T, K_dst, (112, 112)) for r, d in scenes]
+    with ThreadPoolExecutor(4) as pool:
+        par = list(pool.map(lambda rd: reproject(rd[0], rd[1], K, T, K_dst, (112, 112)), scenes * 4))
+    for i, (img, valid) in enumerate(par):
+        np.testing.assert_array_equal(img, serial[i % 6][0])
+        np.testing.assert_array_equal(valid, serial[i % 6][1])

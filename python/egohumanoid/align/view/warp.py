@@ -30,6 +30,7 @@ invalid, integer pixel centres.
 from __future__ import annotations
 
 import math
+import threading
 from collections import OrderedDict
 
 import cv2
@@ -74,6 +75,7 @@ class _Geometry:
         self.c = np.empty(n, np.float32)
         self.q = np.empty(n, np.uint32)
         self.keys = np.empty(n, np.uint64)
+        self.lock = threading.Lock()
 
 
 def _geometry(h, w, K_src, T, K_dst, oh, ow) -> _Geometry:
@@ -206,55 +208,56 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     g = _geometry(h, w, K_src, T, K_dst, oh, ow)
     G, k = g.G, g.k
 
-    z = depth.reshape(-1)
-    if z.dtype != np.float32:
-        z = z.astype(np.float32)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        zd, a, b = g.zd, g.a, g.b
-        np.multiply(z, G[2], out=zd)
-        zd += k[2]                       # destination z-depth
-        np.divide(np.float32(1.0), zd, out=b)
-        np.multiply(z, G[0], out=a)
-        a += k[0]
-        a *= b                           # u + 0.5 + _OFFSET
-        np.copyto(g.ui, a, casting="unsafe")
-        ui, vi, c = g.ui, g.vi, g.c
-        np.subtract(a, ui, out=c)        # fractional position in the pixel, 0..1 (0.5 = centre)
-        c -= np.float32(0.5)
-        c *= c
-        np.multiply(z, G[1], out=a)
-        a += k[1]
-        a *= b                           # v + 0.5 + _OFFSET
-        np.copyto(vi, a, casting="unsafe")
-        a -= vi
-        a -= np.float32(0.5)
-        a *= a
-        c += a                           # squared distance to the pixel centre, 0..0.5
-        ui -= _OFFSET                    # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
-        vi -= _OFFSET
-        ok = z > 0
-        ok &= zd > near_m
-        ok &= ui.view(np.uint32) < ow    # negative -> huge unsigned
-        ok &= vi.view(np.uint32) < oh
-        vi *= ow
-        vi += ui
-        lin = np.where(ok, vi, oh * ow)  # invalid points go to a trash slot past the end
-        c *= np.float32(510.0)
-        np.copyto(g.q, c, casting="unsafe")
+    with g.lock:  # the work buffers are shared by every call with this geometry (threads)
+        z = depth.reshape(-1)
+        if z.dtype != np.float32:
+            z = z.astype(np.float32)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            zd, a, b = g.zd, g.a, g.b
+            np.multiply(z, G[2], out=zd)
+            zd += k[2]                       # destination z-depth
+            np.divide(np.float32(1.0), zd, out=b)
+            np.multiply(z, G[0], out=a)
+            a += k[0]
+            a *= b                           # u + 0.5 + _OFFSET
+            np.copyto(g.ui, a, casting="unsafe")
+            ui, vi, c = g.ui, g.vi, g.c
+            np.subtract(a, ui, out=c)        # fractional position in the pixel, 0..1 (0.5 = centre)
+            c -= np.float32(0.5)
+            c *= c
+            np.multiply(z, G[1], out=a)
+            a += k[1]
+            a *= b                           # v + 0.5 + _OFFSET
+            np.copyto(vi, a, casting="unsafe")
+            a -= vi
+            a -= np.float32(0.5)
+            a *= a
+            c += a                           # squared distance to the pixel centre, 0..0.5
+            ui -= _OFFSET                    # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
+            vi -= _OFFSET
+            ok = z > 0
+            ok &= zd > near_m
+            ok &= ui.view(np.uint32) < ow    # negative -> huge unsigned
+            ok &= vi.view(np.uint32) < oh
+            vi *= ow
+            vi += ui
+            lin = np.where(ok, vi, oh * ow)  # invalid points go to a trash slot past the end
+            c *= np.float32(510.0)
+            np.copyto(g.q, c, casting="unsafe")
 
-    keys = g.keys
-    halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
-    halves[:, 0] = rgba.reshape(-1)
-    # High word: the depth's float bits with the lowest 8 mantissa bits (relative 3e-5) replaced
-    # by the sample's distance to the pixel centre, so among samples of one surface the most
-    # central one wins, not the one with the smallest colour value.
-    zbits = zd.view(np.uint32)
-    zbits &= np.uint32(0xFFFFFF00)
-    zbits |= g.q
-    halves[:, 1] = zbits
-    zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
-    np.minimum.at(zbuf, lin, keys)
-    zbuf = zbuf[:-1]
+        keys = g.keys
+        halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
+        halves[:, 0] = rgba.reshape(-1)
+        # High word: the depth's float bits with the lowest 8 mantissa bits (relative 3e-5) replaced
+        # by the sample's distance to the pixel centre, so among samples of one surface the most
+        # central one wins, not the one with the smallest colour value.
+        zbits = zd.view(np.uint32)
+        zbits &= np.uint32(0xFFFFFF00)
+        zbits |= g.q
+        halves[:, 1] = zbits
+        zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
+        np.minimum.at(zbuf, lin, keys)
+        zbuf = zbuf[:-1]
 
     valid = (zbuf != _EMPTY).reshape(oh, ow)
     # Little-endian: bytes 0-3 of a key are R, G, B, A (A = 0 for holes), bytes 4-7 the depth.
