@@ -105,3 +105,53 @@ def test_moge_real_path_when_installed(sim_views):
     d = prov.depth(s.human_rgb, "0")
     ok = (d > 0) & (s.human_depth > 0)
     assert np.median(np.abs(d[ok] / s.human_depth[ok] - 1)) < 0.15
+
+
+@pytest.mark.parametrize("seed,heights,pitches", [(3, (1.1, 1.3), (10.0, 25.0)), (5, (1.7, 1.9), (35.0, 60.0))])
+def test_floor_scale_on_other_scenes_heights_pitches_and_intrinsics(seed, heights, pitches):
+    from egohumanoid.align.view.scenes import GroundTruthScene
+    with GroundTruthScene(seed, 320, 180, 70.0) as scene:
+        for p in scene.view_pairs(2, human_height_range_m=heights, pitch_range_deg=pitches, seed_offset=5):
+            f = scene.render(p.T_world_human)
+            k = metric_scale_from_floor(f.depth * 0.6, scene.K, float(p.T_world_human[2, 3]), p.pitch_down_rad)
+            assert k == pytest.approx(1 / 0.6, rel=0.005)
+
+
+def test_floor_scale_refuses_a_level_camera_that_sees_no_floor():
+    from egohumanoid.align.view.scenes import GroundTruthScene
+    with GroundTruthScene(4, 320, 180, 60.0) as scene:
+        p = scene.view_pairs(1, pitch_range_deg=(-4.0, -3.0), seed_offset=5)[0]
+        f = scene.render(p.T_world_human)
+    with pytest.raises(ValueError, match="floor"):
+        metric_scale_from_floor(f.depth, scene.K, 1.6, p.pitch_down_rad)
+
+
+def _plane_points(rng, n, y, x=(-3, 3), z=(1, 6)):
+    return np.c_[rng.uniform(*x, n), np.full(n, y), rng.uniform(*z, n)]
+
+
+def test_fit_floor_plane_refuses_a_table_top_when_the_floor_is_hidden():
+    # a level camera (y down): a big table top 0.7 m below, a wall behind it reaching down to 1.6 m,
+    # no floor in view: the table would give a scale 1.6 / 0.7 = 2.3x off
+    rng = np.random.default_rng(1)
+    table = _plane_points(rng, 6000, 0.7, (-1.5, 1.5), (0.8, 2.5))
+    wall = np.c_[rng.uniform(-3, 3, 3000), rng.uniform(-1.0, 1.6, 3000), np.full(3000, 4.0)]
+    with pytest.raises(ValueError, match="below the fitted floor"):
+        fit_floor_plane(np.r_[table, wall], up_cam=np.array([0.0, -1.0, 0.0]))
+    # the same with a poorly visible floor (under half the table's support): still refused, not the table
+    floor = _plane_points(rng, 1500, 1.6, (-3, 3), (2.6, 3.9))
+    with pytest.raises(ValueError, match="below the fitted floor"):
+        fit_floor_plane(np.r_[table, wall, floor], up_cam=np.array([0.0, -1.0, 0.0]))
+    # once the floor is well supported it is found
+    floor = _plane_points(rng, 6000, 1.6, (-3, 3), (2.6, 3.9))
+    _, c, _ = fit_floor_plane(np.r_[table, wall, floor], up_cam=np.array([0.0, -1.0, 0.0]))
+    assert c == pytest.approx(1.6, abs=1e-3)  # wall bottoms touching the floor bias it by < 1 mm
+
+
+def test_scale_free_provider_error_names_the_problem():
+    K = cam.intrinsics_from_fovy(60, 64, 48)
+    prov = ScaleFreeDepth(SimDepth({"a": np.full((48, 64), 3.0, np.float32)}), K, 1.6, math.radians(30))
+    with pytest.raises(ValueError, match="floor|horizontal"):
+        prov.depth(np.zeros((48, 64, 3), np.uint8), "a")
+    with pytest.raises(ValueError, match="at least 50"):
+        metric_scale_from_floor(np.zeros((48, 64)), K, 1.6, 0.5)

@@ -56,14 +56,18 @@ def backproject(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int = 500,
                     inlier_rel: float = 0.01, max_tilt_deg: float = 15.0, min_support: float = 0.05,
-                    rel_support: float = 0.5, seed: int = 0) -> tuple[np.ndarray, float, float]:
+                    rel_support: float = 0.5, max_below: float = 0.03,
+                    seed: int = 0) -> tuple[np.ndarray, float, float]:
     """RANSAC floor plane ``n . p + c = 0`` on (N, 3) points, ``n`` pointing up (towards the camera).
 
     Returns ``(n, c, support)``: ``c`` is then the camera's height above the plane in the points'
     units and ``support`` the inlier fraction. Inlier tolerance is ``inlier_rel`` times the median
     point distance, so it is independent of the unknown scale. Candidates are hypotheses whose
     normal is within ``max_tilt_deg`` of ``up_cam`` and whose support is at least ``min_support``
-    and ``rel_support`` times the best one's; the floor is the lowest candidate.
+    and ``rel_support`` times the best one's; the floor is the lowest candidate. Raises
+    ValueError (never a silent wrong plane) when no candidate exists, when the plane found is
+    above the camera, or when more than ``max_below`` of the points lie clearly (5 tolerances)
+    below it, i.e. it is a table top with the floor hidden.
     """
     pts = np.asarray(points, dtype=np.float64)
     if len(pts) < 50:
@@ -107,6 +111,16 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
         _, _, vt = np.linalg.svd(q - centre, full_matrices=False)
         n_r = vt[-1] * (1.0 if vt[-1] @ up > 0 else -1.0)
         c_r = -float(n_r @ centre)
+    if c_r <= 0:
+        raise ValueError("the only well-supported horizontal plane is above the camera (a ceiling?): the floor "
+                         "is not visible, or the camera pitch prior is wrong")
+    # Nothing real lies below the floor: a sizeable share of points well under the chosen plane
+    # means it is a table top or seat and the floor itself was hidden or too poorly supported.
+    below = float(np.mean(pts @ n_r + c_r < -5.0 * tol))
+    if below > max_below:
+        raise ValueError(f"{below:.0%} of the points lie below the fitted floor plane: it is not the floor "
+                         "(a table top or seat?); the floor is hidden or too small in this frame, so its "
+                         "metric scale cannot be recovered")
     return n_r, c_r, float(inl.mean())
 
 
