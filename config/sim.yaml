@@ -59,6 +59,7 @@ camera:
   height: 224
   rate_hz: 20.0
   depth: false               # also publish EGO_CAMERA_DEPTH
+  slices: 12                 # facets around rendered capsules (MuJoCo's default 28 renders 2x slower on CPU)
 lockstep:
   # In lock-step the sim publishes EGO_SIM_CLOCK each step and waits for the controller's joint and
   # locomotion commands stamped >= the step's time (and, on policy frames, for the chunk computed

@@ -81,6 +81,7 @@ class CameraConfig:
     height: int = 224
     rate_hz: float = 20.0
     depth: bool = False                # also publish depth (float32 z-depth [m])
+    slices: int = 12                   # facets around rendered capsules/cylinders (MuJoCo default 28)
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,7 @@ class SimNode:
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
         self.camera = HeadCamera(self.scene.model, cfg.model.head_camera, cfg.camera.width, cfg.camera.height,
-                                 cfg.camera.depth)
+                                 cfg.camera.depth, cfg.camera.slices)
         self.ch = Channels(suffix)
         self.lc = lcm.LCM(check_url(url))
         self.lockstep = lockstep
@@ -345,10 +345,10 @@ class SimNode:
             if k % self.cam_every == 0:
                 frames = self.capture(ts)
                 self.frame_times.append(ts)
+                if not self.lockstep:     # handed to LCM at this time (the publish call sends the fragments)
+                    self.frame_publish.append((self.frame_seq, ts, self.now_us()))
                 for ch, raw in frames:
                     self.lc.publish(ch, raw)
-                if not self.lockstep:
-                    self.frame_publish.append((self.frame_seq, ts, self.now_us()))
                 if self.lockstep and self.frame_seq % self.await_every == 0:
                     self.pending_chunks.append((k + lat, ts))
                 self.frame_seq += 1
