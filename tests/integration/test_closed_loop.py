@@ -97,7 +97,8 @@ def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
 
 def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     chunk_timeout_s = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["chunk_timeout_ms"] / 1e3
-    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=5.0,
+    # 9 s: after the restart the sim runs on (faster than real time) while the new client starts
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=9.0,
                     sim_overrides=["lockstep.chunk_timeout_s=0.5"])
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
@@ -276,3 +277,36 @@ def test_scripted_grasp_lifts_the_box(run_spec):
     assert [e["event"] for e in summ["grasp_events"]] == ["attach"] and summ["holding"]["left"] == "bottle"
     lift = summ["objects_world"]["bottle"][2] - summ["initial_objects_world"]["bottle"][2]
     assert lift > 0.08, f"the box rose {lift * 100:.1f} cm (commanded 10 cm)"
+
+
+def test_a_dying_process_is_named_with_the_tail_of_its_log(run_spec, tmp_path):
+    from egohumanoid.deploy.launcher import ProcessDied
+    bad = tmp_path / "controller.yaml"
+    bad.write_text("loop:\n  rate_hz: 500.0\n  rat_hz: 1\n")
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=2.0, controller_config=bad)
+    with pytest.raises(ProcessDied) as e:
+        with Launcher(spec) as la:
+            la.start()
+            _wait_sim(la, 30)
+    assert e.value.name == "controller" and e.value.rc != 0
+    assert "rat_hz" in e.value.tail, e.value.tail
+    assert all(p.poll() is not None for p in la.procs.values()), "every process is stopped"
+
+
+def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "cli"
+    port = 17690 + (hash(str(tmp_path)) % 9)
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:reach", "--lockstep",
+                        "--duration", "1.5", "--record", str(out), "--json", "--port", str(port),
+                        "--channel-suffix", "_CLI"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rep = json.loads(r.stdout)
+    assert rep == json.loads((out / "report.json").read_text())
+    assert rep["controller"]["mode_name"] == "RUNNING" and rep["final_base"]["pos"][2] > 0.6
+    assert set(rep["final_wrists_base"]) == {"left", "right"} and (out / "trajectories.png").stat().st_size > 10_000
+    assert (out / "lcm.log").stat().st_size > 100_000
+    bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:rech"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "did you mean 'scripted:reach'" in bad.stderr
