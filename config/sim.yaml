@@ -10,8 +10,9 @@ physics:
   timestep_s: 0.002          # physics step; robot state is published every step (500 Hz)
   state_every_n_steps: 1     # publish robot state every N physics steps
 pd:
-  # Used until the first valid joint command arrives (the command carries its own gains after that),
-  # and as the upper bound of commanded gains (a command above max_* is rejected as out of range).
+  # Until the first valid joint command arrives the fake holds the standing pose with the model's
+  # actuator gains (config/robot/g1.yaml); these group gains are the fallback for a model without
+  # them. After that each EGO_JOINT_CMD carries its own gains; above max_* it is rejected.
   waist_kp: 200.0            # [N m / rad] (G1 waist motors: order of 100-300)
   waist_kd: 5.0              # [N m s / rad]
   arm_kp: 100.0              # shoulders, elbows

@@ -236,8 +236,6 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
         _publish_malformed(spec, seen)
         _wait_sim(la, 60)
         la.check()          # everyone still alive: the run went on
-        clients = [p for p in (spec.run_dir,)]
-    del clients
     summ = json.loads(la.sim_summary.read_text())
     rj = summ["rejected"]
     assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
