@@ -10,6 +10,8 @@ upper_body:
   sg_order: 3                # polynomial order
   max_interp_gap_s: 1.0      # ours: hand-tracking gaps up to this are bridged by interpolation in the base frame,
                              # longer ones hold the last pose (both flagged) [s]
+  hand_frame: rigid_fit      # ours: rigid_fit (the episode's palm template, fitted by least squares to the 10
+                             # palm-rigid joints of each sample) | joints (wrist, middle/index/little knuckles only)
 locomotion:
   sg_window: 11              # Savitzky-Golay window on the pelvis trajectory and heading [samples]
   sg_order: 3

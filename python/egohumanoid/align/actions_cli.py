@@ -54,7 +54,7 @@ def discover(inputs: list[str]) -> list[tuple[str, Path]]:
                 out.append(("unknown", p))
             out += [("human", x) for x in humans] + [("robot", x) for x in logs]
         else:
-            out.append(("unknown", p))
+            out.append(("missing", p))
     return out
 
 
@@ -86,14 +86,27 @@ def _work(kind: str, path: str, out: str, config: str | None, overrides: dict, u
         ep = align_human_episode(path, video=video, config=cfg, timestamp_unit=unit)
     elif kind == "robot":
         ep = align_robot_episode(path, config=cfg)
+    elif kind == "missing":
+        raise FileNotFoundError("no such file or folder")
+    elif Path(path).is_dir():
+        raise ValueError("folder holds no human episode (*.hdf5, *.h5) and no LCM log")
     else:
-        raise ValueError("not an HDF5 human episode nor an LCM log (or a folder holding them)")
+        raise ValueError("neither a human episode (*.hdf5, *.h5) nor an LCM log (the file does not start "
+                         "with the LCM log magic 0xEDA1DA01)")
     ep.save(out)
     loco = ep.actions[:, 12:15]
     return {"path": path, "out": out, "kind": kind, "steps": len(ep), "flagged_share": ep.flagged_share,
             "bins": {d: {str(v): int(np.sum(loco[:, j] == v)) for v in (-1, 0, 1)} for j, d in enumerate(("vx", "vy", "yaw"))},
             "gripper_closed_share": [float(x) for x in ep.actions[:, 15:17].mean(axis=0)],
             "video": ep.meta.get("video")}
+
+
+def _reason(e: Exception, path: str) -> str:
+    """'<Type>: <message>' without the path the message may start with (the table names it)."""
+    msg = str(e)
+    if msg.startswith(f"{path}: "):
+        msg = msg[len(path) + 2:]
+    return f"{type(e).__name__}: {msg}"
 
 
 def summary_table(results: list[dict], failures: list[dict]) -> str:
@@ -132,7 +145,7 @@ def main(args) -> int:
             try:
                 results.append(_work(*t))
             except Exception as e:  # a bad file must not stop the others; reported by name below
-                failures.append({"path": t[1], "error": f"{type(e).__name__}: {e}"})
+                failures.append({"path": t[1], "error": _reason(e, t[1])})
             bar.update()
     else:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -142,7 +155,7 @@ def main(args) -> int:
                 try:
                     results.append(fut.result())
                 except Exception as e:  # reported by name below
-                    failures.append({"path": t[1], "error": f"{type(e).__name__}: {e}"})
+                    failures.append({"path": t[1], "error": _reason(e, t[1])})
                 bar.update()
     bar.close()
     results.sort(key=lambda r: r["path"])

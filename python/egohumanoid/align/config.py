@@ -21,6 +21,7 @@ class UpperBodyConfig:
     sg_window: int = 11             # Savitzky-Golay window on translations and SO(3) tangent [samples]
     sg_order: int = 3               # polynomial order
     max_interp_gap_s: float = 1.0   # hand-tracking gaps up to this are interpolated, longer ones held [s]
+    hand_frame: str = "rigid_fit"   # "rigid_fit" (palm template fitted to 10 palm joints) or "joints" (4 joints)
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,8 @@ class AlignConfig:
         for name, c in (("upper_body", self.upper_body), ("locomotion", self.locomotion), ("gripper", self.gripper)):
             if c.sg_window % 2 != 1 or c.sg_window <= c.sg_order:
                 raise ValueError(f"{name}.sg_window must be odd and larger than sg_order, got {c.sg_window}")
+        if self.upper_body.hand_frame not in ("rigid_fit", "joints"):
+            raise ValueError(f"upper_body.hand_frame must be 'rigid_fit' or 'joints', got '{self.upper_body.hand_frame}'")
         if self.locomotion.heading not in ("facing", "path_tangent"):
             raise ValueError(f"locomotion.heading must be 'facing' or 'path_tangent', got '{self.locomotion.heading}'")
         if self.gripper.open_below > self.gripper.close_above:

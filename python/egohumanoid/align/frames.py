@@ -69,9 +69,58 @@ def path_tangent_heading(pos_xy: np.ndarray, dt: float, min_speed: float) -> np.
 
 def hand_frames(hand_pos: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
     """(N, 26, 3) hand joints -> rotations (N, 3, 3) and palm positions (N, 3) of the EE frame."""
+    if side not in ("left", "right"):
+        raise ValueError(f"side must be 'left' or 'right', got '{side}'")
     sign = 1.0 if side == "right" else -1.0
-    x = _unit(hand_pos[:, HAND["middle_proximal"]] - hand_pos[:, HAND["wrist"]])
-    across = sign * (hand_pos[:, HAND["index_proximal"]] - hand_pos[:, HAND["little_proximal"]])
+    x = _unit(hand_pos[..., HAND["middle_proximal"], :] - hand_pos[..., HAND["wrist"], :])
+    across = sign * (hand_pos[..., HAND["index_proximal"], :] - hand_pos[..., HAND["little_proximal"], :])
     z = _unit(np.cross(x, across))
     y = np.cross(z, x)
-    return np.stack([x, y, z], axis=-1), hand_pos[:, HAND["palm"]].copy()
+    return np.stack([x, y, z], axis=-1), hand_pos[..., HAND["palm"], :].copy()
+
+
+#: Joints rigid with the palm (OpenXR metacarpal joints sit at the bases of the metacarpal bones,
+#: proximal joints at the knuckles; the thumb's metacarpal moves, so it is left out).
+PALM_RIGID: tuple[int, ...] = tuple(HAND[j] for j in (
+    "palm", "wrist", "index_metacarpal", "middle_metacarpal", "ring_metacarpal", "little_metacarpal",
+    "index_proximal", "middle_proximal", "ring_proximal", "little_proximal"))
+_TEMPLATE_SAMPLES = 4000     # samples the palm template's median is taken over (evenly spaced)
+
+
+def palm_template(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None) -> np.ndarray:
+    """(N, 26, 3) hand joints -> (len(PALM_RIGID), 3) palm-rigid joints in the EE frame, the median
+    over (up to _TEMPLATE_SAMPLES of) the valid samples, re-expressed in the frame that
+    :func:`hand_frames` gives for the template itself (so the fitted frame keeps its definition)."""
+    ok = np.all(np.isfinite(hand_pos.reshape(len(hand_pos), -1)), axis=1)
+    if valid is not None:
+        ok &= valid
+    idx = np.flatnonzero(ok)
+    if len(idx) == 0:
+        raise ValueError("palm_template: no valid sample")
+    idx = idx[np.linspace(0, len(idx) - 1, min(len(idx), _TEMPLATE_SAMPLES)).astype(np.int64)]
+    R0, p0 = hand_frames(hand_pos[idx], side)
+    local = np.einsum("nji,nkj->nki", R0, hand_pos[idx][:, PALM_RIGID] - p0[:, None])
+    tmpl = np.median(local, axis=0)
+    full = np.zeros((26, 3))
+    full[list(PALM_RIGID)] = tmpl
+    Rt, pt = hand_frames(full, side)
+    return (tmpl - pt) @ Rt                                    # Rt^T (tmpl - pt), row-wise
+
+
+def rigid_hand_frames(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """EE frames of (N, 26, 3) hand joints by a least-squares fit of the episode's palm template
+    (:func:`palm_template`) to the palm-rigid joints of each sample (Kabsch, proper rotations
+    only). Same convention as :func:`hand_frames`, less noise. -> (N, 3, 3), (N, 3)."""
+    tmpl = palm_template(hand_pos, side, valid)
+    P = hand_pos[:, PALM_RIGID]                                # (N, m, 3)
+    a_mean = tmpl.mean(axis=0)
+    b_mean = P.mean(axis=1)
+    H = np.einsum("ki,nkj->nij", tmpl - a_mean, P - b_mean[:, None])   # sum_k a_k b_k^T
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(np.swapaxes(Vt, -1, -2) @ np.swapaxes(U, -1, -2)))
+    D = np.ones((len(P), 3))
+    D[:, 2] = np.where(d == 0, 1.0, d)
+    R = np.einsum("nji,nj,nkj->nik", Vt, D, U)                 # V diag(D) U^T
+    p = b_mean - np.einsum("nij,j->ni", R, a_mean)            # the template's palm is its origin
+    return R, p

@@ -7,7 +7,7 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rot_z
+from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames, rot_z
 from egohumanoid.align.gripper import grasp_states
 from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
@@ -82,7 +82,10 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         if not hvalid[:, k].any():
             wrist_poses[:, k] = np.eye(4)           # never tracked: a fixed pose, zero deltas, all flagged
             continue
-        Rw, pw = hand_frames(filled, side)
+        if ub.hand_frame == "rigid_fit":
+            Rw, pw = rigid_hand_frames(filled, side, hvalid[:, k])
+        else:
+            Rw, pw = hand_frames(filled, side)
         wrist_poses[:, k] = smooth_wrist_poses(Rw, pw, ub.sg_window, ub.sg_order, steps)
         states, sig = grasp_states(filled, hvalid[:, k], gc, rate)
         grippers[:, k] = states[steps]

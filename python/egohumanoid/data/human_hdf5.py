@@ -108,21 +108,50 @@ def poses_y_up_to_z_up(rows: np.ndarray, orientation: bool = True) -> tuple[np.n
     return pos, q
 
 
+#: A backward step of the clock larger than this is an error (a clock reset or two files
+#: concatenated), not the small reordering real logs have (those samples are dropped) [s].
+MAX_BACKWARD_S = 0.1
+
+
 def _check_time(raw: np.ndarray, unit: str, path: str) -> np.ndarray:
     if unit not in _TIME_UNITS:
         raise HumanFormatError(f"{path}: unknown timestamp unit '{unit}' (use one of {list(_TIME_UNITS)})")
-    steps = np.diff(raw.astype(np.float64))
-    if len(steps) == 0:
-        raise HumanFormatError(f"{path}: needs at least 2 samples")
-    median = float(np.median(steps[steps > 0])) if np.any(steps > 0) else 0.0
-    rate = 1.0 / (median * _TIME_UNITS[unit]) if median > 0 else float("inf")
+    t = raw.astype(np.float64)
+    if len(t) < 2:
+        raise HumanFormatError(f"{path}: needs at least 2 samples, local_timestamps_ns has {len(t)}")
+    if not np.all(np.isfinite(t)):
+        bad = int(np.flatnonzero(~np.isfinite(t))[0])
+        raise HumanFormatError(f"{path}: local_timestamps_ns is not finite (first at sample {bad})")
+    steps = np.diff(t)
+    if not np.any(steps > 0):
+        raise HumanFormatError(f"{path}: local_timestamps_ns never increases (all {len(t)} samples at {t[0]:g})")
+    back = int(np.sum(steps < 0))
+    if back > max(2, 0.01 * len(steps)):
+        raise HumanFormatError(
+            f"{path}: local_timestamps_ns is not monotonic ({back} of {len(steps)} steps go backwards); "
+            f"the samples must be stored in time order")
+    median = float(np.median(steps[steps > 0]))
+    rate = 1.0 / (median * _TIME_UNITS[unit])
     if not 20.0 <= rate <= 1000.0:
-        guess = next((u for u, s in _TIME_UNITS.items() if median > 0 and 20.0 <= 1.0 / (median * s) <= 1000.0), None)
-        hint = f"; the step looks like '{guess}', pass timestamp_unit='{guess}'" if guess else ""
+        guess = next((u for u, s in _TIME_UNITS.items() if 20.0 <= 1.0 / (median * s) <= 1000.0), None)
+        hint = (f"; the step looks like '{guess}': pass timestamp_unit='{guess}' "
+                f"(CLI: --timestamp-unit {guess})") if guess else ""
         raise HumanFormatError(
             f"{path}: local_timestamps_ns has a median step of {median:g}, i.e. {rate:.3g} Hz if the unit is "
             f"'{unit}' (expected about 100 Hz){hint}")
-    return raw.astype(np.float64) * _TIME_UNITS[unit]
+    t = t * _TIME_UNITS[unit]
+    drop = np.maximum.accumulate(t)[:-1] - t[1:]
+    if np.any(drop > MAX_BACKWARD_S):
+        j = int(np.argmax(drop > MAX_BACKWARD_S)) + 1
+        raise HumanFormatError(
+            f"{path}: local_timestamps_ns jumps back by {drop[j - 1]:.3g} s at sample {j} (a clock reset or "
+            f"concatenated recordings?); split the file there or fix the timestamps")
+    return t
+
+
+_NUMERIC = {"body_pose": "f", "left_hand_pose": "f", "right_hand_pose": "f", "left_controller_pose": "f",
+            "right_controller_pose": "f", "left_hand_active": "biuf", "right_hand_active": "biuf",
+            "local_timestamps_ns": "iuf"}
 
 
 def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis: bool = True) -> HumanRecording:
@@ -132,6 +161,8 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     path = str(path)
     if not Path(path).exists():
         raise HumanFormatError(f"{path}: file not found")
+    if Path(path).is_file() and Path(path).stat().st_size == 0:
+        raise HumanFormatError(f"{path}: empty file (0 bytes)")
     try:
         f = h5py.File(path, "r")
     except OSError as e:
@@ -139,8 +170,20 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     with f:
         missing = [d for d in DATASETS if d not in f]
         if missing:
-            raise HumanFormatError(f"{path}: missing dataset(s) {missing}; present: {sorted(f.keys())}")
-        data = {d: f[d][()] for d in DATASETS}
+            groups = [k for k in f if isinstance(f[k], h5py.Group)]
+            hint = f" (the datasets must be at the file's root; groups found: {groups})" if groups else ""
+            raise HumanFormatError(f"{path}: missing dataset(s) {missing}; present: {sorted(f.keys())}{hint}")
+        data = {}
+        for d in DATASETS:
+            if not isinstance(f[d], h5py.Dataset):
+                raise HumanFormatError(f"{path}: '{d}' is a {type(f[d]).__name__}, expected a dataset")
+            try:
+                data[d] = f[d][()]
+            except (OSError, ValueError) as e:      # truncated / corrupt chunks
+                raise HumanFormatError(f"{path}: dataset '{d}' cannot be read, the file is damaged ({e})") from e
+            if np.asarray(data[d]).dtype.kind not in _NUMERIC[d]:
+                raise HumanFormatError(f"{path}: {d} has dtype {np.asarray(data[d]).dtype}, expected a numeric "
+                                       f"({'float' if _NUMERIC[d] == 'f' else 'integer, bool or float'}) array")
     n = len(data["local_timestamps_ns"])
     shapes = {"body_pose": (n, 24, 7), "left_hand_pose": (n, 26, 7), "right_hand_pose": (n, 26, 7),
               "left_controller_pose": (n, 7), "right_controller_pose": (n, 7),
@@ -148,7 +191,7 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     for d, shape in shapes.items():
         if data[d].shape != shape:
             raise HumanFormatError(f"{path}: {d} has shape {data[d].shape}, expected {shape}")
-    raw_t = np.asarray(data["local_timestamps_ns"]).astype(np.int64)
+    raw_t = np.asarray(data["local_timestamps_ns"])
     t = _check_time(raw_t, timestamp_unit, path)
     # Keep strictly increasing samples only (duplicates and reordering happen in real logs).
     keep = np.ones(n, dtype=bool)
@@ -189,7 +232,7 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
         p, q = poses_y_up_to_z_up(data[f"{side}_controller_pose"][keep])
         ctrl.append(np.concatenate([p, q], axis=-1))
     return HumanRecording(
-        path=path, t_s=t[keep], t0_ns=int(raw_t[keep][0]) if timestamp_unit == "ns" else int(t[keep][0] * 1e9),
+        path=path, t_s=t[keep], t0_ns=int(raw_t[keep][0]) if timestamp_unit == "ns" else int(round(t[keep][0] * 1e9)),
         body_pos=body_pos, body_quat=body_quat, hand_pos=np.stack(hands, axis=1),
         hand_valid=np.stack(valid, axis=1), controller_pose=np.stack(ctrl, axis=1), dropped_samples=dropped)
 
