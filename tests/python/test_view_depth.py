@@ -155,3 +155,16 @@ def test_scale_free_provider_error_names_the_problem():
         prov.depth(np.zeros((48, 64, 3), np.uint8), "a")
     with pytest.raises(ValueError, match="at least 50"):
         metric_scale_from_floor(np.zeros((48, 64)), K, 1.6, 0.5)
+
+
+@pytest.mark.parametrize("seed", [6, 7])
+def test_floor_scale_with_a_pitch_prior_off_by_up_to_10_degrees(seed):
+    # a tilted hypothesis cutting through the floor used to win with a wrong prior (up to 7 % scale error)
+    from egohumanoid.align.view.scenes import GroundTruthScene
+    with GroundTruthScene(seed, 320, 180, 60.0) as scene:
+        for p in scene.view_pairs(3, human_height_range_m=(1.1, 1.9), pitch_range_deg=(10, 60), seed_offset=11):
+            f = scene.render(p.T_world_human)
+            for err_deg in (-10, -5, 5, 10):
+                k = metric_scale_from_floor(f.depth / 2.0, scene.K, float(p.T_world_human[2, 3]),
+                                            p.pitch_down_rad + math.radians(err_deg))
+                assert k == pytest.approx(2.0, rel=0.003), f"pitch {math.degrees(p.pitch_down_rad):.0f}{err_deg:+d}"

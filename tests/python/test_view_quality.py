@@ -178,3 +178,79 @@ def test_cli_errors_are_clear(tmp_path, samples, capsys):
     assert "MoGe" in capsys.readouterr().err
     assert _run(["align", "view", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
     assert "neither" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def moving_episode(tmp_path_factory):
+    """8 frames of a sideways camera move (320x180) with metric depth files."""
+    from egohumanoid.align.view.scenes import GroundTruthScene
+    root = tmp_path_factory.mktemp("episode")
+    src, dep = root / "rgb", root / "depth"
+    src.mkdir()
+    dep.mkdir()
+    with GroundTruthScene(1, 320, 180, 60.0) as scene:
+        path = scene.camera_path(scene.view_pairs(1, seed_offset=3)[0], 8, step_m=0.03)
+        for i, p in enumerate(path):
+            f = scene.render(p.T_world_human)
+            cv2.imwrite(str(src / f"{i:06d}.png"), cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR))
+            np.save(dep / f"{i:06d}.npy", f.depth)
+    return src, dep
+
+
+def _outputs(out):
+    return {p.name: p.read_bytes() for p in sorted((out / "frames").iterdir())}
+
+
+@pytest.mark.parametrize("temporal", [False, True])
+@pytest.mark.parametrize("crash_after", [1, 4])
+def test_cli_resume_after_a_crash_is_identical_to_an_uninterrupted_run(tmp_path, moving_episode, monkeypatch,
+                                                                       temporal, crash_after):
+    # the run dies right after its n-th PNG write (inside a batch: the manifest lags the PNGs);
+    # rerunning the same command must give exactly the frames of a run that never stopped
+    from egohumanoid.align.view import cli as view_cli
+    src, dep = moving_episode
+    argv = ["align", "view", str(src), "--depth", f"file:{dep}", "--batch-size", "3", "--training", "--seed", "2",
+            "--set", f"inpaint.temporal={'true' if temporal else 'false'}"]
+    assert _run(argv + ["--out", str(tmp_path / "ref")]) == 0
+    real_write, count = view_cli._write_png, [0]
+
+    def dying_write(path, rgb):
+        real_write(path, rgb)
+        count[0] += 1
+        if count[0] == crash_after:
+            raise KeyboardInterrupt  # as good as a kill: nothing after this line runs
+
+    monkeypatch.setattr(view_cli, "_write_png", dying_write)
+    assert _run(argv + ["--out", str(tmp_path / "run")]) == 130  # the CLI's answer to an interrupt
+    monkeypatch.setattr(view_cli, "_write_png", real_write)
+    assert len(_outputs(tmp_path / "run")) == crash_after
+    assert _run(argv + ["--out", str(tmp_path / "run")]) == 0
+    assert _outputs(tmp_path / "run") == _outputs(tmp_path / "ref")
+    ref = json.loads((tmp_path / "ref" / "manifest.json").read_text())
+    got = json.loads((tmp_path / "run" / "manifest.json").read_text())
+    assert got["frames"] == ref["frames"]
+
+
+def test_cli_refuses_to_resume_with_different_settings(tmp_path, moving_episode, capsys):
+    src, dep = moving_episode
+    out = tmp_path / "o"
+    assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "2"]) == 0
+    assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "2",
+                 "--set", "target.drop_m=0.4"]) == 2
+    assert "different settings (config)" in capsys.readouterr().err
+
+
+def test_cli_reports_a_frame_without_floor_and_keeps_finished_frames(tmp_path, moving_episode, capsys):
+    # scale-free depth rescaled from the floor: a frame whose depth is a flat wall has no floor
+    import shutil
+    src, dep = moving_episode
+    dep2 = tmp_path / "dep"
+    shutil.copytree(dep, dep2)
+    wall = np.full_like(np.load(dep2 / "000003.npy"), 2.0)
+    np.save(dep2 / "000003.npy", wall)
+    out = tmp_path / "o"
+    assert _run(["align", "view", str(src), "--depth", f"file:{dep2}", "--out", str(out), "--batch-size", "1",
+                 "--set", "depth.scale_from_floor=true"]) == 2
+    err = capsys.readouterr().err
+    assert "frame '000003'" in err and "floor" in err
+    assert sorted(p.name for p in (out / "frames").iterdir()) == ["000000.png", "000001.png", "000002.png"]

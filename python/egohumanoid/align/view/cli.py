@@ -239,45 +239,74 @@ def main(args: argparse.Namespace) -> int:
     # One draw for the whole episode (or per frame), independent of batching and of resuming.
     drops = np.array([it.drop_m for it in items]) if sim else sample_drops(cfg, len(items), args.training, args.seed)
     manifest_path = out / "manifest.json"
+    settings = {"input": args.input, "depth": args.depth or ("sim" if sim else cfg.depth.provider),
+                "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
+                "out_hw": list(cfg.out_hw), "config": json.loads(json.dumps(dataclasses.asdict(cfg)))}
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    if manifest:
+        changed = sorted(k for k, v in settings.items() if k in manifest and manifest[k] != v)
+        if changed:
+            print(f"egohumanoid align view: {out} holds a run with different settings ({', '.join(changed)}); "
+                  "resuming would mix them: use another --out or delete it", file=sys.stderr)
+            return 2
     frames_meta = manifest.get("frames", {})
-    todo = [i for i, it in enumerate(items) if not (frames_dir / f"{it.key}.png").exists()
-            or (args.preview and i % args.preview_every == 0 and not (prev_dir / f"{it.key}.png").exists())]
+
+    def done(i: int) -> bool:
+        # a frame counts as done only once the manifest has it: a run killed inside a batch has
+        # written some PNGs whose metadata never reached the manifest, and those are redone
+        it = items[i]
+        return (it.key in frames_meta and (frames_dir / f"{it.key}.png").exists()
+                and not (args.preview and i % args.preview_every == 0 and not (prev_dir / f"{it.key}.png").exists()))
+
+    todo = [i for i in range(len(items)) if not done(i)]
+    temporal = TemporalConsistency(cfg.inpaint.temporal_alpha) if cfg.inpaint.temporal and not sim else None
+    if temporal is not None and todo:
+        # Each frame's hole content depends on the previous output: redo everything after the first
+        # missing frame, starting from the previous frame's written output and its hole mask, so a
+        # resumed episode is identical to an uninterrupted one.
+        todo = list(range(todo[0], len(items)))
+        if todo[0] > 0:
+            k = todo[0] - 1
+            prev = _read_rgb(frames_dir / f"{items[k].key}.png")
+            res = align_view([frames.get(k)], provider, cfg, keys=[items[k].key], drops_m=drops[k: k + 1],
+                             inpainter=inpainter, details=True)
+            temporal.seed(prev, ~res.valid[0])
     skipped = len(items) - len(todo)
     if skipped:
         log.info("resuming: %d of %d frames already done", skipped, len(items))
-    temporal = TemporalConsistency(cfg.inpaint.temporal_alpha) if cfg.inpaint.temporal else None
 
     bar = tqdm(total=len(items), initial=skipped, desc="align view", unit="frame")
-    for start in range(0, len(todo), cfg.batch_size):
-        batch = [items[i] for i in todo[start: start + cfg.batch_size]]
-        rgbs = [frames.get(i) for i in todo[start: start + cfg.batch_size]]
-        if sim:
-            results = [align_view([r], provider, cfg, keys=[it.key], K_src=it.K, T_src_to_dst=it.T,
-                                  inpainter=inpainter, details=True) for r, it in zip(rgbs, batch)]
-            per = [(res.images[0], res.reprojected[0], res.valid[0], res.depth[0]) for res in results]
-        else:
-            res = align_view(rgbs, provider, cfg, keys=[it.key for it in batch],
-                             drops_m=drops[todo[start: start + cfg.batch_size]], inpainter=inpainter,
-                             temporal=temporal, details=True)
-            per = [(res.images[j], res.reprojected[j], res.valid[j], res.depth[j]) for j in range(len(batch))]
-        for j, (it, (img, warped, valid, depth)) in enumerate(zip(batch, per)):
-            idx = todo[start + j]
-            _write_png(frames_dir / f"{it.key}.png", img)
-            if args.preview and idx % args.preview_every == 0:
-                robot = resize_to(it.robot, cfg.out_hw) if it.robot is not None else None
-                grid = preview_grid(rgbs[j], depth, warped, valid, img, robot,
-                                    title=f"{it.key}  drop {drops[idx]:.3f} m")
-                _write_png(prev_dir / f"{it.key}.png", grid)
-            frames_meta[it.key] = {"drop_m": None if np.isnan(drops[idx]) else float(drops[idx]),
-                                   "hole_fraction": float((~valid).mean())}
-        bar.update(len(batch))
-        manifest = {"input": args.input, "depth": args.depth or ("sim" if sim else cfg.depth.provider),
-                    "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
-                    "out_hw": list(cfg.out_hw), "config": dataclasses.asdict(cfg), "frames": frames_meta}
-        _write_json(manifest_path, manifest)
+    try:
+        for start in range(0, len(todo), cfg.batch_size):
+            idxs = todo[start: start + cfg.batch_size]
+            batch = [items[i] for i in idxs]
+            rgbs = [frames.get(i) for i in idxs]
+            if sim:
+                results = [align_view([r], provider, cfg, keys=[it.key], K_src=it.K, T_src_to_dst=it.T,
+                                      inpainter=inpainter, details=True) for r, it in zip(rgbs, batch)]
+                per = [(res.images[0], res.reprojected[0], res.valid[0], res.depth[0]) for res in results]
+            else:
+                res = align_view(rgbs, provider, cfg, keys=[it.key for it in batch], drops_m=drops[idxs],
+                                 inpainter=inpainter, temporal=temporal, details=True)
+                per = [(res.images[j], res.reprojected[j], res.valid[j], res.depth[j]) for j in range(len(batch))]
+            for j, (it, (img, warped, valid, depth)) in enumerate(zip(batch, per)):
+                idx = idxs[j]
+                _write_png(frames_dir / f"{it.key}.png", img)
+                if args.preview and idx % args.preview_every == 0:
+                    robot = resize_to(it.robot, cfg.out_hw) if it.robot is not None else None
+                    grid = preview_grid(rgbs[j], depth, warped, valid, img, robot,
+                                        title=f"{it.key}  drop {drops[idx]:.3f} m")
+                    _write_png(prev_dir / f"{it.key}.png", grid)
+                frames_meta[it.key] = {"drop_m": None if np.isnan(drops[idx]) else float(drops[idx]),
+                                       "hole_fraction": float((~valid).mean())}
+            bar.update(len(batch))
+            _write_json(manifest_path, {**settings, "frames": frames_meta})
+    except (ValueError, FileNotFoundError, ProviderUnavailable) as e:
+        bar.close()
+        print(f"egohumanoid align view: {e} (finished frames are kept; rerun to resume)", file=sys.stderr)
+        return 2
     bar.close()
-    if not todo and not manifest_path.exists():
-        _write_json(manifest_path, {"input": args.input, "frames": frames_meta})
+    if not manifest_path.exists():
+        _write_json(manifest_path, {**settings, "frames": frames_meta})
     print(f"{len(items)} frames in {frames_dir} ({skipped} were already done)", file=sys.stderr)
     return 0

@@ -86,7 +86,8 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
     c = -np.einsum("ij,ij->i", n, tri[:, 0])
     good &= (n @ up) > cos_tilt
     if not good.any():
-        raise ValueError("no near-horizontal plane hypothesis: check the camera pitch prior")
+        raise ValueError(f"no near-horizontal plane within {max_tilt_deg:g} deg of the pitch prior: the floor is "
+                         "not visible, or the camera pitch prior is wrong")
     n, c = n[good], c[good]
     inlier = np.abs(sample @ n.T + c) < tol  # (samples, hypotheses)
     support = inlier.mean(axis=0)
@@ -98,7 +99,13 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
     # hypothesis, unlike the plane offset c itself).
     below = -(sample @ up)
     depth_below = (inlier * below[:, None]).sum(axis=0) / np.maximum(inlier.sum(axis=0), 1)
-    best = np.flatnonzero(ok)[np.argmax(depth_below[ok])]
+    lowest = np.flatnonzero(ok)[np.argmax(depth_below[ok])]
+    # That hypothesis may be a slightly tilted cut through the floor (with a wrong pitch prior the
+    # deepest inliers favour tilts); of the hypotheses sharing most of its inliers (the same
+    # physical plane), take the best-supported one.
+    share = (inlier & inlier[:, lowest:lowest + 1]).sum(axis=0) / max(int(inlier[:, lowest].sum()), 1)
+    same = ok & (share >= 0.5)
+    best = np.flatnonzero(same)[np.argmax(support[same])]
     n_r, c_r = n[best], c[best]
     # Least-squares refits (SVD of the centred inliers), with the tolerance halved each round so
     # wall bottoms and furniture feet near the floor drop out.

@@ -172,6 +172,11 @@ class TemporalConsistency:
     def reset(self) -> None:
         self._prev = self._prev_hole = None
 
+    def seed(self, previous_output: np.ndarray, previous_hole: np.ndarray) -> None:
+        """Continue an episode from a frame done earlier (resume): its final output and hole mask."""
+        _check(previous_output, previous_hole)
+        self._prev, self._prev_hole = previous_output.copy(), np.asarray(previous_hole, bool).copy()
+
     def __call__(self, image: np.ndarray, hole: np.ndarray) -> np.ndarray:
         out = image
         if self._prev is not None and self._prev.shape == image.shape:

@@ -156,7 +156,10 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
         idx = range(start, min(n, start + cfg.batch_size))
         ws, vs = [], []
         for i in idx:
-            d = provider.depth(frames[i], keys[i])
+            try:
+                d = provider.depth(frames[i], keys[i])
+            except ValueError as e:  # e.g. no floor for the metric scale: say which frame
+                raise ValueError(f"frame '{keys[i]}': {e}") from e
             w, v = reproject(frames[i], d, K, transforms[i], K_dst, cfg.out_hw, supersample=ss,
                              prefilter=rc.prefilter, decimate=rc.decimate, fill_cracks=rc.fill_cracks,
                              near_m=rc.near_m)
