@@ -141,3 +141,56 @@ def test_flicker():
     masks = np.zeros((3, 4, 4), bool)
     masks[1:, :2] = True
     assert flicker(frames, masks) == pytest.approx(0.0)  # only the pair (1, 2) counts: no change
+
+
+def _random_mask(rng, h, w, kind):
+    import cv2
+    if kind == "empty":
+        return np.zeros((h, w), bool)
+    if kind == "full":
+        return np.ones((h, w), bool)
+    if kind == "pixels":
+        return rng.random((h, w)) < 0.05
+    m = np.zeros((h, w), np.uint8)
+    for _ in range(int(rng.integers(1, 6))):
+        cv2.ellipse(m, (int(rng.integers(w)), int(rng.integers(h))), (int(rng.integers(1, w // 3)),
+                    int(rng.integers(1, h // 3))), float(rng.uniform(0, 180)), 0, 360, 1, -1)
+    m[-int(rng.integers(0, h // 4)) or h:] = 1  # a band at the bottom, like a lowered camera's
+    return m.astype(bool)
+
+
+@pytest.mark.parametrize("kind", ["empty", "full", "pixels", "blobs", "blobs2"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_paste_back_on_random_masks_changes_only_holes_and_blends_within_bounds(kind, seed):
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(40, 120)), int(rng.integers(40, 120))
+    known = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    hole = _random_mask(rng, h, w, kind)
+    generated = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    base = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    for feather in (0.0, 1.0, 3.5, 10.0):
+        out = paste_back(known, hole, generated, feather, base=base)
+        np.testing.assert_array_equal(out[~hole], known[~hole])
+        lo = np.minimum(generated, base).astype(int) - 1
+        hi = np.maximum(generated, base).astype(int) + 1
+        assert ((out[hole] >= lo[hole]) & (out[hole] <= hi[hole])).all()  # a blend of the two, nothing else
+        if feather == 0:
+            np.testing.assert_array_equal(out[hole], generated[hole])
+    # default base (Telea of the known pixels) too
+    np.testing.assert_array_equal(paste_back(known, hole, generated, 4.0)[~hole], known[~hole])
+
+
+def test_pipeline_keeps_every_reprojected_pixel_with_and_without_temporal_option():
+    import dataclasses
+    from egohumanoid.align.view import align_view, load_view_config
+    rng = np.random.default_rng(3)
+    cfg = load_view_config()
+    frames = [rng.integers(0, 256, (90, 160, 3), dtype=np.uint8) for _ in range(4)]
+    depths = [np.where(rng.random((90, 160)) < 0.1, 0.0, rng.uniform(1.0, 4.0, (90, 160))).astype(np.float32)
+              for _ in range(4)]
+    for temporal in (False, True):
+        c = dataclasses.replace(cfg, inpaint=dataclasses.replace(cfg.inpaint, temporal=temporal))
+        res = align_view(frames, depths, c, details=True)
+        assert (~res.valid).any()
+        for i in range(4):
+            np.testing.assert_array_equal(res.images[i][res.valid[i]], res.reprojected[i][res.valid[i]])
