@@ -83,6 +83,7 @@ def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
     final_left = np.array(summ["final_wrists_base"]["left"]["pos"])
     final_right = np.array(summ["final_wrists_base"]["right"]["pos"])
     err = np.linalg.norm(final_left - commanded_left)
+    print(f"left wrist error {err * 1e3:.1f} mm, walked {summ['final_base']['pos'][0]:.3f} m")
     assert err < 0.015, f"left wrist {final_left} vs commanded {commanded_left}: {err * 100:.2f} cm off"
     assert np.linalg.norm(final_right - right0[:3, 3]) < 0.015, "the right wrist holds its pose"
     commanded_fwd = n_walk * aspec.STEP_PERIOD_S * aspec.LocomotionVelocity().vx_forward_m_s
