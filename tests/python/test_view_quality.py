@@ -254,3 +254,22 @@ def test_cli_reports_a_frame_without_floor_and_keeps_finished_frames(tmp_path, m
     err = capsys.readouterr().err
     assert "frame '000003'" in err and "floor" in err
     assert sorted(p.name for p in (out / "frames").iterdir()) == ["000000.png", "000001.png", "000002.png"]
+
+
+def test_bench_view_json_has_every_key_the_issue_names():
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "view", "--json", "--scenes", "1",
+                           "--views", "2", "--iterations", "5", "--flicker-frames", "3"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads(proc.stdout)  # one JSON object on stdout, progress on stderr
+    for key in ("psnr_aligned", "psnr_unaligned", "psnr_shift", "ssim_aligned", "ssim_unaligned", "hole_fraction",
+                "reproject_fps", "inpaint_fps", "psnr_under_depth_error", "psnr_shift_oracle"):
+        assert key in res and res[key] is not None, key
+    for name, q in res["psnr_under_depth_error"].items():
+        assert math.isfinite(q["psnr_aligned"]) and math.isfinite(q["psnr_aligned_valid"]), name
+    assert any(k.startswith("scale") for k in res["psnr_under_depth_error"])
+    assert res["psnr_shift_oracle"] >= res["psnr_shift"] - 1e-9  # the hindsight search includes no worse shift
+    assert res["psnr_aligned_valid"] > res["psnr_unaligned_valid"] + 6.0
+    assert res["reproject_fps"] > 0 and res["inpaint_fps"] > 0

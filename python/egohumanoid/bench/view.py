@@ -2,6 +2,7 @@
 
 Quality: PSNR/SSIM of the aligned frame, the unaligned human frame and a 2D shift-and-crop
 heuristic against the true robot frame (all pixels, and the pixels the reprojection covers),
+the shift's hindsight-best reference depth as an upper bound for any such 2D shift (fairness),
 hole fraction; the same under simulated depth error; floor-plane scale recovery error; flicker
 in inpainted regions over a short camera move with and without the temporal option.
 Speed: reprojection 640x360 -> 224x224 and OpenCV inpainting at 224x224, on ONE thread (torch,
@@ -47,7 +48,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     t0 = time.perf_counter()
     samples = ev.render_samples(range(scenes), views, progress=progress)
     t_render = time.perf_counter() - t0
-    q = ev.quality(samples, cfg, progress=progress)
+    q = ev.quality(samples, cfg, progress=progress, shift_oracle=True)
     errors = ev.depth_error_study(samples, cfg, progress=progress)
     scale = ev.floor_scale_study(samples)
     rc = cfg.reproject
@@ -65,6 +66,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         "psnr_aligned": q["psnr_aligned"],
         "psnr_unaligned": q["psnr_unaligned"],
         "psnr_shift": q["psnr_shift"],
+        "psnr_shift_oracle": q["psnr_shift_oracle"],
         "psnr_aligned_valid": q["psnr_aligned_valid"],
         "psnr_unaligned_valid": q["psnr_unaligned_valid"],
         "psnr_shift_valid": q["psnr_shift_valid"],

@@ -64,9 +64,20 @@ def _mean(xs):
     return float(np.mean(xs)) if xs else float("nan")
 
 
-def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: bool = True) -> dict:
+def best_shift_psnr(s: Sample, truth: np.ndarray, out_hw) -> float:
+    """PSNR of the best shift-and-crop with hindsight: the reference depth of the heuristic searched
+    (0.5-8 m, 40 steps) against the true robot view, an upper bound for any depth-free 2D shift
+    along the camera motion (shows the heuristic's median depth is a fair choice, not a straw man)."""
+    heuristic = float(np.median(s.human_depth[s.human_depth > 0]))
+    return max(metrics.psnr(shift_baseline(s.human_rgb, s.K, s.T, float(z), out_hw), truth)
+               for z in np.r_[np.geomspace(0.5, 8.0, 40), heuristic])
+
+
+def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: bool = True,
+            shift_oracle: bool = False) -> dict:
     """Mean PSNR/SSIM of aligned, unaligned and shift baselines; ``depth_fn(sample) -> depth``
-    replaces the true depth (for the depth-error study)."""
+    replaces the true depth (for the depth-error study); ``shift_oracle`` adds
+    ``psnr_shift_oracle`` (see :func:`best_shift_psnr`)."""
     rows = []
     inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px)
     for s in tqdm(samples, desc="align", disable=not progress, leave=False):
@@ -92,6 +103,7 @@ def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: boo
             ssim_unaligned_valid=metrics.ssim(unal, truth, v),
             ssim_shift=metrics.ssim(shift, truth),
             hole_fraction=float(hole.mean()),
+            **({"psnr_shift_oracle": best_shift_psnr(s, truth, cfg.out_hw)} if shift_oracle else {}),
         ))
     out = {k: _mean([r[k] for r in rows]) for k in rows[0]}
     out["gain_valid_db"] = out["psnr_aligned_valid"] - out["psnr_unaligned_valid"]
