@@ -162,3 +162,73 @@ def test_aligned_frames_in_the_view_cli_layout(episodes, tmp_path):
     with VideoFrames(ds / "videos" / "chunk-000" / "observation.images.ego" / "episode_000000.mp4",
                      recording_t0_ns=0) as v:
         assert abs(next(iter(v.frames([40]))).mean() - 60) < 3      # step 40 -> source frame 60
+
+
+V21_INFO_KEYS = {"codebase_version", "robot_type", "total_episodes", "total_frames", "total_tasks", "total_videos",
+                 "total_chunks", "chunks_size", "fps", "splits", "data_path", "video_path", "features"}
+
+
+def test_lerobot_v21_fidelity(episodes, tmp_path):
+    """What LeRobot v2.1 (and openpi on top of it) reads: info.json keys and path templates, parquet
+    dtypes and the huggingface schema metadata, timestamps = frame_index / fps, per-episode stats of
+    every non-string feature (images (3, 1, 1) in [0, 1]), the aggregate, and openpi's norm_stats."""
+    import pyarrow as pa
+
+    d, items = episodes
+    ds = tmp_path / "ds"
+    assert cli_main(["export", "lerobot", *map(str, items), "--out", str(ds), "--task", "t"]) == 0
+    info = json.loads((ds / "meta" / "info.json").read_text())
+    assert set(info) == V21_INFO_KEYS
+    assert info["data_path"] == "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
+    assert info["video_path"] == "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
+    assert info["total_videos"] == info["total_episodes"] and info["splits"] == {"train": f"0:{len(items)}"}
+    feats = info["features"]
+    for k in ("timestamp", "frame_index", "episode_index", "index", "task_index"):
+        assert feats[k]["shape"] == [1]
+    vinfo = feats["observation.images.ego"]["info"]
+    assert vinfo["video.fps"] == 20.0 and vinfo["video.height"] == vinfo["video.width"] == 224
+    assert feats["observation.images.ego"]["names"] == ["height", "width", "channels"]
+    eps = [json.loads(x) for x in (ds / "meta" / "episodes.jsonl").read_text().splitlines()]
+    stats = [json.loads(x) for x in (ds / "meta" / "episodes_stats.jsonl").read_text().splitlines()]
+    want_types = {"timestamp": pa.float32(), "frame_index": pa.int64(), "episode_index": pa.int64(),
+                  "index": pa.int64(), "task_index": pa.int64(), "source": pa.string(),
+                  "action": pa.list_(pa.float32(), spec.ACTION_DIM)}
+    all_actions = []
+    for ep, st in zip(eps, stats):
+        assert set(ep) >= {"episode_index", "tasks", "length"} and st["episode_index"] == ep["episode_index"]
+        t = pq.read_table(ds / info["data_path"].format(episode_chunk=0, episode_index=ep["episode_index"]))
+        for k, typ in want_types.items():
+            assert t.schema.field(k).type == typ, k
+        hf = json.loads(t.schema.metadata[b"huggingface"])["info"]["features"]
+        assert hf["action"] == {"feature": {"dtype": "float32", "_type": "Value"}, "length": 18, "_type": "Sequence"}
+        fi = np.asarray(t.column("frame_index"))
+        assert np.abs(np.asarray(t.column("timestamp")) - fi / info["fps"]).max() < 1e-4   # LeRobot's sync check
+        acts = np.asarray(t.column("action").to_pylist(), np.float32)
+        all_actions.append(acts)
+        loco = acts[:, spec.LOCOMOTION]
+        assert set(np.unique(loco)) <= {-1.0, 0.0, 1.0} and not np.any(np.signbit(loco[loco == 0]))
+        s = st["stats"]
+        assert set(s) == {k for k, f in feats.items() if f["dtype"] != "string"}
+        for k, v in s.items():
+            assert set(v) == {"min", "max", "mean", "std", "count"}, k
+            if k == "observation.images.ego":
+                for m in ("min", "max", "mean", "std"):
+                    a = np.asarray(v[m])
+                    assert a.shape == (3, 1, 1) and a.min() >= 0 and a.max() <= 1, m
+                assert 0 < v["count"][0] <= ep["length"]
+            else:
+                assert np.asarray(v["mean"]).shape == tuple(feats[k]["shape"]) and v["count"] == [ep["length"]], k
+        assert np.allclose(s["action"]["mean"], acts.mean(0), atol=1e-6)
+    agg = json.loads((ds / "meta" / "stats.json").read_text())
+    a = np.concatenate(all_actions)
+    assert np.allclose(agg["action"]["mean"], a.mean(0), atol=1e-6) and np.allclose(agg["action"]["std"], a.std(0), atol=1e-6)
+    ns = json.loads((ds / "norm_stats.json").read_text())
+    assert list(ns) == ["norm_stats"] and list(ns["norm_stats"]) == ["actions"]      # openpi's key after repacking
+    st = ns["norm_stats"]["actions"]
+    assert set(st) == {"mean", "std", "q01", "q99"} and all(len(v) == 18 for v in st.values())
+    cont = [i for i in range(18) if i not in range(12, 17)]
+    assert np.allclose(np.asarray(st["mean"])[cont], a.mean(0)[cont], atol=1e-6)
+    wide = [i for i in cont if np.quantile(a[:, i], 0.99) - np.quantile(a[:, i], 0.01) >= lerobot.MIN_QUANTILE_RANGE]
+    assert len(wide) >= 12                                   # the wrist deltas move
+    assert np.allclose(np.asarray(st["q99"])[wide], np.quantile(a, 0.99, axis=0)[wide], atol=1e-6)
+    assert np.allclose(np.asarray(st["q01"])[wide], np.quantile(a, 0.01, axis=0)[wide], atol=1e-6)

@@ -110,12 +110,13 @@ def _reason(e: Exception, path: str) -> str:
 
 
 def summary_table(results: list[dict], failures: list[dict]) -> str:
-    lines = [f"{'episode':40s} {'kind':6s} {'steps':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s}"]
+    lines = [f"{'episode':40s} {'kind':6s} {'steps':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s} video"]
     for r in results:
         b = r["bins"]
         h = lambda d: "/".join(str(b[d][k]) for k in ("-1", "0", "1"))  # noqa: E731
         lines.append(f"{Path(r['path']).name[:40]:40s} {r['kind']:6s} {r['steps']:7d} {100 * r['flagged_share']:7.1f}% "
-                     f"{h('vx'):>16s} {h('vy'):>16s} {h('yaw'):>16s} {r['gripper_closed_share'][0]:5.2f}/{r['gripper_closed_share'][1]:.2f}")
+                     f"{h('vx'):>16s} {h('vy'):>16s} {h('yaw'):>16s} {r['gripper_closed_share'][0]:5.2f}/{r['gripper_closed_share'][1]:.2f} "
+                     f"{Path(r['video']).name if r.get('video') else '-'}")
     steps = sum(r["steps"] for r in results)
     flagged = sum(r["steps"] * r["flagged_share"] for r in results) / max(steps, 1)
     lines.append(f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} steps "

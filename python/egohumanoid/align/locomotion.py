@@ -50,7 +50,7 @@ def window_mean(x: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
 def quantise(vel: np.ndarray, thresholds: tuple[float, float, float]) -> np.ndarray:
     """(T, 3) velocities -> bins in {-1, 0, 1} by sign where |v| exceeds the threshold."""
     th = np.asarray(thresholds)
-    return (np.sign(vel) * (np.abs(vel) > th)).astype(np.float32)
+    return (np.sign(vel) * (np.abs(vel) > th) + 0.0).astype(np.float32)   # + 0.0: no -0.0 in the data
 
 
 def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:

@@ -57,7 +57,7 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     ax[2].legend(fontsize=7, loc="upper right")
     for j, (c, name) in enumerate(zip("rgb", ("vx", "vy", "yaw"))):
         ax[3].step(t, ep.actions[:, spec.LOCOMOTION.start + j] + 0.06 * (j - 1), c, where="post", lw=1.2, label=name)
-    ax[3].set_ylabel("locomotion bin")
+    ax[3].set_ylabel("locomotion bin\n(drawn offset by 0.06\nto stay apart)")
     ax[3].set_yticks([-1, 0, 1])
     ax[3].legend(fontsize=7, loc="upper right")
     for k, (c, side) in enumerate(zip("mc", ("left", "right"))):
@@ -67,7 +67,7 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
             close = float(ep.meta.get("grasp_close_above", 1.0))
             ax[4].plot(t, ep.grasp_signal[:, k] * 0.5 / close, c, lw=0.6, alpha=0.6, label=f"{side} signal")
     ax[4].axhline(0.5, color="k", ls=":", lw=0.6)
-    ax[4].set_ylabel("gripper")
+    ax[4].set_ylabel("gripper state\nsignal x 0.5 / close threshold\n(dotted: close threshold)")
     ax[4].legend(ncol=4, fontsize=7, loc="upper right")
     ax[5].plot(t, np.cumsum(ep.actions[:, spec.DELTA_HEIGHT]), "k", lw=1, label="cumulative delta height [m]")
     for bit, c in ((Flag.LEFT_HAND_LOST, "m"), (Flag.RIGHT_HAND_LOST, "c"), (Flag.RECORDING_GAP, "r"),
@@ -78,7 +78,10 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     ax[5].set_ylabel("height / flags")
     ax[5].set_xlabel("time [s]")
     ax[5].legend(ncol=5, fontsize=7, loc="upper right")
-    fig.suptitle(title or f"{ep.source} episode, {len(ep)} steps at 20 Hz")
+    video = ep.meta.get("video")
+    fig.suptitle(f"{title + ': ' if title else ''}{ep.source} episode, {len(ep)} steps at 20 Hz "
+                 f"({len(ep) / 20.0:.1f} s), {100 * ep.flagged_share:.1f}% flagged, "
+                 f"video: {Path(video).name if video else 'none'}")
     fig.tight_layout()
     out = Path(out)
     fig.savefig(out, dpi=90)
@@ -87,8 +90,14 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
 
 
 def main(args) -> int:
-    ep = load_episode(args.episode, args.config)
+    import sys
+
+    try:
+        ep = load_episode(args.episode, args.config)
+    except (OSError, ValueError) as e:       # bad input: say which file and why, no traceback
+        print(f"align plot: cannot load {args.episode}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
     out = args.out or str(Path(args.episode).with_suffix(".png"))
     plot_episode(ep, out, title=Path(args.episode).name)
-    print(out)
+    print(f"wrote {out}")
     return 0

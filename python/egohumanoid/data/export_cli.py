@@ -81,6 +81,9 @@ def main(args) -> int:
 
     from egohumanoid.data.lerobot import ExportItem, write_lerobot
 
+    if Path(args.out).exists() and not args.force:      # before minutes of loading, not after
+        print(f"export lerobot: {args.out} exists; pass --force to replace it", file=sys.stderr)
+        return 2
     items, failures = [], []
     for s in tqdm(args.inputs, desc="load episodes", unit="episode", file=sys.stderr):
         p = Path(s)
