@@ -273,3 +273,13 @@ def test_bench_view_json_has_every_key_the_issue_names():
     assert res["psnr_shift_oracle"] >= res["psnr_shift"] - 1e-9  # the hindsight search includes no worse shift
     assert res["psnr_aligned_valid"] > res["psnr_unaligned_valid"] + 6.0
     assert res["reproject_fps"] > 0 and res["inpaint_fps"] > 0
+
+
+@pytest.mark.parametrize("seeds,size,fovy,out_hw", [((10, 11), (301, 203), 66.0, (224, 224)),
+                                                   ((12,), (400, 300), 50.0, (128, 200))])
+def test_quality_targets_hold_on_unseen_scenes_intrinsics_and_sizes(cfg, seeds, size, fovy, out_hw):
+    c = dataclasses.replace(cfg, output=dataclasses.replace(cfg.output, height_px=out_hw[0], width_px=out_hw[1]))
+    s = ev.render_samples(seeds, 2, width=size[0], height=size[1], fovy_deg=fovy, progress=False)
+    q = ev.quality(s, c, progress=False)
+    assert q["per_sample_min_gain_valid_db"] >= 6.0
+    assert q["psnr_aligned"] > max(q["psnr_unaligned"], q["psnr_shift"]) + 3.0
