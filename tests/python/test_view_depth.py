@@ -168,3 +168,13 @@ def test_floor_scale_with_a_pitch_prior_off_by_up_to_10_degrees(seed):
                 k = metric_scale_from_floor(f.depth / 2.0, scene.K, float(p.T_world_human[2, 3]),
                                             p.pitch_down_rad + math.radians(err_deg))
                 assert k == pytest.approx(2.0, rel=0.003), f"pitch {math.degrees(p.pitch_down_rad):.0f}{err_deg:+d}"
+
+
+def test_file_depth_float_tiff_is_metres_and_8_bit_is_refused(tmp_path):
+    rgb = np.zeros((6, 8, 3), np.uint8)
+    d = np.linspace(0.5, 4.0, 48, dtype=np.float32).reshape(6, 8)
+    assert cv2.imwrite(str(tmp_path / "a.tiff"), d)
+    np.testing.assert_allclose(FileDepth(tmp_path).depth(rgb, "a"), d)
+    cv2.imwrite(str(tmp_path / "b.png"), (d * 50).astype(np.uint8))
+    with pytest.raises(ValueError, match="uint8 depth cannot hold metric depth"):
+        FileDepth(tmp_path).depth(rgb, "b")

@@ -173,8 +173,8 @@ class SimDepth:
 
 class FileDepth:
     """Recorded metric depth, one file per frame in ``directory``: ``<key>.npy`` (float, metres,
-    times ``scale``), or ``<key>.png`` / ``<key>.tiff`` 16-bit (millimetres unless ``scale`` says
-    otherwise: metres = value * scale, default 0.001)."""
+    times ``scale``), ``<key>.png`` / ``<key>.tiff`` 16-bit (millimetres unless ``scale`` says
+    otherwise: metres = value * scale, default 0.001), or a float32 ``<key>.tiff`` (metres)."""
 
     name = "file"
     metric = True
@@ -198,8 +198,14 @@ class FileDepth:
         else:
             raw = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
             if raw is None or raw.ndim != 2:
-                raise ValueError(f"{p}: expected a single-channel 16-bit depth image")
-            d = raw.astype(np.float32) * np.float32(0.001 if self.scale is None else self.scale)
+                raise ValueError(f"{p}: expected a single-channel depth image (16-bit millimetres or float metres)")
+            if raw.dtype in (np.float32, np.float64):  # float TIFF: metres already
+                d = raw.astype(np.float32) * np.float32(1.0 if self.scale is None else self.scale)
+            elif raw.dtype in (np.uint16, np.int32):
+                d = raw.astype(np.float32) * np.float32(0.001 if self.scale is None else self.scale)
+            else:
+                raise ValueError(f"{p}: {raw.dtype} depth cannot hold metric depth; write 16-bit millimetres "
+                                 "or float32 metres")
         if d.shape != rgb.shape[:2]:
             d = cv2.resize(d, (rgb.shape[1], rgb.shape[0]), interpolation=cv2.INTER_NEAREST)
         return d
@@ -208,7 +214,7 @@ class FileDepth:
 class MoGeDepth:
     """MoGe (Wang et al. 2025) point-map estimation, made metric with the floor-plane scale.
 
-    Follows the paper: inference at 720x1280, depth bilinearly upsampled to the input size, MoGe's
+    Follows the paper: inference at 720x1280 (that many pixels at the frame's aspect ratio), depth bilinearly upsampled to the input size, MoGe's
     validity mask applied. Weights are loaded from a local path (``weights`` or the env var
     ``EGOHUMANOID_MOGE_WEIGHTS``); nothing is downloaded.
     """
@@ -239,7 +245,10 @@ class MoGeDepth:
     def depth(self, rgb: np.ndarray, key: str) -> np.ndarray:
         torch = self._torch
         h, w = rgb.shape[:2]
-        big = cv2.resize(rgb, (self.infer_hw[1], self.infer_hw[0]), interpolation=cv2.INTER_LINEAR)
+        # The paper's 720x1280 pixel budget, at the frame's own aspect ratio (stretching a 4:3 frame
+        # to 16:9 would give MoGe non-square pixels and bend its geometry).
+        s = math.sqrt(self.infer_hw[0] * self.infer_hw[1] / (h * w))
+        big = cv2.resize(rgb, (round(w * s), round(h * s)), interpolation=cv2.INTER_LINEAR)
         x = torch.from_numpy(big).to(self.device).permute(2, 0, 1).float() / 255.0
         fov_x = math.degrees(2 * math.atan(0.5 * w / self.K[0, 0]))
         with torch.no_grad():
