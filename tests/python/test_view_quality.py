@@ -283,3 +283,19 @@ def test_quality_targets_hold_on_unseen_scenes_intrinsics_and_sizes(cfg, seeds, 
     q = ev.quality(s, c, progress=False)
     assert q["per_sample_min_gain_valid_db"] >= 6.0
     assert q["psnr_aligned"] > max(q["psnr_unaligned"], q["psnr_shift"]) + 3.0
+
+
+def test_cli_training_draw_differs_between_episodes_with_one_seed(tmp_path, moving_episode):
+    import shutil
+    src, dep = moving_episode
+    drops = []
+    for name in ("episode_a", "episode_b", "episode_a"):
+        ep = tmp_path / f"in{len(drops)}" / name
+        shutil.copytree(src, ep)
+        out = tmp_path / f"out{len(drops)}"
+        assert _run(["align", "view", str(ep), "--depth", f"file:{dep}", "--out", str(out), "--limit", "1",
+                     "--training", "--seed", "0"]) == 0
+        drops.append(json.loads((out / "manifest.json").read_text())["frames"]["000000"]["drop_m"])
+    assert drops[0] != drops[1]      # same --seed, another episode: another offset
+    assert drops[0] == drops[2]      # same episode name: the same offset, wherever it lives
+    assert all(abs(d - 0.25) <= 0.05 for d in drops)

@@ -20,6 +20,7 @@ import logging
 import os
 import re
 import sys
+import zlib
 from pathlib import Path
 
 import cv2
@@ -43,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--inpaint", choices=("opencv", "sd2"), default=None, help="override inpaint.provider")
     parser.add_argument("--training", action="store_true",
                         help="apply the paper's +-noise to the camera drop (seeded by --seed)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the training-time draw")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the training-time draw (combined with the episode's name, so episodes differ)")
     parser.add_argument("--batch-size", type=int, default=None, help="frames per batch (default: config)")
     parser.add_argument("--views", type=int, default=3, help="sim input: view pairs per scene (default 3)")
     parser.add_argument("--preview", action="store_true", help="write a PNG grid per sample")
@@ -65,6 +67,11 @@ class _Item:
     T: np.ndarray | None = None        # sim only: true human -> robot transform
     K: np.ndarray | None = None        # sim only
     drop_m: float = float("nan")
+
+
+def _episode_name(spec: str) -> str:
+    """Name of the episode an INPUT holds: the folder's or video's name (path-independent)."""
+    return spec if spec.startswith("sim:") else Path(spec).resolve().name
 
 
 def _parse_seeds(spec: str) -> list[int]:
@@ -237,10 +244,15 @@ def main(args: argparse.Namespace) -> int:
         return 2
 
     # One draw for the whole episode (or per frame), independent of batching and of resuming.
-    drops = np.array([it.drop_m for it in items]) if sim else sample_drops(cfg, len(items), args.training, args.seed)
+    # The draw is keyed by (--seed, episode name): episodes processed with the same --seed still
+    # get different offsets (the augmentation), and one episode always gets the same (resume).
+    episode_id = zlib.crc32(_episode_name(args.input).encode())
+    drops = (np.array([it.drop_m for it in items]) if sim
+             else sample_drops(cfg, len(items), args.training, (args.seed, episode_id)))
     manifest_path = out / "manifest.json"
     settings = {"input": args.input, "depth": args.depth or ("sim" if sim else cfg.depth.provider),
                 "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
+                "episode_id": episode_id,
                 "out_hw": list(cfg.out_hw), "config": json.loads(json.dumps(dataclasses.asdict(cfg)))}
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     if manifest:

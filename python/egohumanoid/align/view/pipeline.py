@@ -79,18 +79,20 @@ def make_inpainter_from_config(cfg: ViewConfig) -> Inpainter:
                         ic.seed, ic.sd2_device, batch_size=cfg.batch_size)
 
 
-def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int, start: int = 0) -> np.ndarray:
+def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int | Sequence[int], start: int = 0) -> np.ndarray:
     """Camera drop [m] of frames ``start .. start + n - 1``: the configured one, plus the paper's
-    uniform noise in training, drawn once per episode (seeded by ``seed``) or, with
-    ``noise_per_frame``, per frame from ``(seed, frame index)``, so any slice of an episode
-    gets the same values however it is batched or resumed."""
+    uniform noise in training, drawn once per episode (seeded by ``seed``, an int or a sequence
+    of ints such as ``(run seed, episode id)``) or, with ``noise_per_frame``, per frame from
+    ``(seed, frame index)``, so any slice of an episode gets the same values however it is
+    batched or resumed."""
     t = cfg.target
     if not training or t.train_noise_m == 0:
         return np.full(n, t.drop_m)
     a = t.train_noise_m
+    key = [int(x) for x in np.atleast_1d(seed)]
     if t.noise_per_frame:
-        return np.array([t.drop_m + np.random.default_rng([seed, i]).uniform(-a, a) for i in range(start, start + n)])
-    return np.full(n, t.drop_m + np.random.default_rng(seed).uniform(-a, a))
+        return np.array([t.drop_m + np.random.default_rng([*key, i]).uniform(-a, a) for i in range(start, start + n)])
+    return np.full(n, t.drop_m + np.random.default_rng(key).uniform(-a, a))
 
 
 def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
