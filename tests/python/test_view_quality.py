@@ -238,6 +238,10 @@ def test_cli_refuses_to_resume_with_different_settings(tmp_path, moving_episode,
     assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "2",
                  "--set", "target.drop_m=0.4"]) == 2
     assert "different settings (config)" in capsys.readouterr().err
+    # another batch size changes no frame: resuming with it is fine
+    assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "3",
+                 "--batch-size", "1"]) == 0
+    assert len(list((out / "frames").iterdir())) == 3
 
 
 def test_cli_reports_a_frame_without_floor_and_keeps_finished_frames(tmp_path, moving_episode, capsys):

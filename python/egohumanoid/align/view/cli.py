@@ -256,7 +256,11 @@ def main(args: argparse.Namespace) -> int:
                 "out_hw": list(cfg.out_hw), "config": json.loads(json.dumps(dataclasses.asdict(cfg)))}
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     if manifest:
-        changed = sorted(k for k, v in settings.items() if k in manifest and manifest[k] != v)
+        def output_affecting(d):  # batching changes no frame (tested), so a resume may use another
+            return {**d, "config": {k: v for k, v in d.get("config", {}).items() if k != "batch_size"}}
+
+        old = output_affecting(manifest)
+        changed = sorted(k for k, v in output_affecting(settings).items() if k in old and old[k] != v)
         if changed:
             print(f"egohumanoid align view: {out} holds a run with different settings ({', '.join(changed)}); "
                   "resuming would mix them: use another --out or delete it", file=sys.stderr)

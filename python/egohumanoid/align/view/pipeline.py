@@ -98,7 +98,7 @@ def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int | Sequence[i
 def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
                cfg: ViewConfig | None = None, *, keys: Sequence[str] | None = None,
                K_src: np.ndarray | None = None, T_src_to_dst: np.ndarray | None = None,
-               drops_m: Sequence[float] | None = None, training: bool = False, seed: int = 0,
+               drops_m: Sequence[float] | None = None, training: bool = False, seed: int | Sequence[int] = 0,
                inpainter: Inpainter | None = None, temporal: TemporalConsistency | None = None,
                details: bool = False):
     """Align an episode's human frames to the robot viewpoint.
@@ -113,7 +113,8 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
         drops_m: explicit per-frame camera drops [m] (e.g. drawn once for a whole episode that is
             processed in batches); overrides ``training``.
         training: draw the drop with the paper's +-noise (per episode unless noise_per_frame).
-        seed: seed of that draw (and of the inpainter).
+        seed: seed of that draw, an int or a sequence of ints: give each episode its own (e.g.
+            ``(run_seed, episode_index)``), since one seed gives one drop.
         inpainter: override the configured inpainter.
         temporal: video-consistency state to carry across calls (batches of one episode);
             default: a fresh one when cfg.inpaint.temporal is set.
