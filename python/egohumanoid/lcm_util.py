@@ -35,9 +35,9 @@ def lcm_url(port: int = DEFAULT_PORT, group: str = DEFAULT_GROUP) -> str:
 
 def channels(suffix: str = "") -> dict[str, str]:
     """{key: channel name + suffix} for every channel of config/channels.yaml."""
-    with open(config_path("channels.yaml")) as f:
-        table = yaml.safe_load(f)["channels"]
-    return {key: entry["name"] + suffix for key, entry in table.items()}
+    from egohumanoid.deploy.channels import Channels
+
+    return Channels(suffix).all()
 
 
 def free_port() -> int:

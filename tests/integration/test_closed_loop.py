@@ -151,13 +151,13 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
 
 
 def _commands(spec) -> dict[str, list[tuple]]:
-    """Joint and locomotion commands from the log, every field but ``seq`` (the controller's
-    publisher numbers joint and locomotion messages from one counter in thread-timing order)."""
+    """Joint and locomotion commands from the log, every field (seq included: the control thread
+    numbers the commands, so the numbering is deterministic too)."""
     out: dict[str, list[tuple]] = {"joint_command": [], "locomotion_command": []}
     for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, tuple(out)):
         assert m is not None
         out[key].append(tuple(tuple(v) if isinstance(v, list) else v
-                              for f, v in ((f, getattr(m, f)) for f in m.__slots__) if f != "seq"))
+                              for f, v in ((f, getattr(m, f)) for f in m.__slots__)))
     return out
 
 

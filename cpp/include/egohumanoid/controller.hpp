@@ -99,6 +99,7 @@ class Controller {
 
   // counters
   int64_t cycles_ = 0, overruns_ = 0, ik_unreachable_ = 0;
+  int64_t commands_ = 0;  // command pairs produced (their seq)
   std::array<int64_t, 2001> cycle_hist_{};  // 1 us bins, last = overflow
   double cycle_sum_us_ = 0, cycle_max_us_ = 0;
   int64_t cycle_n_ = 0;

@@ -105,7 +105,6 @@ class LcmBridge {
   mutable std::mutex lat_mu_;
   int64_t lat_ring_[512] = {0};
   int64_t lat_count_ = 0;
-  int64_t out_seq_ = 0;
 };
 
 }  // namespace egohumanoid

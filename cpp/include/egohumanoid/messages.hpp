@@ -25,12 +25,14 @@ struct RobotState {
 
 struct JointCommand {
   int64_t timestamp_us = 0;
+  int64_t seq = 0;                   // numbered by the control thread (deterministic in lock-step)
   BodyVec q{}, dq{}, kp{}, kd{};     // targets [rad], [rad/s], gains
   HandVec hand_q{}, hand_kp{}, hand_kd{};
 };
 
 struct LocoCommand {
   int64_t timestamp_us = 0;
+  int64_t seq = 0;
   double vx = 0, vy = 0, yaw_rate = 0;  // base frame [m/s], [rad/s]
   double base_height = 0;               // [m]
 };

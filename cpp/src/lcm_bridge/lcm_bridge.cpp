@@ -180,7 +180,7 @@ void LcmBridge::publish_loop() {
     while (joint_out.try_pop(jc)) {
       any = true;
       jm.timestamp_us = jc.timestamp_us;
-      jm.seq = out_seq_;
+      jm.seq = jc.seq;
       std::copy(jc.q.begin(), jc.q.end(), jm.q);
       std::copy(jc.dq.begin(), jc.dq.end(), jm.dq);
       std::copy(jc.kp.begin(), jc.kp.end(), jm.kp);
@@ -191,7 +191,7 @@ void LcmBridge::publish_loop() {
       // Locomotion first: a lock-step simulator steps on the joint command.
       if (loco_out.try_pop(lc)) {
         lm.timestamp_us = lc.timestamp_us;
-        lm.seq = out_seq_;
+        lm.seq = lc.seq;
         lm.vx = lc.vx;
         lm.vy = lc.vy;
         lm.yaw_rate = lc.yaw_rate;
@@ -199,12 +199,11 @@ void LcmBridge::publish_loop() {
         lcm_.publish(ch_.locomotion_command, &lm);
       }
       lcm_.publish(ch_.joint_command, &jm);
-      ++out_seq_;
     }
     while (loco_out.try_pop(lc)) {
       any = true;
       lm.timestamp_us = lc.timestamp_us;
-      lm.seq = out_seq_++;
+      lm.seq = lc.seq;
       lm.vx = lc.vx;
       lm.vy = lc.vy;
       lm.yaw_rate = lc.yaw_rate;

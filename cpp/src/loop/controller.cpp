@@ -314,6 +314,7 @@ bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
 
 void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
   jc.timestamp_us = t;
+  jc.seq = commands_;
   const bool estop = mode_ == Mode::kEstop;
   for (int i = 0; i < kNumBodyJoints; ++i) {
     const auto u = static_cast<size_t>(i);
@@ -338,6 +339,7 @@ void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noe
     jc.hand_kd[u] = estop ? cfg_.hand_kd : cfg_.hand_kd;
   }
   lc.timestamp_us = t;
+  lc.seq = commands_++;
   const bool moving = mode_ == Mode::kRunning;
   lc.vx = moving ? loco_out_.vx_m_s : 0.0;
   lc.vy = moving ? loco_out_.vy_m_s : 0.0;

@@ -119,9 +119,10 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     if not args.no_netns:
-        from egohumanoid.netns import ensure_private_network
+        from egohumanoid.deploy.netns import in_netns, reexec_in_netns
 
-        ensure_private_network()
+        if not in_netns():
+            reexec_in_netns([sys.executable, "-m", "egohumanoid.cli"] + sys.argv[1:])
     out = run(args)
     if args.json:
         print(json.dumps(out))
