@@ -25,9 +25,31 @@ def test_tangent_filter_reproduces_a_cubic_rotation_exactly():
     base = Rotation.from_rotvec([0.4, -1.0, 2.0]).as_matrix()
     R = base @ _rot([1, 2, 3], 0.5 + 2.0 * t - 1.5 * t ** 2 + 0.8 * t ** 3)
     out = so3.smooth_rotations(R, 11, 3)
-    assert np.allclose(out, R, atol=1e-9)             # one-axis polynomial (degree <= order) is exact, ends included
-    at = np.arange(0, 60, 5)
+    assert np.allclose(out[5:-5], R[5:-5], atol=1e-9)  # one-axis polynomial (degree <= order) is exact inside
+    at = np.arange(5, 55, 5)
     assert np.allclose(so3.smooth_rotations(R, 11, 3, at=at), R[at], atol=1e-9)
+    # the ends use a straight line (so3.EDGE_ORDER): exact for a constant angular velocity, ends included
+    R1 = base @ _rot([1, 2, 3], 0.5 + 2.0 * t)
+    assert np.allclose(so3.smooth_rotations(R1, 11, 3), R1, atol=1e-9)
+
+
+def test_end_samples_are_not_noisier_than_the_middle():
+    """scipy's mode 'interp' evaluates the cubic off-centre at the ends, 1.95x the centre's noise at
+    the first sample; the linear end fit keeps it at 1.24x."""
+    from scipy.signal import savgol_filter
+
+    rng = np.random.default_rng(1)
+    x = rng.normal(0, 1.0, (20000, 40)) + np.arange(40) * 0.1       # a ramp plus unit noise
+    ours = so3.savgol(x.T, 11, 3).T - np.arange(40) * 0.1
+    scipy_interp = savgol_filter(x, 11, 3, axis=1, mode="interp") - np.arange(40) * 0.1
+    centre = ours[:, 20].std()
+    assert ours[:, 0].std() < 1.3 * centre and ours[:, -1].std() < 1.3 * centre
+    assert scipy_interp[:, 0].std() > 1.8 * centre
+    t = np.linspace(0, 1, 60)
+    R = _rot([0.3, 1, 0.2], 0.4 * t)
+    noisy = R @ Rotation.from_rotvec(rng.normal(0, 0.02, (60, 3))).as_matrix()
+    err = np.linalg.norm(so3.so3_log(np.swapaxes(R, 1, 2) @ so3.smooth_rotations(noisy, 11, 3)), axis=1)
+    assert err[0] < 0.04                                             # a single draw, 2 sigma of the edge noise
 
 
 def test_tangent_filter_crosses_pi_without_flipping():

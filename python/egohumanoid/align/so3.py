@@ -4,6 +4,12 @@ Rotations are (..., 3, 3) matrices; rotation vectors (..., 3) [rad]; poses (...,
 The tangent-space Savitzky-Golay filter never averages quaternions: each output rotation R_i is
 smoothed as R_i exp(sum_k c_k log(R_i^T R_k)) over its window, with the reference R_i local to
 the window, so the tangent coordinates stay small and far from the log's cut at pi.
+
+Ends of a series: the first and last ``window // 2`` samples have no centred window. scipy's mode
+'interp' evaluates the order-3 fit off-centre there: at the very first sample (window 11) the
+noise is 1.95x the centre's. These samples instead get a straight line fitted to the same window
+(EDGE_ORDER): 1.24x, exact for constant velocity. This matters: the first pose of an episode is
+where integrated deltas start from (tested in tests/python/test_align_filters.py).
 """
 
 from __future__ import annotations
@@ -67,10 +73,17 @@ def integrate_deltas(T0: np.ndarray, deltas: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Polynomial order of the fit at the ends of a series (see the module docstring).
+EDGE_ORDER = 1
+
+
 @lru_cache(maxsize=64)
 def _sg_table(window: int, order: int) -> np.ndarray:
-    """(window, window) table: row ``pos`` = dot coefficients of the fit evaluated at ``pos``."""
-    return np.stack([savgol_coeffs(window, order, pos=pos, use="dot") for pos in range(window)])
+    """(window, window) table: row ``pos`` = dot coefficients of the fit over one window evaluated at
+    ``pos``: order ``order`` at the centre, min(order, EDGE_ORDER) off-centre (only the ends use those)."""
+    h = window // 2
+    return np.stack([savgol_coeffs(window, order if pos == h else min(order, EDGE_ORDER), pos=pos, use="dot")
+                     for pos in range(window)])
 
 
 def _fit_window(n: int, window: int, order: int) -> tuple[int, int]:
@@ -82,12 +95,18 @@ def _fit_window(n: int, window: int, order: int) -> tuple[int, int]:
 
 
 def savgol(x: np.ndarray, window: int, order: int) -> np.ndarray:
-    """Savitzky-Golay smoothing along axis 0 with polynomial fits at the ends (mode 'interp')."""
+    """Savitzky-Golay smoothing along axis 0; the first and last window // 2 samples by a fit of
+    order EDGE_ORDER over the first / last window (module docstring)."""
     x = np.asarray(x, dtype=np.float64)
     w, o = _fit_window(len(x), window, order)
     if w < 3:
         return x.copy()
-    return savgol_filter(x, w, o, axis=0, mode="interp")
+    y = savgol_filter(x, w, o, axis=0, mode="interp")
+    h = w // 2
+    tab = _sg_table(w, o)
+    y[:h] = np.tensordot(tab[:h], x[:w], axes=(1, 0))
+    y[len(x) - h:] = np.tensordot(tab[w - h:], x[len(x) - w:], axes=(1, 0))
+    return y
 
 
 def smooth_rotations(R: np.ndarray, window: int, order: int, at: np.ndarray | None = None) -> np.ndarray:
