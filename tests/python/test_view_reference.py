@@ -256,3 +256,26 @@ def test_concurrent_calls_with_one_geometry_are_independent():
     for i, (img, valid) in enumerate(par):
         np.testing.assert_array_equal(img, serial[i % 6][0])
         np.testing.assert_array_equal(valid, serial[i % 6][1])
+
+
+@pytest.mark.parametrize("src_hw,out_hw,forward_m", [((360, 640), (224, 224), 0.6), ((120, 160), (120, 160), 0.9)])
+def test_moving_closer_leaves_no_cracks_with_default_options(src_hw, out_hw, forward_m):
+    # the move enlarges the surface (~1.6-2.5x): sampling density must follow the magnification,
+    # not just the intrinsics' ratio (decimating 640 -> 320 columns would crack at 224 px)
+    import cv2
+    h, w = src_hw
+    K = np.array([[0.55 * w, 0, 0.47 * w], [0, 0.6 * w, 0.52 * h], [0, 0, 1.0]])
+    rng = np.random.default_rng(9)
+    rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    v, u = np.mgrid[0:h, 0:w]
+    rays = np.linalg.solve(K, np.stack([u.ravel(), v.ravel(), np.ones(h * w)])).T.reshape(h, w, 3)
+    n = np.array([0.1, -0.3, -1.0])
+    depth = (1.5 / -(rays @ n)).astype(np.float32)
+    T = rigid((2, 3, 0), (0.0, 0.05, -forward_m))
+    K_dst = scale_intrinsics(K, src_hw, out_hw)
+    _, v1 = reproject(rgb, depth, K, T, K_dst, out_hw, **EXACT)
+    closed = cv2.morphologyEx(v1.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    interior = cv2.erode(closed, np.ones((7, 7), np.uint8)).astype(bool)
+    assert interior.mean() > 0.5
+    _, v = reproject(rgb, depth, K, T, K_dst, out_hw)
+    assert v[interior].mean() > 0.998

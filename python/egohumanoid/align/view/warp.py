@@ -10,7 +10,8 @@ the sample's distance to the pixel centre instead, so that among samples of one 
 equal to 3e-5) the most central one wins.
 
 Against cracks: when the destination samples the scene more densely than the source does
-(upsampling), the source is supersampled by an integer factor first (RGB bilinear, depth
+(upsampling, or a move towards the scene: the sampling density follows the move's
+magnification, the 95th percentile of ``z_src / z_dst``), the source is supersampled by an integer factor first (RGB bilinear, depth
 replicated, so no depth is ever interpolated across an edge); after the warp, one-pixel cracks
 whose two opposite neighbours lie on the same surface (depths within ``crack_rel_tol``) are
 filled with their mean. When the destination is coarser (640x360 -> 224x224), the source is
@@ -90,19 +91,45 @@ def _geometry(h, w, K_src, T, K_dst, oh, ow) -> _Geometry:
     return geo
 
 
-def auto_supersample(K_src: np.ndarray, K_dst: np.ndarray) -> int:
+def magnification(depth: np.ndarray, K_src: np.ndarray, T: np.ndarray, near_m: float = 0.05,
+                  step: int = 12) -> float:
+    """How much the move enlarges the scene: the 95th percentile of ``z_src / z_dst`` over a sparse
+    grid of valid points (1 for sideways moves and rotations about the centre, > 1 when moving
+    closer), clipped to [1, 4]. Sampling density must follow it, or moving closer cracks."""
+    d = np.asarray(depth)[step // 2::step, step // 2::step]
+    h, w = d.shape
+    # z_dst / z_src = T[2, :3] . K^-1 [u v 1] + T[2, 3] / z_src, linear in u and v
+    a = T[2, :3] @ np.linalg.inv(K_src)
+    u = (np.arange(w) * step + step // 2) * a[0]
+    v = (np.arange(h) * step + step // 2) * a[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_mag = (v[:, None] + u[None, :] + a[2]) + T[2, 3] / d
+        ok = np.isfinite(d) & (d > 0) & (inv_mag * d > near_m)
+    r = inv_mag[ok]
+    if r.size == 0:
+        return 1.0
+    k = max(0, int(0.05 * r.size) - 1)
+    return float(np.clip(1.0 / np.partition(r, k)[k], 1.0, 4.0))  # 95th percentile of z_src / z_dst
+
+
+def auto_supersample(K_src: np.ndarray, K_dst: np.ndarray, mag: float = 1.0) -> int:
     """Integer supersampling factor so each destination pixel receives >= ~1.5 source samples
-    per axis on a fronto-parallel surface (1 when downsampling)."""
-    ratio = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1]))
-    return max(1, math.ceil(1.5 * ratio - 1e-9))
+    per axis on a fronto-parallel surface enlarged ``mag`` times by the move (1 while the source
+    already gives >= 1.2 samples per destination pixel)."""
+    ratio = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1])) * mag
+    if ratio <= 1.0 / 1.2:  # >= 1.2 samples per pixel already: one-pixel cracks are filled after the warp
+        return 1
+    return max(2, math.ceil(1.5 * ratio - 1e-9))
 
 
-def auto_decimate(K_src: np.ndarray, K_dst: np.ndarray) -> tuple[int, int]:
+def auto_decimate(K_src: np.ndarray, K_dst: np.ndarray, mag: float = 1.0) -> tuple[int, int]:
     """Integer source subsampling (x, y) keeping >= 1.4 source samples per destination pixel
-    (applied after the low-pass prefilter, so it costs no visible detail)."""
+    (applied after the low-pass prefilter, so it costs no visible detail), and >= 1.2 on
+    surfaces enlarged ``mag`` times by the move."""
     rx = abs(K_dst[0, 0] / K_src[0, 0])
     ry = abs(K_dst[1, 1] / K_src[1, 1])
-    return max(1, math.floor(1.0 / (1.4 * rx))), max(1, math.floor(1.0 / (1.4 * ry)))
+    return (max(1, min(math.floor(1.0 / (1.4 * rx)), math.floor(1.0 / (1.2 * rx * mag)))),
+            max(1, min(math.floor(1.0 / (1.4 * ry)), math.floor(1.0 / (1.2 * ry * mag)))))
 
 
 def _prefilter(rgb: np.ndarray, K_src: np.ndarray, K_dst: np.ndarray) -> np.ndarray:
@@ -181,7 +208,9 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     depth = _check_image(rgb, depth)
     _check_geometry(K_src, T, K_dst, out_hw)
     oh, ow = int(out_hw[0]), int(out_hw[1])
-    s = auto_supersample(K_src, K_dst) if supersample == "auto" else int(supersample)
+    auto = supersample == "auto" or decimate
+    mag = magnification(depth, K_src, T, near_m) if auto else 1.0
+    s = auto_supersample(K_src, K_dst, mag) if supersample == "auto" else int(supersample)
     if s < 1:
         raise ValueError(f"supersample must be >= 1 or 'auto', got {supersample}")
     if prefilter:
@@ -190,12 +219,12 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         h0, w0 = depth.shape
         # RGB bilinear only where the destination really magnifies; otherwise (supersampling just
         # against cracks) each sub-sample keeps its pixel's colour, so a pure-identity warp stays exact.
-        magnify = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1])) > 1.0 + 1e-6
+        magnify = max(abs(K_dst[0, 0] / K_src[0, 0]), abs(K_dst[1, 1] / K_src[1, 1])) * mag > 1.0 + 1e-6
         rgb = cv2.resize(rgb, (w0 * s, h0 * s), interpolation=cv2.INTER_LINEAR if magnify else cv2.INTER_NEAREST_EXACT)
         depth = np.repeat(np.repeat(depth, s, axis=0), s, axis=1)
         K_src = scale_intrinsics(K_src, (h0, w0), (h0 * s, w0 * s))
     rgba = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2RGBA).view(np.uint32)[..., 0]
-    dx, dy = auto_decimate(K_src, K_dst) if decimate and s == 1 else (1, 1)
+    dx, dy = auto_decimate(K_src, K_dst, mag) if decimate and s == 1 else (1, 1)
     if (dx, dy) != (1, 1):
         # Keep every dx-th column / dy-th row of the (already low-passed) source: same look,
         # fewer points. Pixel i of the subsampled grid is source pixel dx * i.
