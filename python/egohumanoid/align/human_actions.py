@@ -18,6 +18,13 @@ from egohumanoid.data.human_hdf5 import BODY, HumanRecording
 SIDES = ("left", "right")
 
 
+def dilate(mask: np.ndarray, half: int) -> np.ndarray:
+    """(N,) bool -> True within ``half`` samples of a True sample."""
+    if half <= 0 or not mask.any():
+        return mask.copy()
+    return np.convolve(mask.astype(np.int64), np.ones(2 * half + 1, dtype=np.int64), mode="same") > 0
+
+
 def step_flags(sample_flags: np.ndarray, step: int) -> np.ndarray:
     """(N,) uint8 per-sample flags -> (T,) OR over each step's window."""
     n = len(sample_flags)
@@ -77,7 +84,10 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     grasp_sig = np.zeros((len(steps), 2))
     for k, side in enumerate(SIDES):
         filled, held = fill_gaps(hands_b[:, k], hvalid[:, k], max_gap)
-        sample_flags[~hvalid[:, k]] |= np.uint8(Flag.LEFT_HAND_LOST if k == 0 else Flag.RIGHT_HAND_LOST)
+        # A sample is flagged when the smoothing window around it reaches a lost sample: its pose
+        # then depends on gap-filled values (a held pose jumps at the end of the gap).
+        lost = dilate(~hvalid[:, k], ub.sg_window // 2)
+        sample_flags[lost] |= np.uint8(Flag.LEFT_HAND_LOST if k == 0 else Flag.RIGHT_HAND_LOST)
         sample_flags[held] |= np.uint8(Flag.LEFT_HAND_HELD if k == 0 else Flag.RIGHT_HAND_HELD)
         if not hvalid[:, k].any():
             wrist_poses[:, k] = np.eye(4)           # never tracked: a fixed pose, zero deltas, all flagged
