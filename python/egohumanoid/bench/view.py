@@ -52,8 +52,9 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     errors = ev.depth_error_study(samples, cfg, progress=progress)
     scale = ev.floor_scale_study(samples)
     rc = cfg.reproject
-    fps = ev.reproject_fps(samples[0], cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=rc.decimate)
-    fps_full = ev.reproject_fps(samples[0], cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=False)
+    rate = ev.reproject_fps(samples, cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=rc.decimate)
+    fps = rate["fps"]
+    fps_full = ev.reproject_fps(samples, cfg.out_hw, iterations, prefilter=rc.prefilter, decimate=False)["fps"]
     inp = ev.inpaint_fps(samples, cfg, iterations)
     flick = ev.flicker_study(0, cfg, flicker_frames, progress=progress)
     # Machine-speed reference measured in the same run: a plain area resize 640x360 -> 224x224.
@@ -82,6 +83,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         "psnr_under_depth_error": errors,
         "floor_scale_recovery": scale,
         "reproject_fps": fps,
+        "reproject_fps_slowest_sample": rate["min_fps"],
         "reproject_fps_no_decimation": fps_full,
         "inpaint_fps": inp["inpaint_fps"],
         "inpaint_with_paste_back_fps": inp["inpaint_with_paste_back_fps"],
@@ -96,7 +98,8 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
             "scenes": scenes, "views_per_scene": views, "samples": len(samples),
             "source_hw": list(samples[0].human_rgb.shape[:2]), "output_hw": list(cfg.out_hw),
             "drop_m_range": [float(min(s.drop_m for s in samples)), float(max(s.drop_m for s in samples))],
-            "threads": 1, "timing": "reproject: best of 5 rounds; inpaint: mean over the scene set's holes",
+            "threads": 1, "timing": "reproject: every sample, best of 3 rounds each, warm cache (one transform per episode); "
+                      "inpaint: mean over the scene set's holes",
             "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
             "render_s": t_render, "machine": platform.machine(), "python": platform.python_version(),
             "numpy": np.__version__, "opencv": cv2.__version__,

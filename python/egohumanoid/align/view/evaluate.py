@@ -140,18 +140,24 @@ def floor_scale_study(samples, unknown_factor: float = 1.7) -> dict:
             "max_rel_error": float(np.max(errs))}
 
 
-def reproject_fps(sample: Sample, out_hw, iterations: int = 300, **options) -> float:
-    """Frames/s of :func:`reproject` on one sample (best of 5 rounds: the machine is shared)."""
-    K_dst = cam.scale_intrinsics(sample.K, sample.human_rgb.shape[:2], out_hw)
-    reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw, **options)  # warm cache
-    per_round = max(1, iterations // 5)
-    best = float("inf")
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(per_round):
-            reproject(sample.human_rgb, sample.human_depth, sample.K, sample.T, K_dst, out_hw, **options)
-        best = min(best, (time.perf_counter() - t0) / per_round)
-    return 1.0 / best
+def reproject_fps(samples: Sample | list[Sample], out_hw, iterations: int = 300, **options) -> dict:
+    """Frames/s of :func:`reproject` over the samples: each sample's time is its best of 3 rounds
+    (the machine is shared) with a warm geometry cache, as within an episode (one transform);
+    ``fps`` is the overall rate (total time of one pass over all samples), ``min_fps`` the slowest."""
+    samples = [samples] if isinstance(samples, Sample) else list(samples)
+    per_round = max(3, iterations // (3 * len(samples)))
+    times = []
+    for s in samples:
+        K_dst = cam.scale_intrinsics(s.K, s.human_rgb.shape[:2], out_hw)
+        reproject(s.human_rgb, s.human_depth, s.K, s.T, K_dst, out_hw, **options)  # warm cache
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(per_round):
+                reproject(s.human_rgb, s.human_depth, s.K, s.T, K_dst, out_hw, **options)
+            best = min(best, (time.perf_counter() - t0) / per_round)
+        times.append(best)
+    return {"fps": len(times) / sum(times), "min_fps": 1.0 / max(times)}
 
 
 def inpaint_fps(samples, cfg: ViewConfig, iterations: int = 300) -> dict:

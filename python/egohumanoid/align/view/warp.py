@@ -124,12 +124,12 @@ def auto_supersample(K_src: np.ndarray, K_dst: np.ndarray, mag: float = 1.0) -> 
 
 def auto_decimate(K_src: np.ndarray, K_dst: np.ndarray, mag: float = 1.0) -> tuple[int, int]:
     """Integer source subsampling (x, y) keeping >= 1.4 source samples per destination pixel
-    (applied after the low-pass prefilter, so it costs no visible detail), and >= 1.2 on
+    (applied after the low-pass prefilter, so it costs no visible detail), and >= 1.05 on
     surfaces enlarged ``mag`` times by the move."""
     rx = abs(K_dst[0, 0] / K_src[0, 0])
     ry = abs(K_dst[1, 1] / K_src[1, 1])
-    return (max(1, min(math.floor(1.0 / (1.4 * rx)), math.floor(1.0 / (1.2 * rx * mag)))),
-            max(1, min(math.floor(1.0 / (1.4 * ry)), math.floor(1.0 / (1.2 * ry * mag)))))
+    return (max(1, min(math.floor(1.0 / (1.4 * rx)), math.floor(1.0 / (1.05 * rx * mag)))),
+            max(1, min(math.floor(1.0 / (1.4 * ry)), math.floor(1.0 / (1.05 * ry * mag)))))
 
 
 def _prefilter(rgb: np.ndarray, K_src: np.ndarray, K_dst: np.ndarray) -> np.ndarray:
