@@ -23,7 +23,7 @@ output:
   width_px: 224
 
 reproject:
-  supersample: auto           # integer factor or "auto" (only when upsampling)
+  supersample: auto           # integer factor or "auto" (when the output magnifies: upsampling or moving closer)
   prefilter: true             # anti-alias when the output is coarser than the input
   decimate: true              # then subsample the source (2x faster warp, ~0.5 dB PSNR)
   fill_cracks: true           # close one-pixel cracks on continuous surfaces
