@@ -77,6 +77,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         "ssim_shift": q["ssim_shift"],
         "ssim_aligned_valid": q["ssim_aligned_valid"],
         "ssim_unaligned_valid": q["ssim_unaligned_valid"],
+        "ssim_shift_valid": q["ssim_shift_valid"],
         "hole_fraction": q["hole_fraction"],
         "gain_valid_db": q["gain_valid_db"],
         "per_sample_min_gain_valid_db": q["per_sample_min_gain_valid_db"],

@@ -102,6 +102,7 @@ def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: boo
             ssim_unaligned=metrics.ssim(unal, truth),
             ssim_unaligned_valid=metrics.ssim(unal, truth, v),
             ssim_shift=metrics.ssim(shift, truth),
+            ssim_shift_valid=metrics.ssim(shift, truth, v),
             hole_fraction=float(hole.mean()),
             **({"psnr_shift_oracle": best_shift_psnr(s, truth, cfg.out_hw)} if shift_oracle else {}),
         ))
