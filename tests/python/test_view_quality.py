@@ -305,3 +305,41 @@ def test_cli_training_draw_differs_between_episodes_with_one_seed(tmp_path, movi
     assert drops[0] != drops[1]      # same --seed, another episode: another offset
     assert drops[0] == drops[2]      # same episode name: the same offset, wherever it lives
     assert all(abs(d - 0.25) <= 0.05 for d in drops)
+
+
+def test_cli_real_kill_mid_run_then_resume_matches_an_uninterrupted_run(tmp_path):
+    # SIGKILL while the CLI writes frames (a real process, no cooperation), then the same command again
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from egohumanoid.align.view.scenes import GroundTruthScene
+    src, dep = tmp_path / "ep", tmp_path / "dep"
+    src.mkdir()
+    dep.mkdir()
+    with GroundTruthScene(2, 320, 180, 60.0) as scene:
+        for i, p in enumerate(scene.camera_path(scene.view_pairs(1, seed_offset=3)[0], 40, step_m=0.01)):
+            f = scene.render(p.T_world_human)
+            cv2.imwrite(str(src / f"{i:06d}.png"), cv2.cvtColor(f.rgb, cv2.COLOR_RGB2BGR))
+            np.save(dep / f"{i:06d}.npy", f.depth)
+    args = ["align", "view", str(src), "--depth", f"file:{dep}", "--preview", "--batch-size", "3", "--training",
+            "--set", "inpaint.temporal=true"]
+    cmd = [sys.executable, "-m", "egohumanoid.cli"]
+    assert _run(args + ["--out", str(tmp_path / "ref")]) == 0
+    run = tmp_path / "run"
+    proc = subprocess.Popen(cmd + args + ["--out", str(run)], stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (run / "frames").is_dir() and len(list((run / "frames").glob("0*.png"))) >= 4:
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.005)
+    assert proc.wait(timeout=60) == -signal.SIGKILL, "the run finished before it could be killed"
+    written = len(list((run / "frames").glob("0*.png")))
+    assert 4 <= written < 40
+    assert _run(args + ["--out", str(run)]) == 0
+    for sub in ("frames", "previews"):
+        ref = {p.name: p.read_bytes() for p in (tmp_path / "ref" / sub).iterdir()}
+        got = {p.name: p.read_bytes() for p in (run / sub).iterdir()}
+        assert got == ref, sub
