@@ -37,9 +37,9 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         os.environ[var] = "1"
     import cv2
     import numpy as np
-    import torch
 
-    torch.set_num_threads(1)
+    if "torch" in sys.modules:  # only MoGe/SD2 bring torch in; the measured paths never use it
+        sys.modules["torch"].set_num_threads(1)
     cv2.setNumThreads(1)
     from egohumanoid.align.view import evaluate as ev
     from egohumanoid.align.view.config import load_view_config
