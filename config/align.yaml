@@ -16,8 +16,9 @@ locomotion:
   sg_window: 11              # Savitzky-Golay window on the pelvis trajectory and heading [samples]
   sg_order: 3
   heading: facing            # facing (base frame x from the hip line, ours) | path_tangent (paper / official release)
-  gait_lowpass_hz: 0.6       # ours: zero-phase low-pass on vx, vy, yaw rate before binning, removes gait sway
-                             # (pelvis yaw +-5 deg and lateral sway at stride frequency ~1 Hz); 0 disables [Hz]
+  gait_lowpass_hz: 0.5       # ours: zero-phase low-pass on vx, vy, yaw rate before binning, removes gait sway
+                             # (pelvis yaw +-5 deg and lateral sway at the stride frequency, 0.5-2 Hz; at 0.6 Hz
+                             # a slow 0.5-0.6 Hz stride's lateral sway still crossed the vy threshold); 0 disables [Hz]
   path_tangent_min_speed_m_s: 0.05  # path_tangent only: below this speed the heading is held [m/s]
   vx_threshold_m_s: 0.04     # |mean vx| above this -> bin +-1
   vy_threshold_m_s: 0.04

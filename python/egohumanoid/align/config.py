@@ -29,7 +29,7 @@ class LocomotionConfig:
     sg_window: int = 11             # Savitzky-Golay window on the pelvis trajectory and heading [samples]
     sg_order: int = 3
     heading: str = "facing"         # "facing" (hip line) or "path_tangent" (the paper's variant)
-    gait_lowpass_hz: float = 0.6    # zero-phase low-pass on velocities before binning; 0 disables [Hz]
+    gait_lowpass_hz: float = 0.5    # zero-phase low-pass on velocities before binning; 0 disables [Hz]
     path_tangent_min_speed_m_s: float = 0.05  # path_tangent: hold the heading below this speed [m/s]
     vx_threshold_m_s: float = 0.04  # bin thresholds
     vy_threshold_m_s: float = 0.04
