@@ -200,7 +200,8 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
 
     Returns:
         ``(image, valid)``: uint8 (h, w, 3) with zeros in holes, and a bool (h, w) mask of pixels
-        that received a source point; plus the destination depth float32 (h, w) if asked.
+        that received a source point (or, with ``fill_cracks``, a one-pixel crack filled from its two
+        neighbours on one surface); plus the destination depth float32 (h, w) if asked.
     """
     K_src = np.asarray(K_src, dtype=np.float64)
     K_dst = np.asarray(K_dst, dtype=np.float64)
