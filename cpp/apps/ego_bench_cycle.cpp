@@ -126,8 +126,9 @@ int main(int argc, char** argv) {
   const StatusSnapshot st = ctl.status(t);
   std::printf(
       "{\"cycle_mean_us\": %.3f, \"cycle_p50_us\": %.3f, \"cycle_p99_us\": %.3f, \"cycle_max_us\": %.3f, "
-      "\"cycle_n\": %zu, \"cycle_mode\": \"%s\", \"cycle_chunks_accepted\": %lld, \"cycle_ik_unreachable\": %lld}\n",
+      "\"cycle_n\": %zu, \"cycle_mode\": \"%s\", \"cycle_chunks_accepted\": %lld, \"cycle_ik_unreachable\": %lld, "
+      "\"cycle_last_error\": \"%s\"}\n",
       mean, pct(all, 0.5), pct(all, 0.99), pct(all, 1.0), all.size(), mode_name(st.mode),
-      static_cast<long long>(st.chunks_accepted), static_cast<long long>(st.ik_unreachable));
+      static_cast<long long>(st.chunks_accepted), static_cast<long long>(st.ik_unreachable), st.last_error);
   return st.mode == Mode::kRunning ? 0 : 1;
 }

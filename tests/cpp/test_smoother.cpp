@@ -392,3 +392,35 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
   EXPECT_NEAR(out.yaw_rate_rad_s, 0.3, 1e-9);
   EXPECT_NEAR(out.height_m, 0.7, 1e-9);
 }
+
+// ruckig 0.19.4 returns ErrorExecutionTimeCalculation for a rest-to-rest move of 2 a^3 / j^2 plus
+// rounding (0.25 rad at a = 50 rad/s^2, j = 1000 rad/s^3): the controller's Dex3 postures hit it
+// (closed thumb_2 at 0.26 rad, target 0.01 inside the limit margin). The smoother must still move.
+TEST(JointSmoother, ProfileBoundaryMoveStillReachesItsTarget) {
+  JointSmootherConfig c = g1_like_config();
+  c.limit_margin_rad = 0.01;
+  for (int h = 0; h < spec::kNumHandJoints; ++h) {
+    JointLimit& j = c.joints[static_cast<size_t>(smoothed_hand_index(h))];
+    j.max_velocity_rad_s = 3.14;
+    j.max_acceleration_rad_s2 = 50.0;
+    j.max_jerk_rad_s3 = 1000.0;
+  }
+  JointSmoother s(c);
+  JointVector q{};
+  const int thumb2 = smoothed_hand_index(2);  // range [0, 1.74533]
+  q[static_cast<size_t>(thumb2)] = 0.26000000000000029;
+  s.reset(q);
+  JointSmootherInput in;
+  in.target_position_rad = q;
+  in.target_position_rad[static_cast<size_t>(thumb2)] = 0.0;  // clamped to 0.01: a 0.25 rad move
+  in.new_target = true;
+  JointSmootherOutput out;
+  int errors = 0;
+  for (int k = 0; k < 250; ++k) {
+    s.update(in, out);
+    in.new_target = false;
+    errors += out.result < 0;
+  }
+  EXPECT_EQ(errors, 0);
+  EXPECT_NEAR(out.position_rad[static_cast<size_t>(thumb2)], 0.01, 1e-9);
+}

@@ -172,6 +172,7 @@ class Group {
     since_target_ = 0;
     new_target_ = true;
     in_.synchronization = sync_mode();
+    for (size_t i = 0; i < N; ++i) in_.max_jerk[i] = lim_[i].max_jerk_rad_s3;
     return clamped;
   }
 
@@ -210,6 +211,15 @@ class Group {
       in_.synchronization = ruckig::Synchronization::None;
       in_.minimum_duration.reset();
       res = otg_.update(in_, out_);  // stays unsynchronized until the next target
+      ++fallbacks_;
+    }
+    if (res < 0) {
+      // ruckig 0.19.4 fails numerically on some inputs that sit on a profile boundary, e.g. a
+      // rest-to-rest move of exactly 2 a^3 / j^2 (0.25 rad at a = 50, j = 1000) plus rounding
+      // (ErrorExecutionTimeCalculation, -110). A jerk limit 1e-6 lower moves off the boundary;
+      // it stays until the next target (set_target restores the limits).
+      for (size_t i = 0; i < N; ++i) in_.max_jerk[i] = lim_[i].max_jerk_rad_s3 * (1.0 - 1e-6);
+      res = otg_.update(in_, out_);
       ++fallbacks_;
     }
     new_calc = out_.new_calculation;

@@ -46,9 +46,12 @@ def _run_json(cmd: list[str], what: str) -> dict:
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
     line = res.stdout.strip().splitlines()[-1] if res.stdout.strip() else ""
     try:
-        return json.loads(line)
+        out = json.loads(line)
     except json.JSONDecodeError:
         raise RuntimeError(f"{what} printed no JSON (exit {res.returncode}):\n{res.stderr[-2000:]}") from None
+    if res.returncode != 0:
+        raise RuntimeError(f"{what} failed (exit {res.returncode}): {line}\n{res.stderr[-2000:]}")
+    return out
 
 
 def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
