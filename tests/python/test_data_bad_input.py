@@ -63,7 +63,7 @@ def _bad_cases(good, tmp):
         "dtype.hdf5": (_write(tmp / "dtype.hdf5", data, left_hand_active=np.full(n, "y", dtype="S1")),
                        "left_hand_active has dtype"),
         "nan_body.hdf5": (_write(tmp / "nan_body.hdf5", data, body_pose=np.full_like(data["body_pose"], np.nan)),
-                          "body_pose has non-finite positions"),
+                          "body tracking is lost in 300 of 300 samples"),
         "backwards.hdf5": (_write(tmp / "backwards.hdf5", data, local_timestamps_ns=back),
                            r"jumps back by 1.99 s at sample 100"),
         "shuffled.hdf5": (_write(tmp / "shuffled.hdf5", data,
@@ -107,6 +107,23 @@ def test_small_reordering_is_dropped_not_refused(good, tmp_path):
     ts[[50, 51]] = ts[[51, 50]]                       # one swapped pair: a real-log glitch
     rec = read_human_hdf5(_write(tmp_path / "swap.hdf5", data, local_timestamps_ns=ts))
     assert rec.dropped_samples == 1 and np.all(np.diff(rec.t_s) > 0)
+
+
+def test_short_body_tracking_loss_is_bridged_and_a_long_one_flagged(good, tmp_path):
+    path, data = good
+    body = data["body_pose"].copy()
+    body[100:130] = np.nan                             # 0.3 s of NaN rows
+    body[200:260] = 0.0                                # 0.6 s of zero rows (collapsed)
+    p = _write(tmp_path / "body_loss.hdf5", data, body_pose=body)
+    rec = read_human_hdf5(p)
+    assert rec.body_lost_samples == 90 and len(rec.t_s) == len(body) - 90
+    ep = align_human_episode(p)
+    assert np.all(np.isfinite(ep.actions)) and ep.meta["body_lost_samples"] == 90
+    gap = (ep.flags & np.uint8(Flag.RECORDING_GAP)) != 0
+    rel = ep.timestamps_s - ep.timestamps_s[0]
+    assert gap[(rel > 2.05) & (rel < 2.55)].all() and not gap[rel < 1.9].any()    # only the 0.6 s one
+    assert np.all(ep.actions[:-1, 12] == np.sign(ep.actions[:-1, 12]))
+    assert np.mean(ep.actions[5:-5, 12] == 1) > 0.9                                  # still walking forward
 
 
 def test_all_nan_hand_is_aligned_and_every_step_flagged(good, tmp_path):

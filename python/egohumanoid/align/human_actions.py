@@ -127,5 +127,6 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses,
         flags=flags, source="human", velocities=vel_mean, grasp_signal=grasp_sig, base_poses=base_poses,
         meta={"path": rec.path, "raw_samples": int(len(rec.t_s)), "grid_samples": int(n),
-              "dropped_samples": int(rec.dropped_samples), "heading": lo.heading,
+              "dropped_samples": int(rec.dropped_samples),
+              "body_lost_samples": int(getattr(rec, "body_lost_samples", 0)), "heading": lo.heading,
               "grasp_close_above": gc.close_above, "grasp_open_below": gc.open_below})

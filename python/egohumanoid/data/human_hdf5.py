@@ -70,6 +70,7 @@ class HumanRecording:
     hand_valid: np.ndarray        # (N, 2) bool: active flag set and all joints finite
     controller_pose: np.ndarray   # (N, 2, 7) x y z qw qx qy qz
     dropped_samples: int = 0      # duplicate / out-of-order timestamps removed
+    body_lost_samples: int = 0    # samples removed because body tracking was lost (NaN or collapsed rows)
 
 
 def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
@@ -149,6 +150,11 @@ def _check_time(raw: np.ndarray, unit: str, path: str) -> np.ndarray:
     return t
 
 
+#: A body_pose row whose joints all lie within this of each other is a tracking loss [m].
+BODY_MIN_EXTENT_M = 0.05
+#: Share of samples with body tracking an episode needs.
+MIN_BODY_SHARE = 0.5
+
 _NUMERIC = {"body_pose": "f", "left_hand_pose": "f", "right_hand_pose": "f", "left_controller_pose": "f",
             "right_controller_pose": "f", "left_hand_active": "biuf", "right_hand_active": "biuf",
             "local_timestamps_ns": "iuf"}
@@ -200,10 +206,21 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     if keep.sum() < 2:
         raise HumanFormatError(f"{path}: fewer than 2 increasing timestamps")
 
+    # Body tracking loss (non-finite rows, or all joints collapsed onto one point as zero rows are):
+    # those samples are removed from every stream, so the resampler bridges them and a gap longer
+    # than resample.max_gap_s is flagged RECORDING_GAP. Mostly lost: the file is refused.
+    bp = np.asarray(data["body_pose"][..., :3], dtype=np.float64)
+    finite = np.all(np.isfinite(bp), axis=(1, 2))
+    spread = np.where(finite, np.ptp(np.where(finite[:, None, None], bp, 0.0), axis=1).max(axis=1), 0.0)
+    body_ok = finite & (spread > BODY_MIN_EXTENT_M)
+    body_lost = int(np.sum(keep & ~body_ok))
+    if np.sum(keep & body_ok) < max(2, MIN_BODY_SHARE * keep.sum()):
+        first = int(np.flatnonzero(keep & ~body_ok)[0])
+        raise HumanFormatError(
+            f"{path}: body tracking is lost in {body_lost} of {int(keep.sum())} samples (non-finite or "
+            f"collapsed body_pose rows, first at sample {first}); at least {MIN_BODY_SHARE:.0%} must be tracked")
+    keep &= body_ok
     body_rows = data["body_pose"][keep]
-    if not np.all(np.isfinite(body_rows[:, :, :3])):
-        bad = int(np.argwhere(~np.isfinite(body_rows[:, :, :3]))[0, 0])
-        raise HumanFormatError(f"{path}: body_pose has non-finite positions (first at sample {bad})")
     body_pos, body_quat = poses_y_up_to_z_up(body_rows)
     if check_up_axis:
         # Head above pelvis in the converted world proves the file was y-up as the format says.
@@ -234,7 +251,8 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
     return HumanRecording(
         path=path, t_s=t[keep], t0_ns=int(raw_t[keep][0]) if timestamp_unit == "ns" else int(round(t[keep][0] * 1e9)),
         body_pos=body_pos, body_quat=body_quat, hand_pos=np.stack(hands, axis=1),
-        hand_valid=np.stack(valid, axis=1), controller_pose=np.stack(ctrl, axis=1), dropped_samples=dropped)
+        hand_valid=np.stack(valid, axis=1), controller_pose=np.stack(ctrl, axis=1), dropped_samples=dropped,
+        body_lost_samples=body_lost)
 
 
 def write_human_hdf5(path: str | Path, timestamps_ns: np.ndarray, body_pose: np.ndarray,
