@@ -238,8 +238,10 @@ def test_cli_refuses_to_resume_with_different_settings(tmp_path, moving_episode,
     assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "2",
                  "--set", "target.drop_m=0.4"]) == 2
     assert "different settings (config)" in capsys.readouterr().err
-    # another batch size changes no frame: resuming with it is fine
-    assert _run(["align", "view", str(src), "--depth", f"file:{dep}", "--out", str(out), "--limit", "3",
+    # another batch size changes no frame, and another spelling of the same paths is the same input
+    import os
+    rel = os.path.relpath(src)
+    assert _run(["align", "view", rel, "--depth", f"file:{os.path.relpath(dep)}", "--out", str(out), "--limit", "3",
                  "--batch-size", "1"]) == 0
     assert len(list((out / "frames").iterdir())) == 3
 

@@ -250,7 +250,10 @@ def main(args: argparse.Namespace) -> int:
     drops = (np.array([it.drop_m for it in items]) if sim
              else sample_drops(cfg, len(items), args.training, (args.seed, episode_id)))
     manifest_path = out / "manifest.json"
-    settings = {"input": args.input, "depth": args.depth or ("sim" if sim else cfg.depth.provider),
+    depth_spec = args.depth or ("sim" if sim else cfg.depth.provider)
+    if depth_spec.startswith("file:"):
+        depth_spec = f"file:{Path(depth_spec[5:]).resolve()}"
+    settings = {"input": args.input if sim else str(src.resolve()), "depth": depth_spec,
                 "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
                 "episode_id": episode_id,
                 "out_hw": list(cfg.out_hw), "config": json.loads(json.dumps(dataclasses.asdict(cfg)))}
