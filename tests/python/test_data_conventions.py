@@ -187,3 +187,25 @@ def test_robot_log_time_unit_is_microseconds(tmp_path):
     rec = read_robot_log(tmp_path / "r.lcm")
     assert np.isclose(rec.state_t_s[0], 2.0) and np.isclose(np.median(np.diff(rec.state_t_s)), 0.002)
     assert np.isclose(np.median(np.diff(rec.camera_t_s)), 0.05)
+
+
+def test_rigid_hand_frame_fit_keeps_the_frame_definition_with_less_noise():
+    """The pipeline's wrist frame (a least-squares fit of the episode's palm template) equals the
+    joint-defined EE frame on a noise-free hand in any pose, and is less noisy than it."""
+    from egohumanoid.align.frames import rigid_hand_frames
+
+    rng = np.random.default_rng(4)
+    for side in ("left", "right"):
+        P0 = hand_joints_in_ee(np.linspace(0, 1, 500), side)          # fingers open .. closed
+        Rt = Rotation.random(500, random_state=2).as_matrix()
+        tr = rng.normal(0, 1, (500, 3))
+        P = np.einsum("nij,nkj->nki", Rt, P0) + tr[:, None]
+        R, p = rigid_hand_frames(P, side)
+        assert np.allclose(R, Rt, atol=1e-9) and np.allclose(p, tr, atol=1e-9)
+        assert np.allclose(np.linalg.det(R), 1.0)
+        noisy = P + rng.normal(0, 0.0015, P.shape)
+        err = lambda R_: np.linalg.norm(Rotation.from_matrix(np.swapaxes(Rt, 1, 2) @ R_).as_rotvec(), axis=1).mean()  # noqa: E731
+        R_fit, p_fit = rigid_hand_frames(noisy, side)
+        R_j, p_j = hand_frames(noisy, side)
+        assert err(R_fit) < 0.8 * err(R_j)
+        assert np.linalg.norm(p_fit - tr, axis=1).mean() < 0.5 * np.linalg.norm(p_j - tr, axis=1).mean()

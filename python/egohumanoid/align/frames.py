@@ -107,6 +107,11 @@ def palm_template(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = No
     return (tmpl - pt) @ Rt                                    # Rt^T (tmpl - pt), row-wise
 
 
+def _det3(M: np.ndarray) -> np.ndarray:
+    """Determinants of (N, 3, 3) matrices (triple product of the columns)."""
+    return np.einsum("ni,ni->n", np.cross(M[..., 0], M[..., 1]), M[..., 2])
+
+
 def rigid_hand_frames(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
     """EE frames of (N, 26, 3) hand joints by a least-squares fit of the episode's palm template
@@ -116,11 +121,13 @@ def rigid_hand_frames(hand_pos: np.ndarray, side: str, valid: np.ndarray | None 
     P = hand_pos[:, PALM_RIGID]                                # (N, m, 3)
     a_mean = tmpl.mean(axis=0)
     b_mean = P.mean(axis=1)
-    H = np.einsum("ki,nkj->nij", tmpl - a_mean, P - b_mean[:, None])   # sum_k a_k b_k^T
+    H = (tmpl - a_mean).T @ (P - b_mean[:, None])              # (N, 3, 3) = sum_k a_k b_k^T
     U, _, Vt = np.linalg.svd(H)
-    d = np.sign(np.linalg.det(np.swapaxes(Vt, -1, -2) @ np.swapaxes(U, -1, -2)))
-    D = np.ones((len(P), 3))
-    D[:, 2] = np.where(d == 0, 1.0, d)
-    R = np.einsum("nji,nj,nkj->nik", Vt, D, U)                 # V diag(D) U^T
-    p = b_mean - np.einsum("nij,j->ni", R, a_mean)            # the template's palm is its origin
+    V = np.swapaxes(Vt, -1, -2)
+    Ut = np.swapaxes(U, -1, -2)
+    # det(V U^T) = det(V) det(U): the sign of a reflection, fixed so that R is a proper rotation
+    d = _det3(V) * _det3(U)
+    V[..., 2] *= np.where(d < 0, -1.0, 1.0)[:, None]
+    R = V @ Ut
+    p = b_mean - R @ a_mean                                    # the template's palm is its origin
     return R, p
