@@ -152,3 +152,30 @@ def test_cli_reports_every_bad_file_by_name_and_goes_on(good, tmp_path):
         assert f"FAILED {path}: HumanFormatError" in text, name
         assert str(path) not in failed[str(path)]          # the reason does not repeat the path
     assert "no such file or folder" in failed[str(tmp_path / "nowhere.hdf5")]
+
+
+def test_bad_robot_logs_name_the_file_and_the_reason(tmp_path):
+    lcm = pytest.importorskip("lcm")
+    from egohumanoid.align import align_robot_episode
+    from egohumanoid.data.robot_lcm import RobotLogError, read_robot_log
+    from egohumanoid.data.synthetic_robot import generate_robot_log
+
+    good = tmp_path / "r.lcm"
+    generate_robot_log(good, script=((2.0, 0.2, 0, 0, 0, 1),))
+    raw = good.read_bytes()
+    (tmp_path / "tiny.lcm").write_bytes(raw[:100])
+    no_state = lcm.EventLog(str(tmp_path / "no_state.lcm"), "w", overwrite=True)
+    for ev in lcm.EventLog(str(good), "r"):
+        if "ROBOT_STATE" not in ev.channel:
+            no_state.write_event(ev.timestamp, ev.channel, ev.data)
+    no_state.close()
+    (tmp_path / "run").mkdir()
+    for name, reason in (("tiny.lcm", "no complete event"), ("no_state.lcm", "no 'EGO_ROBOT_STATE' channel"),
+                         ("run", "no LCM log in this directory"), ("absent.lcm", "not found")):
+        with pytest.raises(RobotLogError, match=reason) as e:
+            read_robot_log(tmp_path / name)
+        assert str(e.value).startswith(str(tmp_path / name)), name
+    # a log cut off mid-event (the recorder killed) keeps what is complete
+    (tmp_path / "cut.lcm").write_bytes(raw[: len(raw) // 2])
+    ep = align_robot_episode(tmp_path / "cut.lcm", fk=lambda q: np.tile(np.eye(4), (len(q), 2, 1, 1)))
+    assert 5 < len(ep) < 40 and np.all(np.isfinite(ep.actions))

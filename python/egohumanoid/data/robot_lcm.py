@@ -85,15 +85,18 @@ class RobotRecording:
             log.close()
 
 
-def _detect_suffix(channels_seen: set[str], base: str) -> str:
+def _detect_suffix(channels_seen: set[str], base: str, path: str = "log") -> str:
     if base in channels_seen:
         return ""
     cands = sorted({c[len(base):] for c in channels_seen if c.startswith(base)})
     if len(cands) == 1:
         return cands[0]
+    if not channels_seen:
+        raise RobotLogError(f"{path}: the log holds no complete event (empty, or cut off right after it started)")
     if not cands:
-        raise RobotLogError(f"no '{base}' channel in the log (channels: {sorted(channels_seen)})")
-    raise RobotLogError(f"several '{base}*' channels ({cands}); pass channel_suffix")
+        raise RobotLogError(f"{path}: no '{base}' channel in the log (channels: {sorted(channels_seen)}); "
+                            f"record with egohumanoid run --record, which logs the robot state")
+    raise RobotLogError(f"{path}: several '{base}*' channels ({cands}); pass channel_suffix")
 
 
 def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> RobotRecording:
@@ -119,7 +122,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     finally:
         log.close()
     base = channel_names()
-    suffix = channel_suffix if channel_suffix is not None else _detect_suffix(seen, base["robot_state"])
+    suffix = channel_suffix if channel_suffix is not None else _detect_suffix(seen, base["robot_state"], str(log_path))
     names = channel_names(suffix)
     st_t, q, hq, bp, bq = [], [], [], [], []
     lo_t, lo = [], []
