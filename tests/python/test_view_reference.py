@@ -138,15 +138,13 @@ def test_identity_reproduces_the_input_with_any_intrinsics():
     for h, w in ((31, 47), (64, 48)):
         K = random_intrinsics(rng, h, w)
         rgb, depth = random_scene(rng, h, w, K)
+        depth[rng.random((h, w)) < 0.03] = np.nan  # isolated invalid pixels too: they must stay holes
         for kw in (EXACT, {}):  # default options too: identity is no resampling, so nothing may change
             out, valid = reproject(rgb, depth, K, np.eye(4), K, (h, w), **kw)
             ok = np.isfinite(depth) & (depth > 0.05)
-            if kw:
-                np.testing.assert_array_equal(valid, ok)
-                np.testing.assert_array_equal(out[ok], rgb[ok])
-            else:  # crack filling may close one-pixel invalid gaps; every source pixel is still exact
-                assert valid[ok].all()
-                np.testing.assert_array_equal(out[ok], rgb[ok])
+            np.testing.assert_array_equal(valid, ok)
+            np.testing.assert_array_equal(out[ok], rgb[ok])
+            assert (out[~ok] == 0).all()
 
 
 def test_points_behind_the_destination_camera_never_wrap_around():
@@ -279,3 +277,28 @@ def test_moving_closer_leaves_no_cracks_with_default_options(src_hw, out_hw, for
     assert interior.mean() > 0.5
     _, v = reproject(rgb, depth, K, T, K_dst, out_hw)
     assert v[interior].mean() > 0.998
+
+
+def test_crack_filling_closes_sampling_gaps_but_not_missing_source_pixels():
+    # the destination is 1.25x finer in x with one sample per source pixel: every 4th-5th column is
+    # a one-pixel sampling crack, which is filled; a one-pixel column of invalid depth in the
+    # source is no crack and stays a hole, as does a row of invalid depth
+    h, w = 60, 80
+    K = np.array([[90.0, 0, 39.5], [0, 90.0, 29.5], [0, 0, 1]])
+    K_dst = scale_intrinsics(K, (h, w), (h, 100))
+    rgb = np.random.default_rng(2).integers(0, 256, (h, w, 3), dtype=np.uint8)
+    depth = np.full((h, w), 2.5, np.float32)
+    opts = dict(supersample=1, prefilter=False, decimate=False)
+    _, crack = reproject(rgb, depth, K, np.eye(4), K_dst, (h, 100), **EXACT)
+    _, filled = reproject(rgb, depth, K, np.eye(4), K_dst, (h, 100), **opts)
+    assert (~crack).all(axis=0).sum() >= 15 and filled.all()
+    depth[:, 40] = 0.0
+    depth[30, :] = np.nan
+    out, valid, dz = reproject(rgb, depth, K, np.eye(4), K_dst, (h, 100), return_depth=True, **opts)
+    col = int(np.floor((40 + 0.5) * 1.25))  # destination column of source column 40
+    assert not valid[:, col].any() and not valid[30].any()
+    keep = np.ones_like(valid)
+    keep[:, col - 1: col + 2] = False  # the next column may be a sampling crack bordering the hole
+    keep[30] = False
+    assert valid[keep].all()
+    assert (out[~valid] == 0).all() and (dz[~valid] == 0).all()

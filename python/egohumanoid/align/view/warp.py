@@ -13,8 +13,9 @@ Against cracks: when the destination samples the scene more densely than the sou
 (upsampling, or a move towards the scene: the sampling density follows the move's
 magnification, the 95th percentile of ``z_src / z_dst``), the source is supersampled by an integer factor first (RGB bilinear, depth
 replicated, so no depth is ever interpolated across an edge); after the warp, one-pixel cracks
-whose two opposite neighbours lie on the same surface (depths within ``crack_rel_tol``) are
-filled with their mean. When the destination is coarser (640x360 -> 224x224), the source is
+whose two opposite neighbours lie on the same surface (depths within ``crack_rel_tol``) and are
+neighbouring source samples (a position tag in the key's alpha byte) are filled with their
+mean; a pixel whose source had invalid depth, or a disocclusion, stays a hole. When the destination is coarser (640x360 -> 224x224), the source is
 low-pass filtered first so that point sampling approximates area resampling, and then
 subsampled by an integer factor while every destination pixel still gets >= 1.4 samples per
 axis (640 -> 320 columns here), which halves the work for ~0.5 dB of PSNR on the scene set
@@ -76,6 +77,10 @@ class _Geometry:
         self.c = np.empty(n, np.float32)
         self.q = np.empty(n, np.uint32)
         self.keys = np.empty(n, np.uint64)
+        # The key's alpha byte carries the sample's source position mod 16 ((u & 15) << 4 | v & 15),
+        # so the crack filler can tell a sampling gap between neighbouring samples from a pixel
+        # that lacks a source (invalid depth, disocclusion), which must stay a hole.
+        self.tag = (((u.ravel().astype(np.int64) & 15) << 4) | (v.ravel().astype(np.int64) & 15)).astype(np.uint8)
         self.lock = threading.Lock()
 
 
@@ -278,6 +283,7 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         keys = g.keys
         halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
         halves[:, 0] = rgba.reshape(-1)
+        keys.view(np.uint8).reshape(-1, 8)[:, 3] = g.tag  # alpha byte: source position tag
         # High word: the depth's float bits with the lowest 8 mantissa bits (relative 3e-5) replaced
         # by the sample's distance to the pixel centre, so among samples of one surface the most
         # central one wins, not the one with the smallest colour value.
@@ -296,30 +302,37 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     dz = zbuf.view(np.float32).reshape(oh, ow, 2)[..., 1]
     dz = np.where(valid, dz, np.float32(0.0))  # accurate to ~3e-5 relative (see above)
     if fill_cracks:
-        _fill_cracks(img, dz, valid, crack_rel_tol)
+        _fill_cracks(img, dz, valid, crack_rel_tol, rgba_out.view(np.uint8).reshape(oh, ow, 4)[..., 3])
     if return_depth:
         return img, valid, dz
     return img, valid
 
 
-def _fill_cracks(img: np.ndarray, dz: np.ndarray, valid: np.ndarray, rel_tol: float) -> None:
-    """In place: a hole whose left and right (else upper and lower) neighbours are valid and on
-    one surface (depths within ``rel_tol``) takes their mean colour and depth."""
-    hole = ~valid
-    hc = np.zeros_like(valid)
-    hc[:, 1:-1] = hole[:, 1:-1] & valid[:, :-2] & valid[:, 2:]
-    vc = np.zeros_like(valid)
-    vc[1:-1] = hole[1:-1] & valid[:-2] & valid[2:] & ~hc[1:-1]
-    ys, xs = np.nonzero(hc | vc)
-    if len(ys) == 0:
-        return
-    horiz = hc[ys, xs]
-    oy = (~horiz).astype(np.intp)
-    ox = horiz.astype(np.intp)
-    ya, xa, yb, xb = ys - oy, xs - ox, ys + oy, xs + ox
-    za, zb = dz[ya, xa], dz[yb, xb]
-    same = np.abs(za - zb) <= rel_tol * np.minimum(za, zb)
-    ys, xs, ya, xa, yb, xb = ys[same], xs[same], ya[same], xa[same], yb[same], xb[same]
-    img[ys, xs] = ((img[ya, xa].astype(np.uint16) + img[yb, xb] + 1) // 2).astype(np.uint8)
-    dz[ys, xs] = 0.5 * (za[same] + zb[same])
-    valid[ys, xs] = True
+def _fill_cracks(img: np.ndarray, dz: np.ndarray, valid: np.ndarray, rel_tol: float, tags: np.ndarray) -> None:
+    """In place: a hole whose left and right (else upper and lower) neighbours are valid, on one
+    surface (depths within ``rel_tol``) and neighbouring samples of the source (their position
+    tags differ by at most one in u and v) takes their mean colour and depth. A hole between
+    samples that were not neighbours (an invalid source pixel or a disocclusion between them)
+    stays a hole."""
+    valid0 = valid.copy()
+    hole = ~valid0
+    for horizontal in (True, False):
+        c = np.zeros_like(valid0)
+        if horizontal:
+            c[:, 1:-1] = hole[:, 1:-1] & valid0[:, :-2] & valid0[:, 2:]
+        else:
+            c[1:-1] = hole[1:-1] & valid0[:-2] & valid0[2:] & ~valid[1:-1]  # not filled horizontally
+        ys, xs = np.nonzero(c)
+        if len(ys) == 0:
+            continue
+        oy, ox = (0, 1) if horizontal else (1, 0)
+        ya, xa, yb, xb = ys - oy, xs - ox, ys + oy, xs + ox
+        za, zb = dz[ya, xa], dz[yb, xb]
+        ta, tb = tags[ya, xa].astype(np.int16), tags[yb, xb].astype(np.int16)
+        du = ((ta >> 4) - (tb >> 4) + 8) % 16 - 8
+        dv = ((ta & 15) - (tb & 15) + 8) % 16 - 8
+        ok = (np.abs(za - zb) <= rel_tol * np.minimum(za, zb)) & (np.abs(du) <= 1) & (np.abs(dv) <= 1)
+        ys, xs, ya, xa, yb, xb = ys[ok], xs[ok], ya[ok], xa[ok], yb[ok], xb[ok]
+        img[ys, xs] = ((img[ya, xa].astype(np.uint16) + img[yb, xb] + 1) // 2).astype(np.uint8)
+        dz[ys, xs] = 0.5 * (za[ok] + zb[ok])
+        valid[ys, xs] = True
