@@ -55,8 +55,9 @@ def naive_align(rec, cfg, frames: int) -> int:
     from scipy.signal import savgol_coeffs
     from scipy.spatial.transform import Rotation
 
+    from egohumanoid.align.frames import PALM_RIGID, palm_template
     from egohumanoid.align.gripper import finger_bend
-    from egohumanoid.data.human_hdf5 import BODY, HAND
+    from egohumanoid.data.human_hdf5 import BODY
 
     n = min(frames, len(rec.t_s))
     w, o = cfg.upper_body.sg_window, cfg.upper_body.sg_order
@@ -67,21 +68,23 @@ def naive_align(rec, cfg, frames: int) -> int:
     p_hand = np.zeros((n, 2, 3))
     bend = np.zeros((n, 2))
     last = [None, None]
+    tmpl = [palm_template(rec.hand_pos[:n, k], side, rec.hand_valid[:n, k]) for k, side in enumerate(("left", "right"))]
     for i in range(n):
         y = rec.body_pos[i, BODY["left_hip"]] - rec.body_pos[i, BODY["right_hip"]]
         heading[i] = np.arctan2(-y[0], y[1])
         Rb = Rotation.from_euler("z", heading[i]).as_matrix()
-        for k, sign in ((0, -1.0), (1, 1.0)):
+        for k in range(2):
             hp = (rec.hand_pos[i, k] - rec.body_pos[i, BODY["pelvis"]]) @ Rb
             if np.all(np.isfinite(hp)) or last[k] is None:
                 last[k] = hp
             hp = last[k]   # tracking loss: hold the last valid hand
-            x = hp[HAND["middle_proximal"]] - hp[HAND["wrist"]]
-            x /= np.linalg.norm(x) + 1e-12
-            z = np.cross(x, sign * (hp[HAND["index_proximal"]] - hp[HAND["little_proximal"]]))
-            z /= np.linalg.norm(z) + 1e-12
-            R_hand[i, k] = np.stack([x, np.cross(z, x), z], axis=1)
-            p_hand[i, k] = hp[HAND["palm"]]
+            # wrist frame: least-squares fit of the palm template (Kabsch), as frames.rigid_hand_frames
+            B = hp[list(PALM_RIGID)]
+            a, b = tmpl[k] - tmpl[k].mean(0), B - B.mean(0)
+            U, _, Vt = np.linalg.svd(a.T @ b)
+            D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+            R_hand[i, k] = Vt.T @ D @ U.T
+            p_hand[i, k] = B.mean(0) - R_hand[i, k] @ tmpl[k].mean(0)
             bend[i, k] = finger_bend(hp[None], cfg.gripper.fingers)[0]
     out = 0
     state = [0, 0]
