@@ -101,6 +101,14 @@ def test_seconds_as_float_are_read_with_the_unit_given(good, tmp_path):
     assert np.allclose(np.diff(rec.t_s), np.diff(ts) * 1e-9, atol=1e-9)
 
 
+def test_column_vectors_are_accepted(good, tmp_path):
+    path, data = good
+    p = _write(tmp_path / "cols.hdf5", data, local_timestamps_ns=data["local_timestamps_ns"][:, None],
+               left_hand_active=data["left_hand_active"][:, None].astype(bool))
+    rec = read_human_hdf5(p)
+    assert len(rec.t_s) == len(data["local_timestamps_ns"]) and rec.hand_valid[:, 0].all()
+
+
 def test_small_reordering_is_dropped_not_refused(good, tmp_path):
     path, data = good
     ts = data["local_timestamps_ns"].copy()

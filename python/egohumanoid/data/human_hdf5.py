@@ -190,6 +190,12 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
             if np.asarray(data[d]).dtype.kind not in _NUMERIC[d]:
                 raise HumanFormatError(f"{path}: {d} has dtype {np.asarray(data[d]).dtype}, expected a numeric "
                                        f"({'float' if _NUMERIC[d] == 'f' else 'integer, bool or float'}) array")
+    for d in ("local_timestamps_ns", "left_hand_active", "right_hand_active"):
+        a = np.asarray(data[d])
+        if a.ndim == 2 and a.shape[1] == 1:          # (N, 1) columns, as some writers store them
+            data[d] = a[:, 0]
+        elif a.ndim == 0:
+            raise HumanFormatError(f"{path}: {d} is a scalar, expected one value per sample")
     n = len(data["local_timestamps_ns"])
     shapes = {"body_pose": (n, 24, 7), "left_hand_pose": (n, 26, 7), "right_hand_pose": (n, 26, 7),
               "left_controller_pose": (n, 7), "right_controller_pose": (n, 7),
