@@ -209,3 +209,43 @@ def test_rigid_hand_frame_fit_keeps_the_frame_definition_with_less_noise():
         R_j, p_j = hand_frames(noisy, side)
         assert err(R_fit) < 0.8 * err(R_j)
         assert np.linalg.norm(p_fit - tr, axis=1).mean() < 0.5 * np.linalg.norm(p_j - tr, axis=1).mean()
+
+
+@pytest.mark.parametrize("facing", [0.0, 2.0])
+def test_locomotion_signs_from_a_hand_built_recording(facing):
+    """Independent of the generator: a body built joint by joint in the z-up world, facing
+    ``facing`` rad. Moving toward its left gives vy = +1, forward vx = +1, turning counter-clockwise
+    seen from above (heading increasing) yaw = +1; the y-up file round trip keeps them."""
+    from egohumanoid.align.config import load_align_config
+    from egohumanoid.align.human_actions import align_human_recording
+
+    t = np.arange(0, 4.0, 0.01)
+    n = len(t)
+
+    def recording(vel_local, yaw_rate):
+        heading = facing + yaw_rate * t
+        fwd = np.array([np.cos(facing), np.sin(facing), 0.0])
+        left = np.array([-np.sin(facing), np.cos(facing), 0.0])
+        pelvis = np.array([1.0, 2.0, 0.95]) + t[:, None] * (vel_local[0] * fwd + vel_local[1] * left)
+        body = np.repeat(pelvis[:, None], 24, axis=1)
+        hip_y = np.stack([-np.sin(heading), np.cos(heading), np.zeros(n)], axis=1) * 0.09
+        body[:, H.BODY["left_hip"]] = pelvis + hip_y
+        body[:, H.BODY["right_hip"]] = pelvis - hip_y
+        body[:, H.BODY["head"]] += (0, 0, 0.6)
+        hands = np.zeros((n, 2, 26, 3))
+        for k, side in enumerate(("left", "right")):
+            hands[:, k] = hand_joints_in_ee(np.zeros(n), side) + pelvis[:, None] + (0.3, 0.2 - 0.4 * k, 0.1)
+        return H.HumanRecording(path="built", t_s=t, t0_ns=0, body_pos=body, body_quat=np.zeros((n, 24, 4)),
+                                hand_pos=hands, hand_valid=np.ones((n, 2), bool), controller_pose=np.zeros((n, 2, 7)))
+
+    cfg = load_align_config()
+    for vel, yaw, want in (((0.3, 0.0), 0.0, (1, 0, 0)), ((0.0, 0.3), 0.0, (0, 1, 0)),
+                           ((-0.2, 0.0), 0.0, (-1, 0, 0)), ((0.0, -0.3), 0.0, (0, -1, 0)),
+                           ((0.0, 0.0), 0.6, (0, 0, 1)), ((0.0, 0.0), -0.6, (0, 0, -1))):
+        ep = align_human_recording(recording(vel, yaw), cfg)
+        mid = ep.actions[20:60, 12:15]
+        assert np.all(mid == np.asarray(want, np.float32)), (facing, vel, yaw, np.unique(mid, axis=0))
+    # through the file: z-up -> y-up rows -> read_human_hdf5 -> the same base frame
+    rec = recording((0.0, 0.3), 0.0)
+    back_pos, _ = H.poses_y_up_to_z_up(np.concatenate([rec.body_pos @ H.Y_UP_TO_Z_UP, np.tile([0, 0, 0, 1.0], (n, 24, 1))], -1))
+    assert np.allclose(back_pos, rec.body_pos)
