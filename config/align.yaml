@@ -30,8 +30,11 @@ gripper:
   fingers: [thumb, index, middle, ring, little]   # fingers averaged into the hand's bend
   # Bend = curvature at the midpoint of a quadratic fitted to the finger polyline, times the polyline
   # length (dimensionless, about the finger's total bend angle [rad]; hand-size independent).
-  close_above: 1.25          # hysteresis: open -> closed when the mean bend rises above this
-  open_below: 0.95           # closed -> open when it falls below this
+  # Bend of a finger whose joints all flex by a: ~0.5 at 7 deg, 1.4 at 20 deg (a relaxed real hand),
+  # 2.15 at 29 deg, 2.75 at 34 deg, 5 at 50 deg (closed on an object). The thresholds sit between a
+  # relaxed hand and a grasp (~31 / ~27 deg per joint); at 1.25 / 0.95 a relaxed hand read as closed.
+  close_above: 2.4           # hysteresis: open -> closed when the mean bend rises above this
+  open_below: 1.9            # closed -> open when it falls below this
 robot:
   base_frame: gravity_aligned   # gravity_aligned (pelvis position, yaw of the pelvis; the spec's z up) | pelvis_link
   gripper_source: state      # state (hand joint flexion) | command (commanded hand targets)

@@ -1,6 +1,7 @@
 """The accuracy targets of the issue on motions, rates and trackers the main tests do not use:
 faster / slower walking, long turns in place both ways, walking while turning, repeated squats
-with grasps, 90 and 110 Hz trackers with 3 ms jitter, 1.5-2.5 s hand dropouts, slow and fast
+with grasps, relaxed (20 deg) open hands, partial grasps (35% / 75% closure: open / closed in the
+truth), 90 and 110 Hz trackers with 3 ms jitter, 1.5-2.5 s hand dropouts, slow and fast
 strides, and noisier trackers.
 
 Targets (tests/python/test_align_human.py states them on the default script): locomotion bins
@@ -45,6 +46,9 @@ CASES = {
     "long_dropouts": dict(seed=12, dropouts_per_hand=3, dropout_s=(1.5, 2.5)),
     "slow_stride": dict(seed=13, stride_hz=0.6),
     "fast_stride": dict(seed=14, stride_hz=1.8),
+    "relaxed_hands": dict(seed=16, finger_open_rad=0.35),          # open fingers flexed 20 deg per joint
+    "partial_grasps": dict(seed=17, script=(S(2),) + (S(3, grasp=(0.35, 0.75)), S(2), S(3, grasp=(0.75, 0.35)),
+                                                      S(2)) * 2),
     "noisier_tracker": dict(seed=9, body_noise_m=0.0025, hand_noise_m=0.0025, sway_yaw_rad=0.12, sway_lateral_m=0.03),
 }
 

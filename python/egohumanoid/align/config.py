@@ -42,8 +42,8 @@ class GripperConfig:
     sg_window: int = 11             # Savitzky-Golay window [samples]
     sg_order: int = 3
     fingers: tuple[str, ...] = ("thumb", "index", "middle", "ring", "little")
-    close_above: float = 1.25       # mean bend [rad-like, dimensionless]: open -> closed above this
-    open_below: float = 0.95        # closed -> open below this
+    close_above: float = 2.4        # mean bend [rad-like, dimensionless]: open -> closed above this
+    open_below: float = 1.9         # closed -> open below this
 
 
 @dataclass(frozen=True)

@@ -74,6 +74,8 @@ class SyntheticConfig:
     t0_ns: int = 1_700_000_000_000_000_000  # first timestamp [ns]
     script: tuple[Segment, ...] = DEFAULT_SCRIPT
     step_s: float = 0.05                    # truth sampling (the action rate) [s]
+    finger_open_rad: float = 0.12           # flexion of each finger joint with the hand open [rad]
+    finger_closed_rad: float = 0.87         # ... and closed on an object; truth closed above the midpoint
 
 
 @dataclass
@@ -95,11 +97,12 @@ _SEGMENTS = (0.040, 0.025, 0.020)           # proximal, intermediate, distal pha
 _THUMB_SEGMENTS = (0.040, 0.032, 0.025)     # metacarpal->proximal, proximal->distal, distal->tip
 
 
-def hand_joints_in_ee(curl: np.ndarray, side: str) -> np.ndarray:
+def hand_joints_in_ee(curl: np.ndarray, side: str, open_rad: float = 0.12, closed_rad: float = 0.87) -> np.ndarray:
     """(N,) closure in [0, 1] -> (N, 26, 3) joint positions in the EE frame (palm at the origin,
-    x toward the fingers, z out of the back of the hand)."""
+    x toward the fingers, z out of the back of the hand). Each finger joint flexes by
+    ``open_rad + curl * (closed_rad - open_rad)`` [rad]."""
     n = len(curl)
-    theta = 0.12 + curl * 0.75                  # per-joint flexion [rad], relaxed open .. grasp
+    theta = open_rad + np.asarray(curl) * (closed_rad - open_rad)   # per-joint flexion [rad]
     P = np.zeros((n, 26, 3))
     P[:, HAND["palm"]] = 0.0
     P[:, HAND["wrist"]] = (-0.045, 0.0, 0.0)       # wrist -> middle knuckle is the EE x axis exactly
@@ -219,7 +222,7 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     hand_R = np.zeros((n, 2, 3, 3))
     for k, side in enumerate(("left", "right")):
         T_ee = T_base @ _wrist_in_base(t_raw, st["reach"], side)
-        P = hand_joints_in_ee(st["grasp"][:, k], side)
+        P = hand_joints_in_ee(st["grasp"][:, k], side, cfg.finger_open_rad, cfg.finger_closed_rad)
         hands_w[:, k] = np.einsum("nij,nkj->nki", T_ee[:, :3, :3], P) + T_ee[:, None, :3, 3]
         hand_R[:, k] = T_ee[:, :3, :3]
         body_w[:, BODY[f"{side}_wrist"]] = hands_w[:, k, HAND["wrist"]]
