@@ -110,7 +110,7 @@ def _reason(e: Exception, path: str) -> str:
 
 
 def summary_table(results: list[dict], failures: list[dict]) -> str:
-    lines = [f"{'episode':40s} {'kind':6s} {'steps':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s} video"]
+    lines = [f"{'episode':40s} {'kind':6s} {'frames':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s} video"]
     for r in results:
         b = r["bins"]
         h = lambda d: "/".join(str(b[d][k]) for k in ("-1", "0", "1"))  # noqa: E731
@@ -119,8 +119,8 @@ def summary_table(results: list[dict], failures: list[dict]) -> str:
                      f"{Path(r['video']).name if r.get('video') else '-'}")
     steps = sum(r["steps"] for r in results)
     flagged = sum(r["steps"] * r["flagged_share"] for r in results) / max(steps, 1)
-    lines.append(f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} steps "
-                 f"({steps / 20.0 / 60.0:.1f} min at 20 Hz), flagged {100 * flagged:.1f}%")
+    lines.append(f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} frames at 20 Hz "
+                 f"({steps / 20.0 / 60.0:.1f} min), flagged {100 * flagged:.1f}%")
     for d in ("vx", "vy", "yaw"):
         tot = {k: sum(r["bins"][d][k] for r in results) for k in ("-1", "0", "1")}
         lines.append(f"  {d:4s} bins -1: {tot['-1']:7d}  0: {tot['0']:7d}  +1: {tot['1']:7d}")
