@@ -7,6 +7,7 @@ and faster than real time here; one short run checks the real-time path.
 from __future__ import annotations
 
 import json
+import re
 import select
 import signal
 import time
@@ -309,3 +310,15 @@ def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:rech"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "did you mean 'scripted:reach'" in bad.stderr
+    # a bad action file is refused before any process starts, with --duration given too
+    np.save(tmp_path / "wrong.npy", np.zeros((20, 17), np.float32))
+    big = aspec.empty_actions(20)
+    big[5, 0] = 0.2                      # 20 cm in one step: the controller would reject every chunk
+    np.save(tmp_path / "big.npy", big)
+    for f, msg in (("wrong.npy", r"shape \(T, 18\), got \(20, 17\)"), ("missing.npy", "does not exist"),
+                   ("big.npy", r"step 5 .*max_wrist_translation_m")):
+        bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", f"replay:{tmp_path / f}",
+                              "--duration", "2", "--record", str(tmp_path / f"r_{f}")],
+                             capture_output=True, text=True, timeout=60)
+        assert bad.returncode == 2 and re.search(msg, bad.stderr), (f, bad.stderr[-1000:])
+        assert not (tmp_path / f"r_{f}" / "controller.log").exists(), "nothing was started"

@@ -64,6 +64,48 @@ def test_replay_rejects_bad_files(tmp_path):
         make_policy(f"replay:{tmp_path / 'missing.npy'}")
 
 
+def test_replay_bad_files_name_the_file_and_the_fix(tmp_path):
+    np.save(tmp_path / "empty.npy", np.zeros((0, 18)))
+    with pytest.raises(ValueError, match=r"empty.npy: holds no actions"):
+        load_actions(tmp_path / "empty.npy")
+    np.save(tmp_path / "text.npy", np.array([["a"] * 18] * 3))
+    with pytest.raises(ValueError, match=r"text.npy: dtype .* expected a numeric"):
+        load_actions(tmp_path / "text.npy")
+    (tmp_path / "junk.npy").write_bytes(b"not an npy file")
+    with pytest.raises(ValueError, match=r"junk.npy: "):
+        load_actions(tmp_path / "junk.npy")
+    (tmp_path / "words.csv").write_text(",".join(["0"] * 18) + "\n" + ",".join(["x"] * 18) + "\n")
+    with pytest.raises(ValueError, match=r"words.csv: .*'x'"):
+        load_actions(tmp_path / "words.csv")
+    (tmp_path / "ragged.csv").write_text(",".join(["0"] * 18) + "\n" + ",".join(["0"] * 17) + "\n")
+    with pytest.raises(ValueError, match=r"ragged.csv: "):
+        load_actions(tmp_path / "ragged.csv")
+    (tmp_path / "header.csv").write_text(",".join(f"c{i}" for i in range(18)) + "\n" + ",".join(["0"] * 18) + "\n")
+    with pytest.raises(ValueError, match=r"header.csv: header must name"):
+        load_actions(tmp_path / "header.csv")
+    (tmp_path / "d.npy").mkdir()
+    with pytest.raises(ValueError, match=r"is a directory"):
+        load_actions(tmp_path / "d.npy")
+
+
+def test_replay_bounds_check_names_the_step_and_the_config_key():
+    from egohumanoid.policy.replay import check_bounds
+    a = spec.empty_actions(10)
+    a[:, 0] = 0.049
+    check_bounds(a, 0.05, 0.35, 0.03)                       # within the bounds: no error
+    a[4, 6:9] = (0.04, 0.04, 0.0)                           # right wrist 5.7 cm in one step
+    with pytest.raises(ValueError, match=r"step 4 .*right wrist translation .*max_wrist_translation_m"):
+        check_bounds(a, 0.05, 0.35, 0.03)
+    a[4, 6:9] = 0
+    a[7, 17] = -0.04
+    with pytest.raises(ValueError, match=r"step 7 .*delta height .*max_delta_height_m"):
+        check_bounds(a, 0.05, 0.35, 0.03)
+    a[7, 17] = 0
+    a[2, 3:6] = (0.3, 0.3, 0.0)
+    with pytest.raises(ValueError, match=r"step 2 .*left wrist rotation"):
+        check_bounds(a, 0.05, 0.35, 0.03)
+
+
 def test_registry_suggests_on_typos():
     with pytest.raises(ValueError, match="did you mean 'scripted"):
         make_policy("scriptd:walk")

@@ -26,10 +26,33 @@ from egohumanoid.paths import BUILD_DIR, CONFIG_DIR, REPO_ROOT
 log = logging.getLogger(__name__)
 
 
+def _signal_name(n: int) -> str:
+    try:
+        return f"signal {n} ({signal.Signals(n).name})"
+    except ValueError:
+        return f"signal {n}"
+
+
 class ProcessDied(RuntimeError):
     def __init__(self, name: str, rc: int, tail: str):
-        super().__init__(f"{name} exited with status {rc} before the run ended; last lines of its log:\n{tail}")
+        how = f"was killed by {_signal_name(-rc)}" if rc < 0 else f"exited with status {rc}"
+        super().__init__(f"{name} {how} before the run ended; the other processes were stopped. "
+                         f"Last lines of its log:\n{tail}")
         self.name, self.rc, self.tail = name, rc, tail
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM it when the launcher dies, even by SIGKILL (Linux prctl), so
+    no process of a run outlives its launcher. Children run in their own session (a terminal's Ctrl-C
+    reaches only the launcher, which stops them in order)."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 def controller_binary() -> Path:
@@ -96,7 +119,7 @@ class Launcher:
         self._files.append(f)
         log.info("starting %s: %s", name, " ".join(argv))
         p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
-                             start_new_session=True)
+                             start_new_session=True, preexec_fn=_die_with_parent)
         self.procs[name], self.logs[name] = p, path
         return p
 

@@ -47,6 +47,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "30-message queue and drops messages on a loaded machine) or lcm-logger")
 
 
+def check_policy(policy: str, controller_config: Path):
+    """Build the policy once here, before any process starts: a bad spec or action file (missing, wrong
+    shape, non-finite, bins not in {-1, 0, 1}, deltas beyond the controller's chunk bounds) is a
+    ValueError/FileNotFoundError saying what to fix, instead of a client that dies mid-start."""
+    import yaml
+
+    from egohumanoid.policy.registry import make_policy
+    from egohumanoid.policy.replay import ReplayPolicy, check_bounds
+    pol = make_policy(policy)
+    if isinstance(pol, ReplayPolicy):
+        try:
+            chunk = (yaml.safe_load(Path(controller_config).read_text()) or {}).get("chunk") or {}
+        except (OSError, yaml.YAMLError) as e:
+            raise ValueError(f"cannot read the controller config {controller_config}: {e}") from None
+        try:
+            check_bounds(pol.actions, float(chunk.get("max_wrist_translation_m", float("inf"))),
+                         float(chunk.get("max_wrist_rotation_rad", float("inf"))),
+                         float(chunk.get("max_delta_height_m", float("inf"))))
+        except ValueError as e:
+            raise ValueError(f"action file {pol.path}: {e}") from None
+    return pol
+
+
 def default_duration(policy: str) -> float:
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.scripted import ScriptedPolicy, build_actions
@@ -104,6 +127,9 @@ def main(args: argparse.Namespace) -> int:
     from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec
     from egohumanoid.deploy.report import build_report, plot_trajectories
     try:
+        check_policy(args.policy, args.controller_config)
+        if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
+            raise ValueError(f"--duration must be a positive number of simulated seconds, got {args.duration}")
         duration = args.duration if args.duration is not None else default_duration(args.policy)
         from egohumanoid.sim.scenes import SCENES, get_scene  # noqa: F401 - validates the name below
         if args.scene not in SCENES:
@@ -123,10 +149,13 @@ def main(args: argparse.Namespace) -> int:
     rc = 0
     t0 = time.monotonic()
 
-    def _term(signum, frame):  # noqa: ARG001 - SIGTERM stops the run like Ctrl-C
+    def _term(signum, frame):  # noqa: ARG001 - SIGTERM / SIGHUP stop the run like Ctrl-C
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, _term)
+    # SIGINT too: a launcher started in the background inherits SIGINT ignored, and `kill -INT` must
+    # still stop the run
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _term)
     launcher = Launcher(spec)
     try:
         launcher.start()
@@ -139,10 +168,16 @@ def main(args: argparse.Namespace) -> int:
         print(f"egohumanoid run: {e}", file=sys.stderr)
         launcher.stop()
         return 2
+    except TimeoutError as e:     # a process never became ready
+        print(f"egohumanoid run: {e}", file=sys.stderr)
+        meta["failed"] = {"process": "client", "exit_status": None}
+        rc = 1
     except KeyboardInterrupt:
         print("egohumanoid run: interrupted; stopping all processes", file=sys.stderr)
         rc = 130
     finally:
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):   # a second Ctrl-C must not cut stop() short
+            signal.signal(sig, signal.SIG_IGN)
         meta["exit_codes"] = launcher.stop()
     meta["wall_time_s"] = time.monotonic() - t0
     report = build_report(spec.run_dir, spec.suffix, meta)
