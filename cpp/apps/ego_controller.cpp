@@ -173,12 +173,12 @@ int main(int argc, char** argv) {
     while (bridge->chunks.try_pop(cm)) ctl->on_chunk(cm, t_next);
     bool pushed = false;
     if (ctl->step(t_next, jc, lc)) {
-      bridge->loco_out.try_push(lc);
-      bridge->joint_out.try_push(jc);
+      if (!bridge->loco_out.try_push(lc)) bridge->count_output_drop();
+      if (!bridge->joint_out.try_push(jc)) bridge->count_output_drop();
       pushed = true;
     }
     if (t_next >= t_status) {
-      bridge->status_out.try_push(ctl->status(t_next));
+      if (!bridge->status_out.try_push(ctl->status(t_next))) bridge->count_output_drop();
       t_status += status_period;
       pushed = true;
     }
@@ -200,9 +200,13 @@ int main(int argc, char** argv) {
   bridge->stop();
   if (!args.quiet) {
     const StatusSnapshot s = ctl->status(clock.now_us());
-    std::fprintf(stderr, "ego_controller: stopped in %s after %lld cycles (%lld overruns), cycle mean %.1f us p99 %.1f us\n",
+    const BridgeCounters& b = bridge->counters();
+    std::fprintf(stderr,
+                 "ego_controller: stopped in %s after %lld cycles (%lld overruns), cycle mean %.1f us p99 %.1f us; "
+                 "messages rejected %lld, queue drops in %lld out %lld\n",
                  mode_name(s.mode), static_cast<long long>(s.cycles), static_cast<long long>(s.overruns),
-                 s.cycle_mean_us, s.cycle_p99_us);
+                 s.cycle_mean_us, s.cycle_p99_us, static_cast<long long>(b.rejected_messages.load()),
+                 static_cast<long long>(b.queue_full_drops.load()), static_cast<long long>(b.output_queue_drops.load()));
   }
   return 0;
 }

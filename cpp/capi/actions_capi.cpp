@@ -202,7 +202,7 @@ int ego_blender_submit(ego_blender* b, int64_t seq, int64_t t_obs_us, double ste
           break;
         case RejectReason::kFuture:
         case RejectReason::kTooOld:
-          msg += " (t_now - t_obs = " + std::to_string(t_now_us - t_obs_us) + " us, max age " +
+          msg += " (t_now - t_obs = " + std::to_string(saturating_sub(t_now_us, t_obs_us)) + " us, max age " +
                  std::to_string(rules.max_obs_age_us) + " us)";
           break;
         case RejectReason::kStepPeriod:

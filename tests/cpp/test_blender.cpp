@@ -469,3 +469,42 @@ TEST(Blender, RandomStreamNoAllocationAndInvariants) {
   }
   EXPECT_EQ(g_allocations.load() - before, 0) << "allocation after construction";
 }
+
+// Review: a first chunk stamped slightly ahead of t_now (clock skew, accepted within the future
+// tolerance) used to anchor the grid at t_obs, so t_now fell before the plan: next_action said
+// "no plan" and the controller went straight to HOLD. The plan must cover t_now.
+TEST(Blender, FirstChunkFromTheNearFutureCoversTNow) {
+  ChunkBlender b(cfg());
+  const int64_t t_now = 1'000'000;
+  const TestChunk c = make_chunk(1, 1, t_now + 3'000);  // 3 ms ahead (tolerance 10 ms)
+  const SubmitResult r = b.submit(c.view(), t_now);
+  ASSERT_TRUE(r.accepted());
+  EXPECT_EQ(r.k, -1);  // floor(-3 ms / 50 ms)
+  StepAction sa;
+  b.next_action(t_now, sa);
+  ASSERT_TRUE(sa.available) << "a just-accepted chunk must give an action at t_now";
+  EXPECT_TRUE(sa.new_step);
+  expect_row(sa.action.data(), c.a.data());  // action 0 first: nothing of it elapsed
+  EXPECT_EQ(b.remaining_steps(t_now), N);
+  b.next_action(t_now + P, sa);
+  ASSERT_TRUE(sa.available);
+  expect_row(sa.action.data(), c.a.data() + D);
+}
+
+// Review: t_obs comes off the wire as any int64; the age test computed t_now - t_obs with signed
+// overflow (UB; with wrap-around INT64_MIN looked like a chunk from the future). Saturating now.
+TEST(Blender, ExtremeObservationTimesAreRejectedWithoutOverflow) {
+  ChunkBlender b(cfg());
+  const int64_t t_now = 1'000'000;
+  TestChunk c = make_chunk(1, 1, std::numeric_limits<int64_t>::min());
+  EXPECT_EQ(b.submit(c.view(), t_now).reason, RejectReason::kTooOld);
+  c.t_obs = std::numeric_limits<int64_t>::max();
+  EXPECT_EQ(b.submit(c.view(), t_now).reason, RejectReason::kFuture);
+  c.t_obs = -1'000'000'000'000'000'000;
+  EXPECT_EQ(b.submit(c.view(), std::numeric_limits<int64_t>::max() - 5).reason, RejectReason::kTooOld);
+  EXPECT_EQ(b.submit(c.view(), std::numeric_limits<int64_t>::min() + 5).reason, RejectReason::kFuture);
+  EXPECT_EQ(saturating_sub(std::numeric_limits<int64_t>::max(), -1), std::numeric_limits<int64_t>::max());
+  EXPECT_EQ(saturating_sub(std::numeric_limits<int64_t>::min(), 1), std::numeric_limits<int64_t>::min());
+  EXPECT_EQ(elapsed_steps(std::numeric_limits<int64_t>::min(), 0, 0.05), std::numeric_limits<int64_t>::max() / P);
+  EXPECT_EQ(b.counters().accepted, 0);
+}

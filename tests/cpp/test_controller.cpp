@@ -276,3 +276,64 @@ TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
   r.run(5);
   EXPECT_EQ(g_allocations.load() - before, 0) << "the control cycle allocated";
 }
+
+// Review: an operator HOLD was left by the policy's next chunk (within ~50 ms of streaming), so
+// the operator could not hold the robot while a policy runs. It is latched until START or RESET.
+TEST(Controller, OperatorHoldIsLatchedUntilStart) {
+  Rig r;
+  r.run(2);
+  int64_t seq = 0;
+  r.ctl.on_chunk(chunk(++seq, r.t), r.t);
+  r.run(2);
+  ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
+  r.ctl.on_operator({r.t, OperatorAction::kHold}, r.t);
+  for (int k = 0; k < 10; ++k) {  // the policy keeps streaming at 20 Hz
+    r.ctl.on_chunk(chunk(++seq, r.t), r.t);
+    r.run(25);
+    ASSERT_EQ(r.ctl.mode(), Mode::kHold) << "a chunk left an operator HOLD";
+    EXPECT_EQ(r.lc.vx, 0.0);
+  }
+  r.ctl.on_operator({r.t, OperatorAction::kStart}, r.t);
+  r.ctl.on_chunk(chunk(++seq, r.t), r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+  // A HOLD for a missing chunk is not latched: the next chunk resumes.
+  r.run(60);
+  ASSERT_EQ(r.ctl.mode(), Mode::kHold);
+  r.ctl.on_chunk(chunk(++seq, r.t), r.t);
+  r.run(1);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}
+
+// Review: one robot state stamped far in the future stayed "fresh" forever (negative age) and
+// made every later, correctly stamped state look out of order: stale-state HOLD never came.
+TEST(Controller, FutureStampedStateIsNotFreshAndDoesNotLockOutLaterStates) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(2);
+  ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
+  RobotState bad = standing(r.t + 3'600'000'000LL);  // an hour ahead
+  bad.q = r.jc.q;
+  r.ctl.on_robot_state(bad);
+  r.run(1, /*feed_state=*/false);
+  EXPECT_EQ(r.ctl.mode(), Mode::kHold) << "a state from the future is not fresh";
+  r.ctl.on_chunk(chunk(2, r.t), r.t);
+  r.run(2);  // correctly stamped states again
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning) << "later states must replace the future-stamped one";
+  EXPECT_LT(r.ctl.status(r.t).state_age_us, 10'000);
+  // A state from the past after a newer one is dropped and counted.
+  RobotState old = standing(r.t - 20'000);
+  r.ctl.on_robot_state(old);
+  EXPECT_EQ(r.ctl.status(r.t).states_out_of_order, 1);
+}
+
+// Review: a first chunk stamped a few ms ahead of the controller clock (skew within max_future_ms)
+// put the controller into HOLD ("chunk plan ran out") right after starting.
+TEST(Controller, FirstChunkSlightlyAheadStartsRunning) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t + 5'000), r.t);
+  r.run(5);
+  EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
+}

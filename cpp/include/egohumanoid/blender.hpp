@@ -3,7 +3,8 @@
 // compensation and linear blending of overlapping chunks.
 //
 // Grid. Step s covers [g0 + s*P, g0 + (s+1)*P), P = rules.step_period_s (integer microseconds).
-// The anchor g0 is the t_obs of the chunk that starts a plan when none is running (the first
+// The anchor g0 is the t_obs (or t_now, when t_obs is ahead of it within the future tolerance)
+// of the chunk that starts a plan when none is running (the first
 // accepted chunk after construction or reset(), or the first after the plan ran out or the clock
 // went backwards); the grid then stays fixed while chunks keep arriving, so the loop consumes
 // actions at a steady 20 Hz whatever the phase of later observations.

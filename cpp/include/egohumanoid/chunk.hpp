@@ -81,6 +81,10 @@ void validate_rules(const ChunkRules& rules);
 // (INT64_MIN when none). Pure; no allocation.
 RejectReason check_chunk(const ChunkView& c, const ChunkRules& rules, int64_t last_seq, int64_t t_now_us);
 
+// a - b and a + b clamped to the int64 range (times from the wire may be anything).
+int64_t saturating_sub(int64_t a, int64_t b);
+int64_t saturating_add(int64_t a, int64_t b);
+
 // The period in whole microseconds, round(P * 1e6); all grid arithmetic is integer on [us].
 int64_t period_us(double step_period_s);
 // The number of actions already elapsed since the observation, k = floor((t_now - t_obs) / P)

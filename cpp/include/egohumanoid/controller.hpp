@@ -8,7 +8,9 @@
 //   modes    IDLE     -> RUNNING  first accepted chunk (auto_start) or operator START, state fresh
 //            RUNNING  -> HOLD     no chunk accepted for chunk_timeout_ms, the plan ran out,
 //                                 robot state stale (> state_timeout_ms) or operator HOLD
-//            HOLD     -> RUNNING  a chunk accepted after entering HOLD, state fresh
+//            HOLD     -> RUNNING  a chunk accepted after entering HOLD (or operator START), state
+//                                 fresh; an operator HOLD is latched: only START or RESET leaves it
+//   A robot state stamped more than max_future_ms ahead of the clock is not fresh (forces HOLD).
 //            any      -> ESTOP    operator ESTOP (kp = 0, damping only, zero velocity)
 //            any      -> FAULT    internal failure (smoother error, non-finite IK input)
 //            FAULT/ESTOP -> IDLE  operator RESET only
@@ -84,6 +86,10 @@ class Controller {
   bool smoother_ready_ = false;
   bool start_requested_ = false;
   bool chunk_since_hold_ = false;
+  bool operator_hold_ = false;      // HOLD asked by the operator: only START or RESET leaves it
+  bool state_from_future_ = false;  // the kept state is stamped beyond the clock-skew tolerance
+  int64_t states_out_of_order_ = 0; // states older than the kept one, dropped (counted)
+  int64_t cycle_t_us_ = 0;          // time of the current step()
   RobotState state_{};
   int64_t last_accept_us_ = INT64_MIN;
   int64_t mode_since_us_ = 0;
@@ -100,6 +106,8 @@ class Controller {
   // counters
   int64_t cycles_ = 0, overruns_ = 0, ik_unreachable_ = 0;
   int64_t commands_ = 0;  // command pairs produced (their seq)
+  static constexpr int kSmootherErrorCycles = 25;  // 50 ms at 500 Hz
+  int smoother_error_run_ = 0;
   std::array<int64_t, 2001> cycle_hist_{};  // 1 us bins, last = overflow
   double cycle_sum_us_ = 0, cycle_max_us_ = 0;
   int64_t cycle_n_ = 0;

@@ -42,6 +42,7 @@ struct StatusSnapshot {
   int64_t active_chunk_seq = -1;
   int64_t last_chunk_age_us = -1;
   int64_t state_age_us = -1;
+  int64_t states_out_of_order = 0;  // robot states older than the newest one, dropped
   double cycle_mean_us = 0, cycle_p99_us = 0, cycle_max_us = 0;
   bool realtime_priority = false;
   char last_error[160] = {0};
@@ -53,7 +54,8 @@ struct BridgeCounters {
   std::atomic<int64_t> rejected_messages{0};     // undecodable or invalid state/operator/clock messages
   std::atomic<int64_t> rejected_chunk_shape{0};  // chunks with a shape the bridge cannot carry
   std::atomic<int64_t> rejected_chunk_nonfinite{0};
-  std::atomic<int64_t> queue_full_drops{0};      // a queue to the control thread was full
+  std::atomic<int64_t> queue_full_drops{0};      // a queue to the control thread was full (last error says which)
+  std::atomic<int64_t> output_queue_drops{0};    // a queue to the publisher thread was full (count_output_drop)
 };
 
 class LcmBridge {
@@ -77,6 +79,8 @@ class LcmBridge {
   SpscQueue<LocoCommand, 32> loco_out;
   SpscQueue<StatusSnapshot, 8> status_out;
   void notify() noexcept;
+  // The control thread counts an output it could not push (a full queue to the publisher).
+  void count_output_drop() noexcept;
 
   const BridgeCounters& counters() const { return counters_; }
   std::string last_error() const;

@@ -57,8 +57,10 @@ SubmitResult ChunkBlender::submit(const ChunkView& c, int64_t t_now_us) noexcept
     if (s_now >= plan_first_ && rem > 0) old_rem = static_cast<int>(rem);
   }
   if (old_rem == 0) {
-    // Start a new grid on this chunk's own: step s is [t_obs + s*P, t_obs + (s+1)*P).
-    g0_us_ = c.t_obs_us;
+    // Start a new grid on this chunk's own: step s is [t_obs + s*P, t_obs + (s+1)*P). A t_obs
+    // ahead of t_now (clock skew within future_tolerance_us) anchors at t_now instead, so the
+    // plan's first action covers t_now (anchored at t_obs, t_now would fall before the plan).
+    g0_us_ = std::min(c.t_obs_us, t_now_us);
     s_now = first_new;
     ++epoch_;
     handed_any_ = false;

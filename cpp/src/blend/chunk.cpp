@@ -26,9 +26,21 @@ const char* reject_reason_name(RejectReason r) {
 
 int64_t period_us(double step_period_s) { return std::llround(step_period_s * 1e6); }
 
+int64_t saturating_sub(int64_t a, int64_t b) {
+  int64_t d;
+  if (__builtin_sub_overflow(a, b, &d)) return b < 0 ? INT64_MAX : INT64_MIN;
+  return d;
+}
+
+int64_t saturating_add(int64_t a, int64_t b) {
+  int64_t s;
+  if (__builtin_add_overflow(a, b, &s)) return b > 0 ? INT64_MAX : INT64_MIN;
+  return s;
+}
+
 int64_t elapsed_steps(int64_t t_obs_us, int64_t t_now_us, double step_period_s) {
   const int64_t p = period_us(step_period_s);
-  const int64_t d = t_now_us - t_obs_us;
+  const int64_t d = saturating_sub(t_now_us, t_obs_us);
   int64_t q = d / p;
   if (d % p != 0 && d < 0) --q;  // floor, not truncation
   return q;
@@ -82,8 +94,9 @@ RejectReason check_chunk(const ChunkView& c, const ChunkRules& r, int64_t last_s
     return RejectReason::kShape;
   }
   if (c.seq <= last_seq) return RejectReason::kStale;
-  if (c.t_obs_us > t_now_us + r.future_tolerance_us) return RejectReason::kFuture;
-  if (t_now_us - c.t_obs_us > r.max_obs_age_us) return RejectReason::kTooOld;
+  // Times come off the wire: saturating arithmetic (any int64 t_obs is rejected, never overflows).
+  if (c.t_obs_us > saturating_add(t_now_us, r.future_tolerance_us)) return RejectReason::kFuture;
+  if (saturating_sub(t_now_us, c.t_obs_us) > r.max_obs_age_us) return RejectReason::kTooOld;
   const int64_t k = elapsed_steps(c.t_obs_us, t_now_us, r.step_period_s);
   if (k >= c.num_steps) return RejectReason::kTooOld;
   if (!(std::abs(c.step_period_s - r.step_period_s) <= r.step_period_tolerance_s)) return RejectReason::kStepPeriod;

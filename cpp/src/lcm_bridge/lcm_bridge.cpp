@@ -71,6 +71,8 @@ void LcmBridge::stop() {
   if (tx_thread_.joinable()) tx_thread_.join();
 }
 
+void LcmBridge::count_output_drop() noexcept { counters_.output_queue_drops.fetch_add(1, std::memory_order_relaxed); }
+
 void LcmBridge::notify() noexcept {
   out_signal_.fetch_add(1, std::memory_order_release);
   out_signal_.notify_one();
@@ -119,7 +121,7 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   std::copy_n(m.base_lin_vel, 3, s.base_lin_vel.begin());
   std::copy_n(m.base_ang_vel, 3, s.base_ang_vel.begin());
   counters_.states.fetch_add(1);
-  if (!states.try_push(s)) counters_.queue_full_drops.fetch_add(1);
+  if (!states.try_push(s)) reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
 }
 
 void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -146,7 +148,9 @@ void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
     std::lock_guard<std::mutex> lk(lat_mu_);
     lat_ring_[lat_count_++ % 512] = c.receive_timestamp_us - c.publish_timestamp_us;
   }
-  if (!chunks.try_push(c)) counters_.queue_full_drops.fetch_add(1);
+  if (!chunks.try_push(c))
+    reject(ch_.action_chunk + ": chunk seq " + std::to_string(c.seq) + " dropped, the queue to the control thread is full",
+           counters_.queue_full_drops);
 }
 
 void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -157,7 +161,8 @@ void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /
                   counters_.rejected_messages);
   counters_.operator_commands.fetch_add(1);
   OperatorCommand c{m.timestamp_us, static_cast<OperatorAction>(m.command)};
-  if (!operator_commands.try_push(c)) counters_.queue_full_drops.fetch_add(1);
+  if (!operator_commands.try_push(c))
+    reject(ch_.operator_command + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
 }
 
 void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {

@@ -120,8 +120,14 @@ void Controller::set_error(const char* fmt, ...) noexcept {
 }
 
 void Controller::on_robot_state(const RobotState& s) noexcept {
-  if (have_state_ && s.timestamp_us < state_.timestamp_us) return;  // out of order: keep the newest
+  // Out of order: keep the newest, unless the kept one is stamped in the future (then it is not
+  // trusted as "newest": a bad timestamp must not lock out every later state).
+  if (have_state_ && s.timestamp_us < state_.timestamp_us && !state_from_future_) {
+    ++states_out_of_order_;
+    return;
+  }
   state_ = s;
+  state_from_future_ = false;
   if (!have_state_) {
     have_state_ = true;
     // First state: hold the measured posture.
@@ -169,15 +175,21 @@ void Controller::on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept {
 
 void Controller::on_operator(const OperatorCommand& c, int64_t t_now_us) noexcept {
   switch (c.action) {
-    case OperatorAction::kStart: start_requested_ = true; break;
+    case OperatorAction::kStart:
+      start_requested_ = true;
+      operator_hold_ = false;
+      break;
     case OperatorAction::kHold:
       if (mode_ == Mode::kRunning || mode_ == Mode::kIdle) enter(Mode::kHold, t_now_us, "operator HOLD");
+      // Latched: fresh chunks do not resume an operator HOLD, only START (or RESET) does.
+      if (mode_ == Mode::kHold) operator_hold_ = true;
       start_requested_ = false;
       break;
     case OperatorAction::kEstop: enter(Mode::kEstop, t_now_us, "operator ESTOP"); break;
     case OperatorAction::kReset:
       if (mode_ == Mode::kEstop || mode_ == Mode::kFault || mode_ == Mode::kHold) {
         blender_.reset();
+        operator_hold_ = false;
         enter(Mode::kIdle, t_now_us, "operator RESET");
       }
       break;
@@ -230,7 +242,7 @@ void Controller::apply_action(const float* action) noexcept {
     ArmQ q_out;
     ik_result_[s] = iks[s]->solve(*targets[s], ik_q_[s], waist_hold_, q_out);
     if (ik_result_[s].status == IkStatus::kBadInput) {
-      enter(Mode::kFault, mode_since_us_, "IK got a non-finite target");
+      enter(Mode::kFault, cycle_t_us_, "IK got a non-finite target");
       return;
     }
     if (ik_result_[s].status == IkStatus::kUnreachable) {
@@ -274,7 +286,13 @@ void Controller::apply_action(const float* action) noexcept {
 
 bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
   ++cycles_;
-  const bool fresh_state = have_state_ && (t - state_.timestamp_us) <= static_cast<int64_t>(cfg_.state_timeout_ms * 1000.0);
+  cycle_t_us_ = t;
+  // A state stamped further ahead than the clock-skew tolerance is not fresh (it would otherwise
+  // stay "fresh" for as long as it is in the future, whatever happens to the robot).
+  const int64_t state_age = have_state_ ? saturating_sub(t, state_.timestamp_us) : INT64_MAX;
+  state_from_future_ = have_state_ && state_age < -static_cast<int64_t>(cfg_.max_future_ms * 1000.0);
+  const bool fresh_state = have_state_ && !state_from_future_ &&
+                           state_age <= static_cast<int64_t>(cfg_.state_timeout_ms * 1000.0);
   const bool fresh_chunk = last_accept_us_ != INT64_MIN && (t - last_accept_us_) <= static_cast<int64_t>(cfg_.chunk_timeout_ms * 1000.0);
 
   switch (mode_) {
@@ -287,7 +305,9 @@ bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
       else if (!fresh_chunk) enter(Mode::kHold, t, "no fresh chunk");
       break;
     case Mode::kHold:
-      if (fresh_state && chunk_since_hold_ && fresh_chunk && blender_.remaining_steps(t) > 0) enter(Mode::kRunning, t, "resume");
+      if (fresh_state && !operator_hold_ && (chunk_since_hold_ || start_requested_) && fresh_chunk &&
+          blender_.remaining_steps(t) > 0)
+        enter(Mode::kRunning, t, "resume");
       break;
     case Mode::kFault:
     case Mode::kEstop: break;
@@ -306,7 +326,11 @@ bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
   if (!have_state_) return false;
 
   smoother_.update(smooth_in_, smooth_out_);
-  if (smooth_out_.result < 0 && mode_ != Mode::kFault && mode_ != Mode::kEstop) enter(Mode::kFault, t, "joint smoother error");
+  // A ruckig error makes the smoother brake safely for that cycle; only a persistent one
+  // (kSmootherErrorCycles in a row) is a FAULT.
+  smoother_error_run_ = smooth_out_.result < 0 ? smoother_error_run_ + 1 : 0;
+  if (smoother_error_run_ >= kSmootherErrorCycles && mode_ != Mode::kFault && mode_ != Mode::kEstop)
+    enter(Mode::kFault, t, "joint smoother error (persistent)");
   loco_smoother_.update(loco_target_, loco_out_);
   fill_commands(t, jc, lc);
   return true;
@@ -319,8 +343,9 @@ void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noe
   for (int i = 0; i < kNumBodyJoints; ++i) {
     const auto u = static_cast<size_t>(i);
     const int si = smoothed_body_index(i);
-    if (si < 0) {  // legs: owned by the locomotion controller
-      jc.q[u] = state_.q[u];
+    if (si < 0) {  // legs: owned by the locomotion controller (kp = 0); never a command beyond a limit
+      const JointLimits& L = model_.body_limits(i);
+      jc.q[u] = std::clamp(state_.q[u], L.lower_rad, L.upper_rad);
       jc.dq[u] = 0.0;
       jc.kp[u] = 0.0;
       jc.kd[u] = 0.0;
@@ -372,8 +397,9 @@ StatusSnapshot Controller::status(int64_t t) const noexcept {
                     r(RejectReason::kHeight);
   s.ik_unreachable = ik_unreachable_;
   s.active_chunk_seq = b.last_seq == INT64_MIN ? -1 : b.last_seq;
-  s.last_chunk_age_us = last_accept_us_ == INT64_MIN ? -1 : t - last_accept_us_;
-  s.state_age_us = have_state_ ? t - state_.timestamp_us : -1;
+  s.last_chunk_age_us = last_accept_us_ == INT64_MIN ? -1 : saturating_sub(t, last_accept_us_);
+  s.state_age_us = have_state_ ? saturating_sub(t, state_.timestamp_us) : -1;
+  s.states_out_of_order = states_out_of_order_;
   if (cycle_n_ > 0) {
     s.cycle_mean_us = cycle_sum_us_ / static_cast<double>(cycle_n_);
     s.cycle_max_us = cycle_max_us_;
