@@ -16,6 +16,9 @@ locomotion:
   sg_window: 11              # Savitzky-Golay window on the pelvis trajectory and heading [samples]
   sg_order: 3
   heading: facing            # facing (base frame x from the hip line, ours) | path_tangent (paper / official release)
+  heading_sg_window: 31      # ours: Savitzky-Golay on the facing heading, the base frame's yaw [samples]. Two hip
+  heading_sg_order: 5        # joints 18 cm apart make it the noisiest input of the wrist poses in the base frame;
+                             # (31, 5) has 0.74x the noise of (11, 3) and passes gait sway up to 2.5 Hz (>= 99.5%)
   gait_lowpass_hz: 0.5       # ours: zero-phase low-pass on vx, vy, yaw rate before binning, removes gait sway
                              # (pelvis yaw +-5 deg and lateral sway at the stride frequency, 0.5-2 Hz; at 0.6 Hz
                              # a slow 0.5-0.6 Hz stride's lateral sway still crossed the vy threshold); 0 disables [Hz]

@@ -197,6 +197,10 @@ def test_config_rejects_bad_values_and_unknown_keys(tmp_path):
         load_align_config(overrides={"upper_body": {"sg_window": 10}})
     with pytest.raises(ValueError, match="heading"):
         load_align_config(overrides={"locomotion": {"heading": "tangent"}})
+    with pytest.raises(ValueError, match="heading_sg_window"):
+        load_align_config(overrides={"locomotion": {"heading_sg_window": 30}})
+    with pytest.raises(ValueError, match="hand_frame"):
+        load_align_config(overrides={"upper_body": {"hand_frame": "tracker"}})
     with pytest.raises(ValueError, match="did you mean"):
         load_align_config(overrides={"gripper": {"close_abve": 1.0}})
     cfg = load_align_config()

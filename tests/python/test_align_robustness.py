@@ -9,11 +9,11 @@ agree on >= 95% of steps away from transitions; wrist positions integrated from 
 stay within 1 cm of the truth over 10 s; grippers agree on >= 95% of steps; turning in place is
 detected (the yaw bin has the turn's sign, vx and vy stay 0).
 
-Tracker noise: the wrist bound depends on it. The base frame's heading comes from two hip joints
-18 cm apart, so white noise of sigma per joint gives a heading noise of ~0.3 deg after the
-paper's filter at sigma = 1.5 mm (the generator's default), i.e. ~2 mm at the wrist's 0.35 m.
-The noisier case (2.5 mm on every joint, 1.7x the default) is held to the bins, grippers and turns
-and to the wrist bound scaled by the noise ratio.
+Tracker noise: the wrist bound depends on it (the heading from two hip joints 18 cm apart and
+the wrist rotation times the reach distance dominate the error). At the generator's default
+(1.5 mm white noise on every joint) the worst 10 s window of these cases is 0.83 cm; the noisier
+case (2.5 mm, 1.7x the default) is held to the bins, grippers and turns and to the wrist bound
+scaled by the noise ratio (its worst window: 1.55 cm).
 """
 
 from __future__ import annotations
@@ -27,10 +27,6 @@ from egohumanoid.data.synthetic import Segment as S
 from egohumanoid.data.synthetic import SyntheticConfig, generate
 
 DEFAULT_NOISE_M = SyntheticConfig().body_noise_m
-#: Cases whose first 10 s come out just over the wrist bound (1.02 cm): the noise floor above, not a
-#: defect of the motion (the same seed at the default stride gives 1.01 cm; over seeds 40-55 of the
-#: default script 2 of 16 exceed 1 cm, by at most 10%). Reported as xfail, not hidden.
-NOISE_FLOOR_CASES = {"fast_stride"}
 
 CASES = {
     "fast_and_slow_walk": dict(seed=4, script=(S(2), S(5, vx=0.9), S(2), S(4, vx=-0.5), S(2), S(4, vy=0.4), S(2),
@@ -69,19 +65,22 @@ def test_bins_agree_away_from_transitions(case):
     assert agree >= 0.95, agree
 
 
-def test_wrists_from_the_first_pose_within_1cm_over_10s(case):
+def test_wrists_within_1cm_over_10s(case):
+    """From the first pose, and from the start of every later 10 s window whose first step is tracked."""
     name, cfg, truth, ep = case
     n = min(len(ep), len(truth.t_s))
     bound = 0.01 * max(1.0, cfg.body_noise_m / DEFAULT_NOISE_M)
     steps = int(round(10.0 / spec.STEP_PERIOD_S))
-    sl = slice(0, min(steps + 1, n))
-    for k, ws in enumerate(spec.WRISTS):
-        T = so3.integrate_deltas(truth.wrist_poses[0, k], ep.actions[sl][:-1, ws].astype(np.float64))
-        ok = (ep.flags[sl] & np.uint8(Flag.LEFT_HAND_LOST << k)) == 0
-        err = np.linalg.norm(T[:, :3, 3] - truth.wrist_poses[sl, k, :3, 3], axis=1)[ok].max()
-        if err >= bound and name in NOISE_FLOOR_CASES and err < 1.1 * bound:
-            pytest.xfail(f"{name}: {100 * err:.2f} cm, the heading-noise floor at the default tracker noise")
-        assert err < bound, (name, k, err)
+    for start in range(0, max(n - steps, 1), steps):
+        sl = slice(start, min(start + steps + 1, n))
+        for k, ws in enumerate(spec.WRISTS):
+            ok = (ep.flags[sl] & np.uint8(Flag.LEFT_HAND_LOST << k)) == 0
+            if not ok[0]:
+                assert start > 0, "the first step must be tracked"
+                continue
+            T = so3.integrate_deltas(truth.wrist_poses[start, k], ep.actions[sl][:-1, ws].astype(np.float64))
+            err = np.linalg.norm(T[:, :3, 3] - truth.wrist_poses[sl, k, :3, 3], axis=1)[ok].max()
+            assert err < bound, (name, start, k, err)
 
 
 def test_grippers_agree(case):

@@ -29,6 +29,8 @@ class LocomotionConfig:
     sg_window: int = 11             # Savitzky-Golay window on the pelvis trajectory and heading [samples]
     sg_order: int = 3
     heading: str = "facing"         # "facing" (hip line) or "path_tangent" (the paper's variant)
+    heading_sg_window: int = 31     # Savitzky-Golay on the facing heading (ours; the base frame's yaw) [samples]
+    heading_sg_order: int = 5
     gait_lowpass_hz: float = 0.5    # zero-phase low-pass on velocities before binning; 0 disables [Hz]
     path_tangent_min_speed_m_s: float = 0.05  # path_tangent: hold the heading below this speed [m/s]
     vx_threshold_m_s: float = 0.04  # bin thresholds
@@ -71,6 +73,10 @@ class AlignConfig:
         for name, c in (("upper_body", self.upper_body), ("locomotion", self.locomotion), ("gripper", self.gripper)):
             if c.sg_window % 2 != 1 or c.sg_window <= c.sg_order:
                 raise ValueError(f"{name}.sg_window must be odd and larger than sg_order, got {c.sg_window}")
+        lo = self.locomotion
+        if lo.heading_sg_window % 2 != 1 or lo.heading_sg_window <= lo.heading_sg_order:
+            raise ValueError(f"locomotion.heading_sg_window must be odd and larger than heading_sg_order, "
+                             f"got {lo.heading_sg_window}")
         if self.upper_body.hand_frame not in ("rigid_fit", "joints"):
             raise ValueError(f"upper_body.hand_frame must be 'rigid_fit' or 'joints', got '{self.upper_body.hand_frame}'")
         if self.locomotion.heading not in ("facing", "path_tangent"):

@@ -69,7 +69,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     # Base frame: pelvis and hip line only (3 of the 24 joints).
     body = lerp(rec.body_pos[:, [BODY["pelvis"], BODY["left_hip"], BODY["right_hip"]]], i, a)
     pelvis = savgol(body[:, 0], lo.sg_window, lo.sg_order)
-    heading = savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.sg_window, lo.sg_order)
+    heading = savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.heading_sg_window, lo.heading_sg_order)
     R_base = rot_z(heading)
     steps = np.arange(0, n, step)
 
