@@ -7,10 +7,12 @@ and faster than real time here; one short run checks the real-time path.
 from __future__ import annotations
 
 import json
+import os
 import re
 import select
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -180,13 +182,13 @@ def _publish_malformed(spec, seen) -> None:
     """One or more bad messages on every input channel of the controller, the sim and the client."""
     import lcm
     from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, operator_command_t,
-                        robot_state_t)
+                        robot_state_t, sim_clock_t)
     from egohumanoid.deploy.channels import Channels
     ch = Channels(spec.suffix)
     lc = lcm.LCM(spec.lcm_url)
     garbage = b"\x00\x01garbage"
     for name in (ch.joint_command, ch.locomotion_command, ch.action_chunk, ch.robot_state, ch.operator_command,
-                 ch.sim_clock, ch.camera_rgb):
+                 ch.sim_clock, ch.camera_rgb, ch.camera_depth):
         lc.publish(name, garbage)
     jc = joint_command_t()
     jc.q = [float("nan")] * 29
@@ -218,10 +220,31 @@ def _publish_malformed(spec, seen) -> None:
     op = operator_command_t()
     op.timestamp_us, op.command, op.reason = now, 99, "malformed"
     lc.publish(ch.operator_command, op.encode())
+    st = robot_state_t()                          # out of range: not a unit quaternion
+    st.timestamp_us, st.base_quat = now, [0.0, 0, 0, 0]
+    lc.publish(ch.robot_state, st.encode())
+    st = robot_state_t()                          # out of range: a timestamp <= 0
+    st.timestamp_us, st.base_quat = 0, [1.0, 0, 0, 0]
+    lc.publish(ch.robot_state, st.encode())
+    c = chunk()                                   # stale: computed from an observation older than the current
+    c.seq, c.obs_timestamp_us = 1, now - 1_000_000
+    lc.publish(ch.action_chunk, c.encode())
+    for t in (-5, now - 1_000_000):               # a negative and a backwards sim clock
+        clk = sim_clock_t()
+        clk.timestamp_us, clk.step = t, 0
+        lc.publish(ch.sim_clock, clk.encode())
     img = camera_image_t()
     img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 10, 10, "rgb8"
     img.size, img.data = 7, b"\x00" * 7
     lc.publish(ch.camera_rgb, img.encode())
+    img = camera_image_t()                        # right size, wrong encoding on the RGB channel
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 224, 224, "bgr8"
+    img.size, img.data = 224 * 224 * 3, bytes(224 * 224 * 3)
+    lc.publish(ch.camera_rgb, img.encode())
+    img = camera_image_t()                        # depth: the byte count of an RGB image
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 224, 224, "depth32f"
+    img.size, img.data = 224 * 224 * 3, bytes(224 * 224 * 3)
+    lc.publish(ch.camera_depth, img.encode())
 
 
 def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
@@ -243,15 +266,18 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
     assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
     assert rj[f"EGO_LOCO_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
     client = json.loads((spec.run_dir / "client_summary.json").read_text())
-    assert client["rejected"][f"EGO_CAMERA_RGB{spec.suffix}"] == {"decode": 1, "size": 1}
-    assert client["rejected"][f"EGO_ROBOT_STATE{spec.suffix}"] == {"decode": 1, "nonfinite": 1}
+    assert client["rejected"][f"EGO_CAMERA_RGB{spec.suffix}"] == {"decode": 1, "size": 1, "encoding": 1}
+    assert client["rejected"][f"EGO_CAMERA_DEPTH{spec.suffix}"] == {"decode": 1, "size": 1}
+    assert client["rejected"][f"EGO_ROBOT_STATE{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 2}
     lg = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
     after = lg["controller"]
-    # controller: state (garbage, NaN), operator (garbage, unknown), clock (garbage), chunk (garbage)
-    assert after["messages_rejected"] - before.messages_rejected >= 6
-    assert after["reject_nonfinite"] - before.reject_nonfinite >= 1
-    assert after["reject_shape"] - before.reject_shape >= 1
-    assert after["reject_bounds"] - before.reject_bounds >= 1
+    # controller: state (garbage, NaN, zero quaternion, timestamp 0), operator (garbage, unknown command),
+    # clock (garbage, negative, backwards), chunk (garbage); chunks: NaN, shape, bounds, stale
+    assert after["messages_rejected"] - before.messages_rejected == 10
+    assert after["reject_nonfinite"] - before.reject_nonfinite == 1
+    assert after["reject_shape"] - before.reject_shape == 1
+    assert after["reject_bounds"] - before.reject_bounds == 1
+    assert after["reject_stale"] - before.reject_stale == 1
     assert after["mode_name"] == "RUNNING", "the run goes on"
     assert summ["final_base"]["pos"][0] > 0.5, "and the robot kept walking"
     assert summ["steps"] == int(round(4.0 / 0.002))
@@ -322,3 +348,68 @@ def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
                              capture_output=True, text=True, timeout=60)
         assert bad.returncode == 2 and re.search(msg, bad.stderr), (f, bad.stderr[-1000:])
         assert not (tmp_path / f"r_{f}" / "controller.log").exists(), "nothing was started"
+
+
+def _children(pid: int) -> list[int]:
+    """PIDs of the live (not zombie) children of ``pid``."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            st = dict(ln.split(":\t", 1) for ln in (d / "status").read_text().splitlines() if ":\t" in ln)
+        except OSError:
+            continue
+        if st.get("PPid", "").strip() == str(pid) and not st.get("State", "").startswith("Z"):
+            out.append(int(d.name))
+    return out
+
+
+def _alive(pids: list[int]) -> list[int]:
+    live = []
+    for pid in pids:
+        try:
+            state = next(ln for ln in Path(f"/proc/{pid}/status").read_text().splitlines() if ln.startswith("State:"))
+        except (OSError, StopIteration):
+            continue
+        if "Z" not in state.split(":", 1)[1].split()[0]:
+            live.append(pid)
+    return live
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_path, sig):
+    """Ctrl-C (SIGINT, here to a launcher in the background, which inherits SIGINT ignored) stops every
+    child and still writes the report (exit 130); a launcher killed outright takes its children along."""
+    import subprocess
+    import sys
+    suffix = f"_SIG{os.getpid()}_{int(sig)}"
+    out = tmp_path / "run"
+    port = 17680 + int(sig) % 9
+    p = subprocess.Popen([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:walk", "--duration",
+                          "60", "--record", str(out), "--port", str(port), "--channel-suffix", suffix],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    kids: list[int] = []
+    try:
+        t0 = time.monotonic()
+        while len(kids := _children(p.pid)) < 4:          # recorder, controller, client, sim
+            assert p.poll() is None, p.stderr.read()[-2000:]
+            assert time.monotonic() - t0 < 60, "the run's processes never all started"
+            time.sleep(0.2)
+        time.sleep(1.0)
+        p.send_signal(sig)
+        p.wait(timeout=30)
+        t1 = time.monotonic()
+        while _alive(kids) and time.monotonic() - t1 < 15:
+            time.sleep(0.2)
+        assert not _alive(kids), f"left running after {signal.Signals(sig).name}: {_alive(kids)}"
+    finally:       # a failing run must not leave processes behind for the rest of the suite
+        for pid in [p.pid] * (p.poll() is None) + _alive(kids):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    if sig == signal.SIGINT:
+        assert p.returncode == 130, p.stderr.read()[-2000:]
+        assert "interrupted" in p.stderr.read() and (out / "report.json").exists()

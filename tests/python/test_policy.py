@@ -201,8 +201,17 @@ def test_client_rejects_nonfinite_state_and_answers_each_frame_once():
     s.base_quat = [1.0, 0, 0, 0]
     c._on_state(c.ch.robot_state, s.encode())
     c._on_state(c.ch.robot_state, b"\x01\x02")
-    assert c.rejected[c.ch.robot_state] == {"nonfinite": 1, "decode": 1}
+    s = robot_state_t()
+    s.timestamp_us, s.base_quat = 100_000, [0.0, 0, 0, 0]      # not a unit quaternion
+    c._on_state(c.ch.robot_state, s.encode())
+    s.timestamp_us, s.base_quat = -1, [1.0, 0, 0, 0]            # timestamp <= 0
+    c._on_state(c.ch.robot_state, s.encode())
+    assert c.rejected[c.ch.robot_state] == {"nonfinite": 1, "decode": 1, "range": 2}
     assert c.state is None
+    s.timestamp_us = 100_000
+    c._on_state(c.ch.robot_state, s.encode())
+    assert c.state is not None and c.state.timestamp_us == 100_000
+    c.state = None
     from egolcm import action_chunk_t
     published = []
     c.lc.subscribe(c.ch.action_chunk, lambda ch, data: published.append(action_chunk_t.decode(data)))  # memq: in-process

@@ -11,7 +11,7 @@ behind, the newest frame is used. In lock-step (``--lockstep``) every due frame 
 once (the simulator re-sends a frame it is waiting on; repeats are ignored).
 
 Malformed input (undecodable, an image whose size or encoding is wrong, a state with non-finite
-values) is rejected, counted and reported in the summary; the client goes on.
+values, a non-unit base quaternion or a timestamp <= 0) is rejected, counted and reported in the summary; the client goes on.
 """
 
 from __future__ import annotations
@@ -145,6 +145,13 @@ class PolicyClient:
         vals = np.concatenate([m.q, m.hand_q, m.base_pos, m.base_quat])
         if not np.all(np.isfinite(vals)):
             self._reject(channel, "nonfinite", "joint positions or base pose non-finite")
+            return
+        qn = float(np.linalg.norm(m.base_quat))
+        if abs(qn - 1.0) > 1e-3:          # the controller's rule too
+            self._reject(channel, "range", f"base_quat {list(m.base_quat)} is not a unit quaternion (w x y z)")
+            return
+        if m.timestamp_us <= 0:
+            self._reject(channel, "range", f"timestamp_us {m.timestamp_us} must be > 0")
             return
         self.state = m
 
