@@ -413,3 +413,49 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
     if sig == signal.SIGINT:
         assert p.returncode == 130, p.stderr.read()[-2000:]
         assert "interrupted" in p.stderr.read() and (out / "report.json").exists()
+
+
+@pytest.mark.xfail(strict=True, reason="controller bug (cpp/, lead): EGO_SIM_CLOCK accepts any forward jump; one "
+                   "clock message 100 ms ahead moves its clock there, every real clock after it is rejected as "
+                   "'time went backwards', the robot state goes stale (HOLD) and the sim's command waits time out")
+def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
+    import lcm
+    from egolcm import sim_clock_t
+    from egohumanoid.deploy.channels import Channels
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=3.0, sim_overrides=["lockstep.command_timeout_s=0.05"])
+    lc, seen, pump = _status_listener(spec)
+    with Launcher(spec) as la:
+        la.start()
+        t0 = time.monotonic()
+        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 1_500_000):
+            pump()
+            la.check()
+            assert time.monotonic() - t0 < 60
+        before = seen[-1]
+        clk = sim_clock_t()
+        clk.timestamp_us, clk.step = before.timestamp_us + 100_000, 10 ** 9    # well-formed, 100 ms ahead
+        lcm.LCM(spec.lcm_url).publish(Channels(spec.suffix).sim_clock, clk.encode())
+        _wait_sim(la, 60)
+    summ = json.loads(la.sim_summary.read_text())
+    ctl = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
+    assert summ["lockstep_waits"]["command_timeouts"] == 0, summ["lockstep_waits"]
+    assert ctl["controller"]["messages_rejected"] - before.messages_rejected == 1
+    assert [m["mode"] for m in ctl["mode_changes"]] == ["IDLE", "RUNNING"], ctl["mode_changes"]
+
+
+def test_bench_loop_reports_every_figure(run_spec):
+    """`egohumanoid bench loop --json` (short): one JSON object with the real-time factor at a 20 Hz camera, the
+    camera-frame-to-first-joint-command and image latencies (p50 <= p99), the baselines; no speed assert."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "loop", "--json", "--duration", "2",
+                        "--lockstep-duration", "1"], capture_output=True, text=True, timeout=150)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout)
+    assert out["camera"]["rate_hz"] == 20.0 and (out["camera"]["width"], out["camera"]["height"]) == (224, 224)
+    assert 35 <= out["camera_frames"] <= 41
+    for key in ("camera_to_first_joint_command_ms", "image_message_latency_ms", "image_transport_ms", "render_ms"):
+        assert 0 < out[f"{key}_p50"] <= out[f"{key}_p99"], (key, out)
+    for key in ("real_time_factor", "lockstep_real_time_factor", "sim_alone_capacity_rtf"):
+        assert out[key] > 0, (key, out)
+    assert isinstance(out["meets_real_time_target"], bool) and out["controller_cycle_p99_us"] > 0

@@ -111,6 +111,11 @@ def main(args: argparse.Namespace) -> int:
     out = {
         "real_time_factor": rt_sim["real_time_factor"],
         "realtime_lag_resyncs": rt_sim["realtime_resyncs"],
+        # paced to the wall clock the factor cannot exceed 1.0 (the last step's sleep is in the wall time):
+        # the target (>= 1.0, camera at 20 Hz, controller and client beside it) is met when the run kept up
+        # (no lag re-sync, factor within 1% of 1); lockstep_real_time_factor is the headroom
+        "meets_real_time_target": bool(rt_sim["realtime_resyncs"] == 0 and (rt_sim["real_time_factor"] or 0) >= 0.99
+                                       and rt_sim["camera"]["rate_hz"] >= 20.0),
         **_pct(lat["camera_to_first_joint_command_ms"], "camera_to_first_joint_command_ms"),
         **_pct(img, "image_message_latency_ms"),
         **_pct(rt["image_transport_ms"], "image_transport_ms"),
