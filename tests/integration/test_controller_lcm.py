@@ -212,6 +212,25 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
     assert robot.latest_status().chunks_accepted == 2
 
 
+def test_chunk_queue_overflow_is_counted_and_reported(rig):
+    """Review: a chunk dropped because the queue to the control thread (8 slots) was full was
+    counted in a counter nothing reported. The drop must show in the status' last error, and
+    received = accepted + dropped."""
+    proc, robot = rig
+    robot.step(3)
+    good = np.zeros((50, 18), np.float32)
+    for seq in range(1, 13):           # 12 chunks while the controller waits for the next clock tick
+        robot.publish_chunk(good, seq=seq)
+    robot.drain(300)                   # let the receive thread take them all (queue holds 8)
+    robot.step(3)
+    st = robot.latest_status()
+    assert st.chunks_received == 12
+    assert st.chunks_accepted == 8
+    assert st.chunks_rejected == 0
+    assert "queue to the control thread is full" in st.last_error, st.last_error
+    assert proc.alive()
+
+
 def test_operator_estop_and_reset(rig):
     proc, robot = rig
     robot.step(2)
