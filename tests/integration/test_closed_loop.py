@@ -412,7 +412,7 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
                 pass
     if sig == signal.SIGINT:
         assert p.returncode == 130, p.stderr.read()[-2000:]
-        assert "interrupted" in p.stderr.read() and (out / "report.json").exists()
+        assert "interrupted" in p.stderr.read() and json.loads((out / "report.json").read_text())["run"]["interrupted"]
 
 
 @pytest.mark.xfail(strict=True, reason="controller bug (cpp/, lead): EGO_SIM_CLOCK accepts any forward jump; one "

@@ -174,6 +174,7 @@ def main(args: argparse.Namespace) -> int:
         rc = 1
     except KeyboardInterrupt:
         print("egohumanoid run: interrupted; stopping all processes", file=sys.stderr)
+        meta["interrupted"] = True
         rc = 130
     finally:
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):   # a second Ctrl-C must not cut stop() short
@@ -209,12 +210,17 @@ def format_report(r: dict) -> str:
                      f"{c.get('chunks_accepted')} rejected {c.get('chunks_rejected')} msgs rejected "
                      f"{c.get('messages_rejected')} cycle p99 {c.get('cycle_p99_us', 0):.0f} us")
     lat = r["latency"]["camera_to_first_joint_command_ms"]
-    if lat:
+    if lat and r["run"].get("lockstep"):
+        lines.append("camera frame -> first joint command: 0 ms of simulated time by construction in lock-step "
+                     "(the sim waits for each chunk); run without --lockstep or `egohumanoid bench loop` for it")
+    elif lat:
         lines.append(f"camera frame -> first joint command: p50 {lat['p50']:.2f} ms p99 {lat['p99']:.2f} ms "
                      f"({r['latency']['clock']})")
     if r.get("sim"):
         lines.append(f"sim: {r['sim']['sim_time_s']:.1f} s in {r['sim']['wall_time_s']:.1f} s wall "
                      f"(real-time factor {r['sim']['real_time_factor'] or 0:.2f}), rejected {r['sim']['rejected_total']}")
+    if r["run"].get("interrupted"):
+        lines.append("INTERRUPTED before the end of the run (the figures cover the part that ran)")
     if r["run"].get("failed"):
         lines.append(f"FAILED: {r['run']['failed']['process']} died (status {r['run']['failed']['exit_status']})")
     return "\n".join(lines)
