@@ -140,6 +140,8 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     last_before = max(c.obs_timestamp_us for c in chunks if c.obs_timestamp_us < hold.timestamp_us)
     first_zero = next(m for m in loco if m.timestamp_us > last_before and m.vx == 0 and m.vy == 0 and m.yaw_rate == 0)
     t_hold = (first_zero.timestamp_us - last_before) / 1e6
+    print(f"zero velocity {t_hold * 1e3:.0f} ms (sim time) after the last chunk's observation; HOLD reported at "
+          f"+{(hold.timestamp_us - last_before) / 1e3:.0f} ms")
     assert t_hold <= chunk_timeout_s + 0.005, f"HOLD {t_hold * 1e3:.0f} ms after the last chunk"
     assert t_hold <= 0.1 + 0.005, f"HOLD must come within 100 ms of simulated time, took {t_hold * 1e3:.0f} ms"
     assert hold.timestamp_us - first_zero.timestamp_us <= 20_000, "status (50 Hz) reports the HOLD"
@@ -336,6 +338,9 @@ def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:rech"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "did you mean 'scripted:reach'" in bad.stderr
+    again = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:reach", "--record",
+                            str(out)], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and "already holds a run" in again.stderr, "a run directory is never mixed"
     # a bad action file is refused before any process starts, with --duration given too
     np.save(tmp_path / "wrong.npy", np.zeros((20, 17), np.float32))
     big = aspec.empty_actions(20)

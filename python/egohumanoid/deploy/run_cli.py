@@ -139,6 +139,14 @@ def main(args: argparse.Namespace) -> int:
         print(f"egohumanoid run: {e}", file=sys.stderr)
         return 2
     run_dir = args.record or REPO_ROOT / "runs" / datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    old = [f for f in ("report.json", "lcm.log", "sim_summary.json") if (Path(run_dir) / f).exists()]
+    if old:      # a new run would mix its files with the old run's (e.g. a client summary from a restart)
+        print(f"egohumanoid run: {run_dir} already holds a run ({', '.join(old)}); give another --record "
+              "directory or delete that one", file=sys.stderr)
+        return 2
+    if Path(run_dir).exists() and not Path(run_dir).is_dir():
+        print(f"egohumanoid run: --record {run_dir} is a file, not a directory", file=sys.stderr)
+        return 2
     spec = RunSpec(run_dir=Path(run_dir), lcm_url=lcm_url(args.port), suffix=args.channel_suffix, scene=args.scene,
                    policy=args.policy, duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
