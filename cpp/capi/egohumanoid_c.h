@@ -4,6 +4,11 @@
  * an int status (EGO_OK = 0, negatives grouped by kind); results come back through pointer
  * parameters; ego_last_error() returns a thread-local message for the last failing call on this
  * thread; no C++ exception ever crosses the boundary. Poses are 4x4 row-major doubles.
+ * Guarded: NULL handles and NULL required pointers (EGO_ERR_ARG), counts and sizes passed as
+ * arguments, invalid configs, non-finite inputs. Not detectable through a raw pointer, hence
+ * undefined behaviour: a handle used after its *_destroy (or destroyed twice), an array shorter
+ * than the call documents, one handle used from two threads at once. The Python wrappers
+ * (python/egohumanoid/native/) refuse use after close() and check every array's shape first.
  * Each area has its own header section below and its own shim file cpp/capi/<area>_capi.cpp.
  */
 #ifndef EGOHUMANOID_C_H
