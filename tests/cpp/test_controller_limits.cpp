@@ -174,14 +174,28 @@ SessionStats run_session(const ControllerConfig& cfg, uint32_t seed, double seco
         a[17] = static_cast<float>((u01(rng) < 0.5 ? -1.0 : 1.0) * cfg.max_delta_height_m * (1.0 - 1e-6));
       }
       ctl.on_chunk(c, t);
+      if (u01(rng) < 0.1) {  // a burst: a second chunk in the same cycle, other actions
+        c.seq = ++seq;
+        for (int i = 0; i < c.num_steps; ++i) {
+          float* a = c.actions.data() + static_cast<ptrdiff_t>(i) * spec::kActionDim;
+          for (int w = 0; w < 2; ++w) put3(rng, a + 6 * w, cfg.max_wrist_translation_m);
+          a[15] = 1.0f - a[15];
+          a[16] = 1.0f - a[16];
+        }
+        ctl.on_chunk(c, t);
+      }
+      if (u01(rng) < 0.05) {  // a duplicate of an older seq: rejected as stale
+        c.seq = seq - 1;
+        ctl.on_chunk(c, t);
+      }
       // next chunk after 20 .. 300 ms (sometimes a longer pause: HOLD, then resume)
       next_chunk = t + (u01(rng) < 0.03 ? 400'000 : 20'000 + static_cast<int64_t>(u01(rng) * 280'000));
     }
     // rare operator commands
     const double op = u01(rng);
-    if (op < 0.0005) ctl.on_operator({t, OperatorAction::kHold}, t);
-    else if (op < 0.0010) ctl.on_operator({t, OperatorAction::kStart}, t);
-    else if (op < 0.0012) ctl.on_operator({t, OperatorAction::kEstop}, t);
+    if (op < 0.0002) ctl.on_operator({t, OperatorAction::kHold}, t);  // latched until START
+    else if (op < 0.0012) ctl.on_operator({t, OperatorAction::kStart}, t);
+    else if (op < 0.0013) ctl.on_operator({t, OperatorAction::kEstop}, t);
     else if (op < 0.0020) ctl.on_operator({t, OperatorAction::kReset}, t);
     if (ctl.step(t, jc, lc)) {
       have_cmd = true;
@@ -204,7 +218,7 @@ SessionStats run_session(const ControllerConfig& cfg, uint32_t seed, double seco
 void expect_exercised(const SessionStats& st, double seconds, uint32_t seed) {
   const auto cycles = static_cast<int64_t>(seconds * 500);
   EXPECT_GE(st.checked, cycles * 9 / 10) << "seed " << seed;
-  EXPECT_GE(st.running, st.checked / 4) << "seed " << seed << ": too few cycles in RUNNING";
+  EXPECT_GE(st.running, st.checked / 5) << "seed " << seed << ": too few cycles in RUNNING";
   EXPECT_GT(st.accepted, 0) << "seed " << seed;
   EXPECT_GT(st.rejected, 0) << "seed " << seed;
   std::printf("seed %u: %lld commands checked, %lld in RUNNING, chunks %lld accepted %lld rejected\n", seed,
@@ -214,14 +228,14 @@ void expect_exercised(const SessionStats& st, double seconds, uint32_t seed) {
 
 double seconds_per_session() {
   const char* n = std::getenv("EGO_TEST_N");
-  return n ? std::atof(n) : 20.0;
+  return n ? std::atof(n) : 60.0;
 }
 
 }  // namespace
 
 TEST(ControllerLimits, AdversarialChunkStreamsNeverExceedJointLimits) {
   ControllerConfig cfg;
-  for (uint32_t seed : {1u, 2u, 3u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
+  for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
 }
 
 TEST(ControllerLimits, WideWorkspaceUnreachableTargetsNeverExceedJointLimits) {
@@ -232,7 +246,7 @@ TEST(ControllerLimits, WideWorkspaceUnreachableTargetsNeverExceedJointLimits) {
   cfg.right_min_m = {-2, -2, -2};
   cfg.right_max_m = {2, 2, 2};
   cfg.ik_anti_windup = false;
-  for (uint32_t seed : {11u, 12u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
+  for (uint32_t seed : {11u, 12u, 13u, 14u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
 }
 
 TEST(ControllerLimits, LegCommandsStayWithinLimitsWhenTheMeasuredLegIsBeyondThem) {
