@@ -23,6 +23,7 @@ pd:
   hand_kd: 0.05
   max_kp: 1000.0             # reject commands with a gain above this
   max_kd: 100.0
+  max_dq: 30.0               # reject a velocity feed-forward beyond this [rad/s] (G1 joints: under ~30 rad/s)
   torque_limit_scale: 1.0    # scale on the model's actuator force ranges (where present)
 base:
   # The floating base stands in for the learned whole-body controller: it follows the commanded

@@ -198,6 +198,12 @@ def _publish_malformed(spec, seen) -> None:
     jc = joint_command_t()
     jc.kp = [1e6] * 29
     lc.publish(ch.joint_command, jc.encode())
+    jc = joint_command_t()
+    jc.dq = [0.0] * 28 + [1e4]                   # velocity feed-forward far beyond any joint's
+    lc.publish(ch.joint_command, jc.encode())
+    jc = joint_command_t()
+    jc.q = [0.0] * 15 + [10.0] + [0.0] * 13        # left shoulder pitch far outside its limits
+    lc.publish(ch.joint_command, jc.encode())
     loco = locomotion_command_t()
     loco.vx, loco.base_height = float("nan"), 0.75
     lc.publish(ch.locomotion_command, loco.encode())
@@ -265,7 +271,7 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
         la.check()          # everyone still alive: the run went on
     summ = json.loads(la.sim_summary.read_text())
     rj = summ["rejected"]
-    assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
+    assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 3}
     assert rj[f"EGO_LOCO_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
     client = json.loads((spec.run_dir / "client_summary.json").read_text())
     assert client["rejected"][f"EGO_CAMERA_RGB{spec.suffix}"] == {"decode": 1, "size": 1, "encoding": 1}

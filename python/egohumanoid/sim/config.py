@@ -38,6 +38,7 @@ class PDConfig:
     hand_kd: float = 0.05
     max_kp: float = 1000.0             # commanded gains above these are rejected
     max_kd: float = 100.0
+    max_dq: float = 30.0               # commanded velocity feed-forward beyond this [rad/s] is rejected
     torque_limit_scale: float = 1.0    # scale on the model's actuator force ranges
 
 

@@ -174,6 +174,10 @@ class SimNode:
             if np.any(arrays[k] < 0) or np.any(arrays[k] > pd.max_kd):
                 self.rej.reject(channel, "range", f"{k} outside [0, {pd.max_kd}]")
                 return
+        if np.any(np.abs(arrays["dq"]) > pd.max_dq):
+            bad = int(np.argmax(np.abs(arrays["dq"])))
+            self.rej.reject(channel, "range", f"dq[{bad}] = {arrays['dq'][bad]:.3g} rad/s beyond {pd.max_dq}")
+            return
         j = self.robot.j
         margin = 0.05
         upper = np.setdiff1d(np.arange(NUM_BODY), LEG_IDX)
