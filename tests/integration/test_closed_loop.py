@@ -176,7 +176,21 @@ def test_two_lockstep_runs_record_the_same_commands(run_spec):
         assert len(a[key]) == len(b[key]) == n, f"{key}: {len(a[key])} and {len(b[key])} recorded, {n} expected"
         diff = [i for i, (x, y) in enumerate(zip(a[key], b[key])) if x != y]
         assert not diff, f"{key}: {len(diff)} of {n} commands differ (first at step {diff[0]})"
-    moving = {round(m[1], 6) for m in a["locomotion_command"]}       # vx
+    # and the same policy outputs and robot states (the sim may re-send a state while it waits: one per time)
+    def chunks_and_states(spec):
+        chunks, states = [], {}
+        for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("action_chunk", "robot_state")):
+            if key == "action_chunk":
+                chunks.append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, m.policy,
+                               np.asarray(m.actions, np.float32).tobytes()))      # not inference_ms (wall time)
+            else:
+                states.setdefault(m.timestamp_us, (m.seq, *(tuple(getattr(m, f)) for f in
+                                                            ("q", "dq", "tau", "hand_q", "base_pos", "base_quat"))))
+        return chunks, states
+    (ca, sa), (cb, sb) = (chunks_and_states(s) for s in specs)
+    assert len(ca) == 60 and ca == cb, "the policy's chunks differ between the runs"
+    assert len(sa) == n and sa == sb, "the robot states differ between the runs"
+    moving = {m[2] for m in a["locomotion_command"]}       # vx (fields: timestamp_us, seq, vx, ...)
     assert len(moving) > 10, "the compared run moves (not a trivially constant command stream)"
 
 
