@@ -337,3 +337,37 @@ TEST(Controller, FirstChunkSlightlyAheadStartsRunning) {
   r.run(5);
   EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
 }
+
+// Review: ESTOP sends kp = 0 (the arms sag under gravity); RESET then restored the gains on the
+// pre-ESTOP targets, so the first IDLE command asked for a jump back of however far the arm fell.
+TEST(Controller, ResetAfterEstopRestartsFromTheMeasuredPosture) {
+  Rig r;
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(5);
+  r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
+  r.run(1);
+  ASSERT_EQ(r.ctl.mode(), Mode::kEstop);
+  const double before = r.jc.q[18];
+  // The limp left elbow sags by 0.4 rad while in ESTOP.
+  for (int i = 0; i < 50; ++i) {
+    r.t += kPeriod;
+    RobotState s = standing(r.t);
+    s.q = r.jc.q;
+    s.hand_q = r.jc.hand_q;
+    s.q[18] = before + 0.4 * (i + 1) / 50.0;
+    r.ctl.on_robot_state(s);
+    r.ctl.step(r.t, r.jc, r.lc);
+  }
+  const double sagged = before + 0.4;
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  r.t += kPeriod;
+  RobotState s = standing(r.t);
+  s.q = r.jc.q;
+  s.q[18] = sagged;
+  r.ctl.on_robot_state(s);
+  ASSERT_TRUE(r.ctl.step(r.t, r.jc, r.lc));
+  EXPECT_EQ(r.ctl.mode(), Mode::kIdle);
+  EXPECT_GT(r.jc.kp[18], 0.0);
+  EXPECT_NEAR(r.jc.q[18], sagged, 0.01) << "the first command after RESET must start where the arm is";
+}

@@ -13,7 +13,7 @@
 //   A robot state stamped more than max_future_ms ahead of the clock is not fresh (forces HOLD).
 //            any      -> ESTOP    operator ESTOP (kp = 0, damping only, zero velocity)
 //            any      -> FAULT    internal failure (smoother error, non-finite IK input)
-//            FAULT/ESTOP -> IDLE  operator RESET only
+//            FAULT/ESTOP -> IDLE  operator RESET only (joint targets restart from the measured posture)
 //   RUNNING  on each new 20 Hz grid step: blender action -> integrator (wrist targets in the pelvis
 //            frame, height, velocity bins, grippers) -> IK per arm (warm start) -> joint targets;
 //            every cycle: ruckig smoothing of arms + waist + hands, jerk-limited locomotion.
@@ -69,6 +69,7 @@ class Controller {
  private:
   void enter(Mode m, int64_t t_now_us, const char* why) noexcept;
   void anchor() noexcept;
+  void hold_measured(const RobotState& s) noexcept;  // smoother, IK seeds and waist from a measured state
   void apply_action(const float* action) noexcept;
   void fill_commands(int64_t t_now_us, JointCommand& jc, LocoCommand& lc) noexcept;
   void set_error(const char* fmt, ...) noexcept __attribute__((format(printf, 2, 3)));

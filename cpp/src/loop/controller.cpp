@@ -131,25 +131,29 @@ void Controller::on_robot_state(const RobotState& s) noexcept {
   if (!have_state_) {
     have_state_ = true;
     // First state: hold the measured posture.
-    JointVector q{}, dq{};
-    for (int sdk = spec::kWaistFirst; sdk < spec::kWaistFirst + kSmoothedBodyJoints; ++sdk) {
-      q[static_cast<size_t>(smoothed_body_index(sdk))] = s.q[static_cast<size_t>(sdk)];
-      dq[static_cast<size_t>(smoothed_body_index(sdk))] = s.dq[static_cast<size_t>(sdk)];
-    }
-    for (int h = 0; h < spec::kNumHandJoints; ++h) q[static_cast<size_t>(smoothed_hand_index(h))] = s.hand_q[static_cast<size_t>(h)];
-    smoother_.reset(q, &dq);
-    smooth_in_.target_position_rad = q;
-    smooth_in_.new_target = false;
-    smooth_out_.position_rad = q;
-    for (int i = 0; i < 3; ++i) waist_hold_[i] = s.q[static_cast<size_t>(spec::kWaistFirst + i)];
-    for (int i = 0; i < spec::kArmDof; ++i) {
-      ik_q_[0][i] = s.q[static_cast<size_t>(spec::kLeftArmFirst + i)];
-      ik_q_[1][i] = s.q[static_cast<size_t>(spec::kRightArmFirst + i)];
-    }
+    hold_measured(s);
     const double h = std::clamp(s.base_pos[2], cfg_.min_base_height_m, cfg_.max_base_height_m);
     loco_smoother_.reset(h);
     loco_target_ = {0, 0, 0, h};
     smoother_ready_ = true;
+  }
+}
+
+void Controller::hold_measured(const RobotState& s) noexcept {
+  JointVector q{}, dq{};
+  for (int sdk = spec::kWaistFirst; sdk < spec::kWaistFirst + kSmoothedBodyJoints; ++sdk) {
+    q[static_cast<size_t>(smoothed_body_index(sdk))] = s.q[static_cast<size_t>(sdk)];
+    dq[static_cast<size_t>(smoothed_body_index(sdk))] = s.dq[static_cast<size_t>(sdk)];
+  }
+  for (int h = 0; h < spec::kNumHandJoints; ++h) q[static_cast<size_t>(smoothed_hand_index(h))] = s.hand_q[static_cast<size_t>(h)];
+  smoother_.reset(q, &dq);
+  smooth_in_.target_position_rad = q;
+  smooth_in_.new_target = false;
+  smooth_out_.position_rad = q;
+  for (int i = 0; i < 3; ++i) waist_hold_[i] = s.q[static_cast<size_t>(spec::kWaistFirst + i)];
+  for (int i = 0; i < spec::kArmDof; ++i) {
+    ik_q_[0][i] = s.q[static_cast<size_t>(spec::kLeftArmFirst + i)];
+    ik_q_[1][i] = s.q[static_cast<size_t>(spec::kRightArmFirst + i)];
   }
 }
 
@@ -190,6 +194,9 @@ void Controller::on_operator(const OperatorCommand& c, int64_t t_now_us) noexcep
       if (mode_ == Mode::kEstop || mode_ == Mode::kFault || mode_ == Mode::kHold) {
         blender_.reset();
         operator_hold_ = false;
+        // Out of ESTOP (kp = 0: the arms sagged) or FAULT, the commanded posture restarts from the
+        // measured one: restoring the gains on the old targets would snap the arms back at once.
+        if ((mode_ == Mode::kEstop || mode_ == Mode::kFault) && have_state_) hold_measured(state_);
         enter(Mode::kIdle, t_now_us, "operator RESET");
       }
       break;
