@@ -52,7 +52,11 @@ struct Checker {
   }
 
   // Returns an empty string when every value of the command is within its limits.
-  std::string check(const JointCommand& jc, const LocoCommand& lc) {
+  // reanchored: the first command after a RESET out of ESTOP/FAULT restarts from the measured
+  // posture `meas` (a deliberate discontinuity of the command, none of the robot): then the
+  // one-cycle step rule is replaced by "within one cycle's motion of the measured posture".
+  std::string check(const JointCommand& jc, const LocoCommand& lc, bool reanchored = false,
+                    const RobotState* meas = nullptr) {
     std::ostringstream err;
     const double dt = cfg.period_s();
     for (int sdk = 0; sdk < spec::kNumBodyJoints; ++sdk) {
@@ -65,7 +69,8 @@ struct Checker {
       if (sdk >= spec::kWaistFirst) {
         const double vm = vmax_body(sdk);
         if (std::abs(dq) > vm * (1 + 1e-9)) err << "body " << sdk << " dq " << dq << " > " << vm << "; ";
-        if (have_prev && std::abs(q - prev.q[u]) > vm * dt * (1 + 1e-6) + 1e-12)
+        const double ref = reanchored ? meas->q[u] : prev.q[u];
+        if ((have_prev || reanchored) && std::abs(q - ref) > vm * dt * (1 + 1e-6) + 1e-12)
           err << "body " << sdk << " moved " << std::abs(q - prev.q[u]) << " in one cycle (> " << vm * dt << "); ";
       }
     }
@@ -76,7 +81,8 @@ struct Checker {
       if (!std::isfinite(q)) err << "hand " << h << " non-finite; ";
       if (q < L.lower_rad || q > L.upper_rad) err << "hand " << h << " q " << q << " outside [" << L.lower_rad << ", " << L.upper_rad << "]; ";
       const double vm = vmax_hand(h);
-      if (have_prev && std::abs(q - prev.hand_q[u]) > vm * dt * (1 + 1e-6) + 1e-12)
+      const double ref = reanchored ? meas->hand_q[u] : prev.hand_q[u];
+      if ((have_prev || reanchored) && std::abs(q - ref) > vm * dt * (1 + 1e-6) + 1e-12)
         err << "hand " << h << " moved " << std::abs(q - prev.hand_q[u]) << " in one cycle (> " << vm * dt << "); ";
     }
     const double vxm = std::max(cfg.vx_forward_m_s, cfg.vx_backward_m_s);
@@ -193,13 +199,15 @@ SessionStats run_session(const ControllerConfig& cfg, uint32_t seed, double seco
     }
     // rare operator commands
     const double op = u01(rng);
+    const bool was_stopped = ctl.mode() == Mode::kEstop || ctl.mode() == Mode::kFault;
     if (op < 0.0002) ctl.on_operator({t, OperatorAction::kHold}, t);  // latched until START
     else if (op < 0.0012) ctl.on_operator({t, OperatorAction::kStart}, t);
     else if (op < 0.0013) ctl.on_operator({t, OperatorAction::kEstop}, t);
     else if (op < 0.0020) ctl.on_operator({t, OperatorAction::kReset}, t);
+    const bool reanchored = was_stopped && op >= 0.0013 && op < 0.0020;  // that RESET
     if (ctl.step(t, jc, lc)) {
       have_cmd = true;
-      const std::string e = chk.check(jc, lc);
+      const std::string e = chk.check(jc, lc, reanchored, &meas);
       st.running += ctl.mode() == Mode::kRunning;
       if (!e.empty()) {
         ADD_FAILURE() << "seed " << seed << " t " << t << " mode " << mode_name(ctl.mode()) << ": " << e;
