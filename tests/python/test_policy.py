@@ -106,6 +106,36 @@ def test_replay_bounds_check_names_the_step_and_the_config_key():
         check_bounds(a, 0.05, 0.35, 0.03)
 
 
+def test_python_policy_kind_loads_a_user_policy(tmp_path, monkeypatch):
+    (tmp_path / "my_policies.py").write_text(
+        "import numpy as np\n"
+        "class Still:\n"
+        "    name = 'still'\n"
+        "    def infer(self, obs):\n"
+        "        return np.zeros((50, 18), np.float32)\n"
+        "    def reset(self):\n"
+        "        pass\n"
+        "def make():\n"
+        "    p = Still(); p.name = 'made'; return p\n"
+        "instance = Still()\n"
+        "class NoReset:\n"
+        "    def infer(self, obs):\n"
+        "        return None\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for attr, name in (("Still", "still"), ("make", "made"), ("instance", "still")):
+        pol = make_policy(f"python:my_policies:{attr}")
+        assert isinstance(pol, Policy) and pol.name == name
+        assert pol.infer(_obs(1_000_000)).shape == (spec.CHUNK_LENGTH, spec.ACTION_DIM)
+    with pytest.raises(ValueError, match="needs infer.*and reset"):
+        make_policy("python:my_policies:NoReset")
+    with pytest.raises(ValueError, match="has no attribute 'Nope'"):
+        make_policy("python:my_policies:Nope")
+    with pytest.raises(ValueError, match="cannot import module 'no_such_module_xyz'"):
+        make_policy("python:no_such_module_xyz:P")
+    with pytest.raises(ValueError, match="use python:MODULE:ATTR"):
+        make_policy("python:my_policies")
+
+
 def test_registry_suggests_on_typos():
     with pytest.raises(ValueError, match="did you mean 'scripted"):
         make_policy("scriptd:walk")

@@ -227,7 +227,7 @@ class PolicyClient:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True, help="replay:PATH or scripted:NAME")
+    p.add_argument("--policy", required=True, help="replay:PATH, scripted:NAME or python:MODULE:ATTR")
     p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
     p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
     p.add_argument("--lcm-url", default=lcm_url())

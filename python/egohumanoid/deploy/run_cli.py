@@ -27,8 +27,8 @@ log = logging.getLogger(__name__)
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="empty", help="sim scene: empty, table")
-    p.add_argument("--policy", default="scripted:demo", help="replay:PATH or scripted:NAME (reach, walk, turn, "
-                   "squat, grasp, demo)")
+    p.add_argument("--policy", default="scripted:demo", help="replay:PATH (.npy/.csv, 18 columns at 20 Hz), "
+                   "scripted:NAME (reach, walk, turn, squat, grasp, demo) or python:MODULE:ATTR (your Policy)")
     p.add_argument("--duration", type=float, default=None,
                    help="simulated seconds (default: the policy's length + 1 s, or 10 s)")
     p.add_argument("--lockstep", action="store_true", help="deterministic: the sim's clock drives controller and policy")

@@ -1,4 +1,4 @@
-"""Policy specs on the command line: ``replay:PATH`` or ``scripted:NAME``.
+"""Policy specs on the command line: ``replay:PATH``, ``scripted:NAME`` or ``python:MODULE:ATTR``.
 
 ``make_policy(spec)`` builds one; a typo in the kind or the script name gets the closest known
 name suggested. Learned policies will register here under their own kind.
@@ -24,9 +24,38 @@ def _scripted(arg: str) -> Policy:
     return ScriptedPolicy(arg)
 
 
+def _python(arg: str) -> Policy:
+    """``python:MODULE:ATTR``: ATTR is a Policy class or factory (called without arguments) or a Policy
+    instance, importable in the client's environment (a learned policy before it gets its own kind)."""
+    import importlib
+    mod_name, sep, attr = arg.partition(":")
+    if not sep or not mod_name or not attr:
+        raise ValueError(f"python policy '{arg}': use python:MODULE:ATTR (e.g. python:my_pkg.policies:MyPolicy)")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ImportError as e:
+        raise ValueError(f"python policy: cannot import module '{mod_name}' ({e})") from None
+    try:
+        obj = getattr(mod, attr)
+    except AttributeError:
+        raise ValueError(f"python policy: module '{mod_name}' has no attribute '{attr}'") from None
+    is_instance = hasattr(obj, "infer") and not isinstance(obj, type)
+    pol = obj if is_instance else obj() if callable(obj) else obj
+    if not (callable(getattr(pol, "infer", None)) and callable(getattr(pol, "reset", None))):
+        raise ValueError(f"python policy {mod_name}:{attr} is not a policy: it needs infer(observation) -> (50, 18) "
+                         "and reset()")
+    if not isinstance(getattr(pol, "name", None), str):
+        try:
+            pol.name = f"python:{arg}"
+        except AttributeError:
+            raise ValueError(f"python policy {mod_name}:{attr} needs a str attribute 'name'") from None
+    return pol
+
+
 KINDS: dict[str, tuple[Callable[[str], Policy], str]] = {
     "replay": (_replay, "replay:PATH  play an 18-D action file (.npy (T,18) or .csv) at 20 Hz"),
     "scripted": (_scripted, "scripted:NAME  one of reach, walk, turn, squat, grasp, demo"),
+    "python": (_python, "python:MODULE:ATTR  your Policy class/factory/instance (infer(obs) -> (50, 18), reset())"),
 }
 
 
