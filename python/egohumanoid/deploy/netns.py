@@ -33,9 +33,16 @@ def reexec_in_netns(argv: list[str]) -> None:
     if shutil.which("unshare") is None or shutil.which("ip") is None:
         raise RuntimeError("'unshare' and 'ip' (util-linux, iproute2) are needed for the private network "
                            "namespace; install them or pass --no-netns")
-    os.environ[ENV] = "1"
     unshare = ["unshare", "-n"] if os.geteuid() == 0 else ["unshare", "-rn"]
-    cmd = unshare + ["bash", "-c", 'ip link set lo up && ip route add 224.0.0.0/4 dev lo && exec "$@"', "netns"] + argv
+    setup = "ip link set lo up && ip route add 224.0.0.0/4 dev lo"
+    probe = subprocess.run(unshare + ["bash", "-c", setup], capture_output=True, text=True)
+    if probe.returncode != 0:     # say so here: after exec the user would only see unshare's own message
+        raise RuntimeError(f"cannot create a private network namespace ({' '.join(unshare)}: "
+                           f"{(probe.stderr or probe.stdout).strip() or 'exit status ' + str(probe.returncode)}); "
+                           "allow user namespaces (sysctl kernel.unprivileged_userns_clone=1), run as root, or pass "
+                           "--no-netns (LCM traffic then uses the host's network: make sure no robot listens on it)")
+    os.environ[ENV] = "1"
+    cmd = unshare + ["bash", "-c", setup + ' && exec "$@"', "netns"] + argv
     sys.stdout.flush()
     sys.stderr.flush()
     os.execvp(cmd[0], cmd)
