@@ -231,6 +231,30 @@ def test_chunk_queue_overflow_is_counted_and_reported(rig):
     assert proc.alive()
 
 
+def test_chunk_with_negative_or_huge_sizes_is_rejected_not_fatal(rig):
+    """Review: the generated decoder resizes to num_steps before any check, so a chunk declaring
+    num_steps = -1 threw std::length_error out of the LCM callback and killed the controller (and
+    a huge one would allocate gigabytes). Sizes are checked on the wire before decoding."""
+    proc, robot = rig
+    robot.step(3)
+    import struct
+
+    base = chunk_message(np.zeros((0, 18), np.float32), seq=1, obs_timestamp_us=robot.t_us).encode()
+    at = 8 + 3 * 8 + 4                 # type hash, seq, obs and publish stamps, step period
+    for n, d in ((-1, 18), (-5, 0), (2**31 - 1, 0), (2**31 - 1, 18), (3, -7)):
+        raw = base[:at] + struct.pack(">ii", n, d) + base[at + 8:]   # sizes only: no action data
+        robot.lc.publish(robot.ch["action_chunk"], raw)
+    robot.drain(100)
+    robot.step(3)
+    assert proc.alive(), proc.log_tail()
+    st = robot.latest_status()
+    assert st.chunks_received == 5
+    assert st.reject_shape == 5
+    robot.publish_chunk(np.zeros((50, 18), np.float32), seq=1)
+    robot.step(3)
+    assert robot.latest_status().chunks_accepted == 1
+
+
 def test_operator_estop_and_reset(rig):
     proc, robot = rig
     robot.step(2)

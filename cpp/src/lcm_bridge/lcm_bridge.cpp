@@ -25,9 +25,32 @@ bool all_finite(const T* p, size_t n) {
   return true;
 }
 
+// Decode; false for a message that does not decode. The generated decoders can throw (a
+// variable-length array resized from an unchecked size: std::length_error, std::bad_alloc), and an
+// exception must never leave the LCM callback (it would terminate the process): caught here.
 template <class Msg>
-bool decode(const lcm::ReceiveBuffer* rbuf, Msg& msg) {
-  return msg.decode(rbuf->data, 0, rbuf->data_size) >= 0;
+bool decode(const lcm::ReceiveBuffer* rbuf, Msg& msg) noexcept {
+  try {
+    return msg.decode(rbuf->data, 0, rbuf->data_size) >= 0;
+  } catch (...) {
+    return false;
+  }
+}
+
+// action_chunk_t's sizes, read off the wire before decoding: the generated decoder resizes its
+// vectors to num_steps / action_dim before any check (a negative value throws, a huge one would
+// allocate gigabytes). Layout: 8-byte type hash, seq, obs_timestamp_us, publish_timestamp_us
+// (int64), step_period_s (float), num_steps, action_dim (int32), all big-endian.
+bool chunk_sizes(const lcm::ReceiveBuffer* rbuf, int32_t& num_steps, int32_t& action_dim) noexcept {
+  constexpr uint32_t kAt = 8 + 3 * 8 + 4;
+  if (rbuf->data == nullptr || rbuf->data_size < kAt + 8) return false;
+  const auto* b = static_cast<const uint8_t*>(rbuf->data) + kAt;
+  auto be32 = [](const uint8_t* p) {
+    return static_cast<int32_t>((uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]});
+  };
+  num_steps = be32(b);
+  action_dim = be32(b + 4);
+  return true;
 }
 
 double percentile(std::vector<int64_t> v, double p) {
@@ -125,6 +148,14 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
 }
 
 void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  int32_t n = 0, d = 0;
+  if (!chunk_sizes(rbuf, n, d)) return reject(ch_.action_chunk + ": undecodable message (too short)", counters_.rejected_messages);
+  if (d != spec::kActionDim || n <= 0 || n > kMaxChunkSteps) {
+    counters_.chunks.fetch_add(1);
+    return reject(ch_.action_chunk + ": shape (" + std::to_string(n) + ", " + std::to_string(d) + ") is not (<= " +
+                      std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
+                  counters_.rejected_chunk_shape);
+  }
   egolcm::action_chunk_t m{};
   if (!decode(rbuf, m)) return reject(ch_.action_chunk + ": undecodable message (wrong type?)", counters_.rejected_messages);
   counters_.chunks.fetch_add(1);
