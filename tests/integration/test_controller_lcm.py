@@ -244,12 +244,24 @@ def test_chunk_with_negative_or_huge_sizes_is_rejected_not_fatal(rig):
     for n, d in ((-1, 18), (-5, 0), (2**31 - 1, 0), (2**31 - 1, 18), (3, -7)):
         raw = base[:at] + struct.pack(">ii", n, d) + base[at + 8:]   # sizes only: no action data
         robot.lc.publish(robot.ch["action_chunk"], raw)
+    # String lengths of 0 or < 0: the generated decoder assigns length - 1 chars (std::length_error).
+    good = chunk_message(np.zeros((50, 18), np.float32), seq=1, obs_timestamp_us=robot.t_us).encode()
+    at_policy = at + 8 + 50 * 18 * 4 + 4
+    for n in (0, -3):
+        robot.lc.publish(robot.ch["action_chunk"], good[:at_policy] + struct.pack(">i", n) + good[at_policy + 4:])
+    op = egolcm.operator_command_t()
+    op.command = 2
+    raw = op.encode()
+    at_reason = 8 + 8 + 1
+    robot.lc.publish(robot.ch["operator_command"], raw[:at_reason] + struct.pack(">i", -1) + raw[at_reason + 4:])
     robot.drain(100)
     robot.step(3)
     assert proc.alive(), proc.log_tail()
     st = robot.latest_status()
     assert st.chunks_received == 5
     assert st.reject_shape == 5
+    assert st.messages_rejected == 3
+    assert st.mode_name == "IDLE"   # the bad HOLD was not executed
     robot.publish_chunk(np.zeros((50, 18), np.float32), seq=1)
     robot.step(3)
     assert robot.latest_status().chunks_accepted == 1
