@@ -225,6 +225,13 @@ def _publish_malformed(spec, seen) -> None:
     loco.vx, loco.base_height = 100.0, 0.75
     lc.publish(ch.locomotion_command, loco.encode())
     now = seen[-1].timestamp_us - 7_000     # never a frame time (frames are 50 ms apart from 1 s)
+    # well-formed commands stamped in the future (would satisfy every later lock-step wait) or out of order
+    jc = joint_command_t()
+    jc.timestamp_us, jc.q = 10 ** 15, [0.0] * 29
+    lc.publish(ch.joint_command, jc.encode())
+    loco = locomotion_command_t()
+    loco.timestamp_us, loco.base_height = now - 500_000, 0.75
+    lc.publish(ch.locomotion_command, loco.encode())
 
     def chunk(steps=50, dim=18, fill=0.0):
         c = action_chunk_t()
@@ -285,8 +292,8 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
         la.check()          # everyone still alive: the run went on
     summ = json.loads(la.sim_summary.read_text())
     rj = summ["rejected"]
-    assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 3}
-    assert rj[f"EGO_LOCO_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1}
+    assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 4}
+    assert rj[f"EGO_LOCO_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 1, "stale": 1}
     client = json.loads((spec.run_dir / "client_summary.json").read_text())
     assert client["rejected"][f"EGO_CAMERA_RGB{spec.suffix}"] == {"decode": 1, "size": 1, "encoding": 1}
     assert client["rejected"][f"EGO_CAMERA_DEPTH{spec.suffix}"] == {"decode": 1, "size": 1}
@@ -303,6 +310,7 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
     assert after["mode_name"] == "RUNNING", "the run goes on"
     assert summ["final_base"]["pos"][0] > 0.5, "and the robot kept walking"
     assert summ["steps"] == int(round(4.0 / 0.002))
+    assert summ["lockstep_waits"]["command_timeouts"] == 0
 
 
 def test_realtime_run(run_spec):

@@ -21,8 +21,9 @@ A wait that times out is counted and the step goes on with the last command; a m
 then no longer waited for until it sends a chunk again. With the same inputs two runs give the
 same messages.
 
-Malformed input (undecodable, wrong sizes, non-finite values, gains or velocities out of range)
-is rejected, counted per channel and reason, logged, and reported in the summary; the sim goes on.
+Malformed input (undecodable, wrong sizes, non-finite values, gains or velocities out of range,
+timestamps <= 0, in the future or out of order) is rejected, counted per channel and reason, logged,
+and reported in the summary; the sim goes on.
 """
 
 from __future__ import annotations
@@ -191,11 +192,29 @@ class SimNode:
         if np.any(hq < j.hand_range[:, 0] - margin) or np.any(hq > j.hand_range[:, 1] + margin):
             self.rej.reject(channel, "range", "hand_q outside the joints' limits")
             return
+        if not self._stamp_ok(channel, int(m.timestamp_us), self.last_jc_ts):
+            return
         self.robot.set_joint_command(arrays["q"], arrays["dq"], arrays["kp"], arrays["kd"], arrays["hand_q"],
                                      arrays["hand_kp"], arrays["hand_kd"])
         self.last_jc_ts = max(self.last_jc_ts, int(m.timestamp_us))
         self.joint_cmds += 1
         self.seen_command = True
+
+    FUTURE_TOLERANCE_US = 1_000_000     # real time: the controller's clock may lead ours by this much
+
+    def _stamp_ok(self, channel: str, ts: int, last: int) -> bool:
+        """A command stamped <= 0 or in the future (lock-step: after the current step; real time: more
+        than 1 s ahead) is out of range; one older than the last accepted is stale (out of order). Either
+        would break the lock-step wait or override a newer command."""
+        now = self.now_us()
+        ahead = 0 if self.lockstep else self.FUTURE_TOLERANCE_US
+        if ts <= 0 or ts > now + ahead:
+            self.rej.reject(channel, "range", f"timestamp_us {ts} is <= 0 or in the future (now {now})")
+            return False
+        if ts < last:
+            self.rej.reject(channel, "stale", f"timestamp_us {ts} older than the last accepted command ({last})")
+            return False
+        return True
 
     def _on_loco(self, channel: str, data: bytes) -> None:
         try:
@@ -215,6 +234,8 @@ class SimNode:
         lo, hi = b.accept_height_range_m
         if not lo <= v[3] <= hi:
             self.rej.reject(channel, "range", f"base_height {v[3]:.3g} m outside [{lo}, {hi}]")
+            return
+        if not self._stamp_ok(channel, int(m.timestamp_us), self.last_lc_ts):
             return
         self.robot.set_locomotion_command(*v)
         self.last_lc_ts = max(self.last_lc_ts, int(m.timestamp_us))
