@@ -163,8 +163,8 @@ class PolicyClient:
 
     def _observation(self, m, img) -> Observation:
         s = self.state
-        if s is not None and (m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
-            s = None
+        if s is not None and abs(m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
+            s = None       # too old for this frame, or stamped far after it (another clock, a stray message)
         q = np.asarray(s.q) if s is not None else None
         hq = np.asarray(s.hand_q) if s is not None else None
         ee = self.kin.poses(q, hq) if (self.kin is not None and q is not None) else None
