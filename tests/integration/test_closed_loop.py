@@ -493,3 +493,25 @@ def test_bench_loop_reports_every_figure(run_spec):
     for key in ("real_time_factor", "lockstep_real_time_factor", "sim_alone_capacity_rtf"):
         assert out[key] > 0, (key, out)
     assert isinstance(out["meets_real_time_target"], bool) and out["controller_cycle_p99_us"] > 0
+
+
+def test_demo_walks_turns_reaches_squats_and_stands(run_spec, tmp_path):
+    """`egohumanoid demo` (what `make demo` runs): ~1 m forward, 90 degrees left, both hands forward and back,
+    squat and stand, in lock-step; checked on the run's trajectory (t, base xyz, yaw, wrists, closures)."""
+    import math
+    import subprocess
+    import sys
+    out = tmp_path / "demo"
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "demo", "--record", str(out), "--json"],
+                       capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rep = json.loads(r.stdout)
+    assert rep["controller"]["mode_name"] == "RUNNING" and rep["controller"]["chunks_rejected"] == 0
+    tr = np.load(out / "trajectory.npy")
+    t, x, y, z, yaw, left = tr[:, 0], tr[:, 1], tr[:, 2], tr[:, 3], tr[:, 4], tr[:, 5:8]
+    assert abs(rep["final_base"]["pos"][0] - 1.0) < 0.1 and abs(rep["final_base"]["pos"][1]) < 0.05
+    assert abs(rep["final_base"]["yaw_rad"] - math.pi / 2) < 0.1
+    assert z.min() < z[0] - 0.12 and abs(z[-1] - z[0]) < 0.01, "squats ~15 cm and stands up again"
+    assert left[:, 0].max() > left[0, 0] + 0.08 and abs(left[-1, 0] - left[0, 0]) < 0.01, "reaches and comes back"
+    assert t[np.argmax(yaw > 1.5)] < t[np.argmax(z < z[0] - 0.1)], "turns before it squats"
+    assert (out / "trajectories.png").stat().st_size > 10_000
