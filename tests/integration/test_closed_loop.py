@@ -355,11 +355,16 @@ def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     import sys
     out = tmp_path / "cli"
     port = 17690 + (hash(str(tmp_path)) % 9)
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:reach", "--lockstep",
-                        "--duration", "1.5", "--record", str(out), "--json", "--port", str(port),
-                        "--channel-suffix", "_CLI"], capture_output=True, text=True, timeout=120)
+    a = aspec.empty_actions(20)
+    a[:, 2] = 0.001                                      # left palm 2 cm along its z
+    save_actions(tmp_path / "up.csv", a)
+    # relative --record and replay paths, from another working directory (the children run in the repo root)
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "replay:up.csv", "--lockstep",
+                        "--duration", "1.5", "--record", "cli", "--json", "--port", str(port),
+                        "--channel-suffix", "_CLI"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)
+    assert rep["run"]["policy"] == f"replay:{tmp_path / 'up.csv'}" and rep["client"][0]["chunks"] == 30
     assert rep == json.loads((out / "report.json").read_text())
     assert rep["controller"]["mode_name"] == "RUNNING" and rep["final_base"]["pos"][2] > 0.6
     assert set(rep["final_wrists_base"]) == {"left", "right"} and (out / "trajectories.png").stat().st_size > 10_000

@@ -55,6 +55,14 @@ def _die_with_parent() -> None:
         pass
 
 
+def absolute_policy_spec(policy: str) -> str:
+    """``replay:rel/path.npy`` -> ``replay:/abs/rel/path.npy`` (relative to this process's working directory)."""
+    kind, sep, arg = policy.partition(":")
+    if kind == "replay" and sep and arg:
+        return f"replay:{Path(arg).expanduser().resolve()}"
+    return policy
+
+
 def controller_binary() -> Path:
     """build/bin/ego_controller (EGOHUMANOID_BUILD_DIR overrides build/)."""
     return BUILD_DIR / "bin" / "ego_controller"
@@ -102,6 +110,10 @@ class Launcher:
     GRACE_S = 3.0
 
     def __init__(self, spec: RunSpec):
+        # the children run in the repository root: every path they get must be absolute
+        spec.run_dir = Path(spec.run_dir).resolve()
+        spec.controller_config = Path(spec.controller_config).resolve()
+        spec.policy = absolute_policy_spec(spec.policy)
         self.spec = spec
         check_url(spec.lcm_url)
         spec.run_dir.mkdir(parents=True, exist_ok=True)

@@ -151,8 +151,9 @@ def main(args: argparse.Namespace) -> int:
     if Path(run_dir).exists() and not Path(run_dir).is_dir():
         print(f"egohumanoid run: --record {run_dir} is a file, not a directory", file=sys.stderr)
         return 2
-    spec = RunSpec(run_dir=Path(run_dir), lcm_url=lcm_url(args.port), suffix=args.channel_suffix, scene=args.scene,
-                   policy=args.policy, duration_s=duration, lockstep=args.lockstep,
+    from egohumanoid.deploy.launcher import absolute_policy_spec
+    spec = RunSpec(run_dir=Path(run_dir).resolve(), lcm_url=lcm_url(args.port), suffix=args.channel_suffix,
+                   scene=args.scene, policy=absolute_policy_spec(args.policy), duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
                    logger=args.logger, viewer=args.viewer)
     meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
