@@ -454,7 +454,8 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
         assert "interrupted" in p.stderr.read() and json.loads((out / "report.json").read_text())["run"]["interrupted"]
 
 
-@pytest.mark.xfail(strict=True, reason="controller bug (cpp/, lead): EGO_SIM_CLOCK accepts any forward jump; one "
+@pytest.mark.xfail("max_clock_jump_ms" not in (CONFIG_DIR / "controller.yaml").read_text(), strict=True,
+                   reason="controller bug (cpp/, lead): EGO_SIM_CLOCK accepts any forward jump; one "
                    "clock message 100 ms ahead moves its clock there, every real clock after it is rejected as "
                    "'time went backwards', the robot state goes stale (HOLD) and the sim's command waits time out")
 def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
