@@ -13,6 +13,8 @@ timeouts:
   chunk_timeout_ms: 100.0        # RUNNING -> HOLD when no fresh chunk arrived for this long
   state_timeout_ms: 50.0         # robot state older than this is stale: forces HOLD
   auto_start: true               # IDLE -> RUNNING on the first valid chunk (else wait for operator START)
+  max_clock_jump_ms: 50.0        # lock-step: a sim clock tick further ahead is rejected (counted) unless the
+                                 # next ticks confirm the new time base (3 in a row)
 
 chunk:
   num_steps: 50                  # expected chunk length

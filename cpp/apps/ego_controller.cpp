@@ -116,7 +116,8 @@ int main(int argc, char** argv) {
   std::unique_ptr<Controller> ctl;
   try {
     bridge = std::make_unique<LcmBridge>(args.lcm_url, BridgeChannels::with_suffix(args.suffix), clock,
-                                         args.clock == "sim" ? &sim : nullptr);
+                                         args.clock == "sim" ? &sim : nullptr,
+                                         static_cast<int64_t>(cfg.max_clock_jump_ms * 1000.0));
     ctl = std::make_unique<Controller>(cfg, *model);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ego_controller: %s\n", e.what());
@@ -159,6 +160,7 @@ int main(int argc, char** argv) {
   }
   const int64_t t_end = args.duration_s > 0 ? t_next + static_cast<int64_t>(args.duration_s * 1e6) : INT64_MAX;
   int64_t t_status = t_next;
+  const int64_t max_jump_us = static_cast<int64_t>(cfg.max_clock_jump_ms * 1000.0);
 
   JointCommand jc;
   LocoCommand lc;
@@ -180,13 +182,19 @@ int main(int argc, char** argv) {
     if (t_next >= t_status) {
       if (!bridge->status_out.try_push(ctl->status(t_next))) bridge->count_output_drop();
       t_status += status_period;
+      if (t_status <= t_next) t_status = t_next + status_period;  // after a time-base jump
       pushed = true;
     }
     if (pushed) bridge->notify();
     const int64_t dt = monotonic_us() - t0;
     t_next += period;
     bool overrun = false;
-    if (!clock.external()) {
+    if (clock.external()) {
+      // A confirmed jump of the simulator's time base (a restarted sim): continue from its current
+      // period instead of replaying every cycle in between.
+      const int64_t now = clock.now_us();
+      if (now - t_next > max_jump_us) t_next = now / period * period;
+    } else {
       const int64_t now = clock.now_us();
       if (now > t_next) {  // missed one or more deadlines: count once, skip to the next future one
         overrun = true;

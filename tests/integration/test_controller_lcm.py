@@ -308,3 +308,27 @@ def test_wall_clock_mode_publishes_at_control_rate(tmp_path):
     assert len(ts) > 300, f"only {len(ts)} joint commands in 1 s"
     assert np.median(np.diff(ts)) == pytest.approx(PERIOD_US, abs=1)
     assert any(s.mode_name == "RUNNING" for s in robot.status)
+
+
+def test_sim_clock_jump_is_rejected_unless_confirmed(rig):
+    """One clock tick far ahead is rejected and counted (the clock stays); a restarted simulator's
+    new time base is taken after three consecutive ticks confirm it."""
+    proc, robot = rig
+    robot.step(5)
+    before = robot.latest_status().messages_rejected
+    clk = egolcm.sim_clock_t()
+    clk.timestamp_us, clk.step = robot.t_us + 10_000_000, 1                      # 10 s ahead: a stray tick
+    robot.lc.publish(robot.ch["sim_clock"], clk.encode())
+    robot.step(30)                                                                 # lock-step goes on
+    st = robot.latest_status()
+    assert st.messages_rejected - before == 1
+    assert st.timestamp_us < robot.t_us + 1_000_000 and "jumped" in st.last_error
+    robot.t_us += 5_000_000                                                        # a new time base:
+    for _ in range(2):                                                             # 2 ticks rejected,
+        robot.t_us += PERIOD_US
+        robot.lc.publish(robot.ch["robot_state"], state_message(robot.t_us, robot.q, robot.hand_q).encode())
+        clk.timestamp_us = robot.t_us
+        robot.lc.publish(robot.ch["sim_clock"], clk.encode())
+    robot.step(5)                                                                  # the 3rd confirms it
+    st = robot.latest_status()
+    assert st.timestamp_us >= robot.t_us - 100_000 and st.messages_rejected - before == 3

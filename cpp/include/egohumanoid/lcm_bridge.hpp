@@ -62,7 +62,11 @@ class LcmBridge {
  public:
   // sim_clock: when non-null, EGO_SIM_CLOCK messages drive it (lock-step); robot state and chunk
   // timestamps are then on the simulator's clock. Throws std::runtime_error if LCM cannot start.
-  LcmBridge(const std::string& lcm_url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock);
+  // max_clock_jump_us: a sim clock tick further ahead than this is rejected (one stray or forged
+  // message must not move the controller's clock) unless kClockJumpConfirmations consecutive
+  // ticks confirm the new time base (a restarted simulator).
+  LcmBridge(const std::string& lcm_url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock,
+            int64_t max_clock_jump_us = 50'000);
   ~LcmBridge();
   LcmBridge(const LcmBridge&) = delete;
   LcmBridge& operator=(const LcmBridge&) = delete;
@@ -102,6 +106,11 @@ class LcmBridge {
   BridgeCounters counters_;
   std::atomic<bool> running_{false};
   std::atomic<uint32_t> out_signal_{0};
+  static constexpr int kClockJumpConfirmations = 3;
+  int64_t max_clock_jump_us_;
+  int64_t jump_base_us_ = -1;  // receive thread only: the tick that started a pending jump
+  int64_t jump_last_us_ = -1;
+  int jump_count_ = 0;
   std::thread rx_thread_, tx_thread_;
   mutable std::mutex err_mu_;
   std::string last_error_;

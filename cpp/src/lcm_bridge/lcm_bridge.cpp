@@ -70,8 +70,9 @@ BridgeChannels BridgeChannels::with_suffix(const std::string& s) {
   return c;
 }
 
-LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock)
-    : lcm_(url), ch_(std::move(channels)), clock_(clock), sim_clock_(sim_clock) {
+LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock,
+                     int64_t max_clock_jump_us)
+    : lcm_(url), ch_(std::move(channels)), clock_(clock), sim_clock_(sim_clock), max_clock_jump_us_(max_clock_jump_us) {
   if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
   lcm_.subscribe(ch_.robot_state, &LcmBridge::on_state, this);
   lcm_.subscribe(ch_.action_chunk, &LcmBridge::on_chunk, this);
@@ -199,6 +200,20 @@ void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /
 void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   egolcm::sim_clock_t m{};
   if (!decode(rbuf, m)) return reject(ch_.sim_clock + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  const int64_t cur = sim_clock_->now_us();
+  if (m.timestamp_us >= 0 && sim_clock_->started() && m.timestamp_us > cur + max_clock_jump_us_) {
+    // A jump ahead: accept it only once kClockJumpConfirmations ticks in a row advance from it.
+    const bool continues = jump_count_ > 0 && m.timestamp_us >= jump_last_us_ &&
+                           m.timestamp_us - jump_last_us_ <= max_clock_jump_us_;
+    jump_count_ = continues ? jump_count_ + 1 : 1;
+    if (!continues) jump_base_us_ = m.timestamp_us;
+    jump_last_us_ = m.timestamp_us;
+    if (jump_count_ < kClockJumpConfirmations)
+      return reject(ch_.sim_clock + ": jumped " + std::to_string((m.timestamp_us - cur) / 1000) +
+                        " ms ahead (ignored unless the next ticks confirm it)",
+                    counters_.rejected_messages);
+  }
+  jump_count_ = 0;
   if (m.timestamp_us < 0 || !sim_clock_->set(m.timestamp_us))
     return reject(ch_.sim_clock + ": time went backwards (" + std::to_string(m.timestamp_us) + " us)", counters_.rejected_messages);
   counters_.clock_ticks.fetch_add(1);

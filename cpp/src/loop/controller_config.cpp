@@ -50,7 +50,8 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
       {"timeouts",
        {{"chunk_timeout_ms", scalar(&C::chunk_timeout_ms)},
         {"state_timeout_ms", scalar(&C::state_timeout_ms)},
-        {"auto_start", scalar(&C::auto_start)}}},
+        {"auto_start", scalar(&C::auto_start)},
+        {"max_clock_jump_ms", scalar(&C::max_clock_jump_ms)}}},
       {"chunk",
        {{"num_steps", scalar(&C::num_steps)},
         {"max_overlap", scalar(&C::max_overlap)},
@@ -119,7 +120,7 @@ void validate(const ControllerConfig& c, const std::string& where) {
   };
   req(c.rate_hz > 0 && c.rate_hz <= 5000, "loop.rate_hz must be in (0, 5000]");
   req(c.status_rate_hz > 0 && c.status_rate_hz <= c.rate_hz, "loop.status_rate_hz must be in (0, rate_hz]");
-  req(c.chunk_timeout_ms > 0 && c.state_timeout_ms > 0, "timeouts must be > 0");
+  req(c.chunk_timeout_ms > 0 && c.state_timeout_ms > 0 && c.max_clock_jump_ms > 0, "timeouts must be > 0");
   req(c.num_steps > 0 && c.num_steps <= 256, "chunk.num_steps must be in [1, 256]");
   req(c.max_overlap >= 1, "chunk.max_overlap must be >= 1");
   req(c.min_base_height_m <= c.base_height_m && c.base_height_m <= c.max_base_height_m,
