@@ -10,7 +10,8 @@ loop:
   status_rate_hz: 50.0           # controller status publish rate
 
 timeouts:
-  chunk_timeout_ms: 100.0        # RUNNING -> HOLD when no fresh chunk arrived for this long
+  chunk_timeout_ms: 90.0         # RUNNING -> HOLD when no fresh chunk arrived for this long (a 20 Hz policy
+                                 # may miss one chunk; HOLD comes within 100 ms of the last one)
   state_timeout_ms: 50.0         # robot state older than this is stale: forces HOLD
   auto_start: true               # IDLE -> RUNNING on the first valid chunk (else wait for operator START)
   max_clock_jump_ms: 50.0        # lock-step: a sim clock tick further ahead is rejected (counted) unless the

@@ -10,7 +10,9 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 CONFIG_DIR = REPO_ROOT / "config"
 MODELS_DIR = REPO_ROOT / "models"
 #: The CMake build directory; override with EGOHUMANOID_BUILD_DIR.
-BUILD_DIR = Path(os.environ.get("EGOHUMANOID_BUILD_DIR", REPO_ROOT / "build"))
+BUILD_DIR = Path(os.environ.get("EGOHUMANOID_BUILD_DIR", REPO_ROOT / "build")).resolve()
+if "EGOHUMANOID_BUILD_DIR" in os.environ:  # children (which run in the repo root) get the absolute path
+    os.environ["EGOHUMANOID_BUILD_DIR"] = str(BUILD_DIR)
 #: Unitree's reference material, present only in the development workspace.
 SHARED_REFERENCE_DIR = Path(os.environ.get("EGOHUMANOID_SHARED_DIR", REPO_ROOT.parent / "shared")) / "reference"
 

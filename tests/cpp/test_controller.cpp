@@ -96,10 +96,11 @@ TEST(Controller, HoldWithoutFreshChunkZeroesVelocityAndResumes) {
   Rig r;
   r.run(2);
   r.ctl.on_chunk(chunk(1, r.t, 0.0f, 1.0f), r.t);  // walk forward
-  r.run(50);                                       // 100 ms of cycles, chunk timeout 100 ms
+  const int timeout_cycles = static_cast<int>(r.cfg.chunk_timeout_ms / 2.0);  // 2 ms cycles
+  r.run(timeout_cycles);                           // up to the chunk timeout
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   EXPECT_GT(r.lc.vx, 0.0);
-  r.run(5);  // past the timeout
+  r.run(2);  // past the timeout
   EXPECT_EQ(r.ctl.mode(), Mode::kHold);
   EXPECT_EQ(r.lc.vx, 0.0);
   EXPECT_EQ(r.lc.vy, 0.0);

@@ -143,7 +143,7 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     print(f"zero velocity {t_hold * 1e3:.0f} ms (sim time) after the last chunk's observation; HOLD reported at "
           f"+{(hold.timestamp_us - last_before) / 1e3:.0f} ms")
     assert t_hold <= chunk_timeout_s + 0.005, f"HOLD {t_hold * 1e3:.0f} ms after the last chunk"
-    assert t_hold <= 0.1 + 0.005, f"HOLD must come within 100 ms of simulated time, took {t_hold * 1e3:.0f} ms"
+    assert t_hold <= 0.1, f"HOLD must come within 100 ms of simulated time, took {t_hold * 1e3:.0f} ms"
     assert hold.timestamp_us - first_zero.timestamp_us <= 20_000, "status (50 Hz) reports the HOLD"
     in_hold = [m for m in loco if first_zero.timestamp_us <= m.timestamp_us < resume.timestamp_us - 20_000]
     assert len(in_hold) > 100 and all(m.vx == 0 and m.vy == 0 and m.yaw_rate == 0 for m in in_hold), \

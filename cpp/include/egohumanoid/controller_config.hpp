@@ -18,7 +18,7 @@ struct ControllerConfig {
   double status_rate_hz = 50.0;      // status publish rate [Hz]
 
   // timeouts
-  double chunk_timeout_ms = 100.0;   // RUNNING -> HOLD without a fresh chunk for this long [ms]
+  double chunk_timeout_ms = 90.0;    // RUNNING -> HOLD without a fresh chunk for this long [ms]
   double state_timeout_ms = 50.0;    // robot state older than this is stale [ms]
   bool auto_start = true;            // IDLE -> RUNNING on the first valid chunk
   double max_clock_jump_ms = 50.0;   // sim clock ticks further ahead are rejected unless confirmed [ms]
