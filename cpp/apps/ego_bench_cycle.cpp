@@ -1,6 +1,6 @@
 // ego_bench_cycle: times one full control cycle of the Controller in process (blend, integrate,
 // IK for both arms on 20 Hz steps, ruckig for 31 joints, locomotion smoothing, safety), fed with a
-// stream of random chunks at 10 Hz, and prints one JSON object.
+// stream of chunks at 20 Hz (a chunk per camera frame, as the policy client sends), and prints one JSON object.
 //
 //   ego_bench_cycle [--config PATH] [--seconds S] [--seed N]
 
@@ -85,8 +85,8 @@ int main(int argc, char** argv) {
       std::copy(jc.q.begin() + 12, jc.q.end(), s.q.begin() + 12);
       s.hand_q = jc.hand_q;
     }
-    if (i % (static_cast<int64_t>(cfg.rate_hz) / 10) == 0) {
-      // A 10 Hz policy: both wrists trace 4 cm circles with a +-0.2 rad wobble (reachable, smooth),
+    if (i % (static_cast<int64_t>(cfg.rate_hz) / 20) == 0) {
+      // A 20 Hz policy: both wrists trace 4 cm circles with a +-0.2 rad wobble (reachable, smooth),
       // locomotion bins cycling, occasional grasps. Deltas from consecutive poses of that path.
       const double t_obs_s = static_cast<double>(t - 20000) * 1e-6;
       auto pose = [](double ts, double side) {
