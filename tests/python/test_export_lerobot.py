@@ -232,3 +232,12 @@ def test_lerobot_v21_fidelity(episodes, tmp_path):
     assert len(wide) >= 12                                   # the wrist deltas move
     assert np.allclose(np.asarray(st["q99"])[wide], np.quantile(a, 0.99, axis=0)[wide], atol=1e-6)
     assert np.allclose(np.asarray(st["q01"])[wide], np.quantile(a, 0.01, axis=0)[wide], atol=1e-6)
+
+
+def test_a_folder_of_aligned_episodes_is_its_npz_files(episodes, tmp_path):
+    """`export lerobot DIR` with the output folder of `align actions` exports every episode in it."""
+    d, items = episodes
+    ds = tmp_path / "ds_dir"
+    assert cli_main(["export", "lerobot", str(items[0].parent), "--out", str(ds), "--task", "t"]) == 0
+    info = json.loads((ds / "meta" / "info.json").read_text())
+    assert info["total_episodes"] == len(items)

@@ -85,7 +85,12 @@ def main(args) -> int:
         print(f"export lerobot: {args.out} exists; pass --force to replace it", file=sys.stderr)
         return 2
     items, failures = [], []
-    for s in tqdm(args.inputs, desc="load episodes", unit="episode", file=sys.stderr):
+    inputs = []
+    for s in args.inputs:  # a folder of aligned episodes (the output of `align actions`) means its .npz files
+        p = Path(s)
+        npz = sorted(p.glob("*.npz")) if p.is_dir() else []
+        inputs += [str(f) for f in npz] if npz else [s]
+    for s in tqdm(inputs, desc="load episodes", unit="episode", file=sys.stderr):
         p = Path(s)
         try:
             ep = _load(p, args.config)

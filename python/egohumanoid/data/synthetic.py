@@ -279,3 +279,23 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     return SyntheticTruth(t_s=t_steps, base_poses=T_base_s, wrist_poses=wrists, bins=bins,
                           grippers=(tr["grasp"] > 0.5).astype(np.float32), near_transition=near,
                           segment=tr["seg"], hand_lost=lost, script=script)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m egohumanoid.data.synthetic OUT.hdf5 [--seed N]``: a human episode in the official
+    format (walk, side step, turn in place, squat, reach, grasp) to try the pipeline on."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.data.synthetic", description=main.__doc__)
+    p.add_argument("out", help="HDF5 file to write")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    truth = generate(out, SyntheticConfig(seed=args.seed))
+    print(f"wrote {out}: {truth.t_s[-1]:.1f} s of motion ({len(truth.script)} segments)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
