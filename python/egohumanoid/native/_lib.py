@@ -89,3 +89,34 @@ def action_layout() -> dict[str, int]:
     keys = ["dim", "chunk_length", "left_wrist", "right_wrist", "locomotion", "gripper", "delta_height",
             "body_joints", "hand_joints"]
     return dict(zip(keys, list(buf)))
+
+
+class NativeHandle:
+    """Base of the Python classes that own one opaque C handle: deterministic close (also as a
+    context manager and at garbage collection), and a clear error on use after close.
+
+    A subclass sets ``_DESTROY`` (the C destroy symbol) and stores the handle in ``self._h`` and
+    the library in ``self._so`` before anything can fail.
+    """
+
+    _DESTROY = ""
+
+    def close(self) -> None:
+        h = getattr(self, "_h", None)
+        if h is not None and h.value:
+            getattr(self._so, self._DESTROY)(h)
+        self._h = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        self.close()
+
+    def _handle(self) -> ctypes.c_void_p:
+        if getattr(self, "_h", None) is None:
+            raise RuntimeError(f"{type(self).__name__} is closed")
+        return self._h

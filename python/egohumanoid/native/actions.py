@@ -187,8 +187,10 @@ class StepAction:
     action: np.ndarray = field(repr=False)  # (18,) float32, valid when available
 
 
-class Blender:
+class Blender(_lib.NativeHandle):
     """egohumanoid::ChunkBlender (see blender.hpp for the grid, drop and blend rules)."""
+
+    _DESTROY = "ego_blender_destroy"
 
     def __init__(self, config: BlenderConfig | None = None):
         self._so = _declare()
@@ -196,25 +198,6 @@ class Blender:
         self._h = ctypes.c_void_p()
         c = self.config._to_c()
         _lib.check(self._so.ego_blender_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_blender_create")
-
-    def close(self) -> None:
-        if getattr(self, "_h", None) is not None and self._h.value:
-            self._so.ego_blender_destroy(self._h)
-        self._h = None
-
-    def __enter__(self) -> Blender:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        self.close()
-
-    def _handle(self) -> ctypes.c_void_p:
-        if self._h is None:
-            raise RuntimeError("Blender is closed")
-        return self._h
 
     def submit(self, actions, *, seq: int, t_obs_us: int, t_now_us: int,
                step_period_s: float | None = None) -> SubmitResult:
@@ -331,9 +314,11 @@ class IntegratorStep:
     height_clamped: bool
 
 
-class Integrator:
+class Integrator(_lib.NativeHandle):
     """egohumanoid::ActionIntegrator: wrist targets T <- T * D(delta), workspace/height clamps, bins ->
     velocity, grippers -> Dex3 postures."""
+
+    _DESTROY = "ego_integrator_destroy"
 
     def __init__(self, config: IntegratorConfig | None = None):
         self._so = _declare()
@@ -341,25 +326,6 @@ class Integrator:
         self._h = ctypes.c_void_p()
         c = self.config._to_c()
         _lib.check(self._so.ego_integrator_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_integrator_create")
-
-    def close(self) -> None:
-        if getattr(self, "_h", None) is not None and self._h.value:
-            self._so.ego_integrator_destroy(self._h)
-        self._h = None
-
-    def __enter__(self) -> Integrator:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        self.close()
-
-    def _handle(self) -> ctypes.c_void_p:
-        if self._h is None:
-            raise RuntimeError("Integrator is closed")
-        return self._h
 
     def reset(self, left_wrist, right_wrist, height_m: float) -> None:
         """Re-anchor the targets to measured poses (4x4, base frame); hands open."""

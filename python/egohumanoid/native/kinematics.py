@@ -162,8 +162,10 @@ def _config_from_c(c: _IkConfigC) -> IkConfig:
     return IkConfig(**d)
 
 
-class RobotModel:
+class RobotModel(_lib.NativeHandle):
     """The project's G1 model loaded in C++ (URDF -> KDL). Close it, or use it as a context manager."""
+
+    _DESTROY = "ego_robot_model_destroy"
 
     def __init__(self, urdf_path: str | Path = DEFAULT_URDF):
         self._so = _declare()
@@ -174,25 +176,6 @@ class RobotModel:
         self.urdf_path = path
 
     # -- lifetime ---------------------------------------------------------------------------------
-    def close(self) -> None:
-        if getattr(self, "_h", None) is not None and self._h.value:
-            self._so.ego_robot_model_destroy(self._h)
-        self._h = None
-
-    def __enter__(self) -> RobotModel:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self):
-        self.close()
-
-    def _handle(self) -> ctypes.c_void_p:
-        if self._h is None:
-            raise RuntimeError("RobotModel is closed")
-        return self._h
-
     # -- kinematics -------------------------------------------------------------------------------
     def fk(self, q) -> dict[str, np.ndarray]:
         """KDL FK of the 29 body joints q (29,) or a batch (N, 29) [rad, SDK order].
