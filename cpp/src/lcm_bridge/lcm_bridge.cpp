@@ -222,6 +222,15 @@ void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
 void LcmBridge::publish_loop() {
   egolcm::joint_command_t jm{};
   egolcm::locomotion_command_t lm{};
+  auto publish_loco = [&](const LocoCommand& c) {
+    lm.timestamp_us = c.timestamp_us;
+    lm.seq = c.seq;
+    lm.vx = c.vx;
+    lm.vy = c.vy;
+    lm.yaw_rate = c.yaw_rate;
+    lm.base_height = c.base_height;
+    lcm_.publish(ch_.locomotion_command, &lm);
+  };
   JointCommand jc;
   LocoCommand lc;
   StatusSnapshot st;
@@ -240,26 +249,12 @@ void LcmBridge::publish_loop() {
       std::copy(jc.hand_kp.begin(), jc.hand_kp.end(), jm.hand_kp);
       std::copy(jc.hand_kd.begin(), jc.hand_kd.end(), jm.hand_kd);
       // Locomotion first: a lock-step simulator steps on the joint command.
-      if (loco_out.try_pop(lc)) {
-        lm.timestamp_us = lc.timestamp_us;
-        lm.seq = lc.seq;
-        lm.vx = lc.vx;
-        lm.vy = lc.vy;
-        lm.yaw_rate = lc.yaw_rate;
-        lm.base_height = lc.base_height;
-        lcm_.publish(ch_.locomotion_command, &lm);
-      }
+      if (loco_out.try_pop(lc)) publish_loco(lc);
       lcm_.publish(ch_.joint_command, &jm);
     }
     while (loco_out.try_pop(lc)) {
       any = true;
-      lm.timestamp_us = lc.timestamp_us;
-      lm.seq = lc.seq;
-      lm.vx = lc.vx;
-      lm.vy = lc.vy;
-      lm.yaw_rate = lc.yaw_rate;
-      lm.base_height = lc.base_height;
-      lcm_.publish(ch_.locomotion_command, &lm);
+      publish_loco(lc);
     }
     while (status_out.try_pop(st)) {
       any = true;
