@@ -228,6 +228,7 @@ def test_chunk_queue_overflow_is_counted_and_reported(rig):
     assert st.chunks_accepted == 8
     assert st.chunks_rejected == 0
     assert "queue to the control thread is full" in st.last_error, st.last_error
+    assert st.queue_drops == 4         # on the status channel too
     assert proc.alive()
 
 

@@ -282,6 +282,8 @@ void LcmBridge::publish_status(const StatusSnapshot& s) {
   m.reject_bounds = s.reject_bounds;
   m.chunks_rejected = m.reject_stale + m.reject_nonfinite + m.reject_shape + m.reject_bounds;
   m.messages_rejected = counters_.rejected_messages.load();
+  m.queue_drops = counters_.queue_full_drops.load() + counters_.output_queue_drops.load();
+  m.states_out_of_order = s.states_out_of_order;
   m.ik_unreachable = s.ik_unreachable;
   m.active_chunk_seq = s.active_chunk_seq;
   m.last_chunk_age_us = s.last_chunk_age_us;
