@@ -52,6 +52,32 @@ def video_frame_index(step_times_s: np.ndarray, frame_times_s: np.ndarray | None
     return j.astype(np.int64), far
 
 
+def step_frames_and_flags(t_steps: np.ndarray, frame_times_s: np.ndarray | None, sample_flags: np.ndarray,
+                          step: int, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per 20 Hz step: the video frame index and the quality flags (tracking flags of the
+    samples in the step, no video frame near it, the final step)."""
+    frame_index, far = video_frame_index(t_steps, frame_times_s, step_s)
+    flags = step_flags(sample_flags, step)
+    if frame_times_s is not None:
+        flags[far] |= np.uint8(Flag.NO_VIDEO_FRAME)
+    flags[-1] |= np.uint8(Flag.FINAL_STEP)
+    return frame_index, flags
+
+
+def assemble_actions(wrist_poses: np.ndarray, bins: np.ndarray, grippers: np.ndarray,
+                     base_z_steps: np.ndarray) -> np.ndarray:
+    """The (T, 18) actions of the spec from the smoothed wrist poses (T, 2, 4, 4), locomotion
+    bins (T, 3), grippers (T, 2) and the base height per step (T,)."""
+    actions = spec.empty_actions(len(wrist_poses))
+    wa = wrist_actions(wrist_poses)
+    actions[:, spec.LEFT_WRIST] = wa[:, :6]
+    actions[:, spec.RIGHT_WRIST] = wa[:, 6:]
+    actions[:, spec.LOCOMOTION] = bins
+    actions[:, spec.GRIPPER] = grippers
+    actions[:, spec.DELTA_HEIGHT] = delta_height(base_z_steps)
+    return actions
+
+
 def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
                           video_times_s: np.ndarray | None = None) -> AlignedEpisode:
     """Align one recording; ``video_times_s`` are the video's frame times in the recording clock [s]."""
@@ -109,19 +135,8 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     vel_mean, bins = bins_from_velocity(vel, step, lo)
 
     t_steps = grid[steps]
-    frame_index, far = video_frame_index(t_steps, video_times_s, cfg.step_s)
-    flags = step_flags(sample_flags, step)
-    if video_times_s is not None:
-        flags[far] |= np.uint8(Flag.NO_VIDEO_FRAME)
-    flags[-1] |= np.uint8(Flag.FINAL_STEP)
-
-    actions = spec.empty_actions(len(steps))
-    wa = wrist_actions(wrist_poses)
-    actions[:, spec.LEFT_WRIST] = wa[:, :6]
-    actions[:, spec.RIGHT_WRIST] = wa[:, 6:]
-    actions[:, spec.LOCOMOTION] = bins
-    actions[:, spec.GRIPPER] = grippers
-    actions[:, spec.DELTA_HEIGHT] = delta_height(pelvis[steps, 2])
+    frame_index, flags = step_frames_and_flags(t_steps, video_times_s, sample_flags, step, cfg.step_s)
+    actions = assemble_actions(wrist_poses, bins, grippers, pelvis[steps, 2])
     base_poses = make_poses(R_base[steps], pelvis[steps])
     return AlignedEpisode(
         actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses,

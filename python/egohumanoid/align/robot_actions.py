@@ -13,16 +13,15 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from egohumanoid import spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import rot_z
 from egohumanoid.align.gripper import hysteresis
-from egohumanoid.align.human_actions import step_flags, video_frame_index
-from egohumanoid.align.locomotion import delta_height, quantise, window_mean
+from egohumanoid.align.human_actions import assemble_actions, step_frames_and_flags
+from egohumanoid.align.locomotion import quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
 from egohumanoid.align.so3 import make_poses, savgol
-from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
+from egohumanoid.align.upper_body import smooth_wrist_poses
 from egohumanoid.paths import MODELS_DIR, config_path
 
 DEFAULT_MODEL = MODELS_DIR / "g1" / "g1_29dof_dex3.xml"
@@ -150,19 +149,8 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     z = savgol(pos[:, 2], cfg.locomotion.sg_window, cfg.locomotion.sg_order)
     t_steps = grid[steps]
     cam = rec.camera_t_s if len(rec.camera_t_s) else None
-    frame_index, far = video_frame_index(t_steps, cam, cfg.step_s)
-    flags = step_flags(sample_flags, step)
-    if cam is not None:
-        flags[far] |= np.uint8(Flag.NO_VIDEO_FRAME)
-    flags[-1] |= np.uint8(Flag.FINAL_STEP)
-
-    actions = spec.empty_actions(len(steps))
-    wa = wrist_actions(wrist_poses)
-    actions[:, spec.LEFT_WRIST] = wa[:, :6]
-    actions[:, spec.RIGHT_WRIST] = wa[:, 6:]
-    actions[:, spec.LOCOMOTION] = bins
-    actions[:, spec.GRIPPER] = grippers[steps]
-    actions[:, spec.DELTA_HEIGHT] = delta_height(z[steps])
+    frame_index, flags = step_frames_and_flags(t_steps, cam, sample_flags, step, cfg.step_s)
+    actions = assemble_actions(wrist_poses, bins, grippers[steps], z[steps])
     base_poses = make_poses(rot_z(yaw[steps]), pos[steps])
     return AlignedEpisode(
         actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses, flags=flags,
