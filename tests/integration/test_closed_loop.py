@@ -514,7 +514,7 @@ def test_demo_walks_turns_reaches_squats_and_stands(run_spec, tmp_path):
     rep = json.loads(r.stdout)
     assert rep["controller"]["mode_name"] == "RUNNING" and rep["controller"]["chunks_rejected"] == 0
     tr = np.load(out / "trajectory.npy")
-    t, x, y, z, yaw, left = tr[:, 0], tr[:, 1], tr[:, 2], tr[:, 3], tr[:, 4], tr[:, 5:8]
+    t, z, yaw, left = tr[:, 0], tr[:, 3], tr[:, 4], tr[:, 5:8]
     assert abs(rep["final_base"]["pos"][0] - 1.0) < 0.1 and abs(rep["final_base"]["pos"][1]) < 0.05
     assert abs(rep["final_base"]["yaw_rad"] - math.pi / 2) < 0.1
     assert z.min() < z[0] - 0.12 and abs(z[-1] - z[0]) < 0.01, "squats ~15 cm and stands up again"
