@@ -193,7 +193,7 @@ TEST(Controller, CommandsStayWithinJointLimitsUnderRandomChunks) {
   r.run(2);
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1.f, 1.f);
-  const int n_chunks = std::getenv("EGO_TEST_N") ? std::atoi(std::getenv("EGO_TEST_N")) : 40;
+  const int n_chunks = std::getenv("EGO_TEST_ITERATIONS") ? std::atoi(std::getenv("EGO_TEST_ITERATIONS")) : 40;
   BodyVec prev = r.jc.q;
   for (int k = 0; k < n_chunks; ++k) {
     ChunkMessage c = chunk(k + 1, r.t);

@@ -3,7 +3,7 @@
 // toggle every step, locomotion bins and height deltas at their bounds, chunks arriving at random
 // times with random observation ages (including ones rejected as too old or from the future),
 // robot-state dropouts beyond the stale timeout, imperfect tracking, and random operator commands.
-// Seeded; EGO_TEST_N scales the number of simulated seconds.
+// Seeded; EGO_TEST_ITERATIONS scales the number of simulated seconds.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -235,7 +235,7 @@ void expect_exercised(const SessionStats& st, double seconds, uint32_t seed) {
 }
 
 double seconds_per_session() {
-  const char* n = std::getenv("EGO_TEST_N");
+  const char* n = std::getenv("EGO_TEST_ITERATIONS");
   return n ? std::atof(n) : 60.0;
 }
 
