@@ -19,9 +19,18 @@ locomotion:
   heading_sg_window: 31      # ours: Savitzky-Golay on the facing heading, the base frame's yaw [samples]. Two hip
   heading_sg_order: 5        # joints 18 cm apart make it the noisiest input of the wrist poses in the base frame;
                              # (31, 5) has 0.74x the noise of (11, 3) and passes gait sway up to 2.5 Hz (>= 99.5%)
-  gait_lowpass_hz: 0.5       # ours: zero-phase low-pass on vx, vy, yaw rate before binning, removes gait sway
-                             # (pelvis yaw +-5 deg and lateral sway at the stride frequency, 0.5-2 Hz; at 0.6 Hz
-                             # a slow 0.5-0.6 Hz stride's lateral sway still crossed the vy threshold); 0 disables [Hz]
+  base_lowpass_hz: 4.0       # ours: zero-phase low-pass on the pelvis position and heading after the SG, above
+                             # their true motion (gait bob near 2 Hz, sway near 1 Hz): body-tracking jitter of 3-8 mm per
+                             # joint otherwise puts >1 cm rms on the wrists through the base frame; 0 disables [Hz]
+  gait_lowpass_hz: 0.5       # ours: zero-phase low-pass on vy and yaw rate, within each piece of motion on its own
+                             # (stands and walks are not averaged together): removes gait sway (pelvis yaw +-5 deg
+                             # and lateral sway at the stride frequency, 0.5-2 Hz; at 0.6 Hz a slow stride's lateral
+                             # sway still crossed the vy threshold); 0 disables [Hz]
+  motion_lowpass_hz: 2.0     # ours: light low-pass that finds where the body moves (any axis over its threshold)
+                             # and gives vx (forward speed does not swing through zero with the gait) [Hz]
+  motion_off_fraction: 0.5   # ours: motion and the forward state end below this fraction of the bin threshold
+  min_stand_s: 0.25          # ours: pauses in motion shorter than this are closed (a slow turn's sway dips) [s]
+  min_motion_s: 0.2          # ours: bursts of motion shorter than this are dropped (tracker glitches) [s]
   path_tangent_min_speed_m_s: 0.05  # path_tangent only: below this speed the heading is held [m/s]
   vx_threshold_m_s: 0.04     # |mean vx| above this -> bin +-1
   vy_threshold_m_s: 0.04

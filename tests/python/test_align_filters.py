@@ -181,15 +181,16 @@ def test_gait_lowpass_rejects_sway_but_keeps_a_turn(stride_hz):
     t = np.arange(0, 10, 0.01)
     turn = np.clip(t - 4, 0, 3) * 0.5                                # a real turn: 0.5 rad/s from 4 s to 7 s
     heading = turn + 0.08 * np.sin(2 * np.pi * stride_hz * t + 0.3)  # + gait sway
-    xy = np.stack([np.zeros_like(t), 0.02 * np.sin(2 * np.pi * stride_hz * t)], axis=1)   # lateral sway
-    vel = gait_filtered_velocities(xy, heading, 100.0, cfg.gait_lowpass_hz)
+    lat = 0.02 * np.sin(2 * np.pi * stride_hz * t)                   # lateral sway, in the body frame
+    xy = np.stack([-np.sin(turn) * lat, np.cos(turn) * lat], axis=1)
+    vel = gait_filtered_velocities(xy, heading, 100.0, cfg)
     _, bins = bins_from_velocity(vel, 5, cfg)
     tb = t[::5]
     assert np.all(bins[(tb < 3) | (tb > 8)] == 0)
     assert np.all(bins[(tb > 4.8) & (tb < 6.2), 2] == 1)
     raw = np.gradient(heading, 0.01)
     assert np.abs(raw[t < 3]).max() > 0.24                          # without the filter the sway would bin
-    assert np.abs(np.gradient(xy[:, 1], 0.01)[t < 3]).max() > 0.06
+    assert np.abs(np.gradient(lat, 0.01)[t < 3]).max() > 0.06
 
 
 def test_config_rejects_bad_values_and_unknown_keys(tmp_path):

@@ -31,7 +31,12 @@ class LocomotionConfig:
     heading: str = "facing"         # "facing" (hip line) or "path_tangent" (the paper's variant)
     heading_sg_window: int = 31     # Savitzky-Golay on the facing heading (ours; the base frame's yaw) [samples]
     heading_sg_order: int = 5
-    gait_lowpass_hz: float = 0.5    # zero-phase low-pass on velocities before binning; 0 disables [Hz]
+    base_lowpass_hz: float = 4.0    # zero-phase low-pass on the pelvis position and heading after the SG; 0 disables [Hz]
+    gait_lowpass_hz: float = 0.5    # zero-phase low-pass on vy and yaw rate within each piece of motion; 0 disables [Hz]
+    motion_lowpass_hz: float = 2.0  # light low-pass that finds motion and gives vx [Hz]
+    motion_off_fraction: float = 0.5  # motion (and the forward state) ends below this fraction of the bin threshold
+    min_stand_s: float = 0.25       # shorter pauses in motion are closed [s]
+    min_motion_s: float = 0.2       # shorter bursts of motion are dropped [s]
     path_tangent_min_speed_m_s: float = 0.05  # path_tangent: hold the heading below this speed [m/s]
     vx_threshold_m_s: float = 0.04  # bin thresholds
     vy_threshold_m_s: float = 0.04

@@ -9,7 +9,7 @@ from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames, rot_z
 from egohumanoid.align.gripper import grasp_states
-from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, window_mean
+from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, lowpass, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
 from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
@@ -94,8 +94,12 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
 
     # Base frame: pelvis and hip line only (3 of the 24 joints).
     body = lerp(rec.body_pos[:, [BODY["pelvis"], BODY["left_hip"], BODY["right_hip"]]], i, a)
-    pelvis = savgol(body[:, 0], lo.sg_window, lo.sg_order)
-    heading = savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.heading_sg_window, lo.heading_sg_order)
+    # Body-tracker jitter (3-8 mm per joint on real PICO recordings) reaches every wrist pose through
+    # the base frame: a zero-phase low-pass above the pelvis's true motion (gait bob and sway are 1-2 Hz)
+    # after the paper's Savitzky-Golay.
+    pelvis = lowpass(savgol(body[:, 0], lo.sg_window, lo.sg_order), lo.base_lowpass_hz, rate)
+    heading = lowpass(savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.heading_sg_window, lo.heading_sg_order),
+                      lo.base_lowpass_hz, rate)
     R_base = rot_z(heading)
     steps = np.arange(0, n, step)
 
@@ -131,7 +135,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         loco_heading = path_tangent_heading(pelvis[:, :2], dt, lo.path_tangent_min_speed_m_s)
     else:
         loco_heading = heading
-    vel = gait_filtered_velocities(pelvis[:, :2], loco_heading, rate, lo.gait_lowpass_hz)
+    vel = gait_filtered_velocities(pelvis[:, :2], loco_heading, rate, lo)
     vel_mean, bins = bins_from_velocity(vel, step, lo)
 
     t_steps = grid[steps]

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
+from scipy.signal import butter, filtfilt, sosfiltfilt
 
 from egohumanoid.align.config import LocomotionConfig
 
@@ -53,11 +53,98 @@ def quantise(vel: np.ndarray, thresholds: tuple[float, float, float]) -> np.ndar
     return (np.sign(vel) * (np.abs(vel) > th) + 0.0).astype(np.float32)   # + 0.0: no -0.0 in the data
 
 
-def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:
-    """Velocities (N, 3) from the pelvis path and heading after a zero-phase low-pass that removes
-    gait sway (pelvis yaw and lateral sway at stride frequency). The low-pass acts on positions and
-    heading, before differentiation, so the noisy end samples are not amplified into a transient."""
-    return local_velocities(lowpass(pos_xy, cutoff_hz, rate_hz), lowpass(heading, cutoff_hz, rate_hz), 1.0 / rate_hz)
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(N,) bool -> [(start, stop), ...] of its True runs."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def hysteresis(score: np.ndarray, on: float, off: float) -> np.ndarray:
+    """(N,) -> bool: switches on above ``on``, off below ``off`` (off <= on)."""
+    decided = (score > on) | (score <= off)              # samples that set the state; others keep it
+    last = np.maximum.accumulate(np.where(decided, np.arange(len(score)), -1))
+    return np.where(last >= 0, score[np.maximum(last, 0)] > on, False)
+
+
+def clean_runs(mask: np.ndarray, min_gap: int, min_run: int) -> np.ndarray:
+    """Close False gaps shorter than ``min_gap`` samples between True runs, then drop True runs
+    shorter than ``min_run``."""
+    m = mask.copy()
+    r = runs(m)
+    for (_, e0), (s1, _) in zip(r, r[1:]):
+        if s1 - e0 < min_gap:
+            m[e0:s1] = True
+    for s0, e0 in runs(m):
+        if e0 - s0 < min_run:
+            m[s0:e0] = False
+    return m
+
+
+def segment_lowpass(x: np.ndarray, segments: list[tuple[int, int]], cutoff_hz: float, rate_hz: float) -> np.ndarray:
+    """Zero-phase low-pass of x (N, C) within each segment on its own (Gustafsson's initial
+    conditions at both ends), so that no segment's values leak into its neighbours; a segment too
+    short for the filter gets its mean. Samples outside every segment are 0."""
+    out = np.zeros_like(x)
+    if cutoff_hz <= 0 or cutoff_hz >= rate_hz / 2:
+        for s, e in segments:
+            out[s:e] = x[s:e]
+        return out
+    b, a = butter(2, cutoff_hz, fs=rate_hz)
+    min_len = int(round(rate_hz / cutoff_hz / 4))           # a quarter of the filter's period
+    for s, e in segments:
+        if e - s < max(min_len, 8):
+            out[s:e] = x[s:e].mean(axis=0)
+        else:
+            # Pad both ends with the mean of the segment's nearest 1 / cutoff seconds (the gait's sway,
+            # at or above the cutoff, averages out over it), long enough for the filter to settle on it.
+            seg = x[s:e]
+            k = min(len(seg), int(round(rate_hz / cutoff_hz)))
+            pad = int(round(2 * rate_hz / cutoff_hz))
+            ext = np.concatenate([np.repeat(seg[:k].mean(axis=0, keepdims=True), pad, 0), seg,
+                                  np.repeat(seg[-k:].mean(axis=0, keepdims=True), pad, 0)])
+            out[s:e] = filtfilt(b, a, ext, axis=0, padlen=0)[pad:-pad]
+    return out
+
+
+def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float,
+                             cfg: LocomotionConfig) -> np.ndarray:
+    """Body-frame velocities (N, 3) = (vx, vy, yaw rate) from the pelvis path and heading, with the
+    gait's sway removed and stops kept sharp.
+
+    1. The world displacement is projected on the heading sample by sample, before any filtering
+       (a world-frame filter put a turn's heading on the walk that followed it: a false lateral
+       velocity).
+    2. Forward speed does not swing through zero with the gait, so vx takes only a light low-pass
+       (``motion_lowpass_hz``): a walk's bin starts and ends with the walk (to a fraction of a
+       second), also when a stand, a side step or a turn follows. Lateral and yaw velocity do swing
+       with the stride (sway), so sideways motion and turning are found on the strong low-pass.
+       A sample moves when the forward state is on or either of those exceeds its threshold
+       (hysteresis down to ``motion_off_fraction`` of it; pauses and bursts shorter than
+       ``min_stand_s`` / ``min_motion_s`` are closed / dropped). Outside motion every velocity is 0.
+    3. Lateral and yaw velocities swing through zero at the stride frequency (sway): they take the
+       strong low-pass (``gait_lowpass_hz``), run within each piece of motion on its own (the
+       pieces split where the forward state changes), so a stand, a walk or a side step is never
+       averaged with its neighbours.
+    """
+    dt = 1.0 / rate_hz
+    raw = local_velocities(pos_xy, heading, dt)
+    light = lowpass(raw, cfg.motion_lowpass_hz, rate_hz)
+    heavy = segment_lowpass(raw, [(0, len(raw))], cfg.gait_lowpass_hz, rate_hz)   # no end transients
+    th = np.array([cfg.vx_threshold_m_s, cfg.vy_threshold_m_s, cfg.yaw_threshold_rad_s])
+    off = cfg.motion_off_fraction
+    fwd = hysteresis(light[:, 0] / th[0], 1.0, off).astype(np.int8) - hysteresis(-light[:, 0] / th[0], 1.0, off)
+    sideways_or_turning = hysteresis(np.max(np.abs(heavy[:, 1:]) / th[1:], axis=1), 1.0, off)
+    moving = clean_runs((fwd != 0) | sideways_or_turning, int(round(cfg.min_stand_s * rate_hz)),
+                        int(round(cfg.min_motion_s * rate_hz)))
+    fwd[~moving] = 0
+    pieces = []
+    for s, e in runs(moving):
+        cut = s + 1 + np.flatnonzero(np.diff(fwd[s:e]) != 0)
+        edges = [s, *cut.tolist(), e]
+        pieces += list(zip(edges[:-1], edges[1:]))
+    out = segment_lowpass(raw, pieces, cfg.gait_lowpass_hz, rate_hz)
+    out[:, 0] = np.where(moving, light[:, 0], 0.0)
+    return out
 
 
 def bins_from_velocity(vel_grid: np.ndarray, step: int, cfg: LocomotionConfig,

@@ -63,6 +63,8 @@ class SyntheticConfig:
     rate_hz: float = 100.0                  # nominal tracker rate [Hz]
     jitter_s: float = 0.001                 # timestamp jitter (std) [s]
     body_noise_m: float = 0.0015            # tracker noise (std) on body joints [m]
+    body_noise_range_m: tuple[float, float] | None = None  # if set: each body joint's own noise std, drawn
+                                            # uniformly from this range (body tracking jitter of 3-8 mm) [m]
     hand_noise_m: float = 0.0015            # on hand joints [m]
     sway_yaw_rad: float = 0.08              # pelvis yaw sway amplitude while walking [rad]
     sway_lateral_m: float = 0.02            # lateral sway amplitude [m]
@@ -228,7 +230,11 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
         body_w[:, BODY[f"{side}_wrist"]] = hands_w[:, k, HAND["wrist"]]
         body_w[:, BODY[f"{side}_hand"]] = hands_w[:, k, HAND["palm"]]
 
-    body_w += rng.normal(0.0, cfg.body_noise_m, body_w.shape)
+    if cfg.body_noise_range_m is not None:
+        sigma = rng.uniform(*cfg.body_noise_range_m, size=(1, 24, 1))
+    else:
+        sigma = cfg.body_noise_m
+    body_w += rng.normal(0.0, 1.0, body_w.shape) * sigma
     hands_w += rng.normal(0.0, cfg.hand_noise_m, hands_w.shape)
 
     # Dropouts: inactive flag, rows NaN (first) or zeros (second), never in the first/last second.
