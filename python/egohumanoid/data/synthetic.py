@@ -91,6 +91,11 @@ class SyntheticTruth:
     segment: np.ndarray          # (T,) index into the script
     hand_lost: np.ndarray        # (T, 2) tracking was lost at this step time
     script: tuple[Segment, ...] = field(default_factory=tuple)
+    # Noise-free tracker samples (z-up world, the file's frame rotated to z up): what a camera sees.
+    sample_t_s: np.ndarray | None = None      # (N,) sample times relative to the first sample [s]
+    body_world: np.ndarray | None = None      # (N, 24, 3) body joints [m]
+    hands_world: np.ndarray | None = None     # (N, 2, 26, 3) hand joints, left first [m]
+    heading_world: np.ndarray | None = None   # (N,) pelvis heading (yaw, with gait sway) [rad]
 
 
 # --- hand model in the EE frame (right hand; the left is mirrored in y) --------------------------
@@ -230,6 +235,7 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
         body_w[:, BODY[f"{side}_wrist"]] = hands_w[:, k, HAND["wrist"]]
         body_w[:, BODY[f"{side}_hand"]] = hands_w[:, k, HAND["palm"]]
 
+    body_true, hands_true = body_w.copy(), hands_w.copy()
     if cfg.body_noise_range_m is not None:
         sigma = rng.uniform(*cfg.body_noise_range_m, size=(1, 24, 1))
     else:
@@ -284,12 +290,14 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     lost = np.stack([np.interp(t_steps, t_raw, (~active[:, k]).astype(float)) > 0 for k in range(2)], axis=1)
     return SyntheticTruth(t_s=t_steps, base_poses=T_base_s, wrist_poses=wrists, bins=bins,
                           grippers=(tr["grasp"] > 0.5).astype(np.float32), near_transition=near,
-                          segment=tr["seg"], hand_lost=lost, script=script)
+                          segment=tr["seg"], hand_lost=lost, script=script, sample_t_s=t_raw,
+                          body_world=body_true, hands_world=hands_true, heading_world=st["heading"])
 
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m egohumanoid.data.synthetic OUT.hdf5 [--seed N]``: a human episode in the official
-    format (walk, side step, turn in place, squat, reach, grasp) to try the pipeline on."""
+    format (walk, side step, turn in place, squat, reach, grasp) to try the pipeline on, without
+    video; ``python -m egohumanoid.demos.sample_episode`` writes it with its ego video."""
     import argparse
 
     p = argparse.ArgumentParser(prog="python -m egohumanoid.data.synthetic", description=main.__doc__)

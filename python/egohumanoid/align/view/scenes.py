@@ -174,8 +174,11 @@ class _Builder:
                                   f'{top + r:.4f}" size="{r:.4f}" material="{mat}"/>')
 
 
-def build_scene_xml(seed: int) -> tuple[str, dict[str, np.ndarray], list[tuple[float, float, float]]]:
-    """MJCF text, the numpy textures by name, and furniture footprints (cx, cy, radius)."""
+def build_scene_xml(seed: int, extra_worldbody: str = "", extra_assets: str = ""
+                    ) -> tuple[str, dict[str, np.ndarray], list[tuple[float, float, float]]]:
+    """MJCF text, the numpy textures by name, and furniture footprints (cx, cy, radius).
+    ``extra_worldbody`` / ``extra_assets``: MJCF added to the world body / assets (e.g. mocap bodies
+    that move through the room)."""
     rng = np.random.default_rng(seed)
     textures = {
         "floor": _texture(rng.choice(["planks", "tiles"]), rng),
@@ -236,6 +239,7 @@ def build_scene_xml(seed: int) -> tuple[str, dict[str, np.ndarray], list[tuple[f
   </visual>
   <asset>
     {chr(10).join(assets)}
+    {extra_assets}
   </asset>
   <worldbody>
     <light directional="true" dir="0.3 0.5 -1" diffuse="0.45 0.45 0.45" specular="0 0 0" castshadow="false"/>
@@ -244,6 +248,7 @@ def build_scene_xml(seed: int) -> tuple[str, dict[str, np.ndarray], list[tuple[f
     {chr(10).join(walls)}
     {chr(10).join(b.geoms)}
     <camera name="view" pos="0 0 1.6" fovy="60"/>
+    {extra_worldbody}
   </worldbody>
 </mujoco>"""
     return xml, textures, b.footprints
@@ -280,10 +285,11 @@ def render_view(model: mujoco.MjModel, data: mujoco.MjData, renderer: mujoco.Ren
 class GroundTruthScene:
     """One procedurally generated room with a movable camera; renders RGB and z-depth."""
 
-    def __init__(self, seed: int, width: int = 640, height: int = 360, fovy_deg: float = 60.0):
+    def __init__(self, seed: int, width: int = 640, height: int = 360, fovy_deg: float = 60.0,
+                 extra_worldbody: str = "", extra_assets: str = ""):
         self.seed = int(seed)
         self.width, self.height, self.fovy_deg = int(width), int(height), float(fovy_deg)
-        xml, textures, self.footprints = build_scene_xml(self.seed)
+        xml, textures, self.footprints = build_scene_xml(self.seed, extra_worldbody, extra_assets)
         self.model = mujoco.MjModel.from_xml_string(xml)
         for name, tex in textures.items():
             tid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_TEXTURE, f"t_{name}")
