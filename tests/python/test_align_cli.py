@@ -41,6 +41,30 @@ def test_align_actions_cli_runs_in_parallel_and_reports_bad_files(inputs, tmp_pa
     assert summary["episodes"][0]["bins"]["yaw"]["1"] > 20
 
 
+@pytest.mark.slow
+def test_align_actions_on_ray_gives_the_local_results(inputs, tmp_path, capsys):
+    """--executor ray runs the same per-episode work as Ray tasks on a local Ray instance: the same
+    episodes, bit for bit, and the same failure, by name and reason."""
+    pytest.importorskip("ray", reason="ray is not installed (requirements.txt installs it)")
+    local, remote = tmp_path / "local", tmp_path / "ray"
+    assert cli_main(["align", "actions", str(inputs), "--out", str(local), "--jobs", "1"]) == 1
+    capsys.readouterr()
+    assert cli_main(["align", "actions", str(inputs), "--out", str(remote), "--jobs", "2", "--executor", "ray"]) == 1
+    text = capsys.readouterr().out
+    assert "2 episodes aligned, 1 failed" in text and "not a readable HDF5 file" in text
+    for name in ("ep1.npz", "ep2.npz"):
+        a, b = AlignedEpisode.load(local / name), AlignedEpisode.load(remote / name)
+        assert np.array_equal(a.actions, b.actions) and np.array_equal(a.flags, b.flags)
+    fl = [json.loads((d / "summary.json").read_text())["failures"] for d in (local, remote)]
+    assert fl[0] == fl[1]
+
+
+def test_unknown_executor_is_refused_with_the_choices():
+    from egohumanoid.executors import make_executor
+    with pytest.raises(ValueError, match="local, ray, or ray:ADDRESS"):
+        make_executor("dask", 2)
+
+
 def test_align_plot_writes_a_png(inputs, tmp_path):
     out = tmp_path / "o"
     cli_main(["align", "actions", str(inputs / "ep1.hdf5"), "--out", str(out), "--jobs", "1"])

@@ -13,7 +13,6 @@ import json
 import logging
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,9 @@ def add_arguments(p) -> None:
     p.add_argument("inputs", nargs="+", help="episode files or folders (HDF5 human, LCM log / run dir robot)")
     p.add_argument("--out", required=True, help="output folder for <episode>.npz and summary.json")
     p.add_argument("--config", default=None, help="alignment YAML (default config/align.yaml)")
-    p.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), help="worker processes")
+    p.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), help="worker processes (local) or CPUs (ray)")
+    p.add_argument("--executor", default="local",
+                   help="local (a process pool), ray (a local Ray instance) or ray:ADDRESS (a running Ray cluster)")
     p.add_argument("--heading", choices=("facing", "path_tangent"), default=None, help="override locomotion.heading")
     p.add_argument("--no-video", action="store_true", help="do not look for ego videos next to HDF5 files")
     p.add_argument("--timestamp-unit", default="ns", help="unit of local_timestamps_ns (ns, us, ms, s)")
@@ -132,6 +133,8 @@ def summary_table(results: list[dict], failures: list[dict]) -> str:
 def main(args) -> int:
     from tqdm import tqdm
 
+    from egohumanoid.executors import make_executor
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     overrides = {"locomotion": {"heading": args.heading}} if args.heading else {}
@@ -141,23 +144,13 @@ def main(args) -> int:
     results, failures = [], []
     todo = [(k, str(p), str(o), args.config, overrides, not args.no_video, args.timestamp_unit) for k, p, o in jobs]
     bar = tqdm(total=len(todo), desc="align actions", unit="episode", file=sys.stderr)
-    if args.jobs <= 1 or len(todo) <= 1:
-        for t in todo:
-            try:
-                results.append(_work(*t))
-            except Exception as e:  # a bad file must not stop the others; reported by name below
-                failures.append({"path": t[1], "error": _reason(e, t[1])})
+    with make_executor(args.executor, args.jobs) as ex:
+        for t, res, err in ex.map_unordered(_work, todo):
+            if err is None:
+                results.append(res)
+            else:  # a bad file must not stop the others; reported by name below
+                failures.append({"path": t[1], "error": _reason(err, t[1])})
             bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            futs = {pool.submit(_work, *t): t for t in todo}
-            for fut in as_completed(futs):
-                t = futs[fut]
-                try:
-                    results.append(fut.result())
-                except Exception as e:  # reported by name below
-                    failures.append({"path": t[1], "error": _reason(e, t[1])})
-                bar.update()
     bar.close()
     results.sort(key=lambda r: r["path"])
     failures.sort(key=lambda f: f["path"])
