@@ -37,8 +37,8 @@
 # torso_link, URDF fixed link `head_camera_link` (child of torso_link) in the OpenCV optical
 # convention (x right, y down, z forward = the viewing direction). MuJoCo cameras look along their
 # -z with y up and x right, so R_torso_cv = R_torso_mujococam * diag(1, -1, -1) (flip y and z).
-# Intrinsics of a W x H render: fx = fy = (H/2) / tan(fovy/2), cx = W/2, cy = H/2 (MuJoCo's fovy is
-# vertical, pixels are square; RobotSpec.camera_intrinsics).
+# Intrinsics of a W x H render: fx = fy = (H/2) / tan(fovy/2), cx = (W-1)/2, cy = (H-1)/2 with pixel
+# centres at integer coordinates (MuJoCo's fovy is vertical, pixels are square; egohumanoid/model/camera.py).
 #
 # Joint order everywhere outside MuJoCo's qpos = Unitree SDK order (sdk_joint_order below): the 29
 # body joints of LowCmd/LowState, then the left hand's 7 and the right hand's 7 in the Dex3 order
@@ -117,6 +117,37 @@ sdk_joint_order:
   - right_hand_index_1_joint
   - right_hand_middle_0_joint
   - right_hand_middle_1_joint
+
+# Joint groups, [start, stop) in sdk_joint_order (checked: contiguous, in this order, these sizes).
+# The C++ joint tables (cpp/include/egohumanoid/generated/g1_tables.hpp) and every Python index
+# range come from these.
+joint_groups:
+  legs: [0, 12]
+  waist: [12, 15]
+  left_arm: [15, 22]
+  right_arm: [22, 29]
+  left_hand: [29, 36]
+  right_hand: [36, 43]
+
+# Dex3 postures [rad] the controller commands for gripper 0 (open) and 1 (closed); joints not
+# listed are 0. Closed: fingers curled well inside the joint ranges below (left index/middle in
+# [-1.5708, 0] / [-1.74533, 0], thumb_2 in [0, 1.74533]); the right hand mirrors the left (joints
+# about z flip sign, thumb_0 about y keeps it). Generated into the C++ tables (IntegratorConfig).
+hand_postures:
+  open: {}
+  closed:
+    left_hand_thumb_1_joint: 0.6
+    left_hand_thumb_2_joint: 1.0
+    left_hand_index_0_joint: -1.1
+    left_hand_index_1_joint: -1.2
+    left_hand_middle_0_joint: -1.1
+    left_hand_middle_1_joint: -1.2
+    right_hand_thumb_1_joint: -0.6
+    right_hand_thumb_2_joint: -1.0
+    right_hand_index_0_joint: 1.1
+    right_hand_index_1_joint: 1.2
+    right_hand_middle_0_joint: 1.1
+    right_hand_middle_1_joint: 1.2
 
 # Default standing pose [rad] (joints not listed are 0): knees slightly bent as in Unitree's
 # locomotion defaults; arms manipulation-ready: upper arms hanging, slightly abducted, forearms

@@ -8,7 +8,10 @@
 #include <limits>
 #include <new>
 #include <random>
+#include <string>
 #include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "egohumanoid/integrator.hpp"
 #include "egohumanoid/se3.hpp"
@@ -213,6 +216,31 @@ TEST(Integrator, GrippersToDex3Postures) {
     EXPECT_EQ(o.hand_q_rad[j], c.left_open_rad[j]);
     EXPECT_EQ(o.hand_q_rad[7 + j], c.right_closed_rad[j]);
   }
+}
+
+// The default postures are config/robot/g1.yaml's hand_postures (read here with yaml-cpp,
+// independently of the generator), and the right hand mirrors the left.
+TEST(Integrator, DefaultPosturesAreTheSpecYamls) {
+  const YAML::Node y = YAML::LoadFile(std::string(EGO_SOURCE_DIR) + "/config/robot/g1.yaml");
+  std::vector<std::string> order;
+  for (const auto& n : y["sdk_joint_order"]) order.push_back(n.as<std::string>());
+  ASSERT_EQ(order.size(), 43u);
+  auto posture = [&](const char* name, int first) {
+    HandPosture p{};
+    const YAML::Node angles = y["hand_postures"][name];
+    for (int j = 0; j < kDex3Joints; ++j) {
+      const YAML::Node v = angles[order[static_cast<std::size_t>(29 + first + j)]];
+      p[static_cast<std::size_t>(j)] = v ? v.as<double>() : 0.0;
+    }
+    return p;
+  };
+  const IntegratorConfig c;
+  EXPECT_EQ(c.left_open_rad, posture("open", 0));
+  EXPECT_EQ(c.right_open_rad, posture("open", 7));
+  EXPECT_EQ(c.left_closed_rad, posture("closed", 0));
+  EXPECT_EQ(c.right_closed_rad, posture("closed", 7));
+  EXPECT_EQ(c.right_closed_rad, mirror_dex3(c.left_closed_rad));
+  EXPECT_NE(c.left_closed_rad, c.left_open_rad);
 }
 
 TEST(Integrator, ResetReanchorsAndBadInputIsRefused) {

@@ -1,11 +1,15 @@
 // RobotModel: URDF loading (the project's G1 and small synthetic URDFs written here), the SDK name
-// table, limits, and KDL FK against the compact chains.
+// tables against config/robot/g1.yaml, limits, and KDL FK against the compact chains.
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "egohumanoid/robot_model.hpp"
 
@@ -14,6 +18,7 @@ using namespace egohumanoid;
 namespace {
 
 const std::string kG1Urdf = std::string(EGO_SOURCE_DIR) + "/models/g1/g1_29dof_dex3.urdf";
+const std::string kG1Yaml = std::string(EGO_SOURCE_DIR) + "/config/robot/g1.yaml";
 
 // A minimal URDF with every link and joint the model requires: pelvis, legs, waist, arms, EE links
 // and a head camera; `with_hands` adds the 14 Dex3 joints under the wrists.
@@ -107,16 +112,30 @@ Eigen::Isometry3d compact_fk(const SerialChain& c, const Idx& idx, const BodyQ& 
 
 }  // namespace
 
-TEST(JointNames, TableMatchesSpecIndices) {
-  EXPECT_EQ(kBodyJointNames[spec::kLeftArmFirst], "left_shoulder_pitch_joint");
-  EXPECT_EQ(kBodyJointNames[spec::kRightArmFirst], "right_shoulder_pitch_joint");
-  EXPECT_EQ(kBodyJointNames[spec::kWaistFirst], "waist_yaw_joint");
-  EXPECT_EQ(kBodyJointNames[spec::kLeftArmFirst + 6], "left_wrist_yaw_joint");
-  EXPECT_EQ(kBodyJointNames[28], "right_wrist_yaw_joint");
-  for (int i = 0; i < kNumBodyJoints; ++i) EXPECT_EQ(body_joint_index(kBodyJointNames[static_cast<std::size_t>(i)]), i);
+// The tables are generated from config/robot/g1.yaml; read the YAML here (independently of the
+// generator) and compare the whole ordered lists and the group ranges.
+TEST(JointNames, TablesEqualTheSpecYaml) {
+  const YAML::Node spec_yaml = YAML::LoadFile(kG1Yaml);
+  std::vector<std::string> order;
+  for (const auto& n : spec_yaml["sdk_joint_order"]) order.push_back(n.as<std::string>());
+  ASSERT_EQ(order.size(), static_cast<std::size_t>(kNumBodyJoints + kNumHandJoints));
+  std::vector<std::string> table;
+  for (const auto& n : kBodyJointNames) table.emplace_back(n);
+  for (const auto& n : kHandJointNames) table.emplace_back(n);
+  EXPECT_EQ(table, order);
+  for (int i = 0; i < kNumBodyJoints; ++i) EXPECT_EQ(body_joint_index(order[static_cast<std::size_t>(i)]), i);
+  for (int i = kNumBodyJoints; i < kNumBodyJoints + kNumHandJoints; ++i) {
+    EXPECT_EQ(body_joint_index(order[static_cast<std::size_t>(i)]), -1) << "hand joints are not body joints";
+  }
   EXPECT_EQ(body_joint_index("no_such_joint"), -1);
-  EXPECT_EQ(kHandJointNames[0], "left_hand_thumb_0_joint");
-  EXPECT_EQ(kHandJointNames[7], "right_hand_thumb_0_joint");
+  // The spec's groups, [start, stop) in sdk_joint_order, are the C++ index constants.
+  const YAML::Node g = spec_yaml["joint_groups"];
+  auto range = [&](const char* name) { return std::pair{g[name][0].as<int>(), g[name][1].as<int>()}; };
+  EXPECT_EQ(range("waist"), std::pair(spec::kWaistFirst, spec::kWaistFirst + kNumWaistJoints));
+  EXPECT_EQ(range("left_arm"), std::pair(spec::kLeftArmFirst, spec::kLeftArmFirst + spec::kArmDof));
+  EXPECT_EQ(range("right_arm"), std::pair(spec::kRightArmFirst, spec::kRightArmFirst + spec::kArmDof));
+  EXPECT_EQ(range("left_hand"), std::pair(kNumBodyJoints, kNumBodyJoints + g1::kHandJointsPerSide));
+  EXPECT_EQ(range("right_hand").second, kNumBodyJoints + kNumHandJoints);
 }
 
 TEST(RobotModelSynthetic, LoadsChainsAndLimits) {

@@ -18,7 +18,7 @@ import pytest
 
 from egohumanoid.config import ConfigError
 from egohumanoid.model import ROBOT_MJCF, ROBOT_URDF, SCENE_MJCF, cli, generate
-from egohumanoid.model.spec import DEFAULT_SPEC_PATH, load_robot_spec
+from egohumanoid.model import DEFAULT_SPEC_PATH, load_robot_spec
 from egohumanoid.paths import SHARED_REFERENCE_DIR
 
 REFERENCE_XML = SHARED_REFERENCE_DIR / "unitree_g1" / "g1_29dof.xml"
@@ -96,12 +96,19 @@ def test_committed_files_equal_generated():
 def test_cli_check_detects_drift(tmp_path, capsys):
     parser = __import__("argparse").ArgumentParser()
     cli.add_arguments(parser)
-    assert cli.main(parser.parse_args(["--out", str(tmp_path)])) == 0
-    assert cli.main(parser.parse_args(["--out", str(tmp_path), "--check"])) == 0
+    out = ["--out", str(tmp_path), "--cpp-header", str(tmp_path / "g1_tables.hpp")]
+    assert cli.main(parser.parse_args(out)) == 0
+    assert cli.main(parser.parse_args(out + ["--check"])) == 0
     urdf = tmp_path / ROBOT_URDF.name
-    urdf.write_text(urdf.read_text().replace('velocity="37"', 'velocity="38"', 1))
-    assert cli.main(parser.parse_args(["--out", str(tmp_path), "--check"])) == 1
+    good = urdf.read_text()
+    urdf.write_text(good.replace('velocity="37"', 'velocity="38"', 1))
+    assert cli.main(parser.parse_args(out + ["--check"])) == 1
     assert "differs" in capsys.readouterr().err
+    urdf.write_text(good)
+    header = tmp_path / "g1_tables.hpp"
+    header.write_text(header.read_text().replace("-1.1, -1.2", "-1.1, -1.3", 1))
+    assert cli.main(parser.parse_args(out + ["--check"])) == 1
+    assert "g1_tables.hpp differs" in capsys.readouterr().err
 
 
 def test_generation_is_deterministic(spec):
@@ -124,6 +131,9 @@ def test_model_files_have_no_meshes():
         ("    parent: left_hip_yaw_link\n", "    parent: left_hip_yawlink\n", "not listed before it"),
         ("axis: [0, 1, 0], range: [-0.087267", "axis: [0, 2, 0], range: [-0.087267", "unit vector"),
         ("fovy_deg: 70.0", "fovy_deg: 70.0\n  fov_deg: 1", "unknown key 'fov_deg'"),
+        ("  waist: [12, 15]\n", "  waist: [12, 14]\n", r"joint_groups.waist must be \[12, 15\)"),
+        ("    left_hand_index_0_joint: -1.1\n", "    left_hand_index_0_joint: 1.1\n", "outside its range"),
+        ("    left_hand_index_0_joint: -1.1\n", "    left_index_0_joint: -1.1\n", "not a Dex3 hand joint"),
     ],
 )
 def test_spec_rejects_bad_input(tmp_path, old, new, message):

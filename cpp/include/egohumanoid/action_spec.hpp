@@ -4,6 +4,8 @@
 
 #include <cstddef>
 
+#include "egohumanoid/generated/g1_tables.hpp"
+
 namespace egohumanoid::spec {
 
 inline constexpr int kActionDim = 18;
@@ -32,12 +34,14 @@ inline constexpr double kVxBackward = 0.1;
 inline constexpr double kVy = 0.2;
 inline constexpr double kYawRate = 0.3;
 
-// Robot sizes (Unitree SDK order; hands left 7 then right 7 in Dex3 SDK order).
-inline constexpr int kNumBodyJoints = 29;
-inline constexpr int kNumHandJoints = 14;
-inline constexpr int kArmDof = 7;
-inline constexpr int kLeftArmFirst = 15;   // left_shoulder_pitch .. left_wrist_yaw = 15..21
-inline constexpr int kRightArmFirst = 22;  // right_shoulder_pitch .. right_wrist_yaw = 22..28
-inline constexpr int kWaistFirst = 12;     // waist_yaw, waist_roll, waist_pitch = 12..14
+// Robot sizes (Unitree SDK order; hands left 7 then right 7 in Dex3 SDK order), generated from
+// config/robot/g1.yaml (joint_groups).
+inline constexpr int kNumBodyJoints = g1::kNumBodyJoints;  // 29
+inline constexpr int kNumHandJoints = g1::kNumHandJoints;  // 14
+inline constexpr int kArmDof = g1::kLeftArmSize;           // 7
+inline constexpr int kLeftArmFirst = g1::kLeftArmFirst;    // left_shoulder_pitch .. left_wrist_yaw = 15..21
+inline constexpr int kRightArmFirst = g1::kRightArmFirst;  // right_shoulder_pitch .. right_wrist_yaw = 22..28
+inline constexpr int kWaistFirst = g1::kWaistFirst;        // waist_yaw, waist_roll, waist_pitch = 12..14
+static_assert(g1::kRightArmSize == kArmDof, "both arms have the same number of joints");
 
 }  // namespace egohumanoid::spec

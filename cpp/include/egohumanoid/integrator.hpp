@@ -22,10 +22,11 @@
 #include <Eigen/Geometry>
 
 #include "egohumanoid/action_spec.hpp"
+#include "egohumanoid/generated/g1_tables.hpp"
 
 namespace egohumanoid {
 
-inline constexpr int kDex3Joints = 7;   // thumb_0, thumb_1, thumb_2, index_0, index_1, middle_0, middle_1
+inline constexpr int kDex3Joints = g1::kHandJointsPerSide;  // thumb_0, thumb_1, thumb_2, index_0, index_1, middle_0, middle_1
 using HandPosture = std::array<double, kDex3Joints>;  // [rad]
 
 // The right hand mirrors the left in y: joints about y (thumb_0) keep their sign, joints about z
@@ -49,13 +50,11 @@ struct IntegratorConfig {
   double vx_backward_m_s = spec::kVxBackward;  // magnitude; bin -1 gives -vx_backward_m_s
   double vy_m_s = spec::kVy;
   double yaw_rate_rad_s = spec::kYawRate;
-  // Dex3 postures [rad], SDK order. Closed: fingers curled well inside the joint ranges of
-  // /work/shared/reference/dex3_hand.md (left index/middle in [-1.5708, 0] / [-1.74533, 0],
-  // thumb_2 in [0, 1.74533]); the right hand is the mirror.
-  HandPosture left_open_rad{0, 0, 0, 0, 0, 0, 0};
-  HandPosture left_closed_rad{0.0, 0.6, 1.0, -1.1, -1.2, -1.1, -1.2};
-  HandPosture right_open_rad = mirror_dex3(HandPosture{0, 0, 0, 0, 0, 0, 0});
-  HandPosture right_closed_rad = mirror_dex3(HandPosture{0.0, 0.6, 1.0, -1.1, -1.2, -1.1, -1.2});
+  // Dex3 postures [rad], SDK order: config/robot/g1.yaml's hand_postures (generated tables).
+  HandPosture left_open_rad = g1::kLeftHandOpenRad;
+  HandPosture left_closed_rad = g1::kLeftHandClosedRad;
+  HandPosture right_open_rad = g1::kRightHandOpenRad;
+  HandPosture right_closed_rad = g1::kRightHandClosedRad;
   double gripper_threshold = 0.5;  // gripper value >= this means closed
 };
 

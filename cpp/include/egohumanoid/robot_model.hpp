@@ -21,6 +21,7 @@
 #include <kdl/chain.hpp>
 
 #include "egohumanoid/action_spec.hpp"
+#include "egohumanoid/generated/g1_tables.hpp"
 #include "egohumanoid/robot_model_chain.hpp"
 
 namespace egohumanoid {
@@ -32,26 +33,10 @@ inline constexpr int kNumHandJoints = spec::kNumHandJoints;  // 14
 inline constexpr int kNumWaistJoints = 3;
 inline constexpr int kArmChainJoints = kNumWaistJoints + spec::kArmDof;  // waist 3 + arm 7
 
-// Unitree's URDF joint names in SDK order (index = SDK motor index).
-inline constexpr std::array<std::string_view, kNumBodyJoints> kBodyJointNames = {
-    "left_hip_pitch_joint",       "left_hip_roll_joint",       "left_hip_yaw_joint",
-    "left_knee_joint",            "left_ankle_pitch_joint",    "left_ankle_roll_joint",
-    "right_hip_pitch_joint",      "right_hip_roll_joint",      "right_hip_yaw_joint",
-    "right_knee_joint",           "right_ankle_pitch_joint",   "right_ankle_roll_joint",
-    "waist_yaw_joint",            "waist_roll_joint",          "waist_pitch_joint",
-    "left_shoulder_pitch_joint",  "left_shoulder_roll_joint",  "left_shoulder_yaw_joint",
-    "left_elbow_joint",           "left_wrist_roll_joint",     "left_wrist_pitch_joint",
-    "left_wrist_yaw_joint",       "right_shoulder_pitch_joint", "right_shoulder_roll_joint",
-    "right_shoulder_yaw_joint",   "right_elbow_joint",         "right_wrist_roll_joint",
-    "right_wrist_pitch_joint",    "right_wrist_yaw_joint"};
-
-// Dex3 hand joints, left 7 then right 7, each in Dex3 SDK order (thumb_0..2, index_0..1, middle_0..1).
-inline constexpr std::array<std::string_view, kNumHandJoints> kHandJointNames = {
-    "left_hand_thumb_0_joint",  "left_hand_thumb_1_joint",  "left_hand_thumb_2_joint",
-    "left_hand_index_0_joint",  "left_hand_index_1_joint",  "left_hand_middle_0_joint",
-    "left_hand_middle_1_joint", "right_hand_thumb_0_joint", "right_hand_thumb_1_joint",
-    "right_hand_thumb_2_joint", "right_hand_index_0_joint", "right_hand_index_1_joint",
-    "right_hand_middle_0_joint", "right_hand_middle_1_joint"};
+// Unitree's URDF joint names in SDK order (index = SDK motor index) and the Dex3 hand joints, left 7
+// then right 7, each in Dex3 SDK order: generated from config/robot/g1.yaml.
+inline constexpr const auto& kBodyJointNames = g1::kBodyJointNames;
+inline constexpr const auto& kHandJointNames = g1::kHandJointNames;
 
 inline constexpr const char* kBaseLink = "pelvis";
 inline constexpr const char* kLeftEeLink = "left_ee_link";

@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from egohumanoid.model._xml import matrix_to_quat, num, to_text, vec
-from egohumanoid.model.spec import Body, Geom, RobotSpec
+from egohumanoid.model.schema import Body, Geom, RobotSpec
 
 ROBOT_FILE = "g1_29dof_dex3.xml"
 SCENE_FILE = "scene.xml"
