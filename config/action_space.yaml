@@ -14,6 +14,15 @@ fields:
   gripper:           {start: 15, stop: 17, names: [left, right], kind: discrete, values: [0, 1]}  # 0 open, 1 closed
   delta_height:      {start: 17, stop: 18, names: [dz], kind: continuous}                        # [m]
 # Frames
+# Base frame B, the one frame of wrist poses and deltas for human data, robot data and the
+# controller: origin at the pelvis, z up (against gravity), x the facing direction, y left. On the
+# robot the facing direction is the heading of the pelvis link's x axis, so B differs from the
+# pelvis link frame P by the pelvis's roll and pitch only: B_R_P = Rz(yaw)^T W_R_P with
+# yaw = atan2(W_R_P[1,0], W_R_P[0,0]) (W: world, z up; W_R_P from robot_state_t.base_quat). FK and
+# IK run in P (the KDL chains start at the pelvis link); the controller converts its targets with
+# the measured pelvis orientation (cpp/include/egohumanoid/base_frame.hpp), the robot-log aligner
+# its FK poses (python/egohumanoid/align/frames.py base_R_pelvis); tests/python/test_base_frame.py
+# checks both with a pitching pelvis. Human recordings: heading from the hip line, z up.
 base_frame: "origin at the pelvis; z up (against gravity); x the facing direction; y left"
 end_effector_frame: "palm centre; x toward the fingers; z out of the back of the hand; y = z cross x"
 # Delta convention: with T_t a wrist pose in the base frame, D_t = inverse(T_t) * T_(t+1);

@@ -39,7 +39,8 @@ gripper:
   close_above: 2.4           # hysteresis: open -> closed when the mean bend rises above this
   open_below: 1.9            # closed -> open when it falls below this
 robot:
-  base_frame: gravity_aligned   # gravity_aligned (pelvis position, yaw of the pelvis; the spec's z up) | pelvis_link
+  base_frame: gravity_aligned   # gravity_aligned = the action space's base frame (pelvis position, pelvis heading, z up;
+                                # what the controller executes) | pelvis_link (diagnostics only: differs when the pelvis tilts)
   gripper_source: state      # state (hand joint flexion) | command (commanded hand targets)
   flexion_joints: [3, 4, 5, 6]            # Dex3 SDK indices of index_0, index_1, middle_0, middle_1
   flexion_full_rad: [1.5708, 1.74533, 1.5708, 1.74533]  # |q| of those joints fully closed [rad]

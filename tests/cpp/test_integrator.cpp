@@ -13,6 +13,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "egohumanoid/base_frame.hpp"
 #include "egohumanoid/integrator.hpp"
 #include "egohumanoid/se3.hpp"
 
@@ -241,6 +242,28 @@ TEST(Integrator, DefaultPosturesAreTheSpecYamls) {
   EXPECT_EQ(c.right_closed_rad, posture("closed", 7));
   EXPECT_EQ(c.right_closed_rad, mirror_dex3(c.left_closed_rad));
   EXPECT_NE(c.left_closed_rad, c.left_open_rad);
+}
+
+// base_frame.hpp: B_R_P = Rz(yaw)^T W_R_P keeps the pelvis's pitch and roll and drops its heading.
+TEST(BaseFrame, PitchedPelvis) {
+  using Eigen::AngleAxisd;
+  using Eigen::Vector3d;
+  const Eigen::Matrix3d tilt =
+      (AngleAxisd(0.2, Vector3d::UnitY()) * AngleAxisd(-0.1, Vector3d::UnitX())).toRotationMatrix();
+  for (double yaw : {0.0, 0.7, -2.9, 3.1}) {
+    const Eigen::Quaterniond W_q_P(AngleAxisd(yaw, Vector3d::UnitZ()) * AngleAxisd(0.2, Vector3d::UnitY()) *
+                                   AngleAxisd(-0.1, Vector3d::UnitX()));
+    EXPECT_LT((base_frame::base_R_pelvis(W_q_P) - tilt).cwiseAbs().maxCoeff(), 1e-12) << yaw;
+  }
+  EXPECT_TRUE(base_frame::base_R_pelvis(Eigen::Quaterniond(AngleAxisd(1.0, Vector3d::UnitZ())))
+                  .isApprox(Eigen::Matrix3d::Identity(), 1e-12));
+  EXPECT_TRUE(base_frame::base_R_pelvis(Eigen::Quaterniond(0, 0, 0, 0)).isIdentity());
+  Eigen::Isometry3d P_T = Eigen::Isometry3d::Identity();
+  P_T.translate(Vector3d(0.3, 0.2, 0.1));
+  P_T.rotate(AngleAxisd(0.5, Vector3d(1, 2, 3).normalized()));
+  const Eigen::Isometry3d B_T = base_frame::pelvis_to_base(P_T, tilt);
+  EXPECT_TRUE(B_T.translation().isApprox(tilt * P_T.translation(), 1e-12));
+  EXPECT_TRUE(base_frame::base_to_pelvis(B_T, tilt).matrix().isApprox(P_T.matrix(), 1e-12));
 }
 
 TEST(Integrator, ResetReanchorsAndBadInputIsRefused) {

@@ -13,15 +13,19 @@ from egohumanoid import spec  # noqa: E402
 from egohumanoid.align import Flag, align_robot_episode  # noqa: E402
 from egohumanoid.align import so3  # noqa: E402
 from egohumanoid.align.frames import rot_z  # noqa: E402
-from egohumanoid.align.robot_actions import DEFAULT_MODEL, MujocoFK, quat_wxyz_to_matrix  # noqa: E402
+from egohumanoid.align.frames import base_R_pelvis  # noqa: E402
+from egohumanoid.align.robot_actions import KdlFK, quat_wxyz_to_matrix  # noqa: E402
 from egohumanoid.data.robot_lcm import RobotLogError, find_log, read_robot_log  # noqa: E402
 from egohumanoid.data.synthetic_robot import generate_robot_log  # noqa: E402
 
 
 def _fk():
-    if not DEFAULT_MODEL.exists():
-        pytest.skip(f"{DEFAULT_MODEL} not generated (make build / egohumanoid model generate)")
-    return MujocoFK()
+    from egohumanoid.native._lib import NativeLibraryMissing
+
+    try:
+        return KdlFK()
+    except NativeLibraryMissing as e:
+        pytest.skip(str(e))
 
 
 @pytest.fixture(scope="module")
@@ -56,12 +60,13 @@ def test_robot_alignment_against_truth(robot_run):
     assert np.all(ep.actions[:n][away][:, spec.LOCOMOTION] == truth.bins[:n][away])
     assert set(np.unique(ep.actions[:, 12])) == {-1.0, 0.0, 1.0}
     assert (ep.actions[:n, spec.GRIPPER] == truth.grippers[:n]).mean() > 0.95
-    # Wrist poses = FK of the joint state in the gravity-aligned base frame (pelvis yaw, z up).
+    # Wrist poses = FK of the joint state in the base frame (pelvis yaw, z up).
     t = ep.timestamps_s[:n]
     ee = fk(truth.q_at(t))
     Rp = quat_wxyz_to_matrix(truth.base_quat_at(t))
     yaw = np.arctan2(Rp[:, 1, 0], Rp[:, 0, 0])
     M = np.swapaxes(rot_z(yaw), 1, 2) @ Rp
+    np.testing.assert_allclose(base_R_pelvis(Rp), M, atol=1e-12)
     for k in range(2):
         p_true = np.einsum("nij,nj->ni", M, ee[:, k, :3, 3])
         R_true = M @ ee[:, k, :3, :3]

@@ -157,11 +157,10 @@ def test_duplicate_timestamps_are_dropped(short_episode, tmp_path):
 
 def test_robot_joint_maps_match_the_project_model():
     mujoco = pytest.importorskip("mujoco")
-    from egohumanoid.align.robot_actions import DEFAULT_MODEL, sdk_joint_order
+    from egohumanoid.model import ROBOT_MJCF as DEFAULT_MODEL
+    from egohumanoid.model import load_robot_spec
 
-    if not DEFAULT_MODEL.exists():
-        pytest.skip(f"{DEFAULT_MODEL} not generated")
-    names = sdk_joint_order()
+    names = load_robot_spec().body_joint_names
     assert names[0] == "left_hip_pitch_joint" and names[12] == "waist_yaw_joint"
     assert names[15] == "left_shoulder_pitch_joint" and names[22] == "right_shoulder_pitch_joint"
     m = mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL))

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "egohumanoid/base_frame.hpp"
 #include "egohumanoid/se3.hpp"
 
 namespace egohumanoid {
@@ -96,6 +97,12 @@ BodyQ to_body(const BodyVec& v) {
   BodyQ q;
   for (int i = 0; i < kNumBodyJoints; ++i) q[i] = v[static_cast<size_t>(i)];
   return q;
+}
+
+// The pelvis link's rotation in the base frame from the measured pelvis orientation (base_frame.hpp).
+Eigen::Matrix3d measured_base_R_pelvis(const RobotState& s) noexcept {
+  const auto& q = s.base_quat;  // world, w x y z (validated unit by the LCM bridge)
+  return base_frame::base_R_pelvis(Eigen::Quaterniond(q[0], q[1], q[2], q[3]));
 }
 
 }  // namespace
@@ -233,7 +240,10 @@ void Controller::anchor() noexcept {
   for (int i = 0; i < 3; ++i) waist_hold_[i] = q[spec::kWaistFirst + i];
   const FkResult fk = model_.fk(q);
   const double h = loco_target_.height_m;
-  integrator_.reset(fk.left_ee, fk.right_ee, h, /*keep_grippers=*/true);
+  // FK is in the pelvis link frame; the integrator's targets are in the base frame (base_frame.hpp).
+  const Eigen::Matrix3d B_R_P = measured_base_R_pelvis(state_);
+  integrator_.reset(base_frame::pelvis_to_base(fk.left_ee, B_R_P), base_frame::pelvis_to_base(fk.right_ee, B_R_P), h,
+                    /*keep_grippers=*/true);
   integ_out_ = integrator_.targets();
 }
 
@@ -243,11 +253,14 @@ void Controller::apply_action(const float* action) noexcept {
     return;
   }
   ArmIk* iks[2] = {&ik_left_, &ik_right_};
-  const Eigen::Isometry3d* targets[2] = {&integ_out_.left_wrist, &integ_out_.right_wrist};
+  // Targets are in the base frame; IK works in the pelvis link frame (base_frame.hpp).
+  const Eigen::Matrix3d B_R_P = measured_base_R_pelvis(state_);
+  const Eigen::Isometry3d targets[2] = {base_frame::base_to_pelvis(integ_out_.left_wrist, B_R_P),
+                                        base_frame::base_to_pelvis(integ_out_.right_wrist, B_R_P)};
   bool windup = false;
   for (int s = 0; s < 2; ++s) {
     ArmQ q_out;
-    ik_result_[s] = iks[s]->solve(*targets[s], ik_q_[s], waist_hold_, q_out);
+    ik_result_[s] = iks[s]->solve(targets[s], ik_q_[s], waist_hold_, q_out);
     if (ik_result_[s].status == IkStatus::kBadInput) {
       enter(Mode::kFault, cycle_t_us_, "IK got a non-finite target");
       return;
@@ -268,8 +281,10 @@ void Controller::apply_action(const float* action) noexcept {
       return ik_result_[s].status == IkStatus::kUnreachable &&
              (ik_result_[s].pos_error_m > cfg_.ik_windup_pos_m || ik_result_[s].rot_error_rad > cfg_.ik_windup_rot_rad);
     };
-    const Eigen::Isometry3d left = far(0) ? ik_left_.fk(ik_q_[0], waist_hold_) : integ_out_.left_wrist;
-    const Eigen::Isometry3d right = far(1) ? ik_right_.fk(ik_q_[1], waist_hold_) : integ_out_.right_wrist;
+    const Eigen::Isometry3d left =
+        far(0) ? base_frame::pelvis_to_base(ik_left_.fk(ik_q_[0], waist_hold_), B_R_P) : integ_out_.left_wrist;
+    const Eigen::Isometry3d right =
+        far(1) ? base_frame::pelvis_to_base(ik_right_.fk(ik_q_[1], waist_hold_), B_R_P) : integ_out_.right_wrist;
     IntegratorOutput keep = integ_out_;
     integrator_.reset(left, right, keep.height_m, /*keep_grippers=*/true);
     integ_out_ = keep;

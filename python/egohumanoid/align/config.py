@@ -50,7 +50,7 @@ class GripperConfig:
 
 @dataclass(frozen=True)
 class RobotConfig:
-    base_frame: str = "gravity_aligned"   # or "pelvis_link"
+    base_frame: str = "gravity_aligned"   # the action space's base frame; "pelvis_link" for diagnostics only
     gripper_source: str = "state"         # "state" (hand joint flexion) or "command"
     flexion_joints: tuple[int, ...] = (3, 4, 5, 6)
     flexion_full_rad: tuple[float, ...] = (1.5708, 1.74533, 1.5708, 1.74533)

@@ -33,6 +33,20 @@ def rot_z(heading: np.ndarray) -> np.ndarray:
     return R
 
 
+def base_R_pelvis(R_world_pelvis: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) pelvis link orientation in the world -> its orientation in the base frame.
+
+    The action space's base frame (config/action_space.yaml ``base_frame``): origin at the pelvis,
+    z up (against gravity), x the heading of the pelvis link's x axis (yaw = atan2(R[1, 0], R[0, 0])),
+    y left. So ``B_R_P = Rz(yaw)^T W_R_P``: the pelvis's roll and pitch, which is all that separates
+    the two frames. The C++ twin is ``egohumanoid::base_frame::base_R_pelvis`` (base_frame.hpp),
+    compared through the C ABI by tests/python/test_base_frame.py.
+    """
+    R = np.asarray(R_world_pelvis, dtype=np.float64)
+    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.swapaxes(rot_z(yaw), -1, -2) @ R
+
+
 def facing_heading(body_pos: np.ndarray) -> np.ndarray:
     """(N, 24, 3) z-up body joints -> (N,) unwrapped facing heading [rad] from the hip line."""
     return hip_line_heading(body_pos[:, BODY["left_hip"]], body_pos[:, BODY["right_hip"]])

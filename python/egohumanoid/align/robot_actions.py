@@ -1,8 +1,9 @@
 """Robot recording (LCM log of this project's stack) -> AlignedEpisode.
 
 State at 500 Hz is resampled to 100 Hz; wrist poses come from forward kinematics of the joint
-state, expressed in the base frame (gravity-aligned by default: pelvis position, pelvis yaw, z up,
-the spec's base frame; or the pelvis link itself), smoothed like the human ones (Savitzky-Golay on
+state (KDL, the controller's), expressed in the action space's base frame (config/action_space.yaml:
+pelvis position, z up against gravity, x the pelvis's heading; :func:`frames.base_R_pelvis`), or
+for diagnostics in the pelvis link itself, smoothed like the human ones (Savitzky-Golay on
 translations, SO(3) tangent filter on rotations) and downsampled by 5 to 20 Hz. Locomotion bins
 come from the recorded locomotion commands, grippers from the hand joints' flexion (state or
 command), delta height from the pelvis height.
@@ -11,70 +12,30 @@ command), delta height from the pelvis height.
 from __future__ import annotations
 
 import numpy as np
-import yaml
 
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import rot_z
+from egohumanoid.align.frames import base_R_pelvis, rot_z
 from egohumanoid.align.gripper import hysteresis
 from egohumanoid.align.human_actions import assemble_actions, step_frames_and_flags
 from egohumanoid.align.locomotion import quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
 from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses
-from egohumanoid.paths import MODELS_DIR, config_path
-
-DEFAULT_MODEL = MODELS_DIR / "g1" / "g1_29dof_dex3.xml"
-EE_SITES = ("left_ee", "right_ee")
 
 
-def sdk_joint_order() -> tuple[str, ...]:
-    """The 29 body joint names in Unitree SDK order (config/robot/g1.yaml lists the 29 body joints
-    followed by the 14 Dex3 joints)."""
-    with open(config_path("robot", "g1.yaml")) as f:
-        names = tuple(yaml.safe_load(f)["sdk_joint_order"])
-    if len(names) not in (29, 43) or any("hand" in n for n in names[:29]):
-        raise ValueError(f"config/robot/g1.yaml: sdk_joint_order must list 29 body joints first (got {len(names)})")
-    return names[:29]
+class KdlFK:
+    """EE poses (N, 2, 4, 4) in the pelvis link frame from (N, 29) joints: the controller's own
+    FK (KDL through the C ABI, :class:`egohumanoid.native.kinematics.RobotModel`)."""
 
+    def __init__(self, urdf_path=None):
+        from egohumanoid.native.kinematics import RobotModel
 
-class MujocoFK:
-    """EE poses in the pelvis frame from the project's MuJoCo model (sites left_ee / right_ee)."""
-
-    def __init__(self, model_path=DEFAULT_MODEL, sites: tuple[str, str] = EE_SITES):
-        import mujoco
-
-        self._mj = mujoco
-        self.model = mujoco.MjModel.from_xml_path(str(model_path))
-        self.data = mujoco.MjData(self.model)
-        self.qadr = []
-        for name in sdk_joint_order():
-            jid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if jid < 0:
-                raise ValueError(f"{model_path}: no joint '{name}' (SDK order, config/robot/g1.yaml)")
-            self.qadr.append(int(self.model.jnt_qposadr[jid]))
-        self.sites = []
-        for s in sites:
-            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, s)
-            if sid < 0:
-                raise ValueError(f"{model_path}: no site '{s}'")
-            self.sites.append(sid)
-        self.root = int(self.model.jnt_qposadr[0]) if self.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE else None
+        self._robot = RobotModel() if urdf_path is None else RobotModel(urdf_path)
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
-        q = np.asarray(q, dtype=np.float64)
-        out = np.zeros((len(q), 2, 4, 4))
-        d = self.data
-        if self.root is not None:
-            d.qpos[self.root:self.root + 7] = (0, 0, 0, 1, 0, 0, 0)
-        for n in range(len(q)):
-            d.qpos[self.qadr] = q[n]
-            self._mj.mj_kinematics(self.model, d)
-            for k, sid in enumerate(self.sites):
-                out[n, k, :3, :3] = d.site_xmat[sid].reshape(3, 3)
-                out[n, k, :3, 3] = d.site_xpos[sid]
-        out[:, :, 3, 3] = 1.0
-        return out
+        p = self._robot.fk(np.atleast_2d(np.asarray(q, dtype=np.float64)))
+        return np.stack([p["left_ee"], p["right_ee"]], axis=1)
 
 
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -120,12 +81,12 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     R_p = quat_wxyz_to_matrix(bq)
     yaw = np.unwrap(np.arctan2(R_p[:, 1, 0], R_p[:, 0, 0]))
 
-    fk = fk or MujocoFK()
+    fk = fk or KdlFK()
     ee = np.asarray(fk(q))                                    # (N, 2, 4, 4) in the pelvis link frame
     if ee.shape != (n, 2, 4, 4):
         raise ValueError(f"fk returned shape {ee.shape}, expected {(n, 2, 4, 4)}")
     if rc.base_frame == "gravity_aligned":
-        M = np.swapaxes(rot_z(yaw), -1, -2) @ R_p              # pelvis link -> gravity-aligned base
+        M = base_R_pelvis(R_p)                                 # pelvis link -> base frame
         ee = make_poses(np.einsum("nij,nkjl->nkil", M, ee[..., :3, :3]),
                         np.einsum("nij,nkj->nki", M, ee[..., :3, 3]))
     steps = np.arange(0, n, step)

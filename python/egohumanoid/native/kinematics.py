@@ -18,13 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.model import ROBOT_URDF, load_robot_spec
 from egohumanoid.native import _lib
-from egohumanoid.paths import MODELS_DIR
 
-DEFAULT_URDF = MODELS_DIR / "g1" / "g1_29dof_dex3.urdf"
-NUM_BODY_JOINTS = 29
-NUM_HAND_JOINTS = 14
-ARM_DOF = 7
+_SPEC = load_robot_spec()
+DEFAULT_URDF = ROBOT_URDF
+NUM_BODY_JOINTS = len(_SPEC.body_joint_names)       # 29
+NUM_HAND_JOINTS = len(_SPEC.all_hand_joint_names)   # 14
+ARM_DOF = len(_SPEC.group("left_arm"))              # 7
 
 _SIDES = {"left": 0, "right": 1, 0: 0, 1: 1}
 _GROUPS = {"body": (0, NUM_BODY_JOINTS), "hand": (1, NUM_HAND_JOINTS)}

@@ -1,6 +1,7 @@
 """The project's G1 model as the fake robot sees it: joint names in SDK order, index maps, the pose.
 
-Joint order everywhere is the Unitree SDK order: 29 body joints (legs 0-11, waist 12-14, left arm
+Everything comes from the model spec (:func:`egohumanoid.model.load_robot_spec`, the one reader of
+config/robot/g1.yaml): the 29 body joints in Unitree SDK order (legs 0-11, waist 12-14, left arm
 15-21, right arm 22-28), then the Dex3 hands, left 7 then right 7, each thumb_0, thumb_1, thumb_2,
 index_0, index_1, middle_0, middle_1.
 """
@@ -13,31 +14,25 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import yaml
 
-from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.model import load_robot_spec
+from egohumanoid.paths import REPO_ROOT
 
 log = logging.getLogger(__name__)
 
-_LEG = ("hip_pitch", "hip_roll", "hip_yaw", "knee", "ankle_pitch", "ankle_roll")
-_ARM = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw")
-_HAND = ("thumb_0", "thumb_1", "thumb_2", "index_0", "index_1", "middle_0", "middle_1")
+_SPEC = load_robot_spec()
 
-#: The 29 body joints in SDK order (Unitree's MJCF joint names).
-BODY_JOINTS: tuple[str, ...] = (
-    tuple(f"left_{j}_joint" for j in _LEG) + tuple(f"right_{j}_joint" for j in _LEG)
-    + ("waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint")
-    + tuple(f"left_{j}_joint" for j in _ARM) + tuple(f"right_{j}_joint" for j in _ARM))
+#: The 29 body joints in SDK order.
+BODY_JOINTS: tuple[str, ...] = _SPEC.body_joint_names
 #: The 14 hand joints, left 7 then right 7, Dex3 SDK order.
-HAND_JOINTS: tuple[str, ...] = tuple(f"left_hand_{j}_joint" for j in _HAND) + tuple(
-    f"right_hand_{j}_joint" for j in _HAND)
-NUM_BODY = 29
-NUM_HAND = 14
-LEG_IDX = np.arange(0, 12)
-WAIST_IDX = np.arange(12, 15)
-ARM_IDX = np.arange(15, 29)
-#: Hand joints that curl (index and middle fingers): used for the grasp closure.
-HAND_CURL = (3, 4, 5, 6)
+HAND_JOINTS: tuple[str, ...] = _SPEC.all_hand_joint_names
+NUM_BODY = len(BODY_JOINTS)
+NUM_HAND = len(HAND_JOINTS)
+LEG_IDX = np.arange(*_SPEC.joint_groups["legs"])
+WAIST_IDX = np.arange(*_SPEC.joint_groups["waist"])
+ARM_IDX = np.arange(_SPEC.joint_groups["left_arm"][0], _SPEC.joint_groups["right_arm"][1])
+#: Hand joints that curl (index and middle fingers, indices within one hand): used for the grasp closure.
+HAND_CURL = tuple(i for i, n in enumerate(_SPEC.group("left_hand")) if "_index_" in n or "_middle_" in n)
 
 
 def resolve_path(p: str | Path) -> Path:
@@ -87,68 +82,8 @@ class JointMap:
                         model.jnt_range[body].copy(), model.jnt_range[hand].copy(), force(body), force(hand))
 
 
-def _robot_config() -> dict:
-    """Merged YAML under config/robot/ (the model engineer's spec), or {} when absent."""
-    d = CONFIG_DIR / "robot"
-    out: dict = {}
-    if d.is_dir():
-        for f in sorted(d.glob("*.yaml")):
-            with open(f) as fh:
-                data = yaml.safe_load(fh) or {}
-            if isinstance(data, dict):
-                out.update(data)
-    return out
-
-
-def _find(d, keys: tuple[str, ...]):
-    """Depth-first search of a nested mapping for the first key in ``keys``."""
-    if isinstance(d, dict):
-        for k in keys:
-            if k in d:
-                return d[k]
-        for v in d.values():
-            r = _find(v, keys)
-            if r is not None:
-                return r
-    return None
-
-
-def _as_joint_vector(value, names: tuple[str, ...], default: np.ndarray) -> np.ndarray:
-    out = default.copy()
-    if isinstance(value, dict):
-        for i, n in enumerate(names):
-            for key in (n, n.removesuffix("_joint")):
-                if key in value:
-                    out[i] = float(value[key])
-    elif isinstance(value, (list, tuple)) and len(value) == len(names):
-        out[:] = np.asarray(value, dtype=float)
-    return out
-
-
 def default_standing_pose() -> tuple[np.ndarray, np.ndarray]:
-    """(29,), (14,) standing joint positions [rad]: config/robot's standing pose where it gives one,
-    else arms relaxed forward with the elbows bent and the hands open."""
-    q = np.zeros(NUM_BODY)
-    for side, s in (("left", 1.0), ("right", -1.0)):
-        base = 15 if side == "left" else 22
-        q[base + 0] = 0.2      # shoulder pitch
-        q[base + 1] = 0.25 * s  # shoulder roll, away from the body
-        q[base + 3] = 1.0      # elbow
-    hand = np.zeros(NUM_HAND)
-    cfg = _robot_config()
-    pose = _find(cfg, ("standing_pose", "stand_pose", "standing", "default_pose"))
-    if pose is not None:
-        body_part = pose.get("body", pose.get("q", pose)) if isinstance(pose, dict) else pose
-        q = _as_joint_vector(body_part, BODY_JOINTS, q)
-        if isinstance(pose, dict) and ("hand" in pose or "hands" in pose):
-            hand = _as_joint_vector(pose.get("hand", pose.get("hands")), HAND_JOINTS, hand)
-    return q, hand
-
-
-def standing_height(default: float) -> float:
-    """The pelvis height standing, from config/robot when it gives one [m]."""
-    v = _find(_robot_config(), ("standing_height_m", "pelvis_height_m", "base_height_m"))
-    try:
-        return float(v) if v is not None else default
-    except (TypeError, ValueError):
-        return default
+    """(29,), (14,) standing joint positions [rad]: the spec's default pose (a model's own keyframe
+    takes precedence, see scenes.py)."""
+    q = _SPEC.default_q()
+    return np.array([q[n] for n in BODY_JOINTS]), np.array([q[n] for n in HAND_JOINTS])

@@ -22,7 +22,7 @@ import numpy as np
 
 from egohumanoid.sim.config import SimConfig
 from egohumanoid.sim.robot_model import (ARM_IDX, BODY_JOINTS, HAND_JOINTS, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX,
-                                          JointMap, default_standing_pose, resolve_path, standing_height)
+                                          JointMap, default_standing_pose, resolve_path)
 
 #: Where the table scene puts the box relative to the left palm site in the standing pose,
 #: in the base frame [m] (scripted:grasp reaches by this offset).
@@ -178,7 +178,7 @@ def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, o
         hand_q = np.array([facts.stand_q.get(n, v) for n, v in zip(HAND_JOINTS, hand_q)])
     q = np.clip(q, joints.body_range[:, 0], joints.body_range[:, 1])
     hand_q = np.clip(hand_q, joints.hand_range[:, 0], joints.hand_range[:, 1])
-    height = facts.stand_height_m if facts.stand_height_m is not None else standing_height(cfg.base.standing_height_m)
+    height = facts.stand_height_m if facts.stand_height_m is not None else cfg.base.standing_height_m
     height = float(np.clip(height, cfg.base.min_height_m, cfg.base.max_height_m))
     obj = {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, o) for o in objects}
     kp, kd, hkp, hkd = _default_gains(cfg, facts)
