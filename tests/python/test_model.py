@@ -437,7 +437,8 @@ RENDER_SCRIPT = textwrap.dedent(
     # project the palm centres with OpenCV intrinsics and look up what the segmentation shows there
     from egohumanoid.model import load_robot_spec
     cam = m.camera("head_camera").id
-    R_cv = d.cam_xmat[cam].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])
+    from egohumanoid.model.camera import mujoco_to_opencv_rotation
+    R_cv = mujoco_to_opencv_rotation(d.cam_xmat[cam])
     K = load_robot_spec().camera_intrinsics(W, H)
     r.enable_segmentation_rendering(); r.update_scene(d, camera="head_camera"); seg = r.render()
     hits = {}

@@ -2,19 +2,20 @@
 
 Uses the fast software-GL settings from FIELD_NOTES (no shadows, no reflections, no offscreen
 multisampling) plus coarser primitive tessellation (``camera.slices``); MUJOCO_GL defaults to
-egl. Intrinsics follow from the camera's vertical field of view with square pixels and the
-principal point at the image centre.
+egl. Intrinsics are the project's convention for MuJoCo renders (:mod:`egohumanoid.model.camera`:
+vertical field of view, square pixels, principal point at ((W - 1) / 2, (H - 1) / 2)).
 """
 
 from __future__ import annotations
 
-import math
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+
+from egohumanoid.model.camera import intrinsics_from_fovy  # noqa: E402
 
 
 class HeadCamera:
@@ -41,10 +42,9 @@ class HeadCamera:
         if depth:
             self._depth = mujoco.Renderer(model, height, width)
             self._depth.enable_depth_rendering()
-        fovy = math.radians(float(model.cam_fovy[self.cam_id]))
-        self.fy = 0.5 * height / math.tan(fovy / 2)
-        self.fx = self.fy
-        self.cx, self.cy = (width - 1) / 2.0, (height - 1) / 2.0
+        self.K = intrinsics_from_fovy(float(model.cam_fovy[self.cam_id]), width, height)
+        self.fx, self.fy, self.cx, self.cy = (float(self.K[0, 0]), float(self.K[1, 1]), float(self.K[0, 2]),
+                                              float(self.K[1, 2]))
 
     def render(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray | None]:
         """(H, W, 3) uint8 RGB and, when enabled, (H, W) float32 z-depth [m]."""

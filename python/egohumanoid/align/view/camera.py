@@ -1,12 +1,10 @@
-"""Camera conventions for view alignment: intrinsics, MuJoCo <-> OpenCV frames, target poses.
+"""Camera maths of view alignment: resized intrinsics, level camera poses, relative transforms.
 
-Every camera frame in this package is OpenCV's: x right, y down, z forward [m]. Pixel (u, v) has
-its centre at integer coordinates (u = 0 is the centre of the first column), so a W-wide image
-spans u in [-0.5, W - 0.5]. ``K`` is the 3x3 pixel intrinsics matrix.
-
-MuJoCo cameras look along their -z axis with y up; ``R_CV_FROM_MJ`` flips y and z. A camera pose
-is ``T_world_cam`` (4x4, camera-to-world, OpenCV axes), and the transform taking a point from a
-source camera frame to a destination camera frame is ``T_src_to_dst = inv(T_world_dst) @ T_world_src``.
+The conventions themselves (OpenCV camera frames, pixel centres at integer coordinates, MuJoCo's
+intrinsics and its axis flip) are the project's, defined once in :mod:`egohumanoid.model.camera`
+and re-exported here. A camera pose is ``T_world_cam`` (4x4, camera-to-world, OpenCV axes), and
+the transform taking a point from a source camera frame to a destination camera frame is
+``T_src_to_dst = inv(T_world_dst) @ T_world_src``.
 """
 
 from __future__ import annotations
@@ -15,21 +13,15 @@ import math
 
 import numpy as np
 
-#: Rotation taking MuJoCo camera-frame coordinates (x right, y up, z back) to OpenCV ones.
-R_CV_FROM_MJ = np.diag([1.0, -1.0, -1.0])
+from egohumanoid.model.camera import (R_MJ_FROM_CV, intrinsics_from_fovy, mujoco_to_opencv_rotation,
+                                      opencv_to_mujoco_rotation, project)
 
+#: Rotation taking MuJoCo camera-frame coordinates (x right, y up, z back) to OpenCV ones (and back).
+R_CV_FROM_MJ = R_MJ_FROM_CV
 
-def intrinsics_from_fovy(fovy_deg: float, width: int, height: int) -> np.ndarray:
-    """Pinhole K for a square-pixel camera with vertical field of view ``fovy_deg`` [deg].
-
-    Matches MuJoCo's renderer (OpenGL pixel centres at i + 0.5, i.e. OpenCV centre (W-1)/2).
-    """
-    if not (0.0 < fovy_deg < 180.0):
-        raise ValueError(f"fovy_deg must be in (0, 180), got {fovy_deg}")
-    if width <= 0 or height <= 0:
-        raise ValueError(f"image size must be positive, got {width}x{height}")
-    f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2.0)
-    return np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
+__all__ = ["R_CV_FROM_MJ", "down_in_camera", "intrinsics_from_fovy", "look_rotation", "lowered_camera_transform",
+           "mujoco_to_opencv_rotation", "opencv_to_mujoco_rotation", "pose", "project", "relative_transform",
+           "scale_intrinsics"]
 
 
 def scale_intrinsics(K: np.ndarray, src_hw: tuple[int, int], dst_hw: tuple[int, int]) -> np.ndarray:
@@ -74,22 +66,6 @@ def pose(R_world_cam: np.ndarray, position: np.ndarray) -> np.ndarray:
 def relative_transform(T_world_src: np.ndarray, T_world_dst: np.ndarray) -> np.ndarray:
     """``T_src_to_dst``: maps source-camera coordinates of a point to destination-camera ones."""
     return np.linalg.inv(T_world_dst) @ T_world_src
-
-
-def mujoco_to_opencv_rotation(cam_xmat: np.ndarray) -> np.ndarray:
-    """``R_world_cam`` (OpenCV axes) from MuJoCo's ``data.cam_xmat`` row (9 values or 3x3)."""
-    return np.asarray(cam_xmat, dtype=np.float64).reshape(3, 3) @ R_CV_FROM_MJ
-
-
-def opencv_to_mujoco_rotation(R_world_cam: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`mujoco_to_opencv_rotation`: MuJoCo camera axes in world."""
-    return np.asarray(R_world_cam, dtype=np.float64) @ R_CV_FROM_MJ
-
-
-def project(K: np.ndarray, points_cam: np.ndarray) -> np.ndarray:
-    """Pixel coordinates (N, 2) of camera-frame points (N, 3) with z > 0."""
-    p = np.asarray(points_cam, dtype=np.float64) @ np.asarray(K).T
-    return p[:, :2] / p[:, 2:3]
 
 
 def down_in_camera(pitch_down_rad: float) -> np.ndarray:

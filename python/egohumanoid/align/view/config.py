@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid.align.view import camera as cam
+import egohumanoid.align.view.camera as cam
 from egohumanoid.config import ConfigError, load_dataclass, load_yaml
 from egohumanoid.paths import CONFIG_DIR
 

@@ -25,7 +25,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from egohumanoid.align.view import camera as cam
+import egohumanoid.align.view.camera as cam
 
 log = logging.getLogger(__name__)
 

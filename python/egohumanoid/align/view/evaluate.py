@@ -20,13 +20,13 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from egohumanoid.align.view import metrics
+import egohumanoid.align.view.metrics as metrics
 from egohumanoid.align.view.config import ViewConfig
 from egohumanoid.align.view.depth import corrupt_depth, metric_scale_from_floor
 from egohumanoid.align.view.inpaint import OpenCVInpainter
 from egohumanoid.align.view.pipeline import align_view, resize_to, shift_baseline
 from egohumanoid.align.view.warp import reproject
-from egohumanoid.align.view import camera as cam
+import egohumanoid.align.view.camera as cam
 
 
 @dataclasses.dataclass

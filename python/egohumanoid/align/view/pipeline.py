@@ -17,7 +17,7 @@ from typing import Sequence
 import cv2
 import numpy as np
 
-from egohumanoid.align.view import camera as cam
+import egohumanoid.align.view.camera as cam
 from egohumanoid.align.view.config import ViewConfig, load_view_config
 from egohumanoid.align.view.depth import (DepthProvider, FileDepth, MoGeDepth, ScaleFreeDepth)
 from egohumanoid.align.view.inpaint import (Inpainter, OpenCVInpainter, SD2Inpainter, TemporalConsistency,

@@ -28,7 +28,7 @@ import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from egohumanoid.align.view import camera as cam  # noqa: E402
+import egohumanoid.align.view.camera as cam  # noqa: E402
 
 ROOM_HALF_M = 3.5
 ROOM_HEIGHT_M = 2.7
