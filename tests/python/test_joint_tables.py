@@ -69,3 +69,17 @@ def test_integrator_postures_are_the_specs(spec):
     c = _native(IntegratorConfig.default)
     np.testing.assert_array_equal(np.r_[c.left_open_rad, c.right_open_rad], spec.hand_posture("open"))
     np.testing.assert_array_equal(np.r_[c.left_closed_rad, c.right_closed_rad], spec.hand_posture("closed"))
+
+
+def test_only_the_model_package_reads_the_robot_config():
+    from egohumanoid.paths import REPO_ROOT
+
+    pkg = REPO_ROOT / "python" / "egohumanoid"
+    readers = []
+    for p in pkg.rglob("*.py"):
+        if p.is_relative_to(pkg / "model"):
+            continue
+        text = p.read_text()
+        if any(s in text for s in ('config_path("robot"', 'CONFIG_DIR / "robot"', '"g1.yaml"')):
+            readers.append(str(p.relative_to(REPO_ROOT)))
+    assert not readers, f"call egohumanoid.model.load_robot_spec instead of reading config/robot: {readers}"
