@@ -134,11 +134,6 @@ EGO_EXPORT int ego_integrator_integrate(const ego_integrator* integrator, const 
                                         int n_steps, double* left_out, double* right_out, double* height_out,
                                         int* clamp_count);
 
-/* --- base frame (cpp/include/egohumanoid/base_frame.hpp) ---------------------------------- */
-/* B_R_P: the pelvis link's rotation in the action space's base frame (pelvis origin, z up, x the
- * pelvis's heading), from its world orientation (unit quaternion w x y z); 3x3 row-major out. */
-EGO_EXPORT int ego_base_R_pelvis(const double* world_q_pelvis_wxyz, double* base_R_pelvis9);
-
 #ifdef __cplusplus
 }
 #endif

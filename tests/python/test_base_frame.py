@@ -12,6 +12,7 @@ from egohumanoid import spec
 from egohumanoid.align.frames import base_R_pelvis
 
 native_actions = pytest.importorskip("egohumanoid.native.actions")
+native_frames = pytest.importorskip("egohumanoid.native.frames")
 
 
 def _native(fn):
@@ -40,11 +41,11 @@ def test_cpp_and_python_definitions_agree():
     rng = np.random.default_rng(3)
     for _ in range(200):
         q = _quat_wxyz(rng.uniform(-np.pi, np.pi), rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6))
-        R_cpp = _native(lambda: native_actions.base_R_pelvis(q))
+        R_cpp = _native(lambda: native_frames.base_R_pelvis(q))
         R_py = base_R_pelvis(Rotation.from_quat(q, scalar_first=True).as_matrix())
         np.testing.assert_allclose(R_cpp, R_py, atol=1e-12)
     with pytest.raises(Exception, match="unit quaternion"):
-        native_actions.base_R_pelvis([2.0, 0.0, 0.0, 0.0])
+        native_frames.base_R_pelvis([2.0, 0.0, 0.0, 0.0])
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +80,7 @@ def test_aligner_and_controller_integrator_agree_on_the_base_frame(pitching_run)
     measured_P = fk(truth.q_at(t))                         # (n, 2, 4, 4) pelvis link frame
     err_now, err_without = [], []
     for i in range(len(t)):
-        B_R_P = native_actions.base_R_pelvis(quats[i])
+        B_R_P = native_frames.base_R_pelvis(quats[i])
         for k in range(2):
             p_P = B_R_P.T @ targets_B[i, k, :3, 3]          # base_frame::base_to_pelvis
             err_now.append(np.linalg.norm(p_P - measured_P[i, k, :3, 3]))

@@ -118,7 +118,6 @@ def _declare() -> ctypes.CDLL:
         _lib.declare("ego_integrator_reset", [h, _D, _D, ctypes.c_double])
         _lib.declare("ego_integrator_step", [h, _D, ctypes.POINTER(_IntegratorOutputC)])
         _lib.declare("ego_integrator_integrate", [h, _D, _D, ctypes.c_double, _D, ctypes.c_int, _D, _D, _D, _I])
-        _lib.declare("ego_base_R_pelvis", [_D, _D])
         sizes = (ctypes.c_int * 3)()
         _lib.check(so.ego_actions_struct_sizes(sizes, 3), "ego_actions_struct_sizes")
         mine = [ctypes.sizeof(_BlenderConfigC), ctypes.sizeof(_IntegratorConfigC), ctypes.sizeof(_IntegratorOutputC)]
@@ -372,15 +371,3 @@ def integrate_deltas(left0, right0, actions, height0_m: float = 0.0, config: Int
     T_(t+1) = T_t @ D_t chain). Returns (left (T+1, 4, 4), right (T+1, 4, 4), heights (T+1,), clamps)."""
     with Integrator(config or IntegratorConfig.unbounded()) as integ:
         return integ.integrate(left0, right0, actions, height0_m)
-
-
-def base_R_pelvis(world_q_pelvis_wxyz) -> np.ndarray:
-    """3x3 rotation of the pelvis link in the action space's base frame (pelvis origin, z up, x the
-    pelvis's heading; cpp/include/egohumanoid/base_frame.hpp) from its world orientation (unit w x y z)."""
-    q = np.ascontiguousarray(world_q_pelvis_wxyz, dtype=np.float64)
-    if q.shape != (4,):
-        raise ValueError(f"world_q_pelvis_wxyz must have shape (4,), got {q.shape}")
-    R = np.zeros((3, 3))
-    _lib.check(_declare().ego_base_R_pelvis(q.ctypes.data_as(_D), R.ctypes.data_as(_D)), "ego_base_R_pelvis")
-    return R
-
