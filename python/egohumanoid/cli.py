@@ -24,7 +24,7 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
     ("export", "lerobot"): ("egohumanoid.data.export_cli", "write a LeRobot v2.1 dataset"),
-    ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF and URDF from the model spec"),
+    ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
 }
 
 GROUP_HELP = {

@@ -26,7 +26,8 @@
 
 namespace egohumanoid {
 
-inline constexpr int kDex3Joints = g1::kHandJointsPerSide;  // thumb_0, thumb_1, thumb_2, index_0, index_1, middle_0, middle_1
+// thumb_0, thumb_1, thumb_2, index_0, index_1, middle_0, middle_1
+inline constexpr int kDex3Joints = g1::kHandJointsPerSide;
 using HandPosture = std::array<double, kDex3Joints>;  // [rad]
 
 // The right hand mirrors the left in y: joints about y (thumb_0) keep their sign, joints about z

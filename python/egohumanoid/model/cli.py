@@ -17,7 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"generated C++ joint tables (default {DEFAULT_CPP_HEADER})")
     parser.add_argument("--spec", type=Path, default=DEFAULT_SPEC_PATH, help=f"model spec (default {DEFAULT_SPEC_PATH})")
     parser.add_argument("--check", action="store_true",
-                        help="write nothing; exit 1 if the files in --out differ from what the spec generates")
+                        help="write nothing; exit 1 if the files in --out or --cpp-header are not the spec's output")
 
 
 def main(args: argparse.Namespace) -> int:
