@@ -211,7 +211,7 @@ int ego_blender_submit(ego_blender* b, int64_t seq, int64_t t_obs_us, double ste
         default:
           break;
       }
-      return capi::fail(EGO_ERR_REJECTED, msg);
+      return capi::fail(EGO_REJECTED, msg);
     }
     return EGO_OK;
   });

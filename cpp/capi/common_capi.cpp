@@ -21,6 +21,19 @@ int ego_abi_version(void) { return EGO_ABI_VERSION; }
 
 const char* ego_last_error(void) { return capi::last_error_cstr(); }
 
+const char* ego_status_name(int status) {
+  switch (status) {
+    case EGO_OK: return "EGO_OK";
+    case EGO_UNREACHABLE: return "EGO_UNREACHABLE";
+    case EGO_REJECTED: return "EGO_REJECTED";
+    case EGO_ERR_ARG: return "EGO_ERR_ARG";
+    case EGO_ERR_FILE: return "EGO_ERR_FILE";
+    case EGO_ERR_MODEL: return "EGO_ERR_MODEL";
+    case EGO_ERR_INTERNAL: return "EGO_ERR_INTERNAL";
+  }
+  return nullptr;
+}
+
 int ego_action_layout(int* out, int n) {
   if (out == nullptr || n < 9) return capi::fail(EGO_ERR_ARG, "ego_action_layout: need an int[9] buffer");
   namespace s = spec;

@@ -99,8 +99,8 @@ EGO_EXPORT int ego_blender_default_config(ego_blender_config* out);
 EGO_EXPORT int ego_blender_create(const ego_blender_config* config, ego_blender** out);
 EGO_EXPORT void ego_blender_destroy(ego_blender* blender);
 /* Submit one chunk (num_steps x action_dim floats, row-major) at controller time t_now_us.
- * Returns EGO_OK when accepted, EGO_ERR_REJECTED when rejected (reason in *reason_out and
- * ego_last_error()), EGO_ERR_ARG for a NULL handle. reason_out, k_out, m_out may be NULL. */
+ * Returns EGO_OK when accepted, EGO_REJECTED (positive: a normal outcome) when rejected (reason in
+ * *reason_out and ego_last_error()), EGO_ERR_ARG for a NULL handle. reason_out, k_out, m_out may be NULL. */
 EGO_EXPORT int ego_blender_submit(ego_blender* blender, int64_t seq, int64_t t_obs_us, double step_period_s,
                                   int num_steps, int action_dim, const float* actions, int64_t t_now_us,
                                   int* reason_out, int64_t* k_out, int* m_out);

@@ -41,7 +41,7 @@ typedef struct ego_ik_config {
 } ego_ik_config;
 
 typedef struct ego_ik_result {
-  int32_t status;      /* EGO_OK, EGO_ERR_UNREACHABLE or EGO_ERR_ARG (same as the return value) */
+  int32_t status;      /* EGO_OK, EGO_UNREACHABLE or EGO_ERR_ARG (same as the return value) */
   int32_t iterations;  /* FK + Jacobian evaluations */
   int32_t attempts;    /* 1 + random restarts */
   int32_t reserved;
@@ -76,7 +76,7 @@ EGO_EXPORT int ego_robot_model_get_ik_config(const ego_robot_model* model, ego_i
 /* Arm IK: target EE pose (4x4 row-major, pelvis frame), seed 7 arm joints (the current solution for
  * a warm start; NULL = mid-range), waist 3 joints held fixed (NULL = zero). Writes the 7-vector
  * q_out (always within limits) and, when non-NULL, result. Returns EGO_OK when converged,
- * EGO_ERR_UNREACHABLE when not (q_out = the closest configuration found), EGO_ERR_ARG for bad
+ * EGO_UNREACHABLE (positive: a normal outcome) when not (q_out = the closest configuration found), EGO_ERR_ARG for bad
  * input (null pointers, non-finite values, a non-rigid target). */
 EGO_EXPORT int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* target16, const double* seed7,
                                       const double* waist3, double* q_out7, ego_ik_result* result);

@@ -207,7 +207,7 @@ int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* targe
     const IkResult r = ik.solve(T, seed, waist, q);
     for (int i = 0; i < spec::kArmDof; ++i) q_out7[i] = q(i);
     const int status = r.status == IkStatus::kConverged    ? EGO_OK
-                       : r.status == IkStatus::kUnreachable ? EGO_ERR_UNREACHABLE
+                       : r.status == IkStatus::kUnreachable ? EGO_UNREACHABLE
                                                             : EGO_ERR_ARG;
     if (result != nullptr) {
       result->status = status;
@@ -218,7 +218,7 @@ int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* targe
       result->rot_error_rad = r.rot_error_rad;
       result->residual = r.residual;
     }
-    if (status == EGO_ERR_UNREACHABLE) {
+    if (status == EGO_UNREACHABLE) {
       capi::set_last_error("ego_robot_model_arm_ik: target not reached (closest: position error " +
                            std::to_string(r.pos_error_m) + " m, rotation error " + std::to_string(r.rot_error_rad) +
                            " rad after " + std::to_string(r.iterations) + " iterations)");

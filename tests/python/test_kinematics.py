@@ -201,7 +201,7 @@ def test_ik_warm_start_and_unreachable(robot):
     far = np.eye(4)
     far[:3, 3] = [2.0, 0.3, 0.5]
     res = robot.arm_ik("left", far)
-    assert not res.ok and res.status == _lib.EGO_ERR_UNREACHABLE
+    assert not res.ok and res.status == _lib.EGO_UNREACHABLE
     assert res.pos_error_m > 1.0
     assert np.all(res.q >= lim["lower"][15:22]) and np.all(res.q <= lim["upper"][15:22])
     # Deterministic: the same call gives the same answer.

@@ -93,46 +93,46 @@ _D = ctypes.POINTER(ctypes.c_double)
 _F = ctypes.POINTER(ctypes.c_float)
 _I = ctypes.POINTER(ctypes.c_int)
 _I64 = ctypes.POINTER(ctypes.c_int64)
-_declared = False
+_int, _i64, _dbl = ctypes.c_int, ctypes.c_int64, ctypes.c_double
+#: Typed handles (ego_blender*, ego_integrator*): one cannot be passed for the other.
+BlenderHandle = _lib.handle_type("ego_blender")
+IntegratorHandle = _lib.handle_type("ego_integrator")
 
 
-def _declare() -> ctypes.CDLL:
-    global _declared
-    so = _lib.lib()
-    if not _declared:
-        h = ctypes.c_void_p
-        _lib.declare("ego_actions_struct_sizes", [_I, ctypes.c_int])
-        _lib.declare("ego_reject_reason_name", [ctypes.c_int], restype=ctypes.c_char_p)
-        _lib.declare("ego_blender_default_config", [ctypes.POINTER(_BlenderConfigC)])
-        _lib.declare("ego_blender_create", [ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(h)])
-        _lib.declare("ego_blender_destroy", [h], restype=None)
-        _lib.declare("ego_blender_submit", [h, ctypes.c_int64, ctypes.c_int64, ctypes.c_double, ctypes.c_int,
-                                            ctypes.c_int, _F, ctypes.c_int64, _I, _I64, _I])
-        _lib.declare("ego_blender_next_action", [h, ctypes.c_int64, _F, _I, _I, _I64])
-        _lib.declare("ego_blender_counters", [h, _I64, ctypes.c_int])
-        _lib.declare("ego_blender_plan", [h, _F, ctypes.c_int, _I, _I64])
-        _lib.declare("ego_blender_reset", [h])
-        _lib.declare("ego_integrator_default_config", [ctypes.POINTER(_IntegratorConfigC)])
-        _lib.declare("ego_integrator_create", [ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(h)])
-        _lib.declare("ego_integrator_destroy", [h], restype=None)
-        _lib.declare("ego_integrator_reset", [h, _D, _D, ctypes.c_double])
-        _lib.declare("ego_integrator_step", [h, _D, ctypes.POINTER(_IntegratorOutputC)])
-        _lib.declare("ego_integrator_integrate", [h, _D, _D, ctypes.c_double, _D, ctypes.c_int, _D, _D, _D, _I])
-        sizes = (ctypes.c_int * 3)()
-        _lib.check(so.ego_actions_struct_sizes(sizes, 3), "ego_actions_struct_sizes")
-        mine = [ctypes.sizeof(_BlenderConfigC), ctypes.sizeof(_IntegratorConfigC), ctypes.sizeof(_IntegratorOutputC)]
-        if list(sizes) != mine:
-            raise _lib.NativeLibraryMissing(
-                f"ego_actions.h struct sizes {list(sizes)} differ from the Python mirror {mine}: "
-                "rebuild the library (make build) or update python/egohumanoid/native/actions.py")
-        _declared = True
-    return so
+def _check_struct_sizes(c: _lib.Symbols) -> None:
+    sizes = (ctypes.c_int * 3)()
+    _lib.check(c.ego_actions_struct_sizes(sizes, 3), "ego_actions_struct_sizes")
+    mine = [ctypes.sizeof(_BlenderConfigC), ctypes.sizeof(_IntegratorConfigC), ctypes.sizeof(_IntegratorOutputC)]
+    if list(sizes) != mine:
+        raise _lib.NativeLibraryMissing(
+            f"ego_actions.h struct sizes {list(sizes)} differ from the Python mirror {mine}: "
+            "rebuild the library (make build) or update python/egohumanoid/native/actions.py")
+
+
+_C = _lib.Symbols({
+    "ego_actions_struct_sizes": ([_I, _int], _int),
+    "ego_reject_reason_name": ([_int], ctypes.c_char_p),
+    "ego_blender_default_config": ([ctypes.POINTER(_BlenderConfigC)], _int),
+    "ego_blender_create": ([ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(BlenderHandle)], _int),
+    "ego_blender_destroy": ([BlenderHandle], None),
+    "ego_blender_submit": ([BlenderHandle, _i64, _i64, _dbl, _int, _int, _F, _i64, _I, _I64, _I], _int),
+    "ego_blender_next_action": ([BlenderHandle, _i64, _F, _I, _I, _I64], _int),
+    "ego_blender_counters": ([BlenderHandle, _I64, _int], _int),
+    "ego_blender_plan": ([BlenderHandle, _F, _int, _I, _I64], _int),
+    "ego_blender_reset": ([BlenderHandle], _int),
+    "ego_integrator_default_config": ([ctypes.POINTER(_IntegratorConfigC)], _int),
+    "ego_integrator_create": ([ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(IntegratorHandle)], _int),
+    "ego_integrator_destroy": ([IntegratorHandle], None),
+    "ego_integrator_reset": ([IntegratorHandle, _D, _D, _dbl], _int),
+    "ego_integrator_step": ([IntegratorHandle, _D, ctypes.POINTER(_IntegratorOutputC)], _int),
+    "ego_integrator_integrate": ([IntegratorHandle, _D, _D, _dbl, _D, _int, _D, _D, _D, _I], _int),
+}, after=_check_struct_sizes)
 
 
 def reject_reason_name(code: int) -> str:
     """'none', 'shape', 'stale', 'future', 'too_old', 'step_period', 'nonfinite', 'discrete',
     'wrist_translation', 'wrist_rotation', 'height' (or 'unknown')."""
-    return _declare().ego_reject_reason_name(int(code)).decode()
+    return _C.ego_reject_reason_name(int(code)).decode()
 
 
 def _pose(T, what: str) -> np.ndarray:
@@ -162,7 +162,7 @@ class BlenderConfig:
     @staticmethod
     def default() -> BlenderConfig:
         c = _BlenderConfigC()
-        _lib.check(_declare().ego_blender_default_config(ctypes.byref(c)), "ego_blender_default_config")
+        _lib.check(_C.ego_blender_default_config(ctypes.byref(c)), "ego_blender_default_config")
         return BlenderConfig(**{f: getattr(c, f) for f, _ in _BlenderConfigC._fields_})
 
     def _to_c(self) -> _BlenderConfigC:
@@ -190,14 +190,14 @@ class StepAction:
 class Blender(_lib.NativeHandle):
     """egohumanoid::ChunkBlender (see blender.hpp for the grid, drop and blend rules)."""
 
-    _DESTROY = "ego_blender_destroy"
+    _DESTROY = (_C, "ego_blender_destroy")
 
     def __init__(self, config: BlenderConfig | None = None):
-        self._so = _declare()
+        self._h = None
         self.config = config or BlenderConfig.default()
-        self._h = ctypes.c_void_p()
+        self._h = BlenderHandle()
         c = self.config._to_c()
-        _lib.check(self._so.ego_blender_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_blender_create")
+        _lib.check(_C.ego_blender_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_blender_create")
 
     def submit(self, actions, *, seq: int, t_obs_us: int, t_now_us: int,
                step_period_s: float | None = None) -> SubmitResult:
@@ -207,18 +207,17 @@ class Blender(_lib.NativeHandle):
             raise ValueError(f"actions must be 2-D (num_steps, {ACTION_DIM}), got shape {a.shape}")
         period = self.config.step_period_s if step_period_s is None else float(step_period_s)
         reason, k, m = ctypes.c_int(), ctypes.c_int64(), ctypes.c_int()
-        st = self._so.ego_blender_submit(self._handle(), int(seq), int(t_obs_us), period, a.shape[0], a.shape[1],
+        st = _C.ego_blender_submit(self._handle(), int(seq), int(t_obs_us), period, a.shape[0], a.shape[1],
                                          a.ctypes.data_as(_F), int(t_now_us), ctypes.byref(reason), ctypes.byref(k),
                                          ctypes.byref(m))
-        if st not in (_lib.EGO_OK, _lib.EGO_ERR_REJECTED):
-            _lib.check(st, "ego_blender_submit")
-        msg = _lib.last_error() if st == _lib.EGO_ERR_REJECTED else ""
+        _lib.check(st, "ego_blender_submit")  # errors raise; EGO_REJECTED is a result
+        msg = _lib.last_error() if st == _lib.EGO_REJECTED else ""
         return SubmitResult(st == _lib.EGO_OK, reject_reason_name(reason.value), reason.value, k.value, m.value, msg)
 
     def next_action(self, t_now_us: int) -> StepAction:
         out = np.zeros(ACTION_DIM, dtype=np.float32)
         avail, new, step = ctypes.c_int(), ctypes.c_int(), ctypes.c_int64()
-        _lib.check(self._so.ego_blender_next_action(self._handle(), int(t_now_us), out.ctypes.data_as(_F),
+        _lib.check(_C.ego_blender_next_action(self._handle(), int(t_now_us), out.ctypes.data_as(_F),
                                                     ctypes.byref(avail), ctypes.byref(new), ctypes.byref(step)),
                    "ego_blender_next_action")
         return StepAction(bool(avail.value), bool(new.value), step.value, out)
@@ -227,7 +226,7 @@ class Blender(_lib.NativeHandle):
         """(first grid step, (n, 18) float32 copy of the executing plan)."""
         n, first = ctypes.c_int(), ctypes.c_int64()
         buf = np.zeros((self.config.chunk_length, ACTION_DIM), dtype=np.float32)
-        _lib.check(self._so.ego_blender_plan(self._handle(), buf.ctypes.data_as(_F), buf.shape[0], ctypes.byref(n),
+        _lib.check(_C.ego_blender_plan(self._handle(), buf.ctypes.data_as(_F), buf.shape[0], ctypes.byref(n),
                                              ctypes.byref(first)), "ego_blender_plan")
         return first.value, buf[: n.value].copy()
 
@@ -235,7 +234,7 @@ class Blender(_lib.NativeHandle):
         """received, accepted, rejected, blended, reanchored, exhausted, skipped_steps, last_seq, last_k,
         last_m, and rejected_<reason> for every reason."""
         buf = (ctypes.c_int64 * NUM_BLENDER_COUNTERS)()
-        _lib.check(self._so.ego_blender_counters(self._handle(), buf, NUM_BLENDER_COUNTERS), "ego_blender_counters")
+        _lib.check(_C.ego_blender_counters(self._handle(), buf, NUM_BLENDER_COUNTERS), "ego_blender_counters")
         keys = ["received", "accepted", "rejected", "blended", "reanchored", "exhausted", "skipped_steps",
                 "last_seq", "last_k", "last_m"]
         d = dict(zip(keys, list(buf)[:10]))
@@ -244,7 +243,7 @@ class Blender(_lib.NativeHandle):
         return d
 
     def reset(self) -> None:
-        _lib.check(self._so.ego_blender_reset(self._handle()), "ego_blender_reset")
+        _lib.check(_C.ego_blender_reset(self._handle()), "ego_blender_reset")
 
 
 # --- integrator -----------------------------------------------------------------------------------
@@ -272,7 +271,7 @@ class IntegratorConfig:
     @staticmethod
     def default() -> IntegratorConfig:
         c = _IntegratorConfigC()
-        _lib.check(_declare().ego_integrator_default_config(ctypes.byref(c)), "ego_integrator_default_config")
+        _lib.check(_C.ego_integrator_default_config(ctypes.byref(c)), "ego_integrator_default_config")
         d = {}
         for f, t in _IntegratorConfigC._fields_:
             v = getattr(c, f)
@@ -318,19 +317,19 @@ class Integrator(_lib.NativeHandle):
     """egohumanoid::ActionIntegrator: wrist targets T <- T * D(delta), workspace/height clamps, bins ->
     velocity, grippers -> Dex3 postures."""
 
-    _DESTROY = "ego_integrator_destroy"
+    _DESTROY = (_C, "ego_integrator_destroy")
 
     def __init__(self, config: IntegratorConfig | None = None):
-        self._so = _declare()
+        self._h = None
         self.config = config or IntegratorConfig.default()
-        self._h = ctypes.c_void_p()
+        self._h = IntegratorHandle()
         c = self.config._to_c()
-        _lib.check(self._so.ego_integrator_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_integrator_create")
+        _lib.check(_C.ego_integrator_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_integrator_create")
 
     def reset(self, left_wrist, right_wrist, height_m: float) -> None:
         """Re-anchor the targets to measured poses (4x4, base frame); hands open."""
         L, R = _pose(left_wrist, "left_wrist"), _pose(right_wrist, "right_wrist")
-        _lib.check(self._so.ego_integrator_reset(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
+        _lib.check(_C.ego_integrator_reset(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
                                                  float(height_m)), "ego_integrator_reset")
 
     def step(self, action) -> IntegratorStep:
@@ -338,7 +337,7 @@ class Integrator(_lib.NativeHandle):
         if a.shape != (ACTION_DIM,):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
         o = _IntegratorOutputC()
-        _lib.check(self._so.ego_integrator_step(self._handle(), a.ctypes.data_as(_D), ctypes.byref(o)),
+        _lib.check(_C.ego_integrator_step(self._handle(), a.ctypes.data_as(_D), ctypes.byref(o)),
                    "ego_integrator_step")
         return IntegratorStep(np.array(o.left_wrist).reshape(4, 4), np.array(o.right_wrist).reshape(4, 4), o.height_m,
                               np.array(o.velocity), np.array(o.hand_q_rad), bool(o.left_closed),
@@ -358,7 +357,7 @@ class Integrator(_lib.NativeHandle):
         right = np.zeros((n + 1, 4, 4))
         heights = np.zeros(n + 1)
         clamps = ctypes.c_int()
-        _lib.check(self._so.ego_integrator_integrate(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
+        _lib.check(_C.ego_integrator_integrate(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
                                                      float(height0_m), a.ctypes.data_as(_D), n,
                                                      left.ctypes.data_as(_D), right.ctypes.data_as(_D),
                                                      heights.ctypes.data_as(_D), ctypes.byref(clamps)),

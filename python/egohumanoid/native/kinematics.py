@@ -84,7 +84,7 @@ class IkConfig:
 class IkResult:
     q: np.ndarray  # (7,) arm joints [rad], always within limits (the closest found when not ok)
     ok: bool  # converged within both tolerances
-    status: int  # _lib.EGO_OK or _lib.EGO_ERR_UNREACHABLE
+    status: int  # _lib.EGO_OK or _lib.EGO_UNREACHABLE
     iterations: int
     attempts: int
     pos_error_m: float
@@ -93,26 +93,22 @@ class IkResult:
 
 
 _D = ctypes.POINTER(ctypes.c_double)
-_declared = False
+_int = ctypes.c_int
+#: Typed handle (ego_robot_model*): no other handle kind can be passed where it is expected.
+RobotModelHandle = _lib.handle_type("ego_robot_model")
 
-
-def _declare() -> ctypes.CDLL:
-    global _declared
-    so = _lib.lib()
-    if not _declared:
-        h = ctypes.c_void_p
-        _lib.declare("ego_robot_model_create", [ctypes.c_char_p, ctypes.POINTER(h)])
-        _lib.declare("ego_robot_model_destroy", [h], restype=None)
-        _lib.declare("ego_robot_model_fk", [h, _D, ctypes.c_int, _D, _D, _D])
-        _lib.declare("ego_robot_model_joint_limits", [h, ctypes.c_int, _D, _D, _D, _D, ctypes.c_int])
-        _lib.declare("ego_robot_model_has_hand_joints", [h, ctypes.POINTER(ctypes.c_int)])
-        _lib.declare("ego_joint_name", [ctypes.c_int, ctypes.c_int, ctypes.POINTER(ctypes.c_char_p)])
-        _lib.declare("ego_ik_config_default", [ctypes.POINTER(_IkConfigC)])
-        _lib.declare("ego_robot_model_set_ik_config", [h, ctypes.POINTER(_IkConfigC)])
-        _lib.declare("ego_robot_model_get_ik_config", [h, ctypes.POINTER(_IkConfigC)])
-        _lib.declare("ego_robot_model_arm_ik", [h, ctypes.c_int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)])
-        _declared = True
-    return so
+_C = _lib.Symbols({
+    "ego_robot_model_create": ([ctypes.c_char_p, ctypes.POINTER(RobotModelHandle)], _int),
+    "ego_robot_model_destroy": ([RobotModelHandle], None),
+    "ego_robot_model_fk": ([RobotModelHandle, _D, _int, _D, _D, _D], _int),
+    "ego_robot_model_joint_limits": ([RobotModelHandle, _int, _D, _D, _D, _D, _int], _int),
+    "ego_robot_model_has_hand_joints": ([RobotModelHandle, ctypes.POINTER(_int)], _int),
+    "ego_joint_name": ([_int, _int, ctypes.POINTER(ctypes.c_char_p)], _int),
+    "ego_ik_config_default": ([ctypes.POINTER(_IkConfigC)], _int),
+    "ego_robot_model_set_ik_config": ([RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+    "ego_robot_model_get_ik_config": ([RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+    "ego_robot_model_arm_ik": ([RobotModelHandle, _int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)], _int),
+})
 
 
 def _ptr(a: np.ndarray):
@@ -140,19 +136,17 @@ def joint_names(group: str = "body") -> tuple[str, ...]:
     if group not in _GROUPS:
         raise ValueError(f"group must be 'body' or 'hand', got {group!r}")
     g, n = _GROUPS[group]
-    so = _declare()
     out = ctypes.c_char_p()
     names = []
     for i in range(n):
-        _lib.check(so.ego_joint_name(g, i, ctypes.byref(out)), "ego_joint_name")
+        _lib.check(_C.ego_joint_name(g, i, ctypes.byref(out)), "ego_joint_name")
         names.append(out.value.decode())
     return tuple(names)
 
 
 def default_ik_config() -> IkConfig:
-    so = _declare()
     c = _IkConfigC()
-    _lib.check(so.ego_ik_config_default(ctypes.byref(c)), "ego_ik_config_default")
+    _lib.check(_C.ego_ik_config_default(ctypes.byref(c)), "ego_ik_config_default")
     return _config_from_c(c)
 
 
@@ -165,13 +159,12 @@ def _config_from_c(c: _IkConfigC) -> IkConfig:
 class RobotModel(_lib.NativeHandle):
     """The project's G1 model loaded in C++ (URDF -> KDL). Close it, or use it as a context manager."""
 
-    _DESTROY = "ego_robot_model_destroy"
+    _DESTROY = (_C, "ego_robot_model_destroy")
 
     def __init__(self, urdf_path: str | Path = DEFAULT_URDF):
-        self._so = _declare()
-        self._h = ctypes.c_void_p()
+        self._h = RobotModelHandle()
         path = Path(urdf_path)
-        _lib.check(self._so.ego_robot_model_create(str(path).encode(), ctypes.byref(self._h)),
+        _lib.check(_C.ego_robot_model_create(str(path).encode(), ctypes.byref(self._h)),
                    "ego_robot_model_create")
         self.urdf_path = path
 
@@ -194,7 +187,7 @@ class RobotModel(_lib.NativeHandle):
         h = self._handle()
         for i in range(n):
             row = np.ascontiguousarray(batch[i])
-            _lib.check(self._so.ego_robot_model_fk(h, _ptr(row), NUM_BODY_JOINTS, _ptr(out["left_ee"][i]),
+            _lib.check(_C.ego_robot_model_fk(h, _ptr(row), NUM_BODY_JOINTS, _ptr(out["left_ee"][i]),
                                                    _ptr(out["right_ee"][i]), _ptr(out["head_camera"][i])),
                        "ego_robot_model_fk")
         return {k: v[0] for k, v in out.items()} if single else out
@@ -211,12 +204,11 @@ class RobotModel(_lib.NativeHandle):
         waist_a = None if waist is None else _vector(waist, 3, "waist")
         q = np.empty(ARM_DOF)
         r = _IkResultC()
-        status = self._so.ego_robot_model_arm_ik(self._handle(), s, _ptr(t),
+        status = _C.ego_robot_model_arm_ik(self._handle(), s, _ptr(t),
                                                  None if seed_a is None else _ptr(seed_a),
                                                  None if waist_a is None else _ptr(waist_a), _ptr(q),
                                                  ctypes.byref(r))
-        if status not in (_lib.EGO_OK, _lib.EGO_ERR_UNREACHABLE):
-            _lib.check(status, "ego_robot_model_arm_ik")
+        _lib.check(status, "ego_robot_model_arm_ik")  # errors raise; EGO_UNREACHABLE is a result
         return IkResult(q=q, ok=status == _lib.EGO_OK, status=status, iterations=r.iterations, attempts=r.attempts,
                         pos_error_m=r.pos_error_m, rot_error_rad=r.rot_error_rad, residual=r.residual)
 
@@ -227,7 +219,7 @@ class RobotModel(_lib.NativeHandle):
             raise ValueError(f"group must be 'body' or 'hand', got {group!r}")
         g, n = _GROUPS[group]
         out = {k: np.empty(n) for k in ("lower", "upper", "velocity", "effort")}
-        _lib.check(self._so.ego_robot_model_joint_limits(self._handle(), g, _ptr(out["lower"]), _ptr(out["upper"]),
+        _lib.check(_C.ego_robot_model_joint_limits(self._handle(), g, _ptr(out["lower"]), _ptr(out["upper"]),
                                                          _ptr(out["velocity"]), _ptr(out["effort"]), n),
                    "ego_robot_model_joint_limits")
         return out
@@ -235,14 +227,14 @@ class RobotModel(_lib.NativeHandle):
     @property
     def has_hand_joints(self) -> bool:
         v = ctypes.c_int()
-        _lib.check(self._so.ego_robot_model_has_hand_joints(self._handle(), ctypes.byref(v)),
+        _lib.check(_C.ego_robot_model_has_hand_joints(self._handle(), ctypes.byref(v)),
                    "ego_robot_model_has_hand_joints")
         return bool(v.value)
 
     @property
     def ik_config(self) -> IkConfig:
         c = _IkConfigC()
-        _lib.check(self._so.ego_robot_model_get_ik_config(self._handle(), ctypes.byref(c)),
+        _lib.check(_C.ego_robot_model_get_ik_config(self._handle(), ctypes.byref(c)),
                    "ego_robot_model_get_ik_config")
         return _config_from_c(c)
 
@@ -251,5 +243,5 @@ class RobotModel(_lib.NativeHandle):
         d = asdict(config)
         d["closest_from_seed"] = int(bool(d["closest_from_seed"]))
         c = _IkConfigC(**d)
-        _lib.check(self._so.ego_robot_model_set_ik_config(self._handle(), ctypes.byref(c)),
+        _lib.check(_C.ego_robot_model_set_ik_config(self._handle(), ctypes.byref(c)),
                    "ego_robot_model_set_ik_config")
