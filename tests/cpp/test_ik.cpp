@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "ci_require.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -41,7 +43,7 @@ double rot_angle(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 class ArmIkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::filesystem::exists(kG1Urdf)) GTEST_SKIP() << kG1Urdf << " missing: generate it (egohumanoid model generate)";
+    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf), kG1Urdf << " missing: generate it (egohumanoid model generate)");
     model_ = std::make_unique<RobotModel>(RobotModel::from_urdf_file(kG1Urdf));
   }
   ArmQ random_arm(const ArmIk& ik) {

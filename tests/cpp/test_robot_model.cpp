@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "ci_require.hpp"
+
 #include <filesystem>
 #include <random>
 #include <string>
@@ -213,7 +215,7 @@ TEST(RobotModelErrors, MissingPartsAreKindModelWithAClearMessage) {
 class G1Model : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::filesystem::exists(kG1Urdf)) GTEST_SKIP() << kG1Urdf << " missing: generate it (egohumanoid model generate)";
+    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf), kG1Urdf << " missing: generate it (egohumanoid model generate)");
   }
 };
 

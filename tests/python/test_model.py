@@ -52,7 +52,7 @@ def urdf_model():
 @pytest.fixture(scope="module")
 def reference():
     if not REFERENCE_XML.exists():
-        pytest.skip(f"Unitree's reference model {REFERENCE_XML} is absent (only in the development workspace)")
+        pytest.skip(f"optional: Unitree's reference model {REFERENCE_XML} is absent (only in the development workspace)")
     return mujoco.MjModel.from_xml_path(str(REFERENCE_XML))
 
 
@@ -164,7 +164,7 @@ def test_mjcf_joints_actuators_and_sdk_order(spec, mjcf):
 
 def test_sdk_order_matches_unitree_table(spec):
     if not REFERENCE_ORDER_MD.exists():
-        pytest.skip(f"{REFERENCE_ORDER_MD} is absent (only in the development workspace)")
+        pytest.skip(f"optional: {REFERENCE_ORDER_MD} is absent (only in the development workspace)")
     text = REFERENCE_ORDER_MD.read_text()
     section = text[text.index("### 29DOF"):text.index("### 14DOF")]
     rows = re.findall(r"^\|\s*(\d+)\s*\|\s*\**([A-Z_]+)\**\s*\|", section, flags=re.M)

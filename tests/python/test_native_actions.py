@@ -236,7 +236,7 @@ def test_default_closed_postures_inside_dex3_ranges(A):
 
     md = SHARED_REFERENCE_DIR / "dex3_hand.md"
     if not md.exists():
-        pytest.skip(f"{md} not available: the Dex3 joint ranges come from the shared reference")
+        pytest.skip(f"optional: {md} not available: the Dex3 joint ranges come from the shared reference")
     ranges = {}
     for line in md.read_text().splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]

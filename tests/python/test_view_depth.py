@@ -95,11 +95,11 @@ def test_moge_without_package_or_weights_is_unavailable_with_a_reason(monkeypatc
 
 
 def test_moge_real_path_when_installed(sim_views):
-    pytest.importorskip("moge", reason="the 'moge' package is not installed (MoGe depth is optional)")
+    pytest.importorskip("moge", reason="optional: the 'moge' package is not installed (MoGe depth is optional)")
     import os
     path = os.environ.get("EGOHUMANOID_MOGE_WEIGHTS")
     if not path or not os.path.exists(path):
-        pytest.skip("EGOHUMANOID_MOGE_WEIGHTS does not point at local MoGe weights")
+        pytest.skip("optional: EGOHUMANOID_MOGE_WEIGHTS does not point at local MoGe weights")
     s = sim_views[0]
     prov = MoGeDepth(s.K, s.human_height_m, s.pitch_down_rad, weights=path)
     d = prov.depth(s.human_rgb, "0")

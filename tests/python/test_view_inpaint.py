@@ -83,11 +83,11 @@ def test_sd2_without_diffusers_or_weights_is_unavailable_with_a_reason(tmp_path,
 
 
 def test_sd2_real_pipeline_when_installed():
-    pytest.importorskip("diffusers", reason="diffusers not installed (SD2 inpainting is optional)")
+    pytest.importorskip("diffusers", reason="optional: diffusers not installed (SD2 inpainting is optional)")
     import os
     path = os.environ.get("EGOHUMANOID_SD2_INPAINT")
     if not path or not os.path.isdir(path):
-        pytest.skip("EGOHUMANOID_SD2_INPAINT does not point at local SD2 inpainting weights")
+        pytest.skip("optional: EGOHUMANOID_SD2_INPAINT does not point at local SD2 inpainting weights")
     img, hole = _scene(4, 64, 64)
     gen = SD2Inpainter(path, steps=2).fill([img], [hole])[0]
     assert gen.shape == img.shape and gen.dtype == np.uint8
