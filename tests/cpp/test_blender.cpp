@@ -76,9 +76,48 @@ TEST(Blender, DiscreteSwitchRuleIsMidpoint) {
   EXPECT_TRUE(ChunkBlender::switch_to_new(1, 2));
   EXPECT_FALSE(ChunkBlender::switch_to_new(0, 3));
   EXPECT_TRUE(ChunkBlender::switch_to_new(1, 3));
-  for (int m = 2; m <= 50; ++m) {
+  EXPECT_FALSE(ChunkBlender::switch_to_new(4, 10));
+  EXPECT_TRUE(ChunkBlender::switch_to_new(5, 10));
+}
+
+TEST(Blender, DiscreteDimsSwitchOnceWhereThePlanIsHalfWay) {
+  // Observed in the blended plan, not re-derived from the rule's formula: over each overlap length m
+  // the discrete dims (locomotion bins, grippers) go from the old chunk's values to the new chunk's
+  // exactly once, at the first row whose continuous dims (read back from the same plan) are at least
+  // half-way from the old chunk to the new one. Known switch rows for a few m are checked as well.
+  const int known[][2] = {{2, 1}, {3, 1}, {4, 2}, {5, 2}, {10, 5}, {11, 5}, {20, 10}};
+  const int d0 = s::kLeftWrist;  // a continuous dim
+  for (int m = 2; m <= 20; ++m) {
+    ChunkBlender b(cfg(m));
+    auto A = make_chunk(1, 1, 0, /*loco=*/1.0f, /*grip=*/0.0f);
+    ASSERT_TRUE(b.submit(A.view(), 0).accepted());
+    auto B = make_chunk(2, 2, 100'000, /*loco=*/-1.0f, /*grip=*/1.0f);
+    const SubmitResult r = b.submit(B.view(), 230'000);  // s_now = 4, k = 2 (as above)
+    ASSERT_TRUE(r.accepted());
+    ASSERT_EQ(r.m, m);
+    int first_new = -1;
     for (int i = 0; i < m; ++i) {
-      EXPECT_EQ(ChunkBlender::switch_to_new(i, m), ChunkBlender::weight_new(i, m) >= 0.5) << i << "/" << m;
+      const float* got = b.plan_row(i);
+      const bool is_new = got[s::kLocomotion] == -1.0f;
+      ASSERT_TRUE(is_new || got[s::kLocomotion] == 1.0f) << "m " << m << " row " << i;
+      for (int d = s::kLocomotion; d < s::kLocomotion + 3; ++d) EXPECT_EQ(got[d], is_new ? -1.0f : 1.0f);
+      EXPECT_EQ(got[s::kGripper], is_new ? 1.0f : 0.0f);
+      EXPECT_EQ(got[s::kGripper + 1], is_new ? 1.0f : 0.0f);
+      if (first_new < 0 && is_new) first_new = i;
+      EXPECT_EQ(is_new, first_new >= 0) << "m " << m << ": switched back to the old chunk at row " << i;
+      const double a_old = A.row(4 + i)[d0], a_new = B.row(2 + i)[d0];
+      const double toward_new = (static_cast<double>(got[d0]) - a_old) / (a_new - a_old);
+      if (toward_new < 0.5 - 1e-3) {
+        EXPECT_FALSE(is_new) << "m " << m << " row " << i << " w " << toward_new;
+      } else if (toward_new > 0.5 + 1e-3) {
+        EXPECT_TRUE(is_new) << "m " << m << " row " << i << " w " << toward_new;
+      }
+    }
+    EXPECT_GE(first_new, 1) << "m " << m << ": the current step (row 0) must keep the old values";
+    for (const auto& k : known) {
+      if (k[0] == m) {
+        EXPECT_EQ(first_new, k[1]) << "m " << m;
+      }
     }
   }
 }

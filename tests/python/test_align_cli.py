@@ -41,13 +41,65 @@ def test_align_actions_cli_runs_in_parallel_and_reports_bad_files(inputs, tmp_pa
     assert summary["episodes"][0]["bins"]["yaw"]["1"] > 20
 
 
-def test_align_plot_writes_a_png(inputs, tmp_path):
+def test_align_plot_draws_the_episode(inputs, tmp_path, monkeypatch):
+    """What is plotted, read back from the figure the CLI saves: every curve's data is the episode's
+    (wrist positions, wrist deltas, locomotion bins, grippers, cumulative height) on its time axis,
+    and the PNG written is that figure (its size and non-blank pixels)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.image
+    from matplotlib.figure import Figure
+
+    from egohumanoid import spec
+
+    saved = []
+    real_savefig = Figure.savefig
+
+    def savefig(fig, *a, **kw):
+        saved.append(fig)
+        return real_savefig(fig, *a, **kw)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
     out = tmp_path / "o"
     cli_main(["align", "actions", str(inputs / "ep1.hdf5"), "--out", str(out), "--jobs", "1"])
     png = tmp_path / "ep1.png"
     assert cli_main(["align", "plot", str(out / "ep1.npz"), "--out", str(png)]) == 0
-    data = png.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert len(saved) == 1
+    ep = AlignedEpisode.load(out / "ep1.npz")
+    t = ep.timestamps_s - ep.timestamps_s[0]
+    ax = saved[0].axes
+    assert len(ax) == 6
+
+    def curves(a):
+        return {ln.get_label(): (np.asarray(ln.get_xdata()), np.asarray(ln.get_ydata())) for ln in a.get_lines()}
+
+    wrist = curves(ax[0])
+    for k, side in enumerate(("left", "right")):
+        for j, name in enumerate("xyz"):
+            x, y = wrist[f"{side} {name}"]
+            np.testing.assert_allclose(x, t)
+            np.testing.assert_allclose(y, ep.wrist_poses[:, k, j, 3])
+    deltas = curves(ax[1])
+    np.testing.assert_allclose(deltas["L dx"][1], ep.actions[:, spec.LEFT_WRIST.start])
+    np.testing.assert_allclose(deltas["R dz"][1], ep.actions[:, spec.RIGHT_WRIST.start + 2])
+    bins = curves(ax[3])
+    for j, name in enumerate(("vx", "vy", "yaw")):
+        x, y = bins[name]
+        np.testing.assert_allclose(x, t)
+        np.testing.assert_allclose(y - 0.06 * (j - 1), ep.actions[:, spec.LOCOMOTION.start + j], atol=1e-6)
+    assert set(np.unique(ep.actions[:, spec.LOCOMOTION.start])) >= {0.0, 1.0}  # the script walks forward
+    grip = curves(ax[4])
+    np.testing.assert_allclose(grip["left closed"][1], ep.actions[:, spec.GRIPPER.start], atol=1e-6)
+    assert ep.actions[:, spec.GRIPPER.start].max() == 1.0  # the script grasps with the left hand
+    height = curves(ax[5])["cumulative delta height [m]"]
+    np.testing.assert_allclose(height[1], np.cumsum(ep.actions[:, spec.DELTA_HEIGHT]))
+    assert f"{len(ep)} steps" in saved[0].get_suptitle()
+
+    img = matplotlib.image.imread(png)
+    w, h = saved[0].get_size_inches() * 90
+    assert img.shape[:2] == (round(h), round(w))
+    rgb = img[..., :3]
+    assert (rgb.min(axis=2) < 0.5).mean() > 0.01  # drawn lines and text, not a blank canvas
 
 
 @pytest.mark.slow

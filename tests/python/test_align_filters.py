@@ -79,15 +79,30 @@ def test_short_series_do_not_crash():
     assert so3.savgol(np.arange(4.0)[:, None], 11, 3).shape == (4, 1)
 
 
-def test_pose_deltas_round_trip_through_the_reference_integrator():
+def test_pose_deltas_against_scipy_and_a_matrix_chain():
+    """pose_deltas against an independent computation (scipy rotation vectors of inv(T_t) @ T_(t+1),
+    built from plain matrices), and integrate_deltas against the plain chain T_(t+1) = T_t @ D_t with
+    D built by scipy: neither side is checked only against the other function of so3."""
     rng = np.random.default_rng(1)
-    R = Rotation.from_rotvec(rng.normal(0, 1.0, (50, 3))).as_matrix()
-    T = so3.make_poses(R, rng.normal(0, 0.3, (50, 3)))
+    rot = Rotation.from_rotvec(rng.normal(0, 1.0, (50, 3)))
+    p = rng.normal(0, 0.3, (50, 3))
+    T = np.tile(np.eye(4), (50, 1, 1))
+    T[:, :3, :3], T[:, :3, 3] = rot.as_matrix(), p
     d = so3.pose_deltas(T)
+    assert d.shape == (49, 6)
+    for t in range(49):
+        R0, R1 = rot[t].as_matrix(), rot[t + 1].as_matrix()
+        np.testing.assert_allclose(d[t, :3], R0.T @ (p[t + 1] - p[t]), atol=1e-12)
+        np.testing.assert_allclose(Rotation.from_rotvec(d[t, 3:]).as_matrix(), R0.T @ R1, atol=1e-9)
     assert np.all(np.linalg.norm(d[:, 3:], axis=1) <= np.pi + 1e-12)
-    back = so3.integrate_deltas(T[0], d)
-    assert np.abs(back - T).max() < 1e-9
-    assert np.allclose(so3.inv_poses(T) @ T, np.eye(4), atol=1e-12)
+    steps = rng.normal(0, 0.2, (20, 6))
+    chain = [T[0]]
+    for s in steps:
+        D = np.eye(4)
+        D[:3, :3], D[:3, 3] = Rotation.from_rotvec(s[3:]).as_matrix(), s[:3]
+        chain.append(chain[-1] @ D)
+    np.testing.assert_allclose(so3.integrate_deltas(T[0], steps), np.array(chain), atol=1e-12)
+    np.testing.assert_allclose(so3.inv_poses(T) @ T, np.broadcast_to(np.eye(4), T.shape), atol=1e-12)
 
 
 def test_uniform_resampling_and_validity():

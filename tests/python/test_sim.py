@@ -28,9 +28,20 @@ def table():
 
 
 def test_scene_joint_order_and_standing(empty):
+    """The fake's joint vectors are in the SDK order the controller uses: the joint names behind its
+    indices equal the C++ joint table (an independent source), and the model's hinges, in MJCF order,
+    are exactly those joints."""
     m = empty.model
-    assert [m.joint(j).name for j in empty.joints.body_jnt] == list(BODY_JOINTS)
-    assert [m.joint(j).name for j in empty.joints.hand_jnt] == list(HAND_JOINTS)
+    try:
+        from egohumanoid.native.kinematics import joint_names
+        cpp_body, cpp_hand = joint_names("body"), joint_names("hand")
+    except ImportError as e:  # NativeLibraryMissing (an ImportError): the CI rule turns this into a failure
+        pytest.skip(f"C++ library not available for the joint table (make build): {e}")
+    assert tuple(m.joint(j).name for j in empty.joints.body_jnt) == cpp_body
+    assert tuple(m.joint(j).name for j in empty.joints.hand_jnt) == cpp_hand
+    hinges = {m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE}
+    assert hinges == set(cpp_body) | set(cpp_hand)
+    assert len(set(empty.joints.body_jnt) | set(empty.joints.hand_jnt)) == 29 + 14
     assert m.nu == 0, "the fake applies PD torques itself"
     assert 0.6 < empty.standing_height_m < 0.85
     assert np.all(empty.default_kp[15:] > 0) and np.all(empty.default_kp[:12] == 0)
@@ -184,6 +195,11 @@ def test_fake_is_deterministic(empty):
     assert np.array_equal(run(), run())
 
 
-def test_config_dataclass_is_frozen():
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        CFG.camera.width = 3   # type: ignore[misc]
+def test_overrides_and_simulations_leave_the_shared_config_as_loaded():
+    """Every scene and FakeRobot of this module shared CFG (this test runs last): none changed it, and
+    an override builds a new config instead of editing the loaded one."""
+    fresh = load_sim_config()
+    wide = load_sim_config(overrides=["camera.width=96"])
+    assert wide.camera.width == 96 and fresh.camera.width == CFG.camera.width != 96
+    assert dataclasses.replace(wide, camera=fresh.camera) == fresh
+    assert CFG == fresh
