@@ -1,9 +1,12 @@
-# The README's two commands: `make demo` (the main job) and `make test` (all tests).
-# Both run scripts/setup.sh first, which installs what is missing and skips finished steps.
+# The README's two commands: `make demo` (the main job) and `make test` (all tests; `make test-cpp`
+# and `make test-python` run one half). Each runs scripts/setup.sh first, which installs what is
+# missing and skips finished steps. With CI=true (.ci/run sets it) a missing build, model or network
+# namespace fails the tests instead of skipping them (tests/conftest.py, tests/cpp/ci_require.hpp).
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
+CTEST_ARGS ?=
 
 .PHONY: setup build demo test test-cpp test-python bench clean
 
@@ -15,9 +18,13 @@ build: setup
 demo: setup
 	@scripts/netns.sh $(VENV)/bin/egohumanoid demo
 
-test: setup
+test: test-cpp test-python
+
+test-cpp: setup
 	@echo "== ctest =="
-	@cd build && scripts_dir=../scripts && $$scripts_dir/netns.sh ctest --output-on-failure -j2 --timeout 600
+	@cd build && ../scripts/netns.sh ctest --output-on-failure -j2 --timeout 600 $(CTEST_ARGS)
+
+test-python: setup
 	@echo "== pytest =="
 	@scripts/netns.sh $(PY) -m pytest $(PYTEST_ARGS)
 

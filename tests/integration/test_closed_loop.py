@@ -454,11 +454,12 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
         assert "interrupted" in p.stderr.read() and json.loads((out / "report.json").read_text())["run"]["interrupted"]
 
 
-@pytest.mark.xfail("max_clock_jump_ms" not in (CONFIG_DIR / "controller.yaml").read_text(), strict=True,
-                   reason="controller bug (cpp/, lead): EGO_SIM_CLOCK accepts any forward jump; one "
-                   "clock message 100 ms ahead moves its clock there, every real clock after it is rejected as "
-                   "'time went backwards', the robot state goes stale (HOLD) and the sim's command waits time out")
 def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
+    """One well-formed sim clock message 100 ms ahead (beyond controller.yaml's max_clock_jump_ms) is
+    rejected and counted; the controller's clock stays on the sim's real ticks, so the run goes on
+    without a HOLD and without the sim's command waits timing out."""
+    max_jump_ms = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["max_clock_jump_ms"]
+    assert 100.0 > max_jump_ms, "the 100 ms jump below must exceed the configured limit"
     import lcm
     from egolcm import sim_clock_t
     from egohumanoid.deploy.channels import Channels

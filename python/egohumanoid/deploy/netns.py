@@ -1,9 +1,10 @@
 """Private network namespaces for runs: LCM multicast on loopback, nothing leaves the host.
 
-``reexec_in_netns(argv)`` re-executes the current command under ``unshare -n`` (root) or
-``unshare -rn`` with lo up and a multicast route (as scripts/netns.sh does);
-``enter_netns()`` moves the calling process itself into a new namespace (used by the test suite).
-``EGOHUMANOID_IN_NETNS=1`` marks a process that is already inside one.
+``reexec_in_netns(argv)`` re-executes a command under ``unshare -n`` (root) or ``unshare -rn``
+with lo up and a multicast route: the one implementation, also behind scripts/netns.sh, which runs
+this file as a script (``python netns.py CMD [ARGS...]``: stdlib only, so it needs no installed
+package). ``enter_netns()`` moves the calling process itself into a new namespace (used by the test
+suite). ``EGOHUMANOID_IN_NETNS=1`` marks a process that is already inside one.
 """
 
 from __future__ import annotations
@@ -68,3 +69,22 @@ def enter_netns() -> None:
             f.write(f"0 {gid} 1")
     _setup_lo()
     os.environ[ENV] = "1"
+
+
+def main(argv: list[str]) -> int:
+    """``netns.py CMD [ARGS...]``: run CMD in a private network namespace (directly when already in one)."""
+    if not argv:
+        print("usage: netns.py CMD [ARGS...]  (or scripts/netns.sh CMD [ARGS...])", file=sys.stderr)
+        return 2
+    if in_netns():
+        os.execvp(argv[0], argv)
+    try:
+        reexec_in_netns(argv)
+    except RuntimeError as e:
+        print(f"netns: {e}", file=sys.stderr)
+        return 1
+    return 1  # not reached: reexec_in_netns replaces this process
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
