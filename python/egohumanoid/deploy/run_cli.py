@@ -20,7 +20,7 @@ from pathlib import Path
 
 from egohumanoid.deploy import netns
 from egohumanoid.deploy.channels import Channels, lcm_url
-from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.paths import CONFIG_DIR, default_runs_dir
 
 log = logging.getLogger(__name__)
 
@@ -142,7 +142,7 @@ def main(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError) as e:
         print(f"egohumanoid run: {e}", file=sys.stderr)
         return 2
-    run_dir = args.record or REPO_ROOT / "runs" / datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    run_dir = args.record or default_runs_dir() / datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     old = [f for f in ("report.json", "lcm.log", "sim_summary.json") if (Path(run_dir) / f).exists()]
     if old:      # a new run would mix its files with the old run's (e.g. a client summary from a restart)
         print(f"egohumanoid run: {run_dir} already holds a run ({', '.join(old)}); give another --record "

@@ -1,0 +1,62 @@
+"""A non-editable install works away from the checkout: ``pip install .`` (no deps, no build
+isolation, no index: the dependencies come from this interpreter's environment through a .pth file)
+of a copy of the sources into a fresh venv, the copy deleted, then ``egohumanoid demo`` from an
+empty folder. The package must find config/ and models/ in its shipped copy (egohumanoid/_home),
+the C++ build through the folder recorded at install time, and record the run under ./runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+from egohumanoid.paths import BUILD_DIR
+
+REPO = Path(__file__).resolve().parents[2]
+pytestmark = pytest.mark.slow
+
+
+def _run(cmd, **kw):
+    r = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    assert r.returncode == 0, f"{cmd}: rc {r.returncode}\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}"
+    return r
+
+
+def test_installed_package_runs_the_demo_from_another_folder(tmp_path):
+    if not (BUILD_DIR / "bin" / "ego_controller").exists() or not (REPO / "python" / "egolcm").is_dir():
+        pytest.skip(f"the C++ build ({BUILD_DIR}) and the generated LCM types are needed (make build)")
+    src, venv, work = tmp_path / "src", tmp_path / "venv", tmp_path / "work"
+    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", ".venv", "build*", "third_party", "runs",
+                                                              "__pycache__", "*.egg-info", "tests", ".helpers"))
+    _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], timeout=120)
+    py = venv / "bin" / "python"
+    purelib = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip())
+    (purelib / "_egohumanoid_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "EGOHUMANOID_BUILD_DIR", "EGOHUMANOID_HOME", "EGOHUMANOID_LIB", "PYTHONHOME")}
+    env["PATH"] = f"{venv / 'bin'}:{env.get('PATH', '')}:{Path(sys.executable).parent}"  # lcm-logger of the deps
+    _run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index", str(src)],
+         cwd=src, timeout=300, env={**env, "EGOHUMANOID_BUILD_DIR": str(BUILD_DIR)})
+    shutil.rmtree(src)  # nothing may come from the sources any more
+
+    work.mkdir()
+    where = _run([str(py), "-c", "import egohumanoid.paths as p, egolcm; print(p.__file__, p.HOME_KIND, p.BUILD_DIR,"
+                  " p.config_path('controller.yaml'), (p.MODELS_DIR / 'g1' / 'g1_29dof_dex3.urdf').is_file())"],
+                 cwd=work, env=env, timeout=60).stdout.split()
+    assert where[0].startswith(str(venv)) and where[1] == "installed" and where[2] == str(BUILD_DIR), where
+    assert where[3].startswith(str(venv)) and where[4] == "True", where
+
+    r = _run([str(venv / "bin" / "egohumanoid"), "demo"], cwd=work, env=env, timeout=600)
+    runs = list((work / "runs").glob("*/report.json"))
+    assert len(runs) == 1, (r.stdout[-2000:], sorted(work.rglob("*"))[:20])
+    rep = json.loads(runs[0].read_text())
+    assert rep["controller"]["mode_name"] == "RUNNING" and rep["controller"]["chunks_accepted"] > 100, rep["controller"]
+    assert rep["controller"]["chunks_rejected"] == 0 and not rep["undecodable_messages"]
+    assert abs(rep["final_base"]["pos"][0] - 1.0) < 0.2  # the demo walks about a metre
+    assert (runs[0].parent / "trajectories.png").stat().st_size > 10_000
