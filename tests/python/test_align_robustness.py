@@ -90,13 +90,21 @@ def test_grippers_agree(case):
     assert np.all(agree >= 0.95), agree
 
 
+def _turns_in_place(kw) -> bool:
+    return any(s.yaw != 0 and s.vx == 0 and s.vy == 0 for s in kw.get("script", SyntheticConfig().script))
+
+
+#: The cases whose script turns in place (the others have nothing for the next test to check).
+TURN_CASES = [name for name, kw in CASES.items() if _turns_in_place(kw)]
+
+
+@pytest.mark.parametrize("case", TURN_CASES, indirect=True)
 def test_turning_in_place_is_detected(case):
     name, _, truth, ep = case
     n = min(len(ep), len(truth.t_s))
     seg = [truth.script[s] for s in truth.segment[:n]]
     turning = np.array([s.yaw != 0 and s.vx == 0 and s.vy == 0 for s in seg]) & ~truth.near_transition[:n]
-    if not turning.any():
-        pytest.skip(f"{name} has no turn in place")
+    assert turning.any(), f"{name}: its script turns in place, but no step away from transitions does"
     sign = np.sign([s.yaw for s in seg])[turning]
     b = ep.actions[:n][turning][:, spec.LOCOMOTION]
     assert np.mean(b[:, 2] == sign) > 0.95 and np.mean(b[:, 0] == 0) > 0.95 and np.mean(b[:, 1] == 0) > 0.95
