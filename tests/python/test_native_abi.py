@@ -131,3 +131,14 @@ def test_declarations_only_in_lib():
         text = p.read_text()
         assert ".argtypes" not in text and ".restype" not in text and "c_void_p" not in text, p.name
     assert "blend.py" not in Path(_lib.__file__).read_text()
+
+
+def test_load_refuses_a_library_whose_status_names_differ(tmp_path):
+    names = {int(s): s.name.encode() for s in _lib.Status}
+    _lib._check_status_names(names.get, tmp_path / "lib.so")  # agreeing names pass
+    names[int(_lib.Status.EGO_REJECTED)] = b"EGO_ERR_REJECTED"
+    with pytest.raises(_lib.NativeLibraryMissing, match="status 2 is b'EGO_ERR_REJECTED' in C, EGO_REJECTED"):
+        _lib._check_status_names(names.get, tmp_path / "lib.so")
+    del names[int(_lib.Status.EGO_REJECTED)]
+    with pytest.raises(_lib.NativeLibraryMissing, match="status 2 is None"):
+        _lib._check_status_names(names.get, tmp_path / "lib.so")

@@ -117,13 +117,18 @@ def _common() -> dict[str, Callable]:
         raise NativeLibraryMissing(
             f"{path} has ABI version {got}, this Python package expects {ABI_VERSION}: rebuild (make build)")
     fns = {name: _declare(so, name, a, r) for name, (a, r) in _COMMON.items()}
+    _check_status_names(fns["ego_status_name"], path)
+    fns["_so"] = so
+    return fns
+
+
+def _check_status_names(status_name: Callable[[int], bytes | None], path: Path) -> None:
+    """Every Status member must have the same name in the library (ego_status_name)."""
     for s in Status:
-        name = fns["ego_status_name"](int(s))
+        name = status_name(int(s))
         if name is None or name.decode() != s.name:
             raise NativeLibraryMissing(f"{path}: status {int(s)} is {name!r} in C, {s.name} in Python: the "
                                        "library and python/egohumanoid/native/_lib.py disagree; rebuild (make build)")
-    fns["_so"] = so
-    return fns
 
 
 def lib() -> ctypes.CDLL:
@@ -144,15 +149,13 @@ class Symbols:
     def _load(self) -> dict[str, Callable]:
         if self._fns is None:
             so = lib()
-            fns = {name: _declare(so, name, a, r) for name, (a, r) in self._sigs.items()}
-            if self._after is not None:
-                self._fns = fns  # the check calls symbols through self
-                try:
-                    self._after(self)
-                except BaseException:
-                    self._fns = None
-                    raise
-            self._fns = fns
+            self._fns = {name: _declare(so, name, a, r) for name, (a, r) in self._sigs.items()}
+            try:
+                if self._after is not None:
+                    self._after(self)  # calls symbols through self
+            except BaseException:
+                self._fns = None  # a failed check is raised again on the next use
+                raise
         return self._fns
 
     def __getattr__(self, name: str) -> Callable:

@@ -95,8 +95,8 @@ _I = ctypes.POINTER(ctypes.c_int)
 _I64 = ctypes.POINTER(ctypes.c_int64)
 _int, _i64, _dbl = ctypes.c_int, ctypes.c_int64, ctypes.c_double
 #: Typed handles (ego_blender*, ego_integrator*): one cannot be passed for the other.
-BlenderHandle = _lib.handle_type("ego_blender")
-IntegratorHandle = _lib.handle_type("ego_integrator")
+_BlenderHandle = _lib.handle_type("ego_blender")
+_IntegratorHandle = _lib.handle_type("ego_integrator")
 
 
 def _check_struct_sizes(c: _lib.Symbols) -> None:
@@ -113,19 +113,19 @@ _C = _lib.Symbols({
     "ego_actions_struct_sizes": ([_I, _int], _int),
     "ego_reject_reason_name": ([_int], ctypes.c_char_p),
     "ego_blender_default_config": ([ctypes.POINTER(_BlenderConfigC)], _int),
-    "ego_blender_create": ([ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(BlenderHandle)], _int),
-    "ego_blender_destroy": ([BlenderHandle], None),
-    "ego_blender_submit": ([BlenderHandle, _i64, _i64, _dbl, _int, _int, _F, _i64, _I, _I64, _I], _int),
-    "ego_blender_next_action": ([BlenderHandle, _i64, _F, _I, _I, _I64], _int),
-    "ego_blender_counters": ([BlenderHandle, _I64, _int], _int),
-    "ego_blender_plan": ([BlenderHandle, _F, _int, _I, _I64], _int),
-    "ego_blender_reset": ([BlenderHandle], _int),
+    "ego_blender_create": ([ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(_BlenderHandle)], _int),
+    "ego_blender_destroy": ([_BlenderHandle], None),
+    "ego_blender_submit": ([_BlenderHandle, _i64, _i64, _dbl, _int, _int, _F, _i64, _I, _I64, _I], _int),
+    "ego_blender_next_action": ([_BlenderHandle, _i64, _F, _I, _I, _I64], _int),
+    "ego_blender_counters": ([_BlenderHandle, _I64, _int], _int),
+    "ego_blender_plan": ([_BlenderHandle, _F, _int, _I, _I64], _int),
+    "ego_blender_reset": ([_BlenderHandle], _int),
     "ego_integrator_default_config": ([ctypes.POINTER(_IntegratorConfigC)], _int),
-    "ego_integrator_create": ([ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(IntegratorHandle)], _int),
-    "ego_integrator_destroy": ([IntegratorHandle], None),
-    "ego_integrator_reset": ([IntegratorHandle, _D, _D, _dbl], _int),
-    "ego_integrator_step": ([IntegratorHandle, _D, ctypes.POINTER(_IntegratorOutputC)], _int),
-    "ego_integrator_integrate": ([IntegratorHandle, _D, _D, _dbl, _D, _int, _D, _D, _D, _I], _int),
+    "ego_integrator_create": ([ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(_IntegratorHandle)], _int),
+    "ego_integrator_destroy": ([_IntegratorHandle], None),
+    "ego_integrator_reset": ([_IntegratorHandle, _D, _D, _dbl], _int),
+    "ego_integrator_step": ([_IntegratorHandle, _D, ctypes.POINTER(_IntegratorOutputC)], _int),
+    "ego_integrator_integrate": ([_IntegratorHandle, _D, _D, _dbl, _D, _int, _D, _D, _D, _I], _int),
 }, after=_check_struct_sizes)
 
 
@@ -195,7 +195,7 @@ class Blender(_lib.NativeHandle):
     def __init__(self, config: BlenderConfig | None = None):
         self._h = None
         self.config = config or BlenderConfig.default()
-        self._h = BlenderHandle()
+        self._h = _BlenderHandle()
         c = self.config._to_c()
         _lib.check(_C.ego_blender_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_blender_create")
 
@@ -322,7 +322,7 @@ class Integrator(_lib.NativeHandle):
     def __init__(self, config: IntegratorConfig | None = None):
         self._h = None
         self.config = config or IntegratorConfig.default()
-        self._h = IntegratorHandle()
+        self._h = _IntegratorHandle()
         c = self.config._to_c()
         _lib.check(_C.ego_integrator_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_integrator_create")
 

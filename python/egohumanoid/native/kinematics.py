@@ -95,19 +95,19 @@ class IkResult:
 _D = ctypes.POINTER(ctypes.c_double)
 _int = ctypes.c_int
 #: Typed handle (ego_robot_model*): no other handle kind can be passed where it is expected.
-RobotModelHandle = _lib.handle_type("ego_robot_model")
+_RobotModelHandle = _lib.handle_type("ego_robot_model")
 
 _C = _lib.Symbols({
-    "ego_robot_model_create": ([ctypes.c_char_p, ctypes.POINTER(RobotModelHandle)], _int),
-    "ego_robot_model_destroy": ([RobotModelHandle], None),
-    "ego_robot_model_fk": ([RobotModelHandle, _D, _int, _D, _D, _D], _int),
-    "ego_robot_model_joint_limits": ([RobotModelHandle, _int, _D, _D, _D, _D, _int], _int),
-    "ego_robot_model_has_hand_joints": ([RobotModelHandle, ctypes.POINTER(_int)], _int),
+    "ego_robot_model_create": ([ctypes.c_char_p, ctypes.POINTER(_RobotModelHandle)], _int),
+    "ego_robot_model_destroy": ([_RobotModelHandle], None),
+    "ego_robot_model_fk": ([_RobotModelHandle, _D, _int, _D, _D, _D], _int),
+    "ego_robot_model_joint_limits": ([_RobotModelHandle, _int, _D, _D, _D, _D, _int], _int),
+    "ego_robot_model_has_hand_joints": ([_RobotModelHandle, ctypes.POINTER(_int)], _int),
     "ego_joint_name": ([_int, _int, ctypes.POINTER(ctypes.c_char_p)], _int),
     "ego_ik_config_default": ([ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_set_ik_config": ([RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_get_ik_config": ([RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_arm_ik": ([RobotModelHandle, _int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)], _int),
+    "ego_robot_model_set_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+    "ego_robot_model_get_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+    "ego_robot_model_arm_ik": ([_RobotModelHandle, _int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)], _int),
 })
 
 
@@ -162,7 +162,7 @@ class RobotModel(_lib.NativeHandle):
     _DESTROY = (_C, "ego_robot_model_destroy")
 
     def __init__(self, urdf_path: str | Path = DEFAULT_URDF):
-        self._h = RobotModelHandle()
+        self._h = _RobotModelHandle()
         path = Path(urdf_path)
         _lib.check(_C.ego_robot_model_create(str(path).encode(), ctypes.byref(self._h)),
                    "ego_robot_model_create")
