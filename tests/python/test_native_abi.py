@@ -75,6 +75,15 @@ def test_reject_reasons_match_header(native):
     assert actions.REJECT_NONE == defines["EGO_REJECT_NONE"]
 
 
+def test_kinematics_constants_match_header(native):
+    _, kinematics = native
+    header = (CAPI / "ego_kinematics.h").read_text()
+    assert _header_defines(header, "EGO_SIDE_") == {"EGO_SIDE_LEFT": kinematics._SIDES["left"],
+                                                   "EGO_SIDE_RIGHT": kinematics._SIDES["right"]}
+    assert _header_defines(header, "EGO_JOINTS_") == {"EGO_JOINTS_BODY": kinematics._GROUPS["body"][0],
+                                                     "EGO_JOINTS_HAND": kinematics._GROUPS["hand"][0]}
+
+
 def test_rejected_chunk_is_a_positive_status(native):
     actions, _ = native
     with actions.Blender() as b:
