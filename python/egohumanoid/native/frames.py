@@ -8,21 +8,13 @@ conversion, so Python tests and tools can check data against what the robot exec
 from __future__ import annotations
 
 import ctypes
-from functools import lru_cache
 
 import numpy as np
 
 from egohumanoid.native import _lib
 
 _D = ctypes.POINTER(ctypes.c_double)
-
-
-@lru_cache(maxsize=1)
-def _fn():
-    f = _lib.lib().ego_base_R_pelvis
-    f.argtypes = [_D, _D]
-    f.restype = ctypes.c_int
-    return f
+_C = _lib.Symbols({"ego_base_R_pelvis": ([_D, _D], ctypes.c_int)})
 
 
 def base_R_pelvis(world_q_pelvis_wxyz) -> np.ndarray:
@@ -32,5 +24,5 @@ def base_R_pelvis(world_q_pelvis_wxyz) -> np.ndarray:
     if q.shape != (4,):
         raise ValueError(f"world_q_pelvis_wxyz must have shape (4,), got {q.shape}")
     R = np.zeros((3, 3))
-    _lib.check(_fn()(q.ctypes.data_as(_D), R.ctypes.data_as(_D)), "ego_base_R_pelvis")
+    _lib.check(_C.ego_base_R_pelvis(q.ctypes.data_as(_D), R.ctypes.data_as(_D)), "ego_base_R_pelvis")
     return R
