@@ -50,6 +50,18 @@ target_include_directories(egolcm_types INTERFACE ${LCM_CPP_OUT})
 target_compile_options(egolcm_types INTERFACE -fno-strict-aliasing)
 add_dependencies(egolcm_types lcm_types)
 
+# --- default channel names and LCM URL from config/channels.yaml (generated, never committed) ---
+add_executable(ego_gen_channels ${CMAKE_CURRENT_SOURCE_DIR}/cpp/tools/gen_channels.cpp)
+target_link_libraries(ego_gen_channels PRIVATE yaml-cpp ego_warnings)
+set(EGO_GEN_OUT ${CMAKE_BINARY_DIR}/generated)
+add_custom_command(
+  OUTPUT ${EGO_GEN_OUT}/egohumanoid/channels_generated.hpp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${EGO_GEN_OUT}/egohumanoid
+  COMMAND ego_gen_channels ${CMAKE_CURRENT_SOURCE_DIR}/config/channels.yaml ${EGO_GEN_OUT}/egohumanoid/channels_generated.hpp
+  DEPENDS ego_gen_channels ${CMAKE_CURRENT_SOURCE_DIR}/config/channels.yaml
+  COMMENT "channels_generated.hpp from config/channels.yaml")
+add_custom_target(ego_channels_header DEPENDS ${EGO_GEN_OUT}/egohumanoid/channels_generated.hpp)
+
 # --- warnings for our code only -----------------------------------------------------------------
 add_library(ego_warnings INTERFACE)
 target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -57,12 +69,13 @@ target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # --- core library: every cpp/src/<area>/*.cpp -------------------------------------------------
 file(GLOB_RECURSE EGO_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 add_library(egohumanoid_core STATIC ${EGO_CORE_SOURCES})
-target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include
+target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${EGO_GEN_OUT}
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
 target_link_libraries(egohumanoid_core
   PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES} ruckig::ruckig egolcm_types
          PkgConfig::LCM Threads::Threads yaml-cpp
   PRIVATE ego_warnings)
+add_dependencies(egohumanoid_core ego_channels_header)
 target_include_directories(egohumanoid_core SYSTEM PUBLIC ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
 target_compile_definitions(egohumanoid_core PUBLIC
   EGO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -275,6 +275,23 @@ TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
   r.run(100);  // into HOLD (no fresh chunk) and through it
   r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
   r.run(5);
+  // Every other mode change and its error text: RESET out of ESTOP, START, operator HOLD, RESET,
+  // a rejected chunk, and a state that makes the cycle stale (HOLD: robot state stale).
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  r.run(3);
+  r.ctl.on_operator({r.t, OperatorAction::kStart}, r.t);
+  c.seq = 100;
+  c.obs_timestamp_us = r.t;
+  r.ctl.on_chunk(c, r.t);
+  r.run(10);
+  r.ctl.on_operator({r.t, OperatorAction::kHold}, r.t);
+  r.run(3);
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  c.seq = 101;
+  c.actions[5] = std::nanf("");
+  r.ctl.on_chunk(c, r.t);
+  r.run(30, /*feed_state=*/false);
+  (void)r.ctl.status(r.t);
   EXPECT_EQ(g_allocations.load() - before, 0) << "the control cycle allocated";
 }
 

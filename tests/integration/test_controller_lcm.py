@@ -178,18 +178,24 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
     good = np.zeros((50, 18), np.float32)
     robot.publish_chunk(good, seq=10)
     robot.step(2)
+    # Chunks are latest-wins: one per clock step, so the control thread sees each of them.
     robot.publish_chunk(good, seq=10)                   # stale (same seq)
+    robot.step(1)
     nan = good.copy()
     nan[3, 2] = np.nan
     robot.publish_chunk(nan, seq=11)                    # non-finite
+    robot.step(1)
     robot.publish_chunk(good[:20], seq=12)              # wrong length
+    robot.step(1)
     robot.publish_chunk(np.zeros((50, 17), np.float32), seq=13)  # wrong width
     far = good.copy()
     far[0, 6] = 0.5
     robot.publish_chunk(far, seq=14)                    # 0.5 m in one step
+    robot.step(1)
     bins = good.copy()
     bins[0, 12] = 0.5
     robot.publish_chunk(bins, seq=15)                   # not a bin value
+    robot.step(1)
     ch = robot.ch
     for name in ("action_chunk", "robot_state", "operator_command", "sim_clock"):
         robot.lc.publish(ch[name], b"\x00garbage")     # undecodable
@@ -212,23 +218,66 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
     assert robot.latest_status().chunks_accepted == 2
 
 
-def test_chunk_queue_overflow_is_counted_and_reported(rig):
-    """Review: a chunk dropped because the queue to the control thread (8 slots) was full was
-    counted in a counter nothing reported. The drop must show in the status' last error, and
-    received = accepted + dropped."""
+def test_newest_error_wins_with_a_growing_error_count(rig):
+    """Issue 8 §3.6: once the control thread had reported an error of its own (even a routine
+    RUNNING -> HOLD), last_error kept that text for ever and hid every later rejection. The newest
+    error wins, and error_count (one per error, any thread) tells a new error from an old one.
+    The sequence a new user tried: a non-unit-quaternion state, a NaN chunk, the same bad state
+    again, an unknown operator command, undecodable bytes."""
+    proc, robot = rig
+    robot.step(3)
+    good = np.zeros((50, 18), np.float32)
+    robot.publish_chunk(good, seq=1)
+    robot.step(60)                                      # RUNNING, then HOLD: no fresh chunk
+    st = robot.latest_status()
+    assert st.mode_name == "HOLD" and "no fresh chunk" in st.last_error, st.last_error
+    nan = good.copy()
+    nan[3, 2] = np.nan
+    op = egolcm.operator_command_t()
+    op.command = 42
+    bad_state = state_message(robot.t_us + 1, q=robot.q, base_quat=(0.9, 0.0, 0.0, 0.0))
+    steps = [
+        ("non-unit quaternion", lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
+         "not a unit quaternion"),
+        ("NaN chunk", lambda: robot.publish_chunk(nan, seq=2), "chunk seq 2 rejected"),
+        ("the bad state again", lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
+         "not a unit quaternion"),
+        ("unknown operator command", lambda: robot.lc.publish(robot.ch["operator_command"], op.encode()),
+         "unknown command 42"),
+        ("undecodable bytes", lambda: robot.lc.publish(robot.ch["robot_state"], b"\x00garbage"),
+         "undecodable"),
+    ]
+    for what, publish, text in steps:
+        count, t_err = st.error_count, st.last_error_us
+        publish()
+        robot.step(1)
+        st = robot.latest_status()
+        assert text in st.last_error, f"after the {what}: last_error is {st.last_error!r}"
+        assert st.error_count == count + 1, f"after the {what}: error_count {count} -> {st.error_count}"
+        assert st.last_error_us >= t_err
+    assert proc.alive()
+
+
+def test_chunk_burst_newest_wins_and_superseded_are_counted(rig):
+    """Issue 8 §3.7: a burst of chunks filled the 8-slot queue to the control thread and the bridge
+    dropped the newest ones, keeping older (obsolete) ones. The newest chunk supersedes every older
+    one: the control thread takes only the newest, and the superseded ones are counted on the
+    status channel (received = accepted + superseded when all are valid)."""
     proc, robot = rig
     robot.step(3)
     good = np.zeros((50, 18), np.float32)
     for seq in range(1, 13):           # 12 chunks while the controller waits for the next clock tick
         robot.publish_chunk(good, seq=seq)
-    robot.drain(300)                   # let the receive thread take them all (queue holds 8)
+    robot.drain(300)                   # let the receive thread take them all
     robot.step(3)
     st = robot.latest_status()
     assert st.chunks_received == 12
-    assert st.chunks_accepted == 8
+    assert st.chunks_accepted == 1
+    assert st.active_chunk_seq == 12, "the newest chunk of the burst must be the one executed"
+    assert st.chunks_superseded == 11
     assert st.chunks_rejected == 0
-    assert "queue to the control thread is full" in st.last_error, st.last_error
-    assert st.queue_drops == 4         # on the status channel too
+    assert st.queue_drops == 0
+    assert st.mode_name == "RUNNING"
     assert proc.alive()
 
 

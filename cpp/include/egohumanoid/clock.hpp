@@ -21,6 +21,8 @@ class Clock {
   virtual void stop() = 0;
   // True when the clock is driven from outside (simulator lock-step).
   virtual bool external() const = 0;
+  // False until the clock has a time (an external clock before its first tick).
+  virtual bool started() const { return true; }
 };
 
 // Wall clock. now_us() reads CLOCK_REALTIME; wait_until() sleeps with clock_nanosleep(TIMER_ABSTIME)
@@ -47,7 +49,7 @@ class ExternalClock final : public Clock {
   bool wait_until(int64_t deadline_us) override;
   void stop() override;
   bool external() const override { return true; }
-  bool started() const { return now_us() >= 0; }
+  bool started() const override { return now_us() >= 0; }
 
  private:
   std::atomic<int64_t> t_us_{-1};

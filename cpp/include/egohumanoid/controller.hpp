@@ -24,7 +24,12 @@
 // wrists from where the controller already holds them, without a jump and without accumulating
 // the arms' tracking error.
 //
-// Thread: everything is called from the control thread. Allocation: only in the constructor.
+// Gains per mode (command_gains()): RUNNING, IDLE, HOLD and FAULT command the configured PD gains
+// (holding the targets); ESTOP commands kp = 0 everywhere, body kd = estop_kd and hand kd =
+// hand_kd (damping only: the arms sag slowly, the fingers go soft; see README "Controller").
+//
+// Thread: everything is called from the control thread. Allocation and exceptions: only in the
+// constructor; everything a cycle needs from the model is copied there.
 
 #include <array>
 #include <cstdint>
@@ -34,12 +39,18 @@
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/ik.hpp"
 #include "egohumanoid/integrator.hpp"
-#include "egohumanoid/lcm_bridge.hpp"
 #include "egohumanoid/messages.hpp"
 #include "egohumanoid/robot_model.hpp"
 #include "egohumanoid/smoother.hpp"
+#include "egohumanoid/status_snapshot.hpp"
 
 namespace egohumanoid {
+
+// PD gains commanded in a mode.
+struct CommandGains {
+  double waist_kp, waist_kd, arm_kp, arm_kd, hand_kp, hand_kd;
+};
+CommandGains command_gains(Mode m, const ControllerConfig& c) noexcept;
 
 class Controller {
  public:
@@ -58,6 +69,9 @@ class Controller {
   // Cycle-time bookkeeping (the executable measures; tests may feed values).
   void record_cycle(double cycle_us, bool overrun) noexcept;
   void set_realtime(bool rt) noexcept { realtime_ = rt; }
+  void set_memory_locked(bool locked) noexcept { memory_locked_ = locked; }
+  // Errors reported so far (each replaced last_error); monotonic.
+  int64_t error_count() const noexcept { return error_count_; }
 
   StatusSnapshot status(int64_t t_now_us) const noexcept;
   Mode mode() const noexcept { return mode_; }
@@ -90,7 +104,7 @@ class Controller {
   bool operator_hold_ = false;      // HOLD asked by the operator: only START or RESET leaves it
   bool state_from_future_ = false;  // the kept state is stamped beyond the clock-skew tolerance
   int64_t states_out_of_order_ = 0; // states older than the kept one, dropped (counted)
-  int64_t cycle_t_us_ = 0;          // time of the current step()
+  int64_t cycle_t_us_ = 0;          // time of the current call (step, on_chunk, on_operator)
   RobotState state_{};
   int64_t last_accept_us_ = INT64_MIN;
   int64_t mode_since_us_ = 0;
@@ -113,6 +127,10 @@ class Controller {
   double cycle_sum_us_ = 0, cycle_max_us_ = 0;
   int64_t cycle_n_ = 0;
   bool realtime_ = false;
+  bool memory_locked_ = false;
+  std::array<double, spec::kNumBodyJoints> leg_lower_rad_{}, leg_upper_rad_{};  // from the model, for legs' q
+  int64_t error_count_ = 0;
+  int64_t last_error_us_ = -1;
   char last_error_[160] = {0};
 };
 

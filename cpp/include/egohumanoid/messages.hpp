@@ -44,6 +44,7 @@ struct ChunkMessage {
   int64_t obs_timestamp_us = 0;      // observation the chunk was computed from [us]
   int64_t publish_timestamp_us = 0;  // [us], the policy's clock
   int64_t receive_timestamp_us = 0;  // [us], when the bridge decoded it (controller clock)
+  int64_t handoff_mono_us = 0;       // [us] monotonic, when the bridge handed it to the control thread
   float step_period_s = 0.05f;
   int32_t num_steps = 0;
   int32_t action_dim = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -37,20 +38,46 @@ bool decode(const lcm::ReceiveBuffer* rbuf, Msg& msg) noexcept {
   }
 }
 
-// action_chunk_t's sizes, read off the wire before decoding: the generated decoder resizes its
-// vectors to num_steps / action_dim before any check (a negative value throws, a huge one would
-// allocate gigabytes). Layout: 8-byte type hash, seq, obs_timestamp_us, publish_timestamp_us
-// (int64), step_period_s (float), num_steps, action_dim (int32), all big-endian.
-bool chunk_sizes(const lcm::ReceiveBuffer* rbuf, int32_t& num_steps, int32_t& action_dim) noexcept {
-  constexpr uint32_t kAt = 8 + 3 * 8 + 4;
-  if (rbuf->data == nullptr || rbuf->data_size < kAt + 8) return false;
-  const auto* b = static_cast<const uint8_t*>(rbuf->data) + kAt;
-  auto be32 = [](const uint8_t* p) {
-    return static_cast<int32_t>((uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]});
-  };
-  num_steps = be32(b);
-  action_dim = be32(b + 4);
-  return true;
+// action_chunk_t decoded straight off the wire into a ChunkMessage: no allocation (the generated
+// decoder builds one vector per step, and resizes them from unchecked sizes: a negative size
+// throws, a huge one would allocate gigabytes). Layout, all big-endian: 8-byte type hash, seq,
+// obs_timestamp_us, publish_timestamp_us (int64), step_period_s (float), num_steps, action_dim
+// (int32), actions[num_steps][action_dim] (float), inference_ms (float), policy (int32 length
+// with the NUL, then the bytes).
+enum class WireResult { kOk, kTooShort, kWrongType, kShape };
+
+uint32_t be32(const uint8_t* p) {
+  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+}
+int64_t be64(const uint8_t* p) { return static_cast<int64_t>((uint64_t{be32(p)} << 32) | be32(p + 4)); }
+float bef(const uint8_t* p) {
+  const uint32_t u = be32(p);
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+WireResult decode_chunk(const lcm::ReceiveBuffer* rbuf, ChunkMessage& c) noexcept {
+  constexpr size_t kHeader = 8 + 3 * 8 + 4 + 4 + 4;
+  const auto* b = static_cast<const uint8_t*>(rbuf->data);
+  const size_t size = rbuf->data_size;
+  if (b == nullptr || size < kHeader) return WireResult::kTooShort;
+  if (be64(b) != egolcm::action_chunk_t::getHash()) return WireResult::kWrongType;
+  c.seq = be64(b + 8);
+  c.obs_timestamp_us = be64(b + 16);
+  c.publish_timestamp_us = be64(b + 24);
+  c.step_period_s = bef(b + 32);
+  c.num_steps = static_cast<int32_t>(be32(b + 36));
+  c.action_dim = static_cast<int32_t>(be32(b + 40));
+  if (c.action_dim != spec::kActionDim || c.num_steps <= 0 || c.num_steps > kMaxChunkSteps) return WireResult::kShape;
+  const size_t n = static_cast<size_t>(c.num_steps) * spec::kActionDim;
+  const size_t tail = kHeader + 4 * n;
+  if (size < tail + 8) return WireResult::kTooShort;
+  const size_t name_len = be32(b + tail + 4);
+  if (name_len < 1 || size < tail + 8 + name_len) return WireResult::kTooShort;
+  const uint8_t* p = b + kHeader;
+  for (size_t i = 0; i < n; ++i, p += 4) c.actions[i] = bef(p);
+  return WireResult::kOk;
 }
 
 double percentile(std::vector<int64_t> v, double p) {
@@ -70,9 +97,21 @@ BridgeChannels BridgeChannels::with_suffix(const std::string& s) {
   return c;
 }
 
-LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, const Clock& clock, ExternalClock* sim_clock,
-                     int64_t max_clock_jump_us)
-    : lcm_(url), ch_(std::move(channels)), clock_(clock), sim_clock_(sim_clock), max_clock_jump_us_(max_clock_jump_us) {
+// The controller's modes and operator commands are the LCM types' constants (lcm_types/).
+static_assert(egolcm::controller_status_t::MODE_IDLE == static_cast<int8_t>(Mode::kIdle));
+static_assert(egolcm::controller_status_t::MODE_RUNNING == static_cast<int8_t>(Mode::kRunning));
+static_assert(egolcm::controller_status_t::MODE_HOLD == static_cast<int8_t>(Mode::kHold));
+static_assert(egolcm::controller_status_t::MODE_FAULT == static_cast<int8_t>(Mode::kFault));
+static_assert(egolcm::controller_status_t::MODE_ESTOP == static_cast<int8_t>(Mode::kEstop));
+static_assert(egolcm::operator_command_t::START == static_cast<int8_t>(OperatorAction::kStart));
+static_assert(egolcm::operator_command_t::HOLD == static_cast<int8_t>(OperatorAction::kHold));
+static_assert(egolcm::operator_command_t::ESTOP == static_cast<int8_t>(OperatorAction::kEstop));
+static_assert(egolcm::operator_command_t::RESET == static_cast<int8_t>(OperatorAction::kReset));
+
+LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, LoopLinks& links, const Clock& clock,
+                     ExternalClock* sim_clock, int64_t max_clock_jump_us)
+    : lcm_(url), ch_(std::move(channels)), links_(links), clock_(clock), sim_clock_(sim_clock) {
+  if (sim_clock_ != nullptr) gate_.emplace(*sim_clock_, max_clock_jump_us);
   if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
   lcm_.subscribe(ch_.robot_state, &LcmBridge::on_state, this);
   lcm_.subscribe(ch_.action_chunk, &LcmBridge::on_chunk, this);
@@ -90,16 +129,9 @@ void LcmBridge::start() {
 
 void LcmBridge::stop() {
   if (!running_.exchange(false)) return;
-  notify();
+  links_.notify();
   if (rx_thread_.joinable()) rx_thread_.join();
   if (tx_thread_.joinable()) tx_thread_.join();
-}
-
-void LcmBridge::count_output_drop() noexcept { counters_.output_queue_drops.fetch_add(1, std::memory_order_relaxed); }
-
-void LcmBridge::notify() noexcept {
-  out_signal_.fetch_add(1, std::memory_order_release);
-  out_signal_.notify_one();
 }
 
 std::string LcmBridge::last_error() const {
@@ -111,6 +143,27 @@ void LcmBridge::reject(const std::string& what, std::atomic<int64_t>& counter) {
   counter.fetch_add(1);
   std::lock_guard<std::mutex> lk(err_mu_);
   last_error_ = what;
+  last_error_seq_ = links_.next_error_seq();
+  last_error_us_ = clock_.now_us();
+}
+
+ChunkLatencyBreakdown LcmBridge::chunk_latency() const {
+  std::vector<int64_t> wire, dec, tot;
+  {
+    std::lock_guard<std::mutex> lk(lat_mu_);
+    const int64_t n = std::min<int64_t>(lat_count_, kLatRing);
+    wire.assign(lat_wire_, lat_wire_ + n);
+    dec.assign(lat_decode_, lat_decode_ + n);
+  }
+  for (size_t i = 0; i < wire.size(); ++i) tot.push_back(wire[i] + dec[i]);
+  ChunkLatencyBreakdown b;
+  b.wire_p50_us = percentile(wire, 0.5);
+  b.wire_p99_us = percentile(wire, 0.99);
+  b.decode_p50_us = percentile(dec, 0.5);
+  b.decode_p99_us = percentile(dec, 0.99);
+  b.total_p50_us = percentile(tot, 0.5);
+  b.total_p99_us = percentile(tot, 0.99);
+  return b;
 }
 
 void LcmBridge::receive_loop() {
@@ -145,55 +198,47 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   std::copy_n(m.base_lin_vel, 3, s.base_lin_vel.begin());
   std::copy_n(m.base_ang_vel, 3, s.base_ang_vel.begin());
   counters_.states.fetch_add(1);
-  if (!states.try_push(s)) reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
+  if (!links_.states.try_push(s)) reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
 }
 
 void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-  int32_t n = 0, d = 0;
-  if (!chunk_sizes(rbuf, n, d)) return reject(ch_.action_chunk + ": undecodable message (too short)", counters_.rejected_messages);
-  if (d != spec::kActionDim || n <= 0 || n > kMaxChunkSteps) {
-    counters_.chunks.fetch_add(1);
-    return reject(ch_.action_chunk + ": shape (" + std::to_string(n) + ", " + std::to_string(d) + ") is not (<= " +
-                      std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
-                  counters_.rejected_chunk_shape);
+  const int64_t t_entry = clock_.now_us();
+  ChunkMessage& c = chunk_buf_;
+  switch (decode_chunk(rbuf, c)) {
+    case WireResult::kOk: break;
+    case WireResult::kTooShort:
+      return reject(ch_.action_chunk + ": undecodable message (too short)", counters_.rejected_messages);
+    case WireResult::kWrongType:
+      return reject(ch_.action_chunk + ": undecodable message (wrong type?)", counters_.rejected_messages);
+    case WireResult::kShape:
+      counters_.chunks.fetch_add(1);
+      return reject(ch_.action_chunk + ": shape (" + std::to_string(c.num_steps) + ", " + std::to_string(c.action_dim) +
+                        ") is not (<= " + std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
+                    counters_.rejected_chunk_shape);
   }
-  egolcm::action_chunk_t m{};
-  if (!decode(rbuf, m)) return reject(ch_.action_chunk + ": undecodable message (wrong type?)", counters_.rejected_messages);
   counters_.chunks.fetch_add(1);
-  if (m.action_dim != spec::kActionDim || m.num_steps <= 0 || m.num_steps > kMaxChunkSteps)
-    return reject(ch_.action_chunk + ": shape (" + std::to_string(m.num_steps) + ", " + std::to_string(m.action_dim) +
-                      ") is not (<= " + std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
-                  counters_.rejected_chunk_shape);
-  if (!std::isfinite(m.step_period_s) || m.step_period_s <= 0)
+  if (!std::isfinite(c.step_period_s) || c.step_period_s <= 0)
     return reject(ch_.action_chunk + ": step_period_s must be finite and > 0", counters_.rejected_chunk_nonfinite);
-  ChunkMessage c;
-  c.seq = m.seq;
-  c.obs_timestamp_us = m.obs_timestamp_us;
-  c.publish_timestamp_us = m.publish_timestamp_us;
   c.receive_timestamp_us = clock_.now_us();
-  c.step_period_s = m.step_period_s;
-  c.num_steps = m.num_steps;
-  c.action_dim = m.action_dim;
-  for (int i = 0; i < m.num_steps; ++i)
-    std::copy_n(m.actions[static_cast<size_t>(i)].data(), spec::kActionDim, c.actions.begin() + i * spec::kActionDim);
+  c.handoff_mono_us = monotonic_us();
+  if (links_.chunks.publish(c)) counters_.chunks_superseded.fetch_add(1);
   if (!sim_clock_) {  // transport latency, on the shared wall clock
     std::lock_guard<std::mutex> lk(lat_mu_);
-    lat_ring_[lat_count_++ % 512] = c.receive_timestamp_us - c.publish_timestamp_us;
+    lat_wire_[lat_count_ % kLatRing] = t_entry - c.publish_timestamp_us;
+    lat_decode_[lat_count_ % kLatRing] = c.receive_timestamp_us - t_entry;
+    ++lat_count_;
   }
-  if (!chunks.try_push(c))
-    reject(ch_.action_chunk + ": chunk seq " + std::to_string(c.seq) + " dropped, the queue to the control thread is full",
-           counters_.queue_full_drops);
 }
 
 void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   egolcm::operator_command_t m{};
   if (!decode(rbuf, m)) return reject(ch_.operator_command + ": undecodable message (wrong type?)", counters_.rejected_messages);
-  if (m.command < 1 || m.command > 4)
+  if (m.command < egolcm::operator_command_t::START || m.command > egolcm::operator_command_t::RESET)
     return reject(ch_.operator_command + ": unknown command " + std::to_string(m.command) + " (1 START, 2 HOLD, 3 ESTOP, 4 RESET)",
                   counters_.rejected_messages);
   counters_.operator_commands.fetch_add(1);
   OperatorCommand c{m.timestamp_us, static_cast<OperatorAction>(m.command)};
-  if (!operator_commands.try_push(c))
+  if (!links_.operator_commands.try_push(c))
     reject(ch_.operator_command + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
 }
 
@@ -201,21 +246,16 @@ void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   egolcm::sim_clock_t m{};
   if (!decode(rbuf, m)) return reject(ch_.sim_clock + ": undecodable message (wrong type?)", counters_.rejected_messages);
   const int64_t cur = sim_clock_->now_us();
-  if (m.timestamp_us >= 0 && sim_clock_->started() && m.timestamp_us > cur + max_clock_jump_us_) {
-    // A jump ahead: accept it only once kClockJumpConfirmations ticks in a row advance from it.
-    const bool continues = jump_count_ > 0 && m.timestamp_us >= jump_last_us_ &&
-                           m.timestamp_us - jump_last_us_ <= max_clock_jump_us_;
-    jump_count_ = continues ? jump_count_ + 1 : 1;
-    if (!continues) jump_base_us_ = m.timestamp_us;
-    jump_last_us_ = m.timestamp_us;
-    if (jump_count_ < kClockJumpConfirmations)
+  switch (gate_->offer(m.timestamp_us)) {
+    case SimClockGate::Verdict::kAccepted: break;
+    case SimClockGate::Verdict::kJumpUnconfirmed:
       return reject(ch_.sim_clock + ": jumped " + std::to_string((m.timestamp_us - cur) / 1000) +
                         " ms ahead (ignored unless the next ticks confirm it)",
                     counters_.rejected_messages);
+    case SimClockGate::Verdict::kBackwards:
+      return reject(ch_.sim_clock + ": time went backwards (" + std::to_string(m.timestamp_us) + " us)",
+                    counters_.rejected_messages);
   }
-  jump_count_ = 0;
-  if (m.timestamp_us < 0 || !sim_clock_->set(m.timestamp_us))
-    return reject(ch_.sim_clock + ": time went backwards (" + std::to_string(m.timestamp_us) + " us)", counters_.rejected_messages);
   counters_.clock_ticks.fetch_add(1);
 }
 
@@ -234,10 +274,10 @@ void LcmBridge::publish_loop() {
   JointCommand jc;
   LocoCommand lc;
   StatusSnapshot st;
-  uint32_t seen = out_signal_.load(std::memory_order_acquire);
+  uint32_t seen = links_.out_signal.load(std::memory_order_acquire);
   while (true) {
     bool any = false;
-    while (joint_out.try_pop(jc)) {
+    while (links_.joint_out.try_pop(jc)) {
       any = true;
       jm.timestamp_us = jc.timestamp_us;
       jm.seq = jc.seq;
@@ -249,21 +289,21 @@ void LcmBridge::publish_loop() {
       std::copy(jc.hand_kp.begin(), jc.hand_kp.end(), jm.hand_kp);
       std::copy(jc.hand_kd.begin(), jc.hand_kd.end(), jm.hand_kd);
       // Locomotion first: a lock-step simulator steps on the joint command.
-      if (loco_out.try_pop(lc)) publish_loco(lc);
+      if (links_.loco_out.try_pop(lc)) publish_loco(lc);
       lcm_.publish(ch_.joint_command, &jm);
     }
-    while (loco_out.try_pop(lc)) {
+    while (links_.loco_out.try_pop(lc)) {
       any = true;
       publish_loco(lc);
     }
-    while (status_out.try_pop(st)) {
+    while (links_.status_out.try_pop(st)) {
       any = true;
       publish_status(st);
     }
     if (any) continue;
     if (!running_.load()) break;
-    out_signal_.wait(seen, std::memory_order_acquire);
-    seen = out_signal_.load(std::memory_order_acquire);
+    links_.out_signal.wait(seen, std::memory_order_acquire);
+    seen = links_.out_signal.load(std::memory_order_acquire);
   }
 }
 
@@ -282,7 +322,8 @@ void LcmBridge::publish_status(const StatusSnapshot& s) {
   m.reject_bounds = s.reject_bounds;
   m.chunks_rejected = m.reject_stale + m.reject_nonfinite + m.reject_shape + m.reject_bounds;
   m.messages_rejected = counters_.rejected_messages.load();
-  m.queue_drops = counters_.queue_full_drops.load() + counters_.output_queue_drops.load();
+  m.queue_drops = counters_.queue_full_drops.load() + links_.output_drops.load();
+  m.chunks_superseded = counters_.chunks_superseded.load();
   m.states_out_of_order = s.states_out_of_order;
   m.ik_unreachable = s.ik_unreachable;
   m.active_chunk_seq = s.active_chunk_seq;
@@ -292,15 +333,25 @@ void LcmBridge::publish_status(const StatusSnapshot& s) {
   m.cycle_p99_us = s.cycle_p99_us;
   m.cycle_max_us = s.cycle_max_us;
   m.realtime_priority = s.realtime_priority;
+  m.memory_locked = s.memory_locked;
+  const ChunkLatencyBreakdown lat = chunk_latency();
+  m.chunk_latency_p50_us = lat.total_p50_us;
+  m.chunk_latency_p99_us = lat.total_p99_us;
+  m.chunk_wire_p50_us = lat.wire_p50_us;
+  m.chunk_wire_p99_us = lat.wire_p99_us;
+  m.chunk_decode_p50_us = lat.decode_p50_us;
+  m.chunk_decode_p99_us = lat.decode_p99_us;
+  m.chunk_pickup_p50_us = s.chunk_pickup_p50_us;
+  m.chunk_pickup_p99_us = s.chunk_pickup_p99_us;
+  // The newest error wins, the control thread's (chunk rules, IK, mode) or the bridge's (messages):
+  // both are numbered from one sequence (LoopLinks::error_seq).
   {
-    std::lock_guard<std::mutex> lk(lat_mu_);
-    std::vector<int64_t> v(lat_ring_, lat_ring_ + std::min<int64_t>(lat_count_, 512));
-    m.chunk_latency_p50_us = percentile(v, 0.5);
-    m.chunk_latency_p99_us = percentile(std::move(v), 0.99);
+    std::lock_guard<std::mutex> lk(err_mu_);
+    const bool controller_newer = s.error_seq > last_error_seq_;
+    m.last_error = controller_newer ? std::string(s.last_error) : last_error_;
+    m.last_error_us = controller_newer ? s.last_error_us : last_error_us_;
+    m.error_count = std::max(s.error_seq, last_error_seq_);
   }
-  // The newest error wins: the control thread's (chunk rules, IK, mode) or the bridge's (messages).
-  std::string bridge_err = last_error();
-  m.last_error = s.last_error[0] ? std::string(s.last_error) : bridge_err;
   lcm_.publish(ch_.controller_status, &m);
 }
 

@@ -110,6 +110,15 @@ Controller::Controller(const ControllerConfig& cfg, const RobotModel& model)
       ik_left_(model_, Side::kLeft, ik_config(cfg)),
       ik_right_(model_, Side::kRight, ik_config(cfg)) {
   loco_smoother_.reset(cfg_.base_height_m);
+  for (int i = 0; i < kNumBodyJoints; ++i) {
+    leg_lower_rad_[static_cast<size_t>(i)] = model_.body_limits(i).lower_rad;
+    leg_upper_rad_[static_cast<size_t>(i)] = model_.body_limits(i).upper_rad;
+  }
+}
+
+CommandGains command_gains(Mode m, const ControllerConfig& c) noexcept {
+  if (m == Mode::kEstop) return {0.0, c.estop_kd, 0.0, c.estop_kd, 0.0, c.hand_kd};
+  return {c.waist_kp, c.waist_kd, c.arm_kp, c.arm_kd, c.hand_kp, c.hand_kd};
 }
 
 void Controller::set_error(const char* fmt, ...) noexcept {
@@ -117,6 +126,8 @@ void Controller::set_error(const char* fmt, ...) noexcept {
   va_start(ap, fmt);
   std::vsnprintf(last_error_, sizeof(last_error_), fmt, ap);
   va_end(ap);
+  ++error_count_;
+  last_error_us_ = cycle_t_us_;
 }
 
 void Controller::on_robot_state(const RobotState& s) noexcept {
@@ -158,6 +169,7 @@ void Controller::hold_measured(const RobotState& s) noexcept {
 }
 
 void Controller::on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept {
+  cycle_t_us_ = t_now_us;
   ChunkView v;
   v.seq = c.seq;
   v.t_obs_us = c.obs_timestamp_us;
@@ -165,9 +177,7 @@ void Controller::on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept {
   v.num_steps = c.num_steps;
   v.action_dim = c.action_dim;
   v.actions = c.actions.data();
-  if (mode_ == Mode::kEstop || mode_ == Mode::kFault) {
-    // Still validated and counted, never executed until RESET.
-  }
+  // In ESTOP or FAULT a chunk is still validated and counted, never executed until RESET.
   const SubmitResult r = blender_.submit(v, t_now_us);
   if (!r.accepted()) {
     set_error("chunk seq %lld rejected: %s", static_cast<long long>(c.seq), reject_reason_name(r.reason));
@@ -178,6 +188,7 @@ void Controller::on_chunk(const ChunkMessage& c, int64_t t_now_us) noexcept {
 }
 
 void Controller::on_operator(const OperatorCommand& c, int64_t t_now_us) noexcept {
+  cycle_t_us_ = t_now_us;
   switch (c.action) {
     case OperatorAction::kStart:
       start_requested_ = true;
@@ -347,12 +358,12 @@ void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noe
   jc.timestamp_us = t;
   jc.seq = commands_;
   const bool estop = mode_ == Mode::kEstop;
+  const CommandGains g = command_gains(mode_, cfg_);
   for (int i = 0; i < kNumBodyJoints; ++i) {
     const auto u = static_cast<size_t>(i);
     const int si = smoothed_body_index(i);
     if (si < 0) {  // legs: owned by the locomotion controller (kp = 0); never a command beyond a limit
-      const JointLimits& L = model_.body_limits(i);
-      jc.q[u] = std::clamp(state_.q[u], L.lower_rad, L.upper_rad);
+      jc.q[u] = std::clamp(state_.q[u], leg_lower_rad_[u], leg_upper_rad_[u]);
       jc.dq[u] = 0.0;
       jc.kp[u] = 0.0;
       jc.kd[u] = 0.0;
@@ -361,14 +372,14 @@ void Controller::fill_commands(int64_t t, JointCommand& jc, LocoCommand& lc) noe
     const bool waist = i < spec::kLeftArmFirst;
     jc.q[u] = smooth_out_.position_rad[static_cast<size_t>(si)];
     jc.dq[u] = estop ? 0.0 : smooth_out_.velocity_rad_s[static_cast<size_t>(si)];
-    jc.kp[u] = estop ? 0.0 : (waist ? cfg_.waist_kp : cfg_.arm_kp);
-    jc.kd[u] = estop ? cfg_.estop_kd : (waist ? cfg_.waist_kd : cfg_.arm_kd);
+    jc.kp[u] = waist ? g.waist_kp : g.arm_kp;
+    jc.kd[u] = waist ? g.waist_kd : g.arm_kd;
   }
   for (int h = 0; h < spec::kNumHandJoints; ++h) {
     const auto u = static_cast<size_t>(h);
     jc.hand_q[u] = smooth_out_.position_rad[static_cast<size_t>(smoothed_hand_index(h))];
-    jc.hand_kp[u] = estop ? 0.0 : cfg_.hand_kp;
-    jc.hand_kd[u] = estop ? cfg_.hand_kd : cfg_.hand_kd;
+    jc.hand_kp[u] = g.hand_kp;
+    jc.hand_kd[u] = g.hand_kd;
   }
   lc.timestamp_us = t;
   lc.seq = commands_++;
@@ -421,6 +432,9 @@ StatusSnapshot Controller::status(int64_t t) const noexcept {
     }
   }
   s.realtime_priority = realtime_;
+  s.memory_locked = memory_locked_;
+  s.error_count = error_count_;
+  s.last_error_us = last_error_us_;
   std::snprintf(s.last_error, sizeof(s.last_error), "%s", last_error_);
   return s;
 }

@@ -46,6 +46,7 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
        {{"rate_hz", scalar(&C::rate_hz)},
         {"realtime_priority", scalar(&C::realtime_priority)},
         {"require_realtime", scalar(&C::require_realtime)},
+        {"lock_memory", scalar(&C::lock_memory)},
         {"status_rate_hz", scalar(&C::status_rate_hz)}}},
       {"timeouts",
        {{"chunk_timeout_ms", scalar(&C::chunk_timeout_ms)},

@@ -16,9 +16,9 @@ from egohumanoid.deploy.lcmlog import read_log
 
 _STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "cycles", "overruns", "chunks_received", "chunks_accepted",
                   "chunks_rejected", "reject_stale", "reject_nonfinite", "reject_shape", "reject_bounds",
-                  "messages_rejected", "ik_unreachable", "active_chunk_seq", "last_chunk_age_us", "cycle_mean_us",
+                  "messages_rejected", "queue_drops", "chunks_superseded", "ik_unreachable", "active_chunk_seq", "last_chunk_age_us", "cycle_mean_us",
                   "cycle_p99_us", "cycle_max_us", "chunk_latency_p50_us", "chunk_latency_p99_us", "state_age_us",
-                  "realtime_priority", "last_error")
+                  "realtime_priority", "memory_locked", "error_count", "last_error_us", "last_error")
 
 
 def status_dict(m) -> dict:
