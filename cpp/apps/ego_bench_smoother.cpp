@@ -1,43 +1,24 @@
 // Benchmark of the joint smoother (ruckig, 31 joints: waist 3, arms 14, hands 14) at 500 Hz with a
 // 20 Hz IK-like target stream. Prints one JSON object on stdout:
 //   {"ruckig_mean_us": ..., "ruckig_p99_us": ..., ...}
-// Usage: ego_bench_smoother [--cycles N] [--seed S]
-// The limits below are G1-like (position ranges of the G1 reference model and the Dex3 hand); the
-// controller takes its limits from the robot model and config, not from here.
+// Usage: ego_bench_smoother [--cycles N] [--seed S] [--config PATH]
+// The limits are the controller's: positions from the robot model's URDF, the rest from the
+// controller config (smoother_limits.hpp).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "egohumanoid/smoother.hpp"
+#include "egohumanoid/smoother_limits.hpp"
 
 using namespace egohumanoid;
 
 namespace {
-JointSmootherConfig g1_like_config() {
-  JointSmootherConfig c;
-  const double lo[17] = {-2.618, -0.52, -0.52, -3.0892, -1.5882, -2.618, -1.0472, -1.97222, -1.61443, -1.61443,
-                         -3.0892, -2.2515, -2.618, -1.0472, -1.97222, -1.61443, -1.61443};
-  const double hi[17] = {2.618, 0.52, 0.52, 2.6704, 2.2515, 2.618, 2.0944, 1.97222, 1.61443, 1.61443,
-                         2.6704, 1.5882, 2.618, 2.0944, 1.97222, 1.61443, 1.61443};
-  for (int i = 0; i < 17; ++i) {
-    const bool wrist = (i >= 3 && (i - 3) % 7 >= 4);
-    c.joints[i] = {lo[i], hi[i], i < 3 ? 1.5 : (wrist ? 4.0 : 3.0), i < 3 ? 10.0 : (wrist ? 25.0 : 20.0),
-                   i < 3 ? 100.0 : (wrist ? 250.0 : 200.0), 1.0};
-  }
-  const double hlo[7] = {-1.0472, -0.724312, 0.0, -1.5708, -1.74533, -1.5708, -1.74533};
-  const double hhi[7] = {1.0472, 1.0472, 1.74533, 0.0, 0.0, 0.0, 0.0};
-  for (int j = 0; j < 7; ++j) {
-    c.joints[17 + j] = {hlo[j], hhi[j], 5.0, 40.0, 400.0, 0.0};
-    const double s = j == 0 ? 1.0 : -1.0;  // the right hand mirrors the left
-    c.joints[24 + j] = {std::min(s * hlo[j], s * hhi[j]), std::max(s * hlo[j], s * hhi[j]), 5.0, 40.0, 400.0, 0.0};
-  }
-  return c;
-}
-
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
@@ -49,13 +30,16 @@ double percentile(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   long cycles = 50'000;
   unsigned long seed = 1;
+  std::string config = "config/controller.yaml";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--cycles") && i + 1 < argc) {
       cycles = std::atol(argv[++i]);
     } else if (!std::strcmp(argv[i], "--seed") && i + 1 < argc) {
       seed = std::strtoul(argv[++i], nullptr, 10);
+    } else if (!std::strcmp(argv[i], "--config") && i + 1 < argc) {
+      config = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: %s [--cycles N] [--seed S]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--cycles N] [--seed S] [--config PATH]\n", argv[0]);
       return 2;
     }
   }
@@ -63,7 +47,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--cycles must be >= 100\n");
     return 2;
   }
-  const JointSmootherConfig cfg = g1_like_config();
+  JointSmootherConfig cfg;
+  try {
+    const ControllerConfig cc = load_controller_config(resolve_repo_path(config));
+    cfg = smoother_config(cc, RobotModel::from_urdf_file(resolve_repo_path(cc.urdf)));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ego_bench_smoother: %s\n", e.what());
+    return 2;
+  }
   JointSmoother sm(cfg);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);

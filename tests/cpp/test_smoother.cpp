@@ -10,6 +10,7 @@
 #include <random>
 
 #include "egohumanoid/smoother.hpp"
+#include "egohumanoid/smoother_limits.hpp"
 
 #include "alloc_counter.hpp"
 
@@ -24,27 +25,11 @@ int iterations(int dflt) {
   return env ? std::max(1, std::atoi(env)) : dflt;
 }
 
-// G1-like limits: waist, arms (position ranges as in the G1 reference model), Dex3 hands.
-JointSmootherConfig g1_like_config() {
-  JointSmootherConfig c;
-  const double lo[17] = {-2.618, -0.52, -0.52, -3.0892, -1.5882, -2.618, -1.0472, -1.97222, -1.61443, -1.61443,
-                         -3.0892, -2.2515, -2.618, -1.0472, -1.97222, -1.61443, -1.61443};
-  const double hi[17] = {2.618, 0.52, 0.52, 2.6704, 2.2515, 2.618, 2.0944, 1.97222, 1.61443, 1.61443,
-                         2.6704, 1.5882, 2.618, 2.0944, 1.97222, 1.61443, 1.61443};
-  for (int i = 0; i < 17; ++i) {
-    const bool wrist = (i >= 3 && (i - 3) % 7 >= 4);
-    c.joints[i] = {lo[i], hi[i], i < 3 ? 1.5 : (wrist ? 4.0 : 3.0), i < 3 ? 10.0 : (wrist ? 25.0 : 20.0),
-                   i < 3 ? 100.0 : (wrist ? 250.0 : 200.0), 1.0};
-  }
-  const double hlo[7] = {-1.0472, -0.724312, 0.0, -1.5708, -1.74533, -1.5708, -1.74533};
-  const double hhi[7] = {1.0472, 1.0472, 1.74533, 0.0, 0.0, 0.0, 0.0};
-  for (int j = 0; j < 7; ++j) {
-    c.joints[17 + j] = {hlo[j], hhi[j], 5.0, 40.0, 400.0, 0.0};
-    const double s = j == 0 ? 1.0 : -1.0;  // right hand mirrors the left
-    const double a = s * hlo[j], b = s * hhi[j];
-    c.joints[24 + j] = {std::min(a, b), std::max(a, b), 5.0, 40.0, 400.0, 0.0};
-  }
-  return c;
+// The controller's limits: positions (and velocity caps) from the G1 model's URDF, the rest from
+// config/controller.yaml's defaults (smoother_limits.hpp), as the controller runs them.
+JointSmootherConfig g1_limits() {
+  static const RobotModel m = RobotModel::from_urdf_file(resolve_repo_path("models/g1/g1_29dof_dex3.urdf"));
+  return smoother_config(ControllerConfig{}, m);
 }
 
 struct Checker {
@@ -71,7 +56,7 @@ struct Checker {
 }  // namespace
 
 TEST(JointSmoother, RandomStreamsStayWithinLimits) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   const int streams = iterations(20);
   std::mt19937_64 rng(42);
@@ -133,7 +118,7 @@ TEST(JointSmoother, RandomStreamsStayWithinLimits) {
 }
 
 TEST(JointSmoother, ConvergesToReachableTargets) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -161,7 +146,7 @@ TEST(JointSmoother, ConvergesToReachableTargets) {
 }
 
 TEST(JointSmoother, TargetsBeyondLimitsStopInside) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   JointVector q0;
   for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
@@ -188,7 +173,7 @@ TEST(JointSmoother, FollowsA20HzRampOnSchedule) {
   // period, the command reaches each target as the next one arrives, at the stream's velocity.
   // (Limits high enough that one period suffices to settle; with the G1-like jerk limits the same
   // stream settles over more periods.)
-  JointSmootherConfig c = g1_like_config();
+  JointSmootherConfig c = g1_limits();
   for (auto& L : c.joints) {
     L.max_acceleration_rad_s2 = 50.0;
     L.max_jerk_rad_s3 = 5000.0;
@@ -229,7 +214,7 @@ TEST(JointSmoother, FollowsA20HzRampOnSchedule) {
 }
 
 TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   JointVector q0;
   for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
@@ -255,7 +240,7 @@ TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
 }
 
 TEST(JointSmoother, HoldStopsOnTheLastTargetWithoutExtrapolating) {
-  JointSmootherConfig c = g1_like_config();
+  JointSmootherConfig c = g1_limits();
   for (auto& L : c.joints) {
     L.max_acceleration_rad_s2 = 50.0;
     L.max_jerk_rad_s3 = 5000.0;
@@ -288,7 +273,7 @@ TEST(JointSmoother, HoldStopsOnTheLastTargetWithoutExtrapolating) {
 }
 
 TEST(JointSmoother, ResetClampsStateAndHoldStops) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   JointVector q, dq;
   for (int i = 0; i < kSmoothedJoints; ++i) {
@@ -314,7 +299,7 @@ TEST(JointSmoother, ResetClampsStateAndHoldStops) {
 TEST(JointSmoother, ConfigValidation) {
   JointSmootherConfig c;  // limits left empty
   EXPECT_THROW({ JointSmoother s(c); }, std::invalid_argument);
-  c = g1_like_config();
+  c = g1_limits();
   c.joints[5].max_jerk_rad_s3 = 0;
   try {
     JointSmoother s(c);
@@ -322,13 +307,13 @@ TEST(JointSmoother, ConfigValidation) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("joints[5].max_jerk"), std::string::npos) << e.what();
   }
-  c = g1_like_config();
+  c = g1_limits();
   c.target_period_s = 0.001;
   EXPECT_THROW({ JointSmoother s(c); }, std::invalid_argument);
 }
 
 TEST(JointSmoother, NoAllocationAfterConstruction) {
-  const JointSmootherConfig c = g1_like_config();
+  const JointSmootherConfig c = g1_limits();
   JointSmoother sm(c);
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -397,7 +382,7 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
 // rounding (0.25 rad at a = 50 rad/s^2, j = 1000 rad/s^3): the controller's Dex3 postures hit it
 // (closed thumb_2 at 0.26 rad, target 0.01 inside the limit margin). The smoother must still move.
 TEST(JointSmoother, ProfileBoundaryMoveStillReachesItsTarget) {
-  JointSmootherConfig c = g1_like_config();
+  JointSmootherConfig c = g1_limits();
   c.limit_margin_rad = 0.01;
   for (int h = 0; h < spec::kNumHandJoints; ++h) {
     JointLimit& j = c.joints[static_cast<size_t>(smoothed_hand_index(h))];
