@@ -7,6 +7,9 @@ loop:
   rate_hz: 500.0                 # control rate
   realtime_priority: 80          # SCHED_FIFO priority to ask for (0 = don't); failure is reported, not fatal
   require_realtime: false        # true: refuse to run without SCHED_FIFO (for the real robot)
+  receive_priority: 0            # SCHED_FIFO priority of the LCM receive threads, below the loop's (0 = don't);
+                                 # reported, not fatal. Measured on the shared 2-core machine (load 9): 70 made
+                                 # the chunk latency worse (p50 60 -> 140 us), so it is off by default
   lock_memory: false             # true: mlockall + prefault stack and heap (real robot: no page faults in the
                                  # loop); a refusal (ulimit -l, CAP_IPC_LOCK) is reported, not fatal
   status_rate_hz: 50.0           # controller status publish rate

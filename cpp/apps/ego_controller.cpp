@@ -112,8 +112,9 @@ int main(int argc, char** argv) {
   ControlLoop loop(*ctl, *links, clock, LoopTiming::from_config(cfg, args.duration_s));
 
   const RealtimeResult mem = cfg.lock_memory ? lock_memory() : RealtimeResult{false, "not requested"};
-  bridge->start();  // before SCHED_FIFO: the bridge's threads keep the normal policy
-  const RealtimeResult rt = request_fifo(args.clock == "wall" ? cfg.realtime_priority : 0);
+  const bool wall_clock = args.clock == "wall";  // lock-step with a simulator: no real-time requests
+  bridge->start(wall_clock ? cfg.receive_priority : 0);  // before the loop's SCHED_FIFO: the publisher keeps the normal policy
+  const RealtimeResult rt = request_fifo(wall_clock ? cfg.realtime_priority : 0);
   if (!rt.ok && cfg.require_realtime) {
     std::fprintf(stderr, "ego_controller: real-time priority required (loop.require_realtime) but %s\n", rt.what.c_str());
     bridge->stop();
@@ -122,8 +123,9 @@ int main(int argc, char** argv) {
   ctl->set_realtime(rt.ok);
   ctl->set_memory_locked(mem.ok);
   if (!args.quiet)
-    std::fprintf(stderr, "ego_controller: %.0f Hz, clock=%s, lcm=%s, suffix='%s', realtime: %s, memory: %s\n", cfg.rate_hz,
-                 args.clock.c_str(), args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(), mem.what.c_str());
+    std::fprintf(stderr, "ego_controller: %.0f Hz, clock=%s, lcm=%s, suffix='%s', realtime: %s, receive thread: %s, memory: %s\n",
+                 cfg.rate_hz, args.clock.c_str(), args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(),
+                 bridge->receive_realtime().what.c_str(), mem.what.c_str());
 
   // An external clock: until the simulator's first tick, announce readiness with a status every
   // 100 ms (wall time), so a lock-step simulator knows it can start.

@@ -15,6 +15,7 @@ struct ControllerConfig {
   double rate_hz = 500.0;            // control rate [Hz]
   int realtime_priority = 80;        // SCHED_FIFO priority to request (0: don't)
   bool require_realtime = false;     // refuse to start without SCHED_FIFO
+  int receive_priority = 0;          // SCHED_FIFO priority of the LCM receive threads (0: don't); reported, not required
   bool lock_memory = false;          // mlockall + prefault stack and heap (real hardware); reported, not required
   double status_rate_hz = 50.0;      // status publish rate [Hz]
 

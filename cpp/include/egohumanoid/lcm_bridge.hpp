@@ -17,6 +17,7 @@
 #include "egohumanoid/channels_generated.hpp"
 #include "egohumanoid/clock.hpp"
 #include "egohumanoid/loop_links.hpp"
+#include "egohumanoid/realtime.hpp"
 #include "egohumanoid/sim_clock_gate.hpp"
 
 namespace egohumanoid {
@@ -61,15 +62,22 @@ class LcmBridge {
   LcmBridge(const LcmBridge&) = delete;
   LcmBridge& operator=(const LcmBridge&) = delete;
 
-  void start();
+  // Starts the receive and publisher threads; returns once the receive thread has subscribed.
+  // receive_priority > 0: the receive thread asks for SCHED_FIFO at that priority before it
+  // subscribes, so LCM's own receive thread (created on subscription) inherits it (for a robot
+  // computer with cores to spare; on the shared 2-core test machine it made chunks slower, see
+  // config/controller.yaml). A refusal is reported (receive_realtime()), never fatal.
+  void start(int receive_priority = 0);
   void stop();
+  // What the receive thread obtained (valid after start()).
+  const RealtimeResult& receive_realtime() const { return rx_rt_; }
 
   const BridgeCounters& counters() const { return counters_; }
   std::string last_error() const;
   ChunkLatencyBreakdown chunk_latency() const;
 
  private:
-  void receive_loop();
+  void receive_loop(int priority);
   void publish_loop();
   void reject(const std::string& what, std::atomic<int64_t>& counter);
   void on_state(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -87,6 +95,8 @@ class LcmBridge {
   BridgeCounters counters_;
   std::atomic<bool> running_{false};
   std::thread rx_thread_, tx_thread_;
+  RealtimeResult rx_rt_{false, "not requested"};
+  std::atomic<bool> subscribed_{false};
   mutable std::mutex err_mu_;
   std::string last_error_;
   int64_t last_error_seq_ = 0;

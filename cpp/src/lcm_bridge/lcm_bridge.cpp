@@ -113,17 +113,14 @@ LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, LoopLinks&
     : lcm_(url), ch_(std::move(channels)), links_(links), clock_(clock), sim_clock_(sim_clock) {
   if (sim_clock_ != nullptr) gate_.emplace(*sim_clock_, max_clock_jump_us);
   if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
-  lcm_.subscribe(ch_.robot_state, &LcmBridge::on_state, this);
-  lcm_.subscribe(ch_.action_chunk, &LcmBridge::on_chunk, this);
-  lcm_.subscribe(ch_.operator_command, &LcmBridge::on_operator, this);
-  if (sim_clock_ != nullptr) lcm_.subscribe(ch_.sim_clock, &LcmBridge::on_clock, this);
 }
 
 LcmBridge::~LcmBridge() { stop(); }
 
-void LcmBridge::start() {
+void LcmBridge::start(int receive_priority) {
   if (running_.exchange(true)) return;
-  rx_thread_ = std::thread(&LcmBridge::receive_loop, this);
+  rx_thread_ = std::thread(&LcmBridge::receive_loop, this, receive_priority);
+  subscribed_.wait(false, std::memory_order_acquire);
   tx_thread_ = std::thread(&LcmBridge::publish_loop, this);
 }
 
@@ -166,7 +163,16 @@ ChunkLatencyBreakdown LcmBridge::chunk_latency() const {
   return b;
 }
 
-void LcmBridge::receive_loop() {
+void LcmBridge::receive_loop(int priority) {
+  if (priority > 0) rx_rt_ = request_fifo(priority);
+  // Subscribing creates LCM's own receive thread (udpm): from here, so it inherits this thread's
+  // scheduling policy.
+  lcm_.subscribe(ch_.robot_state, &LcmBridge::on_state, this);
+  lcm_.subscribe(ch_.action_chunk, &LcmBridge::on_chunk, this);
+  lcm_.subscribe(ch_.operator_command, &LcmBridge::on_operator, this);
+  if (sim_clock_ != nullptr) lcm_.subscribe(ch_.sim_clock, &LcmBridge::on_clock, this);
+  subscribed_.store(true, std::memory_order_release);
+  subscribed_.notify_all();
   while (running_.load()) lcm_.handleTimeout(20);
 }
 

@@ -47,6 +47,7 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"realtime_priority", scalar(&C::realtime_priority)},
         {"require_realtime", scalar(&C::require_realtime)},
         {"lock_memory", scalar(&C::lock_memory)},
+        {"receive_priority", scalar(&C::receive_priority)},
         {"status_rate_hz", scalar(&C::status_rate_hz)}}},
       {"timeouts",
        {{"chunk_timeout_ms", scalar(&C::chunk_timeout_ms)},

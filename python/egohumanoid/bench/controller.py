@@ -1,9 +1,20 @@
 """`egohumanoid bench controller`: IK, full control cycle, ruckig smoothing and LCM chunk latency.
 
-Runs the C++ benchmark executables (build/bin/ego_bench_ik, ego_bench_cycle, ego_bench_smoother),
-then the real ego_controller process over LCM in a private network namespace, and prints one JSON
-object (with --json) holding every figure, the issue's targets and whether each is met. The IK
-baseline (KDL's ChainIkSolverPos_NR_JL) is measured on the same poses in the same run.
+Runs the C++ benchmark executables (build/bin/ego_bench_ik, ego_bench_cycle, ego_bench_smoother,
+ego_bench_udp), then the real ego_controller process over LCM in a private network namespace, and
+prints one JSON object (with --json) holding every figure, the issue's targets and whether each is
+met. Baselines are measured in the same run: KDL's ChainIkSolverPos_NR_JL on the same poses for
+the IK, a raw UDP round trip on loopback (ego_bench_udp) for the LCM chunk latency.
+
+The chunk latency is broken down (p50/p99 each, [us]):
+  lcm_publisher_encode   the sender's encode of the chunk (Python LCM), before it is sent
+  lcm_chunk_wire         sent -> the controller's LCM callback (kernel, LCM's receive thread, the
+                         bridge's receive-thread wake-up); publish_timestamp_us is stamped at the send
+  lcm_chunk_decode       callback -> handed to the control thread (decode off the wire, checks)
+  lcm_chunk_latency      wire + decode: sent -> ready for the control thread (the issue's figure)
+  lcm_chunk_pickup       handed over -> taken by the control thread's next cycle (by design up to
+                         one period, 2 ms at 500 Hz: the cycle, not the transport, sets it)
+with the machine's load average, since absolute figures on a shared machine drift.
 """
 
 from __future__ import annotations
@@ -29,6 +40,7 @@ TARGETS = {
     "ik_warm_mean_us": ("<=", 30.0),
     "ik_warm_p99_us": ("<=", 100.0),
     "cycle_p99_us": ("<=", 250.0),
+    "lcm_chunk_latency_p99_us": ("<=", 200.0),  # on an idle machine (see load_average_1min)
 }
 
 
@@ -54,8 +66,11 @@ def _run_json(cmd: list[str], what: str) -> dict:
     return out
 
 
-def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
-    """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures."""
+def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: dict | None = None) -> dict:
+    """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures
+    (config_overrides: controller.yaml sections to override, e.g. {"loop": {"receive_priority": 0}})."""
+    import os
+    import struct
     import uuid
 
     import lcm
@@ -69,15 +84,23 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
     status: list = []
     lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
     actions = np.zeros((50, 18), np.float32)
-    with ControllerProcess(url, suffix, clock="wall", log_dir=REPO_ROOT / "build" / "logs") as proc:
+    with ControllerProcess(url, suffix, clock="wall", log_dir=REPO_ROOT / "build" / "logs",
+                           config_overrides=config_overrides) as proc:
         t_end = time.monotonic() + 10.0
         while not status and time.monotonic() < t_end:  # wait until the controller is up
             lc.handle_timeout(50)
         if not status:
             raise RuntimeError(f"ego_controller sent no status:\n{proc.log_tail()}")
+        encode_us: list[float] = []
         for seq in range(1, n_chunks + 1):
-            t = now_us()
-            lc.publish(ch["action_chunk"], chunk_message(actions, seq, t, t).encode())
+            t0 = now_us()
+            data = chunk_message(actions, seq, t0, t0).encode()
+            t1 = now_us()
+            # publish_timestamp_us (bytes 24..32 after the hash, seq and obs stamp) is the send time;
+            # the encode is the publisher's own cost, reported on its own.
+            data = data[:24] + struct.pack(">q", t1) + data[32:]
+            lc.publish(ch["action_chunk"], data)
+            encode_us.append(float(t1 - t0))
             t_next = time.monotonic() + 1.0 / rate_hz
             while time.monotonic() < t_next:
                 lc.handle_timeout(max(1, int((t_next - time.monotonic()) * 1000)))
@@ -86,10 +109,17 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
             lc.handle_timeout(50)
         st = status[-1]
     return {"lcm_chunk_latency_p50_us": st.chunk_latency_p50_us, "lcm_chunk_latency_p99_us": st.chunk_latency_p99_us,
+            "lcm_publisher_encode_p50_us": float(np.percentile(encode_us, 50)),
+            "lcm_publisher_encode_p99_us": float(np.percentile(encode_us, 99)),
+            "lcm_chunk_wire_p50_us": st.chunk_wire_p50_us, "lcm_chunk_wire_p99_us": st.chunk_wire_p99_us,
+            "lcm_chunk_decode_p50_us": st.chunk_decode_p50_us, "lcm_chunk_decode_p99_us": st.chunk_decode_p99_us,
+            "lcm_chunk_pickup_p50_us": st.chunk_pickup_p50_us, "lcm_chunk_pickup_p99_us": st.chunk_pickup_p99_us,
             "lcm_chunks_sent": n_chunks, "lcm_chunks_received": st.chunks_received,
+            "lcm_chunks_superseded": st.chunks_superseded,
             "controller_cycle_mean_us": st.cycle_mean_us, "controller_cycle_p99_us": st.cycle_p99_us,
             "controller_overruns": st.overruns, "controller_cycles": st.cycles,
-            "controller_realtime_priority": bool(st.realtime_priority)}
+            "controller_realtime_priority": bool(st.realtime_priority),
+            "load_average_1min": os.getloadavg()[0]}
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -102,6 +132,7 @@ def run(args: argparse.Namespace) -> dict:
         ("control cycle", [str(build_binary("ego_bench_cycle")), "--seconds", str(args.cycle_seconds),
                            "--seed", str(args.seed)]),
         ("ruckig smoother", [str(build_binary("ego_bench_smoother")), "--seed", str(args.seed)]),
+        ("raw UDP round trip (LCM baseline)", [str(build_binary("ego_bench_udp"))]),
     ]
     for i, (what, cmd) in enumerate(steps, 1):
         print(f"[{i}/{len(steps) + 1}] {what} ...", file=sys.stderr, flush=True)
