@@ -1,12 +1,19 @@
 // The clocks: WallClock paces with absolute deadlines, ExternalClock never goes backwards and
-// wakes its waiter, SimClockGate's jump rule (rejected and counted unless 3 ticks confirm).
+// wakes its waiter, SimClockGate's jump rule (rejected and counted unless 3 ticks confirm), and
+// the real-time requests (reported, never assumed).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <thread>
 
+#include <sys/mman.h>
+
+#include <fstream>
+#include <string>
+
 #include "egohumanoid/clock.hpp"
+#include "egohumanoid/realtime.hpp"
 #include "egohumanoid/sim_clock_gate.hpp"
 
 using namespace egohumanoid;
@@ -93,4 +100,23 @@ TEST(SimClockGate, BackwardsTicksAreRejected) {
   ASSERT_EQ(g.offer(10'000), V::kAccepted);
   EXPECT_EQ(g.offer(8000), V::kBackwards);
   EXPECT_EQ(c.now_us(), 10'000);
+}
+
+// lock_memory(): either the memory is really locked (VmLck in /proc/self/status) or the refusal
+// says what to change; request_fifo() likewise.
+TEST(Realtime, LockMemoryLocksOrSaysWhy) {
+  const RealtimeResult r = lock_memory(64 * 1024, 1024 * 1024);
+  std::ifstream f("/proc/self/status");
+  long locked_kb = -1;
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind("VmLck:", 0) == 0) locked_kb = std::atol(line.c_str() + 6);
+  if (r.ok) {
+    EXPECT_GT(locked_kb, 1000) << r.what;
+    EXPECT_NE(r.what.find("memory locked"), std::string::npos) << r.what;
+    munlockall();
+  } else {
+    EXPECT_NE(r.what.find("ulimit -l"), std::string::npos) << "a refusal names the remedy: " << r.what;
+  }
+  EXPECT_FALSE(request_fifo(0).ok);
+  EXPECT_EQ(request_fifo(0).what, "not requested");
 }

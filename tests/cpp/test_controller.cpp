@@ -231,6 +231,17 @@ TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
   EXPECT_DOUBLE_EQ(c.rate_hz, 500.0);
 }
 
+TEST(ControllerConfig, RealtimeOptionsParseAndMemoryLockShowsInTheStatus) {
+  const ControllerConfig c = parse_controller_config("loop: {lock_memory: true, receive_priority: 60}\n");
+  EXPECT_TRUE(c.lock_memory);
+  EXPECT_EQ(c.receive_priority, 60);
+  EXPECT_FALSE(ControllerConfig{}.lock_memory) << "off by default (laptops, CI)";
+  Rig r(c);
+  EXPECT_FALSE(r.ctl.status(0).memory_locked);
+  r.ctl.set_memory_locked(true);
+  EXPECT_TRUE(r.ctl.status(0).memory_locked);
+}
+
 TEST(Controller, AntiWindupUnreachableTargetRestartsFromTheReachedPose) {
   ControllerConfig cfg;
   cfg.chunk_timeout_ms = 5000;
