@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "capi_util.hpp"
 #include "ego_kinematics.h"
@@ -27,38 +29,38 @@ bool all_finite(const double* v, int n) {
   return true;
 }
 
+// The fields ego_ik_config mirrors, listed once for both directions (same names; the C struct's
+// int32_t / uint64_t are IkConfig's int / uint64_t). closest_from_seed (bool vs int32) is converted
+// on its own.
+constexpr auto kIkFields = std::make_tuple(
+    std::make_pair(&IkConfig::pos_tolerance_m, &ego_ik_config::pos_tolerance_m),
+    std::make_pair(&IkConfig::rot_tolerance_rad, &ego_ik_config::rot_tolerance_rad),
+    std::make_pair(&IkConfig::pos_weight, &ego_ik_config::pos_weight),
+    std::make_pair(&IkConfig::rot_weight, &ego_ik_config::rot_weight),
+    std::make_pair(&IkConfig::max_iterations, &ego_ik_config::max_iterations),
+    std::make_pair(&IkConfig::max_attempts, &ego_ik_config::max_attempts),
+    std::make_pair(&IkConfig::attempt_iterations, &ego_ik_config::attempt_iterations),
+    std::make_pair(&IkConfig::stall_window, &ego_ik_config::stall_window),
+    std::make_pair(&IkConfig::stall_ratio, &ego_ik_config::stall_ratio),
+    std::make_pair(&IkConfig::damping_scale, &ego_ik_config::damping_scale),
+    std::make_pair(&IkConfig::damping_floor, &ego_ik_config::damping_floor),
+    std::make_pair(&IkConfig::restart_seed, &ego_ik_config::restart_seed));
+
+template <class F>
+void each_ik_field(F&& f) {
+  std::apply([&](auto... field) { (f(field.first, field.second), ...); }, kIkFields);
+}
+
 IkConfig from_c(const ego_ik_config& c) {
   IkConfig k;
-  k.pos_tolerance_m = c.pos_tolerance_m;
-  k.rot_tolerance_rad = c.rot_tolerance_rad;
-  k.pos_weight = c.pos_weight;
-  k.rot_weight = c.rot_weight;
-  k.max_iterations = c.max_iterations;
-  k.max_attempts = c.max_attempts;
-  k.attempt_iterations = c.attempt_iterations;
-  k.stall_window = c.stall_window;
-  k.stall_ratio = c.stall_ratio;
-  k.damping_scale = c.damping_scale;
-  k.damping_floor = c.damping_floor;
-  k.restart_seed = c.restart_seed;
+  each_ik_field([&](auto cpp, auto cc) { k.*cpp = c.*cc; });
   k.closest_from_seed = c.closest_from_seed != 0;
   return k;
 }
 
 ego_ik_config to_c(const IkConfig& k) {
   ego_ik_config c{};
-  c.pos_tolerance_m = k.pos_tolerance_m;
-  c.rot_tolerance_rad = k.rot_tolerance_rad;
-  c.pos_weight = k.pos_weight;
-  c.rot_weight = k.rot_weight;
-  c.max_iterations = k.max_iterations;
-  c.max_attempts = k.max_attempts;
-  c.attempt_iterations = k.attempt_iterations;
-  c.stall_window = k.stall_window;
-  c.stall_ratio = k.stall_ratio;
-  c.damping_scale = k.damping_scale;
-  c.damping_floor = k.damping_floor;
-  c.restart_seed = k.restart_seed;
+  each_ik_field([&](auto cpp, auto cc) { c.*cc = k.*cpp; });
   c.closest_from_seed = k.closest_from_seed ? 1 : 0;
   c.reserved = 0;
   return c;
