@@ -295,3 +295,12 @@ TEST(ControlLoop, NoAllocationPerCycle) {
   }
   EXPECT_EQ(g_allocations.load() - before, 0) << "a loop cycle allocated";
 }
+
+TEST(ControlLoop, AStoppedSimClockEndsTheLoopBeforeItsFirstCycle) {
+  Rig r;
+  ExternalClock sim;
+  ControlLoop loop(r.ctl, *r.links, sim, r.timing, &fake_timer);
+  sim.stop();  // e.g. a signal before the simulator's first tick
+  EXPECT_FALSE(loop.run_once());
+  EXPECT_EQ(loop.cycles_run(), 0);
+}

@@ -67,6 +67,7 @@ bool ControlLoop::run_once() noexcept {
   if (!begun_) {
     if (!clock_.started()) return false;
     const int64_t now = clock_.now_us();
+    if (now > INT64_MAX - 2 * P) return false;  // a stopped external clock reads INT64_MAX
     // Wall: the next multiple of the period. Sim: the simulator's time, rounded up to a period.
     t_next_ = clock_.external() ? (now + P - 1) / P * P : (now / P + 1) * P;
     t_end_ = timing_.duration_us > 0 ? t_next_ + timing_.duration_us : INT64_MAX;
