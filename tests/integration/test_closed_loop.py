@@ -194,7 +194,7 @@ def test_two_lockstep_runs_record_the_same_commands(run_spec):
     assert len(moving) > 10, "the compared run moves (not a trivially constant command stream)"
 
 
-def _publish_malformed(spec, seen) -> None:
+def _publish_malformed(spec, seen, pump) -> None:
     """One or more bad messages on every input channel of the controller, the sim and the client."""
     import lcm
     from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, operator_command_t,
@@ -240,9 +240,18 @@ def _publish_malformed(spec, seen) -> None:
         c.actions = [[fill] * dim for _ in range(steps)]
         c.policy = "malformed"
         return c
+    def after_some_cycles() -> None:
+        """Chunks are latest-wins: let the control thread take one before the next is sent."""
+        t, t_end = seen[-1].timestamp_us, time.monotonic() + 30
+        while seen[-1].timestamp_us < t + 40_000:
+            pump(0.01)
+            assert time.monotonic() < t_end, "no controller status for 30 s"
     lc.publish(ch.action_chunk, chunk(fill=float("nan")).encode())
+    after_some_cycles()
     lc.publish(ch.action_chunk, chunk(steps=3).encode())
+    after_some_cycles()
     lc.publish(ch.action_chunk, chunk(fill=0.5).encode())   # 0.5 m per step: beyond the bounds (bins too)
+    after_some_cycles()
     st = robot_state_t()
     st.timestamp_us, st.q, st.base_quat = now, [float("nan")] * 29, [1.0, 0, 0, 0]
     lc.publish(ch.robot_state, st.encode())
@@ -258,6 +267,7 @@ def _publish_malformed(spec, seen) -> None:
     c = chunk()                                   # stale: computed from an observation older than the current
     c.seq, c.obs_timestamp_us = 1, now - 1_000_000
     lc.publish(ch.action_chunk, c.encode())
+    after_some_cycles()
     for t in (-5, now - 1_000_000):               # a negative and a backwards sim clock
         clk = sim_clock_t()
         clk.timestamp_us, clk.step = t, 0
@@ -287,7 +297,7 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
             la.check()
             assert time.monotonic() - t0 < 60
         before = seen[-1]
-        _publish_malformed(spec, seen)
+        _publish_malformed(spec, seen, pump)
         _wait_sim(la, 60)
         la.check()          # everyone still alive: the run went on
     summ = json.loads(la.sim_summary.read_text())
@@ -303,10 +313,12 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
     # controller: state (garbage, NaN, zero quaternion, timestamp 0), operator (garbage, unknown command),
     # clock (garbage, negative, backwards), chunk (garbage); chunks: NaN, shape, bounds, stale
     assert after["messages_rejected"] - before.messages_rejected == 10
-    assert after["reject_nonfinite"] - before.reject_nonfinite == 1
-    assert after["reject_shape"] - before.reject_shape == 1
-    assert after["reject_bounds"] - before.reject_bounds == 1
-    assert after["reject_stale"] - before.reject_stale == 1
+    # Chunks are latest-wins: a malformed chunk the policy's next chunk replaced before the control
+    # thread's next cycle is counted as superseded instead of by its rule (rare: they are spaced).
+    got = {k: after[k] - getattr(before, k) for k in ("reject_nonfinite", "reject_shape", "reject_bounds", "reject_stale")}
+    superseded = after["chunks_superseded"] - before.chunks_superseded
+    assert all(v <= 1 for v in got.values()), got
+    assert sum(got.values()) + superseded >= 4, (got, superseded)
     assert after["mode_name"] == "RUNNING", "the run goes on"
     assert summ["final_base"]["pos"][0] > 0.5, "and the robot kept walking"
     assert summ["steps"] == int(round(4.0 / 0.002))
