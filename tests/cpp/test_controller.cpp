@@ -231,6 +231,17 @@ TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
   EXPECT_DOUBLE_EQ(c.rate_hz, 500.0);
 }
 
+TEST(ControllerConfig, RealtimeOptionsParseAndMemoryLockShowsInTheStatus) {
+  const ControllerConfig c = parse_controller_config("loop: {lock_memory: true, receive_priority: 60}\n");
+  EXPECT_TRUE(c.lock_memory);
+  EXPECT_EQ(c.receive_priority, 60);
+  EXPECT_FALSE(ControllerConfig{}.lock_memory) << "off by default (laptops, CI)";
+  Rig r(c);
+  EXPECT_FALSE(r.ctl.status(0).memory_locked);
+  r.ctl.set_memory_locked(true);
+  EXPECT_TRUE(r.ctl.status(0).memory_locked);
+}
+
 TEST(Controller, AntiWindupUnreachableTargetRestartsFromTheReachedPose) {
   ControllerConfig cfg;
   cfg.chunk_timeout_ms = 5000;
@@ -275,6 +286,23 @@ TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
   r.run(100);  // into HOLD (no fresh chunk) and through it
   r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
   r.run(5);
+  // Every other mode change and its error text: RESET out of ESTOP, START, operator HOLD, RESET,
+  // a rejected chunk, and a state that makes the cycle stale (HOLD: robot state stale).
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  r.run(3);
+  r.ctl.on_operator({r.t, OperatorAction::kStart}, r.t);
+  c.seq = 100;
+  c.obs_timestamp_us = r.t;
+  r.ctl.on_chunk(c, r.t);
+  r.run(10);
+  r.ctl.on_operator({r.t, OperatorAction::kHold}, r.t);
+  r.run(3);
+  r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
+  c.seq = 101;
+  c.actions[5] = std::nanf("");
+  r.ctl.on_chunk(c, r.t);
+  r.run(30, /*feed_state=*/false);
+  (void)r.ctl.status(r.t);
   EXPECT_EQ(g_allocations.load() - before, 0) << "the control cycle allocated";
 }
 
