@@ -102,6 +102,7 @@ class RunSpec:
     depth: bool = False
     logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
+    prompt: str | None = None                    # task instruction for the policy (None: the policy's default)
 
 
 class Launcher:
@@ -174,6 +175,8 @@ class Launcher:
             argv.append("--lockstep")
         if self.spec.chunk_every_n_frames is not None:
             argv += ["--every", str(self.spec.chunk_every_n_frames)]
+        if self.spec.prompt:
+            argv += ["--prompt", self.spec.prompt]
         return argv
 
     def _gen_suffix(self) -> str:

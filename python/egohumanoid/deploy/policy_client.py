@@ -65,10 +65,11 @@ class PolicyClient:
     """One policy on one LCM link. Single-threaded: ``run()`` handles messages and infers."""
 
     def __init__(self, policy: Policy, cfg: ClientConfig, url: str, suffix: str = "", lockstep: bool = False,
-                 with_kinematics: bool = True):
+                 with_kinematics: bool = True, prompt: str | None = None):
         from egolcm import action_chunk_t, camera_image_t, robot_state_t
         self.T_chunk, self.T_img, self.T_state = action_chunk_t, camera_image_t, robot_state_t
         self.policy, self.cfg, self.lockstep = policy, cfg, lockstep
+        self.prompt = prompt or None         # the task instruction put on every Observation
         self.ch = Channels(suffix)
         self.lc = lcm.LCM(check_url(url))
         self.lc.subscribe(self.ch.camera_rgb, self._on_image)
@@ -170,7 +171,8 @@ class PolicyClient:
         ee = self.kin.poses(q, hq) if (self.kin is not None and q is not None) else None
         return Observation(timestamp_us=int(m.timestamp_us), seq=int(m.seq), image=img, depth=self.depth.get(m.seq),
                            q=q, hand_q=hq, base_pos=None if s is None else np.asarray(s.base_pos),
-                           base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee)
+                           base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee,
+                           instruction=self.prompt)
 
     def answer(self) -> bool:
         """Infer on the pending frame if it is due; True if a chunk was published."""
@@ -227,7 +229,8 @@ class PolicyClient:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True, help="replay:PATH, scripted:NAME or python:MODULE:ATTR")
+    p.add_argument("--policy", required=True, help="replay:PATH, scripted:NAME, vla:CHECKPOINT or python:MODULE:ATTR")
+    p.add_argument("--prompt", default=None, help="the task instruction on every observation (default: the policy's)")
     p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
     p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
     p.add_argument("--lcm-url", default=lcm_url())
@@ -246,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg = load_client_config(args.config)
     if args.every is not None:
         cfg = dataclasses.replace(cfg, chunk_every_n_frames=args.every)
-    client = PolicyClient(make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep)
+    client = PolicyClient(make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep,
+                          prompt=args.prompt)
 
     def _stop(signum, frame):  # noqa: ARG001
         client.stop_requested = True

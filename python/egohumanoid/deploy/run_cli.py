@@ -28,7 +28,10 @@ log = logging.getLogger(__name__)
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="empty", help="sim scene: empty, table")
     p.add_argument("--policy", default="scripted:demo", help="replay:PATH (.npy/.csv, 18 columns at 20 Hz), "
-                   "scripted:NAME (reach, walk, turn, squat, grasp, demo) or python:MODULE:ATTR (your Policy)")
+                   "scripted:NAME (reach, walk, turn, squat, grasp, demo), vla:CHECKPOINT (the local VLA) or "
+                   "python:MODULE:ATTR (your Policy)")
+    p.add_argument("--prompt", default=None, help="task instruction given to the policy on every observation "
+                   "(default: the policy's own, for vla: the first task it was trained on)")
     p.add_argument("--duration", type=float, default=None,
                    help="simulated seconds (default: the policy's length + 1 s, or 10 s)")
     p.add_argument("--lockstep", action="store_true", help="deterministic: the sim's clock drives controller and policy")
@@ -155,8 +158,8 @@ def main(args: argparse.Namespace) -> int:
     spec = RunSpec(run_dir=Path(run_dir).resolve(), lcm_url=lcm_url(args.port), suffix=args.channel_suffix,
                    scene=args.scene, policy=absolute_policy_spec(args.policy), duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
-                   logger=args.logger, viewer=args.viewer)
-    meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
+                   logger=args.logger, viewer=args.viewer, prompt=args.prompt)
+    meta = {"scene": spec.scene, "policy": spec.policy, "prompt": spec.prompt, "duration_s": duration, "lockstep": spec.lockstep,
             "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
             "netns": netns.in_netns()}
     rc = 0

@@ -1,4 +1,5 @@
-"""Policy specs on the command line: ``replay:PATH``, ``scripted:NAME`` or ``python:MODULE:ATTR``.
+"""Policy specs on the command line: ``replay:PATH``, ``scripted:NAME``, ``vla:CHECKPOINT`` or
+``python:MODULE:ATTR``.
 
 ``make_policy(spec)`` builds one; a typo in the kind or the script name gets the closest known
 name suggested. Learned policies will register here under their own kind.
@@ -22,6 +23,13 @@ def _replay(arg: str) -> Policy:
 def _scripted(arg: str) -> Policy:
     from egohumanoid.policy.scripted import ScriptedPolicy
     return ScriptedPolicy(arg)
+
+
+def _vla(arg: str) -> Policy:
+    from egohumanoid.policy.vla import VlaPolicy
+    if not arg:
+        raise ValueError("vla needs a checkpoint: vla:PATH (a checkpoint folder or an `egohumanoid train` run folder)")
+    return VlaPolicy(arg)
 
 
 def _python(arg: str) -> Policy:
@@ -55,6 +63,7 @@ def _python(arg: str) -> Policy:
 KINDS: dict[str, tuple[Callable[[str], Policy], str]] = {
     "replay": (_replay, "replay:PATH  play an 18-D action file (.npy (T,18) or .csv) at 20 Hz"),
     "scripted": (_scripted, "scripted:NAME  one of reach, walk, turn, squat, grasp, demo"),
+    "vla": (_vla, "vla:CHECKPOINT  the local VLA (a checkpoint or `egohumanoid train` run folder)"),
     "python": (_python, "python:MODULE:ATTR  your Policy class/factory/instance (infer(obs) -> (50, 18), reset())"),
 }
 

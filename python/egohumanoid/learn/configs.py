@@ -1,0 +1,85 @@
+"""Training configs: frozen dataclasses in a registry, as openpi keeps them.
+
+``get_config(name)`` suggests the closest name on a typo; ``egohumanoid train --config NAME --set
+key=value`` overrides any field (dotted for the model: ``--set model.image_size=64``). The paper's
+recipe (pi0.5 fine-tuning on 8 x A100, batch 256, 20k steps, AdamW lr 5e-5, weight decay 1e-10,
+clip 1.0, cosine with 10k warmup, bf16) is scaled to a from-scratch model on 2 CPU cores: a
+larger learning rate (nothing pretrained to protect), short warmup, batch 32.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from dataclasses import dataclass, field
+
+from egohumanoid.learn.model import ModelConfig
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    name: str                                   # registry name (reported in the run)
+    datasets: tuple[str, ...] = ()              # LeRobot v2.1 folders; each frame's `source` column says robot/human
+    ratio: tuple[int, int] = (1, 1)             # robot:human samples per batch, exact ((1, 0) robot-only)
+    batch_size: int = 32                        # global batch (split across processes under torchrun)
+    steps: int = 2000                           # optimizer steps
+    lr: float = 3e-4                            # peak learning rate (AdamW)
+    warmup_steps: int = 100                     # linear warmup, then cosine decay to lr * final_lr_ratio
+    final_lr_ratio: float = 0.1                 # lr at the last step / peak lr
+    weight_decay: float = 1e-10                 # AdamW weight decay (the paper's, effectively none)
+    betas: tuple[float, float] = (0.9, 0.95)    # AdamW betas (openpi's)
+    clip_grad_norm: float = 1.0                 # global gradient-norm clip (the paper's)
+    ema_decay: float = 0.999                    # EMA of weights (warmed up: min(decay, (1+k)/(10+k))); 0 = off
+    precision: str = "auto"                     # auto (bf16 autocast where the CPU has bf16, else fp32), bf16, fp32
+    seed: int = 0                               # data order, noise and flow times, init
+    log_every: int = 10                         # CSV rows every N steps
+    save_every: int = 500                       # checkpoint every N steps (and at the end)
+    keep_checkpoints: int = 2                   # newest checkpoints kept
+    threads: int = 1                            # torch intra-op threads per process (0: torch's default); on a
+                                                # loaded shared 2-core machine 1 thread ran a step 10x faster than 2
+                                                # (OpenMP barriers wait on descheduled threads); raise it on an idle one
+    cache_dir: str = ""                         # frame cache folder ("" = <dataset>/.egohumanoid_cache)
+    model: ModelConfig = field(default_factory=ModelConfig)  # the network
+
+
+_REGISTRY: dict[str, TrainConfig] = {}
+
+
+def register(cfg: TrainConfig) -> TrainConfig:
+    if cfg.name in _REGISTRY:
+        raise ValueError(f"training config '{cfg.name}' registered twice")
+    _REGISTRY[cfg.name] = cfg
+    return cfg
+
+
+register(TrainConfig(name="cotrain", ratio=(1, 1)))                       # the paper's co-training, 1:1
+register(TrainConfig(name="cotrain_2to1", ratio=(2, 1), batch_size=30))  # more robot exposure
+register(TrainConfig(name="cotrain_1to2", ratio=(1, 2), batch_size=30))
+register(TrainConfig(name="robot_only", ratio=(1, 0)))
+register(TrainConfig(name="human_only", ratio=(0, 1)))
+# a 2,000-step smoke run of the full recipe (README: time on this machine)
+register(TrainConfig(name="smoke", ratio=(1, 1), steps=2000, save_every=1000))
+# overfit a few episodes: no warmup to speak of, no decay of the lr, no EMA lag
+register(TrainConfig(name="overfit", ratio=(1, 0), batch_size=16, steps=300, lr=1e-3, warmup_steps=10,
+                     final_lr_ratio=1.0, ema_decay=0.0, save_every=300, log_every=5))
+
+
+def names() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def get_config(name: str) -> TrainConfig:
+    if name not in _REGISTRY:
+        close = difflib.get_close_matches(name, names(), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise ValueError(f"unknown training config '{name}'{hint}; known: {', '.join(names())}")
+    return _REGISTRY[name]
+
+
+def to_dict(cfg) -> dict:
+    return dataclasses.asdict(cfg)
+
+
+def from_dict(d: dict) -> TrainConfig:
+    from egohumanoid.config import load_dataclass
+    return load_dataclass(TrainConfig, d, "train config")
