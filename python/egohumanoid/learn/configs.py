@@ -63,6 +63,13 @@ register(TrainConfig(name="smoke", ratio=(1, 1), steps=2000, save_every=1000))
 register(TrainConfig(name="overfit", ratio=(1, 0), batch_size=16, steps=300, lr=1e-3, warmup_steps=10,
                      final_lr_ratio=1.0, ema_decay=0.0, save_every=300, log_every=5))
 
+# a model small enough for the tests on a loaded 2-core machine (seconds per run), same code paths
+TINY_MODEL = ModelConfig(image_size=32, widths=(8, 16, 16, 16), blocks_per_stage=1, groups=4, text_buckets=512,
+                         text_dim=16, context_dim=64, flow_width=32, flow_hidden=64, flow_blocks=2,
+                         discrete_hidden=64)
+register(TrainConfig(name="tiny", ratio=(1, 0), batch_size=8, steps=60, lr=2e-3, warmup_steps=5,
+                     final_lr_ratio=1.0, ema_decay=0.0, save_every=60, log_every=5, model=TINY_MODEL))
+
 
 def names() -> list[str]:
     return sorted(_REGISTRY)

@@ -243,7 +243,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
                             ema[k].copy_(v)
             step += 1
             loss_v, parts = _global_mean(float(loss.detach()), parts, dd)
-            if step % cfg.log_every == 0 or step == end:
+            if step % cfg.log_every == 0 or step == cfg.steps:
                 now = time.monotonic()
                 sps = (step - last_step) * cfg.batch_size / max(now - t_last, 1e-9)
                 t_last, last_step = now, step
