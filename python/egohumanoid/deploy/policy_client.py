@@ -222,7 +222,7 @@ class PolicyClient:
         return 0
 
     def summary(self) -> dict:
-        return {"policy": self.policy.name, "frames": self.frames, "chunks": self.chunks,
+        return {"policy": self.policy.name, "prompt": self.prompt, "frames": self.frames, "chunks": self.chunks,
                 "inference_ms": _stats(self.inference_ms), "image_latency_ms": _stats(self.image_latency_ms),
                 "rejected": {k: dict(v) for k, v in self.rejected.items()},
                 "rejected_total": sum(sum(v.values()) for v in self.rejected.values()), "last_error": self.last_error}
