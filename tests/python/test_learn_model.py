@@ -82,3 +82,14 @@ def test_loss_ignores_padded_steps():
     assert float(m.loss(**args)[0]) == pytest.approx(float(base), rel=1e-6)
     m.velocity.forward = lambda x, t, ctx: garbage_on_padded(x, t, ctx, first=29)   # a real step does count
     assert float(m.loss(**args)[0]) > float(base) + 100.0
+
+
+def test_vla_spec_errors_and_relative_paths(tmp_path, monkeypatch):
+    from egohumanoid.deploy.launcher import absolute_policy_spec
+    from egohumanoid.policy.registry import make_policy
+    with pytest.raises(ValueError, match="no checkpoint"):
+        make_policy(f"vla:{tmp_path}")
+    with pytest.raises(ValueError, match="needs a checkpoint"):
+        make_policy("vla:")
+    monkeypatch.chdir(tmp_path)          # the launcher's children run in the repo root: paths made absolute
+    assert absolute_policy_spec("vla:runs/a") == f"vla:{tmp_path / 'runs' / 'a'}"

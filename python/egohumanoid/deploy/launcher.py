@@ -56,10 +56,11 @@ def _die_with_parent() -> None:
 
 
 def absolute_policy_spec(policy: str) -> str:
-    """``replay:rel/path.npy`` -> ``replay:/abs/rel/path.npy`` (relative to this process's working directory)."""
+    """``replay:rel/path.npy`` -> ``replay:/abs/rel/path.npy`` (relative to this process's working directory);
+    the same for ``vla:CHECKPOINT``."""
     kind, sep, arg = policy.partition(":")
-    if kind == "replay" and sep and arg:
-        return f"replay:{Path(arg).expanduser().resolve()}"
+    if kind in ("replay", "vla") and sep and arg:
+        return f"{kind}:{Path(arg).expanduser().resolve()}"
     return policy
 
 
