@@ -54,6 +54,7 @@ def test_sampled_chunk_is_in_the_action_space():
     assert set(bins.unique().tolist()) <= {-1.0, 0.0, 1.0} and set(grip.unique().tolist()) <= {0.0, 1.0}
 
 
+@torch.no_grad()
 def test_loss_ignores_padded_steps():
     torch.manual_seed(0)
     m = VLA(TINY_MODEL)
@@ -93,3 +94,20 @@ def test_vla_spec_errors_and_relative_paths(tmp_path, monkeypatch):
         make_policy("vla:")
     monkeypatch.chdir(tmp_path)          # the launcher's children run in the repo root: paths made absolute
     assert absolute_policy_spec("vla:runs/a") == f"vla:{tmp_path / 'runs' / 'a'}"
+
+
+def test_prompt_reaches_the_policy_client_command_line(tmp_path):
+    from egohumanoid.deploy.launcher import Launcher, RunSpec
+    import argparse
+    from pathlib import Path
+
+    from egohumanoid.deploy.run_cli import add_arguments
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    assert p.parse_args(["--policy", "vla:x", "--prompt", "walk forward"]).prompt == "walk forward"
+    spec_ = RunSpec(run_dir=tmp_path / "r", lcm_url="udpm://239.255.76.67:7667?ttl=0", policy="vla:ck",
+                    prompt="turn left")
+    argv = Launcher(spec_).client_argv()
+    assert argv[argv.index("--prompt") + 1] == "turn left"
+    assert argv[argv.index("--policy") + 1] == f"vla:{Path('ck').resolve()}"
+    assert "--prompt" not in Launcher(RunSpec(run_dir=tmp_path / "s", lcm_url="udpm://239.255.76.67:7667?ttl=0")).client_argv()
