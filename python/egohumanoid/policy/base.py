@@ -25,8 +25,8 @@ class Observation:
     base_pos: np.ndarray | None = None         # (3,) pelvis in the world [m]
     base_quat: np.ndarray | None = None        # (4,) w x y z
     ee_poses_base: np.ndarray | None = None    # (2, 4, 4) left, right palm frames in the base frame
-    instruction: str | None = None             # the task instruction (language prompt); None: the policy's default
     extras: dict = field(default_factory=dict)
+    instruction: str | None = None             # the task instruction (language prompt); None: the policy's default
 
 
 @runtime_checkable
