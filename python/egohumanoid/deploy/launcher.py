@@ -56,10 +56,11 @@ def _die_with_parent() -> None:
 
 
 def absolute_policy_spec(policy: str) -> str:
-    """``replay:rel/path.npy`` -> ``replay:/abs/rel/path.npy`` (relative to this process's working directory)."""
+    """``replay:rel/path.npy`` -> ``replay:/abs/rel/path.npy`` (relative to this process's working directory);
+    the same for ``vla:CHECKPOINT``."""
     kind, sep, arg = policy.partition(":")
-    if kind == "replay" and sep and arg:
-        return f"replay:{Path(arg).expanduser().resolve()}"
+    if kind in ("replay", "vla") and sep and arg:
+        return f"{kind}:{Path(arg).expanduser().resolve()}"
     return policy
 
 
@@ -102,6 +103,7 @@ class RunSpec:
     depth: bool = False
     logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
+    prompt: str | None = None                    # task instruction for the policy (None: the policy's default)
 
 
 class Launcher:
@@ -174,6 +176,8 @@ class Launcher:
             argv.append("--lockstep")
         if self.spec.chunk_every_n_frames is not None:
             argv += ["--every", str(self.spec.chunk_every_n_frames)]
+        if self.spec.prompt:
+            argv += ["--prompt", self.spec.prompt]
         return argv
 
     def _gen_suffix(self) -> str:
