@@ -16,10 +16,12 @@ import sys
 COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     (None, "demo"): ("egohumanoid.deploy.demo", "the main job: closed-loop demo in the sim (see README)"),
     (None, "run"): ("egohumanoid.deploy.run_cli", "run controller + MuJoCo fake G1 + policy client over LCM"),
+    (None, "serve"): ("egohumanoid.serve.cli", "serve a policy over openpi's websocket protocol"),
     ("bench", "controller"): ("egohumanoid.bench.controller", "IK, control-cycle, ruckig and LCM latency benchmark"),
     ("bench", "loop"): ("egohumanoid.bench.loop", "closed-loop sim real-time factor and latencies"),
     ("bench", "align"): ("egohumanoid.bench.align", "action-alignment throughput"),
     ("bench", "view"): ("egohumanoid.bench.view", "view-alignment quality and speed against ground truth"),
+    ("bench", "serve"): ("egohumanoid.bench.serve", "openpi-protocol round trip against a local policy call"),
     ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),

@@ -28,6 +28,12 @@ class Observation:
     extras: dict = field(default_factory=dict)
 
 
+class PolicyUnavailable(RuntimeError):
+    """The policy cannot answer this observation now (a remote server is slow, down, or refused it).
+    The client publishes no chunk for it (the controller holds after its chunk timeout), counts it,
+    and asks again on the next frame. Any other exception from ``infer`` is a bug and stops the client."""
+
+
 @runtime_checkable
 class Policy(Protocol):
     """A policy maps an observation to a chunk of CHUNK_LENGTH actions."""

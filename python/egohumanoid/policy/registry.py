@@ -1,4 +1,5 @@
-"""Policy specs on the command line: ``replay:PATH``, ``scripted:NAME`` or ``python:MODULE:ATTR``.
+"""Policy specs on the command line: ``replay:PATH``, ``scripted:NAME``, ``python:MODULE:ATTR`` or
+``openpi:ws://HOST:PORT`` (a policy served over openpi's websocket protocol).
 
 ``make_policy(spec)`` builds one; a typo in the kind or the script name gets the closest known
 name suggested. Learned policies will register here under their own kind.
@@ -52,10 +53,20 @@ def _python(arg: str) -> Policy:
     return pol
 
 
+def _openpi(arg: str) -> Policy:
+    """``openpi:ws://HOST:PORT[?key=value...]``: a remote policy (config/policy.yaml section ``openpi``; the
+    query overrides it). Nothing connects here: the first ``infer`` does, and reconnects after failures."""
+    from egohumanoid.serve.remote import OpenpiRemotePolicy, parse_spec
+    url, cfg = parse_spec(arg)
+    return OpenpiRemotePolicy(url, cfg)
+
+
 KINDS: dict[str, tuple[Callable[[str], Policy], str]] = {
     "replay": (_replay, "replay:PATH  play an 18-D action file (.npy (T,18) or .csv) at 20 Hz"),
     "scripted": (_scripted, "scripted:NAME  one of reach, walk, turn, squat, grasp, demo"),
     "python": (_python, "python:MODULE:ATTR  your Policy class/factory/instance (infer(obs) -> (50, 18), reset())"),
+    "openpi": (_openpi, "openpi:ws://HOST:PORT  a policy served over openpi's websocket protocol (pi0.5 by openpi, "
+                        "or `egohumanoid serve`)"),
 }
 
 

@@ -1,0 +1,105 @@
+"""``egohumanoid serve`` against the stock openpi client (openpi-client from the package index) and raw
+websocket frames: metadata on connect, one reply per observation with the timings, GET /healthz, an
+error frame with the reason on bad input, and the server going on for this client and others.
+All on loopback inside the private network namespace."""
+
+from __future__ import annotations
+
+import json
+import signal
+
+import msgpack
+import numpy as np
+import pytest
+from websockets.sync.client import connect
+
+from egohumanoid import spec
+from egohumanoid.policy.replay import save_actions
+from egohumanoid.serve.process import ServerProcess, healthy
+from egohumanoid.serve.wire import packb, unpackb
+
+pytestmark = [pytest.mark.integration]
+openpi_client = pytest.importorskip("openpi_client.websocket_client_policy",
+                                    reason="openpi-client is installed by scripts/setup.sh (requirements-nodeps.txt)")
+
+
+@pytest.fixture
+def served(lcm_netns, tmp_path):
+    """A replay policy (row i = i * 1e-4 in dim 0, so a chunk shows which step it starts at) served by the CLI."""
+    a = np.zeros((200, spec.ACTION_DIM), np.float32)
+    a[:, 0] = np.arange(200) * 1e-4
+    path = save_actions(tmp_path / "ramp.npy", a)
+    with ServerProcess(f"replay:{path}", tmp_path / "serve.log") as s:
+        yield s, a
+
+
+def _obs(t_us: int) -> dict:
+    return {"observation/image": np.zeros((224, 224, 3), np.uint8), "prompt": "walk forward",
+            "egohumanoid/timestamp_us": t_us}
+
+
+def test_stock_client_gets_metadata_and_one_chunk_per_observation(served):
+    s, a = served
+    c = openpi_client.WebsocketClientPolicy(host=s.host, port=s.port)
+    meta = c.get_server_metadata()
+    assert meta["action_horizon"] == 50 and meta["action_dim"] == 18 and meta["policy"].startswith("replay:")
+    for k, t_us in enumerate((1_000_000, 1_000_000 + 5 * 50_000, 1_000_000 + 7 * 50_000)):
+        r = c.infer(_obs(t_us))
+        i = (0, 5, 7)[k]                     # the replay's step: (t - t_first) / 50 ms
+        assert r["actions"].shape == (50, 18) and r["actions"].dtype == np.float32
+        np.testing.assert_array_equal(r["actions"], a[i:i + 50])
+        assert r["policy_timing"]["infer_ms"] >= 0 and r["server_timing"]["infer_ms"] >= r["policy_timing"]["infer_ms"]
+        assert ("prev_total_ms" in r["server_timing"]) == (k > 0)
+    assert healthy(s.host, s.port)
+
+
+def test_bad_input_gets_an_error_frame_and_the_server_goes_on(served):
+    s, a = served
+    c = openpi_client.WebsocketClientPolicy(host=s.host, port=s.port)
+    other = openpi_client.WebsocketClientPolicy(host=s.host, port=s.port)
+    for bad, words in (({"egohumanoid/q": np.zeros(3)}, "'egohumanoid/q' must be a numeric array of shape (29,)"),
+                       ({"observation/image": np.zeros((224, 224), np.uint8)}, "(H, W, 3) uint8"),
+                       ({"egohumanoid/timestamp_us": -5}, "must be > 0"),
+                       ({"egohumanoid/base_quat": np.array([1.0, 1.0, 0, 0])}, "unit quaternion")):
+        with pytest.raises(RuntimeError, match="Error in inference server") as e:
+            c.infer(bad)
+        assert words in str(e.value)
+        assert other.infer(_obs(2_000_000))["actions"].shape == (50, 18), "another client is still served"
+    assert c.infer(_obs(2_000_000))["actions"].shape == (50, 18), "the same connection is still served"
+    # frames the stock client cannot produce: text, bytes that are not msgpack, an array whose data does not fit
+    with connect(s.url, compression=None, proxy=None) as ws:
+        assert unpackb(ws.recv(timeout=5))["action_dim"] == 18
+        broken = msgpack.packb({"egohumanoid/q": {b"__ndarray__": True, b"data": b"\0" * 8, b"dtype": "<f8",
+                                                  b"shape": [29]}})
+        obj = msgpack.packb({"x": {b"__ndarray__": True, b"data": b"", b"dtype": "|O", b"shape": [0]}})
+        for frame, words in (("hello", "binary msgpack frame"), (b"\xc1\xc1", "not a msgpack message"),
+                             (broken, "needs 232 data bytes, got 8"), (obj, "refused")):
+            ws.send(frame)
+            reply = ws.recv(timeout=5)
+            assert isinstance(reply, str) and words in reply, reply
+        ws.send(packb(_obs(3_000_000)))
+        assert unpackb(ws.recv(timeout=5))["actions"].shape == (50, 18)
+    s.signal(signal.SIGTERM)
+    assert s.proc.wait(timeout=20) == 0
+    summ = json.loads(s.summary.read_text())
+    assert summ["errors"] == {"observation": 4, "text_frame": 1, "wire": 3}, summ["errors"]
+    assert summ["replies"] == 6 and summ["connections"] == 3
+
+
+def test_a_failing_policy_is_reported_to_the_client(lcm_netns, tmp_path):
+    with ServerProcess("scripted:demo", tmp_path / "serve.log") as s:    # needs the palm poses
+        c = openpi_client.WebsocketClientPolicy(host=s.host, port=s.port)
+        with pytest.raises(RuntimeError, match="needs the wrist poses"):
+            c.infer(_obs(1_000_000))
+        obs = {**_obs(1_000_000), "egohumanoid/ee_poses_base": np.stack([np.eye(4)] * 2)}
+        assert np.all(np.isfinite(c.infer(obs)["actions"]))
+
+
+def test_bad_arguments_exit_2_with_the_reason(tmp_path):
+    import subprocess
+    import sys
+    for argv, words in ((["scripted:dmeo"], "did you mean 'scripted:demo'"), (["replay:/nope.npy"], "does not exist"),
+                        (["scripted:demo", "--port", "70000"], "not a TCP port")):
+        r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "serve", *argv], capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 2 and words in r.stderr, r.stderr
