@@ -10,6 +10,10 @@ increasing across client restarts), and its measured inference time. When infere
 behind, the newest frame is used. In lock-step (``--lockstep``) every due frame is answered, each
 once (the simulator re-sends a frame it is waiting on; repeats are ignored).
 
+A policy that cannot answer now (``PolicyUnavailable``: a remote ``openpi:`` server that is slow,
+down or refuses the observation) gets no chunk published for that frame, so the controller holds;
+it is counted (``policy_unavailable``) and asked again on the next due frame.
+
 Malformed input (undecodable, an image whose size or encoding is wrong, a state with non-finite
 values, a non-unit base quaternion or a timestamp <= 0) is rejected, counted and reported in the summary; the client goes on.
 """
@@ -35,7 +39,7 @@ from egohumanoid import spec
 from egohumanoid.config import load_yaml
 from egohumanoid.deploy.channels import Channels, check_url, lcm_url, wall_us
 from egohumanoid.paths import CONFIG_DIR
-from egohumanoid.policy.base import Observation, Policy
+from egohumanoid.policy.base import Observation, Policy, PolicyUnavailable
 from egohumanoid.policy.registry import make_policy
 
 log = logging.getLogger("egohumanoid.policy_client")
@@ -87,6 +91,7 @@ class PolicyClient:
         self.frames = 0
         self.chunks = 0
         self.inference_ms: list[float] = []
+        self.unavailable = 0          # frames the policy could not answer (PolicyUnavailable)
         self.image_latency_ms: list[float] = []
         self.stop_requested = False
 
@@ -182,7 +187,14 @@ class PolicyClient:
             return False
         obs = self._observation(m, img)
         t0 = time.perf_counter()
-        chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
+        try:
+            chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
+        except PolicyUnavailable as e:       # no chunk for this frame: the controller holds; asked again next frame
+            self.unavailable += 1
+            self.last_error = f"policy: {e}"
+            if self.unavailable <= 5 or self.unavailable % 100 == 0:
+                log.warning("frame %d: no chunk (#%d): %s", m.seq, self.unavailable, e)
+            return False
         ms = (time.perf_counter() - t0) * 1e3
         if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
             raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
@@ -220,14 +232,16 @@ class PolicyClient:
         return 0
 
     def summary(self) -> dict:
+        remote = getattr(self.policy, "stats", None)
         return {"policy": self.policy.name, "frames": self.frames, "chunks": self.chunks,
+                "policy_unavailable": self.unavailable, **({"remote": remote()} if callable(remote) else {}),
                 "inference_ms": _stats(self.inference_ms), "image_latency_ms": _stats(self.image_latency_ms),
                 "rejected": {k: dict(v) for k, v in self.rejected.items()},
                 "rejected_total": sum(sum(v.values()) for v in self.rejected.values()), "last_error": self.last_error}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True, help="replay:PATH, scripted:NAME or python:MODULE:ATTR")
+    p.add_argument("--policy", required=True, help="replay:PATH, scripted:NAME, python:MODULE:ATTR or openpi:ws://HOST:PORT")
     p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
     p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
     p.add_argument("--lcm-url", default=lcm_url())

@@ -1,7 +1,8 @@
 """The run report: report.json and a PNG of the base and wrist trajectories.
 
 Sources: the simulator's summary (final base pose, wrist poses in the base frame, its counters),
-the policy client's summary (inference and image latency), and the recorded LCM log (the
+the policy client's summary (inference and image latency; for a remote ``openpi:`` policy the
+round trip, the server's and the policy's own time, and the frames it could not answer), and the recorded LCM log (the
 controller's status: mode changes and counters; camera-frame-to-first-joint-command latency).
 """
 
@@ -100,12 +101,17 @@ def build_report(run_dir: Path, suffix: str, meta: dict) -> dict:
             "chunk_transport_us": {"p50": ctl.get("chunk_latency_p50_us"), "p99": ctl.get("chunk_latency_p99_us")},
             "inference_ms": [c.get("inference_ms", {}) for c in client],
             "image_message_ms": [c.get("image_latency_ms", {}) for c in client],
+            # remote policies (openpi:ws://...): wall clock on the client / the server, whatever the run's clock
+            "policy_round_trip_ms": [c["remote"]["round_trip_ms"] for c in client if "remote" in c],
+            "server_infer_ms": [c["remote"]["server_infer_ms"] for c in client if "remote" in c],
+            "server_policy_infer_ms": [c["remote"]["policy_infer_ms"] for c in client if "remote" in c],
             "clock": "simulated time (lock-step)" if meta.get("lockstep") else "wall clock (CLOCK_REALTIME)",
         },
         "sim": {k: sim[k] for k in ("sim_time_s", "wall_time_s", "real_time_factor", "camera_frames", "render_ms",
                                     "rejected", "rejected_total", "lockstep_waits", "grasp_events", "holding")}
         if sim else None,
         "client": client,
+        "policy_unavailable": sum(c.get("policy_unavailable", 0) for c in client),
         "messages": lg.get("messages", {}),
         "undecodable_messages": lg.get("undecodable_messages", {}),
     }

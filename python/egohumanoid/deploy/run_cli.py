@@ -28,7 +28,8 @@ log = logging.getLogger(__name__)
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="empty", help="sim scene: empty, table")
     p.add_argument("--policy", default="scripted:demo", help="replay:PATH (.npy/.csv, 18 columns at 20 Hz), "
-                   "scripted:NAME (reach, walk, turn, squat, grasp, demo) or python:MODULE:ATTR (your Policy)")
+                   "scripted:NAME (reach, walk, turn, squat, grasp, demo), python:MODULE:ATTR (your Policy) or "
+                   "openpi:ws://HOST:PORT (a policy served over openpi's websocket protocol)")
     p.add_argument("--duration", type=float, default=None,
                    help="simulated seconds (default: the policy's length + 1 s, or 10 s)")
     p.add_argument("--lockstep", action="store_true", help="deterministic: the sim's clock drives controller and policy")
@@ -229,6 +230,10 @@ def format_report(r: dict) -> str:
     elif lat:
         lines.append(f"camera frame -> first joint command: p50 {lat['p50']:.2f} ms p99 {lat['p99']:.2f} ms "
                      f"({r['latency']['clock']})")
+    for rt, srv in zip(r["latency"].get("policy_round_trip_ms", []), r["latency"].get("server_infer_ms", [])):
+        if rt:
+            lines.append(f"remote policy: round trip p50 {rt['p50']:.2f} ms p99 {rt['p99']:.2f} ms, server "
+                         f"p50 {srv.get('p50', float('nan')):.2f} ms; frames without a chunk {r['policy_unavailable']}")
     if r.get("sim"):
         lines.append(f"sim: {r['sim']['sim_time_s']:.1f} s in {r['sim']['wall_time_s']:.1f} s wall "
                      f"(real-time factor {r['sim']['real_time_factor'] or 0:.2f}), rejected {r['sim']['rejected_total']}")
