@@ -103,3 +103,16 @@ def test_bad_arguments_exit_2_with_the_reason(tmp_path):
         r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "serve", *argv], capture_output=True, text=True,
                            timeout=60)
         assert r.returncode == 2 and words in r.stderr, r.stderr
+
+
+def test_bench_serve_reports_the_round_trip_against_a_local_call(lcm_netns):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "serve", "--json", "-n", "30"],
+                       capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for key in ("round_trip_ms", "stock_client_round_trip_ms", "server_infer_ms", "local_infer_ms"):
+        assert 0 < out[key]["p50"] <= out[key]["p99"], (key, out[key])
+    assert out["round_trip_ms"]["p50"] > out["server_infer_ms"]["p50"] > out["server_policy_infer_ms"]["p50"]
+    assert out["observation_bytes"] > 224 * 224 * 3 and out["reply_bytes"] > 50 * 18 * 4
