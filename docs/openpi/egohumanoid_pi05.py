@@ -165,9 +165,9 @@ def check_norm_stats(path: str | pathlib.Path) -> dict:
                 raise ValueError(f"{path}: norm_stats.{key}.{k} holds non-finite values")
             out.setdefault(key, {})[k] = v
         s = out[key]
-        if np.any(s["std"] <= 0) or np.any(s["q99"] - s["q01"] <= 0) or np.any(s["q01"] > s["mean"]) \
-                or np.any(s["mean"] > s["q99"]):
-            raise ValueError(f"{path}: norm_stats.{key}: need std > 0 and q01 <= mean <= q99 with q99 > q01")
+        if np.any(s["std"] <= 0) or np.any(s["q99"] - s["q01"] <= 0):
+            raise ValueError(f"{path}: norm_stats.{key}: need std > 0 and q99 > q01 in every dimension "
+                             "(a zero spread divides by ~0 when normalising)")
     return out["actions"]
 
 
