@@ -116,3 +116,56 @@ def test_bench_serve_reports_the_round_trip_against_a_local_call(lcm_netns):
         assert 0 < out[key]["p50"] <= out[key]["p99"], (key, out[key])
     assert out["round_trip_ms"]["p50"] > out["server_infer_ms"]["p50"] > out["server_policy_infer_ms"]["p50"]
     assert out["observation_bytes"] > 224 * 224 * 3 and out["reply_bytes"] > 50 * 18 * 4
+
+
+class _Gate:
+    """A policy whose first call blocks until ``release`` is set; chunks are filled with the frame number."""
+
+    name = "gate"
+
+    def __init__(self):
+        import threading
+        self.release, self.calls = threading.Event(), 0
+
+    def reset(self) -> None:
+        pass
+
+    def infer(self, obs) -> np.ndarray:
+        self.calls += 1
+        if self.calls == 1:
+            self.release.wait(30)
+        return np.full((50, 18), float(obs.seq), np.float32)
+
+
+def test_a_late_reply_is_never_used_and_the_client_reconnects(lcm_netns):
+    from egohumanoid.policy.base import Observation, PolicyUnavailable
+    from egohumanoid.serve.remote import OpenpiRemotePolicy, RemoteConfig
+    from egohumanoid.serve.server import PolicyServer
+    gate = _Gate()
+    with PolicyServer(gate, port=0).start() as srv:
+        pol = OpenpiRemotePolicy(srv.url, RemoteConfig(reply_timeout_s=2.0, reconnect_interval_s=0.01))
+        obs = [Observation(timestamp_us=1_000_000 + 50_000 * i, seq=i, image=np.zeros((224, 224, 3), np.uint8))
+               for i in range(3)]
+        with pytest.raises(PolicyUnavailable, match="no reply within 2000 ms"):
+            pol.infer(obs[1])                        # the server is stuck on it
+        gate.release.set()                           # its (late) answer for frame 1 now goes to a closed connection
+        chunk = pol.infer(obs[2])
+        assert np.all(chunk == 2), "the answer to frame 2, not the late one for frame 1"
+        assert pol.counts["timeouts"] == 1 and pol.counts["connects"] == 2 and pol.counts["replies"] == 1
+        assert pol.stats()["round_trip_ms"]["max"] < 2000
+
+
+def test_no_server_is_unavailable_and_reconnects_are_rate_limited(lcm_netns):
+    import socket
+    from egohumanoid.policy.base import Observation, PolicyUnavailable
+    from egohumanoid.serve.remote import OpenpiRemotePolicy, RemoteConfig
+    with socket.socket() as s:                       # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    pol = OpenpiRemotePolicy(f"ws://127.0.0.1:{port}", RemoteConfig(reconnect_interval_s=60.0))
+    o = Observation(timestamp_us=1, seq=0, image=None)
+    with pytest.raises(PolicyUnavailable, match="cannot connect"):
+        pol.infer(o)
+    with pytest.raises(PolicyUnavailable, match="next attempt in"):
+        pol.infer(o)
+    assert pol.counts["connect_failures"] == 1 and pol.counts["requests"] == 0
