@@ -114,16 +114,20 @@ def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(ru
     assert remote["timeouts"] >= 1, "the stall was detected by the reply timeout"
     assert remote["round_trip_ms"]["max"] <= 500 + 50, "no reply older than reply_timeout_s was used"
     assert summ["policy_unavailable"] >= 2
-    # From the log: zero velocity throughout both HOLDs, and every accepted chunk is younger than the stall's end
+    # From the log: zero velocity throughout HOLD. Between two consecutive HOLD statuses less than the chunk
+    # timeout (90 ms) apart the controller cannot have left HOLD (that needs a chunk, then 90 ms without one),
+    # so every locomotion command stamped between them was made in HOLD.
     statuses, loco = [], []
     for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("controller_status", "locomotion_command")):
         (statuses if key == "controller_status" else loco).append(m)
+    ts = np.array([m.timestamp_us for m in loco])
     for t_hold in (t_stall, t_dead):
-        first = next(s for s in statuses if s.mode_name == "HOLD" and s.timestamp_us <= t_hold and all(
-            x.mode_name == "HOLD" for x in statuses if s.timestamp_us <= x.timestamp_us <= t_hold))
-        end = next(s.timestamp_us for s in statuses if s.timestamp_us > t_hold and s.mode_name != "HOLD")
-        in_hold = [m for m in loco if first.timestamp_us + 20_000 <= m.timestamp_us < end - 20_000]
-        assert len(in_hold) > 100 and all(m.vx == 0 and m.vy == 0 and m.yaw_rate == 0 for m in in_hold), \
-            "zero velocity commands throughout HOLD"
+        pairs = [(a.timestamp_us, b.timestamp_us) for a, b in zip(statuses, statuses[1:])
+                 if a.mode_name == b.mode_name == "HOLD" and b.timestamp_us - a.timestamp_us < 80_000
+                 and t_hold - 1_000_000 <= a.timestamp_us and b.timestamp_us <= t_hold]
+        in_hold = [loco[i] for t0, t1 in pairs for i in range(*np.searchsorted(ts, [t0, t1], side="right"))]
+        moving = [(m.timestamp_us, m.vx, m.vy, m.yaw_rate) for m in in_hold if (m.vx, m.vy, m.yaw_rate) != (0, 0, 0)]
+        assert len(in_hold) > 100 and not moving, f"zero velocity throughout HOLD: {len(moving)} of {len(in_hold)} " \
+            f"commands move, first {moving[:1]}"
     walking = [m.vx for m in loco if m.timestamp_us > t_dead]
     assert max(walking) > 0.15, "walking again after the reconnect"
