@@ -169,3 +169,11 @@ def test_no_server_is_unavailable_and_reconnects_are_rate_limited(lcm_netns):
     with pytest.raises(PolicyUnavailable, match="next attempt in"):
         pol.infer(o)
     assert pol.counts["connect_failures"] == 1 and pol.counts["requests"] == 0
+
+
+def test_run_refuses_a_remote_host_it_cannot_reach_from_its_private_namespace(lcm_netns):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "openpi:ws://10.255.0.1:8000",
+                        "--duration", "1"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "add --no-netns" in r.stderr, r.stderr[-2000:]

@@ -128,6 +128,27 @@ class _Series:
                 "p99": float(np.percentile(a, 99)), "max": float(a.max())}
 
 
+def check_server(url: str, in_private_netns: bool) -> str | None:
+    """Before a run: a ValueError when the server cannot be reachable at all (another host, but the run's
+    private network namespace reaches only loopback); a warning text when it does not answer GET /healthz
+    now (the client keeps trying: the robot stays idle until it answers); None when it is up."""
+    import ipaddress
+    host, port = urlsplit(url).hostname, urlsplit(url).port or 80
+    try:
+        local = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        local = False
+    if in_private_netns and not local:
+        raise ValueError(f"{url} is not on this machine, but the run's private network namespace reaches only "
+                         "loopback: add --no-netns (LCM still stays on this host, ttl=0) or forward the port to "
+                         "127.0.0.1 (e.g. ssh -L)")
+    from egohumanoid.serve.process import healthy
+    if not healthy(host, port):
+        return (f"no policy server answers GET http://{host}:{port}/healthz yet; the client keeps trying "
+                "(the controller stays idle until chunks arrive)")
+    return None
+
+
 class OpenpiRemotePolicy:
     """A remote policy behind openpi's websocket protocol. One connection, one request at a time."""
 
