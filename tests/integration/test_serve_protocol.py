@@ -18,7 +18,9 @@ from egohumanoid.policy.replay import save_actions
 from egohumanoid.serve.process import ServerProcess, healthy
 from egohumanoid.serve.wire import packb, unpackb
 
-pytestmark = [pytest.mark.integration]
+pytestmark = [pytest.mark.integration,
+              # openpi-client 0.1.2 calls websockets' connect() directly, which websockets 17 deprecates (it works)
+              pytest.mark.filterwarnings("ignore:connect\\(\\) must be used as a context manager:DeprecationWarning")]
 openpi_client = pytest.importorskip("openpi_client.websocket_client_policy",
                                     reason="openpi-client is installed by scripts/setup.sh (requirements-nodeps.txt)")
 
