@@ -28,8 +28,9 @@ log = logging.getLogger(__name__)
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", default="empty", help="sim scene: empty, table")
     p.add_argument("--policy", default="scripted:demo", help="replay:PATH (.npy/.csv, 18 columns at 20 Hz), "
-                   "scripted:NAME (reach, walk, turn, squat, grasp, demo), vla:CHECKPOINT (the local VLA) or "
-                   "python:MODULE:ATTR (your Policy)")
+                   "scripted:NAME (reach, walk, turn, squat, grasp, demo), vla:CHECKPOINT (the local VLA), "
+                   "python:MODULE:ATTR (your Policy) or "
+                   "openpi:ws://HOST:PORT (a policy served over openpi's websocket protocol)")
     p.add_argument("--prompt", default=None, help="task instruction given to the policy on every observation "
                    "(default: the policy's own, for vla: the first task it was trained on)")
     p.add_argument("--duration", type=float, default=None,
@@ -59,6 +60,11 @@ def check_policy(policy: str, controller_config: Path):
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.replay import ReplayPolicy, check_bounds
     pol = make_policy(policy)
+    from egohumanoid.serve.remote import OpenpiRemotePolicy, check_server
+    if isinstance(pol, OpenpiRemotePolicy):
+        warning = check_server(pol.url, netns.in_netns())
+        if warning:
+            print(f"egohumanoid run: {warning}", file=sys.stderr)
     if isinstance(pol, ReplayPolicy):
         try:
             chunk = (yaml.safe_load(Path(controller_config).read_text()) or {}).get("chunk") or {}
@@ -232,6 +238,10 @@ def format_report(r: dict) -> str:
     elif lat:
         lines.append(f"camera frame -> first joint command: p50 {lat['p50']:.2f} ms p99 {lat['p99']:.2f} ms "
                      f"({r['latency']['clock']})")
+    for rt, srv in zip(r["latency"].get("policy_round_trip_ms", []), r["latency"].get("server_infer_ms", [])):
+        if rt:
+            lines.append(f"remote policy: round trip p50 {rt['p50']:.2f} ms p99 {rt['p99']:.2f} ms, server "
+                         f"p50 {srv.get('p50', float('nan')):.2f} ms; frames without a chunk {r['policy_unavailable']}")
     if r.get("sim"):
         lines.append(f"sim: {r['sim']['sim_time_s']:.1f} s in {r['sim']['wall_time_s']:.1f} s wall "
                      f"(real-time factor {r['sim']['real_time_factor'] or 0:.2f}), rejected {r['sim']['rejected_total']}")
