@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 CTEST_ARGS ?=
 
-.PHONY: setup build demo test test-cpp test-python bench clean
+.PHONY: setup build demo test test-cpp test-python test-loaded bench clean
 
 setup:
 	@scripts/setup.sh
@@ -27,6 +27,12 @@ test-cpp: setup
 test-python: setup
 	@echo "== pytest =="
 	@scripts/netns.sh $(PY) -m pytest $(PYTEST_ARGS)
+
+# The whole suite with two busy processes beside it (one per core): tests assert what the design
+# guarantees, so they must pass on a loaded machine too. The hogs stop when the tests do.
+test-loaded: setup
+	@pids=""; for i in 1 2; do $(PY) -c "while True: pass" & pids="$$pids $$!"; done; \
+	trap "kill $$pids 2>/dev/null" EXIT; $(MAKE) --no-print-directory test
 
 bench: setup
 	@scripts/netns.sh $(VENV)/bin/egohumanoid bench controller --json
