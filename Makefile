@@ -28,11 +28,9 @@ test-python: setup
 	@echo "== pytest =="
 	@scripts/netns.sh $(PY) -m pytest $(PYTEST_ARGS)
 
-# The whole suite with two busy processes beside it (one per core): tests assert what the design
-# guarantees, so they must pass on a loaded machine too. The hogs stop when the tests do.
+# The whole suite with a busy process per core beside it (scripts/test_loaded.sh).
 test-loaded: setup
-	@pids=""; for i in 1 2; do $(PY) -c "while True: pass" & pids="$$pids $$!"; done; \
-	trap "kill $$pids 2>/dev/null" EXIT; $(MAKE) --no-print-directory test
+	@scripts/test_loaded.sh
 
 bench: setup
 	@scripts/netns.sh $(VENV)/bin/egohumanoid bench controller --json
