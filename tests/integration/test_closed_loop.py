@@ -491,13 +491,15 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
 def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
     """One well-formed sim clock message 100 ms ahead (beyond controller.yaml's max_clock_jump_ms) is
     rejected and counted; the controller's clock stays on the sim's real ticks, so the run goes on
-    without a HOLD and without the sim's command waits timing out."""
+    without a HOLD: one joint command per 2 ms tick, every one on the sim's grid (a controller that
+    took the jump would stamp its commands 100 ms ahead). How long the sim waited for commands is
+    wall-clock time, not asserted."""
     max_jump_ms = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["max_clock_jump_ms"]
     assert 100.0 > max_jump_ms, "the 100 ms jump below must exceed the configured limit"
     import lcm
     from egolcm import sim_clock_t
     from egohumanoid.deploy.channels import Channels
-    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=3.0, sim_overrides=["lockstep.command_timeout_s=0.05"])
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=3.0)
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
         la.start()
@@ -513,7 +515,9 @@ def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
         _wait_sim(la, 60)
     summ = json.loads(la.sim_summary.read_text())
     ctl = analyse_log(spec.run_dir / "lcm.log", spec.suffix)
-    assert summ["lockstep_waits"]["command_timeouts"] == 0, summ["lockstep_waits"]
+    ts = np.array([m.timestamp_us for k, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("joint_command",))])
+    assert len(ts) == summ["steps"] and np.all(np.diff(ts) == 2000), "commands off the sim's 2 ms grid"
+    assert ts[-1] <= START_US + summ["steps"] * 2000
     assert ctl["controller"]["messages_rejected"] - before.messages_rejected == 1
     assert [m["mode"] for m in ctl["mode_changes"]] == ["IDLE", "RUNNING"], ctl["mode_changes"]
 
