@@ -56,6 +56,7 @@ target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 # --- core library: every cpp/src/<area>/*.cpp -------------------------------------------------
 file(GLOB_RECURSE EGO_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+list(FILTER EGO_CORE_SOURCES EXCLUDE REGEX "/cpp/src/dds_bridge/")   # its own library below (needs DDS)
 add_library(egohumanoid_core STATIC ${EGO_CORE_SOURCES})
 target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
@@ -79,6 +80,7 @@ endif()
 
 # --- executables: every cpp/apps/*.cpp is one program -----------------------------------------
 file(GLOB EGO_APPS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/apps/*.cpp)
+list(FILTER EGO_APPS EXCLUDE REGEX "/ego_dds_[a-z_]*\\.cpp$")         # DDS programs: see the DDS block
 foreach(app_src ${EGO_APPS})
   get_filename_component(app ${app_src} NAME_WE)
   add_executable(${app} ${app_src})
@@ -91,6 +93,7 @@ enable_testing()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB EGO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_*.cpp)
+list(FILTER EGO_TESTS EXCLUDE REGEX "/test_dds[a-z_]*\\.cpp$")         # DDS tests: see the DDS block
 foreach(test_src ${EGO_TESTS})
   get_filename_component(test ${test_src} NAME_WE)
   add_executable(${test} ${test_src})
@@ -99,3 +102,56 @@ foreach(test_src ${EGO_TESTS})
   set_target_properties(${test} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${test} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} DISCOVERY_TIMEOUT 30)
 endforeach()
+
+# --- DDS bridge to the real G1 (Cyclone DDS C API, Debian's cyclonedds-dev + cyclonedds-tools) ----
+# The types in idl/ are compiled to C by idlc at build time (build/ddsgen/, never committed). Without
+# Cyclone DDS the rest of the project still builds; EGO_REQUIRE_DDS=ON makes its absence an error.
+option(EGO_REQUIRE_DDS "fail the configure step when Cyclone DDS (cyclonedds-dev, idlc) is missing" OFF)
+find_package(CycloneDDS QUIET)
+find_program(DDS_IDLC idlc)
+if(CycloneDDS_FOUND AND DDS_IDLC)
+  enable_language(C)
+  file(GLOB DDS_IDL_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/idl/*.idl)
+  set(DDS_GEN_OUT ${CMAKE_BINARY_DIR}/ddsgen)
+  set(DDS_GEN_SOURCES "")
+  foreach(idl ${DDS_IDL_FILES})
+    get_filename_component(idl_name ${idl} NAME_WE)
+    add_custom_command(
+      OUTPUT ${DDS_GEN_OUT}/${idl_name}.c ${DDS_GEN_OUT}/${idl_name}.h
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${DDS_GEN_OUT}
+      COMMAND ${DDS_IDLC} -l c -o ${DDS_GEN_OUT} ${idl}
+      DEPENDS ${idl}
+      COMMENT "idlc: C types for ${idl_name}.idl")
+    list(APPEND DDS_GEN_SOURCES ${DDS_GEN_OUT}/${idl_name}.c)
+  endforeach()
+  add_library(ego_dds_types STATIC ${DDS_GEN_SOURCES})
+  target_include_directories(ego_dds_types SYSTEM PUBLIC ${DDS_GEN_OUT})
+  target_link_libraries(ego_dds_types PUBLIC CycloneDDS::ddsc)
+
+  file(GLOB DDS_BRIDGE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/dds_bridge/*.cpp)
+  add_library(ego_dds_bridge_lib STATIC ${DDS_BRIDGE_SOURCES})
+  target_include_directories(ego_dds_bridge_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+  target_link_libraries(ego_dds_bridge_lib PUBLIC egohumanoid_core ego_dds_types PRIVATE ego_warnings)
+
+  file(GLOB EGO_DDS_APPS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/apps/ego_dds_*.cpp)
+  foreach(app_src ${EGO_DDS_APPS})
+    get_filename_component(app ${app_src} NAME_WE)
+    add_executable(${app} ${app_src})
+    target_link_libraries(${app} PRIVATE ego_dds_bridge_lib ego_warnings)
+    set_target_properties(${app} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  endforeach()
+
+  file(GLOB EGO_DDS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_dds*.cpp)
+  foreach(test_src ${EGO_DDS_TESTS})
+    get_filename_component(test ${test_src} NAME_WE)
+    add_executable(${test} ${test_src})
+    target_link_libraries(${test} PRIVATE ego_dds_bridge_lib GTest::gtest_main ego_warnings)
+    set_target_properties(${test} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    gtest_discover_tests(${test} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} DISCOVERY_TIMEOUT 30)
+  endforeach()
+elseif(EGO_REQUIRE_DDS)
+  message(FATAL_ERROR "Cyclone DDS not found (need Debian's cyclonedds-dev and cyclonedds-tools): run scripts/setup.sh")
+else()
+  message(WARNING "Cyclone DDS not found: the DDS bridge (ego_dds_bridge) and its tests are not built. "
+                  "Install cyclonedds-dev and cyclonedds-tools (scripts/setup.sh does).")
+endif()

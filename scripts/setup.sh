@@ -8,7 +8,7 @@ STAMPS=build/.stamps
 mkdir -p "$STAMPS"
 
 APT_PKGS="cmake g++ make pkg-config libeigen3-dev liborocos-kdl-dev liburdfdom-dev liblcm-dev liblcm-bin \
-libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux"
+libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux cyclonedds-dev cyclonedds-tools"
 RUCKIG_VERSION=0.19.4
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
@@ -49,6 +49,23 @@ else
   log "Python dependencies up to date"
 fi
 
+# 2b. Cyclone DDS's Python binding, built against Debian's libddsc 0.10.2 (the DDS fake G1 and the
+# interoperability test). Its build needs CYCLONEDDS_HOME with include/, bin/, lib/; the built binding
+# remembers CYCLONEDDS_HOME/lib/libddsc.so, so the shim lives inside .venv and stays there.
+CYCLONEDDS_PY_VERSION=0.10.2
+if ! .venv/bin/python -c "import cyclonedds.domain" 2>/dev/null \
+   || [ "$(.venv/bin/python -c 'import importlib.metadata as m; print(m.version("cyclonedds"))' 2>/dev/null)" != "$CYCLONEDDS_PY_VERSION" ]; then
+  log "building cyclonedds-python $CYCLONEDDS_PY_VERSION against Debian's libddsc"
+  shim=$ROOT/.venv/cyclonedds-home
+  mkdir -p "$shim"
+  ln -sfn /usr/include "$shim/include"
+  ln -sfn /usr/bin "$shim/bin"
+  ln -sfn "/usr/lib/$(gcc -print-multiarch)" "$shim/lib"
+  CYCLONEDDS_HOME=$shim .venv/bin/pip install -q --no-cache-dir --no-binary cyclonedds "cyclonedds==$CYCLONEDDS_PY_VERSION"
+else
+  log "cyclonedds-python present"
+fi
+
 # 3. ruckig C++ source, through the package index (its sdist carries the C++ code)
 if [ ! -f third_party/ruckig/CMakeLists.txt ]; then
   log "fetching ruckig $RUCKIG_VERSION source distribution"
@@ -65,7 +82,7 @@ fi
 
 # 4. C++ build (Release, C++20); CMake's own dependency tracking makes re-runs cheap
 log "building C++ (build/)"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" >build/cmake-configure.log 2>&1 \
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEGO_REQUIRE_DDS=ON -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" >build/cmake-configure.log 2>&1 \
   || { cat build/cmake-configure.log; exit 1; }
 cmake --build build -j"$(nproc)" -- --no-print-directory || { log "C++ build failed"; exit 1; }
 
