@@ -4,7 +4,7 @@
 // hangs (it then ramps the arm_sdk weight out) and can be restarted, dry-run or audited on its own.
 //
 //   ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim]
-//                  [--dry-run] [--duration-s S] [--quiet]
+//                  [--dry-run] [--duration-s S] [--summary PATH] [--quiet]
 //
 // --clock sim (lock-step with the fake): the bridge's time is the fake's LowState_ tick [ms], and
 // each LowCmd_ carries the command's time in reserve[0..1] so the fake steps on it. See
@@ -53,7 +53,7 @@ int64_t realtime_us() {
 struct Args {
   std::string config = "config/dds_bridge.yaml";
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  std::string suffix;
+  std::string suffix, summary;
   bool sim_clock = false, dry_run = false, quiet = false;
   double duration_s = 0;
 };
@@ -61,7 +61,7 @@ struct Args {
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "ego_dds_bridge: %s\nusage: ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] "
-               "[--clock wall|sim] [--dry-run] [--duration-s S] [--quiet]\n",
+               "[--clock wall|sim] [--dry-run] [--duration-s S] [--summary PATH] [--quiet]\n",
                msg);
   std::exit(2);
 }
@@ -83,6 +83,7 @@ Args parse_args(int argc, char** argv) {
       a.sim_clock = c == "sim";
     } else if (k == "--dry-run") a.dry_run = true;
     else if (k == "--duration-s") a.duration_s = std::atof(val().c_str());
+    else if (k == "--summary") a.summary = val();
     else if (k == "--quiet") a.quiet = true;
     else if (k == "-h" || k == "--help") usage("help");
     else usage(("unknown argument '" + k + "'").c_str());
@@ -130,7 +131,12 @@ class Bridge {
       take_hand_states();
       const bool new_state = take_states();
       rpc_.poll(now());
-      if (cfg_.loco_enabled && !fsm_sent && cfg_.loco_startup_fsm_id >= 0 && core_.counters().states > 0) {
+      if (unforwarded_ && stand_height_known()) {  // the state held back for the stand height
+        unforwarded_ = false;
+        publish_state(now());
+      }
+      if (cfg_.loco_enabled && !fsm_sent && cfg_.loco_startup_fsm_id >= 0 && core_.counters().states > 0 &&
+          link_.request_matched()) {
         rpc_.send(kApiSetFsmId, data_json(cfg_.loco_startup_fsm_id), now());  // start-up: walking mode
         fsm_sent = true;
       }
@@ -151,8 +157,12 @@ class Bridge {
         publish_status(t);
       }
       if (stop_requested_ && (core_.finished() || core_.phase() == Phase::kDamping)) break;
+      // Lock-step: time only moves with the fake's states; once it is gone there is nothing to ramp.
+      if (new_state) wall_last_state_ = realtime_us();
+      if (stop_requested_ && a_.sim_clock && realtime_us() - wall_last_state_ > 500'000) break;
     }
     publish_status(now());
+    if (!a_.summary.empty()) write_summary();
     if (!a_.quiet) {
       const auto& c = core_.counters();
       std::fprintf(stderr,
@@ -239,16 +249,52 @@ class Bridge {
       mode_machine_ = s.mode_machine;
       const int64_t t = now();
       core_.on_state(m, t);
-      publish_state(t);
       any = true;
+      unforwarded_ = !stand_height_known();
+      if (!unforwarded_) publish_state(t);
     }
     if (n > 0) dds_return_loan(link_.lowstate_reader(), samples, n);
     return any;
   }
 
+  // The robot reports no pelvis height: robot_state_t's base_pos z is the LocoClient's stand height
+  // (GetStandHeight once at start-up, then what SetStandHeight set), so the controller's height
+  // target starts where the robot is. States are not forwarded until it is known (or timed out).
+  bool stand_height_known() {
+    if (height_known_) return true;
+    const int64_t wall = realtime_us();
+    if (!cfg_.loco_enabled || !link_.can_publish()) {  // dry run or no locomotion: the configured height
+      height_ = cfg_.standing_height_m;
+      return height_known_ = true;
+    }
+    if (t_height_req_ == 0) t_height_req_ = wall;
+    if (link_.request_matched() && wall - t_height_sent_ > 250'000) {  // (re)ask until answered
+      height_req_ = rpc_.send(kApiGetStandHeight, "{}", now());
+      t_height_sent_ = wall;
+    }
+    std::string data;
+    double h = 0;
+    if (rpc_.response_data(height_req_, data) && json_number(data, "data", h) && h > 0.2 && h < 1.2) {
+      height_ = h;
+      return height_known_ = true;
+    }
+    if (static_cast<double>(wall - t_height_req_) > 5 * cfg_.loco_rpc_timeout_ms * 1e3) {  // discovery included
+      height_ = cfg_.standing_height_m;
+      error("GetStandHeight gave no height in time: reporting the configured standing_height_m");
+      return height_known_ = true;
+    }
+    return false;
+  }
+
   void cycle(int64_t t, bool event, int64_t stamp) {
     const Phase before = core_.phase();
-    const Outputs o = core_.step(t, event);
+    Outputs o = core_.step(t, event);
+    if (a_.sim_clock && !event && core_.phase() == Phase::kStopped && mode_machine_ >= 0) {
+      // Lock-step only: the fake steps on stamped commands, so a stopped bridge still ticks it with
+      // weight 0 (the built-in controller holds the arms). A real robot gets nothing more.
+      o.publish_body = true;
+      o.weight = 0;
+    }
     if (core_.phase() != before && !a_.quiet)
       std::fprintf(stderr, "ego_dds_bridge: %s -> %s%s%s\n", phase_name(before), phase_name(core_.phase()),
                    core_.tripped() ? ": " : "", core_.trip_reason().c_str());
@@ -283,19 +329,19 @@ class Bridge {
       }
       return;
     }
-    if (!o.publish_body) return;
     const bool changed = std::abs(o.vx - vel_[0]) > 1e-4 || std::abs(o.vy - vel_[1]) > 1e-4 ||
                          std::abs(o.yaw_rate - vel_[2]) > 1e-4;
-    if (!loco_was_active_ || changed || static_cast<double>(t - t_vel_) >= cfg_.loco_resend_period_ms * 1e3) {
+    const double since_ms = static_cast<double>(t - t_vel_) * 1e-3;
+    if (!loco_was_active_ || (changed && since_ms >= cfg_.loco_min_period_ms) || since_ms >= cfg_.loco_resend_period_ms) {
       rpc_.send(kApiSetVelocity, velocity_json(o.vx, o.vy, o.yaw_rate, cfg_.loco_request_duration_s), t);
       vel_ = {o.vx, o.vy, o.yaw_rate};
       t_vel_ = t;
       loco_was_active_ = true;
     }
-    if (cfg_.loco_stand_height && o.base_height > 0 && std::abs(o.base_height - height_) > 0.005 &&
+    if (cfg_.loco_stand_height && o.base_height > 0 && std::abs(o.base_height - height_sent_) > 0.005 &&
         static_cast<double>(t - t_height_) >= cfg_.loco_resend_period_ms * 1e3) {
-      rpc_.send(kApiSetStandHeight, data_json(o.base_height), t);
-      height_ = o.base_height;
+      if (rpc_.send(kApiSetStandHeight, data_json(o.base_height), t) >= 0) height_ = o.base_height;
+      height_sent_ = o.base_height;
       t_height_ = t;
     }
   }
@@ -312,7 +358,34 @@ class Bridge {
       m.base_pos[i] = state_.base_pos[i], m.base_lin_vel[i] = state_.base_lin_vel[i],
       m.base_ang_vel[i] = state_.base_ang_vel[i];
     for (std::size_t i = 0; i < 4; ++i) m.base_quat[i] = state_.base_quat[i];
+    m.base_pos[2] = height_;
     lcm_.publish(ch_state_, &m);
+  }
+
+  void write_summary() const {
+    const auto& c = core_.counters();
+    std::string reason = core_.trip_reason(), err = last_error_.empty() ? rpc_.last_error() : last_error_;
+    for (std::string* str : {&reason, &err})
+      for (char& ch : *str)
+        if (ch == '"' || ch == '\\' || static_cast<unsigned char>(ch) < 0x20) ch = '\'';
+    FILE* f = std::fopen(a_.summary.c_str(), "w");
+    if (!f) return;
+    std::fprintf(f,
+                 "{\"phase\": \"%s\", \"mode\": \"%s\", \"dry_run\": %s, \"states\": %lld, \"states_bad_crc\": %lld, "
+                 "\"states_rejected\": %lld, \"hand_states\": %lld, \"hand_states_rejected\": %lld, "
+                 "\"joint_commands\": %lld, \"commands_rejected\": %lld, \"targets_clamped\": %lld, "
+                 "\"steps_limited\": %lld, \"body_cmds_sent\": %lld, \"hand_cmds_sent\": %lld, "
+                 "\"loco_requests_sent\": %lld, \"loco_errors\": %lld, \"tripped\": %s, \"trip_reason\": \"%s\", "
+                 "\"last_error\": \"%s\"}\n",
+                 phase_name(core_.phase()), cfg_.mode.c_str(), a_.dry_run ? "true" : "false",
+                 static_cast<long long>(c.states), static_cast<long long>(bad_crc_), static_cast<long long>(bad_state_),
+                 static_cast<long long>(hand_states_), static_cast<long long>(hand_rejected_),
+                 static_cast<long long>(c.commands), static_cast<long long>(c.commands_rejected),
+                 static_cast<long long>(c.targets_clamped), static_cast<long long>(c.steps_limited),
+                 static_cast<long long>(body_sent_), static_cast<long long>(hand_sent_),
+                 static_cast<long long>(rpc_.sent()), static_cast<long long>(rpc_.errors()),
+                 core_.tripped() ? "true" : "false", reason.c_str(), err.c_str());
+    std::fclose(f);
   }
 
   void publish_status(int64_t t) {
@@ -344,10 +417,12 @@ class Bridge {
   lcm::LCM lcm_;
   std::string ch_state_, ch_status_, last_error_;
   RobotState state_{};
-  int64_t sim_now_us_ = 0, state_seq_ = 0, t_vel_ = 0, t_height_ = 0;
+  int64_t wall_last_state_ = 0, sim_now_us_ = 0, state_seq_ = 0, t_vel_ = 0, t_height_ = 0;
   int mode_machine_ = -1, errors_logged_ = 0;
   int64_t bad_crc_ = 0, bad_state_ = 0, hand_states_ = 0, hand_rejected_ = 0, body_sent_ = 0, hand_sent_ = 0;
-  double weight_ = 0, height_ = 0;
+  double weight_ = 0, height_ = 0, height_sent_ = 0;
+  bool height_known_ = false, unforwarded_ = false;
+  int64_t height_req_ = -1, t_height_req_ = 0, t_height_sent_ = 0;
   std::array<double, 3> vel_{};
   bool loco_was_active_ = false, stop_requested_ = false, tripped_reported_ = false;
 };

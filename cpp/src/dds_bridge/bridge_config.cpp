@@ -44,6 +44,7 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
                  {"right_motor_order", order(&C::right_hand_motor_order)}}},
       {"locomotion",
        {{"enabled", scalar(&C::loco_enabled)}, {"resend_period_ms", scalar(&C::loco_resend_period_ms)},
+        {"min_period_ms", scalar(&C::loco_min_period_ms)}, {"standing_height_m", scalar(&C::standing_height_m)},
         {"request_duration_s", scalar(&C::loco_request_duration_s)},
         {"startup_fsm_id", scalar(&C::loco_startup_fsm_id)}, {"stand_height", scalar(&C::loco_stand_height)},
         {"max_vx_m_s", scalar(&C::loco_max_vx_m_s)}, {"max_vy_m_s", scalar(&C::loco_max_vy_m_s)},
@@ -104,6 +105,9 @@ void validate(const BridgeConfig& c) {
   need(c.damping_kd > 0 && c.damping_kd <= c.max_kd, "guards.damping_kd must be in (0, max_kd]");
   check_order(c.left_hand_motor_order, "left_motor_order");
   check_order(c.right_hand_motor_order, "right_motor_order");
+  need(c.loco_min_period_ms >= 0 && c.loco_min_period_ms <= c.loco_resend_period_ms,
+       "locomotion.min_period_ms must be in [0, resend_period_ms]");
+  need(c.standing_height_m > 0.2 && c.standing_height_m < 1.2, "locomotion.standing_height_m must be in (0.2, 1.2) m");
   need(c.loco_request_duration_s > 0, "locomotion.request_duration_s must be > 0");
   need(c.loco_resend_period_ms > 0 && c.loco_resend_period_ms < 0.5e3 * c.loco_request_duration_s,
        "locomotion.resend_period_ms must be below half the request duration (re-sent well within it)");

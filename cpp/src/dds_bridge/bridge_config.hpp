@@ -41,6 +41,8 @@ struct BridgeConfig {
   // locomotion
   bool loco_enabled = true;
   double loco_resend_period_ms = 100.0;   // SetVelocity re-sent this often (well within its duration)
+  double loco_min_period_ms = 20.0;       // a changed velocity is sent at most this often
+  double standing_height_m = 0.75;        // robot_state_t base_pos z when GetStandHeight gives none
   double loco_request_duration_s = 1.0;
   int loco_startup_fsm_id = 500;          // Start (walking); -1 = do not call SetFsmId at start-up
   bool loco_stand_height = true;          // send SetStandHeight when the commanded height changes

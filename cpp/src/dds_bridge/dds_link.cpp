@@ -61,6 +61,11 @@ DdsLink::~DdsLink() {
   if (domain_ > 0) dds_delete(domain_);
 }
 
+bool DdsLink::request_matched() const {
+  dds_publication_matched_status_t st{};
+  return wr_req_ > 0 && dds_get_publication_matched_status(wr_req_, &st) == DDS_RETCODE_OK && st.current_count > 0;
+}
+
 bool DdsLink::write_body(const unitree_hg_msg_dds__LowCmd_& m) { return wr_body_ > 0 && dds_write(wr_body_, &m) >= 0; }
 bool DdsLink::write_hand(int side, const unitree_hg_msg_dds__HandCmd_& m) {
   return wr_hand_[side] > 0 && dds_write(wr_hand_[side], &m) >= 0;

@@ -34,6 +34,8 @@ class DdsLink {
   dds_entity_t rpc_response_reader() const { return rd_resp_; }
 
   bool can_publish() const { return wr_body_ > 0; }
+  // The robot's RPC server has been discovered (a request written before would be lost).
+  bool request_matched() const;
   bool write_body(const unitree_hg_msg_dds__LowCmd_& m);
   bool write_hand(int side, const unitree_hg_msg_dds__HandCmd_& m);
   bool write_request(const unitree_api_msg_dds__Request_& m);

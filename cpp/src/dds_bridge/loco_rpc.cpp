@@ -1,6 +1,8 @@
 #include "dds_bridge/loco_rpc.hpp"
 
 #include <cstdio>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 namespace egohumanoid::dds {
@@ -27,6 +29,18 @@ std::string data_json(double v) {
   else
     std::snprintf(b, sizeof b, "{\"data\": %.4f}", v);
   return b;
+}
+
+bool json_number(const std::string& json, const char* key, double& out) {
+  const std::string k = std::string("\"") + key + "\"";
+  const auto p = json.find(k);
+  if (p == std::string::npos) return false;
+  const auto colon = json.find(':', p + k.size());
+  if (colon == std::string::npos) return false;
+  const char* start = json.c_str() + colon + 1;
+  char* end = nullptr;
+  out = std::strtod(start, &end);
+  return end != start && std::isfinite(out);
 }
 
 int64_t LocoRpc::send(int64_t api_id, const std::string& json, int64_t now_us) {
@@ -67,7 +81,10 @@ void LocoRpc::poll(int64_t now_us) {
     if (slot.id != r->header.identity.id) continue;  // not ours (another client of the service)
     slot.id = -1;
     const int32_t code = r->header.status.code;
-    if (code != 0) {
+    if (code == 0) {
+      answered_id_ = r->header.identity.id;
+      answered_data_ = r->data ? r->data : "";
+    } else {
       ++errors_;
       last_error_ = "sport api " + std::to_string(r->header.identity.api_id) + ": code " + std::to_string(code) + " (" +
                     loco_error_name(code) + ")";

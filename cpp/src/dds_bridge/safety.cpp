@@ -75,10 +75,13 @@ void SafetyCore::check_guards(int64_t t_us) {
                   static_cast<double>(t_us - t_state_) / 1e3, cfg_.state_timeout_ms);
     return trip(buf, t_us, true);
   }
+  // Velocity: the joints the bridge commands (on arm_sdk the legs are Unitree's controller's).
+  // Temperatures: every motor.
+  const int first = cfg_.mode == "arm_sdk" ? kUpperFirst : 0;
   for (int i = 0; i < kBody; ++i) {
     const auto name = kBodyJointNames[static_cast<std::size_t>(i)];
     const std::size_t k = static_cast<std::size_t>(i);
-    if (std::abs(last_.dq[k]) > cfg_.max_joint_vel_rad_s) {
+    if (i >= first && std::abs(last_.dq[k]) > cfg_.max_joint_vel_rad_s) {
       std::snprintf(buf, sizeof buf, "joint velocity: %.*s at %.2f rad/s (guards.max_joint_vel_rad_s %.1f)",
                     static_cast<int>(name.size()), name.data(), last_.dq[k], cfg_.max_joint_vel_rad_s);
       return trip(buf, t_us, false);
@@ -112,7 +115,7 @@ void SafetyCore::check_guards(int64_t t_us) {
 }
 
 void SafetyCore::limit_targets(BodyVec& q, const BodyVec& prev) {
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kBody); ++i) {
+  for (std::size_t i = cfg_.mode == "arm_sdk" ? kUpperFirst : 0; i < static_cast<std::size_t>(kBody); ++i) {
     const double c = std::clamp(q[i], lim_.lower[i], lim_.upper[i]);
     if (c != q[i]) ++counters_.targets_clamped;
     const double s = std::clamp(c, prev[i] - cfg_.max_step_rad, prev[i] + cfg_.max_step_rad);
@@ -162,6 +165,11 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
     case Phase::kActive:
       break;
   }
+  out.loco_active = true;
+  out.vx = std::clamp(loco_.vx, -cfg_.loco_max_vx_m_s, cfg_.loco_max_vx_m_s);
+  out.vy = std::clamp(loco_.vy, -cfg_.loco_max_vy_m_s, cfg_.loco_max_vy_m_s);
+  out.yaw_rate = std::clamp(loco_.yaw_rate, -cfg_.loco_max_yaw_rate_rad_s, cfg_.loco_max_yaw_rate_rad_s);
+  out.base_height = loco_.base_height;
   if (!event) return out;
   // RampIn/Active, on a controller command: limited targets, weight and the measured->commanded blend.
   double alpha = 1.0;
@@ -193,11 +201,6 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
     out.hand_kp[i] = std::clamp(cmd_.hand_kp[i], 0.0, cfg_.max_kp);
     out.hand_kd[i] = std::clamp(cmd_.hand_kd[i], 0.0, cfg_.max_kd);
   }
-  out.loco_active = true;
-  out.vx = std::clamp(loco_.vx, -cfg_.loco_max_vx_m_s, cfg_.loco_max_vx_m_s);
-  out.vy = std::clamp(loco_.vy, -cfg_.loco_max_vy_m_s, cfg_.loco_max_vy_m_s);
-  out.yaw_rate = std::clamp(loco_.yaw_rate, -cfg_.loco_max_yaw_rate_rad_s, cfg_.loco_max_yaw_rate_rad_s);
-  out.base_height = loco_.base_height;
   return out;
 }
 

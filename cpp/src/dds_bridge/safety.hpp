@@ -47,7 +47,7 @@ struct Outputs {
   bool hands_stop = false;        // kp = kd = 0 (with the timeout bit as configured)
   HandVec hand_q{}, hand_kp{}, hand_kd{};
   double vx = 0, vy = 0, yaw_rate = 0, base_height = 0;  // locomotion (zero when not active)
-  bool loco_active = false;
+  bool loco_active = false;       // RAMP_IN / ACTIVE: the velocities above are meant; else zero
 };
 
 struct SafetyCounters {

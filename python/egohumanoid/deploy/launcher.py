@@ -102,6 +102,8 @@ class RunSpec:
     depth: bool = False
     logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
+    robot: str = "sim"                           # "sim": the fake on LCM; "dds": ego_dds_bridge + the fake's DDS face
+    bridge_config: Path = CONFIG_DIR / "dds_bridge.yaml"
 
 
 class Launcher:
@@ -113,6 +115,9 @@ class Launcher:
         # the children run in the repository root: every path they get must be absolute
         spec.run_dir = Path(spec.run_dir).resolve()
         spec.controller_config = Path(spec.controller_config).resolve()
+        spec.bridge_config = Path(spec.bridge_config).resolve()
+        if spec.robot not in ("sim", "dds"):
+            raise ValueError(f"robot must be 'sim' or 'dds', got {spec.robot!r}")
         spec.policy = absolute_policy_spec(spec.policy)
         self.spec = spec
         check_url(spec.lcm_url)
@@ -167,6 +172,24 @@ class Launcher:
         self._spawn("controller", [str(exe), "--config", str(self.spec.controller_config), *self._common(),
                                    "--clock", "sim" if self.spec.lockstep else "wall"])
 
+    def start_bridge(self, wait_ready_s: float = 30.0) -> None:
+        """ego_dds_bridge (robot = dds): LCM commands -> DDS, DDS state -> LCM; ready once its DDS
+        entities exist (it prints its configuration line)."""
+        exe = BUILD_DIR / "bin" / "ego_dds_bridge"
+        if not exe.exists():
+            raise FileNotFoundError(f"{exe} not found: build with Cyclone DDS installed (scripts/setup.sh)")
+        p = self._spawn("bridge", [str(exe), "--config", str(self.spec.bridge_config), *self._common(),
+                                   "--clock", "sim" if self.spec.lockstep else "wall",
+                                   "--summary", str(self.spec.run_dir / "bridge_summary.json")])
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < wait_ready_s:
+            if "ego_dds_bridge: mode" in self.logs["bridge"].read_text(errors="replace"):
+                return
+            if p.poll() is not None:
+                raise ProcessDied("bridge", p.returncode, tail(self.logs["bridge"]))
+            time.sleep(0.05)
+        raise TimeoutError(f"ego_dds_bridge not ready within {wait_ready_s} s; log:\n{tail(self.logs['bridge'])}")
+
     def client_argv(self, policy: str | None = None) -> list[str]:
         argv = [sys.executable, "-m", "egohumanoid.deploy.policy_client", "--policy", policy or self.spec.policy,
                 *self._common(), "--summary", str(self.spec.run_dir / f"client_summary{self._gen_suffix()}.json")]
@@ -207,7 +230,8 @@ class Launcher:
 
     def start_sim(self) -> None:
         s = self.spec
-        argv = [sys.executable, "-m", "egohumanoid.sim.node", "--scene", s.scene, *self._common(),
+        module = "egohumanoid.sim.dds_node" if s.robot == "dds" else "egohumanoid.sim.node"
+        argv = [sys.executable, "-m", module, "--scene", s.scene, *self._common(),
                 "--duration", str(s.duration_s), "--summary", str(self.sim_summary),
                 "--trajectory", str(s.run_dir / "trajectory.npy")]
         if s.lockstep:
@@ -236,6 +260,8 @@ class Launcher:
         if self.spec.record:
             self.start_logger()
         self.start_controller()
+        if self.spec.robot == "dds":
+            self.start_bridge()
         self.start_client()
         time.sleep(0.2)
         self.check()
@@ -256,7 +282,7 @@ class Launcher:
 
     def stop(self) -> dict[str, int | None]:
         """Stop everything still running (the logger last, so it records the end). Returns exit codes."""
-        order = [n for n in ("sim", "client", "controller") if n in self.procs] + (
+        order = [n for n in ("sim", "client", "controller", "bridge") if n in self.procs] + (
             ["lcm-logger"] if "lcm-logger" in self.procs else [])
         for name in order:
             p = self.procs[name]

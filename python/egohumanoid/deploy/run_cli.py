@@ -41,6 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE", help="sim config override")
     p.add_argument("--depth", action="store_true", help="the sim also publishes depth images")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer on the sim (needs a display)")
+    p.add_argument("--robot", choices=("sim", "dds"), default="sim",
+                   help="sim: the fake G1 on LCM; dds: controller -> LCM -> ego_dds_bridge -> DDS -> the fake's DDS face")
+    p.add_argument("--bridge-config", type=Path, default=CONFIG_DIR / "dds_bridge.yaml", help="with --robot dds")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
     p.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
                    help="what records lcm.log: the project's recorder (default; LCM's lcm-logger keeps a "
@@ -155,10 +158,10 @@ def main(args: argparse.Namespace) -> int:
     spec = RunSpec(run_dir=Path(run_dir).resolve(), lcm_url=lcm_url(args.port), suffix=args.channel_suffix,
                    scene=args.scene, policy=absolute_policy_spec(args.policy), duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
-                   logger=args.logger, viewer=args.viewer)
+                   logger=args.logger, viewer=args.viewer, robot=args.robot, bridge_config=args.bridge_config)
     meta = {"scene": spec.scene, "policy": spec.policy, "duration_s": duration, "lockstep": spec.lockstep,
             "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
-            "netns": netns.in_netns()}
+            "netns": netns.in_netns(), "robot": spec.robot}
     rc = 0
     t0 = time.monotonic()
 
@@ -194,6 +197,9 @@ def main(args: argparse.Namespace) -> int:
             signal.signal(sig, signal.SIG_IGN)
         meta["exit_codes"] = launcher.stop()
     meta["wall_time_s"] = time.monotonic() - t0
+    if spec.robot == "dds":
+        from egohumanoid.sim.dds_report import dds_section
+        meta["dds"] = dds_section(spec.run_dir)
     report = build_report(spec.run_dir, spec.suffix, meta)
     (spec.run_dir / "report.json").write_text(json.dumps(report, indent=2))
     traj_path = spec.run_dir / "trajectory.npy"

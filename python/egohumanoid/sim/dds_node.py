@@ -1,0 +1,162 @@
+"""The fake G1 behind Unitree's DDS interface: ``python -m egohumanoid.sim.dds_node [options]``.
+
+The same MuJoCo fake, camera and lock-step protocol as ``egohumanoid.sim.node``, but the robot's
+body speaks DDS (``egohumanoid.sim.dds_face``): commands come from ``rt/arm_sdk``, ``rt/dex3/*/cmd``
+and the LocoClient RPC (written by ``ego_dds_bridge``), state goes out as ``rt/lowstate`` and
+``rt/dex3/*/state``. LCM still carries what is not the robot's: the camera and, in lock-step, the
+simulated clock. The LCM joint/locomotion commands are ignored (they are the bridge's input).
+
+Lock-step through the bridge, per step k at simulated time t_k:
+  1. publish LowState_(tick = t_k / 1 ms) and the hand states on DDS; wait until the bridge has
+     forwarded it as EGO_ROBOT_STATE(t_k) on LCM (so the controller sees state k before clock k);
+  2. the policy frame and EGO_SIM_CLOCK(t_k) as in sim.node;
+  3. wait for a LowCmd_ whose lock-step stamp (reserve[0..1], written by the bridge with --clock
+     sim) is >= t_k, apply it, step. Locomotion requests (RPC) are applied when they arrive: they
+     carry no stamp, so the base may follow a velocity change one step later than over LCM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import select
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from egohumanoid.sim.config import load_sim_config
+from egohumanoid.sim.dds_face import DdsFace, parse_fault
+from egohumanoid.sim.node import SimNode, add_arguments
+
+log = logging.getLogger("egohumanoid.sim.dds")
+
+
+class DdsSimNode(SimNode):
+    def __init__(self, *args, dds_domain: int = 1, dds_interface: str = "lo", faults=None, **kw):
+        super().__init__(*args, **kw)
+        self.face = DdsFace(self.robot, self.scene, dds_domain, dds_interface, faults=faults)
+        self.echo_ts = -1                  # newest EGO_ROBOT_STATE the bridge forwarded [us]
+        self.lcm_commands_ignored = 0
+        self.echo_timeouts = 0
+        self.lc.subscribe(self.ch.robot_state, self._on_echo)
+
+    # LCM commands are the bridge's input, not the robot's.
+    def _on_joint(self, channel: str, data: bytes) -> None:  # noqa: ARG002
+        self.lcm_commands_ignored += 1
+
+    def _on_loco(self, channel: str, data: bytes) -> None:  # noqa: ARG002
+        self.lcm_commands_ignored += 1
+
+    def _on_echo(self, channel: str, data: bytes) -> None:  # noqa: ARG002
+        try:
+            self.echo_ts = max(self.echo_ts, int(self.T_state.decode(data).timestamp_us))
+        except Exception:  # noqa: BLE001 - the controller counts bad states; here it is only a sync point
+            pass
+
+    def _poll_dds(self) -> bool:
+        if not self.face.poll(self.now_us()):
+            return False
+        self.joint_cmds += 1
+        self.seen_command = True
+        if self.lockstep:
+            self.last_jc_ts = self.last_lc_ts = max(self.last_jc_ts, self.face.last_stamp_us)
+        return True
+
+    def _drain(self, timeout_s: float = 0.0) -> bool:
+        """LCM and DDS: handle what is pending; wait up to timeout_s (in 1 ms slices) for the first."""
+        got = False
+        fd = self.lc.fileno()
+        t_end = time.monotonic() + timeout_s
+        while True:
+            r, _, _ = select.select([fd], [], [], 0.0 if got else min(0.001, max(0.0, t_end - time.monotonic())))
+            if r:
+                self.lc.handle()
+                got = True
+                continue
+            if self._poll_dds():
+                got = True
+                continue
+            if got or time.monotonic() >= t_end:
+                return got
+
+    def publish_state(self, ts: int) -> None:
+        if not self.face.publish_state(ts, self.robot.time_s):
+            return
+        self.state_published = ts
+        if not self.lockstep or self.echo_ts >= ts:
+            return
+        ls = self.cfg.lockstep
+        t0 = time.monotonic()
+        limit = ls.startup_timeout_s if not self.seen_command else ls.command_timeout_s
+        last_send = t0
+        while self.echo_ts < ts and not self.stop_requested:
+            now = time.monotonic()
+            if now - t0 > limit:
+                self.echo_timeouts += 1
+                log.warning("the bridge did not forward the state of t=%.3f s within %.1f s", ts / 1e6, limit)
+                return
+            if now - last_send > ls.retry_s:       # the bridge may have missed it (best-effort reader)
+                self.face.publish_state(ts, self.robot.time_s)
+                last_send = now
+            self._drain(0.005)
+
+    def summary(self) -> dict:
+        s = super().summary()
+        s["dds"] = self.face.summary()
+        s["dds"]["lcm_commands_ignored"] = self.lcm_commands_ignored
+        s["dds"]["echo_timeouts"] = self.echo_timeouts
+        return s
+
+    def close(self) -> None:
+        super().close()
+        self.face.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.sim.dds_node", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    p.add_argument("--dds-domain", type=int, default=1, help="DDS domain (1: the fake's, never the robot's 0)")
+    p.add_argument("--dds-interface", default="lo", help="the only network interface DDS uses")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T_S",
+                   help="inject a fault from simulated time T_S on: tilt, hot_motor, gyro, stop_state, bad_crc")
+    p.add_argument("-v", "--verbose", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(asctime)s %(levelname)s sim-dds: %(message)s", stream=sys.stderr)
+    try:
+        faults = [parse_fault(f) for f in args.fault]
+    except ValueError as e:
+        p.error(str(e))
+    overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
+    cfg = load_sim_config(args.config, overrides)
+    node = DdsSimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
+                      args.await_chunk_every, args.viewer, dds_domain=args.dds_domain,
+                      dds_interface=args.dds_interface, faults=faults)
+
+    def _stop(signum, frame):  # noqa: ARG001
+        node.stop_requested = True
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    try:
+        rc = node.run()
+    finally:
+        summ = node.summary()
+        if args.summary:
+            args.summary.parent.mkdir(parents=True, exist_ok=True)
+            args.summary.write_text(json.dumps(summ, indent=2))
+        if args.trajectory:
+            np.save(args.trajectory, node.trajectory())
+        node.close()
+    d = summ["dds"]
+    print(f"sim (DDS) done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s, arm_sdk "
+          f"{d['counts'].get('arm_sdk', 0)}, rejected {d['rejected']}", file=sys.stderr)
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
