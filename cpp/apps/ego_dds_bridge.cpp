@@ -109,7 +109,8 @@ JointLimitsTable limits_from(const RobotModel& m) {
 class Bridge {
  public:
   Bridge(const Args& a, const BridgeConfig& cfg, const RobotModel& model)
-      : a_(a), cfg_(cfg), core_(cfg, limits_from(model)), link_(cfg, a.dry_run), rpc_(link_, cfg.loco_rpc_timeout_ms),
+      : a_(a), cfg_(cfg), core_(cfg, limits_from(model)), link_(cfg, a.dry_run), rpc_(link_, DdsLink::kSport, cfg.loco_rpc_timeout_ms),
+        switcher_(link_, DdsLink::kMotionSwitcher, cfg.loco_rpc_timeout_ms),
         lcm_(a.lcm_url) {
     if (!lcm_.good()) throw std::runtime_error("LCM cannot start on " + a.lcm_url);
     ch_state_ = "EGO_ROBOT_STATE" + a.suffix;
@@ -118,7 +119,43 @@ class Bridge {
     lcm_.subscribe("EGO_LOCO_CMD" + a.suffix, &Bridge::on_loco, this);
   }
 
+  // lowcmd mode drives the legs too: refuse unless the robot says its built-in controller is
+  // released (motion_switcher CheckMode answers with an empty name; "ai" while it walks).
+  bool lowcmd_allowed(std::string& why) {
+    const int64_t t0 = realtime_us(), limit = static_cast<int64_t>(5 * cfg_.loco_rpc_timeout_ms * 1e3);
+    int64_t id = -1, t_sent = 0;
+    std::string data;
+    while (realtime_us() - t0 < limit && !g_stop.load()) {
+      if (link_.request_matched(DdsLink::kMotionSwitcher) && realtime_us() - t_sent > 250'000) {
+        id = switcher_.send(kApiCheckMode, "{}", realtime_us());
+        t_sent = realtime_us();
+      }
+      switcher_.poll(realtime_us());
+      if (switcher_.response_data(id, data)) {
+        const auto p = data.find("\"name\"");
+        const auto q1 = p == std::string::npos ? p : data.find('"', data.find(':', p) + 1);
+        const auto q2 = q1 == std::string::npos ? q1 : data.find('"', q1 + 1);
+        const std::string name = q2 == std::string::npos ? "?" : data.substr(q1 + 1, q2 - q1 - 1);
+        if (name.empty()) return true;
+        why = "the robot's built-in controller is active (motion_switcher mode '" + name +
+              "'): release it (debug mode) before using dds.mode lowcmd, or use arm_sdk";
+        return false;
+      }
+      timespec ts{0, 10'000'000};
+      nanosleep(&ts, nullptr);
+    }
+    why = "no answer from motion_switcher CheckMode: cannot confirm the built-in controller is released";
+    return false;
+  }
+
   int run() {
+    if (cfg_.mode == "lowcmd" && !a_.dry_run) {
+      std::string why;
+      if (!lowcmd_allowed(why)) {
+        std::fprintf(stderr, "ego_dds_bridge: refusing dds.mode lowcmd: %s\n", why.c_str());
+        return 3;
+      }
+    }
     const int64_t period_us = static_cast<int64_t>(std::llround(1e6 / cfg_.rate_hz));
     const int64_t status_us = static_cast<int64_t>(std::llround(1e6 / cfg_.status_rate_hz));
     const int64_t wall0 = realtime_us();
@@ -413,7 +450,7 @@ class Bridge {
   BridgeConfig cfg_;
   SafetyCore core_;
   DdsLink link_;
-  LocoRpc rpc_;
+  LocoRpc rpc_, switcher_;
   lcm::LCM lcm_;
   std::string ch_state_, ch_status_, last_error_;
   RobotState state_{};

@@ -37,8 +37,13 @@ DdsLink::DdsLink(const BridgeConfig& cfg, bool dry_run) {
     rd_hand_[s] = check(dds_create_reader(participant_, topic(&unitree_hg_msg_dds__HandState__desc, state_names[s]), rq,
                                           nullptr),
                         state_names[s]);
-  const auto t_resp = topic(&unitree_api_msg_dds__Response__desc, "rt/api/sport/response");
-  rd_resp_ = check(dds_create_reader(participant_, t_resp, rq, nullptr), "reader rt/api/sport/response");
+  const char* services[2] = {"sport", "motion_switcher"};
+  for (int s = 0; s < 2; ++s) {
+    const std::string name = std::string("rt/api/") + services[s] + "/response";
+    rd_resp_[s] = check(dds_create_reader(participant_, topic(&unitree_api_msg_dds__Response__desc, name.c_str()), rq,
+                                          nullptr),
+                        "reader " + name);
+  }
   body_topic_ = cfg.mode == "arm_sdk" ? "rt/arm_sdk" : "rt/lowcmd";
   if (!dry_run) {
     wr_body_ = check(dds_create_writer(participant_, topic(&unitree_hg_msg_dds__LowCmd__desc, body_topic_.c_str()), wq,
@@ -48,9 +53,12 @@ DdsLink::DdsLink(const BridgeConfig& cfg, bool dry_run) {
       wr_hand_[s] = check(
           dds_create_writer(participant_, topic(&unitree_hg_msg_dds__HandCmd__desc, cmd_names[s]), wq, nullptr),
           cmd_names[s]);
-    wr_req_ = check(dds_create_writer(participant_, topic(&unitree_api_msg_dds__Request__desc, "rt/api/sport/request"),
-                                      wq, nullptr),
-                    "writer rt/api/sport/request");
+    for (int s = 0; s < 2; ++s) {
+      const std::string name = std::string("rt/api/") + services[s] + "/request";
+      wr_req_[s] = check(
+          dds_create_writer(participant_, topic(&unitree_api_msg_dds__Request__desc, name.c_str()), wq, nullptr),
+          "writer " + name);
+    }
   }
   dds_delete_qos(rq);
   dds_delete_qos(wq);
@@ -61,15 +69,18 @@ DdsLink::~DdsLink() {
   if (domain_ > 0) dds_delete(domain_);
 }
 
-bool DdsLink::request_matched() const {
+bool DdsLink::request_matched(int service) const {
   dds_publication_matched_status_t st{};
-  return wr_req_ > 0 && dds_get_publication_matched_status(wr_req_, &st) == DDS_RETCODE_OK && st.current_count > 0;
+  return wr_req_[service] > 0 && dds_get_publication_matched_status(wr_req_[service], &st) == DDS_RETCODE_OK &&
+         st.current_count > 0;
 }
 
 bool DdsLink::write_body(const unitree_hg_msg_dds__LowCmd_& m) { return wr_body_ > 0 && dds_write(wr_body_, &m) >= 0; }
 bool DdsLink::write_hand(int side, const unitree_hg_msg_dds__HandCmd_& m) {
   return wr_hand_[side] > 0 && dds_write(wr_hand_[side], &m) >= 0;
 }
-bool DdsLink::write_request(const unitree_api_msg_dds__Request_& m) { return wr_req_ > 0 && dds_write(wr_req_, &m) >= 0; }
+bool DdsLink::write_request(int service, const unitree_api_msg_dds__Request_& m) {
+  return wr_req_[service] > 0 && dds_write(wr_req_[service], &m) >= 0;
+}
 
 }  // namespace egohumanoid::dds

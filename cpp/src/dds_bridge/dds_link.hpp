@@ -31,20 +31,21 @@ class DdsLink {
 
   dds_entity_t lowstate_reader() const { return rd_lowstate_; }
   dds_entity_t hand_state_reader(int side) const { return rd_hand_[side]; }
-  dds_entity_t rpc_response_reader() const { return rd_resp_; }
+  enum Service { kSport = 0, kMotionSwitcher = 1 };  // rt/api/<sport|motion_switcher>/{request,response}
+  dds_entity_t rpc_response_reader(int service) const { return rd_resp_[service]; }
 
   bool can_publish() const { return wr_body_ > 0; }
   // The robot's RPC server has been discovered (a request written before would be lost).
-  bool request_matched() const;
+  bool request_matched(int service = kSport) const;
   bool write_body(const unitree_hg_msg_dds__LowCmd_& m);
   bool write_hand(int side, const unitree_hg_msg_dds__HandCmd_& m);
-  bool write_request(const unitree_api_msg_dds__Request_& m);
+  bool write_request(int service, const unitree_api_msg_dds__Request_& m);
   const std::string& body_topic() const { return body_topic_; }
 
  private:
   dds_entity_t domain_ = 0, participant_ = 0;
-  dds_entity_t rd_lowstate_ = 0, rd_hand_[2] = {0, 0}, rd_resp_ = 0;
-  dds_entity_t wr_body_ = 0, wr_hand_[2] = {0, 0}, wr_req_ = 0;
+  dds_entity_t rd_lowstate_ = 0, rd_hand_[2] = {0, 0}, rd_resp_[2] = {0, 0};
+  dds_entity_t wr_body_ = 0, wr_hand_[2] = {0, 0}, wr_req_[2] = {0, 0};
   std::string body_topic_;
 };
 

@@ -55,7 +55,7 @@ int64_t LocoRpc::send(int64_t api_id, const std::string& json, int64_t now_us) {
   req.parameter = p.data();
   req.binary._length = req.binary._maximum = 0;
   req.binary._buffer = nullptr;
-  if (!link_.write_request(req)) {
+  if (!link_.write_request(service_, req)) {
     ++errors_;
     last_error_ = "sport api " + std::to_string(api_id) + ": DDS write failed";
     return -1;
@@ -73,7 +73,7 @@ int64_t LocoRpc::send(int64_t api_id, const std::string& json, int64_t now_us) {
 void LocoRpc::poll(int64_t now_us) {
   void* samples[16] = {nullptr};
   dds_sample_info_t infos[16];
-  const dds_return_t n = dds_take(link_.rpc_response_reader(), samples, infos, 16, 16);
+  const dds_return_t n = dds_take(link_.rpc_response_reader(service_), samples, infos, 16, 16);
   for (int i = 0; i < n; ++i) {
     if (!infos[i].valid_data) continue;
     const auto* r = static_cast<const unitree_api_msg_dds__Response_*>(samples[i]);
@@ -90,7 +90,7 @@ void LocoRpc::poll(int64_t now_us) {
                     loco_error_name(code) + ")";
     }
   }
-  if (n > 0) dds_return_loan(link_.rpc_response_reader(), samples, n);
+  if (n > 0) dds_return_loan(link_.rpc_response_reader(service_), samples, n);
   for (auto& p : pending_) {
     if (p.id >= 0 && now_us - p.t_us > timeout_us_) {
       ++errors_;

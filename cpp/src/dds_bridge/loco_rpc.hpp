@@ -11,13 +11,15 @@
 
 namespace egohumanoid::dds {
 
-inline constexpr int64_t kApiGetStandHeight = 7005, kApiSetFsmId = 7101, kApiSetStandHeight = 7104, kApiSetVelocity = 7105;
+inline constexpr int64_t kApiCheckMode = 1001, kApiGetStandHeight = 7005, kApiSetFsmId = 7101, kApiSetStandHeight = 7104, kApiSetVelocity = 7105;
 
 const char* loco_error_name(int32_t code);  // 7301, 7302, 3104, or "unknown"
 
 class LocoRpc {
  public:
-  LocoRpc(DdsLink& link, double timeout_ms) : link_(link), timeout_us_(static_cast<int64_t>(timeout_ms * 1e3)) {}
+  // service: DdsLink::kSport or DdsLink::kMotionSwitcher.
+  LocoRpc(DdsLink& link, int service, double timeout_ms)
+      : link_(link), service_(service), timeout_us_(static_cast<int64_t>(timeout_ms * 1e3)) {}
   // Sends one request (nothing in dry run); returns its id, or -1 when not sent.
   int64_t send(int64_t api_id, const std::string& json, int64_t now_us);
   // Takes responses and expires requests older than the timeout.
@@ -38,6 +40,7 @@ class LocoRpc {
     int64_t id = -1, api = 0, t_us = 0;
   };
   DdsLink& link_;
+  int service_;
   int64_t timeout_us_;
   int64_t next_id_ = 1, sent_ = 0, errors_ = 0;
   std::array<Pending, 64> pending_{};

@@ -173,12 +173,24 @@ _LOWSTATE_FMT = "<2I2B2xI" + "4f3f3f3fh2x" + "B3x4f2hf2II4I" * 35 + "40B" + "4I"
 assert struct.calcsize(_LOWCMD_FMT) == 1000 and struct.calcsize(_LOWSTATE_FMT) == 2088
 
 
-def crc32_mpeg2(data: bytes) -> int:
-    crc = 0xFFFFFFFF
-    for b in data:
-        crc ^= b << 24
+def _crc_table() -> tuple[int, ...]:
+    table = []
+    for b in range(256):
+        crc = b << 24
         for _ in range(8):
             crc = ((crc << 1) ^ 0x04C11DB7) & 0xFFFFFFFF if crc & 0x80000000 else (crc << 1) & 0xFFFFFFFF
+        table.append(crc)
+    return tuple(table)
+
+
+_TABLE = _crc_table()
+
+
+def crc32_mpeg2(data: bytes) -> int:
+    """CRC-32/MPEG-2 (poly 0x04C11DB7, init 0xFFFFFFFF, no reflection, no final XOR), table-driven."""
+    crc, table = 0xFFFFFFFF, _TABLE
+    for b in data:
+        crc = ((crc << 8) & 0xFFFFFFFF) ^ table[(crc >> 24) ^ b]
     return crc
 
 
