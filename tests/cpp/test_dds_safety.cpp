@@ -94,7 +94,10 @@ TEST(DdsSafety, RampOutTakesTheConfiguredTimeHoldsTargetsThenStopsHands) {
   Outputs o;
   int n = 0;
   while (r.core.phase() == Phase::kRampOut) {
-    o = r.cycle(1.5, standing(), false);  // commands after the stop do not move anything
+    std::string why;                       // commands after the stop move nothing and publish nothing
+    ASSERT_TRUE(r.core.on_joint_command(command(1.5), r.t, why));
+    EXPECT_FALSE(r.core.step(r.t, true).publish_body);
+    o = r.cycle(1.5, standing(), false);
     EXPECT_FALSE(o.loco_active);           // locomotion zero at once
     EXPECT_NEAR(o.q[20], held.q[20], 1e-12);
     ++n;
@@ -157,6 +160,7 @@ TEST(DdsSafety, LostStateRampsOutOrDampsAsConfigured) {
       r.t += kDt;
       ASSERT_TRUE(r.core.on_joint_command(command(0.1), r.t, why));
       r.core.step(r.t, true);
+      r.core.step(r.t, false);
     }
     EXPECT_NE(r.core.trip_reason().find("rt/lowstate lost"), std::string::npos);
     if (std::string(action) == "damping") {

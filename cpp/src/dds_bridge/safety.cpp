@@ -139,12 +139,14 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
     case Phase::kStopped:
       return out;
     case Phase::kDamping:
+      if (event) return out;  // timer-driven only (rate_hz), whatever the controller still sends
       out.publish_body = true;
       out.q = sent_q_;
       out.kd.fill(cfg_.damping_kd);
       out.weight = weight_;
       return out;
     case Phase::kRampOut: {
+      if (event) return out;  // timer-driven only (rate_hz)
       const double elapsed = static_cast<double>(t_us - t_phase_) * 1e-6;
       weight_ = std::max(0.0, weight_at_ramp_out_ - elapsed / cfg_.ramp_out_s);
       out.publish_body = true;

@@ -104,6 +104,7 @@ class RunSpec:
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
     robot: str = "sim"                           # "sim": the fake on LCM; "dds": ego_dds_bridge + the fake's DDS face
     bridge_config: Path = CONFIG_DIR / "dds_bridge.yaml"
+    dds_faults: list[str] = field(default_factory=list)   # robot = dds: faults the fake injects (KIND@T_S)
 
 
 class Launcher:
@@ -245,6 +246,8 @@ class Launcher:
             argv.append("--viewer")
         for o in s.sim_overrides:
             argv += ["--set", o]
+        for f in s.dds_faults:
+            argv += ["--fault", f]
         self._spawn("sim", argv)
 
     @property

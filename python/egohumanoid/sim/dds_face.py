@@ -268,7 +268,7 @@ class DdsFace:
     def summary(self) -> dict:
         return {"counts": dict(self.counts), "rejected": dict(self.rejected), "last_error": self.last_error,
                 "fsm_id": self.fsm_id, "weight": self.weight, "builtin_controller": self.builtin_controller,
-                "weights": self.weights[-3000:], "rpc": [list(x) for x in self.rpc_log[-500:]]}
+                "weights": self.weights[-20000:], "rpc": [list(x) for x in self.rpc_log[-500:]]}
 
     def close(self) -> None:
         # cyclonedds-python deletes entities when the objects go; drop the references in order
