@@ -4,10 +4,11 @@
 // hangs (it then ramps the arm_sdk weight out) and can be restarted, dry-run or audited on its own.
 //
 //   ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim]
-//                  [--dry-run] [--duration-s S] [--summary PATH] [--quiet]
+//                  [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]
 //
 // --clock sim (lock-step with the fake): the bridge's time is the fake's LowState_ tick [ms], and
-// each LowCmd_ carries the command's time in reserve[0..1] so the fake steps on it. See
+// each LowCmd_ carries the command's time in reserve[0..1] so the fake steps on it (--stamp-commands:
+// the same on the wall clock, for `egohumanoid bench bridge`). See
 // docs/real_g1.md for the real robot and config/dds_bridge.yaml for every threshold.
 
 #include <poll.h>
@@ -54,14 +55,14 @@ struct Args {
   std::string config = "config/dds_bridge.yaml";
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string suffix, summary;
-  bool sim_clock = false, dry_run = false, quiet = false;
+  bool sim_clock = false, dry_run = false, quiet = false, stamp = false;
   double duration_s = 0;
 };
 
 [[noreturn]] void usage(const char* msg) {
   std::fprintf(stderr,
                "ego_dds_bridge: %s\nusage: ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] "
-               "[--clock wall|sim] [--dry-run] [--duration-s S] [--summary PATH] [--quiet]\n",
+               "[--clock wall|sim] [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]\n",
                msg);
   std::exit(2);
 }
@@ -84,6 +85,7 @@ Args parse_args(int argc, char** argv) {
     } else if (k == "--dry-run") a.dry_run = true;
     else if (k == "--duration-s") a.duration_s = std::atof(val().c_str());
     else if (k == "--summary") a.summary = val();
+    else if (k == "--stamp-commands") a.stamp = true;
     else if (k == "--quiet") a.quiet = true;
     else if (k == "-h" || k == "--help") usage("help");
     else usage(("unknown argument '" + k + "'").c_str());
@@ -163,8 +165,8 @@ class Bridge {
     bool fsm_sent = false;
     pollfd pfd{lcm_.getFileno(), POLLIN, 0};
     while (true) {
-      const int rc = poll(&pfd, 1, 1);
-      if (rc > 0) lcm_.handle();
+      // Wait at most 1 ms for LCM, then handle everything pending (each command goes out at once).
+      for (int rc = poll(&pfd, 1, 1), n = 0; rc > 0 && n < 64; rc = poll(&pfd, 1, 0), ++n) lcm_.handle();
       take_hand_states();
       const bool new_state = take_states();
       rpc_.poll(now());
@@ -232,7 +234,7 @@ class Bridge {
     std::string why;
     const int64_t t = now();
     if (!core_.on_joint_command(c, t, why)) return error(why);
-    cycle(t, true, a_.sim_clock ? m->timestamp_us : t);
+    cycle(t, true, m->timestamp_us);
   }
 
   void on_loco(const lcm::ReceiveBuffer*, const std::string&, const egolcm::locomotion_command_t* m) {
@@ -338,7 +340,7 @@ class Bridge {
     weight_ = o.weight;
     if (o.publish_body) {
       unitree_hg_msg_dds__LowCmd_ cmd;
-      encode_lowcmd(o, cfg_, mode_machine_ < 0 ? 0 : static_cast<uint8_t>(mode_machine_), a_.sim_clock ? stamp : 0, cmd);
+      encode_lowcmd(o, cfg_, mode_machine_ < 0 ? 0 : static_cast<uint8_t>(mode_machine_), a_.sim_clock || a_.stamp ? stamp : 0, cmd);
       if (link_.can_publish()) {
         if (link_.write_body(cmd)) ++body_sent_;
         else error("DDS write of " + link_.body_topic() + " failed");

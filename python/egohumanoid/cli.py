@@ -20,6 +20,7 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("bench", "loop"): ("egohumanoid.bench.loop", "closed-loop sim real-time factor and latencies"),
     ("bench", "align"): ("egohumanoid.bench.align", "action-alignment throughput"),
     ("bench", "view"): ("egohumanoid.bench.view", "view-alignment quality and speed against ground truth"),
+    ("bench", "bridge"): ("egohumanoid.bench.bridge", "DDS bridge: LCM joint command -> LowCmd_ latency and rate"),
     ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
