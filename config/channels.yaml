@@ -11,3 +11,4 @@ channels:
   controller_status:  {name: EGO_CONTROLLER_STATUS, type: controller_status_t,  rate: "50 Hz",                 from: controller, to: "operator, launcher"}
   operator_command:   {name: EGO_OPERATOR_CMD,      type: operator_command_t,   rate: "on event",              from: operator,   to: controller}
   sim_clock:          {name: EGO_SIM_CLOCK,         type: sim_clock_t,          rate: "every physics step in lock-step", from: sim, to: "controller, policy"}
+  dds_bridge_status:  {name: EGO_DDS_BRIDGE_STATUS, type: dds_bridge_status_t,  rate: "50 Hz, and on a trip",  from: dds_bridge, to: "operator, launcher"}
