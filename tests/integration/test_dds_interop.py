@@ -313,8 +313,8 @@ def test_dry_run_publishes_nothing_but_reports(rig):
 
 
 def test_lowcmd_mode_refused_while_the_builtin_controller_runs(rig):
-    p, robot, ctl = rig(dds={"mode": "lowcmd"}, locomotion={"rpc_timeout_ms": 400.0})
-    t_end = time.monotonic() + 10
+    p, robot, ctl = rig(dds={"mode": "lowcmd"})       # waits up to 5 x rpc_timeout_ms (5 s) for the answer
+    t_end = time.monotonic() + 15
     while p.poll() is None and time.monotonic() < t_end:
         robot.serve()
         time.sleep(0.01)

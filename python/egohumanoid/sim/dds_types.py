@@ -8,6 +8,7 @@ Also: Unitree's CRC over the packed C struct (§5), written from the reference's
 """
 
 
+import binascii
 import struct
 from dataclasses import dataclass, field
 
@@ -173,25 +174,26 @@ _LOWSTATE_FMT = "<2I2B2xI" + "4f3f3f3fh2x" + "B3x4f2hf2II4I" * 35 + "40B" + "4I"
 assert struct.calcsize(_LOWCMD_FMT) == 1000 and struct.calcsize(_LOWSTATE_FMT) == 2088
 
 
-def _crc_table() -> tuple[int, ...]:
-    table = []
-    for b in range(256):
-        crc = b << 24
+def crc32_mpeg2_reference(data: bytes) -> int:
+    """CRC-32/MPEG-2 (poly 0x04C11DB7, init 0xFFFFFFFF, MSB first, no reflection, no final XOR),
+    bit by bit: the definition (slow; tests check crc32_mpeg2 against it)."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc ^= b << 24
         for _ in range(8):
             crc = ((crc << 1) ^ 0x04C11DB7) & 0xFFFFFFFF if crc & 0x80000000 else (crc << 1) & 0xFFFFFFFF
-        table.append(crc)
-    return tuple(table)
+    return crc
 
 
-_TABLE = _crc_table()
+_REV8 = bytes(int(f"{b:08b}"[::-1], 2) for b in range(256))
 
 
 def crc32_mpeg2(data: bytes) -> int:
-    """CRC-32/MPEG-2 (poly 0x04C11DB7, init 0xFFFFFFFF, no reflection, no final XOR), table-driven."""
-    crc, table = 0xFFFFFFFF, _TABLE
-    for b in data:
-        crc = ((crc << 8) & 0xFFFFFFFF) ^ table[(crc >> 24) ^ b]
-    return crc
+    """CRC-32/MPEG-2 in C speed: the non-reflected CRC of the data is the bit-reverse of the
+    reflected CRC-32 (zlib's, same polynomial reversed) of the bit-reversed bytes, without zlib's
+    final XOR."""
+    raw = binascii.crc32(data.translate(_REV8)) ^ 0xFFFFFFFF
+    return int(f"{raw:032b}"[::-1], 2)
 
 
 def _word_crc(packed_le: bytes) -> int:

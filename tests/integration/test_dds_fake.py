@@ -1,0 +1,124 @@
+"""The fake G1's DDS face in-process (MuJoCo fake + DdsFace) against a second participant: state out
+with CRC, the arm_sdk weight blend, bad CRC / bad weight / rt/lowcmd before ReleaseMode rejected and
+counted, the LocoClient RPC; and the Python CRC (the independent one) against known vectors."""
+
+from __future__ import annotations
+
+import json
+import random
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.integration
+pytest.importorskip("cyclonedds", reason="cyclonedds-python is built by scripts/setup.sh")
+
+from egohumanoid.sim import dds_types as T  # noqa: E402
+
+
+def test_python_crc_known_vectors():
+    assert T.crc32_mpeg2(b"123456789") == 0x0376E6E7 == T.crc32_mpeg2_reference(b"123456789")
+    rng = random.Random(3)
+    for _ in range(50):
+        d = bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 2100)))
+        assert T.crc32_mpeg2(d) == T.crc32_mpeg2_reference(d)
+    assert T.lowcmd_crc(T.LowCmd_()) == 0xFE172F9F                 # the C++ test's vectors (tests/cpp/test_dds_crc.cpp)
+    zero = T.LowState_()
+    zero.imu_state.quaternion = [0.0] * 4
+    assert T.lowstate_crc(zero) == 0xD64BB04A
+    assert len(T.pack_lowcmd(T.LowCmd_())) == 1000 and len(T.pack_lowstate(zero)) == 2088
+
+
+@pytest.fixture
+def face(lcm_netns):
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.dds_face import DdsFace
+    from egohumanoid.sim.fake_robot import FakeRobot
+    from egohumanoid.sim.scenes import get_scene
+    cfg = load_sim_config()
+    scene = get_scene("empty", cfg)
+    robot = FakeRobot(scene, cfg)
+    f = DdsFace(robot, scene, domain_id=1, interface="lo")
+    dp = DomainParticipant(1)
+    q = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(64))
+    peer = {"arm": DataWriter(dp, Topic(dp, "rt/arm_sdk", T.LowCmd_), qos=q),
+            "low": DataWriter(dp, Topic(dp, "rt/lowcmd", T.LowCmd_), qos=q),
+            "req": DataWriter(dp, Topic(dp, "rt/api/sport/request", T.Request_), qos=q),
+            "resp": DataReader(dp, Topic(dp, "rt/api/sport/response", T.Response_), qos=q),
+            "state": DataReader(dp, Topic(dp, "rt/lowstate", T.LowState_), qos=q)}
+    time.sleep(0.5)                                  # discovery
+    yield f, robot, scene, peer
+    f.close()
+
+
+def _poll_until(f, pred, now_us=1_000_000, timeout=5.0):
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        f.poll(now_us)
+        if pred():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def _cmd(q: float, weight: float) -> T.LowCmd_:
+    m = T.LowCmd_()
+    for i in range(12, 29):
+        c = m.motor_cmd[i]
+        c.q, c.kp, c.kd = q, 60.0, 1.5
+    m.motor_cmd[29].q = weight
+    m.crc = T.lowcmd_crc(m)
+    return m
+
+
+def test_state_weight_blend_rejections_and_rpc(face):
+    f, robot, scene, peer = face
+    assert f.publish_state(1_234_000, 0.0)
+    got = []
+    t_end = time.monotonic() + 5
+    while not got and time.monotonic() < t_end:
+        got = peer["state"].take(N=4)
+        time.sleep(0.01)
+    assert got, "no LowState_"
+    st = got[-1]
+    assert st.crc == T.lowstate_crc(st) and st.mode_machine == 5 and st.tick == 1234
+    assert np.allclose([m.q for m in st.motor_state[:29]], robot.state()["q"], atol=1e-6)
+
+    bad = _cmd(0.3, 1.0)
+    bad.crc ^= 1
+    peer["arm"].write(bad)
+    assert _poll_until(f, lambda: f.rejected.get("bad_crc") == 1)
+    assert f.counts.get("arm_sdk", 0) == 0
+    peer["arm"].write(_cmd(0.3, 1.5))                               # weight outside [0, 1]
+    assert _poll_until(f, lambda: f.rejected.get("arm_sdk") == 2)
+    peer["low"].write(_cmd(0.3, 0.0))                               # before ReleaseMode
+    assert _poll_until(f, lambda: f.rejected.get("lowcmd") == 1)
+    peer["arm"].write(_cmd(0.3, 0.5))
+    assert _poll_until(f, lambda: f.counts.get("arm_sdk") == 1)
+    assert robot.q_cmd[20] == pytest.approx(0.5 * 0.3 + 0.5 * scene.standing_q[20], abs=1e-6)
+    assert robot.kp[20] == pytest.approx(0.5 * 60.0 + 0.5 * scene.default_kp[20], abs=1e-4)
+    assert robot.kp[3] == 0.0                                       # legs: the fake's own gait
+
+    def rpc(i, api, param):
+        peer["req"].write(T.Request_(header=T.RequestHeader_(identity=T.RequestIdentity_(id=i, api_id=api)),
+                                     parameter=json.dumps(param)))
+        out = []
+        assert _poll_until(f, lambda: out.extend(r for r in peer["resp"].take(N=8)) or
+                           any(r.header.identity.id == i for r in out))
+        return next(r for r in out if r.header.identity.id == i)
+
+    assert rpc(1, 7105, {"velocity": [0.2, 0, 0], "duration": 1.0}).header.status.code == 7301   # before Start
+    assert rpc(2, 7101, {"data": 500}).header.status.code == 0
+    assert rpc(3, 7105, {"velocity": [0.2, 0.0, 0.1], "duration": 0.5}).header.status.code == 0
+    assert list(robot.base.target[:3]) == pytest.approx([0.2, 0.0, 0.1])
+    h = rpc(4, 7005, {})
+    assert json.loads(h.data)["data"] == pytest.approx(robot.base.pos[2])
+    f.poll(1_000_000 + 600_000)                                     # the request's duration ran out
+    assert list(robot.base.target[:3]) == [0.0, 0.0, 0.0]
