@@ -29,7 +29,8 @@ lcm = pytest.importorskip("lcm")
 egolcm = pytest.importorskip("egolcm")
 
 from cyclonedds.core import Policy, Qos  # noqa: E402
-from cyclonedds.domain import Domain, DomainParticipant  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.internal import InvalidSample  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
@@ -50,7 +51,7 @@ class Robot:
     """Plays the G1's DDS interface (wall clock, single-threaded)."""
 
     def __init__(self):
-        self.domain = Domain(DOMAIN, T.cyclone_config("lo"))
+        self.domain = T.open_domain(DOMAIN, "lo")
         self.dp = DomainParticipant(DOMAIN)
         rel = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(64))
         tp = lambda name, typ: Topic(self.dp, name, typ)  # noqa: E731
@@ -93,7 +94,7 @@ class Robot:
     def serve(self) -> None:
         now = time.monotonic()
         for service, reader in self.r_req.items():
-            for req in reader.take(N=64):
+            for req in (x for x in reader.take(N=64) if not isinstance(x, InvalidSample)):
                 self.requests.append((now, service, req))
                 data = ""
                 if service == "sport" and req.header.identity.api_id == 7005:
@@ -103,9 +104,10 @@ class Robot:
                 self.w_resp[service].write(T.Response_(header=T.ResponseHeader_(
                     identity=req.header.identity, status=T.ResponseStatus_(code=0)), data=data))
         for m in self.r_arm.take(N=256):
-            self.arm.append((now, m))
+            if not isinstance(m, InvalidSample):
+                self.arm.append((now, m))
         for side in range(2):
-            self.hand[side] += self.r_hand[side].take(N=256)
+            self.hand[side] += [h for h in self.r_hand[side].take(N=256) if not isinstance(h, InvalidSample)]
 
     def sport(self, api_id: int) -> list[T.Request_]:
         return [r for _, s, r in self.requests if s == "sport" and r.header.identity.api_id == api_id]
@@ -289,9 +291,12 @@ def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
     w = [x for _, x in ramp]
     assert w and w[-1] == 0.0 and max(w) > 0.5
     assert all(b <= a + 1e-6 for a, b in zip(w, w[1:])), "the weight must only go down"
-    t_first_below = next(t for t, x in ramp if x < 0.999)
     t_zero = next(t for t, x in ramp if x == 0.0)
-    assert t_zero - t_first_below >= 1.8          # the weight is a function of elapsed time: >= ramp_out_s
+    # The weight is a function of the time since the trip, which came after the fault: weight 0 can
+    # only arrive >= ramp_out_s after the fault (a lower bound that load cannot break; the exact
+    # timing is tested with an injected clock in test_dds_safety and in simulated time in
+    # test_dds_closed_loop).
+    assert t_zero - t_fault >= 2.0 - 0.01
     # locomotion zero at once, hands stopped at the end
     vel = robot.sport(7105)[n_vel - 1:] if n_vel else robot.sport(7105)
     assert any(json.loads(r.parameter)["velocity"] == [0.0, 0.0, 0.0] for r in vel)

@@ -46,7 +46,7 @@ def _stats(v: list[float]) -> dict:
 def measure(seconds: float, rate_hz: float, port: int) -> dict:
     import lcm
     from cyclonedds.core import Policy, Qos
-    from cyclonedds.domain import Domain, DomainParticipant
+    from cyclonedds.domain import DomainParticipant
     from cyclonedds.pub import DataWriter
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
@@ -68,7 +68,7 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     bridge = subprocess.Popen([str(exe), "--config", str(cfg), "--lcm-url", url, "--channel-suffix", suffix,
                                "--stamp-commands", "--summary", str(tmp / "summary.json")],
                               stdout=log, stderr=subprocess.STDOUT, cwd=REPO_ROOT)
-    dom = Domain(1, T.cyclone_config("lo"))
+    dom = T.open_domain(1, "lo")  # noqa: F841 - keeps the domain (loopback only) for the participant
     dp = DomainParticipant(1)
     qos = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(64))
     w_state = DataWriter(dp, Topic(dp, "rt/lowstate", T.LowState_), qos=qos)
@@ -83,6 +83,8 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
         while not stop.is_set():
             for m in r_arm.take_iter(timeout=duration(milliseconds=50)):
                 now = time.time_ns() // 1000
+                if not hasattr(m, "reserve"):      # an InvalidSample (the bridge's writer went away)
+                    continue
                 st = m.reserve[0] | (m.reserve[1] << 32)
                 if st:
                     dds_lat.append((st, now - st))

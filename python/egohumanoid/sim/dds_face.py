@@ -26,7 +26,8 @@ from collections import defaultdict
 
 import numpy as np
 from cyclonedds.core import Qos, Policy
-from cyclonedds.domain import Domain, DomainParticipant
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -39,6 +40,11 @@ log = logging.getLogger(__name__)
 UPPER = np.arange(12, 29)
 FAULT_KINDS = ("tilt", "hot_motor", "gyro", "stop_state", "bad_crc")
 FSM_START = 500
+
+
+def _take(reader, n: int = 64) -> list:
+    """The valid samples pending on a reader (a writer that goes away leaves an InvalidSample)."""
+    return [x for x in reader.take(N=n) if not isinstance(x, InvalidSample)]
 
 
 def parse_fault(text: str) -> tuple[str, float]:
@@ -57,7 +63,7 @@ class DdsFace:
         self.robot, self.scene = robot, scene
         self.mode_machine = mode_machine
         self.faults = list(faults or [])
-        self.domain = Domain(domain_id, T.cyclone_config(interface))
+        self.domain = T.open_domain(domain_id, interface)
         self.dp = DomainParticipant(domain_id)
         rel = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(32))
         be = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(32))
@@ -179,7 +185,7 @@ class DdsFace:
 
     def _serve(self, reader, writer, now_us: int, handler) -> int:
         n = 0
-        for req in reader.take(N=64):
+        for req in _take(reader):
             n += 1
             code, data = handler(req, now_us)
             self.rpc_log.append((now_us, int(req.header.identity.api_id), req.parameter, code))
@@ -233,7 +239,7 @@ class DdsFace:
         """Take every pending command and request; True if a body command was applied."""
         applied = False
         for side in range(2):
-            for h in self.r_hand[side].take(N=64):
+            for h in _take(self.r_hand[side]):
                 if len(h.motor_cmd) != 7:
                     self._reject("hand cmd", f"{len(h.motor_cmd)} motors, expected 7")
                     continue
@@ -246,7 +252,7 @@ class DdsFace:
                 self.hand[side] = (q, kp, kd)
                 self.counts["hand_cmd"] += 1
         for what, reader, whole in (("arm_sdk", self.r_arm, False), ("lowcmd", self.r_low, True)):
-            for m in reader.take(N=64):
+            for m in _take(reader):
                 if not self._check_lowcmd(what, m):
                     continue
                 if not whole and not 0.0 <= m.motor_cmd[29].q <= 1.0:

@@ -228,6 +228,21 @@ def lowstate_crc(m: LowState_) -> int:
     return _word_crc(pack_lowstate(m))
 
 
+_DOMAINS: dict = {}
+
+
+def open_domain(domain_id: int, interface: str):
+    """The process's Cyclone domain `domain_id`, bound to `interface` only (created once: a second
+    Domain with the same id in one process is refused by Cyclone, and a live one may linger)."""
+    from cyclonedds.domain import Domain
+    have = _DOMAINS.get(domain_id)
+    if have is None:
+        _DOMAINS[domain_id] = (Domain(domain_id, cyclone_config(interface)), interface)
+    elif have[1] != interface:
+        raise ValueError(f"DDS domain {domain_id} is already open on interface {have[1]!r}, not {interface!r}")
+    return _DOMAINS[domain_id][0]
+
+
 def cyclone_config(interface: str) -> str:
     """Cyclone DDS configuration using only this interface (loopback for the fake and tests)."""
     return (f'<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="{interface}"/>'
