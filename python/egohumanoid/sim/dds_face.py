@@ -59,14 +59,18 @@ class DdsFace:
     """One participant; single-threaded (the sim's loop calls publish_state and poll)."""
 
     def __init__(self, robot, scene, domain_id: int = 1, interface: str = "lo", mode_machine: int = 5,
-                 faults: list[tuple[str, float]] | None = None):
+                 faults: list[tuple[str, float]] | None = None, hand_state_every: int = 1):
         self.robot, self.scene = robot, scene
+        self.hand_state_every = max(1, int(hand_state_every))   # hand states on every Nth LowState_
         self.mode_machine = mode_machine
         self.faults = list(faults or [])
         self.domain = T.open_domain(domain_id, interface)
         self.dp = DomainParticipant(domain_id)
         rel = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(32))
         be = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(32))
+        # commands: only the newest matters (as for a motor driver), and deserialising every one of
+        # a 500 Hz stream in Python would cost more than a physics step
+        newest = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
 
         def topic(name, typ):
             return Topic(self.dp, name, typ)
@@ -75,9 +79,10 @@ class DdsFace:
         self.w_hand = [DataWriter(self.dp, topic(f"rt/dex3/{s}/state", T.HandState_), qos=rel) for s in ("left", "right")]
         self.w_resp = DataWriter(self.dp, topic("rt/api/sport/response", T.Response_), qos=rel)
         self.w_ms_resp = DataWriter(self.dp, topic("rt/api/motion_switcher/response", T.Response_), qos=rel)
-        self.r_arm = DataReader(self.dp, topic("rt/arm_sdk", T.LowCmd_), qos=be)
-        self.r_low = DataReader(self.dp, topic("rt/lowcmd", T.LowCmd_), qos=be)
-        self.r_hand = [DataReader(self.dp, topic(f"rt/dex3/{s}/cmd", T.HandCmd_), qos=be) for s in ("left", "right")]
+        self.r_arm = DataReader(self.dp, topic("rt/arm_sdk", T.LowCmd_), qos=newest)
+        self.r_low = DataReader(self.dp, topic("rt/lowcmd", T.LowCmd_), qos=newest)
+        self.r_hand = [DataReader(self.dp, topic(f"rt/dex3/{s}/cmd", T.HandCmd_), qos=newest)
+                       for s in ("left", "right")]
         self.r_req = DataReader(self.dp, topic("rt/api/sport/request", T.Request_), qos=be)
         self.r_ms_req = DataReader(self.dp, topic("rt/api/motion_switcher/request", T.Request_), qos=be)
         self.counts: dict[str, int] = defaultdict(int)
@@ -130,6 +135,8 @@ class DdsFace:
             m.crc ^= 0x1
         self.w_state.write(m)
         self.counts["lowstate"] += 1
+        if (self.counts["lowstate"] - 1) % self.hand_state_every:
+            return True
         for side in range(2):
             hs = T.HandState_(motor_state=[T.MotorState_(q=float(s["hand_q"][7 * side + i]),
                                                          dq=float(s["hand_dq"][7 * side + i]), temperature=[35, 35])

@@ -38,7 +38,10 @@ log = logging.getLogger("egohumanoid.sim.dds")
 class DdsSimNode(SimNode):
     def __init__(self, *args, dds_domain: int = 1, dds_interface: str = "lo", faults=None, **kw):
         super().__init__(*args, **kw)
-        self.face = DdsFace(self.robot, self.scene, dds_domain, dds_interface, faults=faults)
+        # cyclonedds-python serialises a LowState_ in ~1.5 ms and a HandState_ in ~0.8 ms: in real
+        # time the hand states go out every 4th step (125 Hz) so that a step fits in 2 ms.
+        self.face = DdsFace(self.robot, self.scene, dds_domain, dds_interface, faults=faults,
+                            hand_state_every=1 if self.lockstep else 4)
         self.echo_ts = -1                  # newest EGO_ROBOT_STATE the bridge forwarded [us]
         self.lcm_commands_ignored = 0
         self.echo_timeouts = 0
@@ -86,7 +89,6 @@ class DdsSimNode(SimNode):
     def publish_state(self, ts: int) -> None:
         if not self.face.publish_state(ts, self.robot.time_s):
             return
-        self.state_published = ts
         if not self.lockstep or self.echo_ts >= ts:
             return
         ls = self.cfg.lockstep
@@ -103,6 +105,22 @@ class DdsSimNode(SimNode):
                 self.face.publish_state(ts, self.robot.time_s)
                 last_send = now
             self._drain(0.005)
+
+    def run(self) -> int:
+        """As SimNode.run, after the bridge forwarded a first state (as on the robot, where the
+        bridge runs before anything else: a frame must not reach the policy before a state can)."""
+        t0 = time.monotonic()
+        last = 0.0
+        while self.echo_ts < 0 and not self.stop_requested:
+            if time.monotonic() - t0 > self.cfg.lockstep.startup_timeout_s:
+                log.warning("the bridge forwarded no state within %.0f s: starting anyway",
+                            self.cfg.lockstep.startup_timeout_s)
+                break
+            if time.monotonic() - last > 0.05:
+                self.face.publish_state(self.now_us(), self.robot.time_s)
+                last = time.monotonic()
+            self._drain(0.01)
+        return super().run()
 
     def summary(self) -> dict:
         s = super().summary()
