@@ -6,8 +6,8 @@ dds:
   domain_id: 1                 # 1 = the DDS fake on loopback (tests); 0 on the real robot (§1, §8)
   network_interface: lo        # the ONLY interface used; the real robot's LAN NIC (192.168.123.0/24) on hardware
   mode: arm_sdk                # arm_sdk: waist + arms on rt/arm_sdk, Unitree's controller keeps the legs (§4).
-                               # lowcmd: all 29 joints on rt/lowcmd; refused unless the robot is out of the
-                               # built-in controller (debug mode: mode_machine reported and no arm_sdk) (§7)
+                               # lowcmd: all 29 joints on rt/lowcmd; refused unless motion_switcher CheckMode
+                               # says the built-in controller is released (debug mode) (§7)
 model:
   urdf: models/g1/g1_29dof_dex3.urdf   # position and velocity limits on every command
 ramp:
@@ -37,6 +37,8 @@ hands:
 locomotion:
   enabled: true
   resend_period_ms: 100.0      # SetVelocity every 100 ms while active; each lasts request_duration_s (§7)
+  min_period_ms: 20.0          # a changed velocity goes out at once, but at most every 20 ms (xr_teleoperate: 60 Hz)
+  standing_height_m: 0.75      # robot_state_t base z when GetStandHeight answers nothing (the robot measures no height)
   request_duration_s: 1.0      # LocoClient Move uses 1 s (§7)
   startup_fsm_id: 500          # SetFsmId(500) = Start (walking) once the first state arrived; -1 = don't (§7)
   stand_height: true           # SetStandHeight when the commanded height changes (may do nothing on the robot, §7)
