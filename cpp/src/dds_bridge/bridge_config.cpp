@@ -70,8 +70,11 @@ template <class M>
 std::string closest(const std::string& key, const M& known) {
   std::string best;
   std::size_t d = 1000;
-  for (const auto& [k, v] : known)
-    if (edit_distance(key, k) < d) d = edit_distance(key, k), best = k;
+  for (const auto& [k, v] : known) {
+    // a key missing its unit suffix ("max_tilt" for "max_tilt_rad") is the likeliest typo
+    const std::size_t e = k.rfind(key, 0) == 0 ? 0 : edit_distance(key, k);
+    if (e < d) d = e, best = k;
+  }
   return best;
 }
 
