@@ -152,7 +152,6 @@ class Controller:
 @pytest.fixture
 def rig(lcm_netns, tmp_path):
     """start(**config overrides, dry_run=False) -> (bridge process, Robot, Controller)."""
-    from egohumanoid.deploy.channels import lcm_url
     procs = []
     robot = Robot()
     port = 18600 + (os.getpid() % 300) * 3
@@ -164,7 +163,7 @@ def rig(lcm_netns, tmp_path):
         path = tmp_path / f"bridge{len(procs)}.yaml"
         path.write_text(json.dumps(cfg))        # JSON is YAML
         suffix = f"_DDS{os.getpid()}_{len(procs)}"
-        url = lcm_url(port + len(procs))
+        url = f"udpm://239.255.76.67:{port + len(procs)}?ttl=0"
         argv = [str(BRIDGE), "--config", str(path), "--lcm-url", url, "--channel-suffix", suffix,
                 "--summary", str(tmp_path / f"bridge{len(procs)}.json")] + (["--dry-run"] if dry_run else [])
         log = open(tmp_path / f"bridge{len(procs)}.log", "w")
