@@ -1,0 +1,91 @@
+// ego_dds_bridge: the controller's LCM commands -> Unitree's DDS interface of a G1 (or the DDS fake),
+// and the robot's DDS state -> robot_state_t on LCM. A separate process rather than a controller
+// mode: it is the last software before the motors, so it must outlive a controller that crashes or
+// hangs (it then ramps the arm_sdk weight out) and can be restarted, dry-run or audited on its own.
+//
+//   ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim]
+//                  [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]
+//
+// --clock sim (lock-step with the fake): the bridge's time is the fake's LowState_ tick [ms], and
+// each LowCmd_ carries the command's time in reserve[0..1] so the fake steps on it (--stamp-commands:
+// the same on the wall clock, for `egohumanoid bench bridge`). See docs/real_g1.md for the real
+// robot and config/dds_bridge.yaml for every threshold.
+
+#include <signal.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "dds_bridge/bridge.hpp"
+#include "dds_bridge/bridge_config.hpp"
+#include "egohumanoid/controller_config.hpp"
+#include "egohumanoid/robot_model.hpp"
+
+using namespace egohumanoid;
+using namespace egohumanoid::dds;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+struct Args {
+  std::string config = "config/dds_bridge.yaml";
+  BridgeOptions opt;
+};
+
+[[noreturn]] void usage(const char* msg) {
+  std::fprintf(stderr,
+               "ego_dds_bridge: %s\nusage: ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] "
+               "[--clock wall|sim] [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]\n",
+               msg);
+  std::exit(2);
+}
+
+Args parse_args(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto val = [&]() -> std::string {
+      if (i + 1 >= argc) usage((k + " needs a value").c_str());
+      return argv[++i];
+    };
+    if (k == "--config") a.config = val();
+    else if (k == "--lcm-url") a.opt.lcm_url = val();
+    else if (k == "--channel-suffix") a.opt.suffix = val();
+    else if (k == "--clock") {
+      const std::string c = val();
+      if (c != "wall" && c != "sim") usage("--clock must be 'wall' or 'sim'");
+      a.opt.sim_clock = c == "sim";
+    } else if (k == "--dry-run") a.opt.dry_run = true;
+    else if (k == "--duration-s") a.opt.duration_s = std::atof(val().c_str());
+    else if (k == "--summary") a.opt.summary = val();
+    else if (k == "--stamp-commands") a.opt.stamp = true;
+    else if (k == "--quiet") a.opt.quiet = true;
+    else if (k == "-h" || k == "--help") usage("help");
+    else usage(("unknown argument '" + k + "'").c_str());
+  }
+  return a;
+}
+
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = parse_args(argc, argv);
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  try {
+    const BridgeConfig cfg = load_bridge_config(resolve_repo_path(args.config));
+    const RobotModel model = RobotModel::from_urdf_file(resolve_repo_path(cfg.urdf));
+    if (!model.has_hand_joints()) throw std::runtime_error("the model " + cfg.urdf + " has no hand joints");
+    return run_bridge(args.opt, cfg, model, g_stop);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ego_dds_bridge: %s\n", e.what());
+    return 2;
+  }
+}
