@@ -9,8 +9,8 @@ import pytest
 
 from egohumanoid import spec
 from egohumanoid.align import AlignedEpisode, Flag, align_human_episode
-from egohumanoid.align import so3
 from egohumanoid.data.synthetic import SyntheticConfig, generate
+from egohumanoid.geometry import so3
 
 
 @pytest.fixture(scope="module", params=[11, 12])

@@ -11,11 +11,11 @@ pytest.importorskip("egolcm")
 
 from egohumanoid import spec  # noqa: E402
 from egohumanoid.align import Flag, align_robot_episode  # noqa: E402
-from egohumanoid.align import so3  # noqa: E402
-from egohumanoid.align.frames import rot_z  # noqa: E402
 from egohumanoid.align.robot_actions import DEFAULT_MODEL, MujocoFK, quat_wxyz_to_matrix  # noqa: E402
 from egohumanoid.data.robot_lcm import RobotLogError, find_log, read_robot_log  # noqa: E402
 from egohumanoid.data.synthetic_robot import generate_robot_log  # noqa: E402
+from egohumanoid.geometry import so3  # noqa: E402
+from egohumanoid.geometry.so3 import rot_z  # noqa: E402
 
 
 def _fk():

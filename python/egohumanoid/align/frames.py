@@ -23,16 +23,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.where(n > 1e-12, n, 1.0)
 
 
-def rot_z(heading: np.ndarray) -> np.ndarray:
-    """(N,) yaw [rad] -> (N, 3, 3) rotations about z."""
-    c, s = np.cos(heading), np.sin(heading)
-    R = np.zeros(np.shape(heading) + (3, 3))
-    R[..., 0, 0], R[..., 0, 1] = c, -s
-    R[..., 1, 0], R[..., 1, 1] = s, c
-    R[..., 2, 2] = 1.0
-    return R
-
-
 def facing_heading(body_pos: np.ndarray) -> np.ndarray:
     """(N, 24, 3) z-up body joints -> (N,) unwrapped facing heading [rad] from the hip line."""
     return hip_line_heading(body_pos[:, BODY["left_hip"]], body_pos[:, BODY["right_hip"]])

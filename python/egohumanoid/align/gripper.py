@@ -20,8 +20,8 @@ from scipy.signal import butter, savgol_coeffs, sosfilt, sosfilt_zi
 
 from egohumanoid.align.config import GripperConfig
 from egohumanoid.align.locomotion import lowpass
-from egohumanoid.align.so3 import savgol
 from egohumanoid.data.human_hdf5 import FINGERS
+from egohumanoid.geometry.so3 import savgol
 
 
 def _fit_matrix(k: int) -> np.ndarray:

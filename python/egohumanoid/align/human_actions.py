@@ -7,13 +7,13 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames, rot_z
+from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames
 from egohumanoid.align.gripper import grasp_states
 from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
-from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
 from egohumanoid.data.human_hdf5 import BODY, HumanRecording
+from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
 
 SIDES = ("left", "right")
 

@@ -15,13 +15,12 @@ import yaml
 
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import rot_z
 from egohumanoid.align.gripper import hysteresis
 from egohumanoid.align.human_actions import assemble_actions, step_frames_and_flags
 from egohumanoid.align.locomotion import quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
-from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses
+from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
 from egohumanoid.paths import MODELS_DIR, config_path
 
 DEFAULT_MODEL = MODELS_DIR / "g1" / "g1_29dof_dex3.xml"

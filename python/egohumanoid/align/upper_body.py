@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from egohumanoid.align.so3 import make_poses, pose_deltas, savgol, smooth_rotations
+from egohumanoid.geometry.so3 import make_poses, pose_deltas, savgol, smooth_rotations
 
 
 def smooth_wrist_poses(R: np.ndarray, p: np.ndarray, window: int, order: int, at: np.ndarray) -> np.ndarray:

@@ -16,9 +16,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from egohumanoid.align.frames import rot_z
-from egohumanoid.align.so3 import make_poses
 from egohumanoid.data.human_hdf5 import BODY, FINGERS, HAND, Y_UP_TO_Z_UP, write_human_hdf5
+from egohumanoid.geometry.so3 import make_poses, rot_z
 
 
 @dataclass(frozen=True)

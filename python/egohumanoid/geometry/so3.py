@@ -39,6 +39,16 @@ def so3_exp(w: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec(flat).as_matrix().reshape(w.shape[:-1] + (3, 3))
 
 
+def rot_z(heading: np.ndarray) -> np.ndarray:
+    """(N,) yaw [rad] -> (N, 3, 3) rotations about z."""
+    c, s = np.cos(heading), np.sin(heading)
+    R = np.zeros(np.shape(heading) + (3, 3))
+    R[..., 0, 0], R[..., 0, 1] = c, -s
+    R[..., 1, 0], R[..., 1, 1] = s, c
+    R[..., 2, 2] = 1.0
+    return R
+
+
 def make_poses(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotations and (..., 3) positions -> (..., 4, 4) poses."""
     T = np.zeros(R.shape[:-2] + (4, 4))
