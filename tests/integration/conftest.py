@@ -31,7 +31,7 @@ def lcm_netns():
 
 @pytest.fixture(scope="session")
 def controller_bin():
-    from egohumanoid.deploy.launcher import controller_binary
+    from egohumanoid.transport.controller_process import controller_binary
     exe = controller_binary()
     if not exe.exists():
         pytest.skip(f"the C++ controller is not built ({exe} missing): run `make build` first")
@@ -41,8 +41,8 @@ def controller_bin():
 @pytest.fixture
 def run_spec(request, tmp_path, lcm_netns, controller_bin):
     """A RunSpec factory with this test's own port and suffix; logs are shown if the test fails."""
-    from egohumanoid.deploy.channels import lcm_url
     from egohumanoid.deploy.launcher import RunSpec
+    from egohumanoid.transport.channels import lcm_url
 
     dirs = request.node.stash.setdefault(_RUN_DIRS_KEY, [])
     counter = itertools.count()

@@ -19,11 +19,11 @@ import pytest
 import yaml
 
 from egohumanoid import spec as aspec
-from egohumanoid.deploy.lcmlog import read_log
 from egohumanoid.deploy.launcher import Launcher
 from egohumanoid.deploy.report import analyse_log
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.replay import save_actions
+from egohumanoid.transport.log import read_log
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 START_US = 1_000_000      # config/sim.yaml lockstep.start_time_us
@@ -48,7 +48,7 @@ def _run(spec, timeout_s: float = 120.0) -> dict:
 def _status_listener(spec):
     import lcm
     from egolcm import controller_status_t
-    from egohumanoid.deploy.channels import Channels
+    from egohumanoid.transport.channels import Channels
     lc = lcm.LCM(spec.lcm_url)
     seen: list = []
     lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))
@@ -199,7 +199,7 @@ def _publish_malformed(spec, seen) -> None:
     import lcm
     from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, operator_command_t,
                         robot_state_t, sim_clock_t)
-    from egohumanoid.deploy.channels import Channels
+    from egohumanoid.transport.channels import Channels
     ch = Channels(spec.suffix)
     lc = lcm.LCM(spec.lcm_url)
     garbage = b"\x00\x01garbage"
@@ -461,7 +461,7 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
 def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
     import lcm
     from egolcm import sim_clock_t
-    from egohumanoid.deploy.channels import Channels
+    from egohumanoid.transport.channels import Channels
     spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=3.0, sim_overrides=["lockstep.command_timeout_s=0.05"])
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:

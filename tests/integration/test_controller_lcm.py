@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec
-from egohumanoid.lcm_util import (ControllerProcess, channels, chunk_message, free_port, lcm_url,
-                                  multicast_available, state_message)
 from egohumanoid.paths import BUILD_DIR, MODELS_DIR
+from egohumanoid.transport.channels import Channels, free_port, lcm_url, multicast_available
+from egohumanoid.transport.clock import wall_us
+from egohumanoid.transport.controller_process import ControllerProcess
+from egohumanoid.transport.messages import chunk_message, state_message
 
 lcm = pytest.importorskip("lcm")
 egolcm = pytest.importorskip("egolcm")
@@ -36,7 +38,7 @@ class LockstepRobot:
 
     def __init__(self, url: str, suffix: str):
         self.lc = lcm.LCM(url)
-        self.ch = channels(suffix)
+        self.ch = Channels(suffix)
         self.t_us = 0
         q = np.zeros(29)
         q[[16, 18, 23, 25]] = [0.1, 0.3, -0.1, 0.3]  # the model's default arm pose
@@ -295,12 +297,11 @@ def test_wall_clock_mode_publishes_at_control_rate(tmp_path):
     robot = LockstepRobot(url, suffix)
     with ControllerProcess(url, suffix, clock="wall", log_dir=tmp_path) as proc:
         t_end = time.monotonic() + 1.0
-        from egohumanoid.lcm_util import now_us
         sent_chunk = False
         while time.monotonic() < t_end:
-            robot.lc.publish(robot.ch["robot_state"], state_message(now_us(), robot.q).encode())
+            robot.lc.publish(robot.ch["robot_state"], state_message(wall_us(), robot.q).encode())
             if not sent_chunk and time.monotonic() > t_end - 0.8:
-                robot.lc.publish(robot.ch["action_chunk"], chunk_message(np.zeros((50, 18)), 1, now_us()).encode())
+                robot.lc.publish(robot.ch["action_chunk"], chunk_message(np.zeros((50, 18)), 1, wall_us()).encode())
                 sent_chunk = True
             robot.lc.handle_timeout(5)
         robot.drain(100)

@@ -216,7 +216,7 @@ def test_client_rejects_bad_images_and_goes_on():
     c._on_image(ch, _image(w=100, h=100, data=bytes(100 * 100 * 3)).encode())
     c._on_image(ch, _image(data=bytes(10)).encode())
     c._on_image(ch, _image(enc="bgr8").encode())
-    assert c.rejected[ch] == {"decode": 1, "size": 2, "encoding": 1}
+    assert c.rej.as_dict()[ch] == {"decode": 1, "size": 2, "encoding": 1}
     assert c.frame is None
     c._on_image(ch, _image(seq=3, ts=150_000).encode())
     assert c.frame is not None and c.frame[1].shape == (224, 224, 3)
@@ -236,7 +236,7 @@ def test_client_rejects_nonfinite_state_and_answers_each_frame_once():
     c._on_state(c.ch.robot_state, s.encode())
     s.timestamp_us, s.base_quat = -1, [1.0, 0, 0, 0]            # timestamp <= 0
     c._on_state(c.ch.robot_state, s.encode())
-    assert c.rejected[c.ch.robot_state] == {"nonfinite": 1, "decode": 1, "range": 2}
+    assert c.rej.as_dict()[c.ch.robot_state] == {"nonfinite": 1, "decode": 1, "range": 2}
     assert c.state is None
     s.timestamp_us = 100_000
     c._on_state(c.ch.robot_state, s.encode())

@@ -34,7 +34,7 @@ def netns_ok():
 def test_lockstep_protocol_with_a_stand_in_controller(tmp_path, netns_ok):
     from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, robot_state_t,
                         sim_clock_t)
-    from egohumanoid.deploy.channels import Channels, lcm_url
+    from egohumanoid.transport.channels import Channels, lcm_url
     url, ch = lcm_url(17650 + os.getpid() % 50), Channels("_SIMNODE")
     lc = lcm.LCM(url)
     states, frames, clocks = [], [], []

@@ -61,10 +61,13 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
     import lcm
 
     from egolcm import controller_status_t
-    from egohumanoid.lcm_util import ControllerProcess, channels, chunk_message, free_port, lcm_url, now_us
+    from egohumanoid.transport.channels import Channels, free_port, lcm_url
+    from egohumanoid.transport.clock import wall_us
+    from egohumanoid.transport.controller_process import ControllerProcess
+    from egohumanoid.transport.messages import chunk_message
 
     url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
-    ch = channels(suffix)
+    ch = Channels(suffix)
     lc = lcm.LCM(url)
     status: list = []
     lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
@@ -76,7 +79,7 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
         if not status:
             raise RuntimeError(f"ego_controller sent no status:\n{proc.log_tail()}")
         for seq in range(1, n_chunks + 1):
-            t = now_us()
+            t = wall_us()
             lc.publish(ch["action_chunk"], chunk_message(actions, seq, t, t).encode())
             t_next = time.monotonic() + 1.0 / rate_hz
             while time.monotonic() < t_next:

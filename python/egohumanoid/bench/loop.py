@@ -63,7 +63,7 @@ def _sim_alone(seconds: float = 3.0) -> float:
 def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
     import numpy as np
 
-    from egohumanoid.deploy.lcmlog import read_log
+    from egohumanoid.transport.log import read_log
     published = {seq: pub for seq, _, pub in sim.get("frame_publish_us", [])}
     lat = [(t_recv - published[m.seq]) / 1e3 for _, t_recv, m in read_log(run_dir / "lcm.log", suffix, ("camera_rgb",))
            if m is not None and m.seq in published]
@@ -73,9 +73,9 @@ def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
 
 
 def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dict, dict]:
-    from egohumanoid.deploy.channels import lcm_url
     from egohumanoid.deploy.launcher import Launcher, RunSpec
     from egohumanoid.deploy.report import build_report
+    from egohumanoid.transport.channels import lcm_url
     spec = RunSpec(run_dir=run_dir, lcm_url=lcm_url(port), suffix="_BENCH", policy="scripted:demo",
                    duration_s=duration, lockstep=lockstep)
     with Launcher(spec) as la:
@@ -97,7 +97,7 @@ def main(args: argparse.Namespace) -> int:
         except RuntimeError as e:
             print(f"egohumanoid: {e}", file=sys.stderr)
             return 2
-    from egohumanoid.deploy.launcher import controller_binary
+    from egohumanoid.transport.controller_process import controller_binary
     if not controller_binary().exists():
         print(f"bench loop: {controller_binary()} not built (make build)", file=sys.stderr)
         return 2

@@ -12,43 +12,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from egohumanoid.paths import config_path
+from egohumanoid.transport.channels import Channels
+from egohumanoid.transport.log import LogError, detect_suffix, find_log, iter_events, read_events_at
 
-LCM_LOG_MAGIC = b"\xed\xa1\xda\x01"
 US = 1e-6
 
-
-class RobotLogError(ValueError):
-    """The log cannot be used; the message says why."""
-
-
-def channel_names(suffix: str = "") -> dict[str, str]:
-    """channel key (robot_state, ...) -> name with ``suffix``."""
-    with open(config_path("channels.yaml")) as f:
-        ch = yaml.safe_load(f)["channels"]
-    return {k: v["name"] + suffix for k, v in ch.items()}
-
-
-def find_log(path: str | Path) -> Path:
-    """The LCM log itself, or the one log inside a run directory (found by its magic number)."""
-    p = Path(path)
-    if not p.exists():
-        raise RobotLogError(f"{p}: not found")
-    if p.is_file():
-        return p
-    logs = []
-    for c in sorted(p.rglob("*")):
-        if c.is_file() and c.stat().st_size >= 4:
-            with open(c, "rb") as f:
-                if f.read(4) == LCM_LOG_MAGIC:
-                    logs.append(c)
-    if not logs:
-        raise RobotLogError(f"{p}: no LCM log in this directory (expected the file lcm-logger writes)")
-    if len(logs) > 1:
-        raise RobotLogError(f"{p}: several LCM logs ({', '.join(str(x) for x in logs)}); pass one")
-    return logs[0]
+#: The log cannot be used; the message says why (the transport layer's error).
+RobotLogError = LogError
+__all__ = ["RobotLogError", "RobotRecording", "find_log", "read_robot_log"]
 
 
 @dataclass
@@ -69,61 +41,27 @@ class RobotRecording:
 
     def camera_frames(self, indices):
         """Yield RGB uint8 (H, W, 3) camera frames at ``indices``."""
-        import lcm
         from egolcm import camera_image_t
 
-        log = lcm.EventLog(self.path, "r")
-        try:
-            for i in indices:
-                log.seek(self.camera_offsets[int(i)])
-                ev = log.read_next_event()
-                msg = camera_image_t.decode(ev.data)
-                if msg.encoding != "rgb8":
-                    raise RobotLogError(f"{self.path}: camera frame {i} has encoding '{msg.encoding}', need rgb8")
-                yield np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.width, 3)
-        finally:
-            log.close()
+        from egohumanoid.transport.messages import image_array
 
-
-def _detect_suffix(channels_seen: set[str], base: str, path: str = "log") -> str:
-    if base in channels_seen:
-        return ""
-    cands = sorted({c[len(base):] for c in channels_seen if c.startswith(base)})
-    if len(cands) == 1:
-        return cands[0]
-    if not channels_seen:
-        raise RobotLogError(f"{path}: the log holds no complete event (empty, or cut off right after it started)")
-    if not cands:
-        raise RobotLogError(f"{path}: no '{base}' channel in the log (channels: {sorted(channels_seen)}); "
-                            f"record with egohumanoid run --record, which logs the robot state")
-    raise RobotLogError(f"{path}: several '{base}*' channels ({cands}); pass channel_suffix")
+        offsets = [self.camera_offsets[int(i)] for i in indices]
+        for i, data in zip(indices, read_events_at(self.path, offsets)):
+            msg = camera_image_t.decode(data)
+            if msg.encoding != "rgb8":
+                raise RobotLogError(f"{self.path}: camera frame {i} has encoding '{msg.encoding}', need rgb8")
+            yield image_array(msg)
 
 
 def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> RobotRecording:
     """Read robot state, locomotion and joint commands, and index the camera frames."""
-    import lcm
     from egolcm import camera_image_t, joint_command_t, locomotion_command_t, robot_state_t
 
     log_path = find_log(path)
-    try:
-        log = lcm.EventLog(str(log_path), "r")
-    except (IOError, OSError) as e:
-        raise RobotLogError(f"{log_path}: not a readable LCM log ({e})") from e
-    events = []
-    seen: set[str] = set()
-    try:
-        while True:
-            off = log.tell()
-            ev = log.read_next_event()
-            if ev is None:
-                break
-            seen.add(ev.channel)
-            events.append((off, ev.channel, ev.data))
-    finally:
-        log.close()
-    base = channel_names()
-    suffix = channel_suffix if channel_suffix is not None else _detect_suffix(seen, base["robot_state"], str(log_path))
-    names = channel_names(suffix)
+    events = [(off, ch, data) for off, ch, _, data in iter_events(log_path)]
+    seen = {ch for _, ch, _ in events}
+    suffix = channel_suffix if channel_suffix is not None else detect_suffix(seen, "robot_state", str(log_path))
+    names = Channels(suffix).all()
     st_t, q, hq, bp, bq = [], [], [], [], []
     lo_t, lo = [], []
     jc_t, jc = [], []

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from egohumanoid.data.robot_lcm import channel_names
+from egohumanoid.transport.channels import Channels
+from egohumanoid.transport.messages import state_message
 
 #: (duration [s], vx [m/s], vy [m/s], yaw rate [rad/s], left closed, right closed)
 DEFAULT_ROBOT_SCRIPT = (
@@ -49,10 +50,10 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
                        camera_size: tuple[int, int] = (32, 24), seed: int = 0) -> RobotTruth:
     """Write the log to ``path`` and return the truth."""
     import lcm
-    from egolcm import camera_image_t, joint_command_t, locomotion_command_t, robot_state_t
+    from egolcm import camera_image_t, joint_command_t, locomotion_command_t
 
     rng = np.random.default_rng(seed)
-    names = channel_names(suffix)
+    names = Channels(suffix).all()
     bounds = np.concatenate([[0.0], np.cumsum([s[0] for s in script])])
     dur = bounds[-1]
     t = np.arange(0.0, dur, 0.002)
@@ -88,12 +89,7 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
     try:
         for n in range(len(t)):
             us = t0_us + int(round(t[n] * 1e6))
-            st = robot_state_t()
-            st.timestamp_us, st.seq = us, n
-            st.q = list(q[n]); st.dq = [0.0] * 29; st.tau = [0.0] * 29
-            st.hand_q = list(hand_q[n]); st.hand_dq = [0.0] * 14
-            st.base_pos = [xy[n, 0], xy[n, 1], z[n]]; st.base_quat = list(quat[n])
-            st.base_lin_vel = [0.0] * 3; st.base_ang_vel = [0.0] * 3
+            st = state_message(us, q[n], hand_q[n], (xy[n, 0], xy[n, 1], z[n]), quat[n], seq=n)
             log.write_event(us + int(rng.integers(50, 300)), names["robot_state"], st.encode())
             lc = locomotion_command_t()
             lc.timestamp_us, lc.seq = us, n

@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.deploy import run_cli
-    from egohumanoid.deploy.launcher import controller_binary
+    from egohumanoid.transport.controller_process import controller_binary
     if not controller_binary().exists():
         print(f"egohumanoid demo: {controller_binary()} is not built; the closed loop needs it (make build).",
               file=sys.stderr)

@@ -20,8 +20,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from egohumanoid.deploy.channels import check_url
-from egohumanoid.paths import BUILD_DIR, CONFIG_DIR, REPO_ROOT
+from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.transport.channels import check_url
+from egohumanoid.transport.controller_process import ControllerProcess
+from egohumanoid.transport.recorder import READY_LINE
 
 log = logging.getLogger(__name__)
 
@@ -63,11 +65,6 @@ def absolute_policy_spec(policy: str) -> str:
     return policy
 
 
-def controller_binary() -> Path:
-    """build/bin/ego_controller (EGOHUMANOID_BUILD_DIR overrides build/)."""
-    return BUILD_DIR / "bin" / "ego_controller"
-
-
 def lcm_logger_binary() -> str:
     venv = Path(sys.executable).parent / "lcm-logger"
     for c in (venv, REPO_ROOT / ".venv" / "bin" / "lcm-logger", shutil.which("lcm-logger")):
@@ -100,7 +97,7 @@ class RunSpec:
     sim_overrides: list[str] = field(default_factory=list)
     chunk_every_n_frames: int | None = None      # None: config/policy.yaml
     depth: bool = False
-    logger: str = "recorder"                     # "recorder" (deploy/recorder.py) or "lcm-logger"
+    logger: str = "recorder"                     # "recorder" (transport/recorder.py) or "lcm-logger"
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
 
 
@@ -120,6 +117,7 @@ class Launcher:
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
         self._files = []
+        self._controller: ControllerProcess | None = None
         self.client_generation = 0
         self.killed: set[str] = set()      # stopped on purpose (kill()): not reported as died
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
@@ -140,12 +138,12 @@ class Launcher:
 
     def start_logger(self) -> None:
         """Record all traffic of the run into lcm.log (lcm-logger's format). ``spec.logger``:
-        "recorder" (default, deploy/recorder.py: a deep subscription queue, no drops) or
+        "recorder" (default, transport/recorder.py: a deep subscription queue, no drops) or
         "lcm-logger" (LCM's own tool; keeps LCM's 30-message queue and drops under load)."""
         if self.spec.logger == "lcm-logger":
             argv = [lcm_logger_binary(), "-f", "-q", f"--lcm-url={self.spec.lcm_url}", str(self.lcm_log)]
         else:
-            argv = [sys.executable, "-m", "egohumanoid.deploy.recorder", "--lcm-url", self.spec.lcm_url,
+            argv = [sys.executable, "-m", "egohumanoid.transport.recorder", "--lcm-url", self.spec.lcm_url,
                     str(self.lcm_log)]
         p = self._spawn("lcm-logger", argv)
         try:     # a recorder that is descheduled falls behind; keep it scheduled where permitted
@@ -154,18 +152,19 @@ class Launcher:
             log.info("cannot raise the recorder's priority (%s)", e)
         t0 = time.monotonic()
         while self.spec.logger != "lcm-logger" and time.monotonic() - t0 < 20:
-            if "recorder ready" in self.logs["lcm-logger"].read_text(errors="replace"):
+            if READY_LINE in self.logs["lcm-logger"].read_text(errors="replace"):
                 break
             if p.poll() is not None:
                 raise ProcessDied("lcm-logger", p.returncode, tail(self.logs["lcm-logger"]))
             time.sleep(0.05)
 
     def start_controller(self) -> None:
-        exe = controller_binary()
-        if not exe.exists():
-            raise FileNotFoundError(f"{exe} not found: build the C++ controller first (make build)")
-        self._spawn("controller", [str(exe), "--config", str(self.spec.controller_config), *self._common(),
-                                   "--clock", "sim" if self.spec.lockstep else "wall"])
+        """The controller through transport.ControllerProcess (the one way to start it), watched like the others."""
+        ctl = ControllerProcess(self.spec.lcm_url, self.spec.suffix, clock="sim" if self.spec.lockstep else "wall",
+                                config=self.spec.controller_config, log_path=self.spec.run_dir / "controller.log")
+        p = ctl.start(env=self.env, start_new_session=True, preexec_fn=_die_with_parent)
+        self.procs["controller"], self.logs["controller"] = p, ctl.log_path
+        self._controller = ctl
 
     def client_argv(self, policy: str | None = None) -> list[str]:
         argv = [sys.executable, "-m", "egohumanoid.deploy.policy_client", "--policy", policy or self.spec.policy,
@@ -282,6 +281,8 @@ class Launcher:
         for f in self._files:
             f.close()
         self._files.clear()
+        if self._controller is not None:
+            self._controller.close_log()
         return {n: p.returncode for n, p in self.procs.items()}
 
     def __enter__(self) -> "Launcher":

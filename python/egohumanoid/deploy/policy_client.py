@@ -4,7 +4,7 @@
 
 Subscribes EGO_CAMERA_RGB (and EGO_CAMERA_DEPTH), EGO_ROBOT_STATE; on every Nth frame
 (``client.chunk_every_n_frames`` in config/policy.yaml) builds an Observation (image, the newest
-state, the palm poses in the base frame by MuJoCo FK), calls ``policy.infer`` and publishes
+state, the palm poses in the base frame by the C++ model's FK through egohumanoid.native), calls ``policy.infer`` and publishes
 EGO_ACTION_CHUNK stamped with the frame's capture time, ``seq`` = the frame number (so chunks keep
 increasing across client restarts), and its measured inference time. When inference falls
 behind, the newest frame is used. In lock-step (``--lockstep``) every due frame is answered, each
@@ -24,7 +24,6 @@ import select
 import signal
 import sys
 import time
-from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,10 +32,13 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.config import load_yaml
-from egohumanoid.deploy.channels import Channels, check_url, lcm_url, wall_us
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation, Policy
 from egohumanoid.policy.registry import make_policy
+from egohumanoid.transport import messages as msgs
+from egohumanoid.transport.channels import Channels, check_url, lcm_url
+from egohumanoid.transport.clock import wall_us
+from egohumanoid.transport.stats import RunningStats
 
 log = logging.getLogger("egohumanoid.policy_client")
 
@@ -53,12 +55,20 @@ def load_client_config(path: str | Path | None = None) -> ClientConfig:
     return load_yaml(ClientConfig, path or CONFIG_DIR / "policy.yaml", "client")
 
 
-def _stats(v: list[float]) -> dict:
-    if not v:
-        return {}
-    a = np.asarray(v)
-    return {"n": int(a.size), "mean": float(a.mean()), "p50": float(np.percentile(a, 50)),
-            "p99": float(np.percentile(a, 99)), "max": float(a.max())}
+class PalmPoses:
+    """``poses(q) -> (2, 4, 4)``: left/right end-effector (palm) frames in the pelvis frame, by the C++
+    model's KDL FK (the controller's own kinematics; equal to MuJoCo's sites, tests/python/test_kinematics.py)."""
+
+    def __init__(self):
+        from egohumanoid.native.kinematics import RobotModel
+        self.model = RobotModel()
+
+    def poses(self, q: np.ndarray) -> np.ndarray:
+        fk = self.model.fk(np.asarray(q, dtype=float))
+        return np.stack([fk["left_ee"], fk["right_ee"]])
+
+    def close(self) -> None:
+        self.model.close()
 
 
 class PolicyClient:
@@ -74,58 +84,33 @@ class PolicyClient:
         self.lc.subscribe(self.ch.camera_rgb, self._on_image)
         self.lc.subscribe(self.ch.camera_depth, self._on_depth)
         self.lc.subscribe(self.ch.robot_state, self._on_state)
-        self.kin = None
-        if with_kinematics:
-            from egohumanoid.sim.kinematics import EeKinematics
-            self.kin = EeKinematics()
-        self.rejected: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
-        self.last_error = ""
+        self.kin = PalmPoses() if with_kinematics else None
+        self.rej = msgs.Rejections(log)
         self.frame = None            # newest unanswered (msg, image)
         self.depth: dict[int, np.ndarray] = {}
         self.state = None
         self.last_answered = -1
         self.frames = 0
         self.chunks = 0
-        self.inference_ms: list[float] = []
-        self.image_latency_ms: list[float] = []
+        self.inference_ms = RunningStats()
+        self.image_latency_ms = RunningStats()
         self.stop_requested = False
 
-    def _reject(self, channel: str, reason: str, detail: str) -> None:
-        n = self.rejected[channel][reason] = self.rejected[channel][reason] + 1
-        self.last_error = f"{channel}: {reason}: {detail}"
-        if n <= 5 or n % 1000 == 0:
-            log.warning("rejected message #%d on %s (%s): %s", n, channel, reason, detail)
-
     def _decode_image(self, channel: str, data: bytes, encoding: str):
-        try:
-            m = self.T_img.decode(data)
-        except Exception as e:  # noqa: BLE001 - any decode failure is a malformed message
-            self._reject(channel, "decode", f"not a camera_image_t ({e})")
+        m, bad = msgs.decode(self.T_img, data)
+        if bad is None:
+            bad = msgs.check_image(m, encoding, self.cfg.expected_width, self.cfg.expected_height)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
             return None, None
-        if m.encoding != encoding:
-            self._reject(channel, "encoding", f"encoding '{m.encoding}', expected '{encoding}'")
-            return None, None
-        ew, eh = self.cfg.expected_width, self.cfg.expected_height
-        if m.width <= 0 or m.height <= 0 or (ew and m.width != ew) or (eh and m.height != eh):
-            self._reject(channel, "size", f"{m.width}x{m.height}, expected {ew}x{eh}")
-            return None, None
-        bpp = 3 if encoding == "rgb8" else 4
-        if m.size != m.width * m.height * bpp or len(m.data) != m.size:
-            self._reject(channel, "size", f"{len(m.data)} data bytes (size {m.size}) for a {m.width}x{m.height} "
-                         f"{encoding} image; expected {m.width * m.height * bpp}")
-            return None, None
-        if encoding == "rgb8":
-            img = np.frombuffer(m.data, dtype=np.uint8).reshape(m.height, m.width, 3)
-        else:
-            img = np.frombuffer(m.data, dtype="<f4").reshape(m.height, m.width)
-        return m, img
+        return m, msgs.image_array(m)
 
     def _on_image(self, channel: str, data: bytes) -> None:
         m, img = self._decode_image(channel, data, "rgb8")
         if m is None:
             return
         if not self.lockstep:
-            self.image_latency_ms.append((wall_us() - m.timestamp_us) / 1e3)
+            self.image_latency_ms.add((wall_us() - m.timestamp_us) / 1e3)
         if m.seq <= self.last_answered:
             return     # a repeat of a frame already answered
         self.frames += 1
@@ -137,21 +122,11 @@ class PolicyClient:
             self.depth = {m.seq: img}
 
     def _on_state(self, channel: str, data: bytes) -> None:
-        try:
-            m = self.T_state.decode(data)
-        except Exception as e:  # noqa: BLE001
-            self._reject(channel, "decode", f"not a robot_state_t ({e})")
-            return
-        vals = np.concatenate([m.q, m.hand_q, m.base_pos, m.base_quat])
-        if not np.all(np.isfinite(vals)):
-            self._reject(channel, "nonfinite", "joint positions or base pose non-finite")
-            return
-        qn = float(np.linalg.norm(m.base_quat))
-        if abs(qn - 1.0) > 1e-3:          # the controller's rule too
-            self._reject(channel, "range", f"base_quat {list(m.base_quat)} is not a unit quaternion (w x y z)")
-            return
-        if m.timestamp_us <= 0:
-            self._reject(channel, "range", f"timestamp_us {m.timestamp_us} must be > 0")
+        m, bad = msgs.decode(self.T_state, data)
+        if bad is None:
+            bad = msgs.check_robot_state(m)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
             return
         self.state = m
 
@@ -167,7 +142,7 @@ class PolicyClient:
             s = None       # too old for this frame, or stamped far after it (another clock, a stray message)
         q = np.asarray(s.q) if s is not None else None
         hq = np.asarray(s.hand_q) if s is not None else None
-        ee = self.kin.poses(q, hq) if (self.kin is not None and q is not None) else None
+        ee = self.kin.poses(q) if (self.kin is not None and q is not None) else None
         return Observation(timestamp_us=int(m.timestamp_us), seq=int(m.seq), image=img, depth=self.depth.get(m.seq),
                            q=q, hand_q=hq, base_pos=None if s is None else np.asarray(s.base_pos),
                            base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee)
@@ -187,19 +162,12 @@ class PolicyClient:
         if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
             raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
                                f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
-        out = self.T_chunk()
-        out.seq = int(m.seq)
-        out.obs_timestamp_us = int(m.timestamp_us)
-        out.publish_timestamp_us = int(m.timestamp_us) if self.lockstep else wall_us()
-        out.step_period_s = spec.STEP_PERIOD_S
-        out.num_steps, out.action_dim = spec.CHUNK_LENGTH, spec.ACTION_DIM
-        out.actions = chunk.tolist()
-        out.inference_ms = ms
-        out.policy = self.policy.name
+        out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us if self.lockstep else wall_us(),
+                                 policy=self.policy.name, inference_ms=ms)
         self.lc.publish(self.ch.action_chunk, out.encode())
         self.last_answered = int(m.seq)
         self.chunks += 1
-        self.inference_ms.append(ms)
+        self.inference_ms.add(ms)
         return True
 
     def run(self, duration_s: float | None = None) -> int:
@@ -221,9 +189,8 @@ class PolicyClient:
 
     def summary(self) -> dict:
         return {"policy": self.policy.name, "frames": self.frames, "chunks": self.chunks,
-                "inference_ms": _stats(self.inference_ms), "image_latency_ms": _stats(self.image_latency_ms),
-                "rejected": {k: dict(v) for k, v in self.rejected.items()},
-                "rejected_total": sum(sum(v.values()) for v in self.rejected.values()), "last_error": self.last_error}
+                "inference_ms": self.inference_ms.summary(), "image_latency_ms": self.image_latency_ms.summary(),
+                "rejected": self.rej.as_dict(), "rejected_total": self.rej.total(), "last_error": self.rej.last_error}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid.deploy.lcmlog import read_log
+from egohumanoid.transport.log import read_log
 
 _STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "cycles", "overruns", "chunks_received", "chunks_accepted",
                   "chunks_rejected", "reject_stale", "reject_nonfinite", "reject_shape", "reject_bounds",

@@ -19,8 +19,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from egohumanoid.deploy import netns
-from egohumanoid.deploy.channels import Channels, lcm_url
 from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.transport.channels import Channels, lcm_url
 
 log = logging.getLogger(__name__)
 

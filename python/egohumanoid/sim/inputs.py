@@ -1,0 +1,115 @@
+"""Validation of the commands the fake robot receives (joint and locomotion), and their application.
+
+Malformed input (undecodable, wrong sizes, non-finite values, gains or velocities out of range,
+timestamps <= 0, in the future or out of order) is rejected, counted per channel and reason
+(transport.messages.Rejections), logged, and reported in the summary; the sim goes on.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from egohumanoid.sim.config import SimConfig
+from egohumanoid.sim.robot_model import LEG_IDX, NUM_BODY
+from egohumanoid.transport import messages as msgs
+from egohumanoid.transport.channels import message_type
+
+#: Joint targets may exceed the joint's range by this much before they are rejected [rad].
+LIMIT_MARGIN_RAD = 0.05
+
+
+class CommandInputs:
+    """Handlers for the joint and locomotion command channels; ``now_us`` is the sim's wire clock."""
+
+    FUTURE_TOLERANCE_US = 1_000_000     # real time: the controller's clock may lead ours by this much
+
+    def __init__(self, robot, cfg: SimConfig, rej: msgs.Rejections, now_us: Callable[[], int], lockstep: bool):
+        self.T_jc, self.T_lc = message_type("joint_command"), message_type("locomotion_command")
+        self.robot, self.cfg, self.rej, self.now_us, self.lockstep = robot, cfg, rej, now_us, lockstep
+        self.last_jc_ts = -1
+        self.last_lc_ts = -1
+        self.joint_cmds = 0
+        self.loco_cmds = 0
+        self.seen_command = False
+        self._upper = np.setdiff1d(np.arange(NUM_BODY), LEG_IDX)
+
+    def cover(self, ts: int) -> bool:
+        """Both commands for the step stamped ``ts`` have arrived."""
+        return self.last_jc_ts >= ts and self.last_lc_ts >= ts
+
+    def _joint_problem(self, a: dict) -> tuple[str, str] | None:
+        pd = self.cfg.pd
+        for k in ("kp", "hand_kp"):
+            if np.any(a[k] < 0) or np.any(a[k] > pd.max_kp):
+                return "range", f"{k} outside [0, {pd.max_kp}]"
+        for k in ("kd", "hand_kd"):
+            if np.any(a[k] < 0) or np.any(a[k] > pd.max_kd):
+                return "range", f"{k} outside [0, {pd.max_kd}]"
+        if np.any(np.abs(a["dq"]) > pd.max_dq):
+            bad = int(np.argmax(np.abs(a["dq"])))
+            return "range", f"dq[{bad}] = {a['dq'][bad]:.3g} rad/s beyond {pd.max_dq}"
+        j, up, margin = self.robot.j, self._upper, LIMIT_MARGIN_RAD
+        q = a["q"][up]
+        lo, hi = j.body_range[up, 0] - margin, j.body_range[up, 1] + margin
+        if np.any(q < lo) or np.any(q > hi):
+            bad = up[np.argmax((q < lo) | (q > hi))]
+            return "range", f"q[{bad}] = {a['q'][bad]:.3f} outside the joint's limits"
+        hq = a["hand_q"]
+        if np.any(hq < j.hand_range[:, 0] - margin) or np.any(hq > j.hand_range[:, 1] + margin):
+            return "range", "hand_q outside the joints' limits"
+        return None
+
+    def on_joint(self, channel: str, data: bytes) -> None:
+        m, bad = msgs.decode(self.T_jc, data)
+        arrays = None
+        if bad is None:
+            arrays, bad = msgs.joint_command_arrays(m)
+        if bad is None:
+            bad = self._joint_problem(arrays) or self._stamp_problem(int(m.timestamp_us), self.last_jc_ts)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
+            return
+        self.robot.set_joint_command(arrays["q"], arrays["dq"], arrays["kp"], arrays["kd"], arrays["hand_q"],
+                                     arrays["hand_kp"], arrays["hand_kd"])
+        self.last_jc_ts = max(self.last_jc_ts, int(m.timestamp_us))
+        self.joint_cmds += 1
+        self.seen_command = True
+
+    def _loco_problem(self, v: np.ndarray) -> tuple[str, str] | None:
+        if not np.all(np.isfinite(v)):
+            return "nonfinite", "a velocity or the height is non-finite"
+        b = self.cfg.base
+        if np.hypot(v[0], v[1]) > b.accept_speed_m_s or abs(v[2]) > b.accept_yaw_rate_rad_s:
+            return "range", (f"velocity ({v[0]:.3g}, {v[1]:.3g}, {v[2]:.3g}) beyond the accepted "
+                             f"{b.accept_speed_m_s} m/s, {b.accept_yaw_rate_rad_s} rad/s")
+        lo, hi = b.accept_height_range_m
+        if not lo <= v[3] <= hi:
+            return "range", f"base_height {v[3]:.3g} m outside [{lo}, {hi}]"
+        return None
+
+    def on_loco(self, channel: str, data: bytes) -> None:
+        m, bad = msgs.decode(self.T_lc, data)
+        v = None
+        if bad is None:
+            v = np.array([m.vx, m.vy, m.yaw_rate, m.base_height], dtype=float)
+            bad = self._loco_problem(v) or self._stamp_problem(int(m.timestamp_us), self.last_lc_ts)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
+            return
+        self.robot.set_locomotion_command(*v)
+        self.last_lc_ts = max(self.last_lc_ts, int(m.timestamp_us))
+        self.loco_cmds += 1
+
+    def _stamp_problem(self, ts: int, last: int) -> tuple[str, str] | None:
+        """A command stamped <= 0 or in the future (lock-step: after the current step; real time: more
+        than 1 s ahead) is out of range; one older than the last accepted is stale (out of order). Either
+        would break the lock-step wait or override a newer command."""
+        now = self.now_us()
+        ahead = 0 if self.lockstep else self.FUTURE_TOLERANCE_US
+        if ts <= 0 or ts > now + ahead:
+            return "range", f"timestamp_us {ts} is <= 0 or in the future (now {now})"
+        if ts < last:
+            return "stale", f"timestamp_us {ts} older than the last accepted command ({last})"
+        return None
