@@ -23,7 +23,7 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
-    ("export", "lerobot"): ("egohumanoid.data.export_cli", "write a LeRobot v2.1 dataset"),
+    ("export", "lerobot"): ("egohumanoid.dataset.export_cli", "write a LeRobot v2.1 dataset"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF and URDF from the model spec"),
 }
 

@@ -241,3 +241,14 @@ def test_a_folder_of_aligned_episodes_is_its_npz_files(episodes, tmp_path):
     assert cli_main(["export", "lerobot", str(items[0].parent), "--out", str(ds), "--task", "t"]) == 0
     info = json.loads((ds / "meta" / "info.json").read_text())
     assert info["total_episodes"] == len(items)
+
+
+def test_find_video_next_to_a_human_episode(tmp_path):
+    """data.video.find_video (used by both align actions and export): <stem>.mp4, else a folder <stem>/."""
+    from egohumanoid.data.video import find_video
+    h5 = tmp_path / "ep.hdf5"
+    assert find_video(h5) is None
+    (tmp_path / "ep").mkdir()
+    assert find_video(h5) == tmp_path / "ep"
+    (tmp_path / "ep.mp4").write_bytes(b"")
+    assert find_video(h5) == tmp_path / "ep.mp4"

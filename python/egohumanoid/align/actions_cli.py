@@ -18,6 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.data.video import find_video
+from egohumanoid.transport.log import is_lcm_log
+
 log = logging.getLogger(__name__)
 HUMAN_EXTS = (".hdf5", ".h5")
 
@@ -32,37 +35,22 @@ def add_arguments(p) -> None:
     p.add_argument("--timestamp-unit", default="ns", help="unit of local_timestamps_ns (ns, us, ms, s)")
 
 
-def _is_lcm_log(p: Path) -> bool:
-    try:
-        with open(p, "rb") as f:
-            return f.read(4) == b"\xed\xa1\xda\x01"
-    except OSError:
-        return False
-
-
 def discover(inputs: list[str]) -> list[tuple[str, Path]]:
     """-> [(kind, path)] with kind 'human', 'robot' or 'unknown'."""
     out: list[tuple[str, Path]] = []
     for s in inputs:
         p = Path(s)
         if p.is_file():
-            out.append(("human" if p.suffix.lower() in HUMAN_EXTS else "robot" if _is_lcm_log(p) else "unknown", p))
+            out.append(("human" if p.suffix.lower() in HUMAN_EXTS else "robot" if is_lcm_log(p) else "unknown", p))
         elif p.is_dir():
             humans = sorted(x for x in p.rglob("*") if x.suffix.lower() in HUMAN_EXTS)
-            logs = sorted(x for x in p.rglob("*") if x.is_file() and _is_lcm_log(x))
+            logs = sorted(x for x in p.rglob("*") if x.is_file() and is_lcm_log(x))
             if not humans and not logs:
                 out.append(("unknown", p))
             out += [("human", x) for x in humans] + [("robot", x) for x in logs]
         else:
             out.append(("missing", p))
     return out
-
-
-def find_video(h5: Path) -> Path | None:
-    for c in (h5.with_suffix(".mp4"), h5.with_suffix("")):
-        if c.exists() and (c.is_file() or c.is_dir()):
-            return c
-    return None
 
 
 def _episode_name(kind: str, p: Path, taken: set[str]) -> str:

@@ -22,6 +22,15 @@ class VideoError(ValueError):
     """The video or its timestamps cannot be used; the message says why."""
 
 
+def find_video(h5: str | Path) -> Path | None:
+    """The ego video of a human episode: ``<stem>.mp4`` or an image folder ``<stem>/`` next to the HDF5."""
+    h5 = Path(h5)
+    for c in (h5.with_suffix(".mp4"), h5.with_suffix("")):
+        if c.exists() and (c.is_file() or c.is_dir()):
+            return c
+    return None
+
+
 def _sidecar(path: Path) -> np.ndarray | None:
     cands = [path / "timestamps.txt", path / "timestamps.npy"] if path.is_dir() else [
         path.with_name(path.name + ".timestamps.txt"), path.with_name(path.name + ".timestamps.npy")]

@@ -34,8 +34,8 @@ def add_arguments(p) -> None:
 
 def _load(path: Path, config):
     from egohumanoid.align.actions import align_human_episode, align_robot_episode
-    from egohumanoid.align.actions_cli import find_video
     from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.data.video import find_video
 
     if path.suffix == ".npz":
         return AlignedEpisode.load(path)
