@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid.transport.channels import Channels
+from egohumanoid.transport.channels import Channels, message_type
 from egohumanoid.transport.log import LogError, detect_suffix, find_log, iter_events, read_events_at
 
 US = 1e-6
@@ -41,9 +41,9 @@ class RobotRecording:
 
     def camera_frames(self, indices):
         """Yield RGB uint8 (H, W, 3) camera frames at ``indices``."""
-        from egolcm import camera_image_t
-
         from egohumanoid.transport.messages import image_array
+
+        camera_image_t = message_type("camera_rgb")
 
         offsets = [self.camera_offsets[int(i)] for i in indices]
         for i, data in zip(indices, read_events_at(self.path, offsets)):
@@ -55,7 +55,8 @@ class RobotRecording:
 
 def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> RobotRecording:
     """Read robot state, locomotion and joint commands, and index the camera frames."""
-    from egolcm import camera_image_t, joint_command_t, locomotion_command_t, robot_state_t
+    robot_state_t, locomotion_command_t = message_type("robot_state"), message_type("locomotion_command")
+    joint_command_t, camera_image_t = message_type("joint_command"), message_type("camera_rgb")
 
     log_path = find_log(path)
     events = [(off, ch, data) for off, ch, _, data in iter_events(log_path)]
