@@ -58,17 +58,15 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0) -> dict:
     """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures."""
     import uuid
 
-    import lcm
-
     from egolcm import controller_status_t
-    from egohumanoid.transport.channels import Channels, free_port, lcm_url
+    from egohumanoid.transport.channels import Channels, connect, free_port, lcm_url
     from egohumanoid.transport.clock import wall_us
     from egohumanoid.transport.controller_process import ControllerProcess
     from egohumanoid.transport.messages import chunk_message
 
     url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
     ch = Channels(suffix)
-    lc = lcm.LCM(url)
+    lc = connect(url)
     status: list = []
     lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
     actions = np.zeros((50, 18), np.float32)

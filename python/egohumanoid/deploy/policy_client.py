@@ -27,7 +27,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import lcm
 import numpy as np
 
 from egohumanoid import spec
@@ -36,7 +35,7 @@ from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation, Policy
 from egohumanoid.policy.registry import make_policy
 from egohumanoid.transport import messages as msgs
-from egohumanoid.transport.channels import Channels, check_url, lcm_url
+from egohumanoid.transport.channels import Channels, connect, lcm_url
 from egohumanoid.transport.clock import wall_us
 from egohumanoid.transport.stats import RunningStats
 
@@ -80,7 +79,7 @@ class PolicyClient:
         self.T_chunk, self.T_img, self.T_state = action_chunk_t, camera_image_t, robot_state_t
         self.policy, self.cfg, self.lockstep = policy, cfg, lockstep
         self.ch = Channels(suffix)
-        self.lc = lcm.LCM(check_url(url))
+        self.lc = connect(url)
         self.lc.subscribe(self.ch.camera_rgb, self._on_image)
         self.lc.subscribe(self.ch.camera_depth, self._on_depth)
         self.lc.subscribe(self.ch.robot_state, self._on_state)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from egohumanoid.deploy import netns
 from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
-from egohumanoid.transport.channels import Channels, lcm_url
+from egohumanoid.transport.channels import Channels, connect, lcm_url
 
 log = logging.getLogger(__name__)
 
@@ -83,12 +83,11 @@ def default_duration(policy: str) -> float:
 
 def _progress(launcher, spec, quiet: bool) -> None:
     """Wait for the sim to finish, showing sim time and the controller's mode."""
-    import lcm
     from tqdm import tqdm
 
     from egolcm import controller_status_t
     ch = Channels(spec.suffix)
-    lc = lcm.LCM(spec.lcm_url)
+    lc = connect(spec.lcm_url)
     state = {"t0": None, "t": 0.0, "mode": "?"}
 
     def on_status(_c, data):

@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from egohumanoid.transport.channels import Channels, check_url, message_type
+from egohumanoid.transport.channels import Channels, connect, message_type
 from egohumanoid.transport.messages import image_message, state_message
 
 
@@ -16,14 +16,12 @@ class SimLink:
     """One LCM instance on ``url``; single-threaded (handlers run inside :meth:`drain`)."""
 
     def __init__(self, url: str, suffix: str):
-        import lcm
-
         try:
             self.T_clock = message_type("sim_clock")
         except ImportError as e:
             raise SystemExit(str(e)) from e
         self.ch = Channels(suffix)
-        self.lc = lcm.LCM(check_url(url))
+        self.lc = connect(url)
         self._state_msg = None
 
     def subscribe(self, key: str, handler: Callable[[str, bytes], None]) -> None:

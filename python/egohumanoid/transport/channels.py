@@ -141,6 +141,13 @@ def check_url(url: str) -> str:
     return url
 
 
+def connect(url: str):
+    """An ``lcm.LCM`` on ``url`` after :func:`check_url` (how every Python process joins a run)."""
+    import lcm
+
+    return lcm.LCM(check_url(url))
+
+
 def free_port() -> int:
     """A UDP port number that is free on this host now (for per-test LCM URLs)."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
