@@ -152,12 +152,17 @@ def chunk_message(actions: np.ndarray, seq: int, obs_timestamp_us: int, publish_
 def state_message(t_us: int, q=None, hand_q=None, base_pos=(0.0, 0.0, 0.75), base_quat=(1.0, 0.0, 0.0, 0.0), seq: int = 0,
                   dq=None, tau=None, hand_dq=None, base_lin_vel=(0.0, 0.0, 0.0), base_ang_vel=(0.0, 0.0, 0.0), out=None):
     """An egolcm.robot_state_t (zeros where not given); ``out``: a message to fill instead of a new one."""
-    from egolcm import robot_state_t
-
     def vec(v, n):
-        return [0.0] * n if v is None else np.asarray(v, dtype=float).tolist()
+        if v is None:
+            return [0.0] * n
+        if isinstance(v, np.ndarray) and v.dtype == np.float64:
+            return v.tolist()            # the sim's 500 Hz path: no copy
+        return np.asarray(v, dtype=float).tolist()
 
-    m = out if out is not None else robot_state_t()
+    if out is None:
+        from egolcm import robot_state_t
+        out = robot_state_t()
+    m = out
     m.timestamp_us = int(t_us)
     m.seq = int(seq)
     m.q, m.dq, m.tau = vec(q, NUM_BODY), vec(dq, NUM_BODY), vec(tau, NUM_BODY)
