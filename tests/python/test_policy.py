@@ -255,3 +255,37 @@ def test_client_rejects_nonfinite_state_and_answers_each_frame_once():
     assert not c.answer()
     c.lc.handle_timeout(50)
     assert len(published) == 1
+
+
+def test_client_palm_poses_come_from_the_model_fk_and_equal_mujoco():
+    """The client's observation carries the palm poses by the C++ model's FK (no MuJoCo on the robot
+    side); they equal the MuJoCo sites the fake robot and the old client used (pelvis frame)."""
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    mujoco = pytest.importorskip("mujoco")
+    from egolcm import robot_state_t
+
+    from egohumanoid.deploy.policy_client import ClientConfig, PolicyClient
+    from egohumanoid.paths import MODELS_DIR
+    from egohumanoid.policy.sequence import SequencePolicy
+    try:
+        c = PolicyClient(SequencePolicy(_actions(60), "test"), ClientConfig(), "memq://")
+    except (OSError, RuntimeError) as e:
+        pytest.skip(f"C++ kinematics library not available (make build): {e}")
+    lim = c.kin.model.joint_limits()
+    q = np.random.default_rng(3).uniform(lim["lower"], lim["upper"])
+    s = robot_state_t()
+    s.timestamp_us, s.q, s.base_quat = 100_000, q.tolist(), [1.0, 0, 0, 0]
+    c._on_state(c.ch.robot_state, s.encode())
+    obs = c._observation(_image(ts=100_000), np.zeros((224, 224, 3), np.uint8))
+    m = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "g1" / "g1_29dof_dex3.xml"))
+    d = mujoco.MjData(m)
+    from egohumanoid.native.kinematics import joint_names
+    d.qpos[[m.jnt_qposadr[m.joint(n).id] for n in joint_names("body")]] = q
+    mujoco.mj_kinematics(m, d)
+    p = m.body("pelvis").id
+    Rp = d.xmat[p].reshape(3, 3)
+    for i, site in enumerate(("left_ee", "right_ee")):
+        sid = m.site(site).id
+        np.testing.assert_allclose(obs.ee_poses_base[i, :3, :3], Rp.T @ d.site_xmat[sid].reshape(3, 3), atol=1e-6)
+        np.testing.assert_allclose(obs.ee_poses_base[i, :3, 3], Rp.T @ (d.site_xpos[sid] - d.xpos[p]), atol=1e-6)
+    c.kin.close()
