@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec as aspec
-from egohumanoid.deploy.lcmlog import read_log
+from egohumanoid.transport.log import read_log
 from egohumanoid.deploy.launcher import Launcher
 from egohumanoid.policy.replay import save_actions
 from egohumanoid.serve.process import ServerProcess
@@ -74,7 +74,7 @@ def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(ru
     spec = run_spec(policy=f"openpi:{server.url}", lockstep=False, duration_s=60.0)
     import lcm
     from egolcm import controller_status_t
-    from egohumanoid.deploy.channels import Channels
+    from egohumanoid.transport.channels import Channels
     lc = lcm.LCM(spec.lcm_url)
     seen: list = []
     lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))

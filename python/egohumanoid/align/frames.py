@@ -16,21 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from egohumanoid.data.human_hdf5 import BODY, HAND
+from egohumanoid.geometry.so3 import rot_z
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.where(n > 1e-12, n, 1.0)
-
-
-def rot_z(heading: np.ndarray) -> np.ndarray:
-    """(N,) yaw [rad] -> (N, 3, 3) rotations about z."""
-    c, s = np.cos(heading), np.sin(heading)
-    R = np.zeros(np.shape(heading) + (3, 3))
-    R[..., 0, 0], R[..., 0, 1] = c, -s
-    R[..., 1, 0], R[..., 1, 1] = s, c
-    R[..., 2, 2] = 1.0
-    return R
 
 
 def base_R_pelvis(R_world_pelvis: np.ndarray) -> np.ndarray:

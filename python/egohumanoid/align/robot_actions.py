@@ -15,13 +15,13 @@ import numpy as np
 
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
-from egohumanoid.align.frames import base_R_pelvis, rot_z
+from egohumanoid.align.frames import base_R_pelvis
 from egohumanoid.align.gripper import hysteresis
 from egohumanoid.align.human_actions import assemble_actions, step_frames_and_flags
 from egohumanoid.align.locomotion import quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
-from egohumanoid.align.so3 import make_poses, savgol
 from egohumanoid.align.upper_body import smooth_wrist_poses
+from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
 
 
 class KdlFK:

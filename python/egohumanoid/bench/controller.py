@@ -73,14 +73,15 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
     import struct
     import uuid
 
-    import lcm
-
     from egolcm import controller_status_t
-    from egohumanoid.lcm_util import ControllerProcess, channels, chunk_message, free_port, lcm_url, now_us
+    from egohumanoid.transport.channels import Channels, connect, free_port, lcm_url
+    from egohumanoid.transport.clock import wall_us
+    from egohumanoid.transport.controller_process import ControllerProcess
+    from egohumanoid.transport.messages import chunk_message
 
     url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
-    ch = channels(suffix)
-    lc = lcm.LCM(url)
+    ch = Channels(suffix)
+    lc = connect(url)
     status: list = []
     lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
     actions = np.zeros((50, 18), np.float32)
@@ -93,9 +94,9 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
             raise RuntimeError(f"ego_controller sent no status:\n{proc.log_tail()}")
         encode_us: list[float] = []
         for seq in range(1, n_chunks + 1):
-            t0 = now_us()
+            t0 = wall_us()
             data = chunk_message(actions, seq, t0, t0).encode()
-            t1 = now_us()
+            t1 = wall_us()
             # publish_timestamp_us (bytes 24..32 after the hash, seq and obs stamp) is the send time;
             # the encode is the publisher's own cost, reported on its own.
             data = data[:24] + struct.pack(">q", t1) + data[32:]

@@ -19,8 +19,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from egohumanoid.deploy import netns
-from egohumanoid.deploy.channels import Channels, lcm_url
 from egohumanoid.paths import CONFIG_DIR, default_runs_dir
+from egohumanoid.transport.channels import Channels, connect, lcm_url
 
 log = logging.getLogger(__name__)
 
@@ -95,12 +95,11 @@ def default_duration(policy: str) -> float:
 
 def _progress(launcher, spec, quiet: bool) -> None:
     """Wait for the sim to finish, showing sim time and the controller's mode."""
-    import lcm
     from tqdm import tqdm
 
     from egolcm import controller_status_t
     ch = Channels(spec.suffix)
-    lc = lcm.LCM(spec.lcm_url)
+    lc = connect(spec.lcm_url)
     state = {"t0": None, "t": 0.0, "mode": "?"}
 
     def on_status(_c, data):
