@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.paths import BUILD_DIR, CONFIG_DIR, REPO_ROOT
 from egohumanoid.transport.channels import check_url
 from egohumanoid.transport.controller_process import ControllerProcess
 from egohumanoid.transport.recorder import READY_LINE
