@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec
-from egohumanoid.align import Flag, align_human_episode, so3
+from egohumanoid.align import Flag, align_human_episode
+from egohumanoid.geometry import so3
 from egohumanoid.data.synthetic import Segment as S
 from egohumanoid.data.synthetic import SyntheticConfig, generate
 
