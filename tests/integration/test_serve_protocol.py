@@ -16,7 +16,7 @@ from websockets.sync.client import connect
 from egohumanoid import spec
 from egohumanoid.policy.replay import save_actions
 from egohumanoid.serve.process import ServerProcess, healthy
-from egohumanoid.serve.wire import packb, unpackb
+from egohumanoid.policy.openpi.wire import packb, unpackb
 
 pytestmark = [pytest.mark.integration,
               # openpi-client 0.1.2 calls websockets' connect() directly, which websockets 17 deprecates (it works)
@@ -141,7 +141,7 @@ class _Gate:
 
 def test_a_late_reply_is_never_used_and_the_client_reconnects(lcm_netns):
     from egohumanoid.policy.base import Observation, PolicyUnavailable
-    from egohumanoid.serve.remote import OpenpiRemotePolicy, RemoteConfig
+    from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, RemoteConfig
     from egohumanoid.serve.server import PolicyServer
     gate = _Gate()
     with PolicyServer(gate, port=0).start() as srv:
@@ -160,7 +160,7 @@ def test_a_late_reply_is_never_used_and_the_client_reconnects(lcm_netns):
 def test_no_server_is_unavailable_and_reconnects_are_rate_limited(lcm_netns):
     import socket
     from egohumanoid.policy.base import Observation, PolicyUnavailable
-    from egohumanoid.serve.remote import OpenpiRemotePolicy, RemoteConfig
+    from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, RemoteConfig
     with socket.socket() as s:                       # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

@@ -1,7 +1,13 @@
 """The direction of imports inside python/egohumanoid (read with ast, nothing imported): the layer
 order of the Layout in /work/shared/ARCHITECTURE.md, bottom-up, each package importing only from
 its own layer or below. Packages named on one line of the Layout are ordered left to right
-(data/ below align/, policy/ below sim/, ...). Function-level imports count too."""
+(data/ below align/, policy/ below sim/, ...). Function-level imports count too.
+
+Two places where the code taught us better than the Layout (README "Architecture" says so): learn/
+(the VLA model, its data and training; it needs only data/) sits below policy/, whose ``vla:`` kind
+wraps it, and the policy side of openpi's protocol (the ``openpi:`` kind, the wire format) lives in
+policy/openpi/, below the server (serve/) that deploys policies. executors.py (local / Ray batch
+work) is a foundation module."""
 
 from __future__ import annotations
 
@@ -12,13 +18,14 @@ PKG_ROOT = Path(__file__).resolve().parents[2] / "python" / "egohumanoid"
 
 #: Bottom-up. The first entry holds the top-level foundation modules (paths.py, config.py, spec.py).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("paths", "config", "spec", "__init__"),
+    ("paths", "config", "spec", "executors", "__init__"),
     ("geometry",),
     ("transport",),
     ("model",),
     ("native",),
     ("data",),
     ("align",),
+    ("learn",),
     ("policy",),
     ("sim",),
     ("tasks",),
@@ -26,7 +33,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("eval",),
     ("demos",),
     ("dataset",),
-    ("learn",),
     ("serve",),
     ("bench",),
     ("cli",),

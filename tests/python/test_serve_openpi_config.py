@@ -15,7 +15,7 @@ import pytest
 from egohumanoid import spec
 from egohumanoid.data import lerobot
 from egohumanoid.paths import REPO_ROOT
-from egohumanoid.serve.remote import RemoteConfig
+from egohumanoid.policy.openpi.remote import RemoteConfig
 
 pytest.importorskip("pyarrow")
 pytest.importorskip("av")

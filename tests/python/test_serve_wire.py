@@ -10,9 +10,9 @@ import pytest
 from egohumanoid.config import ConfigError
 from egohumanoid.policy.base import Observation
 from egohumanoid.policy.registry import make_policy
-from egohumanoid.serve.observation import ObservationError, OpenpiKeys, from_openpi, resize_with_pad, to_openpi
-from egohumanoid.serve.remote import RemoteConfig, parse_spec
-from egohumanoid.serve.wire import WireError, packb, unpackb
+from egohumanoid.policy.openpi.observation import ObservationError, OpenpiKeys, from_openpi, resize_with_pad, to_openpi
+from egohumanoid.policy.openpi.remote import RemoteConfig, parse_spec
+from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
 
 openpi_np = pytest.importorskip("openpi_client.msgpack_numpy",
                                 reason="openpi-client is installed by scripts/setup.sh (requirements-nodeps.txt)")

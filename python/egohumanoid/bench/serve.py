@@ -64,10 +64,10 @@ def main(args: argparse.Namespace) -> int:
             print(f"egohumanoid: {e}", file=sys.stderr)
             return 2
     from egohumanoid.policy.registry import make_policy
-    from egohumanoid.serve.observation import OpenpiKeys, to_openpi
+    from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
     from egohumanoid.serve.process import ServerProcess
-    from egohumanoid.serve.remote import OpenpiRemotePolicy, RemoteConfig
-    from egohumanoid.serve.wire import packb, unpackb
+    from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, RemoteConfig
+    from egohumanoid.policy.openpi.wire import packb, unpackb
     n, warm = max(10, args.n), 20
     obs = _observations(n + warm)
     spec = "scripted:demo"

@@ -63,7 +63,7 @@ def check_policy(policy: str, controller_config: Path):
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.replay import ReplayPolicy, check_bounds
     pol = make_policy(policy)
-    from egohumanoid.serve.remote import OpenpiRemotePolicy, check_server
+    from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, check_server
     if isinstance(pol, OpenpiRemotePolicy):
         warning = check_server(pol.url, netns.in_netns())
         if warning:

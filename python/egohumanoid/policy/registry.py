@@ -63,7 +63,7 @@ def _python(arg: str) -> Policy:
 def _openpi(arg: str) -> Policy:
     """``openpi:ws://HOST:PORT[?key=value...]``: a remote policy (config/policy.yaml section ``openpi``; the
     query overrides it). Nothing connects here: the first ``infer`` does, and reconnects after failures."""
-    from egohumanoid.serve.remote import OpenpiRemotePolicy, parse_spec
+    from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, parse_spec
     url, cfg = parse_spec(arg)
     return OpenpiRemotePolicy(url, cfg)
 

@@ -42,7 +42,7 @@ def _loopback(host: str) -> bool:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.policy.registry import make_policy
-    from egohumanoid.serve.observation import OpenpiKeys
+    from egohumanoid.policy.openpi.observation import OpenpiKeys
     from egohumanoid.serve.server import PolicyServer
     if not 0 <= args.port <= 65535:
         print(f"egohumanoid serve: --port {args.port} is not a TCP port (0-65535)", file=sys.stderr)

@@ -31,8 +31,8 @@ from websockets.sync.server import Server, ServerConnection, serve
 
 from egohumanoid import spec
 from egohumanoid.policy.base import Policy
-from egohumanoid.serve.observation import ObservationError, OpenpiKeys, from_openpi
-from egohumanoid.serve.wire import WireError, packb, unpackb
+from egohumanoid.policy.openpi.observation import ObservationError, OpenpiKeys, from_openpi
+from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
 
 log = logging.getLogger(__name__)
 

@@ -31,8 +31,8 @@ from egohumanoid import spec
 from egohumanoid.config import ConfigError, load_dataclass, load_yaml
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation, PolicyUnavailable
-from egohumanoid.serve.observation import OpenpiKeys, to_openpi
-from egohumanoid.serve.wire import WireError, packb, unpackb
+from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
+from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
 
 log = logging.getLogger(__name__)
 
@@ -142,7 +142,7 @@ def check_server(url: str, in_private_netns: bool) -> str | None:
         raise ValueError(f"{url} is not on this machine, but the run's private network namespace reaches only "
                          "loopback: add --no-netns (LCM still stays on this host, ttl=0) or forward the port to "
                          "127.0.0.1 (e.g. ssh -L)")
-    from egohumanoid.serve.process import healthy
+    from egohumanoid.policy.openpi.health import healthy
     if not healthy(host, port):
         return (f"no policy server answers GET http://{host}:{port}/healthz yet; the client keeps trying "
                 "(the controller stays idle until chunks arrive)")
