@@ -17,7 +17,7 @@ from egohumanoid.sim.base import BaseFollower
 from egohumanoid.sim.config import SimConfig
 from egohumanoid.sim.gait import Gait
 from egohumanoid.sim.grasp import Grasp
-from egohumanoid.sim.robot_model import ARM_IDX, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX
+from egohumanoid.sim.robot_model import ARM_IDX, HAND_CURL, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX
 from egohumanoid.sim.scenes import Scene
 
 
@@ -68,6 +68,27 @@ class FakeRobot:
         self.data.qpos[self.j.hand_qpos] = scene.standing_hand_q
         self.gait.step(self.dt, np.zeros(2), 0.0, self.base.pos[2])
         self._write_base_and_legs()
+        mujoco.mj_forward(self.model, self.data)
+        self._hold_at_start(scene.held_at_start)
+
+    def _hold_at_start(self, held: dict[str, str]) -> None:
+        """Close the named hands (curl joints at their range end) and attach their objects."""
+        if not held:
+            return
+        for hand in held:
+            h = ("left", "right").index(hand)
+            idx = np.array(HAND_CURL) + 7 * h
+            rng = self.j.hand_range[idx]
+            self.hand_q_cmd[idx] = np.where(np.abs(rng[:, 1]) >= np.abs(rng[:, 0]), rng[:, 1], rng[:, 0])
+        self.data.qpos[self.j.hand_qpos] = self.hand_q_cmd
+        mujoco.mj_forward(self.model, self.data)
+        self.grasp.update(self.data, self.hand_q_cmd)
+        for hand, obj in held.items():
+            got = self.grasp.holding(("left", "right").index(hand))
+            if got != obj:
+                raise ValueError(f"scene '{self.scene.name}': the {hand} hand should hold '{obj}' at the start, but "
+                                 f"it is not within grasp.zone_radius_m ({self.cfg.grasp.zone_radius_m} m) of the palm")
+        self.grasp.apply(self.data)
         mujoco.mj_forward(self.model, self.data)
 
     # ---- commands ---------------------------------------------------------------------------

@@ -8,11 +8,15 @@ clipped to the actuators' force ranges.
 
 Scenes: ``empty`` (floor only) and ``table`` (a table in front of the robot with a bottle-sized
 box that the left hand can grasp). ``get_scene(name)`` suggests the closest name on a typo.
+``file:PATH`` loads a scene file (a task scene written by ``egohumanoid tasks scene``): see
+``build_from_file``.
 """
 
 from __future__ import annotations
 
 import difflib
+import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -48,6 +52,8 @@ class Scene:
     default_hand_kp: np.ndarray         # (14,)
     default_hand_kd: np.ndarray
     objects: dict[str, int] = field(default_factory=dict)   # graspable object name -> body id
+    held_at_start: dict[str, str] = field(default_factory=dict)  # "left"/"right" -> object held at t = 0
+    meta: dict = field(default_factory=dict)   # a scene file's metadata (ego_scene text), else empty
 
 
 @dataclass(frozen=True)
@@ -167,7 +173,8 @@ def _default_gains(cfg: SimConfig, facts: RobotFacts) -> tuple[np.ndarray, ...]:
     return kp, kd, hkp, hkd
 
 
-def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, objects: tuple[str, ...] = ()) -> Scene:
+def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, objects: tuple[str, ...] = (),
+            held_at_start: dict[str, str] | None = None, meta: dict | None = None) -> Scene:
     spec.option.timestep = cfg.physics.timestep_s
     model = spec.compile()
     joints = JointMap.build(model, facts.force)
@@ -181,8 +188,12 @@ def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, o
     height = facts.stand_height_m if facts.stand_height_m is not None else standing_height(cfg.base.standing_height_m)
     height = float(np.clip(height, cfg.base.min_height_m, cfg.base.max_height_m))
     obj = {o: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, o) for o in objects}
+    missing = [o for o, b in obj.items() if b < 0]
+    if missing:
+        raise ValueError(f"scene '{name}': graspable object(s) {', '.join(missing)} are not bodies of the model")
     kp, kd, hkp, hkd = _default_gains(cfg, facts)
-    return Scene(name, model, joints, root, int(model.body_mocapid[root]), q, hand_q, height, kp, kd, hkp, hkd, obj)
+    return Scene(name, model, joints, root, int(model.body_mocapid[root]), q, hand_q, height, kp, kd, hkp, hkd, obj,
+                 dict(held_at_start or {}), dict(meta or {}))
 
 
 def build_empty(cfg: SimConfig) -> Scene:
@@ -213,15 +224,91 @@ def build_table(cfg: SimConfig) -> Scene:
     return _finish("table", spec, cfg, facts, objects=("bottle",))
 
 
+#: ``--scene file:PATH`` loads a scene file.
+SCENE_FILE_PREFIX = "file:"
+#: Name of the MJCF custom text element that holds a scene file's metadata (JSON).
+SCENE_META_TEXT = "ego_scene"
+
+
+def _attach_keeping_names(spec: mujoco.MjSpec, props: mujoco.MjSpec, frame) -> None:
+    """Attach ``props`` into ``frame`` with its element names unchanged (MuJoCo warns on an empty
+    prefix, so attach with a temporary one and strip it again, references included)."""
+    pre = "ego_props__"
+    spec.attach(props, frame=frame, prefix=pre)
+
+    def strip(name: str) -> str:
+        return name[len(pre):] if name.startswith(pre) else name
+
+    for elements in (spec.bodies, spec.geoms, spec.joints, spec.sites, spec.cameras, spec.lights, spec.materials,
+                     spec.textures, spec.texts, spec.frames):
+        for e in elements:
+            e.name = strip(e.name)
+    for g in spec.geoms:
+        g.material = strip(g.material)
+    for m in spec.materials:
+        m.textures = [strip(t) for t in m.textures]
+
+
+def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
+    """A scene file: an MJCF of props (floor, lights, furniture, objects, cameras) with a custom text
+    element ``ego_scene`` holding JSON metadata:
+
+    - ``name``: the scene's name; ``graspable``: body names the grasp may attach (free joints);
+    - ``robot_start``: [x, y, yaw] the robot's start pose in the props' frame [m, m, rad]. The fake's
+      robot always starts at the world origin facing +x, so the props are attached in the frame that
+      puts that pose at the origin (a perturbed start is a moved world; only relative poses matter);
+    - ``held_at_start`` (optional): {"left"|"right": object} hands that start closed on an object
+      (the object must lie in that hand's grasp zone in the standing pose);
+    - ``head_camera_jitter`` (optional): {"pos_m": [dx, dy, dz] in the camera's parent frame,
+      "pitch_rad": rotation about the camera's x axis}.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"scene file {p} not found (write one with: egohumanoid tasks scene --out DIR)")
+    props = mujoco.MjSpec.from_file(str(p))
+    text = next((t for t in props.texts if t.name == SCENE_META_TEXT), None)
+    if text is None:
+        raise ValueError(f"{p}: not a scene file (no <custom><text name='{SCENE_META_TEXT}'>); "
+                         "write one with: egohumanoid tasks scene")
+    meta = json.loads(text.data)
+    for k in ("graspable", "robot_start"):
+        if k not in meta:
+            raise ValueError(f"{p}: scene metadata lacks '{k}'")
+    x, y, yaw = (float(v) for v in meta["robot_start"])
+    c, s = math.cos(yaw), math.sin(yaw)
+    spec, facts = _load_robot_spec(cfg)
+    frame = spec.worldbody.add_frame(pos=[-(c * x + s * y), s * x - c * y, 0.0],
+                                     quat=[math.cos(yaw / 2), 0.0, 0.0, -math.sin(yaw / 2)])
+    _attach_keeping_names(spec, props, frame)
+    jitter = meta.get("head_camera_jitter")
+    if jitter:
+        cam = spec.camera(cfg.model.head_camera)
+        if cam is None:
+            raise ValueError(f"the robot model has no camera '{cfg.model.head_camera}' to jitter")
+        cam.pos = np.asarray(cam.pos) + np.asarray(jitter.get("pos_m", [0, 0, 0]), dtype=float)
+        a = float(jitter.get("pitch_rad", 0.0))
+        out = np.empty(4)
+        mujoco.mju_mulQuat(out, np.asarray(cam.quat, dtype=float), np.array([math.cos(a / 2), math.sin(a / 2), 0, 0]))
+        cam.quat = out
+    held = dict(meta.get("held_at_start", {}))
+    bad = [h for h in held if h not in ("left", "right")]
+    if bad:
+        raise ValueError(f"{p}: held_at_start keys must be 'left' or 'right', got {bad}")
+    return _finish(str(meta.get("name", p.stem)), spec, cfg, facts, objects=tuple(meta["graspable"]),
+                   held_at_start=held, meta=meta)
+
+
 SCENES: dict[str, Callable[[SimConfig], Scene]] = {"empty": build_empty, "table": build_table}
 
 
 def get_scene(name: str, cfg: SimConfig) -> Scene:
-    """Build scene ``name``; a typo gets the closest known name suggested."""
+    """Build scene ``name`` (or a scene file ``file:PATH``); a typo gets the closest known name suggested."""
+    if name.startswith(SCENE_FILE_PREFIX):
+        return build_from_file(name[len(SCENE_FILE_PREFIX):], cfg)
     if name not in SCENES:
         close = difflib.get_close_matches(name, list(SCENES), n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
-        raise ValueError(f"unknown scene '{name}'{hint}; known scenes: {', '.join(SCENES)}")
+        raise ValueError(f"unknown scene '{name}'{hint}; known scenes: {', '.join(SCENES)}, or file:PATH")
     return SCENES[name](cfg)
 
 
