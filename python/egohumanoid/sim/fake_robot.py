@@ -72,7 +72,8 @@ class FakeRobot:
         self._hold_at_start(scene.held_at_start)
 
     def _hold_at_start(self, held: dict[str, str]) -> None:
-        """Close the named hands (curl joints at their range end) and attach their objects."""
+        """Close the named hands (curl joints at their range end) and attach their objects (one
+        object named for both hands is a two-hand hold: the grasp attaches it to one of them)."""
         if not held:
             return
         for hand in held:
@@ -83,9 +84,9 @@ class FakeRobot:
         self.data.qpos[self.j.hand_qpos] = self.hand_q_cmd
         mujoco.mj_forward(self.model, self.data)
         self.grasp.update(self.data, self.hand_q_cmd)
-        for hand, obj in held.items():
-            got = self.grasp.holding(("left", "right").index(hand))
-            if got != obj:
+        holding = {self.grasp.holding(0), self.grasp.holding(1)}
+        for hand, obj in held.items():   # a two-hand hold names the object for both; one hand attaches it
+            if obj not in holding:
                 raise ValueError(f"scene '{self.scene.name}': the {hand} hand should hold '{obj}' at the start, but "
                                  f"it is not within grasp.zone_radius_m ({self.cfg.grasp.zone_radius_m} m) of the palm")
         self.grasp.apply(self.data)

@@ -258,7 +258,8 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
       robot always starts at the world origin facing +x, so the props are attached in the frame that
       puts that pose at the origin (a perturbed start is a moved world; only relative poses matter);
     - ``held_at_start`` (optional): {"left"|"right": object} hands that start closed on an object
-      (the object must lie in that hand's grasp zone in the standing pose);
+      (the object must lie in a named hand's grasp zone in the standing pose; one object named for
+      both hands is a two-hand hold);
     - ``head_camera_jitter`` (optional): {"pos_m": [dx, dy, dz] in the camera's parent frame,
       "pitch_rad": rotation about the camera's x axis}.
     """

@@ -89,7 +89,7 @@ def pillow_placement(ctx: Ctx) -> dict:
     centre = [0.05, -sep, 0.0]
     P.box(pillow, "pillow_geom", centre, half, (0.95, 0.95, 0.92) if st.lab else st.object_rgb, mass=0.5,
           **P.OBJECT_CLASS)
-    return {"graspable": ["pillow"], "held_at_start": {"left": "pillow"},
+    return {"graspable": ["pillow"], "held_at_start": {"left": "pillow", "right": "pillow"},
             "objects": {"pillow": {"box_center": centre, "box_half": half}},
             "regions": {"target": "bed_head_region"}, "faces": {"bed": "bed_front"},
             "surfaces": {"target": ["bed_mattress"], "support": ["bed_frame", "bed_headboard"], "floor": ["floor"]},
@@ -229,13 +229,15 @@ def cart_stowing(ctx: Ctx) -> dict:
     for k, (cx, cy) in enumerate(((bx0, by0), (bx0, by1), (bx1, by0), (bx1, by1))):
         cart.add_geom(name=f"cart_leg_{k}", type=G.mjGEOM_CAPSULE, fromto=[cx, cy, bz, cx, cy, -zh + 2 * r],
                       size=[0.012, 0, 0], rgba=[0.15, 0.15, 0.15, 1], mass=0.2, **P.OBJECT_CLASS)
-        # casters: low-friction spheres, so the cart slides (rolls) with little resistance
+        # casters: low-friction spheres (priority 1: their friction wins over the floor's), so the cart
+        # slides like rolling wheels, with a little resistance
         cart.add_geom(name=f"cart_caster_{k}", type=G.mjGEOM_SPHERE, pos=[cx, cy, -zh + r], size=[r],
-                      rgba=[0.05, 0.05, 0.05, 1], mass=0.2, friction=[0.02, 0.005, 0.0001], **P.OBJECT_CLASS)
+                      rgba=[0.05, 0.05, 0.05, 1], mass=0.2, friction=[0.02, 0.005, 0.0001], priority=1,
+                      **P.OBJECT_CLASS)
     P.add_region_site(cart, "cart_basket", [(bx0 + bx1) / 2, by, bz + 0.01 + wall / 2],
                       [(bx1 - bx0) / 2 - 0.01, (by1 - by0) / 2 - 0.01, wall / 2])
     # the table (lab) or a shelf (store) to the left of the cart's path, the toy on its near corner
-    toy_x, toy_y = float(o[0]) + travel + 0.2, 0.52 + lateral
+    toy_x, toy_y = travel + 0.3, 0.52 + lateral          # reachable when the pelvis has travelled ~travel
     edge_y = 0.42 + lateral
     tcol = (0.55, 0.42, 0.3) if st.lab else st.furniture_rgb
     if st.lab:
