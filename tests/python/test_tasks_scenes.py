@@ -245,3 +245,42 @@ def test_cli_writes_a_scene_and_renders(tmp_path):
     assert [p.name for p in imgs] == ["task_cart_stowing_generalized.png", "task_cart_stowing_lab.png"]
     a = np.asarray(Image.open(imgs[0]))
     assert a.shape == (64, 128, 3) and a.std() > 5, "a real picture, not a blank"
+
+
+@pytest.mark.integration
+def test_sim_node_runs_a_task_scene_file(tmp_path):
+    """The real sim node process loads a scene file given as --scene file:PATH and keeps the pillow
+    in the hands it starts in (no controller: it holds the standing pose)."""
+    pytest.importorskip("lcm")
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    from egohumanoid.deploy import netns
+    try:
+        netns.enter_netns()
+    except (OSError, FileNotFoundError, RuntimeError) as e:
+        pytest.skip(f"no private network namespace for LCM ({e})")
+    from egohumanoid.deploy.channels import lcm_url
+    path = write_task_scene(tmp_path, "pillow_placement", "generalized", 1)
+    summary = tmp_path / "sim.json"
+    out = subprocess.run([sys.executable, "-m", "egohumanoid.sim.node", "--scene", f"file:{path}", "--duration", "0.3",
+                          "--lcm-url", lcm_url(17700 + os.getpid() % 50), "--channel-suffix", "_TASKS",
+                          "--summary", str(summary)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
+    s = json.loads(summary.read_text())
+    assert s["scene"] == path.stem and s["holding"]["left"] == "pillow"
+    np.testing.assert_allclose(s["objects_world"]["pillow"], s["initial_objects_world"]["pillow"], atol=0.01)
+
+
+def test_pillow_dropped_in_physics_fails_the_carry(tmp_path):
+    """Real physics: the hands open at t = 0.2 s, the pillow falls; the tracker fails S1 (dropped)
+    from the state alone, and the trial ends."""
+    from egohumanoid.tasks.tracker import TaskTracker
+    robot = load(tmp_path, "pillow_placement", "lab", 3)
+    reader, tr = StateReader(robot), TaskTracker("pillow_placement")
+    for k in range(1500):
+        if k == 100:
+            robot.hand_q_cmd[:] = robot.scene.standing_hand_q
+        robot.step()
+        if k % 25 == 0 and not tr.update(reader.read()):
+            break
+    assert tr.result.stages == [False, False]
+    assert "dropped" in tr.result.failure["reason"] and 0.2 < tr.result.failure["t_s"] < 0.8
