@@ -3,6 +3,7 @@
     egohumanoid tasks scene --task pillow_placement --family lab --trial-seed 3 --out /tmp/scenes
     egohumanoid run --scene file:/tmp/scenes/pillow_placement-camp_bed_lab-3.xml --policy ...
     egohumanoid tasks render --out docs/img     # each task's lab and one generalized scene
+    egohumanoid tasks referee RUN_DIR           # score a recorded lock-step run (re-simulation)
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     r.add_argument("--tasks", nargs="*", default=list(TASKS), help="tasks to render (default: all)")
     r.add_argument("--trial-seed", type=int, default=0)
     r.add_argument("--size", type=int, default=256, help="height of each view [px]")
+    f = sub.add_parser("referee", help="score a recorded lock-step task run by re-simulating it")
+    f.add_argument("run_dir", type=Path, help="an `egohumanoid run --lockstep --record DIR` directory")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -36,6 +39,12 @@ def main(args: argparse.Namespace) -> int:
             from egohumanoid.tasks.scene import write_task_scene
             path = write_task_scene(args.out, args.task, args.family, args.trial_seed, args.style)
             print(path)
+            return 0
+        if args.action == "referee":
+            import json
+            from egohumanoid.tasks.referee import referee
+            result, check = referee(args.run_dir)
+            print(json.dumps({**result.as_dict(), "check": check, "run_dir": str(args.run_dir)}))
             return 0
         from egohumanoid.tasks.render import render_pictures
         for path in render_pictures(args.out, args.tasks, args.trial_seed, args.size):

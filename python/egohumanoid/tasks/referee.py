@@ -1,0 +1,85 @@
+"""Score a recorded lock-step run by re-simulating it: the referee.
+
+The sim node does not run the stage detectors itself (yet). A lock-step run is deterministic, so
+the referee rebuilds the same scene, feeds a fresh ``FakeRobot`` the joint and locomotion commands
+recorded in the run's ``lcm.log`` (step k gets the newest command stamped <= t_k, as the node
+applies them), reads the task state at the detector rate and runs the ``TaskTracker``. It checks
+that the re-simulation reproduces the run (the final object and base positions against
+``sim_summary.json``) and refuses to score a run it does not reproduce.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.sim.config import load_sim_config
+from egohumanoid.sim.fake_robot import FakeRobot
+from egohumanoid.sim.scenes import SCENE_FILE_PREFIX, get_scene
+from egohumanoid.tasks.state import StateReader
+from egohumanoid.tasks.tracker import TaskTracker, TrialResult
+
+
+def _commands(log_path: Path, suffix: str):
+    import lcm
+    from egolcm import joint_command_t, locomotion_command_t
+    ch = yaml.safe_load((CONFIG_DIR / "channels.yaml").read_text())["channels"]
+    jc_name, lc_name = ch["joint_command"]["name"] + suffix, ch["locomotion_command"]["name"] + suffix
+    joints, locos = {}, {}
+    for ev in lcm.EventLog(str(log_path), "r"):
+        if ev.channel == jc_name:
+            m = joint_command_t.decode(ev.data)
+            joints[int(m.timestamp_us)] = m
+        elif ev.channel == lc_name:
+            m = locomotion_command_t.decode(ev.data)
+            locos[int(m.timestamp_us)] = m
+    return joints, locos
+
+
+def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict]:
+    """Re-simulate the lock-step run in ``run_dir`` and score it; returns the result and a check dict."""
+    run_dir = Path(run_dir)
+    report = json.loads((run_dir / "report.json").read_text())
+    summary = json.loads((run_dir / "sim_summary.json").read_text())
+    run = report["run"]
+    if not run.get("lockstep"):
+        raise ValueError(f"{run_dir}: the referee re-simulates lock-step runs only (run with --lockstep)")
+    if not str(run["scene"]).startswith(SCENE_FILE_PREFIX):
+        raise ValueError(f"{run_dir}: not a task scene run (scene {run['scene']})")
+    cfg = load_sim_config()
+    scene = get_scene(run["scene"], cfg)
+    task = scene.meta.get("task")
+    robot = FakeRobot(scene, cfg)
+    reader, tracker = StateReader(robot), TaskTracker(task)
+    joints, locos = _commands(run_dir / "lcm.log", run.get("channel_suffix", ""))
+    jt, lt = np.array(sorted(joints)), np.array(sorted(locos))
+    t0, dt_us = cfg.lockstep.start_time_us, int(round(robot.dt * 1e6))
+    every = max(1, int(round(1.0 / (tracker.cfg.common.detector_rate_hz * robot.dt))))
+    last_j = last_l = None
+    for k in range(int(summary["steps"])):
+        t = t0 + k * dt_us
+        i = int(np.searchsorted(jt, t, side="right")) - 1
+        if i >= 0 and jt[i] != last_j:
+            m, last_j = joints[int(jt[i])], jt[i]
+            robot.set_joint_command(*(np.asarray(getattr(m, f), float) for f in
+                                      ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")))
+        i = int(np.searchsorted(lt, t, side="right")) - 1
+        if i >= 0 and lt[i] != last_l:
+            m, last_l = locos[int(lt[i])], lt[i]
+            robot.set_locomotion_command(m.vx, m.vy, m.yaw_rate, m.base_height)
+        if k % every == 0 and not tracker.done:
+            tracker.update(reader.read())
+        robot.step()
+    if not tracker.done:
+        tracker.update(reader.read())
+    got = {n: robot.data.xpos[b].tolist() for n, b in scene.objects.items()}
+    err = max([float(np.linalg.norm(np.subtract(got[n], summary["objects_world"][n]))) for n in got] +
+              [float(np.linalg.norm(robot.base.pos - summary["final_base"]["pos"]))])
+    check = {"reproduced": err <= tol_m, "max_error_m": err, "steps": int(summary["steps"])}
+    if not check["reproduced"]:
+        raise ValueError(f"{run_dir}: the re-simulation does not reproduce the run (final poses differ by {err:.3g} m)")
+    return tracker.result, check

@@ -1,0 +1,69 @@
+"""The Pillow Placement oracle and the zero policy through the real stack (C++ controller + fake
+G1 + policy client, lock-step), scored by the referee's re-simulation of the recorded run."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from egohumanoid.sim.config import load_sim_config
+from egohumanoid.sim.scenes import model_path
+from egohumanoid.tasks.oracle import PillowOracle, scene_sites_world
+from egohumanoid.tasks.scene import build_task_scene, write_task_scene
+
+pytestmark = pytest.mark.skipif(not model_path(load_sim_config()).exists(), reason="robot model not generated")
+
+
+def test_oracle_stop_pose_faces_the_head_region(tmp_path):
+    path = write_task_scene(tmp_path, "pillow_placement", "generalized", 4)
+    o = PillowOracle(path)
+    meta, sites = scene_sites_world(path)
+    face_p, face_r = sites[meta["faces"]["bed"]]
+    region = sites[meta["regions"]["target"]][0]
+    n = face_r[:, 0]
+    assert np.dot(o.stop_xy - face_p[:2], n[:2]) == pytest.approx(0.17, abs=1e-6)
+    assert np.hypot(*(o.stop_xy - region[:2])) < 0.75
+    assert abs(math.cos(o.stop_yaw) * n[0] + math.sin(o.stop_yaw) * n[1] + 1) < 1e-9, "faces the bed"
+    bad = tmp_path / "trash.xml"
+    bad.write_text(build_task_scene("trash_disposal", "lab", 0).spec.to_xml())
+    with pytest.raises(ValueError, match="needs a pillow_placement scene"):
+        PillowOracle(bad)
+
+
+def _run(tmp_path, name: str, policy: str, duration: float, scene) -> dict:
+    env = dict(os.environ, EGOHUMANOID_TASK_SCENE=str(scene), MUJOCO_GL="egl")
+    d = tmp_path / name
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--scene", f"file:{scene}", "--lockstep",
+                        "--duration", str(duration), "--policy", policy, "--record", str(d)],
+                       capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    f = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "tasks", "referee", str(d)],
+                       capture_output=True, text=True, env=env, timeout=600)
+    assert f.returncode == 0, f.stderr[-3000:]
+    return json.loads(f.stdout)
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_oracle_places_the_pillow_and_zero_policy_scores_zero(tmp_path):
+    scene = write_task_scene(tmp_path, "pillow_placement", "lab", 1)
+    res = _run(tmp_path, "oracle", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
+    assert res["check"]["reproduced"] and res["check"]["max_error_m"] < 1e-6
+    assert res["success"] and res["stages"] == {"carry": True, "place": True}, res
+    zero = _run(tmp_path, "zero", "python:egohumanoid.tasks.oracle:ZeroPolicy", 3.0, scene)
+    assert zero["score"] == 0.0 and zero["stages"] == {"carry": False, "place": False}
+    assert "dropped" in zero["failure"]["reason"]
+    # a run the re-simulation does not reproduce is refused, not scored
+    summ = tmp_path / "zero" / "sim_summary.json"
+    s = json.loads(summ.read_text())
+    s["objects_world"]["pillow"][0] += 0.05
+    summ.write_text(json.dumps(s))
+    f = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "tasks", "referee", str(tmp_path / "zero")],
+                       capture_output=True, text=True, timeout=600)
+    assert f.returncode == 2 and "does not reproduce" in f.stderr
