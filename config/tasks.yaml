@@ -50,7 +50,7 @@ tasks:
     target_lateral_m: [-0.2, 0.2]  # opening centre sideways from the start line
     reach_m: 0.65                  # S1: opening centre within this of the pelvis (xy)
     stop_front_m: [0.15, 0.55]     # S1: pelvis this far in front of the front face
-    facing_tol_deg: 25.0           # S1: pelvis heading within this of the direction to the opening
+    facing_tol_deg: 25.0           # S1: pelvis heading within this of squarely facing the front (the hand, not the pelvis, lines up with the opening)
   toy_transfer:
     instruction: "pick up the toy from the stand with both hands, carry it to the table and put it down"
     time_limit_s: 60.0

@@ -32,7 +32,7 @@ def test_oracle_stop_pose_faces_the_head_region(tmp_path):
     assert abs(math.cos(o.stop_yaw) * n[0] + math.sin(o.stop_yaw) * n[1] + 1) < 1e-9, "faces the bed"
     bad = tmp_path / "trash.xml"
     bad.write_text(build_task_scene("trash_disposal", "lab", 0).spec.to_xml())
-    with pytest.raises(ValueError, match="needs a pillow_placement scene"):
+    with pytest.raises(ValueError, match="oracle needs a pillow_placement scene"):
         PillowOracle(bad)
 
 

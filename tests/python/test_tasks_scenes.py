@@ -284,3 +284,25 @@ def test_pillow_dropped_in_physics_fails_the_carry(tmp_path):
             break
     assert tr.result.stages == [False, False]
     assert "dropped" in tr.result.failure["reason"] and 0.2 < tr.result.failure["t_s"] < 0.8
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("family", ["lab", "heldout"])
+def test_standing_still_with_open_hands_scores_zero(tmp_path, task, family):
+    """What the zero policy leaves the fake doing (hold the pose, hands open): no stage that needs
+    motion may count, in any task (no false positives from a robot that does nothing)."""
+    import dataclasses
+    from egohumanoid.tasks.tracker import TaskTracker
+    cfg = default_config()
+    short = dataclasses.replace(cfg, tasks={k: dataclasses.replace(v, time_limit_s=4.0) for k, v in cfg.tasks.items()})
+    robot = load(tmp_path, task, family, seed=2)
+    robot.hand_q_cmd[:] = robot.scene.standing_hand_q
+    reader, tr = StateReader(robot), TaskTracker(task, short)
+    k = 0
+    while not tr.done:
+        if k % 25 == 0:
+            tr.update(reader.read())
+        robot.step()
+        k += 1
+    assert tr.result.score == 0.0 and not any(tr.result.stages), tr.result.as_dict()
+    assert tr.result.ended in ("time_limit", "failure", "impossible")

@@ -1,15 +1,13 @@
-"""A privileged scripted policy (oracle) for Pillow Placement, through the ordinary policy interface.
+"""Privileged scripted policies (oracles) for Pillow Placement and Trash Disposal, through the
+ordinary policy interface.
 
 Privileged channel: the oracle reads the trial's scene file (``EGOHUMANOID_TASK_SCENE`` = its
 path, or the ``scene_path`` argument) and so knows the bed's face and the head region in the sim's
 world (the robot starts at the origin facing +x, see sim/scenes.py ``build_from_file``); from the
 observations it uses only what any policy gets (pelvis pose, wrist poses in the base frame). It
-outputs the same 18-D chunks as any policy and runs through the real controller:
-
-1. walk (closed loop on the observed pelvis pose, locomotion bins) to the stop pose in front of the
-   bed facing it, holding both grippers closed;
-2. then an open-loop script: squat, move both palms forward over the mattress, open the grippers,
-   lift the hands clear, stand up.
+outputs the same 18-D chunks as any policy and runs through the real controller: ``Walk`` steps
+(closed loop on the observed pelvis pose, locomotion bins) to stop poses planned from the scene,
+and ``ScriptStep`` open-loop arm/height/gripper motions (policy/scripted.py ``Script``).
 
 Use: ``EGOHUMANOID_TASK_SCENE=PATH egohumanoid run --scene file:PATH --lockstep
 --policy python:egohumanoid.tasks.oracle:from_env``.
@@ -58,103 +56,202 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-class PillowOracle:
-    """Oracle for ``pillow_placement`` scenes."""
+class Walk:
+    """A closed-loop step: reach a base pose (xy [m], yaw [rad]) with locomotion bins, then stand still
+    ``settle_frames`` frames. Bang-bang on three-valued bins behind the base's lag: turn first, then
+    translate; a wider band once aligned (hysteresis) so the base does not hunt around the pose."""
 
-    def __init__(self, scene_path: str | Path, stand_off_m: float = 0.17, tol_m: float = 0.05,
-                 tol_yaw_rad: float = math.radians(5.0)):
-        self.meta, sites = scene_sites_world(scene_path)
-        if self.meta.get("task") != "pillow_placement":
-            raise ValueError(f"{scene_path}: the pillow oracle needs a pillow_placement scene, got {self.meta.get('task')}")
-        face_p, face_r = sites[self.meta["faces"]["bed"]]
-        region_p, _ = sites[self.meta["regions"]["target"]]
-        n = face_r[:, 0].copy()
-        n[2] = 0
-        n /= np.linalg.norm(n)
-        along = region_p - face_p
-        along -= np.dot(along, n) * n                       # the head region centre's spot along the face
-        self.stop_xy = (face_p + along + stand_off_m * n)[:2]
-        self.stop_yaw = math.atan2(-n[1], -n[0])
-        self.top_z = float(face_p[2])                       # mattress top [m]
-        self.tol_m, self.tol_yaw = tol_m, tol_yaw_rad
-        self.name = "oracle:pillow_placement"
-        self.reset()
+    def __init__(self, xy, yaw: float, grip=(1.0, 1.0), tol_m: float = 0.04, tol_yaw_rad: float = math.radians(5.0),
+                 settle_frames: int = 10, lead_m: float = 0.04):
+        self.xy, self.yaw, self.grip = np.asarray(xy, float), float(yaw), np.asarray(grip, np.float32)
+        self.tol_m, self.tol_yaw, self.settle_frames, self.lead_m = tol_m, tol_yaw_rad, settle_frames, lead_m
+        self.aligned, self.settle, self.moving = False, 0, [0.0, 0.0]
 
-    def reset(self) -> None:
-        self.phase = "walk"
-        self.aligned = False
-        self.t0_us: int | None = None
-        self.script: np.ndarray | None = None
-        self.settle = 0
-
-    def _walk_row(self, obs: Observation) -> np.ndarray | None:
+    def row(self, obs: Observation) -> np.ndarray | None:
+        """This frame's action, or None when the step is done."""
         pos, yaw = np.asarray(obs.base_pos), _yaw(obs.base_quat)
         c, s = math.cos(yaw), math.sin(yaw)
-        d = self.stop_xy - pos[:2]
+        d = self.xy - pos[:2]
         ex, ey = c * d[0] + s * d[1], -s * d[0] + c * d[1]
-        eyaw = _wrap(self.stop_yaw - yaw)
-        row = np.zeros(spec.ACTION_DIM, np.float32)
-        row[spec.GRIPPER] = 1.0
-        # Bang-bang on three-valued bins behind the base's lag: turn first, then translate; a wider
-        # band once inside (hysteresis) so the base does not hunt around the stop pose.
+        eyaw = _wrap(self.yaw - yaw)
         bins = [0.0, 0.0, 0.0]
-        band = 2.0 if self.aligned else 1.0
-        if abs(eyaw) > band * self.tol_yaw:
+        if abs(eyaw) > (2.0 if self.aligned else 1.0) * self.tol_yaw:
             bins[2] = math.copysign(1.0, eyaw)
             self.aligned = False
         else:
             self.aligned = True
-            if abs(ex) > self.tol_m:
-                bins[0] = math.copysign(1.0, ex)
-            if abs(ey) > self.tol_m:
-                bins[1] = math.copysign(1.0, ey)
+            for i, e in ((0, ex), (1, ey)):
+                # already moving towards the pose: stop `lead_m` early (the base coasts behind its lag
+                # and the controller's chunk latency)
+                lead = self.lead_m if self.moving[i] == math.copysign(1.0, e) else 0.0
+                if abs(e) > self.tol_m + lead:
+                    bins[i] = math.copysign(1.0, e)
+        self.moving = bins[:2]
+        self.settle = 0 if any(bins) else self.settle + 1
+        if self.settle > self.settle_frames:
+            return None
+        row = np.zeros(spec.ACTION_DIM, np.float32)
+        row[spec.GRIPPER] = self.grip
         row[spec.LOCOMOTION] = bins
-        return None if bins == [0.0, 0.0, 0.0] else row
+        return row
 
-    def _place_script(self, obs: Observation) -> np.ndarray:
-        ee = np.asarray(obs.ee_poses_base)
-        palm_z_world = float(obs.base_pos[2] + ee[0][2, 3])
-        # lower the pillow (its half height 6.5 cm below the palms) to 2 cm above the mattress
-        drop = palm_z_world - (self.top_z + 0.065 + 0.02)
-        squat = min(drop, 0.30)
-        sc = Script(ee[0][:3, :3], ee[1][:3, :3])
-        sc.grip[:] = 1
-        sc.hold(0.3).height(3.0, -squat).move(2.0, (0.08, 0, -(drop - squat)), (0.08, 0, -(drop - squat))).hold(0.5)
-        sc.gripper(left=0, right=0, seconds=1.0)
-        sc.move(2.0, (-0.05, 0.06, 0.15), (-0.05, -0.06, 0.15)).height(3.0, squat).hold(2.0)
-        return spec.validate_actions(sc.actions())
+
+class ScriptStep:
+    """An open-loop step: ``build(obs) -> (T, 18)`` actions, built on its first frame, played at 20 Hz."""
+
+    def __init__(self, build):
+        self.build, self.actions, self.t0_us = build, None, None
+
+    def chunk(self, obs: Observation) -> np.ndarray | None:
+        if self.actions is None:
+            self.actions, self.t0_us = spec.validate_actions(self.build(obs)), int(obs.timestamp_us)
+        i = int(round((obs.timestamp_us - self.t0_us) / (spec.STEP_PERIOD_S * 1e6)))
+        if i >= len(self.actions):
+            return None
+        chunk = self.actions[i:i + spec.CHUNK_LENGTH]
+        if len(chunk) < spec.CHUNK_LENGTH:
+            pad = np.zeros((spec.CHUNK_LENGTH - len(chunk), spec.ACTION_DIM), np.float32)
+            pad[:, spec.GRIPPER] = self.actions[-1, spec.GRIPPER]
+            chunk = np.concatenate([chunk, pad])
+        return np.ascontiguousarray(chunk, dtype=np.float32)
+
+
+class TaskOracle:
+    """Runs its steps in order; past the last one it holds still with the last grippers."""
+
+    task = ""
+
+    def __init__(self, scene_path: str | Path):
+        self.scene_path = scene_path
+        self.meta, self.sites = scene_sites_world(scene_path)
+        if self.meta.get("task") != self.task:
+            raise ValueError(f"{scene_path}: the {self.task} oracle needs a {self.task} scene, got {self.meta.get('task')}")
+        self.name = f"oracle:{self.task}"
+        self.reset()
+
+    def steps(self) -> list:
+        raise NotImplementedError
+
+    def face(self, role: str) -> tuple[np.ndarray, np.ndarray]:
+        """(point, outward horizontal unit normal) of a face in the sim's world."""
+        p, r = self.sites[self.meta["faces"][role]]
+        n = r[:, 0].copy()
+        n[2] = 0
+        return p, n / np.linalg.norm(n)
+
+    def reset(self) -> None:
+        self.queue = self.steps()
+        self.grip = np.zeros(2, np.float32)
 
     def infer(self, observation: Observation) -> np.ndarray:
         if observation.base_pos is None or observation.base_quat is None or observation.ee_poses_base is None:
             raise ValueError(f"{self.name} needs base_pos, base_quat and ee_poses_base in the observation")
-        n = spec.CHUNK_LENGTH
-        if self.phase == "walk":
-            row = self._walk_row(observation)
-            if row is not None:
-                self.settle = 0
-                chunk = np.repeat(row[None], n, axis=0)
-                return chunk
-            self.settle += 1
-            hold = np.zeros((n, spec.ACTION_DIM), np.float32)
-            hold[:, spec.GRIPPER] = 1.0
-            if self.settle < 10:                     # 0.5 s standing still before the placement
-                return hold
-            self.phase, self.t0_us = "place", int(observation.timestamp_us)
-            self.script = self._place_script(observation)
-        i = int(round((observation.timestamp_us - self.t0_us) / (spec.STEP_PERIOD_S * 1e6)))
-        chunk = self.script[i:i + n]
-        if len(chunk) < n:
-            pad = np.zeros((n - len(chunk), spec.ACTION_DIM), np.float32)
-            chunk = np.concatenate([chunk, pad]) if len(chunk) else pad
-        return np.ascontiguousarray(chunk, dtype=np.float32)
+        while self.queue:
+            step = self.queue[0]
+            if isinstance(step, Walk):
+                row = step.row(observation)
+                if row is not None:
+                    self.grip = step.grip
+                    return np.repeat(row[None], spec.CHUNK_LENGTH, axis=0)
+            else:
+                chunk = step.chunk(observation)
+                if chunk is not None:
+                    self.grip = chunk[0, spec.GRIPPER]
+                    return chunk
+            self.queue.pop(0)
+        hold = np.zeros((spec.CHUNK_LENGTH, spec.ACTION_DIM), np.float32)
+        hold[:, spec.GRIPPER] = self.grip
+        return hold
 
 
-def from_env() -> PillowOracle:
-    """The oracle for the scene file named by ``EGOHUMANOID_TASK_SCENE``."""
+def _script(obs: Observation, grip) -> Script:
+    ee = np.asarray(obs.ee_poses_base)
+    sc = Script(ee[0][:3, :3], ee[1][:3, :3])
+    sc.grip[:] = grip
+    return sc
+
+
+def _palm_z(obs: Observation, hand: int) -> float:
+    return float(obs.base_pos[2] + np.asarray(obs.ee_poses_base)[hand][2, 3])
+
+
+class PillowOracle(TaskOracle):
+    """Walk to 17 cm in front of the bed facing it, at the head region; squat, reach over the
+    mattress, open both hands, lift them clear and stand up."""
+
+    task = "pillow_placement"
+    stand_off_m = 0.17
+
+    def steps(self) -> list:
+        face_p, n = self.face("bed")
+        region_p, _ = self.sites[self.meta["regions"]["target"]]
+        along = region_p - face_p
+        along -= np.dot(along, n) * n                       # the head region centre's spot along the face
+        self.stop_xy = (face_p + along + self.stand_off_m * n)[:2]
+        self.stop_yaw = math.atan2(-n[1], -n[0])
+        top = float(face_p[2])                              # mattress top [m]
+
+        def place(obs: Observation) -> np.ndarray:
+            # lower the pillow (its half height 6.5 cm below the palms) to 2 cm above the mattress
+            drop = _palm_z(obs, 0) - (top + 0.065 + 0.02)
+            squat = min(drop, 0.30)
+            arms = drop - squat
+            sc = _script(obs, (1, 1))
+            sc.hold(0.3).height(3.0, -squat).move(2.0, (0.08, 0, -arms), (0.08, 0, -arms)).hold(0.5)
+            sc.gripper(left=0, right=0, seconds=1.0)
+            return sc.move(2.0, (-0.05, 0.06, 0.15), (-0.05, -0.06, 0.15)).height(3.0, squat).hold(2.0).actions()
+
+        return [Walk(self.stop_xy, self.stop_yaw, grip=(1, 1)), ScriptStep(place)]
+
+
+class TrashOracle(TaskOracle):
+    """Stop 0.4 m out with the right palm lined up with the bin's opening (the disposal pose), squat
+    to the opening's height, walk in to 0.24 m (the palm ~4 cm past the front wall), reach 7 cm
+    further through the opening (horizontally), open the hand, pull it back."""
+
+    task = "trash_disposal"
+    pre_m, stand_off_m = 0.40, 0.24    # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
+
+    def steps(self) -> list:
+        face_p, n = self.face("bin")
+        opening, _ = self.sites[self.meta["regions"]["opening"]]
+        left = np.array([n[1], -n[0], 0.0])                 # the robot's left when it faces the bin (-n)
+        palm_y = 0.179                                      # the right palm's offset to the right of the pelvis
+        yaw = math.atan2(-n[1], -n[0])
+        pre = opening + self.pre_m * n + palm_y * left
+        stop = opening + self.stand_off_m * n + palm_y * left
+        z_open = float(opening[2])
+
+        def squat(obs: Observation) -> np.ndarray:
+            dz = _palm_z(obs, 1) - z_open
+            sc = _script(obs, (0, 1)).hold(0.2)
+            if dz > 0:
+                sc.height(max(1.0, dz / 0.1), -min(dz, 0.3))
+            else:
+                sc.move(1.5, right_m=(0, 0, -dz))
+            return sc.hold(0.5).actions()
+
+        def release(obs: Observation) -> np.ndarray:
+            sc = _script(obs, (0, 1)).hold(0.3).move(1.5, right_m=(0.07, 0, 0)).hold(0.3)
+            sc.gripper(right=0, seconds=1.5)
+            return sc.move(1.5, right_m=(-0.10, 0, 0)).hold(2.0).actions()
+
+        return [Walk(pre[:2], yaw, grip=(0, 1), settle_frames=15), ScriptStep(squat),
+                Walk(stop[:2], yaw, grip=(0, 1), tol_m=0.02, lead_m=0.03), ScriptStep(release)]
+
+
+ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle}
+
+
+def from_env() -> TaskOracle:
+    """The oracle for the scene file named by ``EGOHUMANOID_TASK_SCENE`` (its task picks the oracle)."""
     path = os.environ.get(SCENE_ENV)
     if not path:
         raise ValueError(f"the task oracle reads the scene file named by {SCENE_ENV}; set it to the file the sim loads")
-    return PillowOracle(path)
+    task = scene_sites_world(path)[0].get("task")
+    if task not in ORACLES:
+        raise ValueError(f"no oracle for task '{task}' yet (oracles: {', '.join(ORACLES)})")
+    return ORACLES[task](path)
 
 
 class ZeroPolicy:

@@ -75,6 +75,12 @@ def heading_error(s: TaskState, target) -> float:
     return abs((want - s.base_yaw + math.pi) % (2 * math.pi) - math.pi)
 
 
+def facing_error(s: TaskState, face: Face) -> float:
+    """Angle between the pelvis heading and the face's inward normal (squarely facing it) [rad]."""
+    want = math.atan2(-face.normal[1], -face.normal[0])
+    return abs((want - s.base_yaw + math.pi) % (2 * math.pi) - math.pi)
+
+
 def left_shoulder_point(s: TaskState, offset_m: float = 0.15) -> np.ndarray:
     """A point ``offset_m`` to the pelvis' left (the left arm's base, for left-hand reach) [m]."""
     return s.base_pos + offset_m * np.array([-math.sin(s.base_yaw), math.cos(s.base_yaw), 0.0])

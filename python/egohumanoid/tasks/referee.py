@@ -3,7 +3,7 @@
 The sim node does not run the stage detectors itself (yet). A lock-step run is deterministic, so
 the referee rebuilds the same scene, feeds a fresh ``FakeRobot`` the joint and locomotion commands
 recorded in the run's ``lcm.log`` (step k gets the newest command stamped <= t_k, as the node
-applies them), reads the task state at the detector rate and runs the ``TaskTracker``. It checks
+applies them), reads the task state on every camera frame (20 Hz) and runs the ``TaskTracker``. It checks
 that the re-simulation reproduces the run (the final object and base positions against
 ``sim_summary.json``) and refuses to score a run it does not reproduce.
 """
@@ -22,6 +22,13 @@ from egohumanoid.sim.fake_robot import FakeRobot
 from egohumanoid.sim.scenes import SCENE_FILE_PREFIX, get_scene
 from egohumanoid.tasks.state import StateReader
 from egohumanoid.tasks.tracker import TaskTracker, TrialResult
+
+
+#: The sim node refreshes kinematics (``FakeRobot.forward_kinematics``) before rendering a frame and
+#: after every 10th step (its trajectory record). The grasp reads the site poses MuJoCo last
+#: computed, so those calls change a held object's pose by a step's motion: the re-simulation makes
+#: the same calls at the same steps to reproduce the run exactly.
+TRAJECTORY_EVERY = 10
 
 
 def _commands(log_path: Path, suffix: str):
@@ -58,7 +65,7 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict
     joints, locos = _commands(run_dir / "lcm.log", run.get("channel_suffix", ""))
     jt, lt = np.array(sorted(joints)), np.array(sorted(locos))
     t0, dt_us = cfg.lockstep.start_time_us, int(round(robot.dt * 1e6))
-    every = max(1, int(round(1.0 / (tracker.cfg.common.detector_rate_hz * robot.dt))))
+    cam_every = cfg.camera_every_n_steps
     last_j = last_l = None
     for k in range(int(summary["steps"])):
         t = t0 + k * dt_us
@@ -71,9 +78,14 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict
         if i >= 0 and lt[i] != last_l:
             m, last_l = locos[int(lt[i])], lt[i]
             robot.set_locomotion_command(m.vx, m.vy, m.yaw_rate, m.base_height)
-        if k % every == 0 and not tracker.done:
-            tracker.update(reader.read())
+        if k % cam_every == 0:          # the node refreshes kinematics to render each frame
+            robot.forward_kinematics()
+            if not tracker.done:
+                tracker.update(reader.read())
         robot.step()
+        if robot.step_count % TRAJECTORY_EVERY == 0:
+            robot.forward_kinematics()    # ... and to record its trajectory
+    robot.forward_kinematics()            # ... and for its summary
     if not tracker.done:
         tracker.update(reader.read())
     got = {n: robot.data.xpos[b].tolist() for n, b in scene.objects.items()}

@@ -86,7 +86,7 @@ def trash_approach(s: TaskState, c: StageCtx) -> Outcome:
     front = p.front_distance(s, s.faces["bin"])
     ok = (p.held(s, "trash", c.th) and p.stopped(s, c.th) and c.task.stop_front_m[0] <= front <= c.task.stop_front_m[1]
           and p.xy_distance(s.base_pos, opening) <= c.task.reach_m
-          and p.heading_error(s, opening) <= math.radians(c.task.facing_tol_deg))
+          and p.facing_error(s, s.faces["bin"]) <= math.radians(c.task.facing_tol_deg))
     return SUCCESS if ok else None
 
 
