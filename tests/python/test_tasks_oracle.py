@@ -67,3 +67,12 @@ def test_oracle_places_the_pillow_and_zero_policy_scores_zero(tmp_path):
     f = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "tasks", "referee", str(tmp_path / "zero")],
                        capture_output=True, text=True, timeout=600)
     assert f.returncode == 2 and "does not reproduce" in f.stderr
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_trash_oracle_inserts_through_the_opening(tmp_path):
+    scene = write_task_scene(tmp_path, "trash_disposal", "lab", 0)
+    res = _run(tmp_path, "trash", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
+    assert res["check"]["reproduced"] and res["success"], res
+    assert res["stages"] == {"approach": True, "insert": True}

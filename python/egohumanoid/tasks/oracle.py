@@ -62,10 +62,13 @@ class Walk:
     translate; a wider band once aligned (hysteresis) so the base does not hunt around the pose."""
 
     def __init__(self, xy, yaw: float, grip=(1.0, 1.0), tol_m: float = 0.04, tol_yaw_rad: float = math.radians(5.0),
-                 settle_frames: int = 10, lead_m: float = 0.04):
+                 settle_frames: int = 10, lead_m: float = 0.04, tol_y_m: float | None = None,
+                 max_frames: int | None = None):
         self.xy, self.yaw, self.grip = np.asarray(xy, float), float(yaw), np.asarray(grip, np.float32)
-        self.tol_m, self.tol_yaw, self.settle_frames, self.lead_m = tol_m, tol_yaw_rad, settle_frames, lead_m
-        self.aligned, self.settle, self.moving = False, 0, [0.0, 0.0]
+        self.tol = (tol_m, tol_m if tol_y_m is None else tol_y_m)   # forward, sideways [m]
+        self.tol_yaw, self.settle_frames, self.lead_m = tol_yaw_rad, settle_frames, lead_m
+        self.max_frames = max_frames          # give up (hold where it is) after this many frames
+        self.aligned, self.settle, self.moving, self.frames = False, 0, [0.0, 0.0], 0
 
     def row(self, obs: Observation) -> np.ndarray | None:
         """This frame's action, or None when the step is done."""
@@ -84,8 +87,11 @@ class Walk:
                 # already moving towards the pose: stop `lead_m` early (the base coasts behind its lag
                 # and the controller's chunk latency)
                 lead = self.lead_m if self.moving[i] == math.copysign(1.0, e) else 0.0
-                if abs(e) > self.tol_m + lead:
+                if abs(e) > self.tol[i] + lead:
                     bins[i] = math.copysign(1.0, e)
+        self.frames += 1
+        if self.max_frames is not None and self.frames > self.max_frames:
+            bins = [0.0, 0.0, 0.0]
         self.moving = bins[:2]
         self.settle = 0 if any(bins) else self.settle + 1
         if self.settle > self.settle_frames:
@@ -206,8 +212,9 @@ class PillowOracle(TaskOracle):
 
 class TrashOracle(TaskOracle):
     """Stop 0.4 m out with the right palm lined up with the bin's opening (the disposal pose), squat
-    to the opening's height, walk in to 0.24 m (the palm ~4 cm past the front wall), reach 7 cm
-    further through the opening (horizontally), open the hand, pull it back."""
+    to the opening's height, walk in to 0.24 m (the palm ~4 cm past the front wall; sideways only
+    beyond 6 cm, since 0.2 m/s sideways bins hunt around a tighter band: the opening leaves ~9 cm),
+    reach 7 cm further through the opening (horizontally), open the hand, pull it back."""
 
     task = "trash_disposal"
     pre_m, stand_off_m = 0.40, 0.24    # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
@@ -237,7 +244,8 @@ class TrashOracle(TaskOracle):
             return sc.move(1.5, right_m=(-0.10, 0, 0)).hold(2.0).actions()
 
         return [Walk(pre[:2], yaw, grip=(0, 1), settle_frames=15), ScriptStep(squat),
-                Walk(stop[:2], yaw, grip=(0, 1), tol_m=0.02, lead_m=0.03), ScriptStep(release)]
+                Walk(stop[:2], yaw, grip=(0, 1), tol_m=0.02, lead_m=0.03, tol_y_m=0.06, max_frames=200),
+                ScriptStep(release)]
 
 
 ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle}
