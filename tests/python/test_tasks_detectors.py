@@ -319,3 +319,18 @@ def test_aggregates():
     assert average_score(res) == pytest.approx(0.75) and success_rate(res) == 0.5
     assert stage_rates(res) == [1.0, 0.5]
     assert a.result.as_dict()["stages"] == {"carry": True, "place": True}
+
+
+def test_held_object_grazing_a_wall_is_still_held_but_resting_on_a_support_is_not():
+    from egohumanoid.tasks import predicates
+    from egohumanoid.tasks.config import default_config
+    th = default_config().thresholds
+    base = np.array([1.0, 0.0, 0.78])
+    palms = [base + [0.28, 0.18, 0.02], base + [0.28, -0.18, 0.02]]
+    can = {"trash": obj(palms[1] + [0.03, 0, 0], CAN)}
+    for contacts, want in (([], True), ([("trash", "rim")], True), ([("trash", "inside")], False),
+                           ([("trash", "floor")], False)):
+        s = S(0.0, base[:2], can, closure=(0, 1), palms=palms, contacts=contacts)
+        assert predicates.held(s, "trash", th) is want, contacts
+    # an open hand at the same place does not hold it
+    assert not predicates.held(S(0.0, base[:2], can, closure=(0, 0.1), palms=palms), "trash", th)

@@ -211,13 +211,13 @@ class PillowOracle(TaskOracle):
 
 
 class TrashOracle(TaskOracle):
-    """Stop 0.4 m out with the right palm lined up with the bin's opening (the disposal pose), squat
+    """Stop 0.45 m out (walks overshoot by up to ~7 cm) with the right palm lined up with the bin's opening (the disposal pose), squat
     to the opening's height, walk in to 0.24 m (the palm ~4 cm past the front wall; sideways only
     beyond 6 cm, since 0.2 m/s sideways bins hunt around a tighter band: the opening leaves ~9 cm),
     reach 7 cm further through the opening (horizontally), open the hand, pull it back."""
 
     task = "trash_disposal"
-    pre_m, stand_off_m = 0.40, 0.24    # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
+    pre_m, stand_off_m = 0.45, 0.24    # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
 
     def steps(self) -> list:
         face_p, n = self.face("bin")

@@ -3,8 +3,9 @@
 - a hand *holds* an object: its measured closure >= ``closed_min`` and its palm lies inside the
   object's grip box grown by ``palm_margin_m``;
 - an object is *held* (by ``hands``: "any", "both", "left" or "right"): those hands hold it, it
-  touches no surface (it is off its support) and it moves with the holding palm (speed difference
-  below ``carry_rel_speed_m_s``);
+  touches no surface it could rest on (``RESTING``: it is off its support; grazing a wall or rim
+  does not count) and it moves with the holding palm (speed difference below
+  ``carry_rel_speed_m_s``);
 - *released*: no hand holds it; *withdrawn*: both palms at least ``withdraw_m`` outside its box;
 - *at rest*: COM speed below ``rest_speed_m_s`` and angular speed below ``rest_ang_speed_rad_s``;
 - the robot is *stopped* below ``stop_speed_m_s`` and ``stop_yaw_rate_rad_s``.
@@ -32,11 +33,20 @@ def holding_hands(s: TaskState, obj: str, th: Thresholds, margin: float | None =
     return tuple(h for h in (0, 1) if hand_holds(s, h, box, th, margin))
 
 
+#: Surface groups an object can rest on: touching one means it is (partly) supported, not carried.
+#: Grazing a wall or a rim while in the hand (group "rim", other furniture) does not un-hold it.
+RESTING = ("support", "target", "floor", "inside", "basket")
+
+
+def supported(s: TaskState, obj: str) -> bool:
+    return any(s.touching(obj, g) for g in RESTING)
+
+
 def held(s: TaskState, obj: str, th: Thresholds, hands: str = "any") -> bool:
     holding = holding_hands(s, obj, th)
     need = HANDS[hands]
     ok = any(h in holding for h in need) if hands == "any" else all(h in holding for h in need)
-    if not ok or s.touching_any(obj):
+    if not ok or supported(s, obj):
         return False
     o = s.objects[obj]
     return any(np.linalg.norm(o.vel - s.palm_vel[h]) <= th.carry_rel_speed_m_s for h in holding)

@@ -121,7 +121,7 @@ def toy_grasp(s: TaskState, c: StageCtx) -> Outcome:
     if s.touching("toy", "floor"):
         return "toy dropped"
     lifted = s.objects["toy"].pos[2] >= c.mem.get("toy_z0", s.objects["toy"].pos[2]) + c.task.lift_m
-    off = not s.touching_any("toy")
+    off = not p.supported(s, "toy")
     if c.lasted("s2.one", off and lifted and len(p.holding_hands(s, "toy", th)) == 1, th.drop_grace_s):
         return "one-hand grasp (the toy needs both hands)"
     return SUCCESS if c.lasted("s2.ok", lifted and p.held(s, "toy", th, "both"), c.task.hold_s) else None
