@@ -170,12 +170,8 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.deploy import netns
-    if not args.no_netns and not netns.in_netns():
-        try:
-            netns.reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
-        except RuntimeError as e:
-            print(f"egohumanoid: {e}", file=sys.stderr)
-            return 2
+    if (rc := netns.cli_enter(args.no_netns)) is not None:
+        return rc
     try:
         r = measure(args.seconds, args.rate_hz, args.port)
     except FileNotFoundError as e:

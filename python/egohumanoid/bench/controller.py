@@ -153,11 +153,9 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def main(args: argparse.Namespace) -> int:
-    if not args.no_netns:
-        from egohumanoid.deploy.netns import in_netns, reexec_in_netns
-
-        if not in_netns():
-            reexec_in_netns([sys.executable, "-m", "egohumanoid.cli"] + sys.argv[1:])
+    from egohumanoid.deploy import netns
+    if (rc := netns.cli_enter(args.no_netns)) is not None:
+        return rc
     out = run(args)
     if args.json:
         print(json.dumps(out))

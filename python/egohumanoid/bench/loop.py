@@ -91,12 +91,8 @@ def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dic
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.deploy import netns
-    if not args.no_netns and not netns.in_netns():
-        try:
-            netns.reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
-        except RuntimeError as e:
-            print(f"egohumanoid: {e}", file=sys.stderr)
-            return 2
+    if (rc := netns.cli_enter(args.no_netns)) is not None:
+        return rc
     from egohumanoid.transport.controller_process import controller_binary
     if not controller_binary().exists():
         print(f"bench loop: {controller_binary()} not built (make build)", file=sys.stderr)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -57,12 +56,8 @@ def _timed(fn, items) -> list[float]:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.deploy import netns
-    if not args.no_netns and not netns.in_netns():
-        try:
-            netns.reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
-        except RuntimeError as e:
-            print(f"egohumanoid: {e}", file=sys.stderr)
-            return 2
+    if (rc := netns.cli_enter(args.no_netns)) is not None:
+        return rc
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
     from egohumanoid.serve.process import ServerProcess

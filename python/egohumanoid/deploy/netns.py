@@ -49,6 +49,20 @@ def reexec_in_netns(argv: list[str]) -> None:
     os.execvp(cmd[0], cmd)
 
 
+def cli_enter(no_netns: bool = False) -> int | None:
+    """For an ``egohumanoid`` subcommand: re-run this command inside a private network namespace
+    unless ``no_netns`` or already in one. Returns None to go on, or 2 after saying on stderr why
+    the namespace could not be made (the command then exits with it)."""
+    if no_netns or in_netns():
+        return None
+    try:
+        reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
+    except RuntimeError as e:
+        print(f"egohumanoid: {e}", file=sys.stderr)
+        return 2
+    return None
+
+
 def enter_netns() -> None:
     """Move this (single-threaded) process into a new network namespace with LCM on loopback.
     Raises OSError when the kernel refuses (no privileges, user namespaces disabled)."""

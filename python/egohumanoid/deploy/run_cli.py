@@ -133,12 +133,8 @@ def _progress(launcher, spec, quiet: bool) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    if not args.no_netns and not netns.in_netns():
-        try:
-            netns.reexec_in_netns([sys.executable, "-m", "egohumanoid.cli", *sys.argv[1:]])
-        except RuntimeError as e:
-            print(f"egohumanoid: {e}", file=sys.stderr)
-            return 2
+    if (rc := netns.cli_enter(args.no_netns)) is not None:
+        return rc
     from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec
     from egohumanoid.deploy.report import build_report, plot_trajectories
     try:
