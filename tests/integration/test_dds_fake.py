@@ -122,3 +122,52 @@ def test_state_weight_blend_rejections_and_rpc(face):
     assert json.loads(h.data)["data"] == pytest.approx(robot.base.pos[2])
     f.poll(1_000_000 + 600_000)                                     # the request's duration ran out
     assert list(robot.base.target[:3]) == [0.0, 0.0, 0.0]
+
+
+def test_node_takes_its_commands_from_dds_and_ignores_lcm_ones(lcm_netns):
+    """DdsSimNode on the split SimNode (in-process LCM, memq://; DDS on loopback): the LowCmd_ is
+    drained with LCM, applied, and its lock-step stamp lets the step go on; the LCM joint command
+    is counted as ignored, not applied; a step waits for the bridge's echo of the state."""
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.topic import Topic
+    from egolcm import joint_command_t, robot_state_t
+
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.dds_node import DdsSimNode
+    node = DdsSimNode(load_sim_config(), "empty", "memq://", "_DDSNODE", lockstep=True, duration_s=None)
+    try:
+        dp = DomainParticipant(1)
+        arm = DataWriter(dp, Topic(dp, "rt/arm_sdk", T.LowCmd_), qos=Qos(Policy.Reliability.Reliable(0)))
+        ts = node.now_us()
+        jc = joint_command_t()
+        jc.timestamp_us = ts
+        node.link.publish(node.ch.joint_command, jc.encode())
+        node.link.drain(0.0)
+        assert node.lcm_commands_ignored == 1 and node.inputs.joint_cmds == 0 and node.rej.total() == 0
+        assert not node.inputs.cover(ts)
+
+        time.sleep(0.5)                                  # discovery
+        m = _cmd(0.3, 0.5)
+        m.reserve = [ts & 0xFFFFFFFF, ts >> 32, 0, 0]    # the bridge's lock-step stamp (--clock sim)
+        m.crc = T.lowcmd_crc(m)
+        arm.write(m)
+        t_end = time.monotonic() + 5
+        while not node.inputs.cover(ts) and time.monotonic() < t_end:
+            node.link.drain(0.05)                        # the DDS face is a source of the LCM link
+        assert node.inputs.cover(ts) and node.inputs.joint_cmds == 1 and node.face.counts["arm_sdk"] == 1
+
+        echo = robot_state_t()
+        echo.timestamp_us = ts                           # what the bridge forwards of LowState_(t_k)
+        node.link.publish(node.ch.robot_state, echo.encode())
+        node.link.drain(0.0)
+        assert node.echo_ts == ts
+        node.protocol.policy_absent = True               # no policy here: do not wait for chunks
+        node.step()
+        s = node.summary()
+        assert node.robot.step_count == 1 and node.echo_timeouts == 0
+        assert s["lockstep_waits"]["command_timeouts"] == 0 and s["joint_commands"] == 1
+        assert s["dds"]["lcm_commands_ignored"] == 1 and s["dds"]["counts"]["arm_sdk"] == 1
+    finally:
+        node.close()

@@ -1,6 +1,7 @@
 """The parts of the fake robot's LCM node (sim/node.py split): pacing with an injected clock, the
 bounded trajectory, command validation on a real FakeRobot, and a node whose memory does not grow
-with the steps it runs (in-process LCM, memq://)."""
+with the steps it runs (in-process LCM, memq://); the hooks the DDS face uses (a polled source
+of the link, commands applied elsewhere, no LCM commands)."""
 
 from __future__ import annotations
 
@@ -127,3 +128,49 @@ def test_a_long_run_holds_no_growing_list(node):
                     and not type(v).__module__.endswith(("fake_robot", "scenes", "camera")):
                 yield from sized(v, seen, depth + 1)
     assert list(sized(node)) == []
+
+
+def test_link_drains_its_added_sources_with_lcm():
+    """A source (the DDS face's readers) is polled by every drain: at once, and through a wait
+    until it has something; LCM messages are still handled with it."""
+    pytest.importorskip("lcm")
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    from egohumanoid.sim.link import SimLink
+    link = SimLink("memq://", "_SRC")
+    polls, ready_after, handled = [], 5, []
+
+    def source() -> bool:
+        polls.append(1)
+        return len(polls) == ready_after
+    link.add_source(source)
+    assert not link.drain(0.0) and len(polls) == 1
+    assert link.drain(5.0), "the wait ends when the source has something"
+    assert len(polls) == ready_after + 1, "then it is polled until it has nothing more"
+    assert not link.drain(0.003)
+    link.subscribe("sim_clock", lambda ch, data: handled.append(data))
+    link.publish_clock(1_000_000, 0)
+    n = len(polls)
+    assert link.drain(0.0) and len(handled) == 1 and len(polls) > n
+
+
+def test_commands_applied_through_another_face_cover_the_step(node):
+    now = node.now_us()
+    node.inputs.applied_elsewhere(now)
+    assert node.inputs.cover(now) and node.inputs.joint_cmds == 1 and node.inputs.seen_command
+    assert not node.inputs.cover(now + node.dt_us)
+
+
+def test_a_node_without_lcm_commands_does_not_apply_them():
+    pytest.importorskip("lcm")
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    if not model_path(CFG).exists():
+        pytest.skip("robot model not generated")
+    from egohumanoid.sim.sim_node import SimNode
+    for lcm_commands, applied in ((True, 1), (False, 0)):
+        n = SimNode(CFG, "empty", "memq://", "_NOCMD", lockstep=True, duration_s=None, lcm_commands=lcm_commands)
+        try:
+            n.link.publish(n.ch.joint_command, _joint_command(n, n.now_us()))
+            n.link.drain(0.0)
+            assert n.inputs.joint_cmds == applied and n.rej.total() == 0
+        finally:
+            n.close()

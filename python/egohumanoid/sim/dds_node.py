@@ -20,38 +20,41 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import select
 import signal
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.dds_face import DdsFace, parse_fault
-from egohumanoid.sim.node import SimNode, add_arguments
+from egohumanoid.sim.node import add_arguments
+from egohumanoid.sim.sim_node import SimNode
+from egohumanoid.transport.channels import message_type
 
 log = logging.getLogger("egohumanoid.sim.dds")
 
 
 class DdsSimNode(SimNode):
+    """SimNode whose body is the DDS face: its commands come in through the face (a source of the
+    SimLink, applied via CommandInputs.applied_elsewhere), its state goes out through the face."""
+
     def __init__(self, *args, dds_domain: int = 1, dds_interface: str = "lo", faults=None, **kw):
-        super().__init__(*args, **kw)
+        super().__init__(*args, lcm_commands=False, **kw)
         # cyclonedds-python serialises a LowState_ in ~1.5 ms and a HandState_ in ~0.8 ms: in real
         # time the hand states go out every 4th step (125 Hz) so that a step fits in 2 ms.
         self.face = DdsFace(self.robot, self.scene, dds_domain, dds_interface, faults=faults,
                             hand_state_every=1 if self.lockstep else 4)
+        self.T_state = message_type("robot_state")
         self.echo_ts = -1                  # newest EGO_ROBOT_STATE the bridge forwarded [us]
         self.lcm_commands_ignored = 0
         self.echo_timeouts = 0
-        self.lc.subscribe(self.ch.robot_state, self._on_echo)
+        self.link.subscribe("joint_command", self._ignore)    # the bridge's input, not the robot's
+        self.link.subscribe("locomotion_command", self._ignore)
+        self.link.subscribe("robot_state", self._on_echo)
+        self.link.add_source(self._poll_dds)
 
-    # LCM commands are the bridge's input, not the robot's.
-    def _on_joint(self, channel: str, data: bytes) -> None:  # noqa: ARG002
-        self.lcm_commands_ignored += 1
-
-    def _on_loco(self, channel: str, data: bytes) -> None:  # noqa: ARG002
+    def _ignore(self, channel: str, data: bytes) -> None:  # noqa: ARG002
         self.lcm_commands_ignored += 1
 
     def _on_echo(self, channel: str, data: bytes) -> None:  # noqa: ARG002
@@ -63,37 +66,18 @@ class DdsSimNode(SimNode):
     def _poll_dds(self) -> bool:
         if not self.face.poll(self.now_us()):
             return False
-        self.joint_cmds += 1
-        self.seen_command = True
-        if self.lockstep:
-            self.last_jc_ts = self.last_lc_ts = max(self.last_jc_ts, self.face.last_stamp_us)
+        self.inputs.applied_elsewhere(self.face.last_stamp_us)
         return True
 
-    def _drain(self, timeout_s: float = 0.0) -> bool:
-        """LCM and DDS: handle what is pending; wait up to timeout_s (in 1 ms slices) for the first."""
-        got = False
-        fd = self.lc.fileno()
-        t_end = time.monotonic() + timeout_s
-        while True:
-            r, _, _ = select.select([fd], [], [], 0.0 if got else min(0.001, max(0.0, t_end - time.monotonic())))
-            if r:
-                self.lc.handle()
-                got = True
-                continue
-            if self._poll_dds():
-                got = True
-                continue
-            if got or time.monotonic() >= t_end:
-                return got
-
     def publish_state(self, ts: int) -> None:
+        """On DDS; in lock-step, wait until the bridge forwarded it (step 1 above)."""
         if not self.face.publish_state(ts, self.robot.time_s):
             return
         if not self.lockstep or self.echo_ts >= ts:
             return
         ls = self.cfg.lockstep
         t0 = time.monotonic()
-        limit = ls.startup_timeout_s if not self.seen_command else ls.command_timeout_s
+        limit = ls.startup_timeout_s if not self.inputs.seen_command else ls.command_timeout_s
         last_send = t0
         while self.echo_ts < ts and not self.stop_requested:
             now = time.monotonic()
@@ -104,7 +88,7 @@ class DdsSimNode(SimNode):
             if now - last_send > ls.retry_s:       # the bridge may have missed it (best-effort reader)
                 self.face.publish_state(ts, self.robot.time_s)
                 last_send = now
-            self._drain(0.005)
+            self.link.drain(0.005)
 
     def run(self) -> int:
         """As SimNode.run, after the bridge forwarded a first state (as on the robot, where the
@@ -119,7 +103,7 @@ class DdsSimNode(SimNode):
             if time.monotonic() - last > 0.05:
                 self.face.publish_state(self.now_us(), self.robot.time_s)
                 last = time.monotonic()
-            self._drain(0.01)
+            self.link.drain(0.01)
         return super().run()
 
     def summary(self) -> dict:

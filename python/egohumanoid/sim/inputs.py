@@ -39,6 +39,16 @@ class CommandInputs:
         """Both commands for the step stamped ``ts`` have arrived."""
         return self.last_jc_ts >= ts and self.last_lc_ts >= ts
 
+    def applied_elsewhere(self, ts: int) -> None:
+        """A body command was validated and applied through another face (the DDS face's LowCmd_,
+        sim/dds_face.py): count it; its stamp ``ts`` [us] (lock-step: the step it answers) covers
+        both the joint and the locomotion command of that step (locomotion RPCs carry no stamp)."""
+        self.joint_cmds += 1
+        self.seen_command = True
+        if self.lockstep:
+            self.last_jc_ts = max(self.last_jc_ts, ts)
+            self.last_lc_ts = max(self.last_lc_ts, ts)
+
     def _joint_problem(self, a: dict) -> tuple[str, str] | None:
         pd = self.cfg.pd
         for k in ("kp", "hand_kp"):

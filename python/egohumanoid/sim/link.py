@@ -1,15 +1,22 @@
 """The fake robot's LCM link: its channels (with the run's suffix), subscriptions, and the encoding
-of what it publishes (robot state, camera frames, the lock-step clock). No validation, no timing."""
+of what it publishes (robot state, camera frames, the lock-step clock). No validation, no timing.
+
+Other inputs that have no file descriptor to wait on (the DDS face's readers, sim/dds_face.py) are
+added with :meth:`SimLink.add_source`; :meth:`SimLink.drain` then polls them with LCM."""
 
 from __future__ import annotations
 
 import select
+import time
 from typing import Callable
 
 import numpy as np
 
 from egohumanoid.transport.channels import Channels, connect, message_type
 from egohumanoid.transport.messages import image_message, state_message
+
+#: How often a wait in :meth:`SimLink.drain` polls the added sources [s].
+SOURCE_POLL_S = 0.001
 
 
 class SimLink:
@@ -23,12 +30,20 @@ class SimLink:
         self.ch = Channels(suffix)
         self.lc = connect(url)
         self._state_msg = None
+        self._sources: list[Callable[[], bool]] = []
+
+    def add_source(self, poll: Callable[[], bool]) -> None:
+        """Drain ``poll`` with LCM: it handles what is pending there and says whether it handled
+        anything. With a source, a wait in :meth:`drain` checks it every :data:`SOURCE_POLL_S`."""
+        self._sources.append(poll)
 
     def subscribe(self, key: str, handler: Callable[[str, bytes], None]) -> None:
         self.lc.subscribe(self.ch[key], handler)
 
     def drain(self, timeout_s: float = 0.0) -> bool:
-        """Handle pending LCM messages; wait up to timeout_s for the first. True if any handled."""
+        """Handle pending LCM messages (and sources); wait up to timeout_s for the first. True if any handled."""
+        if self._sources:
+            return self._drain_with_sources(timeout_s)
         got = False
         fd = self.lc.fileno()
         t = timeout_s
@@ -39,6 +54,23 @@ class SimLink:
             self.lc.handle()
             got = True
             t = 0.0
+
+    def _drain_with_sources(self, timeout_s: float) -> bool:
+        got = False
+        fd = self.lc.fileno()
+        t_end = time.monotonic() + timeout_s
+        while True:
+            wait = 0.0 if got else min(SOURCE_POLL_S, max(0.0, t_end - time.monotonic()))
+            r, _, _ = select.select([fd], [], [], wait)
+            if r:
+                self.lc.handle()
+                got = True
+                continue
+            if any([poll() for poll in self._sources]):
+                got = True
+                continue
+            if got or time.monotonic() >= t_end:
+                return got
 
     def publish(self, channel: str, raw: bytes) -> None:
         self.lc.publish(channel, raw)

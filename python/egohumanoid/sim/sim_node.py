@@ -45,7 +45,9 @@ class SimNode:
     """Owns the FakeRobot, the camera and the LCM link. Single-threaded."""
 
     def __init__(self, cfg: SimConfig, scene: str, url: str, suffix: str, lockstep: bool, duration_s: float | None,
-                 await_chunk_every: int = 1, viewer: bool = False):
+                 await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True):
+        """``lcm_commands=False``: the robot's commands arrive through another face (sim/dds_node.py),
+        which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input."""
         self.cfg = cfg
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
@@ -68,8 +70,9 @@ class SimNode:
         self.render_ms = RunningStats()
         self.step_us = RunningStats()
         self.traj = Trajectory()
-        self.link.subscribe("joint_command", self.inputs.on_joint)
-        self.link.subscribe("locomotion_command", self.inputs.on_loco)
+        if lcm_commands:
+            self.link.subscribe("joint_command", self.inputs.on_joint)
+            self.link.subscribe("locomotion_command", self.inputs.on_loco)
         if lockstep:
             self.link.subscribe("action_chunk", self.protocol.on_chunk)
         self._viewer = None
