@@ -194,3 +194,25 @@ def test_running_stats_are_bounded_and_exact_where_they_say():
     assert s._ring.size == 100, "memory does not grow with the samples"
     with pytest.raises(ValueError):
         RunningStats(0)
+
+
+def test_a_chunk_is_stamped_at_the_send_after_its_encode():
+    """encode_chunk_at_send puts the clock's reading after the encode into publish_timestamp_us and
+    changes nothing else (the offset is action_chunk_t's field order)."""
+    import numpy as np
+    from egolcm import action_chunk_t
+
+    from egohumanoid.transport.messages import chunk_message, encode_chunk_at_send
+
+    a = np.arange(50 * 18, dtype=np.float32).reshape(50, 18)
+    m = chunk_message(a, seq=7, obs_timestamp_us=1_000, publish_timestamp_us=1_000, policy="p", inference_ms=3.5)
+    reads = []
+
+    def clock():
+        reads.append(123_456_789)
+        return reads[-1]
+
+    out = action_chunk_t.decode(encode_chunk_at_send(m, clock))
+    assert reads and out.publish_timestamp_us == 123_456_789
+    assert (out.seq, out.obs_timestamp_us, out.policy, out.inference_ms) == (7, 1_000, "p", 3.5)
+    assert np.array_equal(np.asarray(out.actions, np.float32), a)

@@ -70,14 +70,13 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
     """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures
     (config_overrides: controller.yaml sections to override, e.g. {"loop": {"receive_priority": 0}})."""
     import os
-    import struct
     import uuid
 
     from egolcm import controller_status_t
     from egohumanoid.transport.channels import Channels, connect, free_port, lcm_url
     from egohumanoid.transport.clock import wall_us
     from egohumanoid.transport.controller_process import ControllerProcess
-    from egohumanoid.transport.messages import chunk_message
+    from egohumanoid.transport.messages import chunk_message, encode_chunk_at_send
 
     url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
     ch = Channels(suffix)
@@ -95,11 +94,10 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
         encode_us: list[float] = []
         for seq in range(1, n_chunks + 1):
             t0 = wall_us()
-            data = chunk_message(actions, seq, t0, t0).encode()
+            # publish_timestamp_us is the send time (stamped after the encode, as the policy client
+            # does); the encode is the publisher's own cost, reported on its own.
+            data = encode_chunk_at_send(chunk_message(actions, seq, t0, t0), wall_us)
             t1 = wall_us()
-            # publish_timestamp_us (bytes 24..32 after the hash, seq and obs stamp) is the send time;
-            # the encode is the publisher's own cost, reported on its own.
-            data = data[:24] + struct.pack(">q", t1) + data[32:]
             lc.publish(ch["action_chunk"], data)
             encode_us.append(float(t1 - t0))
             t_next = time.monotonic() + 1.0 / rate_hz

@@ -175,9 +175,11 @@ class PolicyClient:
         if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
             raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
                                f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
-        out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us if self.lockstep else wall_us(),
-                                 policy=self.policy.name, inference_ms=ms)
-        self.lc.publish(self.ch.action_chunk, out.encode())
+        out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us, policy=self.policy.name,
+                                 inference_ms=ms)
+        # lock-step: stamped with the observation's sim time; wall clock: at the send, after encoding
+        data = out.encode() if self.lockstep else msgs.encode_chunk_at_send(out, wall_us)
+        self.lc.publish(self.ch.action_chunk, data)
         self.last_answered = int(m.seq)
         self.chunks += 1
         self.inference_ms.add(ms)

@@ -149,6 +149,22 @@ def chunk_message(actions: np.ndarray, seq: int, obs_timestamp_us: int, publish_
     return m
 
 
+#: Byte offset of action_chunk_t.publish_timestamp_us in an encoded chunk: the 8-byte type hash, then
+#: seq and obs_timestamp_us (int64 each, big-endian), then publish_timestamp_us.
+CHUNK_PUBLISH_STAMP_OFFSET = 24
+
+
+def encode_chunk_at_send(msg, clock_us) -> bytes:
+    """Encode an action_chunk_t and stamp ``publish_timestamp_us`` with ``clock_us()`` read after the
+    encode, so the controller's chunk latency measures the transport, not Python's encoding (about
+    0.1 ms for 50 x 18 floats)."""
+    import struct
+
+    data = msg.encode()
+    off = CHUNK_PUBLISH_STAMP_OFFSET
+    return data[:off] + struct.pack(">q", int(clock_us())) + data[off + 8:]
+
+
 def state_message(t_us: int, q=None, hand_q=None, base_pos=(0.0, 0.0, 0.75), base_quat=(1.0, 0.0, 0.0, 0.0), seq: int = 0,
                   dq=None, tau=None, hand_dq=None, base_lin_vel=(0.0, 0.0, 0.0), base_ang_vel=(0.0, 0.0, 0.0), out=None):
     """An egolcm.robot_state_t (zeros where not given); ``out``: a message to fill instead of a new one."""
