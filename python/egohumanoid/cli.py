@@ -30,8 +30,6 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
     ("export", "lerobot"): ("egohumanoid.dataset.export_cli", "write a LeRobot v2.1 dataset"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
-    ("export", "lerobot"): ("egohumanoid.data.export_cli", "write a LeRobot v2.1 dataset"),
-    ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF and URDF from the model spec"),
     (None, "tasks"): ("egohumanoid.tasks.cli", "the four evaluation tasks: write scene files, render pictures"),
 }
 

@@ -40,3 +40,19 @@ def test_test_is_cpp_then_python():
 def test_ci_script_sets_ci_true():
     text = (REPO / ".ci" / "run").read_text()
     assert re.search(r'export CI="\$\{CI:-true\}"', text) and "make test" in text
+
+
+def test_every_command_module_imports_and_has_its_interface():
+    """Each line of the CLI's COMMANDS table names a module that exists here (a stale path would
+    turn the command into 'unrecognized arguments') and defines add_arguments and main; no
+    (group, name) is listed twice."""
+    import importlib
+
+    from egohumanoid import cli
+
+    src = (REPO / "python" / "egohumanoid" / "cli.py").read_text()
+    for (group, name), (module, _) in cli.COMMANDS.items():
+        key = f'({group!r}, "{name}")' if group is None else f'("{group}", "{name}")'
+        assert src.count(key.replace("'", '"').replace('"None"', "None")) == 1, f"{group} {name} listed twice"
+        mod = importlib.import_module(module)
+        assert callable(getattr(mod, "add_arguments", None)) and callable(getattr(mod, "main", None)), module
