@@ -67,8 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
         mod = _load(module)
         if mod is not None:
             mod.add_arguments(sub)
-        else:
+        else:  # take any arguments, so that main() can say what is missing instead of argparse's usage error
             sub.set_defaults(_missing=True)
+            sub.add_argument("_rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     return parser
 
 
