@@ -18,17 +18,13 @@ Lock-step through the bridge, per step k at simulated time t_k:
 from __future__ import annotations
 
 import argparse
-import json
 import logging
-import signal
 import sys
 import time
 
-import numpy as np
-
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.dds_face import DdsFace, parse_fault
-from egohumanoid.sim.node import add_arguments
+from egohumanoid.sim.node import add_arguments, run_node
 from egohumanoid.sim.sim_node import SimNode
 from egohumanoid.transport.channels import message_type
 
@@ -139,21 +135,7 @@ def main(argv: list[str] | None = None) -> int:
                       args.await_chunk_every, args.viewer, dds_domain=args.dds_domain,
                       dds_interface=args.dds_interface, faults=faults)
 
-    def _stop(signum, frame):  # noqa: ARG001
-        node.stop_requested = True
-
-    signal.signal(signal.SIGTERM, _stop)
-    signal.signal(signal.SIGINT, _stop)
-    try:
-        rc = node.run()
-    finally:
-        summ = node.summary()
-        if args.summary:
-            args.summary.parent.mkdir(parents=True, exist_ok=True)
-            args.summary.write_text(json.dumps(summ, indent=2))
-        if args.trajectory:
-            np.save(args.trajectory, node.trajectory())
-        node.close()
+    rc, summ = run_node(node, args)
     d = summ["dds"]
     print(f"sim (DDS) done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s, arm_sdk "
           f"{d['counts'].get('arm_sdk', 0)}, rejected {d['rejected']}", file=sys.stderr)

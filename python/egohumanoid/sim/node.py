@@ -38,17 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trajectory", type=Path, default=None, help="write the base/wrist trajectory (.npy) here")
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.sim.node", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    p.add_argument("-v", "--verbose", action="store_true")
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(asctime)s %(levelname)s sim: %(message)s", stream=sys.stderr)
-    overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
-    cfg = load_sim_config(args.config, overrides)
-    node = SimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
-                   args.await_chunk_every, args.viewer)
+def run_node(node: SimNode, args: argparse.Namespace) -> tuple[int, dict]:
+    """Run a node until its duration or SIGTERM/SIGINT; then write ``--summary`` and ``--trajectory``
+    and close it, also when the run raised. Returns (exit code, summary)."""
 
     def _stop(signum, frame):  # noqa: ARG001
         node.stop_requested = True
@@ -65,6 +57,22 @@ def main(argv: list[str] | None = None) -> int:
         if args.trajectory:
             np.save(args.trajectory, node.trajectory())
         node.close()
+    return rc, summ
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.sim.node", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    p.add_argument("-v", "--verbose", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(asctime)s %(levelname)s sim: %(message)s", stream=sys.stderr)
+    overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
+    cfg = load_sim_config(args.config, overrides)
+    node = SimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
+                   args.await_chunk_every, args.viewer)
+
+    rc, summ = run_node(node, args)
     print(f"sim done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s "
           f"(real-time factor {summ['real_time_factor'] or 0:.2f}), rejected {summ['rejected_total']}", file=sys.stderr)
     return rc
