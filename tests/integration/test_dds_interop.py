@@ -288,6 +288,8 @@ def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
     assert expect in s.trip_reason, s.trip_reason
     n_vel = len(robot.sport(7105))
     s = wait_status(robot, ctl, lambda s: s.phase == "STOPPED", timeout=8.0, **faults)
+    # the STOPPED status (LCM) may overtake the last LowCmd_ (DDS) on a loaded machine: read DDS on a while
+    pump(robot, ctl, 2.0, until=lambda: bool(robot.arm) and robot.arm[-1][1].motor_cmd[29].q == 0.0, **faults)
     ramp = _ramp_after_trip(robot, t_fault)
     w = [x for _, x in ramp]
     assert w and w[-1] == 0.0 and max(w) > 0.5
