@@ -164,12 +164,15 @@ def train(cfg: TrainConfig, run_dir: str | Path, resume: bool = False, until: in
     """Train ``cfg`` into ``run_dir``; ``until`` stops (with a checkpoint) at that step. Returns a summary."""
     run_dir = Path(run_dir).resolve()
     dd, dev = init_distributed()
-    try:
-        return _train(cfg, run_dir, resume, until, progress, dd, dev)
-    finally:
-        if dd.world > 1:
-            import torch.distributed as dist
-            dist.destroy_process_group()
+    out = _train(cfg, run_dir, resume, until, progress, dd, dev)
+    if dd.world > 1:
+        # Every process past its last collective before any tears the group down (a process that
+        # destroyed it while another was still reducing aborted in gloo's threads). On an exception
+        # the group is left alone: destroying it while others wait in a collective would hang them.
+        import torch.distributed as dist
+        dist.barrier()
+        dist.destroy_process_group()
+    return out
 
 
 def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
