@@ -12,6 +12,7 @@
 #include "egohumanoid/control_loop.hpp"
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "test_chunks.hpp"
 
 using namespace egohumanoid;
 
@@ -57,16 +58,7 @@ RobotState standing(int64_t t) {
   return s;
 }
 
-ChunkMessage chunk(int64_t seq, int64_t t_obs) {
-  ChunkMessage c;
-  c.seq = seq;
-  c.obs_timestamp_us = t_obs;
-  c.publish_timestamp_us = t_obs;
-  c.step_period_s = 0.05f;
-  c.num_steps = 50;
-  c.action_dim = 18;
-  return c;
-}
+ChunkMessage chunk(int64_t seq, int64_t t_obs) { return test_support::zero_chunk(seq, t_obs); }
 
 struct Rig {
   ControllerConfig cfg;

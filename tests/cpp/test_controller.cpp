@@ -8,6 +8,7 @@
 #include "egohumanoid/controller.hpp"
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "test_chunks.hpp"
 
 using namespace egohumanoid;
 
@@ -33,13 +34,7 @@ RobotState standing(int64_t t) {
 }
 
 ChunkMessage chunk(int64_t seq, int64_t t_obs, float left_dx = 0.0f, float vx_bin = 0.0f) {
-  ChunkMessage c;
-  c.seq = seq;
-  c.obs_timestamp_us = t_obs;
-  c.publish_timestamp_us = t_obs;
-  c.step_period_s = 0.05f;
-  c.num_steps = 50;
-  c.action_dim = 18;
+  ChunkMessage c = test_support::zero_chunk(seq, t_obs);
   for (int i = 0; i < 50; ++i) {
     c.actions[static_cast<size_t>(i * 18 + 0)] = left_dx;
     c.actions[static_cast<size_t>(i * 18 + 12)] = vx_bin;

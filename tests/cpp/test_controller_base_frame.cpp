@@ -9,6 +9,7 @@
 #include "egohumanoid/controller.hpp"
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "test_chunks.hpp"
 
 using namespace egohumanoid;
 
@@ -21,16 +22,7 @@ const RobotModel& model() {
   return m;
 }
 
-ChunkMessage zero_chunk(int64_t seq, int64_t t_obs) {
-  ChunkMessage c;
-  c.seq = seq;
-  c.obs_timestamp_us = t_obs;
-  c.publish_timestamp_us = t_obs;
-  c.step_period_s = 0.05f;
-  c.num_steps = 50;
-  c.action_dim = 18;
-  return c;  // every action zero: hold the wrists where they are (in the base frame)
-}
+using test_support::zero_chunk;  // every action zero: hold the wrists where they are (in the base frame)
 
 struct Rig {
   ControllerConfig cfg;
