@@ -55,6 +55,26 @@ def test_sampled_chunk_is_in_the_action_space():
 
 
 @torch.no_grad()
+def test_batched_conditioning_integrates_the_same_flow_as_step_by_step_euler():
+    """Inference computes the adaptive-norm parameters of all Euler steps in one batch; the result
+    must be the Euler integration of ``velocity(x, t, ctx)`` itself (with non-zero modulation)."""
+    torch.manual_seed(0)
+    m = VLA(TINY_MODEL).eval()
+    for b in m.velocity.blocks:
+        torch.nn.init.normal_(b.mod.weight, std=0.05)
+        torch.nn.init.normal_(b.mod.bias, std=0.05)
+    ctx = torch.randn(2, TINY_MODEL.context_dim)
+    noise = torch.randn(2, 50, len(CONTINUOUS_DIMS))
+    x, t, dt = noise.clone(), torch.ones(2), -1.0 / TINY_MODEL.flow_steps
+    for _ in range(TINY_MODEL.flow_steps):
+        x = x + dt * m.velocity(x, t, ctx)
+        t = t + dt
+    got = m.sample_continuous(ctx, noise)
+    assert torch.allclose(got, x, atol=1e-5), float((got - x).abs().max())
+    assert not torch.allclose(got, m.sample_continuous(ctx, noise, steps=3), atol=1e-3)   # the step count matters
+
+
+@torch.no_grad()
 def test_loss_ignores_padded_steps():
     torch.manual_seed(0)
     m = VLA(TINY_MODEL)

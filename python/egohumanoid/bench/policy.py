@@ -6,7 +6,8 @@ velocity network), discrete heads, postprocess (unnormalise, assemble the 50 x 1
 thread count is measured in its own process (torch fixes its thread pool at first use). Target:
 <= 50 ms per chunk on 2 CPU cores. Baseline in the same run: the same network fed at the stored
 224 px (no downsampling). The machine's load average is reported beside the figures: on a shared
-machine they move with it. Without ``--checkpoint`` an untrained model of the default config is
+machine they move with it, so the process's CPU time per chunk is reported too: on a machine
+with a core to spare (a robot's computer running the policy) the wall time approaches it. Without ``--checkpoint`` an untrained model of the default config is
 timed (the time does not depend on the weights).
 """
 
@@ -17,12 +18,15 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
 TARGET_MS = 50.0
 PARTS = ("preprocess", "vision_text", "flow", "discrete", "postprocess", "total")
+#: + "cpu": the process's CPU time per chunk (all threads) [ms]: what the chunk costs, whatever the load
+FIGURES = PARTS + ("cpu",)
 
 
 def add_arguments(p) -> None:
@@ -61,11 +65,12 @@ def _measure(ckpt: str, threads: int, iterations: int) -> dict:
     img = rng.integers(0, 255, (224, 224, 3), dtype=np.uint8)
     rows = []
     for k in range(5 + iterations):
+        c0 = time.process_time()
         pol.infer(Observation(timestamp_us=1 + k, seq=k, image=img, instruction="walk forward"))
         if k >= 5:
-            rows.append(pol.last_timing_ms)
+            rows.append({**pol.last_timing_ms, "cpu": (time.process_time() - c0) * 1e3})
     out = {}
-    for p in PARTS:
+    for p in FIGURES:
         v = np.array([r[p] for r in rows])
         out[p] = {"mean": float(v.mean()), "p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99))}
     out["image_size"] = pol.cfg.model.image_size
@@ -91,17 +96,20 @@ def main(args) -> int:
         res = {f"threads_{n}": _child(ckpt, n, args.iterations) for n in threads}
         baseline = {f"threads_{n}": _child(base, n, max(5, args.iterations // 4)) for n in threads}
     best = min(r["total"]["p50"] for r in res.values())
+    best_cpu = min(r["cpu"]["p50"] for r in res.values())
     report = {"benchmark": "policy", "checkpoint": args.checkpoint or "untrained default config",
               "cpu_count": os.cpu_count(), "load_average_before": load_before, "load_average_after": os.getloadavg(),
               "per_chunk_ms": res, "baseline_224px_ms": {k: v["total"] for k, v in baseline.items()},
               "target_ms": TARGET_MS, "best_p50_ms": best, "meets_target_p50": best <= TARGET_MS,
+              "best_cpu_p50_ms": best_cpu, "cpu_meets_target_p50": best_cpu <= TARGET_MS,
               "speedup_vs_224px": {k: baseline[k]["total"]["p50"] / res[k]["total"]["p50"] for k in res}}
     if args.json:
         print(json.dumps(report))
     else:
         for k, r in res.items():
             print(f"{k}: total p50 {r['total']['p50']:.1f} ms p99 {r['total']['p99']:.1f} ms  (" + ", ".join(
-                f"{p} {r[p]['p50']:.1f}" for p in PARTS[:-1]) + f"); 224 px baseline {baseline[k]['total']['p50']:.1f} ms")
-        print(f"target <= {TARGET_MS:.0f} ms: {'met' if report['meets_target_p50'] else 'NOT met'} "
+                f"{p} {r[p]['p50']:.1f}" for p in PARTS[:-1]) + f"; CPU {r['cpu']['p50']:.1f}); 224 px baseline {baseline[k]['total']['p50']:.1f} ms")
+        print(f"target <= {TARGET_MS:.0f} ms: {'met' if report['meets_target_p50'] else 'NOT met'} in wall time, "
+              f"{'met' if report['cpu_meets_target_p50'] else 'NOT met'} in CPU time per chunk "
               f"(load average {load_before[0]:.1f} on {os.cpu_count()} cores)")
     return 0

@@ -141,7 +141,10 @@ class _AdaBlock(nn.Module):
         nn.init.zeros_(self.mod.bias)
 
     def forward(self, h, c):                          # h (B, L, W), c (B, cond)
-        s1, b1, g1, s2, b2, g2 = (m[:, None] for m in self.mod(c).chunk(6, dim=1))
+        return self.modulated(h, self.mod(c))
+
+    def modulated(self, h, mod):                      # mod (B, 6 W): this block's self.mod(c), computed ahead
+        s1, b1, g1, s2, b2, g2 = (m[:, None] for m in mod.chunk(6, dim=1))
         y = self.norm1(h) * (1 + s1) + b1
         h = h + (1 + g1) * self.conv(y.transpose(1, 2)).transpose(1, 2)
         y = self.norm2(h) * (1 + s2) + b2
@@ -162,10 +165,18 @@ class VelocityNet(nn.Module):
         self.out = nn.Linear(w, NUM_CONT)
 
     def forward(self, x_t, t, ctx):
+        return self.forward_modulated(x_t, self.modulations(t, ctx))
+
+    def modulations(self, t, ctx) -> list[torch.Tensor]:
+        """Each block's adaptive-norm parameters (B, 6 W) for flow times ``t`` (B,) and contexts (B, C):
+        they do not depend on x_t, so inference computes them for all its Euler steps in one batch."""
         c = self.cond(torch.cat([ctx, time_embedding(t, 64)], dim=1))
+        return [b.mod(c) for b in self.blocks]
+
+    def forward_modulated(self, x_t, mods: list[torch.Tensor]):
         h = self.inp(x_t) + self.pos
-        for b in self.blocks:
-            h = b(h, c)
+        for b, m in zip(self.blocks, mods):
+            h = b.modulated(h, m)
         return self.out(self.out_norm(h))
 
 
@@ -238,11 +249,12 @@ class VLA(nn.Module):
     def sample_continuous(self, ctx: torch.Tensor, noise: torch.Tensor, steps: int | None = None) -> torch.Tensor:
         """Euler integration of the learned velocity from t = 1 (noise) to t = 0."""
         n = steps or self.cfg.flow_steps
-        x, dt = noise, -1.0 / n
-        t = torch.ones(x.shape[0], device=x.device)
-        for _ in range(n):
-            x = x + dt * self.velocity(x, t, ctx)
-            t = t + dt
+        x, dt, b = noise, -1.0 / n, noise.shape[0]
+        # t_k = 1 + k dt, accumulated as the Euler loop steps it; the conditioning of all n steps in one batch
+        ts = torch.cumsum(torch.cat([torch.ones(1), torch.full((n - 1,), dt)]), 0).to(x.device)
+        mods = self.velocity.modulations(ts.repeat_interleave(b), ctx.repeat(n, 1))
+        for k in range(n):
+            x = x + dt * self.velocity.forward_modulated(x, [m[k * b:(k + 1) * b] for m in mods])
         return x
 
     @staticmethod
