@@ -16,6 +16,7 @@
 #include <string>
 
 #include "egohumanoid/channels_generated.hpp"
+#include "egohumanoid/cli_args.hpp"
 #include "egohumanoid/clock.hpp"
 #include "egohumanoid/control_loop.hpp"
 #include "egohumanoid/controller.hpp"
@@ -45,32 +46,19 @@ struct Args {
   bool quiet = false;
 };
 
-[[noreturn]] void usage(const char* msg) {
-  std::fprintf(stderr,
-               "ego_controller: %s\nusage: ego_controller [--config PATH] [--lcm-url URL] [--channel-suffix S] "
-               "[--clock wall|sim] [--duration-s S] [--quiet]\n",
-               msg);
-  std::exit(2);
-}
-
 Args parse_args(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto val = [&]() -> std::string {
-      if (i + 1 >= argc) usage((k + " needs a value").c_str());
-      return argv[++i];
-    };
-    if (k == "--config") a.config = val();
-    else if (k == "--lcm-url") a.lcm_url = val();
-    else if (k == "--channel-suffix") a.suffix = val();
-    else if (k == "--clock") a.clock = val();
-    else if (k == "--duration-s") a.duration_s = std::atof(val().c_str());
-    else if (k == "--quiet") a.quiet = true;
-    else if (k == "-h" || k == "--help") usage("help");
-    else usage(("unknown argument '" + k + "'").c_str());
+  ArgReader r(argc, argv, "ego_controller",
+              "[--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim] [--duration-s S] [--quiet]");
+  while (r.next()) {
+    if (r.is("--config")) a.config = r.value();
+    else if (r.is("--lcm-url")) a.lcm_url = r.value();
+    else if (r.is("--channel-suffix")) a.suffix = r.value();
+    else if (r.is("--clock")) a.clock = r.choice("wall", "sim");
+    else if (r.is("--duration-s")) a.duration_s = r.number();
+    else if (r.is("--quiet")) a.quiet = true;
+    else r.unknown();
   }
-  if (a.clock != "wall" && a.clock != "sim") usage("--clock must be 'wall' or 'sim'");
   return a;
 }
 

@@ -20,6 +20,7 @@
 
 #include "dds_bridge/bridge.hpp"
 #include "dds_bridge/bridge_config.hpp"
+#include "egohumanoid/cli_args.hpp"
 #include "egohumanoid/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 
@@ -36,36 +37,22 @@ struct Args {
   BridgeOptions opt;
 };
 
-[[noreturn]] void usage(const char* msg) {
-  std::fprintf(stderr,
-               "ego_dds_bridge: %s\nusage: ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] "
-               "[--clock wall|sim] [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]\n",
-               msg);
-  std::exit(2);
-}
-
 Args parse_args(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto val = [&]() -> std::string {
-      if (i + 1 >= argc) usage((k + " needs a value").c_str());
-      return argv[++i];
-    };
-    if (k == "--config") a.config = val();
-    else if (k == "--lcm-url") a.opt.lcm_url = val();
-    else if (k == "--channel-suffix") a.opt.suffix = val();
-    else if (k == "--clock") {
-      const std::string c = val();
-      if (c != "wall" && c != "sim") usage("--clock must be 'wall' or 'sim'");
-      a.opt.sim_clock = c == "sim";
-    } else if (k == "--dry-run") a.opt.dry_run = true;
-    else if (k == "--duration-s") a.opt.duration_s = std::atof(val().c_str());
-    else if (k == "--summary") a.opt.summary = val();
-    else if (k == "--stamp-commands") a.opt.stamp = true;
-    else if (k == "--quiet") a.opt.quiet = true;
-    else if (k == "-h" || k == "--help") usage("help");
-    else usage(("unknown argument '" + k + "'").c_str());
+  ArgReader r(argc, argv, "ego_dds_bridge",
+              "[--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim] [--dry-run] [--duration-s S] "
+              "[--summary PATH] [--stamp-commands] [--quiet]");
+  while (r.next()) {
+    if (r.is("--config")) a.config = r.value();
+    else if (r.is("--lcm-url")) a.opt.lcm_url = r.value();
+    else if (r.is("--channel-suffix")) a.opt.suffix = r.value();
+    else if (r.is("--clock")) a.opt.sim_clock = r.choice("wall", "sim") == "sim";
+    else if (r.is("--dry-run")) a.opt.dry_run = true;
+    else if (r.is("--duration-s")) a.opt.duration_s = r.number();
+    else if (r.is("--summary")) a.opt.summary = r.value();
+    else if (r.is("--stamp-commands")) a.opt.stamp = true;
+    else if (r.is("--quiet")) a.opt.quiet = true;
+    else r.unknown();
   }
   return a;
 }
