@@ -104,6 +104,9 @@ class RunSpec:
     robot: str = "sim"                           # "sim": the fake on LCM; "dds": ego_dds_bridge + the fake's DDS face
     bridge_config: Path = CONFIG_DIR / "dds_bridge.yaml"
     dds_faults: list[str] = field(default_factory=list)   # robot = dds: faults the fake injects (KIND@T_S)
+    monitor: str | None = None                   # sim --monitor MODULE:ATTR (e.g. the task tracker; may end the run)
+    monitor_args: list[str] = field(default_factory=list)  # its --monitor-arg KEY=VALUE
+    env: dict = field(default_factory=dict)      # extra environment for every process (e.g. EGOHUMANOID_TASK_SCENE)
 
 
 class Launcher:
@@ -128,7 +131,7 @@ class Launcher:
         self._controller: ControllerProcess | None = None
         self.client_generation = 0
         self.killed: set[str] = set()      # stopped on purpose (kill()): not reported as died
-        self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+        self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **spec.env)
 
     # ---- process management ------------------------------------------------------------------
     def _spawn(self, name: str, argv: list[str], log_name: str | None = None) -> subprocess.Popen:
@@ -251,6 +254,10 @@ class Launcher:
             argv += ["--set", o]
         for f in s.dds_faults:
             argv += ["--fault", f]
+        if s.monitor:
+            argv += ["--monitor", s.monitor]
+            for a in s.monitor_args:
+                argv += ["--monitor-arg", a]
         self._spawn("sim", argv)
 
     @property

@@ -24,7 +24,7 @@ import time
 
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.dds_face import DdsFace, parse_fault
-from egohumanoid.sim.node import add_arguments, run_node
+from egohumanoid.sim.node import add_arguments, monitor_kwargs, run_node
 from egohumanoid.sim.sim_node import SimNode
 from egohumanoid.transport.channels import message_type
 
@@ -133,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg = load_sim_config(args.config, overrides)
     node = DdsSimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
                       args.await_chunk_every, args.viewer, dds_domain=args.dds_domain,
-                      dds_interface=args.dds_interface, faults=faults)
+                      dds_interface=args.dds_interface, faults=faults, monitor=args.monitor,
+                      monitor_args=monitor_kwargs(args.monitor_arg))
 
     rc, summ = run_node(node, args)
     d = summ["dds"]

@@ -36,6 +36,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer (needs a display)")
     p.add_argument("--summary", type=Path, default=None, help="write a JSON summary here at exit")
     p.add_argument("--trajectory", type=Path, default=None, help="write the base/wrist trajectory (.npy) here")
+    p.add_argument("--monitor", default=None, metavar="MODULE:ATTR",
+                   help="per-frame monitor that may end the run (e.g. egohumanoid.tasks.monitor:TaskMonitor); "
+                        "its summary goes under 'monitor' in --summary")
+    p.add_argument("--monitor-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="keyword argument (a string) for the monitor's constructor")
+
+
+def monitor_kwargs(items: list[str]) -> dict[str, str]:
+    out = {}
+    for it in items:
+        k, sep, v = it.partition("=")
+        if not sep or not k:
+            raise SystemExit(f"--monitor-arg wants KEY=VALUE, got {it!r}")
+        out[k] = v
+    return out
 
 
 def run_node(node: SimNode, args: argparse.Namespace) -> tuple[int, dict]:
@@ -70,7 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
     cfg = load_sim_config(args.config, overrides)
     node = SimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
-                   args.await_chunk_every, args.viewer)
+                   args.await_chunk_every, args.viewer, monitor=args.monitor,
+                   monitor_args=monitor_kwargs(args.monitor_arg))
 
     rc, summ = run_node(node, args)
     print(f"sim done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s "

@@ -9,10 +9,18 @@ chunk has been sent), publishes EGO_ROBOT_STATE every physics step (500 Hz), EGO
 EGO_CAMERA_DEPTH on request) at 20 Hz, and in lock-step EGO_SIM_CLOCK every step. Real time:
 physics is paced to the wall clock (a lag over 50 ms re-syncs and is counted); timestamps are
 CLOCK_REALTIME [us] (the controller's wall clock).
+
+A monitor (``monitor=``, built by ``load_monitor("module:attr", robot, **kwargs)``; sim/ imports no
+task code) is called on every camera frame right after the frame is rendered, before the step's
+physics: ``on_frame() -> bool`` (True: the run is over, e.g. a task tracker saw the trial end); the
+node then finishes that step and stops, and writes ``monitor.summary()`` under ``"monitor"`` in its
+summary. The monitor sees the state the camera frame shows, at the same step a re-simulation from the
+recorded commands sees it (tasks/referee.py), so a run that stopped early is still reproduced.
 """
 
 from __future__ import annotations
 
+import importlib
 import logging
 import os
 import time
@@ -41,13 +49,31 @@ FRAME_PUBLISH_KEPT = 2000
 REALTIME_RESYNC_S = 0.05
 
 
+def load_monitor(spec: str, robot: FakeRobot, **kwargs):
+    """``module:attr`` -> ``attr(robot, **kwargs)``; the object needs ``on_frame() -> bool`` and ``summary() -> dict``."""
+    mod, sep, attr = spec.partition(":")
+    if not sep or not mod or not attr:
+        raise ValueError(f"--monitor wants MODULE:ATTR (e.g. egohumanoid.tasks.monitor:TaskMonitor), got {spec!r}")
+    try:
+        factory = getattr(importlib.import_module(mod), attr)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"--monitor {spec}: {e}") from None
+    mon = factory(robot, **kwargs)
+    for m in ("on_frame", "summary"):
+        if not callable(getattr(mon, m, None)):
+            raise ValueError(f"--monitor {spec}: the object has no {m}() method")
+    return mon
+
+
 class SimNode:
     """Owns the FakeRobot, the camera and the LCM link. Single-threaded."""
 
     def __init__(self, cfg: SimConfig, scene: str, url: str, suffix: str, lockstep: bool, duration_s: float | None,
-                 await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True):
+                 await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True,
+                 monitor: str | None = None, monitor_args: dict | None = None):
         """``lcm_commands=False``: the robot's commands arrive through another face (sim/dds_node.py),
-        which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input."""
+        which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input.
+        ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring)."""
         self.cfg = cfg
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
@@ -61,6 +87,10 @@ class SimNode:
         self.dt_us = int(round(self.robot.dt * 1e6))
         self.cam_every = cfg.camera_every_n_steps
         self.stop_requested = False
+        self.monitor = load_monitor(monitor, self.robot, **(monitor_args or {})) if monitor else None
+        self.monitor_stop = False          # the monitor ended the run (after the current step)
+        self.monitor_ms = RunningStats()
+        self.physics_us = RunningStats()
         self.inputs = CommandInputs(self.robot, cfg, self.rej, self.now_us, lockstep)
         self.protocol = Lockstep(cfg.lockstep, self.link, self.inputs, await_chunk_every, lambda: self.stop_requested)
         self.pacer = Pacer(self.robot.dt, REALTIME_RESYNC_S)
@@ -138,13 +168,19 @@ class SimNode:
             for ch, raw in frames:
                 self.link.publish(ch, raw)
             self.frame_seq += 1
+            if self.monitor is not None and not self.monitor_stop:
+                t0 = time.perf_counter()
+                self.monitor_stop = bool(self.monitor.on_frame())
+                self.monitor_ms.add((time.perf_counter() - t0) * 1e3)
         if self.lockstep:
             self.protocol.wait_due_chunks(k, ts, frames)
             self.publish_clock()
             self.protocol.wait_commands(ts, lambda: (self.publish_state(ts), self.publish_clock()))
         else:
             self.link.drain(0.0)
+        t_phys = time.perf_counter()
         self.robot.step()
+        self.physics_us.add((time.perf_counter() - t_phys) * 1e6)
         self._record()
         self.step_us.add((time.perf_counter() - t_step) * 1e6)
         if self._viewer is not None and k % 16 == 0:
@@ -155,9 +191,10 @@ class SimNode:
     def run(self) -> int:
         steps_total = None if self.duration_s is None else int(round(self.duration_s / self.robot.dt))
         wall0 = time.monotonic()
+        self.cpu_at_start_s = time.process_time()
         self.pacer.start()
         log.info("sim running: scene=%s lockstep=%s duration=%s", self.scene.name, self.lockstep, self.duration_s)
-        while not self.stop_requested and (steps_total is None or self.robot.step_count < steps_total):
+        while not self.stop_requested and not self.monitor_stop and (steps_total is None or self.robot.step_count < steps_total):
             self.step()
             if not self.lockstep:
                 self.pacer.wait()
@@ -186,6 +223,9 @@ class SimNode:
             "camera_frames": self.frame_seq, "camera": {"width": self.camera.width, "height": self.camera.height,
                                                         "rate_hz": self.cfg.camera.rate_hz, "depth": self.cfg.camera.depth},
             "render_ms": self.render_ms.summary(), "step_us": self.step_us.summary(),
+            "cpu_s": time.process_time(),      # this process's CPU seconds so far (all threads)
+            "cpu_startup_s": getattr(self, "cpu_at_start_s", None),   # ... of which before the first step
+            "physics_us": self.physics_us.summary(), "monitor_ms": self.monitor_ms.summary(),
             "frame_publish_delay_ms": delays.summary(),
             "frame_publish_us": [list(x) for x in self.frame_publish],
             "joint_commands": self.inputs.joint_cmds, "locomotion_commands": self.inputs.loco_cmds,
@@ -200,6 +240,7 @@ class SimNode:
             "holding": {"left": self.robot.grasp.holding(0), "right": self.robot.grasp.holding(1)},
             "objects_world": {n: self.robot.data.xpos[b].tolist() for n, b in self.scene.objects.items()},
             "initial_objects_world": self.initial_objects,
+            **({"monitor": {**self.monitor.summary(), "stopped_run": self.monitor_stop}} if self.monitor is not None else {}),
         }
 
     def trajectory(self) -> np.ndarray:

@@ -1,11 +1,14 @@
 """Score a recorded lock-step run by re-simulating it: the referee.
 
-The sim node does not run the stage detectors itself (yet). A lock-step run is deterministic, so
+A run with the task monitor (tasks/monitor.py) scored itself while it ran, and may have stopped
+early; the referee is the check of that score and the renderer of videos. A lock-step run is deterministic, so
 the referee rebuilds the same scene, feeds a fresh ``FakeRobot`` the joint and locomotion commands
 recorded in the run's ``lcm.log`` (step k gets the newest command stamped <= t_k, as the node
 applies them), reads the task state on every camera frame (20 Hz) and runs the ``TaskTracker``. It checks
 that the re-simulation reproduces the run (the final object and base positions against
-``sim_summary.json``) and refuses to score a run it does not reproduce.
+``sim_summary.json``) and refuses to score a run it does not reproduce. When the run had a monitor,
+the referee uses the monitor's time limit and reports whether both reached the same result.
+``on_frame(robot)`` (optional) is called on every camera frame, after the kinematics refresh (videos).
 """
 
 from __future__ import annotations
@@ -20,8 +23,9 @@ from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.fake_robot import FakeRobot
 from egohumanoid.sim.scenes import SCENE_FILE_PREFIX, get_scene
+from egohumanoid.tasks.monitor import tracker_for
 from egohumanoid.tasks.state import StateReader
-from egohumanoid.tasks.tracker import TaskTracker, TrialResult
+from egohumanoid.tasks.tracker import TrialResult
 
 
 #: The sim node refreshes kinematics (``FakeRobot.forward_kinematics``) before rendering a frame and
@@ -47,7 +51,7 @@ def _commands(log_path: Path, suffix: str):
     return joints, locos
 
 
-def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict]:
+def referee(run_dir: str | Path, tol_m: float = 1e-6, on_frame=None) -> tuple[TrialResult, dict]:
     """Re-simulate the lock-step run in ``run_dir`` and score it; returns the result and a check dict."""
     run_dir = Path(run_dir)
     report = json.loads((run_dir / "report.json").read_text())
@@ -61,7 +65,8 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict
     scene = get_scene(run["scene"], cfg)
     task = scene.meta.get("task")
     robot = FakeRobot(scene, cfg)
-    reader, tracker = StateReader(robot), TaskTracker(task)
+    monitor = summary.get("monitor")
+    reader, tracker = StateReader(robot), tracker_for(task, monitor["time_limit_s"] if monitor else None)
     joints, locos = _commands(run_dir / "lcm.log", run.get("channel_suffix", ""))
     jt, lt = np.array(sorted(joints)), np.array(sorted(locos))
     t0, dt_us = cfg.lockstep.start_time_us, int(round(robot.dt * 1e6))
@@ -80,6 +85,8 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict
             robot.set_locomotion_command(m.vx, m.vy, m.yaw_rate, m.base_height)
         if k % cam_every == 0:          # the node refreshes kinematics to render each frame
             robot.forward_kinematics()
+            if on_frame is not None:
+                on_frame(robot)
             if not tracker.done:
                 tracker.update(reader.read())
         robot.step()
@@ -92,6 +99,9 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6) -> tuple[TrialResult, dict
     err = max([float(np.linalg.norm(np.subtract(got[n], summary["objects_world"][n]))) for n in got] +
               [float(np.linalg.norm(robot.base.pos - summary["final_base"]["pos"]))])
     check = {"reproduced": err <= tol_m, "max_error_m": err, "steps": int(summary["steps"])}
+    if monitor:
+        mine = tracker.result.as_dict()
+        check["monitor_agrees"] = all(mine[k] == monitor[k] for k in ("stages", "ended", "failure", "t_end_s"))
     if not check["reproduced"]:
         raise ValueError(f"{run_dir}: the re-simulation does not reproduce the run (final poses differ by {err:.3g} m)")
     return tracker.result, check
