@@ -31,6 +31,8 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("export", "lerobot"): ("egohumanoid.dataset.export_cli", "write a LeRobot v2.1 dataset"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
     (None, "tasks"): ("egohumanoid.tasks.cli", "the four evaluation tasks: write scene files, render pictures"),
+    (None, "eval"): ("egohumanoid.eval.cli", "evaluate policies on a task: stage-wise scores, Wilson CIs, plots, videos"),
+    ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
 }
 
 GROUP_HELP = {

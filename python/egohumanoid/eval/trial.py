@@ -1,0 +1,177 @@
+"""One evaluation trial, as its own process (inside its own network namespace, see eval/runner.py):
+``python -m egohumanoid.eval.trial --request JSON --result PATH``.
+
+It writes the trial's scene file, runs controller + fake G1 + policy client in lock-step with the
+task monitor in the sim (tasks/monitor.py: the stage tracker ends the trial as soon as it is
+decided), and writes one result record (JSON) to ``--result``: the stages, score, how the trial
+ended and the failure (which predicate failed, when), the final poses, timing and per-process
+CPU seconds. A video trial is also recorded and then re-simulated by the referee, which checks the
+run (reproduced, same result as the monitor) and renders the head and third-person cameras.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec
+from egohumanoid.tasks.oracle_steps import SCENE_ENV
+from egohumanoid.tasks.scene import STAGES, write_task_scene
+from egohumanoid.transport.channels import lcm_url
+
+MONITOR = "egohumanoid.tasks.monitor:TaskMonitor"
+#: Simulated seconds the sim may run past the time limit (the monitor ends the trial first).
+DURATION_MARGIN_S = 0.5
+#: Wall-clock limit of a trial: this many wall seconds per simulated second, plus the start-up.
+WALL_PER_SIM_S, WALL_STARTUP_S = 20.0, 120.0
+
+
+def _proc_cpu_s(pid: int) -> float | None:
+    """utime + stime of a live process (all its threads) [s], from /proc."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _load(path: Path) -> dict | None:
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _breakdown(sim: dict | None, client: dict | None, cpu: dict) -> dict:
+    """CPU seconds by part: physics, rendering and the task monitor (timed inside the sim), policy
+    (the client's inference time), controller (its process), sim_startup (imports and scene build
+    before the first step), transport_and_other (the rest of the sim's loop and of the client's CPU:
+    LCM encode/publish/receive, lock-step waits, observation FK, the client's own start-up)."""
+    out: dict = {}
+    if sim:
+        def tot(k: str, scale: float) -> float:
+            s = sim.get(k) or {}
+            return float(s.get("n", 0)) * float(s.get("mean", 0.0)) * scale
+        out["physics"] = tot("physics_us", 1e-6)
+        out["rendering"] = tot("render_ms", 1e-3)
+        out["task_monitor"] = tot("monitor_ms", 1e-3)
+        out["sim_startup"] = float(sim.get("cpu_startup_s") or 0.0)
+    if client:
+        inf = client.get("inference_ms") or {}
+        out["policy"] = float(inf.get("n", 0)) * float(inf.get("mean", 0.0)) * 1e-3
+    if cpu.get("controller") is not None:
+        out["controller"] = cpu["controller"]
+    if cpu.get("sim") is not None and cpu.get("client") is not None and "physics" in out and "policy" in out:
+        sim_loop = cpu["sim"] - out["sim_startup"] - out["physics"] - out["rendering"] - out["task_monitor"]
+        out["transport_and_other"] = max(0.0, sim_loop) + \
+            max(0.0, cpu["client"] - out["policy"])
+    return out
+
+
+def run_trial(req: dict) -> dict:
+    task, t0 = req["task"], time.monotonic()
+    run_dir = Path(req["run_dir"])
+    scene = write_task_scene(run_dir, task, req["family"], req["trial_seed"], req["style"])
+    tl = float(req["time_limit_s"])
+    spec = RunSpec(run_dir=run_dir, lcm_url=lcm_url(req["port"]), suffix=req["suffix"], scene=f"file:{scene}",
+                   policy=req["policy"], duration_s=tl + DURATION_MARGIN_S, lockstep=True, record=bool(req["video"]),
+                   prompt=req["prompt"], monitor=MONITOR, monitor_args=[f"time_limit_s={tl}"],
+                   env={SCENE_ENV: str(scene)})
+    rec = {k: req[k] for k in ("policy_label", "policy", "index", "trial_seed", "style")}
+    rec.update({"task": task, "family": req["family"], "scene_file": str(scene), "run_dir": str(run_dir),
+                "prompt": req["prompt"], "time_limit_s": tl, "error": None})
+    cpu: dict = {}
+    wall_limit = WALL_STARTUP_S + WALL_PER_SIM_S * spec.duration_s
+    launcher = Launcher(spec)
+    try:
+        launcher.start()
+        while not launcher.sim_done():
+            launcher.check()
+            if time.monotonic() - t0 > wall_limit:
+                raise TimeoutError(f"the trial did not finish within {wall_limit:.0f} s of wall time")
+            time.sleep(0.05)
+        for name in ("controller", "client", "lcm-logger"):
+            if name in launcher.procs:
+                cpu[name] = _proc_cpu_s(launcher.procs[name].pid)
+    except (ProcessDied, TimeoutError, FileNotFoundError) as e:
+        rec["error"] = str(e)[-2000:]
+    finally:
+        launcher.stop()
+    sim = _load(run_dir / "sim_summary.json")
+    client = _load(run_dir / "client_summary.json")
+    mon = (sim or {}).get("monitor")
+    if mon is None or rec["error"]:
+        names = [n for n, _ in STAGES[task]]
+        mon = {"stages": dict.fromkeys(names, False), "score": 0.0, "success": False, "ended": "error",
+               "failure": {"stage": names[0], "reason": rec["error"] or "the sim wrote no monitor result", "t_s": None},
+               "stage_times_s": dict.fromkeys(names), "t_end_s": None}
+        rec["error"] = rec["error"] or "the sim wrote no monitor result"
+    mon.pop("time_limit_s", None)
+    mon.pop("stopped_run", None)
+    rec.update(mon)
+    if sim:
+        cpu["sim"] = sim.get("cpu_s")
+        rec.update({"sim_time_s": sim["sim_time_s"], "steps": sim["steps"], "final_base": sim["final_base"]["pos"],
+                    "final_objects": sim["objects_world"], "lockstep_timeouts": sim["lockstep_waits"]["command_timeouts"]
+                    + sim["lockstep_waits"]["chunk_timeouts"]})
+    rec["wall_s"] = time.monotonic() - t0
+    rec["cpu_s"] = cpu
+    rec["cpu_breakdown_s"] = _breakdown(sim, client, cpu)
+    rec["video"] = None
+    if req["video"] and not rec["error"]:
+        rec.update(_video(req, spec, run_dir))
+    rec["cpu_s"]["trial_total"] = _children_cpu_s()
+    return rec
+
+
+def _children_cpu_s() -> float:
+    ru_s, ru_c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru_s.ru_utime + ru_s.ru_stime + ru_c.ru_utime + ru_c.ru_stime
+
+
+def _video(req: dict, spec: RunSpec, run_dir: Path) -> dict:
+    """Re-simulate the recorded run with the referee and render the video from it."""
+    from egohumanoid.deploy.report import build_report
+    from egohumanoid.eval.video import TrialVideo
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.tasks.referee import referee
+    meta = {"scene": spec.scene, "policy": spec.policy, "prompt": spec.prompt, "duration_s": spec.duration_s,
+            "lockstep": True, "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(run_dir)}
+    (run_dir / "report.json").write_text(json.dumps(build_report(run_dir, spec.suffix, meta), indent=2))
+    cfg = load_sim_config()
+    t0 = time.process_time()
+    video = TrialVideo(Path(req["video_path"]), cfg.model.head_camera, cfg.camera.rate_hz, cfg.camera.width,
+                       cfg.camera.slices)
+    try:
+        _, check = referee(run_dir, on_frame=video.add)
+    except ValueError as e:
+        return {"video": None, "referee": {"error": str(e)}}
+    finally:
+        video.close()
+    return {"video": str(req["video_path"]), "video_frames": video.frames,
+            "referee": {**check, "cpu_s": time.process_time() - t0}}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.eval.trial", description=__doc__.splitlines()[0])
+    p.add_argument("--request", required=True, help="the trial as JSON (eval/runner.py writes it)")
+    p.add_argument("--result", type=Path, required=True, help="write the result record (JSON) here")
+    a = p.parse_args(argv)
+
+    def _term(signum, frame):  # noqa: ARG001 - the eval was stopped: stop this trial's processes (finally)
+        raise SystemExit(128 + signum)
+
+    import signal
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+        signal.signal(sig, _term)
+    rec = run_trial(json.loads(a.request))
+    tmp = a.result.with_suffix(".tmp")
+    tmp.write_text(json.dumps(rec))
+    tmp.replace(a.result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
