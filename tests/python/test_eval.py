@@ -245,3 +245,24 @@ def test_interrupted_eval_resumes_and_skips_finished_trials(tmp_path):
     if len(first) < 3:
         assert "resuming" in r.stderr
     assert json.loads((out / "results.json").read_text())["policies"][0]["trials"] == 3
+
+
+@needs_model
+@pytest.mark.integration
+def test_a_policy_that_crashes_is_an_errored_trial_run_again_on_resume(tmp_path):
+    (tmp_path / "crashing_policy.py").write_text(
+        "class Crash:\n    name = 'crash'\n    def reset(self):\n        pass\n"
+        "    def infer(self, observation):\n        raise RuntimeError('boom in infer')\n")
+    env = dict(os.environ, MUJOCO_GL="egl",
+               PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    argv = [sys.executable, "-m", "egohumanoid.cli", "eval", "--out", str(tmp_path / "ev"), "--task", "pillow_placement",
+            "--policy", "python:crashing_policy:Crash", "--trials", "1", "--time-limit", "2"]
+    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 1, r.stderr[-2000:]
+    rec = read_records(tmp_path / "ev" / "trials.jsonl")[0]
+    assert rec["ended"] == "error" and "client" in rec["error"] and "boom in infer" in rec["error"]
+    res = json.loads((tmp_path / "ev" / "results.json").read_text())["policies"][0]
+    assert res["errors"] == 1 and res["success"]["k"] == 0 and res["failures"][0]["ended"] == "error"
+    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 1 and "1 that errored run again" in r.stderr
+    assert len(read_records(tmp_path / "ev" / "trials.jsonl")) == 1

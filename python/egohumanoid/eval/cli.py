@@ -8,8 +8,8 @@ eval run again with the same arguments resumes), results.json, results.png, vide
 trials of each policy: head | third-person camera), runs/<policy>/<trial>/ (the trials' logs).
 ``--policy``: ``oracle`` (the task's privileged scripted policy), ``zero`` (all-zero actions) or
 any ``egohumanoid run`` policy spec (scripted:, replay:, python:, vla:, openpi:); LABEL=SPEC names one.
-Exit status: 0 done, 1 some trials errored (a process died; counted as failed trials), 2 bad
-arguments, 130 interrupted (resume by running the same command again).
+Exit status: 0 done, 1 some trials errored (a process died: counted as failed trials, and run
+again on a resume), 2 bad arguments, 130 interrupted (resume by running the same command again).
 """
 
 from __future__ import annotations
@@ -56,10 +56,10 @@ def resolve_policies(items: list[str], task: str) -> list[tuple[str, str]]:
         label, sep, spec = it.partition("=")
         if not sep or ":" in label:
             label, spec = it, it
+        if not label.replace("_", "").replace("-", "").isalnum():     # a folder and file name part
+            label = "".join(c if c.isalnum() or c in "_-" else "_" for c in label).strip("_")[-60:]
         if label in [lab for lab, _ in out]:
-            raise ValueError(f"--policy {label} given twice (name one LABEL=SPEC)")
-        if not label.replace("_", "").replace("-", "").isalnum():
-            label = "".join(c if c.isalnum() or c in "_-" else "_" for c in label)[:60]
+            raise ValueError(f"--policy {label} given twice (name them LABEL=SPEC)")
         spec = ALIASES.get(spec, spec)
         if spec == ALIASES["oracle"]:
             if task not in ORACLES:
@@ -101,11 +101,14 @@ def main(args: argparse.Namespace) -> int:
         return 2
     path = plan.out / TRIALS_FILE
     records = read_records(path)
-    _rewrite(path, records)          # drops a torn last line before appending
+    errored = [r for r in records if r.get("error")]
+    records = [r for r in records if not r.get("error")]
+    _rewrite(path, records)          # drops a torn last line (and errored trials, run again) before appending
     jobs = pending_jobs(plan, records)
     by_pol = {lab: [r for r in records if r["policy_label"] == lab] for lab, _ in policies}
-    if records:
-        print(f"egohumanoid eval: resuming {plan.out}: {len(records)} trials done, {len(jobs)} to run", file=sys.stderr)
+    if records or errored:
+        print(f"egohumanoid eval: resuming {plan.out}: {len(records)} trials done, {len(jobs)} to run"
+              + (f" ({len(errored)} that errored run again)" if errored else ""), file=sys.stderr)
     from tqdm import tqdm
     bar = tqdm(total=len(jobs), unit="trial", file=sys.stderr, disable=not sys.stderr.isatty(), mininterval=0.5)
     bar.set_postfix_str(_summary_line(by_pol))

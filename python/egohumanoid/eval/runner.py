@@ -145,7 +145,9 @@ class Runner:
         else:
             tail = (Path(job["run_dir"]) / "trial.log").read_text(errors="replace")[-1500:]
             rec = {k: job[k] for k in ("policy_label", "policy", "index", "trial_seed", "style", "task", "family")}
-            rec.update({"stages": {}, "score": 0.0, "success": False, "ended": "error", "failure": None,
+            from egohumanoid.tasks.scene import STAGES
+            rec.update({"stages": {n: False for n, _ in STAGES[job["task"]]}, "score": 0.0, "success": False,
+                        "ended": "error", "failure": None, "video": None,
                         "error": f"trial process exited with status {p.returncode}: {tail}"})
         self.on_record(rec)
 

@@ -34,7 +34,7 @@ def aggregate(records: list[dict], stages: list[tuple[str, str]]) -> dict:
     narrower than a trial-level interval would be; the success rate's interval is exact Wilson."""
     n = len(records)
     names = [s for s, _ in stages]
-    passed = [[bool(r["stages"][s]) for s in names] for r in records]
+    passed = [[bool(r["stages"].get(s, False)) for s in names] for r in records]
     per_stage = [sum(p[j] for p in passed) for j in range(len(names))]
     succ = sum(all(p) for p in passed)
     total = sum(per_stage)

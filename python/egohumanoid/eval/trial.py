@@ -45,20 +45,18 @@ def _load(path: Path) -> dict | None:
 
 
 def _breakdown(sim: dict | None, client: dict | None, cpu: dict) -> dict:
-    """CPU seconds by part: physics, rendering and the task monitor (timed inside the sim), policy
+    """CPU seconds by part: physics, rendering and the task monitor (process CPU time inside the sim), policy
     (the client's inference time), controller (its process), sim_startup (imports and scene build
     before the first step), transport_and_other (the rest of the sim's loop and of the client's CPU:
     LCM encode/publish/receive, lock-step waits, observation FK, the client's own start-up)."""
     out: dict = {}
     if sim:
-        def tot(k: str, scale: float) -> float:
-            s = sim.get(k) or {}
-            return float(s.get("n", 0)) * float(s.get("mean", 0.0)) * scale
-        out["physics"] = tot("physics_us", 1e-6)
-        out["rendering"] = tot("render_ms", 1e-3)
-        out["task_monitor"] = tot("monitor_ms", 1e-3)
+        parts = sim.get("cpu_parts_s") or {}
+        out["physics"] = float(parts.get("physics", 0.0))
+        out["rendering"] = float(parts.get("rendering", 0.0))
+        out["task_monitor"] = float(parts.get("monitor", 0.0))
         out["sim_startup"] = float(sim.get("cpu_startup_s") or 0.0)
-    if client:
+    if client:      # the client times inference on the wall clock: an upper bound of its CPU time
         inf = client.get("inference_ms") or {}
         out["policy"] = float(inf.get("n", 0)) * float(inf.get("mean", 0.0)) * 1e-3
     if cpu.get("controller") is not None:

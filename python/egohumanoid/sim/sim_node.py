@@ -91,6 +91,7 @@ class SimNode:
         self.monitor_stop = False          # the monitor ended the run (after the current step)
         self.monitor_ms = RunningStats()
         self.physics_us = RunningStats()
+        self.cpu_parts_s = {"physics": 0.0, "rendering": 0.0, "monitor": 0.0}   # process CPU time [s] (all threads)
         self.inputs = CommandInputs(self.robot, cfg, self.rej, self.now_us, lockstep)
         self.protocol = Lockstep(cfg.lockstep, self.link, self.inputs, await_chunk_every, lambda: self.stop_requested)
         self.pacer = Pacer(self.robot.dt, REALTIME_RESYNC_S)
@@ -135,10 +136,11 @@ class SimNode:
 
     def capture(self, ts: int) -> list[tuple[str, bytes]]:
         """Render the head camera; return the encoded messages (published by the caller)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         self.robot.forward_kinematics()
         rgb, depth = self.camera.render(self.robot.data)
         self.render_ms.add((time.perf_counter() - t0) * 1e3)
+        self.cpu_parts_s["rendering"] += time.process_time() - c0
         return self.link.encode_frames(ts, self.frame_seq, self.camera, rgb, depth)
 
     # ---- main loop ---------------------------------------------------------------------------
@@ -169,18 +171,20 @@ class SimNode:
                 self.link.publish(ch, raw)
             self.frame_seq += 1
             if self.monitor is not None and not self.monitor_stop:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 self.monitor_stop = bool(self.monitor.on_frame())
                 self.monitor_ms.add((time.perf_counter() - t0) * 1e3)
+                self.cpu_parts_s["monitor"] += time.process_time() - c0
         if self.lockstep:
             self.protocol.wait_due_chunks(k, ts, frames)
             self.publish_clock()
             self.protocol.wait_commands(ts, lambda: (self.publish_state(ts), self.publish_clock()))
         else:
             self.link.drain(0.0)
-        t_phys = time.perf_counter()
+        t_phys, c0 = time.perf_counter(), time.process_time()
         self.robot.step()
         self.physics_us.add((time.perf_counter() - t_phys) * 1e6)
+        self.cpu_parts_s["physics"] += time.process_time() - c0
         self._record()
         self.step_us.add((time.perf_counter() - t_step) * 1e6)
         if self._viewer is not None and k % 16 == 0:
@@ -226,6 +230,7 @@ class SimNode:
             "cpu_s": time.process_time(),      # this process's CPU seconds so far (all threads)
             "cpu_startup_s": getattr(self, "cpu_at_start_s", None),   # ... of which before the first step
             "physics_us": self.physics_us.summary(), "monitor_ms": self.monitor_ms.summary(),
+            "cpu_parts_s": dict(self.cpu_parts_s),     # CPU seconds in physics steps, rendering, the monitor
             "frame_publish_delay_ms": delays.summary(),
             "frame_publish_us": [list(x) for x in self.frame_publish],
             "joint_commands": self.inputs.joint_cmds, "locomotion_commands": self.inputs.loco_cmds,
