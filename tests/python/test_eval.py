@@ -266,3 +266,21 @@ def test_a_policy_that_crashes_is_an_errored_trial_run_again_on_resume(tmp_path)
     r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=600)
     assert r.returncode == 1 and "1 that errored run again" in r.stderr
     assert len(read_records(tmp_path / "ev" / "trials.jsonl")) == 1
+
+
+def test_cpu_breakdown_splits_the_processes_cpu():
+    from egohumanoid.eval.trial import _breakdown
+    sim = {"cpu_s": 10.0, "cpu_startup_s": 1.0, "cpu_parts_s": {"physics": 3.0, "rendering": 2.5, "monitor": 0.5}}
+    client = {"inference_ms": {"n": 100, "mean": 5.0}}
+    b = _breakdown(sim, client, {"sim": 10.0, "client": 2.0, "controller": 1.2})
+    assert b["physics"] == 3.0 and b["rendering"] == 2.5 and b["task_monitor"] == 0.5 and b["sim_startup"] == 1.0
+    assert b["policy"] == pytest.approx(0.5) and b["controller"] == 1.2
+    assert b["sim_transport_and_loop"] == pytest.approx(3.0) and b["client_transport_and_other"] == pytest.approx(1.5)
+    assert b["transport"] == pytest.approx(4.5)
+    assert "transport" not in _breakdown(sim, None, {"sim": 10.0})
+
+
+def test_bench_eval_refuses_a_task_without_an_oracle():
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "eval", "--tasks", "no_such_task"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "no oracle for no_such_task" in r.stderr

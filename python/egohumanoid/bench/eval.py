@@ -5,7 +5,7 @@ Per task: wall time of ``--trials`` oracle trials with ``--workers`` in parallel
 the projected wall time of 20 trials (target: <= 10 minutes on 2 cores), simulated seconds per
 trial (trials end early once the tracker decides them) and CPU seconds per trial with a breakdown
 (eval/trial.py: physics, rendering, task monitor, controller, policy, sim start-up, transport and
-other). The machine's load average is reported with the wall times, since other work shares it;
+other, transport). The machine's load average is reported with the wall times, since other work shares it;
 CPU seconds and the sim-time / CPU-time ratio are the figures that travel.
 """
 
@@ -48,6 +48,7 @@ def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out
     for r in recs:
         for k, v in (r.get("cpu_breakdown_s") or {}).items():
             parts[k] = parts.get(k, 0.0) + v / n
+    headline = ("physics", "rendering", "controller", "policy", "transport")   # the issue's breakdown
     cpu = sum((r.get("cpu_s") or {}).get("trial_total", 0.0) for r in recs) / max(1, n)
     sim_s = sum(r.get("sim_time_s") or 0.0 for r in recs) / max(1, n)
     per20 = wall / max(1, n) * TARGET_TRIALS / 60.0
@@ -55,11 +56,13 @@ def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out
         "trials": n, "workers": workers, "wall_s": wall, "load_avg_1min_start": load0, "load_avg_1min_end": os.getloadavg()[0],
         "rollouts_per_hour": 3600.0 * n / wall if wall > 0 else None,
         "projected_20_trials_min": per20, "meets_target_20_in_10_min": per20 <= TARGET_MIN,
+        # the same from CPU seconds alone: 20 trials on this many free cores (no other load)
+        "projected_20_trials_min_from_cpu": TARGET_TRIALS * cpu / min(workers, os.cpu_count() or 1) / 60.0,
         "success": sum(r["success"] for r in recs), "errors": sum(1 for r in recs if r.get("error")),
         "sim_s_per_trial": sim_s, "cpu_s_per_trial": cpu,
         "sim_s_per_cpu_s": sim_s / cpu if cpu > 0 else None,
         "breakdown_cpu_s_per_trial": parts,
-        "breakdown_fraction": {k: v / cpu for k, v in parts.items()} if cpu > 0 else {},
+        "breakdown_fraction": {k: parts[k] / cpu for k in headline if k in parts} if cpu > 0 else {},
         "trial_wall_s": [r.get("wall_s") for r in recs],
     }
 
@@ -85,8 +88,9 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(out))
     else:
         for task, r in out["tasks"].items():
-            parts = ", ".join(f"{k} {v:.1f}" for k, v in sorted(r["breakdown_cpu_s_per_trial"].items(), key=lambda kv: -kv[1]))
+            parts = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["breakdown_fraction"].items())
             print(f"{task}: {r['rollouts_per_hour']:.0f} rollouts/h ({r['trials']} trials, {r['workers']} workers, "
-                  f"{r['wall_s']:.0f} s wall, load {r['load_avg_1min_start']:.1f}); 20 trials ~{r['projected_20_trials_min']:.1f} min; "
+                  f"{r['wall_s']:.0f} s wall, load {r['load_avg_1min_start']:.1f}); 20 trials ~{r['projected_20_trials_min']:.1f} min "
+                  f"(~{r['projected_20_trials_min_from_cpu']:.1f} min from CPU s on free cores); "
                   f"per trial {r['sim_s_per_trial']:.1f} sim s, {r['cpu_s_per_trial']:.1f} CPU s ({parts})")
     return 0

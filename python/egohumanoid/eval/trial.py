@@ -47,8 +47,10 @@ def _load(path: Path) -> dict | None:
 def _breakdown(sim: dict | None, client: dict | None, cpu: dict) -> dict:
     """CPU seconds by part: physics, rendering and the task monitor (process CPU time inside the sim), policy
     (the client's inference time), controller (its process), sim_startup (imports and scene build
-    before the first step), transport_and_other (the rest of the sim's loop and of the client's CPU:
-    LCM encode/publish/receive, lock-step waits, observation FK, the client's own start-up)."""
+    before the first step), sim_transport_and_loop (the rest of the sim's CPU: LCM encode/publish/
+    receive of 500 Hz state and 20 Hz images, the lock-step protocol), client_transport_and_other (the
+    client's CPU outside inference: LCM receive, image decode, observation FK, its start-up), and
+    transport = the sum of those two."""
     out: dict = {}
     if sim:
         parts = sim.get("cpu_parts_s") or {}
@@ -61,10 +63,13 @@ def _breakdown(sim: dict | None, client: dict | None, cpu: dict) -> dict:
         out["policy"] = float(inf.get("n", 0)) * float(inf.get("mean", 0.0)) * 1e-3
     if cpu.get("controller") is not None:
         out["controller"] = cpu["controller"]
-    if cpu.get("sim") is not None and cpu.get("client") is not None and "physics" in out and "policy" in out:
-        sim_loop = cpu["sim"] - out["sim_startup"] - out["physics"] - out["rendering"] - out["task_monitor"]
-        out["transport_and_other"] = max(0.0, sim_loop) + \
-            max(0.0, cpu["client"] - out["policy"])
+    if cpu.get("sim") is not None and "physics" in out:
+        out["sim_transport_and_loop"] = max(0.0, cpu["sim"] - out["sim_startup"] - out["physics"] - out["rendering"]
+                                            - out["task_monitor"])
+    if cpu.get("client") is not None and "policy" in out:
+        out["client_transport_and_other"] = max(0.0, cpu["client"] - out["policy"])
+    if "sim_transport_and_loop" in out and "client_transport_and_other" in out:
+        out["transport"] = out["sim_transport_and_loop"] + out["client_transport_and_other"]
     return out
 
 
