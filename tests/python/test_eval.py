@@ -219,6 +219,22 @@ def test_same_seed_same_result(tmp_path):
         assert a[k] == b[k], k
 
 
+def _processes_of_eval(pid: int) -> list[int]:
+    """Live processes started by the eval ``pid`` (their environment names it)."""
+    tag = f"EGOHUMANOID_EVAL_PID={pid}".encode()
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                env = open(f"/proc/{d}/environ", "rb").read().split(b"\0")
+                stat = open(f"/proc/{d}/stat").read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if tag in env and stat[0] != "Z":
+                out.append(int(d))
+    return out
+
+
 @needs_model
 @pytest.mark.integration
 @pytest.mark.slow
@@ -233,10 +249,13 @@ def test_interrupted_eval_resumes_and_skips_finished_trials(tmp_path):
         assert p.poll() is None, p.communicate()
         assert time.monotonic() - t0 < 300
         time.sleep(0.1)
-    p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
+    p.send_signal(signal.SIGKILL)          # the hardest interruption: no clean-up by the eval itself
+    p.communicate(timeout=60)
+    t0 = time.monotonic()
+    while _processes_of_eval(p.pid):       # its trials' processes die with it (parent-death signals)
+        assert time.monotonic() - t0 < 60, f"processes of the killed eval still run: {_processes_of_eval(p.pid)}"
+        time.sleep(0.5)
     first = read_records(jsonl)
-    assert p.returncode == 130 or len(first) == 3, err      # (it may have finished in between)
     assert 1 <= len(first) <= 3
     r = _eval(out, *args)
     recs = read_records(jsonl)

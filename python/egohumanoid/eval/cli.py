@@ -79,8 +79,8 @@ def _summary_line(recs: dict[str, list[dict]]) -> str:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.eval.report import write_outputs
-    from egohumanoid.eval.runner import TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs, read_records
-    from egohumanoid.eval.runner import _rewrite
+    from egohumanoid.eval.runner import (TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs,
+                                         read_records, rewrite_records)
     from egohumanoid.eval.starts import trial_starts
     from egohumanoid.tasks.config import check_task, default_config
     try:
@@ -103,7 +103,7 @@ def main(args: argparse.Namespace) -> int:
     records = read_records(path)
     errored = [r for r in records if r.get("error")]
     records = [r for r in records if not r.get("error")]
-    _rewrite(path, records)          # drops a torn last line (and errored trials, run again) before appending
+    rewrite_records(path, records)          # drops a torn last line (and errored trials, run again) before appending
     jobs = pending_jobs(plan, records)
     by_pol = {lab: [r for r in records if r["policy_label"] == lab] for lab, _ in policies}
     if records or errored:

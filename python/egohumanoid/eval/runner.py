@@ -68,7 +68,7 @@ def read_records(path: Path) -> list[dict]:
     return out
 
 
-def _rewrite(path: Path, records: list[dict]) -> None:
+def rewrite_records(path: Path, records: list[dict]) -> None:
     tmp = path.with_suffix(".tmp")
     tmp.write_text("".join(json.dumps(r) + "\n" for r in records))
     tmp.replace(path)
@@ -120,6 +120,7 @@ class Runner:
         self.plan, self.on_record = plan, on_record
         self.running: dict[int, tuple[subprocess.Popen, dict, Path]] = {}
         self.env = {k: v for k, v in os.environ.items() if k != netns.ENV}   # each trial makes its own namespace
+        self.env["EGOHUMANOID_EVAL_PID"] = str(os.getpid())
 
     def _start(self, slot: int, job: dict) -> None:
         d = Path(job["run_dir"])

@@ -157,6 +157,21 @@ def _video(req: dict, spec: RunSpec, run_dir: Path) -> dict:
             "referee": {**check, "cpu_s": time.process_time() - t0}}
 
 
+def _die_with_eval() -> None:
+    """SIGTERM this trial when the eval that started it dies (even by SIGKILL). Set here, after the
+    namespace: entering a user namespace clears a parent-death signal set before it. The eval is
+    this process's parent (the namespace wrapper execs into this process)."""
+    import ctypes
+    import signal
+    want = os.environ.get("EGOHUMANOID_EVAL_PID")
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)     # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if want and os.getppid() != int(want):       # the eval died before the prctl
+        raise SystemExit(143)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m egohumanoid.eval.trial", description=__doc__.splitlines()[0])
     p.add_argument("--request", required=True, help="the trial as JSON (eval/runner.py writes it)")
@@ -169,6 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     import signal
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, _term)
+    _die_with_eval()
     rec = run_trial(json.loads(a.request))
     tmp = a.result.with_suffix(".tmp")
     tmp.write_text(json.dumps(rec))
