@@ -251,10 +251,6 @@ def test_interrupted_eval_resumes_and_skips_finished_trials(tmp_path):
         time.sleep(0.1)
     p.send_signal(signal.SIGKILL)          # the hardest interruption: no clean-up by the eval itself
     p.communicate(timeout=60)
-    t0 = time.monotonic()
-    while _processes_of_eval(p.pid):       # its trials' processes die with it (parent-death signals)
-        assert time.monotonic() - t0 < 60, f"processes of the killed eval still run: {_processes_of_eval(p.pid)}"
-        time.sleep(0.5)
     first = read_records(jsonl)
     assert 1 <= len(first) <= 3
     r = _eval(out, *args)
@@ -303,3 +299,31 @@ def test_bench_eval_refuses_a_task_without_an_oracle():
     r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "eval", "--tasks", "no_such_task"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "no oracle for no_such_task" in r.stderr
+
+
+@needs_model
+@pytest.mark.integration
+@pytest.mark.slow
+def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path):
+    """SIGKILL the eval during an oracle trial (~20 sim s): the trial's processes (controller, sim,
+    client in their namespace) stop within seconds instead of running the trial to its end."""
+    p = subprocess.Popen([sys.executable, "-m", "egohumanoid.cli", "eval", "--out", str(tmp_path / "ev"), "--task",
+                          "pillow_placement", "--policy", "oracle", "--trials", "1", "--workers", "1"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, MUJOCO_GL="egl"))
+    sim_log = tmp_path / "ev" / "runs" / "oracle" / "0000" / "sim.log"
+    t0 = time.monotonic()
+    while not (sim_log.exists() and len(_processes_of_eval(p.pid)) >= 4):    # trial, controller, client, sim
+        assert p.poll() is None and time.monotonic() - t0 < 300
+        time.sleep(0.2)
+    time.sleep(2.0)
+    p.kill()
+    p.wait(timeout=30)
+    t0 = time.monotonic()
+    try:
+        while _processes_of_eval(p.pid):
+            assert time.monotonic() - t0 < 20, f"processes of the killed eval still run: {_processes_of_eval(p.pid)}"
+            time.sleep(0.2)
+    finally:
+        for pid in _processes_of_eval(p.pid):     # do not leave them running when the test fails
+            os.kill(pid, signal.SIGKILL)
+    assert not (tmp_path / "ev" / "runs" / "oracle" / "0000" / "result.json").exists(), "the trial was cut short"

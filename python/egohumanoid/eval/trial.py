@@ -158,9 +158,10 @@ def _video(req: dict, spec: RunSpec, run_dir: Path) -> dict:
 
 
 def _die_with_eval() -> None:
-    """SIGTERM this trial when the eval that started it dies (even by SIGKILL). Set here, after the
-    namespace: entering a user namespace clears a parent-death signal set before it. The eval is
-    this process's parent (the namespace wrapper execs into this process)."""
+    """SIGTERM this trial when the eval that started it dies (even by SIGKILL). The eval's runner sets
+    the parent-death signal before exec already; it is set again here, in the process that runs the
+    trial (the namespace wrapper execs into it, so the eval stays its parent), in case the wrapper's
+    credential change cleared it, and an eval that died before this point ends the trial now."""
     import ctypes
     import signal
     want = os.environ.get("EGOHUMANOID_EVAL_PID")
