@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
@@ -61,6 +61,17 @@ class ExportItem:
     source: str                                       # "robot" or "human"
     frames: Callable[[], Iterable[np.ndarray]]        # yields T RGB uint8 frames (any size)
     name: str = ""
+    tags: dict = field(default_factory=dict)          # per-episode tags (scene style, operator tier ...),
+                                                      # stored in the episode's metadata row
+
+
+def episode_tags(item: ExportItem) -> dict:
+    """The tags of an episode's metadata row (never overriding LeRobot's own keys)."""
+    own = {"episode_index", "tasks", "length", "source"}
+    bad = sorted(k for k in item.tags if k in own or not isinstance(k, str))
+    if bad:
+        raise ExportError(f"episode {item.name}: tag names {bad} clash with LeRobot's episode keys")
+    return dict(item.tags)
 
 
 def resize_frame(img: np.ndarray, size: int = IMAGE_SIZE, mode: str = "stretch") -> np.ndarray:
@@ -229,7 +240,8 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
                   "index": _stats(np.arange(total, total + t)), "task_index": _stats(np.full(t, ti)),
                   IMAGE_KEY: _image_stats(samples)}
             ep_stats.append({"episode_index": e, "stats": st})
-            episodes.append({"episode_index": e, "tasks": [item.task], "length": t, "source": item.source})
+            episodes.append({"episode_index": e, "tasks": [item.task], "length": t, "source": item.source,
+                             **episode_tags(item)})
             total += t
             if progress is not None:
                 progress(e)

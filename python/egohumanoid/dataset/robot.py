@@ -1,0 +1,137 @@
+"""One robot teleoperation episode through the real stack: ``build_robot_episode(RobotJob)``.
+
+1. generate: the trial's lab scene (tasks/scene.py), then a lock-step ``egohumanoid run`` of the
+   C++ controller, the MuJoCo fake G1 and the policy client driving the simulated teleoperator
+   (demos/teleop.py) of the job's tier, recorded to ``OUT/run/lcm.log`` (robot state, commands,
+   head-camera frames);
+2. score: the referee re-simulates the recorded commands and runs the stage detectors
+   (tasks/referee.py); an episode that does not succeed is kept out (``ok`` False, the reason kept);
+3. align: the robot-log reader and aligner (100 Hz state -> 20 Hz actions: the labels are what
+   the robot did), cut 1 s after the last stage succeeded, saved as ``OUT/aligned.npz``;
+4. video: the head-camera frame of every aligned step as ``OUT/ego.mp4`` (what the exporter writes).
+
+``OUT/outcome.json`` (jobs.py) is written last: a job whose outcome exists is finished (resume).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from egohumanoid import spec
+from egohumanoid.dataset.jobs import EpisodeOutcome, RobotJob, load_outcome
+
+TAIL_S = 1.0          # aligned steps kept after the last stage succeeded [s]
+TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
+
+
+def run_duration_s(task: str) -> float:
+    """Simulated seconds per episode: the task's time limit (the trial ends there anyway)."""
+    from egohumanoid.tasks.config import default_config
+    return float(default_config().task(task).time_limit_s)
+
+
+def _cli(*args: str, env: dict, timeout: float) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "egohumanoid.cli", *args], capture_output=True, text=True,
+                          env=env, timeout=timeout)
+
+
+def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict) -> dict:
+    """A lock-step ``egohumanoid run`` in the task scene, recorded to ``run_dir``; its report."""
+    from egohumanoid.tasks.oracle_steps import SCENE_ENV
+    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **{SCENE_ENV: str(scene)}, **env_extra)
+    if run_dir.exists():            # a run cut short by an interruption: redo it
+        shutil.rmtree(run_dir)
+    r = _cli("run", "--scene", f"file:{scene}", "--lockstep", "--duration", f"{duration_s:g}", "--policy", policy,
+             "--record", str(run_dir), "--no-plot", "--json", env=env, timeout=60 + 20 * duration_s)
+    if r.returncode != 0:
+        raise RuntimeError(f"egohumanoid run failed (status {r.returncode}): {(r.stderr or r.stdout)[-1500:]}")
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def trim(ep, t_end_s: float):
+    """The aligned episode up to ``t_end_s`` (recording clock) inclusive."""
+    from egohumanoid.align.episode import AlignedEpisode, Flag
+    n = max(2, int(np.searchsorted(ep.timestamps_s, t_end_s, side="right")))
+    if n >= len(ep):
+        return ep
+    kw = {k: getattr(ep, k)[:n] for k in ("actions", "timestamps_s", "frame_index", "wrist_poses", "flags")}
+    for k in ("velocities", "grasp_signal", "base_poses"):
+        v = getattr(ep, k)
+        kw[k] = None if v is None else v[:n]
+    kw["flags"] = kw["flags"].copy()
+    kw["flags"][-1] |= np.uint8(Flag.FINAL_STEP)
+    return AlignedEpisode(source=ep.source, meta=dict(ep.meta), **kw)
+
+
+def write_step_video(rec, ep, path: Path) -> int:
+    """The camera frame of every aligned step, as an mp4 at the action rate."""
+    from egohumanoid.data.video import write_mp4
+    tmp = path.with_name(f".{path.name}.tmp.mp4")
+    n = write_mp4(tmp, rec.camera_frames(ep.frame_index), spec.RATE_HZ)
+    tmp.replace(path)
+    return n
+
+
+def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> EpisodeOutcome:
+    """Generate, score, align and store one robot episode; see the module docstring."""
+    from egohumanoid.align.actions import align_robot_episode
+    from egohumanoid.data.robot_lcm import read_robot_log
+    from egohumanoid.demos.teleop import TELEOP_ENV, get_tier
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.tasks.config import default_config
+    from egohumanoid.tasks.referee import referee
+    from egohumanoid.tasks.scene import write_task_scene
+
+    get_tier(job.tier)                                  # a bad tier fails before minutes of simulation
+    done = load_outcome(job.out_dir)
+    if done is not None:
+        return done
+    out = Path(job.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    secs: dict[str, float] = {}
+    t0 = time.monotonic()
+    scene = write_task_scene(out, job.task, "lab", job.trial_seed)
+    style = default_config().family(job.task).lab
+    run_dir = out / "run"
+    record_run(scene, run_dir, TELEOP_POLICY, duration_s or run_duration_s(job.task),
+               {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"})
+    secs["generate"] = time.monotonic() - t0
+    t0 = time.monotonic()
+    result, _check = referee(run_dir)
+    secs["score"] = time.monotonic() - t0
+    stages = result.as_dict()["stages"]
+    base = dict(kind="robot", task=job.task, style=style, trial_seed=job.trial_seed, stages=stages, tier=job.tier)
+    if not result.success:
+        f = result.failure or {}
+        reason = f"stage {f.get('stage')} failed: {f.get('reason')} at {f.get('t_s', 0):.1f} s" if f else result.ended
+        outcome = EpisodeOutcome(ok=False, reason=reason, seconds_per_stage=secs, **base)
+        outcome.save(out)
+        return outcome
+    t0 = time.monotonic()
+    t_wire0 = load_sim_config().lockstep.start_time_us * 1e-6
+    ep = trim(align_robot_episode(run_dir), t_wire0 + result.t_end_s + TAIL_S)
+    ep.meta.update({"task": job.task, "style": style, "tier": job.tier, "trial_seed": job.trial_seed,
+                    "scene": str(scene), "stages": stages, "stage_times_s": result.as_dict()["stage_times_s"],
+                    "instruction": default_config().task(job.task).instruction})
+    aligned = out / "aligned.npz"
+    ep.save(out / ".aligned.tmp.npz")
+    (out / ".aligned.tmp.npz").replace(aligned)
+    secs["align"] = time.monotonic() - t0
+    t0 = time.monotonic()
+    video = out / "ego.mp4"
+    n = write_step_video(read_robot_log(run_dir), ep, video)
+    if n != len(ep):
+        raise RuntimeError(f"{video}: {n} frames for {len(ep)} steps")
+    secs["video"] = time.monotonic() - t0
+    outcome = EpisodeOutcome(ok=True, aligned_path=aligned, video_path=video, frames=len(ep), seconds_per_stage=secs,
+                             **base)
+    outcome.save(out)
+    return outcome

@@ -1,0 +1,307 @@
+"""A simulated VR teleoperator: the task oracle's plan, executed the way a person on a teleop rig
+executes it (reaction delays, overshoot and correction, pauses, stop-pose variance, slower fine
+motions), in two operator tiers (config/teleop.yaml: proficient / mixed, as robomimic's PH / MH).
+
+``TeleopPolicy(oracle, tier, seed)`` wraps any oracle built from ``Walk`` / ``ScriptStep`` steps
+(tasks/oracle_steps.py; every entry of tasks.oracle ``ORACLES``): each ``Walk`` becomes a
+``TeleopWalk`` (goal offset, reaction before moving, coasting past the stop once, mid-walk pauses;
+still closed loop, so the operator corrects), each ``ScriptStep`` gets its actions perturbed by
+``perturb_script`` when it is built. Steps of other kinds run unchanged. The same (oracle, tier,
+seed) gives the same commands for the same observations, so a lock-step run is reproducible.
+
+The noise is in the executed commands only; the dataset's labels are what the robot then did
+(``egohumanoid align actions`` on the run's LCM log).
+
+Use: ``EGOHUMANOID_TASK_SCENE=PATH EGOHUMANOID_TELEOP=mixed:7 egohumanoid run --scene file:PATH
+--lockstep --record DIR --policy python:egohumanoid.demos.teleop:from_env``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from egohumanoid import spec
+from egohumanoid.config import ConfigError, load_dataclass
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy.base import Observation
+from egohumanoid.tasks.oracle_steps import SCENE_ENV, ScriptStep, TaskOracle, Walk
+
+TELEOP_ENV = "EGOHUMANOID_TELEOP"
+Range = tuple[float, float]
+_STEP = spec.STEP_PERIOD_S
+#: the continuous action dimensions (wrist deltas, delta height): what motions and stretches act on
+_CONT = np.r_[np.arange(spec.LEFT_WRIST.start, spec.LEFT_WRIST.stop),
+              np.arange(spec.RIGHT_WRIST.start, spec.RIGHT_WRIST.stop), spec.DELTA_HEIGHT]
+
+
+@dataclass(frozen=True)
+class Tier:
+    reaction_s: Range = (0.2, 0.5)
+    fine_slowdown: Range = (1.0, 1.0)
+    overshoot_p: float = 0.0
+    overshoot_frac: Range = (0.0, 0.0)
+    correction_s: Range = (0.3, 0.5)
+    wrist_stop_sigma_m: float = 0.0
+    pause_p: float = 0.0
+    pause_s: Range = (0.2, 0.6)
+    walk_overshoot_s: Range = (0.0, 0.0)
+    walk_pause_rate_hz: float = 0.0
+    stop_sigma_frac: float = 0.0
+
+
+@dataclass(frozen=True)
+class TeleopConfig:
+    tiers: dict
+    rate_margin: float = 0.9
+
+
+@lru_cache(maxsize=4)
+def load_teleop_config(path: str | None = None) -> TeleopConfig:
+    p = Path(path) if path else CONFIG_DIR / "teleop.yaml"
+    data = yaml.safe_load(p.read_text()) or {}
+    tiers = {k: load_dataclass(Tier, v, f"{p.name}:tiers.{k}") for k, v in (data.pop("tiers", None) or {}).items()}
+    if not tiers:
+        raise ConfigError(f"{p}: no operator tiers under 'tiers:'")
+    margin = data.pop("rate_margin", 0.9)
+    if data:
+        raise ConfigError(f"{p}: unknown keys {sorted(data)} (known: tiers, rate_margin)")
+    if not 0 < float(margin) <= 1:
+        raise ConfigError(f"{p}: rate_margin must be in (0, 1], got {margin}")
+    return TeleopConfig(tiers=tiers, rate_margin=float(margin))
+
+
+def get_tier(name: str, cfg: TeleopConfig | None = None) -> Tier:
+    cfg = cfg or load_teleop_config()
+    if name not in cfg.tiers:
+        raise ValueError(f"unknown operator tier '{name}' (config/teleop.yaml tiers: {', '.join(cfg.tiers)})")
+    return cfg.tiers[name]
+
+
+def _u(rng: np.random.Generator, r: Range) -> float:
+    return float(rng.uniform(r[0], r[1]))
+
+
+def _min_jerk(n: int) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, n + 1)
+    return np.diff(10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+
+
+def _still(n: int, grip: np.ndarray) -> np.ndarray:
+    a = np.zeros((max(1, n), spec.ACTION_DIM), np.float32)
+    a[:, spec.GRIPPER] = grip
+    return a
+
+
+def _steps(seconds: float) -> int:
+    return max(1, int(round(seconds / _STEP)))
+
+
+def _segments(a: np.ndarray) -> list[np.ndarray]:
+    """Runs of rows with the same kind: (moving or still, grippers, locomotion bins)."""
+    moving = np.any(a[:, _CONT] != 0, axis=1)
+    key = np.column_stack([moving, a[:, spec.GRIPPER], a[:, spec.LOCOMOTION]])
+    cut = np.flatnonzero(np.any(key[1:] != key[:-1], axis=1)) + 1
+    return np.split(a, cut)
+
+
+def _stretch(seg: np.ndarray, factor: float) -> np.ndarray:
+    """The same displacement over ``factor`` times as many steps (cumulative path resampled)."""
+    n = len(seg)
+    m = max(1, int(round(n * factor)))
+    if m == n:
+        return seg
+    path = np.vstack([np.zeros(len(_CONT)), np.cumsum(seg[:, _CONT].astype(float), axis=0)])
+    x = np.linspace(0.0, n, m + 1)
+    new = np.column_stack([np.interp(x, np.arange(n + 1), path[:, j]) for j in range(len(_CONT))])
+    out = np.repeat(seg[:1], m, axis=0)
+    out[:, _CONT] = np.diff(new, axis=0)
+    return out
+
+
+def _wrist_cols(hand: int) -> np.ndarray:
+    sl = spec.WRISTS[hand]
+    return np.arange(sl.start, sl.start + 3)
+
+
+def _overshoot(seg: np.ndarray, tier: Tier, rng: np.random.Generator) -> list[np.ndarray]:
+    """An arm move that goes ``e`` too far, then a corrected move back to (near) the goal."""
+    e = _u(rng, tier.overshoot_frac)
+    over = seg.copy()
+    corr = _still(_steps(_u(rng, tier.correction_s)), seg[0, spec.GRIPPER])
+    inc = _min_jerk(len(corr))[:, None]
+    for h in (0, 1):
+        cols = _wrist_cols(h)
+        d = seg[:, cols].sum(axis=0)
+        if not np.any(d):
+            continue
+        over[:, cols] *= 1.0 + e
+        back = -e * d + rng.normal(0.0, tier.wrist_stop_sigma_m, 3)
+        corr[:, cols] = inc * back
+    return [over, corr]
+
+
+def _rate_limit(a: np.ndarray, margin: float, bounds: tuple[float, float, float]) -> np.ndarray:
+    """Rows whose per-step delta exceeds ``margin`` x the controller's chunk bounds, spread over more steps."""
+    bt, br, bh = (margin * b for b in bounds)
+    rows = []
+    for r in a:
+        ratio = max([np.linalg.norm(r[sl.start:sl.start + 3]) / bt for sl in spec.WRISTS]
+                    + [np.linalg.norm(r[sl.start + 3:sl.stop]) / br for sl in spec.WRISTS]
+                    + [abs(r[spec.DELTA_HEIGHT]) / bh])
+        k = int(math.ceil(ratio)) if ratio > 1 else 1
+        if k == 1:
+            rows.append(r[None])
+        else:
+            part = np.repeat(r[None], k, axis=0)
+            part[:, _CONT] /= k
+            rows.append(part)
+    return np.concatenate(rows).astype(np.float32)
+
+
+def chunk_bounds() -> tuple[float, float, float]:
+    c = (yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text()) or {}).get("chunk") or {}
+    return (float(c.get("max_wrist_translation_m", 0.05)), float(c.get("max_wrist_rotation_rad", 0.35)),
+            float(c.get("max_delta_height_m", 0.03)))
+
+
+def perturb_script(actions: np.ndarray, tier: Tier, rng: np.random.Generator, margin: float = 0.9,
+                   bounds: tuple[float, float, float] | None = None) -> np.ndarray:
+    """The oracle's open-loop (T, 18) script as an operator executes it: a reaction hold first and
+    before every gripper change, arm/height motions slowed, some overshot and corrected (ending
+    within ``wrist_stop_sigma_m`` of the goal), pauses between segments; within the chunk bounds."""
+    a = spec.validate_actions(actions)
+    if len(a) == 0:
+        return a
+    out = [_still(_steps(_u(rng, tier.reaction_s)), a[0, spec.GRIPPER])]
+    prev_grip = a[0, spec.GRIPPER]
+    for i, seg in enumerate(_segments(a)):
+        grip = seg[0, spec.GRIPPER]
+        if i > 0 and rng.random() < tier.pause_p:
+            out.append(_still(_steps(_u(rng, tier.pause_s)), prev_grip))
+        if np.any(grip != prev_grip):
+            out.append(_still(_steps(_u(rng, tier.reaction_s)), prev_grip))
+        if np.any(seg[:, _CONT] != 0):
+            seg = _stretch(seg, _u(rng, tier.fine_slowdown))
+            moves_wrist = np.any(seg[:, np.r_[_wrist_cols(0), _wrist_cols(1)]] != 0)
+            if moves_wrist and rng.random() < tier.overshoot_p:
+                out += _overshoot(seg, tier, rng)
+            else:
+                out.append(seg)
+        else:
+            out.append(seg)
+        prev_grip = grip
+    return _rate_limit(np.concatenate(out), margin, bounds or chunk_bounds())
+
+
+class TeleopWalk(Walk):
+    """A ``Walk`` driven by an operator: the goal offset by the stop-pose variance, a reaction delay
+    before each start, coasting past the first stop (then the closed loop corrects), random pauses."""
+
+    @classmethod
+    def wrap(cls, w: Walk, tier: Tier, rng: np.random.Generator) -> TeleopWalk:
+        tw = cls.__new__(cls)
+        tw.__dict__.update(w.__dict__)
+        tw.tier, tw.rng = tier, rng
+        sx, sy = tier.stop_sigma_frac * np.asarray(w.tol)
+        tw.xy = w.xy + rng.normal(0.0, 1.0, 2).clip(-2, 2) * (sx, sy)     # (a forward/sideways split is
+        tw.yaw = w.yaw + float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))  # close enough in xy)
+        tw.offset_xy, tw.offset_yaw = tw.xy - w.xy, tw.yaw - w.yaw
+        tw._hold_until = tw._coast_until = None
+        tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
+        tw._t_prev = None
+        return tw
+
+    def _row(self, bins) -> np.ndarray:
+        row = np.zeros(spec.ACTION_DIM, np.float32)
+        row[spec.GRIPPER] = self.grip
+        row[spec.LOCOMOTION] = bins
+        return row
+
+    def row(self, obs: Observation) -> np.ndarray | None:
+        t = float(obs.timestamp_us) * 1e-6
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        if self._hold_until is None and not self._armed and not any(self._last) and self.frames == 0:
+            self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True   # reacting to the cue
+        if self._hold_until is not None and t < self._hold_until:
+            return self._row((0, 0, 0))
+        self._hold_until = None
+        if self._coast_until is not None and t < self._coast_until:
+            self.settle = 0
+            return self._row(self._last)
+        self._coast_until = None
+        r = super().row(obs)
+        if r is None:
+            return None
+        bins = r[spec.LOCOMOTION].copy()
+        if any(bins) and not any(self._last) and not self._armed:          # about to start: react first
+            self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True
+            return self._row((0, 0, 0))
+        if any(bins) and self.rng.random() < self.tier.walk_pause_rate_hz * dt:   # a mid-walk pause
+            self._hold_until, self._armed = t + _u(self.rng, self.tier.pause_s), True
+            self._last[:] = 0
+            return self._row((0, 0, 0))
+        if not any(bins) and any(self._last) and not self._coasted:        # should stop: coasts on once
+            self._coasted = True
+            d = _u(self.rng, self.tier.walk_overshoot_s)
+            if d > 0:
+                self._coast_until = t + d
+                self.settle = 0
+                return self._row(self._last)
+        if any(bins):
+            self._armed = False
+        self._last = bins
+        return r
+
+
+class TeleopPolicy:
+    """An operator of one tier executing the oracle's plan; see the module docstring."""
+
+    def __init__(self, oracle: TaskOracle, tier: str, seed: int, cfg: TeleopConfig | None = None):
+        self.cfg = cfg or load_teleop_config()
+        self.oracle, self.tier_name, self.tier, self.seed = oracle, tier, get_tier(tier, self.cfg), int(seed)
+        self.name = f"teleop:{tier}:{oracle.task}"
+        self.reset()
+
+    def reset(self) -> None:
+        self.oracle.reset()
+        rngs = [np.random.default_rng(s) for s in np.random.SeedSequence([self.seed, 0x7E1E]).spawn(len(self.oracle.queue))]
+        self.oracle.queue = [self._wrap(step, rng) for step, rng in zip(self.oracle.queue, rngs)]
+
+    def _wrap(self, step, rng):
+        if isinstance(step, Walk):
+            return TeleopWalk.wrap(step, self.tier, rng)
+        if isinstance(step, ScriptStep):
+            build, tier, margin = step.build, self.tier, self.cfg.rate_margin
+            return ScriptStep(lambda obs: perturb_script(build(obs), tier, rng, margin))
+        return step
+
+    def infer(self, observation: Observation) -> np.ndarray:
+        return self.oracle.infer(observation)
+
+
+def parse_teleop(value: str) -> tuple[str, int]:
+    tier, sep, seed = value.partition(":")
+    try:
+        return tier, int(seed)
+    except ValueError:
+        raise ValueError(f"{TELEOP_ENV}={value!r}: use TIER:SEED (e.g. proficient:3)") from None
+
+
+def from_env() -> TeleopPolicy:
+    """The operator for the scene named by ``EGOHUMANOID_TASK_SCENE``, tier and seed from
+    ``EGOHUMANOID_TELEOP=TIER:SEED``."""
+    from egohumanoid.tasks.oracle import from_env as oracle_from_env
+    value = os.environ.get(TELEOP_ENV)
+    if not value:
+        raise ValueError(f"the teleoperator reads {TELEOP_ENV}=TIER:SEED (tiers: {', '.join(load_teleop_config().tiers)}) "
+                         f"and the scene file named by {SCENE_ENV}")
+    tier, seed = parse_teleop(value)
+    return TeleopPolicy(oracle_from_env(), tier, seed)
