@@ -24,11 +24,13 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("bench", "view"): ("egohumanoid.bench.view", "view-alignment quality and speed against ground truth"),
     ("bench", "policy"): ("egohumanoid.bench.policy", "local VLA inference time per chunk, per part"),
     ("bench", "serve"): ("egohumanoid.bench.serve", "openpi-protocol round trip against a local policy call"),
+    ("bench", "dataset"): ("egohumanoid.bench.dataset", "dataset build throughput: episodes per hour per stage"),
     ("bench", "bridge"): ("egohumanoid.bench.bridge", "DDS bridge: LCM joint command -> LowCmd_ latency and rate"),
     ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
     ("export", "lerobot"): ("egohumanoid.dataset.export_cli", "write a LeRobot v2.1 dataset"),
+    ("dataset", "build"): ("egohumanoid.dataset.build_cli", "robot + human episodes for the tasks -> LeRobot datasets"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
     (None, "tasks"): ("egohumanoid.tasks.cli", "the four evaluation tasks: write scene files, render pictures"),
 }
@@ -37,6 +39,7 @@ GROUP_HELP = {
     "bench": "benchmarks (JSON with --json)",
     "align": "human-to-humanoid alignment",
     "export": "dataset export",
+    "dataset": "demonstration datasets (robot teleoperation + human egocentric)",
     "model": "the project's G1 model",
 }
 

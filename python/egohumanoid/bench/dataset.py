@@ -1,0 +1,82 @@
+"""``egohumanoid bench dataset --json``: how many episodes per hour ``dataset build`` makes on this
+machine, per pipeline stage, from a small build (default: 2 robot teleoperation episodes of Pillow
+Placement, one per operator tier, and 2 human episodes when the human generator is installed).
+
+Stages: ``robot_generate`` (the lock-step run: controller + sim + client), ``robot_score`` (the
+referee's re-simulation and stage detectors), ``robot_align``, ``robot_video``, the human job's own
+stages, and ``export_*`` (LeRobot writing, per dataset). ``episodes_per_hour`` per stage is 3600 /
+(mean wall seconds per episode in that stage) with one worker; ``cpu_s`` is the build's CPU time
+(this process and its children). Wall times on a shared machine depend on its load: the load
+average is reported with them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--task", default="pillow_placement")
+    p.add_argument("--robot-episodes", type=int, default=2)
+    p.add_argument("--human-episodes", type=int, default=2)
+    p.add_argument("--format", dest="fmt", choices=("v2.1", "v3.0"), default="v2.1")
+    p.add_argument("--out", type=Path, default=None, help="keep the build here (default: a temporary folder)")
+
+
+def _cpu_s() -> float:
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path) -> dict:
+    from egohumanoid.dataset.build import BuildPlan, build, human_generator_missing
+    missing = human_generator_missing() if human_episodes else None
+    plan = BuildPlan(tasks=[task], robot_episodes=robot_episodes, human_episodes=0 if missing else human_episodes,
+                     seed=0, out=out, fmt=fmt, plot=False)
+    load0, cpu0, t0 = os.getloadavg()[0], _cpu_s(), time.monotonic()
+    r = build(plan, "local", 1)[task]
+    wall, cpu = time.monotonic() - t0, _cpu_s() - cpu0
+    counts = {"robot": r.ok["robot"] + r.failed["robot"], "human": r.ok["human"] + r.failed["human"]}
+    stages = {}
+    for stage, s in sorted(r.seconds.items()):
+        kind = "robot" if stage.startswith(("robot", "export_robot")) else "human"
+        n = counts[kind] if not stage.startswith("export") else r.ok[kind]
+        if n:
+            stages[stage] = {"seconds_per_episode": s / n, "episodes_per_hour": 3600.0 * n / s if s > 0 else None}
+    per_kind = {}
+    for kind in ("robot", "human"):
+        tot = sum(v["seconds_per_episode"] for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}")
+        if counts[kind]:
+            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "seconds_per_episode": tot,
+                              "episodes_per_hour_one_worker": 3600.0 / tot if tot else None}
+    return {"task": task, "format": fmt, "stages": stages, "per_kind": per_kind, "wall_s": wall, "cpu_s": cpu,
+            "cpus": os.cpu_count(), "load_average_start": load0, "load_average_end": os.getloadavg()[0],
+            "human_skipped": missing, "errors": r.errors, "failures": r.failures}
+
+
+def main(args) -> int:
+    if args.out is not None:
+        res = measure(args.task, args.robot_episodes, args.human_episodes, args.fmt, args.out.resolve())
+    else:
+        with tempfile.TemporaryDirectory(prefix="bench-dataset-") as d:
+            res = measure(args.task, args.robot_episodes, args.human_episodes, args.fmt, Path(d))
+    if args.json:
+        print(json.dumps(res))
+    else:
+        for k, v in res["stages"].items():
+            print(f"{k:20s} {v['seconds_per_episode']:7.1f} s/episode  {v['episodes_per_hour'] or 0:7.0f} episodes/h")
+        for k, v in res["per_kind"].items():
+            print(f"{k}: {v['episodes']} episodes ({v['kept']} kept), {v['seconds_per_episode']:.1f} s each, "
+                  f"{v['episodes_per_hour_one_worker'] or 0:.0f} episodes/h with one worker")
+        print(f"wall {res['wall_s']:.0f} s, CPU {res['cpu_s']:.0f} s on {res['cpus']} cores, load average "
+              f"{res['load_average_start']:.1f} -> {res['load_average_end']:.1f}")
+        if res["human_skipped"]:
+            print(f"human: {res['human_skipped']}", file=sys.stderr)
+    return 0 if not res["errors"] else 1

@@ -1,0 +1,283 @@
+"""The work of ``egohumanoid dataset build``: plan the episodes, run them in parallel, export.
+
+Layout under OUT::
+
+    OUT/<task>/episodes/robot/<tier>-<seed>/   one robot job (dataset/robot.py): scene, run/, aligned.npz, ego.mp4
+    OUT/<task>/episodes/human/<style>-<seed>/  one human job (dataset/human.py)
+    OUT/<task>/robot/  OUT/<task>/human/       the LeRobot datasets (v2.1 or v3.0), norm_stats.json inside
+    OUT/<task>/dataset.png                     action distributions and sample frames (dataset/plot.py)
+    OUT/summary.json                           episodes, frames, yield and time per stage, per task
+
+Seeds: robot episode i of task T has trial seed ``S * 100000 + i``, human episode j ``S * 100000 +
+50000 + j``; robot tiers alternate over ``tiers``; human episode j uses style ``styles[j % K]``, the
+first K non-held-out generalized styles of the task (held-out styles are never used). A job whose
+``outcome.json`` exists is finished and reused (resume); an export is redone only when its set of
+episodes changed.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import logging
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob, RobotJob, load_outcome
+
+log = logging.getLogger(__name__)
+
+HUMAN_FN = "egohumanoid.dataset.human:build_human_episode"
+ROBOT_FN = "egohumanoid.dataset.robot:build_robot_episode"
+HUMAN_SEED_OFFSET = 50_000
+EXPORT_MANIFEST = "export.json"
+
+
+@dataclass
+class BuildPlan:
+    tasks: list[str]
+    robot_episodes: int = 50
+    human_episodes: int = 150
+    human_styles: int | None = None        # None: every non-held-out generalized style
+    seed: int = 0
+    out: Path = Path("datasets")
+    fmt: str = "v2.1"
+    tiers: tuple[str, ...] = ("proficient", "mixed")
+    depth: str = "sim"
+    human_fn: str = HUMAN_FN
+    robot_fn: str = ROBOT_FN
+    plot: bool = True
+
+
+@dataclass
+class TaskReport:
+    task: str
+    requested: dict = field(default_factory=lambda: {"robot": 0, "human": 0})
+    ok: dict = field(default_factory=lambda: {"robot": 0, "human": 0})
+    failed: dict = field(default_factory=lambda: {"robot": 0, "human": 0})     # kept out by the stage detectors
+    errors: list = field(default_factory=list)                               # jobs that could not run
+    frames: dict = field(default_factory=lambda: {"robot": 0, "human": 0})
+    seconds: dict = field(default_factory=dict)                              # pipeline stage -> summed wall s
+    failures: list = field(default_factory=list)                             # [(episode, reason)]
+    datasets: dict = field(default_factory=dict)
+    skipped: list = field(default_factory=list)                              # why a kind was not generated
+
+    def yield_(self, kind: str) -> float | None:
+        n = self.ok[kind] + self.failed[kind]
+        return self.ok[kind] / n if n else None
+
+    def as_dict(self) -> dict:
+        return {"task": self.task, "requested": self.requested, "ok": self.ok, "failed": self.failed,
+                "yield": {k: self.yield_(k) for k in ("robot", "human")}, "frames": self.frames,
+                "seconds_per_stage": self.seconds, "errors": self.errors, "failures": self.failures,
+                "datasets": self.datasets, "skipped": self.skipped}
+
+
+def resolve_fn(spec: str):
+    mod, _, attr = spec.partition(":")
+    return getattr(importlib.import_module(mod), attr)
+
+
+def human_generator_missing(spec: str = HUMAN_FN) -> str | None:
+    """Why the human generator cannot be used, or None when it can."""
+    try:
+        resolve_fn(spec)
+    except (ImportError, AttributeError) as e:
+        return (f"the human episode generator ({spec}) is not installed in this build ({type(e).__name__}: {e}); "
+                "human episodes are skipped")
+    return None
+
+
+def human_styles(task: str, k: int | None) -> list[str]:
+    from egohumanoid.tasks.config import default_config
+    styles = list(default_config().family(task).styles("generalized"))
+    if k is None:
+        return styles
+    if not 1 <= k <= len(styles):
+        raise ValueError(f"--human-styles must be 1..{len(styles)} for {task} (its non-held-out generalized styles)")
+    return styles[:k]
+
+
+def plan_jobs(plan: BuildPlan, task: str) -> tuple[list[RobotJob], list[HumanJob]]:
+    root = Path(plan.out) / task / "episodes"
+    base = plan.seed * 100_000
+    robots = []
+    for i in range(plan.robot_episodes):
+        tier = plan.tiers[i % len(plan.tiers)]
+        s = base + i
+        robots.append(RobotJob(task, s, tier, (root / "robot" / f"{tier}-{s}").resolve()))
+    humans = []
+    if plan.human_episodes:
+        styles = human_styles(task, plan.human_styles)
+        for j in range(plan.human_episodes):
+            st, s = styles[j % len(styles)], base + HUMAN_SEED_OFFSET + j
+            humans.append(HumanJob(task, st, s, (root / "human" / f"{st}-{s}").resolve(), plan.depth))
+    return robots, humans
+
+
+def run_job(fn_spec: str, job) -> EpisodeOutcome:
+    """One job in a worker (module-level: picklable for process pools and Ray)."""
+    done = load_outcome(job.out_dir)
+    if done is not None:
+        return done
+    Path(job.out_dir).mkdir(parents=True, exist_ok=True)
+    out = resolve_fn(fn_spec)(job)
+    if not isinstance(out, EpisodeOutcome):
+        raise TypeError(f"{fn_spec} returned {type(out).__name__}, not an EpisodeOutcome")
+    if load_outcome(job.out_dir) is None:
+        out.save(job.out_dir)
+    return out
+
+
+def _name(job) -> str:
+    return Path(job.out_dir).name
+
+
+def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, workers: int,
+             reports: dict[str, TaskReport]) -> dict[str, list[EpisodeOutcome]]:
+    """Run (kind, job) pairs; finished ones are reused. Returns the outcomes per task."""
+    from tqdm import tqdm
+
+    from egohumanoid.executors import make_executor
+    outcomes: dict[str, list[EpisodeOutcome]] = {t: [] for t in reports}
+    todo, bars = [], {}
+    for kind, job in jobs:
+        done = load_outcome(job.out_dir)
+        if done is not None:
+            outcomes[job.task].append(done)
+        else:
+            todo.append((plan.robot_fn if kind == "robot" else plan.human_fn, job))
+    for kind in ("robot", "human"):
+        n = sum(1 for k, _ in jobs if k == kind)
+        if n:
+            reused = sum(1 for o in outcomes.values() for x in o if x.kind == kind)
+            bars[kind] = tqdm(total=n, initial=reused, desc=f"{kind} episodes", unit="episode", file=sys.stderr,
+                              disable=None)
+    if todo:
+        with make_executor(executor, workers) as ex:
+            for (fn, job), res, err in ex.map_unordered(run_job, todo):
+                kind = "robot" if isinstance(job, RobotJob) else "human"
+                if err is not None:      # the job could not run: reported by name, the others go on
+                    reports[job.task].errors.append({"episode": f"{kind}/{_name(job)}", "error": f"{type(err).__name__}: {err}"})
+                else:
+                    outcomes[job.task].append(res)
+                bars[kind].update()
+                ok = sum(o.ok for o in outcomes[job.task] if o.kind == kind)
+                bars[kind].set_postfix_str(f"{job.task}: {ok} kept")
+    for b in bars.values():
+        b.close()
+    return outcomes
+
+
+def _frames(outcome: EpisodeOutcome, ep):
+    """A frame provider: the outcome's video, one frame per step or indexed like its source video."""
+    from egohumanoid.data.video import VideoFrames
+    if outcome.video_path is None:
+        raise FileNotFoundError(f"{outcome.aligned_path}: the episode has no video")
+    v = VideoFrames(outcome.video_path, recording_t0_ns=0, fps=20.0)
+    if len(v) == len(ep):
+        idx = np.arange(len(ep))
+    elif ep.frame_index.min() >= 0 and len(v) > int(ep.frame_index.max()):
+        idx = ep.frame_index
+    else:
+        raise ValueError(f"{outcome.video_path}: {len(v)} frames match neither the {len(ep)} steps nor the frame index")
+    return lambda: v.frames(idx)
+
+
+def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome], report: TaskReport) -> Path | None:
+    """Write one LeRobot dataset from the kept episodes (skipped when the same set is already there)."""
+    from tqdm import tqdm
+
+    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.data.lerobot import ExportItem, write_lerobot
+    from egohumanoid.data.lerobot_v3 import write_lerobot_v3
+    from egohumanoid.tasks.config import default_config
+    kept = sorted((o for o in outcomes if o.ok and o.kind == kind), key=lambda o: o.trial_seed)
+    out = Path(plan.out) / task / kind
+    if not kept:
+        return None
+    manifest = {"format": plan.fmt, "episodes": [str(o.aligned_path) for o in kept]}
+    mpath = Path(plan.out) / task / f"{kind}.{EXPORT_MANIFEST}"
+    if out.exists() and mpath.exists() and json.loads(mpath.read_text()) == manifest:
+        return out
+    instruction = default_config().task(task).instruction
+    items = []
+    for o in kept:
+        ep = AlignedEpisode.load(o.aligned_path)
+        tags = {"task_name": task, "scene_style": o.style, "operator_tier": o.tier, "trial_seed": o.trial_seed}
+        items.append(ExportItem(actions=ep.actions, task=instruction, source=kind, frames=_frames(o, ep),
+                                name=Path(o.aligned_path).parent.name, tags=tags))
+    t0 = time.monotonic()
+    writer = write_lerobot_v3 if plan.fmt == "v3.0" else write_lerobot
+    with tqdm(total=len(items), desc=f"export {task}/{kind} ({plan.fmt})", unit="episode", file=sys.stderr,
+              disable=None) as bar:
+        writer(items, out, force=True, progress=lambda e: bar.update())
+    report.seconds[f"export_{kind}"] = report.seconds.get(f"export_{kind}", 0.0) + time.monotonic() - t0
+    mpath.write_text(json.dumps(manifest))
+    return out
+
+
+def tally(report: TaskReport, outcomes: list[EpisodeOutcome]) -> None:
+    for o in outcomes:
+        if o.ok:
+            report.ok[o.kind] += 1
+            report.frames[o.kind] += o.frames
+        else:
+            report.failed[o.kind] += 1
+            report.failures.append({"episode": f"{o.kind}/{o.style}-{o.trial_seed}", "tier": o.tier, "reason": o.reason})
+        for stage, s in o.seconds_per_stage.items():
+            key = f"{o.kind}_{stage}"
+            report.seconds[key] = report.seconds.get(key, 0.0) + float(s)
+
+
+def build(plan: BuildPlan, executor: str = "local", workers: int = 1) -> dict[str, TaskReport]:
+    """Generate, score, align and export every task of the plan; returns a report per task."""
+    from egohumanoid.demos.teleop import get_tier
+    from egohumanoid.tasks.oracle import ORACLES
+    for t in plan.tiers:
+        get_tier(t)
+    if plan.fmt not in ("v2.1", "v3.0"):
+        raise ValueError(f"--format must be v2.1 or v3.0, got {plan.fmt!r}")
+    reports = {t: TaskReport(t) for t in plan.tasks}
+    human_missing = human_generator_missing(plan.human_fn) if plan.human_episodes else None
+    jobs: list[tuple[str, object]] = []
+    for task in plan.tasks:
+        robots, humans = plan_jobs(plan, task)
+        r = reports[task]
+        r.requested = {"robot": len(robots), "human": len(humans)}
+        if robots and task not in ORACLES and plan.robot_fn == ROBOT_FN:
+            r.skipped.append(f"robot: no task oracle for {task} yet (tasks.oracle ORACLES: {', '.join(ORACLES)}), "
+                             "so no teleoperator")
+            robots = []
+        if humans and human_missing:
+            r.skipped.append(f"human: {human_missing}")
+            humans = []
+        jobs += [("robot", j) for j in robots] + [("human", j) for j in humans]
+    for r in reports.values():
+        for s in r.skipped:
+            print(f"dataset build: {r.task}: {s}", file=sys.stderr)
+    outcomes = generate(plan, jobs, executor, workers, reports)
+    for task in plan.tasks:
+        r = reports[task]
+        tally(r, outcomes[task])
+        for kind in ("robot", "human"):
+            try:
+                path = export(plan, task, kind, outcomes[task], r)
+            except Exception as e:       # one dataset failing must not lose the others
+                r.errors.append({"episode": f"export {kind}", "error": f"{type(e).__name__}: {e}"})
+                continue
+            if path is not None:
+                r.datasets[kind] = str(path)
+        if plan.plot and r.datasets:
+            try:
+                from egohumanoid.dataset.plot import plot_dataset
+                t0 = time.monotonic()
+                r.datasets["plot"] = str(plot_dataset(Path(plan.out) / task / "dataset.png", task, outcomes[task]))
+                r.seconds["plot"] = time.monotonic() - t0
+            except Exception as e:       # noqa: BLE001 - the datasets stand without their picture
+                r.errors.append({"episode": "plot", "error": f"{type(e).__name__}: {e}"})
+    return reports

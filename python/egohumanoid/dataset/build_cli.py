@@ -1,0 +1,117 @@
+"""``egohumanoid dataset build --task T --robot-episodes N --human-episodes M --seed S --out DIR``:
+robot teleoperation episodes (lab scenes, through the real stack) and human egocentric episodes
+(lab-family tasks in generalized scenes), scored by the stage detectors, aligned, and exported as
+one robot and one human LeRobot dataset per task (v2.1, or v3.0 with ``--format v3.0``).
+
+Layout, seeds and resume: dataset/build.py. Exit status: 0 when every requested episode ran and
+every dataset was written, 1 when something was skipped or failed to run (the summary says what),
+2 for bad arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--task", required=True, help="a task name (pillow_placement, trash_disposal, toy_transfer, "
+                   "cart_stowing) or 'all'")
+    p.add_argument("--robot-episodes", type=int, default=50, help="robot teleoperation episodes per task (default 50)")
+    p.add_argument("--human-episodes", type=int, default=150, help="human episodes per task (default 150)")
+    p.add_argument("--human-styles", type=int, default=None,
+                   help="use the first K non-held-out generalized styles for human episodes (default: all of them)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the trial seeds (see dataset/build.py)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (reused: finished episodes are skipped)")
+    p.add_argument("--format", dest="fmt", choices=("v2.1", "v3.0"), default="v2.1",
+                   help="LeRobot format: v2.1 (openpi reads it) or v3.0 (LeRobot 0.4.x reads it)")
+    p.add_argument("--executor", default="local", help="local (a process pool), ray (a local Ray instance) or "
+                   "ray:ADDRESS (a running cluster)")
+    p.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2) // 2),
+                   help="parallel episodes (each robot episode runs controller + sim + client: ~1.2 cores)")
+    p.add_argument("--tiers", default="proficient,mixed", help="operator tiers, alternating over robot episodes")
+    p.add_argument("--depth", choices=("sim", "file", "moge"), default="sim", help="depth for human view alignment")
+    p.add_argument("--no-plot", action="store_true", help="skip OUT/<task>/dataset.png")
+
+
+def _check(args) -> list[str]:
+    from egohumanoid.tasks.config import TASKS, check_task
+    if args.task == "all":
+        tasks = list(TASKS)
+    else:
+        tasks = [check_task(args.task)]
+    for name in ("robot_episodes", "human_episodes", "workers"):
+        v = getattr(args, name)
+        if v < 0 or (name == "workers" and v < 1):
+            raise ValueError(f"--{name.replace('_', '-')} must be {'>= 1' if name == 'workers' else '>= 0'}, got {v}")
+    if args.robot_episodes == 0 and args.human_episodes == 0:
+        raise ValueError("nothing to build: --robot-episodes and --human-episodes are both 0")
+    if args.out.exists() and not args.out.is_dir():
+        raise ValueError(f"--out {args.out} is a file, not a folder")
+    return tasks
+
+
+def format_summary(reports: dict, wall_s: float) -> str:
+    lines = [f"{'task':18s} {'kind':6s} {'asked':>5s} {'kept':>5s} {'failed':>6s} {'errors':>6s} {'yield':>6s} "
+             f"{'frames':>7s}  dataset"]
+    for r in reports.values():
+        d = r.as_dict()
+        for kind in ("robot", "human"):
+            y = d["yield"][kind]
+            errs = sum(1 for e in r.errors if e["episode"].startswith(kind))
+            lines.append(f"{r.task:18s} {kind:6s} {d['requested'][kind]:5d} {d['ok'][kind]:5d} {d['failed'][kind]:6d} "
+                         f"{errs:6d} {'-' if y is None else f'{100 * y:5.0f}%':>6s} {d['frames'][kind]:7d}  "
+                         f"{d['datasets'].get(kind, '-')}")
+        if r.seconds:
+            lines.append("    wall s per stage (summed over episodes): " +
+                         ", ".join(f"{k} {v:.1f}" for k, v in sorted(r.seconds.items())))
+        for s in r.skipped:
+            lines.append(f"    SKIPPED {s}")
+        for e in r.errors:
+            lines.append(f"    ERROR {e['episode']}: {e['error'][:400]}")
+        for f in r.failures[:10]:
+            lines.append(f"    kept out {f['episode']} ({f['tier'] or 'human'}): {f['reason']}")
+        if len(r.failures) > 10:
+            lines.append(f"    ... {len(r.failures) - 10} more kept out (summary.json lists them)")
+    lines.append(f"total wall time {wall_s:.0f} s")
+    return "\n".join(lines)
+
+
+def main(args) -> int:
+    from egohumanoid.dataset.build import BuildPlan, build
+    try:
+        tasks = _check(args)
+        plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
+                         human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
+                         tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
+                         plot=not args.no_plot)
+        for t in tasks:       # bad --human-styles before any work
+            if plan.human_episodes:
+                from egohumanoid.dataset.build import human_styles
+                human_styles(t, plan.human_styles)
+        from egohumanoid.demos.teleop import get_tier
+        for t in plan.tiers:
+            get_tier(t)
+        from egohumanoid.executors import make_executor
+        make_executor(args.executor, args.workers)
+    except (ValueError, RuntimeError) as e:
+        print(f"dataset build: {e}", file=sys.stderr)
+        return 2
+    plan.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    reports = build(plan, args.executor, args.workers)
+    wall = time.monotonic() - t0
+    summary = {"plan": {"tasks": tasks, "robot_episodes": plan.robot_episodes, "human_episodes": plan.human_episodes,
+                        "human_styles": plan.human_styles, "seed": plan.seed, "format": plan.fmt,
+                        "tiers": list(plan.tiers), "executor": args.executor, "workers": args.workers},
+               "wall_time_s": wall, "load_average": list(os.getloadavg()),
+               "tasks": {t: r.as_dict() for t, r in reports.items()}}
+    tmp = plan.out / ".summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=1))
+    tmp.replace(plan.out / "summary.json")
+    print(format_summary(reports, wall))
+    bad = any(r.errors or r.skipped for r in reports.values())
+    return 1 if bad else 0

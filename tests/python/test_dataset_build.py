@@ -1,0 +1,303 @@
+"""``egohumanoid dataset build`` and its parts: the simulated teleoperator (demos/teleop.py), the
+LeRobot v3.0 writer, the build's plumbing (plan, resume, yield, errors, tags, Ray), and, through
+the real stack, one robot episode recorded, scored, aligned, exported and re-executed."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from egohumanoid import spec
+from egohumanoid.cli import main as cli_main
+from egohumanoid.demos.teleop import TeleopPolicy, TeleopWalk, get_tier, perturb_script
+from egohumanoid.policy.base import Observation
+from egohumanoid.policy.scripted import Script
+from egohumanoid.tasks.oracle_steps import ScriptStep, Walk
+
+HERE = Path(__file__).resolve().parent
+SAMPLE_HUMAN = "dataset_sample_human:sample_human_episode"
+
+
+def _place_script() -> np.ndarray:
+    sc = Script(np.eye(3), np.eye(3))
+    sc.grip[:] = 1
+    sc.hold(0.3).height(3.0, -0.2).move(2.0, (0.08, 0, -0.1), (0.08, 0, -0.1)).hold(0.5)
+    sc.gripper(left=0, right=0, seconds=1.0)
+    return sc.move(1.0, (-0.05, 0.06, 0.15), (-0.05, -0.06, 0.15)).height(3.0, 0.2).hold(1.0).actions()
+
+
+def _wrist_sum(a: np.ndarray) -> np.ndarray:
+    return np.stack([a[:, sl.start:sl.start + 3].sum(0) for sl in spec.WRISTS])
+
+
+def test_perturbed_script_slower_within_bounds_and_near_the_goal():
+    a = _place_script()
+    lengths = {}
+    for tier in ("proficient", "mixed"):
+        t = get_tier(tier)
+        lengths[tier] = []
+        for seed in range(12):
+            b = perturb_script(a, t, np.random.default_rng(seed), 0.9, (0.05, 0.35, 0.03))
+            lengths[tier].append(len(b))
+            assert len(b) > len(a) + int(t.reaction_s[0] / spec.STEP_PERIOD_S)   # a reaction hold, slower moves
+            # the operator ends each move near its goal: overshoot corrected to within a few sigma
+            assert np.allclose(_wrist_sum(b), _wrist_sum(a), atol=5 * t.wrist_stop_sigma_m + 1e-6)
+            assert b[:, spec.DELTA_HEIGHT].sum() == pytest.approx(a[:, spec.DELTA_HEIGHT].sum(), abs=1e-6)
+            assert np.linalg.norm(b[:, 0:3], axis=1).max() <= 0.9 * 0.05 + 1e-7
+            assert np.abs(b[:, spec.DELTA_HEIGHT]).max() <= 0.9 * 0.03 + 1e-7
+            # grippers change in the same order, each after a still reaction hold
+            changes = np.flatnonzero(np.any(np.diff(b[:, spec.GRIPPER], axis=0) != 0, axis=1)) + 1
+            assert len(changes) == 1 and np.all(b[changes[0] - 4:changes[0], :12] == 0)
+        again = perturb_script(a, t, np.random.default_rng(3), 0.9, (0.05, 0.35, 0.03))
+        assert np.array_equal(again, perturb_script(a, t, np.random.default_rng(3), 0.9, (0.05, 0.35, 0.03)))
+    assert np.mean(lengths["mixed"]) > np.mean(lengths["proficient"])
+    # a move that would exceed the controller's per-step bound is spread over more steps
+    fast = np.zeros((4, spec.ACTION_DIM), np.float32)
+    fast[:, 0] = 0.049
+    fast_b = perturb_script(fast, get_tier("mixed"), np.random.default_rng(0), 0.5, (0.05, 0.35, 0.03))
+    assert np.linalg.norm(fast_b[:, 0:3], axis=1).max() <= 0.025 + 1e-7
+
+
+def _walk_sim(step, seconds: float = 20.0):
+    """A first-order base under the walk's bins (no stack): returns times [s], positions, bins."""
+    v = spec.LocomotionVelocity()
+    pos, vel, yaw = np.zeros(2), np.zeros(2), 0.0
+    ts, ps, bs = [], [], []
+    for k in range(int(seconds * 20)):
+        t_us = 1_000_000 + k * 50_000
+        obs = Observation(timestamp_us=t_us, seq=k, image=None, base_pos=np.array([pos[0], pos[1], 0.75]),
+                          base_quat=np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]),
+                          ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+        row = step.row(obs)
+        if row is None:
+            break
+        b = row[spec.LOCOMOTION]
+        target = np.array([b[0] * v.vx_forward_m_s, b[1] * v.vy_m_s])
+        vel += (target - vel) * (0.05 / 0.3)
+        pos += vel * 0.05
+        ts.append(k * 0.05), ps.append(pos.copy()), bs.append(b.copy())
+    return np.array(ts), np.array(ps), np.array(bs)
+
+
+def test_teleop_walk_reacts_coasts_and_corrects():
+    from dataclasses import replace
+    tier = get_tier("mixed")
+    ends, past = [], []
+    plain_ts, plain_ps, plain_bs = _walk_sim(Walk((1.0, 0.0), 0.0))
+    assert plain_ts[np.flatnonzero(np.any(plain_bs != 0, axis=1))[0]] == 0.0
+    for seed in range(6):
+        w = TeleopWalk.wrap(Walk((1.0, 0.0), 0.0), tier, np.random.default_rng(seed))
+        ts, ps, bs = _walk_sim(w)
+        first = ts[np.flatnonzero(np.any(bs != 0, axis=1))[0]]
+        assert tier.reaction_s[0] - 1e-9 <= first <= tier.reaction_s[1] + 0.05, "reacts 0.2-0.5 s after the cue"
+        goal = np.array([1.0, 0.0]) + w.offset_xy
+        assert np.linalg.norm(ps[-1] - goal) < 0.1, "the closed loop still brings it to (its) stop pose"
+        ends.append(ps[-1].copy())
+        past.append(ps[:, 0].max() - w.offset_xy[0] - plain_ps[:, 0].max())
+    assert np.std(np.array(ends)[:, 0]) > 1e-3, "stop poses vary between trials"
+    assert np.mean(np.array(past) > 0.005) >= 0.5, f"walks coast past the plain walk's stop: {past}"
+    # an operator who coasts far past the stop walks back: overshoot and correction
+    slow = replace(tier, walk_overshoot_s=(0.8, 0.8), stop_sigma_frac=0.0, walk_pause_rate_hz=0.0)
+    w = TeleopWalk.wrap(Walk((1.0, 0.0), 0.0), slow, np.random.default_rng(0))
+    ts, ps, bs = _walk_sim(w)
+    assert ps[:, 0].max() > 1.08 and np.any(bs[:, 0] < 0) and abs(ps[-1, 0] - 1.0) < 0.08
+
+
+def test_teleop_wraps_every_oracle_step(tmp_path):
+    from egohumanoid.tasks.oracle import ORACLES
+    from egohumanoid.tasks.scene import write_task_scene
+    for task, cls in ORACLES.items():
+        pol = TeleopPolicy(cls(write_task_scene(tmp_path, task, "lab", 2)), "proficient", 5)
+        kinds = [type(s) for s in pol.oracle.queue]
+        plain = [type(s) for s in cls(write_task_scene(tmp_path, task, "lab", 2)).queue]
+        assert len(kinds) == len(plain)
+        for k, p in zip(kinds, plain):
+            assert (k is TeleopWalk) if p is Walk else (k is ScriptStep)
+    with pytest.raises(ValueError, match="unknown operator tier 'expert'"):
+        get_tier("expert")
+
+
+# ---------------------------------------------------------------- LeRobot v3.0
+
+
+def _items(n_eps=3):
+    from egohumanoid.data.lerobot import ExportItem
+    out = []
+    for e in range(n_eps):
+        n = 20 + 7 * e
+        a = spec.empty_actions(n)
+        a[:, 0] = np.linspace(0, 0.01 * (e + 1), n)
+        a[:, 12] = (np.arange(n) % 3) - 1
+        out.append(ExportItem(actions=a, task="carry it" if e != 1 else "place it", source="robot",
+                              frames=lambda n=n, e=e: (np.full((48, 64, 3), 40 * e + 10, np.uint8) for _ in range(n)),
+                              name=f"ep{e}", tags={"scene_style": f"s{e}", "operator_tier": "mixed"}))
+    return out
+
+
+def test_v3_layout_and_verification(tmp_path, monkeypatch):
+    import pyarrow.parquet as pq
+
+    from egohumanoid.data import lerobot_v3 as v3
+    from egohumanoid.data.video import VideoFrames
+    monkeypatch.setattr(v3, "EPISODES_PER_VIDEO_FILE", 2)
+    root = v3.write_lerobot_v3(_items(), tmp_path / "ds")
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["codebase_version"] == "v3.0" and info["total_episodes"] == 3 and info["total_frames"] == 20 + 27 + 34
+    assert info["data_path"] == "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+    assert info["video_path"] == "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
+    assert (root / "data/chunk-000/file-000.parquet").exists()
+    assert (root / "meta/episodes/chunk-000/file-000.parquet").exists() and (root / "meta/stats.json").exists()
+    tasks = pq.read_table(root / "meta/tasks.parquet")
+    assert tasks.to_pylist() == [{"task_index": 0, "task": "carry it"}, {"task_index": 1, "task": "place it"}]
+    assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["task"]   # pandas: index = task
+    eps = v3.read_episodes_v3(root)
+    assert [e["length"] for e in eps] == [20, 27, 34]
+    assert [e["dataset_from_index"] for e in eps] == [0, 20, 47]
+    assert [e["videos/observation.images.ego/file_index"] for e in eps] == [0, 0, 1]
+    assert eps[1]["videos/observation.images.ego/from_timestamp"] == pytest.approx(1.0)
+    assert eps[2]["videos/observation.images.ego/from_timestamp"] == 0.0
+    assert [e["scene_style"] for e in eps] == ["s0", "s1", "s2"] and eps[0]["tasks"] == ["carry it"]
+    # the second episode's frames sit in file-000 after the first's
+    with VideoFrames(root / "videos/observation.images.ego/chunk-000/file-000.mp4", recording_t0_ns=0) as v:
+        assert len(v) == 47
+        f = list(v.frames([25]))[0]
+        assert f.shape == (224, 224, 3) and abs(float(f.mean()) - 50) < 4
+    data = pq.read_table(root / "data/chunk-000/file-000.parquet")
+    acts = np.asarray(data.column("action").to_pylist())[20:47]
+    assert np.allclose(acts, _items()[1].actions)
+    # the verifier catches a broken episode window
+    bad = [dict(e) for e in eps]
+    bad[1]["dataset_to_index"] += 1
+    import pyarrow as pa
+    pq.write_table(pa.Table.from_pylist(bad), root / "meta/episodes/chunk-000/file-000.parquet")
+    with pytest.raises(v3.ExportError, match="episode 1"):
+        v3.verify_lerobot_v3(root)
+
+
+def test_v3_loads_with_lerobot_when_installed(tmp_path):
+    try:
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    except Exception as e:  # noqa: BLE001 - ImportError, or torchvision's C ops failing with CPU torch
+        pytest.skip(f"optional: lerobot >= 0.4 (the release that reads v3.0) cannot be imported here ({type(e).__name__}: "
+                    f"{str(e)[:120]}); it needs torchvision C ops a CPU torch lacks")
+    from egohumanoid.data.lerobot_v3 import write_lerobot_v3
+    root = write_lerobot_v3(_items(), tmp_path / "ds")
+    ds = LeRobotDataset("local/ds", root=root, video_backend="pyav")
+    assert ds.num_episodes == 3 and len(ds) == 81
+    assert ds[25]["task"] == "place it"
+
+
+# ---------------------------------------------------------------- the build's plumbing
+
+
+def _plan(out, **kw):
+    from egohumanoid.dataset.build import BuildPlan
+    base = dict(tasks=["pillow_placement"], robot_episodes=0, human_episodes=5, human_styles=2, out=out,
+                human_fn=SAMPLE_HUMAN, plot=True)
+    return BuildPlan(**{**base, **kw})
+
+
+@pytest.mark.slow
+def test_build_human_plumbing_yield_errors_tags_and_resume(tmp_path):
+    from egohumanoid.dataset.build import build
+    from egohumanoid.tasks.config import default_config
+    out = tmp_path / "b"
+    r = build(_plan(out), "local", 1)["pillow_placement"]
+    # seeds 50000..50004: 50003 fails its detectors (kept out), 50004 raises (an error; the others go on)
+    assert r.ok["human"] == 3 and r.failed["human"] == 1 and r.yield_("human") == 0.75
+    assert [e["episode"] for e in r.errors] == ["human/bedroom_oak-50004"] and "broken recording" in r.errors[0]["error"]
+    styles = default_config().family("pillow_placement").styles("generalized")[:2]
+    ds = out / "pillow_placement" / "human"
+    eps = [json.loads(x) for x in (ds / "meta" / "episodes.jsonl").read_text().splitlines()]
+    assert [e["scene_style"] for e in eps] == [styles[0], styles[1], styles[0]]
+    assert all(e["source"] == "human" and e["task_name"] == "pillow_placement" for e in eps)
+    assert [json.loads(x)["task"] for x in (ds / "meta" / "tasks.jsonl").read_text().splitlines()] == \
+        [default_config().task("pillow_placement").instruction]
+    assert (out / "pillow_placement" / "dataset.png").stat().st_size > 10_000
+    assert not (out / "pillow_placement" / "robot").exists()
+    # resume: finished episodes (kept and failed) are reused, the export is not redone
+    marks = {p: p.stat().st_mtime_ns for p in (out / "pillow_placement" / "episodes").rglob("outcome.json")}
+    info_mtime = (ds / "meta" / "info.json").stat().st_mtime_ns
+    r2 = build(_plan(out, plot=False), "local", 1)["pillow_placement"]
+    assert r2.ok == r.ok and r2.failed == r.failed and len(r2.errors) == 1      # only the broken one is retried
+    assert {p: p.stat().st_mtime_ns for p in marks} == marks
+    assert (ds / "meta" / "info.json").stat().st_mtime_ns == info_mtime
+    # a missing human generator is reported, not a crash; the robot side would go on
+    r3 = build(_plan(tmp_path / "c", human_fn="egohumanoid.dataset.no_such_module:build_human_episode"),
+               "local", 1)["pillow_placement"]
+    assert r3.ok["human"] == 0 and "not installed" in r3.skipped[0]
+
+
+@pytest.mark.slow
+def test_build_on_ray_gives_the_local_episodes(tmp_path, monkeypatch):
+    import ray  # noqa: F401  (requirements.txt installs it)
+
+    from egohumanoid.dataset.build import build
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
+    r = build(_plan(tmp_path / "ray", human_episodes=4, fmt="v3.0", plot=False), "ray", 2)["pillow_placement"]
+    assert r.ok["human"] == 3 and r.failed["human"] == 1 and not r.errors
+    from egohumanoid.data.lerobot_v3 import read_episodes_v3
+    assert len(read_episodes_v3(tmp_path / "ray" / "pillow_placement" / "human")) == 3
+
+
+def test_cli_rejects_bad_input(tmp_path, capsys):
+    assert cli_main(["dataset", "build", "--task", "pilow_placement", "--out", str(tmp_path / "x")]) == 2
+    assert "did you mean 'pillow_placement'" in capsys.readouterr().err
+    assert cli_main(["dataset", "build", "--task", "pillow_placement", "--human-styles", "9",
+                     "--out", str(tmp_path / "x")]) == 2
+    assert "--human-styles must be 1..6" in capsys.readouterr().err
+    (tmp_path / "f").write_text("")
+    assert cli_main(["dataset", "build", "--task", "all", "--out", str(tmp_path / "f")]) == 2
+    assert "is a file" in capsys.readouterr().err
+    assert cli_main(["dataset", "build", "--task", "all", "--robot-episodes", "0", "--human-episodes", "0",
+                     "--out", str(tmp_path / "y")]) == 2
+    assert cli_main(["dataset", "build", "--task", "all", "--tiers", "expert", "--out", str(tmp_path / "y")]) == 2
+    assert "unknown operator tier" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- through the real stack
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
+    """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run, referee,
+    aligner, export v2.1), then its recorded actions replayed open loop in the same scene reproduce the
+    episode's stage success."""
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.scenes import model_path
+    if not model_path(load_sim_config()).exists():
+        pytest.skip("robot model not generated (egohumanoid model generate)")
+    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.dataset.robot import record_run
+    from egohumanoid.tasks.referee import referee
+    out = tmp_path / "b"
+    env = dict(os.environ, MUJOCO_GL="egl")
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "dataset", "build", "--task", "pillow_placement",
+                        "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3", "--out", str(out)],
+                       capture_output=True, text=True, env=env, timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    task = json.loads((out / "summary.json").read_text())["tasks"]["pillow_placement"]
+    assert task["ok"]["robot"] == 1 and task["yield"]["robot"] == 1.0, task
+    job = out / "pillow_placement" / "episodes" / "robot" / "proficient-300000"
+    outcome = json.loads((job / "outcome.json").read_text())
+    assert outcome["stages"] == {"carry": True, "place": True} and outcome["tier"] == "proficient"
+    ep = AlignedEpisode.load(job / "aligned.npz")
+    assert ep.source == "robot" and len(ep) == outcome["frames"]
+    assert set(np.unique(ep.actions[:, spec.LOCOMOTION.start])) <= {-1.0, 0.0, 1.0}
+    assert np.any(ep.actions[:, spec.LOCOMOTION.start] == 1) and np.any(ep.actions[:, spec.GRIPPER] == 0)
+    eps = [json.loads(x) for x in (out / "pillow_placement" / "robot" / "meta" / "episodes.jsonl").read_text().splitlines()]
+    assert eps[0]["operator_tier"] == "proficient" and eps[0]["source"] == "robot" and eps[0]["length"] == len(ep)
+    # §4: re-executing the recorded actions reproduces the episode's stage success
+    np.save(tmp_path / "actions.npy", ep.actions)
+    record_run(Path(ep.meta["scene"]), tmp_path / "replay", f"replay:{tmp_path / 'actions.npy'}",
+               len(ep) * spec.STEP_PERIOD_S + 1.0, {})
+    res, check = referee(tmp_path / "replay")
+    assert check["reproduced"] and res.as_dict()["stages"] == outcome["stages"], res.as_dict()
