@@ -120,6 +120,13 @@ def test_teleop_wraps_every_oracle_step(tmp_path):
         assert len(kinds) == len(plain)
         for k, p in zip(kinds, plain):
             assert (k is TeleopWalk) if p is Walk else (k is ScriptStep)
+    # a frame without a fresh robot state: the previous chunk goes on from this frame's time
+    pol = TeleopPolicy(ORACLES["pillow_placement"](write_task_scene(tmp_path, "pillow_placement", "lab", 2)), "mixed", 1)
+    obs = Observation(timestamp_us=1_000_000, seq=0, image=None, base_pos=np.array([0, 0, 0.75]),
+                      base_quat=np.array([1.0, 0, 0, 0]), ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    first = pol.infer(obs)
+    stale = pol.infer(Observation(timestamp_us=1_150_000, seq=3, image=None))
+    assert stale.shape == first.shape and np.array_equal(stale[:-3], first[3:]) and pol.stale_frames == 1
     with pytest.raises(ValueError, match="unknown operator tier 'expert'"):
         get_tier("expert")
 

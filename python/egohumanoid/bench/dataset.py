@@ -5,8 +5,9 @@ Placement, one per operator tier, and 2 human episodes when the human generator 
 Stages: ``robot_generate`` (the lock-step run: controller + sim + client), ``robot_score`` (the
 referee's re-simulation and stage detectors), ``robot_align``, ``robot_video``, the human job's own
 stages, and ``export_*`` (LeRobot writing, per dataset). ``episodes_per_hour`` per stage is 3600 /
-(mean wall seconds per episode in that stage) with one worker; ``cpu_s`` is the build's CPU time
-(this process and its children). Wall times on a shared machine depend on its load: the load
+(mean wall seconds per episode in that stage) with one worker, and ``episodes_per_hour_all_cores``
+is 3600 x cores / (mean CPU seconds per episode: the stage's process and its children), what a
+build with one worker per core reaches when nothing else runs; ``cpu_s`` is the whole build's. Wall times on a shared machine depend on its load: the load
 average is reported with them.
 """
 
@@ -37,6 +38,7 @@ def _cpu_s() -> float:
 
 def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path) -> dict:
     from egohumanoid.dataset.build import BuildPlan, build, human_generator_missing
+    ncpu = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     missing = human_generator_missing() if human_episodes else None
     plan = BuildPlan(tasks=[task], robot_episodes=robot_episodes, human_episodes=0 if missing else human_episodes,
                      seed=0, out=out, fmt=fmt, plot=False)
@@ -46,16 +48,24 @@ def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: 
     counts = {"robot": r.ok["robot"] + r.failed["robot"], "human": r.ok["human"] + r.failed["human"]}
     stages = {}
     for stage, s in sorted(r.seconds.items()):
+        if stage.endswith("_cpu"):
+            continue
         kind = "robot" if stage.startswith(("robot", "export_robot")) else "human"
         n = counts[kind] if not stage.startswith("export") else r.ok[kind]
         if n:
-            stages[stage] = {"seconds_per_episode": s / n, "episodes_per_hour": 3600.0 * n / s if s > 0 else None}
+            c = r.seconds.get(f"{stage}_cpu")
+            stages[stage] = {"wall_s_per_episode": s / n, "cpu_s_per_episode": None if c is None else c / n,
+                             "episodes_per_hour_one_worker": 3600.0 * n / s if s > 0 else None,
+                             "episodes_per_hour_all_cores": 3600.0 * n * ncpu / c if c else None}
     per_kind = {}
     for kind in ("robot", "human"):
-        tot = sum(v["seconds_per_episode"] for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}")
+        mine = [v for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}"]
+        wall = sum(v["wall_s_per_episode"] for v in mine)
+        cpu = sum(v["cpu_s_per_episode"] or 0.0 for v in mine)
         if counts[kind]:
-            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "seconds_per_episode": tot,
-                              "episodes_per_hour_one_worker": 3600.0 / tot if tot else None}
+            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "wall_s_per_episode": wall,
+                              "cpu_s_per_episode": cpu, "episodes_per_hour_one_worker": 3600.0 / wall if wall else None,
+                              "episodes_per_hour_all_cores": 3600.0 * ncpu / cpu if cpu else None}
     return {"task": task, "format": fmt, "stages": stages, "per_kind": per_kind, "wall_s": wall, "cpu_s": cpu,
             "cpus": os.cpu_count(), "load_average_start": load0, "load_average_end": os.getloadavg()[0],
             "human_skipped": missing, "errors": r.errors, "failures": r.failures}
@@ -71,10 +81,11 @@ def main(args) -> int:
         print(json.dumps(res))
     else:
         for k, v in res["stages"].items():
-            print(f"{k:20s} {v['seconds_per_episode']:7.1f} s/episode  {v['episodes_per_hour'] or 0:7.0f} episodes/h")
+            print(f"{k:14s} wall {v['wall_s_per_episode']:6.1f} s/episode, CPU {v['cpu_s_per_episode'] or 0:6.1f} s/episode: "
+                  f"{v['episodes_per_hour_all_cores'] or 0:6.0f} episodes/h on all cores")
         for k, v in res["per_kind"].items():
-            print(f"{k}: {v['episodes']} episodes ({v['kept']} kept), {v['seconds_per_episode']:.1f} s each, "
-                  f"{v['episodes_per_hour_one_worker'] or 0:.0f} episodes/h with one worker")
+            print(f"{k}: {v['episodes']} episodes ({v['kept']} kept), wall {v['wall_s_per_episode']:.1f} s, CPU "
+                  f"{v['cpu_s_per_episode']:.1f} s each: {v['episodes_per_hour_all_cores'] or 0:.0f} episodes/h on all cores")
         print(f"wall {res['wall_s']:.0f} s, CPU {res['cpu_s']:.0f} s on {res['cpus']} cores, load average "
               f"{res['load_average_start']:.1f} -> {res['load_average_end']:.1f}")
         if res["human_skipped"]:

@@ -211,12 +211,13 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
         tags = {"task_name": task, "scene_style": o.style, "operator_tier": o.tier, "trial_seed": o.trial_seed}
         items.append(ExportItem(actions=ep.actions, task=instruction, source=kind, frames=_frames(o, ep),
                                 name=Path(o.aligned_path).parent.name, tags=tags))
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), time.process_time()
     writer = write_lerobot_v3 if plan.fmt == "v3.0" else write_lerobot
     with tqdm(total=len(items), desc=f"export {task}/{kind} ({plan.fmt})", unit="episode", file=sys.stderr,
               disable=None) as bar:
         writer(items, out, force=True, progress=lambda e: bar.update())
     report.seconds[f"export_{kind}"] = report.seconds.get(f"export_{kind}", 0.0) + time.monotonic() - t0
+    report.seconds[f"export_{kind}_cpu"] = report.seconds.get(f"export_{kind}_cpu", 0.0) + time.process_time() - c0
     mpath.write_text(json.dumps(manifest))
     return out
 

@@ -65,13 +65,20 @@ def plot_dataset(path: str | Path, task: str, outcomes) -> Path:
     for d in range(spec.ACTION_DIM):
         ax = fig.add_subplot(gs[d // 6, d % 6])
         data = [a[:, d] for a in acts.values() if a is not None]
+        discrete = spec.LOCOMOTION.start <= d < spec.GRIPPER.stop
         if data:
-            lo, hi = min(float(x.min()) for x in data), max(float(x.max()) for x in data)
-            bins = np.linspace(lo, hi if hi > lo else lo + 1e-6, 31)
+            if discrete:             # share of steps per allowed value (bins -1/0/+1, grippers 0/1)
+                lo = -1 if d < spec.GRIPPER.start else 0
+                bins = np.arange(lo - 0.5, 1.6, 1.0)
+                ax.set_xticks(np.arange(lo, 2))
+            else:
+                lo, hi = min(float(x.min()) for x in data), max(float(x.max()) for x in data)
+                bins = np.linspace(lo, hi if hi > lo else lo + 1e-6, 31)
             for kind, a in acts.items():
                 if a is not None:
-                    ax.hist(a[:, d], bins=bins, density=True, alpha=0.55, color=_COLORS[kind],
-                            label=f"{kind} ({len(a)} steps)")
+                    w = np.full(len(a), 1.0 / len(a)) if discrete else None
+                    ax.hist(a[:, d], bins=bins, density=not discrete, weights=w, alpha=0.55, color=_COLORS[kind],
+                            label=f"{kind} ({len(a)} steps)", rwidth=0.8 if discrete else None)
         ax.set_title(spec.ACTION_NAMES[d], fontsize=8)
         ax.tick_params(labelsize=6)
         if d == 0:

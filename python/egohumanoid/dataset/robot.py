@@ -30,6 +30,29 @@ from egohumanoid.dataset.jobs import EpisodeOutcome, RobotJob, load_outcome
 
 TAIL_S = 1.0          # aligned steps kept after the last stage succeeded [s]
 TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
+#: The referee re-simulates the logged commands and must reproduce the run's final poses: within 0.1 mm
+#: (runs here reproduce to ~1e-6 m or better; a run whose log lost commands misses by centimetres)
+REPRODUCE_TOL_M = 1e-4
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (the run's processes)."""
+    import resource
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+class _Stages:
+    """Wall and CPU seconds per pipeline stage: ``secs[name]`` wall, ``secs[name + '_cpu']`` CPU."""
+
+    def __init__(self):
+        self.secs: dict[str, float] = {}
+        self._t, self._c = time.monotonic(), cpu_s()
+
+    def done(self, name: str) -> None:
+        t, c = time.monotonic(), cpu_s()
+        self.secs[name], self.secs[f"{name}_cpu"] = t - self._t, c - self._c
+        self._t, self._c = t, c
 
 
 def run_duration_s(task: str) -> float:
@@ -96,17 +119,16 @@ def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> Episo
         return done
     out = Path(job.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    secs: dict[str, float] = {}
-    t0 = time.monotonic()
+    st = _Stages()
+    secs = st.secs
     scene = write_task_scene(out, job.task, "lab", job.trial_seed)
     style = default_config().family(job.task).lab
     run_dir = out / "run"
     record_run(scene, run_dir, TELEOP_POLICY, duration_s or run_duration_s(job.task),
                {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"})
-    secs["generate"] = time.monotonic() - t0
-    t0 = time.monotonic()
-    result, _check = referee(run_dir)
-    secs["score"] = time.monotonic() - t0
+    st.done("generate")
+    result, check = referee(run_dir, tol_m=REPRODUCE_TOL_M)
+    st.done("score")
     stages = result.as_dict()["stages"]
     base = dict(kind="robot", task=job.task, style=style, trial_seed=job.trial_seed, stages=stages, tier=job.tier)
     if not result.success:
@@ -115,22 +137,21 @@ def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> Episo
         outcome = EpisodeOutcome(ok=False, reason=reason, seconds_per_stage=secs, **base)
         outcome.save(out)
         return outcome
-    t0 = time.monotonic()
     t_wire0 = load_sim_config().lockstep.start_time_us * 1e-6
     ep = trim(align_robot_episode(run_dir), t_wire0 + result.t_end_s + TAIL_S)
     ep.meta.update({"task": job.task, "style": style, "tier": job.tier, "trial_seed": job.trial_seed,
-                    "scene": str(scene), "stages": stages, "stage_times_s": result.as_dict()["stage_times_s"],
+                    "scene": str(scene), "stages": stages, "referee_max_error_m": float(check["max_error_m"]),
+                    "stage_times_s": result.as_dict()["stage_times_s"],
                     "instruction": default_config().task(job.task).instruction})
     aligned = out / "aligned.npz"
     ep.save(out / ".aligned.tmp.npz")
     (out / ".aligned.tmp.npz").replace(aligned)
-    secs["align"] = time.monotonic() - t0
-    t0 = time.monotonic()
+    st.done("align")
     video = out / "ego.mp4"
     n = write_step_video(read_robot_log(run_dir), ep, video)
     if n != len(ep):
         raise RuntimeError(f"{video}: {n} frames for {len(ep)} steps")
-    secs["video"] = time.monotonic() - t0
+    st.done("video")
     outcome = EpisodeOutcome(ok=True, aligned_path=aligned, video_path=video, frames=len(ep), seconds_per_stage=secs,
                              **base)
     outcome.save(out)

@@ -236,7 +236,8 @@ class TeleopWalk(Walk):
         if self._coast_until is not None and t < self._coast_until:
             self.settle = 0
             return self._row(self._last)
-        self._coast_until = None
+        if self._coast_until is not None:     # the coast is over: whatever comes next starts after a reaction
+            self._coast_until, self._last = None, np.zeros(3, np.float32)
         r = super().row(obs)
         if r is None:
             return None
@@ -271,6 +272,7 @@ class TeleopPolicy:
         self.reset()
 
     def reset(self) -> None:
+        self._last, self.stale_frames = None, 0
         self.oracle.reset()
         rngs = [np.random.default_rng(s) for s in np.random.SeedSequence([self.seed, 0x7E1E]).spawn(len(self.oracle.queue))]
         self.oracle.queue = [self._wrap(step, rng) for step, rng in zip(self.oracle.queue, rngs)]
@@ -284,7 +286,25 @@ class TeleopPolicy:
         return step
 
     def infer(self, observation: Observation) -> np.ndarray:
-        return self.oracle.infer(observation)
+        if observation.base_pos is None or observation.base_quat is None or observation.ee_poses_base is None:
+            return self._carry_on(observation)
+        chunk = self.oracle.infer(observation)
+        self._last = (int(observation.timestamp_us), np.asarray(chunk, np.float32))
+        return chunk
+
+    def _carry_on(self, observation: Observation) -> np.ndarray:
+        """A frame without a fresh robot state (the client found none recent enough, e.g. a dropped message
+        on a loaded machine): the operator keeps going with the plan already sent (the previous chunk from
+        this frame's time on), as a person does when the feedback stutters. Counted in ``stale_frames``."""
+        self.stale_frames += 1
+        if self._last is None:
+            return _still(spec.CHUNK_LENGTH, np.zeros(2, np.float32))
+        t0, chunk = self._last
+        k = min(len(chunk), max(0, int(round((observation.timestamp_us - t0) / (_STEP * 1e6)))))
+        rest = chunk[k:]
+        if len(rest) == len(chunk):
+            return rest
+        return np.concatenate([rest, _still(len(chunk) - len(rest), chunk[-1, spec.GRIPPER])])
 
 
 def parse_teleop(value: str) -> tuple[str, int]:
