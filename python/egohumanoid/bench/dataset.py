@@ -7,8 +7,8 @@ referee's re-simulation and stage detectors), ``robot_align``, ``robot_video``, 
 stages, and ``export_*`` (LeRobot writing, per dataset). ``episodes_per_hour`` per stage is 3600 /
 (mean wall seconds per episode in that stage) with one worker, and ``episodes_per_hour_all_cores``
 is 3600 x cores / (mean CPU seconds per episode: the stage's process and its children), what a
-build with one worker per core reaches when nothing else runs; ``cpu_s`` is the whole build's. Wall times on a shared machine depend on its load: the load
-average is reported with them.
+build with one worker per core reaches when nothing else runs; ``cpu_s`` is the whole build's.
+Wall times on a shared machine depend on its load: the load average is reported with them.
 """
 
 from __future__ import annotations
