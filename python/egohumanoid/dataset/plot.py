@@ -79,6 +79,8 @@ def plot_dataset(path: str | Path, task: str, outcomes) -> Path:
                     w = np.full(len(a), 1.0 / len(a)) if discrete else None
                     ax.hist(a[:, d], bins=bins, density=not discrete, weights=w, alpha=0.55, color=_COLORS[kind],
                             label=f"{kind} ({len(a)} steps)", rwidth=0.8 if discrete else None)
+        if data and not discrete:
+            ax.set_yscale("log")         # most steps are still (zero deltas): a log scale shows the motions
         ax.set_title(spec.ACTION_NAMES[d], fontsize=8)
         ax.tick_params(labelsize=6)
         if d == 0:
