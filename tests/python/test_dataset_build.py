@@ -276,20 +276,18 @@ def test_cli_rejects_bad_input(tmp_path, capsys):
 @pytest.mark.slow
 def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run, referee,
-    aligner, export v2.1), then its recorded actions replayed open loop in the same scene reproduce the
-    episode's stage success."""
+    aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
+    scene reproduce the episode's stage success."""
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.scenes import model_path
     if not model_path(load_sim_config()).exists():
         pytest.skip("robot model not generated (egohumanoid model generate)")
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.dataset.robot import record_run
-    from egohumanoid.tasks.referee import referee
     out = tmp_path / "b"
     env = dict(os.environ, MUJOCO_GL="egl")
     r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "dataset", "build", "--task", "pillow_placement",
-                        "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3", "--out", str(out)],
-                       capture_output=True, text=True, env=env, timeout=900)
+                        "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3", "--replay-check", "1",
+                        "--out", str(out)], capture_output=True, text=True, env=env, timeout=1500)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     task = json.loads((out / "summary.json").read_text())["tasks"]["pillow_placement"]
     assert task["ok"]["robot"] == 1 and task["yield"]["robot"] == 1.0, task
@@ -297,14 +295,13 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     outcome = json.loads((job / "outcome.json").read_text())
     assert outcome["stages"] == {"carry": True, "place": True} and outcome["tier"] == "proficient"
     ep = AlignedEpisode.load(job / "aligned.npz")
-    assert ep.source == "robot" and len(ep) == outcome["frames"]
+    assert ep.source == "robot" and len(ep) == outcome["frames"] and ep.meta["referee_max_error_m"] < 1e-4
     assert set(np.unique(ep.actions[:, spec.LOCOMOTION.start])) <= {-1.0, 0.0, 1.0}
     assert np.any(ep.actions[:, spec.LOCOMOTION.start] == 1) and np.any(ep.actions[:, spec.GRIPPER] == 0)
     eps = [json.loads(x) for x in (out / "pillow_placement" / "robot" / "meta" / "episodes.jsonl").read_text().splitlines()]
     assert eps[0]["operator_tier"] == "proficient" and eps[0]["source"] == "robot" and eps[0]["length"] == len(ep)
     # §4: re-executing the recorded actions reproduces the episode's stage success
-    np.save(tmp_path / "actions.npy", ep.actions)
-    record_run(Path(ep.meta["scene"]), tmp_path / "replay", f"replay:{tmp_path / 'actions.npy'}",
-               len(ep) * spec.STEP_PERIOD_S + 1.0, {})
-    res, check = referee(tmp_path / "replay")
-    assert check["reproduced"] and res.as_dict()["stages"] == outcome["stages"], res.as_dict()
+    replay = task["replay"]
+    assert replay["episodes"] == 1 and replay["reproduced"] == 1, replay
+    assert replay["per_episode"][0]["stages"] == outcome["stages"]
+    assert "replay check: 1/1" in r.stdout

@@ -51,6 +51,7 @@ class BuildPlan:
     human_fn: str = HUMAN_FN
     robot_fn: str = ROBOT_FN
     plot: bool = True
+    replay_check: int = 0                  # re-execute the first K kept robot episodes per task (issue 10 §4)
 
 
 @dataclass
@@ -65,6 +66,7 @@ class TaskReport:
     failures: list = field(default_factory=list)                             # [(episode, reason)]
     datasets: dict = field(default_factory=dict)
     skipped: list = field(default_factory=list)                              # why a kind was not generated
+    replay: dict = field(default_factory=dict)                               # re-execution check of robot episodes
 
     def yield_(self, kind: str) -> float | None:
         n = self.ok[kind] + self.failed[kind]
@@ -74,7 +76,7 @@ class TaskReport:
         return {"task": self.task, "requested": self.requested, "ok": self.ok, "failed": self.failed,
                 "yield": {k: self.yield_(k) for k in ("robot", "human")}, "frames": self.frames,
                 "seconds_per_stage": self.seconds, "errors": self.errors, "failures": self.failures,
-                "datasets": self.datasets, "skipped": self.skipped}
+                "datasets": self.datasets, "skipped": self.skipped, "replay": self.replay}
 
 
 def resolve_fn(spec: str):
@@ -168,6 +170,10 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
                 bars[kind].update()
                 ok = sum(o.ok for o in outcomes[job.task] if o.kind == kind)
                 bars[kind].set_postfix_str(f"{job.task}: {ok} kept")
+                if bars[kind].disable:     # no terminal: a line per episode instead of a bar
+                    what = "error" if err is not None else "kept" if res.ok else f"kept out ({res.reason})"
+                    print(f"dataset build: {kind} {job.task}/{_name(job)}: {what} [{bars[kind].n}/{bars[kind].total}]",
+                          file=sys.stderr, flush=True)
     for b in bars.values():
         b.close()
     return outcomes
@@ -222,6 +228,40 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     return out
 
 
+def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, reports: dict) -> None:
+    """Re-execute the first ``plan.replay_check`` kept robot episodes of each task; per task: how many
+    reproduce their stage success, and the final pelvis distances."""
+    from tqdm import tqdm
+
+    from egohumanoid.executors import make_executor
+    todo = []
+    for task, outs in outcomes.items():
+        kept = sorted((o for o in outs if o.ok and o.kind == "robot"), key=lambda o: o.trial_seed)
+        todo += [(str(Path(o.aligned_path).parent),) for o in kept[:plan.replay_check]]
+    results: dict[str, list] = {t: [] for t in outcomes}
+    task_of = {str(Path(o.aligned_path).parent): t for t, outs in outcomes.items() for o in outs if o.ok}
+    with tqdm(total=len(todo), desc="replay check", unit="episode", file=sys.stderr, disable=None) as bar, \
+            make_executor(executor, workers) as ex:
+        for (d,), res, err in ex.map_unordered(_replay, todo):
+            t = task_of[d]
+            if err is not None:
+                reports[t].errors.append({"episode": f"robot replay {Path(d).name}", "error": f"{type(err).__name__}: {err}"})
+            else:
+                results[t].append(res)
+            bar.update()
+    for t, rs in results.items():
+        if rs:
+            dist = [r["final_base_distance_m"] for r in rs if r["final_base_distance_m"] is not None]
+            reports[t].replay = {"episodes": len(rs), "reproduced": sum(r["reproduced"] for r in rs),
+                                 "rate": sum(r["reproduced"] for r in rs) / len(rs),
+                                 "final_base_distance_m_max": max(dist) if dist else None, "per_episode": rs}
+
+
+def _replay(out_dir: str) -> dict:
+    from egohumanoid.dataset.robot import replay_robot_episode
+    return replay_robot_episode(Path(out_dir))
+
+
 def tally(report: TaskReport, outcomes: list[EpisodeOutcome]) -> None:
     for o in outcomes:
         if o.ok:
@@ -262,6 +302,8 @@ def build(plan: BuildPlan, executor: str = "local", workers: int = 1) -> dict[st
         for s in r.skipped:
             print(f"dataset build: {r.task}: {s}", file=sys.stderr)
     outcomes = generate(plan, jobs, executor, workers, reports)
+    if plan.replay_check:
+        replay_check(plan, outcomes, executor, workers, reports)
     for task in plan.tasks:
         r = reports[task]
         tally(r, outcomes[task])

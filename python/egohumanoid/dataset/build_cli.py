@@ -35,6 +35,9 @@ def add_arguments(p) -> None:
     p.add_argument("--tiers", default="proficient,mixed", help="operator tiers, alternating over robot episodes")
     p.add_argument("--depth", choices=("sim", "file", "moge"), default="sim", help="depth for human view alignment")
     p.add_argument("--no-plot", action="store_true", help="skip OUT/<task>/dataset.png")
+    p.add_argument("--replay-check", type=int, default=0, metavar="K",
+                   help="re-execute the first K kept robot episodes per task open loop and report how many "
+                        "reproduce their stage success (issue 10 §4)")
 
 
 def _check(args) -> list[str]:
@@ -68,6 +71,11 @@ def format_summary(reports: dict, wall_s: float) -> str:
         if r.seconds:
             lines.append("    wall s per stage (summed over episodes): " +
                          ", ".join(f"{k} {v:.1f}" for k, v in sorted(r.seconds.items())))
+        if r.replay:
+            rp = r.replay
+            far = rp["final_base_distance_m_max"]
+            lines.append(f"    replay check: {rp['reproduced']}/{rp['episodes']} robot episodes reproduce their stage success "
+                         f"when re-executed" + (f" (final pelvis within {far:.3f} m)" if far is not None else ""))
         for s in r.skipped:
             lines.append(f"    SKIPPED {s}")
         for e in r.errors:
@@ -87,7 +95,7 @@ def main(args) -> int:
         plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
                          human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
                          tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
-                         plot=not args.no_plot)
+                         plot=not args.no_plot, replay_check=max(0, args.replay_check))
         for t in tasks:       # bad --human-styles before any work
             if plan.human_episodes:
                 from egohumanoid.dataset.build import human_styles

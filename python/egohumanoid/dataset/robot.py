@@ -156,3 +156,35 @@ def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> Episo
                              **base)
     outcome.save(out)
     return outcome
+
+
+REPLAY_FILE = "replay.json"
+
+
+def replay_robot_episode(out_dir: Path) -> dict:
+    """Issue 10 §4: re-execute a kept robot episode's recorded (aligned) actions open loop in the same
+    scene (``replay:`` policy, lock-step) and score the replay; ``reproduced`` when it succeeds at the
+    same stages. Also the final pelvis distance between episode and replay. Kept in ``OUT/replay.json``."""
+    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.tasks.referee import referee
+    out = Path(out_dir)
+    done = out / REPLAY_FILE
+    if done.exists():
+        return json.loads(done.read_text())
+    ep = AlignedEpisode.load(out / "aligned.npz")
+    actions = out / "replay_actions.npy"
+    np.save(actions, ep.actions)
+    t0 = time.monotonic()
+    report = record_run(Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {})
+    result, check = referee(out / "replay", tol_m=REPRODUCE_TOL_M)
+    stages = result.as_dict()["stages"]
+    base_ep = np.asarray(ep.base_poses[-1][:2, 3]) if ep.base_poses is not None else None
+    base_re = np.asarray(report["final_base"]["pos"][:2]) if report.get("final_base") else None
+    res = {"episode": out.name, "stages": stages, "episode_stages": ep.meta.get("stages"),
+           "reproduced": stages == ep.meta.get("stages"), "replay_success": result.success,
+           "final_base_distance_m": None if base_ep is None or base_re is None else float(np.linalg.norm(base_ep - base_re)),
+           "wall_s": time.monotonic() - t0}
+    tmp = done.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(res, indent=1))
+    tmp.replace(done)
+    return res
