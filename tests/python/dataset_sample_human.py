@@ -6,6 +6,8 @@ error path are exercised. Not a test module (no ``test_`` prefix); workers impor
 
 from __future__ import annotations
 
+import time
+
 from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
 
 SCRIPT_S = (1.0, 1.5, 1.0)
@@ -15,6 +17,7 @@ def sample_human_episode(job: HumanJob) -> EpisodeOutcome:
     from egohumanoid.align.actions import align_human_episode
     from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate
     from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
+    t0 = time.monotonic()
 
     if job.trial_seed % 5 == 4:
         raise ValueError(f"stand-in: trial seed {job.trial_seed} is a broken recording")
@@ -32,4 +35,4 @@ def sample_human_episode(job: HumanJob) -> EpisodeOutcome:
     aligned = job.out_dir / "aligned.npz"
     ep.save(aligned)
     return EpisodeOutcome(ok=True, stages={"place": True}, aligned_path=aligned, video_path=video, frames=len(ep),
-                          seconds_per_stage={"generate": 0.0}, **base)
+                          seconds_per_stage={"generate": time.monotonic() - t0}, **base)

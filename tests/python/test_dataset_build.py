@@ -254,6 +254,20 @@ def test_build_on_ray_gives_the_local_episodes(tmp_path, monkeypatch):
     assert len(read_episodes_v3(tmp_path / "ray" / "pillow_placement" / "human")) == 3
 
 
+@pytest.mark.slow
+def test_bench_dataset_reports_rates_per_stage(tmp_path):
+    from egohumanoid.bench.dataset import measure
+    res = measure("pillow_placement", 0, 2, "v2.1", tmp_path / "bench", human_fn=SAMPLE_HUMAN)
+    assert res["wall_s"] > 0 and res["cpu_s"] > 0 and not res["errors"]
+    assert res["per_kind"]["human"]["episodes"] == 2 and res["per_kind"]["human"]["kept"] == 2
+    for stage in ("human_generate", "export_human"):
+        st = res["stages"][stage]
+        assert st["wall_s_per_episode"] > 0 and st["episodes_per_hour_one_worker"] == pytest.approx(
+            3600.0 / st["wall_s_per_episode"])
+    assert res["stages"]["export_human"]["episodes_per_hour_all_cores"] > 0
+    assert res["per_kind"]["human"]["wall_s_per_episode"] < res["wall_s"]    # the whole build, not one stage
+
+
 def test_cli_rejects_bad_input(tmp_path, capsys):
     assert cli_main(["dataset", "build", "--task", "pilow_placement", "--out", str(tmp_path / "x")]) == 2
     assert "did you mean 'pillow_placement'" in capsys.readouterr().err

@@ -36,12 +36,13 @@ def _cpu_s() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path) -> dict:
-    from egohumanoid.dataset.build import BuildPlan, build, human_generator_missing
+def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path, human_fn: str | None = None) -> dict:
+    from egohumanoid.dataset.build import HUMAN_FN, BuildPlan, build, human_generator_missing
+    human_fn = human_fn or HUMAN_FN
     ncpu = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    missing = human_generator_missing() if human_episodes else None
+    missing = human_generator_missing(human_fn) if human_episodes else None
     plan = BuildPlan(tasks=[task], robot_episodes=robot_episodes, human_episodes=0 if missing else human_episodes,
-                     seed=0, out=out, fmt=fmt, plot=False)
+                     seed=0, out=out, fmt=fmt, plot=False, human_fn=human_fn)
     load0, cpu0, t0 = os.getloadavg()[0], _cpu_s(), time.monotonic()
     r = build(plan, "local", 1)[task]
     wall, cpu = time.monotonic() - t0, _cpu_s() - cpu0
@@ -60,12 +61,12 @@ def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: 
     per_kind = {}
     for kind in ("robot", "human"):
         mine = [v for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}"]
-        wall = sum(v["wall_s_per_episode"] for v in mine)
-        cpu = sum(v["cpu_s_per_episode"] or 0.0 for v in mine)
+        w_ep = sum(v["wall_s_per_episode"] for v in mine)
+        c_ep = sum(v["cpu_s_per_episode"] or 0.0 for v in mine)
         if counts[kind]:
-            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "wall_s_per_episode": wall,
-                              "cpu_s_per_episode": cpu, "episodes_per_hour_one_worker": 3600.0 / wall if wall else None,
-                              "episodes_per_hour_all_cores": 3600.0 * ncpu / cpu if cpu else None}
+            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "wall_s_per_episode": w_ep,
+                              "cpu_s_per_episode": c_ep, "episodes_per_hour_one_worker": 3600.0 / w_ep if w_ep else None,
+                              "episodes_per_hour_all_cores": 3600.0 * ncpu / c_ep if c_ep else None}
     return {"task": task, "format": fmt, "stages": stages, "per_kind": per_kind, "wall_s": wall, "cpu_s": cpu,
             "cpus": os.cpu_count(), "load_average_start": load0, "load_average_end": os.getloadavg()[0],
             "human_skipped": missing, "errors": r.errors, "failures": r.failures}

@@ -153,10 +153,12 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
             outcomes[job.task].append(done)
         else:
             todo.append((plan.robot_fn if kind == "robot" else plan.human_fn, job))
+    finished, totals = {}, {}
     for kind in ("robot", "human"):
         n = sum(1 for k, _ in jobs if k == kind)
         if n:
             reused = sum(1 for o in outcomes.values() for x in o if x.kind == kind)
+            finished[kind], totals[kind] = reused, n
             bars[kind] = tqdm(total=n, initial=reused, desc=f"{kind} episodes", unit="episode", file=sys.stderr,
                               disable=None)
     if todo:
@@ -170,9 +172,10 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
                 bars[kind].update()
                 ok = sum(o.ok for o in outcomes[job.task] if o.kind == kind)
                 bars[kind].set_postfix_str(f"{job.task}: {ok} kept")
+                finished[kind] += 1
                 if bars[kind].disable:     # no terminal: a line per episode instead of a bar
                     what = "error" if err is not None else "kept" if res.ok else f"kept out ({res.reason})"
-                    print(f"dataset build: {kind} {job.task}/{_name(job)}: {what} [{bars[kind].n}/{bars[kind].total}]",
+                    print(f"dataset build: {kind} {job.task}/{_name(job)}: {what} [{finished[kind]}/{totals[kind]}]",
                           file=sys.stderr, flush=True)
     for b in bars.values():
         b.close()
