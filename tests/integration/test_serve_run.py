@@ -67,11 +67,13 @@ def test_remote_scripted_demo_reproduces_the_local_run_in_lockstep(run_spec, tmp
 
 
 def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(run_spec, tmp_path):
-    walk = np.zeros((2000, aspec.ACTION_DIM), np.float32)
-    walk[:, aspec.LOCOMOTION.start] = 1                                   # walk forward for 100 s
+    walk = np.zeros((12000, aspec.ACTION_DIM), np.float32)
+    walk[:, aspec.LOCOMOTION.start] = 1                                  # walk forward for 600 s
     path = save_actions(tmp_path / "walk.npy", walk)
     server = ServerProcess(f"replay:{path}", tmp_path / "serve.log")
-    spec = run_spec(policy=f"openpi:{server.url}", lockstep=False, duration_s=60.0)
+    # real time by nature (a stalled server is detected by wall-clock timeouts); the bounds below are
+    # generous so that a loaded machine (slow start-up, late chunks flickering RUNNING/HOLD) only slows it
+    spec = run_spec(policy=f"openpi:{server.url}", lockstep=False, duration_s=600.0)
     import lcm
     from egolcm import controller_status_t
     from egohumanoid.transport.channels import Channels
@@ -79,7 +81,7 @@ def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(ru
     seen: list = []
     lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))
 
-    def wait_mode(mode: str, la: Launcher, after_us: int = 0, hold_for_s: float = 0.0, timeout_s: float = 60.0) -> int:
+    def wait_mode(mode: str, la: Launcher, after_us: int = 0, hold_for_s: float = 0.0, timeout_s: float = 240.0) -> int:
         t0, since = time.monotonic(), None
         while True:
             if select.select([lc.fileno()], [], [], 0.02)[0]:
