@@ -89,19 +89,19 @@ def measured_closure(hand_q: np.ndarray, hand_range: np.ndarray) -> np.ndarray:
     return out
 
 
-class StateReader:
-    """Reads ``TaskState`` from a ``FakeRobot`` whose scene came from a task scene file."""
+class SceneReader:
+    """The scene part of ``TaskState`` (objects, regions, faces, contacts) from any MuJoCo model
+    built from a task scene file (``meta`` = its metadata), whoever acts in it: the fake robot
+    (``StateReader``) or the kinematic human (demos/human_scene.py)."""
 
-    def __init__(self, robot):
-        self.robot = robot
-        m, meta = robot.model, robot.scene.meta
+    def __init__(self, m: mujoco.MjModel, meta: dict, scene_name: str = ""):
         if "objects" not in meta:
-            raise ValueError(f"scene '{robot.scene.name}' is not a task scene (no objects in its metadata)")
+            raise ValueError(f"scene '{scene_name}' is not a task scene (no objects in its metadata)")
 
         def bid(name: str) -> int:
             i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
             if i < 0:
-                raise ValueError(f"task scene '{robot.scene.name}': no body '{name}'")
+                raise ValueError(f"task scene '{scene_name}': no body '{name}'")
             return i
 
         boxes = dict(meta["objects"])
@@ -113,7 +113,7 @@ class StateReader:
         for role, name in {**meta.get("regions", {}), **{f"face:{k}": v for k, v in meta.get("faces", {}).items()}}.items():
             i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
             if i < 0:
-                raise ValueError(f"task scene '{robot.scene.name}': no site '{name}'")
+                raise ValueError(f"task scene '{scene_name}': no site '{name}'")
             self.sites[role] = i
         self.geom_group = {}
         for group, names in meta.get("surfaces", {}).items():
@@ -125,23 +125,18 @@ class StateReader:
         self._prev: dict | None = None
         self._prev_t = 0.0
 
-    def read(self) -> TaskState:
-        r = self.robot
-        m, d = r.model, r.data
-        r.forward_kinematics()
-        # Velocities by finite differences between reads: the fake zeroes a held object's qvel (it
-        # moves it kinematically) and its base is a mocap body, so MuJoCo's velocities would miss
-        # both motions. The first read reports zero velocity.
-        t = r.time_s
+    def read(self, m: mujoco.MjModel, d: mujoco.MjData, t: float) -> tuple[dict, dict, dict, frozenset, float]:
+        """Objects, regions, faces, contacts at time ``t`` [s] (kinematics must be current), and the
+        time since the previous read (0 at the first: velocities are finite differences between reads,
+        since a kinematically carried object's qvel is zero)."""
         dt = t - self._prev_t if self._prev is not None else 0.0
-        palms = np.array([d.site_xpos[s] for s in r.ee_sites])
         objects = {}
         for name, (b, c, h) in self.objects.items():
             rot = d.xmat[b].reshape(3, 3).copy()
             com = d.xipos[b].copy()
             vel, ang = np.zeros(3), np.zeros(3)
             if dt > 0:
-                pcom, prot = self._prev["objects"][name]
+                pcom, prot = self._prev[name]
                 vel = (com - pcom) / dt
                 ang = _rotvec(prot.T @ rot) / dt
             objects[name] = ObjectState(com, rot, vel, prot @ ang if dt > 0 else ang, Box(d.xpos[b] + rot @ c, rot, h))
@@ -164,14 +159,38 @@ class StateReader:
                 other = self.body_object.get(int(m.geom_bodyid[b]))
                 group = self.geom_group.get(int(b)) or (f"object:{other}" if other else "other")
                 contacts.add((obj, group))
-        palm_vel = (palms - self._prev["palms"]) / dt if dt > 0 else np.zeros((2, 3))
         self._prev_t = t
-        self._prev = {"palms": palms, "objects": {n: (o.pos, o.rot) for n, o in objects.items()}}
+        self._prev = {n: (o.pos, o.rot) for n, o in objects.items()}
+        return objects, regions, faces, frozenset(contacts), dt
+
+
+class StateReader:
+    """Reads ``TaskState`` from a ``FakeRobot`` whose scene came from a task scene file."""
+
+    def __init__(self, robot):
+        self.robot = robot
+        self.scene = SceneReader(robot.model, robot.scene.meta, robot.scene.name)
+        sc = self.scene          # the lookups as before, for callers that used them
+        self.objects, self.sites, self.geom_group, self.body_object = sc.objects, sc.sites, sc.geom_group, sc.body_object
+        self._prev_palms: np.ndarray | None = None
+
+    def read(self) -> TaskState:
+        r = self.robot
+        d = r.data
+        r.forward_kinematics()
+        # Velocities by finite differences between reads: the fake zeroes a held object's qvel (it
+        # moves it kinematically) and its base is a mocap body, so MuJoCo's velocities would miss
+        # both motions. The first read reports zero velocity.
+        t = r.time_s
+        objects, regions, faces, contacts, dt = self.scene.read(r.model, d, t)
+        palms = np.array([d.site_xpos[s] for s in r.ee_sites])
+        palm_vel = (palms - self._prev_palms) / dt if dt > 0 else np.zeros((2, 3))
+        self._prev_palms = palms
         st = r.state()
         return TaskState(
             t=t, base_pos=st["base_pos"], base_yaw=float(r.base.yaw), base_vel=np.asarray(st["base_lin_vel"]),
             base_yaw_rate=float(r.base.yaw_rate), palms=palms, palm_vel=palm_vel, closure=measured_closure(st["hand_q"], r.j.hand_range), objects=objects,
-            regions=regions, faces=faces, contacts=frozenset(contacts))
+            regions=regions, faces=faces, contacts=contacts)
 
 
 def _rotvec(r: np.ndarray) -> np.ndarray:

@@ -1,0 +1,95 @@
+"""The per-episode jobs of ``egohumanoid dataset build`` and what each one returns.
+
+A job is one episode: generated in a task scene, scored by the stage detectors, aligned to the
+18-D action space, written under its ``out_dir``. The build runs jobs in parallel (executors.py),
+so jobs and outcomes are frozen, picklable dataclasses of plain values and paths.
+
+- ``HumanJob`` -> ``dataset/human.py`` ``build_human_episode(job) -> EpisodeOutcome``
+- ``RobotJob`` -> ``dataset/robot.py`` ``build_robot_episode(job) -> EpisodeOutcome``
+
+``EpisodeOutcome.aligned_path`` is an aligned-episode ``.npz`` (align/episode.py
+``AlignedEpisode.save``), the file the exporter reads. ``video_path`` holds the frames the exporter
+writes: one frame per aligned step, or one per source-video frame (then indexed by the episode's
+``frame_index``); for a human episode the view-aligned video. ``ok`` False: the episode failed its
+stage detectors (or could not be made) and is kept out of the dataset; ``reason`` says why.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+KINDS = ("robot", "human")
+TIERS = ("proficient", "mixed")
+OUTCOME_FILE = "outcome.json"
+
+
+@dataclass(frozen=True)
+class HumanJob:
+    task: str
+    style: str                      # a non-held-out scene style of the task (lab or generalized)
+    trial_seed: int
+    out_dir: Path
+    depth: str = "sim"              # view alignment depth: sim (the simulator's), file or moge
+
+
+@dataclass(frozen=True)
+class RobotJob:
+    task: str
+    trial_seed: int
+    tier: str                       # operator tier: proficient | mixed
+    out_dir: Path
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    kind: str                                   # robot | human
+    task: str
+    style: str
+    trial_seed: int
+    ok: bool
+    reason: str | None = None
+    stages: dict = field(default_factory=dict)  # stage name -> succeeded
+    aligned_path: Path | None = None
+    video_path: Path | None = None
+    frames: int = 0                             # aligned steps at 20 Hz
+    seconds_per_stage: dict = field(default_factory=dict)   # pipeline stage (generate, score, align ...) -> wall s
+    tier: str | None = None
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"EpisodeOutcome.kind must be one of {KINDS}, got {self.kind!r}")
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        for k in ("aligned_path", "video_path"):
+            d[k] = None if d[k] is None else str(d[k])
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> EpisodeOutcome:
+        names = {f.name for f in fields(cls)}
+        kw = {k: v for k, v in d.items() if k in names}
+        for k in ("aligned_path", "video_path"):
+            kw[k] = None if kw.get(k) is None else Path(kw[k])
+        return cls(**kw)
+
+    def save(self, out_dir: Path) -> Path:
+        """Write ``out_dir/outcome.json`` atomically (the marker that the episode is finished)."""
+        path = Path(out_dir) / OUTCOME_FILE
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(self.to_json(), indent=1))
+        tmp.replace(path)
+        return path
+
+
+def load_outcome(out_dir: Path) -> EpisodeOutcome | None:
+    """The finished episode's outcome in ``out_dir``, or None when it has not finished."""
+    path = Path(out_dir) / OUTCOME_FILE
+    if not path.exists():
+        return None
+    try:
+        return EpisodeOutcome.from_json(json.loads(path.read_text()))
+    except (ValueError, TypeError, KeyError):
+        return None          # a torn or foreign file: the episode is redone

@@ -1,0 +1,161 @@
+"""One human egocentric episode in a task scene, as the headset and head camera record it.
+
+``python -m egohumanoid.demos.human_episode --task pillow_placement --style bedroom_oak --trial-seed 3 --out DIR``
+writes the trial's scene file, then the human (height 1.60-1.80 m, drawn from the seed) performs
+the task in it under MuJoCo physics, scored by the task's stage detectors; the episode is written
+as ``DIR/<name>.hdf5`` (official format) with its head-camera video ``DIR/<name>.mp4`` (ZED-like
+640x360 at 30 fps, at eye height, pitched down 30 deg; the human's forearms and hands in view) and
+``DIR/<name>.json`` (stages, events, what was simulated). Held-out styles are refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from egohumanoid.demos.human_body import BodyShape
+from egohumanoid.demos.human_motion import GaitConfig, Motion
+from egohumanoid.demos.human_record import TrackerNoise, sample_times, write_episode_hdf5, write_video
+from egohumanoid.demos.human_scene import HumanScene
+from egohumanoid.demos.human_tasks import PLANS, SceneInfo
+
+T0_NS = 1_700_000_000_000_000_000
+
+
+@dataclass(frozen=True)
+class HumanEpisodeConfig:
+    height_range_m: tuple[float, float] = (1.60, 1.80)   # the demonstrator's body height [m]
+    fps: float = 30.0                 # head camera (ZED X Mini at 640x360) [Hz]
+    width_px: int = 640
+    height_px: int = 360
+    fovy_deg: float = 60.0            # config/view.yaml camera.fovy_deg
+    pitch_down_deg: float = 30.0      # config/view.yaml camera.pitch_down_deg
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    noise: TrackerNoise = field(default_factory=TrackerNoise)
+    video: bool = True
+
+
+def check_style(task: str, style: str) -> str:
+    """The scene family of ``style`` for ``task`` (lab or generalized); held-out styles raise: they are
+    for evaluation only and never appear in demonstrations."""
+    from egohumanoid.tasks.config import default_config
+
+    fam = default_config().family(task)
+    if style in fam.held_out:
+        raise ValueError(f"style '{style}' of {task} is held out (evaluation only): human demonstrations never use "
+                         f"it; use one of {', '.join(fam.styles('generalized'))} or the lab style {fam.lab}")
+    if style == fam.lab:
+        return "lab"
+    if style in fam.generalized:
+        return "generalized"
+    raise ValueError(f"unknown style '{style}' for {task} (lab: {fam.lab}; generalized: {', '.join(fam.generalized)})")
+
+
+def scene_info(scene: HumanScene) -> SceneInfo:
+    import mujoco
+
+    d = mujoco.MjData(scene.model)
+    mujoco.mj_kinematics(scene.model, d)
+    sites = {scene.model.site(i).name: (d.site_xpos[i].copy(), d.site_xmat[i].reshape(3, 3).copy())
+             for i in range(scene.model.nsite)}
+    return SceneInfo(scene.meta, sites)
+
+
+@dataclass
+class HumanEpisode:
+    """A recorded episode and what the simulation knows about it (for the transfer checks)."""
+
+    name: str
+    hdf5: Path
+    video: Path | None
+    scene_path: Path
+    ok: bool
+    reason: str | None
+    trial: dict                     # the detectors' TrialResult as a dict
+    info: dict                      # what was simulated (height, noise, events, timings)
+    scene: HumanScene               # kept open for rendering (close() when done)
+    motion: Motion
+    record: object                  # SimRecord
+    cam_T: np.ndarray               # (F, 4, 4) head-camera poses at the frames (world = task frame)
+    start: np.ndarray               # the human's start (x, y, yaw) in the task frame
+
+    def close(self) -> None:
+        self.scene.close()
+
+
+def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str | Path,
+                           cfg: HumanEpisodeConfig = HumanEpisodeConfig(), seed: int | None = None) -> HumanEpisode:
+    """Write the scene and the episode under ``out_dir``; ``seed`` (default: the trial seed) draws the
+    human (height, pace, timings, noise)."""
+    from egohumanoid.tasks.scene import write_task_scene
+
+    if task not in PLANS:
+        raise ValueError(f"no human plan for task '{task}' yet (plans: {', '.join(PLANS)})")
+    family = check_style(task, style)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    scene_path = write_task_scene(out / "scenes", task, family, trial_seed, style)
+    rng = np.random.default_rng([int(trial_seed if seed is None else seed), 0x48554D])
+    shape = BodyShape(float(rng.uniform(*cfg.height_range_m)))
+    scene = HumanScene(scene_path, shape)
+    motion = PLANS[task](scene_info(scene), shape, rng).build(cfg.gait, shape, rng)
+    rec = scene.simulate(motion, task, cfg.fps)
+    res = rec.result
+    name = scene_path.stem
+    # tracker streams at ~100 Hz (jittered), from the noise-free joints
+    t = sample_times(motion.duration_s, cfg.noise, rng)
+    body, hands, post = scene.joints_at(motion, t)
+    t0 = T0_NS + int(rng.integers(0, 10 ** 12))
+    h5 = out / f"{name}.hdf5"
+    noise_info = write_episode_hdf5(h5, t, t0, body, hands, post.heading, post.ee_world, cfg.noise, rng)
+    fb, fh, fpost = scene.joints_at(motion, rec.frame_t)
+    cam_T = motion.head_camera(rec.frame_t, fb, fpost.heading, fpost.lean, math.radians(cfg.pitch_down_deg))
+    video = None
+    if cfg.video:
+        def frames():
+            for i in range(len(rec.frame_t)):
+                scene.pose_avatar(fb[i], fh[i])
+                yield scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, (cfg.height_px, cfg.width_px))
+        video = out / f"{name}.mp4"
+        write_video(video, frames(), cfg.fps, t0, rec.frame_t)
+    ok = bool(res.success)
+    reason = None if ok else (res.failure or {}).get("reason") or res.ended or "the stages did not finish"
+    info = {"task": task, "style": style, "family": family, "trial_seed": int(trial_seed), "height_m": shape.height_m,
+            "duration_s": motion.duration_s, "eye_height_m": float(cam_T[0, 2, 3]), "marks": motion.marks,
+            "events": [[e[0], e[1], list(e[2]), e[3]] for e in rec.events], "tracker": noise_info,
+            "gait": asdict(cfg.gait), "ok": ok, "reason": reason, "trial": res.as_dict()}
+    (out / f"{name}.json").write_text(json.dumps(info, indent=1, default=float))
+    return HumanEpisode(name, h5, video, scene_path, ok, reason, res.as_dict(), info, scene, motion, rec, cam_T,
+                        np.asarray(scene.meta["robot_start"], float))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_episode", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", required=True, choices=sorted(PLANS))
+    p.add_argument("--style", default=None, help="scene style (default: the task's lab style); held-out styles are refused")
+    p.add_argument("--trial-seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--no-video", action="store_true")
+    args = p.parse_args(argv)
+    from egohumanoid.tasks.config import default_config
+
+    style = args.style or default_config().family(args.task).lab
+    try:
+        ep = generate_human_episode(args.task, style, args.trial_seed, args.out,
+                                    HumanEpisodeConfig(video=not args.no_video))
+    except ValueError as e:
+        p.error(str(e))
+    ep.close()
+    print(json.dumps({"hdf5": str(ep.hdf5), "video": str(ep.video) if ep.video else None, "ok": ep.ok,
+                      "reason": ep.reason, "stages": ep.trial["stages"]}))
+    return 0 if ep.ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
