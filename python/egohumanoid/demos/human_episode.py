@@ -87,6 +87,26 @@ class HumanEpisode:
     def close(self) -> None:
         self.scene.close()
 
+    def render_frames(self, frame_ids, depth: bool = False, human: bool = True, T_world_cam: np.ndarray | None = None,
+                      hw: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+        """RGB (K, H, W, 3) and, with ``depth``, z-depth (K, H, W) [m] of video frames ``frame_ids``:
+        the scene as it was at those frames, from the head camera (or ``T_world_cam`` (K, 4, 4)),
+        with the human's forearms and hands (``human``) or without them."""
+        ids = np.asarray(frame_ids, int)
+        hw = tuple(hw or self.info["video_hw"])
+        fb, fh, _ = self.scene.joints_at(self.motion, self.record.frame_t[ids])
+        rgb = np.zeros((len(ids), *hw, 3), np.uint8)
+        dep = np.zeros((len(ids), *hw), np.float32) if depth else None
+        for j, i in enumerate(ids):
+            self.scene.pose_avatar(fb[j] if human else None, fh[j] if human else None)
+            T = self.cam_T[i] if T_world_cam is None else T_world_cam[j]
+            out = self.scene.render(self.record.frame_qpos[i], T, self.info["fovy_deg"], hw, depth=depth)
+            if depth:
+                rgb[j], dep[j] = out
+            else:
+                rgb[j] = out
+        return rgb, dep
+
 
 def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str | Path,
                            cfg: HumanEpisodeConfig = HumanEpisodeConfig(), seed: int | None = None) -> HumanEpisode:
@@ -126,7 +146,8 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
     ok = bool(res.success)
     reason = None if ok else (res.failure or {}).get("reason") or res.ended or "the stages did not finish"
     info = {"task": task, "style": style, "family": family, "trial_seed": int(trial_seed), "height_m": shape.height_m,
-            "duration_s": motion.duration_s, "eye_height_m": float(cam_T[0, 2, 3]), "marks": motion.marks,
+            "duration_s": motion.duration_s, "eye_height_m": float(cam_T[0, 2, 3]),
+            "fovy_deg": cfg.fovy_deg, "video_hw": [cfg.height_px, cfg.width_px], "fps": cfg.fps, "marks": motion.marks,
             "events": [[e[0], e[1], list(e[2]), e[3]] for e in rec.events], "tracker": noise_info,
             "gait": asdict(cfg.gait), "ok": ok, "reason": reason, "trial": res.as_dict()}
     (out / f"{name}.json").write_text(json.dumps(info, indent=1, default=float))

@@ -1,0 +1,110 @@
+"""The per-episode human job of ``egohumanoid dataset build``: ``build_human_episode(job)``.
+
+One job = one human egocentric episode in the job's task scene (task, style, trial seed), made the
+way a real one is and then processed the way a real one is:
+
+1. the kinematic human performs the task (demos/human_episode.py), scored by the stage detectors;
+2. it is written in the official format: ``out_dir/raw/<name>.hdf5`` and the head camera's
+   ``out_dir/raw/<name>.mp4`` (+ frame timestamps, + ``<name>.json``: what was simulated);
+3. both are read back with the project's human reader and aligned to the 18-D actions (align/);
+4. the frames of the aligned steps are view-aligned to the robot's viewpoint (align/view) with
+   depth from the simulator by default (the z-depth of the human's own camera rendered by MuJoCo,
+   hands included), or ``file:DIR`` / ``moge`` as ``egohumanoid align view`` takes them;
+5. ``out_dir/<name>.npz`` (the aligned episode, meta tagged with task, style, family, seed and
+   instruction) and ``out_dir/views/<name>.mp4`` (one 224x224 frame per aligned step).
+
+A human that fails the task gives ``ok=False`` with the detectors' reason (nothing aligned), as
+does bad input (a held-out or unknown style, a task without a human plan). Arguments and result
+are plain picklable dataclasses (dataset/jobs.py) and nothing is global, so jobs run in a process
+pool or as Ray tasks.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+
+from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
+
+#: Frames per view-alignment call (bounds the memory of decoded 640x360 frames).
+VIEW_BATCH = 32
+
+
+def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcome:
+    return EpisodeOutcome(kind="human", task=job.task, style=job.style, trial_seed=int(job.trial_seed), ok=ok,
+                          reason=reason, **kw)
+
+
+def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None) -> int:
+    """View-align the frames of ``aligned``'s steps and write them (one per step) to ``out_video``."""
+    from egohumanoid.align.view import align_view, load_view_config, make_depth_provider
+    from egohumanoid.data.video import open_video, write_mp4
+
+    vcfg = view_cfg or load_view_config()
+    hw = (ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px))
+    provider = None if depth_spec == "sim" else make_depth_provider(vcfg, depth_spec)
+    idx = np.asarray(aligned.frame_index)
+    if idx.min() < 0:
+        raise ValueError("some aligned steps have no video frame")
+
+    def batches():
+        with open_video(ep.video) as v:
+            decoded = v.frames(idx)                     # one sequential decode of the whole video
+            for s in range(0, len(idx), VIEW_BATCH):
+                ids = idx[s:s + VIEW_BATCH]
+                frames = list(itertools.islice(decoded, len(ids)))
+                if provider is None:
+                    depth = ep.render_frames(ids, depth=True)[1]
+                    keys = None
+                else:
+                    depth, keys = provider, [f"{i:06d}" for i in ids]
+                yield from align_view(frames, depth, vcfg, keys=keys)
+
+    out_video.parent.mkdir(parents=True, exist_ok=True)
+    return write_mp4(out_video, batches(), 20.0)
+
+
+def build_human_episode(job: HumanJob) -> EpisodeOutcome:
+    """Generate, score, write, read back, align (actions and views) one human episode."""
+    from egohumanoid.align import align_human_episode
+    from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
+    from egohumanoid.tasks.config import default_config
+
+    if job.depth != "sim" and not (job.depth.startswith("file:") or job.depth.startswith("moge")):
+        return _outcome(job, False, f"unknown depth '{job.depth}' (sim, file:DIR or moge)")
+    out = Path(job.out_dir)
+    times: dict[str, float] = {}
+    t0 = time.perf_counter()
+    try:
+        ep = generate_human_episode(job.task, job.style, job.trial_seed, out / "raw", HumanEpisodeConfig())
+    except (ValueError, FileNotFoundError) as e:
+        return _outcome(job, False, f"bad input: {e}")
+    times["generate"] = time.perf_counter() - t0
+    try:
+        stages = dict(ep.trial["stages"])
+        if not ep.ok:
+            return _outcome(job, False, f"the human failed the task: {ep.reason}", stages=stages,
+                            seconds_per_stage=times)
+        t1 = time.perf_counter()
+        aligned = align_human_episode(ep.hdf5, video=ep.video)
+        times["align_actions"] = time.perf_counter() - t1
+        aligned.meta.update({"task": job.task, "style": job.style, "family": ep.info["family"],
+                             "trial_seed": int(job.trial_seed), "instruction": default_config().task(job.task).instruction,
+                             "scene": str(ep.scene_path), "height_m": ep.info["height_m"], "stages": stages})
+        t2 = time.perf_counter()
+        video = out / "views" / f"{ep.name}.mp4"
+        n = view_align_episode(ep, aligned, job.depth, video)
+        times["align_view"] = time.perf_counter() - t2
+        if n != len(aligned):
+            return _outcome(job, False, f"view alignment wrote {n} frames for {len(aligned)} steps", stages=stages,
+                            seconds_per_stage=times)
+        path = aligned.save(out / f"{ep.name}.npz")
+        return _outcome(job, True, None, stages=stages, aligned_path=path, video_path=video, frames=len(aligned),
+                        seconds_per_stage=times)
+    except (ValueError, OSError) as e:
+        return _outcome(job, False, f"processing failed: {e}", stages=dict(ep.trial["stages"]), seconds_per_stage=times)
+    finally:
+        ep.close()

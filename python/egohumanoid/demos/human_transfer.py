@@ -1,0 +1,197 @@
+"""Does a human episode mean what it claims? Two checks, and a report over many episodes.
+
+- **Action transfer** (``action_transfer``): the aligned actions of a human episode, replayed
+  open-loop on the robot through the real stack (``egohumanoid run --lockstep --scene file:PATH
+  --policy replay:ACTIONS``) in the same scene from the same start, reproduce its base path and its
+  wrist paths: the robot's run is aligned by the robot-log aligner and compared step by step with
+  the human's aligned base poses (moved into the robot's start frame) and wrist poses (each wrist's
+  displacement from its first pose, in the base frame). The referee scores the replay's stages.
+- **View transfer** (``view_transfer``): for human frames, the view-aligned image against the
+  camera the alignment aims at, rendered in the same scene state without the human (the camera
+  ``config/view.yaml`` ``target`` puts below the human's, resized to 224x224 as robot frames are):
+  PSNR on the pixels the warp filled, aligned vs the unaligned human frame on the same pixels.
+
+``python -m egohumanoid.demos.human_transfer --task trash_disposal --episodes 5 --out DIR`` runs
+both on episodes with trial seeds 0..N-1 (styles in turn) and prints a JSON report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: Tolerances the action transfer is held to (tests/python/test_demos_human.py), with their reasons.
+@dataclass(frozen=True)
+class TransferTolerances:
+    base_rms_m: float = 0.15          # base path rms error: bins execute 0.2 m/s vs the human's ~0.21 m/s, plus the
+                                      # base's lag at each start and stop (~0.05 m each)
+    base_final_m: float = 0.25        # where the replay ends vs where the human ended [m]
+    yaw_rms_rad: float = 0.12         # 0.3 rad/s bins vs the human's 0.27-0.32 rad/s turns
+    wrist_carry_rms_m: float = 0.03   # wrist displacement while carrying (stage 1): arms held still by both
+
+
+def _yaw(T: np.ndarray) -> np.ndarray:
+    return np.arctan2(T[..., 1, 0], T[..., 0, 0])
+
+
+def to_start_frame(T_world: np.ndarray, start) -> np.ndarray:
+    """Poses in the task frame -> in the frame of the robot's start (x, y, yaw) (the sim's world)."""
+    x, y, yaw = (float(v) for v in start)
+    c, s = math.cos(yaw), math.sin(yaw)
+    S_inv = np.eye(4)
+    S_inv[:3, :3] = [[c, s, 0], [-s, c, 0], [0, 0, 1]]
+    S_inv[:3, 3] = S_inv[:3, :3] @ [-x, -y, 0.0]
+    return S_inv @ T_world
+
+
+def compare_paths(human, robot, start, until_s: float | None = None) -> dict:
+    """Base and wrist paths of a human aligned episode and of the robot's replay (both AlignedEpisode)."""
+    th = human.timestamps_s - human.timestamps_s[0]
+    tr = robot.timestamps_s - robot.timestamps_s[0]
+    hb = to_start_frame(human.base_poses, start)
+    rb = robot.base_poses
+    n = len(th)
+    rx = np.stack([np.interp(th, tr, rb[:, 0, 3]), np.interp(th, tr, rb[:, 1, 3])], axis=1)
+    ryaw = np.interp(th, tr, np.unwrap(_yaw(rb)))
+    err = np.linalg.norm(hb[:, :2, 3] - rx, axis=1)
+    yerr = np.abs((np.unwrap(_yaw(hb)) - ryaw + np.pi) % (2 * np.pi) - np.pi)
+    hw = human.wrist_poses[:, :, :3, 3] - human.wrist_poses[:1, :, :3, 3]
+    rw = robot.wrist_poses[:, :, :3, 3] - robot.wrist_poses[:1, :, :3, 3]
+    rwi = np.stack([[np.interp(th, tr, rw[:, k, c]) for c in range(3)] for k in range(2)], axis=0).transpose(2, 0, 1)
+    werr = np.linalg.norm(hw - rwi, axis=2)                          # (T, 2)
+    m = th <= (until_s if until_s is not None else th[-1])
+    return {"steps": int(n), "base_rms_m": float(np.sqrt(np.mean(err ** 2))), "base_max_m": float(err.max()),
+            "base_final_m": float(err[-1]), "yaw_rms_rad": float(np.sqrt(np.mean(yerr ** 2))),
+            "human_path_m": float(np.sum(np.linalg.norm(np.diff(hb[:, :2, 3], axis=0), axis=1))),
+            "wrist_rms_m": float(np.sqrt(np.mean(werr ** 2))),
+            "wrist_carry_rms_m": float(np.sqrt(np.mean(werr[m] ** 2))), "carry_until_s": float(th[m][-1])}
+
+
+def replay_on_robot(actions: np.ndarray, scene_path: Path, run_dir: Path, timeout_s: float = 900.0) -> Path:
+    """Replay (T, 18) actions open-loop through controller + fake robot in lock-step; the run's folder."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    npy = run_dir / "actions.npy"
+    np.save(npy, np.asarray(actions, np.float32))
+    rec = run_dir / "run"
+    duration = len(actions) * 0.05 + 0.5
+    cmd = [sys.executable, "-m", "egohumanoid.cli", "run", "--lockstep", "--scene", f"file:{scene_path}",
+           "--policy", f"replay:{npy}", "--record", str(rec), "--duration", f"{duration:.2f}", "--no-plot", "--json"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=os.environ.copy())
+    if p.returncode != 0:
+        raise RuntimeError(f"the replay run failed ({p.returncode}): {p.stderr[-2000:]}")
+    return rec
+
+
+def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float | None = None) -> dict:
+    """Replay ``human`` (an aligned human episode) on the robot in ``scene_path``; compare; score."""
+    from egohumanoid.align import align_robot_episode
+    from egohumanoid.tasks.referee import referee
+    from egohumanoid.tasks.scene import STAGES
+    from egohumanoid.demos.human_scene import read_scene_meta
+
+    meta = read_scene_meta(scene_path)
+    rec = replay_on_robot(human.actions, scene_path, run_dir)
+    robot = align_robot_episode(rec)
+    res, _ = referee(rec)
+    out = compare_paths(human, robot, meta["robot_start"], carry_until_s)
+    first = STAGES[meta["task"]][0][0]
+    out.update({"replay_stages": res.as_dict()["stages"], "replay_stage1": bool(res.stages[0]), "stage1": first,
+                "replay_success": bool(res.success), "run": str(rec)})
+    return out
+
+
+def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
+    """PSNR [dB] of view-aligned frames vs the target camera's render, and of the unaligned frames,
+    on the warp's valid pixels, for ``n_frames`` steps spread over the episode."""
+    import cv2
+
+    from egohumanoid.align.view import align_view, load_view_config, psnr
+    from egohumanoid.data.video import open_video
+
+    cfg = view_cfg or load_view_config()
+    steps = np.unique(np.linspace(0, len(aligned) - 1, n_frames).round().astype(int))
+    ids = aligned.frame_index[steps]
+    with open_video(ep.video) as v:
+        frames = list(v.frames(ids))
+    _, depth = ep.render_frames(ids, depth=True)
+    res = align_view(frames, depth, cfg, details=True)
+    T = cfg.target_transform()
+    T_dst = ep.cam_T[ids] @ np.linalg.inv(T)
+    robot, _ = ep.render_frames(ids, human=False, T_world_cam=T_dst)
+    out_hw = cfg.out_hw
+    aligned_db, raw_db, valid = [], [], []
+    for j in range(len(ids)):
+        target = cv2.resize(robot[j], (out_hw[1], out_hw[0]), interpolation=cv2.INTER_AREA)
+        raw = cv2.resize(frames[j], (out_hw[1], out_hw[0]), interpolation=cv2.INTER_AREA)
+        m = res.valid[j]
+        aligned_db.append(psnr(res.reprojected[j], target, m))
+        raw_db.append(psnr(raw, target, m))
+        valid.append(float(m.mean()))
+    return {"frames": int(len(ids)), "psnr_aligned_db": float(np.mean(aligned_db)),
+            "psnr_unaligned_db": float(np.mean(raw_db)), "valid_share": float(np.mean(valid)),
+            "per_frame_aligned_db": [float(x) for x in aligned_db], "per_frame_unaligned_db": [float(x) for x in raw_db]}
+
+
+def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, replay: bool = True) -> dict:
+    """Both checks on human episodes with trial seeds 0..episodes-1 (the task's non-held-out styles in
+    turn, lab first); failed human episodes are counted and skipped."""
+    from egohumanoid.align import align_human_episode
+    from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
+    from egohumanoid.tasks.config import default_config
+
+    fam = default_config().family(task)
+    styles = (fam.lab,) + fam.styles("generalized")
+    rows = []
+    for seed in range(episodes):
+        style = styles[seed % len(styles)]
+        ep = generate_human_episode(task, style, seed, out / f"{seed:03d}", HumanEpisodeConfig())
+        row = {"style": style, "trial_seed": seed, "human_ok": ep.ok, "reason": ep.reason}
+        try:
+            if ep.ok:
+                aligned = align_human_episode(ep.hdf5, video=ep.video)
+                row["view"] = view_transfer(ep, aligned, view_frames)
+                if replay:
+                    carry = ep.trial["stage_times_s"][next(iter(ep.trial["stages"]))]
+                    row["action"] = action_transfer(aligned, ep.scene_path, out / f"{seed:03d}" / "replay", carry)
+        finally:
+            ep.close()
+        rows.append(row)
+    ok = [r for r in rows if r["human_ok"]]
+    summary = {"task": task, "episodes": len(rows), "human_success": len(ok)}
+    if ok:
+        summary["psnr_aligned_db"] = float(np.mean([r["view"]["psnr_aligned_db"] for r in ok]))
+        summary["psnr_unaligned_db"] = float(np.mean([r["view"]["psnr_unaligned_db"] for r in ok]))
+        if replay:
+            for k in ("base_rms_m", "base_final_m", "yaw_rms_rad", "wrist_carry_rms_m", "wrist_rms_m"):
+                summary[k] = float(np.mean([r["action"][k] for r in ok]))
+            summary["replay_stage1_rate"] = float(np.mean([r["action"]["replay_stage1"] for r in ok]))
+            summary["replay_success_rate"] = float(np.mean([r["action"]["replay_success"] for r in ok]))
+    return {"summary": summary, "episodes": rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_transfer", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", required=True)
+    p.add_argument("--episodes", type=int, default=5)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--view-frames", type=int, default=8)
+    p.add_argument("--no-replay", action="store_true", help="view transfer only (no robot runs)")
+    args = p.parse_args(argv)
+    rep = transfer_report(args.task, args.episodes, args.out, args.view_frames, not args.no_replay)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "transfer_report.json").write_text(json.dumps(rep, indent=1))
+    print(json.dumps(rep["summary"]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
