@@ -109,12 +109,14 @@ class HumanEpisode:
 
 
 def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str | Path,
-                           cfg: HumanEpisodeConfig = HumanEpisodeConfig(), seed: int | None = None) -> HumanEpisode:
+                           cfg: HumanEpisodeConfig = HumanEpisodeConfig(), seed: int | None = None,
+                           plan=None) -> HumanEpisode:
     """Write the scene and the episode under ``out_dir``; ``seed`` (default: the trial seed) draws the
-    human (height, pace, timings, noise)."""
+    human (height, pace, timings, noise); ``plan(info, shape, rng) -> Timeline`` replaces the task's
+    plan (human_tasks.PLANS)."""
     from egohumanoid.tasks.scene import write_task_scene
 
-    if task not in PLANS:
+    if plan is None and task not in PLANS:
         raise ValueError(f"no human plan for task '{task}' yet (plans: {', '.join(PLANS)})")
     family = check_style(task, style)
     out = Path(out_dir)
@@ -123,7 +125,7 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
     rng = np.random.default_rng([int(trial_seed if seed is None else seed), 0x48554D])
     shape = BodyShape(float(rng.uniform(*cfg.height_range_m)))
     scene = HumanScene(scene_path, shape)
-    motion = PLANS[task](scene_info(scene), shape, rng).build(cfg.gait, shape, rng)
+    motion = (plan or PLANS[task])(scene_info(scene), shape, rng).build(cfg.gait, shape, rng)
     rec = scene.simulate(motion, task, cfg.fps)
     res = rec.result
     name = scene_path.stem

@@ -260,29 +260,35 @@ class HumanScene:
                depth: bool = False):
         """RGB (H, W, 3) uint8, and z-depth [m] (0 = nothing) with ``depth``, from a camera at
         ``T_world_cam`` (OpenCV axes) with the scene in state ``qpos`` (the avatar as posed)."""
-        from egohumanoid.align.view.scenes import render_view
+        from egohumanoid.align.view import camera as cam
 
         key = tuple(hw)
         if key not in self._renderers:
             self._renderers[key] = mujoco.Renderer(self.model, hw[0], hw[1])
-        self.data.qpos[:] = qpos
-        cid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
-        self.model.cam_fovy[cid] = fovy_deg
-        if depth:
-            f = render_view(self.model, self.data, self._renderers[key], T_world_cam, CAMERA)
-            return f.rgb, f.depth
-        from egohumanoid.align.view import camera as cam
-
-        R_mj = cam.opencv_to_mujoco_rotation(T_world_cam[:3, :3])
+        r, m, d = self._renderers[key], self.model, self.data
+        d.qpos[:] = qpos
+        cid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
+        m.cam_fovy[cid] = fovy_deg
         q = np.zeros(4)
-        mujoco.mju_mat2Quat(q, R_mj.reshape(-1))
-        self.model.cam_pos[cid], self.model.cam_quat[cid] = T_world_cam[:3, 3], q
-        mujoco.mj_forward(self.model, self.data)
-        r = self._renderers[key]
-        r.update_scene(self.data, camera=CAMERA)
+        mujoco.mju_mat2Quat(q, cam.opencv_to_mujoco_rotation(T_world_cam[:3, :3]).reshape(-1))
+        m.cam_pos[cid], m.cam_quat[cid] = T_world_cam[:3, 3], q
+        mujoco.mj_forward(m, d)
+        # mjv_updateScene places the lights from the camera of its previous call (the headlight
+        # lags one call): update twice so a render never depends on the one before it
+        for _ in range(2):
+            r.update_scene(d, camera=CAMERA)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        return r.render().copy()
+        rgb = r.render().copy()
+        if not depth:
+            return rgb
+        r.enable_depth_rendering()
+        try:
+            z = r.render().astype(np.float32)
+        finally:
+            r.disable_depth_rendering()
+        z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
+        return rgb, z
 
     def close(self) -> None:
         for r in self._renderers.values():

@@ -1,0 +1,200 @@
+"""The kinematic human in the task scenes: its episodes in the official HDF5 layout and rates, read
+and aligned by the project's reader and aligner unchanged, scored by the stage detectors, its hands
+in its ego video, held-out styles refused, and the action / view transfer checks on one episode."""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from egohumanoid.align import align_human_episode
+from egohumanoid.data.human_hdf5 import BODY, DATASETS, read_human_hdf5
+from egohumanoid.data.video import open_video
+from egohumanoid.dataset.human import build_human_episode
+from egohumanoid.dataset.jobs import HumanJob
+from egohumanoid.demos.human_body import RATIOS, BodyShape
+from egohumanoid.demos.human_episode import HumanEpisodeConfig, check_style, generate_human_episode
+from egohumanoid.demos.human_motion import COL
+from egohumanoid.demos.human_record import TrackerNoise
+from egohumanoid.demos.human_tasks import plan_trash_disposal
+from egohumanoid.demos.human_transfer import TransferTolerances, action_transfer, view_transfer
+from egohumanoid.tasks.config import TASKS, default_config
+
+SMALL = HumanEpisodeConfig(width_px=320, height_px=180, fps=15.0, noise=TrackerNoise(dropouts_per_hand=(1, 2)))
+
+
+@pytest.fixture(scope="module")
+def trash(tmp_path_factory):
+    ep = generate_human_episode("trash_disposal", "lab_bin", 0, tmp_path_factory.mktemp("human"), SMALL)
+    yield ep
+    ep.close()
+
+
+@pytest.fixture(scope="module")
+def aligned(trash):
+    return align_human_episode(trash.hdf5, video=trash.video)
+
+
+def test_hdf5_layout_and_rates(trash):
+    with h5py.File(trash.hdf5, "r") as f:
+        assert set(DATASETS) <= set(f.keys())
+        n = len(f["local_timestamps_ns"])
+        assert f["body_pose"].shape == (n, 24, 7) and f["left_hand_pose"].shape == (n, 26, 7)
+        assert f["right_controller_pose"].shape == (n, 7) and f["left_hand_active"].shape == (n,)
+        assert f["body_pose"].compression == "gzip"
+        ts = f["local_timestamps_ns"][()]
+        body = f["body_pose"][()]
+        active = np.stack([f["left_hand_active"][()], f["right_hand_active"][()]], axis=1).astype(bool)
+        hands = np.stack([f["left_hand_pose"][()], f["right_hand_pose"][()]], axis=1)
+    assert ts.dtype == np.int64 and ts[0] > 1e18                      # nanoseconds on a device clock
+    steps = np.diff(ts) * 1e-9
+    assert 0.0098 < np.median(steps) < 0.0102 and 0.0005 < steps.std() < 0.002   # ~100 Hz, jittered
+    q = body[..., 3:]
+    assert np.allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-5)   # x y z qx qy qz qw
+    # y-up headset world: the head is above the pelvis along +y
+    assert np.median(body[:, BODY["head"], 1] - body[:, BODY["pelvis"], 1]) > 0.5
+    # short hand-tracking losses: flags cleared, rows NaN or zero, each 0.15-0.5 s
+    assert (~active).any(axis=0).all()
+    lost = hands[~active]
+    assert np.all(np.isnan(lost) | (lost == 0))
+    for k in range(2):
+        edges = np.flatnonzero(np.diff(active[:, k].astype(int)))
+        for a, b in zip(edges[::2], edges[1::2]):
+            assert 0.1 < (ts[b] - ts[a]) * 1e-9 < 0.55
+
+
+def test_reader_and_aligner_read_it_unchanged(trash, aligned):
+    rec = read_human_hdf5(trash.hdf5)
+    assert rec.dropped_samples == 0 and rec.body_lost_samples == 0
+    assert 0.8 < rec.hand_valid.mean() < 1.0
+    assert np.all(aligned.frame_index >= 0)
+    # the aligned base path is the human's (the file's world is the task frame, y-up)
+    t = aligned.timestamps_s - aligned.timestamps_s[0]
+    pel, yaw = trash.motion.base(t)
+    err = np.linalg.norm(aligned.base_poses[:, :2, 3] - pel[:, :2], axis=1)
+    assert np.sqrt(np.mean(err ** 2)) < 0.03
+    # grippers: right closed on the trash until the release, open at the end; left open
+    release = next(e[0] for e in trash.info["events"] if e[1] == "release")
+    g = aligned.actions[:, 15:17]
+    assert g[t < release - 0.5, 1].mean() > 0.95 and g[-20:, 1].max() == 0 and g[:, 0].mean() < 0.05
+    # the walk is labelled forward, the stands not
+    vx = aligned.actions[:, 12]
+    walking = trash.motion.channels(t)["speed"] > 0.15
+    assert (vx[walking] == 1).mean() > 0.85 and (vx[t > release] == 0).all()
+
+
+def test_the_human_performs_the_task_under_physics(trash):
+    assert trash.ok and all(trash.trial["stages"].values()), trash.trial
+    release = next(e[0] for e in trash.info["events"] if e[1] == "release")
+    ft = trash.record.frame_t
+    z = trash.record.object_paths["trash"][:, 2]
+    before = z[(ft > release - 1.0) & (ft < release)]
+    assert np.ptp(before) < 0.08                                      # carried with the hand
+    assert z[-1] < before.mean() - 0.3                                # then fell into the bin under physics
+
+
+def test_a_failed_human_is_reported(tmp_path):
+    def dropping(info, shape, rng):      # the trash slips out of the hand 3 s into the carry
+        tl = plan_trash_disposal(info, shape, rng)
+        for row in tl.rows[int(3.0 / tl.dt):]:
+            row[COL["rcurl"]] = 0.0
+        return tl
+
+    ep = generate_human_episode("trash_disposal", "lab_bin", 0, tmp_path, HumanEpisodeConfig(video=False), plan=dropping)
+    ep.close()
+    assert not ep.ok and not ep.trial["stages"]["approach"]
+    assert "trash" in ep.reason
+
+
+def test_body_proportions_camera_and_gait(trash):
+    h = trash.info["height_m"]
+    assert 1.6 <= h <= 1.8
+    for seed in range(6):
+        rng = np.random.default_rng([seed, 0x48554D])
+        assert 1.6 <= rng.uniform(*SMALL.height_range_m) <= 1.8
+    s = BodyShape(1.75)
+    assert s.eye_z == pytest.approx(RATIOS["eye_z"] * 1.75) and s.arm_m == pytest.approx(0.332 * 1.75)
+    # the head camera at eye height, well above the robot's (~1.2 m)
+    assert abs(trash.cam_T[0, 2, 3] - RATIOS["eye_z"] * h) < 0.03 and trash.cam_T[0, 2, 3] - 1.2 > 0.25
+    # gait: the head bobs at the step frequency (~2 Hz) while walking
+    t = np.arange(0.0, trash.motion.duration_s, 0.01)
+    walking = trash.motion.channels(t)["speed"] > 0.15
+    seg = np.flatnonzero(walking)
+    tw = t[seg[0]:seg[-1]]
+    body, _, _ = trash.scene.joints_at(trash.motion, tw)
+    z = body[:, BODY["head"], 2] - body[:, BODY["head"], 2].mean()
+    spec = np.abs(np.fft.rfft(z * np.hanning(len(z))))
+    f = np.fft.rfftfreq(len(z), 0.01)
+    assert 1.7 < f[np.argmax(spec[1:]) + 1] < 2.1
+
+
+def test_the_humans_hands_are_in_the_ego_view(trash):
+    t_carry = 0.5
+    i = int(round(t_carry * SMALL.fps))
+    with_h, _ = trash.render_frames([i])
+    without, _ = trash.render_frames([i], human=False)
+    diff = np.abs(with_h[0].astype(int) - without[0].astype(int)).sum(axis=2) > 60
+    hgt, w = diff.shape
+    ys, xs = np.nonzero(diff)
+    assert diff.mean() > 0.005 and ys.mean() > hgt / 2                 # in the lower half of the view
+    assert diff[:, w // 2:].sum() > diff[:, : w // 2].sum()            # the right hand, holding the trash
+    with open_video(trash.video) as v:                                 # and it is what the video shows
+        frame = next(v.frames([i])).astype(int)
+    assert np.abs(frame - with_h[0]).mean() < np.abs(frame - without[0]).mean()
+
+
+def test_a_render_does_not_depend_on_the_one_before(trash):
+    """MuJoCo places the lights from the camera of the previous scene update; the human's renders
+    (video, depth, the view-transfer target) must each depend on their own camera only."""
+    first = trash.render_frames([7])[0][0]
+    trash.render_frames([len(trash.record.frame_t) - 1])
+    assert np.array_equal(trash.render_frames([7])[0][0], first)
+
+
+def test_held_out_styles_are_refused(tmp_path):
+    cfg = default_config()
+    for task in TASKS:
+        for style in cfg.family(task).held_out:
+            with pytest.raises(ValueError, match="held out"):
+                check_style(task, style)
+    style = cfg.family("pillow_placement").held_out[0]
+    out = build_human_episode(HumanJob("pillow_placement", style, 0, tmp_path))
+    assert not out.ok and "held out" in out.reason and out.aligned_path is None
+    assert not any(tmp_path.rglob("*.hdf5"))
+
+
+def test_view_transfer_on_one_episode(trash, aligned):
+    r = view_transfer(trash, aligned, n_frames=4)
+    assert r["valid_share"] > 0.5
+    assert r["psnr_aligned_db"] > r["psnr_unaligned_db"] + 2.0, r
+
+
+@pytest.mark.slow
+def test_build_human_episode_end_to_end(tmp_path):
+    out = build_human_episode(HumanJob("pillow_placement", "bedroom_oak", 1, tmp_path))
+    assert out.ok, out.reason
+    from egohumanoid.align.episode import AlignedEpisode
+
+    ep = AlignedEpisode.load(out.aligned_path)
+    assert ep.source == "human" and len(ep) == out.frames
+    assert ep.meta["style"] == "bedroom_oak" and ep.meta["family"] == "generalized" and ep.meta["instruction"]
+    with open_video(out.video_path) as v:
+        assert len(v) == len(ep) and next(v.frames([0])).shape == (224, 224, 3)
+    assert (tmp_path / "raw" / f"{out.aligned_path.stem}.hdf5").exists()
+    assert set(out.seconds_per_stage) == {"generate", "align_actions", "align_view"}
+
+
+@pytest.mark.slow
+@pytest.mark.integration
+def test_action_transfer_on_one_episode(trash, aligned, tmp_path):
+    carry = trash.trial["stage_times_s"]["approach"]
+    r = action_transfer(aligned, trash.scene_path, tmp_path, carry)
+    tol = TransferTolerances()
+    assert r["replay_stage1"], r
+    assert r["base_rms_m"] < tol.base_rms_m and r["base_final_m"] < tol.base_final_m, r
+    assert r["yaw_rms_rad"] < tol.yaw_rms_rad and r["wrist_carry_rms_m"] < tol.wrist_carry_rms_m, r
+    assert r["human_path_m"] > 1.0
+    assert math.isfinite(r["wrist_rms_m"])
