@@ -181,7 +181,7 @@ def test_build_human_episode_end_to_end(tmp_path):
     ep = AlignedEpisode.load(out.aligned_path)
     assert ep.source == "human" and len(ep) == out.frames
     assert ep.meta["style"] == "bedroom_oak" and ep.meta["family"] == "generalized" and ep.meta["instruction"]
-    with open_video(out.video_path) as v:
+    with open_video(out.video_path, recording_t0_ns=0) as v:
         assert len(v) == len(ep) and next(v.frames([0])).shape == (224, 224, 3)
     assert (tmp_path / "raw" / f"{out.aligned_path.stem}.hdf5").exists()
     assert set(out.seconds_per_stage) == {"generate", "align_actions", "align_view"}

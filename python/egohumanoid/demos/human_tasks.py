@@ -142,9 +142,12 @@ def plan_trash_disposal(info: SceneInfo, shape: BodyShape, rng: np.random.Genera
     gaze = float(rng.uniform(0.3, 0.45))          # looking down at the opening while inserting
     tl.move(float(rng.uniform(2.0, 2.6)), squat=squat, lean=lean, gaze=gaze, right_pos=(stand_off - 0.10, -palm_y, z_rel))
     tl.hold(0.3).move(float(rng.uniform(1.2, 1.6)), right_pos=(inside, -palm_y, z_rel))
-    tl.move(0.6, right_pos=(inside, -palm_y, z_rel - 0.05)).hold(0.3).mark("inside")     # and down a little
+    # and down inside the bin (the forearm through the opening): a 0.6 m drop onto the bin's thin floor
+    # makes the can bounce through it onto the floor for a moment, which the detectors count as a miss
+    down = float(rng.uniform(0.18, 0.24))
+    tl.move(0.9, right_pos=(inside + 0.03, -palm_y, z_rel - down)).hold(0.3).mark("inside")
     tl.move(float(rng.uniform(0.5, 0.7)), rcurl=0.0).hold(0.5)
-    tl.move(1.3, right_pos=(stand_off - 0.15, -palm_y, z_rel))
+    tl.move(0.9, right_pos=(inside, -palm_y, z_rel)).move(1.0, right_pos=(stand_off - 0.15, -palm_y, z_rel))
     tl.move(float(rng.uniform(1.8, 2.4)), squat=0.0, lean=0.0, gaze=0.0, right_pos=(0.18, -0.22, -0.05))
     return tl.hold(1.5)
 
