@@ -96,6 +96,16 @@ def test_the_human_performs_the_task_under_physics(trash):
     assert z[-1] < before.mean() - 0.3                                # then fell into the bin under physics
 
 
+def test_the_human_transfers_the_toy_with_both_hands(tmp_path):
+    ep = generate_human_episode("toy_transfer", "home_cabinet", 1, tmp_path, HumanEpisodeConfig(video=False))
+    ep.close()
+    assert ep.ok and all(ep.trial["stages"].values()), ep.trial
+    grasps = [e for e in ep.info["events"] if e[1] == "grasp"]
+    assert sorted(h for e in grasps for h in e[2]) == [0, 1]          # taken by both hands from the stand
+    z = ep.record.object_paths["toy"][:, 2]
+    assert z.max() > z[0] + 0.04                                      # lifted off the stand
+
+
 def test_a_failed_human_is_reported(tmp_path):
     def dropping(info, shape, rng):      # the trash slips out of the hand 3 s into the carry
         tl = plan_trash_disposal(info, shape, rng)

@@ -63,6 +63,8 @@ def scene_info(scene: HumanScene) -> SceneInfo:
     mujoco.mj_kinematics(scene.model, d)
     sites = {scene.model.site(i).name: (d.site_xpos[i].copy(), d.site_xmat[i].reshape(3, 3).copy())
              for i in range(scene.model.nsite)}
+    for name, (b, _, _) in scene.free.items():       # the movable objects' start poses, as "body:NAME"
+        sites[f"body:{name}"] = (d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
     return SceneInfo(scene.meta, sites)
 
 

@@ -190,13 +190,15 @@ class HumanScene:
                 if not closed[h] or h in taken:
                     continue
                 for obj, (c, half) in boxes.items():
-                    if obj not in self.free or obj in grips:
+                    if obj not in self.free:
                         continue
-                    T = self._object_pose(obj)
+                    T = self._object_pose(obj) if obj not in grips else (
+                        self._grip_frame(grips[obj].hands, ee[k], heading[k]) @ grips[obj].rel)
                     local = T[:3, :3].T @ (ee[k, h, :3, 3] - T[:3, 3]) - c
-                    if np.all(np.abs(local) <= half + margin):
-                        G = self._grip_frame((h,), ee[k], heading[k])
-                        grips[obj] = Grip((h,), np.linalg.inv(G) @ T)
+                    if np.all(np.abs(local) <= half + margin):      # a second hand joins a one-hand grip
+                        hands_now = tuple(sorted((grips[obj].hands if obj in grips else ()) + (h,)))
+                        G = self._grip_frame(hands_now, ee[k], heading[k])
+                        grips[obj] = Grip(hands_now, np.linalg.inv(G) @ T)
                         events.append((float(t[k]), "grasp", (h,), obj))
                         break
             for obj, g in grips.items():

@@ -40,6 +40,12 @@ class SceneInfo:
     def region(self, role: str) -> np.ndarray:
         return self.sites[self.meta["regions"][role]][0]
 
+    @property
+    def toy_centre(self) -> np.ndarray:
+        """The toy's grip-box centre at the start (``objects`` poses are in ``sites`` under ``body:NAME``)."""
+        p, R = self.sites["body:toy"]
+        return p + R @ np.asarray(self.meta["objects"]["toy"]["box_center"], float)
+
 
 def reach_squat(shape: BodyShape, palm_base, lean: float, max_squat_m: float = 0.32, side: int = 1) -> float:
     """The smallest squat [m] that brings a palm target (base frame of the standing pelvis, before
@@ -152,4 +158,60 @@ def plan_trash_disposal(info: SceneInfo, shape: BodyShape, rng: np.random.Genera
     return tl.hold(1.5)
 
 
-PLANS = {"pillow_placement": plan_pillow_placement, "trash_disposal": plan_trash_disposal}
+def plan_toy_transfer(info: SceneInfo, shape: BodyShape, rng: np.random.Generator) -> Timeline:
+    """Walk to the stand, reach both hands to the toy's sides, close them, lift it, draw it in,
+    turn and carry it to the table, put it down on the table's region, open the hands and draw
+    them out and back, stand up."""
+    half = np.asarray(info.meta["objects"]["toy"]["box_half"], float)
+    centre_local = np.asarray(info.meta["objects"]["toy"]["box_center"], float)
+    toy_c = info.toy_centre
+    hs = float(half[1]) + 0.01                    # palms just outside the toy's sides
+    rest = (0.22, 0.22, 0.0)
+    tl = Timeline(_start(shape, info.meta["robot_start"], rest, (rest[0], -rest[1], rest[2]), curls=(0.0, 0.0)))
+    tl.hold(float(rng.uniform(0.6, 1.0)))
+    face_p, n = info.face("stand")
+    stand_off = float(rng.uniform(0.26, 0.32))
+    along = toy_c - face_p
+    along -= np.dot(along, n) * n
+    stop = face_p + along + stand_off * n
+    speed, turn = _pace(rng)
+    walk_to_pose(tl, stop[:2], math.atan2(-n[1], -n[0]), speed, turn)
+    tl.hold(float(rng.uniform(0.7, 1.0))).mark("stopped")
+    fwd = float(np.dot(toy_c - stop, -n))
+    lean = float(rng.uniform(0.15, 0.25))
+    squat = reach_squat(shape, (fwd, -hs, toy_c[2] - shape.pelvis_z), lean)
+    z_rel = toy_c[2] - (shape.pelvis_z - squat)
+    gaze = float(rng.uniform(0.3, 0.4))
+    tl.move(float(rng.uniform(1.2, 1.6)), squat=squat, lean=lean, gaze=gaze, left_pos=(fwd - 0.08, hs + 0.06, z_rel),
+            right_pos=(fwd - 0.08, -hs - 0.06, z_rel))
+    tl.move(1.0, left_pos=(fwd, hs, z_rel), right_pos=(fwd, -hs, z_rel)).hold(0.2)
+    tl.move(float(rng.uniform(0.5, 0.7)), lcurl=1.0, rcurl=1.0).hold(0.3)
+    lift = float(rng.uniform(0.08, 0.11))
+    tl.move(1.0, left_pos=(fwd, hs, z_rel + lift), right_pos=(fwd, -hs, z_rel + lift)).hold(0.8).mark("lifted")
+    carry = (0.36, 0.22)
+    tl.move(1.5, squat=0.0, lean=0.0, gaze=0.0, left_pos=(carry[0], hs, carry[1]), right_pos=(carry[0], -hs, carry[1]))
+    face_t, nt = info.face("table")
+    region = info.region("target")
+    along = region - face_t
+    along -= np.dot(along, nt) * nt
+    t_off = float(rng.uniform(0.26, 0.32))
+    stop_t = face_t + along + t_off * nt
+    walk_to_pose(tl, stop_t[:2], math.atan2(-nt[1], -nt[0]), speed, turn)
+    tl.hold(float(rng.uniform(0.7, 1.0))).mark("at_table")
+    top = float(face_t[2])
+    fwd_t = t_off + float(np.dot(region - face_t, -nt))
+    z_floor = top + float(half[2]) + 0.02 - float(centre_local[2])
+    lean = float(rng.uniform(0.15, 0.25))
+    squat = reach_squat(shape, (fwd_t, -hs, z_floor - shape.pelvis_z), lean)
+    z_rel = z_floor - (shape.pelvis_z - squat)
+    tl.move(float(rng.uniform(1.8, 2.2)), squat=squat, lean=lean, gaze=gaze, left_pos=(fwd_t, hs, z_rel),
+            right_pos=(fwd_t, -hs, z_rel)).hold(0.3)
+    tl.move(float(rng.uniform(0.5, 0.7)), lcurl=0.0, rcurl=0.0).hold(0.3)
+    tl.move(1.0, left_pos=(fwd_t - 0.05, hs + 0.14, z_rel + 0.05), right_pos=(fwd_t - 0.05, -hs - 0.14, z_rel + 0.05))
+    tl.move(1.0, left_pos=(fwd_t - 0.2, hs + 0.14, z_rel + 0.15), right_pos=(fwd_t - 0.2, -hs - 0.14, z_rel + 0.15))
+    tl.move(float(rng.uniform(1.8, 2.2)), squat=0.0, lean=0.0, gaze=0.0, left_pos=rest, right_pos=(rest[0], -rest[1], rest[2]))
+    return tl.hold(1.5)
+
+
+PLANS = {"pillow_placement": plan_pillow_placement, "trash_disposal": plan_trash_disposal,
+         "toy_transfer": plan_toy_transfer}
