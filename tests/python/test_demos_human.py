@@ -182,6 +182,19 @@ def test_view_transfer_on_one_episode(trash, aligned):
     assert r["psnr_aligned_db"] > r["psnr_unaligned_db"] + 2.0, r
 
 
+def test_the_job_runs_in_a_fresh_process(tmp_path):
+    """Picklable job and outcome, no state shared with the parent: a spawned worker answers it."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    style = default_config().family("trash_disposal").held_out[0]
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        out = pool.submit(build_human_episode, HumanJob("trash_disposal", style, 2, tmp_path)).result(timeout=300)
+    assert out.kind == "human" and not out.ok and "held out" in out.reason
+    bad = build_human_episode(HumanJob("trash_disposal", "lab_bin", 0, tmp_path, depth="lidar"))
+    assert not bad.ok and "depth" in bad.reason
+
+
 @pytest.mark.slow
 def test_build_human_episode_end_to_end(tmp_path):
     out = build_human_episode(HumanJob("pillow_placement", "bedroom_oak", 1, tmp_path))
