@@ -176,6 +176,21 @@ def test_held_out_styles_are_refused(tmp_path):
     assert not any(tmp_path.rglob("*.hdf5"))
 
 
+def test_the_view_alignment_drops_along_gravity_with_the_frames_pitch(trash):
+    from egohumanoid.align.view import load_view_config
+
+    cfg = load_view_config()
+    inside = int(trash.info["marks"]["inside"] * SMALL.fps)
+    pitch = np.degrees(trash.pitch_down_rad([0, inside]))
+    assert abs(pitch[0] - cfg.camera.pitch_down_deg) < 0.5 and pitch[1] > cfg.camera.pitch_down_deg + 15
+    T0, T1 = trash.target_transforms([0, inside], cfg)
+    assert np.allclose(T0, cfg.target_transform(), atol=0.01)
+    # the target camera's centre is straight below the human's, in the world, for both
+    for T, i in ((T0, 0), (T1, inside)):
+        drop = trash.cam_T[i][:3, 3] - (trash.cam_T[i] @ np.linalg.inv(T))[:3, 3]
+        assert np.allclose(drop, [0, 0, cfg.target.drop_m], atol=1e-6)
+
+
 def test_view_transfer_on_one_episode(trash, aligned):
     r = view_transfer(trash, aligned, n_frames=4)
     assert r["valid_share"] > 0.5

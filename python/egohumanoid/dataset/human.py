@@ -58,10 +58,13 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
                 frames = list(itertools.islice(decoded, len(ids)))
                 if provider is None:
                     depth = ep.render_frames(ids, depth=True)[1]
-                    keys = None
                 else:
-                    depth, keys = provider, [f"{i:06d}" for i in ids]
-                yield from align_view(frames, depth, vcfg, keys=keys)
+                    depth = [provider.depth(f, f"{i:06d}") for f, i in zip(frames, ids)]
+                # the drop along gravity with each frame's pitch (the headset's IMU): the head tilts
+                # down while manipulating, and a drop along the mount's fixed 30 deg would move the
+                # target camera forward as well
+                for f, dz, T in zip(frames, depth, ep.target_transforms(ids, vcfg)):
+                    yield align_view([f], [dz], vcfg, T_src_to_dst=T)[0]
 
     out_video.parent.mkdir(parents=True, exist_ok=True)
     return write_mp4(out_video, batches(), 20.0)

@@ -89,6 +89,24 @@ class HumanEpisode:
     def close(self) -> None:
         self.scene.close()
 
+    def pitch_down_rad(self, frame_ids) -> np.ndarray:
+        """The head camera's pitch below the horizon at those frames [rad] (what the headset's IMU
+        reports): the mount's 30 deg plus the head's tilt, which changes while manipulating."""
+        fwd = self.cam_T[np.asarray(frame_ids, int)][:, :3, 2]          # OpenCV z: the viewing direction
+        return np.arcsin(np.clip(-fwd[:, 2], -1.0, 1.0))
+
+    def target_transforms(self, frame_ids, view_cfg) -> np.ndarray:
+        """(K, 4, 4) ``T_src_to_dst`` of the view alignment at those frames: the configured drop along
+        gravity with each frame's own pitch (the config's fixed pitch when ``along_gravity`` is off
+        or a calibrated matrix is set)."""
+        from egohumanoid.align.view import camera as vcam
+
+        t = view_cfg.target
+        if t.T_src_to_dst or not t.along_gravity:
+            return np.repeat(view_cfg.target_transform()[None], len(frame_ids), axis=0)
+        return np.stack([vcam.lowered_camera_transform(t.drop_m, float(p), math.radians(t.extra_pitch_down_deg))
+                         for p in self.pitch_down_rad(frame_ids)])
+
     def render_frames(self, frame_ids, depth: bool = False, human: bool = True, T_world_cam: np.ndarray | None = None,
                       hw: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB (K, H, W, 3) and, with ``depth``, z-depth (K, H, W) [m] of video frames ``frame_ids``:

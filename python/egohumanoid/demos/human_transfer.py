@@ -8,7 +8,8 @@
   displacement from its first pose, in the base frame). The referee scores the replay's stages.
 - **View transfer** (``view_transfer``): for human frames, the view-aligned image against the
   camera the alignment aims at, rendered in the same scene state without the human (the camera
-  ``config/view.yaml`` ``target`` puts below the human's, resized to 224x224 as robot frames are):
+  ``config/view.yaml`` ``target`` puts below the human's, along gravity with the frame's pitch,
+  resized to 224x224 as robot frames are):
   PSNR on the pixels the warp filled, aligned vs the unaligned human frame on the same pixels.
 
 ``python -m egohumanoid.demos.human_transfer --task trash_disposal --episodes 5 --out DIR`` runs
@@ -122,17 +123,19 @@ def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
     with open_video(ep.video) as v:
         frames = list(v.frames(ids))
     _, depth = ep.render_frames(ids, depth=True)
-    res = align_view(frames, depth, cfg, details=True)
-    T = cfg.target_transform()
-    T_dst = ep.cam_T[ids] @ np.linalg.inv(T)
+    Ts = ep.target_transforms(ids, cfg)
+    parts = [align_view([f], [d], cfg, T_src_to_dst=T, details=True) for f, d, T in zip(frames, depth, Ts)]
+    reprojected = np.concatenate([r.reprojected for r in parts])
+    valid_px = np.concatenate([r.valid for r in parts])
+    T_dst = ep.cam_T[ids] @ np.linalg.inv(Ts)
     robot, _ = ep.render_frames(ids, human=False, T_world_cam=T_dst)
     out_hw = cfg.out_hw
     aligned_db, raw_db, valid = [], [], []
     for j in range(len(ids)):
         target = cv2.resize(robot[j], (out_hw[1], out_hw[0]), interpolation=cv2.INTER_AREA)
         raw = cv2.resize(frames[j], (out_hw[1], out_hw[0]), interpolation=cv2.INTER_AREA)
-        m = res.valid[j]
-        aligned_db.append(psnr(res.reprojected[j], target, m))
+        m = valid_px[j]
+        aligned_db.append(psnr(reprojected[j], target, m))
         raw_db.append(psnr(raw, target, m))
         valid.append(float(m.mean()))
     return {"frames": int(len(ids)), "psnr_aligned_db": float(np.mean(aligned_db)),
@@ -177,6 +180,40 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
     return {"summary": summary, "episodes": rows}
 
 
+def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
+    """One row per task: the ego view while carrying and while manipulating (raw, with the human's
+    hands), the manipulation frame view-aligned, and the target camera's render (no human)."""
+    import cv2
+
+    from egohumanoid.align.view import align_view, load_view_config
+    from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
+    from egohumanoid.tasks.config import default_config
+
+    cfg = load_view_config()
+    rows = []
+    for task in tasks:
+        style = default_config().family(task).styles("generalized")[seed % 6]
+        ep = generate_human_episode(task, style, seed, work / task, HumanEpisodeConfig(video=False))
+        try:
+            marks = list(ep.info["marks"].values())
+            fps = ep.info["fps"]
+            manip = [e[0] for e in ep.info["events"] if e[1] in ("release", "grasp")][-1] - 0.3
+            ids = [int(marks[0] * fps * 0.6), int(manip * fps)]
+            raw, depth = ep.render_frames(ids, depth=True)
+            T = ep.target_transforms(ids[1:], cfg)
+            al = align_view(list(raw[1:]), depth[1:], cfg, T_src_to_dst=T[0])[0]
+            T_dst = ep.cam_T[ids[1:]] @ np.linalg.inv(T)
+            tgt, _ = ep.render_frames(ids[1:], human=False, T_world_cam=T_dst)
+            sz = (cfg.out_hw[1], cfg.out_hw[0])
+            rows.append(np.concatenate([cv2.resize(raw[0], (398, 224)), cv2.resize(raw[1], (398, 224)), al,
+                                        cv2.resize(tgt[0], sz, interpolation=cv2.INTER_AREA)], axis=1))
+        finally:
+            ep.close()
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(out_png), np.concatenate(rows, axis=0)[:, :, ::-1])
+    return out_png
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_transfer", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -185,7 +222,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--view-frames", type=int, default=8)
     p.add_argument("--no-replay", action="store_true", help="view transfer only (no robot runs)")
+    p.add_argument("--picture", type=Path, default=None, help="only write a PNG of ego frames (raw while carrying, "
+                   "raw / view-aligned / target while manipulating), one row per task in --task (comma-separated)")
     args = p.parse_args(argv)
+    if args.picture is not None:
+        print(picture(args.task.split(","), args.picture, args.out))
+        return 0
     rep = transfer_report(args.task, args.episodes, args.out, args.view_frames, not args.no_replay)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "transfer_report.json").write_text(json.dumps(rep, indent=1))
