@@ -68,15 +68,31 @@ def _start(shape: BodyShape, start_xyyaw, left_pos, right_pos, curls=(1.0, 1.0))
             "lcurl": curls[0], "rcurl": curls[1], "gaze": 0.0}
 
 
+#: A stop point within this angle of the heading is reached by walking straight on and side-stepping,
+#: not by turning toward it: the aligner does not label turns shorter than ~1.5 s (its yaw-rate
+#: low-pass), so small turns would not transfer, while side steps do.
+SIDE_STEP_BELOW_RAD = math.radians(30.0)
+
+
 def walk_to_pose(tl: Timeline, xy, yaw: float, speed: float, turn_rate: float = 0.3) -> Timeline:
-    """Turn toward the stop point, walk to it, turn to the stop heading (turns under 3 deg skipped)."""
+    """Reach a stop pose: side-step and walk straight on when the stop point lies nearly ahead, else
+    turn toward it and walk; then turn to the stop heading (turns under 3 deg skipped)."""
     now = tl.now
     d = np.asarray(xy, float) - [now["x"], now["y"]]
     if np.linalg.norm(d) > 0.05:
         travel = math.atan2(d[1], d[0])
-        if abs((travel - now["yaw"] + math.pi) % (2 * math.pi) - math.pi) > math.radians(3):
-            tl.turn_to(travel, turn_rate).hold(0.3)
-        tl.walk_to(xy, speed)
+        off = (travel - now["yaw"] + math.pi) % (2 * math.pi) - math.pi
+        if abs(off) < SIDE_STEP_BELOW_RAD:
+            # side-step onto the line first (in the open, at the start), then walk straight in
+            c, s = math.cos(now["yaw"]), math.sin(now["yaw"])
+            side = -s * d[0] + c * d[1]
+            if abs(side) > 0.03:
+                tl.walk_to((now["x"] - s * side, now["y"] + c * side), 0.9 * speed).hold(0.4)
+            tl.walk_to(xy, speed)
+        else:
+            if abs(off) > math.radians(3):
+                tl.turn_to(travel, turn_rate).hold(0.3)
+            tl.walk_to(xy, speed)
         tl.hold(0.3)
     if abs((yaw - tl.now["yaw"] + math.pi) % (2 * math.pi) - math.pi) > math.radians(3):
         tl.turn_to(yaw, turn_rate)
