@@ -54,6 +54,19 @@ def test_starts_are_fixed_per_seed_prefix_stable_and_from_the_family():
     assert len({s.trial_seed for s in a}) == 12
 
 
+def test_explicit_starts_take_given_seeds_and_styles():
+    from egohumanoid.eval.starts import explicit_starts
+    lab = explicit_starts("pillow_placement", "lab", ["0", "1", "7"])
+    assert [(s.index, s.trial_seed, s.style) for s in lab] == [(i, t, fam_lab("pillow_placement"))
+                                                              for i, t in enumerate((0, 1, 7))]
+    gen = explicit_starts("pillow_placement", "generalized", ["bedroom_oak:5", "3"])
+    assert gen[0].style == "bedroom_oak" and gen[0].trial_seed == 5 and gen[1].trial_seed == 3
+    for bad, msg in ((["x"], "integer SEED"), (["-1"], ">= 0"), (["bedroom_attic:2"], "not a generalized style"),
+                     ([], "at least one")):
+        with pytest.raises(ValueError, match=msg):
+            explicit_starts("pillow_placement", "generalized", bad)
+
+
 def fam_lab(task: str) -> str:
     return default_config().family(task).lab
 

@@ -36,6 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="oracle, zero, or an `egohumanoid run` policy spec; repeat to compare on the same starts")
     p.add_argument("--trials", type=int, default=20, help="trials per policy")
     p.add_argument("--seed", type=int, default=0, help="seeds the list of initial states (same seed, same starts)")
+    p.add_argument("--trial-seeds", default=None, metavar="LIST",
+                   help="run on these starts instead (comma-separated SEED or STYLE:SEED, e.g. the trial seeds of "
+                        "recorded demonstrations); --trials is then their count")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="trials run in parallel")
     p.add_argument("--video", type=int, default=0, metavar="K", help="mp4 of the first K trials of each policy")
     p.add_argument("--out", type=Path, required=True, help="output folder (resumes an eval already there)")
@@ -81,7 +84,7 @@ def main(args: argparse.Namespace) -> int:
     from egohumanoid.eval.report import write_outputs
     from egohumanoid.eval.runner import (TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs,
                                          read_records, rewrite_records)
-    from egohumanoid.eval.starts import trial_starts
+    from egohumanoid.eval.starts import explicit_starts, trial_starts
     from egohumanoid.tasks.config import check_task, default_config
     try:
         check_task(args.task)
@@ -91,7 +94,10 @@ def main(args: argparse.Namespace) -> int:
             raise ValueError(f"--time-limit must be > 0 s, got {args.time_limit}")
         cfg = default_config()
         policies = resolve_policies(args.policy, args.task)
-        starts = trial_starts(args.task, args.scene, args.seed, args.trials, cfg)
+        if args.trial_seeds:
+            starts = explicit_starts(args.task, args.scene, args.trial_seeds.split(","), cfg)
+        else:
+            starts = trial_starts(args.task, args.scene, args.seed, args.trials, cfg)
         plan = EvalPlan(args.task, args.scene, args.seed, policies, starts, args.out.resolve(),
                         args.prompt if args.prompt is not None else cfg.task(args.task).instruction,
                         args.time_limit or cfg.task(args.task).time_limit_s, args.video, args.workers, not args.no_netns)

@@ -32,3 +32,28 @@ def trial_starts(task: str, family: str, seed: int, n: int, cfg: TasksConfig | N
         ts = int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0] % (2**31 - 1))
         out.append(TrialStart(i, ts, styles[int(order[i % len(styles)])]))
     return out
+
+
+def explicit_starts(task: str, family: str, items: list[str], cfg: TasksConfig | None = None) -> list[TrialStart]:
+    """Trials on given starts: ``SEED`` (lab: the lab style; other families: the family's styles in
+    turn) or ``STYLE:SEED``, e.g. the trial seeds of recorded demonstrations (dataset/build.py)."""
+    cfg = cfg or default_config()
+    styles = cfg.family(task).styles(family)
+    out = []
+    for i, it in enumerate(items):
+        style, sep, seed = str(it).strip().rpartition(":")
+        try:
+            ts = int(seed)
+        except ValueError:
+            raise ValueError(f"trial seed '{it}': expected SEED or STYLE:SEED with an integer SEED") from None
+        if ts < 0:
+            raise ValueError(f"trial seed '{it}': must be >= 0")
+        if not sep:
+            style = styles[i % len(styles)]
+        elif style not in styles:
+            raise ValueError(f"trial seed '{it}': style '{style}' is not a {family} style of {task} "
+                             f"({', '.join(styles)})")
+        out.append(TrialStart(i, ts, style))
+    if not out:
+        raise ValueError("--trial-seeds needs at least one seed")
+    return out
