@@ -56,6 +56,11 @@ grasp:
   zone_radius_m: 0.07
   close_threshold: 0.5       # closure in [0, 1]: mean over the curl joints of |q_cmd| / |limit|
   open_threshold: 0.25
+handle:
+  # A handle bar (a scene's metadata "handle", e.g. the cart's) is held physically, not attached: a
+  # closing hand (grasp.close_threshold) whose palm is within the bar's box grown by margin_m gets a
+  # MuJoCo connect constraint to it, released below grasp.open_threshold (sim/handle.py).
+  margin_m: 0.06             # the task detectors' handle_margin_m (config/tasks.yaml) is the same
 camera:
   width: 224
   height: 224

@@ -77,6 +77,11 @@ class GraspConfig:
 
 
 @dataclass(frozen=True)
+class HandleConfig:
+    margin_m: float = 0.06             # a closing palm takes a handle bar within its box grown by this [m]
+
+
+@dataclass(frozen=True)
 class CameraConfig:
     width: int = 224                   # [px]
     height: int = 224
@@ -108,6 +113,7 @@ class SimConfig:
     base: BaseConfig = field(default_factory=BaseConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
+    handle: HandleConfig = field(default_factory=HandleConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
     lockstep: LockstepConfig = field(default_factory=LockstepConfig)
     realtime: RealtimeConfig = field(default_factory=RealtimeConfig)

@@ -17,6 +17,7 @@ from egohumanoid.sim.base import BaseFollower
 from egohumanoid.sim.config import SimConfig
 from egohumanoid.sim.gait import Gait
 from egohumanoid.sim.grasp import Grasp
+from egohumanoid.sim.handle import HandleCoupling
 from egohumanoid.sim.robot_model import ARM_IDX, HAND_CURL, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX
 from egohumanoid.sim.scenes import Scene
 
@@ -62,7 +63,10 @@ class FakeRobot:
                 raise ValueError(f"the robot model has no site '{name}' (model.*_ee_site in config/sim.yaml)")
             sites.append(sid)
         self.ee_sites = (sites[0], sites[1])
-        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, scene.objects)
+        # a handle (the cart's) is held by a constraint (sim/handle.py), never attached by the grasp
+        self.handle = HandleCoupling.from_scene(self.model, scene.meta, self.ee_sites, cfg.grasp, cfg.handle)
+        attachable = {n: b for n, b in scene.objects.items() if self.handle is None or b != self.handle.body}
+        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, attachable)
         # initial state: standing pose, legs from the gait at the standing height
         self.data.qpos[self.j.body_qpos] = scene.standing_q
         self.data.qpos[self.j.hand_qpos] = scene.standing_hand_q
@@ -124,6 +128,8 @@ class FakeRobot:
         self.gait.step(self.dt, self.base.v_base, self.base.yaw_rate, self.base.pos[2])
         self._write_base_and_legs()
         self.grasp.update(d, self.hand_q_cmd)
+        if self.handle is not None:
+            self.handle.update(d, self.grasp.closure, busy=[h is not None for h in self.grasp.held])
         self.grasp.apply(d)
         q = d.qpos[j.body_qpos]
         dq = d.qvel[j.body_dof]

@@ -261,7 +261,9 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
       (the object must lie in a named hand's grasp zone in the standing pose; one object named for
       both hands is a two-hand hold);
     - ``head_camera_jitter`` (optional): {"pos_m": [dx, dy, dz] in the camera's parent frame,
-      "pitch_rad": rotation about the camera's x axis}.
+      "pitch_rad": rotation about the camera's x axis};
+    - ``handle`` (optional): {"body", "box_center", "box_half"}: a handle bar held physically (a
+      constraint, sim/handle.py), not attached; its body must not be attached by the grasp.
     """
     p = Path(path)
     if not p.exists():
@@ -281,6 +283,9 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
     frame = spec.worldbody.add_frame(pos=[-(c * x + s * y), s * x - c * y, 0.0],
                                      quat=[math.cos(yaw / 2), 0.0, 0.0, -math.sin(yaw / 2)])
     _attach_keeping_names(spec, props, frame)
+    if "handle" in meta:
+        from egohumanoid.sim.handle import add_handle_constraints
+        add_handle_constraints(spec, str(meta["handle"]["body"]), (cfg.model.left_ee_site, cfg.model.right_ee_site))
     jitter = meta.get("head_camera_jitter")
     if jitter:
         cam = spec.camera(cfg.model.head_camera)
