@@ -211,7 +211,9 @@ def cart_stowing(ctx: Ctx) -> dict:
     col = (0.7, 0.72, 0.75) if st.lab else (0.75, 0.2, 0.2) if st.variant % 2 else (0.2, 0.35, 0.7)
     cart.add_geom(name="cart_handle", type=G.mjGEOM_CAPSULE, fromto=[0, -0.03, 0, 0, 2 * sep + 0.03, 0],
                   size=[0.015, 0, 0], rgba=[0.1, 0.1, 0.1, 1], mass=0.3, **P.OBJECT_CLASS)
-    bx0, bx1, by0, by1 = 0.18, 0.72, -0.06, 2 * sep + 0.06       # basket extent in the cart frame
+    # basket extent in the cart frame: as on a shopping cart, the bar rides just ahead of the basket's
+    # back wall, so a hand reaching ~6 cm past the bar (over it) is over the basket
+    bx0, bx1, by0, by1 = -0.05, 0.49, -0.06, 2 * sep + 0.06
     bz = -zh + 0.38                                              # basket floor height (0.38 m above the floor)
     wall = 0.25
     by = (by0 + by1) / 2
@@ -254,8 +256,8 @@ def cart_stowing(ctx: Ctx) -> dict:
             support.append(f"shelf_board_{k}")
             for j in range(int(ctx.rng.integers(2, 5))):        # clutter: products on the boards
                 px = float(ctx.rng.uniform(-0.55, 0.55))
-                if abs(px + 0.2) < 0.2 and abs(z - top) < 1e-6:
-                    continue                                   # keep the toy's spot free
+                if px < 0.0 and abs(z - top) < 1e-6:
+                    continue                                   # keep the toy's spot and the hand's way to it free
                 ph = float(ctx.rng.uniform(0.06, 0.14))
                 P.box(shelf, f"shelf_product_{k}_{j}", [px, float(ctx.rng.uniform(-0.05, 0.08)), z + ph],
                       [0.04, 0.04, ph], [float(c) for c in ctx.rng.uniform(0.2, 0.95, 3)])
@@ -265,12 +267,19 @@ def cart_stowing(ctx: Ctx) -> dict:
     half = [0.045, 0.045, 0.045]
     _toy(sp, "toy", [toy_x, toy_y, top + half[2] + 0.001], float(ctx.rng.uniform(-0.3, 0.3)), [0, 0, 0], half,
          (0.3, 0.7, 0.35) if st.lab else st.object_rgb)
+    # reference points for the oracle and the detectors: the toy's and the handle's grip points, the
+    # support's near edge (outward normal towards the cart's path) at the toy
+    sp.body("toy").add_site(name="toy_grip", size=[0.01, 0, 0], group=4, rgba=[1, 0, 0, 0.3])
+    cart.add_site(name="cart_grip", size=[0.01, 0, 0], group=4, rgba=[1, 0, 0, 0.3])
+    ref = sp.worldbody.add_body(name="support_ref", pos=[toy_x, edge_y, 0.0])
+    ctx.face(ref, "support_front", [0, 0, top], -math.pi / 2)
     ctx.keepout.append((toy_x - 0.8, edge_y - 0.1, toy_x + 0.9, edge_y + 0.7))
     ctx.keepout.append((-0.5, -0.6, toy_x + 1.5, 0.6))                       # the cart's path
     return {"graspable": ["cart", "toy"], "held_at_start": {},
             "objects": {"toy": {"box_center": [0, 0, 0], "box_half": half}},
             "handle": {"body": "cart", "box_center": [0, sep, 0], "box_half": [0.015, sep + 0.03, 0.015]},
-            "regions": {"basket": "cart_basket"}, "faces": {},
+            "cart_half_width_m": (by1 - by0) / 2 + r,     # about the bar's middle, casters included
+            "regions": {"basket": "cart_basket"}, "faces": {"support": "support_front"},
             "surfaces": {"basket": [n for n, _, _ in basket[:1]], "rim": [n for n, _, _ in basket[1:]],
                          "support": support, "floor": ["floor"]},
             "look_at": [0.5 * toy_x, 0.3, 0.5]}
