@@ -55,12 +55,14 @@ class Walk:
 
     def __init__(self, xy, yaw: float, grip=(1.0, 1.0), tol_m: float = 0.04, tol_yaw_rad: float = math.radians(5.0),
                  settle_frames: int = 10, lead_m: float = 0.04, tol_y_m: float | None = None,
-                 max_frames: int | None = None):
+                 max_frames: int | None = None, lead_yaw_rad: float = 0.0):
         self.xy, self.yaw, self.grip = np.asarray(xy, float), float(yaw), np.asarray(grip, np.float32)
         self.tol = (tol_m, tol_m if tol_y_m is None else tol_y_m)   # forward, sideways [m]
         self.tol_yaw, self.settle_frames, self.lead_m = tol_yaw_rad, settle_frames, lead_m
         self.max_frames = max_frames          # give up (hold where it is) after this many frames
+        self.lead_yaw = lead_yaw_rad          # already turning towards the heading: stop this early (it coasts)
         self.aligned, self.settle, self.moving, self.frames = False, 0, [0.0, 0.0], 0
+        self.turning = 0.0
 
     def row(self, obs: Observation) -> np.ndarray | None:
         """This frame's action, or None when the step is done."""
@@ -70,7 +72,8 @@ class Walk:
         ex, ey = c * d[0] + s * d[1], -s * d[0] + c * d[1]
         eyaw = _wrap(self.yaw - yaw)
         bins = [0.0, 0.0, 0.0]
-        if abs(eyaw) > (2.0 if self.aligned else 1.0) * self.tol_yaw:
+        lead_yaw = self.lead_yaw if self.turning == math.copysign(1.0, eyaw) else 0.0
+        if abs(eyaw) > (2.0 if self.aligned else 1.0) * self.tol_yaw + lead_yaw:
             bins[2] = math.copysign(1.0, eyaw)
             self.aligned = False
         else:
@@ -84,7 +87,7 @@ class Walk:
         self.frames += 1
         if self.max_frames is not None and self.frames > self.max_frames:
             bins = [0.0, 0.0, 0.0]
-        self.moving = bins[:2]
+        self.moving, self.turning = bins[:2], bins[2]
         self.settle = 0 if any(bins) else self.settle + 1
         if self.settle > self.settle_frames:
             return None
