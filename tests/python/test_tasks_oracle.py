@@ -14,7 +14,8 @@ import pytest
 
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.scenes import model_path
-from egohumanoid.tasks.oracle import PillowOracle, scene_sites_world
+from egohumanoid.tasks.config import load_tasks_config
+from egohumanoid.tasks.oracle import CartOracle, PillowOracle, from_env, scene_sites_world
 from egohumanoid.tasks.scene import build_task_scene, write_task_scene
 
 pytestmark = pytest.mark.skipif(not model_path(load_sim_config()).exists(), reason="robot model not generated")
@@ -76,3 +77,31 @@ def test_trash_oracle_inserts_through_the_opening(tmp_path):
     res = _run(tmp_path, "trash", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
     assert res["check"]["reproduced"] and res["success"], res
     assert res["stages"] == {"approach": True, "insert": True}
+
+
+@pytest.mark.parametrize("family,seed", [("lab", 0), ("generalized", 1), ("generalized", 2)])
+def test_cart_oracle_parks_the_cart_clear_of_the_support_with_the_toy_in_reach(tmp_path, family, seed, monkeypatch):
+    path = write_task_scene(tmp_path, "cart_stowing", family, seed)
+    monkeypatch.setenv("EGOHUMANOID_TASK_SCENE", str(path))
+    o = from_env()
+    assert isinstance(o, CartOracle)
+    meta, sites = scene_sites_world(path)
+    edge, rot = sites[meta["faces"]["support"]]
+    n = rot[:, 0]                                   # outward: from the support towards the cart's path
+    park = o.queue[2]                               # the push: its stop pose
+    pelvis = np.array([*park.xy, 0.0])
+    # the parked cart (centred on the pelvis' line, facing the support's edge) keeps its casters clear
+    assert np.dot(pelvis - edge, n) == pytest.approx(meta["cart_half_width_m"] + CartOracle.caster_clear_m, abs=1e-6)
+    shoulder = pelvis + 0.15 * np.array([-math.sin(park.yaw), math.cos(park.yaw), 0.0])
+    toy = sites["toy_grip"][0]
+    assert np.hypot(*(toy - shoulder)[:2]) < load_tasks_config().task("cart_stowing").left_reach_m - 0.05
+    assert abs(math.cos(park.yaw) * n[0] + math.sin(park.yaw) * n[1]) < 1e-9, "pushes along the edge"
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_cart_oracle_stows_the_toy_and_pushes_on(tmp_path):
+    scene = write_task_scene(tmp_path, "cart_stowing", "lab", 0)
+    res = _run(tmp_path, "cart", "python:egohumanoid.tasks.oracle:from_env", 55.0, scene)
+    assert res["check"]["reproduced"] and res["success"], res
+    assert res["stages"] == {"push_to_table": True, "grasp": True, "stow": True, "push_on": True}

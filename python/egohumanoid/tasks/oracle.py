@@ -22,6 +22,7 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.policy.base import Observation
+from egohumanoid.tasks.oracle_cart import CartOracle
 from egohumanoid.tasks.oracle_steps import (SCENE_ENV, ScriptStep, TaskOracle, Walk, palm_z, scene_sites_world,
                                             script)
 
@@ -95,7 +96,7 @@ class TrashOracle(TaskOracle):
                 ScriptStep(release)]
 
 
-ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle}
+ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle, "cart_stowing": CartOracle}
 
 
 def from_env() -> TaskOracle:
