@@ -256,7 +256,7 @@ def cart_stowing(ctx: Ctx) -> dict:
             support.append(f"shelf_board_{k}")
             for j in range(int(ctx.rng.integers(2, 5))):        # clutter: products on the boards
                 px = float(ctx.rng.uniform(-0.55, 0.55))
-                if px < 0.0 and abs(z - top) < 1e-6:
+                if px < 0.0 and abs(z - round(top, 3)) < 1e-6:   # levels hold the rounded height
                     continue                                   # keep the toy's spot and the hand's way to it free
                 ph = float(ctx.rng.uniform(0.06, 0.14))
                 P.box(shelf, f"shelf_product_{k}_{j}", [px, float(ctx.rng.uniform(-0.05, 0.08)), z + ph],
