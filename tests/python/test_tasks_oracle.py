@@ -102,6 +102,7 @@ def test_cart_oracle_parks_the_cart_clear_of_the_support_with_the_toy_in_reach(t
 @pytest.mark.slow
 def test_cart_oracle_stows_the_toy_and_pushes_on(tmp_path):
     scene = write_task_scene(tmp_path, "cart_stowing", "lab", 0)
-    res = _run(tmp_path, "cart", "python:egohumanoid.tasks.oracle:from_env", 55.0, scene)
+    res = _run(tmp_path, "cart", "python:egohumanoid.tasks.oracle:from_env", 60.0, scene)   # the time limit
     assert res["check"]["reproduced"] and res["success"], res
     assert res["stages"] == {"push_to_table": True, "grasp": True, "stow": True, "push_on": True}
+

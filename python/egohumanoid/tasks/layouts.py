@@ -247,7 +247,7 @@ def cart_stowing(ctx: Ctx) -> dict:
         P.add_table(sp, "table", [toy_x + 0.15, edge_y + 0.3], 0.0, [0.4, 0.3], top, tcol)
         support = ["table_top"]
     else:
-        top = lerp((0.6, 0.95), st.height_u)
+        top = lerp((0.6, 0.9), st.height_u)     # the toy's centre at most ~0.15 m over the palm standing tall
         shelf = sp.worldbody.add_body(name="shelf", pos=[toy_x + 0.2, edge_y + 0.18, 0.0])
         levels = sorted({0.3, round(top, 3), 1.35})
         support = []

@@ -71,7 +71,7 @@ class LazyWalk(Walk):
 class CartOracle(TaskOracle):
     task = "cart_stowing"
     behind_bar_m = 0.31      # pelvis behind the bar when taking it (palms ~3 cm past their default)
-    caster_clear_m = 0.05    # the cart's side (its casters) this far from the support's edge when parked
+    caster_clear_m = 0.10    # the cart's side (its casters) this far from the support's edge when parked
     toy_side_m = 0.28        # pelvis this far right of the toy to grasp it (the left palm reaches ~10 cm out)
     over_bar_m = 0.065       # the toy's centre this far past the bar when dropped (inside the back wall)
     clear_bar_m = 0.11       # the palm this far above the bar while the toy passes over it
