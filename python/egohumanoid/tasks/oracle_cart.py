@@ -71,7 +71,7 @@ class LazyWalk(Walk):
 class CartOracle(TaskOracle):
     task = "cart_stowing"
     behind_bar_m = 0.31      # pelvis behind the bar when taking it (palms ~3 cm past their default)
-    caster_clear_m = 0.10    # the cart's side (its casters) this far from the support's edge when parked
+    caster_clear_m = 0.07    # the cart's side (its casters) this far from the support's edge when parked
     toy_side_m = 0.28        # pelvis this far right of the toy to grasp it (the left palm reaches ~10 cm out)
     over_bar_m = 0.065       # the toy's centre this far past the bar when dropped (inside the back wall)
     clear_bar_m = 0.11       # the palm this far above the bar while the toy passes over it
@@ -172,10 +172,10 @@ class CartOracle(TaskOracle):
 
         return [Walk(take[:2], cart_yaw, grip=(0, 0), tol_m=0.02, lead_m=0.0, settle_frames=5),
                 ScriptStep(reach_bar),
-                Walk(park[:2], yaw, grip=(1, 1), tol_m=0.03, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1, settle_frames=15),
+                Walk(park[:2], yaw, grip=(1, 1), tol_m=0.04, tol_y_m=0.06, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1, settle_frames=15),
                 ScriptStep(let_go),
-                Walk(grasp_at[:2], yaw, grip=(0, 0), tol_m=0.03, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1),
+                Walk(grasp_at[:2], yaw, grip=(0, 0), tol_m=0.04, tol_y_m=0.06, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1),
                 ScriptStep(take_toy), ScriptStep(raise_toy),
-                LazyWalk(to_basket, grip=(1, 0), tol_m=0.03, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1),
+                LazyWalk(to_basket, grip=(1, 0), tol_m=0.04, tol_y_m=0.06, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1),
                 ScriptStep(drop), ScriptStep(retake_bar),
                 LazyWalk(push_on, grip=(1, 1), tol_m=0.04, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1)]
