@@ -56,6 +56,12 @@ grasp:
   zone_radius_m: 0.07
   close_threshold: 0.5       # closure in [0, 1]: mean over the curl joints of |q_cmd| / |limit|
   open_threshold: 0.25
+  # Two-handed objects (scene metadata `two_handed`, e.g. the toy; sim/two_hand.py) attach only when
+  # both hands are closed with the palms on opposite sides of the object's grip box, and follow the
+  # palms' mid-pose. One hand alone does not lift them.
+  two_hand_margin_m: 0.04      # each palm within the grip box grown by this (palms touch the sides; ~ palm half thickness)
+  two_hand_face_depth_m: 0.04  # each palm at most this far inside the box from its own face (not both on one side)
+  two_hand_release_m: 0.04     # detach when the palms move this much further apart than at the attach (the grip opens)
 camera:
   width: 224
   height: 224

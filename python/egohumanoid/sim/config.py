@@ -74,6 +74,9 @@ class GraspConfig:
     zone_radius_m: float = 0.07        # object centre within this of the palm site [m]
     close_threshold: float = 0.5       # commanded closure in [0, 1] that attaches
     open_threshold: float = 0.25       # closure below which the object detaches
+    two_hand_margin_m: float = 0.04    # two-handed objects: each palm within the grip box grown by this [m]
+    two_hand_face_depth_m: float = 0.04  # ... and at most this far inside the box from its own side's face [m]
+    two_hand_release_m: float = 0.04   # ... detach when the palms move this much further apart than at the attach [m]
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from egohumanoid.sim.gait import Gait
 from egohumanoid.sim.grasp import Grasp
 from egohumanoid.sim.robot_model import ARM_IDX, HAND_CURL, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX
 from egohumanoid.sim.scenes import Scene
+from egohumanoid.sim.two_hand import two_hand_boxes
 
 
 def _pose_matrix(pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
@@ -62,7 +63,7 @@ class FakeRobot:
                 raise ValueError(f"the robot model has no site '{name}' (model.*_ee_site in config/sim.yaml)")
             sites.append(sid)
         self.ee_sites = (sites[0], sites[1])
-        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, scene.objects)
+        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, scene.objects, two_hand_boxes(scene.meta))
         # initial state: standing pose, legs from the gait at the standing height
         self.data.qpos[self.j.body_qpos] = scene.standing_q
         self.data.qpos[self.j.hand_qpos] = scene.standing_hand_q

@@ -140,7 +140,7 @@ def trash_disposal(ctx: Ctx) -> dict:
             "look_at": [d, lateral, 0.5]}
 
 
-def _toy(sp, name: str, origin, yaw: float, centre, half, rgb) -> None:
+def _toy(sp, name: str, origin, yaw: float, centre, half, rgb):
     toy = P.add_free_object(sp, name, origin, yaw)
     P.box(toy, f"{name}_body", centre, half, rgb, mass=0.25, **P.OBJECT_CLASS)
     head = [centre[0], centre[1], centre[2] + half[2] + 0.045]
@@ -150,6 +150,7 @@ def _toy(sp, name: str, origin, yaw: float, centre, half, rgb) -> None:
         toy.add_geom(name=f"{name}_ear_{'l' if s > 0 else 'r'}", type=G.mjGEOM_SPHERE,
                      pos=[head[0], head[1] + s * 0.035, head[2] + 0.04], size=[0.018], rgba=[0.2, 0.15, 0.1, 1],
                      mass=0.005, **P.OBJECT_CLASS)
+    return toy
 
 
 def toy_transfer(ctx: Ctx) -> dict:
@@ -177,7 +178,8 @@ def toy_transfer(ctx: Ctx) -> dict:
     c, s = math.cos(yaw_jit), math.sin(yaw_jit)
     origin = toy_c + [-s * sep, c * sep, 0]          # the left grip point
     rgb = (0.85, 0.55, 0.25) if st.lab else st.object_rgb
-    _toy(sp, "toy", origin, yaw_jit, [0, -sep, 0], half, rgb)
+    toy = _toy(sp, "toy", origin, yaw_jit, [0, -sep, 0], half, rgb)
+    toy.add_site(name="toy_grip", pos=[0.0, -sep, 0.0], size=[0.02, 0, 0], group=4, rgba=[0, 1, 0, 0.3])   # box centre
     # the table: sideways of the start, its near face towards the start line
     side = 1.0 if ctx.rng.uniform() < 0.5 else -1.0
     dist = ctx.u(ctx.task.table_distance_m)
@@ -192,7 +194,7 @@ def toy_transfer(ctx: Ctx) -> dict:
     yc = side * (dist + hd - 0.2)
     ctx.keepout.append((xt - 0.6, yc - hd, xt + 0.6, yc + hd))
     ctx.keepout.append((-0.5, min(0.0, side * dist), d + 0.4, max(0.0, side * dist)))   # the carry path
-    return {"graspable": ["toy"], "held_at_start": {},
+    return {"graspable": ["toy"], "held_at_start": {}, "two_handed": ["toy"],
             "objects": {"toy": {"box_center": [0, -sep, 0], "box_half": half}},
             "regions": {"target": "table_region"}, "faces": {"stand": "stand_front", "table": "table_front"},
             "surfaces": {"support": ["stand_top", "stand_column", "stand_back"], "target": ["table_top"],
