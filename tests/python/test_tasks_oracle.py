@@ -76,3 +76,38 @@ def test_trash_oracle_inserts_through_the_opening(tmp_path):
     res = _run(tmp_path, "trash", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
     assert res["check"]["reproduced"] and res["success"], res
     assert res["stages"] == {"approach": True, "insert": True}
+
+
+def test_toy_oracle_plans_a_two_hand_grasp_and_a_place_inside_the_table_region(tmp_path):
+    from egohumanoid.tasks.oracle import ToyOracle
+    from egohumanoid.tasks.oracle_steps import Walk
+    for seed in (0, 7):
+        path = write_task_scene(tmp_path, "toy_transfer", "generalized", seed)
+        o = ToyOracle(path)
+        meta, sites = scene_sites_world(path)
+        toy_p, toy_r = sites["toy_grip"]
+        walks = [s for s in o.queue if isinstance(s, Walk)]
+        grasp, last = walks[1], walks[-1]
+        f = toy_r[:2, 0] / np.linalg.norm(toy_r[:2, 0])
+        assert np.allclose(grasp.xy, toy_p[:2] - o.grasp_m * f) and abs(grasp.yaw - math.atan2(f[1], f[0])) < 1e-9
+        # the toy, 0.281 m ahead of the pelvis at the table stop, lands inside the target region, on the table
+        ahead = last.xy + 0.281 * np.array([math.cos(last.yaw), math.sin(last.yaw)])
+        region_p, region_r = sites[meta["regions"]["target"]]
+        local = region_r.T @ (np.append(ahead, region_p[2]) - region_p)
+        half = meta["objects"]["toy"]["box_half"]
+        assert abs(local[0]) < 0.45 - half[0] and abs(local[1]) < 0.18 - half[0], local
+    bad = tmp_path / "trash.xml"
+    bad.write_text(build_task_scene("trash_disposal", "lab", 0).spec.to_xml())
+    with pytest.raises(ValueError, match="oracle needs a toy_transfer scene"):
+        ToyOracle(bad)
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_toy_oracle_transfers_the_toy_with_both_hands(tmp_path):
+    scene = write_task_scene(tmp_path, "toy_transfer", "lab", 0)
+    res = _run(tmp_path, "toy", "python:egohumanoid.tasks.oracle:from_env", 60.0, scene)
+    assert res["check"]["reproduced"] and res["success"], res
+    assert res["stages"] == {"reach": True, "grasp": True, "carry": True, "place": True}
+    events = json.loads((tmp_path / "toy" / "sim_summary.json").read_text())["grasp_events"]
+    assert [(e["hand"], e["event"]) for e in events] == [("both", "attach"), ("both", "detach")], events

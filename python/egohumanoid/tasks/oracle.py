@@ -24,8 +24,9 @@ from egohumanoid import spec
 from egohumanoid.policy.base import Observation
 from egohumanoid.tasks.oracle_steps import (SCENE_ENV, ScriptStep, TaskOracle, Walk, palm_z, scene_sites_world,
                                             script)
+from egohumanoid.tasks.oracle_toy import ToyOracle
 
-__all__ = ["SCENE_ENV", "ORACLES", "PillowOracle", "TrashOracle", "ZeroPolicy", "from_env", "scene_sites_world"]
+__all__ = ["SCENE_ENV", "ORACLES", "PillowOracle", "ToyOracle", "TrashOracle", "ZeroPolicy", "from_env", "scene_sites_world"]
 
 
 class PillowOracle(TaskOracle):
@@ -95,7 +96,7 @@ class TrashOracle(TaskOracle):
                 ScriptStep(release)]
 
 
-ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle}
+ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle, "toy_transfer": ToyOracle}
 
 
 def from_env() -> TaskOracle:
