@@ -50,7 +50,7 @@ def trial(task: str, family: str, seed: int, out: Path, duration: float) -> dict
     if f.returncode != 0:
         return {"family": family, "seed": seed, "error": f"referee failed ({f.returncode}): {f.stderr[-500:]}"}
     res = json.loads(f.stdout)
-    return {"family": family, "seed": seed, "scene": scene.name, **res}
+    return {"family": family, "seed": seed, "scene": scene.name, "duration_s": duration, **res}
 
 
 def summary(rows: list[dict]) -> dict:
