@@ -20,6 +20,7 @@ from egohumanoid.sim.grasp import Grasp
 from egohumanoid.sim.handle import HandleCoupling
 from egohumanoid.sim.robot_model import ARM_IDX, HAND_CURL, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX
 from egohumanoid.sim.scenes import Scene
+from egohumanoid.sim.two_hand import two_hand_boxes
 
 
 def _pose_matrix(pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
@@ -66,7 +67,7 @@ class FakeRobot:
         # a handle (the cart's) is held by a constraint (sim/handle.py), never attached by the grasp
         self.handle = HandleCoupling.from_scene(self.model, scene.meta, self.ee_sites, cfg.grasp, cfg.handle)
         attachable = {n: b for n, b in scene.objects.items() if self.handle is None or b != self.handle.body}
-        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, attachable)
+        self.grasp = Grasp(self.model, self.j, cfg.grasp, self.ee_sites, attachable, two_hand_boxes(scene.meta))
         # initial state: standing pose, legs from the gait at the standing height
         self.data.qpos[self.j.body_qpos] = scene.standing_q
         self.data.qpos[self.j.hand_qpos] = scene.standing_hand_q

@@ -25,8 +25,10 @@ from egohumanoid.policy.base import Observation
 from egohumanoid.tasks.oracle_cart import CartOracle
 from egohumanoid.tasks.oracle_steps import (SCENE_ENV, ScriptStep, TaskOracle, Walk, palm_z, scene_sites_world,
                                             script)
+from egohumanoid.tasks.oracle_toy import ToyOracle
 
-__all__ = ["SCENE_ENV", "ORACLES", "PillowOracle", "TrashOracle", "ZeroPolicy", "from_env", "scene_sites_world"]
+__all__ = ["SCENE_ENV", "ORACLES", "CartOracle", "PillowOracle", "ToyOracle", "TrashOracle", "ZeroPolicy", "from_env",
+           "scene_sites_world"]
 
 
 class PillowOracle(TaskOracle):
@@ -96,7 +98,8 @@ class TrashOracle(TaskOracle):
                 ScriptStep(release)]
 
 
-ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle, "cart_stowing": CartOracle}
+ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle, "toy_transfer": ToyOracle,
+           "cart_stowing": CartOracle}
 
 
 def from_env() -> TaskOracle:
