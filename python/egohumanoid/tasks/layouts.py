@@ -105,9 +105,13 @@ def trash_disposal(ctx: Ctx) -> dict:
     ow, oh = 0.13, 0.11                                              # opening half width, half height
     height = z_open + oh + 0.12
     t = 0.02
+    # a thick base: under MuJoCo's soft contacts a falling can or paper ball sinks ~2.5 cm into the
+    # floor it lands on, so a 2 cm bin floor let it touch the room's floor beneath (the referee's
+    # "trash on the floor") although it lay inside the bin
+    tb = 0.06
     col = (0.25, 0.3, 0.35) if st.lab else st.accent_rgb
     b = sp.worldbody.add_body(name="bin", pos=[d + hx, lateral, 0.0])
-    inner = [("bin_floor", [0, 0, t / 2], [hx, hy, t / 2]), ("bin_back", [hx - t / 2, 0, height / 2], [t / 2, hy, height / 2]),
+    inner = [("bin_floor", [0, 0, tb / 2], [hx, hy, tb / 2]), ("bin_back", [hx - t / 2, 0, height / 2], [t / 2, hy, height / 2]),
              ("bin_left", [0, hy - t / 2, height / 2], [hx, t / 2, height / 2]),
              ("bin_right", [0, -hy + t / 2, height / 2], [hx, t / 2, height / 2])]
     rim = [("bin_front_low", [-hx + t / 2, 0, (z_open - oh) / 2], [t / 2, hy, (z_open - oh) / 2]),
@@ -117,7 +121,7 @@ def trash_disposal(ctx: Ctx) -> dict:
            ("bin_lid", [0, 0, height + 0.015], [hx + 0.01, hy + 0.01, 0.015])]
     for name, c, h in inner + rim:
         P.box(b, name, c, h, col if name != "bin_lid" else [x * 0.7 for x in col])
-    P.add_region_site(b, "bin_interior", [0, 0, (t + z_open - oh) / 2], [hx - t, hy - t, (z_open - oh - t) / 2])
+    P.add_region_site(b, "bin_interior", [0, 0, (tb + z_open - oh) / 2], [hx - t, hy - t, (z_open - oh - tb) / 2])
     P.add_region_site(b, "bin_opening", [-hx, 0, z_open], [t, ow, oh], rgb=(0.9, 0.6, 0.1))
     ctx.face(b, "bin_front", [-hx, 0, z_open], math.pi)
     ctx.keepout.append((d - 0.1, lateral - hy - 0.1, d + 2 * hx + 0.1, lateral + hy + 0.1))
