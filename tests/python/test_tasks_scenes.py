@@ -156,6 +156,36 @@ def test_trash_goes_in_through_the_opening_not_through_the_lid(tmp_path):
     assert not interior.contains(s.objects["trash"].pos) and s.touching("trash", "rim")
 
 
+@pytest.mark.parametrize("family,style", [("lab", None)] + [("generalized", s) for s in
+                         default_config().family("trash_disposal").styles("generalized")] +
+                         [("heldout", s) for s in default_config().family("trash_disposal").styles("heldout")])
+def test_trash_dropped_inside_never_touches_the_floor(tmp_path, family, style):
+    """Let go just past the front wall at the opening's height (where the oracle releases it), the
+    trash falls onto the bin's base and stays inside, and never touches the room's floor on the way
+    (soft contacts let a falling object sink ~2.5 cm: a 2 cm base let it reach the floor beneath,
+    and the referee failed those trials as "trash on the floor")."""
+    robot = load(tmp_path, "trash_disposal", family, 0, style)
+    robot.hand_q_cmd[:] = robot.scene.standing_hand_q
+    robot.step()
+    reader = StateReader(robot)
+    s0 = reader.read()
+    opening, interior = s0.regions["opening"], s0.regions["interior"]
+    jnt = robot.model.body_jntadr[body(robot, "trash")]
+    adr, dof = robot.model.jnt_qposadr[jnt], robot.model.jnt_dofadr[jnt]
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, opening.rot.flatten())
+    robot.data.qpos[adr:adr + 3] = opening.center + opening.rot @ [0.05, 0, 0]   # the palm 5 cm inside
+    robot.data.qpos[adr + 3:adr + 7] = q
+    robot.data.qvel[dof:dof + 6] = 0
+    floor = 0
+    for _ in range(800):
+        robot.step()
+        s = reader.read()
+        floor += s.touching("trash", "floor")
+    assert floor == 0, f"{family} {style}: the trash touched the floor {floor} steps"
+    assert interior.contains(s.objects["trash"].pos) and s.touching("trash", "inside")
+
+
 def test_bed_supports_a_placed_pillow(tmp_path):
     robot = load(tmp_path, "pillow_placement", "generalized", 2)
     robot.hand_q_cmd[:] = robot.scene.standing_hand_q
