@@ -162,7 +162,7 @@ def test_trash_goes_in_through_the_opening_not_through_the_lid(tmp_path):
 def test_trash_dropped_inside_never_touches_the_floor(tmp_path, family, style):
     """Let go just past the front wall at the opening's height (where the oracle releases it), the
     trash falls onto the bin's base and stays inside, and never touches the room's floor on the way
-    (soft contacts let a falling object sink ~2.5 cm: a 2 cm base let it reach the floor beneath,
+    (soft contacts let a falling object sink over 2 cm: a 2 cm base let it reach the floor beneath,
     and the referee failed those trials as "trash on the floor")."""
     robot = load(tmp_path, "trash_disposal", family, 0, style)
     robot.hand_q_cmd[:] = robot.scene.standing_hand_q

@@ -105,7 +105,7 @@ def trash_disposal(ctx: Ctx) -> dict:
     ow, oh = 0.13, 0.11                                              # opening half width, half height
     height = z_open + oh + 0.12
     t = 0.02
-    # a thick base: under MuJoCo's soft contacts a falling can or paper ball sinks ~2.5 cm into the
+    # a thick base: under MuJoCo's soft contacts a falling can or paper ball sinks over 2 cm into the
     # floor it lands on, so a 2 cm bin floor let it touch the room's floor beneath (the referee's
     # "trash on the floor") although it lay inside the bin
     tb = 0.06
