@@ -119,7 +119,19 @@ def test_teleop_wraps_every_oracle_step(tmp_path):
         plain = [type(s) for s in cls(write_task_scene(tmp_path, task, "lab", 2)).queue]
         assert len(kinds) == len(plain)
         for k, p in zip(kinds, plain):
-            assert (k is TeleopWalk) if p is Walk else (k is ScriptStep)
+            if issubclass(p, Walk):      # the operator mixed in above the step's own class (e.g. a LazyWalk)
+                assert issubclass(k, TeleopWalk) and issubclass(k, p) and (k is TeleopWalk) == (p is Walk), (k, p)
+            else:
+                assert k is ScriptStep
+    # a Walk subclass that plans its goal on its first frame keeps planning it; the operator's offset on top
+    from egohumanoid.tasks.oracle_cart import LazyWalk
+    lazy = TeleopWalk.wrap(LazyWalk(lambda obs: ((obs.base_pos[0] + 2.0, 0.5), 0.3)), get_tier("mixed"),
+                           np.random.default_rng(3))
+    here = Observation(timestamp_us=0, seq=0, image=None, base_pos=np.array([1.0, 0, 0.75]),
+                       base_quat=np.array([1.0, 0, 0, 0]), ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    xy, yaw = lazy.goal(here)
+    assert np.allclose(xy, np.array([3.0, 0.5]) + lazy.offset_xy) and yaw == pytest.approx(0.3 + lazy.offset_yaw)
+    assert np.any(lazy.offset_xy != 0) and type(lazy).__name__ == "TeleopLazyWalk"
     # a frame without a fresh robot state: the previous chunk goes on from this frame's time
     pol = TeleopPolicy(ORACLES["pillow_placement"](write_task_scene(tmp_path, "pillow_placement", "lab", 2)), "mixed", 1)
     obs = Observation(timestamp_us=1_000_000, seq=0, image=None, base_pos=np.array([0, 0, 0.75]),

@@ -173,8 +173,11 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
                 ok = sum(o.ok for o in outcomes[job.task] if o.kind == kind)
                 bars[kind].set_postfix_str(f"{job.task}: {ok} kept")
                 finished[kind] += 1
-                if bars[kind].disable:     # no terminal: a line per episode instead of a bar
-                    what = "error" if err is not None else "kept" if res.ok else f"kept out ({res.reason})"
+                if err is not None:        # said at once, bar or not (the summary keeps it too)
+                    bars[kind].write(f"dataset build: {kind} {job.task}/{_name(job)}: error: {type(err).__name__}: "
+                                     f"{str(err)[-600:]} [{finished[kind]}/{totals[kind]}]", file=sys.stderr)
+                elif bars[kind].disable:   # no terminal: a line per episode instead of a bar
+                    what = "kept" if res.ok else f"kept out ({res.reason})"
                     print(f"dataset build: {kind} {job.task}/{_name(job)}: {what} [{finished[kind]}/{totals[kind]}]",
                           file=sys.stderr, flush=True)
     for b in bars.values():

@@ -200,23 +200,42 @@ def perturb_script(actions: np.ndarray, tier: Tier, rng: np.random.Generator, ma
     return _rate_limit(np.concatenate(out), margin, bounds or chunk_bounds())
 
 
+def _teleop_class(teleop: type, walk: type) -> type:
+    """``Teleop<Walk subclass>``: the operator's overrides first, then the step's own (one per class)."""
+    key = (teleop, walk)
+    if key not in _TELEOP_CLASSES:
+        _TELEOP_CLASSES[key] = type(f"Teleop{walk.__name__}", (teleop, walk), {"__module__": __name__})
+    return _TELEOP_CLASSES[key]
+
+
+_TELEOP_CLASSES: dict = {}
+
+
 class TeleopWalk(Walk):
     """A ``Walk`` driven by an operator: the goal offset by the stop-pose variance, a reaction delay
     before each start, coasting past the first stop (then the closed loop corrects), random pauses."""
 
     @classmethod
     def wrap(cls, w: Walk, tier: Tier, rng: np.random.Generator) -> TeleopWalk:
-        tw = cls.__new__(cls)
+        """``w`` driven by an operator. A subclass of ``Walk`` (e.g. one that plans its goal on its first
+        frame) keeps its own behaviour: the operator is mixed in above it (``Teleop<Class>``)."""
+        kind = cls if type(w) is Walk else _teleop_class(cls, type(w))
+        tw = kind.__new__(kind)
         tw.__dict__.update(w.__dict__)
         tw.tier, tw.rng = tier, rng
         sx, sy = tier.stop_sigma_frac * np.asarray(w.tol)
-        tw.xy = w.xy + rng.normal(0.0, 1.0, 2).clip(-2, 2) * (sx, sy)     # (a forward/sideways split is
-        tw.yaw = w.yaw + float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))  # close enough in xy)
-        tw.offset_xy, tw.offset_yaw = tw.xy - w.xy, tw.yaw - w.yaw
+        # the stop-pose variance: an offset of whatever goal the step has (a forward/sideways split is
+        # close enough in xy)
+        tw.offset_xy = rng.normal(0.0, 1.0, 2).clip(-2, 2) * (sx, sy)
+        tw.offset_yaw = float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
         tw._t_prev = None
         return tw
+
+    def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
+        xy, yaw = super().goal(obs)
+        return np.asarray(xy, float) + self.offset_xy, float(yaw) + self.offset_yaw
 
     def _row(self, bins) -> np.ndarray:
         row = np.zeros(spec.ACTION_DIM, np.float32)

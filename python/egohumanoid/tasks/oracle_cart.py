@@ -61,11 +61,11 @@ class LazyWalk(Walk):
         super().__init__((0.0, 0.0), 0.0, **kw)
         self.plan, self.planned = plan, False
 
-    def row(self, obs: Observation):
+    def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
         if not self.planned:
             xy, self.yaw = self.plan(obs)
             self.xy, self.planned = np.asarray(xy, float), True
-        return super().row(obs)
+        return self.xy, self.yaw
 
 
 class CartOracle(TaskOracle):

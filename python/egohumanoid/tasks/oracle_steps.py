@@ -64,13 +64,19 @@ class Walk:
         self.aligned, self.settle, self.moving, self.frames = False, 0, [0.0, 0.0], 0
         self.turning = 0.0
 
+    def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
+        """The base pose to reach (xy [m], yaw [rad]) as of this frame: subclasses may plan it late
+        (cart oracle's ``LazyWalk``) or perturb it (the teleoperator's ``TeleopWalk``)."""
+        return self.xy, self.yaw
+
     def row(self, obs: Observation) -> np.ndarray | None:
         """This frame's action, or None when the step is done."""
         pos, yaw = np.asarray(obs.base_pos), _yaw(obs.base_quat)
+        goal_xy, goal_yaw = self.goal(obs)
         c, s = math.cos(yaw), math.sin(yaw)
-        d = self.xy - pos[:2]
+        d = goal_xy - pos[:2]
         ex, ey = c * d[0] + s * d[1], -s * d[0] + c * d[1]
-        eyaw = _wrap(self.yaw - yaw)
+        eyaw = _wrap(goal_yaw - yaw)
         bins = [0.0, 0.0, 0.0]
         lead_yaw = self.lead_yaw if self.turning == math.copysign(1.0, eyaw) else 0.0
         if abs(eyaw) > (2.0 if self.aligned else 1.0) * self.tol_yaw + lead_yaw:
