@@ -33,6 +33,15 @@ def test_wilson_matches_newcombe_1998(k, n, lo, hi):
     assert got == pytest.approx((lo, hi), abs=6e-5)
 
 
+def test_wilson_interval_contains_the_rate_for_every_count():
+    """At k = n (or 0) the bound equals k/n only in exact arithmetic: 19/19 once gave an upper bound
+    below 1.0, a negative error bar, and matplotlib refused the eval's PNG."""
+    for n in range(1, 80):
+        for k in range(n + 1):
+            lo, hi = wilson(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n, lo, hi)
+
+
 def test_wilson_rejects_bad_counts():
     assert wilson(0, 0) == (0.0, 1.0)
     with pytest.raises(ValueError, match="0 <= k <= n"):

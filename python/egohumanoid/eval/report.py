@@ -80,7 +80,7 @@ def plot_results(res: dict, path: Path) -> Path:
         cis = [s["ci95"] for s in p["stages"]] + [p["average_score"]["ci95"], p["success"]["ci95"]]
         colours = [KIND_COLOUR[s["kind"]] for s in stages] + ["#55A868", "#8172B3"]
         xs = [i + (pi - (len(pols) - 1) / 2) * width for i in range(len(vals))]
-        err = [[v - c[0] for v, c in zip(vals, cis)], [c[1] - v for v, c in zip(vals, cis)]]
+        err = [[max(0.0, v - c[0]) for v, c in zip(vals, cis)], [max(0.0, c[1] - v) for v, c in zip(vals, cis)]]
         ax.bar(xs, vals, width * 0.92, color=colours, edgecolor="black", alpha=1.0 - 0.45 * pi / max(1, len(pols)),
                hatch=["", "//", "..", "xx", "\\\\"][pi % 5], yerr=err, capsize=3, ecolor="0.35")
         for x, v in zip(xs, vals):        # the value inside a tall bar, above a short one (clear of the CI bars)
