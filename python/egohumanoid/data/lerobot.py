@@ -188,13 +188,9 @@ def _write_parquet(path: Path, actions: np.ndarray, ep_index: int, start: int, t
     pq.write_table(table.replace_schema_metadata(meta), path)
 
 
-def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
-                  resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
-                  progress=None) -> Path:
-    """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
-    from egohumanoid.data.video import write_mp4
-
-    out = Path(out)
+def staging_dir(out: Path, items: list, force: bool) -> Path:
+    """The checks every writer makes before it starts, and the fresh sibling folder it writes into
+    (renamed onto ``out`` when complete: the export is atomic). Raises ExportError / FileExistsError."""
     if out.exists() and not force:
         raise FileExistsError(f"{out} exists; pass force=True (--force) to replace it")
     if not items:
@@ -203,6 +199,17 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
     if tmp.exists():
         shutil.rmtree(tmp)
     (tmp / "meta").mkdir(parents=True)
+    return tmp
+
+
+def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
+                  resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
+                  progress=None) -> Path:
+    """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
+    from egohumanoid.data.video import write_mp4
+
+    out = Path(out)
+    tmp = staging_dir(out, items, force)
     try:
         tasks: dict[str, int] = {}
         episodes, ep_stats = [], []

@@ -29,7 +29,7 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.data.lerobot import (CHUNKS_SIZE, IMAGE_KEY, IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, ExportError,
                                       ExportItem, _aggregate, _features, _hf_features, _image_stats, _stats,
-                                      episode_tags, norm_stats, resize_frame)
+                                      episode_tags, norm_stats, resize_frame, staging_dir)
 
 CODEBASE_VERSION = "v3.0"
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -84,14 +84,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
     from egohumanoid.data.video import write_mp4
 
     out = Path(out)
-    if out.exists() and not force:
-        raise FileExistsError(f"{out} exists; pass force=True (--force) to replace it")
-    if not items:
-        raise ExportError("nothing to export")
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    (tmp / "meta").mkdir(parents=True)
+    tmp = staging_dir(out, items, force)
     try:
         tasks: dict[str, int] = {}
         rows: list[dict] = []
