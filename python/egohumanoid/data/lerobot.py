@@ -202,6 +202,17 @@ def staging_dir(out: Path, items: list, force: bool) -> Path:
     return tmp
 
 
+def publish_staging(tmp: Path, out: Path) -> None:
+    """Put the complete staging folder in ``out``'s place (the old ``out``, if any, is removed after)."""
+    if out.exists():
+        old = out.parent / f".{out.name}.old-{os.getpid()}"
+        out.rename(old)
+        tmp.rename(out)
+        shutil.rmtree(old)
+    else:
+        tmp.rename(out)
+
+
 def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
                   resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
                   progress=None) -> Path:
@@ -266,13 +277,7 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
         all_actions = np.concatenate([spec.validate_actions(i.actions) for i in items])
         (tmp / "norm_stats.json").write_text(json.dumps(norm_stats(all_actions), indent=1))
         verify_lerobot(tmp)
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{os.getpid()}"
-            out.rename(old)
-            tmp.rename(out)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(out)
+        publish_staging(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

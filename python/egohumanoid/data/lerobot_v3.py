@@ -20,7 +20,6 @@ sibling, verified (``verify_lerobot_v3``), then renamed into place.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
@@ -29,7 +28,8 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.data.lerobot import (CHUNKS_SIZE, IMAGE_KEY, IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, ExportError,
                                       ExportItem, _aggregate, _features, _hf_features, _image_stats, _stats,
-                                      episode_tags, norm_stats, resize_frame, staging_dir)
+                                      episode_tags, norm_stats, publish_staging, resize_frame,
+                                      staging_dir)
 
 CODEBASE_VERSION = "v3.0"
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -179,13 +179,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
         all_actions = np.concatenate([spec.validate_actions(i.actions) for i in items])
         (tmp / "norm_stats.json").write_text(json.dumps(norm_stats(all_actions), indent=1))
         verify_lerobot_v3(tmp)
-        if out.exists():
-            old = out.parent / f".{out.name}.old-{os.getpid()}"
-            out.rename(old)
-            tmp.rename(out)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(out)
+        publish_staging(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
