@@ -88,7 +88,7 @@ def test_cart_oracle_parks_the_cart_clear_of_the_support_with_the_toy_in_reach(t
     meta, sites = scene_sites_world(path)
     edge, rot = sites[meta["faces"]["support"]]
     n = rot[:, 0]                                   # outward: from the support towards the cart's path
-    park = o.queue[2]                               # the push: its stop pose
+    park = o.queue[3]                               # the push (after the turn in place): its stop pose
     pelvis = np.array([*park.xy, 0.0])
     # the parked cart (centred on the pelvis' line, facing the support's edge) keeps its casters clear
     assert np.dot(pelvis - edge, n) == pytest.approx(meta["cart_half_width_m"] + CartOracle.caster_clear_m, abs=1e-6)
@@ -125,7 +125,11 @@ def test_toy_oracle_plans_a_two_hand_grasp_and_a_place_inside_the_table_region(t
 @pytest.mark.integration
 @pytest.mark.slow
 def test_cart_oracle_stows_the_toy_and_pushes_on(tmp_path):
-    scene = write_task_scene(tmp_path, "cart_stowing", "lab", 0)
+    # a store with a high shelf and a start turned against the shelf's edge: before the oracle turned
+    # in place ahead of the push, the cart's caster caught the shelf's end and the cart swung round
+    # (the toy then fell outside the basket); before the left hand was tucked in for the strafe, it
+    # caught on the front of the shelf board, which lies above the palm's standing height
+    scene = write_task_scene(tmp_path, "cart_stowing", "generalized", 70669706, "store_household")
     res = _run(tmp_path, "cart", "python:egohumanoid.tasks.oracle:from_env", 60.0, scene)   # the time limit
     assert res["check"]["reproduced"] and res["success"], res
     assert res["stages"] == {"push_to_table": True, "grasp": True, "stow": True, "push_on": True}

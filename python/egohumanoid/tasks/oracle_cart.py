@@ -10,10 +10,11 @@ points from the palms it observes when it lets go.
 The plan, in the support's frame (u along its edge, v towards it):
 1. walk to 31 cm behind the bar, reach the palms onto it and close both hands (the fake's handle
    constraint, sim/handle.py, couples them to the cart);
-2. push (turning first, to the edge's heading) until the pelvis is 31 cm behind the toy and the
-   cart's casters 5 cm clear of the edge (S1);
-3. open the hands and pull them back; strafe left to 28 cm right of the toy; squat or raise the
-   left palm to the toy's height, reach it, close the left hand and lift (S2);
+2. turn to the edge's heading (and let the turn coast out), then push until the pelvis is 31 cm
+   behind the toy and the cart's casters 7 cm clear of the edge (S1);
+3. open the hands and pull them back (the left one also in, clear of the support's edge); strafe left
+   to 28 cm right of the toy; squat or raise the left palm to the toy's height, reach it, close the
+   left hand and lift (S2);
 4. stand up, raise the toy over the bar's height, strafe right until the left palm is over the
    basket, reach 6.5 cm past the bar (over the basket's back wall) and open the hand (S3);
 5. take the bar again with both hands and push the cart 0.65 m on (S4).
@@ -73,6 +74,7 @@ class CartOracle(TaskOracle):
     behind_bar_m = 0.31      # pelvis behind the bar when taking it (palms ~3 cm past their default)
     caster_clear_m = 0.07    # the cart's side (its casters) this far from the support's edge when parked
     toy_side_m = 0.28        # pelvis this far right of the toy to grasp it (the left palm reaches ~10 cm out)
+    tuck_m = 0.06            # the left palm this far in from its default while strafing towards the support
     over_bar_m = 0.065       # the toy's centre this far past the bar when dropped (inside the back wall)
     clear_bar_m = 0.11       # the palm this far above the bar while the toy passes over it
     push_on_m = 0.65         # S4: push the cart this far (the detector wants 0.5 m)
@@ -109,7 +111,10 @@ class CartOracle(TaskOracle):
         def let_go(obs: Observation) -> np.ndarray:
             m["grips"] = (palm_world(obs, 0), palm_world(obs, 1))     # the bar is where the palms hold it
             sc = script(obs, (1, 1)).hold(0.2).gripper(left=0, right=0, seconds=0.8)
-            return sc.move(0.6, (-0.04, 0, 0), (-0.04, 0, 0)).actions()
+            # the left hand also comes in towards the body: the strafe that follows brings the pelvis to
+            # toy_side_m of the toy, where the palm's default position lies on the support's edge line, and
+            # a hand below a high shelf board's top would catch on the board's front
+            return sc.move(0.6, (-0.04, -self.tuck_m, 0), (-0.04, 0, 0)).actions()
 
         def take_toy(obs: Observation) -> np.ndarray:
             d = to_base(obs, toy - palm_world(obs, 0))
@@ -123,7 +128,7 @@ class CartOracle(TaskOracle):
                 sc.height(1.0, up)
             dz = d[2] + squat - up
             sc.move(1.5, left_m=(0.0, 0.0, dz)).hold(0.2)
-            sc.move(1.5, left_m=(float(np.clip(d[0], *REACH_M)), float(np.clip(d[1], -0.1, 0.15)), 0.0)).hold(0.3)
+            sc.move(1.5, left_m=(float(np.clip(d[0], *REACH_M)), float(np.clip(d[1], -0.1, 0.15 + self.tuck_m)), 0.0)).hold(0.3)
             sc.gripper(left=1, seconds=0.8).move(1.0, left_m=(0, 0, 0.05))
             m["squat"] = squat
             return sc.hold(0.5).actions()
@@ -170,8 +175,16 @@ class CartOracle(TaskOracle):
         def push_on(obs: Observation):
             return (np.asarray(obs.base_pos, float) + self.push_on_m * u)[:2], yaw
 
+        def turn_in_place(obs: Observation):
+            return np.asarray(obs.base_pos, float)[:2], yaw
+
         return [Walk(take[:2], cart_yaw, grip=(0, 0), tol_m=0.02, lead_m=0.0, settle_frames=5),
                 ScriptStep(reach_bar),
+                # turn to the edge's heading before pushing, and let the turn coast out: the push's
+                # bins are chosen in the pelvis frame, so translating while the heading still swings
+                # takes the cart sideways towards the support (its casters caught a shelf's end)
+                LazyWalk(turn_in_place, grip=(1, 1), tol_m=1.0, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1,
+                         settle_frames=10),
                 Walk(park[:2], yaw, grip=(1, 1), tol_m=0.04, tol_y_m=0.06, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1, settle_frames=15),
                 ScriptStep(let_go),
                 Walk(grasp_at[:2], yaw, grip=(0, 0), tol_m=0.04, tol_y_m=0.06, lead_m=0.07, tol_yaw_rad=math.radians(2.0), lead_yaw_rad=0.1),
