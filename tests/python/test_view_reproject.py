@@ -180,3 +180,40 @@ def test_bad_inputs_raise_clear_errors():
         reproject(rgb, depth, K, np.diag([2.0, 1, 1, 1]), K, (H, W))
     with pytest.raises(ValueError, match="out_hw"):
         reproject(rgb, depth, K, np.eye(4), K, (0, W))
+
+
+def test_cached_rays_give_the_uncached_result_for_every_camera_and_move():
+    # A moving head camera reuses the per-(size, K) rays with a new transform every frame; a cache
+    # keyed on the size alone (or holding a stale rotation) would warp with the wrong camera.
+    from egohumanoid.align.view import warp
+
+    rgb, depth = _texture(3), np.random.default_rng(4).uniform(1.5, 3.0, (H, W)).astype(np.float32)
+    K2 = K.copy()
+    K2[0, 0] = K2[1, 1] = 80.0
+    moves = []
+    for k, (Ks, a) in enumerate([(K, 0.0), (K, 0.05), (K2, 0.05), (K, -0.03), (K2, 0.1)]):
+        T = _T((0.02 * k, 0.05, 0.0))
+        T[:3, :3] = [[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]]
+        moves.append((Ks, T))
+    warm = [reproject(rgb, depth, Ks, T, K, (H, W)) for Ks, T in moves]
+    for (Ks, T), (img, valid) in zip(moves, warm):
+        warp._SOURCES.clear()
+        warp._CACHE.clear()
+        img0, valid0 = reproject(rgb, depth, Ks, T, K, (H, W))
+        np.testing.assert_array_equal(valid, valid0)
+        np.testing.assert_array_equal(img, img0)
+    assert warp._source(H, W, K) is not warp._source(H, W, K2)
+
+
+def test_threads_warping_on_one_source_grid_get_their_own_results():
+    # Calls on one grid share its work buffers; a call that finds them in use takes its own.
+    from concurrent.futures import ThreadPoolExecutor
+
+    rgb, depth = _texture(5), np.random.default_rng(6).uniform(1.5, 3.0, (H, W)).astype(np.float32)
+    moves = [_T((0.01 * k, -0.02 * k, 0.0)) for k in range(24)]
+    alone = [reproject(rgb, depth, K, T, K, (H, W)) for T in moves]
+    with ThreadPoolExecutor(4) as ex:
+        together = list(ex.map(lambda T: reproject(rgb, depth, K, T, K, (H, W)), moves))
+    for (a, va), (b, vb) in zip(alone, together):
+        np.testing.assert_array_equal(va, vb)
+        np.testing.assert_array_equal(a, b)

@@ -161,6 +161,37 @@ def reproject_fps(samples: Sample | list[Sample], out_hw, iterations: int = 300,
     return {"fps": len(times) / sum(times), "min_fps": 1.0 / max(times)}
 
 
+def reproject_cpu_ms_moving(samples: Sample | list[Sample], out_hw, iterations: int = 60, cold_rays: bool = False,
+                            **options) -> float:
+    """CPU milliseconds per frame of :func:`reproject` when the head camera moves every frame (a new
+    transform each call, as the per-frame pitch of a head-mounted camera gives): every call misses
+    the geometry cache. ``cold_rays`` also drops the per-(size, K) ray and buffer cache before each call: the
+    cost of a frame before that cache existed, the baseline measured in the same run. The process's
+    CPU time (one thread), best of 3 rounds: what a frame costs whatever else runs on the machine."""
+    import egohumanoid.align.view.warp as warp
+
+    samples = [samples] if isinstance(samples, Sample) else list(samples)
+    n = max(1, iterations // (3 * len(samples)))
+    k, best = 0, float("inf")
+    for _ in range(3):
+        cpu = 0.0
+        for s in samples:
+            K_dst = cam.scale_intrinsics(s.K, s.human_rgb.shape[:2], out_hw)
+            for _ in range(n):
+                k += 1
+                a = 1e-4 * k                    # a pitch change of 0.1 mrad per frame: a new geometry
+                T = s.T.copy()
+                T[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)],
+                                      [0.0, math.sin(a), math.cos(a)]]) @ T[:3, :3]
+                if cold_rays:
+                    warp._SOURCES.clear()
+                t0 = time.process_time()
+                reproject(s.human_rgb, s.human_depth, s.K, T, K_dst, out_hw, **options)
+                cpu += time.process_time() - t0
+        best = min(best, cpu / (n * len(samples)))
+    return 1e3 * best
+
+
 def inpaint_fps(samples, cfg: ViewConfig, iterations: int = 300) -> dict:
     """OpenCV inpainting and paste-back rate at the output size on the scene set's real holes."""
     inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px)

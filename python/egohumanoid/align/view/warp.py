@@ -21,9 +21,11 @@ subsampled by an integer factor while every destination pixel still gets >= 1.4 
 axis (640 -> 320 columns here), which halves the work for ~0.5 dB of PSNR on the scene set
 (``decimate=False`` keeps every sample).
 
-Speed: all per-pixel constants (rays rotated and projected) are cached per geometry, the hot
-path is ~30 in-place numpy passes plus one ``np.minimum.at``: about 1.7 ms per 640x360 frame on
-one core of the development machine (> 500 frames/s).
+Speed: all per-pixel constants are cached: the rays and work buffers per source grid (size,
+K_src), the rays rotated and projected per geometry; the hot path is ~30 in-place numpy passes plus one ``np.minimum.at``:
+about 1.7 ms per 640x360 frame on one core of the development machine (> 500 frames/s). A head
+camera moves every frame (a new ``T``): the cached rays make such a frame 35 % cheaper (10.6 ->
+6.9 CPU-ms, 640x360 -> 224x224, a new T each frame, at load ~9).
 
 Conventions (see ``camera.py``): OpenCV camera frames, z-depth [m] with 0 or non-finite meaning
 invalid, integer pixel centres.
@@ -43,32 +45,35 @@ from egohumanoid.align.view.camera import scale_intrinsics
 #: Key of an empty pixel: depth bits 0xFFFFFFFF (above every finite positive float) and colour 0.
 _EMPTY = np.uint64(0xFFFFFFFF_00000000)
 _CACHE: OrderedDict[bytes, "_Geometry"] = OrderedDict()
+_SOURCES: OrderedDict[bytes, "_Source"] = OrderedDict()
 _CACHE_SIZE = 8
 #: Pixel coordinates are offset by this before truncation to int, so truncation is floor() for
 #: everything that can land in the image; anything below wraps to a huge unsigned value.
 _OFFSET = 16
 
 
-class _Geometry:
-    """Per-pixel constants of one (source size, K_src, T, K_dst, output size) and work buffers.
+class _Source:
+    """What depends on the source grid alone (size, K_src): every pixel's ray ``K_src^-1 [u v 1]^T``
+    (3, h*w), its position tag, and work buffers (with a lock: one call at a time uses them), shared
+    by every geometry (transform) of this grid, so a moving camera (a new ``T`` every frame) costs one 3x3 product
+    per pixel: no solve, no grids, no fresh buffers to fault in."""
 
-    A source pixel with depth z lands at homogeneous ``z * G + k`` in the destination, where
-    ``G = K_dst R K_src^-1 [u v 1]^T``; rows 0 and 1 carry the rounding offset (+ 0.5 + _OFFSET)
-    folded in, so ``floor(x / z_dst) + _OFFSET`` is a single truncation.
-    """
-
-    def __init__(self, h, w, K_src, T, K_dst, oh, ow):
-        _check_geometry(K_src, T, K_dst, (oh, ow))
+    def __init__(self, h, w, K_src):
         u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
         pix = np.stack([u.ravel(), v.ravel(), np.ones(h * w)])
-        G = K_dst @ T[:3, :3] @ np.linalg.solve(K_src, pix)
-        k = K_dst @ T[:3, 3]
-        off = 0.5 + _OFFSET
-        G[:2] += off * G[2]
-        k[:2] += off * k[2]
-        self.G = [np.ascontiguousarray(g, dtype=np.float32) for g in G]
-        self.k = [np.float32(x) for x in k]
-        n = h * w
+        self.rays = np.linalg.solve(K_src, pix)
+        # The key's alpha byte carries the sample's source position mod 16 ((u & 15) << 4 | v & 15),
+        # so the crack filler can tell a sampling gap between neighbouring samples from a pixel
+        # that lacks a source (invalid depth, disocclusion), which must stay a hole.
+        self.tag = (((u.ravel().astype(np.int64) & 15) << 4) | (v.ravel().astype(np.int64) & 15)).astype(np.uint8)
+        self.work = _Work(h * w)
+        self.lock = threading.Lock()        # held by the call using ``work``
+
+
+class _Work:
+    """Per-pixel work buffers of one call."""
+
+    def __init__(self, n: int):
         self.zd = np.empty(n, np.float32)
         self.a = np.empty(n, np.float32)
         self.b = np.empty(n, np.float32)
@@ -77,11 +82,39 @@ class _Geometry:
         self.c = np.empty(n, np.float32)
         self.q = np.empty(n, np.uint32)
         self.keys = np.empty(n, np.uint64)
-        # The key's alpha byte carries the sample's source position mod 16 ((u & 15) << 4 | v & 15),
-        # so the crack filler can tell a sampling gap between neighbouring samples from a pixel
-        # that lacks a source (invalid depth, disocclusion), which must stay a hole.
-        self.tag = (((u.ravel().astype(np.int64) & 15) << 4) | (v.ravel().astype(np.int64) & 15)).astype(np.uint8)
-        self.lock = threading.Lock()
+
+
+def _source(h, w, K_src) -> _Source:
+    key = b"".join([np.int64([h, w]).tobytes(), K_src.tobytes()])
+    hit = _SOURCES.get(key)
+    if hit is not None:
+        _SOURCES.move_to_end(key)
+        return hit
+    src = _SOURCES[key] = _Source(h, w, K_src)
+    if len(_SOURCES) > _CACHE_SIZE:
+        _SOURCES.popitem(last=False)
+    return src
+
+
+class _Geometry:
+    """Per-pixel constants of one (source size, K_src, T, K_dst, output size), and the source grid's
+    work buffers (``src``).
+
+    A source pixel with depth z lands at homogeneous ``z * G + k`` in the destination, where
+    ``G = K_dst R K_src^-1 [u v 1]^T``; rows 0 and 1 carry the rounding offset (+ 0.5 + _OFFSET)
+    folded in, so ``floor(x / z_dst) + _OFFSET`` is a single truncation.
+    """
+
+    def __init__(self, h, w, K_src, T, K_dst, oh, ow):
+        _check_geometry(K_src, T, K_dst, (oh, ow))
+        self.src = _source(h, w, K_src)
+        G = K_dst @ T[:3, :3] @ self.src.rays
+        k = K_dst @ T[:3, 3]
+        off = 0.5 + _OFFSET
+        G[:2] += off * G[2]
+        k[:2] += off * k[2]
+        self.G = [np.ascontiguousarray(g, dtype=np.float32) for g in G]
+        self.k = [np.float32(x) for x in k]
 
 
 def _geometry(h, w, K_src, T, K_dst, oh, ow) -> _Geometry:
@@ -241,22 +274,24 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         K_src[1] /= dy
     h, w = depth.shape
     g = _geometry(h, w, K_src, T, K_dst, oh, ow)
-    G, k = g.G, g.k
-
-    with g.lock:  # the work buffers are shared by every call with this geometry (threads)
+    G, k, src = g.G, g.k, g.src
+    # the source grid's work buffers, unless another thread is using them (then this call's own)
+    shared = src.lock.acquire(blocking=False)
+    buf = src.work if shared else _Work(h * w)
+    try:
         z = depth.reshape(-1)
         if z.dtype != np.float32:
             z = z.astype(np.float32)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            zd, a, b = g.zd, g.a, g.b
+            zd, a, b = buf.zd, buf.a, buf.b
             np.multiply(z, G[2], out=zd)
             zd += k[2]                       # destination z-depth
             np.divide(np.float32(1.0), zd, out=b)
             np.multiply(z, G[0], out=a)
             a += k[0]
             a *= b                           # u + 0.5 + _OFFSET
-            np.copyto(g.ui, a, casting="unsafe")
-            ui, vi, c = g.ui, g.vi, g.c
+            np.copyto(buf.ui, a, casting="unsafe")
+            ui, vi, c = buf.ui, buf.vi, buf.c
             np.subtract(a, ui, out=c)        # fractional position in the pixel, 0..1 (0.5 = centre)
             c -= np.float32(0.5)
             c *= c
@@ -278,22 +313,25 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
             vi += ui
             lin = np.where(ok, vi, oh * ow)  # invalid points go to a trash slot past the end
             c *= np.float32(510.0)
-            np.copyto(g.q, c, casting="unsafe")
+            np.copyto(buf.q, c, casting="unsafe")
 
-        keys = g.keys
+        keys = buf.keys
         halves = keys.view(np.uint32).reshape(-1, 2)  # little-endian: [low = RGBA, high = depth bits]
         halves[:, 0] = rgba.reshape(-1)
-        keys.view(np.uint8).reshape(-1, 8)[:, 3] = g.tag  # alpha byte: source position tag
+        keys.view(np.uint8).reshape(-1, 8)[:, 3] = src.tag  # alpha byte: source position tag
         # High word: the depth's float bits with the lowest 8 mantissa bits (relative 3e-5) replaced
         # by the sample's distance to the pixel centre, so among samples of one surface the most
         # central one wins, not the one with the smallest colour value.
         zbits = zd.view(np.uint32)
         zbits &= np.uint32(0xFFFFFF00)
-        zbits |= g.q
+        zbits |= buf.q
         halves[:, 1] = zbits
         zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
         np.minimum.at(zbuf, lin, keys)
         zbuf = zbuf[:-1]
+    finally:
+        if shared:
+            src.lock.release()
 
     valid = (zbuf != _EMPTY).reshape(oh, ow)
     # Little-endian: bytes 0-3 of a key are R, G, B, A (A = 0 for holes), bytes 4-7 the depth.
