@@ -19,7 +19,7 @@ from egohumanoid.demos.human_body import RATIOS, BodyShape
 from egohumanoid.demos.human_episode import HumanEpisodeConfig, check_style, generate_human_episode
 from egohumanoid.demos.human_motion import COL
 from egohumanoid.demos.human_record import TrackerNoise
-from egohumanoid.demos.human_tasks import plan_trash_disposal
+from egohumanoid.demos.human_tasks import plan_cart_stowing, plan_trash_disposal
 from egohumanoid.demos.human_transfer import TransferTolerances, action_transfer, view_transfer
 from egohumanoid.tasks.config import TASKS, default_config
 
@@ -104,6 +104,52 @@ def test_the_human_transfers_the_toy_with_both_hands(tmp_path):
     assert sorted(h for e in grasps for h in e[2]) == [0, 1]          # taken by both hands from the stand
     z = ep.record.object_paths["toy"][:, 2]
     assert z.max() > z[0] + 0.04                                      # lifted off the stand
+
+
+def _cart_travel(path: np.ndarray, ft: np.ndarray, t0: float, t1: float) -> float:
+    a, b = (int(np.searchsorted(ft, t)) for t in (t0, t1))
+    return float(np.linalg.norm(path[min(b, len(ft) - 1), :2] - path[a, :2]))
+
+
+def test_the_human_pushes_the_cart_and_stows_the_toy(tmp_path):
+    """The cart moves only by the palms' connect constraints (physics), the toy falls into its basket,
+    and the task's own stage detectors score all four stages."""
+    ep = generate_human_episode("cart_stowing", "store_snacks", 1, tmp_path, HumanEpisodeConfig(video=False))
+    ep.close()
+    assert ep.ok and all(ep.trial["stages"].values()), ep.trial
+    ev = ep.info["events"]
+    bar = [(e[0], e[1], e[2][0]) for e in ev if e[3] == "cart"]
+    assert [k for _, k, _ in bar] == ["grasp"] * 2 + ["release"] * 2 + ["grasp"] * 2 + ["release"] * 2
+    assert sorted(h for _, k, h in bar if k == "grasp") == [0, 0, 1, 1]              # both hands, twice
+    toy = [(e[0], e[1], tuple(e[2])) for e in ev if e[3] == "toy"]
+    assert [(k, h) for _, k, h in toy] == [("grasp", (0,)), ("release", (0,))]       # the left hand alone
+    ft, cart, toy_p = ep.record.frame_t, ep.record.object_paths["cart"], ep.record.object_paths["toy"]
+    (t_hold, _, _), (t_let, _, _), (t_retake, _, _), (t_end, _, _) = bar[0], bar[2], bar[4], bar[6]
+    assert _cart_travel(cart, ft, t_hold, t_let) > 1.0                # pushed beside the shelf
+    assert _cart_travel(cart, ft, t_let + 0.2, t_retake) < 0.02       # left standing while not held
+    assert _cart_travel(cart, ft, t_retake, t_end) > 0.5              # pushed on, the toy in it
+    i = int(np.searchsorted(ft, toy[1][0]))
+    assert toy_p[-1, 2] < toy_p[i, 2] - 0.2                           # dropped into the basket under physics
+    assert np.linalg.norm(toy_p[-1, :2] - toy_p[i + 30, :2]) > 0.5    # and carried on by the cart
+
+
+def test_a_cart_pushed_with_open_hands_does_not_move(tmp_path):
+    """Hands that do not close on the bar hold nothing: the (collision-free) palms pass the cart and
+    it stays put, so S1 fails; nothing poses the cart but the constraints."""
+    def open_hands(info, shape, rng):
+        tl = plan_cart_stowing(info, shape, rng)
+        tl.rows = tl.rows[:int(tl.marks["parked"] / tl.dt)]
+        for row in tl.rows:
+            row[COL["lcurl"]] = row[COL["rcurl"]] = 0.0
+        return tl
+
+    ep = generate_human_episode("cart_stowing", "lab_table_cart", 0, tmp_path, HumanEpisodeConfig(video=False),
+                                plan=open_hands)
+    ep.close()
+    assert not ep.ok and not ep.trial["stages"]["push_to_table"]
+    cart = ep.record.object_paths["cart"]
+    assert np.linalg.norm(cart[-1, :2] - cart[0, :2]) < 0.01
+    assert np.linalg.norm(ep.motion.base(np.array([ep.motion.duration_s]))[0][0, :2] - ep.start[:2]) > 1.0
 
 
 def test_a_failed_human_is_reported(tmp_path):

@@ -65,7 +65,8 @@ def scene_info(scene: HumanScene) -> SceneInfo:
              for i in range(scene.model.nsite)}
     for name, (b, _, _) in scene.free.items():       # the movable objects' start poses, as "body:NAME"
         sites[f"body:{name}"] = (d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
-    return SceneInfo(scene.meta, sites)
+    sizes = {scene.model.site(i).name: scene.model.site_size[i].copy() for i in range(scene.model.nsite)}
+    return SceneInfo(scene.meta, sites, sizes)
 
 
 @dataclass

@@ -5,7 +5,11 @@ Objects move with the hands while held (kinematic carry, as the fake robot's gra
 is taken when a hand's curl passes ``close_curl`` with the palm inside the object's grip box grown
 by the predicates' ``palm_margin_m``, and released with the hand's velocity when the curl drops
 below ``open_curl``); released objects fall, slide and settle under physics. Objects named in the
-scene's ``held_at_start`` start in those hands. Success is scored by the task's own stage detectors
+scene's ``held_at_start`` start in those hands. A scene's handle bar (metadata ``handle``: the cart's)
+is held physically instead, as the robot holds it (sim/handle.py ``HandleCoupling``, the same code):
+each palm has an invisible mocap body that follows it, coupled to the handle's body by a MuJoCo
+``connect`` equality while that hand is closed on the bar, so the cart moves only by the constraint's
+forces (its casters' friction, inertia and tipping still act), never posed kinematically. Success is scored by the task's own stage detectors
 (tasks/tracker.py) on a ``TaskState`` read from this scene (tasks/state.py ``SceneReader``) with the
 human's pelvis, palms and finger curl in the robot's place.
 """
@@ -32,6 +36,12 @@ PALM_RADIUS = 0.018 / 1.7
 FINGER_RADIUS = 0.009 / 1.7
 FOREARM_DRAWN = 0.6               # share of the forearm drawn from the wrist (the rest is out of view)
 CAMERA = "human_view"
+HANDS = ("left", "right")
+
+
+def grip_site(side: str) -> str:
+    """The site on the mocap body that follows a palm and holds a handle bar (``HandleCoupling``)."""
+    return f"human_{side}_grip"
 
 
 def hand_segments() -> list[tuple[int, int, str]]:
@@ -98,6 +108,12 @@ class HumanScene:
                 half = max(float(np.linalg.norm(rest[c] - rest[a])) / 2, 1e-3)
                 b = spec.worldbody.add_body(name=f"human_{side}_seg{j}", mocap=True)
                 b.add_geom(type=G.mjGEOM_CAPSULE, size=[r, half, 0], rgba=list(SKIN_RGBA), contype=0, conaffinity=0)
+        if "handle" in self.meta:         # invisible palm bodies that hold the bar by connect equalities
+            from egohumanoid.sim.handle import add_handle_constraints
+
+            for side in HANDS:
+                spec.worldbody.add_body(name=grip_site(side), mocap=True).add_site(name=grip_site(side))
+            add_handle_constraints(spec, str(self.meta["handle"]["body"]), tuple(grip_site(s) for s in HANDS))
         spec.worldbody.add_camera(name=CAMERA, pos=[0, 0, 1.5])
         self.model = spec.compile()
         self.model.vis.quality.offsamples = 0
@@ -108,6 +124,9 @@ class HumanScene:
         self.mocap = {side: [int(m.body(f"human_{side}_forearm").mocapid[0])]
                       + [int(m.body(f"human_{side}_seg{j}").mocapid[0]) for j in range(len(self.segs))]
                       for side in ("left", "right")}
+        self.grip_sites = tuple(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, grip_site(s)) for s in HANDS) \
+            if "handle" in self.meta else None
+        self.grip_mocap = tuple(int(m.body(grip_site(s)).mocapid[0]) for s in HANDS) if self.grip_sites else None
         self.reader = SceneReader(m, self.meta, self.meta.get("name", self.path.stem))
         self.free = {}
         for name in self.meta.get("graspable", []):
@@ -136,6 +155,18 @@ class HumanScene:
         if vel is not None:
             self.data.qvel[da:da + 3] = vel
 
+    def _handle_coupling(self, tracker, close_curl: float, open_curl: float):
+        """The palms-to-handle coupling of a scene with a handle bar (None without one): the robot's
+        ``HandleCoupling`` with the human's curl thresholds and the detectors' handle margin."""
+        if self.grip_sites is None:
+            return None
+        from egohumanoid.sim.config import GraspConfig, HandleConfig
+        from egohumanoid.sim.handle import HandleCoupling
+
+        return HandleCoupling(self.model, self.meta["handle"], self.grip_sites,
+                              GraspConfig(close_threshold=close_curl, open_threshold=open_curl),
+                              HandleConfig(margin_m=tracker.ctx.task.handle_margin_m))
+
     def simulate(self, motion: Motion, task: str, fps: float, close_curl: float = 0.5,
                  open_curl: float = 0.3) -> SimRecord:
         from egohumanoid.tasks.config import default_config
@@ -149,6 +180,7 @@ class HumanScene:
         post = motion.posture(t)
         ee, curl, heading = post.ee_world, post.curl, post.heading
         tracker = TaskTracker(task)
+        handle = self._handle_coupling(tracker, close_curl, open_curl)
         margin = default_config().thresholds.palm_margin_m
         det_every = max(int(round(1.0 / (tracker.cfg.common.detector_rate_hz * dt))), 1)
         frame_t = np.arange(0.0, motion.duration_s + 1e-9, 1.0 / fps)
@@ -160,6 +192,8 @@ class HumanScene:
         held0: dict[str, list[int]] = {}
         for hand, obj in self.meta.get("held_at_start", {}).items():
             held0.setdefault(obj, []).append(("left", "right").index(hand))
+        if handle is not None:
+            d.mocap_pos[list(self.grip_mocap)] = ee[0, :, :3, 3]
         mujoco.mj_forward(m, d)
         for obj, hands in held0.items():         # into the human's hands: the grip box centred on the grip
             G = self._grip_frame(tuple(sorted(hands)), ee[0], heading[0])
@@ -186,6 +220,11 @@ class HumanScene:
                     self._set_object(obj, T_obj, vel)
                     events.append((float(t[k]), "release", g.hands, obj))
             taken = {h for g in grips.values() for h in g.hands}
+            if handle is not None:
+                # the kinematics of the last step are of one instant (palm and bar): anchor there
+                handle.update(d, curl[k], busy=[h in taken for h in (0, 1)])
+                taken |= {h for h in (0, 1) if handle.holding[h]}
+                d.mocap_pos[list(self.grip_mocap)] = ee[k, :, :3, 3]
             for h in (0, 1):
                 if not closed[h] or h in taken:
                     continue
@@ -215,6 +254,10 @@ class HumanScene:
                 frame_qpos[fi] = d.qpos
                 fi += 1
             mujoco.mj_step(m, d)
+        if handle is not None:
+            events += [(t_ev, "grasp" if ev == "hold" else "release", (HANDS.index(hand),), body)
+                       for t_ev, hand, ev, body in handle.events]
+            events.sort(key=lambda e: e[0])
         paths = {}
         for obj, (_, qa, _) in self.free.items():
             paths[obj] = frame_qpos[:, qa:qa + 3].copy()
