@@ -9,9 +9,9 @@ scene's ``held_at_start`` start in those hands. A scene's handle bar (metadata `
 is held physically instead, as the robot holds it (sim/handle.py ``HandleCoupling``, the same code):
 each palm has an invisible mocap body that follows it, coupled to the handle's body by a MuJoCo
 ``connect`` equality while that hand is closed on the bar, so the cart moves only by the constraint's
-forces (its casters' friction, inertia and tipping still act), never posed kinematically. Success is scored by the task's own stage detectors
-(tasks/tracker.py) on a ``TaskState`` read from this scene (tasks/state.py ``SceneReader``) with the
-human's pelvis, palms and finger curl in the robot's place.
+forces (its casters' friction, inertia and tipping still act), never posed kinematically. Success is
+scored by the task's own stage detectors (tasks/tracker.py) on a ``TaskState`` read from this scene
+(tasks/state.py ``SceneReader``) with the human's pelvis, palms and finger curl in the robot's place.
 """
 
 from __future__ import annotations

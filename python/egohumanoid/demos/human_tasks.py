@@ -350,7 +350,8 @@ def plan_cart_stowing(info: SceneInfo, shape: BodyShape, rng: np.random.Generato
     d_yaw = _wrap(now["yaw"] - cart_yaw)             # the cart turned with the human
     tl.move(float(rng.uniform(0.5, 0.7)), lcurl=0.0, rcurl=0.0).hold(0.2)
     tl.move(0.8, lean=0.05, gaze=float(rng.uniform(0.3, 0.4)),
-            left_pos=(now["lx"] - 0.08, now["ly"], now["lz"] + 0.06), right_pos=(now["rx"] - 0.08, now["ry"], now["rz"] + 0.06))
+            left_pos=(now["lx"] - 0.08, now["ly"], now["lz"] + 0.06),
+            right_pos=(now["rx"] - 0.08, now["ry"], now["rz"] + 0.06))
     # 4. side-step left; the left palm onto the toy's top, fingers round it; close, lift it off
     lat = float(rng.uniform(0.20, 0.26))
     xy = np.array([now["x"], now["y"], 0.0])
@@ -383,7 +384,8 @@ def plan_cart_stowing(info: SceneInfo, shape: BodyShape, rng: np.random.Generato
     drop = c1 + Rz @ R0 @ [-half[0] + float(rng.uniform(0.17, 0.22)), float(rng.uniform(0.03, 0.08)),
                           half[2] + half_toy + float(rng.uniform(0.05, 0.08))]
     p = _to_base(stance[:2], yaw_u, shape, drop) + palm_toy
-    tl.move(float(rng.uniform(1.2, 1.5)), gaze=float(rng.uniform(0.35, 0.45)), left_pos=(p[0], p[1], carry_z - shape.pelvis_z))
+    tl.move(float(rng.uniform(1.2, 1.5)), gaze=float(rng.uniform(0.35, 0.45)),
+            left_pos=(p[0], p[1], carry_z - shape.pelvis_z))
     lean_d = float(rng.uniform(0.35, 0.45))
     squat = wrist_reach_squat(shape, p, lean_d, 0)
     tl.move(float(rng.uniform(1.2, 1.5)), squat=squat, lean=lean_d, left_pos=(p[0], p[1], p[2] + squat)).hold(0.3)
@@ -394,7 +396,8 @@ def plan_cart_stowing(info: SceneInfo, shape: BodyShape, rng: np.random.Generato
     on = np.array([tl.now["x"], tl.now["y"], 0.0]) + float(rng.uniform(0.65, 0.8)) * u
     tl.walk_to(on[:2], speed).hold(float(rng.uniform(0.8, 1.0))).mark("pushed_on")
     tl.move(float(rng.uniform(0.5, 0.7)), lcurl=0.0, rcurl=0.0).hold(0.2)
-    tl.move(float(rng.uniform(1.2, 1.6)), squat=0.0, lean=0.0, gaze=0.0, left_pos=rest, right_pos=(rest[0], -rest[1], rest[2]))
+    tl.move(float(rng.uniform(1.2, 1.6)), squat=0.0, lean=0.0, gaze=0.0, left_pos=rest,
+            right_pos=(rest[0], -rest[1], rest[2]))
     return tl.hold(1.0)
 
 
