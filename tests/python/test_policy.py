@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec
-from egohumanoid.policy.base import Observation, Policy
+from egohumanoid.policy.base import Observation, Policy, PolicyUnavailable
 from egohumanoid.policy.registry import make_policy
 from egohumanoid.policy.replay import ReplayPolicy, load_actions, save_actions
 from egohumanoid.policy.scripted import ScriptedPolicy, build_actions, script_names
@@ -181,7 +181,7 @@ def test_scripted_motions_compose_to_base_frame_targets():
 def test_scripted_policy_needs_wrist_poses_and_plays_from_first_observation():
     pol = make_policy("scripted:reach")
     assert isinstance(pol, ScriptedPolicy)
-    with pytest.raises(ValueError, match="ee_poses_base"):
+    with pytest.raises(PolicyUnavailable, match="ee_poses_base"):   # no chunk for this frame, asked again
         pol.infer(_obs(0))
     ee = np.tile(np.eye(4), (2, 1, 1))
     c0 = pol.infer(_obs(7_000_000, ee))
@@ -289,3 +289,19 @@ def test_client_palm_poses_come_from_the_model_fk_and_equal_mujoco():
         np.testing.assert_allclose(obs.ee_poses_base[i, :3, :3], Rp.T @ d.site_xmat[sid].reshape(3, 3), atol=1e-6)
         np.testing.assert_allclose(obs.ee_poses_base[i, :3, 3], Rp.T @ (d.site_xpos[sid] - d.xpos[p]), atol=1e-6)
     c.kin.close()
+
+
+def test_a_frame_without_robot_state_gets_no_chunk_from_the_oracle_and_the_next_one_does(tmp_path):
+    # Wall-clock runs on a busy machine can deliver a camera frame with no robot state fresh enough to
+    # pair with it: the policies that need the state say "unavailable" (the client publishes no chunk
+    # and asks again on the next frame) instead of raising an error that stops the client.
+    from egohumanoid.tasks.oracle import PillowOracle
+    from egohumanoid.tasks.scene import write_task_scene
+
+    img = np.zeros((224, 224, 3), np.uint8)
+    oracle = PillowOracle(write_task_scene(tmp_path, "pillow_placement", "lab", 0))
+    with pytest.raises(PolicyUnavailable, match="ee_poses_base"):
+        oracle.infer(Observation(timestamp_us=0, seq=0, image=img))
+    full = Observation(timestamp_us=50_000, seq=1, image=img, base_pos=np.array([0.0, 0.0, 0.8]),
+                       base_quat=np.array([1.0, 0.0, 0.0, 0.0]), ee_poses_base=np.stack([np.eye(4)] * 2))
+    assert oracle.infer(full).shape == (50, 18)

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.policy.base import Observation
+from egohumanoid.policy.base import Observation, PolicyUnavailable
 from egohumanoid.policy.sequence import SequencePolicy
 
 STEP_S = spec.STEP_PERIOD_S
@@ -156,7 +156,9 @@ class ScriptedPolicy(SequencePolicy):
     def infer(self, observation: Observation) -> np.ndarray:
         if not self._built:
             if observation.ee_poses_base is None:
-                raise ValueError(f"{self.name} needs the wrist poses in the observation (ee_poses_base)")
+                # a frame with no robot state fresh enough to pair with it (wall-clock runs on a busy
+                # machine): no chunk for it, the next frame is asked again
+                raise PolicyUnavailable(f"{self.name} needs the wrist poses in the observation (ee_poses_base)")
             ee = np.asarray(observation.ee_poses_base)
             self.actions = spec.validate_actions(build_actions(self.script, ee[0][:3, :3], ee[1][:3, :3]))
             self._built = True

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.policy.base import Observation
+from egohumanoid.policy.base import Observation, PolicyUnavailable
 from egohumanoid.policy.scripted import Script
 
 SCENE_ENV = "EGOHUMANOID_TASK_SCENE"
@@ -152,7 +152,8 @@ class TaskOracle:
 
     def infer(self, observation: Observation) -> np.ndarray:
         if observation.base_pos is None or observation.base_quat is None or observation.ee_poses_base is None:
-            raise ValueError(f"{self.name} needs base_pos, base_quat and ee_poses_base in the observation")
+            # no robot state fresh enough to pair with this frame: no chunk for it, asked again next frame
+            raise PolicyUnavailable(f"{self.name} needs base_pos, base_quat and ee_poses_base in the observation")
         while self.queue:
             step = self.queue[0]
             if isinstance(step, Walk):
