@@ -210,6 +210,13 @@ def test_a_render_does_not_depend_on_the_one_before(trash):
     assert np.array_equal(trash.render_frames([7])[0][0], first)
 
 
+def test_depth_alone_is_the_depth_rendered_with_the_colour(trash):
+    # the view alignment renders only the depth (its colour comes from the video)
+    ids = [3, len(trash.record.frame_t) // 2]
+    np.testing.assert_array_equal(trash.depth_frames(ids), trash.render_frames(ids, depth=True)[1])
+    assert (trash.depth_frames(ids[:1]) > 0).mean() > 0.5
+
+
 def test_held_out_styles_are_refused(tmp_path):
     cfg = default_config()
     for task in TASKS:

@@ -57,7 +57,7 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
                 ids = idx[s:s + VIEW_BATCH]
                 frames = list(itertools.islice(decoded, len(ids)))
                 if provider is None:
-                    depth = ep.render_frames(ids, depth=True)[1]
+                    depth = ep.depth_frames(ids)
                 else:
                     depth = [provider.depth(f, f"{i:06d}") for f, i in zip(frames, ids)]
                 # the drop along gravity with each frame's pitch (the headset's IMU): the head tilts

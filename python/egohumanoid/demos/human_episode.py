@@ -108,6 +108,19 @@ class HumanEpisode:
         return np.stack([vcam.lowered_camera_transform(t.drop_m, float(p), math.radians(t.extra_pitch_down_deg))
                          for p in self.pitch_down_rad(frame_ids)])
 
+    def depth_frames(self, frame_ids) -> np.ndarray:
+        """z-depth (K, H, W) [m] of video frames ``frame_ids`` from the head camera, the human's
+        forearms and hands included: what ``render_frames(ids, depth=True)[1]`` gives, without
+        rendering the colour (the view alignment takes it from the episode's video)."""
+        ids = np.asarray(frame_ids, int)
+        hw = tuple(self.info["video_hw"])
+        fb, fh, _ = self.scene.joints_at(self.motion, self.record.frame_t[ids])
+        dep = np.zeros((len(ids), *hw), np.float32)
+        for j, i in enumerate(ids):
+            self.scene.pose_avatar(fb[j], fh[j])
+            dep[j] = self.scene.render_depth(self.record.frame_qpos[i], self.cam_T[i], self.info["fovy_deg"], hw)
+        return dep
+
     def render_frames(self, frame_ids, depth: bool = False, human: bool = True, T_world_cam: np.ndarray | None = None,
                       hw: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB (K, H, W, 3) and, with ``depth``, z-depth (K, H, W) [m] of video frames ``frame_ids``:

@@ -305,6 +305,19 @@ class HumanScene:
                depth: bool = False):
         """RGB (H, W, 3) uint8, and z-depth [m] (0 = nothing) with ``depth``, from a camera at
         ``T_world_cam`` (OpenCV axes) with the scene in state ``qpos`` (the avatar as posed)."""
+        r = self._prepare(qpos, T_world_cam, fovy_deg, hw)
+        rgb = r.render().copy()
+        if not depth:
+            return rgb
+        return rgb, self._depth(r)
+
+    def render_depth(self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float,
+                     hw: tuple[int, int]) -> np.ndarray:
+        """The z-depth alone (what ``render(..., depth=True)`` returns beside the RGB): one pass
+        instead of two where the colour comes from elsewhere (the episode's video)."""
+        return self._depth(self._prepare(qpos, T_world_cam, fovy_deg, hw))
+
+    def _prepare(self, qpos, T_world_cam, fovy_deg, hw) -> mujoco.Renderer:
         from egohumanoid.align.view import camera as cam
 
         key = tuple(hw)
@@ -324,16 +337,17 @@ class HumanScene:
             r.update_scene(d, camera=CAMERA)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        rgb = r.render().copy()
-        if not depth:
-            return rgb
+        return r
+
+    def _depth(self, r: mujoco.Renderer) -> np.ndarray:
+        m = self.model
         r.enable_depth_rendering()
         try:
             z = r.render().astype(np.float32)
         finally:
             r.disable_depth_rendering()
         z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
-        return rgb, z
+        return z
 
     def close(self) -> None:
         for r in self._renderers.values():
