@@ -241,10 +241,15 @@ def test_client_rejects_nonfinite_state_and_answers_each_frame_once():
     s.timestamp_us = 100_000
     c._on_state(c.ch.robot_state, s.encode())
     assert c.state is not None and c.state.timestamp_us == 100_000
-    c.state = None
     from egolcm import action_chunk_t
     published = []
     c.lc.subscribe(c.ch.action_chunk, lambda ch, data: published.append(action_chunk_t.decode(data)))  # memq: in-process
+    # lock-step: a frame whose own state has not arrived (dropped on a loaded machine; the newest state is
+    # older) is put off, not answered with another time's state; the sim re-sends state and frame
+    c._on_image(c.ch.camera_rgb, _image(seq=4, ts=200_000).encode())
+    assert not c.answer() and c.awaiting_state == 1 and c.summary()["frames_awaiting_state"] == 1
+    s.timestamp_us = 200_000
+    c._on_state(c.ch.robot_state, s.encode())
     c._on_image(c.ch.camera_rgb, _image(seq=4, ts=200_000).encode())
     assert c.answer()
     c.lc.handle_timeout(200)

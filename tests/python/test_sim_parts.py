@@ -174,3 +174,37 @@ def test_a_node_without_lcm_commands_does_not_apply_them():
             assert n.inputs.joint_cmds == applied and n.rej.total() == 0
         finally:
             n.close()
+
+
+def test_a_frame_waiting_for_its_chunk_is_resent_with_its_state():
+    """Lock-step: while the sim waits for the chunk of a frame it re-sends the frame's robot state before
+    the frame (the client pairs a frame only with the state stamped at its time, and LCM may have
+    dropped that state on a loaded machine), and a frame step has a state even when states are
+    published only every Nth step."""
+    import dataclasses
+    pytest.importorskip("lcm")
+    pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
+    if not model_path(CFG).exists():
+        pytest.skip("robot model not generated")
+    from egolcm import camera_image_t, robot_state_t
+
+    from egohumanoid.sim.sim_node import SimNode
+    ls = dataclasses.replace(CFG.lockstep, startup_timeout_s=0.4, command_timeout_s=0.001, retry_s=0.05)
+    phys = dataclasses.replace(CFG.physics, state_every_n_steps=7)       # 7 does not divide the camera's 25
+    cfg = dataclasses.replace(CFG, lockstep=ls, physics=phys)
+    n = SimNode(cfg, "empty", "memq://", "_RESEND", lockstep=True, duration_s=None)
+    seen: list[tuple[str, int]] = []
+    try:
+        n.link.lc.subscribe(n.ch.robot_state, lambda ch, d: seen.append(("state", robot_state_t.decode(d).timestamp_us)))
+        n.link.lc.subscribe(n.ch.camera_rgb, lambda ch, d: seen.append(("frame", camera_image_t.decode(d).timestamp_us)))
+        n.protocol.waits["command_timeouts"] = 0
+        for _ in range(2 * cfg.camera_every_n_steps):     # no policy, no controller: every wait times out
+            n.inputs.seen_command = True
+            n.step()
+            n.protocol.policy_absent = False              # ... and is waited for again on the next frame
+    finally:
+        n.close()
+    frames = [i for i, (kind, _) in enumerate(seen) if kind == "frame"]
+    assert len(frames) >= 6, f"the chunk waits re-sent the frames: {seen[:20]}"
+    for i in frames:
+        assert i > 0 and seen[i - 1] == ("state", seen[i][1]), f"frame at {i} not preceded by its state: {seen[i-3:i+1]}"

@@ -2,7 +2,8 @@
 
 Channels and types come from config/channels.yaml (a run may append a suffix to every channel
 name; it is detected when not given). Times are the messages' own ``timestamp_us`` (capture
-time, int64 microseconds), not the logger's receive times. Joint order: Unitree SDK (29 body
+time, int64 microseconds), not the logger's receive times; a message recorded twice with the same
+time (a lock-step sim re-sends the state and frame it waits on) counts once. Joint order: Unitree SDK (29 body
 joints; hands left 7 then right 7 in Dex3 order). Base quaternion w x y z.
 """
 
@@ -105,6 +106,8 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     jc_ = order(jc_t, np.asarray(jc, float).reshape(-1, 14))
     cam_t_arr = np.asarray(cam_t, dtype=np.int64)
     corder = np.argsort(cam_t_arr, kind="stable")
+    if len(corder):      # a frame re-sent by a lock-step sim waiting for its chunk: the first copy only
+        corder = corder[np.r_[True, np.diff(cam_t_arr[corder]) > 0]]
     rec = RobotRecording(path=str(log_path), state_t_s=st[0], q=st[1], hand_q=st[2], base_pos=st[3], base_quat=st[4],
                          loco_t_s=lo_[0], loco=lo_[1], cmd_t_s=jc_[0], cmd_hand_q=jc_[1],
                          camera_t_s=cam_t_arr[corder] * US, camera_offsets=[cam_off[i] for i in corder],

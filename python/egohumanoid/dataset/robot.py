@@ -33,6 +33,10 @@ TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
 #: The referee re-simulates the logged commands and must reproduce the run's final poses: within 0.1 mm
 #: (runs here reproduce to ~1e-6 m or better; a run whose log lost commands misses by centimetres)
 REPRODUCE_TOL_M = 1e-4
+#: Wall seconds a dataset run's sim waits for a command, a chunk or the start-up before it goes on
+#: without them (config/sim.yaml's few seconds are for interactive runs; a dead process ends the run
+#: anyway): a wait that times out makes the episode depend on the machine's load.
+LOCKSTEP_TIMEOUT_S = 300.0
 
 
 def cpu_s() -> float:
@@ -66,16 +70,42 @@ def _cli(*args: str, env: dict, timeout: float) -> subprocess.CompletedProcess:
                           env=env, timeout=timeout)
 
 
+class NotLockstep(RuntimeError):
+    """A run in which the sim stopped waiting for a process (a wall-clock lock-step timeout): what it
+    recorded depends on the machine's load, not only on the job, so it is not an episode."""
+
+
+def lockstep_timeouts(run_dir: Path) -> int:
+    """Lock-step waits of the run's sim that timed out and went on without a command or a chunk."""
+    waits = json.loads((Path(run_dir) / "sim_summary.json").read_text())["lockstep_waits"]
+    return int(waits["command_timeouts"]) + int(waits["chunk_timeouts"])
+
+
 def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict) -> dict:
-    """A lock-step ``egohumanoid run`` in the task scene, recorded to ``run_dir``; its report."""
+    """A lock-step ``egohumanoid run`` in the task scene, recorded to ``run_dir``; its report.
+
+    Its outcome is a function of the scene, the policy and its environment only, whatever runs beside it:
+    - the run makes its own network namespace (``EGOHUMANOID_IN_NETNS`` is dropped from its environment),
+      so two episodes at once never hear each other's LCM messages (a build inside ``scripts/netns.sh``
+      once ran every episode on one bus: a sim stepped on the other episode's commands);
+    - the sim's lock-step waits get ``LOCKSTEP_TIMEOUT_S`` (instead of a couple of seconds) before they
+      give up on a process, and a run in which one still gave up raises ``NotLockstep``."""
+    from egohumanoid.deploy import netns
     from egohumanoid.tasks.oracle_steps import SCENE_ENV
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **{SCENE_ENV: str(scene)}, **env_extra)
+    env = {k: v for k, v in os.environ.items() if k != netns.ENV}
+    env.update(MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **{SCENE_ENV: str(scene)}, **env_extra)
     if run_dir.exists():            # a run cut short by an interruption: redo it
         shutil.rmtree(run_dir)
+    waits = [f"lockstep.{k}={LOCKSTEP_TIMEOUT_S:g}" for k in ("command_timeout_s", "chunk_timeout_s", "startup_timeout_s")]
     r = _cli("run", "--scene", f"file:{scene}", "--lockstep", "--duration", f"{duration_s:g}", "--policy", policy,
-             "--record", str(run_dir), "--no-plot", "--json", env=env, timeout=60 + 20 * duration_s)
+             "--record", str(run_dir), "--no-plot", "--json", *(a for w in waits for a in ("--sim-set", w)),
+             env=env, timeout=60 + 20 * duration_s)
     if r.returncode != 0:
         raise RuntimeError(f"egohumanoid run failed (status {r.returncode}): {(r.stderr or r.stdout)[-1500:]}")
+    n = lockstep_timeouts(run_dir)
+    if n:
+        raise NotLockstep(f"{run_dir}: the sim gave up waiting for a process {n} times (lock-step waits of "
+                          f"{LOCKSTEP_TIMEOUT_S:g} s timed out; see sim.log): the run depends on the machine's load")
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 

@@ -8,7 +8,11 @@ state, the palm poses in the base frame by the C++ model's FK through egohumanoi
 EGO_ACTION_CHUNK stamped with the frame's capture time, ``seq`` = the frame number (so chunks keep
 increasing across client restarts), and its measured inference time. When inference falls
 behind, the newest frame is used. In lock-step (``--lockstep``) every due frame is answered, each
-once (the simulator re-sends a frame it is waiting on; repeats are ignored).
+once (the simulator re-sends a frame it is waiting on; repeats are ignored), and always with the
+state stamped at the frame's time: a frame whose state has not arrived (LCM drops the newest message
+of a full subscription queue, e.g. while a loaded machine keeps the client off the CPU) waits for the
+simulator's re-send of both (counted, ``frames_awaiting_state``), so what the policy sees does not
+depend on the machine's load.
 
 A policy that cannot answer now (``PolicyUnavailable``: a remote ``openpi:`` server that is slow,
 down or refuses the observation) gets no chunk published for that frame, so the controller holds;
@@ -52,6 +56,9 @@ class ClientConfig:
     expected_width: int = 224           # reject images of another size (0: any) [px]
     expected_height: int = 224
     state_max_age_ms: float = 100.0     # newest state must be at most this older than the frame [ms]
+#: Robot states LCM may queue for the client between two handle() calls (LCM's default is 30: at
+#: 500 Hz a client off the CPU for 60 ms would lose the newest ones).
+STATE_QUEUE = 1000
 
 
 def load_client_config(path: str | Path | None = None) -> ClientConfig:
@@ -87,7 +94,7 @@ class PolicyClient:
         self.lc = connect(url)
         self.lc.subscribe(self.ch.camera_rgb, self._on_image)
         self.lc.subscribe(self.ch.camera_depth, self._on_depth)
-        self.lc.subscribe(self.ch.robot_state, self._on_state)
+        self.lc.subscribe(self.ch.robot_state, self._on_state).set_queue_capacity(STATE_QUEUE)
         self.kin = PalmPoses() if with_kinematics else None
         self.rej = msgs.Rejections(log)
         self.frame = None            # newest unanswered (msg, image)
@@ -98,6 +105,7 @@ class PolicyClient:
         self.chunks = 0
         self.inference_ms = RunningStats()
         self.unavailable = 0          # frames the policy could not answer (PolicyUnavailable)
+        self.awaiting_state = 0       # lock-step: frames put off until their own state arrived
         self.image_latency_ms = RunningStats()
         self.stop_requested = False
 
@@ -141,9 +149,13 @@ class PolicyClient:
             return seq % n == 0
         return self.last_answered < 0 or seq >= self.last_answered + n
 
-    def _observation(self, m, img) -> Observation:
+    def _observation(self, m, img) -> Observation | None:
+        """The frame with its state; None in lock-step when the frame's own state has not arrived."""
         s = self.state
-        if s is not None and abs(m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
+        if self.lockstep:
+            if s is None or s.timestamp_us != m.timestamp_us:
+                return None
+        elif s is not None and abs(m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
             s = None       # too old for this frame, or stamped far after it (another clock, a stray message)
         q = np.asarray(s.q) if s is not None else None
         hq = np.asarray(s.hand_q) if s is not None else None
@@ -162,6 +174,9 @@ class PolicyClient:
         if not self._due(m.seq):
             return False
         obs = self._observation(m, img)
+        if obs is None:       # lock-step: answered when the sim re-sends the state and the frame
+            self.awaiting_state += 1
+            return False
         t0 = time.perf_counter()
         try:
             chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
@@ -205,7 +220,7 @@ class PolicyClient:
     def summary(self) -> dict:
         remote = getattr(self.policy, "stats", None)
         return {"policy": self.policy.name, "prompt": self.prompt, "frames": self.frames, "chunks": self.chunks,
-                "policy_unavailable": self.unavailable, **({"remote": remote()} if callable(remote) else {}),
+                "policy_unavailable": self.unavailable, "frames_awaiting_state": self.awaiting_state, **({"remote": remote()} if callable(remote) else {}),
                 "inference_ms": self.inference_ms.summary(), "image_latency_ms": self.image_latency_ms.summary(),
                 "rejected": self.rej.as_dict(), "rejected_total": self.rej.total(), "last_error": self.rej.last_error}
 

@@ -4,8 +4,9 @@ Per physics step k at simulated time t_k = start_time_us + k * dt (sim time [us]
 1 s because the controller rejects timestamps <= 0):
   1. publish EGO_ROBOT_STATE(t_k), and on camera steps EGO_CAMERA_RGB(t_k, seq = frame number);
   2. if a policy frame is due (frame seq % await_chunk_every == 0, latency policy_latency_steps),
-     wait for an EGO_ACTION_CHUNK with obs_timestamp_us >= its t (re-publishing the frame every
-     retry_s; the client ignores frames it has answered);
+     wait for an EGO_ACTION_CHUNK with obs_timestamp_us >= its t (re-publishing the frame's state and
+     the frame every retry_s; the client ignores frames it has answered, and waits for a frame's own
+     state, which a loaded machine may have dropped on the way);
   3. publish EGO_SIM_CLOCK(t_k, k);
   4. wait for EGO_JOINT_CMD and EGO_LOCO_CMD stamped >= t_k (re-publishing state and clock every
      retry_s; the controller ignores a clock that does not advance), apply them, step physics.
@@ -69,13 +70,17 @@ class Lockstep:
             log.info("policy is back (chunk for t=%d us): waiting for its chunks again", m.obs_timestamp_us)
             self.policy_absent = False
 
-    def wait_due_chunks(self, step: int, ts: int, frames: list[tuple[str, bytes]]) -> None:
-        """Step 2 for every chunk due by ``step``; ``frames``: this step's camera messages (to re-send)."""
+    def wait_due_chunks(self, step: int, ts: int, frames: list[tuple[str, bytes]],
+                        resend_state: Callable[[], None] | None = None) -> None:
+        """Step 2 for every chunk due by ``step``; ``frames``: this step's camera messages and
+        ``resend_state()`` its robot state (both re-sent while waiting)."""
         while self.pending and self.pending[0][0] <= step:
             _, obs = self.pending.popleft()
-            self.wait_chunk(obs, frames if obs == ts else [])
+            now = obs == ts
+            self.wait_chunk(obs, frames if now else [], resend_state if now else None)
 
-    def wait_chunk(self, obs_ts: int, frames: list[tuple[str, bytes]]) -> None:
+    def wait_chunk(self, obs_ts: int, frames: list[tuple[str, bytes]],
+                   resend_state: Callable[[], None] | None = None) -> None:
         if self.policy_absent or self.last_chunk_obs_ts >= obs_ts:
             return
         t0 = self.clock()
@@ -89,6 +94,8 @@ class Lockstep:
                 break
             if not self.link.drain(self.cfg.retry_s) and self.last_chunk_obs_ts < obs_ts:
                 self.waits["retries"] += 1
+                if resend_state is not None and frames:     # the state first: the client pairs the frame with it
+                    resend_state()
                 for ch, raw in frames:              # the frame may have been sent before the client subscribed
                     self.link.publish(ch, raw)
         self.waits["chunk_wait_s"] += self.clock() - t0

@@ -158,7 +158,7 @@ class SimNode:
         k = self.robot.step_count
         ts = self.now_us()
         t_step = time.perf_counter()
-        if k % self.cfg.physics.state_every_n_steps == 0:
+        if k % self.cfg.physics.state_every_n_steps == 0 or k % self.cam_every == 0:   # a frame has its state
             self.publish_state(ts)
             self.state_seq += 1
         frames: list[tuple[str, bytes]] = []
@@ -176,7 +176,7 @@ class SimNode:
                 self.monitor_ms.add((time.perf_counter() - t0) * 1e3)
                 self.cpu_parts_s["monitor"] += time.process_time() - c0
         if self.lockstep:
-            self.protocol.wait_due_chunks(k, ts, frames)
+            self.protocol.wait_due_chunks(k, ts, frames, lambda: self.publish_state(ts))
             self.publish_clock()
             self.protocol.wait_commands(ts, lambda: (self.publish_state(ts), self.publish_clock()))
         else:
