@@ -65,6 +65,24 @@ def test_perturbed_script_slower_within_bounds_and_near_the_goal():
     assert np.linalg.norm(fast_b[:, 0:3], axis=1).max() <= 0.025 + 1e-7
 
 
+def test_two_hand_holds_keep_the_palms_apart_as_they_were():
+    """While both hands hold one thing (a toy between the palms, the cart's bar) the operator's overshoot,
+    correction and stop error move both palms alike: their distance never changes (a two-hand hold lets
+    go when the palms part by 4 cm; independent 8 mm stop errors per hand drifted them apart)."""
+    sc = Script(np.eye(3), np.eye(3))
+    sc.grip[:] = 1
+    for _ in range(6):
+        sc.move(1.0, (0.05, 0.02, 0.08), (0.05, 0.02, 0.08)).hold(0.3).move(1.2, (-0.04, 0, -0.06), (-0.04, 0, -0.06))
+    a = sc.actions()
+    t = get_tier("mixed")
+    for seed in range(10):
+        b = perturb_script(a, t, np.random.default_rng(seed), 0.9, (0.05, 0.35, 0.03))
+        rel = np.cumsum(b[:, spec.LEFT_WRIST.start:spec.LEFT_WRIST.start + 3].astype(float)
+                        - b[:, spec.RIGHT_WRIST.start:spec.RIGHT_WRIST.start + 3], axis=0)
+        assert np.abs(rel).max() < 1e-6, f"seed {seed}: the palms parted by {np.abs(rel).max() * 1e3:.1f} mm"
+        assert not np.allclose(_wrist_sum(b), _wrist_sum(a), atol=1e-4), "the stop error is still there"
+
+
 def _walk_sim(step, seconds: float = 20.0):
     """A first-order base under the walk's bins (no stack): returns times [s], positions, bins."""
     v = spec.LocomotionVelocity()

@@ -130,20 +130,29 @@ def _wrist_cols(hand: int) -> np.ndarray:
     return np.arange(sl.start, sl.start + 3)
 
 
+def _both_holding(seg: np.ndarray) -> bool:
+    """Both hands closed: a two-hand hold (a toy between the palms, the cart's handle bar)."""
+    return bool(np.all(seg[0, spec.GRIPPER] >= 0.5))
+
+
 def _overshoot(seg: np.ndarray, tier: Tier, rng: np.random.Generator) -> list[np.ndarray]:
-    """An arm move that goes ``e`` too far, then a corrected move back to (near) the goal."""
+    """An arm move that goes ``e`` too far, then a corrected move back to (near) the goal. With both
+    hands holding one thing the operator moves them as one: the same stop error for both, so the palms
+    keep their distance (a two-hand hold lets go when they part; the cart's bar is rigid)."""
     e = _u(rng, tier.overshoot_frac)
     over = seg.copy()
     corr = _still(_steps(_u(rng, tier.correction_s)), seg[0, spec.GRIPPER])
     inc = _min_jerk(len(corr))[:, None]
+    stop = [rng.normal(0.0, tier.wrist_stop_sigma_m, 3) for _ in (0, 1)]
+    if _both_holding(seg):
+        stop[1] = stop[0]
     for h in (0, 1):
         cols = _wrist_cols(h)
         d = seg[:, cols].sum(axis=0)
         if not np.any(d):
             continue
         over[:, cols] *= 1.0 + e
-        back = -e * d + rng.normal(0.0, tier.wrist_stop_sigma_m, 3)
-        corr[:, cols] = inc * back
+        corr[:, cols] = inc * (-e * d + stop[h])
     return [over, corr]
 
 
