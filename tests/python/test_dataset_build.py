@@ -161,6 +161,40 @@ def test_teleop_wraps_every_oracle_step(tmp_path):
         get_tier("expert")
 
 
+def test_demo_monitor_ends_the_run_a_tail_after_success_and_at_once_otherwise(tmp_path):
+    """The sim's monitor of a recorded episode: a trial that is not won ends the run at once (here the
+    time limit, the robot standing still); a won one ``tail_s`` later, so the episode keeps its last second."""
+    from egohumanoid.dataset.robot import DemoMonitor
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.fake_robot import FakeRobot
+    from egohumanoid.sim.scenes import get_scene, model_path
+    from egohumanoid.tasks.scene import write_task_scene
+    cfg = load_sim_config()
+    if not model_path(cfg).exists():
+        pytest.skip("robot model not generated (egohumanoid model generate)")
+    scene = get_scene(f"file:{write_task_scene(tmp_path, 'pillow_placement', 'lab', 1)}", cfg)
+
+    def frames_until_stop(mon, robot, most=200):
+        for i in range(most):
+            if mon.on_frame():
+                return i
+            for _ in range(cfg.camera_every_n_steps):
+                robot.step()
+            robot.forward_kinematics()
+        return None
+    robot = FakeRobot(scene, cfg)
+    mon = DemoMonitor(robot, time_limit_s="0.5", tail_s="1.0")
+    assert frames_until_stop(mon, robot) == 10 and mon.tracker.result.ended == "time_limit"
+    robot = FakeRobot(scene, cfg)
+    mon = DemoMonitor(robot, tail_s="1.0")
+    assert frames_until_stop(mon, robot, most=5) is None
+    r = mon.tracker.result          # as the tracker leaves a won trial
+    r.stages, r.ended, r.t_end_s = [True] * len(r.stages), "success", robot.time_s
+    assert frames_until_stop(mon, robot) == 20
+    with pytest.raises(ValueError, match="tail_s must be >= 0"):
+        DemoMonitor(robot, tail_s="-1")
+
+
 # ---------------------------------------------------------------- LeRobot v3.0
 
 
@@ -319,8 +353,8 @@ def test_cli_rejects_bad_input(tmp_path, capsys):
 @pytest.mark.integration
 @pytest.mark.slow
 def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
-    """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run, referee,
-    aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
+    """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run ended by the
+    sim's monitor after success, referee, aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
     scene reproduce the episode's stage success."""
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.scenes import model_path
@@ -340,6 +374,14 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     assert outcome["stages"] == {"carry": True, "place": True} and outcome["tier"] == "proficient"
     ep = AlignedEpisode.load(job / "aligned.npz")
     assert ep.source == "robot" and len(ep) == outcome["frames"] and ep.meta["referee_max_error_m"] < 1e-4
+    # the sim's monitor ended the run RUN_TAIL_S after the last stage; the episode is cut TAIL_S after it
+    from egohumanoid.dataset.robot import RUN_TAIL_S, TAIL_S
+    sim = json.loads((job / "run" / "sim_summary.json").read_text())
+    t_end = sim["monitor"]["t_end_s"]
+    assert sim["monitor"]["stopped_run"] and sim["monitor"]["success"]
+    assert sim["sim_time_s"] == pytest.approx(t_end + RUN_TAIL_S, abs=0.06) and sim["sim_time_s"] < 39.0
+    t0 = load_sim_config().lockstep.start_time_us * 1e-6
+    assert ep.timestamps_s[-1] - t0 == pytest.approx(t_end + TAIL_S, abs=0.06)
     assert set(np.unique(ep.actions[:, spec.LOCOMOTION.start])) <= {-1.0, 0.0, 1.0}
     assert np.any(ep.actions[:, spec.LOCOMOTION.start] == 1) and np.any(ep.actions[:, spec.GRIPPER] == 0)
     eps = [json.loads(x) for x in (out / "pillow_placement" / "robot" / "meta" / "episodes.jsonl").read_text().splitlines()]

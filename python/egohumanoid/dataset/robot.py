@@ -3,7 +3,8 @@
 1. generate: the trial's lab scene (tasks/scene.py), then a lock-step ``egohumanoid run`` of the
    C++ controller, the MuJoCo fake G1 and the policy client driving the simulated teleoperator
    (demos/teleop.py) of the job's tier, recorded to ``OUT/run/lcm.log`` (robot state, commands,
-   head-camera frames);
+   head-camera frames); the sim's ``DemoMonitor`` (the task's stage tracker) ends the run
+   ``TAIL_S`` after the last stage succeeded, at once when a stage fails, or at the time limit;
 2. score: the referee re-simulates the recorded commands and runs the stage detectors
    (tasks/referee.py); an episode that does not succeed is kept out (``ok`` False, the reason kept);
 3. align: the robot-log reader and aligner (100 Hz state -> 20 Hz actions: the labels are what
@@ -27,6 +28,7 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.dataset.jobs import EpisodeOutcome, RobotJob, load_outcome
+from egohumanoid.tasks.monitor import TaskMonitor
 
 TAIL_S = 1.0          # aligned steps kept after the last stage succeeded [s]
 TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
@@ -59,10 +61,39 @@ class _Stages:
         self._t, self._c = t, c
 
 
-def run_duration_s(task: str) -> float:
-    """Simulated seconds per episode: the task's time limit (the trial ends there anyway)."""
+def time_limit_s(task: str) -> float:
     from egohumanoid.tasks.config import default_config
     return float(default_config().task(task).time_limit_s)
+
+
+#: The recorded run goes on this long after the last stage, so the episode can be cut ``TAIL_S`` after
+#: it (a few frames of margin for the aligner's last step) [s].
+RUN_TAIL_S = TAIL_S + 0.25
+DEMO_MONITOR = "egohumanoid.dataset.robot:DemoMonitor"
+
+
+def run_duration_s(limit_s: float) -> float:
+    """Simulated seconds a run with this time limit may last: the limit, the tail and a margin (the
+    monitor ends it first)."""
+    return limit_s + RUN_TAIL_S + 0.5
+
+
+class DemoMonitor(TaskMonitor):
+    """The sim's monitor of a recorded demonstration (``--monitor egohumanoid.dataset.robot:DemoMonitor``):
+    the task's stage tracker, which ends the run ``tail_s`` after the trial succeeded (the episode keeps
+    its last second) and at once when it failed or ran out of time (the episode is kept out)."""
+
+    def __init__(self, robot, time_limit_s: str | float | None = None, tail_s: str | float = RUN_TAIL_S):
+        super().__init__(robot, time_limit_s)
+        self.robot, self.tail_s = robot, float(tail_s)
+        if not self.tail_s >= 0:
+            raise ValueError(f"DemoMonitor: tail_s must be >= 0 s, got {tail_s}")
+
+    def on_frame(self) -> bool:
+        if not super().on_frame():
+            return False
+        r = self.tracker.result
+        return not r.success or self.robot.time_s >= r.t_end_s + self.tail_s
 
 
 def _cli(*args: str, env: dict, timeout: float) -> subprocess.CompletedProcess:
@@ -81,7 +112,8 @@ def lockstep_timeouts(run_dir: Path) -> int:
     return int(waits["command_timeouts"]) + int(waits["chunk_timeouts"])
 
 
-def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict) -> dict:
+def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict,
+               monitor_args: list[str] | None = None) -> dict:
     """A lock-step ``egohumanoid run`` in the task scene, recorded to ``run_dir``; its report.
 
     Its outcome is a function of the scene, the policy and its environment only, whatever runs beside it:
@@ -89,7 +121,8 @@ def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_e
       so two episodes at once never hear each other's LCM messages (a build inside ``scripts/netns.sh``
       once ran every episode on one bus: a sim stepped on the other episode's commands);
     - the sim's lock-step waits get ``LOCKSTEP_TIMEOUT_S`` (instead of a couple of seconds) before they
-      give up on a process, and a run in which one still gave up raises ``NotLockstep``."""
+      give up on a process, and a run in which one still gave up raises ``NotLockstep``.
+    ``monitor_args``: the sim runs ``DemoMonitor`` with these KEY=VALUE arguments (None: no monitor)."""
     from egohumanoid.deploy import netns
     from egohumanoid.tasks.oracle_steps import SCENE_ENV
     env = {k: v for k, v in os.environ.items() if k != netns.ENV}
@@ -97,8 +130,9 @@ def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_e
     if run_dir.exists():            # a run cut short by an interruption: redo it
         shutil.rmtree(run_dir)
     waits = [f"lockstep.{k}={LOCKSTEP_TIMEOUT_S:g}" for k in ("command_timeout_s", "chunk_timeout_s", "startup_timeout_s")]
+    mon = [] if monitor_args is None else ["--monitor", DEMO_MONITOR, *(x for a in monitor_args for x in ("--monitor-arg", a))]
     r = _cli("run", "--scene", f"file:{scene}", "--lockstep", "--duration", f"{duration_s:g}", "--policy", policy,
-             "--record", str(run_dir), "--no-plot", "--json", *(a for w in waits for a in ("--sim-set", w)),
+             "--record", str(run_dir), "--no-plot", "--json", *(a for w in waits for a in ("--sim-set", w)), *mon,
              env=env, timeout=60 + 20 * duration_s)
     if r.returncode != 0:
         raise RuntimeError(f"egohumanoid run failed (status {r.returncode}): {(r.stderr or r.stdout)[-1500:]}")
@@ -133,8 +167,9 @@ def write_step_video(rec, ep, path: Path) -> int:
     return n
 
 
-def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> EpisodeOutcome:
-    """Generate, score, align and store one robot episode; see the module docstring."""
+def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> EpisodeOutcome:
+    """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
+    the trial's [s] (default the task's, config/tasks.yaml)."""
     from egohumanoid.align.actions import align_robot_episode
     from egohumanoid.data.robot_lcm import read_robot_log
     from egohumanoid.demos.teleop import TELEOP_ENV, get_tier
@@ -154,11 +189,15 @@ def build_robot_episode(job: RobotJob, duration_s: float | None = None) -> Episo
     scene = write_task_scene(out, job.task, "lab", job.trial_seed)
     style = default_config().family(job.task).lab
     run_dir = out / "run"
-    record_run(scene, run_dir, TELEOP_POLICY, duration_s or run_duration_s(job.task),
-               {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"})
+    limit = time_limit_s(job.task) if time_limit is None else float(time_limit)
+    record_run(scene, run_dir, TELEOP_POLICY, run_duration_s(limit), {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
+               monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"])
     st.done("generate")
     result, check = referee(run_dir, tol_m=REPRODUCE_TOL_M)
     st.done("score")
+    if not check.get("monitor_agrees", True):
+        raise RuntimeError(f"{run_dir}: the referee's re-simulation scored the run otherwise than the sim's monitor "
+                           f"(sim_summary.json 'monitor' against {result.as_dict()})")
     stages = result.as_dict()["stages"]
     base = dict(kind="robot", task=job.task, style=style, trial_seed=job.trial_seed, stages=stages, tier=job.tier)
     if not result.success:

@@ -49,6 +49,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="sim: the fake G1 on LCM; dds: controller -> LCM -> ego_dds_bridge -> DDS -> the fake's DDS face")
     p.add_argument("--bridge-config", type=Path, default=CONFIG_DIR / "dds_bridge.yaml", help="with --robot dds")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+    p.add_argument("--monitor", default=None, metavar="MODULE:ATTR",
+                   help="the sim's per-frame monitor, which may end the run (e.g. egohumanoid.tasks.monitor:TaskMonitor: "
+                        "the stage tracker ends it once the trial is decided); its result is in sim_summary.json")
+    p.add_argument("--monitor-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="a keyword argument of the monitor's constructor (repeatable)")
     p.add_argument("--logger", choices=("recorder", "lcm-logger"), default="recorder",
                    help="what records lcm.log: the project's recorder (default; LCM's lcm-logger keeps a "
                         "30-message queue and drops messages on a loaded machine) or lcm-logger")
@@ -163,7 +168,7 @@ def main(args: argparse.Namespace) -> int:
                    scene=args.scene, policy=absolute_policy_spec(args.policy), duration_s=duration, lockstep=args.lockstep,
                    controller_config=args.controller_config, sim_overrides=args.sim_set, depth=args.depth,
                    logger=args.logger, viewer=args.viewer, prompt=args.prompt, robot=args.robot,
-                   bridge_config=args.bridge_config)
+                   bridge_config=args.bridge_config, monitor=args.monitor, monitor_args=list(args.monitor_arg))
     meta = {"scene": spec.scene, "policy": spec.policy, "prompt": spec.prompt, "duration_s": duration, "lockstep": spec.lockstep,
             "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(spec.run_dir),
             "netns": netns.in_netns(), "robot": spec.robot}
