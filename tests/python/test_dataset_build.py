@@ -128,6 +128,24 @@ def test_teleop_walk_reacts_coasts_and_corrects():
     assert ps[:, 0].max() > 1.08 and np.any(bs[:, 0] < 0) and abs(ps[-1, 0] - 1.0) < 0.08
 
 
+def test_teleop_walk_nudges_near_the_goal_without_a_reaction_each_time():
+    """Near its goal a walk alternates bin and stop (its stop-early lead): one correction, which the
+    operator makes without a new reaction delay before every 50 ms nudge (that left the base creeping
+    for the rest of a Toy Transfer episode: one nudge per 0.4 s). A real stop still gets one."""
+    from dataclasses import replace
+    tier = replace(get_tier("mixed"), stop_sigma_frac=0.0, walk_overshoot_s=(0.0, 0.0), walk_pause_rate_hz=0.0)
+    plain = Walk((0.05, 0.0), 0.0, tol_m=0.03, lead_m=0.03, settle_frames=200)
+    w = TeleopWalk.wrap(Walk((0.05, 0.0), 0.0, tol_m=0.03, lead_m=0.03, settle_frames=200), tier,
+                        np.random.default_rng(0))
+
+    def obs(k):        # a base that does not move: the walk keeps correcting
+        return Observation(timestamp_us=1_000_000 + k * 50_000, seq=k, image=None, base_pos=np.array([0.0, 0, 0.75]),
+                           base_quat=np.array([1.0, 0, 0, 0]), ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    duty = [np.mean([step.row(obs(k))[spec.LOCOMOTION][0] != 0 for k in range(60)]) for step in (plain, w)]
+    assert duty[0] == pytest.approx(0.5, abs=0.05), "the plain walk alternates nudge and stop"
+    assert duty[1] >= duty[0] - 0.1, f"the operator nudges as often (after one reaction at the start): {duty}"
+
+
 def test_teleop_wraps_every_oracle_step(tmp_path):
     from egohumanoid.tasks.oracle import ORACLES
     from egohumanoid.tasks.scene import write_task_scene

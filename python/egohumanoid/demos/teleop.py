@@ -220,9 +220,17 @@ def _teleop_class(teleop: type, walk: type) -> type:
 _TELEOP_CLASSES: dict = {}
 
 
+#: Frames the operator must have stood still before a new start gets a reaction delay: the on/off
+#: nudges of a walk correcting near its goal (the step's stop-early lead alternates them) are one
+#: continuous correction, not new starts (a reaction before each 50 ms nudge left the base creeping
+#: for the whole time limit).
+RESTART_STILL_FRAMES = 6
+
+
 class TeleopWalk(Walk):
     """A ``Walk`` driven by an operator: the goal offset by the stop-pose variance, a reaction delay
-    before each start, coasting past the first stop (then the closed loop corrects), random pauses."""
+    before each start (after standing still ``RESTART_STILL_FRAMES``, or after the coast past the
+    stop), coasting past the first stop (then the closed loop corrects), random pauses."""
 
     @classmethod
     def wrap(cls, w: Walk, tier: Tier, rng: np.random.Generator) -> TeleopWalk:
@@ -239,7 +247,7 @@ class TeleopWalk(Walk):
         tw.offset_yaw = float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
-        tw._t_prev = None
+        tw._t_prev, tw._still = None, 0
         return tw
 
     def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
@@ -253,6 +261,12 @@ class TeleopWalk(Walk):
         return row
 
     def row(self, obs: Observation) -> np.ndarray | None:
+        r = self._operate(obs)
+        if r is not None:
+            self._still = 0 if np.any(r[spec.LOCOMOTION]) else self._still + 1
+        return r
+
+    def _operate(self, obs: Observation) -> np.ndarray | None:
         t = float(obs.timestamp_us) * 1e-6
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         self._t_prev = t
@@ -266,11 +280,12 @@ class TeleopWalk(Walk):
             return self._row(self._last)
         if self._coast_until is not None:     # the coast is over: whatever comes next starts after a reaction
             self._coast_until, self._last = None, np.zeros(3, np.float32)
+            self._still = RESTART_STILL_FRAMES
         r = super().row(obs)
         if r is None:
             return None
         bins = r[spec.LOCOMOTION].copy()
-        if any(bins) and not any(self._last) and not self._armed:          # about to start: react first
+        if any(bins) and self._still >= RESTART_STILL_FRAMES and not self._armed:   # about to start: react first
             self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True
             return self._row((0, 0, 0))
         if any(bins) and self.rng.random() < self.tier.walk_pause_rate_hz * dt:   # a mid-walk pause
