@@ -128,6 +128,29 @@ def test_teleop_walk_reacts_coasts_and_corrects():
     assert ps[:, 0].max() > 1.08 and np.any(bs[:, 0] < 0) and abs(ps[-1, 0] - 1.0) < 0.08
 
 
+def test_teleop_stops_vary_inside_the_walks_tolerance():
+    """The stop-pose variance stays inside the band the oracle's step tolerates: the operator's stops
+    spread over it, and end within the step's tolerance of its goal (offsets of up to 1.2x the
+    tolerance on top of it left the cart askew and the toy beside the basket)."""
+    from dataclasses import replace
+    tier = replace(get_tier("mixed"), walk_overshoot_s=(0.0, 0.0), walk_pause_rate_hz=0.0)
+    ends = []
+    for seed in range(16):
+        w = TeleopWalk.wrap(Walk((1.0, 0.0), 0.0, tol_m=0.04, tol_y_m=0.06), tier, np.random.default_rng(seed))
+        assert np.all(np.abs(w.offset_fs) <= [0.02, 0.03]) and abs(w.offset_yaw) <= 0.5 * math.radians(5.0)
+        _, ps, _ = _walk_sim(w)
+        ends.append(ps[-1])
+    err = np.abs(np.array(ends) - [1.0, 0.0])
+    assert np.all(err[:, 0] <= 0.04 + 0.005) and np.all(err[:, 1] <= 0.06 + 0.005), err.max(axis=0)
+    assert np.std(np.array(ends)[:, 0]) > 3e-3, "stop poses still vary"
+    # the offset is forward/sideways of the goal's heading
+    w = TeleopWalk.wrap(Walk((0.0, 0.0), math.pi / 2, tol_m=0.04), tier, np.random.default_rng(1))
+    here = Observation(timestamp_us=0, seq=0, image=None, base_pos=np.zeros(3), base_quat=np.array([1.0, 0, 0, 0]),
+                       ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    xy, _ = w.goal(here)
+    np.testing.assert_allclose(xy, [-w.offset_fs[1], w.offset_fs[0]], atol=1e-12)
+
+
 def test_teleop_walk_nudges_near_the_goal_without_a_reaction_each_time():
     """Near its goal a walk alternates bin and stop (its stop-early lead): one correction, which the
     operator makes without a new reaction delay before every 50 ms nudge (that left the base creeping

@@ -225,6 +225,11 @@ _TELEOP_CLASSES: dict = {}
 #: continuous correction, not new starts (a reaction before each 50 ms nudge left the base creeping
 #: for the whole time limit).
 RESTART_STILL_FRAMES = 6
+#: The stop-pose offset is at most this fraction of the walk's tolerance, per axis, and the walk's own
+#: tolerance shrinks by the offset: the operator's stops vary, but inside the band the oracle's step
+#: tolerates (its arms correct that much; an offset of up to 1.2x the tolerance, added to it, put the
+#: cart askew and the toy beside the basket).
+STOP_WITHIN_TOL = 0.5
 
 
 class TeleopWalk(Walk):
@@ -240,11 +245,16 @@ class TeleopWalk(Walk):
         tw = kind.__new__(kind)
         tw.__dict__.update(w.__dict__)
         tw.tier, tw.rng = tier, rng
-        sx, sy = tier.stop_sigma_frac * np.asarray(w.tol)
-        # the stop-pose variance: an offset of whatever goal the step has (a forward/sideways split is
-        # close enough in xy)
-        tw.offset_xy = rng.normal(0.0, 1.0, 2).clip(-2, 2) * (sx, sy)
-        tw.offset_yaw = float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))
+        # the stop-pose variance: an offset of whatever goal the step has, forward and sideways of the
+        # goal's heading, within STOP_WITHIN_TOL of the tolerance; the walk then stops within the rest
+        tol = np.asarray(w.tol, float)
+        tw.offset_fs = np.clip(rng.normal(0.0, 1.0, 2) * tier.stop_sigma_frac * tol, -STOP_WITHIN_TOL * tol,
+                               STOP_WITHIN_TOL * tol)
+        tw.offset_yaw = float(np.clip(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw), -STOP_WITHIN_TOL * w.tol_yaw,
+                                      STOP_WITHIN_TOL * w.tol_yaw))
+        tw.tol = tuple(float(x) for x in tol - np.abs(tw.offset_fs))
+        tw.tol_yaw = float(w.tol_yaw - abs(tw.offset_yaw))
+        tw.offset_xy = np.zeros(2)           # the last goal's offset in the world [m]
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
         tw._t_prev, tw._still = None, 0
@@ -252,6 +262,9 @@ class TeleopWalk(Walk):
 
     def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
         xy, yaw = super().goal(obs)
+        c, s = math.cos(yaw), math.sin(yaw)
+        f, side = self.offset_fs
+        self.offset_xy = np.array([c * f - s * side, s * f + c * side])
         return np.asarray(xy, float) + self.offset_xy, float(yaw) + self.offset_yaw
 
     def _row(self, bins) -> np.ndarray:
