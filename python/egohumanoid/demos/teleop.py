@@ -225,10 +225,11 @@ _TELEOP_CLASSES: dict = {}
 #: continuous correction, not new starts (a reaction before each 50 ms nudge left the base creeping
 #: for the whole time limit).
 RESTART_STILL_FRAMES = 6
-#: The stop-pose offset is at most this fraction of the walk's tolerance, per axis, and the walk's own
-#: tolerance shrinks by the offset: the operator's stops vary, but inside the band the oracle's step
-#: tolerates (its arms correct that much; an offset of up to 1.2x the tolerance, added to it, put the
-#: cart askew and the toy beside the basket).
+#: The stop-pose offset is at most this fraction of the walk's tolerance, per axis (yaw too): the
+#: operator's stops vary, ending within 1.5x the band the oracle's step tolerates (its arms correct
+#: that much; offsets of up to 1.2x the tolerance, yaw unbounded, on top of it put the cart askew and
+#: the toy beside the basket). The walk keeps its own tolerance: a tighter one made it hunt sideways
+#: until the time limit.
 STOP_WITHIN_TOL = 0.5
 
 
@@ -246,14 +247,12 @@ class TeleopWalk(Walk):
         tw.__dict__.update(w.__dict__)
         tw.tier, tw.rng = tier, rng
         # the stop-pose variance: an offset of whatever goal the step has, forward and sideways of the
-        # goal's heading, within STOP_WITHIN_TOL of the tolerance; the walk then stops within the rest
+        # goal's heading, within STOP_WITHIN_TOL of the tolerance
         tol = np.asarray(w.tol, float)
         tw.offset_fs = np.clip(rng.normal(0.0, 1.0, 2) * tier.stop_sigma_frac * tol, -STOP_WITHIN_TOL * tol,
                                STOP_WITHIN_TOL * tol)
         tw.offset_yaw = float(np.clip(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw), -STOP_WITHIN_TOL * w.tol_yaw,
                                       STOP_WITHIN_TOL * w.tol_yaw))
-        tw.tol = tuple(float(x) for x in tol - np.abs(tw.offset_fs))
-        tw.tol_yaw = float(w.tol_yaw - abs(tw.offset_yaw))
         tw.offset_xy = np.zeros(2)           # the last goal's offset in the world [m]
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
