@@ -65,6 +65,24 @@ def test_perturbed_script_slower_within_bounds_and_near_the_goal():
     assert np.linalg.norm(fast_b[:, 0:3], axis=1).max() <= 0.025 + 1e-7
 
 
+def test_two_hand_holds_keep_the_palms_apart_as_they_were():
+    """While both hands hold one thing (a toy between the palms, the cart's bar) the operator's overshoot,
+    correction and stop error move both palms alike: their distance never changes (a two-hand hold lets
+    go when the palms part by 4 cm; independent 8 mm stop errors per hand drifted them apart)."""
+    sc = Script(np.eye(3), np.eye(3))
+    sc.grip[:] = 1
+    for _ in range(6):
+        sc.move(1.0, (0.05, 0.02, 0.08), (0.05, 0.02, 0.08)).hold(0.3).move(1.2, (-0.04, 0, -0.06), (-0.04, 0, -0.06))
+    a = sc.actions()
+    t = get_tier("mixed")
+    for seed in range(10):
+        b = perturb_script(a, t, np.random.default_rng(seed), 0.9, (0.05, 0.35, 0.03))
+        rel = np.cumsum(b[:, spec.LEFT_WRIST.start:spec.LEFT_WRIST.start + 3].astype(float)
+                        - b[:, spec.RIGHT_WRIST.start:spec.RIGHT_WRIST.start + 3], axis=0)
+        assert np.abs(rel).max() < 1e-6, f"seed {seed}: the palms parted by {np.abs(rel).max() * 1e3:.1f} mm"
+        assert not np.allclose(_wrist_sum(b), _wrist_sum(a), atol=1e-4), "the stop error is still there"
+
+
 def _walk_sim(step, seconds: float = 20.0):
     """A first-order base under the walk's bins (no stack): returns times [s], positions, bins."""
     v = spec.LocomotionVelocity()
@@ -110,6 +128,47 @@ def test_teleop_walk_reacts_coasts_and_corrects():
     assert ps[:, 0].max() > 1.08 and np.any(bs[:, 0] < 0) and abs(ps[-1, 0] - 1.0) < 0.08
 
 
+def test_teleop_stops_vary_inside_the_walks_tolerance():
+    """The stop-pose variance stays near the band the oracle's step tolerates: the operator's stops
+    spread, and end within 1.5x the step's tolerance of its goal (offsets of up to 1.2x the tolerance,
+    yaw unbounded, on top of it left the cart askew and the toy beside the basket)."""
+    from dataclasses import replace
+    tier = replace(get_tier("mixed"), walk_overshoot_s=(0.0, 0.0), walk_pause_rate_hz=0.0)
+    ends = []
+    for seed in range(16):
+        w = TeleopWalk.wrap(Walk((1.0, 0.0), 0.0, tol_m=0.04, tol_y_m=0.06), tier, np.random.default_rng(seed))
+        assert np.all(np.abs(w.offset_fs) <= [0.02, 0.03]) and abs(w.offset_yaw) <= 0.5 * math.radians(5.0)
+        _, ps, _ = _walk_sim(w)
+        ends.append(ps[-1])
+    err = np.abs(np.array(ends) - [1.0, 0.0])
+    assert np.all(err[:, 0] <= 1.5 * 0.04 + 0.005) and np.all(err[:, 1] <= 1.5 * 0.06 + 0.005), err.max(axis=0)
+    assert np.std(np.array(ends)[:, 0]) > 3e-3, "stop poses still vary"
+    # the offset is forward/sideways of the goal's heading
+    w = TeleopWalk.wrap(Walk((0.0, 0.0), math.pi / 2, tol_m=0.04), tier, np.random.default_rng(1))
+    here = Observation(timestamp_us=0, seq=0, image=None, base_pos=np.zeros(3), base_quat=np.array([1.0, 0, 0, 0]),
+                       ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    xy, _ = w.goal(here)
+    np.testing.assert_allclose(xy, [-w.offset_fs[1], w.offset_fs[0]], atol=1e-12)
+
+
+def test_teleop_walk_nudges_near_the_goal_without_a_reaction_each_time():
+    """Near its goal a walk alternates bin and stop (its stop-early lead): one correction, which the
+    operator makes without a new reaction delay before every 50 ms nudge (that left the base creeping
+    for the rest of a Toy Transfer episode: one nudge per 0.4 s). A real stop still gets one."""
+    from dataclasses import replace
+    tier = replace(get_tier("mixed"), stop_sigma_frac=0.0, walk_overshoot_s=(0.0, 0.0), walk_pause_rate_hz=0.0)
+    plain = Walk((0.05, 0.0), 0.0, tol_m=0.03, lead_m=0.03, settle_frames=200)
+    w = TeleopWalk.wrap(Walk((0.05, 0.0), 0.0, tol_m=0.03, lead_m=0.03, settle_frames=200), tier,
+                        np.random.default_rng(0))
+
+    def obs(k):        # a base that does not move: the walk keeps correcting
+        return Observation(timestamp_us=1_000_000 + k * 50_000, seq=k, image=None, base_pos=np.array([0.0, 0, 0.75]),
+                           base_quat=np.array([1.0, 0, 0, 0]), ee_poses_base=np.tile(np.eye(4), (2, 1, 1)))
+    duty = [np.mean([step.row(obs(k))[spec.LOCOMOTION][0] != 0 for k in range(60)]) for step in (plain, w)]
+    assert duty[0] == pytest.approx(0.5, abs=0.05), "the plain walk alternates nudge and stop"
+    assert duty[1] >= duty[0] - 0.1, f"the operator nudges as often (after one reaction at the start): {duty}"
+
+
 def test_teleop_wraps_every_oracle_step(tmp_path):
     from egohumanoid.tasks.oracle import ORACLES
     from egohumanoid.tasks.scene import write_task_scene
@@ -141,6 +200,40 @@ def test_teleop_wraps_every_oracle_step(tmp_path):
     assert stale.shape == first.shape and np.array_equal(stale[:-3], first[3:]) and pol.stale_frames == 1
     with pytest.raises(ValueError, match="unknown operator tier 'expert'"):
         get_tier("expert")
+
+
+def test_demo_monitor_ends_the_run_a_tail_after_success_and_at_once_otherwise(tmp_path):
+    """The sim's monitor of a recorded episode: a trial that is not won ends the run at once (here the
+    time limit, the robot standing still); a won one ``tail_s`` later, so the episode keeps its last second."""
+    from egohumanoid.dataset.robot import DemoMonitor
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.fake_robot import FakeRobot
+    from egohumanoid.sim.scenes import get_scene, model_path
+    from egohumanoid.tasks.scene import write_task_scene
+    cfg = load_sim_config()
+    if not model_path(cfg).exists():
+        pytest.skip("robot model not generated (egohumanoid model generate)")
+    scene = get_scene(f"file:{write_task_scene(tmp_path, 'pillow_placement', 'lab', 1)}", cfg)
+
+    def frames_until_stop(mon, robot, most=200):
+        for i in range(most):
+            if mon.on_frame():
+                return i
+            for _ in range(cfg.camera_every_n_steps):
+                robot.step()
+            robot.forward_kinematics()
+        return None
+    robot = FakeRobot(scene, cfg)
+    mon = DemoMonitor(robot, time_limit_s="0.5", tail_s="1.0")
+    assert frames_until_stop(mon, robot) == 10 and mon.tracker.result.ended == "time_limit"
+    robot = FakeRobot(scene, cfg)
+    mon = DemoMonitor(robot, tail_s="1.0")
+    assert frames_until_stop(mon, robot, most=5) is None
+    r = mon.tracker.result          # as the tracker leaves a won trial
+    r.stages, r.ended, r.t_end_s = [True] * len(r.stages), "success", robot.time_s
+    assert frames_until_stop(mon, robot) == 20
+    with pytest.raises(ValueError, match="tail_s must be >= 0"):
+        DemoMonitor(robot, tail_s="-1")
 
 
 # ---------------------------------------------------------------- LeRobot v3.0
@@ -301,8 +394,8 @@ def test_cli_rejects_bad_input(tmp_path, capsys):
 @pytest.mark.integration
 @pytest.mark.slow
 def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
-    """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run, referee,
-    aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
+    """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run ended by the
+    sim's monitor after success, referee, aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
     scene reproduce the episode's stage success."""
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.scenes import model_path
@@ -322,6 +415,14 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     assert outcome["stages"] == {"carry": True, "place": True} and outcome["tier"] == "proficient"
     ep = AlignedEpisode.load(job / "aligned.npz")
     assert ep.source == "robot" and len(ep) == outcome["frames"] and ep.meta["referee_max_error_m"] < 1e-4
+    # the sim's monitor ended the run RUN_TAIL_S after the last stage; the episode is cut TAIL_S after it
+    from egohumanoid.dataset.robot import RUN_TAIL_S, TAIL_S
+    sim = json.loads((job / "run" / "sim_summary.json").read_text())
+    t_end = sim["monitor"]["t_end_s"]
+    assert sim["monitor"]["stopped_run"] and sim["monitor"]["success"]
+    assert sim["sim_time_s"] == pytest.approx(t_end + RUN_TAIL_S, abs=0.06) and sim["sim_time_s"] < 39.0
+    t0 = load_sim_config().lockstep.start_time_us * 1e-6
+    assert ep.timestamps_s[-1] - t0 == pytest.approx(t_end + TAIL_S, abs=0.06)
     assert set(np.unique(ep.actions[:, spec.LOCOMOTION.start])) <= {-1.0, 0.0, 1.0}
     assert np.any(ep.actions[:, spec.LOCOMOTION.start] == 1) and np.any(ep.actions[:, spec.GRIPPER] == 0)
     eps = [json.loads(x) for x in (out / "pillow_placement" / "robot" / "meta" / "episodes.jsonl").read_text().splitlines()]

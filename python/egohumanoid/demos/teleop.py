@@ -130,20 +130,29 @@ def _wrist_cols(hand: int) -> np.ndarray:
     return np.arange(sl.start, sl.start + 3)
 
 
+def _both_holding(seg: np.ndarray) -> bool:
+    """Both hands closed: a two-hand hold (a toy between the palms, the cart's handle bar)."""
+    return bool(np.all(seg[0, spec.GRIPPER] >= 0.5))
+
+
 def _overshoot(seg: np.ndarray, tier: Tier, rng: np.random.Generator) -> list[np.ndarray]:
-    """An arm move that goes ``e`` too far, then a corrected move back to (near) the goal."""
+    """An arm move that goes ``e`` too far, then a corrected move back to (near) the goal. With both
+    hands holding one thing the operator moves them as one: the same stop error for both, so the palms
+    keep their distance (a two-hand hold lets go when they part; the cart's bar is rigid)."""
     e = _u(rng, tier.overshoot_frac)
     over = seg.copy()
     corr = _still(_steps(_u(rng, tier.correction_s)), seg[0, spec.GRIPPER])
     inc = _min_jerk(len(corr))[:, None]
+    stop = [rng.normal(0.0, tier.wrist_stop_sigma_m, 3) for _ in (0, 1)]
+    if _both_holding(seg):
+        stop[1] = stop[0]
     for h in (0, 1):
         cols = _wrist_cols(h)
         d = seg[:, cols].sum(axis=0)
         if not np.any(d):
             continue
         over[:, cols] *= 1.0 + e
-        back = -e * d + rng.normal(0.0, tier.wrist_stop_sigma_m, 3)
-        corr[:, cols] = inc * back
+        corr[:, cols] = inc * (-e * d + stop[h])
     return [over, corr]
 
 
@@ -211,9 +220,23 @@ def _teleop_class(teleop: type, walk: type) -> type:
 _TELEOP_CLASSES: dict = {}
 
 
+#: Frames the operator must have stood still before a new start gets a reaction delay: the on/off
+#: nudges of a walk correcting near its goal (the step's stop-early lead alternates them) are one
+#: continuous correction, not new starts (a reaction before each 50 ms nudge left the base creeping
+#: for the whole time limit).
+RESTART_STILL_FRAMES = 6
+#: The stop-pose offset is at most this fraction of the walk's tolerance, per axis (yaw too): the
+#: operator's stops vary, ending within 1.5x the band the oracle's step tolerates (its arms correct
+#: that much; offsets of up to 1.2x the tolerance, yaw unbounded, on top of it put the cart askew and
+#: the toy beside the basket). The walk keeps its own tolerance: a tighter one made it hunt sideways
+#: until the time limit.
+STOP_WITHIN_TOL = 0.5
+
+
 class TeleopWalk(Walk):
     """A ``Walk`` driven by an operator: the goal offset by the stop-pose variance, a reaction delay
-    before each start, coasting past the first stop (then the closed loop corrects), random pauses."""
+    before each start (after standing still ``RESTART_STILL_FRAMES``, or after the coast past the
+    stop), coasting past the first stop (then the closed loop corrects), random pauses."""
 
     @classmethod
     def wrap(cls, w: Walk, tier: Tier, rng: np.random.Generator) -> TeleopWalk:
@@ -223,18 +246,24 @@ class TeleopWalk(Walk):
         tw = kind.__new__(kind)
         tw.__dict__.update(w.__dict__)
         tw.tier, tw.rng = tier, rng
-        sx, sy = tier.stop_sigma_frac * np.asarray(w.tol)
-        # the stop-pose variance: an offset of whatever goal the step has (a forward/sideways split is
-        # close enough in xy)
-        tw.offset_xy = rng.normal(0.0, 1.0, 2).clip(-2, 2) * (sx, sy)
-        tw.offset_yaw = float(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw))
+        # the stop-pose variance: an offset of whatever goal the step has, forward and sideways of the
+        # goal's heading, within STOP_WITHIN_TOL of the tolerance
+        tol = np.asarray(w.tol, float)
+        tw.offset_fs = np.clip(rng.normal(0.0, 1.0, 2) * tier.stop_sigma_frac * tol, -STOP_WITHIN_TOL * tol,
+                               STOP_WITHIN_TOL * tol)
+        tw.offset_yaw = float(np.clip(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw), -STOP_WITHIN_TOL * w.tol_yaw,
+                                      STOP_WITHIN_TOL * w.tol_yaw))
+        tw.offset_xy = np.zeros(2)           # the last goal's offset in the world [m]
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
-        tw._t_prev = None
+        tw._t_prev, tw._still = None, 0
         return tw
 
     def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
         xy, yaw = super().goal(obs)
+        c, s = math.cos(yaw), math.sin(yaw)
+        f, side = self.offset_fs
+        self.offset_xy = np.array([c * f - s * side, s * f + c * side])
         return np.asarray(xy, float) + self.offset_xy, float(yaw) + self.offset_yaw
 
     def _row(self, bins) -> np.ndarray:
@@ -244,6 +273,12 @@ class TeleopWalk(Walk):
         return row
 
     def row(self, obs: Observation) -> np.ndarray | None:
+        r = self._operate(obs)
+        if r is not None:
+            self._still = 0 if np.any(r[spec.LOCOMOTION]) else self._still + 1
+        return r
+
+    def _operate(self, obs: Observation) -> np.ndarray | None:
         t = float(obs.timestamp_us) * 1e-6
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         self._t_prev = t
@@ -257,11 +292,12 @@ class TeleopWalk(Walk):
             return self._row(self._last)
         if self._coast_until is not None:     # the coast is over: whatever comes next starts after a reaction
             self._coast_until, self._last = None, np.zeros(3, np.float32)
+            self._still = RESTART_STILL_FRAMES
         r = super().row(obs)
         if r is None:
             return None
         bins = r[spec.LOCOMOTION].copy()
-        if any(bins) and not any(self._last) and not self._armed:          # about to start: react first
+        if any(bins) and self._still >= RESTART_STILL_FRAMES and not self._armed:   # about to start: react first
             self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True
             return self._row((0, 0, 0))
         if any(bins) and self.rng.random() < self.tier.walk_pause_rate_hz * dt:   # a mid-walk pause
