@@ -35,6 +35,22 @@ locomotion:
   vx_threshold_m_s: 0.04     # |mean vx| above this -> bin +-1
   vy_threshold_m_s: 0.04
   yaw_threshold_rad_s: 0.2
+  discretisation: displacement  # ours: displacement | threshold (the paper's rule: bin = sign where |v| > threshold).
+                             # A bin moves the robot at a fixed speed (action_space.yaml locomotion_velocity), so a
+                             # thresholded low-pass made a 0.2-0.3 m side step 0.45 m of lateral bins (any speed over
+                             # 0.04 m/s became 0.2 m/s, the 0.5 Hz filter spread it over the stand that followed).
+                             # displacement: the thresholded runs say where and which way; each run then lasts as many
+                             # steps as the human's displacement along its axis needs at the bins' speed, at its centroid
+  bin_margin_s: 0.5          # ours: a run's displacement is measured over it and up to this far on each side [s]
+  max_stretch: 1.0           # ours: a run lasts at most this times its thresholded length: a human faster than the
+                             # bins is followed in time, not in distance (the labels stay on the human's motion)
+  pace_window_s: 1.0         # ours: the human's pace = its body-frame velocity averaged over about a stride [s]
+  core_speed_fraction: 0.5   # ours: where the pace reaches this fraction of the bin's speed, the bin stays on (a slow
+                             # walk keeps its labels: they say which way the human moves while it moves); at 0.5 a
+                             # human at the bins' pace gets the steps its displacement needs (half-speed crossings)
+  min_turn_rad: 0.06         # ours: turns in place too short for the 0.5 Hz yaw low-pass are found on the light
+                             # low-pass of the yaw rate (while the body does not translate) when they turn at least
+                             # this; the heading's tracking noise wanders by up to ~0.05 rad at a recording's ends [rad]
 gripper:
   lowpass_hz: 6.0            # zero-phase Butterworth low-pass on the 26 hand joint positions [Hz]
   sg_window: 11              # then Savitzky-Golay [samples]

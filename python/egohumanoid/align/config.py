@@ -41,6 +41,13 @@ class LocomotionConfig:
     vx_threshold_m_s: float = 0.04  # bin thresholds
     vy_threshold_m_s: float = 0.04
     yaw_threshold_rad_s: float = 0.2
+    discretisation: str = "displacement"  # "displacement" (ours: each run of a bin lasts as long as the measured
+                                    # displacement needs at the bins' speeds) or "threshold" (the paper's rule)
+    bin_margin_s: float = 0.5       # displacement: a run's displacement is measured up to this beyond it [s]
+    max_stretch: float = 1.0        # displacement: a run lasts at most this times its thresholded length
+    pace_window_s: float = 1.0      # displacement: the human's pace is its velocity averaged over this (a stride) [s]
+    core_speed_fraction: float = 0.5  # displacement: where the pace reaches this fraction of the bin's speed the bin stays on
+    min_turn_rad: float = 0.06      # displacement: a turn in place too short for the yaw low-pass turns at least this [rad]
 
 
 @dataclass(frozen=True)
@@ -86,6 +93,11 @@ class AlignConfig:
             raise ValueError(f"upper_body.hand_frame must be 'rigid_fit' or 'joints', got '{self.upper_body.hand_frame}'")
         if self.locomotion.heading not in ("facing", "path_tangent"):
             raise ValueError(f"locomotion.heading must be 'facing' or 'path_tangent', got '{self.locomotion.heading}'")
+        if lo.discretisation not in ("displacement", "threshold"):
+            raise ValueError(f"locomotion.discretisation must be 'displacement' or 'threshold', got '{lo.discretisation}'")
+        if lo.max_stretch < 1.0 or lo.bin_margin_s < 0:
+            raise ValueError(f"locomotion.max_stretch must be >= 1 and bin_margin_s >= 0, got {lo.max_stretch}, "
+                             f"{lo.bin_margin_s}")
         if self.gripper.open_below > self.gripper.close_above:
             raise ValueError("gripper.open_below must not exceed gripper.close_above (hysteresis)")
         if self.robot.base_frame not in ("gravity_aligned", "pelvis_link"):

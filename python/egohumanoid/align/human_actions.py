@@ -9,7 +9,8 @@ from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames
 from egohumanoid.align.gripper import grasp_states
-from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, lowpass, window_mean
+from egohumanoid.align.loco_bins import locomotion_bins
+from egohumanoid.align.locomotion import delta_height, lowpass, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
 from egohumanoid.data.human_hdf5 import BODY, HumanRecording
@@ -135,8 +136,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         loco_heading = path_tangent_heading(pelvis[:, :2], dt, lo.path_tangent_min_speed_m_s)
     else:
         loco_heading = heading
-    vel = gait_filtered_velocities(pelvis[:, :2], loco_heading, rate, lo)
-    vel_mean, bins = bins_from_velocity(vel, step, lo)
+    vel_mean, bins = locomotion_bins(pelvis[:, :2], loco_heading, rate, step, lo)
 
     t_steps = grid[steps]
     frame_index, flags = step_frames_and_flags(t_steps, video_times_s, sample_flags, step, cfg.step_s)
