@@ -166,3 +166,57 @@ def test_the_discretisation_is_checked():
         load_align_config(overrides={"locomotion": {"discretisation": "nearest"}})
     with pytest.raises(ValueError, match="max_stretch"):
         load_align_config(overrides={"locomotion": {"max_stretch": 0.5}})
+
+
+@pytest.mark.parametrize("task, seed", [("pillow_placement", 0), ("pillow_placement", 1), ("trash_disposal", 1)])
+def test_the_plans_side_steps_end_on_the_stops_line(tmp_path, task, seed):
+    """The human episodes that side-step onto the stop's line first (the transfer check's 0.24-0.28 m):
+    the bins, integrated at the robot's speeds from the start, end on the human's line (lateral error
+    at the stop < 5 cm) and within 0.2 m of it (the rest: the human walks up to 15% faster than the
+    bins, which the labels follow in time, not in distance)."""
+    from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
+    from egohumanoid.demos.human_transfer import true_base
+    from egohumanoid.tasks.config import default_config
+
+    fam = default_config().family(task)
+    style = ((fam.lab,) + fam.styles("generalized"))[seed]
+    ep = generate_human_episode(task, style, seed, tmp_path, HumanEpisodeConfig(video=False))
+    try:
+        truth = true_base(ep, align_human_episode(ep.hdf5))
+    finally:
+        ep.close()
+    assert ep.ok, ep.reason
+    for cfg in (None, THRESHOLD):
+        al = align_human_episode(ep.hdf5, config=cfg)
+        path = integrate_bins(al.actions[:, spec.LOCOMOTION], V, DT, tuple(truth[0]))[:len(truth)]
+        stop = int(np.flatnonzero(al.actions[:, VX])[-1]) + 1          # where the walk in ends
+        d = path[stop, :2] - truth[stop, :2]
+        lateral = abs(-math.sin(truth[stop, 2]) * d[0] + math.cos(truth[stop, 2]) * d[1])
+        end = float(np.linalg.norm(path[-1, :2] - truth[-1, :2]))
+        if cfg is None:
+            assert lateral < 0.05 and end < 0.2, (lateral, end)
+        else:                                                           # the paper's rule: 0.15-0.3 m off the line
+            assert lateral > 0.12, lateral
+
+
+@pytest.mark.slow
+@pytest.mark.integration
+def test_a_side_stepping_episode_replayed_on_the_robot_ends_where_the_human_ended(tmp_path):
+    """The transfer check on an episode that side-steps 0.2 m onto the bin's line (trash, garden_green,
+    trial seed 1): the aligned actions replayed open loop on the robot (controller + fake G1 in
+    lock-step) keep the base path within the tolerances (the paper's rule: 0.27 m rms, 0.28 m at the end)."""
+    from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
+    from egohumanoid.demos.human_transfer import TransferTolerances, action_transfer, true_base
+
+    ep = generate_human_episode("trash_disposal", "garden_green", 1, tmp_path / "ep", HumanEpisodeConfig(video=False))
+    try:
+        aligned = align_human_episode(ep.hdf5)
+        r = action_transfer(aligned, ep.scene_path, tmp_path / "replay", None, true_base(ep, aligned))
+    finally:
+        ep.close()
+    tol = TransferTolerances()
+    assert r["replay_stage1"], r
+    assert r["base_rms_m"] < tol.base_rms_m and r["base_final_m"] < tol.base_final_m, r
+    assert r["yaw_rms_rad"] < tol.yaw_rms_rad, r
+    s = r["sources"]
+    assert s["bins_final_m"] < 0.08 and s["replay_vs_bins_final_m"] < 0.05, s

@@ -12,8 +12,13 @@
   resized to 224x224 as robot frames are):
   PSNR on the pixels the warp filled, aligned vs the unaligned human frame on the same pixels.
 
-``python -m egohumanoid.demos.human_transfer --task trash_disposal --episodes 5 --out DIR`` runs
-both on episodes with trial seeds 0..N-1 (styles in turn) and prints a JSON report.
+Where the replay's base path goes wrong, ``path_sources`` tells apart: the human's true (sway-free)
+path from the generator's timeline, the aligned base path (tracking noise and filters), the aligned
+bins integrated at the robot's bin speeds (the discretisation), and the replayed robot (execution:
+the base's lag and acceleration limits).
+
+``python -m egohumanoid.demos.human_transfer --task trash_disposal,pillow_placement --episodes 5 --out DIR``
+runs both on episodes with trial seeds 0..N-1 (styles in turn) and prints a JSON report per task.
 """
 
 from __future__ import annotations
@@ -76,6 +81,42 @@ def compare_paths(human, robot, start, until_s: float | None = None) -> dict:
             "wrist_carry_rms_m": float(np.sqrt(np.mean(werr[m] ** 2))), "carry_until_s": float(th[m][-1])}
 
 
+def _planar(T: np.ndarray) -> np.ndarray:
+    return np.stack([T[:, 0, 3], T[:, 1, 3], np.unwrap(_yaw(T))], axis=1)
+
+
+def path_sources(human, robot, truth_world: np.ndarray, start) -> dict:
+    """Base-path errors [m] by source, all in the robot's start frame, at the human's aligned steps:
+    ``truth_world`` (T, 3) is the human's true sway-free (x, y, yaw) in the task frame at those steps.
+    aligned: the aligned base poses vs the truth; bins: the aligned bins integrated at the action
+    space's bin speeds from the start vs the truth (the discretisation's error); replay_vs_bins: the
+    replayed robot vs those integrated bins (the execution's error); replay: the robot vs the truth."""
+    from egohumanoid import spec
+    from egohumanoid.align.loco_bins import integrate_bins
+
+    T_truth = np.repeat(np.eye(4)[None], len(truth_world), axis=0)
+    c, s = np.cos(truth_world[:, 2]), np.sin(truth_world[:, 2])
+    T_truth[:, 0, 0], T_truth[:, 0, 1], T_truth[:, 1, 0], T_truth[:, 1, 1] = c, -s, s, c
+    T_truth[:, :2, 3] = truth_world[:, :2]
+    truth = _planar(to_start_frame(T_truth, start))
+    n = min(len(truth), len(human))
+    truth = truth[:n]
+    aligned = _planar(to_start_frame(human.base_poses[:n], start))
+    bins = integrate_bins(human.actions[:n, spec.LOCOMOTION], spec.LocomotionVelocity(), spec.STEP_PERIOD_S,
+                          tuple(truth[0]))[:n]
+    th = human.timestamps_s[:n] - human.timestamps_s[0]
+    tr = robot.timestamps_s - robot.timestamps_s[0]
+    rb = _planar(robot.base_poses)
+    replay = np.stack([np.interp(th, tr, rb[:, i]) for i in range(3)], axis=1)
+
+    def errs(a, b, name):
+        e = np.linalg.norm(a[:, :2] - b[:, :2], axis=1)
+        return {f"{name}_rms_m": float(np.sqrt(np.mean(e ** 2))), f"{name}_final_m": float(e[-1])}
+
+    return {**errs(aligned, truth, "aligned"), **errs(bins, truth, "bins"), **errs(replay, bins, "replay_vs_bins"),
+            **errs(replay, truth, "replay")}
+
+
 def replay_on_robot(actions: np.ndarray, scene_path: Path, run_dir: Path, timeout_s: float = 900.0) -> Path:
     """Replay (T, 18) actions open-loop through controller + fake robot in lock-step; the run's folder."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -91,8 +132,11 @@ def replay_on_robot(actions: np.ndarray, scene_path: Path, run_dir: Path, timeou
     return rec
 
 
-def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float | None = None) -> dict:
-    """Replay ``human`` (an aligned human episode) on the robot in ``scene_path``; compare; score."""
+def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float | None = None,
+                    truth_world: np.ndarray | None = None) -> dict:
+    """Replay ``human`` (an aligned human episode) on the robot in ``scene_path``; compare; score.
+    With ``truth_world`` (the human's true (x, y, yaw) at the aligned steps, task frame) the base
+    path's errors by source come too (``path_sources``, under "sources")."""
     from egohumanoid.align import align_robot_episode
     from egohumanoid.tasks.referee import referee
     from egohumanoid.tasks.scene import STAGES
@@ -103,6 +147,8 @@ def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float
     robot = align_robot_episode(rec)
     res, _ = referee(rec)
     out = compare_paths(human, robot, meta["robot_start"], carry_until_s)
+    if truth_world is not None:
+        out["sources"] = path_sources(human, robot, truth_world, meta["robot_start"])
     first = STAGES[meta["task"]][0][0]
     out.update({"replay_stages": res.as_dict()["stages"], "replay_stage1": bool(res.stages[0]), "stage1": first,
                 "replay_success": bool(res.success), "run": str(rec)})
@@ -143,9 +189,18 @@ def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
             "per_frame_aligned_db": [float(x) for x in aligned_db], "per_frame_unaligned_db": [float(x) for x in raw_db]}
 
 
-def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, replay: bool = True) -> dict:
+def true_base(ep, aligned) -> np.ndarray:
+    """The human's true sway-free base (x, y, yaw) (T, 3) in the task frame at the aligned steps
+    (the generator's timeline; the recording's clock starts at the timeline's 0)."""
+    pel, yaw = ep.motion.base(aligned.timestamps_s - aligned.timestamps_s[0])
+    return np.stack([pel[:, 0], pel[:, 1], yaw], axis=1)
+
+
+def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, replay: bool = True,
+                    align_overrides: dict | None = None) -> dict:
     """Both checks on human episodes with trial seeds 0..episodes-1 (the task's non-held-out styles in
-    turn, lab first); failed human episodes are counted and skipped."""
+    turn, lab first); failed human episodes are counted and skipped. ``align_overrides``: a nested
+    dict on config/align.yaml (e.g. {"locomotion": {"discretisation": "threshold"}})."""
     from egohumanoid.align import align_human_episode
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
     from egohumanoid.tasks.config import default_config
@@ -159,11 +214,12 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
         row = {"style": style, "trial_seed": seed, "human_ok": ep.ok, "reason": ep.reason}
         try:
             if ep.ok:
-                aligned = align_human_episode(ep.hdf5, video=ep.video)
+                aligned = align_human_episode(ep.hdf5, video=ep.video, config=align_overrides)
                 row["view"] = view_transfer(ep, aligned, view_frames)
                 if replay:
                     carry = ep.trial["stage_times_s"][next(iter(ep.trial["stages"]))]
-                    row["action"] = action_transfer(aligned, ep.scene_path, out / f"{seed:03d}" / "replay", carry)
+                    row["action"] = action_transfer(aligned, ep.scene_path, out / f"{seed:03d}" / "replay", carry,
+                                                    true_base(ep, aligned))
         finally:
             ep.close()
         rows.append(row)
@@ -175,6 +231,8 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
         if replay:
             for k in ("base_rms_m", "base_final_m", "yaw_rms_rad", "wrist_carry_rms_m", "wrist_rms_m"):
                 summary[k] = float(np.mean([r["action"][k] for r in ok]))
+            for k in ok[0]["action"]["sources"]:
+                summary[f"sources_{k}"] = float(np.mean([r["action"]["sources"][k] for r in ok]))
             summary["replay_stage1_rate"] = float(np.mean([r["action"]["replay_stage1"] for r in ok]))
             summary["replay_success_rate"] = float(np.mean([r["action"]["replay_success"] for r in ok]))
     return {"summary": summary, "episodes": rows}
@@ -217,21 +275,27 @@ def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_transfer", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", required=True)
+    p.add_argument("--task", required=True, help="a task, or several comma-separated")
     p.add_argument("--episodes", type=int, default=5)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--view-frames", type=int, default=8)
     p.add_argument("--no-replay", action="store_true", help="view transfer only (no robot runs)")
+    p.add_argument("--discretisation", choices=("displacement", "threshold"), default=None,
+                   help="override config/align.yaml locomotion.discretisation (threshold: the paper's rule)")
     p.add_argument("--picture", type=Path, default=None, help="only write a PNG of ego frames (raw while carrying, "
                    "raw / view-aligned / target while manipulating), one row per task in --task (comma-separated)")
     args = p.parse_args(argv)
     if args.picture is not None:
         print(picture(args.task.split(","), args.picture, args.out))
         return 0
-    rep = transfer_report(args.task, args.episodes, args.out, args.view_frames, not args.no_replay)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "transfer_report.json").write_text(json.dumps(rep, indent=1))
-    print(json.dumps(rep["summary"]))
+    overrides = {"locomotion": {"discretisation": args.discretisation}} if args.discretisation else None
+    tasks = [t for t in args.task.split(",") if t]
+    for task in tasks:
+        out = args.out / task if len(tasks) > 1 else args.out
+        rep = transfer_report(task, args.episodes, out, args.view_frames, not args.no_replay, overrides)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "transfer_report.json").write_text(json.dumps(rep, indent=1))
+        print(json.dumps(rep["summary"]))
     return 0
 
 
