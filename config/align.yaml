@@ -42,12 +42,15 @@ locomotion:
                              # displacement: the thresholded runs say where and which way; each run then lasts as many
                              # steps as the human's displacement along its axis needs at the bins' speed, at its centroid
   bin_margin_s: 0.5          # ours: a run's displacement is measured over it and up to this far on each side [s]
-  max_stretch: 1.0           # ours: a run lasts at most this times its thresholded length: a human faster than the
-                             # bins is followed in time, not in distance (the labels stay on the human's motion)
+  max_stretch: 1.0           # ours: a run lasts at most this times the human's motion (vx: its thresholded run; vy and
+                             # yaw: also where the pace is at least half its peak): a human faster than the bins is
+                             # followed in time, not in distance; above 1, frames that show the human arrived would
+                             # be labelled "walk on" (a policy trained on them overshoots)
   pace_window_s: 1.0         # ours: the human's pace = its body-frame velocity averaged over about a stride [s]
-  core_speed_fraction: 0.5   # ours: where the pace reaches this fraction of the bin's speed, the bin stays on (a slow
-                             # walk keeps its labels: they say which way the human moves while it moves); at 0.5 a
-                             # human at the bins' pace gets the steps its displacement needs (half-speed crossings)
+  core_speed_fraction: 0.5   # ours (vx, vy): where the pace reaches this fraction of the bin's speed, the bin stays on
+                             # (a walk at 0.6x the bins' speed keeps its labels: they say which way the human moves
+                             # while it moves); at 0.5 a human at the bins' pace gets the steps its displacement needs
+                             # (half-speed crossings). Not on yaw: heading sway leaks through the stride average
   min_turn_rad: 0.06         # ours: turns in place too short for the 0.5 Hz yaw low-pass are found on the light
                              # low-pass of the yaw rate (while the body does not translate) when they turn at least
                              # this; the heading's tracking noise wanders by up to ~0.05 rad at a recording's ends [rad]

@@ -44,9 +44,10 @@ class LocomotionConfig:
     discretisation: str = "displacement"  # "displacement" (ours: each run of a bin lasts as long as the measured
                                     # displacement needs at the bins' speeds) or "threshold" (the paper's rule)
     bin_margin_s: float = 0.5       # displacement: a run's displacement is measured up to this beyond it [s]
-    max_stretch: float = 1.0        # displacement: a run lasts at most this times its thresholded length
+    max_stretch: float = 1.0        # displacement: a run lasts at most this times the human's motion
     pace_window_s: float = 1.0      # displacement: the human's pace is its velocity averaged over this (a stride) [s]
-    core_speed_fraction: float = 0.5  # displacement: where the pace reaches this fraction of the bin's speed the bin stays on
+    core_speed_fraction: float = 0.5  # displacement (vx, vy): where the pace reaches this fraction of the bin's speed
+                                    # the bin stays on
     min_turn_rad: float = 0.06      # displacement: a turn in place too short for the yaw low-pass turns at least this [rad]
 
 

@@ -103,6 +103,8 @@ def match_displacement(bins: np.ndarray, pace: np.ndarray, sizes: np.ndarray, ma
             else:                                        # slower: the steps its displacement needs, at its centroid
                 start = int(round(centroid - n / 2))
             n = min(n, next_s - placed_end)
+            if n <= 0:
+                continue
             start = int(np.clip(start, placed_end, next_s - n))
             out[start:start + n, k] = sg
             placed_end = start + n
