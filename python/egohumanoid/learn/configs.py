@@ -39,6 +39,10 @@ class TrainConfig:
                                                 # loaded shared 2-core machine 1 thread ran a step 10x faster than 2
                                                 # (OpenMP barriers wait on descheduled threads); raise it on an idle one
     cache_dir: str = ""                         # frame cache folder ("" = <dataset>/.egohumanoid_cache)
+    idle_filter: bool = True                    # leave the frames where a demonstration waits out of the samples
+                                                # (learn/idle.py: a policy without memory cannot learn how long to wait)
+    idle_eps: float = 1e-4                      # a continuous dim within this "moves nothing" [m or rad per step]
+    idle_keep_frames: int = 6                   # frames kept at the start of an idle run after motion (coasting to rest)
     model: ModelConfig = field(default_factory=ModelConfig)  # the network
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.learn import text
+from egohumanoid.learn.idle import IdleFilter, sample_mask
 
 log = logging.getLogger(__name__)
 
@@ -175,20 +176,37 @@ class Pool:
 
 
 class TrainingData:
-    """The datasets of a run, split into a robot and a human pool, and batch assembly."""
+    """The datasets of a run, split into a robot and a human pool, and batch assembly.
+
+    With ``idle`` (learn.idle), the frames where a demonstration waits are not samples (their
+    actions still fill the windows of the frames before them); ``idle_dropped`` counts them per pool.
+    """
 
     def __init__(self, roots: list[str | Path], image_size: int, chunk_length: int, text_buckets: int,
-                 text_max_tokens: int, cache_dir: str | Path | None = None):
+                 text_max_tokens: int, cache_dir: str | Path | None = None, idle: IdleFilter | None = None):
         if not roots:
             raise DatasetError("no datasets given: set datasets=[DIR, ...] (LeRobot v2.1 folders)")
         self.sources = [LeRobotSource(r, image_size, cache_dir) for r in roots]
         self.chunk_length = chunk_length
         self.tb, self.tm = text_buckets, text_max_tokens
         self.pools = {}
+        self.idle_dropped = {}
         for name in ("robot", "human"):
-            ds = [np.full(int((s.source == name).sum()), k) for k, s in enumerate(self.sources)]
-            fr = [np.flatnonzero(s.source == name) for s in self.sources]
+            ds, fr, dropped = [], [], 0
+            for k, s in enumerate(self.sources):
+                mine = s.source == name
+                ok = mine & (sample_mask(s.actions, s.ep_start, s.ep_len, idle) if idle is not None else True)
+                dropped += int(mine.sum() - ok.sum())
+                fr.append(np.flatnonzero(ok))
+                ds.append(np.full(len(fr[-1]), k))
             self.pools[name] = Pool(name, np.concatenate(ds).astype(np.int64), np.concatenate(fr).astype(np.int64))
+            self.idle_dropped[name] = dropped
+            if dropped and not len(self.pools[name]):
+                raise DatasetError(f"every {name} frame of {[str(s.root) for s in self.sources]} is idle (nothing "
+                                   f"moves: {idle}); check the recordings, or set idle_filter=false")
+        if any(self.idle_dropped.values()):
+            log.info("idle frames left out of the samples: %s (kept: robot %d, human %d)", self.idle_dropped,
+                     len(self.pools["robot"]), len(self.pools["human"]))
         self.tasks = sorted({t for s in self.sources for t in s.tasks.values()})
 
     def all_actions(self) -> np.ndarray:

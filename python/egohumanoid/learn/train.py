@@ -27,6 +27,7 @@ from egohumanoid import spec
 from egohumanoid.learn import checkpoint
 from egohumanoid.learn.configs import TrainConfig, to_dict
 from egohumanoid.learn.data import TrainingData
+from egohumanoid.learn.idle import IdleFilter
 from egohumanoid.learn.model import VLA, sample_time
 from egohumanoid.learn.norm import CONTINUOUS_DIMS, QuantileNorm
 from egohumanoid.learn.sampler import RatioSampler
@@ -182,8 +183,9 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         raise ValueError(f"batch_size {cfg.batch_size} is not divisible by the {dd.world} processes")
     precision = resolve_precision(cfg.precision, dev)
     run_dir.mkdir(parents=True, exist_ok=True)
+    idle = IdleFilter(cfg.idle_eps, cfg.idle_keep_frames) if cfg.idle_filter else None
     data = TrainingData(list(cfg.datasets), cfg.model.image_size, cfg.model.chunk_length, cfg.model.text_buckets,
-                        cfg.model.text_max_tokens, cfg.cache_dir or None)
+                        cfg.model.text_max_tokens, cfg.cache_dir or None, idle)
     sampler = RatioSampler(len(data.pools["robot"]), len(data.pools["human"]), cfg.batch_size, cfg.ratio, cfg.seed)
     norm = QuantileNorm.from_actions(data.all_actions())
     torch.manual_seed(cfg.seed)
@@ -273,6 +275,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     summary = {"config": cfg.name, "step": step, "loss": loss_v, **parts, "precision": precision,
                "processes": dd.world, "device": str(dev), "batch_robot_human": [nr, nh],
                "robot_frames": len(data.pools["robot"]), "human_frames": len(data.pools["human"]),
+               "idle_frames_dropped": data.idle_dropped,
                "wall_s": time.monotonic() - t_start, "run_dir": str(run_dir),
                "checkpoint": str(checkpoint.latest(run_dir))}
     if dd.main:
