@@ -1,0 +1,139 @@
+"""Open loop: does a trained VLA reproduce its training episodes' actions on their own frames?
+
+``python -m egohumanoid.learn.openloop CHECKPOINT DATASET [--json]`` runs the checkpoint on every
+frame of a LeRobot v2.1 dataset (frames from the training cache, the task's instruction as the
+prompt) and compares the chunk's first ``steps`` actions with the episode's window there, per
+episode: the locomotion bins (all three dims right) and grippers as exact-match rates, the
+continuous dims as a mean absolute error in their own units (the flow is sampled with the frame's
+seeded noise, as ``vla:`` does), and the base path the predicted bins would drive against the
+demonstration's: bins integrated at the action space's nominal velocities (config/action_space.yaml),
+no lag, so it shows where the two part, not where the robot goes. Frames the training left out
+(learn.idle) are scored apart ("kept" vs "all").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from egohumanoid import spec
+from egohumanoid.learn.data import LeRobotSource
+from egohumanoid.learn.idle import IdleFilter, sample_mask
+from egohumanoid.learn.norm import CONTINUOUS_DIMS
+
+
+def integrate_path(bins: np.ndarray) -> np.ndarray:
+    """(N, 3) per-step bins -> (N + 1, 3) planar pose (x, y, yaw) from the origin, one 1/20 s step each."""
+    v = spec.LocomotionVelocity().to_velocity(bins)
+    dt = 1.0 / spec.RATE_HZ
+    out = np.zeros((len(v) + 1, 3))
+    for k, (vx, vy, w) in enumerate(v):
+        x, y, th = out[k]
+        out[k + 1] = (x + dt * (vx * np.cos(th) - vy * np.sin(th)), y + dt * (vx * np.sin(th) + vy * np.cos(th)),
+                      th + dt * w)
+    return out
+
+
+def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0) -> np.ndarray:
+    """(N, chunk, 18) chunks of the checkpoint for every frame of ``src`` (in the model's units)."""
+    import torch
+
+    from egohumanoid.learn import text
+    from egohumanoid.learn.checkpoint import load_for_inference
+    model, norm, cfg, _ = load_for_inference(checkpoint)
+    m = cfg.model
+    if src.image_size != m.image_size:
+        raise ValueError(f"dataset opened at {src.image_size} px, the checkpoint's model reads {m.image_size} px")
+    L, n = m.chunk_length, len(src)
+    out = np.zeros((n, L, spec.ACTION_DIM), dtype=np.float32)
+    toks = {t: torch.from_numpy(text.encode(task, m.text_buckets, m.text_max_tokens)) for t, task in src.tasks.items()}
+    with torch.inference_mode():
+        for s in range(0, n, batch):
+            idx = np.arange(s, min(n, s + batch))
+            img = torch.from_numpy(np.ascontiguousarray(src.frames[idx]))
+            tok = torch.stack([toks[int(src.task_index[i])] for i in idx])
+            ctx = model.context(img, model.embed_text(tok))
+            noise = torch.stack([torch.randn(L, len(CONTINUOUS_DIMS),
+                                             generator=torch.Generator().manual_seed(seed * 1_000_003 + int(i)))
+                                 for i in idx])
+            cont = model.sample_continuous(ctx, noise)
+            bins, grip = model.decode_discrete(*model.discrete_logits(ctx))
+            chunk = np.zeros((len(idx), L, spec.ACTION_DIM), dtype=np.float32)
+            chunk[:, :, list(CONTINUOUS_DIMS)] = norm.unnormalize(cont.numpy())
+            chunk[:, :, spec.LOCOMOTION] = bins.numpy()
+            chunk[:, :, spec.GRIPPER] = grip.numpy()
+            out[idx] = chunk
+    return out
+
+
+def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:
+    """Per-episode agreement of ``pred`` (N, chunk, 18) with the dataset's windows (first ``steps`` steps)."""
+    L = pred.shape[1]
+    kept = sample_mask(src.actions, src.ep_start, src.ep_len, idle) if idle is not None else np.ones(len(src), bool)
+    eps = []
+    for e, ep in enumerate(src.episodes):
+        s, n = int(src.ep_start[e]), int(src.ep_len[e])
+        win = np.stack([src.window(i, L)[0][:steps] for i in range(s, s + n)])     # (n, steps, 18)
+        pw = pred[s:s + n, :steps]
+        bins_ok = np.all(pw[..., spec.LOCOMOTION] == win[..., spec.LOCOMOTION], axis=-1).all(-1)
+        grip_ok = np.all(pw[..., spec.GRIPPER] == win[..., spec.GRIPPER], axis=-1).all(-1)
+        cont_err = np.abs(pw[..., list(CONTINUOUS_DIMS)] - win[..., list(CONTINUOUS_DIMS)]).mean(axis=(1, 2))
+        k = kept[s:s + n]
+        demo = integrate_path(src.actions[s:s + n, spec.LOCOMOTION])
+        mine = integrate_path(pred[s:s + n, 0, spec.LOCOMOTION])
+        wrong = np.flatnonzero(~bins_ok)
+        eps.append({
+            "episode_index": int(ep["episode_index"]), "trial_seed": ep.get("trial_seed"), "frames": n,
+            "kept_frames": int(k.sum()),
+            "bins_exact": {"all": float(bins_ok.mean()), "kept": float(bins_ok[k].mean()) if k.any() else None},
+            "gripper_exact": {"all": float(grip_ok.mean()), "kept": float(grip_ok[k].mean()) if k.any() else None},
+            "continuous_mae": float(cont_err.mean()),
+            "bins_wrong_frames": _ranges(wrong),
+            "path_end_demo_xy_yaw": demo[-1].round(3).tolist(), "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),
+            "path_max_gap_m": float(np.linalg.norm(demo[:, :2] - mine[:, :2], axis=1).max()),
+        })
+    return {"steps": steps, "episodes": eps,
+            "bins_exact_kept": float(np.mean([e["bins_exact"]["kept"] or 0.0 for e in eps])),
+            "gripper_exact_kept": float(np.mean([e["gripper_exact"]["kept"] or 0.0 for e in eps]))}
+
+
+def _ranges(idx: np.ndarray) -> list[list[int]]:
+    """Sorted frame indices -> [[first, last], ...] runs."""
+    out: list[list[int]] = []
+    for i in idx.tolist():
+        if out and i == out[-1][1] + 1:
+            out[-1][1] = i
+        else:
+            out.append([i, i])
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.learn.openloop", description=__doc__.splitlines()[0])
+    p.add_argument("checkpoint", help="a checkpoint folder or an `egohumanoid train` run folder")
+    p.add_argument("dataset", help="a LeRobot v2.1 dataset folder (the training data)")
+    p.add_argument("--steps", type=int, default=1, help="compare the first N actions of each chunk")
+    p.add_argument("--cache-dir", default=None, help="frame cache folder (default: the dataset's)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    a = p.parse_args(argv)
+    from egohumanoid.learn.checkpoint import load_for_inference
+    _, _, cfg, _ = load_for_inference(a.checkpoint)
+    src = LeRobotSource(a.dataset, cfg.model.image_size, a.cache_dir or cfg.cache_dir or None)
+    idle = IdleFilter(cfg.idle_eps, cfg.idle_keep_frames) if cfg.idle_filter else None
+    rep = compare(src, predict(a.checkpoint, src), a.steps, idle)
+    if a.json:
+        print(json.dumps(rep))
+    else:
+        for e in rep["episodes"]:
+            print(f"episode {e['episode_index']} (trial seed {e['trial_seed']}): bins {e['bins_exact']['kept']:.3f} "
+                  f"kept / {e['bins_exact']['all']:.3f} all, gripper {e['gripper_exact']['kept']:.3f}, continuous "
+                  f"MAE {e['continuous_mae']:.2e}; path end demo {e['path_end_demo_xy_yaw']} vs "
+                  f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
