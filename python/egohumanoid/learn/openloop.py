@@ -117,8 +117,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("dataset", help="a LeRobot v2.1 dataset folder (the training data)")
     p.add_argument("--steps", type=int, default=1, help="compare the first N actions of each chunk")
     p.add_argument("--cache-dir", default=None, help="frame cache folder (default: the dataset's)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (1: see TrainConfig.threads)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args(argv)
+    import torch
+    torch.set_num_threads(a.threads)
     from egohumanoid.learn.checkpoint import load_for_inference
     _, _, cfg, _ = load_for_inference(a.checkpoint)
     src = LeRobotSource(a.dataset, cfg.model.image_size, a.cache_dir or cfg.cache_dir or None)
