@@ -63,9 +63,11 @@ register(TrainConfig(name="robot_only", ratio=(1, 0)))
 register(TrainConfig(name="human_only", ratio=(0, 1)))
 # a 2,000-step smoke run of the full recipe (README: time on this machine)
 register(TrainConfig(name="smoke", ratio=(1, 1), steps=2000, save_every=1000))
-# overfit a few episodes: no warmup to speak of, no decay of the lr, no EMA lag
-register(TrainConfig(name="overfit", ratio=(1, 0), batch_size=16, steps=300, lr=1e-3, warmup_steps=10,
-                     final_lr_ratio=1.0, ema_decay=0.0, save_every=300, log_every=5))
+# overfit a few episodes (scripts/overfit_check.py: 3 Pillow Placement episodes, ~1,200 samples after the idle
+# filter): ~13 epochs at batch 16, a short warmup, cosine to lr/10 (the boundaries of the stop and the turns sharpen
+# at the low lr), no EMA lag. 300 steps at a constant lr (2.4 epochs) never learned the turns and strafes.
+register(TrainConfig(name="overfit", ratio=(1, 0), batch_size=16, steps=1000, lr=1e-3, warmup_steps=50,
+                     final_lr_ratio=0.1, ema_decay=0.0, save_every=1000, log_every=10))
 
 # a model small enough for the tests on a loaded 2-core machine (seconds per run), same code paths
 TINY_MODEL = ModelConfig(image_size=32, widths=(8, 16, 16, 16), blocks_per_stage=1, groups=4, text_buckets=512,
