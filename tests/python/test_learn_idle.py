@@ -42,9 +42,10 @@ def test_a_waiting_start_is_dropped_whole_other_waits_keep_their_first_frames():
         sample_mask(a, np.array([0]), np.array([60]), IdleFilter(1e-4, -1))
 
 
-def _waiting_dataset(root, wait: int = 12, walk: int = 30):
+def _waiting_dataset(root, wait: int = 12, walk: int = 30, go: bool = True):
     """Episodes that wait ``wait`` frames on a static image, then walk (the image changes from the
-    second walking frame on: the base lags the command), as the sim's demonstrations do."""
+    second walking frame on: the base lags the command), as the sim's demonstrations do; with
+    ``go=False`` they never move at all."""
     from egohumanoid.data.lerobot import ExportItem, write_lerobot
     from egohumanoid.learn.toy import toy_frames
     items = []
@@ -52,7 +53,7 @@ def _waiting_dataset(root, wait: int = 12, walk: int = 30):
         moving = toy_frames("walk forward", walk, "robot", seed=e)
         frames = np.concatenate([np.repeat(moving[:1], wait, axis=0), moving])
         a = spec.empty_actions(wait + walk)
-        a[wait:, VX] = 1.0
+        a[wait:, VX] = 1.0 if go else 0.0
         items.append(ExportItem(actions=a, task="walk forward", source="robot", frames=lambda f=frames: iter(f),
                                 name=f"wait-{e}"))
     return write_lerobot(items, root, force=True)
@@ -85,3 +86,12 @@ def test_a_policy_trained_on_a_waiting_start_starts_only_without_the_wait(tmp_pa
     assert summary["robot_frames"] == 84 - summary["idle_frames_dropped"]["robot"]
     # on the start image: with the wait in the samples 12 of its 13 frames say "keep still"
     assert _first_step_vx(run, ds, tmp_path / "c224") == [want, want]
+
+
+def test_a_dataset_that_only_waits_says_so(tmp_path):
+    from egohumanoid.learn.data import DatasetError, TrainingData
+    ds = _waiting_dataset(tmp_path / "still", wait=5, walk=5, go=False)
+    with pytest.raises(DatasetError, match="idle_filter=false"):
+        TrainingData([ds], 32, 50, 512, 16, cache_dir=tmp_path / "c", idle=IdleFilter())
+    d = TrainingData([ds], 32, 50, 512, 16, cache_dir=tmp_path / "c")            # no filter: every frame a sample
+    assert len(d.pools["robot"]) == 20 and d.idle_dropped == {"robot": 0, "human": 0}
