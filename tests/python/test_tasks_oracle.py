@@ -38,10 +38,13 @@ def test_oracle_stop_pose_faces_the_head_region(tmp_path):
 
 
 def _run(tmp_path, name: str, policy: str, duration: float, scene) -> dict:
+    """One lock-step run of ``policy`` in ``scene`` with the in-sim task monitor (the run ends when the
+    trial is decided, as in `egohumanoid eval`), scored again by the referee's re-simulation."""
     env = dict(os.environ, EGOHUMANOID_TASK_SCENE=str(scene), MUJOCO_GL="egl")
     d = tmp_path / name
     r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--scene", f"file:{scene}", "--lockstep",
-                        "--duration", str(duration), "--policy", policy, "--record", str(d)],
+                        "--duration", str(duration), "--policy", policy, "--record", str(d),
+                        "--monitor", "egohumanoid.tasks.monitor:TaskMonitor"],
                        capture_output=True, text=True, env=env, timeout=600)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     f = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "tasks", "referee", str(d)],
@@ -55,7 +58,7 @@ def _run(tmp_path, name: str, policy: str, duration: float, scene) -> dict:
 def test_oracle_places_the_pillow_and_zero_policy_scores_zero(tmp_path):
     scene = write_task_scene(tmp_path, "pillow_placement", "lab", 1)
     res = _run(tmp_path, "oracle", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
-    assert res["check"]["reproduced"] and res["check"]["max_error_m"] < 1e-6
+    assert res["check"]["reproduced"] and res["check"]["max_error_m"] < 1e-6 and res["check"]["monitor_agrees"]
     assert res["success"] and res["stages"] == {"carry": True, "place": True}, res
     zero = _run(tmp_path, "zero", "python:egohumanoid.tasks.oracle:ZeroPolicy", 3.0, scene)
     assert zero["score"] == 0.0 and zero["stages"] == {"carry": False, "place": False}
@@ -75,7 +78,7 @@ def test_oracle_places_the_pillow_and_zero_policy_scores_zero(tmp_path):
 def test_trash_oracle_inserts_through_the_opening(tmp_path):
     scene = write_task_scene(tmp_path, "trash_disposal", "lab", 0)
     res = _run(tmp_path, "trash", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
-    assert res["check"]["reproduced"] and res["success"], res
+    assert res["check"]["reproduced"] and res["check"]["monitor_agrees"] and res["success"], res
     assert res["stages"] == {"approach": True, "insert": True}
 
 
@@ -131,7 +134,7 @@ def test_cart_oracle_stows_the_toy_and_pushes_on(tmp_path):
     # caught on the front of the shelf board, which lies above the palm's standing height
     scene = write_task_scene(tmp_path, "cart_stowing", "generalized", 70669706, "store_household")
     res = _run(tmp_path, "cart", "python:egohumanoid.tasks.oracle:from_env", 60.0, scene)   # the time limit
-    assert res["check"]["reproduced"] and res["success"], res
+    assert res["check"]["reproduced"] and res["check"]["monitor_agrees"] and res["success"], res
     assert res["stages"] == {"push_to_table": True, "grasp": True, "stow": True, "push_on": True}
 
 
@@ -139,7 +142,7 @@ def test_cart_oracle_stows_the_toy_and_pushes_on(tmp_path):
 def test_toy_oracle_transfers_the_toy_with_both_hands(tmp_path):
     scene = write_task_scene(tmp_path, "toy_transfer", "lab", 0)
     res = _run(tmp_path, "toy", "python:egohumanoid.tasks.oracle:from_env", 60.0, scene)
-    assert res["check"]["reproduced"] and res["success"], res
+    assert res["check"]["reproduced"] and res["check"]["monitor_agrees"] and res["success"], res
     assert res["stages"] == {"reach": True, "grasp": True, "carry": True, "place": True}
     events = json.loads((tmp_path / "toy" / "sim_summary.json").read_text())["grasp_events"]
     assert [(e["hand"], e["event"]) for e in events] == [("both", "attach"), ("both", "detach")], events
