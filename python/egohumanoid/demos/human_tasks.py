@@ -119,6 +119,14 @@ def _pace(rng: np.random.Generator) -> tuple[float, float]:
     return float(rng.uniform(0.19, 0.23)), float(rng.uniform(0.27, 0.32))
 
 
+def _in_front(face_p: np.ndarray, n: np.ndarray, target: np.ndarray, stand_off: float) -> np.ndarray:
+    """The point ``stand_off`` out from a furniture face (point ``face_p``, outward normal ``n``)
+    level with ``target`` along the face: where a demonstrator stops to work on the target."""
+    along = target - face_p
+    along -= np.dot(along, n) * n
+    return face_p + along + stand_off * n
+
+
 def plan_pillow_placement(info: SceneInfo, shape: BodyShape, rng: np.random.Generator) -> Timeline:
     """Carry the pillow (both hands) to the bed's head region, squat and lean, put it down, open the
     hands, draw them back and up, stand up."""
@@ -129,11 +137,8 @@ def plan_pillow_placement(info: SceneInfo, shape: BodyShape, rng: np.random.Gene
     tl = Timeline(_start(shape, info.meta["robot_start"], (carry_x, hs, carry_z), (carry_x, -hs, carry_z)))
     tl.hold(float(rng.uniform(0.6, 1.0)))
     face_p, n = info.face("bed")
-    region = info.region("target")
-    along = region - face_p
-    along -= np.dot(along, n) * n
     stand_off = float(rng.uniform(0.22, 0.28))
-    stop = face_p + along + stand_off * n
+    stop = _in_front(face_p, n, info.region("target"), stand_off)
     speed, turn = _pace(rng)
     walk_to_pose(tl, stop[:2], math.atan2(-n[1], -n[0]), speed, turn)
     tl.hold(float(rng.uniform(0.7, 1.0))).mark("stopped")
@@ -201,10 +206,7 @@ def plan_toy_transfer(info: SceneInfo, shape: BodyShape, rng: np.random.Generato
     tl = Timeline(_start(shape, info.meta["robot_start"], rest, (rest[0], -rest[1], rest[2]), curls=(0.0, 0.0)))
     tl.hold(float(rng.uniform(0.6, 1.0)))
     face_p, n = info.face("stand")
-    stand_off = float(rng.uniform(0.26, 0.32))
-    along = toy_c - face_p
-    along -= np.dot(along, n) * n
-    stop = face_p + along + stand_off * n
+    stop = _in_front(face_p, n, toy_c, float(rng.uniform(0.26, 0.32)))
     speed, turn = _pace(rng)
     walk_to_pose(tl, stop[:2], math.atan2(-n[1], -n[0]), speed, turn)
     tl.hold(float(rng.uniform(0.7, 1.0))).mark("stopped")
@@ -223,10 +225,8 @@ def plan_toy_transfer(info: SceneInfo, shape: BodyShape, rng: np.random.Generato
     tl.move(1.5, squat=0.0, lean=0.0, gaze=0.0, left_pos=(carry[0], hs, carry[1]), right_pos=(carry[0], -hs, carry[1]))
     face_t, nt = info.face("table")
     region = info.region("target")
-    along = region - face_t
-    along -= np.dot(along, nt) * nt
     t_off = float(rng.uniform(0.26, 0.32))
-    stop_t = face_t + along + t_off * nt
+    stop_t = _in_front(face_t, nt, region, t_off)
     walk_to_pose(tl, stop_t[:2], math.atan2(-nt[1], -nt[0]), speed, turn)
     tl.hold(float(rng.uniform(0.7, 1.0))).mark("at_table")
     top = float(face_t[2])
