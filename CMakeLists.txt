@@ -70,6 +70,8 @@ target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
 file(GLOB_RECURSE EGO_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 list(FILTER EGO_CORE_SOURCES EXCLUDE REGEX "/cpp/src/dds_bridge/")   # its own library below (needs DDS)
 add_library(egohumanoid_core STATIC ${EGO_CORE_SOURCES})
+# The view splat mirrors numpy's float32 passes bit for bit: no fused multiply-adds (see the file).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/view/splat.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(egohumanoid_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include ${EGO_GEN_OUT}
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
 target_link_libraries(egohumanoid_core

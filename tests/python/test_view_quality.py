@@ -274,8 +274,9 @@ def test_bench_view_json_has_every_key_the_issue_names():
                 "reproject_fps", "inpaint_fps", "psnr_under_depth_error", "psnr_shift_oracle",
                 "psnr_aligned_valid", "psnr_unaligned_valid", "psnr_shift_valid", "ssim_aligned_valid",
                 "ssim_unaligned_valid", "ssim_shift_valid", "reproject_cpu_ms_moving_camera",
-                "reproject_cpu_ms_moving_camera_uncached_rays"):
+                "reproject_cpu_ms_moving_camera_uncached_rays", "reproject_cpu_ms_moving_camera_numpy_zbuffer"):
         assert key in res and res[key] is not None, key
+    assert res["reproject_backend"] == "native"    # the C++ library is built where the tests run
     for name, q in res["psnr_under_depth_error"].items():
         assert math.isfinite(q["psnr_aligned"]) and math.isfinite(q["psnr_aligned_valid"]), name
     assert any(k.startswith("scale") for k in res["psnr_under_depth_error"])

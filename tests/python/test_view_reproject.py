@@ -1,10 +1,13 @@
-"""Forward warp: exact landing on a shifted plane, z-buffer order, hole masks, invalid depth, cracks."""
+"""Forward warp: exact landing on a shifted plane, z-buffer order, hole masks, invalid depth, cracks;
+every test runs on both z-buffer backends (the C++ splat and its numpy reference), which must agree
+bit for bit."""
 
 import numpy as np
 import pytest
 
 from egohumanoid.align.view import reproject
 from egohumanoid.align.view.warp import auto_decimate, auto_supersample
+from egohumanoid.native import view as native_view
 
 H, W = 60, 80
 K = np.array([[100.0, 0.0, 39.5], [0.0, 100.0, 29.5], [0.0, 0.0, 1.0]])
@@ -18,6 +21,56 @@ def _T(t):
 
 def _texture(seed=0):
     return np.random.default_rng(seed).integers(0, 256, (H, W, 3), dtype=np.uint8)
+
+
+@pytest.fixture(autouse=True, params=["native", "numpy"])
+def backend(request, monkeypatch):
+    if request.param == "native" and not native_view.available():
+        pytest.skip("the C++ library is not built (make build): the native splat is not tested")
+    monkeypatch.setenv("EGOHUMANOID_WARP", request.param)
+    return request.param
+
+
+def _random_move(rng, scale):
+    from scipy.spatial.transform import Rotation
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rng.normal(0.0, 0.2 * scale, 3)).as_matrix()
+    T[:3, 3] = rng.normal(0.0, 0.3 * scale, 3)
+    return T
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_native_splat_equals_the_numpy_reference_bit_for_bit(seed, backend):
+    # a head camera's 640x360 into a 224x224 robot camera (decimated, or supersampled when the
+    # move magnifies), random depth with invalid, NaN and behind-the-camera points, moves that
+    # push points out of the image: image, mask and depth identical
+    if backend != "native":
+        pytest.skip("compares the native backend against numpy")
+    rng = np.random.default_rng(seed)
+    h, w = 360, 640
+    K_src = np.array([[311.8, 0.0, 319.5], [0.0, 311.8, 179.5], [0.0, 0.0, 1.0]])
+    f = 194.0 * (1 + seed % 3)              # x2 and x3: a zoom that needs supersampling
+    K_dst = np.array([[f, 0.0, 111.5], [0.0, f, 111.5], [0.0, 0.0, 1.0]])
+    rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    depth = rng.uniform(0.2, 4.0, (h, w)).astype(np.float32)
+    depth[rng.random((h, w)) < 0.05] = 0.0
+    depth[rng.random((h, w)) < 0.01] = np.nan
+    depth[rng.random((h, w)) < 0.01] = -1.0
+    T = _random_move(rng, 0.5 + seed / 6)
+    got = reproject(rgb, depth, K_src, T, K_dst, (224, 224), return_depth=True, backend="native")
+    ref = reproject(rgb, depth, K_src, T, K_dst, (224, 224), return_depth=True, backend="numpy")
+    assert got[1].any()
+    for a, b in zip(got, ref):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_bad_backend_is_refused(monkeypatch):
+    rgb = _texture()
+    with pytest.raises(ValueError, match="warp backend must be one of"):
+        reproject(rgb, np.full((H, W), 3.0), K, np.eye(4), K, (H, W), backend="cuda")
+    monkeypatch.setenv("EGOHUMANOID_WARP", "fast")
+    with pytest.raises(ValueError, match="EGOHUMANOID_WARP"):
+        reproject(rgb, np.full((H, W), 3.0), K, np.eye(4), K, (H, W))
 
 
 def test_identity_is_exact():

@@ -58,6 +58,10 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     opts = dict(prefilter=rc.prefilter, decimate=rc.decimate)
     moving = ev.reproject_cpu_ms_moving(samples, cfg.out_hw, iterations, **opts)
     moving_cold = ev.reproject_cpu_ms_moving(samples, cfg.out_hw, iterations, cold_rays=True, **opts)
+    # the baseline of the native splat in the same run: the numpy reference (bit-identical output)
+    from egohumanoid.align.view.warp import _use_native
+    native = _use_native("auto")
+    moving_numpy = ev.reproject_cpu_ms_moving(samples, cfg.out_hw, iterations, backend="numpy", **opts)
     inp = ev.inpaint_fps(samples, cfg, iterations)
     flick = ev.flicker_study(0, cfg, flicker_frames, progress=progress)
     # Machine-speed reference measured in the same run: a plain area resize 640x360 -> 224x224.
@@ -91,6 +95,8 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
         "reproject_fps_no_decimation": fps_full,
         "reproject_cpu_ms_moving_camera": moving,
         "reproject_cpu_ms_moving_camera_uncached_rays": moving_cold,
+        "reproject_cpu_ms_moving_camera_numpy_zbuffer": moving_numpy,
+        "reproject_backend": "native" if native else "numpy",
         "inpaint_fps": inp["inpaint_fps"],
         "inpaint_with_paste_back_fps": inp["inpaint_with_paste_back_fps"],
         "resize_reference_fps": resize_fps,
@@ -104,7 +110,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
             "scenes": scenes, "views_per_scene": views, "samples": len(samples),
             "source_hw": list(samples[0].human_rgb.shape[:2]), "output_hw": list(cfg.out_hw),
             "drop_m_range": [float(min(s.drop_m for s in samples)), float(max(s.drop_m for s in samples))],
-            "threads": 1, "timing": "reproject: every sample, best of 3 rounds each, warm cache (one transform); moving camera: CPU ms per frame with a new transform every frame (the geometry cache misses), with the ray cache and without it (the baseline), best of 3 rounds; "
+            "threads": 1, "timing": "reproject: every sample, best of 3 rounds each, warm cache (one transform); moving camera: CPU ms per frame with a new transform every frame (the geometry cache misses), with the ray cache and without it (the baseline), and with the numpy z-buffer instead of the C++ splat (its baseline), best of 3 rounds; "
                       "inpaint: mean over the scene set's holes",
             "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
             "render_s": t_render, "machine": platform.machine(), "python": platform.python_version(),

@@ -33,7 +33,9 @@ invalid, integer pixel centres.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 import threading
 from collections import OrderedDict
 
@@ -215,10 +217,29 @@ def _check_geometry(K_src, T, K_dst, out_hw):
         raise ValueError(f"out_hw must be a positive integer (height, width), got {out_hw}")
 
 
+BACKENDS = ("auto", "native", "numpy")
+
+
+@functools.lru_cache(maxsize=1)
+def _native_available() -> bool:
+    from egohumanoid.native.view import available
+    return available()
+
+
+def _use_native(backend: str) -> bool:
+    b = os.environ.get("EGOHUMANOID_WARP", "auto") if backend == "auto" else backend
+    if b not in BACKENDS:
+        raise ValueError(f"warp backend must be one of {', '.join(BACKENDS)}, got {b!r} "
+                         "(the backend argument or EGOHUMANOID_WARP)")
+    if b == "auto":
+        return _native_available()
+    return b == "native"
+
+
 def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_dst: np.ndarray,
               K_dst: np.ndarray, out_hw: tuple[int, int], *, supersample: int | str = "auto",
               prefilter: bool = True, decimate: bool = True, fill_cracks: bool = True, crack_rel_tol: float = 0.03,
-              near_m: float = 0.05, return_depth: bool = False):
+              near_m: float = 0.05, return_depth: bool = False, backend: str = "auto"):
     """Warp ``rgb`` with per-pixel ``depth`` into the destination camera.
 
     Args:
@@ -235,6 +256,9 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         crack_rel_tol: relative depth agreement for a crack's two neighbours.
         near_m: points closer than this to the destination camera are dropped [m].
         return_depth: also return the destination z-depth (0 at holes).
+        backend: the z-buffer pass: "native" (the C++ splat, cpp/src/view/splat.cpp), "numpy" (its
+            reference, bit-identical), or "auto": the ``EGOHUMANOID_WARP`` environment variable if
+            set, else native where the C++ library is built and numpy where it is not.
 
     Returns:
         ``(image, valid)``: uint8 (h, w, 3) with zeros in holes, and a bool (h, w) mask of pixels
@@ -274,14 +298,37 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         K_src[1] /= dy
     h, w = depth.shape
     g = _geometry(h, w, K_src, T, K_dst, oh, ow)
+    z = depth.reshape(-1)
+    if z.dtype != np.float32:
+        z = z.astype(np.float32)
+    if _use_native(backend):
+        from egohumanoid.native.view import splat
+        zbuf = splat(z, g.G, g.k, rgba.reshape(-1), g.src.tag, near_m, oh, ow)
+    else:
+        zbuf = _zbuffer_numpy(z, g, rgba, near_m, oh, ow)
+
+    valid = (zbuf != _EMPTY).reshape(oh, ow)
+    # Little-endian: bytes 0-3 of a key are R, G, B, A (A = 0 for holes), bytes 4-7 the depth.
+    rgba_out = np.ascontiguousarray(zbuf.view(np.uint32).reshape(oh, ow, 2)[..., 0])
+    img = cv2.cvtColor(rgba_out.view(np.uint8).reshape(oh, ow, 4), cv2.COLOR_RGBA2RGB)
+    dz = zbuf.view(np.float32).reshape(oh, ow, 2)[..., 1]
+    dz = np.where(valid, dz, np.float32(0.0))  # accurate to ~3e-5 relative (see above)
+    if fill_cracks:
+        _fill_cracks(img, dz, valid, crack_rel_tol, rgba_out.view(np.uint8).reshape(oh, ow, 4)[..., 3])
+    if return_depth:
+        return img, valid, dz
+    return img, valid
+
+
+def _zbuffer_numpy(z: np.ndarray, g: "_Geometry", rgba: np.ndarray, near_m: float, oh: int, ow: int) -> np.ndarray:
+    """The (oh * ow,) z-buffer keys of the points ``z`` (the numpy reference of the native splat,
+    cpp/src/view/splat.cpp, which must match it bit for bit)."""
     G, k, src = g.G, g.k, g.src
+    n = z.size
     # the source grid's work buffers, unless another thread is using them (then this call's own)
     shared = src.lock.acquire(blocking=False)
-    buf = src.work if shared else _Work(h * w)
+    buf = src.work if shared else _Work(n)
     try:
-        z = depth.reshape(-1)
-        if z.dtype != np.float32:
-            z = z.astype(np.float32)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             zd, a, b = buf.zd, buf.a, buf.b
             np.multiply(z, G[2], out=zd)
@@ -328,22 +375,10 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
         halves[:, 1] = zbits
         zbuf = np.full(oh * ow + 1, _EMPTY, dtype=np.uint64)
         np.minimum.at(zbuf, lin, keys)
-        zbuf = zbuf[:-1]
+        return zbuf[:-1]
     finally:
         if shared:
             src.lock.release()
-
-    valid = (zbuf != _EMPTY).reshape(oh, ow)
-    # Little-endian: bytes 0-3 of a key are R, G, B, A (A = 0 for holes), bytes 4-7 the depth.
-    rgba_out = np.ascontiguousarray(zbuf.view(np.uint32).reshape(oh, ow, 2)[..., 0])
-    img = cv2.cvtColor(rgba_out.view(np.uint8).reshape(oh, ow, 4), cv2.COLOR_RGBA2RGB)
-    dz = zbuf.view(np.float32).reshape(oh, ow, 2)[..., 1]
-    dz = np.where(valid, dz, np.float32(0.0))  # accurate to ~3e-5 relative (see above)
-    if fill_cracks:
-        _fill_cracks(img, dz, valid, crack_rel_tol, rgba_out.view(np.uint8).reshape(oh, ow, 4)[..., 3])
-    if return_depth:
-        return img, valid, dz
-    return img, valid
 
 
 def _fill_cracks(img: np.ndarray, dz: np.ndarray, valid: np.ndarray, rel_tol: float, tags: np.ndarray) -> None:
