@@ -76,4 +76,12 @@ robot:
   right_flexion_sign: 1.0
   close_above: 0.5           # hysteresis on the mean flexion fraction
   open_below: 0.35
-  loco_threshold_scale: 1.0  # commanded velocities are binned with the locomotion thresholds times this
+  loco_source: executed      # executed: the bins the controller executed at each step, recovered from the logged
+                             # action chunks through the controller's own blender (C++ ChunkBlender, its rules from
+                             # controller_config): what the robot's discrete locomotion interface was told, so a
+                             # replay walks the same path (the executed velocity is jerk-limited: thresholding it
+                             # delayed each bin ~0.4 s and turned a walk's on/off corrections near its goal into
+                             # full-speed runs, up to 50 % more steps) | command: bin the logged smoothed velocity
+                             # command with the thresholds below (logs without action chunks)
+  controller_config: config/controller.yaml   # the recorded controller's config (its chunk rules); repo-relative or absolute
+  loco_threshold_scale: 1.0  # command source: velocities are binned with the locomotion thresholds times this

@@ -56,8 +56,9 @@ def test_robot_alignment_against_truth(robot_run):
     n = min(len(ep), len(truth.t_s))
     assert abs(len(ep) - len(truth.t_s)) <= 1
     spec.validate_actions(ep.actions)
-    away = ~truth.near_transition[:n]
-    assert np.all(ep.actions[:n][away][:, spec.LOCOMOTION] == truth.bins[:n][away])
+    # the bins the controller executed (the logged chunks through its blender): exact at every step
+    assert np.array_equal(ep.actions[:n, spec.LOCOMOTION], truth.bins[:n])
+    assert ep.meta["loco_source"] == "executed"
     assert set(np.unique(ep.actions[:, 12])) == {-1.0, 0.0, 1.0}
     assert (ep.actions[:n, spec.GRIPPER] == truth.grippers[:n]).mean() > 0.95
     # Wrist poses = FK of the joint state in the base frame (pelvis yaw, z up).
@@ -122,3 +123,47 @@ def test_not_a_log(tmp_path):
     (tmp_path / "x.txt").write_text("hello")
     with pytest.raises(RobotLogError, match="no LCM log"):
         read_robot_log(tmp_path)
+
+
+def test_locomotion_from_the_smoothed_command_is_right_away_from_transitions(robot_run):
+    run, truth = robot_run
+    ep = align_robot_episode(run, fk=_fk(), config={"robot": {"loco_source": "command"}})
+    n = min(len(ep), len(truth.t_s))
+    away = ~truth.near_transition[:n]
+    assert np.all(ep.actions[:n][away][:, spec.LOCOMOTION] == truth.bins[:n][away])
+
+
+#: a walk's corrections near its goal: lateral bins on and off every step (half speed on average),
+#: then a short forward nudge of two steps
+PWM_SCRIPT = ((1.0, 0.0, 0.0, 0.0, 0, 0),) + ((0.05, 0.0, 0.2, 0.0, 0, 0), (0.05, 0.0, 0.0, 0.0, 0, 0)) * 8 + (
+    (0.5, 0.0, 0.0, 0.0, 0, 0), (0.1, 0.2, 0.0, 0.0, 0, 0), (1.0, 0.0, 0.0, 0.0, 0, 0))
+
+
+def test_executed_bins_keep_a_walks_on_off_corrections(tmp_path):
+    # The controller executes the chunks' bins; the velocity it sends the legs is jerk-limited, so
+    # thresholding that velocity merged 8 one-step lateral pulses into one long run (more steps than
+    # were executed: a replay side-stepped too far) and delayed every bin
+    log = tmp_path / "lcm.log"
+    truth = generate_robot_log(log, script=PWM_SCRIPT, loco_ramp_s=0.4)
+    ep = align_robot_episode(log, fk=_fk(), config={"robot": {"loco_source": "executed"}})
+    n = min(len(ep), len(truth.t_s))
+    assert np.array_equal(ep.actions[:n, spec.LOCOMOTION], truth.bins[:n])
+    bins = ep.actions[:, spec.LOCOMOTION]
+    assert (bins[:, 1] > 0).sum() == 8 and (bins[:, 0] > 0).sum() == 2
+    # the smoothed command: the pulses merge (and the two-step nudge, 0.1 s, never reaches a bin's speed)
+    old = align_robot_episode(log, fk=_fk(), config={"robot": {"loco_source": "command"}}).actions[:, spec.LOCOMOTION]
+    runs = np.flatnonzero(np.diff(np.r_[0, old[:, 1] > 0, 0]) != 0)
+    assert len(runs) // 2 < 8, "thresholding the smoothed command kept the pulses apart: the test shows nothing"
+
+
+def test_a_log_without_chunks_needs_the_command_source(tmp_path):
+    log = tmp_path / "lcm.log"
+    truth = generate_robot_log(log, chunks=False)
+    with pytest.raises(ValueError, match="loco_source: command"):
+        align_robot_episode(log, fk=_fk())
+    ep = align_robot_episode(log, fk=_fk(), config={"robot": {"loco_source": "command"}})
+    n = min(len(ep), len(truth.t_s))
+    away = ~truth.near_transition[:n]
+    assert np.all(ep.actions[:n][away][:, spec.LOCOMOTION] == truth.bins[:n][away])
+    with pytest.raises(ValueError, match="loco_source must be"):
+        align_robot_episode(log, fk=_fk(), config={"robot": {"loco_source": "velocity"}})

@@ -432,3 +432,24 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     assert replay["episodes"] == 1 and replay["reproduced"] == 1, replay
     assert replay["per_episode"][0]["stages"] == outcome["stages"]
     assert "replay check: 1/1" in r.stdout
+    # the labels are the locomotion bins the controller executed, so the replay walks the same path
+    # (thresholding the jerk-limited velocity instead left this episode's replay 6.6 cm off)
+    assert replay["per_episode"][0]["final_base_distance_m"] < 0.01, replay
+    # labels made by an older aligner are re-derived from the kept log when a build reuses the
+    # episode (nothing re-simulated), and the dataset is exported again
+    from egohumanoid.dataset.robot import ROBOT_LABELS_VERSION
+    assert ep.meta["labels_version"] == ROBOT_LABELS_VERSION
+    stale = AlignedEpisode.load(job / "aligned.npz")
+    stale.actions[:, spec.LOCOMOTION] = 0.0
+    stale.meta["labels_version"] = 1
+    stale.save(job / "aligned.npz")
+    r2 = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "dataset", "build", "--task", "pillow_placement",
+                         "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3", "--out", str(out)],
+                        capture_output=True, text=True, env=env, timeout=600)
+    assert r2.returncode == 0, r2.stdout[-3000:] + r2.stderr[-3000:]
+    again = AlignedEpisode.load(job / "aligned.npz")
+    np.testing.assert_array_equal(again.actions, ep.actions)
+    assert again.meta["labels_version"] == ROBOT_LABELS_VERSION and again.meta["stages"] == ep.meta["stages"]
+    import hashlib
+    manifest = json.loads((out / "pillow_placement" / "robot.export.json").read_text())
+    assert manifest["sha1"] == [hashlib.sha1((job / "aligned.npz").read_bytes()).hexdigest()]

@@ -275,7 +275,8 @@ def test_build_human_episode_end_to_end(tmp_path):
     with open_video(out.video_path, recording_t0_ns=0) as v:
         assert len(v) == len(ep) and next(v.frames([0])).shape == (224, 224, 3)
     assert (tmp_path / "raw" / f"{out.aligned_path.stem}.hdf5").exists()
-    assert set(out.seconds_per_stage) == {"generate", "align_actions", "align_view"}
+    assert set(out.seconds_per_stage) == {"generate", "align_actions", "align_view", "generate_cpu", "align_actions_cpu",
+                                          "align_view_cpu"}
 
 
 @pytest.mark.slow

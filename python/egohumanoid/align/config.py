@@ -72,6 +72,8 @@ class RobotConfig:
     close_above: float = 0.5        # flexion fraction thresholds (hysteresis)
     open_below: float = 0.35
     loco_threshold_scale: float = 1.0
+    loco_source: str = "executed"         # "executed" (the logged chunks through the controller's blender) or "command"
+    controller_config: str = "config/controller.yaml"   # the blender rules of the recorded controller (repo-relative)
 
 
 @dataclass(frozen=True)
@@ -105,6 +107,8 @@ class AlignConfig:
             raise ValueError(f"robot.base_frame must be 'gravity_aligned' or 'pelvis_link', got '{self.robot.base_frame}'")
         if self.robot.gripper_source not in ("state", "command"):
             raise ValueError(f"robot.gripper_source must be 'state' or 'command', got '{self.robot.gripper_source}'")
+        if self.robot.loco_source not in ("executed", "command"):
+            raise ValueError(f"robot.loco_source must be 'executed' or 'command', got '{self.robot.loco_source}'")
         if self.resample.downsample < 1:
             raise ValueError("resample.downsample must be >= 1")
 

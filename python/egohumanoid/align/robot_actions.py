@@ -5,14 +5,19 @@ state (KDL, the controller's), expressed in the action space's base frame (confi
 pelvis position, z up against gravity, x the pelvis's heading; :func:`frames.base_R_pelvis`), or
 for diagnostics in the pelvis link itself, smoothed like the human ones (Savitzky-Golay on
 translations, SO(3) tangent filter on rotations) and downsampled by 5 to 20 Hz. Locomotion bins
-come from the recorded locomotion commands, grippers from the hand joints' flexion (state or
-command), delta height from the pelvis height.
+are the ones the controller executed at each step (the logged action chunks run through the
+controller's own blender; or, with ``robot.loco_source: command``, the logged velocity command
+thresholded), grippers from the hand joints' flexion (state or command), delta height from the
+pelvis height.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from egohumanoid import spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import base_R_pelvis
@@ -63,6 +68,39 @@ def _hold(t_src: np.ndarray, values: np.ndarray, grid: np.ndarray, before: float
     return out
 
 
+def executed_bins(rec, t_steps_s: np.ndarray, controller_config) -> np.ndarray:
+    """(T, 3) locomotion bins the controller executed over each step starting at ``t_steps_s``: the
+    logged action chunks submitted, at their publish times, to the controller's own blender (the C++
+    ChunkBlender through the C ABI, with the rules of ``controller_config``), which drops the steps a
+    chunk's latency used up and switches the discrete dimensions within the blended overlap as the
+    controller does; zero where no plan covered the step (the controller holds)."""
+    from egohumanoid.native.actions import Blender, BlenderConfig
+
+    if len(rec.chunk_publish_us) == 0:
+        raise ValueError(f"{rec.path}: the log holds no action chunks, so the executed locomotion bins cannot be "
+                         "recovered: align it with robot.loco_source: command (config/align.yaml)")
+    blender = Blender(BlenderConfig.from_controller_yaml(controller_config))
+    order = np.argsort(rec.chunk_publish_us, kind="stable")
+    t_us = np.round(np.asarray(t_steps_s) * 1e6).astype(np.int64)
+    out = np.zeros((len(t_us), 3), np.float64)
+    loco = slice(spec.LOCOMOTION.start, spec.LOCOMOTION.stop)
+    k = 0
+    try:
+        for j, t in enumerate(t_us):
+            while k < len(order) and rec.chunk_publish_us[order[k]] <= t:
+                c = order[k]
+                blender.submit(rec.chunk_actions[c], seq=int(rec.chunk_seq[c]), t_obs_us=int(rec.chunk_obs_us[c]),
+                               t_now_us=int(max(rec.chunk_publish_us[c], rec.chunk_obs_us[c])),
+                               step_period_s=float(rec.chunk_step_s[c]))
+                k += 1
+            a = blender.next_action(int(t))
+            if a.available:
+                out[j] = a.action[loco]
+    finally:
+        blender.close()
+    return out
+
+
 def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     rate = cfg.resample.rate_hz
     step = cfg.resample.downsample
@@ -95,9 +133,14 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
 
     cmd = _hold(rec.loco_t_s, rec.loco[:, :3], grid)
     vel = window_mean(cmd, steps, step)
-    s = rc.loco_threshold_scale
-    lo = cfg.locomotion
-    bins = quantise(vel, (lo.vx_threshold_m_s * s, lo.vy_threshold_m_s * s, lo.yaw_threshold_rad_s * s))
+    if rc.loco_source == "executed":
+        from egohumanoid import paths
+        cc = Path(rc.controller_config)
+        bins = executed_bins(rec, grid[steps], cc if cc.is_absolute() else paths.REPO_ROOT / cc)
+    else:
+        s = rc.loco_threshold_scale
+        lo = cfg.locomotion
+        bins = quantise(vel, (lo.vx_threshold_m_s * s, lo.vy_threshold_m_s * s, lo.yaw_threshold_rad_s * s))
 
     if rc.gripper_source == "command":
         if len(rec.cmd_t_s) == 0:
@@ -118,5 +161,5 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
         source="robot", velocities=vel, grasp_signal=flex[steps], base_poses=base_poses,
         meta={"path": rec.path, "raw_samples": int(len(rec.state_t_s)), "grid_samples": int(n),
               "camera_frames": int(len(rec.camera_t_s)), "base_frame": rc.base_frame,
-              "gripper_source": rc.gripper_source,
+              "gripper_source": rc.gripper_source, "loco_source": rc.loco_source,
               "grasp_close_above": rc.close_above, "grasp_open_below": rc.open_below})

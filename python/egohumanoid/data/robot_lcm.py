@@ -39,6 +39,12 @@ class RobotRecording:
     camera_t_s: np.ndarray         # (F,) [s]
     camera_offsets: list = field(default_factory=list)   # file offsets of the camera events
     camera_channel: str = ""
+    # the action chunks the controller received (policy or teleoperator), in log order
+    chunk_seq: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    chunk_obs_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))      # observation time [us]
+    chunk_publish_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # publish time [us]
+    chunk_step_s: np.ndarray = field(default_factory=lambda: np.zeros(0))                # step period [s]
+    chunk_actions: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 18), np.float32))  # (C, steps, 18)
 
     def camera_frames(self, indices):
         """Yield RGB uint8 (H, W, 3) camera frames at ``indices``."""
@@ -58,6 +64,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     """Read robot state, locomotion and joint commands, and index the camera frames."""
     robot_state_t, locomotion_command_t = message_type("robot_state"), message_type("locomotion_command")
     joint_command_t, camera_image_t = message_type("joint_command"), message_type("camera_rgb")
+    action_chunk_t = message_type("action_chunk")
 
     log_path = find_log(path)
     events = [(off, ch, data) for off, ch, _, data in iter_events(log_path)]
@@ -68,6 +75,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     lo_t, lo = [], []
     jc_t, jc = [], []
     cam_t, cam_off = [], []
+    ch_meta, ch_act = [], []
     bad = 0
     for off, ch, data in events:
         try:
@@ -84,6 +92,12 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
             elif ch == names["camera_rgb"]:
                 m = camera_image_t.decode(data)
                 cam_t.append(m.timestamp_us); cam_off.append(off)
+            elif ch == names["action_chunk"]:
+                m = action_chunk_t.decode(data)
+                a = np.asarray(m.actions, np.float32)
+                if a.ndim != 2 or a.shape[1] != 18 or (ch_act and a.shape != ch_act[0].shape):
+                    raise ValueError(f"action chunk of shape {a.shape}")
+                ch_meta.append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, m.step_period_s)); ch_act.append(a)
         except ValueError:
             bad += 1
     if len(st_t) < 2:
@@ -112,5 +126,11 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
                          loco_t_s=lo_[0], loco=lo_[1], cmd_t_s=jc_[0], cmd_hand_q=jc_[1],
                          camera_t_s=cam_t_arr[corder] * US, camera_offsets=[cam_off[i] for i in corder],
                          camera_channel=names["camera_rgb"])
+    if ch_meta:
+        meta = np.asarray(ch_meta, dtype=np.float64)
+        rec.chunk_seq, rec.chunk_obs_us, rec.chunk_publish_us = (np.asarray([c[i] for c in ch_meta], np.int64)
+                                                                 for i in range(3))
+        rec.chunk_step_s = meta[:, 3]
+        rec.chunk_actions = np.stack(ch_act)
     rec.undecodable = bad  # type: ignore[attr-defined]
     return rec

@@ -1,6 +1,8 @@
 """Synthetic robot episode as an LCM log in the format ``egohumanoid run --record`` writes
 (robot_state_t 500 Hz, locomotion_command_t 500 Hz, joint_command_t 500 Hz, camera_image_t
-20 Hz rgb8), from known joint trajectories and commands, with the truth to test against."""
+20 Hz rgb8, and the 50-step action chunks a 20 Hz policy sent: each step's locomotion bins and
+grippers as the script gives them), from known joint trajectories and commands, with the truth
+to test against."""
 
 from __future__ import annotations
 
@@ -47,10 +49,16 @@ def _arm_q(t: np.ndarray) -> np.ndarray:
 
 
 def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: str = "", t0_us: int = 5_000_000,
-                       camera_size: tuple[int, int] = (32, 24), seed: int = 0) -> RobotTruth:
-    """Write the log to ``path`` and return the truth."""
+                       camera_size: tuple[int, int] = (32, 24), seed: int = 0, chunks: bool = True,
+                       loco_ramp_s: float = 0.0) -> RobotTruth:
+    """Write the log to ``path`` and return the truth (``chunks=False``: a log without action chunks,
+    as a recording of another teleoperation stack may be). ``loco_ramp_s`` > 0: the logged velocity
+    command ramps to each new target at the rate that takes a full bin that long (the controller's
+    jerk-limited smoother takes ~0.4 s to 0.2 m/s); the base moves with the ramped command."""
     import lcm
-    from egolcm import camera_image_t, joint_command_t, locomotion_command_t
+    from egolcm import action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t
+
+    from egohumanoid import spec
 
     rng = np.random.default_rng(seed)
     names = Channels(suffix).all()
@@ -59,6 +67,12 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
     t = np.arange(0.0, dur, 0.002)
     seg = np.clip(np.searchsorted(bounds, t, side="right") - 1, 0, len(script) - 1)
     cmd = np.array([s[1:4] for s in script])[seg]
+    if loco_ramp_s > 0:
+        rate = np.abs(np.array([0.2, 0.2, 0.3])) / loco_ramp_s * 0.002    # per 2 ms sample
+        ramped = np.zeros_like(cmd)
+        for n in range(1, len(t)):
+            ramped[n] = ramped[n - 1] + np.clip(cmd[n] - ramped[n - 1], -rate, rate)
+        cmd = ramped
     closed = np.array([s[4:6] for s in script], dtype=float)[seg]
     yaw = np.cumsum(cmd[:, 2]) * 0.002
     c, s_ = np.cos(yaw), np.sin(yaw)
@@ -100,6 +114,19 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
             jc.q = list(q[n]); jc.dq = [0.0] * 29; jc.kp = [0.0] * 29; jc.kd = [0.0] * 29
             jc.hand_q = list(hand_cmd[n]); jc.hand_kp = [1.5] * 14; jc.hand_kd = [0.2] * 14
             log.write_event(us + 20, names["joint_command"], jc.encode())
+            if n % 25 == 0 and chunks:
+                # the chunk a policy computed from this step's observation: the script's next 50 steps
+                rows = np.zeros((spec.CHUNK_LENGTH, spec.ACTION_DIM), np.float32)
+                step_seg = np.clip(np.searchsorted(bounds, t[n] + 0.05 * np.arange(spec.CHUNK_LENGTH) + 1e-9,
+                                                   side="right") - 1, 0, len(script) - 1)
+                rows[:, spec.LOCOMOTION] = np.sign(np.array([sc[1:4] for sc in script])[step_seg])
+                rows[:, spec.GRIPPER] = np.array([sc[4:6] for sc in script], dtype=np.float32)[step_seg]
+                ac = action_chunk_t()
+                ac.seq, ac.obs_timestamp_us, ac.publish_timestamp_us = n // 25, us, us
+                ac.step_period_s, ac.num_steps, ac.action_dim = 0.05, spec.CHUNK_LENGTH, spec.ACTION_DIM
+                ac.actions = rows.tolist()
+                ac.inference_ms, ac.policy = 0.0, "synthetic"
+                log.write_event(us + 30, names["action_chunk"], ac.encode())
             if n % 25 == 0:
                 w, h = camera_size
                 img = np.full((h, w, 3), (n // 25) % 256, dtype=np.uint8)
@@ -113,7 +140,8 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
         log.close()
     t_steps = t0_us * 1e-6 + np.arange(0.0, t[-1] + 1e-9, 0.05)
     rel = t_steps - t0_us * 1e-6
-    sseg = np.clip(np.searchsorted(bounds, rel, side="right") - 1, 0, len(script) - 1)
+    # a step starting on a segment boundary is the new segment's (1e-9: the boundaries' rounding)
+    sseg = np.clip(np.searchsorted(bounds, rel + 1e-9, side="right") - 1, 0, len(script) - 1)
     bins = np.sign(np.array([s[1:4] for s in script])[sseg]).astype(np.float32)
     grip = np.array([s[4:6] for s in script], dtype=np.float32)[sseg]
     near = np.zeros(len(rel), dtype=bool)

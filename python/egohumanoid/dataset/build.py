@@ -17,6 +17,7 @@ episodes changed.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import json
 import logging
@@ -150,6 +151,14 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     for kind, job in jobs:
         done = load_outcome(job.out_dir)
         if done is not None:
+            if kind == "robot" and plan.robot_fn == ROBOT_FN:
+                from egohumanoid.dataset.robot import refresh_labels
+                try:
+                    done = refresh_labels(done)
+                except (OSError, ValueError) as e:
+                    reports[job.task].errors.append({"episode": f"robot/{_name(job)}",
+                                                     "error": f"re-aligning its labels failed: {type(e).__name__}: {e}"})
+                    continue
             outcomes[job.task].append(done)
         else:
             todo.append((plan.robot_fn if kind == "robot" else plan.human_fn, job))
@@ -212,7 +221,9 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     out = Path(plan.out) / task / kind
     if not kept:
         return None
-    manifest = {"format": plan.fmt, "episodes": [str(o.aligned_path) for o in kept]}
+    # the episodes and their aligned files' contents: re-aligned labels are exported again
+    manifest = {"format": plan.fmt, "episodes": [str(o.aligned_path) for o in kept],
+                "sha1": [hashlib.sha1(Path(o.aligned_path).read_bytes()).hexdigest() for o in kept]}
     mpath = Path(plan.out) / task / f"{kind}.{EXPORT_MANIFEST}"
     if out.exists() and mpath.exists() and json.loads(mpath.read_text()) == manifest:
         return out

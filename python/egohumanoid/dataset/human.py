@@ -80,27 +80,31 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
         return _outcome(job, False, f"unknown depth '{job.depth}' (sim, file:DIR or moge)")
     out = Path(job.out_dir)
     times: dict[str, float] = {}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+
+    def done(stage: str, t: float, c: float) -> tuple[float, float]:
+        # wall and CPU seconds (the process's: its rendering threads included), as the robot job reports
+        times[stage], times[f"{stage}_cpu"] = time.perf_counter() - t, time.process_time() - c
+        return time.perf_counter(), time.process_time()
+
     try:
         ep = generate_human_episode(job.task, job.style, job.trial_seed, out / "raw", HumanEpisodeConfig())
     except (ValueError, FileNotFoundError) as e:
         return _outcome(job, False, f"bad input: {e}")
-    times["generate"] = time.perf_counter() - t0
+    t1, c1 = done("generate", t0, c0)
     try:
         stages = dict(ep.trial["stages"])
         if not ep.ok:
             return _outcome(job, False, f"the human failed the task: {ep.reason}", stages=stages,
                             seconds_per_stage=times)
-        t1 = time.perf_counter()
         aligned = align_human_episode(ep.hdf5, video=ep.video)
-        times["align_actions"] = time.perf_counter() - t1
+        t2, c2 = done("align_actions", t1, c1)
         aligned.meta.update({"task": job.task, "style": job.style, "family": ep.info["family"],
                              "trial_seed": int(job.trial_seed), "instruction": default_config().task(job.task).instruction,
                              "scene": str(ep.scene_path), "height_m": ep.info["height_m"], "stages": stages})
-        t2 = time.perf_counter()
         video = out / "views" / f"{ep.name}.mp4"
         n = view_align_episode(ep, aligned, job.depth, video)
-        times["align_view"] = time.perf_counter() - t2
+        done("align_view", t2, c2)
         if n != len(aligned):
             return _outcome(job, False, f"view alignment wrote {n} frames for {len(aligned)} steps", stages=stages,
                             seconds_per_stage=times)

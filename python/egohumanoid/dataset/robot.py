@@ -211,7 +211,8 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     ep.meta.update({"task": job.task, "style": style, "tier": job.tier, "trial_seed": job.trial_seed,
                     "scene": str(scene), "stages": stages, "referee_max_error_m": float(check["max_error_m"]),
                     "stage_times_s": result.as_dict()["stage_times_s"],
-                    "instruction": default_config().task(job.task).instruction})
+                    "instruction": default_config().task(job.task).instruction,
+                    "labels_version": ROBOT_LABELS_VERSION})
     aligned = out / "aligned.npz"
     ep.save(out / ".aligned.tmp.npz")
     (out / ".aligned.tmp.npz").replace(aligned)
@@ -228,6 +229,44 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
 
 
 REPLAY_FILE = "replay.json"
+#: Version of a robot episode's labels (aligned.npz meta ``labels_version``). A kept episode aligned
+#: by an older version is re-aligned from its run's LCM log when a build reuses it (nothing is
+#: re-simulated). 2: the locomotion bins the controller executed (align.yaml ``robot.loco_source``).
+ROBOT_LABELS_VERSION = 2
+#: What a robot episode's aligned meta carries beside the aligner's own keys.
+_EPISODE_META = ("task", "style", "tier", "trial_seed", "scene", "stages", "referee_max_error_m", "stage_times_s",
+                 "instruction")
+
+
+def refresh_labels(outcome: EpisodeOutcome) -> EpisodeOutcome:
+    """``outcome``, its aligned actions re-derived from its run's log by today's aligner when they were
+    made by an older labels version (same steps and trim point; the step video is rewritten only if
+    the frames changed). Failed episodes and current ones are returned as they are."""
+    from egohumanoid.align.actions import align_robot_episode
+    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.data.robot_lcm import read_robot_log
+
+    if outcome.kind != "robot" or not outcome.ok or outcome.aligned_path is None:
+        return outcome
+    path = Path(outcome.aligned_path)
+    old = AlignedEpisode.load(path)
+    if old.meta.get("labels_version") == ROBOT_LABELS_VERSION:
+        return outcome
+    run_dir = path.parent / "run"
+    if not (run_dir / "lcm.log").exists():
+        raise FileNotFoundError(f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
+                                f"{ROBOT_LABELS_VERSION}) and its log {run_dir / 'lcm.log'} is gone: delete the episode "
+                                "directory to record it again")
+    ep = trim(align_robot_episode(run_dir), float(old.timestamps_s[-1]) + 1e-6)
+    if len(ep) != len(old):
+        raise ValueError(f"{path}: re-aligned to {len(ep)} steps, was {len(old)}")
+    ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
+    ep.meta["labels_version"] = ROBOT_LABELS_VERSION
+    ep.save(path.with_name(".aligned.tmp.npz"))
+    path.with_name(".aligned.tmp.npz").replace(path)
+    if not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
+        write_step_video(read_robot_log(run_dir), ep, Path(outcome.video_path))
+    return outcome
 
 
 def replay_robot_episode(out_dir: Path) -> dict:
