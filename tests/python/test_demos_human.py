@@ -290,3 +290,26 @@ def test_action_transfer_on_one_episode(trash, aligned, tmp_path):
     assert r["yaw_rms_rad"] < tol.yaw_rms_rad and r["wrist_carry_rms_m"] < tol.wrist_carry_rms_m, r
     assert r["human_path_m"] > 1.0
     assert math.isfinite(r["wrist_rms_m"])
+
+
+def test_transfer_report_picks_kept_dataset_episodes_spread_over_seeds(tmp_path):
+    from egohumanoid.dataset.jobs import EpisodeOutcome
+    from egohumanoid.demos.human_transfer import TransferTolerances, dataset_picks, within
+
+    root = tmp_path / "pillow_placement" / "episodes" / "human"
+    for seed in range(50000, 50010):
+        d = root / f"bedroom_oak-{seed}"
+        d.mkdir(parents=True)
+        EpisodeOutcome(kind="human", task="pillow_placement", style="bedroom_oak", trial_seed=seed, ok=seed != 50004,
+                       aligned_path=d / "a.npz").save(d)
+    (root / "torn").mkdir()                                    # an episode still running: no outcome yet
+    picks = dataset_picks(tmp_path, "pillow_placement", 3)
+    assert [p[1] for p in picks] == [50000, 50005, 50009]      # kept ones only, first, middle and last
+    assert len(dataset_picks(tmp_path, "pillow_placement", 50)) == 9
+    with pytest.raises(ValueError, match="no kept human episodes"):
+        dataset_picks(tmp_path, "trash_disposal", 3)
+    tol = TransferTolerances()
+    ok = within({"base_rms_m": tol.base_rms_m, "base_final_m": 0.0, "yaw_rms_rad": 0.0, "wrist_carry_rms_m": 0.0})
+    assert all(ok.values())
+    assert not within({"base_rms_m": 0.0, "base_final_m": 0.0, "yaw_rms_rad": 0.0,
+                       "wrist_carry_rms_m": tol.wrist_carry_rms_m + 1e-3})["wrist_carry_rms"]

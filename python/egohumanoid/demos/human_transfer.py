@@ -29,7 +29,7 @@ import math
 import os
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -196,30 +196,62 @@ def true_base(ep, aligned) -> np.ndarray:
     return np.stack([pel[:, 0], pel[:, 1], yaw], axis=1)
 
 
+def dataset_picks(dataset: Path, task: str, episodes: int) -> list[tuple[str, int, Path]]:
+    """``episodes`` kept human episodes of ``task`` in a ``dataset build`` output, spread evenly over
+    their trial seeds: (style, trial seed, aligned .npz)."""
+    from egohumanoid.dataset.jobs import load_outcome
+
+    root = Path(dataset) / task / "episodes" / "human"
+    kept = sorted((o for o in (load_outcome(d) for d in sorted(root.glob("*")) if d.is_dir())
+                   if o is not None and o.ok), key=lambda o: o.trial_seed)
+    if not kept:
+        raise ValueError(f"{root}: no kept human episodes (build them with egohumanoid dataset build)")
+    idx = np.unique(np.linspace(0, len(kept) - 1, min(episodes, len(kept))).round().astype(int))
+    return [(kept[i].style, int(kept[i].trial_seed), Path(kept[i].aligned_path)) for i in idx]
+
+
+def within(action: dict, tol: TransferTolerances = TransferTolerances()) -> dict:
+    """Which tolerances one replay meets (see TransferTolerances)."""
+    return {"base_rms": action["base_rms_m"] <= tol.base_rms_m, "base_final": action["base_final_m"] <= tol.base_final_m,
+            "yaw_rms": action["yaw_rms_rad"] <= tol.yaw_rms_rad,
+            "wrist_carry_rms": action["wrist_carry_rms_m"] <= tol.wrist_carry_rms_m}
+
+
 def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, replay: bool = True,
-                    align_overrides: dict | None = None) -> dict:
+                    align_overrides: dict | None = None, dataset: Path | None = None) -> dict:
     """Both checks on human episodes with trial seeds 0..episodes-1 (the task's non-held-out styles in
-    turn, lab first); failed human episodes are counted and skipped. ``align_overrides``: a nested
-    dict on config/align.yaml (e.g. {"locomotion": {"discretisation": "threshold"}})."""
+    turn, lab first), or with ``dataset`` on ``episodes`` of a built dataset's kept human episodes
+    (regenerated from their task, style and seed; ``matches_dataset`` says whether the regenerated
+    aligned actions equal the dataset's); failed human episodes are counted and skipped.
+    ``align_overrides``: a nested dict on config/align.yaml (e.g. {"locomotion": {"discretisation":
+    "threshold"}})."""
     from egohumanoid.align import align_human_episode
+    from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
     from egohumanoid.tasks.config import default_config
 
-    fam = default_config().family(task)
-    styles = (fam.lab,) + fam.styles("generalized")
+    if dataset is not None:
+        picks = dataset_picks(dataset, task, episodes)
+    else:
+        fam = default_config().family(task)
+        styles = (fam.lab,) + fam.styles("generalized")
+        picks = [(styles[seed % len(styles)], seed, None) for seed in range(episodes)]
     rows = []
-    for seed in range(episodes):
-        style = styles[seed % len(styles)]
-        ep = generate_human_episode(task, style, seed, out / f"{seed:03d}", HumanEpisodeConfig())
+    for style, seed, built in picks:
+        work = out / (f"{style}-{seed}" if built is not None else f"{seed:03d}")
+        ep = generate_human_episode(task, style, seed, work, HumanEpisodeConfig())
         row = {"style": style, "trial_seed": seed, "human_ok": ep.ok, "reason": ep.reason}
         try:
             if ep.ok:
                 aligned = align_human_episode(ep.hdf5, video=ep.video, config=align_overrides)
+                if built is not None:
+                    row["matches_dataset"] = bool(np.array_equal(aligned.actions, AlignedEpisode.load(built).actions))
                 row["view"] = view_transfer(ep, aligned, view_frames)
                 if replay:
                     carry = ep.trial["stage_times_s"][next(iter(ep.trial["stages"]))]
-                    row["action"] = action_transfer(aligned, ep.scene_path, out / f"{seed:03d}" / "replay", carry,
+                    row["action"] = action_transfer(aligned, ep.scene_path, work / "replay", carry,
                                                     true_base(ep, aligned))
+                    row["action"]["within"] = within(row["action"])
         finally:
             ep.close()
         rows.append(row)
@@ -235,6 +267,11 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
                 summary[f"sources_{k}"] = float(np.mean([r["action"]["sources"][k] for r in ok]))
             summary["replay_stage1_rate"] = float(np.mean([r["action"]["replay_stage1"] for r in ok]))
             summary["replay_success_rate"] = float(np.mean([r["action"]["replay_success"] for r in ok]))
+            summary["within_tolerance_rate"] = {k: float(np.mean([r["action"]["within"][k] for r in ok]))
+                                                for k in ok[0]["action"]["within"]}
+            summary["tolerances"] = asdict(TransferTolerances())
+        if dataset is not None:
+            summary["matches_dataset"] = int(sum(r.get("matches_dataset", False) for r in ok))
     return {"summary": summary, "episodes": rows}
 
 
@@ -275,8 +312,10 @@ def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_transfer", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--task", required=True, help="a task, or several comma-separated")
+    p.add_argument("--task", required=True, help="a task, several comma-separated, or all")
     p.add_argument("--episodes", type=int, default=5)
+    p.add_argument("--dataset", type=Path, default=None, help="check --episodes of this `dataset build` output's "
+                   "kept human episodes (spread over their seeds) instead of generating seeds 0..N-1")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--view-frames", type=int, default=8)
     p.add_argument("--no-replay", action="store_true", help="view transfer only (no robot runs)")
@@ -289,10 +328,21 @@ def main(argv: list[str] | None = None) -> int:
         print(picture(args.task.split(","), args.picture, args.out))
         return 0
     overrides = {"locomotion": {"discretisation": args.discretisation}} if args.discretisation else None
-    tasks = [t for t in args.task.split(",") if t]
+    from egohumanoid.tasks.config import TASKS, ConfigError, check_task
+    tasks = list(TASKS) if args.task == "all" else [t for t in args.task.split(",") if t]
+    try:
+        for t in tasks:
+            check_task(t)
+    except ConfigError as e:
+        p.error(str(e))
     for task in tasks:
         out = args.out / task if len(tasks) > 1 else args.out
-        rep = transfer_report(task, args.episodes, out, args.view_frames, not args.no_replay, overrides)
+        try:
+            rep = transfer_report(task, args.episodes, out, args.view_frames, not args.no_replay, overrides,
+                                  dataset=args.dataset)
+        except ValueError as e:
+            print(f"human_transfer: {task}: {e}", file=sys.stderr)
+            return 2
         out.mkdir(parents=True, exist_ok=True)
         (out / "transfer_report.json").write_text(json.dumps(rep, indent=1))
         print(json.dumps(rep["summary"]))
