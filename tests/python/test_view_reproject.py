@@ -41,15 +41,15 @@ def _random_move(rng, scale):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_native_splat_equals_the_numpy_reference_bit_for_bit(seed, backend):
-    # a head camera's 640x360 into a 224x224 robot camera (decimated, or supersampled when the
+    # a head camera into a 224x224 robot camera (decimated, or supersampled when the
     # move magnifies), random depth with invalid, NaN and behind-the-camera points, moves that
     # push points out of the image: image, mask and depth identical
     if backend != "native":
         pytest.skip("compares the native backend against numpy")
     rng = np.random.default_rng(seed)
-    h, w = 360, 640
-    K_src = np.array([[311.8, 0.0, 319.5], [0.0, 311.8, 179.5], [0.0, 0.0, 1.0]])
-    f = 194.0 * (1 + seed % 3)              # x2 and x3: a zoom that needs supersampling
+    h, w = 180, 320                         # a head camera's 640x360 at half size (the test's time)
+    K_src = np.array([[155.9, 0.0, 159.5], [0.0, 155.9, 89.5], [0.0, 0.0, 1.0]])
+    f = 97.0 * (0.5, 1.0, 2.0)[seed % 3]     # coarser (decimated), equal, and a zoom that needs supersampling
     K_dst = np.array([[f, 0.0, 111.5], [0.0, f, 111.5], [0.0, 0.0, 1.0]])
     rgb = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
     depth = rng.uniform(0.2, 4.0, (h, w)).astype(np.float32)
