@@ -453,3 +453,26 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     import hashlib
     manifest = json.loads((out / "pillow_placement" / "robot.export.json").read_text())
     assert manifest["sha1"] == [hashlib.sha1((job / "aligned.npz").read_bytes()).hexdigest()]
+
+
+def test_dataset_status_counts_kept_left_and_time(tmp_path, capsys):
+    from egohumanoid.cli import main as cli_main
+    from egohumanoid.dataset.jobs import EpisodeOutcome
+    from egohumanoid.dataset.status_cli import status
+
+    root = tmp_path / "toy_transfer" / "episodes"
+    for i in range(4):
+        d = root / "robot" / f"proficient-{i}"
+        d.mkdir(parents=True)
+        EpisodeOutcome(kind="robot", task="toy_transfer", style="lab_stand", trial_seed=i, ok=i != 3, frames=100,
+                       reason=None if i != 3 else "stage place failed: timeout", tier="proficient",
+                       seconds_per_stage={"generate": 50.0, "generate_cpu": 40.0, "score": 5.0}).save(d)
+    (root / "robot" / "mixed-4").mkdir()                    # started, not finished
+    r = status(tmp_path, {"robot": 10, "human": 150}, cores=2)["tasks"]["toy_transfer"]["robot"]
+    assert (r["finished"], r["kept"], r["kept_out"], r["unfinished"], r["frames"], r["left"]) == (4, 3, 1, 1, 300, 6)
+    assert r["cpu_s_per_episode"] == pytest.approx(45.0)      # CPU where measured, wall where not
+    assert r["hours_left_on_cores"] == pytest.approx(6 * 45.0 / 2 / 3600)
+    assert r["reasons"] == {"stage place failed: timeout": 1}
+    assert cli_main(["dataset", "status", str(tmp_path), "--robot-episodes", "10"]) == 0
+    assert "toy_transfer" in capsys.readouterr().out
+    assert cli_main(["dataset", "status", str(tmp_path / "nowhere")]) == 2
