@@ -33,3 +33,8 @@ tiers:
 # Per-step bounds the perturbed commands keep below (a fraction of config/controller.yaml chunk.max_*,
 # which rejects whole chunks beyond them): faster rows are spread over more steps.
 rate_margin: 0.9
+# A demonstration's time limit is the task's eval time limit (config/tasks.yaml) times this: a slow
+# operator is still demonstrating (with the eval limit, the mixed tier's Toy Transfer and Cart
+# Stowing episodes ran out of time in their last stage about every other time, all of them
+# otherwise on their way to success). Stages that fail still fail the episode.
+episode_time_limit_factor: 1.5

@@ -476,3 +476,19 @@ def test_dataset_status_counts_kept_left_and_time(tmp_path, capsys):
     assert cli_main(["dataset", "status", str(tmp_path), "--robot-episodes", "10"]) == 0
     assert "toy_transfer" in capsys.readouterr().out
     assert cli_main(["dataset", "status", str(tmp_path / "nowhere")]) == 2
+
+
+def test_demonstrations_get_longer_than_an_eval_trial(tmp_path):
+    from egohumanoid.dataset.robot import time_limit_s
+    from egohumanoid.demos.teleop import load_teleop_config
+    from egohumanoid.tasks.config import default_config
+
+    f = load_teleop_config().episode_time_limit_factor
+    assert f >= 1.0
+    assert time_limit_s("toy_transfer") == pytest.approx(default_config().task("toy_transfer").time_limit_s * f)
+    from egohumanoid.config import ConfigError
+    bad = (Path(__file__).parents[2] / "config" / "teleop.yaml").read_text().replace(
+        "episode_time_limit_factor: 1.5", "episode_time_limit_factor: 0.5")
+    (tmp_path / "teleop.yaml").write_text(bad)
+    with pytest.raises(ConfigError, match="episode_time_limit_factor must be a number >= 1"):
+        load_teleop_config(str(tmp_path / "teleop.yaml"))

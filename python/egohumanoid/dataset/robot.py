@@ -62,8 +62,12 @@ class _Stages:
 
 
 def time_limit_s(task: str) -> float:
+    """A demonstration's time limit: the task's (an eval trial's, config/tasks.yaml) times the
+    teleoperator's ``episode_time_limit_factor`` (config/teleop.yaml): an operator slower than a
+    policy is allowed is still demonstrating, and the mixed tier took 59.5-60+ s of Toy Transfer's 60."""
+    from egohumanoid.demos.teleop import load_teleop_config
     from egohumanoid.tasks.config import default_config
-    return float(default_config().task(task).time_limit_s)
+    return float(default_config().task(task).time_limit_s) * load_teleop_config().episode_time_limit_factor
 
 
 #: The recorded run goes on this long after the last stage, so the episode can be cut ``TAIL_S`` after

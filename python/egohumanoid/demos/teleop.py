@@ -60,6 +60,7 @@ class Tier:
 class TeleopConfig:
     tiers: dict
     rate_margin: float = 0.9
+    episode_time_limit_factor: float = 1.5    # a demonstration's time limit: the task's (eval) limit times this
 
 
 @lru_cache(maxsize=4)
@@ -70,11 +71,14 @@ def load_teleop_config(path: str | None = None) -> TeleopConfig:
     if not tiers:
         raise ConfigError(f"{p}: no operator tiers under 'tiers:'")
     margin = data.pop("rate_margin", 0.9)
+    factor = data.pop("episode_time_limit_factor", 1.5)
     if data:
-        raise ConfigError(f"{p}: unknown keys {sorted(data)} (known: tiers, rate_margin)")
+        raise ConfigError(f"{p}: unknown keys {sorted(data)} (known: tiers, rate_margin, episode_time_limit_factor)")
     if not 0 < float(margin) <= 1:
         raise ConfigError(f"{p}: rate_margin must be in (0, 1], got {margin}")
-    return TeleopConfig(tiers=tiers, rate_margin=float(margin))
+    if not (isinstance(factor, (int, float)) and float(factor) >= 1.0):
+        raise ConfigError(f"{p}: episode_time_limit_factor must be a number >= 1, got {factor!r}")
+    return TeleopConfig(tiers=tiers, rate_margin=float(margin), episode_time_limit_factor=float(factor))
 
 
 def get_tier(name: str, cfg: TeleopConfig | None = None) -> Tier:
