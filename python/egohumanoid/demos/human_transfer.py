@@ -199,15 +199,20 @@ def true_base(ep, aligned) -> np.ndarray:
 def dataset_picks(dataset: Path, task: str, episodes: int) -> list[tuple[str, int, Path]]:
     """``episodes`` kept human episodes of ``task`` in a ``dataset build`` output, spread evenly over
     their trial seeds: (style, trial seed, aligned .npz)."""
-    from egohumanoid.dataset.jobs import load_outcome
-
     root = Path(dataset) / task / "episodes" / "human"
-    kept = sorted((o for o in (load_outcome(d) for d in sorted(root.glob("*")) if d.is_dir())
-                   if o is not None and o.ok), key=lambda o: o.trial_seed)
+    kept = []
+    for f in sorted(root.glob("*/outcome.json")):     # the build's marker of a finished episode (dataset/jobs.py)
+        try:
+            o = json.loads(f.read_text())
+            if o.get("ok") and o.get("kind") == "human":
+                kept.append((str(o["style"]), int(o["trial_seed"]), Path(o["aligned_path"])))
+        except (ValueError, KeyError, TypeError):
+            continue                                   # a torn or foreign file: not a kept episode
+    kept.sort(key=lambda k: k[1])
     if not kept:
         raise ValueError(f"{root}: no kept human episodes (build them with egohumanoid dataset build)")
     idx = np.unique(np.linspace(0, len(kept) - 1, min(episodes, len(kept))).round().astype(int))
-    return [(kept[i].style, int(kept[i].trial_seed), Path(kept[i].aligned_path)) for i in idx]
+    return [kept[i] for i in idx]
 
 
 def within(action: dict, tol: TransferTolerances = TransferTolerances()) -> dict:
