@@ -443,10 +443,10 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     stale.actions[:, spec.LOCOMOTION] = 0.0
     stale.meta["labels_version"] = 1
     stale.save(job / "aligned.npz")
-    r2 = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "dataset", "build", "--task", "pillow_placement",
-                         "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3", "--out", str(out)],
-                        capture_output=True, text=True, env=env, timeout=600)
-    assert r2.returncode == 0, r2.stdout[-3000:] + r2.stderr[-3000:]
+    from egohumanoid.dataset.build import BuildPlan, build
+    rep = build(BuildPlan(tasks=["pillow_placement"], robot_episodes=1, human_episodes=0, seed=3, out=out,
+                          plot=False))["pillow_placement"]
+    assert not rep.errors and rep.ok["robot"] == 1, rep.as_dict()
     again = AlignedEpisode.load(job / "aligned.npz")
     np.testing.assert_array_equal(again.actions, ep.actions)
     assert again.meta["labels_version"] == ROBOT_LABELS_VERSION and again.meta["stages"] == ep.meta["stages"]
