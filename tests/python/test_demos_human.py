@@ -4,6 +4,7 @@ in its ego video, held-out styles refused, and the action / view transfer checks
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import h5py
@@ -28,7 +29,8 @@ SMALL = HumanEpisodeConfig(width_px=320, height_px=180, fps=15.0, noise=TrackerN
 
 @pytest.fixture(scope="module")
 def trash(tmp_path_factory):
-    ep = generate_human_episode("trash_disposal", "lab_bin", 0, tmp_path_factory.mktemp("human"), SMALL)
+    ep = generate_human_episode("trash_disposal", "lab_bin", 0, tmp_path_factory.mktemp("human"),
+                                dataclasses.replace(SMALL, keep_depth=True))
     yield ep
     ep.close()
 
@@ -211,10 +213,20 @@ def test_a_render_does_not_depend_on_the_one_before(trash):
 
 
 def test_depth_alone_is_the_depth_rendered_with_the_colour(trash):
-    # the view alignment renders only the depth (its colour comes from the video)
-    ids = [3, len(trash.record.frame_t) // 2]
-    np.testing.assert_array_equal(trash.depth_frames(ids), trash.render_frames(ids, depth=True)[1])
-    assert (trash.depth_frames(ids[:1]) > 0).mean() > 0.5
+    """The view alignment's depth (kept from the video's colour pass: keep_depth) and the depth read
+    back beside a colour render are, bit for bit, MuJoCo's own depth-mode render of that frame."""
+    ids = [3, len(trash.record.frame_t) // 2, len(trash.record.frame_t) - 1]
+    assert trash.depth_cache is not None
+    fb, fh, _ = trash.scene.joints_at(trash.motion, trash.record.frame_t[ids])
+    own = []
+    for j, i in enumerate(ids):                         # Renderer.enable_depth_rendering: a second pass
+        trash.scene.pose_avatar(fb[j], fh[j])
+        own.append(trash.scene.render_depth(trash.record.frame_qpos[i], trash.cam_T[i], trash.info["fovy_deg"],
+                                            tuple(trash.info["video_hw"])))
+    np.testing.assert_array_equal(trash.depth_frames(ids), np.stack(own))
+    np.testing.assert_array_equal(trash.render_frames(ids, depth=True)[1], np.stack(own))
+    assert (own[0] > 0).mean() > 0.5
+    assert not [p for p in trash.hdf5.parent.iterdir() if "depth" in p.name]    # the cache leaves no file
 
 
 def test_held_out_styles_are_refused(tmp_path):

@@ -88,7 +88,8 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
         return time.perf_counter(), time.process_time()
 
     try:
-        ep = generate_human_episode(job.task, job.style, job.trial_seed, out / "raw", HumanEpisodeConfig())
+        ep = generate_human_episode(job.task, job.style, job.trial_seed, out / "raw",
+                                    HumanEpisodeConfig(keep_depth=job.depth == "sim"))
     except (ValueError, FileNotFoundError) as e:
         return _outcome(job, False, f"bad input: {e}")
     t1, c1 = done("generate", t0, c0)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -38,6 +39,9 @@ class HumanEpisodeConfig:
     gait: GaitConfig = field(default_factory=GaitConfig)
     noise: TrackerNoise = field(default_factory=TrackerNoise)
     video: bool = True
+    # also keep each video frame's z-depth, read back from the colour pass (a temporary file in the
+    # output folder, gone at close()): the view alignment's depth then costs no second render
+    keep_depth: bool = False
 
 
 def check_style(task: str, style: str) -> str:
@@ -86,8 +90,10 @@ class HumanEpisode:
     record: object                  # SimRecord
     cam_T: np.ndarray               # (F, 4, 4) head-camera poses at the frames (world = task frame)
     start: np.ndarray               # the human's start (x, y, yaw) in the task frame
+    depth_cache: np.ndarray | None = None   # (F, H, W) z-depth of every video frame (keep_depth)
 
     def close(self) -> None:
+        self.depth_cache = None             # its temporary file is deleted with the last reference
         self.scene.close()
 
     def pitch_down_rad(self, frame_ids) -> np.ndarray:
@@ -113,6 +119,8 @@ class HumanEpisode:
         forearms and hands included: what ``render_frames(ids, depth=True)[1]`` gives, without
         rendering the colour (the view alignment takes it from the episode's video)."""
         ids = np.asarray(frame_ids, int)
+        if self.depth_cache is not None:
+            return np.array(self.depth_cache[ids])
         hw = tuple(self.info["video_hw"])
         fb, fh, _ = self.scene.joints_at(self.motion, self.record.frame_t[ids])
         dep = np.zeros((len(ids), *hw), np.float32)
@@ -171,12 +179,21 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
     noise_info = write_episode_hdf5(h5, t, t0, body, hands, post.heading, post.ee_world, cfg.noise, rng)
     fb, fh, fpost = scene.joints_at(motion, rec.frame_t)
     cam_T = motion.head_camera(rec.frame_t, fb, fpost.heading, fpost.lean, math.radians(cfg.pitch_down_deg))
-    video = None
+    video = depth = None
     if cfg.video:
+        hw = (cfg.height_px, cfg.width_px)
+        if cfg.keep_depth:
+            depth = np.memmap(tempfile.TemporaryFile(dir=out, prefix=f".{name}.depth."), np.float32, "w+",
+                              shape=(len(rec.frame_t), *hw))
+
         def frames():
             for i in range(len(rec.frame_t)):
                 scene.pose_avatar(fb[i], fh[i])
-                yield scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, (cfg.height_px, cfg.width_px))
+                if depth is None:
+                    yield scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw)
+                else:
+                    rgb, depth[i] = scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw, depth=True)
+                    yield rgb
         video = out / f"{name}.mp4"
         write_video(video, frames(), cfg.fps, t0, rec.frame_t)
     ok = bool(res.success)
@@ -188,7 +205,7 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
             "gait": asdict(cfg.gait), "ok": ok, "reason": reason, "trial": res.as_dict()}
     (out / f"{name}.json").write_text(json.dumps(info, indent=1, default=float))
     return HumanEpisode(name, h5, video, scene_path, ok, reason, res.as_dict(), info, scene, motion, rec, cam_T,
-                        np.asarray(scene.meta["robot_start"], float))
+                        np.asarray(scene.meta["robot_start"], float), depth)
 
 
 def main(argv: list[str] | None = None) -> int:

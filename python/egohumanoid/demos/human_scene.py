@@ -309,7 +309,7 @@ class HumanScene:
         rgb = r.render().copy()
         if not depth:
             return rgb
-        return rgb, self._depth(r)
+        return rgb, self._depth_of_last_render(r)
 
     def render_depth(self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float,
                      hw: tuple[int, int]) -> np.ndarray:
@@ -346,6 +346,21 @@ class HumanScene:
             z = r.render().astype(np.float32)
         finally:
             r.disable_depth_rendering()
+        z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
+        return z
+
+    def _depth_of_last_render(self, r: mujoco.Renderer) -> np.ndarray:
+        """The z-depth [m] of the pass ``r.render()`` just drew (its depth buffer, read back and made
+        metric as ``Renderer`` does in depth mode): bit for bit ``_depth``'s second pass, at the cost
+        of a read-back instead of a render (tests/python/test_demos_human.py compares the two)."""
+        m = self.model
+        raw = np.empty((r.height, r.width), np.float32)
+        mujoco.mjr_readPixels(None, raw, r._rect, r._mjr_context)    # reversed z (mjDEPTH_ZEROFAR), bottom row first
+        near = np.float32(m.vis.map.znear * m.stat.extent)
+        far = np.float32(m.vis.map.zfar * m.stat.extent)
+        c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
+        z = (d / (raw[::-1].astype(np.float64) + c)).astype(np.float32)
         z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
         return z
 
