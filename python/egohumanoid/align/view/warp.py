@@ -24,8 +24,9 @@ axis (640 -> 320 columns here), which halves the work for ~0.5 dB of PSNR on the
 Speed: all per-pixel constants are cached: the rays and work buffers per source grid (size,
 K_src), the rays rotated and projected per geometry; the hot path is ~30 in-place numpy passes plus one ``np.minimum.at``:
 about 1.7 ms per 640x360 frame on one core of the development machine (> 500 frames/s). A head
-camera moves every frame (a new ``T``): the cached rays make such a frame 35 % cheaper (10.6 ->
-6.9 CPU-ms, 640x360 -> 224x224, a new T each frame, at load ~9).
+camera moves every frame (a new ``T``): with the cached float32 rays its geometry is one sgemm,
+and such a frame costs 2.7 CPU-ms against 9.7 with the rays rebuilt per frame (640x360 -> 224x224,
+``bench view`` ``reproject_cpu_ms_moving_camera[_uncached_rays]``, at load ~6).
 
 Conventions (see ``camera.py``): OpenCV camera frames, z-depth [m] with 0 or non-finite meaning
 invalid, integer pixel centres.
@@ -63,7 +64,9 @@ class _Source:
     def __init__(self, h, w, K_src):
         u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
         pix = np.stack([u.ravel(), v.ravel(), np.ones(h * w)])
-        self.rays = np.linalg.solve(K_src, pix)
+        # float32: a geometry is then one sgemm, 5x cheaper than the float64 product and its casts
+        # (a head camera needs one per frame); 1e-7 relative, far below a pixel
+        self.rays = np.linalg.solve(K_src, pix).astype(np.float32)
         # The key's alpha byte carries the sample's source position mod 16 ((u & 15) << 4 | v & 15),
         # so the crack filler can tell a sampling gap between neighbouring samples from a pixel
         # that lacks a source (invalid depth, disocclusion), which must stay a hole.
@@ -110,12 +113,13 @@ class _Geometry:
     def __init__(self, h, w, K_src, T, K_dst, oh, ow):
         _check_geometry(K_src, T, K_dst, (oh, ow))
         self.src = _source(h, w, K_src)
-        G = K_dst @ T[:3, :3] @ self.src.rays
+        M = K_dst @ T[:3, :3]
         k = K_dst @ T[:3, 3]
         off = 0.5 + _OFFSET
-        G[:2] += off * G[2]
+        M[:2] += off * M[2]
         k[:2] += off * k[2]
-        self.G = [np.ascontiguousarray(g, dtype=np.float32) for g in G]
+        G = M.astype(np.float32) @ self.src.rays          # (3, n) C-contiguous: its rows are too
+        self.G = [G[0], G[1], G[2]]
         self.k = [np.float32(x) for x in k]
 
 
