@@ -293,17 +293,42 @@ def test_v3_layout_and_verification(tmp_path, monkeypatch):
         v3.verify_lerobot_v3(root)
 
 
-def test_v3_loads_with_lerobot_when_installed(tmp_path):
-    try:
-        from lerobot.datasets.lerobot_dataset import LeRobotDataset
-    except Exception as e:  # noqa: BLE001 - ImportError, or torchvision's C ops failing with CPU torch
-        pytest.skip(f"optional: lerobot >= 0.4 (the release that reads v3.0) cannot be imported here ({type(e).__name__}: "
-                    f"{str(e)[:120]}); it needs torchvision C ops a CPU torch lacks")
+def _lerobot_python() -> str | None:
+    """The optional LeRobot environment (scripts/lerobot_venv.sh: LeRobot 0.4.4 and the torch it
+    supports, beside the project's venv, whose torch LeRobot's pins exclude)."""
+    for p in (os.environ.get("EGOHUMANOID_LEROBOT_PYTHON"), str(HERE.parents[1] / ".venv-lerobot" / "bin" / "python")):
+        if p and Path(p).exists():
+            return p
+    return None
+
+
+@pytest.mark.parametrize("fmt", ["v2.1", "v3.0"])
+def test_export_loads_with_lerobot_itself(tmp_path, fmt):
+    """LeRobot's own reader (v3.0: LeRobotDataset; v2.1: LeRobot's v2.1 -> v3.0 converter, which reads
+    it with its v2.1 loaders, then LeRobotDataset) gives back our episodes, tasks, actions and frames."""
+    py = _lerobot_python()
+    if py is None:
+        pytest.skip("optional: LeRobot is not installed beside the project (scripts/lerobot_venv.sh makes "
+                    ".venv-lerobot, ~8 GB; or set EGOHUMANOID_LEROBOT_PYTHON)")
+    from egohumanoid.data.lerobot import write_lerobot
     from egohumanoid.data.lerobot_v3 import write_lerobot_v3
-    root = write_lerobot_v3(_items(), tmp_path / "ds")
-    ds = LeRobotDataset("local/ds", root=root, video_backend="pyav")
-    assert ds.num_episodes == 3 and len(ds) == 81
-    assert ds[25]["task"] == "place it"
+    items = _items()
+    root = (write_lerobot_v3 if fmt == "v3.0" else write_lerobot)(items, tmp_path / "ds")
+    r = subprocess.run([py, str(HERE.parents[1] / "scripts" / "lerobot_load.py"), str(root), "--index", "0",
+                        "--index", "25", "--index", "80"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    got = json.loads(r.stdout.strip().splitlines()[-1])
+    assert got["exported_as"] == fmt and got["codebase_version"] == "v3.0"
+    assert got["num_episodes"] == 3 and got["num_frames"] == 81 and got["fps"] == 20
+    assert {"action", "observation.images.ego", "task_index", "timestamp"} <= set(got["features"])
+    f0, f25, f80 = got["frames"]
+    assert (f0["task"], f25["task"], f80["task"]) == ("carry it", "place it", "carry it")
+    assert (f0["episode_index"], f25["episode_index"], f80["episode_index"]) == (0, 1, 2)
+    np.testing.assert_allclose(f25["action"], items[1].actions[5], atol=1e-6)
+    np.testing.assert_allclose(f80["action"], items[2].actions[-1], atol=1e-6)
+    for f, grey in ((f0, 10), (f25, 50), (f80, 90)):              # each episode's frames, in order
+        assert f["observation.images.ego"]["shape"] == [3, 224, 224]
+        assert abs(f["observation.images.ego"]["mean"] * 255 - grey) < 4
 
 
 # ---------------------------------------------------------------- the build's plumbing
