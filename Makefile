@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 CTEST_ARGS ?=
 
-.PHONY: setup build demo test test-cpp test-python test-loaded bench clean
+.PHONY: setup build demo test test-cpp test-python test-loaded test-lerobot bench clean
 
 setup:
 	@scripts/setup.sh
@@ -27,6 +27,12 @@ test-cpp: setup
 test-python: setup
 	@echo "== pytest =="
 	@scripts/netns.sh $(PY) -m pytest $(PYTEST_ARGS)
+
+# LeRobot itself reading our v2.1 and v3.0 exports: installs the optional .venv-lerobot (~8 GB,
+# scripts/lerobot_venv.sh) that `make test` skips without.
+test-lerobot: setup
+	@scripts/lerobot_venv.sh
+	@scripts/netns.sh $(PY) -m pytest tests/python/test_dataset_build.py -k lerobot_itself $(PYTEST_ARGS)
 
 # The whole suite with a busy process per core beside it (scripts/test_loaded.sh).
 test-loaded: setup
