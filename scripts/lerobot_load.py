@@ -27,9 +27,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--index", type=int, action="append", default=[], help="a frame to read (repeatable)")
     p.add_argument("--repo-id", default="local/egohumanoid")
     a = p.parse_args(argv)
-    import lerobot
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     root = Path(a.root)
     version = json.loads((root / "meta" / "info.json").read_text())["codebase_version"]
     tmp = None
@@ -41,15 +38,18 @@ def main(argv: list[str] | None = None) -> int:
         convert_dataset("local/ds", root=tmp, push_to_hub=False)
         root = tmp / "local" / "ds"
     try:
-        return _load(a, root, version, lerobot.__version__, LeRobotDataset)
+        return _load(a, root, version)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _load(a, root: Path, version: str, lerobot_version: str, LeRobotDataset) -> int:
+def _load(a, root: Path, version: str) -> int:
+    import lerobot
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
     ds = LeRobotDataset(a.repo_id, root=root, video_backend="pyav")
-    out = {"lerobot": lerobot_version, "exported_as": version, "codebase_version": ds.meta.info.get("codebase_version"),
+    out = {"lerobot": lerobot.__version__, "exported_as": version, "codebase_version": ds.meta.info.get("codebase_version"),
            "num_episodes": ds.num_episodes, "num_frames": len(ds), "fps": ds.fps,
            "features": sorted(ds.features), "frames": []}
     for i in a.index:

@@ -116,8 +116,9 @@ class HumanEpisode:
 
     def depth_frames(self, frame_ids) -> np.ndarray:
         """z-depth (K, H, W) [m] of video frames ``frame_ids`` from the head camera, the human's
-        forearms and hands included: what ``render_frames(ids, depth=True)[1]`` gives, without
-        rendering the colour (the view alignment takes it from the episode's video)."""
+        forearms and hands included: what ``render_frames(ids, depth=True)[1]`` gives. Read from the
+        depth kept during the video's render (``keep_depth``), else rendered alone (the colour comes
+        from the episode's video)."""
         ids = np.asarray(frame_ids, int)
         if self.depth_cache is not None:
             return np.array(self.depth_cache[ids])

@@ -340,14 +340,12 @@ class HumanScene:
         return r
 
     def _depth(self, r: mujoco.Renderer) -> np.ndarray:
-        m = self.model
         r.enable_depth_rendering()
         try:
             z = r.render().astype(np.float32)
         finally:
             r.disable_depth_rendering()
-        z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
-        return z
+        return self._far_is_nothing(z)
 
     def _depth_of_last_render(self, r: mujoco.Renderer) -> np.ndarray:
         """The z-depth [m] of the pass ``r.render()`` just drew (its depth buffer, read back and made
@@ -360,7 +358,11 @@ class HumanScene:
         far = np.float32(m.vis.map.zfar * m.stat.extent)
         c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
         d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
-        z = (d / (raw[::-1].astype(np.float64) + c)).astype(np.float32)
+        return self._far_is_nothing((d / (raw[::-1].astype(np.float64) + c)).astype(np.float32))
+
+    def _far_is_nothing(self, z: np.ndarray) -> np.ndarray:
+        """Depth at the far plane (no geometry: the sky) becomes 0, the views' "no depth"."""
+        m = self.model
         z[~(z < 0.999 * float(m.vis.map.zfar * m.stat.extent))] = 0.0
         return z
 
