@@ -413,6 +413,32 @@ def test_cli_rejects_bad_input(tmp_path, capsys):
     assert "unknown operator tier" in capsys.readouterr().err
 
 
+def test_summary_keeps_the_tasks_earlier_runs_built(tmp_path, capsys):
+    from egohumanoid.dataset.build import TaskReport
+    from egohumanoid.dataset.build_cli import write_summary
+    path = tmp_path / "summary.json"
+    # a summary written before per-task "build" entries existed: its run is the file's top level
+    path.write_text(json.dumps({"plan": {"tasks": ["toy_transfer"]}, "wall_time_s": 7.0,
+                                "tasks": {"toy_transfer": TaskReport("toy_transfer").as_dict()}}))
+    first = TaskReport("trash_disposal", ok={"robot": 3, "human": 0})
+    write_summary(path, {"plan": {"tasks": ["trash_disposal"]}, "wall_time_s": 5.0}, {"trash_disposal": first})
+    redo = TaskReport("toy_transfer", ok={"robot": 0, "human": 2})
+    s = write_summary(path, {"plan": {"tasks": ["pillow_placement", "toy_transfer"]}, "wall_time_s": 9.0},
+                      {"pillow_placement": TaskReport("pillow_placement"), "toy_transfer": redo})
+    assert json.loads(path.read_text()) == s
+    assert list(s["tasks"]) == ["pillow_placement", "trash_disposal", "toy_transfer"]     # the suite's order
+    assert s["wall_time_s"] == 9.0 and s["plan"]["tasks"] == ["pillow_placement", "toy_transfer"]
+    assert s["tasks"]["trash_disposal"]["ok"]["robot"] == 3 and s["tasks"]["trash_disposal"]["build"]["wall_time_s"] == 5.0
+    assert s["tasks"]["toy_transfer"]["ok"]["human"] == 2 and s["tasks"]["toy_transfer"]["build"]["wall_time_s"] == 9.0
+    path.write_text("{not json")                  # a broken file is replaced, and said so
+    s = write_summary(path, {"wall_time_s": 1.0}, {"cart_stowing": TaskReport("cart_stowing")})
+    assert list(s["tasks"]) == ["cart_stowing"] and "replacing the unreadable" in capsys.readouterr().err
+    old = {"plan": {}, "tasks": {"trash_disposal": TaskReport("trash_disposal").as_dict()}}
+    path.write_text(json.dumps(old))
+    s = write_summary(path, {"wall_time_s": 2.0}, {"cart_stowing": TaskReport("cart_stowing")})
+    assert s["tasks"]["trash_disposal"]["build"] == {"plan": {}}
+
+
 # ---------------------------------------------------------------- through the real stack
 
 

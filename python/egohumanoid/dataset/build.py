@@ -6,7 +6,8 @@ Layout under OUT::
     OUT/<task>/episodes/human/<style>-<seed>/  one human job (dataset/human.py)
     OUT/<task>/robot/  OUT/<task>/human/       the LeRobot datasets (v2.1 or v3.0), norm_stats.json inside
     OUT/<task>/dataset.png                     action distributions and sample frames (dataset/plot.py)
-    OUT/summary.json                           episodes, frames, yield and time per stage, per task
+    OUT/summary.json                           episodes, frames, yield and time per stage of every task
+                                               built into OUT, each with the run that built it
 
 Seeds: robot episode i of task T has trial seed ``S * 100000 + i``, human episode j ``S * 100000 +
 50000 + j``; robot tiers alternate over ``tiers``; human episode j uses style ``styles[j % K]``, the

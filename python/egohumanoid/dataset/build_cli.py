@@ -88,6 +88,37 @@ def format_summary(reports: dict, wall_s: float) -> str:
     return "\n".join(lines)
 
 
+def write_summary(path: Path, run: dict, reports: dict) -> dict:
+    """Write ``OUT/summary.json``: this run (``plan``, ``wall_time_s``, ...) at the top and one entry
+    per task, each with the run that built it (``build``). Tasks an earlier run into the same folder
+    built, and this one did not touch, keep their entries: building the tasks one at a time ends
+    with the summary of all of them. An unreadable earlier summary is replaced, with a warning."""
+    tasks: dict = {}
+    if path.exists():
+        try:
+            old = json.loads(path.read_text())
+            for t, entry in old.get("tasks", {}).items():
+                if t not in reports:      # a summary from before "build" existed: its run is the file's
+                    entry.setdefault("build", {k: v for k, v in old.items() if k != "tasks"})
+                    tasks[t] = entry
+        except (OSError, ValueError, AttributeError) as e:
+            print(f"dataset build: replacing the unreadable {path} ({e})", file=sys.stderr)
+            tasks = {}
+    for t, r in reports.items():
+        tasks[t] = {**r.as_dict(), "build": run}
+    summary = {**run, "tasks": dict(sorted(tasks.items(), key=lambda kv: _task_order(kv[0])))}
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(summary, indent=1))
+    tmp.replace(path)
+    return summary
+
+
+def _task_order(task: str) -> tuple[int, str]:
+    from egohumanoid.tasks.config import TASKS
+    names = list(TASKS)
+    return (names.index(task) if task in names else len(names), task)
+
+
 def main(args) -> int:
     from egohumanoid.dataset.build import BuildPlan, build
     try:
@@ -112,14 +143,12 @@ def main(args) -> int:
     t0 = time.monotonic()
     reports = build(plan, args.executor, args.workers)
     wall = time.monotonic() - t0
-    summary = {"plan": {"tasks": tasks, "robot_episodes": plan.robot_episodes, "human_episodes": plan.human_episodes,
-                        "human_styles": plan.human_styles, "seed": plan.seed, "format": plan.fmt,
-                        "tiers": list(plan.tiers), "executor": args.executor, "workers": args.workers},
-               "wall_time_s": wall, "load_average": list(os.getloadavg()),
-               "tasks": {t: r.as_dict() for t, r in reports.items()}}
-    tmp = plan.out / ".summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=1))
-    tmp.replace(plan.out / "summary.json")
+    run = {"plan": {"tasks": tasks, "robot_episodes": plan.robot_episodes, "human_episodes": plan.human_episodes,
+                    "human_styles": plan.human_styles, "seed": plan.seed, "format": plan.fmt,
+                    "tiers": list(plan.tiers), "executor": args.executor, "workers": args.workers},
+           "wall_time_s": wall, "load_average": list(os.getloadavg()),
+           "finished": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    write_summary(plan.out / "summary.json", run, reports)
     print(format_summary(reports, wall))
     bad = any(r.errors or r.skipped for r in reports.values())
     return 1 if bad else 0
