@@ -106,17 +106,13 @@ def write_summary(path: Path, run: dict, reports: dict) -> dict:
             tasks = {}
     for t, r in reports.items():
         tasks[t] = {**r.as_dict(), "build": run}
-    summary = {**run, "tasks": dict(sorted(tasks.items(), key=lambda kv: _task_order(kv[0])))}
+    from egohumanoid.tasks.config import TASKS
+    order = {t: i for i, t in enumerate(TASKS)}                  # the suite's order, unknown names last
+    summary = {**run, "tasks": dict(sorted(tasks.items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0])))}
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(json.dumps(summary, indent=1))
     tmp.replace(path)
     return summary
-
-
-def _task_order(task: str) -> tuple[int, str]:
-    from egohumanoid.tasks.config import TASKS
-    names = list(TASKS)
-    return (names.index(task) if task in names else len(names), task)
 
 
 def main(args) -> int:
