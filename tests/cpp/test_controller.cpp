@@ -157,6 +157,38 @@ TEST(Controller, RejectionsAreCountedAndReported) {
   EXPECT_NE(std::string(s.last_error).find("seq 8"), std::string::npos) << s.last_error;
 }
 
+TEST(Controller, ModeReasonSaysWhyTheModeChangedAndLaterErrorsDoNotReplaceIt) {
+  // last_error is the newest error of any kind; the reason of the current mode is kept apart, so an
+  // operator (or a test) still sees why the controller holds after other errors came in.
+  Rig r;
+  EXPECT_STREQ(r.ctl.status(r.t).mode_reason, "");
+  r.run(2);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);
+  r.run(1);
+  StatusSnapshot s = r.ctl.status(r.t);
+  ASSERT_EQ(s.mode, Mode::kRunning);
+  EXPECT_STREQ(s.mode_reason, "IDLE -> RUNNING: start");
+  EXPECT_EQ(s.mode_since_us, r.t);
+  r.run(100);  // 200 ms without a chunk: beyond chunk_timeout_ms (90)
+  s = r.ctl.status(r.t);
+  ASSERT_EQ(s.mode, Mode::kHold);
+  EXPECT_STREQ(s.mode_reason, "RUNNING -> HOLD: no fresh chunk");
+  const int64_t held_since = s.mode_since_us;
+  EXPECT_GT(held_since, 1'000'000);
+  EXPECT_LT(held_since, r.t);
+  r.ctl.on_chunk(chunk(1, r.t), r.t);  // stale: an error of its own
+  r.run(1);
+  s = r.ctl.status(r.t);
+  EXPECT_NE(std::string(s.last_error).find("chunk seq 1 rejected"), std::string::npos) << s.last_error;
+  EXPECT_STREQ(s.mode_reason, "RUNNING -> HOLD: no fresh chunk");
+  EXPECT_EQ(s.mode_since_us, held_since);
+  r.ctl.on_chunk(chunk(2, r.t), r.t);
+  r.run(1);
+  s = r.ctl.status(r.t);
+  ASSERT_EQ(s.mode, Mode::kRunning);
+  EXPECT_STREQ(s.mode_reason, "HOLD -> RUNNING: resume");
+}
+
 TEST(Controller, LeftWristDeltasMoveTheCommandedWristInTheBaseFrame) {
   ControllerConfig cfg;
   cfg.chunk_timeout_ms = 5000;  // one chunk covers the whole motion

@@ -340,8 +340,11 @@ def test_realtime_run(run_spec):
     assert "RUNNING" in modes, f"the controller never ran: modes {sorted(set(modes))}"
     for prev, cur in zip(statuses, statuses[1:]):
         if cur.mode_name == "HOLD" and prev.mode_name != "HOLD":
-            assert "-> HOLD:" in cur.last_error, f"a HOLD at {cur.timestamp_us} us without its reason: " \
-                                                 f"'{cur.last_error}'"
+            # mode_reason, not last_error: on a starved machine the bridge's own errors (a queue to the
+            # control thread full) come right after the HOLD they cause and are the newest error
+            assert cur.mode_reason.startswith("RUNNING -> HOLD: "), \
+                f"a HOLD at {cur.timestamp_us} us without its reason: {cur.mode_reason!r} (last error {cur.last_error!r})"
+            assert prev.timestamp_us < cur.mode_since_us <= cur.timestamp_us
     # the sim renders a frame every 50 ms of simulated time, whatever the wall clock did; the recorder keeps them
     from egohumanoid.sim.config import load_sim_config
     every = load_sim_config().camera_every_n_steps
@@ -520,6 +523,7 @@ def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
     assert ts[-1] <= START_US + summ["steps"] * 2000
     assert ctl["controller"]["messages_rejected"] - before.messages_rejected == 1
     assert [m["mode"] for m in ctl["mode_changes"]] == ["IDLE", "RUNNING"], ctl["mode_changes"]
+    assert ctl["mode_changes"][1]["reason"] == "IDLE -> RUNNING: start", ctl["mode_changes"]
 
 
 def test_bench_loop_reports_every_figure(run_spec):

@@ -223,7 +223,8 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
 def test_newest_error_wins_with_a_growing_error_count(rig):
     """Issue 8 §3.6: once the control thread had reported an error of its own (even a routine
     RUNNING -> HOLD), last_error kept that text for ever and hid every later rejection. The newest
-    error wins, and error_count (one per error, any thread) tells a new error from an old one.
+    error wins, and error_count (one per error, any thread) tells a new error from an old one;
+    why the controller holds stays in mode_reason, which no error replaces.
     The sequence a new user tried: a non-unit-quaternion state, a NaN chunk, the same bad state
     again, an unknown operator command, undecodable bytes."""
     proc, robot = rig
@@ -233,6 +234,8 @@ def test_newest_error_wins_with_a_growing_error_count(rig):
     robot.step(60)                                      # RUNNING, then HOLD: no fresh chunk
     st = robot.latest_status()
     assert st.mode_name == "HOLD" and "no fresh chunk" in st.last_error, st.last_error
+    assert st.mode_reason == "RUNNING -> HOLD: no fresh chunk", st.mode_reason
+    held_since = st.mode_since_us
     nan = good.copy()
     nan[3, 2] = np.nan
     op = egolcm.operator_command_t()
@@ -257,6 +260,10 @@ def test_newest_error_wins_with_a_growing_error_count(rig):
         assert text in st.last_error, f"after the {what}: last_error is {st.last_error!r}"
         assert st.error_count == count + 1, f"after the {what}: error_count {count} -> {st.error_count}"
         assert st.last_error_us >= t_err
+        # the mode's own reason is not an error slot: no later error replaces it
+        assert st.mode_name == "HOLD" and st.mode_reason == "RUNNING -> HOLD: no fresh chunk", \
+            f"after the {what}: mode_reason is {st.mode_reason!r}"
+        assert st.mode_since_us == held_since
     assert proc.alive()
 
 

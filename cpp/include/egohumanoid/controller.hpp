@@ -108,6 +108,7 @@ class Controller {
   RobotState state_{};
   int64_t last_accept_us_ = INT64_MIN;
   int64_t mode_since_us_ = 0;
+  char mode_reason_[160] = {0};     // "FROM -> TO: why" of the last mode change
 
   WaistQ waist_hold_ = WaistQ::Zero();
   ArmQ ik_q_[2] = {ArmQ::Zero(), ArmQ::Zero()};

@@ -13,6 +13,9 @@ namespace egohumanoid {
 struct StatusSnapshot {
   int64_t timestamp_us = 0;  // [us] controller clock
   Mode mode = Mode::kIdle;
+  int64_t mode_since_us = 0;        // [us] controller clock, when mode was entered
+  char mode_reason[160] = {0};      // "FROM -> TO: why" of that change ("" before the first); unlike
+                                    //   last_error, no later error replaces it
   int64_t cycles = 0, overruns = 0;
   int64_t chunks_accepted = 0;
   int64_t reject_stale = 0, reject_nonfinite = 0, reject_shape = 0, reject_bounds = 0;

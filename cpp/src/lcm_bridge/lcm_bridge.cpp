@@ -318,6 +318,8 @@ void LcmBridge::publish_status(const StatusSnapshot& s) {
   m.timestamp_us = s.timestamp_us;
   m.mode = static_cast<int8_t>(s.mode);
   m.mode_name = mode_name(s.mode);
+  m.mode_since_us = s.mode_since_us;
+  m.mode_reason = s.mode_reason;
   m.cycles = s.cycles;
   m.overruns = s.overruns;
   m.chunks_received = counters_.chunks.load();

@@ -207,7 +207,8 @@ void Controller::enter(Mode m, int64_t t_now_us, const char* why) noexcept {
     chunk_since_hold_ = false;
     start_requested_ = false;
   }
-  if (m != Mode::kRunning && m != Mode::kIdle) set_error("%s -> %s: %s", mode_name(mode_), mode_name(m), why);
+  std::snprintf(mode_reason_, sizeof(mode_reason_), "%s -> %s: %s", mode_name(mode_), mode_name(m), why);
+  if (m != Mode::kRunning && m != Mode::kIdle) set_error("%s", mode_reason_);
   mode_ = m;
   mode_since_us_ = t_now_us;
 }
@@ -392,6 +393,8 @@ StatusSnapshot Controller::status(int64_t t) const noexcept {
   StatusSnapshot s;
   s.timestamp_us = t;
   s.mode = mode_;
+  s.mode_since_us = mode_since_us_;
+  std::snprintf(s.mode_reason, sizeof(s.mode_reason), "%s", mode_reason_);
   s.cycles = cycles_;
   s.overruns = overruns_;
   const BlenderCounters& b = blender_.counters();

@@ -15,7 +15,7 @@ import numpy as np
 
 from egohumanoid.transport.log import read_log
 
-_STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "cycles", "overruns", "chunks_received", "chunks_accepted",
+_STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "mode_since_us", "mode_reason", "cycles", "overruns", "chunks_received", "chunks_accepted",
                   "chunks_rejected", "reject_stale", "reject_nonfinite", "reject_shape", "reject_bounds",
                   "messages_rejected", "queue_drops", "chunks_superseded", "ik_unreachable", "active_chunk_seq", "last_chunk_age_us", "cycle_mean_us",
                   "cycle_p99_us", "cycle_max_us", "chunk_latency_p50_us", "chunk_latency_p99_us", "state_age_us",
@@ -41,7 +41,7 @@ def analyse_log(path: Path, suffix: str) -> dict:
     last_status = None          # the last status while the robot was still publishing state
     final_status = None         # the very last status (after the sim stopped, real time: HOLD on stale state)
     last_state_ts = None
-    modes: list[tuple[float, str]] = []
+    modes: list[dict] = []
     pending_obs: int | None = None
     cam_to_cmd_ms: list[float] = []
     t0 = None
@@ -56,8 +56,10 @@ def analyse_log(path: Path, suffix: str) -> dict:
         elif key == "controller_status":
             if t0 is None:
                 t0 = msg.timestamp_us
-            if not modes or modes[-1][1] != msg.mode_name:
-                modes.append((msg.timestamp_us, msg.mode_name))
+            if not modes or modes[-1]["mode"] != msg.mode_name:
+                # when the controller entered the mode, and why (the status that first shows it comes later)
+                modes.append({"timestamp_us": msg.timestamp_us, "mode": msg.mode_name,
+                              "since_us": msg.mode_since_us, "reason": msg.mode_reason})
             final_status = msg
             if last_state_ts is not None and msg.timestamp_us - last_state_ts < 40_000:
                 last_status = msg
@@ -71,7 +73,7 @@ def analyse_log(path: Path, suffix: str) -> dict:
         "messages": counts, "undecodable_messages": undecodable,
         "controller": status_dict(last_status) if last_status is not None else None,
         "controller_final": status_dict(final_status) if final_status is not None else None,
-        "mode_changes": [{"timestamp_us": t, "mode": m} for t, m in modes],
+        "mode_changes": modes,
         "last_state_timestamp_us": last_state_ts,
         "camera_to_first_joint_command_ms": _pct(cam_to_cmd_ms),
     }

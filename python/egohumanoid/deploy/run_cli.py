@@ -238,6 +238,9 @@ def format_report(r: dict) -> str:
         lines.append(f"controller: {c.get('mode_name')} cycles {c.get('cycles')} chunks accepted "
                      f"{c.get('chunks_accepted')} rejected {c.get('chunks_rejected')} msgs rejected "
                      f"{c.get('messages_rejected')} cycle p99 {c.get('cycle_p99_us', 0):.0f} us")
+    left = [m for m in r.get("mode_changes", []) if m["mode"] not in ("IDLE", "RUNNING")]
+    if left:
+        lines.append(f"left RUNNING {len(left)} time(s); first: {left[0].get('reason') or left[0]['mode']}")
     lat = r["latency"]["camera_to_first_joint_command_ms"]
     if lat and r["run"].get("lockstep"):
         lines.append("camera frame -> first joint command: 0 ms of simulated time by construction in lock-step "
