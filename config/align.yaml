@@ -54,6 +54,13 @@ locomotion:
   min_turn_rad: 0.06         # ours: turns in place too short for the 0.5 Hz yaw low-pass are found on the light
                              # low-pass of the yaw rate (while the body does not translate) when they turn at least
                              # this; the heading's tracking noise wanders by up to ~0.05 rad at a recording's ends [rad]
+  # delta_height: the paper thresholds inter-frame pelvis height changes (a stand/squat primitive). The gait's
+  # 1-2.5 cm bob near 2 Hz is as large per step as a slow squat, so where the height moves is found on a
+  # low-pass below the step frequency; a step's command is its height change there, 0 elsewhere (ours)
+  height_lowpass_hz: 0.6     # ours: zero-phase low-pass that finds squats and stand-ups; 0: plain differences [Hz]
+  height_rate_m_s: 0.02      # ours: the height moves above this low-passed rate (stops below motion_off_fraction of it)
+  height_smooth_hz: 1.5      # ours: inside those runs a step's command is its change of the height low-passed at this
+                             # (a walk that starts as the stand-up ends adds less of its bob: 0.3-0.6 cm against 1 cm) [Hz]
 gripper:
   lowpass_hz: 6.0            # zero-phase Butterworth low-pass on the 26 hand joint positions [Hz]
   sg_window: 11              # then Savitzky-Golay [samples]

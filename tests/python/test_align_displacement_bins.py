@@ -22,33 +22,13 @@ from egohumanoid.align import align_human_episode, load_align_config
 from egohumanoid.align.loco_bins import integrate_bins, match_displacement, signed_runs, step_sizes
 from egohumanoid.data.synthetic import Segment as S
 from egohumanoid.data.synthetic import SyntheticConfig, generate
-from egohumanoid.demos.human_body import BodyShape, skeleton
-from egohumanoid.demos.human_motion import CHANNELS, GaitConfig, Timeline
-from egohumanoid.demos.human_record import TrackerNoise, sample_times, write_episode_hdf5
+from human_gait import record as _record
+from human_gait import timeline as _timeline
 
 VX, VY, YAW = (spec.LOCOMOTION.start + i for i in range(3))
 V = spec.LocomotionVelocity()
 DT = spec.STEP_PERIOD_S
 THRESHOLD = load_align_config(overrides={"locomotion": {"discretisation": "threshold"}})
-
-
-def _record(path, tl: Timeline, seed: int):
-    """Record a plan's timeline as the human episodes do (no scene: the body and its trackers only)."""
-    rng = np.random.default_rng(seed)
-    shape = BodyShape(float(rng.uniform(1.6, 1.8)))
-    motion = tl.build(GaitConfig(), shape, rng)
-    noise = TrackerNoise(dropouts_per_hand=(0, 0))
-    t = sample_times(motion.duration_s, noise, rng)
-    post = motion.posture(t)
-    body, hands = skeleton(shape, post)
-    write_episode_hdf5(path, t, 1_700_000_000_000_000_000, body, hands, post.heading, post.ee_world, noise, rng)
-    return motion
-
-
-def _timeline(start_yaw: float) -> Timeline:
-    start = {c: 0.0 for c in CHANNELS}
-    start.update(yaw=start_yaw, lx=0.3, ly=0.2, lz=0.1, rx=0.3, ry=-0.2, rz=0.1, lrx=-math.pi / 2, rrx=math.pi / 2)
-    return Timeline(start)
 
 
 def _path_errors(ep, truth_xy, truth_yaw):

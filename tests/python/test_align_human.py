@@ -89,13 +89,16 @@ def test_gripper_agrees(aligned):
 
 
 def test_delta_height_follows_the_squat(aligned):
+    """The stand/squat commands add up to the script's pelvis height; the walks' bob is no command."""
     ep, truth, _ = aligned
     n = _common(ep, truth)
-    z_true = truth.base_poses[:n, 2, 3] - truth.base_poses[0, 2, 3]
+    z_true = truth.height[:n] - truth.height[0]
     z_est = np.cumsum(ep.actions[:n, spec.DELTA_HEIGHT])
     assert ep.actions[0, spec.DELTA_HEIGHT] == 0.0
     assert np.abs(z_est - z_true).max() < 0.01
     assert z_true.min() < -0.2                                   # the script squats
+    walking = np.any(truth.bins[:n] != 0, axis=1) & ~truth.near_transition[:n]
+    assert walking.sum() > 100 and np.all(ep.actions[:n][walking, spec.DELTA_HEIGHT] == 0)
 
 
 def test_dropouts_are_flagged_and_held(aligned):

@@ -276,19 +276,58 @@ def test_the_job_runs_in_a_fresh_process(tmp_path):
 
 
 @pytest.mark.slow
-def test_build_human_episode_end_to_end(tmp_path):
-    out = build_human_episode(HumanJob("pillow_placement", "bedroom_oak", 1, tmp_path))
-    assert out.ok, out.reason
-    from egohumanoid.align.episode import AlignedEpisode
+def test_build_human_episode_end_to_end_and_its_labels_refreshed(tmp_path):
+    """One human episode through `dataset build` (the default job: generate, write, read back, align actions
+    and views, export); then labels made by an older aligner are re-derived from the raw recording when a
+    build reuses the episode (nothing generated or view-aligned again) and the dataset is exported again."""
+    import hashlib
+    import json
 
+    from egohumanoid import spec
+    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.dataset.build import BuildPlan, build
+    from egohumanoid.dataset.human import HUMAN_LABELS_VERSION, refresh_human_labels
+    from egohumanoid.dataset.jobs import load_outcome
+
+    plan = BuildPlan(tasks=["pillow_placement"], robot_episodes=0, human_episodes=1, seed=1, out=tmp_path, plot=False)
+    rep = build(plan)["pillow_placement"]
+    assert rep.ok["human"] == 1 and not rep.errors, rep.as_dict()
+    job = next((tmp_path / "pillow_placement" / "episodes" / "human").iterdir())
+    out = load_outcome(job)
+    assert out.ok, out.reason
     ep = AlignedEpisode.load(out.aligned_path)
     assert ep.source == "human" and len(ep) == out.frames
-    assert ep.meta["style"] == "bedroom_oak" and ep.meta["family"] == "generalized" and ep.meta["instruction"]
+    assert ep.meta["style"] == out.style and ep.meta["family"] == "generalized" and ep.meta["instruction"]
+    assert ep.meta["labels_version"] == HUMAN_LABELS_VERSION
     with open_video(out.video_path, recording_t0_ns=0) as v:
         assert len(v) == len(ep) and next(v.frames([0])).shape == (224, 224, 3)
-    assert (tmp_path / "raw" / f"{out.aligned_path.stem}.hdf5").exists()
+    raw = job / "raw" / f"{out.aligned_path.stem}.hdf5"
+    assert raw.exists()
     assert set(out.seconds_per_stage) == {"generate", "align_actions", "align_view", "generate_cpu", "align_actions_cpu",
                                           "align_view_cpu"}
+    # the walk's gait gives no height command (the squat to the bed does)
+    walking = np.any(ep.actions[:, spec.LOCOMOTION] != 0, axis=1)
+    assert np.all(ep.actions[walking, spec.DELTA_HEIGHT] == 0) and np.any(ep.actions[:, spec.DELTA_HEIGHT] != 0)
+
+    stale = AlignedEpisode.load(out.aligned_path)
+    stale.actions[:, spec.DELTA_HEIGHT] = np.r_[0.0, np.diff(stale.base_poses[:, 2, 3])]   # version 1's plain differences
+    del stale.meta["labels_version"]
+    stale.save(out.aligned_path)
+    video_sha = hashlib.sha1(out.video_path.read_bytes()).hexdigest()
+    rep = build(plan)["pillow_placement"]
+    assert not rep.errors and rep.ok["human"] == 1, rep.as_dict()
+    again = AlignedEpisode.load(out.aligned_path)
+    np.testing.assert_array_equal(again.actions, ep.actions)
+    assert again.meta["labels_version"] == HUMAN_LABELS_VERSION and again.meta["stages"] == ep.meta["stages"]
+    assert again.meta["trial_seed"] == ep.meta["trial_seed"] and again.meta["height_m"] == ep.meta["height_m"]
+    assert hashlib.sha1(out.video_path.read_bytes()).hexdigest() == video_sha          # the views are kept
+    manifest = json.loads((tmp_path / "pillow_placement" / "human.export.json").read_text())
+    assert manifest["sha1"] == [hashlib.sha1(out.aligned_path.read_bytes()).hexdigest()]
+    # a stale episode whose recording is gone cannot be refreshed: it says what to do
+    stale.save(out.aligned_path)
+    raw.unlink()
+    with pytest.raises(FileNotFoundError, match="build the episode again"):
+        refresh_human_labels(out)
 
 
 @pytest.mark.slow

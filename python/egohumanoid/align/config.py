@@ -49,6 +49,12 @@ class LocomotionConfig:
     core_speed_fraction: float = 0.5  # displacement (vx, vy): where the pace reaches this fraction of the bin's speed
                                     # the bin stays on
     min_turn_rad: float = 0.06      # displacement: a turn in place too short for the yaw low-pass turns at least this [rad]
+    height_lowpass_hz: float = 0.6  # stand/squat: zero-phase low-pass on the pelvis height that finds where it moves,
+                                    # below the step frequency's gait bob; 0: every step's change is a command [Hz]
+    height_rate_m_s: float = 0.02   # stand/squat: the height moves where the low-passed rate exceeds this (hysteresis:
+                                    # it stops below motion_off_fraction of it) [m/s]
+    height_smooth_hz: float = 1.5   # stand/squat: the commands are the changes of the height low-passed at this;
+                                    # 0: of the pelvis height itself [Hz]
 
 
 @dataclass(frozen=True)

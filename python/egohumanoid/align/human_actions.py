@@ -10,7 +10,7 @@ from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import hand_frames, hip_line_heading, path_tangent_heading, rigid_hand_frames
 from egohumanoid.align.gripper import grasp_states
 from egohumanoid.align.loco_bins import locomotion_bins
-from egohumanoid.align.locomotion import delta_height, lowpass, window_mean
+from egohumanoid.align.locomotion import height_commands, lowpass, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
 from egohumanoid.data.human_hdf5 import BODY, HumanRecording
@@ -66,16 +66,16 @@ def step_frames_and_flags(t_steps: np.ndarray, frame_times_s: np.ndarray | None,
 
 
 def assemble_actions(wrist_poses: np.ndarray, bins: np.ndarray, grippers: np.ndarray,
-                     base_z_steps: np.ndarray) -> np.ndarray:
+                     height_steps: np.ndarray) -> np.ndarray:
     """The (T, 18) actions of the spec from the smoothed wrist poses (T, 2, 4, 4), locomotion
-    bins (T, 3), grippers (T, 2) and the base height per step (T,)."""
+    bins (T, 3), grippers (T, 2) and the height command per step (T,)."""
     actions = spec.empty_actions(len(wrist_poses))
     wa = wrist_actions(wrist_poses)
     actions[:, spec.LEFT_WRIST] = wa[:, :6]
     actions[:, spec.RIGHT_WRIST] = wa[:, 6:]
     actions[:, spec.LOCOMOTION] = bins
     actions[:, spec.GRIPPER] = grippers
-    actions[:, spec.DELTA_HEIGHT] = delta_height(base_z_steps)
+    actions[:, spec.DELTA_HEIGHT] = height_steps
     return actions
 
 
@@ -140,7 +140,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
 
     t_steps = grid[steps]
     frame_index, flags = step_frames_and_flags(t_steps, video_times_s, sample_flags, step, cfg.step_s)
-    actions = assemble_actions(wrist_poses, bins, grippers, pelvis[steps, 2])
+    actions = assemble_actions(wrist_poses, bins, grippers, height_commands(pelvis[:, 2], rate, steps, lo))
     base_poses = make_poses(R_base[steps], pelvis[steps])
     return AlignedEpisode(
         actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses,

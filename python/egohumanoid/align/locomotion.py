@@ -160,3 +160,40 @@ def bins_from_velocity(vel_grid: np.ndarray, step: int, cfg: LocomotionConfig,
 def delta_height(z_steps: np.ndarray) -> np.ndarray:
     """Step-to-step change of pelvis height at the action rate; 0 for the first step."""
     return np.concatenate([[0.0], np.diff(z_steps)]) if len(z_steps) else np.zeros(0)
+
+
+def _mirrored_lowpass(x: np.ndarray, cutoff_hz: float, rate_hz: float) -> np.ndarray:
+    """Zero-phase low-pass with mirrored ends 2 / cutoff long. A recording that starts or ends mid-walk
+    keeps its gait bob's mean level there (an odd extension about a bob's crest, or a pad with the
+    nearby mean, steps by up to the bob and makes a 2-3 cm/s height rate at the ends); one that starts
+    mid-squat loses the squat's first moments."""
+    sos = butter(2, cutoff_hz, fs=rate_hz, output="sos")
+    return sosfiltfilt(sos, x, padtype="even", padlen=min(len(x) - 1, int(round(2 * rate_hz / cutoff_hz))))
+
+
+def height_commands(z: np.ndarray, rate_hz: float, steps: np.ndarray, cfg: LocomotionConfig) -> np.ndarray:
+    """The stand/squat primitive: (N,) pelvis height on the grid -> (T,) height change per step at
+    ``steps``, 0 where the body neither squats nor stands up.
+
+    The paper thresholds the inter-frame height changes (main text) of the differenced height
+    (appendix). A walking human's pelvis bobs by 1-2.5 cm at the step frequency (near 2 Hz): as plain
+    differences that is a +-4 mm height command every step of every walk, as large as a slow squat's,
+    so no threshold on the differences tells them apart, and a robot trained on it bobs its base.
+    Where the height moves is found instead on a zero-phase low-pass below the step frequency
+    (``height_lowpass_hz``): its rate against ``height_rate_m_s`` with hysteresis
+    (``motion_off_fraction``), pauses shorter than ``min_stand_s`` closed, bursts shorter than
+    ``min_motion_s`` dropped. Inside those runs a step's command is its change of the height
+    low-passed at ``height_smooth_hz`` (a squat keeps its timing and depth; a walk that begins while
+    the low-passed rate still runs out adds little of its bob), outside it is 0."""
+    d = delta_height(z[steps])
+    if cfg.height_lowpass_hz <= 0 or len(z) < 8:
+        return d
+    rate = np.gradient(_mirrored_lowpass(z, cfg.height_lowpass_hz, rate_hz), 1.0 / rate_hz)
+    moving = hysteresis(np.abs(rate) / cfg.height_rate_m_s, 1.0, cfg.motion_off_fraction)
+    moving = clean_runs(moving, int(round(cfg.min_stand_s * rate_hz)), int(round(cfg.min_motion_s * rate_hz)))
+    if cfg.height_smooth_hz > 0:
+        d = delta_height(_mirrored_lowpass(z, cfg.height_smooth_hz, rate_hz)[steps])
+    # step k's change spans the samples after step k-1 up to step k
+    csum = np.concatenate([[0], np.cumsum(moving)])
+    prev = np.concatenate([[steps[0]], steps[:-1]])
+    return np.where(csum[steps + 1] - csum[prev + 1] > 0, d, 0.0)

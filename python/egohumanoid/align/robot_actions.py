@@ -23,7 +23,7 @@ from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import base_R_pelvis
 from egohumanoid.align.gripper import hysteresis
 from egohumanoid.align.human_actions import assemble_actions, step_frames_and_flags
-from egohumanoid.align.locomotion import quantise, window_mean
+from egohumanoid.align.locomotion import delta_height, quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
 from egohumanoid.align.upper_body import smooth_wrist_poses
 from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
@@ -154,7 +154,9 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     t_steps = grid[steps]
     cam = rec.camera_t_s if len(rec.camera_t_s) else None
     frame_index, flags = step_frames_and_flags(t_steps, cam, sample_flags, step, cfg.step_s)
-    actions = assemble_actions(wrist_poses, bins, grippers[steps], z[steps])
+    # the robot's height is the commanded stand height (the sim's base and the G1's own stand height do not bob):
+    # plain step differences are its stand/squat commands
+    actions = assemble_actions(wrist_poses, bins, grippers[steps], delta_height(z[steps]))
     base_poses = make_poses(rot_z(yaw[steps]), pos[steps])
     return AlignedEpisode(
         actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses, flags=flags,

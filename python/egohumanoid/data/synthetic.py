@@ -95,6 +95,8 @@ class SyntheticTruth:
     body_world: np.ndarray | None = None      # (N, 24, 3) body joints [m]
     hands_world: np.ndarray | None = None     # (N, 2, 26, 3) hand joints, left first [m]
     heading_world: np.ndarray | None = None   # (N,) pelvis heading (yaw, with gait sway) [rad]
+    height: np.ndarray | None = None          # (T,) the script's pelvis height, without the gait's bob: what the
+                                              #   stand/squat commands (delta height) follow [m]
 
 
 # --- hand model in the EE frame (right hand; the left is mirrored in y) --------------------------
@@ -204,7 +206,7 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
         pel = np.stack([col(xy[:, 0]) - np.sin(base_h) * col(lat), col(xy[:, 1]) + np.cos(base_h) * col(lat),
                         col(z) + col(bob)], axis=1)
         seg = np.clip(np.searchsorted(bounds, times, side="right") - 1, 0, len(script) - 1)
-        return {"heading": h, "pelvis": pel, "reach": col(smooth[:, 4]),
+        return {"heading": h, "pelvis": pel, "height": col(z), "reach": col(smooth[:, 4]),
                 "grasp": np.stack([col(smooth[:, 5]), col(smooth[:, 6])], axis=1), "seg": seg}
 
     # Raw timestamps: ~100 Hz with jitter; the first sample exactly at t = 0.
@@ -290,7 +292,8 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     return SyntheticTruth(t_s=t_steps, base_poses=T_base_s, wrist_poses=wrists, bins=bins,
                           grippers=(tr["grasp"] > 0.5).astype(np.float32), near_transition=near,
                           segment=tr["seg"], hand_lost=lost, script=script, sample_t_s=t_raw,
-                          body_world=body_true, hands_world=hands_true, heading_world=st["heading"])
+                          body_world=body_true, hands_world=hands_true, heading_world=st["heading"],
+                          height=tr["height"])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -149,20 +149,30 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     from egohumanoid.executors import make_executor
     outcomes: dict[str, list[EpisodeOutcome]] = {t: [] for t in reports}
     todo, bars = [], {}
-    for kind, job in jobs:
+    refreshed = {"robot": 0, "human": 0}
+    for kind, job in tqdm(jobs, desc="finished episodes (labels checked)", unit="episode", file=sys.stderr,
+                          disable=None if len(jobs) > 50 else True, leave=False):
         done = load_outcome(job.out_dir)
         if done is not None:
+            refresh = None
             if kind == "robot" and plan.robot_fn == ROBOT_FN:
-                from egohumanoid.dataset.robot import refresh_labels
+                from egohumanoid.dataset.robot import refresh_labels as refresh
+            elif kind == "human" and plan.human_fn == HUMAN_FN:
+                from egohumanoid.dataset.human import refresh_human_labels as refresh
+            if refresh is not None:
                 try:
-                    done = refresh_labels(done)
+                    refreshed[kind] += refresh(done)
                 except (OSError, ValueError) as e:
-                    reports[job.task].errors.append({"episode": f"robot/{_name(job)}",
+                    reports[job.task].errors.append({"episode": f"{kind}/{_name(job)}",
                                                      "error": f"re-aligning its labels failed: {type(e).__name__}: {e}"})
                     continue
             outcomes[job.task].append(done)
         else:
             todo.append((plan.robot_fn if kind == "robot" else plan.human_fn, job))
+    for kind, n in refreshed.items():
+        if n:
+            print(f"dataset build: re-aligned the labels of {n} finished {kind} episodes (made by an older aligner)",
+                  file=sys.stderr, flush=True)
     finished, totals = {}, {}
     for kind in ("robot", "human"):
         n = sum(1 for k, _ in jobs if k == kind)

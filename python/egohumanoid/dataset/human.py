@@ -31,6 +31,13 @@ from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
 
 #: Frames per view-alignment call (bounds the memory of decoded 640x360 frames).
 VIEW_BATCH = 32
+#: Version of a human episode's labels (aligned .npz meta ``labels_version``). A kept episode aligned by
+#: an older version is re-aligned from its raw recording when a build reuses it (nothing is generated or
+#: view-aligned again). 2: delta height is the stand/squat primitive (align/locomotion.py
+#: ``height_commands``: no gait bob); 1 (no ``labels_version``): plain differences of the pelvis height.
+HUMAN_LABELS_VERSION = 2
+#: What a human episode's aligned meta carries beside the aligner's own keys.
+_EPISODE_META = ("task", "style", "family", "trial_seed", "instruction", "scene", "height_m", "stages")
 
 
 def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcome:
@@ -102,7 +109,8 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
         t2, c2 = done("align_actions", t1, c1)
         aligned.meta.update({"task": job.task, "style": job.style, "family": ep.info["family"],
                              "trial_seed": int(job.trial_seed), "instruction": default_config().task(job.task).instruction,
-                             "scene": str(ep.scene_path), "height_m": ep.info["height_m"], "stages": stages})
+                             "scene": str(ep.scene_path), "height_m": ep.info["height_m"], "stages": stages,
+                             "labels_version": HUMAN_LABELS_VERSION})
         video = out / "views" / f"{ep.name}.mp4"
         n = view_align_episode(ep, aligned, job.depth, video)
         done("align_view", t2, c2)
@@ -116,3 +124,36 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
         return _outcome(job, False, f"processing failed: {e}", stages=dict(ep.trial["stages"]), seconds_per_stage=times)
     finally:
         ep.close()
+
+
+def refresh_human_labels(outcome: EpisodeOutcome) -> bool:
+    """Re-derive ``outcome``'s aligned actions from its raw recording (``raw/<name>.hdf5`` and the video's
+    frame times) by today's aligner when they were made by an older labels version. True when it did.
+    The steps and their video frames must stay the same (the view-aligned video is one frame per step
+    and is kept); otherwise the episode has to be built again. Failed episodes and current ones are
+    left as they are."""
+    from egohumanoid.align import align_human_episode
+    from egohumanoid.align.episode import AlignedEpisode
+
+    if outcome.kind != "human" or not outcome.ok or outcome.aligned_path is None:
+        return False
+    path = Path(outcome.aligned_path)
+    old = AlignedEpisode.load(path)
+    if old.meta.get("labels_version", 1) == HUMAN_LABELS_VERSION:
+        return False
+    raw = path.parent / "raw" / f"{path.stem}.hdf5"
+    video = path.parent / "raw" / f"{path.stem}.mp4"
+    again = f"delete {path.parent} to build the episode again"
+    if not raw.exists() or not video.exists():
+        raise FileNotFoundError(f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
+                                f"{HUMAN_LABELS_VERSION}) and its recording {raw} or {video} is gone: {again}")
+    ep = align_human_episode(raw, video=video)
+    if len(ep) != len(old) or not np.array_equal(ep.frame_index, old.frame_index):
+        raise ValueError(f"{path}: re-aligned to {len(ep)} steps (was {len(old)}) or other video frames, so its "
+                         f"view-aligned video no longer matches: {again}")
+    ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
+    ep.meta["labels_version"] = HUMAN_LABELS_VERSION
+    tmp = path.with_name(f".{path.stem}.tmp.npz")
+    ep.save(tmp)
+    tmp.replace(path)
+    return True

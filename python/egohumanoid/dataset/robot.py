@@ -242,20 +242,20 @@ _EPISODE_META = ("task", "style", "tier", "trial_seed", "scene", "stages", "refe
                  "instruction")
 
 
-def refresh_labels(outcome: EpisodeOutcome) -> EpisodeOutcome:
-    """``outcome``, its aligned actions re-derived from its run's log by today's aligner when they were
-    made by an older labels version (same steps and trim point; the step video is rewritten only if
-    the frames changed). Failed episodes and current ones are returned as they are."""
+def refresh_labels(outcome: EpisodeOutcome) -> bool:
+    """Re-derive ``outcome``'s aligned actions from its run's log by today's aligner when they were made
+    by an older labels version (same steps and trim point; the step video is rewritten only if the
+    frames changed). True when it did; failed episodes and current ones are left as they are."""
     from egohumanoid.align.actions import align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.data.robot_lcm import read_robot_log
 
     if outcome.kind != "robot" or not outcome.ok or outcome.aligned_path is None:
-        return outcome
+        return False
     path = Path(outcome.aligned_path)
     old = AlignedEpisode.load(path)
     if old.meta.get("labels_version") == ROBOT_LABELS_VERSION:
-        return outcome
+        return False
     run_dir = path.parent / "run"
     if not (run_dir / "lcm.log").exists():
         raise FileNotFoundError(f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
@@ -270,7 +270,7 @@ def refresh_labels(outcome: EpisodeOutcome) -> EpisodeOutcome:
     path.with_name(".aligned.tmp.npz").replace(path)
     if not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
         write_step_video(read_robot_log(run_dir), ep, Path(outcome.video_path))
-    return outcome
+    return True
 
 
 def replay_robot_episode(out_dir: Path) -> dict:
