@@ -32,8 +32,12 @@ def test_installed_package_runs_the_demo_from_another_folder(tmp_path):
     if not (BUILD_DIR / "bin" / "ego_controller").exists() or not (REPO / "python" / "egolcm").is_dir():
         pytest.skip(f"the C++ build ({BUILD_DIR}) and the generated LCM types are needed (make build)")
     src, venv, work = tmp_path / "src", tmp_path / "venv", tmp_path / "work"
-    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", ".venv", "build*", "third_party", "runs",
-                                                              "__pycache__", "*.egg-info", "tests", ".helpers"))
+    # what a package build reads: not the environments (.venv, .venv-lerobot: 2 and 8 GB), builds, runs or
+    # datasets, and links are copied as links (a checkout's link to a data folder is not followed: this copy
+    # of an 8 GB .venv-lerobot link filled the disk)
+    shutil.copytree(REPO, src, symlinks=True,
+                    ignore=shutil.ignore_patterns(".git", ".venv*", "build*", "third_party", "runs", "datasets",
+                                                  "__pycache__", "*.egg-info", "tests", ".helpers", ".pytest_cache"))
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], timeout=120)
     py = venv / "bin" / "python"
     purelib = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip())
