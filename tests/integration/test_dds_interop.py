@@ -272,10 +272,13 @@ def _ramp_after_trip(robot: Robot, t_trip: float) -> list[tuple[float, float]]:
                                           ("gyro", "IMU gyro"), ("silent_robot", "rt/lowstate lost"),
                                           ("silent_controller", "controller silent")])
 def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
-    # Only the guard under test has a short timeout: on a loaded machine this test's own publishers may
+    # Only the guard under test has a shorter timeout: on a loaded machine this test's own publishers may
     # pause for a few hundred milliseconds, which must not trip the lost-state or silent-controller guard.
-    p, robot, ctl = rig(guards={"state_timeout_ms": 300.0 if fault == "silent_robot" else 3000.0,
-                                "command_timeout_ms": 300.0 if fault == "silent_controller" else 3000.0})
+    # Not 300 ms either: with two test suites on 2 cores the publisher paused that long during the ramp-in
+    # and the silent-controller guard tripped before ACTIVE. The guard's own timing is tested with an
+    # injected clock (test_dds_safety); here only that it trips, and how the weight ramps down after it.
+    p, robot, ctl = rig(guards={"state_timeout_ms": 1000.0 if fault == "silent_robot" else 3000.0,
+                                "command_timeout_ms": 1000.0 if fault == "silent_controller" else 3000.0})
     wait_status(robot, ctl, lambda s: s.phase == "ACTIVE")
     pump(robot, ctl, 0.2)
     faults = {"tilt": dict(state=lambda: robot.state(quat=(math.cos(0.6), 0.0, math.sin(0.6), 0.0))),
