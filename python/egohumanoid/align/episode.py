@@ -58,13 +58,18 @@ class AlignedEpisode:
         return float(np.mean((self.flags & ~np.uint8(Flag.FINAL_STEP)) != 0)) if len(self) else 0.0
 
     def save(self, path: str | Path) -> Path:
-        """Write an .npz (arrays) with the meta as JSON inside."""
+        """Write an .npz (arrays) with the meta as JSON inside, atomically (a temporary file beside it,
+        then renamed): a reader never sees half a file. ``.npz`` is appended when ``path`` lacks it."""
         path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        tmp = path.with_name(f".{path.stem}.tmp.npz")
         arrays = {k: getattr(self, k) for k in ("actions", "timestamps_s", "frame_index", "wrist_poses", "flags")}
         for k in ("velocities", "grasp_signal", "base_poses"):
             if getattr(self, k) is not None:
                 arrays[k] = getattr(self, k)
-        np.savez_compressed(path, source=np.array(self.source), meta=np.array(json.dumps(self.meta)), **arrays)
+        np.savez_compressed(tmp, source=np.array(self.source), meta=np.array(json.dumps(self.meta)), **arrays)
+        tmp.replace(path)
         return path
 
     @classmethod

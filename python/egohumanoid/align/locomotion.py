@@ -185,14 +185,13 @@ def height_commands(z: np.ndarray, rate_hz: float, steps: np.ndarray, cfg: Locom
     ``min_motion_s`` dropped. Inside those runs a step's command is its change of the height
     low-passed at ``height_smooth_hz`` (a squat keeps its timing and depth; a walk that begins while
     the low-passed rate still runs out adds little of its bob), outside it is 0."""
-    d = delta_height(z[steps])
     if cfg.height_lowpass_hz <= 0 or len(z) < 8:
-        return d
+        return delta_height(z[steps])
     rate = np.gradient(_mirrored_lowpass(z, cfg.height_lowpass_hz, rate_hz), 1.0 / rate_hz)
     moving = hysteresis(np.abs(rate) / cfg.height_rate_m_s, 1.0, cfg.motion_off_fraction)
     moving = clean_runs(moving, int(round(cfg.min_stand_s * rate_hz)), int(round(cfg.min_motion_s * rate_hz)))
-    if cfg.height_smooth_hz > 0:
-        d = delta_height(_mirrored_lowpass(z, cfg.height_smooth_hz, rate_hz)[steps])
+    smooth = _mirrored_lowpass(z, cfg.height_smooth_hz, rate_hz) if cfg.height_smooth_hz > 0 else z
+    d = delta_height(smooth[steps])
     # step k's change spans the samples after step k-1 up to step k
     csum = np.concatenate([[0], np.cumsum(moving)])
     prev = np.concatenate([[steps[0]], steps[:-1]])

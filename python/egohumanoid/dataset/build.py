@@ -150,15 +150,18 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     outcomes: dict[str, list[EpisodeOutcome]] = {t: [] for t in reports}
     todo, bars = [], {}
     refreshed = {"robot": 0, "human": 0}
+    refreshers = {}         # today's labels for finished episodes of the default jobs (others are not ours to redo)
+    if plan.robot_fn == ROBOT_FN:
+        from egohumanoid.dataset.robot import refresh_labels
+        refreshers["robot"] = refresh_labels
+    if plan.human_fn == HUMAN_FN:
+        from egohumanoid.dataset.human import refresh_human_labels
+        refreshers["human"] = refresh_human_labels
     for kind, job in tqdm(jobs, desc="finished episodes (labels checked)", unit="episode", file=sys.stderr,
                           disable=None if len(jobs) > 50 else True, leave=False):
         done = load_outcome(job.out_dir)
         if done is not None:
-            refresh = None
-            if kind == "robot" and plan.robot_fn == ROBOT_FN:
-                from egohumanoid.dataset.robot import refresh_labels as refresh
-            elif kind == "human" and plan.human_fn == HUMAN_FN:
-                from egohumanoid.dataset.human import refresh_human_labels as refresh
+            refresh = refreshers.get(kind)
             if refresh is not None:
                 try:
                     refreshed[kind] += refresh(done)

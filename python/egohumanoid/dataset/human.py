@@ -153,7 +153,5 @@ def refresh_human_labels(outcome: EpisodeOutcome) -> bool:
                          f"view-aligned video no longer matches: {again}")
     ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
     ep.meta["labels_version"] = HUMAN_LABELS_VERSION
-    tmp = path.with_name(f".{path.stem}.tmp.npz")
-    ep.save(tmp)
-    tmp.replace(path)
+    ep.save(path)
     return True

@@ -217,9 +217,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
                     "stage_times_s": result.as_dict()["stage_times_s"],
                     "instruction": default_config().task(job.task).instruction,
                     "labels_version": ROBOT_LABELS_VERSION})
-    aligned = out / "aligned.npz"
-    ep.save(out / ".aligned.tmp.npz")
-    (out / ".aligned.tmp.npz").replace(aligned)
+    aligned = ep.save(out / "aligned.npz")
     st.done("align")
     video = out / "ego.mp4"
     n = write_step_video(read_robot_log(run_dir), ep, video)
@@ -266,8 +264,7 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
         raise ValueError(f"{path}: re-aligned to {len(ep)} steps, was {len(old)}")
     ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
     ep.meta["labels_version"] = ROBOT_LABELS_VERSION
-    ep.save(path.with_name(".aligned.tmp.npz"))
-    path.with_name(".aligned.tmp.npz").replace(path)
+    ep.save(path)
     if not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
         write_step_video(read_robot_log(run_dir), ep, Path(outcome.video_path))
     return True

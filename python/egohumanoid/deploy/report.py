@@ -15,7 +15,8 @@ import numpy as np
 
 from egohumanoid.transport.log import read_log
 
-_STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "mode_since_us", "mode_reason", "cycles", "overruns", "chunks_received", "chunks_accepted",
+_STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "mode_since_us", "mode_reason", "cycles", "overruns",
+                  "chunks_received", "chunks_accepted",
                   "chunks_rejected", "reject_stale", "reject_nonfinite", "reject_shape", "reject_bounds",
                   "messages_rejected", "queue_drops", "chunks_superseded", "ik_unreachable", "active_chunk_seq", "last_chunk_age_us", "cycle_mean_us",
                   "cycle_p99_us", "cycle_max_us", "chunk_latency_p50_us", "chunk_latency_p99_us", "state_age_us",
