@@ -1,6 +1,6 @@
 """Test-only stand-in for the human episode job (dataset/human.py ``build_human_episode``, written
 elsewhere): a short synthetic human episode in the official HDF5 format with its rendered ego video
-(data/synthetic.py + demos/ego_video.py), aligned by the real aligner. Every 4th trial seed is
+(formats/synthetic.py + demos/ego_video.py), aligned by the real aligner. Every 4th trial seed is
 reported as failing its stage detectors and every 5th raises, so the build's yield counting and its
 error path are exercised. Not a test module (no ``test_`` prefix); workers import it by name."""
 
@@ -15,7 +15,7 @@ SCRIPT_S = (1.0, 1.5, 1.0)
 
 def sample_human_episode(job: HumanJob) -> EpisodeOutcome:
     from egohumanoid.align.actions import align_human_episode
-    from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate
+    from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate
     from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
     t0 = time.monotonic()
 

@@ -12,7 +12,7 @@ import pytest
 
 from egohumanoid.align import AlignedEpisode
 from egohumanoid.cli import main as cli_main
-from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate
+from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate
 
 SCRIPT = (Segment(1.0), Segment(3.0, vx=0.35), Segment(2.0, yaw=0.6), Segment(1.5, grasp=(1.0, 0.0)), Segment(1.0))
 

@@ -20,8 +20,8 @@ import pytest
 from egohumanoid import spec
 from egohumanoid.align import align_human_episode, load_align_config
 from egohumanoid.align.loco_bins import integrate_bins, match_displacement, signed_runs, step_sizes
-from egohumanoid.data.synthetic import Segment as S
-from egohumanoid.data.synthetic import SyntheticConfig, generate
+from egohumanoid.formats.synthetic import Segment as S
+from egohumanoid.formats.synthetic import SyntheticConfig, generate
 from human_gait import record as _record
 from human_gait import timeline as _timeline
 

@@ -11,7 +11,7 @@ from egohumanoid.align.config import AlignConfig, GripperConfig, load_align_conf
 from egohumanoid.align.gripper import CausalGripper, finger_bend, grasp_states_causal, hysteresis
 from egohumanoid.align.locomotion import bins_from_velocity, delta_height, gait_filtered_velocities, quantise, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
-from egohumanoid.data.synthetic import hand_joints_in_ee
+from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.geometry import so3
 
 

@@ -21,8 +21,8 @@ import pytest
 from egohumanoid import spec
 from egohumanoid.align import Flag, align_human_episode
 from egohumanoid.geometry import so3
-from egohumanoid.data.synthetic import Segment as S
-from egohumanoid.data.synthetic import SyntheticConfig, generate
+from egohumanoid.formats.synthetic import Segment as S
+from egohumanoid.formats.synthetic import SyntheticConfig, generate
 
 EDGE_S = 0.2
 VX, VY, YAW = (spec.LOCOMOTION.start + i for i in range(3))

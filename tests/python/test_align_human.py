@@ -1,4 +1,4 @@
-"""Human action alignment against the synthetic ground truth (egohumanoid.data.synthetic):
+"""Human action alignment against the synthetic ground truth (egohumanoid.formats.synthetic):
 bins, wrists after integrating the deltas, grippers, turning in place, the round trip through the
 controller's integrator, flags, and the video frame index."""
 
@@ -9,7 +9,7 @@ import pytest
 
 from egohumanoid import spec
 from egohumanoid.align import AlignedEpisode, Flag, align_human_episode
-from egohumanoid.data.synthetic import SyntheticConfig, generate
+from egohumanoid.formats.synthetic import SyntheticConfig, generate
 from egohumanoid.geometry import so3
 
 
@@ -159,7 +159,7 @@ def test_save_and_load(aligned, tmp_path):
 
 
 def test_video_frame_index_from_pts(aligned, tmp_path):
-    from egohumanoid.data.video import write_mp4
+    from egohumanoid.formats.video import write_mp4
 
     ep0, truth, path = aligned
     fps = 30.0
@@ -182,7 +182,7 @@ def test_video_frame_index_from_pts(aligned, tmp_path):
 def test_edge_cases_short_episode_and_hand_never_tracked(tmp_path):
     import h5py
 
-    from egohumanoid.data.synthetic import Segment
+    from egohumanoid.formats.synthetic import Segment
 
     generate(tmp_path / "short.hdf5", SyntheticConfig(seed=1, script=(Segment(0.08),), dropouts_per_hand=0))
     ep = align_human_episode(tmp_path / "short.hdf5")

@@ -1,5 +1,5 @@
 """Robot action alignment from an LCM log written like ``egohumanoid run --record`` does
-(synthetic joint trajectories and commands, egohumanoid.data.synthetic_robot)."""
+(synthetic joint trajectories and commands, egohumanoid.formats.synthetic_robot)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from egohumanoid import spec  # noqa: E402
 from egohumanoid.align import Flag, align_robot_episode  # noqa: E402
 from egohumanoid.align.frames import base_R_pelvis  # noqa: E402
 from egohumanoid.align.robot_actions import KdlFK, quat_wxyz_to_matrix  # noqa: E402
-from egohumanoid.data.robot_lcm import RobotLogError, find_log, read_robot_log  # noqa: E402
-from egohumanoid.data.synthetic_robot import generate_robot_log  # noqa: E402
+from egohumanoid.formats.robot_lcm import RobotLogError, find_log, read_robot_log  # noqa: E402
+from egohumanoid.formats.synthetic_robot import generate_robot_log  # noqa: E402
 from egohumanoid.geometry import so3  # noqa: E402
 from egohumanoid.geometry.so3 import rot_z  # noqa: E402
 

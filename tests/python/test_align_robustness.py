@@ -23,8 +23,8 @@ import pytest
 
 from egohumanoid import spec
 from egohumanoid.align import Flag, align_human_episode
-from egohumanoid.data.synthetic import Segment as S
-from egohumanoid.data.synthetic import SyntheticConfig, generate
+from egohumanoid.formats.synthetic import Segment as S
+from egohumanoid.formats.synthetic import SyntheticConfig, generate
 from egohumanoid.geometry import so3
 
 DEFAULT_NOISE_M = SyntheticConfig().body_noise_m

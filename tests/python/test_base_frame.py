@@ -52,7 +52,7 @@ def test_cpp_and_python_definitions_agree():
 def pitching_run(tmp_path_factory):
     pytest.importorskip("lcm")
     pytest.importorskip("egolcm")
-    from egohumanoid.data.synthetic_robot import generate_robot_log
+    from egohumanoid.formats.synthetic_robot import generate_robot_log
 
     run = tmp_path_factory.mktemp("run")
     truth = generate_robot_log(run / "lcm.log", suffix="_bf")

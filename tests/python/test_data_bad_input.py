@@ -11,8 +11,8 @@ import pytest
 
 from egohumanoid.align import Flag, align_human_episode
 from egohumanoid.cli import main as cli_main
-from egohumanoid.data.human_hdf5 import HumanFormatError, read_human_hdf5
-from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate
+from egohumanoid.formats.human_hdf5 import HumanFormatError, read_human_hdf5
+from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate
 
 
 @pytest.fixture(scope="module")
@@ -165,8 +165,8 @@ def test_cli_reports_every_bad_file_by_name_and_goes_on(good, tmp_path):
 def test_bad_robot_logs_name_the_file_and_the_reason(tmp_path):
     lcm = pytest.importorskip("lcm")
     from egohumanoid.align import align_robot_episode
-    from egohumanoid.data.robot_lcm import RobotLogError, read_robot_log
-    from egohumanoid.data.synthetic_robot import generate_robot_log
+    from egohumanoid.formats.robot_lcm import RobotLogError, read_robot_log
+    from egohumanoid.formats.synthetic_robot import generate_robot_log
 
     good = tmp_path / "r.lcm"
     generate_robot_log(good, script=((2.0, 0.2, 0, 0, 0, 1),))

@@ -9,8 +9,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from egohumanoid.align.frames import facing_heading, hand_frames
-from egohumanoid.data import human_hdf5 as H
-from egohumanoid.data.synthetic import SyntheticConfig, Segment, generate, hand_joints_in_ee
+from egohumanoid.formats import human_hdf5 as H
+from egohumanoid.formats.synthetic import SyntheticConfig, Segment, generate, hand_joints_in_ee
 
 
 @pytest.fixture(scope="module")
@@ -178,8 +178,8 @@ def test_robot_joint_maps_match_the_project_model():
 
 def test_robot_log_time_unit_is_microseconds(tmp_path):
     pytest.importorskip("lcm")
-    from egohumanoid.data.robot_lcm import read_robot_log
-    from egohumanoid.data.synthetic_robot import generate_robot_log
+    from egohumanoid.formats.robot_lcm import read_robot_log
+    from egohumanoid.formats.synthetic_robot import generate_robot_log
 
     script = ((1.0, 0.0, 0.0, 0.0, 0, 0),)
     generate_robot_log(tmp_path / "r.lcm", script=script, t0_us=2_000_000)

@@ -240,7 +240,7 @@ def test_demo_monitor_ends_the_run_a_tail_after_success_and_at_once_otherwise(tm
 
 
 def _items(n_eps=3):
-    from egohumanoid.data.lerobot import ExportItem
+    from egohumanoid.formats.lerobot import ExportItem
     out = []
     for e in range(n_eps):
         n = 20 + 7 * e
@@ -256,8 +256,8 @@ def _items(n_eps=3):
 def test_v3_layout_and_verification(tmp_path, monkeypatch):
     import pyarrow.parquet as pq
 
-    from egohumanoid.data import lerobot_v3 as v3
-    from egohumanoid.data.video import VideoFrames
+    from egohumanoid.formats import lerobot_v3 as v3
+    from egohumanoid.formats.video import VideoFrames
     monkeypatch.setattr(v3, "EPISODES_PER_VIDEO_FILE", 2)
     root = v3.write_lerobot_v3(_items(), tmp_path / "ds")
     info = json.loads((root / "meta" / "info.json").read_text())
@@ -310,8 +310,8 @@ def test_export_loads_with_lerobot_itself(tmp_path, fmt):
     if py is None:
         pytest.skip("optional: LeRobot is not installed beside the project (scripts/lerobot_venv.sh makes "
                     ".venv-lerobot, ~8 GB; or set EGOHUMANOID_LEROBOT_PYTHON)")
-    from egohumanoid.data.lerobot import write_lerobot
-    from egohumanoid.data.lerobot_v3 import write_lerobot_v3
+    from egohumanoid.formats.lerobot import write_lerobot
+    from egohumanoid.formats.lerobot_v3 import write_lerobot_v3
     items = _items()
     root = (write_lerobot_v3 if fmt == "v3.0" else write_lerobot)(items, tmp_path / "ds")
     r = subprocess.run([py, str(HERE.parents[1] / "scripts" / "lerobot_load.py"), str(root), "--index", "0",
@@ -380,7 +380,7 @@ def test_build_on_ray_gives_the_local_episodes(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")]))
     r = build(_plan(tmp_path / "ray", human_episodes=4, fmt="v3.0", plot=False), "ray", 2)["pillow_placement"]
     assert r.ok["human"] == 3 and r.failed["human"] == 1 and not r.errors
-    from egohumanoid.data.lerobot_v3 import read_episodes_v3
+    from egohumanoid.formats.lerobot_v3 import read_episodes_v3
     assert len(read_episodes_v3(tmp_path / "ray" / "pillow_placement" / "human")) == 3
 
 

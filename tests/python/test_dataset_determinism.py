@@ -24,8 +24,8 @@ pytest.importorskip("egolcm", reason="LCM types not generated (make build)")
 def test_reader_counts_a_resent_frame_once(tmp_path):
     import lcm
 
-    from egohumanoid.data.robot_lcm import read_robot_log
-    from egohumanoid.data.synthetic_robot import generate_robot_log
+    from egohumanoid.formats.robot_lcm import read_robot_log
+    from egohumanoid.formats.synthetic_robot import generate_robot_log
     (tmp_path / "a").mkdir()
     generate_robot_log(tmp_path / "a" / "lcm.log", suffix="")
     once = read_robot_log(tmp_path / "a")

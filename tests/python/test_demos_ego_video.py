@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from egohumanoid.align import Flag, align_human_episode
-from egohumanoid.data.synthetic import Segment as S
-from egohumanoid.data.synthetic import SyntheticConfig, generate
-from egohumanoid.data.video import open_video
+from egohumanoid.formats.synthetic import Segment as S
+from egohumanoid.formats.synthetic import SyntheticConfig, generate
+from egohumanoid.formats.video import open_video
 from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
 
 SCRIPT = (S(1.0), S(2.0, vx=0.35), S(1.5, reach=1.0, grasp=(1.0, 1.0), name="reach"), S(0.5))

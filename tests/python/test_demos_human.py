@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from egohumanoid.align import align_human_episode
-from egohumanoid.data.human_hdf5 import BODY, DATASETS, read_human_hdf5
-from egohumanoid.data.video import open_video
+from egohumanoid.formats.human_hdf5 import BODY, DATASETS, read_human_hdf5
+from egohumanoid.formats.video import open_video
 from egohumanoid.dataset.human import build_human_episode
 from egohumanoid.dataset.jobs import HumanJob
 from egohumanoid.demos.human_body import RATIOS, BodyShape

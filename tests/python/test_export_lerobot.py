@@ -14,9 +14,9 @@ import pyarrow.parquet as pq  # noqa: E402
 
 from egohumanoid import spec  # noqa: E402
 from egohumanoid.cli import main as cli_main  # noqa: E402
-from egohumanoid.data import lerobot  # noqa: E402
-from egohumanoid.data.synthetic import Segment, SyntheticConfig, generate  # noqa: E402
-from egohumanoid.data.video import VideoFrames, write_mp4  # noqa: E402
+from egohumanoid.formats import lerobot  # noqa: E402
+from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate  # noqa: E402
+from egohumanoid.formats.video import VideoFrames, write_mp4  # noqa: E402
 
 SCRIPT = (Segment(1.0), Segment(2.0, vx=0.35), Segment(1.5, grasp=(0.0, 1.0)), Segment(0.5))
 
@@ -32,7 +32,7 @@ def episodes(tmp_path_factory):
     items = [out / "human1.npz"]
     try:
         pytest.importorskip("lcm")
-        from egohumanoid.data.synthetic_robot import generate_robot_log
+        from egohumanoid.formats.synthetic_robot import generate_robot_log
         generate_robot_log(d / "robot1.lcm", script=((1.0, 0.2, 0, 0, 0, 1), (1.0, 0, 0, 0.3, 0, 0)))
         assert cli_main(["align", "actions", str(d / "robot1.lcm"), "--out", str(out), "--jobs", "1"]) == 0
         items.append(out / "robot1.npz")
@@ -244,8 +244,8 @@ def test_a_folder_of_aligned_episodes_is_its_npz_files(episodes, tmp_path):
 
 
 def test_find_video_next_to_a_human_episode(tmp_path):
-    """data.video.find_video (used by both align actions and export): <stem>.mp4, else a folder <stem>/."""
-    from egohumanoid.data.video import find_video
+    """formats.video.find_video (used by both align actions and export): <stem>.mp4, else a folder <stem>/."""
+    from egohumanoid.formats.video import find_video
     h5 = tmp_path / "ep.hdf5"
     assert find_video(h5) is None
     (tmp_path / "ep").mkdir()

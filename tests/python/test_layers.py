@@ -1,10 +1,10 @@
 """The direction of imports inside python/egohumanoid (read with ast, nothing imported): the layer
 order of the Layout in /work/shared/ARCHITECTURE.md, bottom-up, each package importing only from
 its own layer or below. Packages named on one line of the Layout are ordered left to right
-(data/ below align/, policy/ below sim/, ...). Function-level imports count too.
+(formats/ below align/, policy/ below sim/, ...). Function-level imports count too.
 
 Two places where the code taught us better than the Layout (README "Architecture" says so): learn/
-(the VLA model, its data and training; it needs only data/) sits below policy/, whose ``vla:`` kind
+(the VLA model, its data and training; it needs only formats/) sits below policy/, whose ``vla:`` kind
 wraps it, and the policy side of openpi's protocol (the ``openpi:`` kind, the wire format) lives in
 policy/openpi/, below the server (serve/) that deploys policies. executors.py (local / Ray batch
 work) is a foundation module."""
@@ -23,7 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("transport",),
     ("model",),
     ("native",),
-    ("data",),
+    ("formats",),
     ("align",),
     ("learn",),
     ("policy",),

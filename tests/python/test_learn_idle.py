@@ -46,7 +46,7 @@ def _waiting_dataset(root, wait: int = 12, walk: int = 30, go: bool = True):
     """Episodes that wait ``wait`` frames on a static image, then walk (the image changes from the
     second walking frame on: the base lags the command), as the sim's demonstrations do; with
     ``go=False`` they never move at all."""
-    from egohumanoid.data.lerobot import ExportItem, write_lerobot
+    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
     from egohumanoid.learn.toy import toy_frames
     items = []
     for e in range(2):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec
-from egohumanoid.data import lerobot
+from egohumanoid.formats import lerobot
 from egohumanoid.paths import REPO_ROOT
 from egohumanoid.policy.openpi.remote import RemoteConfig
 

@@ -31,13 +31,13 @@ def align_human_episode(hdf5_path: str | Path, video: str | Path | None = None,
 
     ``config``: an AlignConfig, a YAML path, or a dict of overrides on config/align.yaml.
     """
-    from egohumanoid.data.human_hdf5 import read_human_hdf5
+    from egohumanoid.formats.human_hdf5 import read_human_hdf5
 
     cfg = _config(config)
     rec = read_human_hdf5(hdf5_path, timestamp_unit=timestamp_unit)
     video_times = None
     if video is not None:
-        from egohumanoid.data.video import open_video
+        from egohumanoid.formats.video import open_video
 
         with open_video(video, recording_t0_ns=rec.t0_ns) as v:
             video_times = v.timestamps_s
@@ -52,7 +52,7 @@ def align_robot_episode(log_path: str | Path, config: AlignConfig | str | Path |
     directory holding it). ``fk``: a callable (N, 29) joint positions -> (N, 2, 4, 4) EE poses in
     the pelvis link frame (default: the project's MuJoCo model, models/g1/)."""
     from egohumanoid.align.robot_actions import align_robot_recording
-    from egohumanoid.data.robot_lcm import read_robot_log
+    from egohumanoid.formats.robot_lcm import read_robot_log
 
     cfg = _config(config)
     rec = read_robot_log(log_path, channel_suffix=channel_suffix)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid.data.video import find_video
+from egohumanoid.formats.video import find_video
 from egohumanoid.transport.log import is_lcm_log
 
 log = logging.getLogger(__name__)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from egohumanoid.data.human_hdf5 import BODY, HAND
+from egohumanoid.formats.human_hdf5 import BODY, HAND
 from egohumanoid.geometry.so3 import rot_z
 
 

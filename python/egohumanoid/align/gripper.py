@@ -20,7 +20,7 @@ from scipy.signal import butter, savgol_coeffs, sosfilt, sosfilt_zi
 
 from egohumanoid.align.config import GripperConfig
 from egohumanoid.align.locomotion import lowpass
-from egohumanoid.data.human_hdf5 import FINGERS
+from egohumanoid.formats.human_hdf5 import FINGERS
 from egohumanoid.geometry.so3 import savgol
 
 

@@ -13,7 +13,7 @@ from egohumanoid.align.loco_bins import locomotion_bins
 from egohumanoid.align.locomotion import height_commands, lowpass, window_mean
 from egohumanoid.align.resample import fill_gaps, interp_index, lerp, uniform_grid, valid_at
 from egohumanoid.align.upper_body import smooth_wrist_poses, wrist_actions
-from egohumanoid.data.human_hdf5 import BODY, HumanRecording
+from egohumanoid.formats.human_hdf5 import BODY, HumanRecording
 from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
 
 SIDES = ("left", "right")

@@ -57,7 +57,7 @@ def naive_align(rec, cfg, frames: int) -> int:
 
     from egohumanoid.align.frames import PALM_RIGID, palm_template
     from egohumanoid.align.gripper import finger_bend
-    from egohumanoid.data.human_hdf5 import BODY
+    from egohumanoid.formats.human_hdf5 import BODY
 
     n = min(frames, len(rec.t_s))
     w, o = cfg.upper_body.sg_window, cfg.upper_body.sg_order
@@ -107,8 +107,8 @@ def naive_align(rec, cfg, frames: int) -> int:
 def main(args) -> int:
     from egohumanoid.align.config import load_align_config
     from egohumanoid.align.human_actions import align_human_recording
-    from egohumanoid.data.human_hdf5 import read_human_hdf5
-    from egohumanoid.data.synthetic import SyntheticConfig, generate
+    from egohumanoid.formats.human_hdf5 import read_human_hdf5
+    from egohumanoid.formats.synthetic import SyntheticConfig, generate
 
     pinned = _pin_one_core()
     cfg = load_align_config()

@@ -1,2 +1,2 @@
-"""Building datasets from episodes: above data/ (file readers and writers) and align/ (actions, view),
+"""Building datasets from episodes: above formats/ (file readers and writers) and align/ (actions, view),
 which it combines (``egohumanoid export lerobot``)."""

@@ -210,7 +210,7 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
 
 def _frames(outcome: EpisodeOutcome, ep):
     """A frame provider: the outcome's video, one frame per step or indexed like its source video."""
-    from egohumanoid.data.video import VideoFrames
+    from egohumanoid.formats.video import VideoFrames
     if outcome.video_path is None:
         raise FileNotFoundError(f"{outcome.aligned_path}: the episode has no video")
     v = VideoFrames(outcome.video_path, recording_t0_ns=0, fps=20.0)
@@ -228,8 +228,8 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     from tqdm import tqdm
 
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.data.lerobot import ExportItem, write_lerobot
-    from egohumanoid.data.lerobot_v3 import write_lerobot_v3
+    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+    from egohumanoid.formats.lerobot_v3 import write_lerobot_v3
     from egohumanoid.tasks.config import default_config
     kept = sorted((o for o in outcomes if o.ok and o.kind == kind), key=lambda o: o.trial_seed)
     out = Path(plan.out) / task / kind

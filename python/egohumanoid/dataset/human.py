@@ -48,7 +48,7 @@ def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcom
 def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None) -> int:
     """View-align the frames of ``aligned``'s steps and write them (one per step) to ``out_video``."""
     from egohumanoid.align.view import align_view, load_view_config, make_depth_provider
-    from egohumanoid.data.video import open_video, write_mp4
+    from egohumanoid.formats.video import open_video, write_mp4
 
     vcfg = view_cfg or load_view_config()
     hw = (ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px))

@@ -164,7 +164,7 @@ def trim(ep, t_end_s: float):
 
 def write_step_video(rec, ep, path: Path) -> int:
     """The camera frame of every aligned step, as an mp4 at the action rate."""
-    from egohumanoid.data.video import write_mp4
+    from egohumanoid.formats.video import write_mp4
     tmp = path.with_name(f".{path.name}.tmp.mp4")
     n = write_mp4(tmp, rec.camera_frames(ep.frame_index), spec.RATE_HZ)
     tmp.replace(path)
@@ -175,7 +175,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
     the trial's [s] (default the task's, config/tasks.yaml)."""
     from egohumanoid.align.actions import align_robot_episode
-    from egohumanoid.data.robot_lcm import read_robot_log
+    from egohumanoid.formats.robot_lcm import read_robot_log
     from egohumanoid.demos.teleop import TELEOP_ENV, get_tier
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.tasks.config import default_config
@@ -246,7 +246,7 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
     frames changed). True when it did; failed episodes and current ones are left as they are."""
     from egohumanoid.align.actions import align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.data.robot_lcm import read_robot_log
+    from egohumanoid.formats.robot_lcm import read_robot_log
 
     if outcome.kind != "robot" or not outcome.ok or outcome.aligned_path is None:
         return False

@@ -16,14 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from egohumanoid.data.human_hdf5 import BODY, HAND
-from egohumanoid.data.synthetic import hand_joints_in_ee
+from egohumanoid.formats.human_hdf5 import BODY, HAND
+from egohumanoid.formats.synthetic import hand_joints_in_ee
 
 #: Segment lengths and heights as fractions of the body height.
 RATIOS = {"eye_z": 0.936, "head_z": 0.91, "neck_z": 0.85, "shoulder_z": 0.818, "pelvis_z": 0.55, "hip_z": 0.530,
           "shoulder_half": 0.1295, "hip_half": 0.05, "upper_arm": 0.186, "forearm": 0.146, "hand": 0.108,
           "thigh": 0.245, "shank": 0.246, "ankle_z": 0.039, "foot": 0.10}
-#: The hand model of data/synthetic.py is a 1.70 m person's; other heights scale it.
+#: The hand model of formats/synthetic.py is a 1.70 m person's; other heights scale it.
 HAND_MODEL_HEIGHT_M = 1.70
 #: The eyes sit this far ahead of the head joint (the headset's tracked point) [m, per m of height].
 EYE_FORWARD = 0.05

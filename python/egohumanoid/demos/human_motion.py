@@ -204,7 +204,7 @@ class Motion:
         down by the camera's mount pitch, half the torso lean (the head follows the torso) and the
         gaze (the head tilts down to look at the hands while manipulating)."""
         from egohumanoid.align.view import camera as cam
-        from egohumanoid.data.human_hdf5 import BODY
+        from egohumanoid.formats.human_hdf5 import BODY
         from egohumanoid.demos.human_body import EYE_FORWARD
 
         gaze = self.channels(t)["gaze"]

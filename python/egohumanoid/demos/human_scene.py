@@ -23,8 +23,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from egohumanoid.data.human_hdf5 import BODY, FINGERS, HAND
-from egohumanoid.data.synthetic import hand_joints_in_ee
+from egohumanoid.formats.human_hdf5 import BODY, FINGERS, HAND
+from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.demos.human_body import BodyShape, skeleton
 from egohumanoid.demos.human_motion import Motion
 from egohumanoid.geometry.so3 import make_poses, rot_z

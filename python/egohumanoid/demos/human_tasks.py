@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from egohumanoid.data.human_hdf5 import HAND
-from egohumanoid.data.synthetic import hand_joints_in_ee
+from egohumanoid.formats.human_hdf5 import HAND
+from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.demos.human_body import BodyShape, palm_sides
 from egohumanoid.demos.human_motion import Timeline
 

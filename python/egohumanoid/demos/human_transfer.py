@@ -161,7 +161,7 @@ def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
     import cv2
 
     from egohumanoid.align.view import align_view, load_view_config, psnr
-    from egohumanoid.data.video import open_video
+    from egohumanoid.formats.video import open_video
 
     cfg = view_cfg or load_view_config()
     steps = np.unique(np.linspace(0, len(aligned) - 1, n_frames).round().astype(int))

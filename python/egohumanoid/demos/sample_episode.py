@@ -11,7 +11,7 @@ from pathlib import Path
 
 
 def main(argv: list[str] | None = None) -> int:
-    from egohumanoid.data.synthetic import SyntheticConfig, generate
+    from egohumanoid.formats.synthetic import SyntheticConfig, generate
     from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
 
     p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.sample_episode", description=__doc__,

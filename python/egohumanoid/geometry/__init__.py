@@ -1,2 +1,2 @@
-"""Rotations and poses (numpy, batched): the bottom layer, used by data/, align/ and above.
+"""Rotations and poses (numpy, batched): the bottom layer, used by formats/, align/ and above.
 It imports nothing from the project."""

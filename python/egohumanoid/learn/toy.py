@@ -2,7 +2,7 @@
 the smoke run until the task suite's demonstrations exist.
 
 ``python -m egohumanoid.learn.toy OUT [--episodes N] [--steps T]`` writes ``OUT/robot`` and
-``OUT/human`` through the project's exporter (``data.lerobot.write_lerobot``). Each episode is one
+``OUT/human`` through the project's exporter (``formats.lerobot.write_lerobot``). Each episode is one
 of the behaviours below; its frames show a coloured marker whose colour names the behaviour and
 whose size grows with the episode's progress (so both the instruction and the image carry the
 behaviour), on a background that differs between robot and human episodes.
@@ -55,7 +55,7 @@ def toy_frames(task: str, steps: int, source: str, size: int = 224, seed: int = 
 
 def write_toy_dataset(out: str | Path, source: str, tasks: list[str], episodes_per_task: int = 1, steps: int = 60,
                       seed: int = 0, force: bool = True) -> Path:
-    from egohumanoid.data.lerobot import ExportItem, write_lerobot
+    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
 
     items = []
     for ti, task in enumerate(tasks):

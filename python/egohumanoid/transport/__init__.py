@@ -8,6 +8,6 @@
 - :mod:`.controller_process`: the one way to start the C++ controller (launcher and tests).
 - :mod:`.stats`: bounded running statistics of a long-running process's timings.
 
-Below model/, native/, data/, sim/ and deploy/: it imports only egohumanoid.paths, config and spec.
+Below model/, native/, formats/, sim/ and deploy/: it imports only egohumanoid.paths, config and spec.
 Importing this package reads no file and imports no LCM binding.
 """

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from egohumanoid.data.human_hdf5 import BODY, FINGERS, HAND, Y_UP_TO_Z_UP, write_human_hdf5
+from egohumanoid.formats.human_hdf5 import BODY, FINGERS, HAND, Y_UP_TO_Z_UP, write_human_hdf5
 from egohumanoid.geometry.so3 import make_poses, rot_z
 
 
@@ -297,12 +297,12 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m egohumanoid.data.synthetic OUT.hdf5 [--seed N]``: a human episode in the official
+    """``python -m egohumanoid.formats.synthetic OUT.hdf5 [--seed N]``: a human episode in the official
     format (walk, side step, turn in place, squat, reach, grasp) to try the pipeline on, without
     video; ``python -m egohumanoid.demos.sample_episode`` writes it with its ego video."""
     import argparse
 
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.data.synthetic", description=main.__doc__)
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.formats.synthetic", description=main.__doc__)
     p.add_argument("out", help="HDF5 file to write")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)

@@ -217,7 +217,7 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
                   resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
                   progress=None) -> Path:
     """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
-    from egohumanoid.data.video import write_mp4
+    from egohumanoid.formats.video import write_mp4
 
     out = Path(out)
     tmp = staging_dir(out, items, force)

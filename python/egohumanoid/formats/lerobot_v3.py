@@ -1,4 +1,4 @@
-"""LeRobot v3.0 dataset writer (the format LeRobot 0.4.x reads), next to data/lerobot.py's v2.1.
+"""LeRobot v3.0 dataset writer (the format LeRobot 0.4.x reads), next to formats/lerobot.py's v2.1.
 
 Layout written (v3.0 packs many episodes per file; the metadata says where each one lies)::
 
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.data.lerobot import (CHUNKS_SIZE, IMAGE_KEY, IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, ExportError,
+from egohumanoid.formats.lerobot import (CHUNKS_SIZE, IMAGE_KEY, IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, ExportError,
                                       ExportItem, _aggregate, _features, _hf_features, _image_stats, _stats,
                                       episode_tags, norm_stats, publish_staging, resize_frame,
                                       staging_dir)
@@ -81,7 +81,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from egohumanoid.data.video import write_mp4
+    from egohumanoid.formats.video import write_mp4
 
     out = Path(out)
     tmp = staging_dir(out, items, force)
