@@ -8,9 +8,9 @@
   </material>
   <link name="pelvis">
     <inertial>
-      <origin xyz="0 0 -0.07605" rpy="0 -0.000798295957605397 0" />
+      <origin xyz="0 0 -0.07605" rpy="0 1.569998031 0" />
       <mass value="3.813" />
-      <inertia ixx="0.010549" ixy="0" ixz="0" iyy="0.0093089" iyz="0" izz="0.0079184" />
+      <inertia ixx="0.0079184" ixy="0" ixz="0" iyy="0.0093089" iyz="0" izz="0.010549" />
     </inertial>
     <visual>
       <origin xyz="0 0 -0.07" rpy="0 0 0" />
@@ -28,19 +28,19 @@
   </link>
   <link name="left_hip_pitch_link">
     <inertial>
-      <origin xyz="0.002741 0.047791 -0.02606" rpy="0.5988174572601404 0.040081048741047516 0.07544498172237227" />
+      <origin xyz="0.002741 0.047791 -0.02606" rpy="-1.64182254 -0.9708029552 -1.43669919" />
       <mass value="1.35" />
-      <inertia ixx="0.00181517" ixy="0" ixz="0" iyy="0.00153422" iyz="0" izz="0.00116212" />
+      <inertia ixx="0.00116212" ixy="0" ixz="0" iyy="0.00153422" iyz="0" izz="0.00181517" />
     </inertial>
     <visual>
-      <origin xyz="0 0.05 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.05 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
         <cylinder radius="0.04" length="0.07" />
       </geometry>
       <material name="dark" />
     </visual>
     <collision>
-      <origin xyz="0 0.05 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.05 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
         <cylinder radius="0.04" length="0.07" />
       </geometry>
@@ -56,26 +56,26 @@
   </joint>
   <link name="left_hip_roll_link">
     <inertial>
-      <origin xyz="0.029812 -0.001045 -0.087934" rpy="-0.018174938093325488 0.413728392569112 -0.08635897759109291" />
+      <origin xyz="0.029812 -0.001045 -0.087934" rpy="-0.04136817074 -1.156691938 -0.04117639836" />
       <mass value="1.52" />
-      <inertia ixx="0.00254986" ixy="0" ixz="0" iyy="0.00241169" iyz="0" izz="0.00148755" />
+      <inertia ixx="0.00148755" ixy="0" ixz="0" iyy="0.00241169" iyz="0" izz="0.00254986" />
     </inertial>
     <visual>
-      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592654 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.04" length="0.10500000000000001" />
+        <cylinder radius="0.04" length="0.105" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592654 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.04" length="0.10500000000000001" />
+        <cylinder radius="0.04" length="0.105" />
       </geometry>
     </collision>
   </link>
   <joint name="left_hip_roll_joint" type="revolute">
-    <origin xyz="0 0.052 -0.030465" rpy="0 -0.17489998429394246 0" />
+    <origin xyz="0 0.052 -0.030465" rpy="0 -0.1748999843 0" />
     <parent link="left_hip_pitch_link" />
     <child link="left_hip_roll_link" />
     <axis xyz="1 0 0" />
@@ -84,21 +84,21 @@
   </joint>
   <link name="left_hip_yaw_link">
     <inertial>
-      <origin xyz="-0.057709 -0.010981 -0.15078" rpy="0.5540907790916817 0.03059649766720832 1.8013748980475475" />
+      <origin xyz="-0.057709 -0.010981 -0.15078" rpy="-1.628898425 -1.015949585 0.2799796834" />
       <mass value="1.702" />
-      <inertia ixx="0.00776166" ixy="0" ixz="0" iyy="0.00717575" iyz="0" izz="0.00160139" />
+      <inertia ixx="0.00160139" ixy="0" ixz="0" iyy="0.00717575" iyz="0" izz="0.00776166" />
     </inertial>
     <visual>
-      <origin xyz="-0.0391365 0.00107445 -0.10367" rpy="-2.6533100393687623 -0.014583600204674384 1.5707963267948966" />
+      <origin xyz="-0.0391365 0.00107445 -0.10367" rpy="-2.653310039 -0.0145836002 1.570796327" />
       <geometry>
-        <cylinder radius="0.05" length="0.16685429542031574" />
+        <cylinder radius="0.05" length="0.1668542954" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="-0.0391365 0.00107445 -0.10367" rpy="-2.6533100393687623 -0.014583600204674384 1.5707963267948966" />
+      <origin xyz="-0.0391365 0.00107445 -0.10367" rpy="-2.653310039 -0.0145836002 1.570796327" />
       <geometry>
-        <cylinder radius="0.05" length="0.16685429542031574" />
+        <cylinder radius="0.05" length="0.1668542954" />
       </geometry>
     </collision>
   </link>
@@ -112,26 +112,26 @@
   </joint>
   <link name="left_knee_link">
     <inertial>
-      <origin xyz="0.005457 0.003964 -0.12074" rpy="-0.0485190007648232 0.0542926896913728 0.7832941703975452" />
+      <origin xyz="0.005457 0.003964 -0.12074" rpy="2.412976902 -1.497998829 1.513227617" />
       <mass value="1.932" />
-      <inertia ixx="0.0113804" ixy="0" ixz="0" iyy="0.0112778" iyz="0" izz="0.00146458" />
+      <inertia ixx="0.00146458" ixy="0" ixz="0" iyy="0.0112778" iyz="0" izz="0.0113804" />
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0 0 -0.14" rpy="3.141592654 0 1.570796327" />
       <geometry>
         <cylinder radius="0.038" length="0.28" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0 0 -0.14" rpy="3.141592654 0 1.570796327" />
       <geometry>
         <cylinder radius="0.038" length="0.28" />
       </geometry>
     </collision>
   </link>
   <joint name="left_knee_joint" type="revolute">
-    <origin xyz="-0.078273 0.0021489 -0.17734" rpy="0 0.17489998429394246 0" />
+    <origin xyz="-0.078273 0.0021489 -0.17734" rpy="0 0.1748999843 0" />
     <parent link="left_hip_yaw_link" />
     <child link="left_knee_link" />
     <axis xyz="0 1 0" />
@@ -140,9 +140,9 @@
   </joint>
   <link name="left_ankle_pitch_link">
     <inertial>
-      <origin xyz="-0.007269 0 0.011137" rpy="1.098770384217672 0 1.5707963267948966" />
+      <origin xyz="-0.007269 0 0.011137" rpy="-1.570796327 -0.4720259426 0" />
       <mass value="0.074" />
-      <inertia ixx="1.89e-05" ixy="0" ixz="0" iyy="1.40805e-05" iyz="0" izz="6.9195e-06" />
+      <inertia ixx="6.9195e-06" ixy="0" ixz="0" iyy="1.40805e-05" iyz="0" izz="1.89e-05" />
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0" />
@@ -168,9 +168,9 @@
   </joint>
   <link name="left_ankle_roll_link">
     <inertial>
-      <origin xyz="0.026505 0 -0.016425" rpy="-3.1163585547559842 -1.5093660737206502 -0.025429175473726362" />
+      <origin xyz="0.026505 0 -0.016425" rpy="0.001551923972 0.06141067133 -0.0001474093024" />
       <mass value="0.608" />
-      <inertia ixx="0.00167218" ixy="0" ixz="0" iyy="0.0016161" iyz="0" izz="0.000217621" />
+      <inertia ixx="0.000217621" ixy="0" ixz="0" iyy="0.0016161" iyz="0" izz="0.00167218" />
     </inertial>
     <visual>
       <origin xyz="0.0383 0 -0.0175" rpy="0 0 0" />
@@ -242,19 +242,19 @@
   </joint>
   <link name="right_hip_pitch_link">
     <inertial>
-      <origin xyz="0.002741 -0.047791 -0.02606" rpy="-0.5988174572601404 0.040081048741047516 -0.07544498172237227" />
+      <origin xyz="0.002741 -0.047791 -0.02606" rpy="-1.499770113 -0.9708029552 1.43669919" />
       <mass value="1.35" />
-      <inertia ixx="0.00181517" ixy="0" ixz="0" iyy="0.00153422" iyz="0" izz="0.00116212" />
+      <inertia ixx="0.00116212" ixy="0" ixz="0" iyy="0.00153422" iyz="0" izz="0.00181517" />
     </inertial>
     <visual>
-      <origin xyz="0 -0.05 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.05 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
         <cylinder radius="0.04" length="0.07" />
       </geometry>
       <material name="dark" />
     </visual>
     <collision>
-      <origin xyz="0 -0.05 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.05 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
         <cylinder radius="0.04" length="0.07" />
       </geometry>
@@ -270,26 +270,26 @@
   </joint>
   <link name="right_hip_roll_link">
     <inertial>
-      <origin xyz="0.029812 0.001045 -0.087934" rpy="0.018174938093325488 0.413728392569112 0.08635897759109291" />
+      <origin xyz="0.029812 0.001045 -0.087934" rpy="-3.100224483 -1.156691938 0.04117639836" />
       <mass value="1.52" />
-      <inertia ixx="0.00254986" ixy="0" ixz="0" iyy="0.00241169" iyz="0" izz="0.00148755" />
+      <inertia ixx="0.00148755" ixy="0" ixz="0" iyy="0.00241169" iyz="0" izz="0.00254986" />
     </inertial>
     <visual>
-      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592654 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.04" length="0.10500000000000001" />
+        <cylinder radius="0.04" length="0.105" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.025 0 -0.0625" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0.025 0 -0.0625" rpy="3.141592654 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.04" length="0.10500000000000001" />
+        <cylinder radius="0.04" length="0.105" />
       </geometry>
     </collision>
   </link>
   <joint name="right_hip_roll_joint" type="revolute">
-    <origin xyz="0 -0.052 -0.030465" rpy="0 -0.17489998429394246 0" />
+    <origin xyz="0 -0.052 -0.030465" rpy="0 -0.1748999843 0" />
     <parent link="right_hip_pitch_link" />
     <child link="right_hip_roll_link" />
     <axis xyz="1 0 0" />
@@ -298,21 +298,21 @@
   </joint>
   <link name="right_hip_yaw_link">
     <inertial>
-      <origin xyz="-0.057709 0.010981 -0.15078" rpy="0.5540907790916817 -0.030596497667208324 1.340217755542246" />
+      <origin xyz="-0.057709 0.010981 -0.15078" rpy="-1.512694228 -1.015949585 -0.2799796834" />
       <mass value="1.702" />
-      <inertia ixx="0.00776166" ixy="0" ixz="0" iyy="0.00717575" iyz="0" izz="0.00160139" />
+      <inertia ixx="0.00160139" ixy="0" ixz="0" iyy="0.00717575" iyz="0" izz="0.00776166" />
     </inertial>
     <visual>
-      <origin xyz="-0.0391365 -0.00107445 -0.10367" rpy="-2.6533100393687623 0.014583600204674384 1.5707963267948966" />
+      <origin xyz="-0.0391365 -0.00107445 -0.10367" rpy="-2.653310039 0.0145836002 1.570796327" />
       <geometry>
-        <cylinder radius="0.05" length="0.16685429542031574" />
+        <cylinder radius="0.05" length="0.1668542954" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="-0.0391365 -0.00107445 -0.10367" rpy="-2.6533100393687623 0.014583600204674384 1.5707963267948966" />
+      <origin xyz="-0.0391365 -0.00107445 -0.10367" rpy="-2.653310039 0.0145836002 1.570796327" />
       <geometry>
-        <cylinder radius="0.05" length="0.16685429542031574" />
+        <cylinder radius="0.05" length="0.1668542954" />
       </geometry>
     </collision>
   </link>
@@ -326,26 +326,26 @@
   </joint>
   <link name="right_knee_link">
     <inertial>
-      <origin xyz="0.005457 -0.003964 -0.12074" rpy="0.05497078739990331 0.04788348523820344 -0.7831774075963955" />
+      <origin xyz="0.005457 -0.003964 -0.12074" rpy="2.288025233 1.497910764 1.503531146" />
       <mass value="1.932" />
-      <inertia ixx="0.011374" ixy="0" ixz="0" iyy="0.0112843" iyz="0" izz="0.00146452" />
+      <inertia ixx="0.00146452" ixy="0" ixz="0" iyy="0.0112843" iyz="0" izz="0.011374" />
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0 0 -0.14" rpy="3.141592654 0 1.570796327" />
       <geometry>
         <cylinder radius="0.038" length="0.28" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0 -0.14" rpy="3.141592653589793 0 1.5707963267948966" />
+      <origin xyz="0 0 -0.14" rpy="3.141592654 0 1.570796327" />
       <geometry>
         <cylinder radius="0.038" length="0.28" />
       </geometry>
     </collision>
   </link>
   <joint name="right_knee_joint" type="revolute">
-    <origin xyz="-0.078273 -0.0021489 -0.17734" rpy="0 0.17489998429394246 0" />
+    <origin xyz="-0.078273 -0.0021489 -0.17734" rpy="0 0.1748999843 0" />
     <parent link="right_hip_yaw_link" />
     <child link="right_knee_link" />
     <axis xyz="0 1 0" />
@@ -354,9 +354,9 @@
   </joint>
   <link name="right_ankle_pitch_link">
     <inertial>
-      <origin xyz="-0.007269 0 0.011137" rpy="1.098770384217672 0 1.5707963267948966" />
+      <origin xyz="-0.007269 0 0.011137" rpy="-1.570796327 -0.4720259426 0" />
       <mass value="0.074" />
-      <inertia ixx="1.89e-05" ixy="0" ixz="0" iyy="1.40805e-05" iyz="0" izz="6.9195e-06" />
+      <inertia ixx="6.9195e-06" ixy="0" ixz="0" iyy="1.40805e-05" iyz="0" izz="1.89e-05" />
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0" />
@@ -382,9 +382,9 @@
   </joint>
   <link name="right_ankle_roll_link">
     <inertial>
-      <origin xyz="0.026505 0 -0.016425" rpy="3.1163585547559842 -1.5093660737206502 0.025429175473726362" />
+      <origin xyz="0.026505 0 -0.016425" rpy="3.14004073 0.06141067133 0.0001474093024" />
       <mass value="0.608" />
-      <inertia ixx="0.00167218" ixy="0" ixz="0" iyy="0.0016161" iyz="0" izz="0.000217621" />
+      <inertia ixx="0.000217621" ixy="0" ixz="0" iyy="0.0016161" iyz="0" izz="0.00167218" />
     </inertial>
     <visual>
       <origin xyz="0.0383 0 -0.0175" rpy="0 0 0" />
@@ -456,19 +456,19 @@
   </joint>
   <link name="waist_yaw_link">
     <inertial>
-      <origin xyz="0.003964 0 0.018769" rpy="0.1027354623934774 -1.3596559581431018 3.1043953214876154" />
+      <origin xyz="0.003964 0 0.018769" rpy="3.119615111 -0.2100103928 0.06785449807" />
       <mass value="0.244" />
-      <inertia ixx="0.000158561" ixy="0" ixz="0" iyy="0.000124229" iyz="0" izz="9.67669e-05" />
+      <inertia ixx="9.67669e-05" ixy="0" ixz="0" iyy="0.000124229" iyz="0" izz="0.000158561" />
     </inertial>
     <visual>
-      <origin xyz="0 0 0.024" rpy="0 0 -1.5707963267948966" />
+      <origin xyz="0 0 0.024" rpy="0 0 -1.570796327" />
       <geometry>
         <cylinder radius="0.042" length="0.044" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0 0.024" rpy="0 0 -1.5707963267948966" />
+      <origin xyz="0 0 0.024" rpy="0 0 -1.570796327" />
       <geometry>
         <cylinder radius="0.042" length="0.044" />
       </geometry>
@@ -484,9 +484,9 @@
   </joint>
   <link name="waist_roll_link">
     <inertial>
-      <origin xyz="0 -0.000236 0.010111" rpy="0.04098686958331075 0 0" />
+      <origin xyz="0 -0.000236 0.010111" rpy="1.570796327 1.529809457 1.570796327" />
       <mass value="0.047" />
-      <inertia ixx="7.515e-06" ixy="0" ixz="0" iyy="6.40206e-06" iyz="0" izz="3.98394e-06" />
+      <inertia ixx="3.98394e-06" ixy="0" ixz="0" iyy="6.40206e-06" iyz="0" izz="7.515e-06" />
     </inertial>
     <visual>
       <origin xyz="0 0 0.01" rpy="0 0 0" />
@@ -512,9 +512,9 @@
   </joint>
   <link name="torso_link">
     <inertial>
-      <origin xyz="0.00331658 0.000261533 0.179856" rpy="0.0006167859925641733 0.03598352415499742 -0.007544222650426454" />
+      <origin xyz="0.00331658 0.000261533 0.179856" rpy="0.01713171294 -1.534807519 -0.02468703385" />
       <mass value="9.598" />
-      <inertia ixx="0.12407" ixy="0" ixz="0" iyy="0.111951" iyz="0" izz="0.0325382" />
+      <inertia ixx="0.0325382" ixy="0" ixz="0" iyy="0.111951" iyz="0" izz="0.12407" />
     </inertial>
     <visual>
       <origin xyz="0.01 0 0.15" rpy="0 0 0" />
@@ -524,9 +524,9 @@
       <material name="light" />
     </visual>
     <visual>
-      <origin xyz="0.006 0 0.375" rpy="0 0 -1.5707963267948966" />
+      <origin xyz="0.006 0 0.375" rpy="0 0 -1.570796327" />
       <geometry>
-        <cylinder radius="0.07" length="0.06000000000000005" />
+        <cylinder radius="0.07" length="0.06" />
       </geometry>
       <material name="dark" />
     </visual>
@@ -537,9 +537,9 @@
       </geometry>
     </collision>
     <collision>
-      <origin xyz="0.006 0 0.375" rpy="0 0 -1.5707963267948966" />
+      <origin xyz="0.006 0 0.375" rpy="0 0 -1.570796327" />
       <geometry>
-        <cylinder radius="0.07" length="0.06000000000000005" />
+        <cylinder radius="0.07" length="0.06" />
       </geometry>
     </collision>
   </link>
@@ -553,26 +553,26 @@
   </joint>
   <link name="left_shoulder_pitch_link">
     <inertial>
-      <origin xyz="0 0.035892 -0.011628" rpy="-0.4983488351736897 -0.4607916237177467 1.7320729023316888" />
+      <origin xyz="0 0.035892 -0.011628" rpy="2.375136231 0.9055412416 0.8463839308" />
       <mass value="0.718" />
-      <inertia ixx="0.000465864" ixy="0" ixz="0" iyy="0.000432842" iyz="0" izz="0.000406394" />
+      <inertia ixx="0.000406394" ixy="0" ixz="0" iyy="0.000432842" iyz="0" izz="0.000465864" />
     </inertial>
     <visual>
-      <origin xyz="0 0.0335 -0.0085" rpy="3.141592653589793 -1.4094212163742053 1.5707963267948966" />
+      <origin xyz="0 0.0335 -0.0085" rpy="3.141592654 -1.409421216 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.043566041821583926" />
+        <cylinder radius="0.035" length="0.04356604182" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0.0335 -0.0085" rpy="3.141592653589793 -1.4094212163742053 1.5707963267948966" />
+      <origin xyz="0 0.0335 -0.0085" rpy="3.141592654 -1.409421216 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.043566041821583926" />
+        <cylinder radius="0.035" length="0.04356604182" />
       </geometry>
     </collision>
   </link>
   <joint name="left_shoulder_pitch_joint" type="revolute">
-    <origin xyz="0.0039563 0.10022 0.23778" rpy="0.2793090626390551 5.494889853687405e-05 -0.00019158997789025698" />
+    <origin xyz="0.0039563 0.10022 0.23778" rpy="0.2793090626 5.494889854e-05 -0.0001915899779" />
     <parent link="torso_link" />
     <child link="left_shoulder_pitch_link" />
     <axis xyz="0 1 0" />
@@ -581,26 +581,26 @@
   </joint>
   <link name="left_shoulder_roll_link">
     <inertial>
-      <origin xyz="-0.000227 0.00727 -0.063243" rpy="-0.037659011585443485 0.0180045517928282 1.586509424797893" />
+      <origin xyz="-0.000227 0.00727 -0.063243" rpy="1.124692448 1.529056516 -0.4300517152" />
       <mass value="0.643" />
-      <inertia ixx="0.000691311" ixy="0" ixz="0" iyy="0.000618011" iyz="0" izz="0.000388977" />
+      <inertia ixx="0.000388977" ixy="0" ixz="0" iyy="0.000618011" iyz="0" izz="0.000691311" />
     </inertial>
     <visual>
-      <origin xyz="-0.002 0.003 -0.0525" rpy="-3.088479173606142 -0.07982998571223732 1.5707963267948966" />
+      <origin xyz="-0.002 0.003 -0.0525" rpy="-3.088479174 -0.07982998571 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.07534586916347837" />
+        <cylinder radius="0.035" length="0.07534586916" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="-0.002 0.003 -0.0525" rpy="-3.088479173606142 -0.07982998571223732 1.5707963267948966" />
+      <origin xyz="-0.002 0.003 -0.0525" rpy="-3.088479174 -0.07982998571 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.07534586916347837" />
+        <cylinder radius="0.035" length="0.07534586916" />
       </geometry>
     </collision>
   </link>
   <joint name="left_shoulder_roll_joint" type="revolute">
-    <origin xyz="0 0.038 -0.013831" rpy="-0.27925051896137393 0 0" />
+    <origin xyz="0 0.038 -0.013831" rpy="-0.279250519 0 0" />
     <parent link="left_shoulder_pitch_link" />
     <child link="left_shoulder_roll_link" />
     <axis xyz="1 0 0" />
@@ -609,21 +609,21 @@
   </joint>
   <link name="left_shoulder_yaw_link">
     <inertial>
-      <origin xyz="0.010773 -0.002949 -0.072009" rpy="-0.23404913962827076 0.03511332089790526 1.5243028610703764" />
+      <origin xyz="0.010773 -0.002949 -0.072009" rpy="1.420472763 1.334175644 -0.1926886283" />
       <mass value="0.734" />
-      <inertia ixx="0.00106187" ixy="0" ixz="0" iyy="0.00103217" iyz="0" izz="0.000400661" />
+      <inertia ixx="0.000400661" ixy="0" ixz="0" iyy="0.00103217" iyz="0" izz="0.00106187" />
     </inertial>
     <visual>
-      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <origin xyz="0.006 0 -0.0425" rpy="2.9590328 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.034" length="0.06609841147864297" />
+        <cylinder radius="0.034" length="0.06609841148" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <origin xyz="0.006 0 -0.0425" rpy="2.9590328 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.034" length="0.06609841147864297" />
+        <cylinder radius="0.034" length="0.06609841148" />
       </geometry>
     </collision>
   </link>
@@ -637,21 +637,21 @@
   </joint>
   <link name="left_elbow_link">
     <inertial>
-      <origin xyz="0.064956 0.004454 -0.010062" rpy="1.683018815973072 -0.07256707188746452 1.1621215745061528" />
+      <origin xyz="0.064956 0.004454 -0.010062" rpy="1.643821133 0.1119258969 -0.4005040925" />
       <mass value="0.6" />
-      <inertia ixx="0.000443035" ixy="0" ixz="0" iyy="0.000421612" iyz="0" izz="0.000259353" />
+      <inertia ixx="0.000259353" ixy="0" ixz="0" iyy="0.000421612" iyz="0" izz="0.000443035" />
     </inertial>
     <visual>
-      <origin xyz="0.045 0.00094395 -0.0045" rpy="3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <origin xyz="0.045 0.00094395 -0.0045" rpy="3.12072312 1.471127674 3.141592654" />
       <geometry>
-        <cylinder radius="0.03" length="0.09046858110089932" />
+        <cylinder radius="0.03" length="0.0904685811" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.045 0.00094395 -0.0045" rpy="3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <origin xyz="0.045 0.00094395 -0.0045" rpy="3.12072312 1.471127674 3.141592654" />
       <geometry>
-        <cylinder radius="0.03" length="0.09046858110089932" />
+        <cylinder radius="0.03" length="0.0904685811" />
       </geometry>
     </collision>
   </link>
@@ -665,19 +665,19 @@
   </joint>
   <link name="left_wrist_roll_link">
     <inertial>
-      <origin xyz="0.0171394 0.000537591 4.8864e-07" rpy="1.5457027398982253 -1.569781483256264 -0.30387098421847547" />
+      <origin xyz="0.0171394 0.000537591 4.8864e-07" rpy="-3.14057813 2.546338763e-05 1.241831769" />
       <mass value="0.085445" />
-      <inertia ixx="5.48211e-05" ixy="0" ixz="0" iyy="4.96646e-05" iyz="0" izz="3.57798e-05" />
+      <inertia ixx="3.57798e-05" ixy="0" ixz="0" iyy="4.96646e-05" iyz="0" izz="5.48211e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.04" />
       </geometry>
@@ -693,19 +693,19 @@
   </joint>
   <link name="left_wrist_pitch_link">
     <inertial>
-      <origin xyz="0.0229999 -0.00111685 -0.00111658" rpy="1.6364487040663414 -0.782140109117732 1.5710801370271255" />
+      <origin xyz="0.0229999 -0.00111685 -0.00111658" rpy="2.354014753 0.04655761149 0.04658902748" />
       <mass value="0.48405" />
-      <inertia ixx="0.000430353" ixy="0" ixz="0" iyy="0.000429873" iyz="0" izz="0.000164648" />
+      <inertia ixx="0.000164648" ixy="0" ixz="0" iyy="0.000429873" iyz="0" izz="0.000430353" />
     </inertial>
     <visual>
-      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0225 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.0285" length="0.035" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0225 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.0285" length="0.035" />
       </geometry>
@@ -721,12 +721,12 @@
   </joint>
   <link name="left_wrist_yaw_link">
     <inertial>
-      <origin xyz="0.0708244 0.000191745 0.00161742" rpy="1.5629559016855314 -0.04116225030521021 1.4953231156336733" />
+      <origin xyz="0.0708244 0.000191745 0.00161742" rpy="-1.529632813 -0.007833783774 -0.07579585617" />
       <mass value="0.254576" />
-      <inertia ixx="0.000646113" ixy="0" ixz="0" iyy="0.000559993" iyz="0" izz="0.000147566" />
+      <inertia ixx="0.000147566" ixy="0" ixz="0" iyy="0.000559993" iyz="0" izz="0.000646113" />
     </inertial>
     <visual>
-      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02075 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.0415" />
       </geometry>
@@ -740,7 +740,7 @@
       <material name="dark" />
     </visual>
     <collision>
-      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02075 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.0415" />
       </geometry>
@@ -762,9 +762,9 @@
   </joint>
   <link name="left_hand_thumb_0_link">
     <inertial>
-      <origin xyz="0 -0.0162 0" rpy="0 0 0" />
+      <origin xyz="0 -0.0162 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0862" />
-      <inertia ixx="1.51643e-05" ixy="0" ixz="0" iyy="1.293e-05" iyz="0" izz="1.51643e-05" />
+      <inertia ixx="1.293e-05" ixy="0" ixz="0" iyy="1.51643e-05" iyz="0" izz="1.51643e-05" />
     </inertial>
     <visual>
       <origin xyz="0 -0.0162 0" rpy="0 0 0" />
@@ -790,19 +790,19 @@
   </joint>
   <link name="left_hand_thumb_1_link">
     <inertial>
-      <origin xyz="0 -0.025 0" rpy="0 0 0" />
+      <origin xyz="0 -0.025 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0589" />
-      <inertia ixx="2.22249e-05" ixy="0" ixz="0" iyy="4.2408e-06" iyz="0" izz="2.22249e-05" />
+      <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0 -0.024999999999999998 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.025 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 -0.024999999999999998 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.025 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -818,21 +818,21 @@
   </joint>
   <link name="left_hand_thumb_2_link">
     <inertial>
-      <origin xyz="0 -0.0305 0" rpy="0 0 0" />
+      <origin xyz="0 -0.0305 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0203" />
-      <inertia ixx="9.629e-06" ixy="0" ixz="0" iyy="1.2281e-06" iyz="0" izz="9.629e-06" />
+      <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0 -0.0305 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.0305 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 -0.0305 0" rpy="1.5707963267948966 1.5707963267948966 0" />
+      <origin xyz="0 -0.0305 0" rpy="1.570796327 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -851,14 +851,14 @@
       <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -879,16 +879,16 @@
       <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -907,14 +907,14 @@
       <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -935,16 +935,16 @@
       <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -958,26 +958,26 @@
   </joint>
   <link name="right_shoulder_pitch_link">
     <inertial>
-      <origin xyz="0 -0.035892 -0.011628" rpy="-0.4983488351736897 0.46079162371774673 1.409519751258105" />
+      <origin xyz="0 -0.035892 -0.011628" rpy="0.7664564229 0.9055412416 -0.8463839308" />
       <mass value="0.718" />
-      <inertia ixx="0.000465864" ixy="0" ixz="0" iyy="0.000432842" iyz="0" izz="0.000406394" />
+      <inertia ixx="0.000406394" ixy="0" ixz="0" iyy="0.000432842" iyz="0" izz="0.000465864" />
     </inertial>
     <visual>
-      <origin xyz="0 -0.0335 -0.0085" rpy="3.141592653589793 1.4094212163742053 1.5707963267948966" />
+      <origin xyz="0 -0.0335 -0.0085" rpy="3.141592654 1.409421216 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.043566041821583926" />
+        <cylinder radius="0.035" length="0.04356604182" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 -0.0335 -0.0085" rpy="3.141592653589793 1.4094212163742053 1.5707963267948966" />
+      <origin xyz="0 -0.0335 -0.0085" rpy="3.141592654 1.409421216 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.043566041821583926" />
+        <cylinder radius="0.035" length="0.04356604182" />
       </geometry>
     </collision>
   </link>
   <joint name="right_shoulder_pitch_joint" type="revolute">
-    <origin xyz="0.0039563 -0.10021 0.23778" rpy="-0.2793090626390551 5.494889853687405e-05 0.00019158997789025698" />
+    <origin xyz="0.0039563 -0.10021 0.23778" rpy="-0.2793090626 5.494889854e-05 0.0001915899779" />
     <parent link="torso_link" />
     <child link="right_shoulder_pitch_link" />
     <axis xyz="0 1 0" />
@@ -986,26 +986,26 @@
   </joint>
   <link name="right_shoulder_roll_link">
     <inertial>
-      <origin xyz="-0.000227 -0.00727 -0.063243" rpy="-0.037659011585443485 -0.0180045517928282 1.5550832287919" />
+      <origin xyz="-0.000227 -0.00727 -0.063243" rpy="2.016900206 1.529056516 0.4300517152" />
       <mass value="0.643" />
-      <inertia ixx="0.000691311" ixy="0" ixz="0" iyy="0.000618011" iyz="0" izz="0.000388977" />
+      <inertia ixx="0.000388977" ixy="0" ixz="0" iyy="0.000618011" iyz="0" izz="0.000691311" />
     </inertial>
     <visual>
-      <origin xyz="-0.002 -0.003 -0.0525" rpy="-3.088479173606142 0.07982998571223732 1.5707963267948966" />
+      <origin xyz="-0.002 -0.003 -0.0525" rpy="-3.088479174 0.07982998571 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.07534586916347837" />
+        <cylinder radius="0.035" length="0.07534586916" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="-0.002 -0.003 -0.0525" rpy="-3.088479173606142 0.07982998571223732 1.5707963267948966" />
+      <origin xyz="-0.002 -0.003 -0.0525" rpy="-3.088479174 0.07982998571 1.570796327" />
       <geometry>
-        <cylinder radius="0.035" length="0.07534586916347837" />
+        <cylinder radius="0.035" length="0.07534586916" />
       </geometry>
     </collision>
   </link>
   <joint name="right_shoulder_roll_joint" type="revolute">
-    <origin xyz="0 -0.038 -0.013831" rpy="0.27925051896137393 0 0" />
+    <origin xyz="0 -0.038 -0.013831" rpy="0.279250519 0 0" />
     <parent link="right_shoulder_pitch_link" />
     <child link="right_shoulder_roll_link" />
     <axis xyz="1 0 0" />
@@ -1014,21 +1014,21 @@
   </joint>
   <link name="right_shoulder_yaw_link">
     <inertial>
-      <origin xyz="0.010773 0.002949 -0.072009" rpy="-0.23404913962827076 -0.03511332089790526 1.6172897925194172" />
+      <origin xyz="0.010773 0.002949 -0.072009" rpy="1.72111989 1.334175644 0.1926886283" />
       <mass value="0.734" />
-      <inertia ixx="0.00106187" ixy="0" ixz="0" iyy="0.00103217" iyz="0" izz="0.000400661" />
+      <inertia ixx="0.000400661" ixy="0" ixz="0" iyy="0.00103217" iyz="0" izz="0.00106187" />
     </inertial>
     <visual>
-      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <origin xyz="0.006 0 -0.0425" rpy="2.9590328 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.034" length="0.06609841147864297" />
+        <cylinder radius="0.034" length="0.06609841148" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.006 0 -0.042499999999999996" rpy="2.9590328004588864 0 1.5707963267948966" />
+      <origin xyz="0.006 0 -0.0425" rpy="2.9590328 0 1.570796327" />
       <geometry>
-        <cylinder radius="0.034" length="0.06609841147864297" />
+        <cylinder radius="0.034" length="0.06609841148" />
       </geometry>
     </collision>
   </link>
@@ -1042,21 +1042,21 @@
   </joint>
   <link name="right_elbow_link">
     <inertial>
-      <origin xyz="0.064956 -0.004454 -0.010062" rpy="1.683018815973072 0.07256707188746452 1.9794710790836405" />
+      <origin xyz="0.064956 -0.004454 -0.010062" rpy="1.49777152 0.1119258969 0.4005040925" />
       <mass value="0.6" />
-      <inertia ixx="0.000443035" ixy="0" ixz="0" iyy="0.000421612" iyz="0" izz="0.000259353" />
+      <inertia ixx="0.000259353" ixy="0" ixz="0" iyy="0.000421612" iyz="0" izz="0.000443035" />
     </inertial>
     <visual>
-      <origin xyz="0.045 -0.00094395 -0.0045" rpy="-3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <origin xyz="0.045 -0.00094395 -0.0045" rpy="-3.12072312 1.471127674 3.141592654" />
       <geometry>
-        <cylinder radius="0.03" length="0.09046858110089932" />
+        <cylinder radius="0.03" length="0.0904685811" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.045 -0.00094395 -0.0045" rpy="-3.1207231204785706 1.4711276743037347 3.141592653589793" />
+      <origin xyz="0.045 -0.00094395 -0.0045" rpy="-3.12072312 1.471127674 3.141592654" />
       <geometry>
-        <cylinder radius="0.03" length="0.09046858110089932" />
+        <cylinder radius="0.03" length="0.0904685811" />
       </geometry>
     </collision>
   </link>
@@ -1070,19 +1070,19 @@
   </joint>
   <link name="right_wrist_roll_link">
     <inertial>
-      <origin xyz="0.0171394 -0.000537591 4.8864e-07" rpy="1.5958899136917868 -1.569781483256264 0.30387098421847547" />
+      <origin xyz="0.0171394 -0.000537591 4.8864e-07" rpy="-0.001014524038 2.546338763e-05 -1.241831769" />
       <mass value="0.085445" />
-      <inertia ixx="5.48211e-05" ixy="0" ixz="0" iyy="4.96646e-05" iyz="0" izz="3.57798e-05" />
+      <inertia ixx="3.57798e-05" ixy="0" ixz="0" iyy="4.96646e-05" iyz="0" izz="5.48211e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.04" />
       </geometry>
@@ -1098,19 +1098,19 @@
   </joint>
   <link name="right_wrist_pitch_link">
     <inertial>
-      <origin xyz="0.0229999 0.00111685 -0.00111658" rpy="1.6364487040663414 0.782140109117732 1.5705125165626674" />
+      <origin xyz="0.0229999 0.00111685 -0.00111658" rpy="0.7875779002 0.04655761149 -0.04658902748" />
       <mass value="0.48405" />
-      <inertia ixx="0.000430353" ixy="0" ixz="0" iyy="0.000429873" iyz="0" izz="0.000164648" />
+      <inertia ixx="0.000164648" ixy="0" ixz="0" iyy="0.000429873" iyz="0" izz="0.000430353" />
     </inertial>
     <visual>
-      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0225 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.0285" length="0.035" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0225 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0225 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.0285" length="0.035" />
       </geometry>
@@ -1126,12 +1126,12 @@
   </joint>
   <link name="right_wrist_yaw_link">
     <inertial>
-      <origin xyz="0.0708244 -0.000191745 0.00161742" rpy="1.5629559016855314 0.04116225030521021 1.6462695379561199" />
+      <origin xyz="0.0708244 -0.000191745 0.00161742" rpy="-1.611959841 -0.007833783774 0.07579585617" />
       <mass value="0.254576" />
-      <inertia ixx="0.000646113" ixy="0" ixz="0" iyy="0.000559993" iyz="0" izz="0.000147566" />
+      <inertia ixx="0.000147566" ixy="0" ixz="0" iyy="0.000559993" iyz="0" izz="0.000646113" />
     </inertial>
     <visual>
-      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02075 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.0415" />
       </geometry>
@@ -1145,7 +1145,7 @@
       <material name="dark" />
     </visual>
     <collision>
-      <origin xyz="0.02075 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.02075 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.03" length="0.0415" />
       </geometry>
@@ -1167,9 +1167,9 @@
   </joint>
   <link name="right_hand_thumb_0_link">
     <inertial>
-      <origin xyz="0 0.0162 0" rpy="0 0 0" />
+      <origin xyz="0 0.0162 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0862" />
-      <inertia ixx="1.51643e-05" ixy="0" ixz="0" iyy="1.293e-05" iyz="0" izz="1.51643e-05" />
+      <inertia ixx="1.293e-05" ixy="0" ixz="0" iyy="1.51643e-05" iyz="0" izz="1.51643e-05" />
     </inertial>
     <visual>
       <origin xyz="0 0.0162 0" rpy="0 0 0" />
@@ -1195,19 +1195,19 @@
   </joint>
   <link name="right_hand_thumb_1_link">
     <inertial>
-      <origin xyz="0 0.025 0" rpy="0 0 0" />
+      <origin xyz="0 0.025 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0589" />
-      <inertia ixx="2.22249e-05" ixy="0" ixz="0" iyy="4.2408e-06" iyz="0" izz="2.22249e-05" />
+      <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0 0.024999999999999998 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.025 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0.024999999999999998 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.025 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -1223,21 +1223,21 @@
   </joint>
   <link name="right_hand_thumb_2_link">
     <inertial>
-      <origin xyz="0 0.0305 0" rpy="0 0 0" />
+      <origin xyz="0 0.0305 0" rpy="3.141592654 0 1.570796327" />
       <mass value="0.0203" />
-      <inertia ixx="9.629e-06" ixy="0" ixz="0" iyy="1.2281e-06" iyz="0" izz="9.629e-06" />
+      <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0 0.0305 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.0305 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0 0.0305 0" rpy="-1.5707963267948966 -1.5707963267948966 0" />
+      <origin xyz="0 0.0305 0" rpy="-1.570796327 -1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -1256,14 +1256,14 @@
       <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -1284,16 +1284,16 @@
       <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -1312,14 +1312,14 @@
       <inertia ixx="4.2408e-06" ixy="0" ixz="0" iyy="2.22249e-05" iyz="0" izz="2.22249e-05" />
     </inertial>
     <visual>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.024999999999999998 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.025 0 0" rpy="0 1.570796327 0" />
       <geometry>
         <cylinder radius="0.012" length="0.04" />
       </geometry>
@@ -1340,16 +1340,16 @@
       <inertia ixx="1.2281e-06" ixy="0" ixz="0" iyy="9.629e-06" iyz="0" izz="9.629e-06" />
     </inertial>
     <visual>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
       <material name="light" />
     </visual>
     <collision>
-      <origin xyz="0.0305 0 0" rpy="0 1.5707963267948966 0" />
+      <origin xyz="0.0305 0 0" rpy="0 1.570796327 0" />
       <geometry>
-        <cylinder radius="0.011" length="0.051000000000000004" />
+        <cylinder radius="0.011" length="0.051" />
       </geometry>
     </collision>
   </link>
@@ -1363,13 +1363,13 @@
   </joint>
   <link name="left_ee_link" />
   <joint name="left_ee_joint" type="fixed">
-    <origin xyz="0.0966 0.003 0" rpy="-1.5707963267948968 0 0" />
+    <origin xyz="0.0966 0.003 0" rpy="-1.570796327 0 0" />
     <parent link="left_wrist_yaw_link" />
     <child link="left_ee_link" />
   </joint>
   <link name="right_ee_link" />
   <joint name="right_ee_joint" type="fixed">
-    <origin xyz="0.0966 -0.003 0" rpy="1.5707963267948968 0 0" />
+    <origin xyz="0.0966 -0.003 0" rpy="1.570796327 0 0" />
     <parent link="right_wrist_yaw_link" />
     <child link="right_ee_link" />
   </joint>
@@ -1381,7 +1381,7 @@
   </joint>
   <link name="head_camera_link" />
   <joint name="head_camera_joint" type="fixed">
-    <origin xyz="0.08 0 0.4" rpy="-2.2689280275926285 0 -1.5707963267948966" />
+    <origin xyz="0.08 0 0.4" rpy="-2.268928028 0 -1.570796327" />
     <parent link="torso_link" />
     <child link="head_camera_link" />
   </joint>

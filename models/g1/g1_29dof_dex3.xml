@@ -11,32 +11,32 @@
   </asset>
   <worldbody>
     <body name="pelvis" pos="0 0 0.784202">
-      <inertial pos="0 0 -0.07605" quat="0.9999999203404465 0 -0.00039914796820404854 0" mass="3.813" diaginertia="0.010549 0.0093089 0.0079184" />
+      <inertial pos="0 0 -0.07605" quat="0.7073889651 0 0.7068244846 0" mass="3.813" diaginertia="0.0079184 0.0093089 0.010549" />
       <freejoint name="floating_base_joint" />
       <geom name="pelvis_collision_0" type="box" size="0.045 0.065 0.07" pos="0 0 -0.07" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
       <site name="imu" pos="0 0 0" quat="1 0 0 0" size="0.01" group="4" />
       <body name="left_hip_pitch_link" pos="0 0.064452 -0.1027">
-        <inertial pos="0.002741 0.047791 -0.02606" quat="0.9548624733467579 0.2939641457246244 0.03025561499838738 0.030122014932158825" mass="1.35" diaginertia="0.00181517 0.00153422 0.00116212" />
+        <inertial pos="0.002741 0.047791 -0.02606" quat="0.2291635219 -0.6965836805 0.1865645598 -0.6537957795" mass="1.35" diaginertia="0.00116212 0.00153422 0.00181517" />
         <joint name="left_hip_pitch_joint" type="hinge" axis="0 1 0" range="-2.5307 2.8798" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
         <geom name="left_hip_pitch_link_collision_0" type="cylinder" size="0.04" fromto="0 0.015 0 0 0.085 0" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-        <body name="left_hip_roll_link" pos="0 0.052 -0.030465" quat="0.996178685660368 0 -0.08733857244071258 0">
-          <inertial pos="0.029812 -0.001045 -0.087934" quat="0.9778077727100524 -1.9711895417999528e-05 0.2055759522141788 -0.040379290613894565" mass="1.52" diaginertia="0.00254986 0.00241169 0.00148755" />
+        <body name="left_hip_roll_link" pos="0 0.052 -0.030465" quat="0.9961786857 0 -0.08733857244 0">
+          <inertial pos="0.029812 -0.001045 -0.087934" quat="0.8367786566 -0.02856640863 -0.5460503569 -0.0285385318" mass="1.52" diaginertia="0.00148755 0.00241169 0.00254986" />
           <joint name="left_hip_roll_joint" type="hinge" axis="1 0 0" range="-0.5236 2.9671" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
           <geom name="left_hip_roll_link_collision_0" type="capsule" size="0.04" fromto="0.025 0 -0.01 0.025 0 -0.115" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
           <body name="left_hip_yaw_link" pos="0.025001 0 -0.12412">
-            <inertial pos="-0.057709 -0.010981 -0.15078" quat="0.6005979161898699 0.1583199779073194 0.22348196881432258 0.7511808951768449" mass="1.702" diaginertia="0.00776166 0.00717575 0.00160139" />
+            <inertial pos="-0.057709 -0.010981 -0.15078" quat="0.6431142349 -0.5827124749 -0.4192159749 -0.2666612437" mass="1.702" diaginertia="0.00160139 0.00717575 0.00776166" />
             <joint name="left_hip_yaw_joint" type="hinge" axis="0 0 1" range="-2.7576 2.7576" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
             <geom name="left_hip_yaw_link_collision_0" type="capsule" size="0.05" fromto="0 0 -0.03 -0.078273 0.0021489 -0.17734" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-            <body name="left_knee_link" pos="-0.078273 0.0021489 -0.17734" quat="0.996178685660368 0 0.08733857244071258 0">
-              <inertial pos="0.005457 0.003964 -0.12074" quat="0.923417870941202 -0.03276989542001141 0.015824597788321373 0.3820669466015307" mass="1.932" diaginertia="0.0113804 0.0112778 0.00146458" />
+            <body name="left_knee_link" pos="-0.078273 0.0021489 -0.17734" quat="0.9961786857 0 0.08733857244 0">
+              <inertial pos="0.005457 0.003964 -0.12074" quat="0.2469903135 -0.6641447188 -0.2933339441 -0.641765358" mass="1.932" diaginertia="0.00146458 0.0112778 0.0113804" />
               <joint name="left_knee_joint" type="hinge" axis="0 1 0" range="-0.087267 2.8798" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-139 139" />
               <geom name="left_knee_link_collision_0" type="capsule" size="0.038" fromto="0 0 0 0 0 -0.28" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
               <body name="left_ankle_pitch_link" pos="0 -9.4445e-05 -0.30001">
-                <inertial pos="-0.007269 0 0.011137" quat="0.6030529870741624 0.36922499208603166 0.36922499208603166 0.6030529870741624" mass="0.074" diaginertia="1.89e-05 1.40805e-05 6.9195e-06" />
+                <inertial pos="-0.007269 0 0.011137" quat="0.6875043523 -0.6875043523 -0.1653413609 -0.1653413609" mass="0.074" diaginertia="6.9195e-06 1.40805e-05 1.89e-05" />
                 <joint name="left_ankle_pitch_joint" type="hinge" axis="0 1 0" range="-0.87267 0.5236" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
                 <geom name="left_ankle_pitch_link_collision_0" type="sphere" size="0.022" pos="0 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                 <body name="left_ankle_roll_link" pos="0 0 -0.017558">
-                  <inertial pos="0.026505 0 -0.016425" quat="-0.0004810918332731656 0.7284817475378975 -0.0006189667854913228 0.6850647625844561" mass="0.608" diaginertia="0.00167218 0.0016161 0.000217621" />
+                  <inertial pos="0.026505 0 -0.016425" quat="0.9995283228 0.000777858909 0.03070044448 -9.749231367e-05" mass="0.608" diaginertia="0.000217621 0.0016161 0.00167218" />
                   <joint name="left_ankle_roll_joint" type="hinge" axis="1 0 0" range="-0.2618 0.2618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
                   <geom name="left_ankle_roll_link_visual_0" type="box" size="0.104 0.036 0.0175" pos="0.0383 0 -0.0175" material="dark" contype="0" conaffinity="0" group="2" density="0" />
                   <geom name="left_ankle_roll_link_collision_1" type="sphere" size="0.005" pos="-0.05 0.025 -0.03" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
@@ -50,27 +50,27 @@
         </body>
       </body>
       <body name="right_hip_pitch_link" pos="0 -0.064452 -0.1027">
-        <inertial pos="0.002741 -0.047791 -0.02606" quat="0.9548624733467579 -0.2939641457246244 0.03025561499838738 -0.030122014932158825" mass="1.35" diaginertia="0.00181517 0.00153422 0.00116212" />
+        <inertial pos="0.002741 -0.047791 -0.02606" quat="0.6965836805 -0.2291635219 -0.6537957795 0.1865645598" mass="1.35" diaginertia="0.00116212 0.00153422 0.00181517" />
         <joint name="right_hip_pitch_joint" type="hinge" axis="0 1 0" range="-2.5307 2.8798" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
         <geom name="right_hip_pitch_link_collision_0" type="cylinder" size="0.04" fromto="0 -0.015 0 0 -0.085 0" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-        <body name="right_hip_roll_link" pos="0 -0.052 -0.030465" quat="0.996178685660368 0 -0.08733857244071258 0">
-          <inertial pos="0.029812 0.001045 -0.087934" quat="0.9778077727100524 1.9711895417999528e-05 0.2055759522141788 0.040379290613894565" mass="1.52" diaginertia="0.00254986 0.00241169 0.00148755" />
+        <body name="right_hip_roll_link" pos="0 -0.052 -0.030465" quat="0.9961786857 0 -0.08733857244 0">
+          <inertial pos="0.029812 0.001045 -0.087934" quat="0.02856640863 -0.8367786566 -0.0285385318 -0.5460503569" mass="1.52" diaginertia="0.00148755 0.00241169 0.00254986" />
           <joint name="right_hip_roll_joint" type="hinge" axis="1 0 0" range="-2.9671 0.5236" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
           <geom name="right_hip_roll_link_collision_0" type="capsule" size="0.04" fromto="0.025 0 -0.01 0.025 0 -0.115" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
           <body name="right_hip_yaw_link" pos="0.025001 0 -0.12412">
-            <inertial pos="-0.057709 0.010981 -0.15078" quat="0.7511808951768449 0.22348196881432258 0.1583199779073194 0.6005979161898699" mass="1.702" diaginertia="0.00776166 0.00717575 0.00160139" />
+            <inertial pos="-0.057709 0.010981 -0.15078" quat="0.5827124749 -0.6431142349 -0.2666612437 -0.4192159749" mass="1.702" diaginertia="0.00160139 0.00717575 0.00776166" />
             <joint name="right_hip_yaw_joint" type="hinge" axis="0 0 1" range="-2.7576 2.7576" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
             <geom name="right_hip_yaw_link_collision_0" type="capsule" size="0.05" fromto="0 0 -0.03 -0.078273 -0.0021489 -0.17734" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-            <body name="right_knee_link" pos="-0.078273 -0.0021489 -0.17734" quat="0.996178685660368 0 0.08733857244071258 0">
-              <inertial pos="0.005457 -0.003964 -0.12074" quat="0.9234388874809869 0.034527595792887805 0.011633298582507955 -0.3820119534526772" mass="1.932" diaginertia="0.011374 0.0112843 0.00146452" />
+            <body name="right_knee_link" pos="-0.078273 -0.0021489 -0.17734" quat="0.9961786857 0 0.08733857244 0">
+              <inertial pos="0.005457 -0.003964 -0.12074" quat="0.644743915 0.2945379399 0.6611958837 -0.2457085457" mass="1.932" diaginertia="0.00146452 0.0112843 0.011374" />
               <joint name="right_knee_joint" type="hinge" axis="0 1 0" range="-0.087267 2.8798" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-139 139" />
               <geom name="right_knee_link_collision_0" type="capsule" size="0.038" fromto="0 0 0 0 0 -0.28" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
               <body name="right_ankle_pitch_link" pos="0 9.4445e-05 -0.30001">
-                <inertial pos="-0.007269 0 0.011137" quat="0.6030529870741624 0.36922499208603166 0.36922499208603166 0.6030529870741624" mass="0.074" diaginertia="1.89e-05 1.40805e-05 6.9195e-06" />
+                <inertial pos="-0.007269 0 0.011137" quat="0.6875043523 -0.6875043523 -0.1653413609 -0.1653413609" mass="0.074" diaginertia="6.9195e-06 1.40805e-05 1.89e-05" />
                 <joint name="right_ankle_pitch_joint" type="hinge" axis="0 1 0" range="-0.87267 0.5236" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
                 <geom name="right_ankle_pitch_link_collision_0" type="sphere" size="0.022" pos="0 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                 <body name="right_ankle_roll_link" pos="0 0 -0.017558">
-                  <inertial pos="0.026505 0 -0.016425" quat="0.0004810918332731656 0.7284817475378975 0.0006189667854913228 0.6850647625844561" mass="0.608" diaginertia="0.00167218 0.0016161 0.000217621" />
+                  <inertial pos="0.026505 0 -0.016425" quat="0.000777858909 0.9995283228 9.749231367e-05 -0.03070044448" mass="0.608" diaginertia="0.000217621 0.0016161 0.00167218" />
                   <joint name="right_ankle_roll_joint" type="hinge" axis="1 0 0" range="-0.2618 0.2618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
                   <geom name="right_ankle_roll_link_visual_0" type="box" size="0.104 0.036 0.0175" pos="0.0383 0 -0.0175" material="dark" contype="0" conaffinity="0" group="2" density="0" />
                   <geom name="right_ankle_roll_link_collision_1" type="sphere" size="0.005" pos="-0.05 -0.025 -0.03" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
@@ -84,59 +84,59 @@
         </body>
       </body>
       <body name="waist_yaw_link" pos="0 0 0">
-        <inertial pos="0.003964 0 0.018769" quat="-0.01782910157428995 0.628464055492681 0.02824710249418791 0.7771210686189308" mass="0.244" diaginertia="0.000158561 0.000124229 9.67669e-05" />
+        <inertial pos="0.003964 0 0.018769" quat="0.007366639097 0.9938987728 0.03258079635 0.1051163821" mass="0.244" diaginertia="9.67669e-05 0.000124229 0.000158561" />
         <joint name="waist_yaw_joint" type="hinge" axis="0 0 1" range="-2.618 2.618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-88 88" />
         <geom name="waist_yaw_link_collision_0" type="cylinder" size="0.042" fromto="0 0 0.002 0 0 0.046" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
         <body name="waist_roll_link" pos="-0.0039635 0 0.035">
-          <inertial pos="0 -0.000236 0.010111" quat="0.9997900169144477 0.020492000346683668 0 0" mass="0.047" diaginertia="7.515e-06 6.40206e-06 3.98394e-06" />
+          <inertial pos="0 -0.000236 0.010111" quat="0.7069583007 0.01449003241 0.7069583007 0.01449003241" mass="0.047" diaginertia="3.98394e-06 6.40206e-06 7.515e-06" />
           <joint name="waist_roll_joint" type="hinge" axis="1 0 0" range="-0.52 0.52" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
           <geom name="waist_roll_link_collision_0" type="box" size="0.02 0.03 0.012" pos="0 0 0.01" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
           <body name="torso_link" pos="0 0 0.019">
-            <inertial pos="0.00331658 0.000261533 0.179856" quat="0.9998309708889911 0.00037620398904647084 0.017989499476218983 -0.00377703989002797" mass="9.598" diaginertia="0.12407 0.111951 0.0325382" />
+            <inertial pos="0.00331658 0.000261533 0.179856" quat="0.7197077566 -0.002404754127 -0.6942667625 -0.002936786911" mass="9.598" diaginertia="0.0325382 0.111951 0.12407" />
             <joint name="waist_pitch_joint" type="hinge" axis="0 1 0" range="-0.52 0.52" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-50 50" />
             <geom name="torso_link_collision_0" type="box" size="0.068 0.09 0.15" pos="0.01 0 0.15" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
             <geom name="torso_link_collision_1" type="capsule" size="0.07" fromto="0.006 0 0.345 0.006 0 0.405" material="dark" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-            <camera name="head_camera" mode="fixed" pos="0.08 0 0.4" quat="0.6408563820557885 0.29883623873011983 -0.29883623873011983 -0.6408563820557885" fovy="70" />
-            <body name="left_shoulder_pitch_link" pos="0.0039563 0.10022 0.23778" quat="0.9902641396131312 0.13920101962535997 1.387220195578278e-05 -9.868681391343435e-05">
-              <inertial pos="0 0.035892 -0.011628" quat="0.6541519182994919 0.01304579837064094 -0.32626695925078625 0.682249914790184" mass="0.718" diaginertia="0.000465864 0.000432842 0.000406394" />
+            <camera name="head_camera" mode="fixed" pos="0.08 0 0.4" quat="0.6408563821 0.2988362387 -0.2988362387 -0.6408563821" fovy="70" />
+            <body name="left_shoulder_pitch_link" pos="0.0039563 0.10022 0.23778" quat="0.9902641396 0.1392010196 1.387220196e-05 -9.868681391e-05">
+              <inertial pos="0 0.035892 -0.011628" quat="0.4731987687 0.6932608367 0.4916483137 -0.231849678" mass="0.718" diaginertia="0.000406394 0.000432842 0.000465864" />
               <joint name="left_shoulder_pitch_joint" type="hinge" axis="0 1 0" range="-3.0892 2.6704" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
               <geom name="left_shoulder_pitch_link_collision_0" type="capsule" size="0.035" fromto="0 0.012 -0.005 0 0.055 -0.012" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-              <body name="left_shoulder_roll_link" pos="0 0.038 -0.013831" quat="0.9902682191424201 -0.13917203079821713 0 0">
-                <inertial pos="-0.000227 0.00727 -0.063243" quat="0.7012560252335278 -0.019622300706075745 -0.0071031702555957275 0.7126040256418666" mass="0.643" diaginertia="0.000691311 0.000618011 0.000388977" />
+              <body name="left_shoulder_roll_link" pos="0 0.038 -0.013831" quat="0.9902682191 -0.1391720308 0 0">
+                <inertial pos="-0.000227 0.00727 -0.063243" quat="0.5177622007 0.5008855906 0.4900120769 -0.4908401909" mass="0.643" diaginertia="0.000388977 0.000618011 0.000691311" />
                 <joint name="left_shoulder_roll_joint" type="hinge" axis="1 0 0" range="-1.5882 2.2515" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                 <geom name="left_shoulder_roll_link_collision_0" type="capsule" size="0.035" fromto="0 0 -0.015 -0.004 0.006 -0.09" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                 <body name="left_shoulder_yaw_link" pos="0 0.00624 -0.1032">
-                  <inertial pos="0.010773 -0.002949 -0.072009" quat="0.7168787147457542 -0.09648286160836504 -0.06799417294434035 0.6871337265816254" mass="0.734" diaginertia="0.00106187 0.00103217 0.000400661" />
+                  <inertial pos="0.010773 -0.002949 -0.072009" quat="0.5541006034 0.5549889413 0.4176532319 -0.4588306597" mass="0.734" diaginertia="0.000400661 0.00103217 0.00106187" />
                   <joint name="left_shoulder_yaw_joint" type="hinge" axis="0 0 1" range="-2.618 2.618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                   <geom name="left_shoulder_yaw_link_collision_0" type="capsule" size="0.034" fromto="0 0 -0.01 0.012 0 -0.075" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                   <body name="left_elbow_link" pos="0.015783 0 -0.080518">
-                    <inertial pos="0.064956 0.004454 -0.010062" quat="0.5417652363909151 0.6361322775665198 0.3888211696561277 0.38812916935418396" mass="0.6" diaginertia="0.000443035 0.000421612 0.000259353" />
+                    <inertial pos="0.064956 0.004454 -0.010062" quat="0.6580239582 0.7242622148 -0.1081477867 -0.1753646796" mass="0.6" diaginertia="0.000259353 0.000421612 0.000443035" />
                     <joint name="left_elbow_joint" type="hinge" axis="0 1 0" range="-1.0472 2.0944" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                     <geom name="left_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="left_wrist_roll_link" pos="0.1 0.00188791 -0.01">
-                      <inertial pos="0.0171394 0.000537591 4.8864e-07" quat="0.5753383685604386 0.41166726371310447 -0.5749063682837002 0.41109426334604177" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
+                      <inertial pos="0.0171394 0.000537591 4.8864e-07" quat="0.0004051724452 -0.8133458534 -0.5817802551 0.0003054703252" mass="0.085445" diaginertia="3.57798e-05 4.96646e-05 5.48211e-05" />
                       <joint name="left_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="left_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="left_wrist_pitch_link" pos="0.038 0 0">
-                        <inertial pos="0.0229999 -0.00111685 -0.00111658" quat="0.24999782840992438 0.6613625460630598 0.2930357988701134 0.6436075582494845" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648" />
+                        <inertial pos="0.0229999 -0.00111685 -0.00111658" quat="0.3839827603 0.92275321 0.03043244076 -0.01255467228" mass="0.48405" diaginertia="0.000164648 0.000429873 0.000430353" />
                         <joint name="left_wrist_pitch_joint" type="hinge" axis="0 1 0" range="-1.61443 1.61443" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-5 5" />
                         <geom name="left_wrist_pitch_link_collision_0" type="capsule" size="0.0285" fromto="0.005 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                         <body name="left_wrist_yaw_link" pos="0.046 0 0">
-                          <inertial pos="0.0708244 0.000191745 0.00161742" quat="0.5105708492555107 0.5262948446130489 0.4680778618014359 0.49318785438778706" mass="0.254576" diaginertia="0.000646113 0.000559993 0.000147566" />
+                          <inertial pos="0.0708244 0.000191745 0.00161742" quat="0.7208831298 -0.69200914 0.02341017729 -0.03004707958" mass="0.254576" diaginertia="0.000147566 0.000559993 0.000646113" />
                           <joint name="left_wrist_yaw_joint" type="hinge" axis="0 0 1" range="-1.61443 1.61443" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-5 5" />
                           <geom name="left_wrist_yaw_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.0415 0 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                           <geom name="left_wrist_yaw_link_collision_1" type="box" size="0.055 0.024 0.043" pos="0.0966 0.003 0" material="dark" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
-                          <site name="left_ee" pos="0.0966 0.003 0" quat="0.7071067811865476 -0.7071067811865476 0 0" size="0.01" group="4" />
+                          <site name="left_ee" pos="0.0966 0.003 0" quat="0.7071067812 -0.7071067812 0 0" size="0.01" group="4" />
                           <body name="left_hand_thumb_0_link" pos="0.067 0.003 0">
-                            <inertial pos="0 -0.0162 0" quat="1 0 0 0" mass="0.0862" diaginertia="1.51643e-05 1.293e-05 1.51643e-05" />
+                            <inertial pos="0 -0.0162 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0862" diaginertia="1.293e-05 1.51643e-05 1.51643e-05" />
                             <joint name="left_hand_thumb_0_joint" type="hinge" axis="0 1 0" range="-1.0472 1.0472" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-2.45 2.45" />
                             <geom name="left_hand_thumb_0_link_collision_0" type="box" size="0.015 0.0174 0.015" pos="0 -0.0162 0" material="dark" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                             <body name="left_hand_thumb_1_link" pos="-0.0025 -0.0193 0">
-                              <inertial pos="0 -0.025 0" quat="1 0 0 0" mass="0.0589" diaginertia="2.22249e-05 4.2408e-06 2.22249e-05" />
+                              <inertial pos="0 -0.025 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0589" diaginertia="4.2408e-06 2.22249e-05 2.22249e-05" />
                               <joint name="left_hand_thumb_1_joint" type="hinge" axis="0 0 1" range="-0.724312 1.0472" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-1.4 1.4" />
                               <geom name="left_hand_thumb_1_link_collision_0" type="capsule" size="0.012" fromto="0 -0.005 0 0 -0.045 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                               <body name="left_hand_thumb_2_link" pos="0 -0.0458 0">
-                                <inertial pos="0 -0.0305 0" quat="1 0 0 0" mass="0.0203" diaginertia="9.629e-06 1.2281e-06 9.629e-06" />
+                                <inertial pos="0 -0.0305 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0203" diaginertia="1.2281e-06 9.629e-06 9.629e-06" />
                                 <joint name="left_hand_thumb_2_joint" type="hinge" axis="0 0 1" range="0 1.74533" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-1.4 1.4" />
                                 <geom name="left_hand_thumb_2_link_collision_0" type="capsule" size="0.011" fromto="0 -0.005 0 0 -0.056 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                               </body>
@@ -169,46 +169,46 @@
                 </body>
               </body>
             </body>
-            <body name="right_shoulder_pitch_link" pos="0.0039563 -0.10021 0.23778" quat="0.9902641396131312 -0.13920101962535997 1.387220195578278e-05 9.868681391343435e-05">
-              <inertial pos="0 -0.035892 -0.011628" quat="0.682249914790184 -0.32626695925078625 0.01304579837064094 0.6541519182994919" mass="0.718" diaginertia="0.000465864 0.000432842 0.000406394" />
+            <body name="right_shoulder_pitch_link" pos="0.0039563 -0.10021 0.23778" quat="0.9902641396 -0.1392010196 1.387220196e-05 9.868681391e-05">
+              <inertial pos="0 -0.035892 -0.011628" quat="0.6932608367 0.4731987687 0.231849678 -0.4916483137" mass="0.718" diaginertia="0.000406394 0.000432842 0.000465864" />
               <joint name="right_shoulder_pitch_joint" type="hinge" axis="0 1 0" range="-3.0892 2.6704" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
               <geom name="right_shoulder_pitch_link_collision_0" type="capsule" size="0.035" fromto="0 -0.012 -0.005 0 -0.055 -0.012" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
-              <body name="right_shoulder_roll_link" pos="0 -0.038 -0.013831" quat="0.9902682191424201 0.13917203079821713 0 0">
-                <inertial pos="-0.000227 -0.00727 -0.063243" quat="0.7126040256418666 -0.0071031702555957275 -0.019622300706075745 0.7012560252335278" mass="0.643" diaginertia="0.000691311 0.000618011 0.000388977" />
+              <body name="right_shoulder_roll_link" pos="0 -0.038 -0.013831" quat="0.9902682191 0.1391720308 0 0">
+                <inertial pos="-0.000227 -0.00727 -0.063243" quat="0.5008855906 0.5177622007 0.4908401909 -0.4900120769" mass="0.643" diaginertia="0.000388977 0.000618011 0.000691311" />
                 <joint name="right_shoulder_roll_joint" type="hinge" axis="1 0 0" range="-2.2515 1.5882" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                 <geom name="right_shoulder_roll_link_collision_0" type="capsule" size="0.035" fromto="0 0 -0.015 -0.004 -0.006 -0.09" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                 <body name="right_shoulder_yaw_link" pos="0 -0.00624 -0.1032">
-                  <inertial pos="0.010773 0.002949 -0.072009" quat="0.6871337265816254 -0.06799417294434035 -0.09648286160836504 0.7168787147457542" mass="0.734" diaginertia="0.00106187 0.00103217 0.000400661" />
+                  <inertial pos="0.010773 0.002949 -0.072009" quat="0.5549889413 0.5541006034 0.4588306597 -0.4176532319" mass="0.734" diaginertia="0.000400661 0.00103217 0.00106187" />
                   <joint name="right_shoulder_yaw_joint" type="hinge" axis="0 0 1" range="-2.618 2.618" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                   <geom name="right_shoulder_yaw_link_collision_0" type="capsule" size="0.034" fromto="0 0 -0.01 0.012 0 -0.075" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                   <body name="right_elbow_link" pos="0.015783 0 -0.080518">
-                    <inertial pos="0.064956 -0.004454 -0.010062" quat="0.38812916935418396 0.3888211696561277 0.6361322775665198 0.5417652363909151" mass="0.6" diaginertia="0.000443035 0.000421612 0.000259353" />
+                    <inertial pos="0.064956 -0.004454 -0.010062" quat="0.7242622148 0.6580239582 0.1753646796 0.1081477867" mass="0.6" diaginertia="0.000259353 0.000421612 0.000443035" />
                     <joint name="right_elbow_joint" type="hinge" axis="0 1 0" range="-1.0472 2.0944" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                     <geom name="right_elbow_link_collision_0" type="capsule" size="0.03" fromto="0 0 0 0.09 -0.0018879 -0.009" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                     <body name="right_wrist_roll_link" pos="0.1 -0.00188791 -0.01">
-                      <inertial pos="0.0171394 -0.000537591 4.8864e-07" quat="0.41166726371310447 0.5753383685604386 -0.41109426334604177 0.5749063682837002" mass="0.085445" diaginertia="5.48211e-05 4.96646e-05 3.57798e-05" />
+                      <inertial pos="0.0171394 -0.000537591 4.8864e-07" quat="0.8133458534 -0.0004051724452 0.0003054703252 -0.5817802551" mass="0.085445" diaginertia="3.57798e-05 4.96646e-05 5.48211e-05" />
                       <joint name="right_wrist_roll_joint" type="hinge" axis="1 0 0" range="-1.97222 1.97222" armature="0.01" damping="0.05" frictionloss="0.2" actuatorfrcrange="-25 25" />
                       <geom name="right_wrist_roll_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                       <body name="right_wrist_pitch_link" pos="0.038 0 0">
-                        <inertial pos="0.0229999 0.00111685 -0.00111658" quat="0.6436075582494845 0.2930357988701134 0.6613625460630598 0.24999782840992438" mass="0.48405" diaginertia="0.000430353 0.000429873 0.000164648" />
+                        <inertial pos="0.0229999 0.00111685 -0.00111658" quat="0.92275321 0.3839827603 0.01255467228 -0.03043244076" mass="0.48405" diaginertia="0.000164648 0.000429873 0.000430353" />
                         <joint name="right_wrist_pitch_joint" type="hinge" axis="0 1 0" range="-1.61443 1.61443" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-5 5" />
                         <geom name="right_wrist_pitch_link_collision_0" type="capsule" size="0.0285" fromto="0.005 0 0 0.04 0 0" material="light" contype="2" conaffinity="1" group="0" friction="1 0.005 0.0001" density="0" />
                         <body name="right_wrist_yaw_link" pos="0.046 0 0">
-                          <inertial pos="0.0708244 -0.000191745 0.00161742" quat="0.49318785438778706 0.4680778618014359 0.5262948446130489 0.5105708492555107" mass="0.254576" diaginertia="0.000646113 0.000559993 0.000147566" />
+                          <inertial pos="0.0708244 -0.000191745 0.00161742" quat="0.69200914 -0.7208831298 -0.03004707958 0.02341017729" mass="0.254576" diaginertia="0.000147566 0.000559993 0.000646113" />
                           <joint name="right_wrist_yaw_joint" type="hinge" axis="0 0 1" range="-1.61443 1.61443" armature="0.01" damping="0.05" frictionloss="0.1" actuatorfrcrange="-5 5" />
                           <geom name="right_wrist_yaw_link_collision_0" type="cylinder" size="0.03" fromto="0 0 0 0.0415 0 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                           <geom name="right_wrist_yaw_link_collision_1" type="box" size="0.055 0.024 0.043" pos="0.0966 -0.003 0" material="dark" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
-                          <site name="right_ee" pos="0.0966 -0.003 0" quat="0.7071067811865476 0.7071067811865476 0 0" size="0.01" group="4" />
+                          <site name="right_ee" pos="0.0966 -0.003 0" quat="0.7071067812 0.7071067812 0 0" size="0.01" group="4" />
                           <body name="right_hand_thumb_0_link" pos="0.067 -0.003 0">
-                            <inertial pos="0 0.0162 0" quat="1 0 0 0" mass="0.0862" diaginertia="1.51643e-05 1.293e-05 1.51643e-05" />
+                            <inertial pos="0 0.0162 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0862" diaginertia="1.293e-05 1.51643e-05 1.51643e-05" />
                             <joint name="right_hand_thumb_0_joint" type="hinge" axis="0 1 0" range="-1.0472 1.0472" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-2.45 2.45" />
                             <geom name="right_hand_thumb_0_link_collision_0" type="box" size="0.015 0.0174 0.015" pos="0 0.0162 0" material="dark" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                             <body name="right_hand_thumb_1_link" pos="-0.0025 0.0193 0">
-                              <inertial pos="0 0.025 0" quat="1 0 0 0" mass="0.0589" diaginertia="2.22249e-05 4.2408e-06 2.22249e-05" />
+                              <inertial pos="0 0.025 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0589" diaginertia="4.2408e-06 2.22249e-05 2.22249e-05" />
                               <joint name="right_hand_thumb_1_joint" type="hinge" axis="0 0 1" range="-1.0472 0.724312" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-1.4 1.4" />
                               <geom name="right_hand_thumb_1_link_collision_0" type="capsule" size="0.012" fromto="0 0.005 0 0 0.045 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                               <body name="right_hand_thumb_2_link" pos="0 0.0458 0">
-                                <inertial pos="0 0.0305 0" quat="1 0 0 0" mass="0.0203" diaginertia="9.629e-06 1.2281e-06 9.629e-06" />
+                                <inertial pos="0 0.0305 0" quat="0 0.7071067812 0.7071067812 0" mass="0.0203" diaginertia="1.2281e-06 9.629e-06 9.629e-06" />
                                 <joint name="right_hand_thumb_2_joint" type="hinge" axis="0 0 1" range="-1.74533 0" armature="0.001" damping="0.01" frictionloss="0.01" actuatorfrcrange="-1.4 1.4" />
                                 <geom name="right_hand_thumb_2_link_collision_0" type="capsule" size="0.011" fromto="0 0.005 0 0 0.056 0" material="light" contype="2" conaffinity="1" group="0" condim="4" friction="1 0.02 0.0001" density="0" />
                               </body>

@@ -3,8 +3,10 @@ MJCF/URDF agreement, frames (end effectors, head camera), masses, rendering spee
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -15,6 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+import yaml
 
 from egohumanoid.config import ConfigError
 from egohumanoid.model import ROBOT_MJCF, ROBOT_URDF, SCENE_MJCF, cli, generate
@@ -91,6 +94,82 @@ def random_q(spec, rng, joints):
 def test_committed_files_equal_generated():
     problems = generate.check()
     assert not problems, "\n".join(problems) + "\nrun `egohumanoid model generate` and commit"
+
+
+def _alternative_fp_env() -> dict[str, str]:
+    """Another floating-point path: OpenBLAS's generic kernels, numpy without its AVX2/AVX-512
+    dispatch, glibc's libm without its FMA/AVX2 variants."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    dispatched = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    return {**os.environ, "OPENBLAS_CORETYPE": "Nehalem", "NPY_DISABLE_CPU_FEATURES": " ".join(dispatched),
+            "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F,-AVX512VL"}
+
+
+def _one_ulp_off(tree):
+    """Every non-zero float of a loaded YAML tree moved by one ulp (alternately up and down)."""
+    n = itertools.count()
+
+    def walk(x):
+        if isinstance(x, dict):
+            return {key: walk(v) for key, v in x.items()}
+        if isinstance(x, list):
+            return [walk(v) for v in x]
+        if isinstance(x, float) and x != 0.0:
+            return math.nextafter(x, math.inf if next(n) % 2 else -math.inf)
+        return x
+
+    return walk(tree)
+
+
+def test_generation_is_machine_independent(tmp_path):
+    """Another BLAS kernel, numpy and libm code path, and every input of the spec one ulp off
+    write byte-identical files: the committed files are the same on every machine."""
+    data = yaml.safe_load(DEFAULT_SPEC_PATH.read_text())
+    perturbed = _one_ulp_off(data)
+    assert perturbed != data
+    spec_path = tmp_path / "g1_one_ulp_off.yaml"
+    spec_path.write_text(yaml.safe_dump(perturbed, sort_keys=False))
+    assert yaml.safe_load(spec_path.read_text()) == perturbed          # the ulps survive the text
+    out = tmp_path / "gen"
+    cmd = [sys.executable, "-m", "egohumanoid.cli", "model", "generate", "--out", str(out),
+           "--cpp-header", str(out / "g1_tables.hpp"), "--spec", str(spec_path)]
+    r = subprocess.run(cmd, env=_alternative_fp_env(), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    committed = {p.name: p for p in generate.generated_files()}
+    for name, path in committed.items():
+        got = (out / name).read_bytes()
+        assert got == path.read_bytes(), f"{name} differs when generated on another floating-point path"
+
+
+def test_inertial_representation_is_canonical():
+    """One tensor, one (moments, frame): permuted axes, flipped axis pairs and q -> -q all map to it."""
+    from scipy.spatial.transform import Rotation
+
+    from egohumanoid.model.canonical import canonical_inertial, num, quat_to_matrix
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        d = rng.uniform(1e-6, 1e-2, 3)
+        R = Rotation.random(random_state=rng).as_matrix()
+        ref_d, ref_q = canonical_inertial(d, _wxyz(R))
+        assert list(ref_d) == sorted(ref_d) and ref_q[0] >= 0
+        tensor = R @ np.diag(d) @ R.T
+        Rc = quat_to_matrix(ref_q)
+        np.testing.assert_allclose(Rc @ np.diag(ref_d) @ Rc.T, tensor, rtol=0, atol=1e-15)
+        for perm, flips in ((p, f) for p in ((1, 0, 2), (2, 1, 0), (0, 2, 1), (1, 2, 0))
+                            for f in ((1, 1, 1), (-1, -1, 1), (1, -1, -1))):
+            R2 = R[:, list(perm)] * np.array(flips)
+            if np.linalg.det(R2) < 0:
+                R2[:, 2] *= -1
+            for sign in (1, -1):
+                got_d, got_q = canonical_inertial(d[list(perm)], sign * np.array(_wxyz(R2)))
+                assert [num(x) for x in got_d] == [num(x) for x in ref_d]
+                assert [num(x) for x in got_q] == [num(x) for x in ref_q]
+
+
+def _wxyz(R):
+    from scipy.spatial.transform import Rotation
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return (w, x, y, z)
 
 
 def test_cli_check_detects_drift(tmp_path, capsys):
@@ -380,13 +459,22 @@ def test_base_frame_is_x_forward_y_left_z_up(spec):
 
 # ---- (f) mass -------------------------------------------------------------------------------------
 def test_inertials_match_reference(mjcf, reference):
-    """Every body of Unitree's model has the same mass, centre of mass and principal moments here."""
+    """Every body of Unitree's model has the same mass, centre of mass and inertia tensor here."""
     for i in range(1, reference.nbody):
         name = reference.body(i).name
         j = _id(mjcf, mujoco.mjtObj.mjOBJ_BODY, name)
         assert mjcf.body_mass[j] == pytest.approx(reference.body_mass[i], abs=1e-12), name
         np.testing.assert_allclose(mjcf.body_ipos[j], reference.body_ipos[i], atol=1e-12, err_msg=name)
-        np.testing.assert_allclose(mjcf.body_inertia[j], reference.body_inertia[i], rtol=1e-9, err_msg=name)
+        np.testing.assert_allclose(_inertia_tensor(mjcf, j), _inertia_tensor(reference, i), rtol=0,
+                                   atol=1e-9 * reference.body_inertia[i].max(), err_msg=name)
+
+
+def _inertia_tensor(m, i):
+    """Body i's inertia tensor about its centre of mass in the body frame (any principal representation)."""
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, m.body_iquat[i])
+    R = R.reshape(3, 3)
+    return R @ np.diag(m.body_inertia[i]) @ R.T
 
 
 def test_total_mass(spec, mjcf, reference):

@@ -7,6 +7,7 @@ when the committed header differs from the spec.
 
 from __future__ import annotations
 
+from egohumanoid.model.canonical import cpp_double
 from egohumanoid.model.schema import RobotSpec
 
 HEADER_NAME = "g1_tables.hpp"
@@ -17,7 +18,7 @@ def _names(names: tuple[str, ...], indent: str = "    ") -> str:
 
 
 def _doubles(values) -> str:
-    return ", ".join(repr(float(v)) for v in values)
+    return ", ".join(cpp_double(v) for v in values)
 
 
 def cpp_tables(spec: RobotSpec) -> str:

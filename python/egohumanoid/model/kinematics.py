@@ -19,8 +19,8 @@ if TYPE_CHECKING:
 
 
 def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
+    """Rotation matrix of a unit quaternion (w, x, y, z) (plain float arithmetic: the same bits everywhere)."""
+    w, x, y, z = (float(c) for c in q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -13,7 +13,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from egohumanoid.model._xml import matrix_to_quat, num, to_text, vec
+from egohumanoid.model._xml import to_text
+from egohumanoid.model.canonical import matrix_to_quat, num, vec
 from egohumanoid.model.schema import Body, Geom, RobotSpec
 
 ROBOT_FILE = "g1_29dof_dex3.xml"

@@ -12,10 +12,10 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from egohumanoid.config import ConfigError, load_dataclass
+from egohumanoid.model.canonical import canonical_inertial, norm, unit_quat
 from egohumanoid.model.schema import (GEOM_COLORS, GEOM_ROLES, GEOM_TYPES, HAND_POSTURES, JOINT_GROUPS, Body, Camera,
                                       Contact, Frame, Geom, Inertial, Joint, Motor, Quat, RobotSpec)
 from egohumanoid.paths import CONFIG_DIR
@@ -25,11 +25,13 @@ DEFAULT_SPEC_PATH = CONFIG_DIR / "robot" / "g1.yaml"
 
 
 def _normalized_quat(q, where: str) -> Quat:
-    q = np.asarray(q, dtype=float)
-    if q.shape != (4,) or not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
-        raise ConfigError(f"{where}: quat must be 4 finite numbers (w x y z), not all zero; got {q.tolist()}")
-    q = q / np.linalg.norm(q)
-    return tuple(float(x) for x in q)  # type: ignore[return-value]
+    """The canonical unit quaternion (:func:`~egohumanoid.model.canonical.unit_quat`) of a spec entry."""
+    if not isinstance(q, (list, tuple)) or len(q) != 4 or not all(math.isfinite(float(c)) for c in q):
+        raise ConfigError(f"{where}: quat must be 4 finite numbers (w x y z), not all zero; got {q!r}")
+    try:
+        return unit_quat(q)
+    except ValueError:
+        raise ConfigError(f"{where}: quat must be 4 finite numbers (w x y z), not all zero; got {q!r}") from None
 
 
 def _vec(v, n: int, where: str) -> tuple[float, ...]:
@@ -72,26 +74,25 @@ def _parse_body(name: str, d: dict, motors: Mapping[str, Motor], where: str) -> 
     joint = None
     if d.get("joint") is not None:
         joint = load_dataclass(Joint, d["joint"], f"{where}.joint")
-        axis = np.asarray(_vec(joint.axis, 3, f"{where}.joint.axis"))
-        if abs(np.linalg.norm(axis) - 1.0) > 1e-9:
-            raise ConfigError(f"{where}.joint.axis must be a unit vector, got {axis.tolist()}")
+        axis = _vec(joint.axis, 3, f"{where}.joint.axis")
+        if abs(norm(axis) - 1.0) > 1e-9:
+            raise ConfigError(f"{where}.joint.axis must be a unit vector, got {list(axis)}")
         lo, hi = _vec(joint.range, 2, f"{where}.joint.range")
         if not lo < hi:
             raise ConfigError(f"{where}.joint.range must be [lower, upper] with lower < upper, got {[lo, hi]}")
         if joint.motor not in motors:
             raise ConfigError(f"{where}.joint.motor '{joint.motor}' is not a motor group ({', '.join(motors)})")
-        joint = dataclasses.replace(joint, axis=tuple(axis.tolist()), range=(lo, hi))
+        joint = dataclasses.replace(joint, axis=axis, range=(lo, hi))
     if "inertial" not in d:
         raise ConfigError(f"{where}: every body needs an 'inertial'")
     inertial = load_dataclass(Inertial, d["inertial"], f"{where}.inertial")
-    inertial = dataclasses.replace(
-        inertial,
-        pos=_vec(inertial.pos, 3, f"{where}.inertial.pos"),
-        diaginertia=_vec(inertial.diaginertia, 3, f"{where}.inertial.diaginertia"),
-        quat=_normalized_quat(inertial.quat, f"{where}.inertial"),
-    )
-    if inertial.mass <= 0 or min(inertial.diaginertia) <= 0:
+    moments = _vec(inertial.diaginertia, 3, f"{where}.inertial.diaginertia")
+    if inertial.mass <= 0 or min(moments) <= 0:
         raise ConfigError(f"{where}.inertial: mass and diaginertia must be positive")
+    # one representation of the tensor: moments ascending, a canonical principal frame
+    moments, frame = canonical_inertial(moments, _normalized_quat(inertial.quat, f"{where}.inertial"))
+    inertial = dataclasses.replace(inertial, pos=_vec(inertial.pos, 3, f"{where}.inertial.pos"),
+                                   diaginertia=moments, quat=frame)
     geoms = tuple(_parse_geom(g, f"{where}.geoms[{i}]") for i, g in enumerate(d.get("geoms") or []))
     return Body(
         name=name,

@@ -61,7 +61,11 @@ class Joint:
 
 @dataclasses.dataclass(frozen=True)
 class Inertial:
-    """Mass [kg], centre of mass [m], principal axes (w x y z) and principal moments [kg m^2]."""
+    """Mass [kg], centre of mass [m], principal axes (w x y z) and principal moments [kg m^2].
+
+    Canonical once parsed (``canonical.canonical_inertial``): moments ascending, a right-handed frame
+    with a fixed sign rule, so one tensor has one representation on every machine.
+    """
 
     mass: float
     pos: Vec3

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from egohumanoid.model._xml import matrix_to_rpy, num, segment_frame, to_text, vec
+from egohumanoid.model._xml import to_text
+from egohumanoid.model.canonical import matrix_to_rpy, num, segment_frame, vec
 from egohumanoid.model.kinematics import quat_to_matrix
 from egohumanoid.model.schema import Body, Geom, RobotSpec
 
