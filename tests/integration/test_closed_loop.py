@@ -544,14 +544,14 @@ def test_bench_loop_reports_every_figure(run_spec):
     assert isinstance(out["meets_real_time_target"], bool) and out["controller_cycle_p99_us"] > 0
 
 
-def test_demo_walks_turns_reaches_squats_and_stands(run_spec, tmp_path):
-    """`egohumanoid demo` (what `make demo` runs): ~1 m forward, 90 degrees left, both hands forward and back,
+def test_demo_walk_walks_turns_reaches_squats_and_stands(run_spec, tmp_path):
+    """`egohumanoid demo --walk` (the controller smoke run): ~1 m forward, 90 degrees left, both hands forward and back,
     squat and stand, in lock-step; checked on the run's trajectory (t, base xyz, yaw, wrists, closures)."""
     import math
     import subprocess
     import sys
     out = tmp_path / "demo"
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "demo", "--record", str(out), "--json"],
+    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "demo", "--walk", "--record", str(out), "--json"],
                        capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)

@@ -57,10 +57,11 @@ def test_installed_package_runs_the_demo_from_another_folder(tmp_path):
     assert where[3].startswith(str(venv)) and where[4] == "True", where
 
     r = _run([str(venv / "bin" / "egohumanoid"), "demo"], cwd=work, env=env, timeout=600)
-    runs = list((work / "runs").glob("*/report.json"))
-    assert len(runs) == 1, (r.stdout[-2000:], sorted(work.rglob("*"))[:20])
-    rep = json.loads(runs[0].read_text())
-    assert rep["controller"]["mode_name"] == "RUNNING" and rep["controller"]["chunks_accepted"] > 100, rep["controller"]
-    assert rep["controller"]["chunks_rejected"] == 0 and not rep["undecodable_messages"]
-    assert abs(rep["final_base"]["pos"][0] - 1.0) < 0.2  # the demo walks about a metre
-    assert (runs[0].parent / "trajectories.png").stat().st_size > 10_000
+    results = list((work / "runs").glob("demo-*/results.json"))
+    assert len(results) == 1, (r.stdout[-2000:], sorted(work.rglob("*"))[:20])
+    res = json.loads(results[0].read_text())
+    pol = res["policies"][0]
+    assert res["task"] == "pillow_placement" and pol["label"] == "oracle" and pol["errors"] == 0, pol
+    assert pol["per_trial"][0]["success"], pol["per_trial"][0]       # the oracle does the task
+    assert "carry passed" in r.stdout and "place passed" in r.stdout, r.stdout[-2000:]
+    assert Path(pol["videos"][0]).stat().st_size > 50_000
