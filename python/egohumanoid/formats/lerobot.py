@@ -1,4 +1,4 @@
-"""LeRobot v2.1 dataset writer (the version openpi reads), plus openpi norm stats.
+"""LeRobot v2.1 dataset writer (the version openpi reads), with openpi norm stats beside it.
 
 Layout written::
 
@@ -7,210 +7,31 @@ Layout written::
     videos/chunk-000/observation.images.ego/episode_000000.mp4     (224x224, h264, yuv420p)
     norm_stats.json                                                 (openpi: mean, std, q01, q99)
 
-Per frame: ``action`` (18 float32, names from egohumanoid.spec), ``timestamp``, ``frame_index``,
-``episode_index``, ``index``, ``task_index`` and ``source`` ("robot" or "human"; a string
-column, which LeRobot skips in its stats). The task string per frame is ``tasks[task_index]``.
-
-Norm stats, the rule for discrete dimensions: the locomotion bins and grippers take their
-spec value range, not the data's: q01 / q99 = the smallest / largest allowed value, mean = the
-midpoint, std = half the range. Both openpi normalisations then map them exactly onto [-1, 1]
-(bins stay -1/0/+1, grippers 0/1 -> -1/+1), whatever the data holds, so none has a near-zero
-spread (a dataset where nobody strafes would otherwise give vy std 0). Continuous dimensions use
-the data, with floors: std >= MIN_STD and q99 - q01 >= MIN_QUANTILE_RANGE (widened about the
-median).
-
-Writing is atomic: everything goes to a temporary sibling directory, is read back and verified,
-and only then renamed into place; an existing dataset is replaced only with ``force``.
+Per frame the columns of ``lerobot_core`` (``action``, ``timestamp``, ``frame_index``,
+``episode_index``, ``index``, ``task_index``, ``source``). The task string per frame is
+``tasks[task_index]``. The norm stats rule and the atomic write: ``lerobot_core``, shared with the
+v3.0 writer (``lerobot_v3.py``).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportError, ExportItem, check_norm_stats,
+                                              checked_actions, episode_stats, episode_tags, frames_table, info_json,
+                                              read_info, sampled_frames, staged, video_frame_count, write_frames,
+                                              write_stats)
+# what callers (and tests) reach as lerobot.X: the v2.1 writer's public names, defined in the core
+from egohumanoid.formats.lerobot_core import (IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, norm_stats,  # noqa: F401
+                                              resize_frame)
 
 CODEBASE_VERSION = "v2.1"
-IMAGE_KEY = "observation.images.ego"
-IMAGE_SIZE = 224
-CHUNKS_SIZE = 1000
-MIN_STD = 1e-4
-MIN_QUANTILE_RANGE = 4e-4
 DATA_PATH = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
 VIDEO_PATH = "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
-_DISCRETE_RANGE = {**{d: (-1.0, 1.0) for d in range(spec.LOCOMOTION.start, spec.LOCOMOTION.stop)},
-                   **{d: (0.0, 1.0) for d in range(spec.GRIPPER.start, spec.GRIPPER.stop)}}
-
-
-class ExportError(ValueError):
-    """The export cannot proceed or its result failed verification; the message says why."""
-
-
-@dataclass
-class ExportItem:
-    """One episode to export: its actions, task, source and a frame provider (one frame per step)."""
-
-    actions: np.ndarray                               # (T, 18)
-    task: str
-    source: str                                       # "robot" or "human"
-    frames: Callable[[], Iterable[np.ndarray]]        # yields T RGB uint8 frames (any size)
-    name: str = ""
-    tags: dict = field(default_factory=dict)          # per-episode tags (scene style, operator tier ...),
-                                                      # stored in the episode's metadata row
-
-
-def episode_tags(item: ExportItem) -> dict:
-    """The tags of an episode's metadata row (never overriding LeRobot's own keys)."""
-    own = {"episode_index", "tasks", "length", "source"}
-    bad = sorted(k for k in item.tags if k in own or not isinstance(k, str))
-    if bad:
-        raise ExportError(f"episode {item.name}: tag names {bad} clash with LeRobot's episode keys")
-    return dict(item.tags)
-
-
-def resize_frame(img: np.ndarray, size: int = IMAGE_SIZE, mode: str = "stretch") -> np.ndarray:
-    """RGB uint8 -> (size, size, 3): 'stretch' (as the paper), 'pad' (letterbox) or 'crop' (centre)."""
-    import cv2
-
-    h, w = img.shape[:2]
-    if (h, w) == (size, size):
-        return np.ascontiguousarray(img)
-    if mode == "stretch":
-        return cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA)
-    if mode == "crop":
-        s = min(h, w)
-        y, x = (h - s) // 2, (w - s) // 2
-        return cv2.resize(img[y:y + s, x:x + s], (size, size), interpolation=cv2.INTER_AREA)
-    if mode == "pad":
-        scale = size / max(h, w)
-        nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
-        small = cv2.resize(img, (nw, nh), interpolation=cv2.INTER_AREA)
-        out = np.zeros((size, size, 3), dtype=np.uint8)
-        y, x = (size - nh) // 2, (size - nw) // 2
-        out[y:y + nh, x:x + nw] = small
-        return out
-    raise ValueError(f"resize mode must be stretch, pad or crop, got '{mode}'")
-
-
-def _features(fps: float, codec: str) -> dict:
-    scalar = lambda dt: {"dtype": dt, "shape": [1], "names": None}  # noqa: E731
-    return {
-        IMAGE_KEY: {"dtype": "video", "shape": [IMAGE_SIZE, IMAGE_SIZE, 3], "names": ["height", "width", "channels"],
-                    "info": {"video.height": IMAGE_SIZE, "video.width": IMAGE_SIZE, "video.codec": codec,
-                             "video.pix_fmt": "yuv420p", "video.is_depth_map": False, "video.fps": float(fps),
-                             "video.channels": 3, "has_audio": False}},
-        "action": {"dtype": "float32", "shape": [spec.ACTION_DIM], "names": list(spec.ACTION_NAMES)},
-        "timestamp": scalar("float32"), "frame_index": scalar("int64"), "episode_index": scalar("int64"),
-        "index": scalar("int64"), "task_index": scalar("int64"), "source": scalar("string"),
-    }
-
-
-def _hf_features() -> dict:
-    v = lambda dt: {"dtype": dt, "_type": "Value"}  # noqa: E731
-    return {"action": {"feature": v("float32"), "length": spec.ACTION_DIM, "_type": "Sequence"},
-            "timestamp": v("float32"), "frame_index": v("int64"), "episode_index": v("int64"),
-            "index": v("int64"), "task_index": v("int64"), "source": v("string")}
-
-
-def _stats(x: np.ndarray) -> dict:
-    x = np.asarray(x, dtype=np.float64)
-    if x.ndim == 1:
-        x = x[:, None]
-    return {"min": x.min(0).tolist(), "max": x.max(0).tolist(), "mean": x.mean(0).tolist(),
-            "std": x.std(0).tolist(), "count": [int(len(x))]}
-
-
-def _image_stats(samples: list[np.ndarray]) -> dict:
-    a = np.stack(samples).astype(np.float64) / 255.0              # (K, H, W, 3)
-    per = lambda f: [[[float(v)]] for v in f(a, axis=(0, 1, 2))]  # noqa: E731  (3, 1, 1)
-    return {"min": per(np.min), "max": per(np.max), "mean": per(np.mean), "std": per(np.std),
-            "count": [int(len(samples))]}
-
-
-def _aggregate(stats: list[dict]) -> dict:
-    """LeRobot's aggregate_stats: weighted mean, pooled variance, global min/max."""
-    out = {}
-    for key in stats[0]:
-        s = [e[key] for e in stats]
-        cnt = np.array([e["count"][0] for e in s], dtype=np.float64)
-        mean = np.array([e["mean"] for e in s], dtype=np.float64)
-        var = np.array([e["std"] for e in s], dtype=np.float64) ** 2
-        w = cnt.reshape((-1,) + (1,) * (mean.ndim - 1))
-        tm = (mean * w).sum(0) / cnt.sum()
-        tv = ((var + (mean - tm) ** 2) * w).sum(0) / cnt.sum()
-        out[key] = {"min": np.min([e["min"] for e in s], axis=0).tolist(),
-                    "max": np.max([e["max"] for e in s], axis=0).tolist(),
-                    "mean": tm.tolist(), "std": np.sqrt(tv).tolist(), "count": [int(cnt.sum())]}
-    return out
-
-
-def norm_stats(actions: np.ndarray) -> dict:
-    """openpi norm stats of (N, 18) actions with the discrete / floor rules of this module."""
-    a = np.asarray(actions, dtype=np.float64)
-    mean, std = a.mean(0), a.std(0)
-    q01, q99 = np.quantile(a, 0.01, axis=0), np.quantile(a, 0.99, axis=0)
-    med = np.median(a, axis=0)
-    for d in range(spec.ACTION_DIM):
-        if d in _DISCRETE_RANGE:
-            lo, hi = _DISCRETE_RANGE[d]
-            mean[d], std[d], q01[d], q99[d] = (lo + hi) / 2, (hi - lo) / 2, lo, hi
-            continue
-        std[d] = max(std[d], MIN_STD)
-        if q99[d] - q01[d] < MIN_QUANTILE_RANGE:
-            q01[d], q99[d] = med[d] - MIN_QUANTILE_RANGE / 2, med[d] + MIN_QUANTILE_RANGE / 2
-    return {"norm_stats": {"actions": {"mean": mean.tolist(), "std": std.tolist(), "q01": q01.tolist(),
-                                       "q99": q99.tolist()}}}
-
-
-def _write_parquet(path: Path, actions: np.ndarray, ep_index: int, start: int, task_index: int, source: str,
-                   fps: float) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    t = len(actions)
-    table = pa.table({
-        # fixed_size_list<float>[18]: the Arrow type of datasets.Sequence(length=18), as LeRobot writes it
-        "action": pa.FixedSizeListArray.from_arrays(pa.array(actions.astype(np.float32).ravel()), spec.ACTION_DIM),
-        "timestamp": pa.array((np.arange(t) / fps).astype(np.float32)),
-        "frame_index": pa.array(np.arange(t, dtype=np.int64)),
-        "episode_index": pa.array(np.full(t, ep_index, dtype=np.int64)),
-        "index": pa.array(np.arange(start, start + t, dtype=np.int64)),
-        "task_index": pa.array(np.full(t, task_index, dtype=np.int64)),
-        "source": pa.array([source] * t, type=pa.string()),
-    })
-    meta = {b"huggingface": json.dumps({"info": {"features": _hf_features()}}).encode()}
-    pq.write_table(table.replace_schema_metadata(meta), path)
-
-
-def staging_dir(out: Path, items: list, force: bool) -> Path:
-    """The checks every writer makes before it starts, and the fresh sibling folder it writes into
-    (renamed onto ``out`` when complete: the export is atomic). Raises ExportError / FileExistsError."""
-    if out.exists() and not force:
-        raise FileExistsError(f"{out} exists; pass force=True (--force) to replace it")
-    if not items:
-        raise ExportError("nothing to export")
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    (tmp / "meta").mkdir(parents=True)
-    return tmp
-
-
-def publish_staging(tmp: Path, out: Path) -> None:
-    """Put the complete staging folder in ``out``'s place (the old ``out``, if any, is removed after)."""
-    if out.exists():
-        old = out.parent / f".{out.name}.old-{os.getpid()}"
-        out.rename(old)
-        tmp.rename(out)
-        shutil.rmtree(old)
-    else:
-        tmp.rename(out)
 
 
 def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
@@ -220,67 +41,39 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
     from egohumanoid.formats.video import write_mp4
 
     out = Path(out)
-    tmp = staging_dir(out, items, force)
-    try:
+    with staged(out, items, force) as tmp:
         tasks: dict[str, int] = {}
         episodes, ep_stats = [], []
         total = 0
-        codec_name = {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec)
         for e, item in enumerate(items):
-            actions = spec.validate_actions(item.actions)
-            if item.source not in ("robot", "human"):
-                raise ExportError(f"episode {item.name or e}: source must be robot or human, got '{item.source}'")
-            if not item.task:
-                raise ExportError(f"episode {item.name or e}: empty task string")
+            actions = checked_actions(item, e)
             ti = tasks.setdefault(item.task, len(tasks))
             chunk = e // CHUNKS_SIZE
             ppath = tmp / DATA_PATH.format(episode_chunk=chunk, episode_index=e)
             vpath = tmp / VIDEO_PATH.format(episode_chunk=chunk, video_key=IMAGE_KEY, episode_index=e)
             ppath.parent.mkdir(parents=True, exist_ok=True)
             vpath.parent.mkdir(parents=True, exist_ok=True)
-            _write_parquet(ppath, actions, e, total, ti, item.source, fps)
+            write_frames(ppath, frames_table(actions, e, total, ti, item.source, fps))
             samples: list[np.ndarray] = []
-            every = max(1, len(actions) // 100)
-
-            def gen() -> Iterator[np.ndarray]:
-                for k, img in enumerate(item.frames()):
-                    f = resize_frame(np.asarray(img, dtype=np.uint8), IMAGE_SIZE, resize)
-                    if k % every == 0:
-                        samples.append(f)
-                    yield f
-
-            n = write_mp4(vpath, gen(), fps, codec=codec)
+            n = write_mp4(vpath, sampled_frames(item, resize, samples), fps, codec=codec)
             if n != len(actions):
                 raise ExportError(f"episode {item.name or e}: {n} frames for {len(actions)} actions")
             t = len(actions)
-            st = {"action": _stats(actions), "timestamp": _stats(np.arange(t) / fps),
-                  "frame_index": _stats(np.arange(t)), "episode_index": _stats(np.full(t, e)),
-                  "index": _stats(np.arange(total, total + t)), "task_index": _stats(np.full(t, ti)),
-                  IMAGE_KEY: _image_stats(samples)}
-            ep_stats.append({"episode_index": e, "stats": st})
+            ep_stats.append({"episode_index": e, "stats": episode_stats(actions, e, total, ti, fps, samples)})
             episodes.append({"episode_index": e, "tasks": [item.task], "length": t, "source": item.source,
                              **episode_tags(item)})
             total += t
             if progress is not None:
                 progress(e)
-        info = {
-            "codebase_version": CODEBASE_VERSION, "robot_type": robot_type, "total_episodes": len(items),
-            "total_frames": total, "total_tasks": len(tasks), "total_videos": len(items),
-            "total_chunks": (len(items) - 1) // CHUNKS_SIZE + 1, "chunks_size": CHUNKS_SIZE, "fps": int(fps),
-            "splits": {"train": f"0:{len(items)}"}, "data_path": DATA_PATH, "video_path": VIDEO_PATH,
-            "features": _features(fps, codec_name)}
+        info = info_json(CODEBASE_VERSION, robot_type, len(items), total, len(tasks), fps, DATA_PATH, VIDEO_PATH,
+                         codec, total_videos=len(items), total_chunks=(len(items) - 1) // CHUNKS_SIZE + 1,
+                         chunks_size=CHUNKS_SIZE)
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4))
         _jsonl(tmp / "meta" / "episodes.jsonl", episodes)
         _jsonl(tmp / "meta" / "tasks.jsonl", [{"task_index": i, "task": t} for t, i in tasks.items()])
         _jsonl(tmp / "meta" / "episodes_stats.jsonl", ep_stats)
-        (tmp / "meta" / "stats.json").write_text(json.dumps(_aggregate([s["stats"] for s in ep_stats]), indent=1))
-        all_actions = np.concatenate([spec.validate_actions(i.actions) for i in items])
-        (tmp / "norm_stats.json").write_text(json.dumps(norm_stats(all_actions), indent=1))
+        write_stats(tmp, [s["stats"] for s in ep_stats], items)
         verify_lerobot(tmp)
-        publish_staging(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out
 
 
@@ -297,13 +90,10 @@ def _read_jsonl(path: Path) -> list[dict]:
 
 def verify_lerobot(root: str | Path) -> dict:
     """Read a written dataset back and check it against its own metadata. Returns info.json."""
-    import av
     import pyarrow.parquet as pq
 
     root = Path(root)
-    info = json.loads((root / "meta" / "info.json").read_text())
-    if info.get("codebase_version") != CODEBASE_VERSION:
-        raise ExportError(f"{root}: codebase_version {info.get('codebase_version')}, expected {CODEBASE_VERSION}")
+    info = read_info(root, CODEBASE_VERSION)
     episodes = _read_jsonl(root / "meta" / "episodes.jsonl")
     tasks = _read_jsonl(root / "meta" / "tasks.jsonl")
     stats = _read_jsonl(root / "meta" / "episodes_stats.jsonl")
@@ -333,19 +123,10 @@ def verify_lerobot(root: str | Path) -> dict:
             raise ExportError(f"{root}: episode {e} frame_index is not 0..T-1")
         index += t
         vpath = root / info["video_path"].format(episode_chunk=chunk, video_key=IMAGE_KEY, episode_index=e)
-        with av.open(str(vpath)) as c:
-            s = c.streams.video[0]
-            n = sum(1 for _ in c.decode(s))
-            if (s.width, s.height) != (IMAGE_SIZE, IMAGE_SIZE):
-                raise ExportError(f"{vpath}: {s.width}x{s.height}, expected {IMAGE_SIZE}x{IMAGE_SIZE}")
+        n = video_frame_count(vpath)
         if n != t:
             raise ExportError(f"{vpath}: {n} frames, expected {t}")
     if index != info["total_frames"]:
         raise ExportError(f"{root}: {index} frames, info says {info['total_frames']}")
-    ns = json.loads((root / "norm_stats.json").read_text())["norm_stats"]["actions"]
-    for k in ("mean", "std", "q01", "q99"):
-        if len(ns[k]) != spec.ACTION_DIM or not np.all(np.isfinite(ns[k])):
-            raise ExportError(f"{root}: norm_stats {k} malformed")
-    if min(ns["std"]) < MIN_STD or min(np.subtract(ns["q99"], ns["q01"])) < MIN_QUANTILE_RANGE * 0.999:
-        raise ExportError(f"{root}: norm_stats has a near-zero spread")
+    check_norm_stats(root)
     return info

@@ -10,26 +10,25 @@ Layout written (v3.0 packs many episodes per file; the metadata says where each 
     videos/observation.images.ego/chunk-000/file-000.mp4   the episodes' frames back to back
     norm_stats.json                                  openpi norm stats (as v2.1)
 
-Per frame the same columns as v2.1 (``action``, ``timestamp`` (within its episode),
+Per frame the columns of ``lerobot_core``, as v2.1 (``action``, ``timestamp`` (within its episode),
 ``frame_index``, ``episode_index``, ``index``, ``task_index``, ``source``). A video file holds at
 most ``EPISODES_PER_VIDEO_FILE`` episodes (LeRobot rolls over at a size; any split reads the same),
 a data file at most ``FRAMES_PER_DATA_FILE`` frames. Atomic like v2.1: written to a temporary
-sibling, verified (``verify_lerobot_v3``), then renamed into place.
+sibling, verified (``verify_lerobot_v3``), then renamed into place (``lerobot_core.staged``).
 """
 
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.formats.lerobot import (CHUNKS_SIZE, IMAGE_KEY, IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, ExportError,
-                                      ExportItem, _aggregate, _features, _hf_features, _image_stats, _stats,
-                                      episode_tags, norm_stats, publish_staging, resize_frame,
-                                      staging_dir)
+from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportError, ExportItem, check_norm_stats,
+                                              checked_actions, episode_stats, episode_tags, frames_table, info_json,
+                                              read_info, sampled_frames, staged, video_frame_count, write_frames,
+                                              write_stats)
 
 CODEBASE_VERSION = "v3.0"
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -43,20 +42,6 @@ FRAMES_PER_DATA_FILE = 200_000
 def _loc(n: int) -> tuple[int, int]:
     """(chunk_index, file_index) of the n-th file."""
     return n // CHUNKS_SIZE, n % CHUNKS_SIZE
-
-
-def _frames_table(actions: np.ndarray, ep: int, start: int, task_index: int, source: str, fps: float):
-    import pyarrow as pa
-    t = len(actions)
-    return pa.table({
-        "action": pa.FixedSizeListArray.from_arrays(pa.array(actions.astype(np.float32).ravel()), spec.ACTION_DIM),
-        "timestamp": pa.array((np.arange(t) / fps).astype(np.float32)),
-        "frame_index": pa.array(np.arange(t, dtype=np.int64)),
-        "episode_index": pa.array(np.full(t, ep, dtype=np.int64)),
-        "index": pa.array(np.arange(start, start + t, dtype=np.int64)),
-        "task_index": pa.array(np.full(t, task_index, dtype=np.int64)),
-        "source": pa.array([source] * t, type=pa.string()),
-    })
 
 
 def _write_tasks(path: Path, tasks: dict[str, int]) -> None:
@@ -84,13 +69,11 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
     from egohumanoid.formats.video import write_mp4
 
     out = Path(out)
-    tmp = staging_dir(out, items, force)
-    try:
+    with staged(out, items, force) as tmp:
         tasks: dict[str, int] = {}
         rows: list[dict] = []
         all_stats: list[dict] = []
         tables, data_file, data_frames, total = [], 0, 0, 0
-        codec_name = {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec)
 
         def flush_data() -> None:
             nonlocal tables, data_file, data_frames
@@ -98,8 +81,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
                 c, f = _loc(data_file)
                 p = tmp / DATA_PATH.format(chunk_index=c, file_index=f)
                 p.parent.mkdir(parents=True, exist_ok=True)
-                meta = {b"huggingface": json.dumps({"info": {"features": _hf_features()}}).encode()}
-                pq.write_table(pa.concat_tables(tables).replace_schema_metadata(meta), p)
+                write_frames(p, pa.concat_tables(tables))
                 tables, data_file, data_frames = [], data_file + 1, 0
 
         for g0 in range(0, len(items), EPISODES_PER_VIDEO_FILE):
@@ -114,12 +96,8 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
             def frames():
                 for e in group:
                     item = items[e]
-                    every = max(1, len(item.actions) // 100)
                     samples[e], counts[e] = [], 0
-                    for k, img in enumerate(item.frames()):
-                        f = resize_frame(np.asarray(img, dtype=np.uint8), IMAGE_SIZE, resize)
-                        if k % every == 0:
-                            samples[e].append(f)
+                    for f in sampled_frames(item, resize, samples[e]):
                         counts[e] += 1
                         yield f
                     if counts[e] != len(item.actions):
@@ -129,22 +107,15 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
             v_start = 0
             for e in group:
                 item = items[e]
-                actions = spec.validate_actions(item.actions)
-                if item.source not in ("robot", "human"):
-                    raise ExportError(f"episode {item.name or e}: source must be robot or human, got '{item.source}'")
-                if not item.task:
-                    raise ExportError(f"episode {item.name or e}: empty task string")
+                actions = checked_actions(item, e)
                 t = len(actions)
                 ti = tasks.setdefault(item.task, len(tasks))
                 if data_frames and data_frames + t > FRAMES_PER_DATA_FILE:
                     flush_data()
                 dc, df = _loc(data_file)
-                tables.append(_frames_table(actions, e, total, ti, item.source, fps))
+                tables.append(frames_table(actions, e, total, ti, item.source, fps))
                 data_frames += t
-                st = {"action": _stats(actions), "timestamp": _stats(np.arange(t) / fps),
-                      "frame_index": _stats(np.arange(t)), "episode_index": _stats(np.full(t, e)),
-                      "index": _stats(np.arange(total, total + t)), "task_index": _stats(np.full(t, ti)),
-                      IMAGE_KEY: _image_stats(samples[e])}
+                st = episode_stats(actions, e, total, ti, fps, samples[e])
                 all_stats.append(st)
                 row = {"episode_index": e, "tasks": [item.task], "length": t,
                        "data/chunk_index": dc, "data/file_index": df,
@@ -169,20 +140,11 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
         ep_path.parent.mkdir(parents=True, exist_ok=True)
         pq.write_table(pa.Table.from_pylist(rows), ep_path)
         _write_tasks(tmp / TASKS_PATH, tasks)
-        info = {"codebase_version": CODEBASE_VERSION, "robot_type": robot_type, "total_episodes": len(items),
-                "total_frames": total, "total_tasks": len(tasks), "chunks_size": CHUNKS_SIZE,
-                "data_files_size_in_mb": 100, "video_files_size_in_mb": 200, "fps": int(fps),
-                "splits": {"train": f"0:{len(items)}"}, "data_path": DATA_PATH, "video_path": VIDEO_PATH,
-                "features": _features(fps, codec_name)}
+        info = info_json(CODEBASE_VERSION, robot_type, len(items), total, len(tasks), fps, DATA_PATH, VIDEO_PATH,
+                         codec, chunks_size=CHUNKS_SIZE, data_files_size_in_mb=100, video_files_size_in_mb=200)
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4))
-        (tmp / "meta" / "stats.json").write_text(json.dumps(_aggregate(all_stats), indent=1))
-        all_actions = np.concatenate([spec.validate_actions(i.actions) for i in items])
-        (tmp / "norm_stats.json").write_text(json.dumps(norm_stats(all_actions), indent=1))
+        write_stats(tmp, all_stats, items)
         verify_lerobot_v3(tmp)
-        publish_staging(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out
 
 
@@ -197,13 +159,10 @@ def read_episodes_v3(root: str | Path) -> list[dict]:
 
 def verify_lerobot_v3(root: str | Path) -> dict:
     """Read a written v3.0 dataset back and check it against its own metadata. Returns info.json."""
-    import av
     import pyarrow.parquet as pq
 
     root = Path(root)
-    info = json.loads((root / "meta" / "info.json").read_text())
-    if info.get("codebase_version") != CODEBASE_VERSION:
-        raise ExportError(f"{root}: codebase_version {info.get('codebase_version')}, expected {CODEBASE_VERSION}")
+    info = read_info(root, CODEBASE_VERSION)
     episodes = read_episodes_v3(root)
     if len(episodes) != info["total_episodes"] or [r["episode_index"] for r in episodes] != list(range(len(episodes))):
         raise ExportError(f"{root}: episode rows {len(episodes)} (indices not 0..N-1?), info says {info['total_episodes']}")
@@ -245,17 +204,8 @@ def verify_lerobot_v3(root: str | Path) -> dict:
         raise ExportError(f"{root}: data files hold another frame count than info's {info['total_frames']}")
     for (c, f), n_exp in video_frames.items():
         vpath = root / info["video_path"].format(video_key=IMAGE_KEY, chunk_index=c, file_index=f)
-        with av.open(str(vpath)) as cont:
-            s = cont.streams.video[0]
-            n = sum(1 for _ in cont.decode(s))
-            if (s.width, s.height) != (IMAGE_SIZE, IMAGE_SIZE):
-                raise ExportError(f"{vpath}: {s.width}x{s.height}, expected {IMAGE_SIZE}x{IMAGE_SIZE}")
+        n = video_frame_count(vpath)
         if n != n_exp:
             raise ExportError(f"{vpath}: {n} frames, its episodes need {n_exp}")
-    ns = json.loads((root / "norm_stats.json").read_text())["norm_stats"]["actions"]
-    for k in ("mean", "std", "q01", "q99"):
-        if len(ns[k]) != spec.ACTION_DIM or not np.all(np.isfinite(ns[k])):
-            raise ExportError(f"{root}: norm_stats {k} malformed")
-    if min(ns["std"]) < MIN_STD or min(np.subtract(ns["q99"], ns["q01"])) < MIN_QUANTILE_RANGE * 0.999:
-        raise ExportError(f"{root}: norm_stats has a near-zero spread")
+    check_norm_stats(root)
     return info

@@ -28,7 +28,7 @@ class QuantileNorm:
 
     @classmethod
     def from_actions(cls, actions: np.ndarray) -> "QuantileNorm":
-        from egohumanoid.formats.lerobot import norm_stats
+        from egohumanoid.formats.lerobot_core import norm_stats
         a = np.asarray(actions, dtype=np.float64)
         st = norm_stats(a)["norm_stats"]["actions"]
         c = list(CONTINUOUS_DIMS)
