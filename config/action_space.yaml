@@ -1,6 +1,7 @@
 # The unified action space: the one source of truth for its layout and conventions.
-# Read by python/egohumanoid/spec.py; mirrored by cpp/include/egohumanoid/action_spec.hpp and
-# checked against it across the C ABI by tests/python/test_spec.py.
+# Read by python/egohumanoid/spec.py; generated into cpp/include/egohumanoid/generated/action_spec.hpp
+# by `egohumanoid model generate` (--check: is it up to date?); C++ and Python are checked against each
+# other across the C ABI by tests/python/test_spec.py.
 version: 1
 rate_hz: 20.0              # action rate [Hz]; step period 0.05 s
 chunk_length: 50           # actions per chunk

@@ -22,8 +22,7 @@ timeouts:
   max_clock_jump_ms: 50.0        # lock-step: a sim clock tick further ahead is rejected (counted) unless the
                                  # next ticks confirm the new time base (3 in a row)
 
-chunk:
-  num_steps: 50                  # expected chunk length
+chunk:                           # the chunk length is chunk_length in config/action_space.yaml
   max_overlap: 10                # upper bound of the blended overlap m [steps]: the paper gives none; the
                                  # whole remainder (~45 steps) would make a new chunk take over only after ~1 s
   max_age_ms: 1000.0             # reject chunks computed from observations older than this

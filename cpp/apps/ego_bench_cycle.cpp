@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "egohumanoid/action_spec.hpp"
 #include "egohumanoid/clock.hpp"
 #include "egohumanoid/controller.hpp"
 #include "egohumanoid/controller_config.hpp"
@@ -72,9 +73,9 @@ int main(int argc, char** argv) {
   JointCommand jc;
   LocoCommand lc;
   ChunkMessage c;
-  c.step_period_s = 0.05f;
-  c.num_steps = 50;
-  c.action_dim = 18;
+  c.step_period_s = static_cast<float>(spec::kStepPeriodS);
+  c.num_steps = spec::kChunkLength;
+  c.action_dim = spec::kActionDim;
   std::vector<double> all;
   all.reserve(static_cast<size_t>(n_cycles));
   int64_t t = 1'000'000, seq = 0;
@@ -96,19 +97,20 @@ int main(int argc, char** argv) {
         T.linear() = Eigen::AngleAxisd(0.2 * std::sin(w * ts), Eigen::Vector3d::UnitZ()).toRotationMatrix();
         return T;
       };
-      for (int k = 0; k < 50; ++k) {
-        float* a = c.actions.data() + k * 18;
-        const double ta = t_obs_s + 0.05 * k;
+      for (int k = 0; k < spec::kChunkLength; ++k) {
+        float* a = c.actions.data() + k * spec::kActionDim;
+        const double ta = t_obs_s + spec::kStepPeriodS * k;
         for (int side = 0; side < 2; ++side) {
           const double sg = side == 0 ? 1.0 : -1.0;
-          const se3::Vec6 d = se3::delta(pose(ta, sg), pose(ta + 0.05, sg));
-          for (int j = 0; j < 6; ++j) a[6 * side + j] = static_cast<float>(d[j]);
+          const se3::Vec6 d = se3::delta(pose(ta, sg), pose(ta + spec::kStepPeriodS, sg));
+          const int first = side == 0 ? spec::kLeftWrist : spec::kRightWrist;
+          for (int j = 0; j < spec::kWristSize; ++j) a[first + j] = static_cast<float>(d[j]);
         }
-        a[12] = static_cast<float>((k / 20) % 3 - 1);
-        a[13] = a[14] = 0.f;
-        a[15] = u(rng) > 0.9f ? 1.f : 0.f;
-        a[16] = 0.f;
-        a[17] = 0.f;
+        a[spec::kLocomotion] = static_cast<float>((k / 20) % 3 - 1);  // vx bin, changing every second
+        a[spec::kLocomotion + 1] = a[spec::kLocomotion + 2] = 0.f;
+        a[spec::kGripper] = u(rng) > 0.9f ? 1.f : 0.f;
+        a[spec::kGripper + 1] = 0.f;
+        a[spec::kDeltaHeight] = 0.f;
       }
       c.seq = ++seq;
       c.obs_timestamp_us = t - 20000;

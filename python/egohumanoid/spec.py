@@ -9,8 +9,9 @@ Layout of one 18-D float32 action at 20 Hz::
     [17]    delta height [m]
 
 With ``T_t`` a wrist pose in the base frame, ``D_t = inv(T_t) @ T_(t+1)``; execution is
-``T_(t+1) = T_t @ D_t``. The C++ mirror is cpp/include/egohumanoid/action_spec.hpp; the two are
-checked against each other across the C ABI in the tests.
+``T_(t+1) = T_t @ D_t``. The C++ constants (cpp/include/egohumanoid/generated/action_spec.hpp) are
+generated from this module by ``egohumanoid model generate``; the two are checked against each other
+across the C ABI in the tests.
 """
 
 from __future__ import annotations

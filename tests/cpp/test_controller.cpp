@@ -253,7 +253,13 @@ TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
     EXPECT_NE(std::string(e.what()).find("did you mean 'rate_hz'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_controller_config("timeouts: {chunk_timeout_ms: -1}"), std::runtime_error);
-  EXPECT_THROW(parse_controller_config("chunk: {num_steps: abc}"), std::runtime_error);
+  EXPECT_THROW(parse_controller_config("chunk: {max_overlap: abc}"), std::runtime_error);
+  try {
+    parse_controller_config("chunk: {num_steps: 50}");
+    ADD_FAILURE() << "chunk.num_steps accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("chunk_length in config/action_space.yaml"), std::string::npos) << e.what();
+  }
   const ControllerConfig c = load_controller_config(resolve_repo_path("config/controller.yaml"));
   EXPECT_DOUBLE_EQ(c.rate_hz, 500.0);
 }

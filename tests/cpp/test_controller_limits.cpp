@@ -159,7 +159,7 @@ SessionStats run_session(const ControllerConfig& cfg, uint32_t seed, double seco
       c.obs_timestamp_us = t - age;
       c.publish_timestamp_us = t;
       c.step_period_s = 0.05f;
-      c.num_steps = cfg.num_steps;
+      c.num_steps = spec::kChunkLength;
       c.action_dim = spec::kActionDim;
       const int style = static_cast<int>(u01(rng) * 4);
       for (int i = 0; i < c.num_steps; ++i) {

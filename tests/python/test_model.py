@@ -132,7 +132,7 @@ def test_generation_is_machine_independent(tmp_path):
     assert yaml.safe_load(spec_path.read_text()) == perturbed          # the ulps survive the text
     out = tmp_path / "gen"
     cmd = [sys.executable, "-m", "egohumanoid.cli", "model", "generate", "--out", str(out),
-           "--cpp-header", str(out / "g1_tables.hpp"), "--spec", str(spec_path)]
+           "--cpp-dir", str(out), "--spec", str(spec_path)]
     r = subprocess.run(cmd, env=_alternative_fp_env(), capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     committed = {p.name: p for p in generate.generated_files()}
@@ -175,7 +175,7 @@ def _wxyz(R):
 def test_cli_check_detects_drift(tmp_path, capsys):
     parser = __import__("argparse").ArgumentParser()
     cli.add_arguments(parser)
-    out = ["--out", str(tmp_path), "--cpp-header", str(tmp_path / "g1_tables.hpp")]
+    out = ["--out", str(tmp_path), "--cpp-dir", str(tmp_path)]
     assert cli.main(parser.parse_args(out)) == 0
     assert cli.main(parser.parse_args(out + ["--check"])) == 0
     urdf = tmp_path / ROBOT_URDF.name

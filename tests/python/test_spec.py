@@ -1,5 +1,6 @@
 """The action-space spec agrees across its three homes: config/action_space.yaml (the source of
-truth), egohumanoid.spec (Python) and cpp/include/egohumanoid/action_spec.hpp (through the C ABI)."""
+truth), egohumanoid.spec (Python) and the C++ header generated from it,
+cpp/include/egohumanoid/generated/action_spec.hpp (through the C ABI)."""
 
 from __future__ import annotations
 
@@ -71,3 +72,21 @@ def test_discrete_dims_agree_with_cpp_blender(layout):
     np.testing.assert_allclose(mid[cont], 0.001 + 4 / 9 * 0.002, rtol=1e-6)
     assert np.all(mid[list(spec.DISCRETE_DIMS)] == 0)
     assert np.all(plan[5][list(spec.DISCRETE_DIMS)] == 1)
+
+
+def test_cpp_header_is_generated_from_the_yaml(tmp_path):
+    """The C++ constants come from the YAML (through egohumanoid.spec): the committed header is the
+    generator's output, and an edited header is drift that `egohumanoid model generate --check` reports."""
+    from egohumanoid.model import generate
+    from egohumanoid.model.cpp_action_spec import cpp_action_spec
+    text = cpp_action_spec()
+    assert generate.DEFAULT_ACTION_SPEC_HEADER.read_text() == text
+    for line in (f"kActionDim = {spec.ACTION_DIM};", f"kChunkLength = {spec.CHUNK_LENGTH};",
+                 f"kRateHz = {spec.RATE_HZ!r};", f"kLeftWrist = {spec.LEFT_WRIST.start};",
+                 f"kGripper = {spec.GRIPPER.start};", f"kDeltaHeight = {spec.DELTA_HEIGHT};"):
+        assert line in text, line
+    generate.write(tmp_path / "g1", cpp_dir=tmp_path)
+    assert generate.check(tmp_path / "g1", cpp_dir=tmp_path) == []
+    header = tmp_path / "action_spec.hpp"
+    header.write_text(text.replace(f"kChunkLength = {spec.CHUNK_LENGTH};", "kChunkLength = 49;"))
+    assert any("action_spec.hpp differs" in p for p in generate.check(tmp_path / "g1", cpp_dir=tmp_path))

@@ -25,8 +25,7 @@ struct ControllerConfig {
   bool auto_start = true;            // IDLE -> RUNNING on the first valid chunk
   double max_clock_jump_ms = 50.0;   // sim clock ticks further ahead are rejected unless confirmed [ms]
 
-  // chunk validation and blending
-  int num_steps = 50;
+  // chunk validation and blending (the chunk length is spec::kChunkLength, from config/action_space.yaml)
   int max_overlap = 10;              // [steps]
   double max_age_ms = 1000.0;
   double max_future_ms = 50.0;

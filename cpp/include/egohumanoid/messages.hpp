@@ -46,7 +46,7 @@ struct ChunkMessage {
   int64_t receive_timestamp_us = 0;  // [us], when the bridge decoded it (controller clock)
   int64_t handoff_mono_us = 0;       // [us] monotonic, when the bridge handed it to the control thread
   float step_period_s = 0.05f;
-  int32_t num_steps = 0;
+  int32_t num_steps = 0;             // rows: the wire field action_chunk_t.num_steps (spec::kChunkLength when valid)
   int32_t action_dim = 0;
   std::array<float, kMaxChunkSteps * spec::kActionDim> actions{};  // row-major [step][dim]
 };

@@ -14,8 +14,7 @@ namespace egohumanoid {
 namespace {
 
 BlenderConfig blender_config(const ControllerConfig& c) {
-  BlenderConfig b;
-  b.rules.chunk_length = c.num_steps;
+  BlenderConfig b;  // rules.chunk_length: spec::kChunkLength (config/action_space.yaml)
   b.rules.max_wrist_translation_m = c.max_wrist_translation_m;
   b.rules.max_wrist_rotation_rad = c.max_wrist_rotation_rad;
   b.rules.max_delta_height_m = c.max_delta_height_m;

@@ -55,8 +55,7 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"auto_start", scalar(&C::auto_start)},
         {"max_clock_jump_ms", scalar(&C::max_clock_jump_ms)}}},
       {"chunk",
-       {{"num_steps", scalar(&C::num_steps)},
-        {"max_overlap", scalar(&C::max_overlap)},
+       {{"max_overlap", scalar(&C::max_overlap)},
         {"max_age_ms", scalar(&C::max_age_ms)},
         {"max_future_ms", scalar(&C::max_future_ms)},
         {"max_wrist_translation_m", scalar(&C::max_wrist_translation_m)},
@@ -123,7 +122,6 @@ void validate(const ControllerConfig& c, const std::string& where) {
   req(c.rate_hz > 0 && c.rate_hz <= 5000, "loop.rate_hz must be in (0, 5000]");
   req(c.status_rate_hz > 0 && c.status_rate_hz <= c.rate_hz, "loop.status_rate_hz must be in (0, rate_hz]");
   req(c.chunk_timeout_ms > 0 && c.state_timeout_ms > 0 && c.max_clock_jump_ms > 0, "timeouts must be > 0");
-  req(c.num_steps > 0 && c.num_steps <= 256, "chunk.num_steps must be in [1, 256]");
   req(c.max_overlap >= 1, "chunk.max_overlap must be >= 1");
   req(c.min_base_height_m <= c.base_height_m && c.base_height_m <= c.max_base_height_m,
       "locomotion: need min_base_height_m <= base_height_m <= max_base_height_m");
@@ -151,6 +149,9 @@ ControllerConfig from_node(const YAML::Node& root, const std::string& where) {
     for (const auto& kv : sec.second) {
       const auto key = kv.first.as<std::string>();
       auto f = it->second.find(key);
+      if (name == "chunk" && key == "num_steps")
+        throw std::runtime_error(where + ": chunk.num_steps is no longer a controller setting: the chunk length is "
+                                 "chunk_length in config/action_space.yaml");
       if (f == it->second.end())
         throw std::runtime_error(where + ": unknown key '" + name + "." + key + "'" + suggest(key, it->second));
       try {

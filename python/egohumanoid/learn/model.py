@@ -192,9 +192,9 @@ class VLA(nn.Module):
         self.fuse = nn.Sequential(nn.Linear(self.vision.out_dim + cfg.text_dim, cfg.context_dim), nn.SiLU(),
                                   nn.Linear(cfg.context_dim, cfg.context_dim), nn.SiLU())
         self.velocity = VelocityNet(cfg)
-        L = cfg.chunk_length
+        chunk_length = cfg.chunk_length
         self.discrete = nn.Sequential(nn.Linear(cfg.context_dim, cfg.discrete_hidden), nn.SiLU(),
-                                      nn.Linear(cfg.discrete_hidden, L * (NUM_BINS * 3 + NUM_GRIP)))
+                                      nn.Linear(cfg.discrete_hidden, chunk_length * (NUM_BINS * 3 + NUM_GRIP)))
 
     # -- parts (the benchmark times each) --
     def embed_text(self, tokens: torch.Tensor) -> torch.Tensor:
@@ -210,10 +210,10 @@ class VLA(nn.Module):
         return self.fuse(torch.cat([v, text_emb], dim=1))
 
     def discrete_logits(self, ctx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        L = self.cfg.chunk_length
+        chunk_length = self.cfg.chunk_length
         out = self.discrete(ctx)
-        bins = out[:, :L * NUM_BINS * 3].view(-1, L, NUM_BINS, 3)
-        grip = out[:, L * NUM_BINS * 3:].view(-1, L, NUM_GRIP)
+        bins = out[:, :chunk_length * NUM_BINS * 3].view(-1, chunk_length, NUM_BINS, 3)
+        grip = out[:, chunk_length * NUM_BINS * 3:].view(-1, chunk_length, NUM_GRIP)
         return bins, grip
 
     # -- training --

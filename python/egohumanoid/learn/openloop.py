@@ -47,8 +47,8 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     m = cfg.model
     if src.image_size != m.image_size:
         raise ValueError(f"dataset opened at {src.image_size} px, the checkpoint's model reads {m.image_size} px")
-    L, n = m.chunk_length, len(src)
-    out = np.zeros((n, L, spec.ACTION_DIM), dtype=np.float32)
+    chunk_length, n = m.chunk_length, len(src)
+    out = np.zeros((n, chunk_length, spec.ACTION_DIM), dtype=np.float32)
     toks = {t: torch.from_numpy(text.encode(task, m.text_buckets, m.text_max_tokens)) for t, task in src.tasks.items()}
     with torch.inference_mode():
         for s in range(0, n, batch):
@@ -56,12 +56,12 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
             img = torch.from_numpy(np.ascontiguousarray(src.frames[idx]))
             tok = torch.stack([toks[int(src.task_index[i])] for i in idx])
             ctx = model.context(img, model.embed_text(tok))
-            noise = torch.stack([torch.randn(L, len(CONTINUOUS_DIMS),
+            noise = torch.stack([torch.randn(chunk_length, len(CONTINUOUS_DIMS),
                                              generator=torch.Generator().manual_seed(seed * 1_000_003 + int(i)))
                                  for i in idx])
             cont = model.sample_continuous(ctx, noise)
             bins, grip = model.decode_discrete(*model.discrete_logits(ctx))
-            chunk = np.zeros((len(idx), L, spec.ACTION_DIM), dtype=np.float32)
+            chunk = np.zeros((len(idx), chunk_length, spec.ACTION_DIM), dtype=np.float32)
             chunk[:, :, list(CONTINUOUS_DIMS)] = norm.unnormalize(cont.numpy())
             chunk[:, :, spec.LOCOMOTION] = bins.numpy()
             chunk[:, :, spec.GRIPPER] = grip.numpy()
@@ -71,12 +71,12 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
 
 def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:
     """Per-episode agreement of ``pred`` (N, chunk, 18) with the dataset's windows (first ``steps`` steps)."""
-    L = pred.shape[1]
+    chunk_length = pred.shape[1]
     kept = sample_mask(src.actions, src.ep_start, src.ep_len, idle) if idle is not None else np.ones(len(src), bool)
     eps = []
     for e, ep in enumerate(src.episodes):
         s, n = int(src.ep_start[e]), int(src.ep_len[e])
-        win = np.stack([src.window(i, L)[0][:steps] for i in range(s, s + n)])     # (n, steps, 18)
+        win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])     # (n, steps, 18)
         pw = pred[s:s + n, :steps]
         bins_ok = np.all(pw[..., spec.LOCOMOTION] == win[..., spec.LOCOMOTION], axis=-1).all(-1)
         grip_ok = np.all(pw[..., spec.GRIPPER] == win[..., spec.GRIPPER], axis=-1).all(-1)

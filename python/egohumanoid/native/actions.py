@@ -176,7 +176,7 @@ class BlenderConfig:
             chunk = (yaml.safe_load(Path(path).read_text()) or {}).get("chunk") or {}
         except (OSError, yaml.YAMLError) as e:
             raise ValueError(f"cannot read the controller config {path}: {e}") from None
-        keys = {"num_steps": ("chunk_length", int), "max_overlap": ("max_overlap", int),
+        keys = {"max_overlap": ("max_overlap", int),
                 "max_wrist_translation_m": ("max_wrist_translation_m", float),
                 "max_wrist_rotation_rad": ("max_wrist_rotation_rad", float),
                 "max_delta_height_m": ("max_delta_height_m", float),

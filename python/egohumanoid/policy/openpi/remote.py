@@ -4,7 +4,7 @@
 Each ``infer`` sends one observation (config/policy.yaml ``openpi``: the image key and size, the
 prompt key and text, whether to add the project's state fields) and waits at most
 ``reply_timeout_s`` for the reply. Whatever goes wrong (no server, a refused handshake, a slow
-reply, a closed connection, an error frame, a reply that is not a finite (50, 18) chunk) raises
+reply, a closed connection, an error frame, a reply that is not a finite (CHUNK_LENGTH, ACTION_DIM) chunk) raises
 ``PolicyUnavailable``: the client publishes no chunk, so the controller goes to HOLD after its
 chunk timeout and never runs on a stale chunk; a late reply is never used (the connection it
 would arrive on is closed). The next ``infer`` reconnects, at most every ``reconnect_interval_s``.
@@ -240,7 +240,7 @@ class OpenpiRemotePolicy:
         if actions.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(actions)):
             raise self._fail("bad_replies", f"reply actions of shape {actions.shape}, expected "
                              f"({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}) finite (check the server's output "
-                             "transform: 18 dims, horizon 50)", False)
+                             f"transform: {spec.ACTION_DIM} dims, horizon {spec.CHUNK_LENGTH})", False)
         self._episode_start = False
         self.counts["replies"] += 1
         self.round_trip_ms.add(rt_ms)
