@@ -14,7 +14,7 @@ import pytest
 pytestmark = pytest.mark.integration
 pytest.importorskip("cyclonedds", reason="cyclonedds-python is built by scripts/setup.sh")
 
-from egohumanoid.sim import dds_types as T  # noqa: E402
+from egohumanoid.robot.dds import unitree_types as T  # noqa: E402
 
 
 def test_python_crc_known_vectors():
@@ -39,7 +39,7 @@ def face(lcm_netns):
     from cyclonedds.topic import Topic
 
     from egohumanoid.sim.config import load_sim_config
-    from egohumanoid.sim.dds_face import DdsFace
+    from egohumanoid.robot.dds.face import DdsFace
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
     cfg = load_sim_config()
@@ -135,7 +135,7 @@ def test_node_takes_its_commands_from_dds_and_ignores_lcm_ones(lcm_netns):
     from egolcm import joint_command_t, robot_state_t
 
     from egohumanoid.sim.config import load_sim_config
-    from egohumanoid.sim.dds_node import DdsSimNode
+    from egohumanoid.robot.dds.node import DdsSimNode
     node = DdsSimNode(load_sim_config(), "empty", "memq://", "_DDSNODE", lockstep=True, duration_s=None)
     try:
         dp = DomainParticipant(1)

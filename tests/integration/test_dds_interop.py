@@ -1,5 +1,5 @@
 """ego_dds_bridge against an independent DDS participant: cyclonedds-python with the G1 types
-declared from the reference's field lists (egohumanoid.sim.dds_types), not from idl/.
+declared from the reference's field lists (egohumanoid.robot.dds.unitree_types), not from idl/.
 
 The test plays the robot (LowState_ with Unitree's CRC, hand states, the LocoClient and
 motion_switcher services) and the controller (joint/locomotion commands on LCM), and checks what the
@@ -36,7 +36,7 @@ from cyclonedds.sub import DataReader  # noqa: E402
 from cyclonedds.topic import Topic  # noqa: E402
 
 from egohumanoid.paths import BUILD_DIR, REPO_ROOT  # noqa: E402
-from egohumanoid.sim import dds_types as T  # noqa: E402
+from egohumanoid.robot.dds import unitree_types as T  # noqa: E402
 
 BRIDGE = BUILD_DIR / "bin" / "ego_dds_bridge"
 if not BRIDGE.exists():

@@ -28,6 +28,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("learn",),
     ("policy",),
     ("sim",),
+    ("robot",),
     ("tasks",),
     ("deploy",),
     ("eval",),

@@ -53,7 +53,7 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     from cyclonedds.util import duration
     from egolcm import joint_command_t
 
-    from egohumanoid.sim import dds_types as T
+    from egohumanoid.robot.dds import unitree_types as T
 
     exe = BUILD_DIR / "bin" / "ego_dds_bridge"
     if not exe.exists():

@@ -1,5 +1,6 @@
 """Starts and watches the processes of one closed-loop run: lcm-logger, the C++ controller, the
-policy client and the MuJoCo fake robot.
+policy client and the robot's processes (egohumanoid.robot: the MuJoCo fake, and for ``dds`` the
+bridge in front of it).
 
 Each process gets its own log file in the run directory. ``wait()`` returns when the simulator has
 finished its duration; if any process dies before that, ``ProcessDied`` names it and carries the
@@ -20,7 +21,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from egohumanoid.paths import BUILD_DIR, CONFIG_DIR, REPO_ROOT
+from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
+from egohumanoid.robot.base import Process
+from egohumanoid.robot.registry import get_robot
 from egohumanoid.transport.channels import check_url
 from egohumanoid.transport.controller_process import ControllerProcess
 from egohumanoid.transport.recorder import READY_LINE
@@ -101,7 +104,8 @@ class RunSpec:
     logger: str = "recorder"                     # "recorder" (transport/recorder.py) or "lcm-logger"
     viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
     prompt: str | None = None                    # task instruction for the policy (None: the policy's default)
-    robot: str = "sim"                           # "sim": the fake on LCM; "dds": ego_dds_bridge + the fake's DDS face
+    robot: str = "sim"                           # egohumanoid.robot.registry: "sim" (the fake on LCM) or "dds"
+                                                 # (ego_dds_bridge + the fake's DDS face)
     bridge_config: Path = CONFIG_DIR / "dds_bridge.yaml"
     dds_faults: list[str] = field(default_factory=list)   # robot = dds: faults the fake injects (KIND@T_S)
     monitor: str | None = None                   # sim --monitor MODULE:ATTR (e.g. the task tracker; may end the run)
@@ -119,8 +123,7 @@ class Launcher:
         spec.run_dir = Path(spec.run_dir).resolve()
         spec.controller_config = Path(spec.controller_config).resolve()
         spec.bridge_config = Path(spec.bridge_config).resolve()
-        if spec.robot not in ("sim", "dds"):
-            raise ValueError(f"robot must be 'sim' or 'dds', got {spec.robot!r}")
+        self.robot = get_robot(spec.robot)
         spec.policy = absolute_policy_spec(spec.policy)
         self.spec = spec
         check_url(spec.lcm_url)
@@ -177,23 +180,23 @@ class Launcher:
         self.procs["controller"], self.logs["controller"] = p, ctl.log_path
         self._controller = ctl
 
-    def start_bridge(self, wait_ready_s: float = 30.0) -> None:
-        """ego_dds_bridge (robot = dds): LCM commands -> DDS, DDS state -> LCM; ready once its DDS
-        entities exist (it prints its configuration line)."""
-        exe = BUILD_DIR / "bin" / "ego_dds_bridge"
-        if not exe.exists():
-            raise FileNotFoundError(f"{exe} not found: build with Cyclone DDS installed (scripts/setup.sh)")
-        p = self._spawn("bridge", [str(exe), "--config", str(self.spec.bridge_config), *self._common(),
-                                   "--clock", "sim" if self.spec.lockstep else "wall",
-                                   "--summary", str(self.spec.run_dir / "bridge_summary.json")])
+    def _spawn_ready(self, proc: Process, log_name: str | None = None) -> None:
+        """Start ``proc`` and wait until its log shows its ready line; ProcessDied if it exits first,
+        TimeoutError if it is not ready within ``proc.ready_s``."""
+        p = self._spawn(proc.name, list(proc.argv), log_name)
         t0 = time.monotonic()
-        while time.monotonic() - t0 < wait_ready_s:
-            if "ego_dds_bridge: mode" in self.logs["bridge"].read_text(errors="replace"):
+        while time.monotonic() - t0 < proc.ready_s:
+            if proc.ready_line in self.logs[proc.name].read_text(errors="replace"):
                 return
             if p.poll() is not None:
-                raise ProcessDied("bridge", p.returncode, tail(self.logs["bridge"]))
+                raise ProcessDied(proc.name, p.returncode, tail(self.logs[proc.name]))
             time.sleep(0.05)
-        raise TimeoutError(f"ego_dds_bridge not ready within {wait_ready_s} s; log:\n{tail(self.logs['bridge'])}")
+        raise TimeoutError(f"{proc.what} not ready within {proc.ready_s} s; log:\n{tail(self.logs[proc.name])}")
+
+    def start_links(self) -> None:
+        """The robot's processes between the controller and the robot (robot = dds: ego_dds_bridge)."""
+        for proc in self.robot.links(self.spec):
+            self._spawn_ready(proc)
 
     def client_argv(self, policy: str | None = None) -> list[str]:
         argv = [sys.executable, "-m", "egohumanoid.deploy.policy_client", "--policy", policy or self.spec.policy,
@@ -210,15 +213,8 @@ class Launcher:
         return "" if self.client_generation == 0 else f"_{self.client_generation}"
 
     def start_client(self, policy: str | None = None, wait_ready_s: float = 60.0) -> None:
-        p = self._spawn("client", self.client_argv(policy), log_name=f"client{self._gen_suffix()}")
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < wait_ready_s:
-            if "policy client ready" in self.logs["client"].read_text(errors="replace"):
-                return
-            if p.poll() is not None:
-                raise ProcessDied("client", p.returncode, tail(self.logs["client"]))
-            time.sleep(0.05)
-        raise TimeoutError(f"policy client not ready within {wait_ready_s} s; log:\n{tail(self.logs['client'])}")
+        self._spawn_ready(Process("client", tuple(self.client_argv(policy)), ready_line="policy client ready",
+                                  what="policy client", ready_s=wait_ready_s), log_name=f"client{self._gen_suffix()}")
 
     def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
         """Kill one process now (tests use it to drop the policy client mid-run)."""
@@ -237,8 +233,7 @@ class Launcher:
 
     def start_sim(self) -> None:
         s = self.spec
-        module = "egohumanoid.sim.dds_node" if s.robot == "dds" else "egohumanoid.sim.node"
-        argv = [sys.executable, "-m", module, "--scene", s.scene, *self._common(),
+        argv = [sys.executable, "-m", self.robot.body_module, "--scene", s.scene, *self._common(),
                 "--duration", str(s.duration_s), "--summary", str(self.sim_summary),
                 "--trajectory", str(s.run_dir / "trajectory.npy")]
         if s.lockstep:
@@ -269,12 +264,12 @@ class Launcher:
         return self.spec.run_dir / "sim_summary.json"
 
     def start(self) -> None:
-        """Logger, controller, policy client (waits until it is ready), then the simulator."""
+        """Logger, controller, the robot's links (dds: the bridge), policy client (waits until each is
+        ready), then the robot's body (the simulator)."""
         if self.spec.record:
             self.start_logger()
         self.start_controller()
-        if self.spec.robot == "dds":
-            self.start_bridge()
+        self.start_links()
         self.start_client()
         time.sleep(0.2)
         self.check()
@@ -294,8 +289,10 @@ class Launcher:
         return p is not None and p.poll() == 0
 
     def stop(self) -> dict[str, int | None]:
-        """Stop everything still running (the logger last, so it records the end). Returns exit codes."""
-        order = [n for n in ("sim", "client", "controller", "bridge") if n in self.procs] + (
+        """Stop everything still running: the simulator, the client, the controller, the robot's links,
+        the logger last (so it records the end). Returns exit codes."""
+        first = [n for n in ("sim", "client", "controller") if n in self.procs]
+        order = first + [n for n in self.procs if n not in first and n != "lcm-logger"] + (
             ["lcm-logger"] if "lcm-logger" in self.procs else [])
         for name in order:
             p = self.procs[name]

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from egohumanoid.deploy import netns
 from egohumanoid.paths import CONFIG_DIR, default_runs_dir
+from egohumanoid.robot.registry import ROBOTS, get_robot, robots_help
 from egohumanoid.transport.channels import Channels, connect, lcm_url
 
 log = logging.getLogger(__name__)
@@ -45,8 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim-set", action="append", default=[], metavar="KEY=VALUE", help="sim config override")
     p.add_argument("--depth", action="store_true", help="the sim also publishes depth images")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer on the sim (needs a display)")
-    p.add_argument("--robot", choices=("sim", "dds"), default="sim",
-                   help="sim: the fake G1 on LCM; dds: controller -> LCM -> ego_dds_bridge -> DDS -> the fake's DDS face")
+    p.add_argument("--robot", choices=tuple(ROBOTS), default="sim", help=robots_help())
     p.add_argument("--bridge-config", type=Path, default=CONFIG_DIR / "dds_bridge.yaml", help="with --robot dds")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
     p.add_argument("--monitor", default=None, metavar="MODULE:ATTR",
@@ -63,8 +63,7 @@ def check_policy(policy: str, controller_config: Path):
     """Build the policy once here, before any process starts: a bad spec or action file (missing, wrong
     shape, non-finite, bins not in {-1, 0, 1}, deltas beyond the controller's chunk bounds) is a
     ValueError/FileNotFoundError saying what to fix, instead of a client that dies mid-start."""
-    import yaml
-
+    from egohumanoid.native.controller_config import load_controller_config
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.replay import ReplayPolicy, check_bounds
     pol = make_policy(policy)
@@ -74,14 +73,10 @@ def check_policy(policy: str, controller_config: Path):
         if warning:
             print(f"egohumanoid run: {warning}", file=sys.stderr)
     if isinstance(pol, ReplayPolicy):
+        chunk = load_controller_config(controller_config).chunk  # the bounds the controller will enforce
         try:
-            chunk = (yaml.safe_load(Path(controller_config).read_text()) or {}).get("chunk") or {}
-        except (OSError, yaml.YAMLError) as e:
-            raise ValueError(f"cannot read the controller config {controller_config}: {e}") from None
-        try:
-            check_bounds(pol.actions, float(chunk.get("max_wrist_translation_m", float("inf"))),
-                         float(chunk.get("max_wrist_rotation_rad", float("inf"))),
-                         float(chunk.get("max_delta_height_m", float("inf"))))
+            check_bounds(pol.actions, chunk.max_wrist_translation_m, chunk.max_wrist_rotation_rad,
+                         chunk.max_delta_height_m)
         except ValueError as e:
             raise ValueError(f"action file {pol.path}: {e}") from None
     return pol
@@ -207,9 +202,7 @@ def main(args: argparse.Namespace) -> int:
             signal.signal(sig, signal.SIG_IGN)
         meta["exit_codes"] = launcher.stop()
     meta["wall_time_s"] = time.monotonic() - t0
-    if spec.robot == "dds":
-        from egohumanoid.sim.dds_report import dds_section
-        meta["dds"] = dds_section(spec.run_dir)
+    meta.update(get_robot(spec.robot).report(spec.run_dir))
     report = build_report(spec.run_dir, spec.suffix, meta)
     (spec.run_dir / "report.json").write_text(json.dumps(report, indent=2))
     traj_path = spec.run_dir / "trajectory.npy"

@@ -41,7 +41,7 @@ class CommandInputs:
 
     def applied_elsewhere(self, ts: int) -> None:
         """A body command was validated and applied through another face (the DDS face's LowCmd_,
-        sim/dds_face.py): count it; its stamp ``ts`` [us] (lock-step: the step it answers) covers
+        robot/dds/face.py): count it; its stamp ``ts`` [us] (lock-step: the step it answers) covers
         both the joint and the locomotion command of that step (locomotion RPCs carry no stamp)."""
         self.joint_cmds += 1
         self.seen_command = True

@@ -1,7 +1,7 @@
 """The fake robot's LCM link: its channels (with the run's suffix), subscriptions, and the encoding
 of what it publishes (robot state, camera frames, the lock-step clock). No validation, no timing.
 
-Other inputs that have no file descriptor to wait on (the DDS face's readers, sim/dds_face.py) are
+Other inputs that have no file descriptor to wait on (the DDS face's readers, robot/dds/face.py) are
 added with :meth:`SimLink.add_source`; :meth:`SimLink.drain` then polls them with LCM."""
 
 from __future__ import annotations

@@ -71,7 +71,7 @@ class SimNode:
     def __init__(self, cfg: SimConfig, scene: str, url: str, suffix: str, lockstep: bool, duration_s: float | None,
                  await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True,
                  monitor: str | None = None, monitor_args: dict | None = None):
-        """``lcm_commands=False``: the robot's commands arrive through another face (sim/dds_node.py),
+        """``lcm_commands=False``: the robot's commands arrive through another face (robot/dds/node.py),
         which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input.
         ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring)."""
         self.cfg = cfg

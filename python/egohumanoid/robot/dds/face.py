@@ -32,7 +32,7 @@ from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-from egohumanoid.sim import dds_types as T
+from egohumanoid.robot.dds import unitree_types as T
 from egohumanoid.sim.robot_model import NUM_BODY
 
 log = logging.getLogger(__name__)

@@ -1,7 +1,7 @@
-"""The fake G1 behind Unitree's DDS interface: ``python -m egohumanoid.sim.dds_node [options]``.
+"""The fake G1 behind Unitree's DDS interface: ``python -m egohumanoid.robot.dds.node [options]``.
 
 The same MuJoCo fake, camera and lock-step protocol as ``egohumanoid.sim.node``, but the robot's
-body speaks DDS (``egohumanoid.sim.dds_face``): commands come from ``rt/arm_sdk``, ``rt/dex3/*/cmd``
+body speaks DDS (``egohumanoid.robot.dds.face``): commands come from ``rt/arm_sdk``, ``rt/dex3/*/cmd``
 and the LocoClient RPC (written by ``ego_dds_bridge``), state goes out as ``rt/lowstate`` and
 ``rt/dex3/*/state``. LCM still carries what is not the robot's: the camera and, in lock-step, the
 simulated clock. The LCM joint/locomotion commands are ignored (they are the bridge's input).
@@ -22,13 +22,13 @@ import logging
 import sys
 import time
 
+from egohumanoid.robot.dds.face import DdsFace, parse_fault
 from egohumanoid.sim.config import load_sim_config
-from egohumanoid.sim.dds_face import DdsFace, parse_fault
 from egohumanoid.sim.node import add_arguments, monitor_kwargs, run_node
 from egohumanoid.sim.sim_node import SimNode
 from egohumanoid.transport.channels import message_type
 
-log = logging.getLogger("egohumanoid.sim.dds")
+log = logging.getLogger(__name__)
 
 
 class DdsSimNode(SimNode):
@@ -115,7 +115,7 @@ class DdsSimNode(SimNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.sim.dds_node", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m egohumanoid.robot.dds.node", description=__doc__.splitlines()[0])
     add_arguments(p)
     p.add_argument("--dds-domain", type=int, default=1, help="DDS domain (1: the fake's, never the robot's 0)")
     p.add_argument("--dds-interface", default="lo", help="the only network interface DDS uses")
