@@ -29,6 +29,7 @@ import yaml
 
 from egohumanoid import spec
 from egohumanoid.config import ConfigError, load_dataclass
+from egohumanoid.native.controller_config import load_controller_config
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation
 from egohumanoid.tasks.oracle_steps import SCENE_ENV, ScriptStep, TaskOracle, Walk
@@ -179,9 +180,10 @@ def _rate_limit(a: np.ndarray, margin: float, bounds: tuple[float, float, float]
 
 
 def chunk_bounds() -> tuple[float, float, float]:
-    c = (yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text()) or {}).get("chunk") or {}
-    return (float(c.get("max_wrist_translation_m", 0.05)), float(c.get("max_wrist_rotation_rad", 0.35)),
-            float(c.get("max_delta_height_m", 0.03)))
+    """The controller's per-step bounds (config/controller.yaml): wrist translation [m], wrist rotation
+    [rad], height [m]."""
+    c = load_controller_config().chunk
+    return c.max_wrist_translation_m, c.max_wrist_rotation_rad, c.max_delta_height_m
 
 
 def perturb_script(actions: np.ndarray, tier: Tier, rng: np.random.Generator, margin: float = 0.9,

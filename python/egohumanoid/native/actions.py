@@ -168,29 +168,16 @@ class BlenderConfig:
     @staticmethod
     def from_controller_yaml(path) -> BlenderConfig:
         """The blender the controller builds from its config file's ``chunk`` section
-        (config/controller.yaml; cpp/src/loop/controller.cpp ``blender_config``); keys the file does
-        not set keep the C++ defaults."""
-        import yaml
-        from pathlib import Path
-        try:
-            chunk = (yaml.safe_load(Path(path).read_text()) or {}).get("chunk") or {}
-        except (OSError, yaml.YAMLError) as e:
-            raise ValueError(f"cannot read the controller config {path}: {e}") from None
-        keys = {"max_overlap": ("max_overlap", int),
-                "max_wrist_translation_m": ("max_wrist_translation_m", float),
-                "max_wrist_rotation_rad": ("max_wrist_rotation_rad", float),
-                "max_delta_height_m": ("max_delta_height_m", float),
-                "max_age_ms": ("max_obs_age_us", lambda ms: int(float(ms) * 1000.0)),
-                "max_future_ms": ("future_tolerance_us", lambda ms: int(float(ms) * 1000.0))}
-        change = {}
-        for k, v in chunk.items():
-            if k in keys:
-                field_name, conv = keys[k]
-                try:
-                    change[field_name] = conv(v)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{path}: chunk.{k} = {v!r} is not a number") from None
-        return dataclasses.replace(BlenderConfig.default(), **change)
+        (config/controller.yaml, read by :func:`egohumanoid.native.controller_config.load_controller_config`;
+        cpp/src/loop/controller.cpp ``blender_config``): the controller's values, its defaults for keys
+        the file does not set; the rules the controller does not configure keep the C++ defaults."""
+        from egohumanoid.native.controller_config import load_controller_config
+        c = load_controller_config(path).chunk
+        return dataclasses.replace(
+            BlenderConfig.default(), max_overlap=c.max_overlap, max_wrist_translation_m=c.max_wrist_translation_m,
+            max_wrist_rotation_rad=c.max_wrist_rotation_rad, max_delta_height_m=c.max_delta_height_m,
+            # int64_t(ms * 1000.0), as the controller converts (truncation toward zero)
+            max_obs_age_us=int(c.max_age_ms * 1000.0), future_tolerance_us=int(c.max_future_ms * 1000.0))
 
     def _to_c(self) -> _BlenderConfigC:
         return _BlenderConfigC(**dataclasses.asdict(self))
