@@ -38,6 +38,17 @@ def _wait_sim(launcher: Launcher, timeout_s: float) -> None:
         time.sleep(0.05)
 
 
+def _wait_running(la: Launcher, seen: list, pump, since_us: int, timeout_s: float = 60.0, t0: float | None = None,
+                  what: str = "the controller did not reach RUNNING") -> None:
+    """Pump the status listener until the controller reports RUNNING at simulated time >= ``since_us``
+    [us], checking the run's processes meanwhile; fails ``timeout_s`` after ``t0`` (default: now)."""
+    t0 = time.monotonic() if t0 is None else t0
+    while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= since_us):
+        pump()
+        la.check()
+        assert time.monotonic() - t0 < timeout_s, f"{what} (at {since_us} us of sim time) within {timeout_s} s"
+
+
 def _run(spec, timeout_s: float = 120.0) -> dict:
     with Launcher(spec) as la:
         la.start()
@@ -108,10 +119,7 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     with Launcher(spec) as la:
         la.start()
         t0 = time.monotonic()
-        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 2_000_000):
-            pump()
-            la.check()
-            assert time.monotonic() - t0 < 60, "never reached 2 s of RUNNING"
+        _wait_running(la, seen, pump, START_US + 2_000_000, t0=t0, what="never reached 2 s of RUNNING")
         la.kill("client", signal.SIGKILL)
         while not (seen and seen[-1].mode_name == "HOLD"):
             pump()
@@ -122,10 +130,8 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
             pump()
             la.check()
         la.restart_client()
-        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us > t_hold_seen):
-            pump()
-            la.check()
-            assert time.monotonic() - t0 < 90, "the controller did not resume RUNNING with a new client"
+        _wait_running(la, seen, pump, t_hold_seen + 1, timeout_s=90, t0=t0,
+                      what="the controller did not resume RUNNING with a new client")
         _wait_sim(la, 60)
     summ = json.loads(la.sim_summary.read_text())
     # From the recorded log: the last chunk of the first client, the first HOLD status, loco commands.
@@ -291,11 +297,7 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
         la.start()
-        t0 = time.monotonic()
-        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 1_500_000):
-            pump()
-            la.check()
-            assert time.monotonic() - t0 < 60
+        _wait_running(la, seen, pump, START_US + 1_500_000)
         before = seen[-1]
         _publish_malformed(spec, seen, pump)
         _wait_sim(la, 60)
@@ -506,11 +508,7 @@ def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
         la.start()
-        t0 = time.monotonic()
-        while not (seen and seen[-1].mode_name == "RUNNING" and seen[-1].timestamp_us >= START_US + 1_500_000):
-            pump()
-            la.check()
-            assert time.monotonic() - t0 < 60
+        _wait_running(la, seen, pump, START_US + 1_500_000)
         before = seen[-1]
         clk = sim_clock_t()
         clk.timestamp_us, clk.step = before.timestamp_us + 100_000, 10 ** 9    # well-formed, 100 ms ahead

@@ -49,15 +49,17 @@ class ProcessDied(RuntimeError):
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM it when the launcher dies, even by SIGKILL (Linux prctl), so
-    no process of a run outlives its launcher. Children run in their own session (a terminal's Ctrl-C
-    reaches only the launcher, which stops them in order)."""
+def die_with_parent() -> bool:
+    """In the child before exec (``preexec_fn``): SIGTERM it when its parent dies, even by SIGKILL
+    (Linux prctl), so no process of a run outlives its launcher, nor a trial its eval. Children run in
+    their own session (a terminal's Ctrl-C reaches only the launcher, which stops them in order).
+    Returns whether the signal is set (False without prctl)."""
     try:
         import ctypes
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
     except (OSError, AttributeError):
-        pass
+        return False
+    return True
 
 
 def absolute_policy_spec(policy: str) -> str:
@@ -143,7 +145,7 @@ class Launcher:
         self._files.append(f)
         log.info("starting %s: %s", name, " ".join(argv))
         p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
-                             start_new_session=True, preexec_fn=_die_with_parent)
+                             start_new_session=True, preexec_fn=die_with_parent)
         self.procs[name], self.logs[name] = p, path
         return p
 
@@ -176,7 +178,7 @@ class Launcher:
         """The controller through transport.ControllerProcess (the one way to start it), watched like the others."""
         ctl = ControllerProcess(self.spec.lcm_url, self.spec.suffix, clock="sim" if self.spec.lockstep else "wall",
                                 config=self.spec.controller_config, log_path=self.spec.run_dir / "controller.log")
-        p = ctl.start(env=self.env, start_new_session=True, preexec_fn=_die_with_parent)
+        p = ctl.start(env=self.env, start_new_session=True, preexec_fn=die_with_parent)
         self.procs["controller"], self.logs["controller"] = p, ctl.log_path
         self._controller = ctl
 

@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from egohumanoid.deploy import netns
+from egohumanoid.deploy.launcher import die_with_parent
 from egohumanoid.eval.starts import TrialStart
 from egohumanoid.paths import REPO_ROOT
 
@@ -105,14 +106,6 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
     return jobs
 
 
-def _die_with_parent() -> None:
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 class Runner:
     """Starts up to ``workers`` trial processes at a time; ``on_record(record)`` after each one."""
 
@@ -135,7 +128,7 @@ class Runner:
             argv = [sys.executable, str(Path(netns.__file__).resolve())] + argv
         logf = open(d / "trial.log", "w")
         p = subprocess.Popen(argv, stdout=logf, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
-                             start_new_session=True, preexec_fn=_die_with_parent)
+                             start_new_session=True, preexec_fn=die_with_parent)
         logf.close()
         self.running[slot] = (p, job, res)
 

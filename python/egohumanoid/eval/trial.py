@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec
+from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec, die_with_parent
 from egohumanoid.tasks.oracle_steps import SCENE_ENV
 from egohumanoid.tasks.scene import STAGES, write_task_scene
 from egohumanoid.transport.channels import lcm_url
@@ -162,12 +162,8 @@ def _die_with_eval() -> None:
     the parent-death signal before exec already; it is set again here, in the process that runs the
     trial (the namespace wrapper execs into it, so the eval stays its parent), in case the wrapper's
     credential change cleared it, and an eval that died before this point ends the trial now."""
-    import ctypes
-    import signal
     want = os.environ.get("EGOHUMANOID_EVAL_PID")
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)     # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
+    if not die_with_parent():
         return
     if want and os.getppid() != int(want):       # the eval died before the prctl
         raise SystemExit(143)
