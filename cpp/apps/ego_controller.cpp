@@ -37,35 +37,20 @@ void on_signal(int) {
   if (g_clock) g_clock->stop();
 }
 
-struct Args {
-  std::string config = "config/controller.yaml";
-  std::string lcm_url{channels::kLcmUrl};  // config/channels.yaml
-  std::string suffix;
-  std::string clock = "wall";
-  double duration_s = 0;  // 0: until signalled
-  bool quiet = false;
-};
-
-Args parse_args(int argc, char** argv) {
-  Args a;
-  ArgReader r(argc, argv, "ego_controller",
-              "[--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim] [--duration-s S] [--quiet]");
-  while (r.next()) {
-    if (r.is("--config")) a.config = r.value();
-    else if (r.is("--lcm-url")) a.lcm_url = r.value();
-    else if (r.is("--channel-suffix")) a.suffix = r.value();
-    else if (r.is("--clock")) a.clock = r.choice("wall", "sim");
-    else if (r.is("--duration-s")) a.duration_s = r.number();
-    else if (r.is("--quiet")) a.quiet = true;
-    else r.unknown();
-  }
+CommonArgs parse_args(int argc, char** argv) {
+  CommonArgs a;
+  a.config = "config/controller.yaml";
+  ArgReader r(argc, argv, "ego_controller", kCommonUsage);
+  while (r.next())
+    if (!read_common(r, a)) r.unknown();
   return a;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args args = parse_args(argc, argv);
+  const CommonArgs args = parse_args(argc, argv);
+  const char* clock_name = args.sim_clock ? "sim" : "wall";
   ControllerConfig cfg;
   std::unique_ptr<RobotModel> model;
   try {
@@ -78,7 +63,7 @@ int main(int argc, char** argv) {
 
   WallClock wall;
   ExternalClock sim;
-  Clock& clock = args.clock == "sim" ? static_cast<Clock&>(sim) : static_cast<Clock&>(wall);
+  Clock& clock = args.sim_clock ? static_cast<Clock&>(sim) : static_cast<Clock&>(wall);
   g_clock = &clock;
   struct sigaction sa{};
   sa.sa_handler = on_signal;
@@ -90,7 +75,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<Controller> ctl;
   try {
     bridge = std::make_unique<LcmBridge>(args.lcm_url, BridgeChannels::with_suffix(args.suffix), *links, clock,
-                                         args.clock == "sim" ? &sim : nullptr,
+                                         args.sim_clock ? &sim : nullptr,
                                          static_cast<int64_t>(cfg.max_clock_jump_ms * 1000.0));
     ctl = std::make_unique<Controller>(cfg, *model);
   } catch (const std::exception& e) {
@@ -100,7 +85,7 @@ int main(int argc, char** argv) {
   ControlLoop loop(*ctl, *links, clock, LoopTiming::from_config(cfg, args.duration_s));
 
   const RealtimeResult mem = cfg.lock_memory ? lock_memory() : RealtimeResult{false, "not requested"};
-  const bool wall_clock = args.clock == "wall";  // lock-step with a simulator: no real-time requests
+  const bool wall_clock = !args.sim_clock;  // lock-step with a simulator: no real-time requests
   bridge->start(wall_clock ? cfg.receive_priority : 0);  // before the loop's SCHED_FIFO: the publisher keeps the normal policy
   const RealtimeResult rt = request_fifo(wall_clock ? cfg.realtime_priority : 0);
   if (!rt.ok && cfg.require_realtime) {
@@ -112,7 +97,7 @@ int main(int argc, char** argv) {
   ctl->set_memory_locked(mem.ok);
   if (!args.quiet)
     std::fprintf(stderr, "ego_controller: %.0f Hz, clock=%s, lcm=%s, suffix='%s', realtime: %s, receive thread: %s, memory: %s\n",
-                 cfg.rate_hz, args.clock.c_str(), args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(),
+                 cfg.rate_hz, clock_name, args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(),
                  bridge->receive_realtime().what.c_str(), mem.what.c_str());
 
   // An external clock: until the simulator's first tick, announce readiness with a status every

@@ -4,7 +4,7 @@
 // hangs (it then ramps the arm_sdk weight out) and can be restarted, dry-run or audited on its own.
 //
 //   ego_dds_bridge [--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim]
-//                  [--dry-run] [--duration-s S] [--summary PATH] [--stamp-commands] [--quiet]
+//                  [--duration-s S] [--quiet] [--dry-run] [--summary PATH] [--stamp-commands]
 //
 // --clock sim (lock-step with the fake): the bridge's time is the fake's LowState_ tick [ms], and
 // each LowCmd_ carries the command's time in reserve[0..1] so the fake steps on it (--stamp-commands:
@@ -33,30 +33,30 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
 
 struct Args {
-  std::string config = "config/dds_bridge.yaml";
+  std::string config;
   BridgeOptions opt;
 };
 
 Args parse_args(int argc, char** argv) {
-  Args a;
+  CommonArgs common;
+  common.config = "config/dds_bridge.yaml";
+  BridgeOptions opt;
   ArgReader r(argc, argv, "ego_dds_bridge",
-              "[--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim] [--dry-run] [--duration-s S] "
-              "[--summary PATH] [--stamp-commands] [--quiet]");
+              std::string(kCommonUsage) + " [--dry-run] [--summary PATH] [--stamp-commands]");
   while (r.next()) {
-    if (r.is("--config")) a.config = r.value();
-    else if (r.is("--lcm-url")) a.opt.lcm_url = r.value();
-    else if (r.is("--channel-suffix")) a.opt.suffix = r.value();
-    else if (r.is("--clock")) a.opt.sim_clock = r.choice("wall", "sim") == "sim";
-    else if (r.is("--dry-run")) a.opt.dry_run = true;
-    else if (r.is("--duration-s")) a.opt.duration_s = r.number();
-    else if (r.is("--summary")) a.opt.summary = r.value();
-    else if (r.is("--stamp-commands")) a.opt.stamp = true;
-    else if (r.is("--quiet")) a.opt.quiet = true;
+    if (read_common(r, common)) continue;
+    if (r.is("--dry-run")) opt.dry_run = true;
+    else if (r.is("--summary")) opt.summary = r.value();
+    else if (r.is("--stamp-commands")) opt.stamp = true;
     else r.unknown();
   }
-  return a;
+  opt.lcm_url = common.lcm_url;
+  opt.suffix = common.suffix;
+  opt.sim_clock = common.sim_clock;
+  opt.duration_s = common.duration_s;
+  opt.quiet = common.quiet;
+  return {common.config, opt};
 }
-
 
 }  // namespace
 

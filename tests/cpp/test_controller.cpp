@@ -250,7 +250,7 @@ TEST(ControllerConfig, UnknownKeysAreRejectedWithASuggestion) {
   try {
     parse_controller_config("loop: {rate_hx: 500}");
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("did you mean 'rate_hz'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did you mean 'loop.rate_hz'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_controller_config("timeouts: {chunk_timeout_ms: -1}"), std::runtime_error);
   EXPECT_THROW(parse_controller_config("chunk: {max_overlap: abc}"), std::runtime_error);

@@ -1,5 +1,6 @@
 // Command-line reading shared by the apps (ego_controller, ego_dds_bridge): one flag at a time,
-// values checked (a number that does not parse is an error, not 0), usage on stderr and exit 2.
+// values checked (a number that does not parse is an error, not 0), usage on stderr and exit 2;
+// the flags both apps take are read by read_common().
 #pragma once
 
 #include <cerrno>
@@ -7,6 +8,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
+
+#include "egohumanoid/channels_generated.hpp"
 
 namespace egohumanoid {
 
@@ -63,5 +67,30 @@ class ArgReader {
   int i_ = 0;
   std::string flag_;
 };
+
+// The flags of both programs on the LCM bus, with their defaults.
+struct CommonArgs {
+  std::string config;                      // --config PATH (each program's own default)
+  std::string lcm_url{channels::kLcmUrl};  // --lcm-url URL (config/channels.yaml)
+  std::string suffix;                      // --channel-suffix S, appended to every LCM channel name
+  bool sim_clock = false;                  // --clock wall|sim (sim: lock-step with a simulator's clock)
+  double duration_s = 0;                   // --duration-s S [s]; 0: until signalled
+  bool quiet = false;                      // --quiet
+};
+// Their synopsis, the start of each program's usage line.
+inline constexpr const char* kCommonUsage =
+    "[--config PATH] [--lcm-url URL] [--channel-suffix S] [--clock wall|sim] [--duration-s S] [--quiet]";
+
+// Reads the current flag of `r` into `a` when it is one of the common flags; false when it is not.
+inline bool read_common(ArgReader& r, CommonArgs& a) {
+  if (r.is("--config")) a.config = r.value();
+  else if (r.is("--lcm-url")) a.lcm_url = r.value();
+  else if (r.is("--channel-suffix")) a.suffix = r.value();
+  else if (r.is("--clock")) a.sim_clock = r.choice("wall", "sim") == "sim";
+  else if (r.is("--duration-s")) a.duration_s = r.number();
+  else if (r.is("--quiet")) a.quiet = true;
+  else return false;
+  return true;
+}
 
 }  // namespace egohumanoid

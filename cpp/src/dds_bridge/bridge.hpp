@@ -8,12 +8,13 @@
 #include <string>
 
 #include "dds_bridge/bridge_config.hpp"
+#include "egohumanoid/channels_generated.hpp"
 #include "egohumanoid/robot_model.hpp"
 
 namespace egohumanoid::dds {
 
 struct BridgeOptions {
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string lcm_url{channels::kLcmUrl};  // config/channels.yaml
   std::string suffix;            // appended to every LCM channel name
   std::string summary;           // JSON counters written here at exit ("" = none)
   bool sim_clock = false;        // lock-step: time = the robot's LowState_ tick; commands stamped

@@ -1,32 +1,22 @@
 #include "dds_bridge/bridge_config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <algorithm>
 #include <cmath>
-#include <functional>
-#include <map>
 #include <stdexcept>
-#include <vector>
+
+#include "common/yaml_schema.hpp"
 
 namespace egohumanoid::dds {
 namespace {
 
-using Setter = std::function<void(BridgeConfig&, const YAML::Node&)>;
-template <class T>
-Setter scalar(T BridgeConfig::*f) {
-  return [f](BridgeConfig& c, const YAML::Node& n) { c.*f = n.as<T>(); };
-}
-Setter order(std::array<int, 7> BridgeConfig::*f) {
-  return [f](BridgeConfig& c, const YAML::Node& n) {
-    if (!n.IsSequence() || n.size() != 7) throw std::runtime_error("expected a list of 7 indices 0-6");
-    for (std::size_t i = 0; i < 7; ++i) (c.*f)[i] = n[i].as<int>();
-  };
+using yaml_schema::scalar;
+
+yaml_schema::Setter<BridgeConfig> order(std::array<int, 7> BridgeConfig::*field) {
+  return yaml_schema::list(field, "a list of 7 indices 0-6");
 }
 
-const std::map<std::string, std::map<std::string, Setter>>& schema() {
+const yaml_schema::Schema<BridgeConfig>& schema() {
   using C = BridgeConfig;
-  static const std::map<std::string, std::map<std::string, Setter>> s = {
+  static const yaml_schema::Schema<BridgeConfig> s = {
       {"dds", {{"domain_id", scalar(&C::domain_id)}, {"network_interface", scalar(&C::network_interface)},
                {"mode", scalar(&C::mode)}}},
       {"model", {{"urdf", scalar(&C::urdf)}}},
@@ -52,30 +42,6 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"rpc_timeout_ms", scalar(&C::loco_rpc_timeout_ms)}}},
   };
   return s;
-}
-
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-template <class M>
-std::string closest(const std::string& key, const M& known) {
-  std::string best;
-  std::size_t d = 1000;
-  for (const auto& [k, v] : known) {
-    // a key missing its unit suffix ("max_tilt" for "max_tilt_rad") is the likeliest typo
-    const std::size_t e = k.rfind(key, 0) == 0 ? 0 : edit_distance(key, k);
-    if (e < d) d = e, best = k;
-  }
-  return best;
 }
 
 void check_order(const std::array<int, 7>& o, const char* name) {
@@ -117,35 +83,8 @@ void validate(const BridgeConfig& c) {
 }
 
 BridgeConfig load_bridge_config(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const std::exception& e) {
-    throw std::runtime_error("cannot read bridge config " + path + ": " + e.what());
-  }
   BridgeConfig c;
-  if (!root || root.IsNull()) return c;
-  if (!root.IsMap()) throw std::runtime_error(path + ": expected a mapping of sections");
-  const auto& s = schema();
-  for (const auto& sec : root) {
-    const std::string name = sec.first.as<std::string>();
-    auto it = s.find(name);
-    if (it == s.end())
-      throw std::runtime_error(path + ": unknown section '" + name + "' (did you mean '" + closest(name, s) + "'?)");
-    if (!sec.second.IsMap()) throw std::runtime_error(path + ": section '" + name + "' must be a mapping");
-    for (const auto& kv : sec.second) {
-      const std::string key = kv.first.as<std::string>();
-      auto k = it->second.find(key);
-      if (k == it->second.end())
-        throw std::runtime_error(path + ": unknown key '" + name + "." + key + "' (did you mean '" + name + "." +
-                                 closest(key, it->second) + "'?)");
-      try {
-        k->second(c, kv.second);
-      } catch (const std::exception& e) {
-        throw std::runtime_error(path + ": " + name + "." + key + ": " + e.what());
-      }
-    }
-  }
+  yaml_schema::apply(yaml_schema::load_file(path, "bridge config"), schema(), c, path);
   validate(c);
   return c;
 }

@@ -1,46 +1,22 @@
 #include "egohumanoid/controller_config.hpp"
 
-#include <yaml-cpp/yaml.h>
-
-#include <algorithm>
 #include <filesystem>
-#include <functional>
-#include <map>
 #include <stdexcept>
-#include <vector>
+
+#include "common/yaml_schema.hpp"
 
 namespace egohumanoid {
 namespace {
 
-// Levenshtein distance, for "did you mean" suggestions.
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+using yaml_schema::scalar;
+
+yaml_schema::Setter<ControllerConfig> vec3(std::array<double, 3> ControllerConfig::*field) {
+  return yaml_schema::list(field, "a list of 3 numbers");
 }
 
-using Setter = std::function<void(ControllerConfig&, const YAML::Node&)>;
-
-template <class T>
-Setter scalar(T ControllerConfig::*field) {
-  return [field](ControllerConfig& c, const YAML::Node& n) { c.*field = n.as<T>(); };
-}
-Setter vec3(std::array<double, 3> ControllerConfig::*field) {
-  return [field](ControllerConfig& c, const YAML::Node& n) {
-    if (!n.IsSequence() || n.size() != 3) throw std::runtime_error("expected a list of 3 numbers");
-    for (size_t i = 0; i < 3; ++i) (c.*field)[i] = n[i].as<double>();
-  };
-}
-
-const std::map<std::string, std::map<std::string, Setter>>& schema() {
+const yaml_schema::Schema<ControllerConfig>& schema() {
   using C = ControllerConfig;
-  static const std::map<std::string, std::map<std::string, Setter>> s = {
+  static const yaml_schema::Schema<ControllerConfig> s = {
       {"model", {{"urdf", scalar(&C::urdf)}}},
       {"loop",
        {{"rate_hz", scalar(&C::rate_hz)},
@@ -104,17 +80,6 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
   return s;
 }
 
-template <class M>
-std::string suggest(const std::string& key, const M& options) {
-  std::string best;
-  size_t best_d = 1000;
-  for (const auto& [name, _] : options) {
-    const size_t d = edit_distance(key, name);
-    if (d < best_d) best_d = d, best = name;
-  }
-  return best_d <= std::max<size_t>(3, key.size() / 3) ? " (did you mean '" + best + "'?)" : "";
-}
-
 void validate(const ControllerConfig& c, const std::string& where) {
   auto req = [&](bool ok, const std::string& what) {
     if (!ok) throw std::runtime_error(where + ": " + what);
@@ -136,33 +101,11 @@ void validate(const ControllerConfig& c, const std::string& where) {
 }
 
 ControllerConfig from_node(const YAML::Node& root, const std::string& where) {
+  static const std::map<std::string, std::string> retired = {
+      {"chunk.num_steps",
+       "is no longer a controller setting: the chunk length is chunk_length in config/action_space.yaml"}};
   ControllerConfig c;
-  if (!root || root.IsNull()) return c;
-  if (!root.IsMap()) throw std::runtime_error(where + ": the top level must be a mapping of sections");
-  const auto& s = schema();
-  for (const auto& sec : root) {
-    const auto name = sec.first.as<std::string>();
-    auto it = s.find(name);
-    if (it == s.end()) throw std::runtime_error(where + ": unknown section '" + name + "'" + suggest(name, s));
-    if (sec.second.IsNull()) continue;
-    if (!sec.second.IsMap()) throw std::runtime_error(where + ": section '" + name + "' must be a mapping");
-    for (const auto& kv : sec.second) {
-      const auto key = kv.first.as<std::string>();
-      auto f = it->second.find(key);
-      if (name == "chunk" && key == "num_steps")
-        throw std::runtime_error(where + ": chunk.num_steps is no longer a controller setting: the chunk length is "
-                                 "chunk_length in config/action_space.yaml");
-      if (f == it->second.end())
-        throw std::runtime_error(where + ": unknown key '" + name + "." + key + "'" + suggest(key, it->second));
-      try {
-        f->second(c, kv.second);
-      } catch (const YAML::Exception& e) {
-        throw std::runtime_error(where + ": bad value for '" + name + "." + key + "': " + e.msg);
-      } catch (const std::runtime_error& e) {
-        throw std::runtime_error(where + ": bad value for '" + name + "." + key + "': " + e.what());
-      }
-    }
-  }
+  yaml_schema::apply(root, schema(), c, where, retired);
   validate(c, where);
   return c;
 }
@@ -170,25 +113,11 @@ ControllerConfig from_node(const YAML::Node& root, const std::string& where) {
 }  // namespace
 
 ControllerConfig parse_controller_config(const std::string& text, const std::string& where) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(where + ": YAML syntax error: " + e.what());
-  }
-  return from_node(root, where);
+  return from_node(yaml_schema::load_text(text, where), where);
 }
 
 ControllerConfig load_controller_config(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error("cannot read controller config '" + path + "'");
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": YAML syntax error: " + e.what());
-  }
-  return from_node(root, path);
+  return from_node(yaml_schema::load_file(path, "controller config"), path);
 }
 
 std::string resolve_repo_path(const std::string& path) {
