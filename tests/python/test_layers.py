@@ -1,7 +1,8 @@
 """The direction of imports inside python/egohumanoid (read with ast, nothing imported): the layer
 order of the Layout in /work/shared/ARCHITECTURE.md, bottom-up, each package importing only from
 its own layer or below. Packages named on one line of the Layout are ordered left to right
-(formats/ below align/, policy/ below sim/, ...). Function-level imports count too.
+(formats/ below align/, policy/ below sim/, ...). Function-level imports count too, and so do
+``importlib.import_module("egohumanoid...")`` / ``import_module("...")`` calls with a literal name.
 
 Two places where the code taught us better than the Layout (README "Architecture" says so): learn/
 (the VLA model, its data and training; it needs only formats/) sits below policy/, whose ``vla:`` kind
@@ -56,12 +57,25 @@ def imports(path: Path) -> list[str]:
     return imports_in(path.read_text(), path.relative_to(PKG_ROOT))
 
 
+def _import_module_literal(node: ast.Call) -> str | None:
+    """The module named by ``importlib.import_module("NAME")`` or ``import_module("NAME")`` (a string
+    literal, absolute), else None."""
+    f = node.func
+    named = (isinstance(f, ast.Attribute) and f.attr == "import_module" and isinstance(f.value, ast.Name)
+             and f.value.id == "importlib") or (isinstance(f, ast.Name) and f.id == "import_module")
+    if named and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str):
+        return node.args[0].value
+    return None
+
+
 def imports_in(source: str, rel: Path) -> list[str]:
     """The egohumanoid modules imported by ``source``, a module at ``rel`` under python/egohumanoid."""
     here = ["egohumanoid", *rel.parts[:-1]]
     out = []
     for node in ast.walk(ast.parse(source, str(rel))):
-        if isinstance(node, ast.Import):
+        if isinstance(node, ast.Call) and (name := _import_module_literal(node)) is not None:
+            out.append(name)
+        elif isinstance(node, ast.Import):
             out += [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
@@ -137,3 +151,15 @@ def test_the_checker_sees_imports():
                      "from ..transport import channels", "def f():", "    from .scenes import get_scene"])
     assert imports_in(src, Path("sim/probe.py")) == ["egohumanoid.deploy.launcher", "egohumanoid.spec",
                                                      "egohumanoid.transport", "egohumanoid.sim.scenes"]
+
+
+def test_the_checker_sees_import_module_calls():
+    """``importlib.import_module("literal")`` and ``import_module("literal")`` count as imports; a name
+    that is not a literal, another function's call or another object's import_module do not."""
+    src = "\n".join(["import importlib", "from importlib import import_module",
+                     "def f():", "    return importlib.import_module('egohumanoid.bench.controller')",
+                     "g = import_module(\"egohumanoid.eval.cli\")",
+                     "name = 'egohumanoid.serve'", "h = importlib.import_module(name)",
+                     "i = loader.import_module('egohumanoid.demos')", "j = load_module('egohumanoid.cli')",
+                     "k = importlib.import_module('numpy')"])
+    assert sorted(imports_in(src, Path("deploy/probe.py"))) == ["egohumanoid.bench.controller", "egohumanoid.eval.cli"]
