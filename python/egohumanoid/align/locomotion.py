@@ -5,19 +5,10 @@ Signs follow the base frame: +vx forward, +vy left, +yaw counter-clockwise seen 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.signal import butter, filtfilt, sosfiltfilt
 
 from egohumanoid.align.config import LocomotionConfig
-
-
-@dataclass
-class LocomotionResult:
-    velocities: np.ndarray   # (T, 3) window-averaged (vx, vy, yaw rate) [m/s, m/s, rad/s]
-    bins: np.ndarray         # (T, 3) in {-1, 0, 1}
-    delta_height: np.ndarray # (T,) [m]
 
 
 def lowpass(x: np.ndarray, cutoff_hz: float, rate_hz: float, order: int = 2) -> np.ndarray:

@@ -57,14 +57,6 @@ class BodyShape:
         """Pelvis joint to the shoulder line [m]."""
         return self.shoulder_z - self.pelvis_z
 
-    def eye_in_base(self, lean: np.ndarray | float = 0.0, squat: np.ndarray | float = 0.0) -> np.ndarray:
-        """(..., 3) the eyes in the base frame (origin at the standing pelvis height's pelvis) [m]."""
-        lean = np.asarray(lean, float)
-        up = self.eye_z - self.pelvis_z
-        fwd = EYE_FORWARD * self.height_m
-        return np.stack([up * np.sin(lean) + fwd * np.cos(lean), np.zeros_like(lean),
-                         up * np.cos(lean) - fwd * np.sin(lean) - np.asarray(squat, float)], axis=-1)
-
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)

@@ -74,9 +74,6 @@ class TaskState:
     def touching(self, obj: str, group: str) -> bool:
         return (obj, group) in self.contacts
 
-    def touching_any(self, obj: str) -> bool:
-        return any(o == obj for o, _ in self.contacts)
-
 
 def measured_closure(hand_q: np.ndarray, hand_range: np.ndarray) -> np.ndarray:
     """(2,) mean over each hand's curl joints of |q| / |range limit| (as the grasp measures the
