@@ -67,6 +67,9 @@ add_library(ego_warnings INTERFACE)
 target_compile_options(ego_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 # --- core library: every cpp/src/<area>/*.cpp -------------------------------------------------
+# Public headers (what the C ABI and other users build on) are in cpp/include/egohumanoid/; the
+# internal ones sit beside their sources in cpp/src/<area>/, included as "<area>/x.hpp" by the core,
+# the apps and the tests (cpp/apps/cli_args.hpp: the apps' own).
 file(GLOB_RECURSE EGO_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 list(FILTER EGO_CORE_SOURCES EXCLUDE REGEX "/cpp/src/dds_bridge/")   # its own library below (needs DDS)
 add_library(egohumanoid_core STATIC ${EGO_CORE_SOURCES})
@@ -100,6 +103,7 @@ foreach(app_src ${EGO_APPS})
   get_filename_component(app ${app_src} NAME_WE)
   add_executable(${app} ${app_src})
   target_link_libraries(${app} PRIVATE egohumanoid_core ego_warnings)
+  target_include_directories(${app} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   set_target_properties(${app} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endforeach()
 

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "egohumanoid/action_spec.hpp"
-#include "egohumanoid/clock.hpp"
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/clock.hpp"
+#include "loop/controller.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 #include "egohumanoid/se3.hpp"
 

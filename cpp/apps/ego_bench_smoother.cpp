@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "egohumanoid/smoother.hpp"
-#include "egohumanoid/smoother_limits.hpp"
+#include "smooth/smoother.hpp"
+#include "loop/smoother_limits.hpp"
 
 using namespace egohumanoid;
 

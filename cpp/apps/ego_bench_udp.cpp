@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "egohumanoid/clock.hpp"
+#include "loop/clock.hpp"
 
 using egohumanoid::monotonic_us;
 

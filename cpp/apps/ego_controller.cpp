@@ -16,13 +16,13 @@
 #include <string>
 
 #include "egohumanoid/channels_generated.hpp"
-#include "egohumanoid/cli_args.hpp"
-#include "egohumanoid/clock.hpp"
-#include "egohumanoid/control_loop.hpp"
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/controller_config.hpp"
-#include "egohumanoid/lcm_bridge.hpp"
-#include "egohumanoid/realtime.hpp"
+#include "cli_args.hpp"
+#include "loop/clock.hpp"
+#include "loop/control_loop.hpp"
+#include "loop/controller.hpp"
+#include "loop/controller_config.hpp"
+#include "lcm_bridge/lcm_bridge.hpp"
+#include "loop/realtime.hpp"
 #include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;

@@ -20,8 +20,8 @@
 
 #include "dds_bridge/bridge.hpp"
 #include "dds_bridge/bridge_config.hpp"
-#include "egohumanoid/cli_args.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "cli_args.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;

@@ -5,7 +5,7 @@
 #include <cstdint>
 
 #include "egohumanoid/action_spec.hpp"
-#include "egohumanoid/messages.hpp"
+#include "loop/messages.hpp"
 
 namespace egohumanoid::test_support {
 

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <string>
 
-#include "egohumanoid/clock.hpp"
-#include "egohumanoid/realtime.hpp"
-#include "egohumanoid/sim_clock_gate.hpp"
+#include "loop/clock.hpp"
+#include "loop/realtime.hpp"
+#include "loop/sim_clock_gate.hpp"
 
 using namespace egohumanoid;
 using V = SimClockGate::Verdict;

@@ -9,8 +9,8 @@
 #include <thread>
 
 #include "alloc_counter.hpp"
-#include "egohumanoid/control_loop.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/control_loop.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 

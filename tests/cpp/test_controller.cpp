@@ -5,8 +5,8 @@
 #include <random>
 
 #include "alloc_counter.hpp"
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 

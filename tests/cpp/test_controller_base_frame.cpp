@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "egohumanoid/base_frame.hpp"
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 

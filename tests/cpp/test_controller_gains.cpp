@@ -1,8 +1,8 @@
 // The PD gains the controller commands in each mode (hands included), and a compile-time check
 // that the pure control logic does not pull in LCM, threads or locks: controller.hpp and
 // control_loop.hpp are included first, before anything else could bring those headers in.
-#include "egohumanoid/control_loop.hpp"
-#include "egohumanoid/controller.hpp"
+#include "loop/control_loop.hpp"
+#include "loop/controller.hpp"
 
 #if defined(__lcm_cpp_hpp__)
 #error "controller.hpp / control_loop.hpp include LCM: the control logic must not depend on the transport"
@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;

@@ -12,8 +12,8 @@
 #include <random>
 #include <sstream>
 
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;

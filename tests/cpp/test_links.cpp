@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <thread>
 
-#include "egohumanoid/latest_mailbox.hpp"
-#include "egohumanoid/spsc_queue.hpp"
+#include "common/latest_mailbox.hpp"
+#include "common/spsc_queue.hpp"
 
 using namespace egohumanoid;
 

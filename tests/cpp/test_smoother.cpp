@@ -9,8 +9,8 @@
 #include <new>
 #include <random>
 
-#include "egohumanoid/smoother.hpp"
-#include "egohumanoid/smoother_limits.hpp"
+#include "smooth/smoother.hpp"
+#include "loop/smoother_limits.hpp"
 
 #include "alloc_counter.hpp"
 

@@ -1,4 +1,4 @@
-"""The C++ apps read their command lines strictly (cpp/include/egohumanoid/cli_args.hpp): a bad value
+"""The C++ apps read their command lines strictly (cpp/apps/cli_args.hpp): a bad value
 is an error with the usage and exit status 2, never a silent default (``atof("abc")`` was 0 = run forever)."""
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from egohumanoid.native.controller_config import (DEFAULT_PATH, ControllerConfig
 from egohumanoid.paths import REPO_ROOT
 
 CPP_LOADER = REPO_ROOT / "cpp" / "src" / "loop" / "controller_config.cpp"
-CPP_HEADER = REPO_ROOT / "cpp" / "include" / "egohumanoid" / "controller_config.hpp"
+CPP_HEADER = REPO_ROOT / "cpp" / "src" / "loop" / "controller_config.hpp"
 
 
 def _raw():

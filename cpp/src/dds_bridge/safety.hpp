@@ -14,7 +14,7 @@
 #include <string>
 
 #include "dds_bridge/bridge_config.hpp"
-#include "egohumanoid/messages.hpp"
+#include "loop/messages.hpp"
 
 namespace egohumanoid::dds {
 

@@ -1,4 +1,4 @@
-#include "egohumanoid/lcm_bridge.hpp"
+#include "lcm_bridge/lcm_bridge.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "egohumanoid/clock.hpp"
+#include "loop/clock.hpp"
 
 #include <time.h>
 

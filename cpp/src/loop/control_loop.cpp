@@ -1,4 +1,4 @@
-#include "egohumanoid/control_loop.hpp"
+#include "loop/control_loop.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "egohumanoid/controller.hpp"
+#include "loop/controller.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "egohumanoid/base_frame.hpp"
 #include "egohumanoid/se3.hpp"
-#include "egohumanoid/smoother_limits.hpp"
+#include "loop/smoother_limits.hpp"
 
 namespace egohumanoid {
 namespace {

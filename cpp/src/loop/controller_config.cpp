@@ -1,4 +1,4 @@
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller_config.hpp"
 
 #include <filesystem>
 #include <stdexcept>

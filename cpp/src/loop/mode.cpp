@@ -1,4 +1,4 @@
-#include "egohumanoid/messages.hpp"
+#include "loop/messages.hpp"
 
 namespace egohumanoid {
 

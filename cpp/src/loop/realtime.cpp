@@ -1,4 +1,4 @@
-#include "egohumanoid/realtime.hpp"
+#include "loop/realtime.hpp"
 
 #include <malloc.h>
 #include <pthread.h>

@@ -1,4 +1,4 @@
-#include "egohumanoid/sim_clock_gate.hpp"
+#include "loop/sim_clock_gate.hpp"
 
 namespace egohumanoid {
 

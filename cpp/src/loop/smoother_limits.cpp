@@ -1,4 +1,4 @@
-#include "egohumanoid/smoother_limits.hpp"
+#include "loop/smoother_limits.hpp"
 
 #include <algorithm>
 #include <stdexcept>

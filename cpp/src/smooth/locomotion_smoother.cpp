@@ -5,7 +5,7 @@
 
 #include <ruckig/ruckig.hpp>
 
-#include "egohumanoid/smoother.hpp"
+#include "smooth/smoother.hpp"
 
 namespace egohumanoid {
 

@@ -6,7 +6,7 @@ import time
 
 
 def wall_us() -> int:
-    """CLOCK_REALTIME [us]: the controller's wall clock base (cpp/include/egohumanoid/clock.hpp) and the
+    """CLOCK_REALTIME [us]: the controller's wall clock base (cpp/src/loop/clock.hpp) and the
     time stamp of every message in a run that is not lock-step."""
     return time.time_ns() // 1000
 

@@ -15,10 +15,10 @@
 #include <thread>
 
 #include "egohumanoid/channels_generated.hpp"
-#include "egohumanoid/clock.hpp"
-#include "egohumanoid/loop_links.hpp"
-#include "egohumanoid/realtime.hpp"
-#include "egohumanoid/sim_clock_gate.hpp"
+#include "loop/clock.hpp"
+#include "loop/loop_links.hpp"
+#include "loop/realtime.hpp"
+#include "loop/sim_clock_gate.hpp"
 
 namespace egohumanoid {
 

@@ -7,10 +7,10 @@
 #include <atomic>
 #include <cstdint>
 
-#include "egohumanoid/latest_mailbox.hpp"
-#include "egohumanoid/messages.hpp"
-#include "egohumanoid/spsc_queue.hpp"
-#include "egohumanoid/status_snapshot.hpp"
+#include "common/latest_mailbox.hpp"
+#include "loop/messages.hpp"
+#include "common/spsc_queue.hpp"
+#include "loop/status_snapshot.hpp"
 
 namespace egohumanoid {
 

@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-#include "egohumanoid/messages.hpp"
+#include "loop/messages.hpp"
 
 namespace egohumanoid {
 

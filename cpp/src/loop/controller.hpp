@@ -36,13 +36,13 @@
 #include <memory>
 
 #include "egohumanoid/blender.hpp"
-#include "egohumanoid/controller_config.hpp"
+#include "loop/controller_config.hpp"
 #include "egohumanoid/ik.hpp"
 #include "egohumanoid/integrator.hpp"
-#include "egohumanoid/messages.hpp"
+#include "loop/messages.hpp"
 #include "egohumanoid/robot_model.hpp"
-#include "egohumanoid/smoother.hpp"
-#include "egohumanoid/status_snapshot.hpp"
+#include "smooth/smoother.hpp"
+#include "loop/status_snapshot.hpp"
 
 namespace egohumanoid {
 

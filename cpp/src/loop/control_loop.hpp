@@ -21,9 +21,9 @@
 
 #include <cstdint>
 
-#include "egohumanoid/clock.hpp"
-#include "egohumanoid/controller.hpp"
-#include "egohumanoid/loop_links.hpp"
+#include "loop/clock.hpp"
+#include "loop/controller.hpp"
+#include "loop/loop_links.hpp"
 
 namespace egohumanoid {
 

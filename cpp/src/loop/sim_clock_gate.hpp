@@ -8,7 +8,7 @@
 
 #include <cstdint>
 
-#include "egohumanoid/clock.hpp"
+#include "loop/clock.hpp"
 
 namespace egohumanoid {
 
