@@ -42,7 +42,12 @@ def write(out_dir: Path = DEFAULT_OUT_DIR, spec: RobotSpec | None = None, cpp_di
     paths = []
     for p, text in generated_files(spec, out_dir, cpp_dir, cpp_header).items():
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(text)
+        if p.exists() and p.read_text() == text:
+            paths.append(p)
+            continue  # unchanged: keep its mtime, so the C++ build does not recompile for nothing
+        tmp = p.with_name(p.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(p)  # atomic: a reader (a test, the build) never sees half a file
         paths.append(p)
     return paths
 
