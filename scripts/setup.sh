@@ -39,12 +39,13 @@ if [ ! -x .venv/bin/python ]; then
     "$PY" -m venv .venv
   fi
 fi
-REQ_HASH=$(cat requirements.txt requirements-nodeps.txt pyproject.toml | sha256sum | cut -c1-16)
+REQ_HASH=$(cat requirements.txt requirements-nodeps.txt requirements-dev.txt pyproject.toml | sha256sum | cut -c1-16)
 if [ "$(cat "$STAMPS/pip" 2>/dev/null)" != "$REQ_HASH" ]; then
   log "installing Python dependencies into .venv"
   .venv/bin/pip install -q --upgrade pip wheel setuptools
   .venv/bin/pip install -q -r requirements.txt
   .venv/bin/pip install -q --no-deps -r requirements-nodeps.txt
+  .venv/bin/pip install -q -r requirements-dev.txt
   echo "$REQ_HASH" > "$STAMPS/pip"
 else
   log "Python dependencies up to date"
