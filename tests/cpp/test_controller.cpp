@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "alloc_counter.hpp"
@@ -33,13 +34,24 @@ RobotState standing(int64_t t) {
   return s;
 }
 
+// Action `step` of a chunk (spec::kActionDim floats).
+float* row(ChunkMessage& c, int step) { return c.actions.data() + static_cast<std::ptrdiff_t>(step) * spec::kActionDim; }
+
+// Every step: the left wrist moves `left_dx` along its x, the vx bin is `vx_bin`.
 ChunkMessage chunk(int64_t seq, int64_t t_obs, float left_dx = 0.0f, float vx_bin = 0.0f) {
   ChunkMessage c = test_support::zero_chunk(seq, t_obs);
-  for (int i = 0; i < 50; ++i) {
-    c.actions[static_cast<size_t>(i * 18 + 0)] = left_dx;
-    c.actions[static_cast<size_t>(i * 18 + 12)] = vx_bin;
+  for (int i = 0; i < spec::kChunkLength; ++i) {
+    row(c, i)[spec::kLeftWrist] = left_dx;
+    row(c, i)[spec::kLocomotion] = vx_bin;
   }
   return c;
+}
+
+// The left wrist's pose (base frame) at the commanded posture.
+Eigen::Isometry3d commanded_left_wrist(const JointCommand& jc) {
+  BodyQ q;
+  for (int i = 0; i < spec::kNumBodyJoints; ++i) q[i] = jc.q[static_cast<size_t>(i)];
+  return model().ee_pose(Side::kLeft, q);
 }
 
 struct Rig {
@@ -48,24 +60,38 @@ struct Rig {
   JointCommand jc;
   LocoCommand lc;
   int64_t t = 1'000'000;
+  bool have_cmd = false;
   Rig() : cfg(), ctl(cfg, model()) {}
   explicit Rig(const ControllerConfig& c) : cfg(c), ctl(cfg, model()) {}
   // Advance n cycles; the "robot" reports the commanded posture back (perfect tracking).
   void run(int n, bool feed_state = true) {
+    if (feed_state)
+      run_with(n, [](RobotState&, int) {});
+    else
+      run_with(n, {});
+  }
+  // The same with cycle i's state changed by edit(state, i) before it is fed (no state when empty).
+  void run_with(int n, const std::function<void(RobotState&, int)>& edit) {
     for (int i = 0; i < n; ++i) {
       t += kPeriod;
-      if (feed_state) {
+      if (edit) {
         RobotState s = standing(t);
         if (have_cmd) {
           s.q = jc.q;
           s.hand_q = jc.hand_q;
         }
+        edit(s, i);
         ctl.on_robot_state(s);
       }
       have_cmd = ctl.step(t, jc, lc) || have_cmd;
     }
   }
-  bool have_cmd = false;
+  // Two cycles of state, chunk `seq` (all zero), then `cycles` more: RUNNING.
+  void start(int64_t seq = 1, int cycles = 2) {
+    run(2);
+    ctl.on_chunk(chunk(seq, t), t);
+    run(cycles);
+  }
 };
 
 }  // namespace
@@ -107,9 +133,7 @@ TEST(Controller, HoldWithoutFreshChunkZeroesVelocityAndResumes) {
 
 TEST(Controller, StaleStateForcesHold) {
   Rig r;
-  r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t), r.t);
-  r.run(2);
+  r.start();
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   r.run(30, /*feed_state=*/false);  // 60 ms without state > 50 ms timeout
   EXPECT_EQ(r.ctl.mode(), Mode::kHold);
@@ -117,13 +141,11 @@ TEST(Controller, StaleStateForcesHold) {
 
 TEST(Controller, EstopNeedsReset) {
   Rig r;
-  r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t), r.t);
-  r.run(2);
+  r.start();
   r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
   r.run(1);
   EXPECT_EQ(r.ctl.mode(), Mode::kEstop);
-  for (int i = 12; i < 29; ++i) EXPECT_EQ(r.jc.kp[static_cast<size_t>(i)], 0.0);
+  for (int i = spec::kWaistFirst; i < spec::kNumBodyJoints; ++i) EXPECT_EQ(r.jc.kp[static_cast<size_t>(i)], 0.0);
   EXPECT_GT(r.jc.kd[20], 0.0);
   r.ctl.on_chunk(chunk(2, r.t), r.t);  // chunks do not leave ESTOP
   r.run(3);
@@ -162,9 +184,7 @@ TEST(Controller, ModeReasonSaysWhyTheModeChangedAndLaterErrorsDoNotReplaceIt) {
   // operator (or a test) still sees why the controller holds after other errors came in.
   Rig r;
   EXPECT_STREQ(r.ctl.status(r.t).mode_reason, "");
-  r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t), r.t);
-  r.run(1);
+  r.start(1, 1);
   StatusSnapshot s = r.ctl.status(r.t);
   ASSERT_EQ(s.mode, Mode::kRunning);
   EXPECT_STREQ(s.mode_reason, "IDLE -> RUNNING: start");
@@ -194,18 +214,14 @@ TEST(Controller, LeftWristDeltasMoveTheCommandedWristInTheBaseFrame) {
   cfg.chunk_timeout_ms = 5000;  // one chunk covers the whole motion
   Rig r(cfg);
   r.run(2);
-  BodyQ q0;
-  for (int i = 0; i < 29; ++i) q0[i] = r.jc.q[static_cast<size_t>(i)];
-  const Eigen::Isometry3d T0 = model().ee_pose(Side::kLeft, q0);
+  const Eigen::Isometry3d T0 = commanded_left_wrist(r.jc);
   // 5 steps of 1 cm along the wrist's own x, then zeros: the wrist x axis is fixed (no rotation),
   // so the displacement in the base frame is 5 cm along R0 * x (10 cm is beyond the G1 arm's reach here).
   ChunkMessage c = chunk(1, r.t);
-  for (int i = 0; i < 5; ++i) c.actions[static_cast<size_t>(i * 18)] = 0.01f;
+  for (int i = 0; i < 5; ++i) row(c, i)[spec::kLeftWrist] = 0.01f;
   r.ctl.on_chunk(c, r.t);
   r.run(750);  // 1.5 s: 0.5 s of motion, then settling
-  BodyQ q1;
-  for (int i = 0; i < 29; ++i) q1[i] = r.jc.q[static_cast<size_t>(i)];
-  const Eigen::Isometry3d T1 = model().ee_pose(Side::kLeft, q1);
+  const Eigen::Isometry3d T1 = commanded_left_wrist(r.jc);
   const Eigen::Vector3d expect = T0.translation() + T0.linear() * Eigen::Vector3d(0.05, 0, 0);
   EXPECT_LT((T1.translation() - expect).norm(), 2e-3)
       << "moved " << (T1.translation() - T0.translation()).transpose() << " expected "
@@ -224,14 +240,14 @@ TEST(Controller, CommandsStayWithinJointLimitsUnderRandomChunks) {
   BodyVec prev = r.jc.q;
   for (int k = 0; k < n_chunks; ++k) {
     ChunkMessage c = chunk(k + 1, r.t);
-    for (int i = 0; i < 50; ++i) {
-      for (int d = 0; d < 12; ++d) c.actions[static_cast<size_t>(i * 18 + d)] = (d % 6 < 3 ? 0.025f : 0.18f) * u(rng);
-      c.actions[static_cast<size_t>(i * 18 + 15)] = u(rng) > 0 ? 1.f : 0.f;
+    for (int i = 0; i < spec::kChunkLength; ++i) {
+      for (int d = 0; d < 2 * spec::kWristSize; ++d) row(c, i)[d] = (d % 6 < 3 ? 0.025f : 0.18f) * u(rng);  // both wrists
+      row(c, i)[spec::kGripper] = u(rng) > 0 ? 1.f : 0.f;
     }
     r.ctl.on_chunk(c, r.t);
     for (int j = 0; j < 40; ++j) {
       r.run(1);
-      for (int sdk = 12; sdk < 29; ++sdk) {
+      for (int sdk = spec::kWaistFirst; sdk < spec::kNumBodyJoints; ++sdk) {
         const JointLimits& L = model().body_limits(sdk);
         const double q = r.jc.q[static_cast<size_t>(sdk)];
         ASSERT_GE(q, L.lower_rad - 1e-9) << "joint " << sdk;
@@ -282,18 +298,14 @@ TEST(Controller, AntiWindupUnreachableTargetRestartsFromTheReachedPose) {
   Rig r(cfg);
   r.run(2);
   ChunkMessage c = chunk(1, r.t);
-  for (int i = 0; i < 20; ++i) c.actions[static_cast<size_t>(i * 18)] = 0.015f;        // +30 cm: out of reach
-  for (int i = 40; i < 45; ++i) c.actions[static_cast<size_t>(i * 18)] = -0.01f;      // rest, then back 5 cm
+  for (int i = 0; i < 20; ++i) row(c, i)[spec::kLeftWrist] = 0.015f;   // +30 cm: out of reach
+  for (int i = 40; i < 45; ++i) row(c, i)[spec::kLeftWrist] = -0.01f;  // rest, then back 5 cm
   r.ctl.on_chunk(c, r.t);
   r.run(25 * 40);  // out and rest
-  BodyQ q_far;
-  for (int i = 0; i < 29; ++i) q_far[i] = r.jc.q[static_cast<size_t>(i)];
-  const Eigen::Isometry3d T_far = model().ee_pose(Side::kLeft, q_far);
+  const Eigen::Isometry3d T_far = commanded_left_wrist(r.jc);
   const int64_t unreachable_far = r.ctl.status(r.t).ik_unreachable;
   r.run(25 * 9 + 500);  // the 5 return steps, then settling (the plan runs out: HOLD)
-  BodyQ q_back;
-  for (int i = 0; i < 29; ++i) q_back[i] = r.jc.q[static_cast<size_t>(i)];
-  const Eigen::Isometry3d T_back = model().ee_pose(Side::kLeft, q_back);
+  const Eigen::Isometry3d T_back = commanded_left_wrist(r.jc);
   const double back = (T_far.translation() - T_back.translation()).dot(T_far.linear().col(0));
   EXPECT_GT(unreachable_far, 0);
   EXPECT_EQ(r.ctl.status(r.t).ik_unreachable, unreachable_far) << "the way back is reachable";
@@ -305,7 +317,7 @@ TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
   Rig r;
   r.run(2);
   ChunkMessage c = chunk(1, r.t, 0.004f, 1.0f);
-  for (int i = 0; i < 50; ++i) c.actions[static_cast<size_t>(i * 18 + 15)] = i % 10 < 5 ? 1.f : 0.f;
+  for (int i = 0; i < spec::kChunkLength; ++i) row(c, i)[spec::kGripper] = i % 10 < 5 ? 1.f : 0.f;
   r.ctl.on_chunk(c, r.t);  // warm-up: one chunk through every path
   r.run(60);
   const long before = g_allocations.load();
@@ -343,10 +355,8 @@ TEST(Controller, NoAllocationInTheCycleAfterConstruction) {
 // the operator could not hold the robot while a policy runs. It is latched until START or RESET.
 TEST(Controller, OperatorHoldIsLatchedUntilStart) {
   Rig r;
-  r.run(2);
-  int64_t seq = 0;
-  r.ctl.on_chunk(chunk(++seq, r.t), r.t);
-  r.run(2);
+  int64_t seq = 1;
+  r.start(seq);
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   r.ctl.on_operator({r.t, OperatorAction::kHold}, r.t);
   for (int k = 0; k < 10; ++k) {  // the policy keeps streaming at 20 Hz
@@ -371,9 +381,7 @@ TEST(Controller, OperatorHoldIsLatchedUntilStart) {
 // made every later, correctly stamped state look out of order: stale-state HOLD never came.
 TEST(Controller, FutureStampedStateIsNotFreshAndDoesNotLockOutLaterStates) {
   Rig r;
-  r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t), r.t);
-  r.run(2);
+  r.start();
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   RobotState bad = standing(r.t + 3'600'000'000LL);  // an hour ahead
   bad.q = r.jc.q;
@@ -404,23 +412,13 @@ TEST(Controller, FirstChunkSlightlyAheadStartsRunning) {
 // pre-ESTOP targets, so the first IDLE command asked for a jump back of however far the arm fell.
 TEST(Controller, ResetAfterEstopRestartsFromTheMeasuredPosture) {
   Rig r;
-  r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t), r.t);
-  r.run(5);
+  r.start(1, 5);
   r.ctl.on_operator({r.t, OperatorAction::kEstop}, r.t);
   r.run(1);
   ASSERT_EQ(r.ctl.mode(), Mode::kEstop);
   const double before = r.jc.q[18];
   // The limp left elbow sags by 0.4 rad while in ESTOP.
-  for (int i = 0; i < 50; ++i) {
-    r.t += kPeriod;
-    RobotState s = standing(r.t);
-    s.q = r.jc.q;
-    s.hand_q = r.jc.hand_q;
-    s.q[18] = before + 0.4 * (i + 1) / 50.0;
-    r.ctl.on_robot_state(s);
-    r.ctl.step(r.t, r.jc, r.lc);
-  }
+  r.run_with(50, [&](RobotState& s, int i) { s.q[18] = before + 0.4 * (i + 1) / 50.0; });
   const double sagged = before + 0.4;
   r.ctl.on_operator({r.t, OperatorAction::kReset}, r.t);
   r.t += kPeriod;

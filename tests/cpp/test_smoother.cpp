@@ -32,6 +32,43 @@ JointSmootherConfig g1_limits() {
   return smoother_config(ControllerConfig{}, m);
 }
 
+// g1_limits() with acceleration and jerk high enough that one 20 Hz period suffices to settle.
+JointSmootherConfig fast_limits() {
+  JointSmootherConfig c = g1_limits();
+  for (auto& L : c.joints) {
+    L.max_acceleration_rad_s2 = 50.0;
+    L.max_jerk_rad_s3 = 5000.0;
+  }
+  return c;
+}
+
+// The middle of every joint's range.
+JointVector mid_range(const JointSmootherConfig& c) {
+  JointVector q;
+  for (int i = 0; i < kSmoothedJoints; ++i) q[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
+  return q;
+}
+
+// A smoother with its input and output, at rest in the middle of the ranges, the target there.
+struct Rig {
+  JointSmootherConfig c;
+  JointSmoother sm;
+  JointSmootherInput in;
+  JointSmootherOutput out;
+  JointVector q0;
+  explicit Rig(const JointSmootherConfig& config = g1_limits()) : c(config), sm(c), q0(mid_range(c)) {
+    sm.reset(q0);
+    in.target_position_rad = q0;
+  }
+  // One 20 Hz period of the current target (new on its first cycle).
+  void target_period() {
+    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
+      in.new_target = cyc == 0;
+      sm.update(in, out);
+    }
+  }
+};
+
 struct Checker {
   const JointSmootherConfig& c;
   JointVector prev_a{};
@@ -146,26 +183,21 @@ TEST(JointSmoother, ConvergesToReachableTargets) {
 }
 
 TEST(JointSmoother, TargetsBeyondLimitsStopInside) {
-  const JointSmootherConfig c = g1_limits();
-  JointSmoother sm(c);
-  JointVector q0;
-  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
-  sm.reset(q0);
-  JointSmootherInput in;
-  JointSmootherOutput out;
-  for (int i = 0; i < kSmoothedJoints; ++i) in.target_position_rad[i] = c.joints[i].upper_rad + 1.0;
+  Rig r;
+  const JointSmootherConfig& c = r.c;
+  for (int i = 0; i < kSmoothedJoints; ++i) r.in.target_position_rad[i] = c.joints[i].upper_rad + 1.0;
   int clamped = 0;
   for (int cyc = 0; cyc < 3000; ++cyc) {
-    in.new_target = cyc % kCyclesPerTarget == 0;
-    sm.update(in, out);
-    clamped += out.targets_clamped;
-    for (int i = 0; i < kSmoothedJoints; ++i) ASSERT_LE(out.position_rad[i], c.joints[i].upper_rad);
+    r.in.new_target = cyc % kCyclesPerTarget == 0;
+    r.sm.update(r.in, r.out);
+    clamped += r.out.targets_clamped;
+    for (int i = 0; i < kSmoothedJoints; ++i) ASSERT_LE(r.out.position_rad[i], c.joints[i].upper_rad);
   }
   EXPECT_GT(clamped, 0);
   for (int i = 0; i < kSmoothedJoints; ++i) {
-    EXPECT_NEAR(out.position_rad[i], c.joints[i].upper_rad - c.limit_margin_rad, 1e-6) << "joint " << i;
+    EXPECT_NEAR(r.out.position_rad[i], c.joints[i].upper_rad - c.limit_margin_rad, 1e-6) << "joint " << i;
   }
-  EXPECT_EQ(sm.counters().position_interventions, 0);
+  EXPECT_EQ(r.sm.counters().position_interventions, 0);
 }
 
 TEST(JointSmoother, FollowsA20HzRampOnSchedule) {
@@ -173,66 +205,39 @@ TEST(JointSmoother, FollowsA20HzRampOnSchedule) {
   // period, the command reaches each target as the next one arrives, at the stream's velocity.
   // (Limits high enough that one period suffices to settle; with the G1-like jerk limits the same
   // stream settles over more periods.)
-  JointSmootherConfig c = g1_limits();
-  for (auto& L : c.joints) {
-    L.max_acceleration_rad_s2 = 50.0;
-    L.max_jerk_rad_s3 = 5000.0;
-  }
-  JointSmoother sm(c);
-  JointVector q0;
-  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
-  sm.reset(q0);
+  Rig r(fast_limits());
   const double v = 0.2;  // [rad/s]
-  JointSmootherInput in;
-  JointSmootherOutput out;
-  in.target_position_rad = q0;
   double worst_p = 0, worst_v = 0;
   for (int k = 1; k <= 30; ++k) {
-    for (int i = 0; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + v * 0.05 * k;
-    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
-      in.new_target = cyc == 0;
-      sm.update(in, out);
-    }
+    for (int i = 0; i < kSmoothedBodyJoints; ++i) r.in.target_position_rad[i] = r.q0[i] + v * 0.05 * k;
+    r.target_period();
     if (k > 3) {  // after the start-up transient: on the target, at the stream's velocity
       for (int i = 0; i < kSmoothedBodyJoints; ++i) {
-        worst_p = std::max(worst_p, std::abs(out.position_rad[i] - in.target_position_rad[i]));
-        worst_v = std::max(worst_v, std::abs(out.velocity_rad_s[i] - v));
+        worst_p = std::max(worst_p, std::abs(r.out.position_rad[i] - r.in.target_position_rad[i]));
+        worst_v = std::max(worst_v, std::abs(r.out.velocity_rad_s[i] - v));
       }
     }
   }
   EXPECT_LT(worst_p, 1e-9);
   EXPECT_LT(worst_v, 1e-9);
   // Targets stop: the joints settle on the last one (no overshoot left after the feed-forward).
-  for (int cyc = 0; cyc < 500; ++cyc) {
-    in.new_target = cyc % kCyclesPerTarget == 0;
-    sm.update(in, out);
-  }
+  for (int k = 0; k < 20; ++k) r.target_period();
   for (int i = 0; i < kSmoothedBodyJoints; ++i) {
-    EXPECT_NEAR(out.position_rad[i], in.target_position_rad[i], 1e-9);
-    EXPECT_NEAR(out.velocity_rad_s[i], 0.0, 1e-9);
+    EXPECT_NEAR(r.out.position_rad[i], r.in.target_position_rad[i], 1e-9);
+    EXPECT_NEAR(r.out.velocity_rad_s[i], 0.0, 1e-9);
   }
 }
 
 TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
-  const JointSmootherConfig c = g1_limits();
-  JointSmoother sm(c);
-  JointVector q0;
-  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
-  sm.reset(q0);
+  Rig r;
   const double v = 0.2;
-  JointSmootherInput in;
-  JointSmootherOutput out;
-  in.target_position_rad = q0;
   double worst_lag = 0;
   for (int k = 1; k <= 30; ++k) {
-    for (int i = 3; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + v * 0.05 * k;  // arms
-    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
-      in.new_target = cyc == 0;
-      sm.update(in, out);
-    }
+    for (int i = 3; i < kSmoothedBodyJoints; ++i) r.in.target_position_rad[i] = r.q0[i] + v * 0.05 * k;  // arms
+    r.target_period();
     if (k > 15) {
       for (int i = 3; i < kSmoothedBodyJoints; ++i) {
-        worst_lag = std::max(worst_lag, std::abs(out.position_rad[i] - in.target_position_rad[i]));
+        worst_lag = std::max(worst_lag, std::abs(r.out.position_rad[i] - r.in.target_position_rad[i]));
       }
     }
   }
@@ -240,36 +245,23 @@ TEST(JointSmoother, G1LikeLimitsTrackA20HzRampWithBoundedLag) {
 }
 
 TEST(JointSmoother, HoldStopsOnTheLastTargetWithoutExtrapolating) {
-  JointSmootherConfig c = g1_limits();
-  for (auto& L : c.joints) {
-    L.max_acceleration_rad_s2 = 50.0;
-    L.max_jerk_rad_s3 = 5000.0;
-  }
-  JointSmoother sm(c);
-  JointVector q0;
-  for (int i = 0; i < kSmoothedJoints; ++i) q0[i] = 0.5 * (c.joints[i].lower_rad + c.joints[i].upper_rad);
-  sm.reset(q0);
-  JointSmootherInput in;
-  JointSmootherOutput out;
-  in.target_position_rad = q0;
+  Rig r(fast_limits());
   for (int k = 1; k <= 10; ++k) {
-    for (int i = 3; i < kSmoothedBodyJoints; ++i) in.target_position_rad[i] = q0[i] + 0.2 * 0.05 * k;
-    for (int cyc = 0; cyc < kCyclesPerTarget; ++cyc) {
-      in.new_target = cyc == 0;
-      sm.update(in, out);
-    }
+    for (int i = 3; i < kSmoothedBodyJoints; ++i) r.in.target_position_rad[i] = r.q0[i] + 0.2 * 0.05 * k;
+    r.target_period();
   }
-  sm.hold();  // on the last target, moving at 0.2 rad/s: stop there
-  in.new_target = false;
+  r.sm.hold();  // on the last target, moving at 0.2 rad/s: stop there
+  r.in.new_target = false;
   double overshoot = 0;
   for (int cyc = 0; cyc < 500; ++cyc) {
-    sm.update(in, out);
-    for (int i = 3; i < kSmoothedBodyJoints; ++i) overshoot = std::max(overshoot, out.position_rad[i] - in.target_position_rad[i]);
+    r.sm.update(r.in, r.out);
+    for (int i = 3; i < kSmoothedBodyJoints; ++i)
+      overshoot = std::max(overshoot, r.out.position_rad[i] - r.in.target_position_rad[i]);
   }
   // A jerk-limited stop from 0.2 rad/s (a = 50, j = 5000) needs at most v^2/2a + v a/2j = 1.4 mrad;
   // extrapolating the feed-forward until its 1.5-period timeout would run 15 mrad past.
   EXPECT_LT(overshoot, 1.4e-3);
-  for (int i = 3; i < kSmoothedBodyJoints; ++i) EXPECT_NEAR(out.position_rad[i], in.target_position_rad[i], 1e-9);
+  for (int i = 3; i < kSmoothedBodyJoints; ++i) EXPECT_NEAR(r.out.position_rad[i], r.in.target_position_rad[i], 1e-9);
 }
 
 TEST(JointSmoother, ResetClampsStateAndHoldStops) {
