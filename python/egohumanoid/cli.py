@@ -1,8 +1,10 @@
 """The ``egohumanoid`` command line.
 
 Each leaf command lives in its own module, which defines ``add_arguments(parser)`` and
-``main(args) -> int``. Modules are imported only when their command runs, so a missing optional
-dependency of one command never breaks another. To add a command, add a line to ``COMMANDS``.
+``main(args) -> int``. Only the module of the command in argv is imported (to add its arguments and
+run it); the others appear in ``--help`` with their line from ``COMMANDS`` alone. So a missing
+optional dependency of one command never breaks another, and no command pays for another's imports.
+To add a command, add a line to ``COMMANDS``.
 """
 
 from __future__ import annotations
@@ -56,7 +58,24 @@ def _load(module: str):
         raise
 
 
-def build_parser() -> argparse.ArgumentParser:
+def selected_command(argv: list[str]) -> tuple[str | None, str] | None:
+    """The (group, name) of COMMANDS that ``argv`` (without the program name) runs, or None (no
+    command yet, ``--help``, or a name that is not one: argparse then says so). The options before
+    the command are the top parser's (-v, -h), which take no value, so the command is the first word
+    that is not an option, and a group's subcommand the next one."""
+    words = [w for w in argv if not w.startswith("-")]
+    if not words:
+        return None
+    if (None, words[0]) in COMMANDS:
+        return None, words[0]
+    if len(words) > 1 and (words[0], words[1]) in COMMANDS:
+        return words[0], words[1]
+    return None
+
+
+def build_parser(selected: tuple[str | None, str] | None = None) -> argparse.ArgumentParser:
+    """Every command and group with its help line; only the ``selected`` command's module is
+    imported and adds its arguments (see ``selected_command``)."""
     parser = argparse.ArgumentParser(prog="egohumanoid", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     top = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -70,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
                 groups[group] = gp.add_subparsers(dest="subcommand", metavar="SUBCOMMAND", required=True)
             sub = groups[group].add_parser(name, help=help_, description=help_)
         sub.set_defaults(_module=module)
+        if (group, name) != selected:
+            continue
         mod = _load(module)
         if mod is not None:
             mod.add_arguments(sub)
@@ -80,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(selected_command(argv))
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
