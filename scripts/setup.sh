@@ -8,7 +8,7 @@ STAMPS=build/.stamps
 mkdir -p "$STAMPS"
 
 APT_PKGS="cmake g++ make pkg-config libeigen3-dev liborocos-kdl-dev liburdfdom-dev liblcm-dev liblcm-bin \
-libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux cyclonedds-dev cyclonedds-tools"
+libglib2.0-dev libgtest-dev libyaml-cpp-dev iproute2 util-linux cyclonedds-dev cyclonedds-tools clang-format"
 RUCKIG_VERSION=0.19.4
 
 log() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
