@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "egohumanoid/action_spec.hpp"
+#include "egohumanoid/robot_model.hpp"
+#include "egohumanoid/se3.hpp"
 #include "loop/clock.hpp"
 #include "loop/controller.hpp"
 #include "loop/controller_config.hpp"
-#include "egohumanoid/robot_model.hpp"
-#include "egohumanoid/se3.hpp"
 
 using namespace egohumanoid;
 
@@ -93,7 +93,8 @@ int main(int argc, char** argv) {
       auto pose = [](double ts, double side) {
         Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
         const double w = 2.0 * M_PI * 0.5;
-        T.translation() = Eigen::Vector3d(0.02 * (std::cos(w * ts) - 1.0), side * 0.02 * std::sin(w * ts), 0.02 * std::sin(w * ts));
+        T.translation() =
+            Eigen::Vector3d(0.02 * (std::cos(w * ts) - 1.0), side * 0.02 * std::sin(w * ts), 0.02 * std::sin(w * ts));
         T.linear() = Eigen::AngleAxisd(0.2 * std::sin(w * ts), Eigen::Vector3d::UnitZ()).toRotationMatrix();
         return T;
       };

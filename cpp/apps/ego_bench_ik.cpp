@@ -59,9 +59,7 @@ Stats stats(std::vector<double> v) {
   return s;
 }
 
-double us_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-}
+double us_since(Clock::time_point t0) { return std::chrono::duration<double, std::micro>(Clock::now() - t0).count(); }
 
 bool within_tol(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return (a.translation() - b.translation()).norm() <= kTolPos &&
@@ -125,7 +123,8 @@ struct KdlBaseline {
 };
 
 void usage() {
-  std::fprintf(stderr, "usage: ego_bench_ik [--urdf PATH] [--n N] [--seed S] [--max-iterations N] [--max-attempts N]\n");
+  std::fprintf(stderr,
+               "usage: ego_bench_ik [--urdf PATH] [--n N] [--seed S] [--max-iterations N] [--max-attempts N]\n");
 }
 
 std::string json_string(const std::string& s) {
@@ -239,7 +238,8 @@ int main(int argc, char** argv) {
     const bool verified = within_tol(model->ee_pose(s, qs), target);
     if (r.ok()) ++ok_flag;
     if (r.ok() && verified) ++ok_cold;
-    if ((sol.array() < ik[si].lower().array()).any() || (sol.array() > ik[si].upper().array()).any()) ++limit_violations;
+    if ((sol.array() < ik[si].lower().array()).any() || (sol.array() > ik[si].upper().array()).any())
+      ++limit_violations;
 
     // Baseline: the target in the arm sub-chain's base frame (computed outside the timing).
     KdlBaseline& b = base[si];

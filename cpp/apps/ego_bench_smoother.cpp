@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "smooth/smoother.hpp"
 #include "loop/smoother_limits.hpp"
+#include "smooth/smoother.hpp"
 
 using namespace egohumanoid;
 
@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
         const bool close = u01(rng) < 0.5;
         for (int j = kSmoothedBodyJoints; j < kSmoothedJoints; ++j) {
           const auto& L = cfg.joints[j];
-          in.target_position_rad[j] = close ? 0.6 * (std::abs(L.lower_rad) > std::abs(L.upper_rad) ? L.lower_rad : L.upper_rad) : 0.0;
+          in.target_position_rad[j] =
+              close ? 0.6 * (std::abs(L.lower_rad) > std::abs(L.upper_rad) ? L.lower_rad : L.upper_rad) : 0.0;
         }
       }
     }
@@ -96,9 +97,10 @@ int main(int argc, char** argv) {
       "{\"ruckig_mean_us\": %.3f, \"ruckig_p50_us\": %.3f, \"ruckig_p99_us\": %.3f, \"ruckig_max_us\": %.3f, "
       "\"cycles\": %ld, \"joints\": %d, \"recalculation_fraction\": %.4f, \"brake_interventions\": %ld, "
       "\"position_interventions\": %ld, \"velocity_interventions\": %ld, \"errors\": %ld}\n",
-      sum / static_cast<double>(us.size()), percentile(us, 0.5), percentile(us, 0.99), *std::max_element(us.begin(), us.end()),
-      cycles, kSmoothedJoints, static_cast<double>(recalc) / static_cast<double>(cycles),
-      static_cast<long>(k.brake_interventions), static_cast<long>(k.position_interventions),
-      static_cast<long>(k.velocity_interventions), static_cast<long>(k.errors));
+      sum / static_cast<double>(us.size()), percentile(us, 0.5), percentile(us, 0.99),
+      *std::max_element(us.begin(), us.end()), cycles, kSmoothedJoints,
+      static_cast<double>(recalc) / static_cast<double>(cycles), static_cast<long>(k.brake_interventions),
+      static_cast<long>(k.position_interventions), static_cast<long>(k.velocity_interventions),
+      static_cast<long>(k.errors));
   return 0;
 }

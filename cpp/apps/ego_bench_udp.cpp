@@ -97,8 +97,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ego_bench_udp: a round trip failed after %zu\n", rtt.size());
     return 1;
   }
-  std::printf("{\"udp_rtt_p50_us\": %.1f, \"udp_rtt_p99_us\": %.1f, \"udp_one_way_p50_us\": %.1f, "
-              "\"udp_one_way_p99_us\": %.1f, \"udp_round_trips\": %ld, \"udp_bytes\": %ld}\n",
-              percentile(rtt, 0.5), percentile(rtt, 0.99), percentile(rtt, 0.5) / 2, percentile(rtt, 0.99) / 2, n, bytes);
+  std::printf(
+      "{\"udp_rtt_p50_us\": %.1f, \"udp_rtt_p99_us\": %.1f, \"udp_one_way_p50_us\": %.1f, "
+      "\"udp_one_way_p99_us\": %.1f, \"udp_round_trips\": %ld, \"udp_bytes\": %ld}\n",
+      percentile(rtt, 0.5), percentile(rtt, 0.99), percentile(rtt, 0.5) / 2, percentile(rtt, 0.99) / 2, n, bytes);
   return 0;
 }

@@ -15,15 +15,15 @@
 #include <memory>
 #include <string>
 
-#include "egohumanoid/channels_generated.hpp"
 #include "cli_args.hpp"
+#include "egohumanoid/channels_generated.hpp"
+#include "egohumanoid/robot_model.hpp"
+#include "lcm_bridge/lcm_bridge.hpp"
 #include "loop/clock.hpp"
 #include "loop/control_loop.hpp"
 #include "loop/controller.hpp"
 #include "loop/controller_config.hpp"
-#include "lcm_bridge/lcm_bridge.hpp"
 #include "loop/realtime.hpp"
-#include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;
 
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   ExternalClock sim;
   Clock& clock = args.sim_clock ? static_cast<Clock&>(sim) : static_cast<Clock&>(wall);
   g_clock = &clock;
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
@@ -86,19 +86,23 @@ int main(int argc, char** argv) {
 
   const RealtimeResult mem = cfg.lock_memory ? lock_memory() : RealtimeResult{false, "not requested"};
   const bool wall_clock = !args.sim_clock;  // lock-step with a simulator: no real-time requests
-  bridge->start(wall_clock ? cfg.receive_priority : 0);  // before the loop's SCHED_FIFO: the publisher keeps the normal policy
+  bridge->start(wall_clock ? cfg.receive_priority
+                           : 0);  // before the loop's SCHED_FIFO: the publisher keeps the normal policy
   const RealtimeResult rt = request_fifo(wall_clock ? cfg.realtime_priority : 0);
   if (!rt.ok && cfg.require_realtime) {
-    std::fprintf(stderr, "ego_controller: real-time priority required (loop.require_realtime) but %s\n", rt.what.c_str());
+    std::fprintf(stderr, "ego_controller: real-time priority required (loop.require_realtime) but %s\n",
+                 rt.what.c_str());
     bridge->stop();
     return 3;
   }
   ctl->set_realtime(rt.ok);
   ctl->set_memory_locked(mem.ok);
   if (!args.quiet)
-    std::fprintf(stderr, "ego_controller: %.0f Hz, clock=%s, lcm=%s, suffix='%s', realtime: %s, receive thread: %s, memory: %s\n",
-                 cfg.rate_hz, clock_name, args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(),
-                 bridge->receive_realtime().what.c_str(), mem.what.c_str());
+    std::fprintf(
+        stderr,
+        "ego_controller: %.0f Hz, clock=%s, lcm=%s, suffix='%s', realtime: %s, receive thread: %s, memory: %s\n",
+        cfg.rate_hz, clock_name, args.lcm_url.c_str(), args.suffix.c_str(), rt.what.c_str(),
+        bridge->receive_realtime().what.c_str(), mem.what.c_str());
 
   // An external clock: until the simulator's first tick, announce readiness with a status every
   // 100 ms (wall time), so a lock-step simulator knows it can start.

@@ -18,11 +18,11 @@
 #include <cstdlib>
 #include <string>
 
+#include "cli_args.hpp"
 #include "dds_bridge/bridge.hpp"
 #include "dds_bridge/bridge_config.hpp"
-#include "cli_args.hpp"
-#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "loop/controller_config.hpp"
 
 using namespace egohumanoid;
 using namespace egohumanoid::dds;
@@ -62,7 +62,7 @@ Args parse_args(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   const Args args = parse_args(argc, argv);
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);

@@ -208,8 +208,7 @@ int ego_blender_submit(ego_blender* b, int64_t seq, int64_t t_obs_us, double ste
         case RejectReason::kStepPeriod:
           msg += " (got " + std::to_string(step_period_s) + " s, need " + std::to_string(rules.step_period_s) + " s)";
           break;
-        default:
-          break;
+        default: break;
       }
       return capi::fail(EGO_REJECTED, msg);
     }
@@ -236,7 +235,7 @@ int ego_blender_counters(const ego_blender* b, int64_t* out, int n) {
     return capi::fail(EGO_ERR_ARG, "ego_blender_counters: NULL argument or n < EGO_BLENDER_NUM_COUNTERS");
   }
   const BlenderCounters& c = b->impl.counters();
-  const int64_t head[10] = {c.received,   c.accepted,      c.rejected, c.blended, c.reanchored,
+  const int64_t head[10] = {c.received,  c.accepted,      c.rejected, c.blended, c.reanchored,
                             c.exhausted, c.skipped_steps, c.last_seq, c.last_k,  c.last_m};
   for (int i = 0; i < 10; ++i) out[i] = head[i];
   for (int i = 0; i < kNumRejectReasons; ++i) out[10 + i] = c.by_reason[i];

@@ -37,7 +37,7 @@ const char* ego_status_name(int status) {
 int ego_action_layout(int* out, int n) {
   if (out == nullptr || n < 9) return capi::fail(EGO_ERR_ARG, "ego_action_layout: need an int[9] buffer");
   namespace s = spec;
-  const int v[9] = {s::kActionDim, s::kChunkLength, s::kLeftWrist,     s::kRightWrist,    s::kLocomotion,
+  const int v[9] = {s::kActionDim, s::kChunkLength, s::kLeftWrist,     s::kRightWrist,   s::kLocomotion,
                     s::kGripper,   s::kDeltaHeight, s::kNumBodyJoints, s::kNumHandJoints};
   for (int i = 0; i < 9; ++i) out[i] = v[i];
   return EGO_OK;

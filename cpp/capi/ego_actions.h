@@ -76,11 +76,11 @@ typedef struct ego_integrator_output {
   double left_wrist[16];  /* O_T_L, row-major */
   double right_wrist[16]; /* O_T_R */
   double height_m;
-  double velocity[3];     /* vx [m/s], vy [m/s], yaw rate [rad/s] */
-  double hand_q_rad[14];  /* left 7 then right 7 */
+  double velocity[3];    /* vx [m/s], vy [m/s], yaw rate [rad/s] */
+  double hand_q_rad[14]; /* left 7 then right 7 */
   int32_t left_closed;
   int32_t right_closed;
-  int32_t left_clamped;   /* the step clamped that wrist's position to its workspace box */
+  int32_t left_clamped; /* the step clamped that wrist's position to its workspace box */
   int32_t right_clamped;
   int32_t height_clamped;
   int32_t reserved;
@@ -130,9 +130,8 @@ EGO_EXPORT int ego_integrator_step(ego_integrator* integrator, const double* act
  * left_out / right_out ((n_steps + 1) x 16 doubles) and heights into height_out (n_steps + 1,
  * may be NULL). *clamp_count (may be NULL) = steps in which any clamp fired. */
 EGO_EXPORT int ego_integrator_integrate(const ego_integrator* integrator, const double* left0_16,
-                                        const double* right0_16, double height0_m, const double* actions,
-                                        int n_steps, double* left_out, double* right_out, double* height_out,
-                                        int* clamp_count);
+                                        const double* right0_16, double height0_m, const double* actions, int n_steps,
+                                        double* left_out, double* right_out, double* height_out, int* clamp_count);
 
 #ifdef __cplusplus
 }

@@ -41,9 +41,9 @@ typedef struct ego_ik_config {
 } ego_ik_config;
 
 typedef struct ego_ik_result {
-  int32_t status;      /* EGO_OK, EGO_UNREACHABLE or EGO_ERR_ARG (same as the return value) */
-  int32_t iterations;  /* FK + Jacobian evaluations */
-  int32_t attempts;    /* 1 + random restarts */
+  int32_t status;     /* EGO_OK, EGO_UNREACHABLE or EGO_ERR_ARG (same as the return value) */
+  int32_t iterations; /* FK + Jacobian evaluations */
+  int32_t attempts;   /* 1 + random restarts */
   int32_t reserved;
   double pos_error_m;   /* |p_target - p(q_out)| [m] */
   double rot_error_rad; /* rotation angle between target and achieved [rad] */

@@ -20,8 +20,8 @@ extern "C" {
  * no point landed. *landed (may be NULL): how many points landed.
  * EGO_ERR_ARG for NULL arrays, n < 0, out_h or out_w <= 0, a non-finite or negative near_m. */
 EGO_EXPORT int ego_view_splat(const float* z, const float* g0, const float* g1, const float* g2, const float* k3,
-                              const uint32_t* rgba, const uint8_t* tag, int64_t n, float near_m, int out_h,
-                              int out_w, uint64_t* zbuf, int64_t* landed);
+                              const uint32_t* rgba, const uint8_t* tag, int64_t n, float near_m, int out_h, int out_w,
+                              uint64_t* zbuf, int64_t* landed);
 
 #ifdef __cplusplus
 }

@@ -27,13 +27,13 @@ extern "C" {
 /* Python (python/egohumanoid/native/_lib.py) mirrors this enum and checks it at load time through
  * ego_status_name; a test parses this header and compares. Keep one enumerator per line. */
 enum ego_status {
-  EGO_OK = 0,              /* success */
-  EGO_UNREACHABLE = 1,     /* IK: a normal outcome, the closest solution is returned, target not reached */
-  EGO_REJECTED = 2,        /* a chunk was rejected by a rule, a normal outcome (reason out, last error says why) */
-  EGO_ERR_ARG = -1,        /* bad argument: null pointer, wrong size, non-finite value */
-  EGO_ERR_FILE = -10,      /* a file could not be read or parsed */
-  EGO_ERR_MODEL = -11,     /* the robot model lacks something required */
-  EGO_ERR_INTERNAL = -99   /* an unexpected C++ exception, message in ego_last_error() */
+  EGO_OK = 0,            /* success */
+  EGO_UNREACHABLE = 1,   /* IK: a normal outcome, the closest solution is returned, target not reached */
+  EGO_REJECTED = 2,      /* a chunk was rejected by a rule, a normal outcome (reason out, last error says why) */
+  EGO_ERR_ARG = -1,      /* bad argument: null pointer, wrong size, non-finite value */
+  EGO_ERR_FILE = -10,    /* a file could not be read or parsed */
+  EGO_ERR_MODEL = -11,   /* the robot model lacks something required */
+  EGO_ERR_INTERNAL = -99 /* an unexpected C++ exception, message in ego_last_error() */
 };
 
 /* --- common (cpp/capi/common_capi.cpp) ---------------------------------------------------- */

@@ -32,19 +32,19 @@ bool all_finite(const double* v, int n) {
 // The fields ego_ik_config mirrors, listed once for both directions (same names; the C struct's
 // int32_t / uint64_t are IkConfig's int / uint64_t). closest_from_seed (bool vs int32) is converted
 // on its own.
-constexpr auto kIkFields = std::make_tuple(
-    std::make_pair(&IkConfig::pos_tolerance_m, &ego_ik_config::pos_tolerance_m),
-    std::make_pair(&IkConfig::rot_tolerance_rad, &ego_ik_config::rot_tolerance_rad),
-    std::make_pair(&IkConfig::pos_weight, &ego_ik_config::pos_weight),
-    std::make_pair(&IkConfig::rot_weight, &ego_ik_config::rot_weight),
-    std::make_pair(&IkConfig::max_iterations, &ego_ik_config::max_iterations),
-    std::make_pair(&IkConfig::max_attempts, &ego_ik_config::max_attempts),
-    std::make_pair(&IkConfig::attempt_iterations, &ego_ik_config::attempt_iterations),
-    std::make_pair(&IkConfig::stall_window, &ego_ik_config::stall_window),
-    std::make_pair(&IkConfig::stall_ratio, &ego_ik_config::stall_ratio),
-    std::make_pair(&IkConfig::damping_scale, &ego_ik_config::damping_scale),
-    std::make_pair(&IkConfig::damping_floor, &ego_ik_config::damping_floor),
-    std::make_pair(&IkConfig::restart_seed, &ego_ik_config::restart_seed));
+constexpr auto kIkFields =
+    std::make_tuple(std::make_pair(&IkConfig::pos_tolerance_m, &ego_ik_config::pos_tolerance_m),
+                    std::make_pair(&IkConfig::rot_tolerance_rad, &ego_ik_config::rot_tolerance_rad),
+                    std::make_pair(&IkConfig::pos_weight, &ego_ik_config::pos_weight),
+                    std::make_pair(&IkConfig::rot_weight, &ego_ik_config::rot_weight),
+                    std::make_pair(&IkConfig::max_iterations, &ego_ik_config::max_iterations),
+                    std::make_pair(&IkConfig::max_attempts, &ego_ik_config::max_attempts),
+                    std::make_pair(&IkConfig::attempt_iterations, &ego_ik_config::attempt_iterations),
+                    std::make_pair(&IkConfig::stall_window, &ego_ik_config::stall_window),
+                    std::make_pair(&IkConfig::stall_ratio, &ego_ik_config::stall_ratio),
+                    std::make_pair(&IkConfig::damping_scale, &ego_ik_config::damping_scale),
+                    std::make_pair(&IkConfig::damping_floor, &ego_ik_config::damping_floor),
+                    std::make_pair(&IkConfig::restart_seed, &ego_ik_config::restart_seed));
 
 template <class F>
 void each_ik_field(F&& f) {
@@ -91,8 +91,8 @@ int ego_robot_model_fk(ego_robot_model* model, const double* q, int n_q, double*
   return capi::guarded("ego_robot_model_fk", [&]() -> int {
     if (model == nullptr || q == nullptr) return capi::fail(EGO_ERR_ARG, "ego_robot_model_fk: model or q is NULL");
     if (n_q != kNumBodyJoints) {
-      return capi::fail(EGO_ERR_ARG, "ego_robot_model_fk: q must have 29 body joints (SDK order), got " +
-                                         std::to_string(n_q));
+      return capi::fail(EGO_ERR_ARG,
+                        "ego_robot_model_fk: q must have 29 body joints (SDK order), got " + std::to_string(n_q));
     }
     if (!all_finite(q, n_q)) return capi::fail(EGO_ERR_ARG, "ego_robot_model_fk: q has non-finite values");
     const BodyQ qv = Eigen::Map<const BodyQ>(q);
@@ -116,8 +116,8 @@ int ego_robot_model_joint_limits(const ego_robot_model* model, int group, double
                                          std::to_string(n));
     }
     if (group == EGO_JOINTS_HAND && !model->model.has_hand_joints()) {
-      return capi::fail(EGO_ERR_MODEL, "ego_robot_model_joint_limits: " + model->model.origin() +
-                                           " has no Dex3 hand joints");
+      return capi::fail(EGO_ERR_MODEL,
+                        "ego_robot_model_joint_limits: " + model->model.origin() + " has no Dex3 hand joints");
     }
     for (int i = 0; i < n; ++i) {
       const JointLimits& l = group == EGO_JOINTS_BODY ? model->model.body_limits(i) : model->model.hand_limits(i);
@@ -131,7 +131,8 @@ int ego_robot_model_joint_limits(const ego_robot_model* model, int group, double
 }
 
 int ego_robot_model_has_hand_joints(const ego_robot_model* model, int* out) {
-  if (model == nullptr || out == nullptr) return capi::fail(EGO_ERR_ARG, "ego_robot_model_has_hand_joints: NULL argument");
+  if (model == nullptr || out == nullptr)
+    return capi::fail(EGO_ERR_ARG, "ego_robot_model_has_hand_joints: NULL argument");
   *out = model->model.has_hand_joints() ? 1 : 0;
   return EGO_OK;
 }
@@ -141,8 +142,8 @@ int ego_joint_name(int group, int index, const char** out) {
   const int n = group == EGO_JOINTS_BODY ? kNumBodyJoints : group == EGO_JOINTS_HAND ? kNumHandJoints : -1;
   if (n < 0) return capi::fail(EGO_ERR_ARG, "ego_joint_name: group must be 0 (body) or 1 (hands)");
   if (index < 0 || index >= n) {
-    return capi::fail(EGO_ERR_ARG, "ego_joint_name: index " + std::to_string(index) + " not in [0, " +
-                                       std::to_string(n) + ")");
+    return capi::fail(EGO_ERR_ARG,
+                      "ego_joint_name: index " + std::to_string(index) + " not in [0, " + std::to_string(n) + ")");
   }
   const auto u = static_cast<std::size_t>(index);
   *out = (group == EGO_JOINTS_BODY ? kBodyJointNames[u] : kHandJointNames[u]).data();
@@ -157,7 +158,8 @@ int ego_ik_config_default(ego_ik_config* out) {
 
 int ego_robot_model_set_ik_config(ego_robot_model* model, const ego_ik_config* config) {
   return capi::guarded("ego_robot_model_set_ik_config", [&]() -> int {
-    if (model == nullptr || config == nullptr) return capi::fail(EGO_ERR_ARG, "ego_robot_model_set_ik_config: NULL argument");
+    if (model == nullptr || config == nullptr)
+      return capi::fail(EGO_ERR_ARG, "ego_robot_model_set_ik_config: NULL argument");
     if (config->closest_from_seed != 0 && config->closest_from_seed != 1) {
       return capi::fail(EGO_ERR_ARG, "ego_robot_model_set_ik_config: closest_from_seed must be 0 or 1");
     }
@@ -173,7 +175,8 @@ int ego_robot_model_set_ik_config(ego_robot_model* model, const ego_ik_config* c
 }
 
 int ego_robot_model_get_ik_config(const ego_robot_model* model, ego_ik_config* out) {
-  if (model == nullptr || out == nullptr) return capi::fail(EGO_ERR_ARG, "ego_robot_model_get_ik_config: NULL argument");
+  if (model == nullptr || out == nullptr)
+    return capi::fail(EGO_ERR_ARG, "ego_robot_model_get_ik_config: NULL argument");
   *out = to_c(model->ik[0].config());
   return EGO_OK;
 }
@@ -185,8 +188,8 @@ int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* targe
       return capi::fail(EGO_ERR_ARG, "ego_robot_model_arm_ik: model, target or q_out is NULL");
     }
     if (side != EGO_SIDE_LEFT && side != EGO_SIDE_RIGHT) {
-      return capi::fail(EGO_ERR_ARG, "ego_robot_model_arm_ik: side must be 0 (left) or 1 (right), got " +
-                                         std::to_string(side));
+      return capi::fail(EGO_ERR_ARG,
+                        "ego_robot_model_arm_ik: side must be 0 (left) or 1 (right), got " + std::to_string(side));
     }
     if (!all_finite(target16, 16) || (seed7 != nullptr && !all_finite(seed7, 7)) ||
         (waist3 != nullptr && !all_finite(waist3, 3))) {
@@ -199,8 +202,9 @@ int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* targe
     const Eigen::Isometry3d T = se3::from_row_major(target16);
     const double ortho = (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm();
     if (ortho > 1e-6 || T.linear().determinant() < 0) {
-      return capi::fail(EGO_ERR_ARG, "ego_robot_model_arm_ik: target's rotation is not a rotation matrix (|R^T R - I| = " +
-                                         std::to_string(ortho) + ")");
+      return capi::fail(EGO_ERR_ARG,
+                        "ego_robot_model_arm_ik: target's rotation is not a rotation matrix (|R^T R - I| = " +
+                            std::to_string(ortho) + ")");
     }
     ArmIk& ik = model->ik[side];
     const ArmQ seed = seed7 != nullptr ? ArmQ(Eigen::Map<const ArmQ>(seed7)) : ik.mid_range();
@@ -208,7 +212,7 @@ int ego_robot_model_arm_ik(ego_robot_model* model, int side, const double* targe
     ArmQ q;
     const IkResult r = ik.solve(T, seed, waist, q);
     for (int i = 0; i < spec::kArmDof; ++i) q_out7[i] = q(i);
-    const int status = r.status == IkStatus::kConverged    ? EGO_OK
+    const int status = r.status == IkStatus::kConverged     ? EGO_OK
                        : r.status == IkStatus::kUnreachable ? EGO_UNREACHABLE
                                                             : EGO_ERR_ARG;
     if (result != nullptr) {

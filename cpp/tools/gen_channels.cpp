@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
     const YAML::Node ch = root["channels"];
     if (!ch || !ch.IsMap() || ch.size() == 0) throw std::runtime_error("'channels' must be a non-empty map");
     if (!plain(url)) throw std::runtime_error("lcm_url must be printable, without quotes or backslashes");
-    h << "#pragma once\n// Generated from config/channels.yaml by cpp/tools/gen_channels.cpp at build time. Do not edit.\n\n"
+    h << "#pragma once\n// Generated from config/channels.yaml by cpp/tools/gen_channels.cpp at build time. Do not "
+         "edit.\n\n"
       << "#include <string_view>\n\nnamespace egohumanoid::channels {\n\n"
       << "inline constexpr std::string_view kLcmUrl = \"" << url << "\";\n\n";
     std::ostringstream all;
@@ -62,7 +63,8 @@ int main(int argc, char** argv) {
       all << "    {\"" << key << "\", \"" << name << "\", \"" << type << "\"},\n";
     }
     h << "\nstruct Channel {\n  std::string_view key, name, type;\n};\n"
-      << "inline constexpr Channel kAll[] = {\n" << all.str() << "};\n\n}  // namespace egohumanoid::channels\n";
+      << "inline constexpr Channel kAll[] = {\n"
+      << all.str() << "};\n\n}  // namespace egohumanoid::channels\n";
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ego_gen_channels: %s: %s\n", in.c_str(), e.what());
     return 1;

@@ -20,13 +20,13 @@ inline bool in_ci() {
 }  // namespace egohumanoid::test
 
 // Skip the test (outside CI) or fail it (CI=true) when `cond` is false; `msg` says what is missing.
-#define EGO_REQUIRE_OR_SKIP(cond, msg)                                  \
-  do {                                                                  \
-    if (!(cond)) {                                                      \
-      if (::egohumanoid::test::in_ci()) {                               \
+#define EGO_REQUIRE_OR_SKIP(cond, msg)                                    \
+  do {                                                                    \
+    if (!(cond)) {                                                        \
+      if (::egohumanoid::test::in_ci()) {                                 \
         GTEST_FAIL() << "CI=true: a missing prerequisite fails: " << msg; \
-      } else {                                                          \
-        GTEST_SKIP() << msg;                                            \
-      }                                                                 \
-    }                                                                   \
+      } else {                                                            \
+        GTEST_SKIP() << msg;                                              \
+      }                                                                   \
+    }                                                                     \
   } while (0)

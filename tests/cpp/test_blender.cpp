@@ -28,9 +28,7 @@ struct TestChunk {
   int64_t seq = 0;
   int64_t t_obs = 0;
   float* row(int i) { return a.data() + static_cast<size_t>(i) * D; }
-  ChunkView view(int steps = N, int dim = D) const {
-    return {seq, t_obs, 0.05, steps, dim, a.data()};
-  }
+  ChunkView view(int steps = N, int dim = D) const { return {seq, t_obs, 0.05, steps, dim, a.data()}; }
 };
 
 float cont_value(int tag, int step, int dim) { return 0.001f * static_cast<float>(tag) + 1e-4f * step + 1e-5f * dim; }
@@ -187,7 +185,7 @@ TEST(Blender, BlendOverlapContinuousLinearDiscreteSwitched) {
       }
     }
   }
-  expect_row(b.plan_row(0), A.row(4));      // w_old(0) = 1: the current step is unchanged
+  expect_row(b.plan_row(0), A.row(4));  // w_old(0) = 1: the current step is unchanged
   expect_row(b.plan_row(m - 1), B.row(2 + m - 1));
   EXPECT_EQ(b.plan_row(4)[s::kLocomotion], 1.0f);   // i = 4 < 4.5: old bins
   EXPECT_EQ(b.plan_row(5)[s::kLocomotion], -1.0f);  // i = 5: new bins

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "egohumanoid/channels_generated.hpp"
-#include "loop/controller_config.hpp"
 #include "lcm_bridge/lcm_bridge.hpp"
+#include "loop/controller_config.hpp"
 
 using namespace egohumanoid;
 

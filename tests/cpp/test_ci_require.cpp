@@ -1,7 +1,7 @@
 // The CI rule of the C++ tests (ci_require.hpp): CI=true turns a missing prerequisite into a failure;
 // outside CI it is a skip.
-#include <gtest/gtest.h>
 #include <gtest/gtest-spi.h>
+#include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <string>

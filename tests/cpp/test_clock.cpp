@@ -46,9 +46,7 @@ TEST(ExternalClock, StartsUnsetNeverGoesBackwardsAndWakesItsWaiter) {
   EXPECT_TRUE(c.set(1000)) << "the same time again is fine";
   EXPECT_TRUE(c.wait_until(1000));
   std::atomic<int> phase{0};
-  std::thread waiter([&] {
-    phase = c.wait_until(5000) ? 1 : -1;
-  });
+  std::thread waiter([&] { phase = c.wait_until(5000) ? 1 : -1; });
   c.set(3000);
   std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(phase.load(), 0) << "woke before its deadline";

@@ -9,9 +9,9 @@
 #include <thread>
 
 #include "alloc_counter.hpp"
+#include "egohumanoid/robot_model.hpp"
 #include "loop/control_loop.hpp"
 #include "loop/controller_config.hpp"
-#include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 
 using namespace egohumanoid;

@@ -6,9 +6,9 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "egohumanoid/robot_model.hpp"
 #include "loop/controller.hpp"
 #include "loop/controller_config.hpp"
-#include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 
 using namespace egohumanoid;
@@ -35,7 +35,9 @@ RobotState standing(int64_t t) {
 }
 
 // Action `step` of a chunk (spec::kActionDim floats).
-float* row(ChunkMessage& c, int step) { return c.actions.data() + static_cast<std::ptrdiff_t>(step) * spec::kActionDim; }
+float* row(ChunkMessage& c, int step) {
+  return c.actions.data() + static_cast<std::ptrdiff_t>(step) * spec::kActionDim;
+}
 
 // Every step: the left wrist moves `left_dx` along its x, the vx bin is `vx_bin`.
 ChunkMessage chunk(int64_t seq, int64_t t_obs, float left_dx = 0.0f, float vx_bin = 0.0f) {
@@ -65,10 +67,8 @@ struct Rig {
   explicit Rig(const ControllerConfig& c) : cfg(c), ctl(cfg, model()) {}
   // Advance n cycles; the "robot" reports the commanded posture back (perfect tracking).
   void run(int n, bool feed_state = true) {
-    if (feed_state)
-      run_with(n, [](RobotState&, int) {});
-    else
-      run_with(n, {});
+    if (feed_state) run_with(n, [](RobotState&, int) {});
+    else run_with(n, {});
   }
   // The same with cycle i's state changed by edit(state, i) before it is fed (no state when empty).
   void run_with(int n, const std::function<void(RobotState&, int)>& edit) {
@@ -107,7 +107,7 @@ TEST(Controller, IdleHoldsMeasuredPostureThenRunsOnChunk) {
   r.run(5);
   EXPECT_EQ(r.ctl.mode(), Mode::kIdle);
   EXPECT_NEAR(r.jc.q[18], 0.3, 1e-9);  // left elbow held where measured
-  EXPECT_EQ(r.jc.kp[0], 0.0);           // legs belong to the locomotion controller
+  EXPECT_EQ(r.jc.kp[0], 0.0);          // legs belong to the locomotion controller
   r.ctl.on_chunk(chunk(1, r.t), r.t);
   r.run(1);
   EXPECT_EQ(r.ctl.mode(), Mode::kRunning);
@@ -116,9 +116,9 @@ TEST(Controller, IdleHoldsMeasuredPostureThenRunsOnChunk) {
 TEST(Controller, HoldWithoutFreshChunkZeroesVelocityAndResumes) {
   Rig r;
   r.run(2);
-  r.ctl.on_chunk(chunk(1, r.t, 0.0f, 1.0f), r.t);  // walk forward
+  r.ctl.on_chunk(chunk(1, r.t, 0.0f, 1.0f), r.t);                             // walk forward
   const int timeout_cycles = static_cast<int>(r.cfg.chunk_timeout_ms / 2.0);  // 2 ms cycles
-  r.run(timeout_cycles);                           // up to the chunk timeout
+  r.run(timeout_cycles);                                                      // up to the chunk timeout
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   EXPECT_GT(r.lc.vx, 0.0);
   r.run(2);  // past the timeout
@@ -241,7 +241,8 @@ TEST(Controller, CommandsStayWithinJointLimitsUnderRandomChunks) {
   for (int k = 0; k < n_chunks; ++k) {
     ChunkMessage c = chunk(k + 1, r.t);
     for (int i = 0; i < spec::kChunkLength; ++i) {
-      for (int d = 0; d < 2 * spec::kWristSize; ++d) row(c, i)[d] = (d % 6 < 3 ? 0.025f : 0.18f) * u(rng);  // both wrists
+      for (int d = 0; d < 2 * spec::kWristSize; ++d)
+        row(c, i)[d] = (d % 6 < 3 ? 0.025f : 0.18f) * u(rng);  // both wrists
       row(c, i)[spec::kGripper] = u(rng) > 0 ? 1.f : 0.f;
     }
     r.ctl.on_chunk(c, r.t);
@@ -252,7 +253,8 @@ TEST(Controller, CommandsStayWithinJointLimitsUnderRandomChunks) {
         const double q = r.jc.q[static_cast<size_t>(sdk)];
         ASSERT_GE(q, L.lower_rad - 1e-9) << "joint " << sdk;
         ASSERT_LE(q, L.upper_rad + 1e-9) << "joint " << sdk;
-        ASSERT_LE(std::abs(r.jc.dq[static_cast<size_t>(sdk)]), std::min(3.0, L.velocity_rad_s) + 1e-6) << "joint " << sdk;
+        ASSERT_LE(std::abs(r.jc.dq[static_cast<size_t>(sdk)]), std::min(3.0, L.velocity_rad_s) + 1e-6)
+            << "joint " << sdk;
         ASSERT_LE(std::abs(q - prev[static_cast<size_t>(sdk)]), 3.0 * 0.002 + 1e-6) << "joint " << sdk;
       }
       prev = r.jc.q;

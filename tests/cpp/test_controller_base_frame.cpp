@@ -6,9 +6,9 @@
 #include <cmath>
 
 #include "egohumanoid/base_frame.hpp"
+#include "egohumanoid/robot_model.hpp"
 #include "loop/controller.hpp"
 #include "loop/controller_config.hpp"
-#include "egohumanoid/robot_model.hpp"
 #include "test_chunks.hpp"
 
 using namespace egohumanoid;
@@ -74,8 +74,7 @@ TEST(ControllerBaseFrame, HandsHoldTheirBasePoseWhenThePelvisPitches) {
   r.run(1000);         // 2 s: new IK targets at 20 Hz, smoothed to convergence
   ASSERT_EQ(r.ctl.mode(), Mode::kRunning);
   const FkResult after = r.fk();
-  const Eigen::Matrix3d B_R_P =
-      base_frame::base_R_pelvis(Eigen::Quaterniond(std::cos(0.06), 0, std::sin(0.06), 0));
+  const Eigen::Matrix3d B_R_P = base_frame::base_R_pelvis(Eigen::Quaterniond(std::cos(0.06), 0, std::sin(0.06), 0));
   for (const auto& [b, a] : {std::pair{before.left_ee, after.left_ee}, std::pair{before.right_ee, after.right_ee}}) {
     // In the base frame the hand did not move (IK tolerance, smoothing converged) ...
     const Eigen::Isometry3d a_B = base_frame::pelvis_to_base(a, B_R_P);

@@ -16,8 +16,8 @@
 
 #include <gtest/gtest.h>
 
-#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "loop/controller_config.hpp"
 
 using namespace egohumanoid;
 
@@ -30,7 +30,8 @@ const RobotModel& model() {
 
 ControllerConfig distinct_gains() {  // every gain a different number, so a mix-up shows
   ControllerConfig c;
-  c.waist_kp = 201, c.waist_kd = 5.1, c.arm_kp = 81, c.arm_kd = 3.1, c.hand_kp = 5.5, c.hand_kd = 0.25, c.estop_kd = 2.9;
+  c.waist_kp = 201, c.waist_kd = 5.1, c.arm_kp = 81, c.arm_kd = 3.1, c.hand_kp = 5.5, c.hand_kd = 0.25,
+  c.estop_kd = 2.9;
   return c;
 }
 

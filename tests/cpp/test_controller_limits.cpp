@@ -12,9 +12,9 @@
 #include <random>
 #include <sstream>
 
+#include "egohumanoid/robot_model.hpp"
 #include "loop/controller.hpp"
 #include "loop/controller_config.hpp"
-#include "egohumanoid/robot_model.hpp"
 
 using namespace egohumanoid;
 
@@ -65,7 +65,8 @@ struct Checker {
       const double q = jc.q[u], dq = jc.dq[u];
       if (!std::isfinite(q) || !std::isfinite(dq) || !std::isfinite(jc.kp[u]) || !std::isfinite(jc.kd[u]))
         err << "body " << sdk << " non-finite; ";
-      if (q < L.lower_rad || q > L.upper_rad) err << "body " << sdk << " q " << q << " outside [" << L.lower_rad << ", " << L.upper_rad << "]; ";
+      if (q < L.lower_rad || q > L.upper_rad)
+        err << "body " << sdk << " q " << q << " outside [" << L.lower_rad << ", " << L.upper_rad << "]; ";
       if (sdk >= spec::kWaistFirst) {
         const double vm = vmax_body(sdk);
         if (std::abs(dq) > vm * (1 + 1e-9)) err << "body " << sdk << " dq " << dq << " > " << vm << "; ";
@@ -79,7 +80,8 @@ struct Checker {
       const JointLimits& L = model().hand_limits(h);
       const double q = jc.hand_q[u];
       if (!std::isfinite(q)) err << "hand " << h << " non-finite; ";
-      if (q < L.lower_rad || q > L.upper_rad) err << "hand " << h << " q " << q << " outside [" << L.lower_rad << ", " << L.upper_rad << "]; ";
+      if (q < L.lower_rad || q > L.upper_rad)
+        err << "hand " << h << " q " << q << " outside [" << L.lower_rad << ", " << L.upper_rad << "]; ";
       const double vm = vmax_hand(h);
       const double ref = reanchored ? meas->hand_q[u] : prev.hand_q[u];
       if ((have_prev || reanchored) && std::abs(q - ref) > vm * dt * (1 + 1e-6) + 1e-12)
@@ -153,7 +155,7 @@ SessionStats run_session(const ControllerConfig& cfg, uint32_t seed, double seco
       ChunkMessage c;
       c.seq = ++seq;
       const double r = u01(rng);
-      const int64_t age = r < 0.05 ? static_cast<int64_t>(cfg.max_age_ms * 1000) + 1000  // rejected: too old
+      const int64_t age = r < 0.05   ? static_cast<int64_t>(cfg.max_age_ms * 1000) + 1000          // rejected: too old
                           : r < 0.10 ? -static_cast<int64_t>(u01(rng) * cfg.max_future_ms * 1000)  // a little ahead
                                      : static_cast<int64_t>(u01(rng) * u01(rng) * cfg.max_age_ms * 1000);
       c.obs_timestamp_us = t - age;
@@ -243,7 +245,8 @@ double seconds_per_session() {
 
 TEST(ControllerLimits, AdversarialChunkStreamsNeverExceedJointLimits) {
   ControllerConfig cfg;
-  for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
+  for (uint32_t seed : {1u, 2u, 3u, 4u, 5u, 6u})
+    expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
 }
 
 TEST(ControllerLimits, WideWorkspaceUnreachableTargetsNeverExceedJointLimits) {
@@ -254,7 +257,8 @@ TEST(ControllerLimits, WideWorkspaceUnreachableTargetsNeverExceedJointLimits) {
   cfg.right_min_m = {-2, -2, -2};
   cfg.right_max_m = {2, 2, 2};
   cfg.ik_anti_windup = false;
-  for (uint32_t seed : {11u, 12u, 13u, 14u}) expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
+  for (uint32_t seed : {11u, 12u, 13u, 14u})
+    expect_exercised(run_session(cfg, seed, seconds_per_session()), seconds_per_session(), seed);
 }
 
 TEST(ControllerLimits, LegCommandsStayWithinLimitsWhenTheMeasuredLegIsBeyondThem) {

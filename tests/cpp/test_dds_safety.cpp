@@ -94,11 +94,11 @@ TEST(DdsSafety, RampOutTakesTheConfiguredTimeHoldsTargetsThenStopsHands) {
   Outputs o;
   int n = 0;
   while (r.core.phase() == Phase::kRampOut) {
-    std::string why;                       // commands after the stop move nothing and publish nothing
+    std::string why;  // commands after the stop move nothing and publish nothing
     ASSERT_TRUE(r.core.on_joint_command(command(1.5), r.t, why));
     EXPECT_FALSE(r.core.step(r.t, true).publish_body);
     o = r.cycle(1.5, standing(), false);
-    EXPECT_FALSE(o.loco_active);           // locomotion zero at once
+    EXPECT_FALSE(o.loco_active);  // locomotion zero at once
     EXPECT_NEAR(o.q[20], held.q[20], 1e-12);
     ++n;
   }
@@ -127,10 +127,22 @@ TEST(DdsSafety, EachGuardTrips) {
   };
   const Case cases[] = {
       {"joint velocity", [](Measured& m) { m.dq[17] = 11.0; }},
-      {"motor temperature", [](Measured& m) { m.temp[25] = {86, 60}; }},
-      {"motor temperature", [](Measured& m) { m.temp[2] = {50, 121}; }},
-      {"IMU tilt", [](Measured& m) { m.quat = {std::cos(0.55), std::sin(0.55), 0, 0}; }},  // 1.1 rad roll
-      {"IMU gyro", [](Measured& m) { m.gyro = {0, 6.5, 0}; }},
+      {"motor temperature",
+       [](Measured& m) {
+         m.temp[25] = {86, 60};
+       }},
+      {"motor temperature",
+       [](Measured& m) {
+         m.temp[2] = {50, 121};
+       }},
+      {"IMU tilt",
+       [](Measured& m) {
+         m.quat = {std::cos(0.55), std::sin(0.55), 0, 0};
+       }},  // 1.1 rad roll
+      {"IMU gyro",
+       [](Measured& m) {
+         m.gyro = {0, 6.5, 0};
+       }},
   };
   for (const auto& c : cases) {
     Rig r;

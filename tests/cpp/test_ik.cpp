@@ -43,7 +43,8 @@ double rot_angle(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 class ArmIkTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf), kG1Urdf << " missing: generate it (egohumanoid model generate)");
+    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf),
+                        kG1Urdf << " missing: generate it (egohumanoid model generate)");
     model_ = std::make_unique<RobotModel>(RobotModel::from_urdf_file(kG1Urdf));
   }
   ArmQ random_arm(const ArmIk& ik) {
@@ -211,8 +212,8 @@ TEST_F(ArmIkTest, UnreachableTargetIsFlaggedWithTheClosestSolution) {
     double best_random = 1e9;
     for (int t = 0; t < 5000; ++t) {
       const Eigen::Isometry3d T = ik.fk(random_arm(ik), w);
-      const double e2 = std::pow(wp * (T.translation() - target.translation()).norm(), 2) +
-                        std::pow(wr * rot_angle(T, target), 2);
+      const double e2 =
+          std::pow(wp * (T.translation() - target.translation()).norm(), 2) + std::pow(wr * rot_angle(T, target), 2);
       best_random = std::min(best_random, std::sqrt(e2));
     }
     EXPECT_LE(r.residual, best_random + 1e-6);

@@ -44,7 +44,9 @@ IntegratorConfig unbounded() {
   return c;
 }
 
-double pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) { return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff(); }
+double pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff();
+}
 }  // namespace
 
 TEST(Integrator, RoundTripOfDeltasReproducesPoses) {
@@ -53,7 +55,8 @@ TEST(Integrator, RoundTripOfDeltasReproducesPoses) {
   const int sequences = env ? std::atoi(env) : 20;
   for (int seq = 0; seq < sequences; ++seq) {
     // A smooth-ish random sequence: small random steps in the wrist frame.
-    std::vector<Eigen::Isometry3d> L{random_pose(rng, {0.3, 0.2, 0.1}, 0.05)}, R{random_pose(rng, {0.3, -0.2, 0.1}, 0.05)};
+    std::vector<Eigen::Isometry3d> L{random_pose(rng, {0.3, 0.2, 0.1}, 0.05)},
+        R{random_pose(rng, {0.3, -0.2, 0.1}, 0.05)};
     std::normal_distribution<double> n(0.0, 1.0);
     for (int t = 0; t < 100; ++t) {
       se3::Vec6 dl, dr;
@@ -90,8 +93,8 @@ TEST(Integrator, DeltaIsInTheWristFrame) {
   T.translation() = Eigen::Vector3d(0.3, 0.2, 0.1);
   integ.reset(T, T, 0.7);
   Action a{};
-  a[s::kLeftWrist + 0] = 0.01;   // +1 cm along the wrist's x
-  a[s::kLeftWrist + 5] = 0.1;    // rotate 0.1 rad about the wrist's z
+  a[s::kLeftWrist + 0] = 0.01;  // +1 cm along the wrist's x
+  a[s::kLeftWrist + 5] = 0.1;   // rotate 0.1 rad about the wrist's z
   IntegratorOutput o;
   integ.step(a.data(), o);
   EXPECT_NEAR((o.left_wrist.translation() - Eigen::Vector3d(0.3, 0.21, 0.1)).norm(), 0.0, 1e-12);

@@ -32,8 +32,8 @@ struct SyntheticUrdf {
              const std::string& axis, const std::string& type = "revolute",
              const std::string& limit = "<limit lower=\"-1\" upper=\"1.5\" effort=\"20\" velocity=\"10\"/>") {
     link(child);
-    joints_xml += "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent +
-                  "\"/><child link=\"" + child + "\"/><origin xyz=\"" + xyz + "\" rpy=\"0.1 -0.2 0.3\"/>";
+    joints_xml += "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" +
+                  child + "\"/><origin xyz=\"" + xyz + "\" rpy=\"0.1 -0.2 0.3\"/>";
     if (type != "fixed") joints_xml += "<axis xyz=\"" + axis + "\"/>" + limit;
     joints_xml += "</joint>\n";
   }
@@ -57,7 +57,8 @@ SyntheticUrdf synthetic(bool with_hands = false) {
   u.joint("waist_roll_joint", "waist_yaw_link", "waist_roll_link", "0 0 0.03", "1 0 0");
   u.joint("waist_pitch_joint", "waist_roll_link", "torso_link", "0 0 0.02", "0 1 0");
   for (const std::string s : {"left", "right"}) {
-    const char* arm[7] = {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll", "wrist_pitch", "wrist_yaw"};
+    const char* arm[7] = {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow",
+                          "wrist_roll",     "wrist_pitch",   "wrist_yaw"};
     std::string parent = "torso_link";
     for (int i = 0; i < 7; ++i) {
       const std::string l = s + "_" + arm[i] + "_link";
@@ -97,7 +98,8 @@ ModelError::Kind load_error_kind(const std::string& xml, std::string* msg) {
 BodyQ random_q(const RobotModel& m, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(0, 1);
   BodyQ q;
-  for (int i = 0; i < kNumBodyJoints; ++i) q(i) = m.body_limits(i).lower_rad + u(rng) * (m.body_limits(i).upper_rad - m.body_limits(i).lower_rad);
+  for (int i = 0; i < kNumBodyJoints; ++i)
+    q(i) = m.body_limits(i).lower_rad + u(rng) * (m.body_limits(i).upper_rad - m.body_limits(i).lower_rad);
   return q;
 }
 
@@ -211,7 +213,8 @@ TEST(RobotModelErrors, MissingPartsAreKindModelWithAClearMessage) {
   EXPECT_EQ(load_error_kind(xml, &msg), ModelError::Kind::kModel) << msg;
   EXPECT_NE(msg.find("left_ee_link"), std::string::npos) << msg;
   // A body joint without limits (continuous).
-  xml = replace_once(good, "name=\"left_elbow_joint\" type=\"revolute\"", "name=\"left_elbow_joint\" type=\"continuous\"");
+  xml = replace_once(good, "name=\"left_elbow_joint\" type=\"revolute\"",
+                     "name=\"left_elbow_joint\" type=\"continuous\"");
   EXPECT_EQ(load_error_kind(xml, &msg), ModelError::Kind::kModel) << msg;
   EXPECT_NE(msg.find("left_elbow_joint"), std::string::npos) << msg;
   // A renamed body joint.
@@ -219,7 +222,8 @@ TEST(RobotModelErrors, MissingPartsAreKindModelWithAClearMessage) {
   EXPECT_EQ(load_error_kind(xml, &msg), ModelError::Kind::kModel) << msg;
   EXPECT_NE(msg.find("waist_roll_joint"), std::string::npos) << msg;
   // A prismatic joint on an arm chain.
-  xml = replace_once(good, "name=\"right_elbow_joint\" type=\"revolute\"", "name=\"right_elbow_joint\" type=\"prismatic\"");
+  xml = replace_once(good, "name=\"right_elbow_joint\" type=\"revolute\"",
+                     "name=\"right_elbow_joint\" type=\"prismatic\"");
   EXPECT_EQ(load_error_kind(xml, &msg), ModelError::Kind::kModel) << msg;
   // Only some hand joints.
   SyntheticUrdf u = synthetic();
@@ -234,7 +238,8 @@ TEST(RobotModelErrors, MissingPartsAreKindModelWithAClearMessage) {
 class G1Model : public ::testing::Test {
  protected:
   void SetUp() override {
-    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf), kG1Urdf << " missing: generate it (egohumanoid model generate)");
+    EGO_REQUIRE_OR_SKIP(std::filesystem::exists(kG1Urdf),
+                        kG1Urdf << " missing: generate it (egohumanoid model generate)");
   }
 };
 
@@ -259,7 +264,8 @@ TEST_F(G1Model, KdlFkEqualsCompactChainsAndIsPlausible) {
     const BodyQ q = random_q(m, rng);
     const FkResult r = m.fk(q);
     EXPECT_LT(pose_diff(r.left_ee, compact_fk(m.arm_chain(Side::kLeft), m.arm_chain_indices(Side::kLeft), q)), 1e-12);
-    EXPECT_LT(pose_diff(r.right_ee, compact_fk(m.arm_chain(Side::kRight), m.arm_chain_indices(Side::kRight), q)), 1e-12);
+    EXPECT_LT(pose_diff(r.right_ee, compact_fk(m.arm_chain(Side::kRight), m.arm_chain_indices(Side::kRight), q)),
+              1e-12);
     double qh[SerialChain::kMaxJoints];
     for (int i = 0; i < m.head_chain_num_joints(); ++i) qh[i] = q(m.head_chain_index(i));
     EXPECT_LT(pose_diff(r.head_camera, m.head_chain().pose(qh)), 1e-12);

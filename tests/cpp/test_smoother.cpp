@@ -9,8 +9,8 @@
 #include <new>
 #include <random>
 
-#include "smooth/smoother.hpp"
 #include "loop/smoother_limits.hpp"
+#include "smooth/smoother.hpp"
 
 #include "alloc_counter.hpp"
 
@@ -145,10 +145,11 @@ TEST(JointSmoother, RandomStreamsStayWithinLimits) {
   RecordProperty("worst_acc_ratio", std::to_string(worst_acc));
   RecordProperty("worst_jerk_ratio", std::to_string(worst_jerk));
   RecordProperty("interventions", std::to_string(interventions));
-  std::printf("streams %d: worst |a|/a_max %.4f, worst |jerk|/j_max %.4f, last-resort clamps %ld, stop-guard brakes %ld, "
-              "sync fallbacks %ld\n",
-              streams, worst_acc, worst_jerk, static_cast<long>(interventions), static_cast<long>(brakes),
-              static_cast<long>(sm.counters().sync_fallbacks));
+  std::printf(
+      "streams %d: worst |a|/a_max %.4f, worst |jerk|/j_max %.4f, last-resort clamps %ld, stop-guard brakes %ld, "
+      "sync fallbacks %ld\n",
+      streams, worst_acc, worst_jerk, static_cast<long>(interventions), static_cast<long>(brakes),
+      static_cast<long>(sm.counters().sync_fallbacks));
   EXPECT_EQ(interventions, 0) << "the stop guard should keep every state stoppable";
   EXPECT_LE(worst_acc, 1.0 + 1e-6);
   EXPECT_LE(worst_jerk, 1.0 + 1e-3);
@@ -355,7 +356,8 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
       }
       ASSERT_GE(out.height_m, c.height_min_m);
       ASSERT_LE(out.height_m, c.height_max_m);
-      ASSERT_LE(std::abs(out.height_m - prev.height_m) / kDt, c.height_max_velocity_m_s * (1 + 1e-6) + (have ? 0 : 1e9));
+      ASSERT_LE(std::abs(out.height_m - prev.height_m) / kDt,
+                c.height_max_velocity_m_s * (1 + 1e-6) + (have ? 0 : 1e9));
       prev = out;
       have = true;
     }

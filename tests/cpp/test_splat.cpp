@@ -83,12 +83,12 @@ TEST(Splat, NearestPointWinsAPixelInEitherOrder) {
 
 TEST(Splat, InvalidBehindOrOutsidePointsAreDropped) {
   Points p;
-  p.add(1.0f, 1.0f, 0.0f, 1u);                                      // invalid depth
-  p.add(1.0f, 1.0f, std::numeric_limits<float>::quiet_NaN(), 2u);   // NaN depth
-  p.add(1.0f, 1.0f, 0.01f, 3u);                                     // nearer than near_m
-  p.add(-0.6f, 1.0f, 1.0f, 4u);                                     // left of the image
-  p.add(1.0f, 3.5f, 1.0f, 5u);                                      // below it
-  p.add(1e12f, 1.0f, 1.0f, 6u);                                     // beyond int32
+  p.add(1.0f, 1.0f, 0.0f, 1u);                                     // invalid depth
+  p.add(1.0f, 1.0f, std::numeric_limits<float>::quiet_NaN(), 2u);  // NaN depth
+  p.add(1.0f, 1.0f, 0.01f, 3u);                                    // nearer than near_m
+  p.add(-0.6f, 1.0f, 1.0f, 4u);                                    // left of the image
+  p.add(1.0f, 3.5f, 1.0f, 5u);                                     // below it
+  p.add(1e12f, 1.0f, 1.0f, 6u);                                    // beyond int32
   std::vector<std::uint64_t> zbuf(3 * 3);
   EXPECT_EQ(splat_zbuffer(p.input(3, 3), zbuf.data()), 0u);
   for (auto k : zbuf) EXPECT_EQ(k, kEmptyKey);

@@ -51,7 +51,8 @@ TEST(YamlSchema, SetsTheKeysItIsGivenAndKeepsTheRest) {
 
 TEST(YamlSchema, UnknownNamesGetTheClosestKnownOne) {
   EXPECT_EQ(error_of("gaurds: {}"), "test.yaml: unknown section 'gaurds' (did you mean 'guards'?)");
-  EXPECT_EQ(error_of("guards: {max_tilt: 1}"), "test.yaml: unknown key 'guards.max_tilt' (did you mean 'guards.max_tilt_rad'?)");
+  EXPECT_EQ(error_of("guards: {max_tilt: 1}"),
+            "test.yaml: unknown key 'guards.max_tilt' (did you mean 'guards.max_tilt_rad'?)");
   EXPECT_EQ(error_of("guards: {zzzzzzzzzz: 1}"),
             "test.yaml: unknown key 'guards.zzzzzzzzzz' (known: guards.count, guards.max_tilt_rad)");
   EXPECT_EQ(error_of("guards: {old_key: 1}"), "test.yaml: guards.old_key is gone: use count");

@@ -47,31 +47,31 @@ struct BlenderConfig {
 // Result of one submit().
 struct SubmitResult {
   RejectReason reason = RejectReason::kNone;  // kNone: accepted
-  int64_t k = 0;           // actions dropped for latency (accepted chunks only)
-  int m = 0;               // blend length actually used (0 or 1: the new chunk taken as is)
-  int64_t first_step = 0;  // grid step of the new plan's first action (= s_now)
+  int64_t k = 0;                              // actions dropped for latency (accepted chunks only)
+  int m = 0;                                  // blend length actually used (0 or 1: the new chunk taken as is)
+  int64_t first_step = 0;                     // grid step of the new plan's first action (= s_now)
   bool accepted() const { return reason == RejectReason::kNone; }
 };
 
 // The action for the grid step containing t.
 struct StepAction {
-  bool available = false;  // false: no plan covers t (none yet, ran out, reset): the loop holds
-  bool new_step = false;   // true the first time this grid step is returned: integrate it now
-  int64_t step = 0;        // grid step index (restarts when the grid is re-anchored: see epoch)
-  int64_t epoch = 0;       // incremented each time the grid is re-anchored
-  int64_t step_start_us = 0;  // g0 + step * P [us]
+  bool available = false;                        // false: no plan covers t (none yet, ran out, reset): the loop holds
+  bool new_step = false;                         // true the first time this grid step is returned: integrate it now
+  int64_t step = 0;                              // grid step index (restarts when the grid is re-anchored: see epoch)
+  int64_t epoch = 0;                             // incremented each time the grid is re-anchored
+  int64_t step_start_us = 0;                     // g0 + step * P [us]
   std::array<float, spec::kActionDim> action{};  // valid when available
 };
 
 struct BlenderCounters {
   int64_t received = 0;  // submit() calls
   int64_t accepted = 0;
-  int64_t rejected = 0;  // sum of by_reason[1..]
+  int64_t rejected = 0;                                // sum of by_reason[1..]
   std::array<int64_t, kNumRejectReasons> by_reason{};  // index = int(RejectReason); [0] unused
-  int64_t blended = 0;       // accepted chunks blended with a running plan (m >= 2)
-  int64_t reanchored = 0;    // accepted chunks that started a new grid
-  int64_t exhausted = 0;     // times next_action found the plan had run out (counted once per plan)
-  int64_t skipped_steps = 0; // grid steps never returned because next_action was not called in them
+  int64_t blended = 0;                                 // accepted chunks blended with a running plan (m >= 2)
+  int64_t reanchored = 0;                              // accepted chunks that started a new grid
+  int64_t exhausted = 0;         // times next_action found the plan had run out (counted once per plan)
+  int64_t skipped_steps = 0;     // grid steps never returned because next_action was not called in them
   int64_t last_seq = INT64_MIN;  // last accepted seq (INT64_MIN: none)
   int64_t last_k = 0;
   int last_m = 0;
@@ -103,7 +103,9 @@ class ChunkBlender {
   int plan_length() const noexcept { return plan_len_; }
   int64_t plan_first_step() const noexcept { return plan_first_; }
   int64_t grid_anchor_us() const noexcept { return g0_us_; }
-  const float* plan_row(int j) const noexcept { return plan_.data() + static_cast<std::ptrdiff_t>(j) * spec::kActionDim; }
+  const float* plan_row(int j) const noexcept {
+    return plan_.data() + static_cast<std::ptrdiff_t>(j) * spec::kActionDim;
+  }
 
   // w_new(i) = i / (m - 1) for m >= 2 (the paper's weights); w_old = 1 - w_new.
   static double weight_new(int i, int m) noexcept { return static_cast<double>(i) / static_cast<double>(m - 1); }
@@ -121,8 +123,8 @@ class ChunkBlender {
   int64_t plan_first_ = 0;
   int64_t g0_us_ = 0;
   int64_t epoch_ = 0;
-  bool handed_any_ = false;     // a step of this epoch was returned
-  int64_t last_handed_ = 0;     // last step returned in this epoch
+  bool handed_any_ = false;  // a step of this epoch was returned
+  int64_t last_handed_ = 0;  // last step returned in this epoch
   bool exhausted_counted_ = false;
   BlenderCounters counters_;
 };

@@ -16,11 +16,11 @@ namespace egohumanoid {
 
 // A non-owning view of one chunk, e.g. onto a decoded LCM egolcm::action_chunk_t or a Chunk.
 struct ChunkView {
-  int64_t seq = -1;              // strictly increasing per policy session
-  int64_t t_obs_us = 0;          // time of the observation it was computed from [us, controller clock]
-  double step_period_s = 0.0;    // time between consecutive actions [s]
-  int num_steps = 0;             // rows
-  int action_dim = 0;            // columns, must be spec::kActionDim
+  int64_t seq = -1;                // strictly increasing per policy session
+  int64_t t_obs_us = 0;            // time of the observation it was computed from [us, controller clock]
+  double step_period_s = 0.0;      // time between consecutive actions [s]
+  int num_steps = 0;               // rows
+  int action_dim = 0;              // columns, must be spec::kActionDim
   const float* actions = nullptr;  // num_steps * action_dim floats, row-major
 
   const float* row(int i) const { return actions + static_cast<std::ptrdiff_t>(i) * action_dim; }
@@ -61,15 +61,15 @@ const char* reject_reason_name(RejectReason r);
 
 // Acceptance rules; every bound is per action step.
 struct ChunkRules {
-  int chunk_length = spec::kChunkLength;        // required num_steps
-  double step_period_s = spec::kStepPeriodS;    // required step period [s]; also the blender's grid
-  double step_period_tolerance_s = 1e-4;        // [s]; the wire carries float32 (0.05f != 0.05)
-  double max_wrist_translation_m = 0.05;        // per step, per wrist [m] (1 m/s at 20 Hz)
-  double max_wrist_rotation_rad = 0.35;         // per step, per wrist [rad] (7 rad/s at 20 Hz)
-  double max_delta_height_m = 0.02;             // per step [m] (0.4 m/s at 20 Hz)
-  double discrete_tolerance = 1e-3;             // |value - nearest allowed value| accepted; snapped on copy
-  int64_t max_obs_age_us = 1'000'000;           // t_now - t_obs beyond this: kTooOld [us]
-  int64_t future_tolerance_us = 10'000;         // t_obs beyond t_now + this: kFuture [us] (clock skew)
+  int chunk_length = spec::kChunkLength;      // required num_steps
+  double step_period_s = spec::kStepPeriodS;  // required step period [s]; also the blender's grid
+  double step_period_tolerance_s = 1e-4;      // [s]; the wire carries float32 (0.05f != 0.05)
+  double max_wrist_translation_m = 0.05;      // per step, per wrist [m] (1 m/s at 20 Hz)
+  double max_wrist_rotation_rad = 0.35;       // per step, per wrist [rad] (7 rad/s at 20 Hz)
+  double max_delta_height_m = 0.02;           // per step [m] (0.4 m/s at 20 Hz)
+  double discrete_tolerance = 1e-3;           // |value - nearest allowed value| accepted; snapped on copy
+  int64_t max_obs_age_us = 1'000'000;         // t_now - t_obs beyond this: kTooOld [us]
+  int64_t future_tolerance_us = 10'000;       // t_obs beyond t_now + this: kFuture [us] (clock skew)
 };
 
 // Throws std::invalid_argument naming the field when a rule is out of range (chunk_length < 1,

@@ -25,20 +25,20 @@
 namespace egohumanoid {
 
 using ArmQ = Eigen::Matrix<double, spec::kArmDof, 1>;  // [rad], shoulder_pitch .. wrist_yaw
-using WaistQ = Eigen::Vector3d;                         // [rad], waist yaw, roll, pitch
+using WaistQ = Eigen::Vector3d;                        // [rad], waist yaw, roll, pitch
 
 struct IkConfig {
-  double pos_tolerance_m = 1e-4;     // success: |p_t - p| <= this [m]
-  double rot_tolerance_rad = 1e-3;   // ... and the rotation angle between R_t and R <= this [rad]
-  double pos_weight = 1.0;           // weight of the position error [1/m] in the cost
-  double rot_weight = 0.3;           // weight of the orientation error [1/rad] (0.3: 1 rad ~ 30 cm)
-  int max_iterations = 1500;         // total budget over all attempts (one FK + Jacobian each)
-  int max_attempts = 40;             // the seed's attempt plus up to max_attempts - 1 restarts
-  int attempt_iterations = 60;       // an attempt that has not converged after this many restarts
-  int stall_window = 6;              // restart when the cost fell by less than stall_ratio ...
-  double stall_ratio = 0.05;         // ... (relative) over the last stall_window iterations
-  double damping_scale = 1.0;        // initial scale of |e|^2 in lambda (adapted within an attempt)
-  double damping_floor = 1e-6;       // lambda's constant part (keeps singular steps bounded)
+  double pos_tolerance_m = 1e-4;                   // success: |p_t - p| <= this [m]
+  double rot_tolerance_rad = 1e-3;                 // ... and the rotation angle between R_t and R <= this [rad]
+  double pos_weight = 1.0;                         // weight of the position error [1/m] in the cost
+  double rot_weight = 0.3;                         // weight of the orientation error [1/rad] (0.3: 1 rad ~ 30 cm)
+  int max_iterations = 1500;                       // total budget over all attempts (one FK + Jacobian each)
+  int max_attempts = 40;                           // the seed's attempt plus up to max_attempts - 1 restarts
+  int attempt_iterations = 60;                     // an attempt that has not converged after this many restarts
+  int stall_window = 6;                            // restart when the cost fell by less than stall_ratio ...
+  double stall_ratio = 0.05;                       // ... (relative) over the last stall_window iterations
+  double damping_scale = 1.0;                      // initial scale of |e|^2 in lambda (adapted within an attempt)
+  double damping_floor = 1e-6;                     // lambda's constant part (keeps singular steps bounded)
   std::uint64_t restart_seed = 0x5eed1234abcdULL;  // restart configurations (fixed => deterministic)
   // When no attempt converges: true returns the closest configuration reached from the seed (no
   // branch flips while tracking a target beyond reach); false, the closest over all restarts.
@@ -53,11 +53,11 @@ enum class IkStatus : int {
 
 struct IkResult {
   IkStatus status = IkStatus::kBadInput;
-  int iterations = 0;         // FK + Jacobian evaluations used
-  int attempts = 0;           // 1 + restarts
-  double pos_error_m = 0;     // |p_t - p(q_out)| [m]
-  double rot_error_rad = 0;   // angle of R_t^T R(q_out) [rad]
-  double residual = 0;        // weighted error norm |e| of q_out
+  int iterations = 0;        // FK + Jacobian evaluations used
+  int attempts = 0;          // 1 + restarts
+  double pos_error_m = 0;    // |p_t - p(q_out)| [m]
+  double rot_error_rad = 0;  // angle of R_t^T R(q_out) [rad]
+  double residual = 0;       // weighted error norm |e| of q_out
   bool ok() const { return status == IkStatus::kConverged; }
 };
 

@@ -66,14 +66,14 @@ void validate_config(const IntegratorConfig& c);
 struct IntegratorOutput {
   Eigen::Isometry3d left_wrist = Eigen::Isometry3d::Identity();   // O_T_L target
   Eigen::Isometry3d right_wrist = Eigen::Isometry3d::Identity();  // O_T_R target
-  double height_m = 0.0;       // base height target [m]
-  double vx_m_s = 0.0;         // locomotion velocity command in the base frame
+  double height_m = 0.0;                                          // base height target [m]
+  double vx_m_s = 0.0;                                            // locomotion velocity command in the base frame
   double vy_m_s = 0.0;
   double yaw_rate_rad_s = 0.0;
   std::array<double, spec::kNumHandJoints> hand_q_rad{};  // left 7 then right 7 [rad]
-  bool left_closed = false;    // gripper state
+  bool left_closed = false;                               // gripper state
   bool right_closed = false;
-  bool left_clamped = false;   // the last step clamped the position to the workspace
+  bool left_clamped = false;  // the last step clamped the position to the workspace
   bool right_clamped = false;
   bool height_clamped = false;
 };

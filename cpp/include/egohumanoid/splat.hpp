@@ -18,13 +18,13 @@ inline constexpr std::uint64_t kEmptyKey = 0xFFFFFFFF00000000ULL;
 inline constexpr std::uint32_t kPixelOffset = 16;
 
 struct SplatInput {
-  const float* z = nullptr;           // n source z-depths [m] (<= 0 or NaN: invalid)
-  const float* g[3] = {};             // n each: K_dst R K_src^-1 [u v 1]^T, rows 0-1 with the offset folded in
-  float k[3] = {};                    // K_dst t, rows 0-1 with the offset folded in
+  const float* z = nullptr;             // n source z-depths [m] (<= 0 or NaN: invalid)
+  const float* g[3] = {};               // n each: K_dst R K_src^-1 [u v 1]^T, rows 0-1 with the offset folded in
+  float k[3] = {};                      // K_dst t, rows 0-1 with the offset folded in
   const std::uint32_t* rgba = nullptr;  // n colours, R in the lowest byte
   const std::uint8_t* tag = nullptr;    // n source position tags (replace the alpha byte)
   std::size_t n = 0;
-  float near_m = 0.05f;               // points closer than this to the destination camera are dropped
+  float near_m = 0.05f;  // points closer than this to the destination camera are dropped
   int out_h = 0;
   int out_w = 0;
 };

@@ -64,7 +64,8 @@ void validate_rules(const ChunkRules& r) {
           "must be finite and > 0");
   require(std::isfinite(r.max_wrist_rotation_rad) && r.max_wrist_rotation_rad > 0, "max_wrist_rotation_rad",
           "must be finite and > 0");
-  require(std::isfinite(r.max_delta_height_m) && r.max_delta_height_m > 0, "max_delta_height_m", "must be finite and > 0");
+  require(std::isfinite(r.max_delta_height_m) && r.max_delta_height_m > 0, "max_delta_height_m",
+          "must be finite and > 0");
   require(std::isfinite(r.discrete_tolerance) && r.discrete_tolerance >= 0 && r.discrete_tolerance < 0.5,
           "discrete_tolerance", "must be in [0, 0.5)");
   require(r.max_obs_age_us >= 0, "max_obs_age_us", "must be >= 0");
@@ -125,7 +126,8 @@ RejectReason check_chunk(const ChunkView& c, const ChunkRules& r, int64_t last_s
     }
   }
   for (int s = 0; s < c.num_steps; ++s) {
-    if (std::abs(static_cast<double>(c.row(s)[spec::kDeltaHeight])) > r.max_delta_height_m) return RejectReason::kHeight;
+    if (std::abs(static_cast<double>(c.row(s)[spec::kDeltaHeight])) > r.max_delta_height_m)
+      return RejectReason::kHeight;
   }
   return RejectReason::kNone;
 }

@@ -1,24 +1,24 @@
 // The bridge's loop: see bridge.hpp. One thread; not a hard real-time loop (LCM and DDS calls
 // allocate), but every controller command is converted and written as soon as it is handled.
 
+#include "dds_bridge/bridge.hpp"
 #include <poll.h>
 #include <time.h>
-#include <lcm/lcm-cpp.hpp>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
-#include "dds_bridge/bridge.hpp"
 #include "dds_bridge/bridge_config.hpp"
 #include "dds_bridge/convert.hpp"
 #include "dds_bridge/dds_link.hpp"
 #include "dds_bridge/loco_rpc.hpp"
 #include "dds_bridge/safety.hpp"
-#include "egolcm/dds_bridge_status_t.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "egolcm/dds_bridge_status_t.hpp"
 #include "egolcm/joint_command_t.hpp"
 #include "egolcm/locomotion_command_t.hpp"
 #include "egolcm/robot_state_t.hpp"
@@ -50,9 +50,9 @@ JointLimitsTable limits_from(const RobotModel& m) {
 class Bridge {
  public:
   Bridge(const BridgeOptions& a, const BridgeConfig& cfg, const RobotModel& model, const std::atomic<bool>& stop)
-      : a_(a), stop_(stop), cfg_(cfg), core_(cfg, limits_from(model)), link_(cfg, a.dry_run), rpc_(link_, DdsLink::kSport, cfg.loco_rpc_timeout_ms),
-        switcher_(link_, DdsLink::kMotionSwitcher, cfg.loco_rpc_timeout_ms),
-        lcm_(a.lcm_url) {
+      : a_(a), stop_(stop), cfg_(cfg), core_(cfg, limits_from(model)), link_(cfg, a.dry_run),
+        rpc_(link_, DdsLink::kSport, cfg.loco_rpc_timeout_ms),
+        switcher_(link_, DdsLink::kMotionSwitcher, cfg.loco_rpc_timeout_ms), lcm_(a.lcm_url) {
     if (!lcm_.good()) throw std::runtime_error("LCM cannot start on " + a.lcm_url);
     ch_state_ = "EGO_ROBOT_STATE" + a.suffix;
     ch_status_ = "EGO_DDS_BRIDGE_STATUS" + a.suffix;
@@ -149,7 +149,8 @@ class Bridge {
                    phase_name(core_.phase()), static_cast<long long>(c.states), static_cast<long long>(bad_crc_),
                    static_cast<long long>(bad_state_), static_cast<long long>(c.commands),
                    static_cast<long long>(body_sent_), static_cast<long long>(rpc_.sent()),
-                   static_cast<long long>(rpc_.errors()), core_.tripped() ? "; trip: " : "", core_.trip_reason().c_str());
+                   static_cast<long long>(rpc_.errors()), core_.tripped() ? "; trip: " : "",
+                   core_.trip_reason().c_str());
     }
     return 0;
   }
@@ -193,8 +194,7 @@ class Bridge {
         std::string why;
         if (decode_handstate(*static_cast<const unitree_hg_msg_dds__HandState_*>(samples[i]), side, cfg_, state_, why))
           ++hand_states_;
-        else
-          ++hand_rejected_, error(why);
+        else ++hand_rejected_, error(why);
       }
       if (n > 0) dds_return_loan(link_.hand_state_reader(side), samples, n);
     }
@@ -279,7 +279,8 @@ class Bridge {
     weight_ = o.weight;
     if (o.publish_body) {
       unitree_hg_msg_dds__LowCmd_ cmd;
-      encode_lowcmd(o, cfg_, mode_machine_ < 0 ? 0 : static_cast<uint8_t>(mode_machine_), a_.sim_clock || a_.stamp ? stamp : 0, cmd);
+      encode_lowcmd(o, cfg_, mode_machine_ < 0 ? 0 : static_cast<uint8_t>(mode_machine_),
+                    a_.sim_clock || a_.stamp ? stamp : 0, cmd);
       if (link_.can_publish()) {
         if (link_.write_body(cmd)) ++body_sent_;
         else error("DDS write of " + link_.body_topic() + " failed");
@@ -307,10 +308,11 @@ class Bridge {
       }
       return;
     }
-    const bool changed = std::abs(o.vx - vel_[0]) > 1e-4 || std::abs(o.vy - vel_[1]) > 1e-4 ||
-                         std::abs(o.yaw_rate - vel_[2]) > 1e-4;
+    const bool changed =
+        std::abs(o.vx - vel_[0]) > 1e-4 || std::abs(o.vy - vel_[1]) > 1e-4 || std::abs(o.yaw_rate - vel_[2]) > 1e-4;
     const double since_ms = static_cast<double>(t - t_vel_) * 1e-3;
-    if (!loco_was_active_ || (changed && since_ms >= cfg_.loco_min_period_ms) || since_ms >= cfg_.loco_resend_period_ms) {
+    if (!loco_was_active_ || (changed && since_ms >= cfg_.loco_min_period_ms) ||
+        since_ms >= cfg_.loco_resend_period_ms) {
       rpc_.send(kApiSetVelocity, velocity_json(o.vx, o.vy, o.yaw_rate, cfg_.loco_request_duration_s), t);
       vel_ = {o.vx, o.vy, o.yaw_rate};
       t_vel_ = t;

@@ -15,13 +15,13 @@ namespace egohumanoid::dds {
 
 struct BridgeOptions {
   std::string lcm_url{channels::kLcmUrl};  // config/channels.yaml
-  std::string suffix;            // appended to every LCM channel name
-  std::string summary;           // JSON counters written here at exit ("" = none)
-  bool sim_clock = false;        // lock-step: time = the robot's LowState_ tick; commands stamped
-  bool stamp = false;            // stamp LowCmd_ reserve[0..1] with the command's time on the wall clock too
-  bool dry_run = false;          // no DDS writer is created
+  std::string suffix;                      // appended to every LCM channel name
+  std::string summary;                     // JSON counters written here at exit ("" = none)
+  bool sim_clock = false;                  // lock-step: time = the robot's LowState_ tick; commands stamped
+  bool stamp = false;                      // stamp LowCmd_ reserve[0..1] with the command's time on the wall clock too
+  bool dry_run = false;                    // no DDS writer is created
   bool quiet = false;
-  double duration_s = 0;         // > 0: ramp out after this long (wall clock)
+  double duration_s = 0;  // > 0: ramp out after this long (wall clock)
 };
 
 // Runs until `stop` (then ramps out) or the duration; returns the process exit status (0; 3 when

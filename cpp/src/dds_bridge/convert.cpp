@@ -22,7 +22,8 @@ StateReject decode_lowstate(const unitree_hg_msg_dds__LowState_& s, Measured& m,
     if (!std::isfinite(imu.quaternion[i])) return why = "LowState_ IMU quaternion non-finite", StateReject::kInvalid;
     n2 += static_cast<double>(imu.quaternion[i]) * imu.quaternion[i];
   }
-  if (std::abs(n2 - 1.0) > 1e-3) return why = "LowState_ IMU quaternion is not a unit quaternion", StateReject::kInvalid;
+  if (std::abs(n2 - 1.0) > 1e-3)
+    return why = "LowState_ IMU quaternion is not a unit quaternion", StateReject::kInvalid;
   for (int i = 0; i < 3; ++i)
     if (!std::isfinite(imu.gyroscope[i])) return why = "LowState_ IMU gyroscope non-finite", StateReject::kInvalid;
   for (int i = 0; i < kBody; ++i) {

@@ -34,30 +34,30 @@ DdsLink::DdsLink(const BridgeConfig& cfg, bool dry_run) {
   const char* cmd_names[2] = {"rt/dex3/left/cmd", "rt/dex3/right/cmd"};
   rd_lowstate_ = check(dds_create_reader(participant_, t_state, rq, nullptr), "reader rt/lowstate");
   for (int s = 0; s < 2; ++s)
-    rd_hand_[s] = check(dds_create_reader(participant_, topic(&unitree_hg_msg_dds__HandState__desc, state_names[s]), rq,
-                                          nullptr),
-                        state_names[s]);
+    rd_hand_[s] =
+        check(dds_create_reader(participant_, topic(&unitree_hg_msg_dds__HandState__desc, state_names[s]), rq, nullptr),
+              state_names[s]);
   const char* services[2] = {"sport", "motion_switcher"};
   for (int s = 0; s < 2; ++s) {
     const std::string name = std::string("rt/api/") + services[s] + "/response";
-    rd_resp_[s] = check(dds_create_reader(participant_, topic(&unitree_api_msg_dds__Response__desc, name.c_str()), rq,
-                                          nullptr),
-                        "reader " + name);
+    rd_resp_[s] =
+        check(dds_create_reader(participant_, topic(&unitree_api_msg_dds__Response__desc, name.c_str()), rq, nullptr),
+              "reader " + name);
   }
   body_topic_ = cfg.mode == "arm_sdk" ? "rt/arm_sdk" : "rt/lowcmd";
   if (!dry_run) {
-    wr_body_ = check(dds_create_writer(participant_, topic(&unitree_hg_msg_dds__LowCmd__desc, body_topic_.c_str()), wq,
-                                       nullptr),
-                     "writer " + body_topic_);
+    wr_body_ = check(
+        dds_create_writer(participant_, topic(&unitree_hg_msg_dds__LowCmd__desc, body_topic_.c_str()), wq, nullptr),
+        "writer " + body_topic_);
     for (int s = 0; s < 2; ++s)
-      wr_hand_[s] = check(
-          dds_create_writer(participant_, topic(&unitree_hg_msg_dds__HandCmd__desc, cmd_names[s]), wq, nullptr),
-          cmd_names[s]);
+      wr_hand_[s] =
+          check(dds_create_writer(participant_, topic(&unitree_hg_msg_dds__HandCmd__desc, cmd_names[s]), wq, nullptr),
+                cmd_names[s]);
     for (int s = 0; s < 2; ++s) {
       const std::string name = std::string("rt/api/") + services[s] + "/request";
-      wr_req_[s] = check(
-          dds_create_writer(participant_, topic(&unitree_api_msg_dds__Request__desc, name.c_str()), wq, nullptr),
-          "writer " + name);
+      wr_req_[s] =
+          check(dds_create_writer(participant_, topic(&unitree_api_msg_dds__Request__desc, name.c_str()), wq, nullptr),
+                "writer " + name);
     }
   }
   dds_delete_qos(rq);

@@ -1,7 +1,7 @@
 #include "dds_bridge/loco_rpc.hpp"
 
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -26,8 +26,7 @@ std::string data_json(double v) {
   char b[64];
   if (v == static_cast<double>(static_cast<int64_t>(v)))
     std::snprintf(b, sizeof b, "{\"data\": %lld}", static_cast<long long>(v));
-  else
-    std::snprintf(b, sizeof b, "{\"data\": %.4f}", v);
+  else std::snprintf(b, sizeof b, "{\"data\": %.4f}", v);
   return b;
 }
 
@@ -94,8 +93,8 @@ void LocoRpc::poll(int64_t now_us) {
   for (auto& p : pending_) {
     if (p.id >= 0 && now_us - p.t_us > timeout_us_) {
       ++errors_;
-      last_error_ = "sport api " + std::to_string(p.api) + ": no response within " + std::to_string(timeout_us_ / 1000) +
-                    " ms";
+      last_error_ =
+          "sport api " + std::to_string(p.api) + ": no response within " + std::to_string(timeout_us_ / 1000) + " ms";
       p.id = -1;
     }
   }

@@ -11,7 +11,8 @@
 
 namespace egohumanoid::dds {
 
-inline constexpr int64_t kApiCheckMode = 1001, kApiGetStandHeight = 7005, kApiSetFsmId = 7101, kApiSetStandHeight = 7104, kApiSetVelocity = 7105;
+inline constexpr int64_t kApiCheckMode = 1001, kApiGetStandHeight = 7005, kApiSetFsmId = 7101,
+                         kApiSetStandHeight = 7104, kApiSetVelocity = 7105;
 
 const char* loco_error_name(int32_t code);  // 7301, 7302, 3104, or "unknown"
 

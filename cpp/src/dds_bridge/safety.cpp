@@ -30,7 +30,9 @@ void SafetyCore::on_state(const Measured& m, int64_t t_us) {
 }
 
 bool SafetyCore::on_joint_command(const JointCommand& c, int64_t t_us, std::string& why) {
-  auto finite = [](const auto& a) { return std::all_of(a.begin(), a.end(), [](double v) { return std::isfinite(v); }); };
+  auto finite = [](const auto& a) {
+    return std::all_of(a.begin(), a.end(), [](double v) { return std::isfinite(v); });
+  };
   if (!finite(c.q) || !finite(c.dq) || !finite(c.kp) || !finite(c.kd) || !finite(c.hand_q) || !finite(c.hand_kp) ||
       !finite(c.hand_kd)) {
     why = "joint command with a non-finite value";
@@ -101,7 +103,8 @@ void SafetyCore::check_guards(int64_t t_us) {
     std::snprintf(buf, sizeof buf, "IMU tilt %.2f rad (guards.max_tilt_rad %.2f)", tilt, cfg_.max_tilt_rad);
     return trip(buf, t_us, false);
   }
-  const double g = std::sqrt(last_.gyro[0] * last_.gyro[0] + last_.gyro[1] * last_.gyro[1] + last_.gyro[2] * last_.gyro[2]);
+  const double g =
+      std::sqrt(last_.gyro[0] * last_.gyro[0] + last_.gyro[1] * last_.gyro[1] + last_.gyro[2] * last_.gyro[2]);
   if (g > cfg_.max_gyro_rad_s) {
     std::snprintf(buf, sizeof buf, "IMU gyro %.2f rad/s (guards.max_gyro_rad_s %.1f)", g, cfg_.max_gyro_rad_s);
     return trip(buf, t_us, false);
@@ -136,8 +139,7 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
   const std::size_t first = cfg_.mode == "arm_sdk" ? kUpperFirst : 0;
   switch (phase_) {
     case Phase::kWaiting:
-    case Phase::kStopped:
-      return out;
+    case Phase::kStopped: return out;
     case Phase::kDamping:
       if (event) return out;  // timer-driven only (rate_hz), whatever the controller still sends
       out.publish_body = true;
@@ -164,8 +166,7 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
       return out;
     }
     case Phase::kRampIn:
-    case Phase::kActive:
-      break;
+    case Phase::kActive: break;
   }
   out.loco_active = true;
   out.vx = std::clamp(loco_.vx, -cfg_.loco_max_vx_m_s, cfg_.loco_max_vx_m_s);
@@ -176,12 +177,14 @@ Outputs SafetyCore::step(int64_t t_us, bool event) {
   // RampIn/Active, on a controller command: limited targets, weight and the measured->commanded blend.
   double alpha = 1.0;
   if (phase_ == Phase::kRampIn) {
-    alpha = cfg_.soft_start_s > 0 ? std::min(1.0, static_cast<double>(t_us - t_phase_) * 1e-6 / cfg_.soft_start_s) : 1.0;
+    alpha =
+        cfg_.soft_start_s > 0 ? std::min(1.0, static_cast<double>(t_us - t_phase_) * 1e-6 / cfg_.soft_start_s) : 1.0;
     if (alpha >= 1.0) phase_ = Phase::kActive;
   }
   weight_ = alpha;
   BodyVec q = cmd_.q;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(kBody); ++i) q[i] = start_q_[i] + alpha * (cmd_.q[i] - start_q_[i]);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(kBody); ++i)
+    q[i] = start_q_[i] + alpha * (cmd_.q[i] - start_q_[i]);
   if (cfg_.mode == "arm_sdk")  // legs belong to Unitree's controller: report, never command
     for (std::size_t i = 0; i < first; ++i) q[i] = last_.q[i];
   limit_targets(q, sent_q_);

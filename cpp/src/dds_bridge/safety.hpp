@@ -27,10 +27,10 @@ const char* phase_name(Phase p);
 
 // What the robot reported (already CRC-checked and validated by the caller).
 struct Measured {
-  BodyVec q{}, dq{};                               // [rad], [rad/s]
+  BodyVec q{}, dq{};                                 // [rad], [rad/s]
   std::array<std::array<int16_t, 2>, kBody> temp{};  // [casing, winding] [deg C]
-  std::array<double, 4> quat{1, 0, 0, 0};          // pelvis IMU, w x y z
-  std::array<double, 3> gyro{};                    // [rad/s]
+  std::array<double, 4> quat{1, 0, 0, 0};            // pelvis IMU, w x y z
+  std::array<double, 3> gyro{};                      // [rad/s]
 };
 
 struct JointLimitsTable {
@@ -40,14 +40,14 @@ struct JointLimitsTable {
 
 // The commands to publish this cycle.
 struct Outputs {
-  bool publish_body = false;      // a LowCmd_ (arm_sdk or lowcmd) goes out
+  bool publish_body = false;  // a LowCmd_ (arm_sdk or lowcmd) goes out
   BodyVec q{}, dq{}, kp{}, kd{};
-  double weight = 0;              // arm_sdk weight, motor_cmd[29].q
+  double weight = 0;  // arm_sdk weight, motor_cmd[29].q
   bool publish_hands = false;
-  bool hands_stop = false;        // kp = kd = 0 (with the timeout bit as configured)
+  bool hands_stop = false;  // kp = kd = 0 (with the timeout bit as configured)
   HandVec hand_q{}, hand_kp{}, hand_kd{};
   double vx = 0, vy = 0, yaw_rate = 0, base_height = 0;  // locomotion (zero when not active)
-  bool loco_active = false;       // RAMP_IN / ACTIVE: the velocities above are meant; else zero
+  bool loco_active = false;                              // RAMP_IN / ACTIVE: the velocities above are meant; else zero
 };
 
 struct SafetyCounters {

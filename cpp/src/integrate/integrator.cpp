@@ -32,12 +32,13 @@ void check_posture(const HandPosture& p, const char* name) {
 }  // namespace
 
 void validate_config(const IntegratorConfig& c) {
-  check_box(c.left_workspace, "left_workspace");   // infinite bounds allowed: no clamping
+  check_box(c.left_workspace, "left_workspace");  // infinite bounds allowed: no clamping
   check_box(c.right_workspace, "right_workspace");
   require(!std::isnan(c.height_min_m) && !std::isnan(c.height_max_m) && c.height_min_m <= c.height_max_m,
           "height_min_m", "need height_min_m <= height_max_m");
   require(finite(c.vx_forward_m_s) && c.vx_forward_m_s >= 0, "vx_forward_m_s", "must be finite and >= 0");
-  require(finite(c.vx_backward_m_s) && c.vx_backward_m_s >= 0, "vx_backward_m_s", "must be finite and >= 0 (a magnitude)");
+  require(finite(c.vx_backward_m_s) && c.vx_backward_m_s >= 0, "vx_backward_m_s",
+          "must be finite and >= 0 (a magnitude)");
   require(finite(c.vy_m_s) && c.vy_m_s >= 0, "vy_m_s", "must be finite and >= 0");
   require(finite(c.yaw_rate_rad_s) && c.yaw_rate_rad_s >= 0, "yaw_rate_rad_s", "must be finite and >= 0");
   check_posture(c.left_open_rad, "left_open_rad");

@@ -112,7 +112,8 @@ LcmBridge::LcmBridge(const std::string& url, BridgeChannels channels, LoopLinks&
                      ExternalClock* sim_clock, int64_t max_clock_jump_us)
     : lcm_(url), ch_(std::move(channels)), links_(links), clock_(clock), sim_clock_(sim_clock) {
   if (sim_clock_ != nullptr) gate_.emplace(*sim_clock_, max_clock_jump_us);
-  if (!lcm_.good()) throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
+  if (!lcm_.good())
+    throw std::runtime_error("LCM could not start on '" + url + "' (is there a multicast route? see scripts/netns.sh)");
 }
 
 LcmBridge::~LcmBridge() { stop(); }
@@ -178,7 +179,8 @@ void LcmBridge::receive_loop(int priority) {
 
 void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   egolcm::robot_state_t m{};
-  if (!decode(rbuf, m)) return reject(ch_.robot_state + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (!decode(rbuf, m))
+    return reject(ch_.robot_state + ": undecodable message (wrong type?)", counters_.rejected_messages);
   if (!all_finite(m.q, 29) || !all_finite(m.dq, 29) || !all_finite(m.tau, 29) || !all_finite(m.hand_q, 14) ||
       !all_finite(m.hand_dq, 14) || !all_finite(m.base_pos, 3) || !all_finite(m.base_quat, 4) ||
       !all_finite(m.base_lin_vel, 3) || !all_finite(m.base_ang_vel, 3))
@@ -204,7 +206,8 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   std::copy_n(m.base_lin_vel, 3, s.base_lin_vel.begin());
   std::copy_n(m.base_ang_vel, 3, s.base_ang_vel.begin());
   counters_.states.fetch_add(1);
-  if (!links_.states.try_push(s)) reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
+  if (!links_.states.try_push(s))
+    reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
 }
 
 void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
@@ -219,7 +222,8 @@ void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
     case WireResult::kShape:
       counters_.chunks.fetch_add(1);
       return reject(ch_.action_chunk + ": shape (" + std::to_string(c.num_steps) + ", " + std::to_string(c.action_dim) +
-                        ") is not (<= " + std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) + ")",
+                        ") is not (<= " + std::to_string(kMaxChunkSteps) + ", " + std::to_string(spec::kActionDim) +
+                        ")",
                     counters_.rejected_chunk_shape);
   }
   counters_.chunks.fetch_add(1);
@@ -238,9 +242,11 @@ void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
 
 void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   egolcm::operator_command_t m{};
-  if (!decode(rbuf, m)) return reject(ch_.operator_command + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (!decode(rbuf, m))
+    return reject(ch_.operator_command + ": undecodable message (wrong type?)", counters_.rejected_messages);
   if (m.command < egolcm::operator_command_t::START || m.command > egolcm::operator_command_t::RESET)
-    return reject(ch_.operator_command + ": unknown command " + std::to_string(m.command) + " (1 START, 2 HOLD, 3 ESTOP, 4 RESET)",
+    return reject(ch_.operator_command + ": unknown command " + std::to_string(m.command) +
+                      " (1 START, 2 HOLD, 3 ESTOP, 4 RESET)",
                   counters_.rejected_messages);
   counters_.operator_commands.fetch_add(1);
   OperatorCommand c{m.timestamp_us, static_cast<OperatorAction>(m.command)};
@@ -250,7 +256,8 @@ void LcmBridge::on_operator(const lcm::ReceiveBuffer* rbuf, const std::string& /
 
 void LcmBridge::on_clock(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
   egolcm::sim_clock_t m{};
-  if (!decode(rbuf, m)) return reject(ch_.sim_clock + ": undecodable message (wrong type?)", counters_.rejected_messages);
+  if (!decode(rbuf, m))
+    return reject(ch_.sim_clock + ": undecodable message (wrong type?)", counters_.rejected_messages);
   const int64_t cur = sim_clock_->now_us();
   switch (gate_->offer(m.timestamp_us)) {
     case SimClockGate::Verdict::kAccepted: break;

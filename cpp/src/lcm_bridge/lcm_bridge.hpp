@@ -40,8 +40,9 @@ struct BridgeCounters {
   std::atomic<int64_t> rejected_messages{0};     // undecodable or invalid state/operator/clock messages
   std::atomic<int64_t> rejected_chunk_shape{0};  // chunks with a shape the bridge cannot carry
   std::atomic<int64_t> rejected_chunk_nonfinite{0};
-  std::atomic<int64_t> chunks_superseded{0};     // handed over but replaced by a newer one before the control thread took it
-  std::atomic<int64_t> queue_full_drops{0};      // a queue to the control thread was full (last error says which)
+  std::atomic<int64_t> chunks_superseded{
+      0};  // handed over but replaced by a newer one before the control thread took it
+  std::atomic<int64_t> queue_full_drops{0};  // a queue to the control thread was full (last error says which)
 };
 
 // Where a chunk's transport time goes, per chunk [us], newest 512 (see README "Benchmarks").

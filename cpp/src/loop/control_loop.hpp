@@ -28,10 +28,10 @@
 namespace egohumanoid {
 
 struct LoopTiming {
-  int64_t period_us = 2000;          // control period [us]
-  int64_t status_period_us = 20000;  // status snapshot period [us]
-  int64_t max_clock_jump_us = 50000; // sim clock only: a larger gap to the clock re-bases the loop [us]
-  int64_t duration_us = 0;           // stop after this long from the first deadline [us] (0: never)
+  int64_t period_us = 2000;           // control period [us]
+  int64_t status_period_us = 20000;   // status snapshot period [us]
+  int64_t max_clock_jump_us = 50000;  // sim clock only: a larger gap to the clock re-bases the loop [us]
+  int64_t duration_us = 0;            // stop after this long from the first deadline [us] (0: never)
   static LoopTiming from_config(const ControllerConfig& c, double duration_s = 0);
 };
 

@@ -81,14 +81,9 @@ Eigen::Matrix3d measured_base_R_pelvis(const RobotState& s) noexcept {
 }  // namespace
 
 Controller::Controller(const ControllerConfig& cfg, const RobotModel& model)
-    : cfg_(cfg),
-      model_(model),
-      blender_(blender_config(cfg)),
-      integrator_(integrator_config(cfg)),
-      smoother_(smoother_config(cfg, model)),
-      loco_smoother_(loco_config(cfg)),
-      ik_left_(model_, Side::kLeft, ik_config(cfg)),
-      ik_right_(model_, Side::kRight, ik_config(cfg)) {
+    : cfg_(cfg), model_(model), blender_(blender_config(cfg)), integrator_(integrator_config(cfg)),
+      smoother_(smoother_config(cfg, model)), loco_smoother_(loco_config(cfg)),
+      ik_left_(model_, Side::kLeft, ik_config(cfg)), ik_right_(model_, Side::kRight, ik_config(cfg)) {
   loco_smoother_.reset(cfg_.base_height_m);
   for (int i = 0; i < kNumBodyJoints; ++i) {
     leg_lower_rad_[static_cast<size_t>(i)] = model_.body_limits(i).lower_rad;
@@ -136,7 +131,8 @@ void Controller::hold_measured(const RobotState& s) noexcept {
     q[static_cast<size_t>(smoothed_body_index(sdk))] = s.q[static_cast<size_t>(sdk)];
     dq[static_cast<size_t>(smoothed_body_index(sdk))] = s.dq[static_cast<size_t>(sdk)];
   }
-  for (int h = 0; h < spec::kNumHandJoints; ++h) q[static_cast<size_t>(smoothed_hand_index(h))] = s.hand_q[static_cast<size_t>(h)];
+  for (int h = 0; h < spec::kNumHandJoints; ++h)
+    q[static_cast<size_t>(smoothed_hand_index(h))] = s.hand_q[static_cast<size_t>(h)];
   smoother_.reset(q, &dq);
   smooth_in_.target_position_rad = q;
   smooth_in_.new_target = false;
@@ -217,8 +213,10 @@ void Controller::anchor() noexcept {
   BodyQ q = to_body(state_.q);
   for (int i = 0; i < 3; ++i) q[spec::kWaistFirst + i] = smooth_out_.position_rad[static_cast<size_t>(i)];
   for (int i = 0; i < spec::kArmDof; ++i) {
-    q[spec::kLeftArmFirst + i] = smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kLeftArmFirst + i))];
-    q[spec::kRightArmFirst + i] = smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kRightArmFirst + i))];
+    q[spec::kLeftArmFirst + i] =
+        smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kLeftArmFirst + i))];
+    q[spec::kRightArmFirst + i] =
+        smooth_out_.position_rad[static_cast<size_t>(smoothed_body_index(spec::kRightArmFirst + i))];
     ik_q_[0][i] = q[spec::kLeftArmFirst + i];
     ik_q_[1][i] = q[spec::kRightArmFirst + i];
   }
@@ -255,7 +253,7 @@ void Controller::apply_action(const float* action) noexcept {
       set_error("%s wrist target unreachable: closest solution %.1f mm / %.2f deg off", s == 0 ? "left" : "right",
                 ik_result_[s].pos_error_m * 1e3, ik_result_[s].rot_error_rad * 57.2958);
       windup = windup || (cfg_.ik_anti_windup && (ik_result_[s].pos_error_m > cfg_.ik_windup_pos_m ||
-                                                   ik_result_[s].rot_error_rad > cfg_.ik_windup_rot_rad));
+                                                  ik_result_[s].rot_error_rad > cfg_.ik_windup_rot_rad));
     }
     ik_q_[s] = q_out;
   }
@@ -298,9 +296,10 @@ bool Controller::step(int64_t t, JointCommand& jc, LocoCommand& lc) noexcept {
   // stay "fresh" for as long as it is in the future, whatever happens to the robot).
   const int64_t state_age = have_state_ ? saturating_sub(t, state_.timestamp_us) : INT64_MAX;
   state_from_future_ = have_state_ && state_age < -static_cast<int64_t>(cfg_.max_future_ms * 1000.0);
-  const bool fresh_state = have_state_ && !state_from_future_ &&
-                           state_age <= static_cast<int64_t>(cfg_.state_timeout_ms * 1000.0);
-  const bool fresh_chunk = last_accept_us_ != INT64_MIN && (t - last_accept_us_) <= static_cast<int64_t>(cfg_.chunk_timeout_ms * 1000.0);
+  const bool fresh_state =
+      have_state_ && !state_from_future_ && state_age <= static_cast<int64_t>(cfg_.state_timeout_ms * 1000.0);
+  const bool fresh_chunk =
+      last_accept_us_ != INT64_MIN && (t - last_accept_us_) <= static_cast<int64_t>(cfg_.chunk_timeout_ms * 1000.0);
 
   switch (mode_) {
     case Mode::kIdle:

@@ -36,13 +36,13 @@
 #include <memory>
 
 #include "egohumanoid/blender.hpp"
-#include "loop/controller_config.hpp"
 #include "egohumanoid/ik.hpp"
 #include "egohumanoid/integrator.hpp"
-#include "loop/messages.hpp"
 #include "egohumanoid/robot_model.hpp"
-#include "smooth/smoother.hpp"
+#include "loop/controller_config.hpp"
+#include "loop/messages.hpp"
 #include "loop/status_snapshot.hpp"
+#include "smooth/smoother.hpp"
 
 namespace egohumanoid {
 
@@ -101,14 +101,14 @@ class Controller {
   bool smoother_ready_ = false;
   bool start_requested_ = false;
   bool chunk_since_hold_ = false;
-  bool operator_hold_ = false;      // HOLD asked by the operator: only START or RESET leaves it
-  bool state_from_future_ = false;  // the kept state is stamped beyond the clock-skew tolerance
-  int64_t states_out_of_order_ = 0; // states older than the kept one, dropped (counted)
-  int64_t cycle_t_us_ = 0;          // time of the current call (step, on_chunk, on_operator)
+  bool operator_hold_ = false;       // HOLD asked by the operator: only START or RESET leaves it
+  bool state_from_future_ = false;   // the kept state is stamped beyond the clock-skew tolerance
+  int64_t states_out_of_order_ = 0;  // states older than the kept one, dropped (counted)
+  int64_t cycle_t_us_ = 0;           // time of the current call (step, on_chunk, on_operator)
   RobotState state_{};
   int64_t last_accept_us_ = INT64_MIN;
   int64_t mode_since_us_ = 0;
-  char mode_reason_[160] = {0};     // "FROM -> TO: why" of the last mode change
+  char mode_reason_[160] = {0};  // "FROM -> TO: why" of the last mode change
 
   WaistQ waist_hold_ = WaistQ::Zero();
   ArmQ ik_q_[2] = {ArmQ::Zero(), ArmQ::Zero()};
@@ -121,7 +121,7 @@ class Controller {
 
   // counters
   int64_t cycles_ = 0, overruns_ = 0, ik_unreachable_ = 0;
-  int64_t commands_ = 0;  // command pairs produced (their seq)
+  int64_t commands_ = 0;                           // command pairs produced (their seq)
   static constexpr int kSmootherErrorCycles = 25;  // 50 ms at 500 Hz
   int smoother_error_run_ = 0;
   std::array<int64_t, 2001> cycle_hist_{};  // 1 us bins, last = overflow

@@ -12,21 +12,21 @@ struct ControllerConfig {
   std::string urdf = "models/g1/g1_29dof_dex3.urdf";  // relative to the repository root or absolute
 
   // loop
-  double rate_hz = 500.0;            // control rate [Hz]
-  int realtime_priority = 80;        // SCHED_FIFO priority to request (0: don't)
-  bool require_realtime = false;     // refuse to start without SCHED_FIFO
-  int receive_priority = 0;          // SCHED_FIFO priority of the LCM receive threads (0: don't); reported, not required
-  bool lock_memory = false;          // mlockall + prefault stack and heap (real hardware); reported, not required
-  double status_rate_hz = 50.0;      // status publish rate [Hz]
+  double rate_hz = 500.0;         // control rate [Hz]
+  int realtime_priority = 80;     // SCHED_FIFO priority to request (0: don't)
+  bool require_realtime = false;  // refuse to start without SCHED_FIFO
+  int receive_priority = 0;       // SCHED_FIFO priority of the LCM receive threads (0: don't); reported, not required
+  bool lock_memory = false;       // mlockall + prefault stack and heap (real hardware); reported, not required
+  double status_rate_hz = 50.0;   // status publish rate [Hz]
 
   // timeouts
-  double chunk_timeout_ms = 90.0;    // RUNNING -> HOLD without a fresh chunk for this long [ms]
-  double state_timeout_ms = 50.0;    // robot state older than this is stale [ms]
-  bool auto_start = true;            // IDLE -> RUNNING on the first valid chunk
-  double max_clock_jump_ms = 50.0;   // sim clock ticks further ahead are rejected unless confirmed [ms]
+  double chunk_timeout_ms = 90.0;   // RUNNING -> HOLD without a fresh chunk for this long [ms]
+  double state_timeout_ms = 50.0;   // robot state older than this is stale [ms]
+  bool auto_start = true;           // IDLE -> RUNNING on the first valid chunk
+  double max_clock_jump_ms = 50.0;  // sim clock ticks further ahead are rejected unless confirmed [ms]
 
   // chunk validation and blending (the chunk length is spec::kChunkLength, from config/action_space.yaml)
-  int max_overlap = 10;              // [steps]
+  int max_overlap = 10;  // [steps]
   double max_age_ms = 1000.0;
   double max_future_ms = 50.0;
   double max_wrist_translation_m = 0.05;  // per step
@@ -38,8 +38,8 @@ struct ControllerConfig {
   double vx_backward_m_s = 0.1;
   double vy_m_s = 0.2;
   double yaw_rad_s = 0.3;
-  double loco_max_accel = 1.0;       // [m/s^2] and [rad/s^2]
-  double loco_max_jerk = 5.0;        // [m/s^3] and [rad/s^3]
+  double loco_max_accel = 1.0;  // [m/s^2] and [rad/s^2]
+  double loco_max_jerk = 5.0;   // [m/s^3] and [rad/s^3]
   double base_height_m = 0.75;
   double min_base_height_m = 0.45;
   double max_base_height_m = 0.80;
@@ -68,11 +68,11 @@ struct ControllerConfig {
   // IK weights
   double ik_position_weight = 1.0;
   double ik_orientation_weight = 0.5;
-  int ik_max_iterations = 150;       // per solve, all attempts (bounds the cycle time)
-  int ik_max_attempts = 1;           // 1: warm start only (no jumps to another IK branch)
-  bool ik_anti_windup = true;        // unreachable: re-anchor that wrist's target at the reached pose
-  double ik_windup_pos_m = 0.005;    //   when the closest solution is this far off [m]
-  double ik_windup_rot_rad = 0.05;   //   or this far off [rad]
+  int ik_max_iterations = 150;      // per solve, all attempts (bounds the cycle time)
+  int ik_max_attempts = 1;          // 1: warm start only (no jumps to another IK branch)
+  bool ik_anti_windup = true;       // unreachable: re-anchor that wrist's target at the reached pose
+  double ik_windup_pos_m = 0.005;   //   when the closest solution is this far off [m]
+  double ik_windup_rot_rad = 0.05;  //   or this far off [rad]
 
   double period_s() const { return 1.0 / rate_hz; }
 };

@@ -8,8 +8,8 @@
 #include <cstdint>
 
 #include "common/latest_mailbox.hpp"
-#include "loop/messages.hpp"
 #include "common/spsc_queue.hpp"
+#include "loop/messages.hpp"
 #include "loop/status_snapshot.hpp"
 
 namespace egohumanoid {

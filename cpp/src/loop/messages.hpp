@@ -14,10 +14,10 @@ using BodyVec = std::array<double, spec::kNumBodyJoints>;
 using HandVec = std::array<double, spec::kNumHandJoints>;
 
 struct RobotState {
-  int64_t timestamp_us = 0;          // capture time [us] on the controller's clock base
-  BodyVec q{}, dq{}, tau{};          // [rad], [rad/s], [N m]
-  HandVec hand_q{}, hand_dq{};       // [rad], [rad/s]
-  std::array<double, 3> base_pos{};  // world [m]
+  int64_t timestamp_us = 0;                     // capture time [us] on the controller's clock base
+  BodyVec q{}, dq{}, tau{};                     // [rad], [rad/s], [N m]
+  HandVec hand_q{}, hand_dq{};                  // [rad], [rad/s]
+  std::array<double, 3> base_pos{};             // world [m]
   std::array<double, 4> base_quat{1, 0, 0, 0};  // world, w x y z
   std::array<double, 3> base_lin_vel{};         // world [m/s]
   std::array<double, 3> base_ang_vel{};         // pelvis frame [rad/s]
@@ -25,8 +25,8 @@ struct RobotState {
 
 struct JointCommand {
   int64_t timestamp_us = 0;
-  int64_t seq = 0;                   // numbered by the control thread (deterministic in lock-step)
-  BodyVec q{}, dq{}, kp{}, kd{};     // targets [rad], [rad/s], gains
+  int64_t seq = 0;                // numbered by the control thread (deterministic in lock-step)
+  BodyVec q{}, dq{}, kp{}, kd{};  // targets [rad], [rad/s], gains
   HandVec hand_q{}, hand_kp{}, hand_kd{};
 };
 
@@ -46,7 +46,7 @@ struct ChunkMessage {
   int64_t receive_timestamp_us = 0;  // [us], when the bridge decoded it (controller clock)
   int64_t handoff_mono_us = 0;       // [us] monotonic, when the bridge handed it to the control thread
   float step_period_s = 0.05f;
-  int32_t num_steps = 0;             // rows: the wire field action_chunk_t.num_steps (spec::kChunkLength when valid)
+  int32_t num_steps = 0;  // rows: the wire field action_chunk_t.num_steps (spec::kChunkLength when valid)
   int32_t action_dim = 0;
   std::array<float, kMaxChunkSteps * spec::kActionDim> actions{};  // row-major [step][dim]
 };

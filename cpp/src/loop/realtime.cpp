@@ -30,8 +30,8 @@ RealtimeResult request_fifo(int priority) {
 
 RealtimeResult lock_memory(size_t stack_bytes, size_t heap_bytes) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-    return {false, std::string("mlockall refused: ") + std::strerror(errno) +
-                       " (needs CAP_IPC_LOCK or a larger 'ulimit -l')"};
+    return {false,
+            std::string("mlockall refused: ") + std::strerror(errno) + " (needs CAP_IPC_LOCK or a larger 'ulimit -l')"};
   // Keep freed heap mapped (no trimming, no mmap for large blocks), then fault in a reserve.
   mallopt(M_TRIM_THRESHOLD, -1);
   mallopt(M_MMAP_MAX, 0);

@@ -4,8 +4,8 @@
 // the lower of the URDF's and the configured cap, acceleration and jerk from the configuration
 // (limits.* in config/controller.yaml), velocity feed-forward for the body joints only.
 
-#include "loop/controller_config.hpp"
 #include "egohumanoid/robot_model.hpp"
+#include "loop/controller_config.hpp"
 #include "smooth/smoother.hpp"
 
 namespace egohumanoid {

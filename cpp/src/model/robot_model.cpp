@@ -130,7 +130,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   RobotModel model;
   model.origin_ = origin;
   for (int i = 0; i < kNumBodyJoints; ++i) {
-    model.body_limits_[static_cast<std::size_t>(i)] = read_limits(*m, kBodyJointNames[static_cast<std::size_t>(i)], origin);
+    model.body_limits_[static_cast<std::size_t>(i)] =
+        read_limits(*m, kBodyJointNames[static_cast<std::size_t>(i)], origin);
   }
   int hands_found = 0;
   for (const auto& n : kHandJointNames) hands_found += m->getJoint(std::string(n)) ? 1 : 0;
@@ -140,7 +141,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   model.has_hands_ = hands_found == kNumHandJoints;
   if (model.has_hands_) {
     for (int i = 0; i < kNumHandJoints; ++i) {
-      model.hand_limits_[static_cast<std::size_t>(i)] = read_limits(*m, kHandJointNames[static_cast<std::size_t>(i)], origin);
+      model.hand_limits_[static_cast<std::size_t>(i)] =
+          read_limits(*m, kHandJointNames[static_cast<std::size_t>(i)], origin);
     }
   }
   const char* tips[2] = {kLeftEeLink, kRightEeLink};
@@ -154,14 +156,16 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
     }
     if (!ok) {
       std::string got;
-      for (int idx : c.sdk_indices) got += std::string(got.empty() ? "" : ", ") + std::string(kBodyJointNames[static_cast<std::size_t>(idx)]);
+      for (int idx : c.sdk_indices)
+        got += std::string(got.empty() ? "" : ", ") + std::string(kBodyJointNames[static_cast<std::size_t>(idx)]);
       model_error(origin, std::string("the chain pelvis -> ") + tips[s] +
                               " must pass the 3 waist joints then the 7 arm joints in SDK order; it has: " + got);
     }
     model.arm_kdl_[static_cast<std::size_t>(s)] = std::move(c.kdl);
     model.arm_chain_[static_cast<std::size_t>(s)] = c.compact;
     for (int k = 0; k < kArmChainJoints; ++k) {
-      model.arm_idx_[static_cast<std::size_t>(s)][static_cast<std::size_t>(k)] = c.sdk_indices[static_cast<std::size_t>(k)];
+      model.arm_idx_[static_cast<std::size_t>(s)][static_cast<std::size_t>(k)] =
+          c.sdk_indices[static_cast<std::size_t>(k)];
     }
   }
   BuiltChain h = build_chain(*m, kHeadCameraLink, origin);
@@ -207,12 +211,14 @@ FkResult RobotModel::fk(const BodyQ& q) const {
 }
 
 const JointLimits& RobotModel::body_limits(int i) const {
-  if (i < 0 || i >= kNumBodyJoints) throw std::out_of_range("body joint index " + std::to_string(i) + " not in [0, 29)");
+  if (i < 0 || i >= kNumBodyJoints)
+    throw std::out_of_range("body joint index " + std::to_string(i) + " not in [0, 29)");
   return body_limits_[static_cast<std::size_t>(i)];
 }
 
 const JointLimits& RobotModel::hand_limits(int i) const {
-  if (i < 0 || i >= kNumHandJoints) throw std::out_of_range("hand joint index " + std::to_string(i) + " not in [0, 14)");
+  if (i < 0 || i >= kNumHandJoints)
+    throw std::out_of_range("hand joint index " + std::to_string(i) + " not in [0, 14)");
   if (!has_hands_) throw ModelError(Kind::kModel, origin_ + ": the model has no Dex3 hand joints");
   return hand_limits_[static_cast<std::size_t>(i)];
 }

@@ -300,10 +300,14 @@ struct JointSmoother::Impl {
   Group<7> right;
   Group<14> hands;
   explicit Impl(const JointSmootherConfig& c)
-      : waist(&c.joints[kWaist], c.control_period_s, c.target_period_s, c.limit_margin_rad, c.feedforward_timeout_factor, true),
-        left(&c.joints[kLeft], c.control_period_s, c.target_period_s, c.limit_margin_rad, c.feedforward_timeout_factor, true),
-        right(&c.joints[kRight], c.control_period_s, c.target_period_s, c.limit_margin_rad, c.feedforward_timeout_factor, true),
-        hands(&c.joints[kHands], c.control_period_s, c.target_period_s, c.limit_margin_rad, c.feedforward_timeout_factor, false) {}
+      : waist(&c.joints[kWaist], c.control_period_s, c.target_period_s, c.limit_margin_rad,
+              c.feedforward_timeout_factor, true),
+        left(&c.joints[kLeft], c.control_period_s, c.target_period_s, c.limit_margin_rad, c.feedforward_timeout_factor,
+             true),
+        right(&c.joints[kRight], c.control_period_s, c.target_period_s, c.limit_margin_rad,
+              c.feedforward_timeout_factor, true),
+        hands(&c.joints[kHands], c.control_period_s, c.target_period_s, c.limit_margin_rad,
+              c.feedforward_timeout_factor, false) {}
 };
 
 void validate_config(const JointSmootherConfig& c) {
@@ -328,8 +332,10 @@ void validate_config(const JointSmootherConfig& c) {
     if (!(std::isfinite(L.max_acceleration_rad_s2) && L.max_acceleration_rad_s2 > 0)) {
       bad(j + "max_acceleration_rad_s2: must be finite and > 0");
     }
-    if (!(std::isfinite(L.max_jerk_rad_s3) && L.max_jerk_rad_s3 > 0)) bad(j + "max_jerk_rad_s3: must be finite and > 0");
-    if (!(L.velocity_feedforward >= 0 && L.velocity_feedforward <= 1)) bad(j + "velocity_feedforward: must be in [0, 1]");
+    if (!(std::isfinite(L.max_jerk_rad_s3) && L.max_jerk_rad_s3 > 0))
+      bad(j + "max_jerk_rad_s3: must be finite and > 0");
+    if (!(L.velocity_feedforward >= 0 && L.velocity_feedforward <= 1))
+      bad(j + "velocity_feedforward: must be in [0, 1]");
   }
 }
 

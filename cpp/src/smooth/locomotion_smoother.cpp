@@ -89,7 +89,7 @@ void LocomotionSmoother::update(const LocomotionCommand& target, LocomotionComma
       // The profile only moves between the current and the target velocity; the cap is a guard.
       vel[i] = std::clamp(impl_->vout.new_velocity[i], -config_.max_speed[i], config_.max_speed[i]);
       v.current_position[i] = impl_->vout.new_position[i];  // unused by this interface; kept equal
-      v.current_velocity[i] = vel[i];                        // so ruckig recomputes only on change
+      v.current_velocity[i] = vel[i];                       // so ruckig recomputes only on change
       v.current_acceleration[i] = impl_->vout.new_acceleration[i];
     }
   } else {
@@ -97,8 +97,9 @@ void LocomotionSmoother::update(const LocomotionCommand& target, LocomotionComma
     impl_->vel.reset();
   }
   auto& h = impl_->hin;
-  const double ht = std::isfinite(target.height_m) ? std::clamp(target.height_m, config_.height_min_m, config_.height_max_m)
-                                                   : h.target_position[0];
+  const double ht = std::isfinite(target.height_m)
+                        ? std::clamp(target.height_m, config_.height_min_m, config_.height_max_m)
+                        : h.target_position[0];
   h.target_position[0] = ht;
   double hpos = h.current_position[0];
   if (impl_->height.update(h, impl_->hout) >= 0) {

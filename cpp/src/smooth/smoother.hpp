@@ -41,7 +41,7 @@
 
 namespace egohumanoid {
 
-inline constexpr int kSmoothedBodyJoints = 17;  // SDK body joints 12..28
+inline constexpr int kSmoothedBodyJoints = 17;                                      // SDK body joints 12..28
 inline constexpr int kSmoothedJoints = kSmoothedBodyJoints + spec::kNumHandJoints;  // 31
 using JointVector = std::array<double, kSmoothedJoints>;
 
@@ -55,19 +55,19 @@ constexpr int smoothed_body_index(int sdk_body_index) {
 constexpr int smoothed_hand_index(int hand_index) { return kSmoothedBodyJoints + hand_index; }
 
 struct JointLimit {
-  double lower_rad = 0.0;               // position limits [rad]
+  double lower_rad = 0.0;  // position limits [rad]
   double upper_rad = 0.0;
-  double max_velocity_rad_s = 0.0;      // > 0
-  double max_acceleration_rad_s2 = 0.0; // > 0
-  double max_jerk_rad_s3 = 0.0;         // > 0
-  double velocity_feedforward = 1.0;    // [0, 1] fraction of the finite-difference target velocity
+  double max_velocity_rad_s = 0.0;       // > 0
+  double max_acceleration_rad_s2 = 0.0;  // > 0
+  double max_jerk_rad_s3 = 0.0;          // > 0
+  double velocity_feedforward = 1.0;     // [0, 1] fraction of the finite-difference target velocity
 };
 
 struct JointSmootherConfig {
-  double control_period_s = 0.002;          // update() period [s] (500 Hz)
+  double control_period_s = 0.002;              // update() period [s] (500 Hz)
   double target_period_s = spec::kStepPeriodS;  // period of new targets [s] (20 Hz)
-  double feedforward_timeout_factor = 1.5;  // no new target for this many periods: feed-forward 0
-  double limit_margin_rad = 1e-3;           // targets stay this far inside the position limits [rad]
+  double feedforward_timeout_factor = 1.5;      // no new target for this many periods: feed-forward 0
+  double limit_margin_rad = 1e-3;               // targets stay this far inside the position limits [rad]
   // Per joint, JointVector order. No defaults: fill from the robot model/config (the G1's URDF
   // limits); the constructor rejects empty or inconsistent entries.
   std::array<JointLimit, kSmoothedJoints> joints{};
@@ -82,16 +82,16 @@ struct JointSmootherInput {
 };
 
 struct JointSmootherOutput {
-  JointVector position_rad{};        // commanded position [rad], always within [lower, upper]
-  JointVector velocity_rad_s{};      // [rad/s], always within +-max_velocity
-  JointVector acceleration_rad_s2{}; // [rad/s^2]
-  int result = 0;                    // worst group result: 0 working, 1 all targets reached, < 0 a
-                                     // ruckig error (that group holds its position, velocity 0)
-  bool new_calculation = false;      // some group recomputed its trajectory this cycle
-  int brake_interventions = 0;       // joints the stop guard braked this cycle
-  int position_interventions = 0;    // joints the last-resort clamp moved this cycle
+  JointVector position_rad{};         // commanded position [rad], always within [lower, upper]
+  JointVector velocity_rad_s{};       // [rad/s], always within +-max_velocity
+  JointVector acceleration_rad_s2{};  // [rad/s^2]
+  int result = 0;                     // worst group result: 0 working, 1 all targets reached, < 0 a
+                                      // ruckig error (that group holds its position, velocity 0)
+  bool new_calculation = false;       // some group recomputed its trajectory this cycle
+  int brake_interventions = 0;        // joints the stop guard braked this cycle
+  int position_interventions = 0;     // joints the last-resort clamp moved this cycle
   int velocity_interventions = 0;
-  int targets_clamped = 0;           // targets moved into the limits this cycle (new targets only)
+  int targets_clamped = 0;  // targets moved into the limits this cycle (new targets only)
 };
 
 struct JointSmootherCounters {
@@ -150,10 +150,10 @@ struct LocomotionSmootherConfig {
 void validate_config(const LocomotionSmootherConfig& c);  // throws std::invalid_argument
 
 struct LocomotionCommand {
-  double vx_m_s = 0.0;          // base frame velocity command
+  double vx_m_s = 0.0;  // base frame velocity command
   double vy_m_s = 0.0;
   double yaw_rate_rad_s = 0.0;
-  double height_m = 0.0;        // base height [m]
+  double height_m = 0.0;  // base height [m]
 };
 
 class LocomotionSmoother {

@@ -41,24 +41,24 @@ std::size_t splat_zbuffer(const SplatInput& in, std::uint64_t* zbuf) {
   for (std::size_t i = 0; i < in.n; ++i) {
     const float z = in.z[i];
     float zd = z * g2[i];
-    zd = zd + in.k[2];                          // destination z-depth
+    zd = zd + in.k[2];  // destination z-depth
     if (!(z > 0.0f) || !(zd > in.near_m)) continue;
     const float b = 1.0f / zd;
     float a = z * g0[i];
     a = a + in.k[0];
-    a = a * b;                                  // u + 0.5 + offset
+    a = a * b;  // u + 0.5 + offset
     const std::int32_t ui = trunc_i32(a);
-    float c = a - static_cast<float>(ui);       // exact: the fractional part
+    float c = a - static_cast<float>(ui);  // exact: the fractional part
     c = c - 0.5f;
     c = c * c;
     float v = z * g1[i];
     v = v + in.k[1];
-    v = v * b;                                  // v + 0.5 + offset
+    v = v * b;  // v + 0.5 + offset
     const std::int32_t vi = trunc_i32(v);
     v = v - static_cast<float>(vi);
     v = v - 0.5f;
     v = v * v;
-    c = c + v;                                  // squared distance to the pixel centre, 0..0.5
+    c = c + v;  // squared distance to the pixel centre, 0..0.5
     const std::uint32_t uu = static_cast<std::uint32_t>(ui) - kPixelOffset;  // negative -> huge
     const std::uint32_t vv = static_cast<std::uint32_t>(vi) - kPixelOffset;
     if (uu >= ow || vv >= oh) continue;
