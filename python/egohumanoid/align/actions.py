@@ -12,6 +12,8 @@ from pathlib import Path
 from egohumanoid.align.config import AlignConfig, load_align_config
 from egohumanoid.align.episode import AlignedEpisode
 from egohumanoid.align.human_actions import align_human_recording
+from egohumanoid.formats.robot_lcm import read_robot_log
+from egohumanoid.formats.video import open_video
 
 
 def _config(config: AlignConfig | str | Path | dict | None) -> AlignConfig:
@@ -37,8 +39,6 @@ def align_human_episode(hdf5_path: str | Path, video: str | Path | None = None,
     rec = read_human_hdf5(hdf5_path, timestamp_unit=timestamp_unit)
     video_times = None
     if video is not None:
-        from egohumanoid.formats.video import open_video
-
         with open_video(video, recording_t0_ns=rec.t0_ns) as v:
             video_times = v.timestamps_s
     ep = align_human_recording(rec, cfg, video_times)
@@ -52,7 +52,6 @@ def align_robot_episode(log_path: str | Path, config: AlignConfig | str | Path |
     directory holding it). ``fk``: a callable (N, 29) joint positions -> (N, 2, 4, 4) EE poses in
     the pelvis link frame (default: the project's MuJoCo model, models/g1/)."""
     from egohumanoid.align.robot_actions import align_robot_recording
-    from egohumanoid.formats.robot_lcm import read_robot_log
 
     cfg = _config(config)
     rec = read_robot_log(log_path, channel_suffix=channel_suffix)

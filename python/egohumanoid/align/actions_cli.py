@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.executors import make_executor
 from egohumanoid.formats.video import find_video
 from egohumanoid.transport.log import is_lcm_log
 
@@ -120,8 +121,6 @@ def summary_table(results: list[dict], failures: list[dict]) -> str:
 
 def main(args) -> int:
     from tqdm import tqdm
-
-    from egohumanoid.executors import make_executor
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

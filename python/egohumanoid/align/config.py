@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,7 +129,6 @@ def load_align_config(path: str | Path | None = None, overrides: dict | None = N
     """config/align.yaml (or ``path``), then ``overrides`` (a nested dict) on top."""
     cfg = load_yaml(AlignConfig, path or config_path("align.yaml"))
     if overrides:
-        import dataclasses
         merged = {}
         for f in dataclasses.fields(cfg):
             sub = dataclasses.asdict(getattr(cfg, f.name))

@@ -6,9 +6,12 @@ which is aligned first.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
+
+from egohumanoid import spec
 
 
 def add_arguments(p) -> None:
@@ -35,7 +38,6 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from egohumanoid import spec
     from egohumanoid.align.episode import Flag
 
     t = ep.timestamps_s - ep.timestamps_s[0]
@@ -90,8 +92,6 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
 
 
 def main(args) -> int:
-    import sys
-
     try:
         ep = load_episode(args.episode, args.config)
     except (OSError, ValueError) as e:       # bad input: say which file and why, no traceback

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid import spec
+from egohumanoid import paths, spec
 from egohumanoid.align.config import AlignConfig
 from egohumanoid.align.episode import AlignedEpisode, Flag
 from egohumanoid.align.frames import base_R_pelvis
@@ -27,6 +27,7 @@ from egohumanoid.align.locomotion import delta_height, quantise, window_mean
 from egohumanoid.align.resample import interp_index, lerp, uniform_grid
 from egohumanoid.align.upper_body import smooth_wrist_poses
 from egohumanoid.geometry.so3 import make_poses, rot_z, savgol
+from egohumanoid.native.actions import Blender, BlenderConfig
 
 
 class KdlFK:
@@ -74,8 +75,6 @@ def executed_bins(rec, t_steps_s: np.ndarray, controller_config) -> np.ndarray:
     ChunkBlender through the C ABI, with the rules of ``controller_config``), which drops the steps a
     chunk's latency used up and switches the discrete dimensions within the blended overlap as the
     controller does; zero where no plan covered the step (the controller holds)."""
-    from egohumanoid.native.actions import Blender, BlenderConfig
-
     if len(rec.chunk_publish_us) == 0:
         raise ValueError(f"{rec.path}: the log holds no action chunks, so the executed locomotion bins cannot be "
                          "recovered: align it with robot.loco_source: command (config/align.yaml)")
@@ -134,7 +133,6 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     cmd = _hold(rec.loco_t_s, rec.loco[:, :3], grid)
     vel = window_mean(cmd, steps, step)
     if rc.loco_source == "executed":
-        from egohumanoid import paths
         cc = Path(rc.controller_config)
         bins = executed_bins(rec, grid[steps], cc if cc.is_absolute() else paths.REPO_ROOT / cc)
     else:

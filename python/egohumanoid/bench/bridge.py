@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.deploy import netns
 from egohumanoid.paths import BUILD_DIR, REPO_ROOT
 
 
@@ -169,7 +170,6 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.deploy import netns
     if (rc := netns.cli_enter(args.no_netns)) is not None:
         return rc
     try:

@@ -22,14 +22,21 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import platform
 import subprocess
 import sys
 import time
+import uuid
 
 import numpy as np
 
+from egohumanoid.deploy import netns
 from egohumanoid.paths import REPO_ROOT, build_binary
+from egohumanoid.transport.channels import Channels, connect, free_port, lcm_url
+from egohumanoid.transport.clock import wall_us
+from egohumanoid.transport.controller_process import ControllerProcess
+from egohumanoid.transport.messages import chunk_message, encode_chunk_at_send
 
 log = logging.getLogger(__name__)
 
@@ -69,14 +76,7 @@ def _run_json(cmd: list[str], what: str) -> dict:
 def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: dict | None = None) -> dict:
     """Send n chunks to a real ego_controller (wall clock) and read its transport-latency figures
     (config_overrides: controller.yaml sections to override, e.g. {"loop": {"receive_priority": 0}})."""
-    import os
-    import uuid
-
     from egolcm import controller_status_t
-    from egohumanoid.transport.channels import Channels, connect, free_port, lcm_url
-    from egohumanoid.transport.clock import wall_us
-    from egohumanoid.transport.controller_process import ControllerProcess
-    from egohumanoid.transport.messages import chunk_message, encode_chunk_at_send
 
     url, suffix = lcm_url(free_port()), f"_B{uuid.uuid4().hex[:6]}"
     ch = Channels(suffix)
@@ -151,7 +151,6 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.deploy import netns
     if (rc := netns.cli_enter(args.no_netns)) is not None:
         return rc
     out = run(args)

@@ -21,6 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from egohumanoid.dataset.build import HUMAN_FN, BuildPlan, build, human_generator_missing
+
 
 def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -37,7 +39,6 @@ def _cpu_s() -> float:
 
 
 def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path, human_fn: str | None = None) -> dict:
-    from egohumanoid.dataset.build import HUMAN_FN, BuildPlan, build, human_generator_missing
     human_fn = human_fn or HUMAN_FN
     ncpu = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     missing = human_generator_missing(human_fn) if human_episodes else None

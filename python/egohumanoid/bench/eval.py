@@ -19,6 +19,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from egohumanoid.eval.cli import ALIASES
+from egohumanoid.eval.runner import EvalPlan, Runner, pending_jobs
+from egohumanoid.eval.starts import trial_starts
+from egohumanoid.tasks.config import default_config
+from egohumanoid.transport.controller_process import controller_binary
+
 TARGET_TRIALS, TARGET_MIN = 20, 10.0
 
 
@@ -32,10 +38,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out: Path) -> dict:
-    from egohumanoid.eval.cli import ALIASES
-    from egohumanoid.eval.runner import EvalPlan, Runner, pending_jobs
-    from egohumanoid.eval.starts import trial_starts
-    from egohumanoid.tasks.config import default_config
     cfg = default_config().task(task)
     plan = EvalPlan(task, family, seed, [("oracle", ALIASES["oracle"])], trial_starts(task, family, seed, trials), out,
                     cfg.instruction, cfg.time_limit_s, 0, workers)
@@ -69,7 +71,6 @@ def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.tasks.oracle import ORACLES
-    from egohumanoid.transport.controller_process import controller_binary
     if not controller_binary().exists():
         print(f"bench eval: {controller_binary()} not built", file=sys.stderr)
         return 2

@@ -26,6 +26,16 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
+from egohumanoid.deploy import netns
+from egohumanoid.deploy.launcher import Launcher, RunSpec
+from egohumanoid.deploy.report import build_report
+from egohumanoid.sim.config import load_sim_config
+from egohumanoid.transport.channels import lcm_url
+from egohumanoid.transport.controller_process import controller_binary
+from egohumanoid.transport.log import read_log
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -40,7 +50,6 @@ def _pct(d: dict, key: str) -> dict:
 
 def _sim_alone(seconds: float = 3.0) -> float:
     from egohumanoid.sim.camera import HeadCamera
-    from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
     cfg = load_sim_config()
@@ -61,9 +70,6 @@ def _sim_alone(seconds: float = 3.0) -> float:
 
 
 def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
-    import numpy as np
-
-    from egohumanoid.transport.log import read_log
     published = {seq: pub for seq, _, pub in sim.get("frame_publish_us", [])}
     lat = [(t_recv - published[m.seq]) / 1e3 for _, t_recv, m in read_log(run_dir / "lcm.log", suffix, ("camera_rgb",))
            if m is not None and m.seq in published]
@@ -73,9 +79,6 @@ def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
 
 
 def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dict, dict]:
-    from egohumanoid.deploy.launcher import Launcher, RunSpec
-    from egohumanoid.deploy.report import build_report
-    from egohumanoid.transport.channels import lcm_url
     spec = RunSpec(run_dir=run_dir, lcm_url=lcm_url(port), suffix="_BENCH", policy="scripted:demo",
                    duration_s=duration, lockstep=lockstep)
     with Launcher(spec) as la:
@@ -90,10 +93,8 @@ def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dic
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.deploy import netns
     if (rc := netns.cli_enter(args.no_netns)) is not None:
         return rc
-    from egohumanoid.transport.controller_process import controller_binary
     if not controller_binary().exists():
         print(f"bench loop: {controller_binary()} not built (make build)", file=sys.stderr)
         return 2

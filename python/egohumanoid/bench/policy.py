@@ -13,6 +13,7 @@ timed (the time does not depend on the weights).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -22,6 +23,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from egohumanoid import spec
+from egohumanoid.learn.norm import QuantileNorm
+from egohumanoid.policy.base import Observation
+from egohumanoid.policy.vla import VlaPolicy
 
 TARGET_MS = 50.0
 PARTS = ("preprocess", "vision_text", "flow", "discrete", "postprocess", "total")
@@ -37,15 +43,11 @@ def add_arguments(p) -> None:
 
 
 def untrained_checkpoint(out: Path, image_size: int | None = None) -> Path:
-    import dataclasses
-
     import torch
 
-    from egohumanoid import spec
     from egohumanoid.learn import checkpoint
     from egohumanoid.learn.configs import get_config
     from egohumanoid.learn.model import VLA
-    from egohumanoid.learn.norm import QuantileNorm
     cfg = get_config("cotrain")
     if image_size:
         cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, image_size=image_size))
@@ -58,8 +60,6 @@ def untrained_checkpoint(out: Path, image_size: int | None = None) -> Path:
 
 def _measure(ckpt: str, threads: int, iterations: int) -> dict:
     """In this process: time infer() per part."""
-    from egohumanoid.policy.base import Observation
-    from egohumanoid.policy.vla import VlaPolicy
     pol = VlaPolicy(ckpt, threads=threads)
     rng = np.random.default_rng(0)
     img = rng.integers(0, 255, (224, 224, 3), dtype=np.uint8)

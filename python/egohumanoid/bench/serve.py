@@ -24,6 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.deploy import netns
+from egohumanoid.policy.base import Observation
+from egohumanoid.policy.registry import make_policy
+from egohumanoid.serve.process import ServerProcess
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -37,7 +42,6 @@ def _pct(ms: list[float]) -> dict:
 
 
 def _observations(n: int):
-    from egohumanoid.policy.base import Observation
     rng = np.random.default_rng(0)
     ee = np.stack([np.eye(4)] * 2)
     img = rng.integers(0, 255, (224, 224, 3), dtype=np.uint8)     # not compressible, like a camera frame
@@ -55,12 +59,9 @@ def _timed(fn, items) -> list[float]:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.deploy import netns
     if (rc := netns.cli_enter(args.no_netns)) is not None:
         return rc
-    from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
-    from egohumanoid.serve.process import ServerProcess
     from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, RemoteConfig
     from egohumanoid.policy.openpi.wire import packb, unpackb
     n, warm = max(10, args.n), 20

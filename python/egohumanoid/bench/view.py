@@ -18,6 +18,8 @@ import platform
 import sys
 import time
 
+import numpy as np
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -36,7 +38,6 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
     import cv2
-    import numpy as np
 
     if "torch" in sys.modules:  # only MoGe/SD2 bring torch in; the measured paths never use it
         sys.modules["torch"].set_num_threads(1)

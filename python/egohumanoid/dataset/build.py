@@ -29,7 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.dataset.human import refresh_human_labels
 from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob, RobotJob, load_outcome
+from egohumanoid.dataset.plot import plot_dataset
+from egohumanoid.executors import make_executor
+from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+from egohumanoid.formats.lerobot_v3 import write_lerobot_v3
+from egohumanoid.formats.video import VideoFrames
+from egohumanoid.tasks.config import default_config
 
 log = logging.getLogger(__name__)
 
@@ -97,7 +104,6 @@ def human_generator_missing(spec: str = HUMAN_FN) -> str | None:
 
 
 def human_styles(task: str, k: int | None) -> list[str]:
-    from egohumanoid.tasks.config import default_config
     styles = list(default_config().family(task).styles("generalized"))
     if k is None:
         return styles
@@ -146,7 +152,6 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     """Run (kind, job) pairs; finished ones are reused. Returns the outcomes per task."""
     from tqdm import tqdm
 
-    from egohumanoid.executors import make_executor
     outcomes: dict[str, list[EpisodeOutcome]] = {t: [] for t in reports}
     todo, bars = [], {}
     refreshed = {"robot": 0, "human": 0}
@@ -155,7 +160,6 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
         from egohumanoid.dataset.robot import refresh_labels
         refreshers["robot"] = refresh_labels
     if plan.human_fn == HUMAN_FN:
-        from egohumanoid.dataset.human import refresh_human_labels
         refreshers["human"] = refresh_human_labels
     for kind, job in tqdm(jobs, desc="finished episodes (labels checked)", unit="episode", file=sys.stderr,
                           disable=None if len(jobs) > 50 else True, leave=False):
@@ -210,7 +214,6 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
 
 def _frames(outcome: EpisodeOutcome, ep):
     """A frame provider: the outcome's video, one frame per step or indexed like its source video."""
-    from egohumanoid.formats.video import VideoFrames
     if outcome.video_path is None:
         raise FileNotFoundError(f"{outcome.aligned_path}: the episode has no video")
     v = VideoFrames(outcome.video_path, recording_t0_ns=0, fps=20.0)
@@ -228,9 +231,6 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     from tqdm import tqdm
 
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
-    from egohumanoid.formats.lerobot_v3 import write_lerobot_v3
-    from egohumanoid.tasks.config import default_config
     kept = sorted((o for o in outcomes if o.ok and o.kind == kind), key=lambda o: o.trial_seed)
     out = Path(plan.out) / task / kind
     if not kept:
@@ -264,7 +264,6 @@ def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, r
     reproduce their stage success, and the final pelvis distances."""
     from tqdm import tqdm
 
-    from egohumanoid.executors import make_executor
     todo = []
     for task, outs in outcomes.items():
         kept = sorted((o for o in outs if o.ok and o.kind == "robot"), key=lambda o: o.trial_seed)
@@ -348,7 +347,6 @@ def build(plan: BuildPlan, executor: str = "local", workers: int = 1) -> dict[st
                 r.datasets[kind] = str(path)
         if plan.plot and r.datasets:
             try:
-                from egohumanoid.dataset.plot import plot_dataset
                 t0 = time.monotonic()
                 r.datasets["plot"] = str(plot_dataset(Path(plan.out) / task / "dataset.png", task, outcomes[task]))
                 r.seconds["plot"] = time.monotonic() - t0

@@ -16,6 +16,10 @@ import sys
 import time
 from pathlib import Path
 
+from egohumanoid.dataset.build import BuildPlan, build, human_styles
+from egohumanoid.executors import make_executor
+from egohumanoid.tasks.config import TASKS, check_task
+
 
 def add_arguments(p) -> None:
     p.add_argument("--task", required=True, help="a task name (pillow_placement, trash_disposal, toy_transfer, "
@@ -41,7 +45,6 @@ def add_arguments(p) -> None:
 
 
 def _check(args) -> list[str]:
-    from egohumanoid.tasks.config import TASKS, check_task
     if args.task == "all":
         tasks = list(TASKS)
     else:
@@ -106,7 +109,6 @@ def write_summary(path: Path, run: dict, reports: dict) -> dict:
             tasks = {}
     for t, r in reports.items():
         tasks[t] = {**r.as_dict(), "build": run}
-    from egohumanoid.tasks.config import TASKS
     order = {t: i for i, t in enumerate(TASKS)}                  # the suite's order, unknown names last
     summary = {**run, "tasks": dict(sorted(tasks.items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0])))}
     tmp = path.with_name(f".{path.name}.tmp")
@@ -116,7 +118,6 @@ def write_summary(path: Path, run: dict, reports: dict) -> dict:
 
 
 def main(args) -> int:
-    from egohumanoid.dataset.build import BuildPlan, build
     try:
         tasks = _check(args)
         plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
@@ -125,12 +126,10 @@ def main(args) -> int:
                          plot=not args.no_plot, replay_check=max(0, args.replay_check))
         for t in tasks:       # bad --human-styles before any work
             if plan.human_episodes:
-                from egohumanoid.dataset.build import human_styles
                 human_styles(t, plan.human_styles)
         from egohumanoid.demos.teleop import get_tier
         for t in plan.tiers:
             get_tier(t)
-        from egohumanoid.executors import make_executor
         make_executor(args.executor, args.workers)
     except (ValueError, RuntimeError) as e:
         print(f"dataset build: {e}", file=sys.stderr)

@@ -17,6 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+from egohumanoid.formats.robot_lcm import read_robot_log
+from egohumanoid.formats.video import VideoFrames, find_video
+
 log = logging.getLogger(__name__)
 
 
@@ -35,7 +39,6 @@ def add_arguments(p) -> None:
 def _load(path: Path, config):
     from egohumanoid.align.actions import align_human_episode, align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.formats.video import find_video
 
     if path.suffix == ".npz":
         return AlignedEpisode.load(path)
@@ -46,8 +49,6 @@ def _load(path: Path, config):
 
 def frame_provider(ep, name: str, aligned_dir: str | None):
     """A callable yielding one frame per step of ``ep``."""
-    from egohumanoid.formats.video import VideoFrames
-
     if aligned_dir is not None:
         root = Path(aligned_dir)
         cands = [root / f"{name}.mp4", root / name / "frames", root / name]
@@ -65,8 +66,6 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
     if ep.frame_index.min() < 0:
         raise ValueError(f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)")
     if ep.source == "robot":
-        from egohumanoid.formats.robot_lcm import read_robot_log
-
         rec = read_robot_log(ep.meta["path"])
         return lambda: rec.camera_frames(ep.frame_index)
     video = ep.meta.get("video")
@@ -78,8 +77,6 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
 
 def main(args) -> int:
     from tqdm import tqdm
-
-    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
 
     if Path(args.out).exists() and not args.force:      # before minutes of loading, not after
         print(f"export lerobot: {args.out} exists; pass --force to replace it", file=sys.stderr)

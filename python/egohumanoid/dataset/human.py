@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
+from egohumanoid.formats.video import open_video, write_mp4
+from egohumanoid.tasks.config import default_config
 
 #: Frames per view-alignment call (bounds the memory of decoded 640x360 frames).
 VIEW_BATCH = 32
@@ -48,7 +50,6 @@ def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcom
 def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None) -> int:
     """View-align the frames of ``aligned``'s steps and write them (one per step) to ``out_video``."""
     from egohumanoid.align.view import align_view, load_view_config, make_depth_provider
-    from egohumanoid.formats.video import open_video, write_mp4
 
     vcfg = view_cfg or load_view_config()
     hw = (ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px))
@@ -81,7 +82,6 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
     """Generate, score, write, read back, align (actions and views) one human episode."""
     from egohumanoid.align import align_human_episode
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
-    from egohumanoid.tasks.config import default_config
 
     if job.depth != "sim" and not (job.depth.startswith("file:") or job.depth.startswith("moge")):
         return _outcome(job, False, f"unknown depth '{job.depth}' (sim, file:DIR or moge)")

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.formats.video import VideoFrames
 
 _COLORS = {"robot": "tab:blue", "human": "tab:orange"}
 
@@ -20,7 +21,6 @@ def _actions(outcomes, kind: str) -> np.ndarray | None:
 
 
 def _frame(path, index: int) -> np.ndarray | None:
-    from egohumanoid.formats.video import VideoFrames
     try:
         v = VideoFrames(path, recording_t0_ns=0, fps=20.0)
         return next(iter(v.frames([min(int(index), len(v) - 1)])))
@@ -44,7 +44,6 @@ def sample_frames(outcomes) -> dict[str, np.ndarray | None]:
             if src and ep.frame_index[mid] >= 0:
                 out["human raw"] = _frame(src, ep.frame_index[mid])
             if o.video_path:
-                from egohumanoid.formats.video import VideoFrames
                 try:
                     n = len(VideoFrames(o.video_path, recording_t0_ns=0, fps=20.0))
                 except Exception:  # noqa: BLE001

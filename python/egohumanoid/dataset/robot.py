@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -28,6 +29,11 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.dataset.jobs import EpisodeOutcome, RobotJob, load_outcome
+from egohumanoid.deploy import netns
+from egohumanoid.formats.robot_lcm import read_robot_log
+from egohumanoid.formats.video import write_mp4
+from egohumanoid.sim.config import load_sim_config
+from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.monitor import TaskMonitor
 
 TAIL_S = 1.0          # aligned steps kept after the last stage succeeded [s]
@@ -43,7 +49,6 @@ LOCKSTEP_TIMEOUT_S = 300.0
 
 def cpu_s() -> float:
     """CPU seconds of this process and its waited-for children (the run's processes)."""
-    import resource
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
@@ -66,7 +71,6 @@ def time_limit_s(task: str) -> float:
     teleoperator's ``episode_time_limit_factor`` (config/teleop.yaml): an operator slower than a
     policy is allowed is still demonstrating, and the mixed tier took 59.5-60+ s of Toy Transfer's 60."""
     from egohumanoid.demos.teleop import load_teleop_config
-    from egohumanoid.tasks.config import default_config
     return float(default_config().task(task).time_limit_s) * load_teleop_config().episode_time_limit_factor
 
 
@@ -127,7 +131,6 @@ def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_e
     - the sim's lock-step waits get ``LOCKSTEP_TIMEOUT_S`` (instead of a couple of seconds) before they
       give up on a process, and a run in which one still gave up raises ``NotLockstep``.
     ``monitor_args``: the sim runs ``DemoMonitor`` with these KEY=VALUE arguments (None: no monitor)."""
-    from egohumanoid.deploy import netns
     from egohumanoid.tasks.oracle_steps import SCENE_ENV
     env = {k: v for k, v in os.environ.items() if k != netns.ENV}
     env.update(MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **{SCENE_ENV: str(scene)}, **env_extra)
@@ -164,7 +167,6 @@ def trim(ep, t_end_s: float):
 
 def write_step_video(rec, ep, path: Path) -> int:
     """The camera frame of every aligned step, as an mp4 at the action rate."""
-    from egohumanoid.formats.video import write_mp4
     tmp = path.with_name(f".{path.name}.tmp.mp4")
     n = write_mp4(tmp, rec.camera_frames(ep.frame_index), spec.RATE_HZ)
     tmp.replace(path)
@@ -175,10 +177,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
     the trial's [s] (default the task's, config/tasks.yaml)."""
     from egohumanoid.align.actions import align_robot_episode
-    from egohumanoid.formats.robot_lcm import read_robot_log
     from egohumanoid.demos.teleop import TELEOP_ENV, get_tier
-    from egohumanoid.sim.config import load_sim_config
-    from egohumanoid.tasks.config import default_config
     from egohumanoid.tasks.referee import referee
     from egohumanoid.tasks.scene import write_task_scene
 
@@ -246,7 +245,6 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
     frames changed). True when it did; failed episodes and current ones are left as they are."""
     from egohumanoid.align.actions import align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.formats.robot_lcm import read_robot_log
 
     if outcome.kind != "robot" or not outcome.ok or outcome.aligned_path is None:
         return False

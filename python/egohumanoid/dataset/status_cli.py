@@ -16,6 +16,9 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from egohumanoid.dataset.jobs import load_outcome
+from egohumanoid.tasks.config import TASKS
+
 
 def add_arguments(p) -> None:
     p.add_argument("out", type=Path, help="the build's --out folder")
@@ -33,9 +36,6 @@ def _cpu_s(o) -> float:
 
 
 def status(out: Path, asked: dict[str, int], cores: int) -> dict:
-    from egohumanoid.dataset.jobs import load_outcome
-    from egohumanoid.tasks.config import TASKS
-
     out = Path(out)
     if not out.is_dir():
         raise FileNotFoundError(f"{out} is not a folder (give the --out of a dataset build)")

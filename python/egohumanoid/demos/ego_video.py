@@ -22,6 +22,7 @@ import numpy as np
 
 from egohumanoid.formats.human_hdf5 import BODY, FINGERS, HAND
 from egohumanoid.formats.synthetic import SyntheticTruth
+from egohumanoid.formats.video import write_mp4
 
 SKIN_RGBA = "0.80 0.62 0.50 1"
 FOREARM_LENGTH_M = 0.24     # drawn from the wrist toward the elbow
@@ -108,7 +109,6 @@ def write_ego_video(truth: SyntheticTruth, out: str | Path, t0_ns: int,
 
     from egohumanoid.align.view import camera as cam
     from egohumanoid.align.view.scenes import ROOM_HALF_M, GroundTruthScene, build_scene_xml
-    from egohumanoid.formats.video import write_mp4
 
     if truth.body_world is None or truth.hands_world is None:
         raise ValueError("the truth has no noise-free tracker samples (generate() from this version fills them)")

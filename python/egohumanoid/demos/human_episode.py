@@ -24,6 +24,7 @@ from egohumanoid.demos.human_motion import GaitConfig, Motion
 from egohumanoid.demos.human_record import TrackerNoise, sample_times, write_episode_hdf5, write_video
 from egohumanoid.demos.human_scene import HumanScene
 from egohumanoid.demos.human_tasks import PLANS, SceneInfo
+from egohumanoid.tasks.config import default_config
 
 T0_NS = 1_700_000_000_000_000_000
 
@@ -47,8 +48,6 @@ class HumanEpisodeConfig:
 def check_style(task: str, style: str) -> str:
     """The scene family of ``style`` for ``task`` (lab or generalized); held-out styles raise: they are
     for evaluation only and never appear in demonstrations."""
-    from egohumanoid.tasks.config import default_config
-
     fam = default_config().family(task)
     if style in fam.held_out:
         raise ValueError(f"style '{style}' of {task} is held out (evaluation only): human demonstrations never use "
@@ -218,7 +217,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--no-video", action="store_true")
     args = p.parse_args(argv)
-    from egohumanoid.tasks.config import default_config
 
     style = args.style or default_config().family(args.task).lab
     try:

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from egohumanoid.formats.human_hdf5 import BODY, Y_UP_TO_Z_UP, write_human_hdf5
+from egohumanoid.formats.video import write_mp4
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,6 @@ def write_episode_hdf5(path: str | Path, t_s: np.ndarray, t0_ns: int, body: np.n
 
 def write_video(path: str | Path, frames, fps: float, t0_ns: int, frame_t: np.ndarray) -> int:
     """The head camera's mp4 and its frame timestamps (``PATH.timestamps.txt``, ns, the HDF5's clock)."""
-    from egohumanoid.formats.video import write_mp4
-
     path = Path(path)
     count = write_mp4(path, frames, fps)
     np.savetxt(path.with_name(path.name + ".timestamps.txt"), int(t0_ns) + np.round(frame_t * 1e9).astype(np.int64),

@@ -28,6 +28,8 @@ from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.demos.human_body import BodyShape, skeleton
 from egohumanoid.demos.human_motion import Motion
 from egohumanoid.geometry.so3 import make_poses, rot_z
+from egohumanoid.sim.config import GraspConfig, HandleConfig
+from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.state import SceneReader, TaskState
 
 SKIN_RGBA = (0.80, 0.62, 0.50, 1.0)
@@ -160,7 +162,6 @@ class HumanScene:
         ``HandleCoupling`` with the human's curl thresholds and the detectors' handle margin."""
         if self.grip_sites is None:
             return None
-        from egohumanoid.sim.config import GraspConfig, HandleConfig
         from egohumanoid.sim.handle import HandleCoupling
 
         return HandleCoupling(self.model, self.meta["handle"], self.grip_sites,
@@ -169,7 +170,6 @@ class HumanScene:
 
     def simulate(self, motion: Motion, task: str, fps: float, close_curl: float = 0.5,
                  open_curl: float = 0.3) -> SimRecord:
-        from egohumanoid.tasks.config import default_config
         from egohumanoid.tasks.tracker import TaskTracker
 
         m, d = self.model, self.data

@@ -34,6 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid import spec
+from egohumanoid.formats.video import open_video
+from egohumanoid.tasks.config import TASKS, ConfigError, check_task, default_config
+
 #: Tolerances the action transfer is held to (tests/python/test_demos_human.py), with their reasons.
 @dataclass(frozen=True)
 class TransferTolerances:
@@ -91,7 +95,6 @@ def path_sources(human, robot, truth_world: np.ndarray, start) -> dict:
     aligned: the aligned base poses vs the truth; bins: the aligned bins integrated at the action
     space's bin speeds from the start vs the truth (the discretisation's error); replay_vs_bins: the
     replayed robot vs those integrated bins (the execution's error); replay: the robot vs the truth."""
-    from egohumanoid import spec
     from egohumanoid.align.loco_bins import integrate_bins
 
     T_truth = np.repeat(np.eye(4)[None], len(truth_world), axis=0)
@@ -161,7 +164,6 @@ def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
     import cv2
 
     from egohumanoid.align.view import align_view, load_view_config, psnr
-    from egohumanoid.formats.video import open_video
 
     cfg = view_cfg or load_view_config()
     steps = np.unique(np.linspace(0, len(aligned) - 1, n_frames).round().astype(int))
@@ -233,7 +235,6 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
     from egohumanoid.align import align_human_episode
     from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
-    from egohumanoid.tasks.config import default_config
 
     if dataset is not None:
         picks = dataset_picks(dataset, task, episodes)
@@ -287,7 +288,6 @@ def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
 
     from egohumanoid.align.view import align_view, load_view_config
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
-    from egohumanoid.tasks.config import default_config
 
     cfg = load_view_config()
     rows = []
@@ -333,7 +333,6 @@ def main(argv: list[str] | None = None) -> int:
         print(picture(args.task.split(","), args.picture, args.out))
         return 0
     overrides = {"locomotion": {"discretisation": args.discretisation}} if args.discretisation else None
-    from egohumanoid.tasks.config import TASKS, ConfigError, check_task
     tasks = list(TASKS) if args.task == "all" else [t for t in args.task.split(",") if t]
     try:
         for t in tasks:

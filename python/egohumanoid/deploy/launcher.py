@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from egohumanoid.deploy.policy_client import load_client_config
 from egohumanoid.paths import CONFIG_DIR, REPO_ROOT
 from egohumanoid.robot.base import Process
 from egohumanoid.robot.registry import get_robot
@@ -240,7 +241,6 @@ class Launcher:
                 "--trajectory", str(s.run_dir / "trajectory.npy")]
         if s.lockstep:
             argv.append("--lockstep")
-            from egohumanoid.deploy.policy_client import load_client_config
             every = s.chunk_every_n_frames or load_client_config().chunk_every_n_frames
             argv += ["--await-chunk-every", str(every)]
         if s.depth:

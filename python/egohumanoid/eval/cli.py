@@ -23,7 +23,13 @@ import time
 from pathlib import Path
 
 from egohumanoid.config import ConfigError
-from egohumanoid.tasks.config import FAMILIES, TASKS
+from egohumanoid.deploy.launcher import absolute_policy_spec
+from egohumanoid.deploy.run_cli import check_policy
+from egohumanoid.eval.runner import (TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs,
+                                     read_records, rewrite_records)
+from egohumanoid.eval.starts import explicit_starts, trial_starts
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
 
 ALIASES = {"oracle": "python:egohumanoid.tasks.oracle:from_env", "zero": "python:egohumanoid.tasks.oracle:ZeroPolicy"}
 
@@ -52,7 +58,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def resolve_policies(items: list[str], task: str) -> list[tuple[str, str]]:
     """``[LABEL=]SPEC`` items -> (label, spec) with aliases expanded and specs checked now."""
-    from egohumanoid.deploy.launcher import absolute_policy_spec
     from egohumanoid.tasks.oracle import ORACLES
     out: list[tuple[str, str]] = []
     for it in items:
@@ -68,8 +73,6 @@ def resolve_policies(items: list[str], task: str) -> list[tuple[str, str]]:
             if task not in ORACLES:
                 raise ValueError(f"no oracle for task '{task}' yet (oracles: {', '.join(ORACLES)})")
         else:
-            from egohumanoid.deploy.run_cli import check_policy
-            from egohumanoid.paths import CONFIG_DIR
             check_policy(spec, CONFIG_DIR / "controller.yaml")
         out.append((label, absolute_policy_spec(spec)))
     return out
@@ -82,10 +85,6 @@ def _summary_line(recs: dict[str, list[dict]]) -> str:
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.eval.report import write_outputs
-    from egohumanoid.eval.runner import (TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs,
-                                         read_records, rewrite_records)
-    from egohumanoid.eval.starts import explicit_starts, trial_starts
-    from egohumanoid.tasks.config import check_task, default_config
     try:
         check_task(args.task)
         if args.trials < 1 or args.workers < 1 or args.video < 0:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -118,7 +119,6 @@ class Runner:
     def _start(self, slot: int, job: dict) -> None:
         d = Path(job["run_dir"])
         if d.exists():                # a trial that was cut off: start it afresh
-            import shutil
             shutil.rmtree(d)
         d.mkdir(parents=True)
         job = {**job, "port": BASE_PORT + slot, "suffix": f"_e{slot}"}

@@ -15,11 +15,14 @@ import argparse
 import json
 import os
 import resource
+import signal
 import sys
 import time
 from pathlib import Path
 
 from egohumanoid.deploy.launcher import Launcher, ProcessDied, RunSpec, die_with_parent
+from egohumanoid.deploy.report import build_report
+from egohumanoid.sim.config import load_sim_config
 from egohumanoid.tasks.oracle_steps import SCENE_ENV
 from egohumanoid.tasks.scene import STAGES, write_task_scene
 from egohumanoid.transport.channels import lcm_url
@@ -136,9 +139,7 @@ def _children_cpu_s() -> float:
 
 def _video(req: dict, spec: RunSpec, run_dir: Path) -> dict:
     """Re-simulate the recorded run with the referee and render the video from it."""
-    from egohumanoid.deploy.report import build_report
     from egohumanoid.eval.video import TrialVideo
-    from egohumanoid.sim.config import load_sim_config
     from egohumanoid.tasks.referee import referee
     meta = {"scene": spec.scene, "policy": spec.policy, "prompt": spec.prompt, "duration_s": spec.duration_s,
             "lockstep": True, "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(run_dir)}
@@ -178,7 +179,6 @@ def main(argv: list[str] | None = None) -> int:
     def _term(signum, frame):  # noqa: ARG001 - the eval was stopped: stop this trial's processes (finally)
         raise SystemExit(128 + signum)
 
-    import signal
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, _term)
     _die_with_eval()

@@ -28,6 +28,7 @@ from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportErro
 # what callers (and tests) reach as lerobot.X: the v2.1 writer's public names, defined in the core
 from egohumanoid.formats.lerobot_core import (IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, norm_stats,  # noqa: F401
                                               resize_frame)
+from egohumanoid.formats.video import write_mp4
 
 CODEBASE_VERSION = "v2.1"
 DATA_PATH = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
@@ -38,8 +39,6 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
                   resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
                   progress=None) -> Path:
     """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
-    from egohumanoid.formats.video import write_mp4
-
     out = Path(out)
     with staged(out, items, force) as tmp:
         tasks: dict[str, int] = {}

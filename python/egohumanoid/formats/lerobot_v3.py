@@ -29,6 +29,7 @@ from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportErro
                                               checked_actions, episode_stats, episode_tags, frames_table, info_json,
                                               read_info, sampled_frames, staged, video_frame_count, write_frames,
                                               write_stats)
+from egohumanoid.formats.video import write_mp4
 
 CODEBASE_VERSION = "v3.0"
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -65,8 +66,6 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
     """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-
-    from egohumanoid.formats.video import write_mp4
 
     out = Path(out)
     with staged(out, items, force) as tmp:

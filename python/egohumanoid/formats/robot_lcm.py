@@ -16,6 +16,7 @@ import numpy as np
 
 from egohumanoid.transport.channels import Channels, message_type
 from egohumanoid.transport.log import LogError, detect_suffix, find_log, iter_events, read_events_at
+from egohumanoid.transport.messages import image_array
 
 US = 1e-6
 
@@ -48,8 +49,6 @@ class RobotRecording:
 
     def camera_frames(self, indices):
         """Yield RGB uint8 (H, W, 3) camera frames at ``indices``."""
-        from egohumanoid.transport.messages import image_array
-
         camera_image_t = message_type("camera_rgb")
 
         offsets = [self.camera_offsets[int(i)] for i in indices]

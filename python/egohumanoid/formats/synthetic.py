@@ -10,6 +10,7 @@ frame, locomotion bins, grippers) is returned at the 20 Hz step times of the ali
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -300,8 +301,6 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m egohumanoid.formats.synthetic OUT.hdf5 [--seed N]``: a human episode in the official
     format (walk, side step, turn in place, squat, reach, grasp) to try the pipeline on, without
     video; ``python -m egohumanoid.demos.sample_episode`` writes it with its ego video."""
-    import argparse
-
     p = argparse.ArgumentParser(prog="python -m egohumanoid.formats.synthetic", description=main.__doc__)
     p.add_argument("out", help="HDF5 file to write")
     p.add_argument("--seed", type=int, default=0)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from egohumanoid import spec
 from egohumanoid.transport.channels import Channels
 from egohumanoid.transport.messages import state_message
 
@@ -57,8 +58,6 @@ def generate_robot_log(path: str | Path, script=DEFAULT_ROBOT_SCRIPT, suffix: st
     jerk-limited smoother takes ~0.4 s to 0.2 m/s); the base moves with the ramped command."""
     import lcm
     from egolcm import action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t
-
-    from egohumanoid import spec
 
     rng = np.random.default_rng(seed)
     names = Channels(suffix).all()

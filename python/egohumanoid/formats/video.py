@@ -10,6 +10,7 @@ Timestamps, in order of preference:
 
 from __future__ import annotations
 
+from fractions import Fraction
 from pathlib import Path
 from typing import Iterator
 
@@ -143,7 +144,6 @@ def open_video(path: str | Path, recording_t0_ns: int | None = None, fps: float 
 def write_mp4(path: str | Path, frames, fps: float, codec: str = "libx264", crf: int = 23) -> int:
     """Encode RGB uint8 frames (iterable of (H, W, 3)) to an mp4, yuv420p. Returns the frame count."""
     import av
-    from fractions import Fraction
 
     n = 0
     with av.open(str(path), mode="w") as c:

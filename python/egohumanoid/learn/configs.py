@@ -13,6 +13,7 @@ import dataclasses
 import difflib
 from dataclasses import dataclass, field
 
+from egohumanoid.config import load_dataclass
 from egohumanoid.learn.model import ModelConfig
 
 
@@ -94,5 +95,4 @@ def to_dict(cfg) -> dict:
 
 
 def from_dict(d: dict) -> TrainConfig:
-    from egohumanoid.config import load_dataclass
     return load_dataclass(TrainConfig, d, "train config")

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.formats.lerobot_core import norm_stats
 
 #: The continuous dimensions (wrist deltas and delta height), in action order.
 CONTINUOUS_DIMS: tuple[int, ...] = tuple(d for d in range(spec.ACTION_DIM) if d not in spec.DISCRETE_DIMS)
@@ -28,7 +29,6 @@ class QuantileNorm:
 
     @classmethod
     def from_actions(cls, actions: np.ndarray) -> "QuantileNorm":
-        from egohumanoid.formats.lerobot_core import norm_stats
         a = np.asarray(actions, dtype=np.float64)
         st = norm_stats(a)["norm_stats"]["actions"]
         c = list(CONTINUOUS_DIMS)

@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.learn import text
 from egohumanoid.learn.data import LeRobotSource
 from egohumanoid.learn.idle import IdleFilter, sample_mask
 from egohumanoid.learn.norm import CONTINUOUS_DIMS
@@ -41,7 +42,6 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     """(N, chunk, 18) chunks of the checkpoint for every frame of ``src`` (in the model's units)."""
     import torch
 
-    from egohumanoid.learn import text
     from egohumanoid.learn.checkpoint import load_for_inference
     model, norm, cfg, _ = load_for_inference(checkpoint)
     m = cfg.model

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.formats.lerobot import ExportItem, write_lerobot
 
 #: task -> (action builder over T steps, marker colour)
 BEHAVIOURS = {
@@ -55,8 +56,6 @@ def toy_frames(task: str, steps: int, source: str, size: int = 224, seed: int = 
 
 def write_toy_dataset(out: str | Path, source: str, tasks: list[str], episodes_per_task: int = 1, steps: int = 60,
                       seed: int = 0, force: bool = True) -> Path:
-    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
-
     items = []
     for ti, task in enumerate(tasks):
         if task not in BEHAVIOURS:

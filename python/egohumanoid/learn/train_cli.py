@@ -11,10 +11,15 @@ OUT/checkpoints/step_*/ (safetensors + config + norm stats); ``--policy vla:OUT`
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
+
+from egohumanoid.config import ConfigError, override
+from egohumanoid.learn.data import DatasetError
+from egohumanoid.paths import REPO_ROOT
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -32,23 +37,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_config(name: str, overrides: list[str], datasets: list[str]):
-    from egohumanoid.config import override
     from egohumanoid.learn.configs import get_config
 
     cfg = get_config(name)
     for o in overrides:
         cfg = override(cfg, o)
     if datasets:
-        import dataclasses
         cfg = dataclasses.replace(cfg, datasets=tuple(str(Path(d).expanduser().resolve()) for d in datasets))
     return cfg
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.config import ConfigError
-    from egohumanoid.learn.data import DatasetError
     from egohumanoid.learn.train import train
-    from egohumanoid.paths import REPO_ROOT
 
     try:
         cfg = build_config(args.config, args.overrides, args.dataset)

@@ -8,25 +8,26 @@ name suggested. Learned policies will register here under their own kind.
 from __future__ import annotations
 
 import difflib
+import importlib
 from typing import Callable
 
 from egohumanoid.policy.base import Policy
+from egohumanoid.policy.replay import ReplayPolicy
+from egohumanoid.policy.scripted import ScriptedPolicy
+from egohumanoid.policy.vla import VlaPolicy
 
 
 def _replay(arg: str) -> Policy:
-    from egohumanoid.policy.replay import ReplayPolicy
     if not arg:
         raise ValueError("replay needs a file: replay:PATH (a (T, 18) .npy or .csv at 20 Hz)")
     return ReplayPolicy(arg)
 
 
 def _scripted(arg: str) -> Policy:
-    from egohumanoid.policy.scripted import ScriptedPolicy
     return ScriptedPolicy(arg)
 
 
 def _vla(arg: str) -> Policy:
-    from egohumanoid.policy.vla import VlaPolicy
     if not arg:
         raise ValueError("vla needs a checkpoint: vla:PATH (a checkpoint folder or an `egohumanoid train` run folder)")
     return VlaPolicy(arg)
@@ -35,7 +36,6 @@ def _vla(arg: str) -> Policy:
 def _python(arg: str) -> Policy:
     """``python:MODULE:ATTR``: ATTR is a Policy class or factory (called without arguments) or a Policy
     instance, importable in the client's environment (a learned policy before it gets its own kind)."""
-    import importlib
     mod_name, sep, attr = arg.partition(":")
     if not sep or not mod_name or not attr:
         raise ValueError(f"python policy '{arg}': use python:MODULE:ATTR (e.g. python:my_pkg.policies:MyPolicy)")

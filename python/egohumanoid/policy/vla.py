@@ -15,6 +15,8 @@ import time
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.learn import text
+from egohumanoid.learn.norm import CONTINUOUS_DIMS
 from egohumanoid.policy.base import Observation
 
 
@@ -39,7 +41,6 @@ class VlaPolicy:
         pass
 
     def tokens(self, prompt: str):
-        from egohumanoid.learn import text
         if prompt not in self._tokens:
             m = self.cfg.model
             self._tokens[prompt] = self.torch.from_numpy(text.encode(prompt, m.text_buckets, m.text_max_tokens))[None]
@@ -75,7 +76,6 @@ class VlaPolicy:
             bins, grip = m.decode_discrete(*m.discrete_logits(ctx))
         t4 = time.perf_counter()
         out = np.zeros((self.cfg.model.chunk_length, spec.ACTION_DIM), dtype=np.float32)
-        from egohumanoid.learn.norm import CONTINUOUS_DIMS
         out[:, list(CONTINUOUS_DIMS)] = self.norm.unnormalize(cont[0].numpy())
         out[:, spec.LOCOMOTION] = bins[0].numpy()
         out[:, spec.GRIPPER] = grip[0].numpy()

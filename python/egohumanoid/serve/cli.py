@@ -19,6 +19,8 @@ import sys
 import threading
 from pathlib import Path
 
+from egohumanoid.policy.registry import make_policy
+
 log = logging.getLogger(__name__)
 
 
@@ -41,7 +43,6 @@ def _loopback(host: str) -> bool:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.policy.registry import make_policy
     from egohumanoid.policy.openpi.observation import OpenpiKeys
     from egohumanoid.serve.server import PolicyServer
     if not 0 <= args.port <= 65535:

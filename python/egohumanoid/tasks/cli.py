@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -41,7 +42,6 @@ def main(args: argparse.Namespace) -> int:
             print(path)
             return 0
         if args.action == "referee":
-            import json
             from egohumanoid.tasks.referee import referee
             result, check = referee(args.run_dir)
             print(json.dumps({**result.as_dict(), "check": check, "run_dir": str(args.run_dir)}))

@@ -21,6 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from egohumanoid.sim.config import load_sim_config
 from egohumanoid.tasks import props as P
 from egohumanoid.tasks.config import TasksConfig, check_task, default_config
 from egohumanoid.tasks.layouts import LAYOUTS, Ctx
@@ -48,7 +49,6 @@ class TaskScene:
 @lru_cache(maxsize=1)
 def standing_palms() -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Left and right palm positions in the robot's start frame, standing pose [m] (from the fake)."""
-    from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
     cfg = load_sim_config()

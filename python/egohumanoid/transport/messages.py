@@ -8,6 +8,7 @@ are reported under), ``detail`` says what was wrong. :class:`Rejections` counts 
 from __future__ import annotations
 
 import logging
+import struct
 from collections import defaultdict
 
 import numpy as np
@@ -158,8 +159,6 @@ def encode_chunk_at_send(msg, clock_us) -> bytes:
     """Encode an action_chunk_t and stamp ``publish_timestamp_us`` with ``clock_us()`` read after the
     encode, so the controller's chunk latency measures the transport, not Python's encoding (about
     0.1 ms for 50 x 18 floats)."""
-    import struct
-
     data = msg.encode()
     off = CHUNK_PUBLISH_STAMP_OFFSET
     return data[:off] + struct.pack(">q", int(clock_us())) + data[off + 8:]

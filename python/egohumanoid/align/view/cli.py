@@ -27,6 +27,8 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from egohumanoid.config import override
+
 log = logging.getLogger(__name__)
 
 IMAGE_EXTS = (".png", ".jpg", ".jpeg", ".bmp")
@@ -181,7 +183,6 @@ def _write_json(path: Path, data: dict) -> None:
 
 def _load_config(args):
     from egohumanoid.align.view.config import load_view_config
-    from egohumanoid.config import override
 
     cfg = load_view_config(args.config)
     for assignment in args.set:

@@ -44,6 +44,7 @@ import cv2
 import numpy as np
 
 from egohumanoid.align.view.camera import scale_intrinsics
+from egohumanoid.native.view import available, splat
 
 #: Key of an empty pixel: depth bits 0xFFFFFFFF (above every finite positive float) and colour 0.
 _EMPTY = np.uint64(0xFFFFFFFF_00000000)
@@ -226,7 +227,6 @@ BACKENDS = ("auto", "native", "numpy")
 
 @functools.lru_cache(maxsize=1)
 def _native_available() -> bool:
-    from egohumanoid.native.view import available
     return available()
 
 
@@ -306,7 +306,6 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     if z.dtype != np.float32:
         z = z.astype(np.float32)
     if _use_native(backend):
-        from egohumanoid.native.view import splat
         zbuf = splat(z, g.G, g.k, rgba.reshape(-1), g.src.tag, near_m, oh, ow)
     else:
         zbuf = _zbuffer_numpy(z, g, rgba, near_m, oh, ow)

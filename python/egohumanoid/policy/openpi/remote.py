@@ -16,6 +16,8 @@ Query parameters override the config for one run: ``openpi:ws://gpu-box:8000?pro
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import ipaddress
 import logging
 import time
 from collections import deque
@@ -31,6 +33,7 @@ from egohumanoid import spec
 from egohumanoid.config import ConfigError, load_dataclass, load_yaml
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation, PolicyUnavailable
+from egohumanoid.policy.openpi.health import healthy
 from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
 from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
 
@@ -69,7 +72,6 @@ class RemoteConfig:
 def _typed(cfg: RemoteConfig, key: str, raw: str):
     fields = {f.name: f for f in dataclasses.fields(cfg)}
     if key not in fields:
-        import difflib
         close = difflib.get_close_matches(key, list(fields), n=1)
         raise ConfigError(f"openpi URL parameter '{key}' is not a setting"
                           + (f" (did you mean '{close[0]}'?)" if close else f"; known: {', '.join(fields)}"))
@@ -132,7 +134,6 @@ def check_server(url: str, in_private_netns: bool) -> str | None:
     """Before a run: a ValueError when the server cannot be reachable at all (another host, but the run's
     private network namespace reaches only loopback); a warning text when it does not answer GET /healthz
     now (the client keeps trying: the robot stays idle until it answers); None when it is up."""
-    import ipaddress
     host, port = urlsplit(url).hostname, urlsplit(url).port or 80
     try:
         local = host == "localhost" or ipaddress.ip_address(host).is_loopback
@@ -142,7 +143,6 @@ def check_server(url: str, in_private_netns: bool) -> str | None:
         raise ValueError(f"{url} is not on this machine, but the run's private network namespace reaches only "
                          "loopback: add --no-netns (LCM still stays on this host, ttl=0) or forward the port to "
                          "127.0.0.1 (e.g. ssh -L)")
-    from egohumanoid.policy.openpi.health import healthy
     if not healthy(host, port):
         return (f"no policy server answers GET http://{host}:{port}/healthz yet; the client keeps trying "
                 "(the controller stays idle until chunks arrive)")
