@@ -11,8 +11,12 @@ import pytest
 import yaml
 
 from egohumanoid.config import ConfigError
-from egohumanoid.native.controller_config import (DEFAULT_PATH, ControllerConfig, load_controller_config,
-                                                  parse_controller_config)
+from egohumanoid.native.controller_config import (
+    DEFAULT_PATH,
+    ControllerConfig,
+    load_controller_config,
+    parse_controller_config,
+)
 from egohumanoid.paths import REPO_ROOT
 
 CPP_LOADER = REPO_ROOT / "cpp" / "src" / "loop" / "controller_config.cpp"
@@ -32,18 +36,24 @@ def test_the_committed_file_loads_with_every_value():
             assert got == (tuple(value) if isinstance(value, list) else value), f"{section}.{key}"
 
 
-@pytest.mark.parametrize("text, message", [
-    ("chunk: {max_overlapp: 3}", "controller.yaml:chunk: unknown key 'max_overlapp' (did you mean 'max_overlap'?)"),
-    ("chunks: {}", "controller.yaml: unknown key 'chunks' (did you mean 'chunk'?)"),
-    ("loop: {rate_hz: fast}", "controller.yaml:loop.rate_hz: expected float, got 'fast' (str)"),
-    ("ik: {max_iterations: 1.5}", "controller.yaml:ik.max_iterations: expected int, got 1.5 (float)"),
-    ("timeouts: {auto_start: 1}", "controller.yaml:timeouts.auto_start: expected bool, got 1 (int)"),
-    ("workspace: {left_min_m: [0, 0]}", "controller.yaml:workspace.left_min_m: expected 3 values"),
-    ("chunk: 5", "controller.yaml:chunk: expected a mapping"),
-    ("chunk: {num_steps: 50}", "chunk.num_steps is no longer a controller setting: the chunk length is "
-                               "chunk_length in config/action_space.yaml"),
-    ("[1, 2]", "controller.yaml: the top level must be a mapping of sections"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("chunk: {max_overlapp: 3}", "controller.yaml:chunk: unknown key 'max_overlapp' (did you mean 'max_overlap'?)"),
+        ("chunks: {}", "controller.yaml: unknown key 'chunks' (did you mean 'chunk'?)"),
+        ("loop: {rate_hz: fast}", "controller.yaml:loop.rate_hz: expected float, got 'fast' (str)"),
+        ("ik: {max_iterations: 1.5}", "controller.yaml:ik.max_iterations: expected int, got 1.5 (float)"),
+        ("timeouts: {auto_start: 1}", "controller.yaml:timeouts.auto_start: expected bool, got 1 (int)"),
+        ("workspace: {left_min_m: [0, 0]}", "controller.yaml:workspace.left_min_m: expected 3 values"),
+        ("chunk: 5", "controller.yaml:chunk: expected a mapping"),
+        (
+            "chunk: {num_steps: 50}",
+            "chunk.num_steps is no longer a controller setting: the chunk length is "
+            "chunk_length in config/action_space.yaml",
+        ),
+        ("[1, 2]", "controller.yaml: the top level must be a mapping of sections"),
+    ],
+)
 def test_bad_keys_and_values_are_rejected_with_what_to_fix(tmp_path, text, message):
     p = tmp_path / "controller.yaml"
     p.write_text(text + "\n")
@@ -63,14 +73,15 @@ def test_missing_file_and_bad_yaml_say_so(tmp_path):
 def test_empty_file_and_empty_sections_keep_the_defaults():
     assert parse_controller_config(None) == ControllerConfig()
     assert parse_controller_config({"chunk": None, "loop": {"rate_hz": 250}}) == dataclasses.replace(
-        ControllerConfig(), loop=dataclasses.replace(ControllerConfig().loop, rate_hz=250.0))
+        ControllerConfig(), loop=dataclasses.replace(ControllerConfig().loop, rate_hz=250.0)
+    )
 
 
 def _cpp_schema() -> dict[tuple[str, str], str]:
     """(section, key) -> ControllerConfig member, from the C++ loader's schema table."""
     text = CPP_LOADER.read_text()
     out, section = {}, None
-    for line in text[text.index("schema()"):].splitlines():
+    for line in text[text.index("schema()") :].splitlines():
         m = re.match(r'\s*\{"(\w+)",\s*$', line) or re.match(r'\s*\{"(\w+)",\s*\{\{"', line)
         if m and "scalar(" not in line.split(m.group(1), 1)[0]:
             section = m.group(1)
@@ -85,7 +96,7 @@ def _cpp_defaults() -> dict[str, object]:
     """ControllerConfig member -> default, from the C++ header."""
     text = CPP_HEADER.read_text()
     start = text.index("struct ControllerConfig {")
-    body = text[start:text.index("\n};", start)]
+    body = text[start : text.index("\n};", start)]
     out: dict[str, object] = {}
     for m in re.finditer(r"std::array<double, 3> (\w+)\{([^}]*)\};", body):
         out[m.group(1)] = tuple(float(v) for v in m.group(2).split(","))
@@ -93,8 +104,12 @@ def _cpp_defaults() -> dict[str, object]:
         kind, decls = m.groups()
         for decl in decls.split(","):
             name, value = (s.strip() for s in decl.split("="))
-            out[name] = {"double": float, "int": int, "bool": lambda v: v == "true",
-                         "std::string": lambda v: v.strip('"')}[kind](value)
+            out[name] = {
+                "double": float,
+                "int": int,
+                "bool": lambda v: v == "true",
+                "std::string": lambda v: v.strip('"'),
+            }[kind](value)
     return out
 
 
@@ -112,26 +127,35 @@ def test_keys_and_defaults_are_the_controllers():
 # ---- the three readers get the values they read before the shared loader ----------------------------------
 def test_blender_config_from_the_controller_yaml_is_unchanged():
     from egohumanoid.native import _lib
+
     try:
         from egohumanoid.native.actions import BlenderConfig
+
         before = BlenderConfig.default()
     except (_lib.NativeLibraryMissing, OSError) as e:
         pytest.skip(f"C++ library not available (make build): {e}")
     chunk = _raw()["chunk"]
     before = dataclasses.replace(
-        before, max_overlap=int(chunk["max_overlap"]), max_wrist_translation_m=float(chunk["max_wrist_translation_m"]),
+        before,
+        max_overlap=int(chunk["max_overlap"]),
+        max_wrist_translation_m=float(chunk["max_wrist_translation_m"]),
         max_wrist_rotation_rad=float(chunk["max_wrist_rotation_rad"]),
         max_delta_height_m=float(chunk["max_delta_height_m"]),
         max_obs_age_us=int(float(chunk["max_age_ms"]) * 1000.0),
-        future_tolerance_us=int(float(chunk["max_future_ms"]) * 1000.0))
+        future_tolerance_us=int(float(chunk["max_future_ms"]) * 1000.0),
+    )
     assert BlenderConfig.from_controller_yaml(DEFAULT_PATH) == before
 
 
 def test_run_and_teleop_read_the_same_chunk_bounds():
     from egohumanoid.demos.teleop import chunk_bounds
+
     chunk = _raw()["chunk"]
-    before = (float(chunk["max_wrist_translation_m"]), float(chunk["max_wrist_rotation_rad"]),
-              float(chunk["max_delta_height_m"]))
+    before = (
+        float(chunk["max_wrist_translation_m"]),
+        float(chunk["max_wrist_rotation_rad"]),
+        float(chunk["max_delta_height_m"]),
+    )
     assert chunk_bounds() == before
     c = load_controller_config(DEFAULT_PATH).chunk
     assert (c.max_wrist_translation_m, c.max_wrist_rotation_rad, c.max_delta_height_m) == before
@@ -144,8 +168,9 @@ def test_run_checks_replay_files_against_the_bounds(tmp_path):
 
     from egohumanoid import spec
     from egohumanoid.deploy.run_cli import check_policy
+
     actions = np.zeros((60, spec.ACTION_DIM), np.float32)
-    actions[10, spec.LEFT_WRIST.start] = 0.06                     # beyond max_wrist_translation_m = 0.05
+    actions[10, spec.LEFT_WRIST.start] = 0.06  # beyond max_wrist_translation_m = 0.05
     path = tmp_path / "a.npy"
     np.save(path, actions)
     with pytest.raises(ValueError, match="a.npy"):

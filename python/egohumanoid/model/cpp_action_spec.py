@@ -31,9 +31,13 @@ def _cpp_double(x: float) -> str:
 
 
 def _field_slices() -> dict[str, slice]:
-    return {"left_wrist_delta": spec.LEFT_WRIST, "right_wrist_delta": spec.RIGHT_WRIST,
-            "locomotion": spec.LOCOMOTION, "gripper": spec.GRIPPER,
-            "delta_height": slice(spec.DELTA_HEIGHT, spec.DELTA_HEIGHT + 1)}
+    return {
+        "left_wrist_delta": spec.LEFT_WRIST,
+        "right_wrist_delta": spec.RIGHT_WRIST,
+        "locomotion": spec.LOCOMOTION,
+        "gripper": spec.GRIPPER,
+        "delta_height": slice(spec.DELTA_HEIGHT, spec.DELTA_HEIGHT + 1),
+    }
 
 
 def cpp_action_spec() -> str:
@@ -41,8 +45,10 @@ def cpp_action_spec() -> str:
     fields = _field_slices()
     yaml_fields = {name.split(".")[0] for name in spec.ACTION_NAMES}
     if yaml_fields != set(_CPP_FIELDS):
-        raise ValueError(f"config/action_space.yaml has the fields {sorted(yaml_fields)}, the C++ header generator "
-                         f"knows {sorted(_CPP_FIELDS)}: give each field its C++ name in {__name__}._CPP_FIELDS")
+        raise ValueError(
+            f"config/action_space.yaml has the fields {sorted(yaml_fields)}, the C++ header generator "
+            f"knows {sorted(_CPP_FIELDS)}: give each field its C++ name in {__name__}._CPP_FIELDS"
+        )
     names = {f: [n.split(".", 1)[1] for n in spec.ACTION_NAMES if n.split(".")[0] == f] for f in fields}
     lines = [
         "#pragma once",
@@ -75,8 +81,9 @@ def cpp_action_spec() -> str:
         else:
             sizes[size] = n
             lines.append(f"inline constexpr int {size} = {n};")
-    discrete = [(offset, size) for field, (offset, size, _) in _CPP_FIELDS.items()
-                if fields[field].start in spec.DISCRETE_DIMS]
+    discrete = [
+        (offset, size) for field, (offset, size, _) in _CPP_FIELDS.items() if fields[field].start in spec.DISCRETE_DIMS
+    ]
     terms = [f"(dim >= {o} && dim < {o} + {s})" if s else f"dim == {o}" for o, s in discrete]
     lines += [
         "",

@@ -40,45 +40,45 @@ class ModelSection:
 
 @dataclass(frozen=True)
 class LoopSection:
-    rate_hz: float = 500.0            # control rate [Hz]
-    realtime_priority: int = 80       # SCHED_FIFO priority to ask for (0: don't)
-    require_realtime: bool = False    # refuse to run without SCHED_FIFO
-    receive_priority: int = 0         # SCHED_FIFO priority of the LCM receive threads (0: don't)
-    lock_memory: bool = False         # mlockall + prefault stack and heap
-    status_rate_hz: float = 50.0      # status publish rate [Hz]
+    rate_hz: float = 500.0  # control rate [Hz]
+    realtime_priority: int = 80  # SCHED_FIFO priority to ask for (0: don't)
+    require_realtime: bool = False  # refuse to run without SCHED_FIFO
+    receive_priority: int = 0  # SCHED_FIFO priority of the LCM receive threads (0: don't)
+    lock_memory: bool = False  # mlockall + prefault stack and heap
+    status_rate_hz: float = 50.0  # status publish rate [Hz]
 
 
 @dataclass(frozen=True)
 class TimeoutsSection:
-    chunk_timeout_ms: float = 90.0    # RUNNING -> HOLD without a fresh chunk for this long [ms]
-    state_timeout_ms: float = 50.0    # robot state older than this is stale [ms]
-    auto_start: bool = True           # IDLE -> RUNNING on the first valid chunk
-    max_clock_jump_ms: float = 50.0   # sim clock ticks further ahead are rejected unless confirmed [ms]
+    chunk_timeout_ms: float = 90.0  # RUNNING -> HOLD without a fresh chunk for this long [ms]
+    state_timeout_ms: float = 50.0  # robot state older than this is stale [ms]
+    auto_start: bool = True  # IDLE -> RUNNING on the first valid chunk
+    max_clock_jump_ms: float = 50.0  # sim clock ticks further ahead are rejected unless confirmed [ms]
 
 
 @dataclass(frozen=True)
 class ChunkSection:
     """Chunk acceptance and blending; the chunk length is config/action_space.yaml's chunk_length."""
 
-    max_overlap: int = 10                   # cap on the blended overlap m [steps]
-    max_age_ms: float = 1000.0              # chunks from older observations are rejected [ms]
-    max_future_ms: float = 50.0             # chunks stamped further in the future are rejected [ms]
-    max_wrist_translation_m: float = 0.05   # per-step wrist delta bound |dx, dy, dz| [m]
-    max_wrist_rotation_rad: float = 0.35    # per-step wrist rotation bound |rx, ry, rz| [rad]
-    max_delta_height_m: float = 0.03        # per-step height change bound [m]
+    max_overlap: int = 10  # cap on the blended overlap m [steps]
+    max_age_ms: float = 1000.0  # chunks from older observations are rejected [ms]
+    max_future_ms: float = 50.0  # chunks stamped further in the future are rejected [ms]
+    max_wrist_translation_m: float = 0.05  # per-step wrist delta bound |dx, dy, dz| [m]
+    max_wrist_rotation_rad: float = 0.35  # per-step wrist rotation bound |rx, ry, rz| [rad]
+    max_delta_height_m: float = 0.03  # per-step height change bound [m]
 
 
 @dataclass(frozen=True)
 class LocomotionSection:
-    vx_forward_m_s: float = 0.2       # bin +1 of vx [m/s]
-    vx_backward_m_s: float = 0.1      # bin -1 of vx (magnitude) [m/s]
-    vy_m_s: float = 0.2               # bins +-1 of vy [m/s]
-    yaw_rad_s: float = 0.3            # bins +-1 of yaw [rad/s]
-    max_accel_m_s2: float = 1.0       # velocity command acceleration bound [m/s^2] (angular: [rad/s^2])
-    max_jerk_m_s3: float = 5.0        # and jerk bound [m/s^3] (angular: [rad/s^3])
-    base_height_m: float = 0.75       # nominal standing pelvis height [m]
-    min_base_height_m: float = 0.45   # squat limit [m]
-    max_base_height_m: float = 0.80   # [m]
+    vx_forward_m_s: float = 0.2  # bin +1 of vx [m/s]
+    vx_backward_m_s: float = 0.1  # bin -1 of vx (magnitude) [m/s]
+    vy_m_s: float = 0.2  # bins +-1 of vy [m/s]
+    yaw_rad_s: float = 0.3  # bins +-1 of yaw [rad/s]
+    max_accel_m_s2: float = 1.0  # velocity command acceleration bound [m/s^2] (angular: [rad/s^2])
+    max_jerk_m_s3: float = 5.0  # and jerk bound [m/s^3] (angular: [rad/s^3])
+    base_height_m: float = 0.75  # nominal standing pelvis height [m]
+    min_base_height_m: float = 0.45  # squat limit [m]
+    max_base_height_m: float = 0.80  # [m]
 
 
 @dataclass(frozen=True)
@@ -114,16 +114,16 @@ class GainsSection:
     arm_kd: float = 3.0
     hand_kp: float = 5.0
     hand_kd: float = 0.2
-    estop_kd: float = 3.0             # ESTOP: kp = 0, this damping only
+    estop_kd: float = 3.0  # ESTOP: kp = 0, this damping only
 
 
 @dataclass(frozen=True)
 class IkSection:
-    position_weight: float = 1.0      # weighted pose error [1/m]
-    orientation_weight: float = 0.5   # and [1/rad]
-    max_iterations: int = 150         # per solve
-    max_attempts: int = 1             # 1: warm start only
-    anti_windup: bool = True          # unreachable: re-anchor that wrist's target at the reached pose
+    position_weight: float = 1.0  # weighted pose error [1/m]
+    orientation_weight: float = 0.5  # and [1/rad]
+    max_iterations: int = 150  # per solve
+    max_attempts: int = 1  # 1: warm start only
+    anti_windup: bool = True  # unreachable: re-anchor that wrist's target at the reached pose
     windup_position_m: float = 0.005  # when the closest solution misses by more than this [m]
     windup_rotation_rad: float = 0.05  # or this [rad]
 
