@@ -16,7 +16,7 @@ import sys
 
 #: (group, name) -> (module, one-line help). A group of None is a top-level command.
 COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
-    (None, "demo"): ("egohumanoid.deploy.demo", "the main job: closed-loop demo in the sim (see README)"),
+    (None, "demo"): ("egohumanoid.eval.demo", "the main job: a task done in its scene by the oracle, scored and filmed (see README)"),
     (None, "run"): ("egohumanoid.deploy.run_cli", "run controller + MuJoCo fake G1 + policy client over LCM"),
     (None, "train"): ("egohumanoid.learn.train_cli", "train the local VLA on robot + human LeRobot datasets"),
     (None, "serve"): ("egohumanoid.serve.cli", "serve a policy over openpi's websocket protocol"),
