@@ -49,13 +49,24 @@ def _load(a, root: Path, version: str) -> int:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     ds = LeRobotDataset(a.repo_id, root=root, video_backend="pyav")
-    out = {"lerobot": lerobot.__version__, "exported_as": version, "codebase_version": ds.meta.info.get("codebase_version"),
-           "num_episodes": ds.num_episodes, "num_frames": len(ds), "fps": ds.fps,
-           "features": sorted(ds.features), "frames": []}
+    out = {
+        "lerobot": lerobot.__version__,
+        "exported_as": version,
+        "codebase_version": ds.meta.info.get("codebase_version"),
+        "num_episodes": ds.num_episodes,
+        "num_frames": len(ds),
+        "fps": ds.fps,
+        "features": sorted(ds.features),
+        "frames": [],
+    }
     for i in a.index:
         item = ds[i]
-        f = {"index": i, "task": item.get("task"), "episode_index": int(item["episode_index"]),
-             "action": [float(x) for x in item["action"].reshape(-1)]}
+        f = {
+            "index": i,
+            "task": item.get("task"),
+            "episode_index": int(item["episode_index"]),
+            "action": [float(x) for x in item["action"].reshape(-1)],
+        }
         for k, v in item.items():
             if k.startswith("observation.images."):
                 f[k] = {"shape": list(v.shape), "mean": float(v.float().mean())}

@@ -41,9 +41,26 @@ def trial(task: str, family: str, seed: int, out: Path, duration: float) -> dict
     run_dir = out / "runs" / f"{family}-{seed}"
     env = dict(os.environ, EGOHUMANOID_TASK_SCENE=str(scene), MUJOCO_GL="egl")
     nice = ["nice", "-n", "10"]
-    r = subprocess.run(nice + CLI + ["run", "--scene", f"file:{scene}", "--lockstep", "--duration", str(duration),
-                                     "--policy", "python:egohumanoid.tasks.oracle:from_env", "--record", str(run_dir),
-                                     "--no-plot"], capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        nice
+        + CLI
+        + [
+            "run",
+            "--scene",
+            f"file:{scene}",
+            "--lockstep",
+            "--duration",
+            str(duration),
+            "--policy",
+            "python:egohumanoid.tasks.oracle:from_env",
+            "--record",
+            str(run_dir),
+            "--no-plot",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     if r.returncode != 0:
         return {"family": family, "seed": seed, "error": f"run failed ({r.returncode}): {r.stderr[-500:]}"}
     f = subprocess.run(nice + CLI + ["tasks", "referee", str(run_dir)], capture_output=True, text=True, env=env)
@@ -60,12 +77,19 @@ def summary(rows: list[dict]) -> dict:
         ok = [r for r in rs if "error" not in r]
         stages = list(ok[0]["stages"]) if ok else []
         out[fam] = {
-            "trials": len(rs), "success": sum(bool(r.get("success")) for r in rs),
+            "trials": len(rs),
+            "success": sum(bool(r.get("success")) for r in rs),
             "average_score": round(sum(r.get("score", 0.0) for r in rs) / max(len(rs), 1), 3),
             "stage_rates": {s: round(sum(bool(r["stages"][s]) for r in ok) / max(len(rs), 1), 3) for s in stages},
-            "failures": [{"seed": r["seed"], "scene": r.get("scene"), **({"error": r["error"]} if "error" in r
-                                                                          else r["failure"] or {})}
-                         for r in rs if not r.get("success")],
+            "failures": [
+                {
+                    "seed": r["seed"],
+                    "scene": r.get("scene"),
+                    **({"error": r["error"]} if "error" in r else r["failure"] or {}),
+                }
+                for r in rs
+                if not r.get("success")
+            ],
             "end_s": sorted(round(r["t_end_s"], 1) for r in ok if r.get("success")),
         }
     return out
@@ -90,8 +114,11 @@ def main(argv=None) -> int:
         for res in ex.map(lambda fs: trial(a.task, fs[0], fs[1], a.out, duration), todo):
             with log.open("a") as fh:
                 fh.write(json.dumps(res) + "\n")
-            print(f"{res['family']} {res['seed']}: {'ok' if res.get('success') else res.get('failure') or res.get('error')}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"{res['family']} {res['seed']}: {'ok' if res.get('success') else res.get('failure') or res.get('error')}",
+                file=sys.stderr,
+                flush=True,
+            )
             done.append(res)
     want = {(f, s) for f in a.family for s in seeds(a.seeds)}
     print(json.dumps(summary([r for r in done if (r["family"], r["seed"]) in want]), indent=1))

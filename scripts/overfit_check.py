@@ -46,6 +46,7 @@ def _run(cmd: list[str], capture: bool = False) -> subprocess.CompletedProcess:
 
 def _cpu_children_s() -> float:
     import resource
+
     ru = resource.getrusage(resource.RUSAGE_CHILDREN)
     return ru.ru_utime + ru.ru_stime
 
@@ -64,61 +65,138 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     out = a.out.resolve()
     name = a.name or a.config
-    report: dict = {"task": a.task, "config": a.config, "overrides": a.set, "name": name,
-                    "load_average_start": list(os.getloadavg())}
+    report: dict = {
+        "task": a.task,
+        "config": a.config,
+        "overrides": a.set,
+        "name": name,
+        "load_average_start": list(os.getloadavg()),
+    }
     t0, c0 = time.monotonic(), _cpu_children_s()
 
     ds = out / "ds"
-    _run(NETNS + CLI + ["dataset", "build", "--task", a.task, "--robot-episodes", str(a.episodes), "--human-episodes",
-                        "0", "--seed", str(a.seed), "--workers", str(a.workers), "--no-plot", "--out", str(ds)])
+    _run(
+        NETNS
+        + CLI
+        + [
+            "dataset",
+            "build",
+            "--task",
+            a.task,
+            "--robot-episodes",
+            str(a.episodes),
+            "--human-episodes",
+            "0",
+            "--seed",
+            str(a.seed),
+            "--workers",
+            str(a.workers),
+            "--no-plot",
+            "--out",
+            str(ds),
+        ]
+    )
     robot = ds / a.task / "robot"
     episodes = [json.loads(line) for line in (robot / "meta" / "episodes.jsonl").read_text().splitlines() if line]
     seeds = [int(e["trial_seed"]) for e in episodes]
-    report["dataset"] = {"path": str(robot), "episodes": len(episodes), "trial_seeds": seeds,
-                         "frames": sum(int(e["length"]) for e in episodes),
-                         "tiers": [e.get("operator_tier") for e in episodes],
-                         "wall_s": time.monotonic() - t0, "cpu_s": _cpu_children_s() - c0}
+    report["dataset"] = {
+        "path": str(robot),
+        "episodes": len(episodes),
+        "trial_seeds": seeds,
+        "frames": sum(int(e["length"]) for e in episodes),
+        "tiers": [e.get("operator_tier") for e in episodes],
+        "wall_s": time.monotonic() - t0,
+        "cpu_s": _cpu_children_s() - c0,
+    }
     print(f"overfit_check: {len(episodes)} episodes kept of {a.episodes}, trial seeds {seeds}", file=sys.stderr)
 
     run = out / f"run-{name}"
-    t1, c1 = time.monotonic(), _cpu_children_s()
+    _t1, c1 = time.monotonic(), _cpu_children_s()
     if (run / "summary.json").exists():
         print(f"overfit_check: {run} holds a finished run: reusing it", file=sys.stderr)
     else:
         sets = [x for s in a.set for x in ("--set", s)]
         _run(CLI + ["train", "--config", a.config, "--dataset", str(robot), *sets, "--out", str(run)])
     train = json.loads((run / "summary.json").read_text())
-    report["train"] = {**{k: train.get(k) for k in ("step", "loss", "flow", "bins", "gripper", "precision",
-                                                    "robot_frames", "idle_frames_dropped", "wall_s", "checkpoint")},
-                       "cpu_s": _cpu_children_s() - c1, "load_average": list(os.getloadavg())}
+    report["train"] = {
+        **{
+            k: train.get(k)
+            for k in (
+                "step",
+                "loss",
+                "flow",
+                "bins",
+                "gripper",
+                "precision",
+                "robot_frames",
+                "idle_frames_dropped",
+                "wall_s",
+                "checkpoint",
+            )
+        },
+        "cpu_s": _cpu_children_s() - c1,
+        "load_average": list(os.getloadavg()),
+    }
 
     ol = run / "openloop.json"
     if not ol.exists():
         r = _run(CLI[:2] + ["egohumanoid.learn.openloop", str(run), str(robot), "--steps", "1", "--json"], capture=True)
         ol.write_text(r.stdout)
     openloop = json.loads(ol.read_text())
-    report["openloop"] = {"bins_exact_kept": openloop["bins_exact_kept"],
-                          "gripper_exact_kept": openloop["gripper_exact_kept"],
-                          "episodes": [{k: e[k] for k in ("trial_seed", "bins_exact", "path_end_demo_xy_yaw",
-                                                          "path_end_pred_xy_yaw", "path_max_gap_m")}
-                                       for e in openloop["episodes"]]}
+    report["openloop"] = {
+        "bins_exact_kept": openloop["bins_exact_kept"],
+        "gripper_exact_kept": openloop["gripper_exact_kept"],
+        "episodes": [
+            {
+                k: e[k]
+                for k in ("trial_seed", "bins_exact", "path_end_demo_xy_yaw", "path_end_pred_xy_yaw", "path_max_gap_m")
+            }
+            for e in openloop["episodes"]
+        ],
+    }
 
     ev = out / f"eval-{name}"
     t2, c2 = time.monotonic(), _cpu_children_s()
-    _run(NETNS + CLI + ["eval", "--task", a.task, "--scene", "lab", "--policy", f"vla:{run}", "--trial-seeds",
-                        ",".join(map(str, seeds)), "--workers", str(a.workers), "--video", str(a.video),
-                        "--out", str(ev)])
+    _run(
+        NETNS
+        + CLI
+        + [
+            "eval",
+            "--task",
+            a.task,
+            "--scene",
+            "lab",
+            "--policy",
+            f"vla:{run}",
+            "--trial-seeds",
+            ",".join(map(str, seeds)),
+            "--workers",
+            str(a.workers),
+            "--video",
+            str(a.video),
+            "--out",
+            str(ev),
+        ]
+    )
     res = json.loads((ev / "results.json").read_text())
     trials = [json.loads(line) for line in (ev / "trials.jsonl").read_text().splitlines() if line.strip()]
-    report["eval"] = {"path": str(ev), "wall_s": time.monotonic() - t2, "cpu_s": _cpu_children_s() - c2,
-                      "results": _stage_summary(res["policies"][0], trials), "load_average_end": list(os.getloadavg())}
+    report["eval"] = {
+        "path": str(ev),
+        "wall_s": time.monotonic() - t2,
+        "cpu_s": _cpu_children_s() - c2,
+        "results": _stage_summary(res["policies"][0], trials),
+        "load_average_end": list(os.getloadavg()),
+    }
     report["wall_s"] = time.monotonic() - t0
     (out / f"overfit_check-{name}.json").write_text(json.dumps(report, indent=1))
     s = report["eval"]["results"]
     print(json.dumps(report["eval"]["results"]))
-    print(f"overfit_check: stage 1 ({s['stage_names'][0]}) {s['stage1']} on the {len(seeds)} training starts; "
-          f"success {s['success']}; trained {train['step']} steps to loss {train['loss']:.4f} in "
-          f"{train['wall_s']:.0f} s; open-loop bins exact {openloop['bins_exact_kept']:.3f}", file=sys.stderr)
+    print(
+        f"overfit_check: stage 1 ({s['stage_names'][0]}) {s['stage1']} on the {len(seeds)} training starts; "
+        f"success {s['success']}; trained {train['step']} steps to loss {train['loss']:.4f} in "
+        f"{train['wall_s']:.0f} s; open-loop bins exact {openloop['bins_exact_kept']:.3f}",
+        file=sys.stderr,
+    )
     return 0 if s["stage1_k"] == len(seeds) else 1
 
 
@@ -128,14 +206,27 @@ def _stage_summary(pol: dict, records: list[dict]) -> dict:
     trials = pol["per_trial"]
     names = [s["name"] for s in pol["stages"]]
     n = len(trials)
-    k = [sum(1 for t in trials if all(t["stages"][s] for s in names[:i + 1])) for i in range(len(names))]
+    k = [sum(1 for t in trials if all(t["stages"][s] for s in names[: i + 1])) for i in range(len(names))]
     base = {r["trial_seed"]: r.get("final_base") for r in records}
-    return {"stage_names": names, "n": n, "stage1_k": k[0] if k else 0, "stage1": f"{k[0] if k else 0}/{n}",
-            "stages": {s: f"{k[i]}/{n}" for i, s in enumerate(names)},
-            "success": f"{sum(1 for t in trials if t['success'])}/{n}",
-            "per_trial": [{"trial_seed": t["trial_seed"], "stages": t["stages"], "ended": t.get("ended"),
-                           "failure": t.get("failure"), "t_end_s": t.get("t_end_s"),
-                           "final_base": base.get(t["trial_seed"])} for t in trials]}
+    return {
+        "stage_names": names,
+        "n": n,
+        "stage1_k": k[0] if k else 0,
+        "stage1": f"{k[0] if k else 0}/{n}",
+        "stages": {s: f"{k[i]}/{n}" for i, s in enumerate(names)},
+        "success": f"{sum(1 for t in trials if t['success'])}/{n}",
+        "per_trial": [
+            {
+                "trial_seed": t["trial_seed"],
+                "stages": t["stages"],
+                "ended": t.get("ended"),
+                "failure": t.get("failure"),
+                "t_end_s": t.get("t_end_s"),
+                "final_base": base.get(t["trial_seed"]),
+            }
+            for t in trials
+        ],
+    }
 
 
 if __name__ == "__main__":

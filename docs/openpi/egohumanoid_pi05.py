@@ -28,34 +28,34 @@ from __future__ import annotations
 import dataclasses
 import json
 import pathlib
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 # ---- the data contract: what the export writes and what the robot sends -------------------------------
-DATASET_IMAGE_KEY = "observation.images.ego"   # LeRobot video feature written by `egohumanoid export lerobot`
-DATASET_ACTION_KEY = "action"                  # (18,) float32 per frame
-DATASET_SOURCE_KEY = "source"                  # "robot" or "human" per frame (a string column)
-OBS_IMAGE_KEY = "observation/image"            # what the robot sends (config/policy.yaml openpi.image_key)
-PROMPT_KEY = "prompt"                          # the instruction (openpi.prompt_key; from the task in training)
-IMAGE_SIZE = 224                               # [px], square
-ACTION_DIM = 18                                # egohumanoid.spec.ACTION_DIM
-MODEL_ACTION_DIM = 32                          # openpi's pi0 / pi0.5 action width (actions are zero-padded)
-ACTION_HORIZON = 50                            # steps per chunk (egohumanoid.spec.CHUNK_LENGTH)
-FPS = 20                                       # [Hz]
+DATASET_IMAGE_KEY = "observation.images.ego"  # LeRobot video feature written by `egohumanoid export lerobot`
+DATASET_ACTION_KEY = "action"  # (18,) float32 per frame
+DATASET_SOURCE_KEY = "source"  # "robot" or "human" per frame (a string column)
+OBS_IMAGE_KEY = "observation/image"  # what the robot sends (config/policy.yaml openpi.image_key)
+PROMPT_KEY = "prompt"  # the instruction (openpi.prompt_key; from the task in training)
+IMAGE_SIZE = 224  # [px], square
+ACTION_DIM = 18  # egohumanoid.spec.ACTION_DIM
+MODEL_ACTION_DIM = 32  # openpi's pi0 / pi0.5 action width (actions are zero-padded)
+ACTION_HORIZON = 50  # steps per chunk (egohumanoid.spec.CHUNK_LENGTH)
+FPS = 20  # [Hz]
 
 
 @dataclasses.dataclass(frozen=True)
 class Hyperparameters:
     """The paper's training set-up (appendix "Policy Architecture and Training")."""
 
-    batch_size: int = 256              # 8 x A100, 32 per GPU
-    peak_lr: float = 5e-5              # AdamW
-    weight_decay: float = 1e-10        # "effectively negligible"
+    batch_size: int = 256  # 8 x A100, 32 per GPU
+    peak_lr: float = 5e-5  # AdamW
+    weight_decay: float = 1e-10  # "effectively negligible"
     clip_gradient_norm: float = 1.0
-    warmup_steps: int = 10_000         # cosine decay after a linear warm-up
+    warmup_steps: int = 10_000  # cosine decay after a linear warm-up
     num_train_steps: int = 20_000
-    dtype: str = "bfloat16"            # mixed precision throughout
+    dtype: str = "bfloat16"  # mixed precision throughout
 
 
 PAPER = Hyperparameters()
@@ -79,7 +79,9 @@ def _image_hwc_uint8(img) -> np.ndarray:
     if img.ndim == 3 and img.shape[0] == 3 and img.shape[2] != 3:
         img = np.transpose(img, (1, 2, 0))
     if img.shape != (IMAGE_SIZE, IMAGE_SIZE, 3) or img.dtype != np.uint8:
-        raise ValueError(f"'{OBS_IMAGE_KEY}' must be a {IMAGE_SIZE}x{IMAGE_SIZE} RGB image, got {img.dtype} {img.shape}")
+        raise ValueError(
+            f"'{OBS_IMAGE_KEY}' must be a {IMAGE_SIZE}x{IMAGE_SIZE} RGB image, got {img.dtype} {img.shape}"
+        )
     return np.ascontiguousarray(img)
 
 
@@ -88,16 +90,19 @@ class EgoHumanoidInputs:
     """Dataset sample or robot observation -> pi0.5 inputs: the head image as the base view, the two
     wrist views absent (zero images, masked out), no state (zeros), actions (training only), prompt."""
 
-    mask_absent_views: bool = True     # pi0 / pi0.5 mask missing views; set False only for pi0-FAST
+    mask_absent_views: bool = True  # pi0 / pi0.5 mask missing views; set False only for pi0-FAST
 
     def __call__(self, data: dict) -> dict:
         base = _image_hwc_uint8(data[OBS_IMAGE_KEY])
         absent = np.zeros_like(base)
         out = {
-            "state": np.zeros(MODEL_ACTION_DIM, np.float32),        # no proprioception (paper): constant input
+            "state": np.zeros(MODEL_ACTION_DIM, np.float32),  # no proprioception (paper): constant input
             "image": {"base_0_rgb": base, "left_wrist_0_rgb": absent, "right_wrist_0_rgb": absent},
-            "image_mask": {"base_0_rgb": np.True_, "left_wrist_0_rgb": np.bool_(not self.mask_absent_views),
-                           "right_wrist_0_rgb": np.bool_(not self.mask_absent_views)},
+            "image_mask": {
+                "base_0_rgb": np.True_,
+                "left_wrist_0_rgb": np.bool_(not self.mask_absent_views),
+                "right_wrist_0_rgb": np.bool_(not self.mask_absent_views),
+            },
         }
         if "actions" in data:
             a = np.asarray(data["actions"], np.float32)
@@ -166,8 +171,10 @@ def check_norm_stats(path: str | pathlib.Path) -> dict:
             out.setdefault(key, {})[k] = v
         s = out[key]
         if np.any(s["std"] <= 0) or np.any(s["q99"] - s["q01"] <= 0):
-            raise ValueError(f"{path}: norm_stats.{key}: need std > 0 and q99 > q01 in every dimension "
-                             "(a zero spread divides by ~0 when normalising)")
+            raise ValueError(
+                f"{path}: norm_stats.{key}: need std > 0 and q99 > q01 in every dimension "
+                "(a zero spread divides by ~0 when normalising)"
+            )
     return out["actions"]
 
 
@@ -178,7 +185,7 @@ try:
     from openpi.training import config as _config
     from openpi.training import optimizer as _optimizer
     from openpi.training import weight_loaders as _weight_loaders
-except ImportError:            # outside an openpi checkout: the checks above still work
+except ImportError:  # outside an openpi checkout: the checks above still work
     _config = None
 
 TRAIN_CONFIGS: list = []
@@ -189,30 +196,47 @@ if _config is not None:
     class LeRobotEgoHumanoidDataConfig(_config.DataConfigFactory):
         """Our LeRobot v2.1 export -> pi0.5: dataset keys renamed to the robot's, the transforms above."""
 
-        default_prompt: str | None = None      # used when a sample has no task / the robot sends no prompt
+        default_prompt: str | None = None  # used when a sample has no task / the robot sends no prompt
 
-        def create(self, assets_dirs: pathlib.Path, model_config) -> "_config.DataConfig":
-            repack = _transforms.Group(inputs=[_transforms.RepackTransform(
-                {OBS_IMAGE_KEY: DATASET_IMAGE_KEY, "actions": DATASET_ACTION_KEY, PROMPT_KEY: "prompt"})])
+        def create(self, assets_dirs: pathlib.Path, model_config) -> _config.DataConfig:
+            repack = _transforms.Group(
+                inputs=[
+                    _transforms.RepackTransform(
+                        {OBS_IMAGE_KEY: DATASET_IMAGE_KEY, "actions": DATASET_ACTION_KEY, PROMPT_KEY: "prompt"}
+                    )
+                ]
+            )
             data = _transforms.Group(inputs=[EgoHumanoidInputs()], outputs=[EgoHumanoidOutputs()])
             model = _config.ModelTransformFactory(default_prompt=self.default_prompt)(model_config)
-            return dataclasses.replace(self.create_base_config(assets_dirs, model_config), repack_transforms=repack,
-                                       data_transforms=data, model_transforms=model,
-                                       action_sequence_keys=(DATASET_ACTION_KEY,))
+            return dataclasses.replace(
+                self.create_base_config(assets_dirs, model_config),
+                repack_transforms=repack,
+                data_transforms=data,
+                model_transforms=model,
+                action_sequence_keys=(DATASET_ACTION_KEY,),
+            )
 
-    def train_config(task: str, repo_id: str, hp: Hyperparameters = PAPER) -> "_config.TrainConfig":
+    def train_config(task: str, repo_id: str, hp: Hyperparameters = PAPER) -> _config.TrainConfig:
         """``pi05_egohumanoid_<task>``: the paper's set-up on the dataset ``repo_id`` (a local LeRobot root or
         a hub id); its robot:human ratio is ``MIXTURES[task]`` (docs/openpi.md: the sampler)."""
         return _config.TrainConfig(
             name=f"pi05_egohumanoid_{task}",
-            model=_pi0_config.Pi0Config(pi05=True, action_dim=MODEL_ACTION_DIM, action_horizon=ACTION_HORIZON,
-                                        discrete_state_input=False, dtype=hp.dtype),
-            data=LeRobotEgoHumanoidDataConfig(repo_id=repo_id,
-                                              assets=_config.AssetsConfig(asset_id="egohumanoid"),
-                                              base_config=_config.DataConfig(prompt_from_task=True)),
+            model=_pi0_config.Pi0Config(
+                pi05=True,
+                action_dim=MODEL_ACTION_DIM,
+                action_horizon=ACTION_HORIZON,
+                discrete_state_input=False,
+                dtype=hp.dtype,
+            ),
+            data=LeRobotEgoHumanoidDataConfig(
+                repo_id=repo_id,
+                assets=_config.AssetsConfig(asset_id="egohumanoid"),
+                base_config=_config.DataConfig(prompt_from_task=True),
+            ),
             batch_size=hp.batch_size,
-            lr_schedule=_optimizer.CosineDecaySchedule(warmup_steps=hp.warmup_steps, peak_lr=hp.peak_lr,
-                                                       decay_steps=hp.num_train_steps),
+            lr_schedule=_optimizer.CosineDecaySchedule(
+                warmup_steps=hp.warmup_steps, peak_lr=hp.peak_lr, decay_steps=hp.num_train_steps
+            ),
             optimizer=_optimizer.AdamW(weight_decay=hp.weight_decay, clip_gradient_norm=hp.clip_gradient_norm),
             weight_loader=_weight_loaders.CheckpointWeightLoader("gs://openpi-assets/checkpoints/pi05_base/params"),
             num_train_steps=hp.num_train_steps,

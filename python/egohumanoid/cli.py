@@ -16,7 +16,10 @@ import sys
 
 #: (group, name) -> (module, one-line help). A group of None is a top-level command.
 COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
-    (None, "demo"): ("egohumanoid.eval.demo", "the main job: a task done in its scene by the oracle, scored and filmed (see README)"),
+    (None, "demo"): (
+        "egohumanoid.eval.demo",
+        "the main job: a task done in its scene by the oracle, scored and filmed (see README)",
+    ),
     (None, "run"): ("egohumanoid.deploy.run_cli", "run controller + MuJoCo fake G1 + policy client over LCM"),
     (None, "train"): ("egohumanoid.learn.train_cli", "train the local VLA on robot + human LeRobot datasets"),
     (None, "serve"): ("egohumanoid.serve.cli", "serve a policy over openpi's websocket protocol"),
@@ -36,7 +39,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("dataset", "status"): ("egohumanoid.dataset.status_cli", "where a dataset build stands: kept, left, hours left"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
     (None, "tasks"): ("egohumanoid.tasks.cli", "the four evaluation tasks: write scene files, render pictures"),
-    (None, "eval"): ("egohumanoid.eval.cli", "evaluate policies on a task: stage-wise scores, Wilson CIs, plots, videos"),
+    (None, "eval"): (
+        "egohumanoid.eval.cli",
+        "evaluate policies on a task: stage-wise scores, Wilson CIs, plots, videos",
+    ),
     ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
 }
 

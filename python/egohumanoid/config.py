@@ -83,8 +83,9 @@ def _check(hint, value, where: str):
         if dataclasses.is_dataclass(value) and isinstance(value, hint):
             return value
         if not isinstance(value, dict):
-            raise ConfigError(f"{where}: expected a mapping (section {hint.__name__}), got {value!r} "
-                              f"({type(value).__name__})")
+            raise ConfigError(
+                f"{where}: expected a mapping (section {hint.__name__}), got {value!r} ({type(value).__name__})"
+            )
         return load_dataclass(hint, value, where)
     if hint is bool:
         if not isinstance(value, bool):
@@ -109,7 +110,9 @@ def _check(hint, value, where: str):
             return tuple(_check(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
         if args and args != ((),):
             if len(value) != len(args):
-                raise ConfigError(f"{where}: expected {len(args)} values ({_type_name(hint)}), got {len(value)}: {value!r}")
+                raise ConfigError(
+                    f"{where}: expected {len(args)} values ({_type_name(hint)}), got {len(value)}: {value!r}"
+                )
             return tuple(_check(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
         return tuple(value)
     if origin in (list, collections.abc.Sequence):

@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +73,7 @@ class RayExecutor:
     def __enter__(self) -> RayExecutor:
         import ray
 
-        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")     # no usage reports leave the host
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage reports leave the host
         if not ray.is_initialized():
             kw: dict = {"include_dashboard": False, "log_to_driver": False, "logging_level": logging.WARNING}
             if self.address:
@@ -100,10 +101,10 @@ class RayExecutor:
             ref = done[0]
             try:
                 yield refs[ref], ray.get(ref), None
-            except ray.exceptions.RayTaskError as e:          # the item's own exception, unwrapped
+            except ray.exceptions.RayTaskError as e:  # the item's own exception, unwrapped
                 cause = getattr(e, "cause", None)
                 yield refs[ref], None, cause if isinstance(cause, Exception) else e
-            except Exception as e:                           # a lost worker and the like
+            except Exception as e:  # a lost worker and the like
                 yield refs[ref], None, e
 
 
@@ -114,5 +115,5 @@ def make_executor(spec: str, jobs: int) -> LocalExecutor | RayExecutor:
     if spec == "ray":
         return RayExecutor(None, jobs)
     if spec.startswith("ray:"):
-        return RayExecutor(spec[len("ray:"):], None)
+        return RayExecutor(spec[len("ray:") :], None)
     raise ValueError(f"unknown executor '{spec}': use local, ray, or ray:ADDRESS (e.g. ray:auto, ray:ray://head:10001)")

@@ -34,15 +34,19 @@ def _find_home() -> tuple[Path, str]:
     if env:
         home = Path(env).expanduser().resolve()
         if not (home / "config").is_dir():
-            raise RuntimeError(f"EGOHUMANOID_HOME={env} has no config/ folder: point it at a checkout of the "
-                               "project (or a folder with its config/ and models/), or unset it")
+            raise RuntimeError(
+                f"EGOHUMANOID_HOME={env} has no config/ folder: point it at a checkout of the "
+                "project (or a folder with its config/ and models/), or unset it"
+            )
         return home, "EGOHUMANOID_HOME"
     if _is_checkout(_CHECKOUT):
         return _CHECKOUT, "checkout"
     if (INSTALLED_HOME / "config").is_dir():
         return INSTALLED_HOME, "installed"
-    raise RuntimeError(f"egohumanoid cannot find its config/: {_CHECKOUT} is not a checkout and the package has no "
-                       f"{INSTALLED_HOME} (install with `pip install .` from a checkout, or set EGOHUMANOID_HOME)")
+    raise RuntimeError(
+        f"egohumanoid cannot find its config/: {_CHECKOUT} is not a checkout and the package has no "
+        f"{INSTALLED_HOME} (install with `pip install .` from a checkout, or set EGOHUMANOID_HOME)"
+    )
 
 
 #: The folder holding config/ and models/; processes run with it as working directory, and
@@ -76,8 +80,10 @@ def config_path(*parts: str) -> Path:
     """Path of a file under config/, with a clear error when it is missing."""
     p = CONFIG_DIR.joinpath(*parts)
     if not p.exists():
-        raise FileNotFoundError(f"config file {p} not found (home {REPO_ROOT}, found as {HOME_KIND}; "
-                                "is the checkout complete, or does EGOHUMANOID_HOME point at the right folder?)")
+        raise FileNotFoundError(
+            f"config file {p} not found (home {REPO_ROOT}, found as {HOME_KIND}; "
+            "is the checkout complete, or does EGOHUMANOID_HOME point at the right folder?)"
+        )
     return p
 
 
@@ -85,8 +91,9 @@ def build_binary(name: str) -> Path:
     """Path of an executable built by CMake into build/bin, with a hint when it is missing."""
     p = BUILD_DIR / "bin" / name
     if not p.exists():
-        raise FileNotFoundError(f"{p} not found: build the C++ code first (make build), or set "
-                                "EGOHUMANOID_BUILD_DIR to a build folder")
+        raise FileNotFoundError(
+            f"{p} not found: build the C++ code first (make build), or set EGOHUMANOID_BUILD_DIR to a build folder"
+        )
     return p
 
 

@@ -42,10 +42,12 @@ DELTA_HEIGHT = _F["delta_height"]["start"]
 
 #: Indices of the discrete dimensions (locomotion bins and grippers).
 DISCRETE_DIMS: tuple[int, ...] = tuple(range(LOCOMOTION.start, LOCOMOTION.stop)) + tuple(
-    range(GRIPPER.start, GRIPPER.stop))
+    range(GRIPPER.start, GRIPPER.stop)
+)
 #: Per-dimension names, e.g. "left_wrist_delta.dx".
 ACTION_NAMES: tuple[str, ...] = tuple(
-    f"{field}.{n}" for field, d in sorted(_F.items(), key=lambda kv: kv[1]["start"]) for n in d["names"])
+    f"{field}.{n}" for field, d in sorted(_F.items(), key=lambda kv: kv[1]["start"]) for n in d["names"]
+)
 assert len(ACTION_NAMES) == ACTION_DIM
 
 

@@ -24,14 +24,17 @@ def lcm_netns():
     try:
         netns.enter_netns()
     except (OSError, FileNotFoundError, RuntimeError) as e:  # no privileges / no user namespaces / no `ip`
-        pytest.skip(f"cannot create a private network namespace for LCM ({e}); run via `make test` "
-                    "(scripts/netns.sh) on a machine that allows it")
+        pytest.skip(
+            f"cannot create a private network namespace for LCM ({e}); run via `make test` "
+            "(scripts/netns.sh) on a machine that allows it"
+        )
     return True
 
 
 @pytest.fixture(scope="session")
 def controller_bin():
     from egohumanoid.transport.controller_process import controller_binary
+
     exe = controller_binary()
     if not exe.exists():
         pytest.skip(f"the C++ controller is not built ({exe} missing): run `make build` first")
@@ -63,6 +66,7 @@ def pytest_runtest_makereport(item, call):
     rep = outcome.get_result()
     if rep.when == "call" and rep.failed:
         from egohumanoid.deploy.launcher import tail
+
         for d in item.stash.get(_RUN_DIRS_KEY, []):
             for log in sorted(d.glob("*.log")):
                 if log.name != "lcm.log":

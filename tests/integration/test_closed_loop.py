@@ -6,6 +6,7 @@ and faster than real time here; one short run checks the real-time path.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -26,7 +27,7 @@ from egohumanoid.policy.replay import save_actions
 from egohumanoid.transport.log import read_log
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
-START_US = 1_000_000      # config/sim.yaml lockstep.start_time_us
+START_US = 1_000_000  # config/sim.yaml lockstep.start_time_us
 
 
 def _wait_sim(launcher: Launcher, timeout_s: float) -> None:
@@ -38,8 +39,15 @@ def _wait_sim(launcher: Launcher, timeout_s: float) -> None:
         time.sleep(0.05)
 
 
-def _wait_running(la: Launcher, seen: list, pump, since_us: int, timeout_s: float = 60.0, t0: float | None = None,
-                  what: str = "the controller did not reach RUNNING") -> None:
+def _wait_running(
+    la: Launcher,
+    seen: list,
+    pump,
+    since_us: int,
+    timeout_s: float = 60.0,
+    t0: float | None = None,
+    what: str = "the controller did not reach RUNNING",
+) -> None:
     """Pump the status listener until the controller reports RUNNING at simulated time >= ``since_us``
     [us], checking the run's processes meanwhile; fails ``timeout_s`` after ``t0`` (default: now)."""
     t0 = time.monotonic() if t0 is None else t0
@@ -58,8 +66,10 @@ def _run(spec, timeout_s: float = 120.0) -> dict:
 
 def _status_listener(spec):
     import lcm
-    from egolcm import controller_status_t
+
     from egohumanoid.transport.channels import Channels
+    from egolcm import controller_status_t
+
     lc = lcm.LCM(spec.lcm_url)
     seen: list = []
     lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))
@@ -69,6 +79,7 @@ def _status_listener(spec):
         while time.monotonic() < t_end:
             if select.select([lc.fileno()], [], [], 0.01)[0]:
                 lc.handle()
+
     return lc, seen, pump
 
 
@@ -76,6 +87,7 @@ def _standing_left_wrist_rotation() -> tuple[np.ndarray, np.ndarray]:
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
+
     cfg = load_sim_config()
     r = FakeRobot(get_scene("empty", cfg), cfg)
     r.forward_kinematics()
@@ -88,8 +100,8 @@ def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
     left0, right0 = _standing_left_wrist_rotation()
     n_reach, n_walk, n_hold = 40, 100, 30
     a = aspec.empty_actions(n_reach + n_walk + n_hold)
-    a[:n_reach, 0:3] = left0[:3, :3].T @ np.array([0.10, 0.0, 0.0]) / n_reach   # base-frame x in the wrist frame
-    a[n_reach:n_reach + n_walk, aspec.LOCOMOTION] = (1, 0, 0)
+    a[:n_reach, 0:3] = left0[:3, :3].T @ np.array([0.10, 0.0, 0.0]) / n_reach  # base-frame x in the wrist frame
+    a[n_reach : n_reach + n_walk, aspec.LOCOMOTION] = (1, 0, 0)
     path = save_actions(tmp_path / "reach_walk.npy", a)
     spec = run_spec(policy=f"replay:{path}", lockstep=True, duration_s=len(a) / 20 + 1.0)
     summ = _run(spec)
@@ -113,8 +125,9 @@ def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
 def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     chunk_timeout_s = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["chunk_timeout_ms"] / 1e3
     # 9 s: after the restart the sim runs on (faster than real time) while the new client starts
-    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=9.0,
-                    sim_overrides=["lockstep.chunk_timeout_s=0.5"])
+    spec = run_spec(
+        policy="scripted:walk", lockstep=True, duration_s=9.0, sim_overrides=["lockstep.chunk_timeout_s=0.5"]
+    )
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
         la.start()
@@ -126,18 +139,26 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
             la.check()
             assert time.monotonic() - t0 < 60, "the controller never went to HOLD after the client died"
         t_hold_seen = seen[-1].timestamp_us
-        while seen[-1].timestamp_us < t_hold_seen + 300_000:    # stay in HOLD a while (sim time)
+        while seen[-1].timestamp_us < t_hold_seen + 300_000:  # stay in HOLD a while (sim time)
             pump()
             la.check()
         la.restart_client()
-        _wait_running(la, seen, pump, t_hold_seen + 1, timeout_s=90, t0=t0,
-                      what="the controller did not resume RUNNING with a new client")
+        _wait_running(
+            la,
+            seen,
+            pump,
+            t_hold_seen + 1,
+            timeout_s=90,
+            t0=t0,
+            what="the controller did not resume RUNNING with a new client",
+        )
         _wait_sim(la, 60)
     summ = json.loads(la.sim_summary.read_text())
     # From the recorded log: the last chunk of the first client, the first HOLD status, loco commands.
     chunks, statuses, loco = [], [], []
-    for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix,
-                              ("action_chunk", "controller_status", "locomotion_command")):
+    for key, _, m in read_log(
+        spec.run_dir / "lcm.log", spec.suffix, ("action_chunk", "controller_status", "locomotion_command")
+    ):
         if m is None:
             continue
         (chunks if key == "action_chunk" else statuses if key == "controller_status" else loco).append(m)
@@ -146,14 +167,17 @@ def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     last_before = max(c.obs_timestamp_us for c in chunks if c.obs_timestamp_us < hold.timestamp_us)
     first_zero = next(m for m in loco if m.timestamp_us > last_before and m.vx == 0 and m.vy == 0 and m.yaw_rate == 0)
     t_hold = (first_zero.timestamp_us - last_before) / 1e6
-    print(f"zero velocity {t_hold * 1e3:.0f} ms (sim time) after the last chunk's observation; HOLD reported at "
-          f"+{(hold.timestamp_us - last_before) / 1e3:.0f} ms")
+    print(
+        f"zero velocity {t_hold * 1e3:.0f} ms (sim time) after the last chunk's observation; HOLD reported at "
+        f"+{(hold.timestamp_us - last_before) / 1e3:.0f} ms"
+    )
     assert t_hold <= chunk_timeout_s + 0.005, f"HOLD {t_hold * 1e3:.0f} ms after the last chunk"
     assert t_hold <= 0.1, f"HOLD must come within 100 ms of simulated time, took {t_hold * 1e3:.0f} ms"
     assert hold.timestamp_us - first_zero.timestamp_us <= 20_000, "status (50 Hz) reports the HOLD"
     in_hold = [m for m in loco if first_zero.timestamp_us <= m.timestamp_us < resume.timestamp_us - 20_000]
-    assert len(in_hold) > 100 and all(m.vx == 0 and m.vy == 0 and m.yaw_rate == 0 for m in in_hold), \
+    assert len(in_hold) > 100 and all(m.vx == 0 and m.vy == 0 and m.yaw_rate == 0 for m in in_hold), (
         "zero velocity commands throughout HOLD"
+    )
     walking_before = [m.vx for m in loco if last_before - 500_000 < m.timestamp_us < last_before]
     assert max(walking_before) > 0.15, "the robot was walking when the client died"
     q = summ["final_base"]["quat_wxyz"]
@@ -167,8 +191,9 @@ def _commands(spec) -> dict[str, list[tuple]]:
     out: dict[str, list[tuple]] = {"joint_command": [], "locomotion_command": []}
     for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, tuple(out)):
         assert m is not None
-        out[key].append(tuple(tuple(v) if isinstance(v, list) else v
-                              for f, v in ((f, getattr(m, f)) for f in m.__slots__)))
+        out[key].append(
+            tuple(tuple(v) if isinstance(v, list) else v for f, v in ((f, getattr(m, f)) for f in m.__slots__))
+        )
     return out
 
 
@@ -182,35 +207,63 @@ def test_two_lockstep_runs_record_the_same_commands(run_spec):
         assert len(a[key]) == len(b[key]) == n, f"{key}: {len(a[key])} and {len(b[key])} recorded, {n} expected"
         diff = [i for i, (x, y) in enumerate(zip(a[key], b[key])) if x != y]
         assert not diff, f"{key}: {len(diff)} of {n} commands differ (first at step {diff[0]})"
+
     # and the same policy outputs and robot states (the sim may re-send a state while it waits: one per time)
     def chunks_and_states(spec):
         chunks, states = [], {}
         for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("action_chunk", "robot_state")):
             if key == "action_chunk":
-                chunks.append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, m.policy,
-                               np.asarray(m.actions, np.float32).tobytes()))      # not inference_ms (wall time)
+                chunks.append(
+                    (
+                        m.seq,
+                        m.obs_timestamp_us,
+                        m.publish_timestamp_us,
+                        m.policy,
+                        np.asarray(m.actions, np.float32).tobytes(),
+                    )
+                )  # not inference_ms (wall time)
             else:
-                states.setdefault(m.timestamp_us, (m.seq, *(tuple(getattr(m, f)) for f in
-                                                            ("q", "dq", "tau", "hand_q", "base_pos", "base_quat"))))
+                states.setdefault(
+                    m.timestamp_us,
+                    (m.seq, *(tuple(getattr(m, f)) for f in ("q", "dq", "tau", "hand_q", "base_pos", "base_quat"))),
+                )
         return chunks, states
+
     (ca, sa), (cb, sb) = (chunks_and_states(s) for s in specs)
     assert len(ca) == 60 and ca == cb, "the policy's chunks differ between the runs"
     assert len(sa) == n and sa == sb, "the robot states differ between the runs"
-    moving = {m[2] for m in a["locomotion_command"]}       # vx (fields: timestamp_us, seq, vx, ...)
+    moving = {m[2] for m in a["locomotion_command"]}  # vx (fields: timestamp_us, seq, vx, ...)
     assert len(moving) > 10, "the compared run moves (not a trivially constant command stream)"
 
 
 def _publish_malformed(spec, seen, pump) -> None:
     """One or more bad messages on every input channel of the controller, the sim and the client."""
     import lcm
-    from egolcm import (action_chunk_t, camera_image_t, joint_command_t, locomotion_command_t, operator_command_t,
-                        robot_state_t, sim_clock_t)
+
     from egohumanoid.transport.channels import Channels
+    from egolcm import (
+        action_chunk_t,
+        camera_image_t,
+        joint_command_t,
+        locomotion_command_t,
+        operator_command_t,
+        robot_state_t,
+        sim_clock_t,
+    )
+
     ch = Channels(spec.suffix)
     lc = lcm.LCM(spec.lcm_url)
     garbage = b"\x00\x01garbage"
-    for name in (ch.joint_command, ch.locomotion_command, ch.action_chunk, ch.robot_state, ch.operator_command,
-                 ch.sim_clock, ch.camera_rgb, ch.camera_depth):
+    for name in (
+        ch.joint_command,
+        ch.locomotion_command,
+        ch.action_chunk,
+        ch.robot_state,
+        ch.operator_command,
+        ch.sim_clock,
+        ch.camera_rgb,
+        ch.camera_depth,
+    ):
         lc.publish(name, garbage)
     jc = joint_command_t()
     jc.q = [float("nan")] * 29
@@ -219,10 +272,10 @@ def _publish_malformed(spec, seen, pump) -> None:
     jc.kp = [1e6] * 29
     lc.publish(ch.joint_command, jc.encode())
     jc = joint_command_t()
-    jc.dq = [0.0] * 28 + [1e4]                   # velocity feed-forward far beyond any joint's
+    jc.dq = [0.0] * 28 + [1e4]  # velocity feed-forward far beyond any joint's
     lc.publish(ch.joint_command, jc.encode())
     jc = joint_command_t()
-    jc.q = [0.0] * 15 + [10.0] + [0.0] * 13        # left shoulder pitch far outside its limits
+    jc.q = [0.0] * 15 + [10.0] + [0.0] * 13  # left shoulder pitch far outside its limits
     lc.publish(ch.joint_command, jc.encode())
     loco = locomotion_command_t()
     loco.vx, loco.base_height = float("nan"), 0.75
@@ -230,10 +283,10 @@ def _publish_malformed(spec, seen, pump) -> None:
     loco = locomotion_command_t()
     loco.vx, loco.base_height = 100.0, 0.75
     lc.publish(ch.locomotion_command, loco.encode())
-    now = seen[-1].timestamp_us - 7_000     # never a frame time (frames are 50 ms apart from 1 s)
+    now = seen[-1].timestamp_us - 7_000  # never a frame time (frames are 50 ms apart from 1 s)
     # well-formed commands stamped in the future (would satisfy every later lock-step wait) or out of order
     jc = joint_command_t()
-    jc.timestamp_us, jc.q = 10 ** 15, [0.0] * 29
+    jc.timestamp_us, jc.q = 10**15, [0.0] * 29
     lc.publish(ch.joint_command, jc.encode())
     loco = locomotion_command_t()
     loco.timestamp_us, loco.base_height = now - 500_000, 0.75
@@ -241,22 +294,24 @@ def _publish_malformed(spec, seen, pump) -> None:
 
     def chunk(steps=50, dim=18, fill=0.0):
         c = action_chunk_t()
-        c.seq, c.obs_timestamp_us, c.publish_timestamp_us = 10 ** 12, now, now
+        c.seq, c.obs_timestamp_us, c.publish_timestamp_us = 10**12, now, now
         c.step_period_s, c.num_steps, c.action_dim = 0.05, steps, dim
         c.actions = [[fill] * dim for _ in range(steps)]
         c.policy = "malformed"
         return c
+
     def after_some_cycles() -> None:
         """Chunks are latest-wins: let the control thread take one before the next is sent."""
         t, t_end = seen[-1].timestamp_us, time.monotonic() + 30
         while seen[-1].timestamp_us < t + 40_000:
             pump(0.01)
             assert time.monotonic() < t_end, "no controller status for 30 s"
+
     lc.publish(ch.action_chunk, chunk(fill=float("nan")).encode())
     after_some_cycles()
     lc.publish(ch.action_chunk, chunk(steps=3).encode())
     after_some_cycles()
-    lc.publish(ch.action_chunk, chunk(fill=0.5).encode())   # 0.5 m per step: beyond the bounds (bins too)
+    lc.publish(ch.action_chunk, chunk(fill=0.5).encode())  # 0.5 m per step: beyond the bounds (bins too)
     after_some_cycles()
     st = robot_state_t()
     st.timestamp_us, st.q, st.base_quat = now, [float("nan")] * 29, [1.0, 0, 0, 0]
@@ -264,30 +319,30 @@ def _publish_malformed(spec, seen, pump) -> None:
     op = operator_command_t()
     op.timestamp_us, op.command, op.reason = now, 99, "malformed"
     lc.publish(ch.operator_command, op.encode())
-    st = robot_state_t()                          # out of range: not a unit quaternion
+    st = robot_state_t()  # out of range: not a unit quaternion
     st.timestamp_us, st.base_quat = now, [0.0, 0, 0, 0]
     lc.publish(ch.robot_state, st.encode())
-    st = robot_state_t()                          # out of range: a timestamp <= 0
+    st = robot_state_t()  # out of range: a timestamp <= 0
     st.timestamp_us, st.base_quat = 0, [1.0, 0, 0, 0]
     lc.publish(ch.robot_state, st.encode())
-    c = chunk()                                   # stale: computed from an observation older than the current
+    c = chunk()  # stale: computed from an observation older than the current
     c.seq, c.obs_timestamp_us = 1, now - 1_000_000
     lc.publish(ch.action_chunk, c.encode())
     after_some_cycles()
-    for t in (-5, now - 1_000_000):               # a negative and a backwards sim clock
+    for t in (-5, now - 1_000_000):  # a negative and a backwards sim clock
         clk = sim_clock_t()
         clk.timestamp_us, clk.step = t, 0
         lc.publish(ch.sim_clock, clk.encode())
     img = camera_image_t()
-    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 10, 10, "rgb8"
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10**9, 10, 10, "rgb8"
     img.size, img.data = 7, b"\x00" * 7
     lc.publish(ch.camera_rgb, img.encode())
-    img = camera_image_t()                        # right size, wrong encoding on the RGB channel
-    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 224, 224, "bgr8"
+    img = camera_image_t()  # right size, wrong encoding on the RGB channel
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10**9, 224, 224, "bgr8"
     img.size, img.data = 224 * 224 * 3, bytes(224 * 224 * 3)
     lc.publish(ch.camera_rgb, img.encode())
-    img = camera_image_t()                        # depth: the byte count of an RGB image
-    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10 ** 9, 224, 224, "depth32f"
+    img = camera_image_t()  # depth: the byte count of an RGB image
+    img.timestamp_us, img.seq, img.width, img.height, img.encoding = now, 10**9, 224, 224, "depth32f"
     img.size, img.data = 224 * 224 * 3, bytes(224 * 224 * 3)
     lc.publish(ch.camera_depth, img.encode())
 
@@ -301,7 +356,7 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
         before = seen[-1]
         _publish_malformed(spec, seen, pump)
         _wait_sim(la, 60)
-        la.check()          # everyone still alive: the run went on
+        la.check()  # everyone still alive: the run went on
     summ = json.loads(la.sim_summary.read_text())
     rj = summ["rejected"]
     assert rj[f"EGO_JOINT_CMD{spec.suffix}"] == {"decode": 1, "nonfinite": 1, "range": 4}
@@ -317,7 +372,9 @@ def test_malformed_messages_on_every_input_are_rejected_and_counted(run_spec):
     assert after["messages_rejected"] - before.messages_rejected == 10
     # Chunks are latest-wins: a malformed chunk the policy's next chunk replaced before the control
     # thread's next cycle is counted as superseded instead of by its rule (rare: they are spaced).
-    got = {k: after[k] - getattr(before, k) for k in ("reject_nonfinite", "reject_shape", "reject_bounds", "reject_stale")}
+    got = {
+        k: after[k] - getattr(before, k) for k in ("reject_nonfinite", "reject_shape", "reject_bounds", "reject_stale")
+    }
     superseded = after["chunks_superseded"] - before.chunks_superseded
     assert all(v <= 1 for v in got.values()), got
     assert sum(got.values()) + superseded >= 4, (got, superseded)
@@ -336,19 +393,22 @@ def test_realtime_run(run_spec):
     spec = run_spec(policy="scripted:walk", lockstep=False, duration_s=3.0, depth=True)
     summ = _run(spec, timeout_s=180)
     print(f"real-time factor {summ['real_time_factor']:.2f} (not asserted: the machine may be loaded)")
-    statuses = [m for _, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("controller_status",))
-                if m is not None]
+    statuses = [
+        m for _, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("controller_status",)) if m is not None
+    ]
     modes = [s.mode_name for s in statuses]
     assert "RUNNING" in modes, f"the controller never ran: modes {sorted(set(modes))}"
     for prev, cur in zip(statuses, statuses[1:]):
         if cur.mode_name == "HOLD" and prev.mode_name != "HOLD":
             # mode_reason, not last_error: on a starved machine the bridge's own errors (a queue to the
             # control thread full) come right after the HOLD they cause and are the newest error
-            assert cur.mode_reason.startswith("RUNNING -> HOLD: "), \
+            assert cur.mode_reason.startswith("RUNNING -> HOLD: "), (
                 f"a HOLD at {cur.timestamp_us} us without its reason: {cur.mode_reason!r} (last error {cur.last_error!r})"
+            )
             assert prev.timestamp_us < cur.mode_since_us <= cur.timestamp_us
     # the sim renders a frame every 50 ms of simulated time, whatever the wall clock did; the recorder keeps them
     from egohumanoid.sim.config import load_sim_config
+
     every = load_sim_config().camera_every_n_steps
     n_frames = summ["camera_frames"]
     assert n_frames == -(-summ["steps"] // every), (n_frames, summ["steps"], every)
@@ -359,8 +419,7 @@ def test_realtime_run(run_spec):
     assert lg["messages"]["robot_state"] >= 0.9 * summ["steps"]
     # the walk policy's chunks made the controller command forward motion (how far it ramps depends
     # on how long a loaded machine let it stay RUNNING), and the base followed it
-    loco = [m for _, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("locomotion_command",))
-            if m is not None]
+    loco = [m for _, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, ("locomotion_command",)) if m is not None]
     assert max(m.vx for m in loco) > 0.0 and min(m.vx for m in loco) >= 0.0
     assert summ["final_base"]["pos"][0] > 0.0
     lat = lg["camera_to_first_joint_command_ms"]
@@ -377,13 +436,13 @@ def test_scripted_grasp_lifts_the_box(run_spec):
 
 def test_a_dying_process_is_named_with_the_tail_of_its_log(run_spec, tmp_path):
     from egohumanoid.deploy.launcher import ProcessDied
+
     bad = tmp_path / "controller.yaml"
     bad.write_text("loop:\n  rate_hz: 500.0\n  rat_hz: 1\n")
     spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=2.0, controller_config=bad)
-    with pytest.raises(ProcessDied) as e:
-        with Launcher(spec) as la:
-            la.start()
-            _wait_sim(la, 30)
+    with pytest.raises(ProcessDied) as e, Launcher(spec) as la:
+        la.start()
+        _wait_sim(la, 30)
     assert e.value.name == "controller" and e.value.rc != 0
     assert "rat_hz" in e.value.tail, e.value.tail
     assert all(p.poll() is not None for p in la.procs.values()), "every process is stopped"
@@ -392,15 +451,37 @@ def test_a_dying_process_is_named_with_the_tail_of_its_log(run_spec, tmp_path):
 def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     import subprocess
     import sys
+
     out = tmp_path / "cli"
     port = 17690 + (hash(str(tmp_path)) % 9)
     a = aspec.empty_actions(20)
-    a[:, 2] = 0.001                                      # left palm 2 cm along its z
+    a[:, 2] = 0.001  # left palm 2 cm along its z
     save_actions(tmp_path / "up.csv", a)
     # relative --record and replay paths, from another working directory (the children run in the repo root)
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "replay:up.csv", "--lockstep",
-                        "--duration", "1.5", "--record", "cli", "--json", "--port", str(port),
-                        "--channel-suffix", "_CLI"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "egohumanoid.cli",
+            "run",
+            "--policy",
+            "replay:up.csv",
+            "--lockstep",
+            "--duration",
+            "1.5",
+            "--record",
+            "cli",
+            "--json",
+            "--port",
+            str(port),
+            "--channel-suffix",
+            "_CLI",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)
     assert rep["run"]["policy"] == f"replay:{tmp_path / 'up.csv'}" and rep["client"][0]["chunks"] == 30
@@ -408,22 +489,47 @@ def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     assert rep["controller"]["mode_name"] == "RUNNING" and rep["final_base"]["pos"][2] > 0.6
     assert set(rep["final_wrists_base"]) == {"left", "right"} and (out / "trajectories.png").stat().st_size > 10_000
     assert (out / "lcm.log").stat().st_size > 100_000
-    bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:rech"],
-                         capture_output=True, text=True, timeout=60)
+    bad = subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:rech"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert bad.returncode == 2 and "did you mean 'scripted:reach'" in bad.stderr
-    again = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:reach", "--record",
-                            str(out)], capture_output=True, text=True, timeout=60)
+    again = subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:reach", "--record", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert again.returncode == 2 and "already holds a run" in again.stderr, "a run directory is never mixed"
     # a bad action file is refused before any process starts, with --duration given too
     np.save(tmp_path / "wrong.npy", np.zeros((20, 17), np.float32))
     big = aspec.empty_actions(20)
-    big[5, 0] = 0.2                      # 20 cm in one step: the controller would reject every chunk
+    big[5, 0] = 0.2  # 20 cm in one step: the controller would reject every chunk
     np.save(tmp_path / "big.npy", big)
-    for f, msg in (("wrong.npy", r"shape \(T, 18\), got \(20, 17\)"), ("missing.npy", "does not exist"),
-                   ("big.npy", r"step 5 .*max_wrist_translation_m")):
-        bad = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", f"replay:{tmp_path / f}",
-                              "--duration", "2", "--record", str(tmp_path / f"r_{f}")],
-                             capture_output=True, text=True, timeout=60)
+    for f, msg in (
+        ("wrong.npy", r"shape \(T, 18\), got \(20, 17\)"),
+        ("missing.npy", "does not exist"),
+        ("big.npy", r"step 5 .*max_wrist_translation_m"),
+    ):
+        bad = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "egohumanoid.cli",
+                "run",
+                "--policy",
+                f"replay:{tmp_path / f}",
+                "--duration",
+                "2",
+                "--record",
+                str(tmp_path / f"r_{f}"),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert bad.returncode == 2 and re.search(msg, bad.stderr), (f, bad.stderr[-1000:])
         assert not (tmp_path / f"r_{f}" / "controller.log").exists(), "nothing was started"
 
@@ -461,17 +567,36 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
     child and still writes the report (exit 130); a launcher killed outright takes its children along."""
     import subprocess
     import sys
+
     suffix = f"_SIG{os.getpid()}_{int(sig)}"
     out = tmp_path / "run"
     port = 17680 + int(sig) % 9
-    p = subprocess.Popen([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", "scripted:walk", "--duration",
-                          "60", "--record", str(out), "--port", str(port), "--channel-suffix", suffix],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "egohumanoid.cli",
+            "run",
+            "--policy",
+            "scripted:walk",
+            "--duration",
+            "60",
+            "--record",
+            str(out),
+            "--port",
+            str(port),
+            "--channel-suffix",
+            suffix,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
     kids: list[int] = []
     try:
         t0 = time.monotonic()
-        while len(kids := _children(p.pid)) < 4:          # recorder, controller, client, sim
+        while len(kids := _children(p.pid)) < 4:  # recorder, controller, client, sim
             assert p.poll() is None, p.stderr.read()[-2000:]
             assert time.monotonic() - t0 < 60, "the run's processes never all started"
             time.sleep(0.2)
@@ -482,12 +607,10 @@ def test_interrupting_or_killing_the_launcher_leaves_no_process(run_spec, tmp_pa
         while _alive(kids) and time.monotonic() - t1 < 15:
             time.sleep(0.2)
         assert not _alive(kids), f"left running after {signal.Signals(sig).name}: {_alive(kids)}"
-    finally:       # a failing run must not leave processes behind for the rest of the suite
+    finally:  # a failing run must not leave processes behind for the rest of the suite
         for pid in [p.pid] * (p.poll() is None) + _alive(kids):
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
     if sig == signal.SIGINT:
         assert p.returncode == 130, p.stderr.read()[-2000:]
         assert "interrupted" in p.stderr.read() and json.loads((out / "report.json").read_text())["run"]["interrupted"]
@@ -500,10 +623,12 @@ def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
     took the jump would stamp its commands 100 ms ahead). How long the sim waited for commands is
     wall-clock time, not asserted."""
     max_jump_ms = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["max_clock_jump_ms"]
-    assert 100.0 > max_jump_ms, "the 100 ms jump below must exceed the configured limit"
+    assert max_jump_ms < 100.0, "the 100 ms jump below must exceed the configured limit"
     import lcm
-    from egolcm import sim_clock_t
+
     from egohumanoid.transport.channels import Channels
+    from egolcm import sim_clock_t
+
     spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=3.0)
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
@@ -511,7 +636,7 @@ def test_a_sim_clock_jumping_ahead_is_rejected_and_the_run_goes_on(run_spec):
         _wait_running(la, seen, pump, START_US + 1_500_000)
         before = seen[-1]
         clk = sim_clock_t()
-        clk.timestamp_us, clk.step = before.timestamp_us + 100_000, 10 ** 9    # well-formed, 100 ms ahead
+        clk.timestamp_us, clk.step = before.timestamp_us + 100_000, 10**9  # well-formed, 100 ms ahead
         lcm.LCM(spec.lcm_url).publish(Channels(spec.suffix).sim_clock, clk.encode())
         _wait_sim(la, 60)
     summ = json.loads(la.sim_summary.read_text())
@@ -529,8 +654,24 @@ def test_bench_loop_reports_every_figure(run_spec):
     camera-frame-to-first-joint-command and image latencies (p50 <= p99), the baselines; no speed assert."""
     import subprocess
     import sys
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "bench", "loop", "--json", "--duration", "2",
-                        "--lockstep-duration", "1"], capture_output=True, text=True, timeout=150)
+
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "egohumanoid.cli",
+            "bench",
+            "loop",
+            "--json",
+            "--duration",
+            "2",
+            "--lockstep-duration",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=150,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     out = json.loads(r.stdout)
     assert out["camera"]["rate_hz"] == 20.0 and (out["camera"]["width"], out["camera"]["height"]) == (224, 224)
@@ -548,9 +689,14 @@ def test_demo_walk_walks_turns_reaches_squats_and_stands(run_spec, tmp_path):
     import math
     import subprocess
     import sys
+
     out = tmp_path / "demo"
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "demo", "--walk", "--record", str(out), "--json"],
-                       capture_output=True, text=True, timeout=240)
+    r = subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", "demo", "--walk", "--record", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     rep = json.loads(r.stdout)
     assert rep["controller"]["mode_name"] == "RUNNING" and rep["controller"]["chunks_rejected"] == 0

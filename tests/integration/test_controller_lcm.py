@@ -47,9 +47,15 @@ class LockstepRobot:
         self.joint_cmds: list = []
         self.loco_cmds: list = []
         self.status: list = []
-        self.lc.subscribe(self.ch["joint_command"], lambda c, d: self.joint_cmds.append(egolcm.joint_command_t.decode(d)))
-        self.lc.subscribe(self.ch["locomotion_command"], lambda c, d: self.loco_cmds.append(egolcm.locomotion_command_t.decode(d)))
-        self.lc.subscribe(self.ch["controller_status"], lambda c, d: self.status.append(egolcm.controller_status_t.decode(d)))
+        self.lc.subscribe(
+            self.ch["joint_command"], lambda c, d: self.joint_cmds.append(egolcm.joint_command_t.decode(d))
+        )
+        self.lc.subscribe(
+            self.ch["locomotion_command"], lambda c, d: self.loco_cmds.append(egolcm.locomotion_command_t.decode(d))
+        )
+        self.lc.subscribe(
+            self.ch["controller_status"], lambda c, d: self.status.append(egolcm.controller_status_t.decode(d))
+        )
 
     def wait_ready(self, timeout_s: float = 10.0) -> None:
         """The controller announces itself with status messages before the first clock tick."""
@@ -128,17 +134,17 @@ def rig(make_rig):
 
 
 def test_chunk_drives_left_wrist_and_walk_command(make_rig):
-    proc, robot = make_rig(timeouts={"chunk_timeout_ms": 5000.0})   # one chunk drives the whole motion
+    proc, robot = make_rig(timeouts={"chunk_timeout_ms": 5000.0})  # one chunk drives the whole motion
     from egohumanoid.native.kinematics import RobotModel
 
     robot.step(5)
     assert robot.latest_status().mode_name == "IDLE"
     q0 = robot.q.copy()
     actions = np.zeros((50, 18), np.float32)
-    actions[:5, spec.LEFT_WRIST.start] = 0.01          # 5 cm along the wrist's x
-    actions[:, spec.LOCOMOTION.start] = 1              # walk forward
+    actions[:5, spec.LEFT_WRIST.start] = 0.01  # 5 cm along the wrist's x
+    actions[:, spec.LOCOMOTION.start] = 1  # walk forward
     robot.publish_chunk(actions, seq=1)
-    robot.step(500)                                     # 1 s
+    robot.step(500)  # 1 s
     st = robot.latest_status()
     assert st.mode_name == "RUNNING", st.last_error
     assert st.chunks_accepted == 1
@@ -158,12 +164,12 @@ def test_hold_when_chunks_stop_then_resume(rig):
     robot.step(2)
     walk = np.zeros((50, 18), np.float32)
     walk[:, spec.LOCOMOTION.start] = 1
-    for k in range(10):                                 # a policy at 20 Hz for 0.5 s
+    for k in range(10):  # a policy at 20 Hz for 0.5 s
         robot.publish_chunk(walk, seq=k + 1)
         robot.step(25)
     assert robot.latest_status().mode_name == "RUNNING"
     t_last = robot.t_us
-    robot.step(60)                                      # 120 ms without chunks
+    robot.step(60)  # 120 ms without chunks
     st = robot.latest_status()
     assert st.mode_name == "HOLD"
     hold_t = next(m.timestamp_us for m in robot.loco_cmds if m.timestamp_us > t_last and m.vx == 0.0)
@@ -181,26 +187,26 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
     robot.publish_chunk(good, seq=10)
     robot.step(2)
     # Chunks are latest-wins: one per clock step, so the control thread sees each of them.
-    robot.publish_chunk(good, seq=10)                   # stale (same seq)
+    robot.publish_chunk(good, seq=10)  # stale (same seq)
     robot.step(1)
     nan = good.copy()
     nan[3, 2] = np.nan
-    robot.publish_chunk(nan, seq=11)                    # non-finite
+    robot.publish_chunk(nan, seq=11)  # non-finite
     robot.step(1)
-    robot.publish_chunk(good[:20], seq=12)              # wrong length
+    robot.publish_chunk(good[:20], seq=12)  # wrong length
     robot.step(1)
     robot.publish_chunk(np.zeros((50, 17), np.float32), seq=13)  # wrong width
     far = good.copy()
     far[0, 6] = 0.5
-    robot.publish_chunk(far, seq=14)                    # 0.5 m in one step
+    robot.publish_chunk(far, seq=14)  # 0.5 m in one step
     robot.step(1)
     bins = good.copy()
     bins[0, 12] = 0.5
-    robot.publish_chunk(bins, seq=15)                   # not a bin value
+    robot.publish_chunk(bins, seq=15)  # not a bin value
     robot.step(1)
     ch = robot.ch
     for name in ("action_chunk", "robot_state", "operator_command", "sim_clock"):
-        robot.lc.publish(ch[name], b"\x00garbage")     # undecodable
+        robot.lc.publish(ch[name], b"\x00garbage")  # undecodable
     bad_state = state_message(robot.t_us + 1, q=np.full(29, np.nan))
     robot.lc.publish(ch["robot_state"], bad_state.encode())
     op = egolcm.operator_command_t()
@@ -213,7 +219,7 @@ def test_bad_messages_are_rejected_counted_and_survived(rig):
     assert st.reject_nonfinite == 1
     assert st.reject_shape == 2
     assert st.reject_bounds == 2
-    assert st.messages_rejected >= 6   # 4 undecodable + NaN state + unknown operator command
+    assert st.messages_rejected >= 6  # 4 undecodable + NaN state + unknown operator command
     assert proc.alive()
     robot.publish_chunk(good, seq=20)
     robot.step(5)
@@ -231,7 +237,7 @@ def test_newest_error_wins_with_a_growing_error_count(rig):
     robot.step(3)
     good = np.zeros((50, 18), np.float32)
     robot.publish_chunk(good, seq=1)
-    robot.step(60)                                      # RUNNING, then HOLD: no fresh chunk
+    robot.step(60)  # RUNNING, then HOLD: no fresh chunk
     st = robot.latest_status()
     assert st.mode_name == "HOLD" and "no fresh chunk" in st.last_error, st.last_error
     assert st.mode_reason == "RUNNING -> HOLD: no fresh chunk", st.mode_reason
@@ -242,15 +248,23 @@ def test_newest_error_wins_with_a_growing_error_count(rig):
     op.command = 42
     bad_state = state_message(robot.t_us + 1, q=robot.q, base_quat=(0.9, 0.0, 0.0, 0.0))
     steps = [
-        ("non-unit quaternion", lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
-         "not a unit quaternion"),
+        (
+            "non-unit quaternion",
+            lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
+            "not a unit quaternion",
+        ),
         ("NaN chunk", lambda: robot.publish_chunk(nan, seq=2), "chunk seq 2 rejected"),
-        ("the bad state again", lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
-         "not a unit quaternion"),
-        ("unknown operator command", lambda: robot.lc.publish(robot.ch["operator_command"], op.encode()),
-         "unknown command 42"),
-        ("undecodable bytes", lambda: robot.lc.publish(robot.ch["robot_state"], b"\x00garbage"),
-         "undecodable"),
+        (
+            "the bad state again",
+            lambda: robot.lc.publish(robot.ch["robot_state"], bad_state.encode()),
+            "not a unit quaternion",
+        ),
+        (
+            "unknown operator command",
+            lambda: robot.lc.publish(robot.ch["operator_command"], op.encode()),
+            "unknown command 42",
+        ),
+        ("undecodable bytes", lambda: robot.lc.publish(robot.ch["robot_state"], b"\x00garbage"), "undecodable"),
     ]
     for what, publish, text in steps:
         count, t_err = st.error_count, st.last_error_us
@@ -261,8 +275,9 @@ def test_newest_error_wins_with_a_growing_error_count(rig):
         assert st.error_count == count + 1, f"after the {what}: error_count {count} -> {st.error_count}"
         assert st.last_error_us >= t_err
         # the mode's own reason is not an error slot: no later error replaces it
-        assert st.mode_name == "HOLD" and st.mode_reason == "RUNNING -> HOLD: no fresh chunk", \
+        assert st.mode_name == "HOLD" and st.mode_reason == "RUNNING -> HOLD: no fresh chunk", (
             f"after the {what}: mode_reason is {st.mode_reason!r}"
+        )
         assert st.mode_since_us == held_since
     assert proc.alive()
 
@@ -275,9 +290,9 @@ def test_chunk_burst_newest_wins_and_superseded_are_counted(rig):
     proc, robot = rig
     robot.step(3)
     good = np.zeros((50, 18), np.float32)
-    for seq in range(1, 13):           # 12 chunks while the controller waits for the next clock tick
+    for seq in range(1, 13):  # 12 chunks while the controller waits for the next clock tick
         robot.publish_chunk(good, seq=seq)
-    robot.drain(300)                   # let the receive thread take them all
+    robot.drain(300)  # let the receive thread take them all
     robot.step(3)
     st = robot.latest_status()
     assert st.chunks_received == 12
@@ -299,20 +314,20 @@ def test_chunk_with_negative_or_huge_sizes_is_rejected_not_fatal(rig):
     import struct
 
     base = chunk_message(np.zeros((0, 18), np.float32), seq=1, obs_timestamp_us=robot.t_us).encode()
-    at = 8 + 3 * 8 + 4                 # type hash, seq, obs and publish stamps, step period
+    at = 8 + 3 * 8 + 4  # type hash, seq, obs and publish stamps, step period
     for n, d in ((-1, 18), (-5, 0), (2**31 - 1, 0), (2**31 - 1, 18), (3, -7)):
-        raw = base[:at] + struct.pack(">ii", n, d) + base[at + 8:]   # sizes only: no action data
+        raw = base[:at] + struct.pack(">ii", n, d) + base[at + 8 :]  # sizes only: no action data
         robot.lc.publish(robot.ch["action_chunk"], raw)
     # String lengths of 0 or < 0: the generated decoder assigns length - 1 chars (std::length_error).
     good = chunk_message(np.zeros((50, 18), np.float32), seq=1, obs_timestamp_us=robot.t_us).encode()
     at_policy = at + 8 + 50 * 18 * 4 + 4
     for n in (0, -3):
-        robot.lc.publish(robot.ch["action_chunk"], good[:at_policy] + struct.pack(">i", n) + good[at_policy + 4:])
+        robot.lc.publish(robot.ch["action_chunk"], good[:at_policy] + struct.pack(">i", n) + good[at_policy + 4 :])
     op = egolcm.operator_command_t()
     op.command = 2
     raw = op.encode()
     at_reason = 8 + 8 + 1
-    robot.lc.publish(robot.ch["operator_command"], raw[:at_reason] + struct.pack(">i", -1) + raw[at_reason + 4:])
+    robot.lc.publish(robot.ch["operator_command"], raw[:at_reason] + struct.pack(">i", -1) + raw[at_reason + 4 :])
     robot.drain(100)
     robot.step(3)
     assert proc.alive(), proc.log_tail()
@@ -320,7 +335,7 @@ def test_chunk_with_negative_or_huge_sizes_is_rejected_not_fatal(rig):
     assert st.chunks_received == 5
     assert st.reject_shape == 5
     assert st.messages_rejected == 3
-    assert st.mode_name == "IDLE"   # the bad HOLD was not executed
+    assert st.mode_name == "IDLE"  # the bad HOLD was not executed
     robot.publish_chunk(np.zeros((50, 18), np.float32), seq=1)
     robot.step(3)
     assert robot.latest_status().chunks_accepted == 1
@@ -380,18 +395,18 @@ def test_sim_clock_jump_is_rejected_unless_confirmed(rig):
     robot.step(5)
     before = robot.latest_status().messages_rejected
     clk = egolcm.sim_clock_t()
-    clk.timestamp_us, clk.step = robot.t_us + 10_000_000, 1                      # 10 s ahead: a stray tick
+    clk.timestamp_us, clk.step = robot.t_us + 10_000_000, 1  # 10 s ahead: a stray tick
     robot.lc.publish(robot.ch["sim_clock"], clk.encode())
-    robot.step(30)                                                                 # lock-step goes on
+    robot.step(30)  # lock-step goes on
     st = robot.latest_status()
     assert st.messages_rejected - before == 1
     assert st.timestamp_us < robot.t_us + 1_000_000 and "jumped" in st.last_error
-    robot.t_us += 5_000_000                                                        # a new time base:
-    for _ in range(2):                                                             # 2 ticks rejected,
+    robot.t_us += 5_000_000  # a new time base:
+    for _ in range(2):  # 2 ticks rejected,
         robot.t_us += PERIOD_US
         robot.lc.publish(robot.ch["robot_state"], state_message(robot.t_us, robot.q, robot.hand_q).encode())
         clk.timestamp_us = robot.t_us
         robot.lc.publish(robot.ch["sim_clock"], clk.encode())
-    robot.step(5)                                                                  # the 3rd confirms it
+    robot.step(5)  # the 3rd confirms it
     st = robot.latest_status()
     assert st.timestamp_us >= robot.t_us - 100_000 and st.messages_rejected - before == 3

@@ -23,7 +23,7 @@ def test_python_crc_known_vectors():
     for _ in range(50):
         d = bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 2100)))
         assert T.crc32_mpeg2(d) == T.crc32_mpeg2_reference(d)
-    assert T.lowcmd_crc(T.LowCmd_()) == 0xFE172F9F                 # the C++ test's vectors (tests/cpp/test_dds_crc.cpp)
+    assert T.lowcmd_crc(T.LowCmd_()) == 0xFE172F9F  # the C++ test's vectors (tests/cpp/test_dds_crc.cpp)
     zero = T.LowState_()
     zero.imu_state.quaternion = [0.0] * 4
     assert T.lowstate_crc(zero) == 0xD64BB04A
@@ -38,22 +38,25 @@ def face(lcm_netns):
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
 
-    from egohumanoid.sim.config import load_sim_config
     from egohumanoid.robot.dds.face import DdsFace
+    from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
+
     cfg = load_sim_config()
     scene = get_scene("empty", cfg)
     robot = FakeRobot(scene, cfg)
     f = DdsFace(robot, scene, domain_id=1, interface="lo")
     dp = DomainParticipant(1)
     q = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(64))
-    peer = {"arm": DataWriter(dp, Topic(dp, "rt/arm_sdk", T.LowCmd_), qos=q),
-            "low": DataWriter(dp, Topic(dp, "rt/lowcmd", T.LowCmd_), qos=q),
-            "req": DataWriter(dp, Topic(dp, "rt/api/sport/request", T.Request_), qos=q),
-            "resp": DataReader(dp, Topic(dp, "rt/api/sport/response", T.Response_), qos=q),
-            "state": DataReader(dp, Topic(dp, "rt/lowstate", T.LowState_), qos=q)}
-    time.sleep(0.5)                                  # discovery
+    peer = {
+        "arm": DataWriter(dp, Topic(dp, "rt/arm_sdk", T.LowCmd_), qos=q),
+        "low": DataWriter(dp, Topic(dp, "rt/lowcmd", T.LowCmd_), qos=q),
+        "req": DataWriter(dp, Topic(dp, "rt/api/sport/request", T.Request_), qos=q),
+        "resp": DataReader(dp, Topic(dp, "rt/api/sport/response", T.Response_), qos=q),
+        "state": DataReader(dp, Topic(dp, "rt/lowstate", T.LowState_), qos=q),
+    }
+    time.sleep(0.5)  # discovery
     yield f, robot, scene, peer
     f.close()
 
@@ -96,31 +99,35 @@ def test_state_weight_blend_rejections_and_rpc(face):
     peer["arm"].write(bad)
     assert _poll_until(f, lambda: f.rejected.get("bad_crc") == 1)
     assert f.counts.get("arm_sdk", 0) == 0
-    peer["arm"].write(_cmd(0.3, 1.5))                               # weight outside [0, 1]
+    peer["arm"].write(_cmd(0.3, 1.5))  # weight outside [0, 1]
     assert _poll_until(f, lambda: f.rejected.get("arm_sdk") == 2)
-    peer["low"].write(_cmd(0.3, 0.0))                               # before ReleaseMode
+    peer["low"].write(_cmd(0.3, 0.0))  # before ReleaseMode
     assert _poll_until(f, lambda: f.rejected.get("lowcmd") == 1)
     peer["arm"].write(_cmd(0.3, 0.5))
     assert _poll_until(f, lambda: f.counts.get("arm_sdk") == 1)
     assert robot.q_cmd[20] == pytest.approx(0.5 * 0.3 + 0.5 * scene.standing_q[20], abs=1e-6)
     assert robot.kp[20] == pytest.approx(0.5 * 60.0 + 0.5 * scene.default_kp[20], abs=1e-4)
-    assert robot.kp[3] == 0.0                                       # legs: the fake's own gait
+    assert robot.kp[3] == 0.0  # legs: the fake's own gait
 
     def rpc(i, api, param):
-        peer["req"].write(T.Request_(header=T.RequestHeader_(identity=T.RequestIdentity_(id=i, api_id=api)),
-                                     parameter=json.dumps(param)))
+        peer["req"].write(
+            T.Request_(
+                header=T.RequestHeader_(identity=T.RequestIdentity_(id=i, api_id=api)), parameter=json.dumps(param)
+            )
+        )
         out = []
-        assert _poll_until(f, lambda: out.extend(r for r in peer["resp"].take(N=8)) or
-                           any(r.header.identity.id == i for r in out))
+        assert _poll_until(
+            f, lambda: out.extend(r for r in peer["resp"].take(N=8)) or any(r.header.identity.id == i for r in out)
+        )
         return next(r for r in out if r.header.identity.id == i)
 
-    assert rpc(1, 7105, {"velocity": [0.2, 0, 0], "duration": 1.0}).header.status.code == 7301   # before Start
+    assert rpc(1, 7105, {"velocity": [0.2, 0, 0], "duration": 1.0}).header.status.code == 7301  # before Start
     assert rpc(2, 7101, {"data": 500}).header.status.code == 0
     assert rpc(3, 7105, {"velocity": [0.2, 0.0, 0.1], "duration": 0.5}).header.status.code == 0
     assert list(robot.base.target[:3]) == pytest.approx([0.2, 0.0, 0.1])
     h = rpc(4, 7005, {})
     assert json.loads(h.data)["data"] == pytest.approx(robot.base.pos[2])
-    f.poll(1_000_000 + 600_000)                                     # the request's duration ran out
+    f.poll(1_000_000 + 600_000)  # the request's duration ran out
     assert list(robot.base.target[:3]) == [0.0, 0.0, 0.0]
 
 
@@ -132,10 +139,11 @@ def test_node_takes_its_commands_from_dds_and_ignores_lcm_ones(lcm_netns):
     from cyclonedds.domain import DomainParticipant
     from cyclonedds.pub import DataWriter
     from cyclonedds.topic import Topic
+
+    from egohumanoid.robot.dds.node import DdsSimNode
+    from egohumanoid.sim.config import load_sim_config
     from egolcm import joint_command_t, robot_state_t
 
-    from egohumanoid.sim.config import load_sim_config
-    from egohumanoid.robot.dds.node import DdsSimNode
     node = DdsSimNode(load_sim_config(), "empty", "memq://", "_DDSNODE", lockstep=True, duration_s=None)
     try:
         dp = DomainParticipant(1)
@@ -148,22 +156,22 @@ def test_node_takes_its_commands_from_dds_and_ignores_lcm_ones(lcm_netns):
         assert node.lcm_commands_ignored == 1 and node.inputs.joint_cmds == 0 and node.rej.total() == 0
         assert not node.inputs.cover(ts)
 
-        time.sleep(0.5)                                  # discovery
+        time.sleep(0.5)  # discovery
         m = _cmd(0.3, 0.5)
-        m.reserve = [ts & 0xFFFFFFFF, ts >> 32, 0, 0]    # the bridge's lock-step stamp (--clock sim)
+        m.reserve = [ts & 0xFFFFFFFF, ts >> 32, 0, 0]  # the bridge's lock-step stamp (--clock sim)
         m.crc = T.lowcmd_crc(m)
         arm.write(m)
         t_end = time.monotonic() + 5
         while not node.inputs.cover(ts) and time.monotonic() < t_end:
-            node.link.drain(0.05)                        # the DDS face is a source of the LCM link
+            node.link.drain(0.05)  # the DDS face is a source of the LCM link
         assert node.inputs.cover(ts) and node.inputs.joint_cmds == 1 and node.face.counts["arm_sdk"] == 1
 
         echo = robot_state_t()
-        echo.timestamp_us = ts                           # what the bridge forwards of LowState_(t_k)
+        echo.timestamp_us = ts  # what the bridge forwards of LowState_(t_k)
         node.link.publish(node.ch.robot_state, echo.encode())
         node.link.drain(0.0)
         assert node.echo_ts == ts
-        node.protocol.policy_absent = True               # no policy here: do not wait for chunks
+        node.protocol.policy_absent = True  # no policy here: do not wait for chunks
         node.step()
         s = node.summary()
         assert node.robot.step_count == 1 and node.echo_timeouts == 0

@@ -17,7 +17,6 @@ import select
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -40,11 +39,12 @@ from egohumanoid.robot.dds import unitree_types as T  # noqa: E402
 
 BRIDGE = BUILD_DIR / "bin" / "ego_dds_bridge"
 if not BRIDGE.exists():
-    pytest.skip(f"{BRIDGE} is not built (needs cyclonedds-dev + cyclonedds-tools: scripts/setup.sh)",
-                allow_module_level=True)
+    pytest.skip(
+        f"{BRIDGE} is not built (needs cyclonedds-dev + cyclonedds-tools: scripts/setup.sh)", allow_module_level=True
+    )
 
 DOMAIN = 1
-Q0 = np.array([0.01 * i - 0.1 for i in range(29)])     # a distinct measured angle per joint
+Q0 = np.array([0.01 * i - 0.1 for i in range(29)])  # a distinct measured angle per joint
 
 
 class Robot:
@@ -57,10 +57,13 @@ class Robot:
         tp = lambda name, typ: Topic(self.dp, name, typ)  # noqa: E731
         self.w_state = DataWriter(self.dp, tp("rt/lowstate", T.LowState_), qos=rel)
         self.w_hand = [DataWriter(self.dp, tp(f"rt/dex3/{s}/state", T.HandState_), qos=rel) for s in ("left", "right")]
-        self.w_resp = {s: DataWriter(self.dp, tp(f"rt/api/{s}/response", T.Response_), qos=rel)
-                       for s in ("sport", "motion_switcher")}
-        self.r_req = {s: DataReader(self.dp, tp(f"rt/api/{s}/request", T.Request_), qos=rel)
-                      for s in ("sport", "motion_switcher")}
+        self.w_resp = {
+            s: DataWriter(self.dp, tp(f"rt/api/{s}/response", T.Response_), qos=rel)
+            for s in ("sport", "motion_switcher")
+        }
+        self.r_req = {
+            s: DataReader(self.dp, tp(f"rt/api/{s}/request", T.Request_), qos=rel) for s in ("sport", "motion_switcher")
+        }
         self.r_arm = DataReader(self.dp, tp("rt/arm_sdk", T.LowCmd_), qos=rel)
         self.r_low = DataReader(self.dp, tp("rt/lowcmd", T.LowCmd_), qos=rel)
         self.r_hand = [DataReader(self.dp, tp(f"rt/dex3/{s}/cmd", T.HandCmd_), qos=rel) for s in ("left", "right")]
@@ -87,9 +90,12 @@ class Robot:
         self.w_state.write(m if m is not None else self.state())
         if hands:
             for side in range(2):
-                self.w_hand[side].write(T.HandState_(
-                    motor_state=[T.MotorState_(q=0.1 * side + 0.01 * i) for i in range(7)],
-                    press_sensor_state=[T.PressSensorState_() for _ in range(9)]))
+                self.w_hand[side].write(
+                    T.HandState_(
+                        motor_state=[T.MotorState_(q=0.1 * side + 0.01 * i) for i in range(7)],
+                        press_sensor_state=[T.PressSensorState_() for _ in range(9)],
+                    )
+                )
 
     def serve(self) -> None:
         now = time.monotonic()
@@ -101,8 +107,12 @@ class Robot:
                     data = json.dumps({"data": 0.74})
                 if service == "motion_switcher":
                     data = json.dumps({"name": self.switcher_name})
-                self.w_resp[service].write(T.Response_(header=T.ResponseHeader_(
-                    identity=req.header.identity, status=T.ResponseStatus_(code=0)), data=data))
+                self.w_resp[service].write(
+                    T.Response_(
+                        header=T.ResponseHeader_(identity=req.header.identity, status=T.ResponseStatus_(code=0)),
+                        data=data,
+                    )
+                )
         for m in self.r_arm.take(N=256):
             if not isinstance(m, InvalidSample):
                 self.arm.append((now, m))
@@ -122,8 +132,9 @@ class Controller:
         self.states: list = []
         self.status: list = []
         self.lc.subscribe("EGO_ROBOT_STATE" + suffix, lambda c, d: self.states.append(egolcm.robot_state_t.decode(d)))
-        self.lc.subscribe("EGO_DDS_BRIDGE_STATUS" + suffix,
-                          lambda c, d: self.status.append(egolcm.dds_bridge_status_t.decode(d)))
+        self.lc.subscribe(
+            "EGO_DDS_BRIDGE_STATUS" + suffix, lambda c, d: self.status.append(egolcm.dds_bridge_status_t.decode(d))
+        )
         self.seq = 0
 
     def command(self, q, hand_q=None, vx=0.0) -> None:
@@ -136,7 +147,14 @@ class Controller:
         m.hand_q = list(hand_q) if hand_q is not None else [0.0] * 14
         m.hand_kp, m.hand_kd = [1.5] * 14, [0.2] * 14
         lo = egolcm.locomotion_command_t()
-        lo.timestamp_us, lo.seq, lo.vx, lo.vy, lo.yaw_rate, lo.base_height = m.timestamp_us, self.seq, vx, 0.0, 0.0, 0.74
+        lo.timestamp_us, lo.seq, lo.vx, lo.vy, lo.yaw_rate, lo.base_height = (
+            m.timestamp_us,
+            self.seq,
+            vx,
+            0.0,
+            0.0,
+            0.74,
+        )
         self.lc.publish("EGO_LOCO_CMD" + self.suffix, lo.encode())
         self.lc.publish("EGO_JOINT_CMD" + self.suffix, m.encode())
         self.seq += 1
@@ -161,12 +179,21 @@ def rig(lcm_netns, tmp_path):
         for sec, kv in sections.items():
             cfg.setdefault(sec, {}).update(kv)
         path = tmp_path / f"bridge{len(procs)}.yaml"
-        path.write_text(json.dumps(cfg))        # JSON is YAML
+        path.write_text(json.dumps(cfg))  # JSON is YAML
         suffix = f"_DDS{os.getpid()}_{len(procs)}"
         url = f"udpm://239.255.76.67:{port + len(procs)}?ttl=0"
-        argv = [str(BRIDGE), "--config", str(path), "--lcm-url", url, "--channel-suffix", suffix,
-                "--summary", str(tmp_path / f"bridge{len(procs)}.json")] + (["--dry-run"] if dry_run else [])
-        log = open(tmp_path / f"bridge{len(procs)}.log", "w")
+        argv = [
+            str(BRIDGE),
+            "--config",
+            str(path),
+            "--lcm-url",
+            url,
+            "--channel-suffix",
+            suffix,
+            "--summary",
+            str(tmp_path / f"bridge{len(procs)}.json"),
+        ] + (["--dry-run"] if dry_run else [])
+        log = open(tmp_path / f"bridge{len(procs)}.log", "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
         p = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, cwd=REPO_ROOT)
         p.log_path = tmp_path / f"bridge{len(procs)}.log"
         procs.append(p)
@@ -184,8 +211,9 @@ def rig(lcm_netns, tmp_path):
         print(f"--- {p.log_path.name} (shown when the test fails) ---\n" + p.log_path.read_text()[-3000:])
 
 
-def pump(robot: Robot, ctl: Controller, seconds: float, q_cmd=None, state=None, command=True, until=None,
-         hands=True, vx=0.0) -> None:
+def pump(
+    robot: Robot, ctl: Controller, seconds: float, q_cmd=None, state=None, command=True, until=None, hands=True, vx=0.0
+) -> None:
     """~500 Hz: robot state, controller command, serve RPC, read everything (wall clock)."""
     t_end = time.monotonic() + seconds
     while time.monotonic() < t_end:
@@ -209,37 +237,37 @@ def wait_status(robot, ctl, pred, timeout=10.0, **kw):
 def test_lowcmd_fields_crc_hands_rpc_and_state_on_lcm(rig):
     p, robot, ctl = rig()
     q_cmd = Q0.copy()
-    q_cmd[15:29] += 0.02                                  # arms move a little from the measured posture
+    q_cmd[15:29] += 0.02  # arms move a little from the measured posture
     s = wait_status(robot, ctl, lambda s: s.phase == "ACTIVE", q_cmd=q_cmd, vx=0.2)
     pump(robot, ctl, 0.3, q_cmd=q_cmd, vx=0.2)
     assert robot.arm, "no LowCmd_ on rt/arm_sdk"
     _, m = robot.arm[-1]
     assert m.crc == T.lowcmd_crc(m), "LowCmd_ CRC differs from the independent computation"
-    assert m.mode_pr == 0 and m.mode_machine == 0                     # arm_sdk: as Unitree's examples
-    assert m.motor_cmd[29].q == pytest.approx(1.0)                    # the weight after the soft start
+    assert m.mode_pr == 0 and m.mode_machine == 0  # arm_sdk: as Unitree's examples
+    assert m.motor_cmd[29].q == pytest.approx(1.0)  # the weight after the soft start
     for i in range(12):
-        assert m.motor_cmd[i].kp == 0 and m.motor_cmd[i].q == 0       # legs: Unitree's controller
+        assert m.motor_cmd[i].kp == 0 and m.motor_cmd[i].q == 0  # legs: Unitree's controller
     for i in range(12, 29):
         assert m.motor_cmd[i].q == pytest.approx(q_cmd[i], abs=1e-6), i
         assert (m.motor_cmd[i].kp, m.motor_cmd[i].kd) == (pytest.approx(60.0), pytest.approx(1.5))
         assert m.motor_cmd[i].mode == 0
-    assert list(m.reserve) == [0, 0, 0, 0]                            # no lock-step stamp in wall mode
+    assert list(m.reserve) == [0, 0, 0, 0]  # no lock-step stamp in wall mode
     for side in range(2):
         h = robot.hand[side][-1]
         assert len(h.motor_cmd) == 7
         assert [c.mode for c in h.motor_cmd] == [T.dex3_mode(i, True) for i in range(7)]
         assert h.motor_cmd[0].kp == pytest.approx(1.5)
-    assert robot.sport(7101) and json.loads(robot.sport(7101)[0].parameter) == {"data": 500}   # Start at start-up
+    assert robot.sport(7101) and json.loads(robot.sport(7101)[0].parameter) == {"data": 500}  # Start at start-up
     vel = robot.sport(7105)
     assert vel and json.loads(vel[-1].parameter)["velocity"] == pytest.approx([0.2, 0.0, 0.0])
     assert json.loads(vel[-1].parameter)["duration"] == pytest.approx(1.0)
-    st = ctl.states[-1]                                                 # robot_state_t from LowState_
+    st = ctl.states[-1]  # robot_state_t from LowState_
     assert np.allclose(st.q, Q0.astype(np.float32), atol=1e-7)
     assert np.allclose(st.tau, 0.5)
     assert np.allclose(st.hand_q[:7], [0.01 * i for i in range(7)], atol=1e-7)
     assert np.allclose(st.hand_q[7:], [0.1 + 0.01 * i for i in range(7)], atol=1e-7)
     assert list(st.base_quat) == [1.0, 0.0, 0.0, 0.0]
-    assert st.base_pos[2] == pytest.approx(0.74)                        # GetStandHeight
+    assert st.base_pos[2] == pytest.approx(0.74)  # GetStandHeight
     assert s.mode_machine == 5 and not s.tripped
 
 
@@ -251,12 +279,14 @@ def test_bad_crc_dropped_and_counted_malformed_samples_survived(rig):
     bad.crc ^= 0xFFFF
     for _ in range(5):
         robot.publish(bad)
-    nan = robot.state(q=np.full(29, np.nan))             # valid CRC over NaNs
+    nan = robot.state(q=np.full(29, np.nan))  # valid CRC over NaNs
     robot.publish(nan)
     robot.publish(robot.state(quat=(0.5, 0.0, 0.0, 0.0)))  # not a unit quaternion
     robot.w_hand[0].write(T.HandState_(motor_state=[T.MotorState_() for _ in range(3)]))
     robot.w_hand[1].write(T.HandState_())
-    s = wait_status(robot, ctl, lambda s: s.states_bad_crc >= 5 and s.states_rejected >= 2 and s.hand_states_rejected >= 2)
+    s = wait_status(
+        robot, ctl, lambda s: s.states_bad_crc >= 5 and s.states_rejected >= 2 and s.hand_states_rejected >= 2
+    )
     assert s.states_bad_crc == 5
     pump(robot, ctl, 0.3)
     assert p.poll() is None, "the bridge died on malformed samples"
@@ -268,24 +298,37 @@ def _ramp_after_trip(robot: Robot, t_trip: float) -> list[tuple[float, float]]:
     return [(t, m.motor_cmd[29].q) for t, m in robot.arm if t >= t_trip]
 
 
-@pytest.mark.parametrize("fault,expect", [("tilt", "IMU tilt"), ("hot", "motor temperature"),
-                                          ("gyro", "IMU gyro"), ("silent_robot", "rt/lowstate lost"),
-                                          ("silent_controller", "controller silent")])
+@pytest.mark.parametrize(
+    "fault,expect",
+    [
+        ("tilt", "IMU tilt"),
+        ("hot", "motor temperature"),
+        ("gyro", "IMU gyro"),
+        ("silent_robot", "rt/lowstate lost"),
+        ("silent_controller", "controller silent"),
+    ],
+)
 def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
     # Only the guard under test has a shorter timeout: on a loaded machine this test's own publishers may
     # pause for a few hundred milliseconds, which must not trip the lost-state or silent-controller guard.
     # Not 300 ms either: with two test suites on 2 cores the publisher paused that long during the ramp-in
     # and the silent-controller guard tripped before ACTIVE. The guard's own timing is tested with an
     # injected clock (test_dds_safety); here only that it trips, and how the weight ramps down after it.
-    p, robot, ctl = rig(guards={"state_timeout_ms": 1000.0 if fault == "silent_robot" else 3000.0,
-                                "command_timeout_ms": 1000.0 if fault == "silent_controller" else 3000.0})
+    p, robot, ctl = rig(
+        guards={
+            "state_timeout_ms": 1000.0 if fault == "silent_robot" else 3000.0,
+            "command_timeout_ms": 1000.0 if fault == "silent_controller" else 3000.0,
+        }
+    )
     wait_status(robot, ctl, lambda s: s.phase == "ACTIVE")
     pump(robot, ctl, 0.2)
-    faults = {"tilt": dict(state=lambda: robot.state(quat=(math.cos(0.6), 0.0, math.sin(0.6), 0.0))),
-              "hot": dict(state=lambda: robot.state(hot=25)),
-              "gyro": dict(state=lambda: robot.state(gyro=(0.0, 0.0, 7.0))),
-              "silent_robot": dict(state=False, hands=False),
-              "silent_controller": dict(command=False)}[fault]
+    faults = {
+        "tilt": dict(state=lambda: robot.state(quat=(math.cos(0.6), 0.0, math.sin(0.6), 0.0))),
+        "hot": dict(state=lambda: robot.state(hot=25)),
+        "gyro": dict(state=lambda: robot.state(gyro=(0.0, 0.0, 7.0))),
+        "silent_robot": dict(state=False, hands=False),
+        "silent_controller": dict(command=False),
+    }[fault]
     t_fault = time.monotonic()
     s = wait_status(robot, ctl, lambda s: s.tripped, timeout=5.0, **faults)
     assert expect in s.trip_reason, s.trip_reason
@@ -304,7 +347,7 @@ def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
     # test_dds_closed_loop).
     assert t_zero - t_fault >= 2.0 - 0.01
     # locomotion zero at once, hands stopped at the end
-    vel = robot.sport(7105)[n_vel - 1:] if n_vel else robot.sport(7105)
+    vel = robot.sport(7105)[n_vel - 1 :] if n_vel else robot.sport(7105)
     assert any(json.loads(r.parameter)["velocity"] == [0.0, 0.0, 0.0] for r in vel)
     last_hand = robot.hand[0][-1]
     assert all(c.kp == 0 and c.kd == 0 for c in last_hand.motor_cmd)
@@ -319,12 +362,12 @@ def test_dry_run_publishes_nothing_but_reports(rig):
     pump(robot, ctl, 0.5)
     assert s.dry_run
     assert not robot.arm and not robot.hand[0] and not robot.requests, "dry run wrote to DDS"
-    assert ctl.states and ctl.states[-1].base_pos[2] == pytest.approx(0.75)   # configured standing height
+    assert ctl.states and ctl.states[-1].base_pos[2] == pytest.approx(0.75)  # configured standing height
     assert ctl.last_status().joint_commands > 0
 
 
 def test_lowcmd_mode_refused_while_the_builtin_controller_runs(rig):
-    p, robot, ctl = rig(dds={"mode": "lowcmd"})       # waits up to 5 x rpc_timeout_ms (5 s) for the answer
+    p, robot, ctl = rig(dds={"mode": "lowcmd"})  # waits up to 5 x rpc_timeout_ms (5 s) for the answer
     t_end = time.monotonic() + 15
     while p.poll() is None and time.monotonic() < t_end:
         robot.serve()

@@ -20,7 +20,14 @@ pytestmark = pytest.mark.integration
 
 RATE = 20
 SEGMENTS = [  # (seconds, what)
-    (1.0, "rest"), (2.5, "walk"), (2.5, "turn"), (1.0, "rest"), (1.0, "reach"), (1.0, "grasp"), (1.0, "rest")]
+    (1.0, "rest"),
+    (2.5, "walk"),
+    (2.5, "turn"),
+    (1.0, "rest"),
+    (1.0, "reach"),
+    (1.0, "grasp"),
+    (1.0, "rest"),
+]
 
 
 def _commanded() -> tuple[np.ndarray, np.ndarray]:

@@ -16,19 +16,40 @@ import numpy as np
 import pytest
 
 from egohumanoid import spec as aspec
-from egohumanoid.transport.log import read_log
 from egohumanoid.deploy.launcher import Launcher
 from egohumanoid.policy.replay import save_actions
 from egohumanoid.serve.process import ServerProcess
+from egohumanoid.transport.log import read_log
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 
 def _run_cli(spec, policy: str, duration_s: float) -> dict:
     port = spec.lcm_url.rsplit(":", 1)[1].split("?")[0]
-    r = subprocess.run([sys.executable, "-m", "egohumanoid.cli", "run", "--policy", policy, "--lockstep", "--json",
-                        "--no-plot", "--duration", str(duration_s), "--record", str(spec.run_dir), "--port", port,
-                        "--channel-suffix", spec.suffix], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "egohumanoid.cli",
+            "run",
+            "--policy",
+            policy,
+            "--lockstep",
+            "--json",
+            "--no-plot",
+            "--duration",
+            str(duration_s),
+            "--record",
+            str(spec.run_dir),
+            "--port",
+            port,
+            "--channel-suffix",
+            spec.suffix,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     return json.loads(r.stdout.strip().splitlines()[-1])
 
@@ -37,8 +58,10 @@ def _recorded(spec) -> dict[str, list]:
     out: dict[str, list] = {"joint_command": [], "locomotion_command": [], "action_chunk": []}
     for key, _, m in read_log(spec.run_dir / "lcm.log", spec.suffix, tuple(out)):
         assert m is not None
-        if key == "action_chunk":     # not the policy's name (it differs) nor inference_ms (wall time)
-            out[key].append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, np.asarray(m.actions, np.float32).tobytes()))
+        if key == "action_chunk":  # not the policy's name (it differs) nor inference_ms (wall time)
+            out[key].append(
+                (m.seq, m.obs_timestamp_us, m.publish_timestamp_us, np.asarray(m.actions, np.float32).tobytes())
+            )
         else:
             out[key].append(tuple(tuple(v) if isinstance(v, list) else v for v in (getattr(m, f) for f in m.__slots__)))
     return out
@@ -68,15 +91,17 @@ def test_remote_scripted_demo_reproduces_the_local_run_in_lockstep(run_spec, tmp
 
 def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(run_spec, tmp_path):
     walk = np.zeros((12000, aspec.ACTION_DIM), np.float32)
-    walk[:, aspec.LOCOMOTION.start] = 1                                  # walk forward for 600 s
+    walk[:, aspec.LOCOMOTION.start] = 1  # walk forward for 600 s
     path = save_actions(tmp_path / "walk.npy", walk)
     server = ServerProcess(f"replay:{path}", tmp_path / "serve.log")
     # real time by nature (a stalled server is detected by wall-clock timeouts); the bounds below are
     # generous so that a loaded machine (slow start-up, late chunks flickering RUNNING/HOLD) only slows it
     spec = run_spec(policy=f"openpi:{server.url}", lockstep=False, duration_s=600.0)
     import lcm
-    from egolcm import controller_status_t
+
     from egohumanoid.transport.channels import Channels
+    from egolcm import controller_status_t
+
     lc = lcm.LCM(spec.lcm_url)
     seen: list = []
     lc.subscribe(Channels(spec.suffix).controller_status, lambda c, d: seen.append(controller_status_t.decode(d)))
@@ -91,27 +116,43 @@ def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(ru
             since = (since or time.monotonic()) if ok else None
             if since is not None and time.monotonic() - since >= hold_for_s:
                 return seen[-1].timestamp_us
-            assert time.monotonic() - t0 < timeout_s, f"no {mode} within {timeout_s} s (last: {seen[-1].mode_name if seen else None})"
+            assert time.monotonic() - t0 < timeout_s, (
+                f"no {mode} within {timeout_s} s (last: {seen[-1].mode_name if seen else None})"
+            )
 
     try:
         with Launcher(spec) as la:
             la.start()
             t = wait_mode("RUNNING", la, hold_for_s=1.0)
-            server.signal(signal.SIGSTOP)                                     # the server stalls
+            server.signal(signal.SIGSTOP)  # the server stalls
             t_stall = wait_mode("HOLD", la, after_us=t, hold_for_s=1.0)
             server.signal(signal.SIGCONT)
             t = wait_mode("RUNNING", la, after_us=t_stall, hold_for_s=1.0)
-            server.signal(signal.SIGKILL)                                     # the server dies ...
+            server.signal(signal.SIGKILL)  # the server dies ...
             server.stop()
             t_dead = wait_mode("HOLD", la, after_us=t, hold_for_s=1.0)
-            server = ServerProcess(f"replay:{path}", tmp_path / "serve2.log", port=server.port)   # ... and comes back
+            server = ServerProcess(f"replay:{path}", tmp_path / "serve2.log", port=server.port)  # ... and comes back
             wait_mode("RUNNING", la, after_us=t_dead, hold_for_s=1.0)
     finally:
         server.stop()
     summ = json.loads((spec.run_dir / "client_summary.json").read_text())
     remote = summ["remote"]
-    print(json.dumps({k: remote[k] for k in ("requests", "replies", "connects", "connect_failures", "timeouts",
-                                              "disconnects", "round_trip_ms")}))
+    print(
+        json.dumps(
+            {
+                k: remote[k]
+                for k in (
+                    "requests",
+                    "replies",
+                    "connects",
+                    "connect_failures",
+                    "timeouts",
+                    "disconnects",
+                    "round_trip_ms",
+                )
+            }
+        )
+    )
     assert remote["connects"] >= 3, "connected at the start, after the stall and after the restart"
     assert remote["timeouts"] >= 1, "the stall was detected by the reply timeout"
     assert remote["round_trip_ms"]["max"] <= 500 + 50, "no reply older than reply_timeout_s was used"
@@ -124,12 +165,18 @@ def test_a_stalled_or_dead_server_holds_the_robot_until_the_client_reconnects(ru
         (statuses if key == "controller_status" else loco).append(m)
     ts = np.array([m.timestamp_us for m in loco])
     for t_hold in (t_stall, t_dead):
-        pairs = [(a.timestamp_us, b.timestamp_us) for a, b in zip(statuses, statuses[1:])
-                 if a.mode_name == b.mode_name == "HOLD" and b.timestamp_us - a.timestamp_us < 80_000
-                 and t_hold - 1_000_000 <= a.timestamp_us and b.timestamp_us <= t_hold]
+        pairs = [
+            (a.timestamp_us, b.timestamp_us)
+            for a, b in zip(statuses, statuses[1:])
+            if a.mode_name == b.mode_name == "HOLD"
+            and b.timestamp_us - a.timestamp_us < 80_000
+            and t_hold - 1_000_000 <= a.timestamp_us
+            and b.timestamp_us <= t_hold
+        ]
         in_hold = [loco[i] for t0, t1 in pairs for i in range(*np.searchsorted(ts, [t0, t1], side="right"))]
         moving = [(m.timestamp_us, m.vx, m.vy, m.yaw_rate) for m in in_hold if (m.vx, m.vy, m.yaw_rate) != (0, 0, 0)]
-        assert len(in_hold) > 100 and not moving, f"zero velocity throughout HOLD: {len(moving)} of {len(in_hold)} " \
-            f"commands move, first {moving[:1]}"
+        assert len(in_hold) > 100 and not moving, (
+            f"zero velocity throughout HOLD: {len(moving)} of {len(in_hold)} commands move, first {moving[:1]}"
+        )
     walking = [m.vx for m in loco if m.timestamp_us > t_dead]
     assert max(walking) > 0.15, "walking again after the reconnect"

@@ -21,8 +21,7 @@ def test_overfit_walking_policy_walks_in_the_sim(run_spec, tmp_path):
 
     ds = write_toy_dataset(tmp_path / "walk", "robot", ["walk forward"], 2, 40)
     train = tmp_path / "train"
-    assert cli_main(["train", "--config", "tiny", "--dataset", str(ds), "--set", "steps=40",
-                     "--out", str(train)]) == 0
+    assert cli_main(["train", "--config", "tiny", "--dataset", str(ds), "--set", "steps=40", "--out", str(train)]) == 0
 
     run = run_spec(policy=f"vla:{train}", lockstep=True, duration_s=3.0, prompt="walk forward")
     with Launcher(run) as la:

@@ -15,8 +15,9 @@ SCRIPT_S = (1.0, 1.5, 1.0)
 
 def sample_human_episode(job: HumanJob) -> EpisodeOutcome:
     from egohumanoid.align.actions import align_human_episode
-    from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate
     from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
+    from egohumanoid.formats.synthetic import Segment, SyntheticConfig, generate
+
     t0 = time.monotonic()
 
     if job.trial_seed % 5 == 4:
@@ -34,5 +35,12 @@ def sample_human_episode(job: HumanJob) -> EpisodeOutcome:
     ep.meta.update({"task": job.task, "style": job.style})
     aligned = job.out_dir / "aligned.npz"
     ep.save(aligned)
-    return EpisodeOutcome(ok=True, stages={"place": True}, aligned_path=aligned, video_path=video, frames=len(ep),
-                          seconds_per_stage={"generate": time.monotonic() - t0}, **base)
+    return EpisodeOutcome(
+        ok=True,
+        stages={"place": True},
+        aligned_path=aligned,
+        video_path=video,
+        frames=len(ep),
+        seconds_per_stage={"generate": time.monotonic() - t0},
+        **base,
+    )

@@ -10,11 +10,9 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import pytest
-
 REPO = Path(__file__).resolve().parents[2]
 NEEDS_BUILD = "tests/python/test_spec.py::test_cpp_layout_matches_python_spec"
-OPTIONAL_EXTRA = "tests/python/test_view_inpaint.py::test_sd2_real_pipeline_when_installed"
+OPTIONAL_EXTRA = "tests/python/align/view/test_view_inpaint.py::test_sd2_real_pipeline_when_installed"
 
 
 def _outcomes(tmp_path: Path, ci: str | None) -> tuple[int, dict[str, str]]:
@@ -25,8 +23,24 @@ def _outcomes(tmp_path: Path, ci: str | None) -> tuple[int, dict[str, str]]:
     env["EGOHUMANOID_BUILD_DIR"] = str(empty)
     if ci is not None:
         env["CI"] = ci
-    p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={xml}",
-                        NEEDS_BUILD, OPTIONAL_EXTRA], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            f"--junitxml={xml}",
+            NEEDS_BUILD,
+            OPTIONAL_EXTRA,
+        ],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     out = {}
     for case in ET.parse(xml).getroot().iter("testcase"):
         kinds = [c.tag for c in case if c.tag in ("failure", "error", "skipped")]

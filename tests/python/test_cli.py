@@ -13,28 +13,40 @@ import pytest
 from egohumanoid import cli
 
 
-@pytest.mark.parametrize("argv,expected", [
-    ([], None), (["--help"], None), (["-v"], None), (["nosuch"], None), (["bench"], None),
-    (["bench", "nosuch"], None), (["run"], (None, "run")), (["-vv", "run", "--policy", "x"], (None, "run")),
-    (["bench", "eval", "--json"], ("bench", "eval")), (["eval", "--out", "d"], (None, "eval")),
-    (["-v", "align", "actions", "f.hdf5"], ("align", "actions")),
-])
+@pytest.mark.parametrize(
+    "argv,expected",
+    [
+        ([], None),
+        (["--help"], None),
+        (["-v"], None),
+        (["nosuch"], None),
+        (["bench"], None),
+        (["bench", "nosuch"], None),
+        (["run"], (None, "run")),
+        (["-vv", "run", "--policy", "x"], (None, "run")),
+        (["bench", "eval", "--json"], ("bench", "eval")),
+        (["eval", "--out", "d"], (None, "eval")),
+        (["-v", "align", "actions", "f.hdf5"], ("align", "actions")),
+    ],
+)
 def test_the_command_is_found_in_argv(argv, expected):
     assert cli.selected_command(argv) == expected
 
 
 def _help(argv: list[str]) -> tuple[str, list[str]]:
     """The help text of ``egohumanoid ARGV`` and the COMMANDS modules it imported (fresh interpreter)."""
-    code = ("import contextlib, io, json, sys\n"
-            "from egohumanoid import cli\n"
-            "out = io.StringIO()\n"
-            "with contextlib.redirect_stdout(out):\n"
-            "    try:\n"
-            f"        cli.main({argv!r})\n"
-            "    except SystemExit:\n"
-            "        pass\n"
-            "mods = sorted({m for m, _ in cli.COMMANDS.values()} & set(sys.modules))\n"
-            "print(json.dumps([out.getvalue(), mods]))\n")
+    code = (
+        "import contextlib, io, json, sys\n"
+        "from egohumanoid import cli\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n"
+        "    try:\n"
+        f"        cli.main({argv!r})\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "mods = sorted({m for m, _ in cli.COMMANDS.values()} & set(sys.modules))\n"
+        "print(json.dumps([out.getvalue(), mods]))\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     text, mods = json.loads(r.stdout.strip().splitlines()[-1])

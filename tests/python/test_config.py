@@ -13,7 +13,7 @@ from egohumanoid.config import ConfigError, load_dataclass, load_yaml, override
 
 @dataclass(frozen=True)
 class Inner:
-    rate_hz: float = 20.0        # [Hz]
+    rate_hz: float = 20.0  # [Hz]
     count: int = 3
     enabled: bool = True
     name: str = "x"
@@ -36,21 +36,24 @@ def _yaml(tmp_path, text: str) -> Path:
     return p
 
 
-@pytest.mark.parametrize("text, key, expected, value", [
-    ("inner: {rate_hz: fast}", "inner.rate_hz", "float", "'fast'"),
-    ("inner: {rate_hz: true}", "inner.rate_hz", "float", "True"),
-    ("inner: {count: 2.5}", "inner.count", "int", "2.5"),
-    ("inner: {count: '3'}", "inner.count", "int", "'3'"),
-    ("inner: {enabled: 1}", "inner.enabled", "bool", "1"),
-    ("inner: {name: 5}", "inner.name", "str", "5"),
-    ("range_m: 0.5", "range_m", "tuple[float, float]", "0.5"),
-    ("range_m: [0.2, low]", "range_m[1]", "float", "'low'"),
-    ("sizes: [1, 2.5]", "sizes[1]", "int", "2.5"),
-    ("names: [a, 3]", "names[1]", "str", "3"),
-    ("limit: high", "limit", "float | None", "'high'"),
-    ("gains: {kp: x}", "gains.kp", "float", "'x'"),
-    ("gains: [1, 2]", "gains", "dict[str, float]", "[1, 2]"),
-])
+@pytest.mark.parametrize(
+    "text, key, expected, value",
+    [
+        ("inner: {rate_hz: fast}", "inner.rate_hz", "float", "'fast'"),
+        ("inner: {rate_hz: true}", "inner.rate_hz", "float", "True"),
+        ("inner: {count: 2.5}", "inner.count", "int", "2.5"),
+        ("inner: {count: '3'}", "inner.count", "int", "'3'"),
+        ("inner: {enabled: 1}", "inner.enabled", "bool", "1"),
+        ("inner: {name: 5}", "inner.name", "str", "5"),
+        ("range_m: 0.5", "range_m", "tuple[float, float]", "0.5"),
+        ("range_m: [0.2, low]", "range_m[1]", "float", "'low'"),
+        ("sizes: [1, 2.5]", "sizes[1]", "int", "2.5"),
+        ("names: [a, 3]", "names[1]", "str", "3"),
+        ("limit: high", "limit", "float | None", "'high'"),
+        ("gains: {kp: x}", "gains.kp", "float", "'x'"),
+        ("gains: [1, 2]", "gains", "dict[str, float]", "[1, 2]"),
+    ],
+)
 def test_a_wrong_type_names_file_key_type_and_value(tmp_path, text, key, expected, value):
     p = _yaml(tmp_path, text)
     with pytest.raises(ConfigError) as e:
@@ -74,8 +77,14 @@ def test_a_wrong_tuple_length_is_named(tmp_path):
 
 
 def test_good_values_are_converted(tmp_path):
-    cfg = load_yaml(Outer, _yaml(tmp_path, "inner: {rate_hz: 10, count: 4, enabled: false}\nrange_m: [0, 1]\n"
-                                           "sizes: [3]\nnames: [a]\nlimit: null\npath: /tmp/x\ngains: {kp: 2}\n"))
+    cfg = load_yaml(
+        Outer,
+        _yaml(
+            tmp_path,
+            "inner: {rate_hz: 10, count: 4, enabled: false}\nrange_m: [0, 1]\n"
+            "sizes: [3]\nnames: [a]\nlimit: null\npath: /tmp/x\ngains: {kp: 2}\n",
+        ),
+    )
     assert cfg.inner == Inner(rate_hz=10.0, count=4, enabled=False)
     assert isinstance(cfg.inner.rate_hz, float) and cfg.range_m == (0.0, 1.0) and isinstance(cfg.range_m[0], float)
     assert cfg.sizes == (3,) and cfg.names == ["a"] and cfg.limit is None and cfg.path == Path("/tmp/x")
@@ -101,4 +110,5 @@ def test_the_project_configs_load():
     from egohumanoid.align.view.config import load_view_config
     from egohumanoid.deploy.policy_client import load_client_config
     from egohumanoid.sim.config import load_sim_config
+
     load_align_config(), load_view_config(), load_client_config(), load_sim_config()

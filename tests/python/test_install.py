@@ -35,24 +35,54 @@ def test_installed_package_runs_the_demo_from_another_folder(tmp_path):
     # what a package build reads: not the environments (.venv, .venv-lerobot: 2 and 8 GB), builds, runs or
     # datasets, and links are copied as links (a checkout's link to a data folder is not followed: this copy
     # of an 8 GB .venv-lerobot link filled the disk)
-    shutil.copytree(REPO, src, symlinks=True,
-                    ignore=shutil.ignore_patterns(".git", ".venv*", "build*", "third_party", "runs", "datasets",
-                                                  "__pycache__", "*.egg-info", "tests", ".helpers", ".pytest_cache"))
+    shutil.copytree(
+        REPO,
+        src,
+        symlinks=True,
+        ignore=shutil.ignore_patterns(
+            ".git",
+            ".venv*",
+            "build*",
+            "third_party",
+            "runs",
+            "datasets",
+            "__pycache__",
+            "*.egg-info",
+            "tests",
+            ".helpers",
+            ".pytest_cache",
+        ),
+    )
     _run([sys.executable, "-m", "venv", "--without-pip", str(venv)], timeout=120)
     py = venv / "bin" / "python"
     purelib = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip())
     (purelib / "_egohumanoid_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONPATH", "EGOHUMANOID_BUILD_DIR", "EGOHUMANOID_HOME", "EGOHUMANOID_LIB", "PYTHONHOME")}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONPATH", "EGOHUMANOID_BUILD_DIR", "EGOHUMANOID_HOME", "EGOHUMANOID_LIB", "PYTHONHOME")
+    }
     env["PATH"] = f"{venv / 'bin'}:{env.get('PATH', '')}:{Path(sys.executable).parent}"  # lcm-logger of the deps
-    _run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index", str(src)],
-         cwd=src, timeout=300, env={**env, "EGOHUMANOID_BUILD_DIR": str(BUILD_DIR)})
+    _run(
+        [str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index", str(src)],
+        cwd=src,
+        timeout=300,
+        env={**env, "EGOHUMANOID_BUILD_DIR": str(BUILD_DIR)},
+    )
     shutil.rmtree(src)  # nothing may come from the sources any more
 
     work.mkdir()
-    where = _run([str(py), "-c", "import egohumanoid.paths as p, egolcm; print(p.__file__, p.HOME_KIND, p.BUILD_DIR,"
-                  " p.config_path('controller.yaml'), (p.MODELS_DIR / 'g1' / 'g1_29dof_dex3.urdf').is_file())"],
-                 cwd=work, env=env, timeout=60).stdout.split()
+    where = _run(
+        [
+            str(py),
+            "-c",
+            "import egohumanoid.paths as p, egolcm; print(p.__file__, p.HOME_KIND, p.BUILD_DIR,"
+            " p.config_path('controller.yaml'), (p.MODELS_DIR / 'g1' / 'g1_29dof_dex3.urdf').is_file())",
+        ],
+        cwd=work,
+        env=env,
+        timeout=60,
+    ).stdout.split()
     assert where[0].startswith(str(venv)) and where[1] == "installed" and where[2] == str(BUILD_DIR), where
     assert where[3].startswith(str(venv)) and where[4] == "True", where
 
@@ -62,6 +92,6 @@ def test_installed_package_runs_the_demo_from_another_folder(tmp_path):
     res = json.loads(results[0].read_text())
     pol = res["policies"][0]
     assert res["task"] == "pillow_placement" and pol["label"] == "oracle" and pol["errors"] == 0, pol
-    assert pol["per_trial"][0]["success"], pol["per_trial"][0]       # the oracle does the task
+    assert pol["per_trial"][0]["success"], pol["per_trial"][0]  # the oracle does the task
     assert "carry passed" in r.stdout and "place passed" in r.stdout, r.stdout[-2000:]
     assert Path(pol["videos"][0]).stat().st_size > 50_000

@@ -44,7 +44,7 @@ LAYER = {name: i for i, names in enumerate(LAYERS) for name in names}
 #: Known violations, each with the reason it is still there. Empty this as they are fixed.
 EXCEPTIONS: dict[tuple[str, str], str] = {
     ("policy/scripted.py", "sim"): "scripted:grasp reaches by the table scene's box offset (sim.scenes); "
-                                   "that fact belongs to the task scenes (issue 9)",
+    "that fact belongs to the task scenes (issue 9)",
 }
 
 
@@ -61,8 +61,12 @@ def _import_module_literal(node: ast.Call) -> str | None:
     """The module named by ``importlib.import_module("NAME")`` or ``import_module("NAME")`` (a string
     literal, absolute), else None."""
     f = node.func
-    named = (isinstance(f, ast.Attribute) and f.attr == "import_module" and isinstance(f.value, ast.Name)
-             and f.value.id == "importlib") or (isinstance(f, ast.Name) and f.id == "import_module")
+    named = (
+        isinstance(f, ast.Attribute)
+        and f.attr == "import_module"
+        and isinstance(f.value, ast.Name)
+        and f.value.id == "importlib"
+    ) or (isinstance(f, ast.Name) and f.id == "import_module")
     if named and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str):
         return node.args[0].value
     return None
@@ -80,8 +84,8 @@ def imports_in(source: str, rel: Path) -> list[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(here[:len(here) - node.level + 1] + ([node.module] if node.module else []))
-            if base == "egohumanoid":           # from egohumanoid import spec, config
+                base = ".".join(here[: len(here) - node.level + 1] + ([node.module] if node.module else []))
+            if base == "egohumanoid":  # from egohumanoid import spec, config
                 out += [f"egohumanoid.{a.name}" for a in node.names]
             else:
                 out.append(base)
@@ -99,8 +103,10 @@ def _target(module: str) -> str:
 
 def test_every_package_has_a_layer():
     missing = sorted({_package(p.relative_to(PKG_ROOT)) for p in _modules()} - set(LAYER))
-    assert not missing, (f"packages {missing} are not in the Layout: add them to /work/shared/ARCHITECTURE.md "
-                         f"'Layout' and to LAYERS here, at the layer they belong to")
+    assert not missing, (
+        f"packages {missing} are not in the Layout: add them to /work/shared/ARCHITECTURE.md "
+        f"'Layout' and to LAYERS here, at the layer they belong to"
+    )
 
 
 def test_imports_go_down_the_layers():
@@ -125,8 +131,13 @@ def test_exceptions_are_still_needed():
 
 
 def test_sim_never_imports_deploy():
-    bad = [(str(p.relative_to(PKG_ROOT)), m) for p in _modules() if p.relative_to(PKG_ROOT).parts[0] == "sim"
-           for m in imports(p) if m.startswith("egohumanoid.deploy")]
+    bad = [
+        (str(p.relative_to(PKG_ROOT)), m)
+        for p in _modules()
+        if p.relative_to(PKG_ROOT).parts[0] == "sim"
+        for m in imports(p)
+        if m.startswith("egohumanoid.deploy")
+    ]
     assert not bad, f"the fake robot must not depend on the robot-side stack: {bad}"
 
 
@@ -140,26 +151,49 @@ def test_the_old_lcm_modules_are_gone():
     """One transport layer: the four places LCM code used to live in are deleted (no shims)."""
     for rel in ("lcm_util.py", "deploy/channels.py", "deploy/lcmlog.py", "deploy/recorder.py"):
         assert not (PKG_ROOT / rel).exists(), rel
-    users = [(str(p.relative_to(PKG_ROOT)), m) for p in _modules() for m in imports(p)
-             if m in ("egohumanoid.lcm_util", "egohumanoid.deploy.channels", "egohumanoid.deploy.lcmlog")]
+    users = [
+        (str(p.relative_to(PKG_ROOT)), m)
+        for p in _modules()
+        for m in imports(p)
+        if m in ("egohumanoid.lcm_util", "egohumanoid.deploy.channels", "egohumanoid.deploy.lcmlog")
+    ]
     assert not users
 
 
 def test_the_checker_sees_imports():
     """The ast walk finds absolute, relative, ``from egohumanoid import x`` and function-level imports."""
-    src = "\n".join(["import egohumanoid.deploy.launcher", "from egohumanoid import spec",
-                     "from ..transport import channels", "def f():", "    from .scenes import get_scene"])
-    assert imports_in(src, Path("sim/probe.py")) == ["egohumanoid.deploy.launcher", "egohumanoid.spec",
-                                                     "egohumanoid.transport", "egohumanoid.sim.scenes"]
+    src = "\n".join(
+        [
+            "import egohumanoid.deploy.launcher",
+            "from egohumanoid import spec",
+            "from ..transport import channels",
+            "def f():",
+            "    from .scenes import get_scene",
+        ]
+    )
+    assert imports_in(src, Path("sim/probe.py")) == [
+        "egohumanoid.deploy.launcher",
+        "egohumanoid.spec",
+        "egohumanoid.transport",
+        "egohumanoid.sim.scenes",
+    ]
 
 
 def test_the_checker_sees_import_module_calls():
     """``importlib.import_module("literal")`` and ``import_module("literal")`` count as imports; a name
     that is not a literal, another function's call or another object's import_module do not."""
-    src = "\n".join(["import importlib", "from importlib import import_module",
-                     "def f():", "    return importlib.import_module('egohumanoid.bench.controller')",
-                     "g = import_module(\"egohumanoid.eval.cli\")",
-                     "name = 'egohumanoid.serve'", "h = importlib.import_module(name)",
-                     "i = loader.import_module('egohumanoid.demos')", "j = load_module('egohumanoid.cli')",
-                     "k = importlib.import_module('numpy')"])
+    src = "\n".join(
+        [
+            "import importlib",
+            "from importlib import import_module",
+            "def f():",
+            "    return importlib.import_module('egohumanoid.bench.controller')",
+            'g = import_module("egohumanoid.eval.cli")',
+            "name = 'egohumanoid.serve'",
+            "h = importlib.import_module(name)",
+            "i = loader.import_module('egohumanoid.demos')",
+            "j = load_module('egohumanoid.cli')",
+            "k = importlib.import_module('numpy')",
+        ]
+    )
     assert sorted(imports_in(src, Path("deploy/probe.py"))) == ["egohumanoid.bench.controller", "egohumanoid.eval.cli"]

@@ -37,9 +37,13 @@ def test_python_spec_matches_yaml():
         y = yaml.safe_load(f)
     fields = y["fields"]
     assert y["dim"] == spec.ACTION_DIM and y["chunk_length"] == spec.CHUNK_LENGTH
-    assert spec.STEP_PERIOD_S == pytest.approx(1.0 / y["rate_hz"])
-    for name, sl in (("left_wrist_delta", spec.LEFT_WRIST), ("right_wrist_delta", spec.RIGHT_WRIST),
-                     ("locomotion", spec.LOCOMOTION), ("gripper", spec.GRIPPER)):
+    assert pytest.approx(1.0 / y["rate_hz"]) == spec.STEP_PERIOD_S
+    for name, sl in (
+        ("left_wrist_delta", spec.LEFT_WRIST),
+        ("right_wrist_delta", spec.RIGHT_WRIST),
+        ("locomotion", spec.LOCOMOTION),
+        ("gripper", spec.GRIPPER),
+    ):
         assert (fields[name]["start"], fields[name]["stop"]) == (sl.start, sl.stop), name
     assert fields["delta_height"]["start"] == spec.DELTA_HEIGHT
     # the fields tile [0, dim) without gaps or overlaps
@@ -79,11 +83,17 @@ def test_cpp_header_is_generated_from_the_yaml(tmp_path):
     generator's output, and an edited header is drift that `egohumanoid model generate --check` reports."""
     from egohumanoid.model import generate
     from egohumanoid.model.cpp_action_spec import cpp_action_spec
+
     text = cpp_action_spec()
     assert generate.DEFAULT_ACTION_SPEC_HEADER.read_text() == text
-    for line in (f"kActionDim = {spec.ACTION_DIM};", f"kChunkLength = {spec.CHUNK_LENGTH};",
-                 f"kRateHz = {spec.RATE_HZ!r};", f"kLeftWrist = {spec.LEFT_WRIST.start};",
-                 f"kGripper = {spec.GRIPPER.start};", f"kDeltaHeight = {spec.DELTA_HEIGHT};"):
+    for line in (
+        f"kActionDim = {spec.ACTION_DIM};",
+        f"kChunkLength = {spec.CHUNK_LENGTH};",
+        f"kRateHz = {spec.RATE_HZ!r};",
+        f"kLeftWrist = {spec.LEFT_WRIST.start};",
+        f"kGripper = {spec.GRIPPER.start};",
+        f"kDeltaHeight = {spec.DELTA_HEIGHT};",
+    ):
         assert line in text, line
     generate.write(tmp_path / "g1", cpp_dir=tmp_path)
     assert generate.check(tmp_path / "g1", cpp_dir=tmp_path) == []

@@ -17,8 +17,14 @@ REPO = Path(__file__).resolve().parents[2]
 def _dry(target: str) -> str:
     if shutil.which("make") is None:
         pytest.skip("`make` is not installed")
-    r = subprocess.run(["make", "-n", "--no-print-directory", target], cwd=REPO, capture_output=True, text=True,
-                       timeout=60, env={k: v for k, v in os.environ.items() if not k.startswith("MAKE")})
+    r = subprocess.run(
+        ["make", "-n", "--no-print-directory", target],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={k: v for k, v in os.environ.items() if not k.startswith("MAKE")},
+    )
     assert r.returncode == 0, f"make -n {target}: {r.stderr}"
     return r.stdout
 

@@ -5,5 +5,4 @@ from egohumanoid.align.actions import align_human_episode, align_robot_episode
 from egohumanoid.align.config import AlignConfig, load_align_config
 from egohumanoid.align.episode import AlignedEpisode, Flag
 
-__all__ = ["align_human_episode", "align_robot_episode", "AlignedEpisode", "AlignConfig", "Flag",
-           "load_align_config"]
+__all__ = ["align_human_episode", "align_robot_episode", "AlignedEpisode", "AlignConfig", "Flag", "load_align_config"]

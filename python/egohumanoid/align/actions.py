@@ -26,9 +26,12 @@ def _config(config: AlignConfig | str | Path | dict | None) -> AlignConfig:
     return load_align_config(config)
 
 
-def align_human_episode(hdf5_path: str | Path, video: str | Path | None = None,
-                        config: AlignConfig | str | Path | dict | None = None,
-                        timestamp_unit: str = "ns") -> AlignedEpisode:
+def align_human_episode(
+    hdf5_path: str | Path,
+    video: str | Path | None = None,
+    config: AlignConfig | str | Path | dict | None = None,
+    timestamp_unit: str = "ns",
+) -> AlignedEpisode:
     """Align one human episode (official HDF5) and, optionally, its ego video (mp4 or image folder).
 
     ``config``: an AlignConfig, a YAML path, or a dict of overrides on config/align.yaml.
@@ -46,8 +49,12 @@ def align_human_episode(hdf5_path: str | Path, video: str | Path | None = None,
     return ep
 
 
-def align_robot_episode(log_path: str | Path, config: AlignConfig | str | Path | dict | None = None,
-                        fk=None, channel_suffix: str | None = None) -> AlignedEpisode:
+def align_robot_episode(
+    log_path: str | Path,
+    config: AlignConfig | str | Path | dict | None = None,
+    fk=None,
+    channel_suffix: str | None = None,
+) -> AlignedEpisode:
     """Align one robot episode recorded by ``egohumanoid run --record`` (an LCM log, or the run
     directory holding it). ``fk``: a callable (N, 29) joint positions -> (N, 2, 4, 4) EE poses in
     the pelvis link frame (default: the project's MuJoCo model, models/g1/)."""

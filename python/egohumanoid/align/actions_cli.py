@@ -29,9 +29,14 @@ def add_arguments(p) -> None:
     p.add_argument("inputs", nargs="+", help="episode files or folders (HDF5 human, LCM log / run dir robot)")
     p.add_argument("--out", required=True, help="output folder for <episode>.npz and summary.json")
     p.add_argument("--config", default=None, help="alignment YAML (default config/align.yaml)")
-    p.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), help="worker processes (local) or CPUs (ray)")
-    p.add_argument("--executor", default="local",
-                   help="local (a process pool), ray (a local Ray instance) or ray:ADDRESS (a running Ray cluster)")
+    p.add_argument(
+        "--jobs", type=int, default=min(4, os.cpu_count() or 1), help="worker processes (local) or CPUs (ray)"
+    )
+    p.add_argument(
+        "--executor",
+        default="local",
+        help="local (a process pool), ray (a local Ray instance) or ray:ADDRESS (a running Ray cluster)",
+    )
     p.add_argument("--heading", choices=("facing", "path_tangent"), default=None, help="override locomotion.heading")
     p.add_argument("--no-video", action="store_true", help="do not look for ego videos next to HDF5 files")
     p.add_argument("--timestamp-unit", default="ns", help="unit of local_timestamps_ns (ns, us, ms, s)")
@@ -81,36 +86,52 @@ def _work(kind: str, path: str, out: str, config: str | None, overrides: dict, u
     elif Path(path).is_dir():
         raise ValueError("folder holds no human episode (*.hdf5, *.h5) and no LCM log")
     else:
-        raise ValueError("neither a human episode (*.hdf5, *.h5) nor an LCM log (the file does not start "
-                         "with the LCM log magic 0xEDA1DA01)")
+        raise ValueError(
+            "neither a human episode (*.hdf5, *.h5) nor an LCM log (the file does not start "
+            "with the LCM log magic 0xEDA1DA01)"
+        )
     ep.save(out)
     loco = ep.actions[:, 12:15]
-    return {"path": path, "out": out, "kind": kind, "steps": len(ep), "flagged_share": ep.flagged_share,
-            "bins": {d: {str(v): int(np.sum(loco[:, j] == v)) for v in (-1, 0, 1)} for j, d in enumerate(("vx", "vy", "yaw"))},
-            "gripper_closed_share": [float(x) for x in ep.actions[:, 15:17].mean(axis=0)],
-            "video": ep.meta.get("video")}
+    return {
+        "path": path,
+        "out": out,
+        "kind": kind,
+        "steps": len(ep),
+        "flagged_share": ep.flagged_share,
+        "bins": {
+            d: {str(v): int(np.sum(loco[:, j] == v)) for v in (-1, 0, 1)} for j, d in enumerate(("vx", "vy", "yaw"))
+        },
+        "gripper_closed_share": [float(x) for x in ep.actions[:, 15:17].mean(axis=0)],
+        "video": ep.meta.get("video"),
+    }
 
 
 def _reason(e: Exception, path: str) -> str:
     """'<Type>: <message>' without the path the message may start with (the table names it)."""
     msg = str(e)
     if msg.startswith(f"{path}: "):
-        msg = msg[len(path) + 2:]
+        msg = msg[len(path) + 2 :]
     return f"{type(e).__name__}: {msg}"
 
 
 def summary_table(results: list[dict], failures: list[dict]) -> str:
-    lines = [f"{'episode':40s} {'kind':6s} {'frames':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s} video"]
+    lines = [
+        f"{'episode':40s} {'kind':6s} {'frames':>7s} {'flagged':>8s} {'vx -/0/+':>16s} {'vy -/0/+':>16s} {'yaw -/0/+':>16s} {'grip L/R':>11s} video"
+    ]
     for r in results:
         b = r["bins"]
-        h = lambda d: "/".join(str(b[d][k]) for k in ("-1", "0", "1"))  # noqa: E731
-        lines.append(f"{Path(r['path']).name[:40]:40s} {r['kind']:6s} {r['steps']:7d} {100 * r['flagged_share']:7.1f}% "
-                     f"{h('vx'):>16s} {h('vy'):>16s} {h('yaw'):>16s} {r['gripper_closed_share'][0]:5.2f}/{r['gripper_closed_share'][1]:.2f} "
-                     f"{Path(r['video']).name if r.get('video') else '-'}")
+        h = lambda d, b=b: "/".join(str(b[d][k]) for k in ("-1", "0", "1"))  # noqa: E731
+        lines.append(
+            f"{Path(r['path']).name[:40]:40s} {r['kind']:6s} {r['steps']:7d} {100 * r['flagged_share']:7.1f}% "
+            f"{h('vx'):>16s} {h('vy'):>16s} {h('yaw'):>16s} {r['gripper_closed_share'][0]:5.2f}/{r['gripper_closed_share'][1]:.2f} "
+            f"{Path(r['video']).name if r.get('video') else '-'}"
+        )
     steps = sum(r["steps"] for r in results)
     flagged = sum(r["steps"] * r["flagged_share"] for r in results) / max(steps, 1)
-    lines.append(f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} frames at 20 Hz "
-                 f"({steps / 20.0 / 60.0:.1f} min), flagged {100 * flagged:.1f}%")
+    lines.append(
+        f"total: {len(results)} episodes aligned, {len(failures)} failed, {steps} frames at 20 Hz "
+        f"({steps / 20.0 / 60.0:.1f} min), flagged {100 * flagged:.1f}%"
+    )
     for d in ("vx", "vy", "yaw"):
         tot = {k: sum(r["bins"][d][k] for r in results) for k in ("-1", "0", "1")}
         lines.append(f"  {d:4s} bins -1: {tot['-1']:7d}  0: {tot['0']:7d}  +1: {tot['1']:7d}")

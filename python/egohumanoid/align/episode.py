@@ -15,35 +15,39 @@ from egohumanoid import spec
 class Flag(IntFlag):
     """Per-step quality flags (bitmask in ``AlignedEpisode.flags``)."""
 
-    LEFT_HAND_LOST = 1        # left hand tracking lost in this step (pose interpolated, gripper held)
+    LEFT_HAND_LOST = 1  # left hand tracking lost in this step (pose interpolated, gripper held)
     RIGHT_HAND_LOST = 2
-    LEFT_HAND_HELD = 4        # the loss was longer than upper_body.max_interp_gap_s: pose held, not interpolated
+    LEFT_HAND_HELD = 4  # the loss was longer than upper_body.max_interp_gap_s: pose held, not interpolated
     RIGHT_HAND_HELD = 8
-    RECORDING_GAP = 16        # the raw stream had a gap longer than resample.max_gap_s
-    NO_VIDEO_FRAME = 32       # no video frame within one step of this step's time
-    FINAL_STEP = 64           # last step: its delta is zero (no next pose)
+    RECORDING_GAP = 16  # the raw stream had a gap longer than resample.max_gap_s
+    NO_VIDEO_FRAME = 32  # no video frame within one step of this step's time
+    FINAL_STEP = 64  # last step: its delta is zero (no next pose)
 
 
 @dataclass
 class AlignedEpisode:
     """One aligned episode; T steps at spec.RATE_HZ."""
 
-    actions: np.ndarray            # (T, 18) float32, layout of egohumanoid.spec
-    timestamps_s: np.ndarray       # (T,) step times [s] in the recording clock
-    frame_index: np.ndarray        # (T,) int64 index into the episode's video, -1 without video
-    wrist_poses: np.ndarray        # (T, 2, 4, 4) smoothed wrist poses in the base frame, left first
-    flags: np.ndarray              # (T,) uint8 bitmask of Flag
-    source: str = "human"          # "human" or "robot"
-    velocities: np.ndarray | None = None   # (T, 3) continuous (vx [m/s], vy [m/s], yaw rate [rad/s]) before binning
+    actions: np.ndarray  # (T, 18) float32, layout of egohumanoid.spec
+    timestamps_s: np.ndarray  # (T,) step times [s] in the recording clock
+    frame_index: np.ndarray  # (T,) int64 index into the episode's video, -1 without video
+    wrist_poses: np.ndarray  # (T, 2, 4, 4) smoothed wrist poses in the base frame, left first
+    flags: np.ndarray  # (T,) uint8 bitmask of Flag
+    source: str = "human"  # "human" or "robot"
+    velocities: np.ndarray | None = None  # (T, 3) continuous (vx [m/s], vy [m/s], yaw rate [rad/s]) before binning
     grasp_signal: np.ndarray | None = None  # (T, 2) the signal the grippers were thresholded from
-    base_poses: np.ndarray | None = None   # (T, 4, 4) base frame in the (z-up) world
+    base_poses: np.ndarray | None = None  # (T, 4, 4) base frame in the (z-up) world
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
         t = len(self.actions)
         spec.validate_actions(self.actions)
-        for name, shape in (("timestamps_s", (t,)), ("frame_index", (t,)), ("wrist_poses", (t, 2, 4, 4)),
-                            ("flags", (t,))):
+        for name, shape in (
+            ("timestamps_s", (t,)),
+            ("frame_index", (t,)),
+            ("wrist_poses", (t, 2, 4, 4)),
+            ("flags", (t,)),
+        ):
             if getattr(self, name).shape != shape:
                 raise ValueError(f"AlignedEpisode.{name} has shape {getattr(self, name).shape}, expected {shape}")
         if self.source not in ("human", "robot"):

@@ -31,7 +31,7 @@ def base_R_pelvis(R_world_pelvis: np.ndarray) -> np.ndarray:
     z up (against gravity), x the heading of the pelvis link's x axis (yaw = atan2(R[1, 0], R[0, 0])),
     y left. So ``B_R_P = Rz(yaw)^T W_R_P``: the pelvis's roll and pitch, which is all that separates
     the two frames. The C++ twin is ``egohumanoid::base_frame::base_R_pelvis`` (base_frame.hpp),
-    compared through the C ABI by tests/python/test_base_frame.py.
+    compared through the C ABI by tests/python/native/test_base_frame.py.
     """
     R = np.asarray(R_world_pelvis, dtype=np.float64)
     yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
@@ -86,10 +86,22 @@ def hand_frames(hand_pos: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray
 
 #: Joints rigid with the palm (OpenXR metacarpal joints sit at the bases of the metacarpal bones,
 #: proximal joints at the knuckles; the thumb's metacarpal moves, so it is left out).
-PALM_RIGID: tuple[int, ...] = tuple(HAND[j] for j in (
-    "palm", "wrist", "index_metacarpal", "middle_metacarpal", "ring_metacarpal", "little_metacarpal",
-    "index_proximal", "middle_proximal", "ring_proximal", "little_proximal"))
-_TEMPLATE_SAMPLES = 4000     # samples the palm template's median is taken over (evenly spaced)
+PALM_RIGID: tuple[int, ...] = tuple(
+    HAND[j]
+    for j in (
+        "palm",
+        "wrist",
+        "index_metacarpal",
+        "middle_metacarpal",
+        "ring_metacarpal",
+        "little_metacarpal",
+        "index_proximal",
+        "middle_proximal",
+        "ring_proximal",
+        "little_proximal",
+    )
+)
+_TEMPLATE_SAMPLES = 4000  # samples the palm template's median is taken over (evenly spaced)
 
 
 def palm_template(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None) -> np.ndarray:
@@ -109,7 +121,7 @@ def palm_template(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = No
     full = np.zeros((26, 3))
     full[list(PALM_RIGID)] = tmpl
     Rt, pt = hand_frames(full, side)
-    return (tmpl - pt) @ Rt                                    # Rt^T (tmpl - pt), row-wise
+    return (tmpl - pt) @ Rt  # Rt^T (tmpl - pt), row-wise
 
 
 def _det3(M: np.ndarray) -> np.ndarray:
@@ -117,16 +129,17 @@ def _det3(M: np.ndarray) -> np.ndarray:
     return np.einsum("ni,ni->n", np.cross(M[..., 0], M[..., 1]), M[..., 2])
 
 
-def rigid_hand_frames(hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def rigid_hand_frames(
+    hand_pos: np.ndarray, side: str, valid: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """EE frames of (N, 26, 3) hand joints by a least-squares fit of the episode's palm template
     (:func:`palm_template`) to the palm-rigid joints of each sample (Kabsch, proper rotations
     only). Same convention as :func:`hand_frames`, less noise. -> (N, 3, 3), (N, 3)."""
     tmpl = palm_template(hand_pos, side, valid)
-    P = hand_pos[:, PALM_RIGID]                                # (N, m, 3)
+    P = hand_pos[:, PALM_RIGID]  # (N, m, 3)
     a_mean = tmpl.mean(axis=0)
     b_mean = P.mean(axis=1)
-    H = (tmpl - a_mean).T @ (P - b_mean[:, None])              # (N, 3, 3) = sum_k a_k b_k^T
+    H = (tmpl - a_mean).T @ (P - b_mean[:, None])  # (N, 3, 3) = sum_k a_k b_k^T
     U, _, Vt = np.linalg.svd(H)
     V = np.swapaxes(Vt, -1, -2)
     Ut = np.swapaxes(U, -1, -2)
@@ -134,5 +147,5 @@ def rigid_hand_frames(hand_pos: np.ndarray, side: str, valid: np.ndarray | None 
     d = _det3(V) * _det3(U)
     V[..., 2] *= np.where(d < 0, -1.0, 1.0)[:, None]
     R = V @ Ut
-    p = b_mean - R @ a_mean                                    # the template's palm is its origin
+    p = b_mean - R @ a_mean  # the template's palm is its origin
     return R, p

@@ -26,7 +26,7 @@ from egohumanoid.geometry.so3 import savgol
 
 def _fit_matrix(k: int) -> np.ndarray:
     t = np.linspace(-1.0, 1.0, k)
-    return np.linalg.pinv(np.stack([np.ones(k), t, t * t], axis=1))   # (3, k): a, b, c
+    return np.linalg.pinv(np.stack([np.ones(k), t, t * t], axis=1))  # (3, k): a, b, c
 
 
 def finger_bend(hand_pos: np.ndarray, fingers: tuple[str, ...]) -> np.ndarray:
@@ -36,9 +36,9 @@ def finger_bend(hand_pos: np.ndarray, fingers: tuple[str, ...]) -> np.ndarray:
         if name not in FINGERS:
             raise ValueError(f"unknown finger '{name}' (known: {list(FINGERS)})")
         idx = FINGERS[name]
-        P = hand_pos[:, idx]                                         # (N, k, 3)
-        coef = np.einsum("ck,nkd->ncd", _fit_matrix(len(idx)), P)    # (N, 3, 3)
-        d1, d2 = coef[:, 1], 2.0 * coef[:, 2]                        # p'(0), p''(0)
+        P = hand_pos[:, idx]  # (N, k, 3)
+        coef = np.einsum("ck,nkd->ncd", _fit_matrix(len(idx)), P)  # (N, 3, 3)
+        d1, d2 = coef[:, 1], 2.0 * coef[:, 2]  # p'(0), p''(0)
         speed = np.linalg.norm(d1, axis=1)
         kappa = np.linalg.norm(np.cross(d1, d2), axis=1) / np.maximum(speed, 1e-9) ** 3
         length = np.linalg.norm(np.diff(P, axis=1), axis=2).sum(axis=1)
@@ -46,8 +46,9 @@ def finger_bend(hand_pos: np.ndarray, fingers: tuple[str, ...]) -> np.ndarray:
     return out / max(len(fingers), 1)
 
 
-def hysteresis(x: np.ndarray, close_above: float, open_below: float, valid: np.ndarray | None = None,
-               initial: int = 0) -> np.ndarray:
+def hysteresis(
+    x: np.ndarray, close_above: float, open_below: float, valid: np.ndarray | None = None, initial: int = 0
+) -> np.ndarray:
     """Binary state with hysteresis, vectorised; invalid samples hold the last state."""
     ev = np.zeros(len(x), dtype=np.int8)
     ev[x > close_above] = 1
@@ -67,8 +68,9 @@ def grasp_signal(hand_pos: np.ndarray, cfg: GripperConfig, rate_hz: float) -> np
     return finger_bend(flat.reshape(hand_pos.shape), cfg.fingers)
 
 
-def grasp_states(hand_pos: np.ndarray, valid: np.ndarray, cfg: GripperConfig, rate_hz: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def grasp_states(
+    hand_pos: np.ndarray, valid: np.ndarray, cfg: GripperConfig, rate_hz: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(N, 26, 3) gap-filled joints and (N,) validity -> (N,) states {0, 1} and the (N,) signal."""
     sig = grasp_signal(hand_pos, cfg, rate_hz)
     return hysteresis(sig, cfg.close_above, cfg.open_below, valid), sig
@@ -109,8 +111,7 @@ class CausalGripper:
         return self.state
 
 
-def grasp_states_causal(hand_pos: np.ndarray, valid: np.ndarray, cfg: GripperConfig, rate_hz: float
-                        ) -> np.ndarray:
+def grasp_states_causal(hand_pos: np.ndarray, valid: np.ndarray, cfg: GripperConfig, rate_hz: float) -> np.ndarray:
     """Batch form of :class:`CausalGripper` over (N, 26, 3) joints; (N,) states."""
     n = hand_pos.shape[0]
     ok = valid & np.all(np.isfinite(hand_pos.reshape(n, -1)), axis=1)
@@ -124,8 +125,8 @@ def grasp_states_causal(hand_pos: np.ndarray, valid: np.ndarray, cfg: GripperCon
     y = x.copy()
     if len(x) >= w:
         c = savgol_coeffs(w, cfg.sg_order, pos=w - 1, use="dot")
-        win = np.lib.stride_tricks.sliding_window_view(x, w, axis=0)      # (M, D, w)
-        y[w - 1:] = np.einsum("mdw,w->md", win, c)
+        win = np.lib.stride_tricks.sliding_window_view(x, w, axis=0)  # (M, D, w)
+        y[w - 1 :] = np.einsum("mdw,w->md", win, c)
     sig = finger_bend(y.reshape(-1, 26, 3), cfg.fingers)
     states_ok = hysteresis(sig, cfg.close_above, cfg.open_below)
     full = np.zeros(n, dtype=np.int64) - 1

@@ -38,8 +38,9 @@ def step_flags(sample_flags: np.ndarray, step: int) -> np.ndarray:
     return out
 
 
-def video_frame_index(step_times_s: np.ndarray, frame_times_s: np.ndarray | None, tolerance_s: float
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def video_frame_index(
+    step_times_s: np.ndarray, frame_times_s: np.ndarray | None, tolerance_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Nearest video frame per step; (-1, flagged) when there is none within ``tolerance_s``."""
     if frame_times_s is None or len(frame_times_s) == 0:
         return np.full(len(step_times_s), -1, dtype=np.int64), np.zeros(len(step_times_s), dtype=bool)
@@ -53,8 +54,9 @@ def video_frame_index(step_times_s: np.ndarray, frame_times_s: np.ndarray | None
     return j.astype(np.int64), far
 
 
-def step_frames_and_flags(t_steps: np.ndarray, frame_times_s: np.ndarray | None, sample_flags: np.ndarray,
-                          step: int, step_s: float) -> tuple[np.ndarray, np.ndarray]:
+def step_frames_and_flags(
+    t_steps: np.ndarray, frame_times_s: np.ndarray | None, sample_flags: np.ndarray, step: int, step_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Per 20 Hz step: the video frame index and the quality flags (tracking flags of the
     samples in the step, no video frame near it, the final step)."""
     frame_index, far = video_frame_index(t_steps, frame_times_s, step_s)
@@ -65,8 +67,9 @@ def step_frames_and_flags(t_steps: np.ndarray, frame_times_s: np.ndarray | None,
     return frame_index, flags
 
 
-def assemble_actions(wrist_poses: np.ndarray, bins: np.ndarray, grippers: np.ndarray,
-                     height_steps: np.ndarray) -> np.ndarray:
+def assemble_actions(
+    wrist_poses: np.ndarray, bins: np.ndarray, grippers: np.ndarray, height_steps: np.ndarray
+) -> np.ndarray:
     """The (T, 18) actions of the spec from the smoothed wrist poses (T, 2, 4, 4), locomotion
     bins (T, 3), grippers (T, 2) and the height command per step (T,)."""
     actions = spec.empty_actions(len(wrist_poses))
@@ -79,8 +82,9 @@ def assemble_actions(wrist_poses: np.ndarray, bins: np.ndarray, grippers: np.nda
     return actions
 
 
-def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
-                          video_times_s: np.ndarray | None = None) -> AlignedEpisode:
+def align_human_recording(
+    rec: HumanRecording, cfg: AlignConfig, video_times_s: np.ndarray | None = None
+) -> AlignedEpisode:
     """Align one recording; ``video_times_s`` are the video's frame times in the recording clock [s]."""
     rate = cfg.resample.rate_hz
     step = cfg.resample.downsample
@@ -99,16 +103,19 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     # the base frame: a zero-phase low-pass above the pelvis's true motion (gait bob and sway are 1-2 Hz)
     # after the paper's Savitzky-Golay.
     pelvis = lowpass(savgol(body[:, 0], lo.sg_window, lo.sg_order), lo.base_lowpass_hz, rate)
-    heading = lowpass(savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.heading_sg_window, lo.heading_sg_order),
-                      lo.base_lowpass_hz, rate)
+    heading = lowpass(
+        savgol(hip_line_heading(body[:, 1], body[:, 2]), lo.heading_sg_window, lo.heading_sg_order),
+        lo.base_lowpass_hz,
+        rate,
+    )
     R_base = rot_z(heading)
     steps = np.arange(0, n, step)
 
     # Hands into the base frame, gaps filled there (the body may walk on during a gap).
-    hands = lerp(rec.hand_pos, i, a)                                   # (N, 2, 26, 3)
-    hvalid = valid_at(rec.hand_valid, i, a)                            # (N, 2)
+    hands = lerp(rec.hand_pos, i, a)  # (N, 2, 26, 3)
+    hvalid = valid_at(rec.hand_valid, i, a)  # (N, 2)
     rel = hands - pelvis[:, None, None, :]
-    hands_b = np.einsum("nji,nhkj->nhki", R_base, rel)                 # R^T (p - pelvis)
+    hands_b = np.einsum("nji,nhkj->nhki", R_base, rel)  # R^T (p - pelvis)
     max_gap = int(round(ub.max_interp_gap_s * rate))
     wrist_poses = np.zeros((len(steps), 2, 4, 4))
     grippers = np.zeros((len(steps), 2), dtype=np.float32)
@@ -121,7 +128,7 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
         sample_flags[lost] |= np.uint8(Flag.LEFT_HAND_LOST if k == 0 else Flag.RIGHT_HAND_LOST)
         sample_flags[held] |= np.uint8(Flag.LEFT_HAND_HELD if k == 0 else Flag.RIGHT_HAND_HELD)
         if not hvalid[:, k].any():
-            wrist_poses[:, k] = np.eye(4)           # never tracked: a fixed pose, zero deltas, all flagged
+            wrist_poses[:, k] = np.eye(4)  # never tracked: a fixed pose, zero deltas, all flagged
             continue
         if ub.hand_frame == "rigid_fit":
             Rw, pw = rigid_hand_frames(filled, side, hvalid[:, k])
@@ -143,9 +150,23 @@ def align_human_recording(rec: HumanRecording, cfg: AlignConfig,
     actions = assemble_actions(wrist_poses, bins, grippers, height_commands(pelvis[:, 2], rate, steps, lo))
     base_poses = make_poses(R_base[steps], pelvis[steps])
     return AlignedEpisode(
-        actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses,
-        flags=flags, source="human", velocities=vel_mean, grasp_signal=grasp_sig, base_poses=base_poses,
-        meta={"path": rec.path, "raw_samples": int(len(rec.t_s)), "grid_samples": int(n),
-              "dropped_samples": int(rec.dropped_samples),
-              "body_lost_samples": int(getattr(rec, "body_lost_samples", 0)), "heading": lo.heading,
-              "grasp_close_above": gc.close_above, "grasp_open_below": gc.open_below})
+        actions=actions,
+        timestamps_s=t_steps,
+        frame_index=frame_index,
+        wrist_poses=wrist_poses,
+        flags=flags,
+        source="human",
+        velocities=vel_mean,
+        grasp_signal=grasp_sig,
+        base_poses=base_poses,
+        meta={
+            "path": rec.path,
+            "raw_samples": int(len(rec.t_s)),
+            "grid_samples": int(n),
+            "dropped_samples": int(rec.dropped_samples),
+            "body_lost_samples": int(getattr(rec, "body_lost_samples", 0)),
+            "heading": lo.heading,
+            "grasp_close_above": gc.close_above,
+            "grasp_open_below": gc.open_below,
+        },
+    )

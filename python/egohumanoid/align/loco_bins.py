@@ -28,8 +28,14 @@ from scipy.ndimage import uniform_filter1d
 
 from egohumanoid import spec
 from egohumanoid.align.config import LocomotionConfig
-from egohumanoid.align.locomotion import (bins_from_velocity, clean_runs, gait_filtered_velocities,
-                                          local_velocities, lowpass, runs)
+from egohumanoid.align.locomotion import (
+    bins_from_velocity,
+    clean_runs,
+    gait_filtered_velocities,
+    local_velocities,
+    lowpass,
+    runs,
+)
 
 
 def signed_runs(col: np.ndarray) -> list[tuple[int, int, int]]:
@@ -50,12 +56,21 @@ def _around_peak(d: np.ndarray, level: float) -> tuple[int, int]:
         return 0, 0
     p = int(np.argmax(d))
     below = np.flatnonzero(d < level)
-    return int(below[below < p].max() + 1) if np.any(below < p) else 0, int(below[below > p].min()) if np.any(below > p) else len(d)
+    return int(below[below < p].max() + 1) if np.any(below < p) else 0, int(below[below > p].min()) if np.any(
+        below > p
+    ) else len(d)
 
 
-def match_displacement(bins: np.ndarray, pace: np.ndarray, sizes: np.ndarray, margin: int, max_stretch: float,
-                       core_fraction: float, timed_runs=(True, False, False), core_axes=(True, True, False)
-                       ) -> np.ndarray:
+def match_displacement(
+    bins: np.ndarray,
+    pace: np.ndarray,
+    sizes: np.ndarray,
+    margin: int,
+    max_stretch: float,
+    core_fraction: float,
+    timed_runs=(True, False, False),
+    core_axes=(True, True, False),
+) -> np.ndarray:
     """Give each run of ``bins`` (T, 3) the number of steps its displacement needs.
 
     ``pace`` (T, 3) is the human's body-frame displacement per step [m, m, rad] averaged over a stride
@@ -95,24 +110,33 @@ def match_displacement(bins: np.ndarray, pace: np.ndarray, sizes: np.ndarray, ma
             if not timed_runs[k]:
                 half = np.flatnonzero(d >= 0.5 * d.max())
                 ms, me = min(s, lo + int(half[0])), max(e, lo + int(half[-1]) + 1)
-            if n >= me - ms:                             # as fast as the bins or faster: the human's motion
+            if n >= me - ms:  # as fast as the bins or faster: the human's motion
                 n = min(n, int(math.ceil(max_stretch * (me - ms) - 1e-9)))
                 start = ms - (n - (me - ms)) // 2 if timed_runs[k] else int(round(centroid - n / 2))
-            elif core[1] - core[0] >= n:                 # at a bin's pace: on while it moves
+            elif core[1] - core[0] >= n:  # at a bin's pace: on while it moves
                 start, n = lo + core[0], core[1] - core[0]
-            else:                                        # slower: the steps its displacement needs, at its centroid
+            else:  # slower: the steps its displacement needs, at its centroid
                 start = int(round(centroid - n / 2))
             n = min(n, next_s - placed_end)
             if n <= 0:
                 continue
             start = int(np.clip(start, placed_end, next_s - n))
-            out[start:start + n, k] = sg
+            out[start : start + n, k] = sg
             placed_end = start + n
     return out
 
 
-def turns_in_place(bins: np.ndarray, light_yaw: np.ndarray, pace_yaw: np.ndarray, threshold: float,
-                   off_fraction: float, min_steps: int, max_gap: int, margin: int, min_turn_rad: float) -> np.ndarray:
+def turns_in_place(
+    bins: np.ndarray,
+    light_yaw: np.ndarray,
+    pace_yaw: np.ndarray,
+    threshold: float,
+    off_fraction: float,
+    min_steps: int,
+    max_gap: int,
+    margin: int,
+    min_turn_rad: float,
+) -> np.ndarray:
     """Add yaw runs to ``bins`` (T, 3) for turns too short for the gait low-pass: where the light
     low-pass of the yaw rate ``light_yaw`` (T,) [rad/s] crosses ``threshold`` while no bin is on (the
     turn: the run of steps above ``off_fraction`` of it around the crossing, at least ``min_steps``
@@ -125,14 +149,20 @@ def turns_in_place(bins: np.ndarray, light_yaw: np.ndarray, pace_yaw: np.ndarray
     rate = np.abs(light_yaw) / threshold
     above = clean_runs((rate > off_fraction) & still, max_gap, 0)
     for s, e in runs(above):
-        turn = float(pace_yaw[max(s - margin, 0):e + margin].sum())
+        turn = float(pace_yaw[max(s - margin, 0) : e + margin].sum())
         if rate[s:e].max() > 1.0 and e - s >= min_steps and abs(turn) >= min_turn_rad:
             out[s:e, 2] = np.sign(turn)
     return out
 
 
-def locomotion_bins(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, step: int, cfg: LocomotionConfig,
-                    speeds: spec.LocomotionVelocity | None = None) -> tuple[np.ndarray, np.ndarray]:
+def locomotion_bins(
+    pos_xy: np.ndarray,
+    heading: np.ndarray,
+    rate_hz: float,
+    step: int,
+    cfg: LocomotionConfig,
+    speeds: spec.LocomotionVelocity | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Pelvis path (N, 2) and heading (N,) on the grid -> (T, 3) window-mean velocities (the gait
     filter's) and bins (T = ceil(N / step)): thresholded (``cfg.discretisation`` "threshold", the
     paper's rule) or with each run's length matched to the human's displacement ("displacement", at
@@ -149,9 +179,17 @@ def locomotion_bins(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, ste
     pace = np.add.reduceat(uniform_filter1d(raw, stride, axis=0, mode="constant"), starts, axis=0) / rate_hz
     step_s = step / rate_hz
     margin = int(round(cfg.bin_margin_s / step_s))
-    bins = turns_in_place(bins, light_yaw, pace[:, 2], cfg.yaw_threshold_rad_s, cfg.motion_off_fraction,
-                          max(int(round(cfg.min_motion_s / step_s)), 1), int(round(cfg.pace_window_s / step_s)),
-                          margin, cfg.min_turn_rad)
+    bins = turns_in_place(
+        bins,
+        light_yaw,
+        pace[:, 2],
+        cfg.yaw_threshold_rad_s,
+        cfg.motion_off_fraction,
+        max(int(round(cfg.min_motion_s / step_s)), 1),
+        int(round(cfg.pace_window_s / step_s)),
+        margin,
+        cfg.min_turn_rad,
+    )
     sizes = step_sizes(speeds or spec.LocomotionVelocity(), step_s)
     return vel_mean, match_displacement(bins, pace, sizes, margin, cfg.max_stretch, cfg.core_speed_fraction)
 

@@ -41,7 +41,7 @@ def window_mean(x: np.ndarray, starts: np.ndarray, length: int) -> np.ndarray:
 def quantise(vel: np.ndarray, thresholds: tuple[float, float, float]) -> np.ndarray:
     """(T, 3) velocities -> bins in {-1, 0, 1} by sign where |v| exceeds the threshold."""
     th = np.asarray(thresholds)
-    return (np.sign(vel) * (np.abs(vel) > th) + 0.0).astype(np.float32)   # + 0.0: no -0.0 in the data
+    return (np.sign(vel) * (np.abs(vel) > th) + 0.0).astype(np.float32)  # + 0.0: no -0.0 in the data
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -52,7 +52,7 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def hysteresis(score: np.ndarray, on: float, off: float) -> np.ndarray:
     """(N,) -> bool: switches on above ``on``, off below ``off`` (off <= on)."""
-    decided = (score > on) | (score <= off)              # samples that set the state; others keep it
+    decided = (score > on) | (score <= off)  # samples that set the state; others keep it
     last = np.maximum.accumulate(np.where(decided, np.arange(len(score)), -1))
     return np.where(last >= 0, score[np.maximum(last, 0)] > on, False)
 
@@ -81,7 +81,7 @@ def segment_lowpass(x: np.ndarray, segments: list[tuple[int, int]], cutoff_hz: f
             out[s:e] = x[s:e]
         return out
     b, a = butter(2, cutoff_hz, fs=rate_hz)
-    min_len = int(round(rate_hz / cutoff_hz / 4))           # a quarter of the filter's period
+    min_len = int(round(rate_hz / cutoff_hz / 4))  # a quarter of the filter's period
     for s, e in segments:
         if e - s < max(min_len, 8):
             out[s:e] = x[s:e].mean(axis=0)
@@ -91,14 +91,20 @@ def segment_lowpass(x: np.ndarray, segments: list[tuple[int, int]], cutoff_hz: f
             seg = x[s:e]
             k = min(len(seg), int(round(rate_hz / cutoff_hz)))
             pad = int(round(2 * rate_hz / cutoff_hz))
-            ext = np.concatenate([np.repeat(seg[:k].mean(axis=0, keepdims=True), pad, 0), seg,
-                                  np.repeat(seg[-k:].mean(axis=0, keepdims=True), pad, 0)])
+            ext = np.concatenate(
+                [
+                    np.repeat(seg[:k].mean(axis=0, keepdims=True), pad, 0),
+                    seg,
+                    np.repeat(seg[-k:].mean(axis=0, keepdims=True), pad, 0),
+                ]
+            )
             out[s:e] = filtfilt(b, a, ext, axis=0, padlen=0)[pad:-pad]
     return out
 
 
-def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float,
-                             cfg: LocomotionConfig) -> np.ndarray:
+def gait_filtered_velocities(
+    pos_xy: np.ndarray, heading: np.ndarray, rate_hz: float, cfg: LocomotionConfig
+) -> np.ndarray:
     """Body-frame velocities (N, 3) = (vx, vy, yaw rate) from the pelvis path and heading, with the
     gait's sway removed and stops kept sharp.
 
@@ -120,13 +126,14 @@ def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: f
     dt = 1.0 / rate_hz
     raw = local_velocities(pos_xy, heading, dt)
     light = lowpass(raw, cfg.motion_lowpass_hz, rate_hz)
-    heavy = segment_lowpass(raw, [(0, len(raw))], cfg.gait_lowpass_hz, rate_hz)   # no end transients
+    heavy = segment_lowpass(raw, [(0, len(raw))], cfg.gait_lowpass_hz, rate_hz)  # no end transients
     th = np.array([cfg.vx_threshold_m_s, cfg.vy_threshold_m_s, cfg.yaw_threshold_rad_s])
     off = cfg.motion_off_fraction
     fwd = hysteresis(light[:, 0] / th[0], 1.0, off).astype(np.int8) - hysteresis(-light[:, 0] / th[0], 1.0, off)
     sideways_or_turning = hysteresis(np.max(np.abs(heavy[:, 1:]) / th[1:], axis=1), 1.0, off)
-    moving = clean_runs((fwd != 0) | sideways_or_turning, int(round(cfg.min_stand_s * rate_hz)),
-                        int(round(cfg.min_motion_s * rate_hz)))
+    moving = clean_runs(
+        (fwd != 0) | sideways_or_turning, int(round(cfg.min_stand_s * rate_hz)), int(round(cfg.min_motion_s * rate_hz))
+    )
     fwd[~moving] = 0
     pieces = []
     for s, e in runs(moving):
@@ -138,13 +145,17 @@ def gait_filtered_velocities(pos_xy: np.ndarray, heading: np.ndarray, rate_hz: f
     return out
 
 
-def bins_from_velocity(vel_grid: np.ndarray, step: int, cfg: LocomotionConfig,
-                       threshold_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def bins_from_velocity(
+    vel_grid: np.ndarray, step: int, cfg: LocomotionConfig, threshold_scale: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
     """(N, 3) velocities on the grid -> (T, 3) window means and bins (T = ceil(N / step))."""
     starts = np.arange(0, len(vel_grid), step)
     mean = window_mean(vel_grid, starts, step)
-    th = (cfg.vx_threshold_m_s * threshold_scale, cfg.vy_threshold_m_s * threshold_scale,
-          cfg.yaw_threshold_rad_s * threshold_scale)
+    th = (
+        cfg.vx_threshold_m_s * threshold_scale,
+        cfg.vy_threshold_m_s * threshold_scale,
+        cfg.yaw_threshold_rad_s * threshold_scale,
+    )
     return mean, quantise(mean, th)
 
 

@@ -28,13 +28,16 @@ def load_episode(path: str, config=None):
         return AlignedEpisode.load(p)
     if p.suffix.lower() in (".hdf5", ".h5"):
         from egohumanoid.align import align_human_episode
+
         return align_human_episode(p, config=config)
     from egohumanoid.align import align_robot_episode
+
     return align_robot_episode(p, config=config)
 
 
 def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -72,8 +75,12 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     ax[4].set_ylabel("gripper state\nsignal x 0.5 / close threshold\n(dotted: close threshold)")
     ax[4].legend(ncol=4, fontsize=7, loc="upper right")
     ax[5].plot(t, np.cumsum(ep.actions[:, spec.DELTA_HEIGHT]), "k", lw=1, label="cumulative delta height [m]")
-    for bit, c in ((Flag.LEFT_HAND_LOST, "m"), (Flag.RIGHT_HAND_LOST, "c"), (Flag.RECORDING_GAP, "r"),
-                   (Flag.NO_VIDEO_FRAME, "y")):
+    for bit, c in (
+        (Flag.LEFT_HAND_LOST, "m"),
+        (Flag.RIGHT_HAND_LOST, "c"),
+        (Flag.RECORDING_GAP, "r"),
+        (Flag.NO_VIDEO_FRAME, "y"),
+    ):
         m = (ep.flags & np.uint8(bit)) != 0
         if m.any():
             ax[5].fill_between(t, -0.5, 0.5, where=m, color=c, alpha=0.25, step="post", label=bit.name.lower())
@@ -81,9 +88,11 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
     ax[5].set_xlabel("time [s]")
     ax[5].legend(ncol=5, fontsize=7, loc="upper right")
     video = ep.meta.get("video")
-    fig.suptitle(f"{title + ': ' if title else ''}{ep.source} episode, {len(ep)} steps at 20 Hz "
-                 f"({len(ep) / 20.0:.1f} s), {100 * ep.flagged_share:.1f}% flagged, "
-                 f"video: {Path(video).name if video else 'none'}")
+    fig.suptitle(
+        f"{title + ': ' if title else ''}{ep.source} episode, {len(ep)} steps at 20 Hz "
+        f"({len(ep) / 20.0:.1f} s), {100 * ep.flagged_share:.1f}% flagged, "
+        f"video: {Path(video).name if video else 'none'}"
+    )
     fig.tight_layout()
     out = Path(out)
     fig.savefig(out, dpi=90)
@@ -94,7 +103,7 @@ def plot_episode(ep, out: str | Path, title: str = "") -> Path:
 def main(args) -> int:
     try:
         ep = load_episode(args.episode, args.config)
-    except (OSError, ValueError) as e:       # bad input: say which file and why, no traceback
+    except (OSError, ValueError) as e:  # bad input: say which file and why, no traceback
         print(f"align plot: cannot load {args.episode}: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
     out = args.out or str(Path(args.episode).with_suffix(".png"))

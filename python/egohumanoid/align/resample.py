@@ -26,7 +26,7 @@ def lerp(x: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:
     out = x[i + 1]
     out -= x0
     out *= aa
-    out += x0          # in place: two copies instead of five temporaries (this is the hot spot)
+    out += x0  # in place: two copies instead of five temporaries (this is the hot spot)
     return out
 
 

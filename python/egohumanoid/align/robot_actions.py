@@ -76,8 +76,10 @@ def executed_bins(rec, t_steps_s: np.ndarray, controller_config) -> np.ndarray:
     chunk's latency used up and switches the discrete dimensions within the blended overlap as the
     controller does; zero where no plan covered the step (the controller holds)."""
     if len(rec.chunk_publish_us) == 0:
-        raise ValueError(f"{rec.path}: the log holds no action chunks, so the executed locomotion bins cannot be "
-                         "recovered: align it with robot.loco_source: command (config/align.yaml)")
+        raise ValueError(
+            f"{rec.path}: the log holds no action chunks, so the executed locomotion bins cannot be "
+            "recovered: align it with robot.loco_source: command (config/align.yaml)"
+        )
     blender = Blender(BlenderConfig.from_controller_yaml(controller_config))
     order = np.argsort(rec.chunk_publish_us, kind="stable")
     t_us = np.round(np.asarray(t_steps_s) * 1e6).astype(np.int64)
@@ -88,9 +90,13 @@ def executed_bins(rec, t_steps_s: np.ndarray, controller_config) -> np.ndarray:
         for j, t in enumerate(t_us):
             while k < len(order) and rec.chunk_publish_us[order[k]] <= t:
                 c = order[k]
-                blender.submit(rec.chunk_actions[c], seq=int(rec.chunk_seq[c]), t_obs_us=int(rec.chunk_obs_us[c]),
-                               t_now_us=int(max(rec.chunk_publish_us[c], rec.chunk_obs_us[c])),
-                               step_period_s=float(rec.chunk_step_s[c]))
+                blender.submit(
+                    rec.chunk_actions[c],
+                    seq=int(rec.chunk_seq[c]),
+                    t_obs_us=int(rec.chunk_obs_us[c]),
+                    t_now_us=int(max(rec.chunk_publish_us[c], rec.chunk_obs_us[c])),
+                    step_period_s=float(rec.chunk_step_s[c]),
+                )
                 k += 1
             a = blender.next_action(int(t))
             if a.available:
@@ -119,16 +125,17 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     yaw = np.unwrap(np.arctan2(R_p[:, 1, 0], R_p[:, 0, 0]))
 
     fk = fk or KdlFK()
-    ee = np.asarray(fk(q))                                    # (N, 2, 4, 4) in the pelvis link frame
+    ee = np.asarray(fk(q))  # (N, 2, 4, 4) in the pelvis link frame
     if ee.shape != (n, 2, 4, 4):
         raise ValueError(f"fk returned shape {ee.shape}, expected {(n, 2, 4, 4)}")
     if rc.base_frame == "gravity_aligned":
-        M = base_R_pelvis(R_p)                                 # pelvis link -> base frame
-        ee = make_poses(np.einsum("nij,nkjl->nkil", M, ee[..., :3, :3]),
-                        np.einsum("nij,nkj->nki", M, ee[..., :3, 3]))
+        M = base_R_pelvis(R_p)  # pelvis link -> base frame
+        ee = make_poses(np.einsum("nij,nkjl->nkil", M, ee[..., :3, :3]), np.einsum("nij,nkj->nki", M, ee[..., :3, 3]))
     steps = np.arange(0, n, step)
-    wrist_poses = np.stack([smooth_wrist_poses(ee[:, k, :3, :3], ee[:, k, :3, 3], ub.sg_window, ub.sg_order, steps)
-                            for k in range(2)], axis=1)
+    wrist_poses = np.stack(
+        [smooth_wrist_poses(ee[:, k, :3, :3], ee[:, k, :3, 3], ub.sg_window, ub.sg_order, steps) for k in range(2)],
+        axis=1,
+    )
 
     cmd = _hold(rec.loco_t_s, rec.loco[:, :3], grid)
     vel = window_mean(cmd, steps, step)
@@ -157,9 +164,24 @@ def align_robot_recording(rec, cfg: AlignConfig, fk=None) -> AlignedEpisode:
     actions = assemble_actions(wrist_poses, bins, grippers[steps], delta_height(z[steps]))
     base_poses = make_poses(rot_z(yaw[steps]), pos[steps])
     return AlignedEpisode(
-        actions=actions, timestamps_s=t_steps, frame_index=frame_index, wrist_poses=wrist_poses, flags=flags,
-        source="robot", velocities=vel, grasp_signal=flex[steps], base_poses=base_poses,
-        meta={"path": rec.path, "raw_samples": int(len(rec.state_t_s)), "grid_samples": int(n),
-              "camera_frames": int(len(rec.camera_t_s)), "base_frame": rc.base_frame,
-              "gripper_source": rc.gripper_source, "loco_source": rc.loco_source,
-              "grasp_close_above": rc.close_above, "grasp_open_below": rc.open_below})
+        actions=actions,
+        timestamps_s=t_steps,
+        frame_index=frame_index,
+        wrist_poses=wrist_poses,
+        flags=flags,
+        source="robot",
+        velocities=vel,
+        grasp_signal=flex[steps],
+        base_poses=base_poses,
+        meta={
+            "path": rec.path,
+            "raw_samples": int(len(rec.state_t_s)),
+            "grid_samples": int(n),
+            "camera_frames": int(len(rec.camera_t_s)),
+            "base_frame": rc.base_frame,
+            "gripper_source": rc.gripper_source,
+            "loco_source": rc.loco_source,
+            "grasp_close_above": rc.close_above,
+            "grasp_open_below": rc.open_below,
+        },
+    )

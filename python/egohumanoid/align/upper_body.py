@@ -21,5 +21,5 @@ def wrist_actions(wrist_poses: np.ndarray) -> np.ndarray:
     out = np.zeros((t, 12))
     if t > 1:
         for k in range(2):
-            out[:-1, 6 * k:6 * k + 6] = pose_deltas(wrist_poses[:, k])
+            out[:-1, 6 * k : 6 * k + 6] = pose_deltas(wrist_poses[:, k])
     return out

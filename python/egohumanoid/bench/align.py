@@ -45,8 +45,15 @@ def tile_recording(rec, frames: int):
     span = rec.t_s[-1] - rec.t_s[0] + np.median(np.diff(rec.t_s))
     t = np.concatenate([rec.t_s + r * span for r in range(reps)])[:frames]
     cat = lambda a: np.concatenate([a] * reps)[:frames]  # noqa: E731
-    return replace(rec, t_s=t, body_pos=cat(rec.body_pos), body_quat=cat(rec.body_quat), hand_pos=cat(rec.hand_pos),
-                   hand_valid=cat(rec.hand_valid), controller_pose=cat(rec.controller_pose))
+    return replace(
+        rec,
+        t_s=t,
+        body_pos=cat(rec.body_pos),
+        body_quat=cat(rec.body_quat),
+        hand_pos=cat(rec.hand_pos),
+        hand_valid=cat(rec.hand_valid),
+        controller_pose=cat(rec.controller_pose),
+    )
 
 
 def naive_align(rec, cfg, frames: int) -> int:
@@ -77,7 +84,7 @@ def naive_align(rec, cfg, frames: int) -> int:
             hp = (rec.hand_pos[i, k] - rec.body_pos[i, BODY["pelvis"]]) @ Rb
             if np.all(np.isfinite(hp)) or last[k] is None:
                 last[k] = hp
-            hp = last[k]   # tracking loss: hold the last valid hand
+            hp = last[k]  # tracking loss: hold the last valid hand
             # wrist frame: least-squares fit of the palm template (Kabsch), as frames.rigid_hand_frames
             B = hp[list(PALM_RIGID)]
             a, b = tmpl[k] - tmpl[k].mean(0), B - B.mean(0)
@@ -86,7 +93,6 @@ def naive_align(rec, cfg, frames: int) -> int:
             R_hand[i, k] = Vt.T @ D @ U.T
             p_hand[i, k] = B.mean(0) - R_hand[i, k] @ tmpl[k].mean(0)
             bend[i, k] = finger_bend(hp[None], cfg.gripper.fingers)[0]
-    out = 0
     state = [0, 0]
     for i in range(h, n - h, cfg.resample.downsample):
         for k in range(2):
@@ -95,12 +101,11 @@ def naive_align(rec, cfg, frames: int) -> int:
             for j in range(w):
                 tang += c[j] * (ref.inv() * Rotation.from_matrix(R_hand[i - h + j, k])).as_rotvec()
             _ = (ref * Rotation.from_rotvec(tang)).as_matrix()
-            _ = c @ p_hand[i - h:i + h + 1, k]
+            _ = c @ p_hand[i - h : i + h + 1, k]
             if bend[i, k] > cfg.gripper.close_above:
                 state[k] = 1
             elif bend[i, k] < cfg.gripper.open_below:
                 state[k] = 0
-        out += 1
     return n
 
 
@@ -146,8 +151,11 @@ def main(args) -> int:
         "align_s": round(best, 4),
         "steps_out": len(ep),
         "hour_of_data_s": round(360_000 / fps, 2),
-        "baseline": {"name": "same algorithm as a per-frame Python loop", "frames": nb,
-                     "frames_per_s": round(nb / base_s, 1)},
+        "baseline": {
+            "name": "same algorithm as a per-frame Python loop",
+            "frames": nb,
+            "frames_per_s": round(nb / base_s, 1),
+        },
         "speedup_vs_baseline": round(fps / (nb / base_s), 1),
         "path_tangent_heading_frames_per_s": round(frames / pt_s, 1),
         "read_hdf5_frames_per_s": round(len(rec.t_s) / read_s, 1),

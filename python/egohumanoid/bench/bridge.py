@@ -40,8 +40,13 @@ def _stats(v: list[float]) -> dict:
     if not v:
         return {}
     a = np.asarray(v)
-    return {"n": int(a.size), "p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
-            "max": float(a.max()), "mean": float(a.mean())}
+    return {
+        "n": int(a.size),
+        "p50": float(np.percentile(a, 50)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+        "mean": float(a.mean()),
+    }
 
 
 def measure(seconds: float, rate_hz: float, port: int) -> dict:
@@ -52,9 +57,9 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
-    from egolcm import joint_command_t
 
     from egohumanoid.robot.dds import unitree_types as T
+    from egolcm import joint_command_t
 
     exe = BUILD_DIR / "bin" / "ego_dds_bridge"
     if not exe.exists():
@@ -63,12 +68,29 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     suffix = f"_BENCH{os.getpid()}"
     tmp = Path(tempfile.mkdtemp(prefix="bench_bridge_"))
     cfg = tmp / "bridge.yaml"
-    cfg.write_text(json.dumps({"ramp": {"soft_start_s": 0.0}, "locomotion": {"enabled": False},
-                               "guards": {"command_timeout_ms": 5000.0}}))
-    log = open(tmp / "bridge.log", "w")
-    bridge = subprocess.Popen([str(exe), "--config", str(cfg), "--lcm-url", url, "--channel-suffix", suffix,
-                               "--stamp-commands", "--summary", str(tmp / "summary.json")],
-                              stdout=log, stderr=subprocess.STDOUT, cwd=REPO_ROOT)
+    cfg.write_text(
+        json.dumps(
+            {"ramp": {"soft_start_s": 0.0}, "locomotion": {"enabled": False}, "guards": {"command_timeout_ms": 5000.0}}
+        )
+    )
+    log = open(tmp / "bridge.log", "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
+    bridge = subprocess.Popen(
+        [
+            str(exe),
+            "--config",
+            str(cfg),
+            "--lcm-url",
+            url,
+            "--channel-suffix",
+            suffix,
+            "--stamp-commands",
+            "--summary",
+            str(tmp / "summary.json"),
+        ],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        cwd=REPO_ROOT,
+    )
     dom = T.open_domain(1, "lo")  # noqa: F841 - keeps the domain (loopback only) for the participant
     dp = DomainParticipant(1)
     qos = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(64))
@@ -76,7 +98,7 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     r_arm = DataReader(dp, Topic(dp, "rt/arm_sdk", T.LowCmd_), qos=qos)
     lc = lcm.LCM(url)
     lc_rx = lcm.LCM(url)
-    dds_lat: list[tuple[int, float]] = []        # (command stamp, latency [us])
+    dds_lat: list[tuple[int, float]] = []  # (command stamp, latency [us])
     lcm_lat: list[tuple[int, float]] = []
     stop = threading.Event()
 
@@ -84,7 +106,7 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
         while not stop.is_set():
             for m in r_arm.take_iter(timeout=duration(milliseconds=50)):
                 now = time.time_ns() // 1000
-                if not hasattr(m, "reserve"):      # an InvalidSample (the bridge's writer went away)
+                if not hasattr(m, "reserve"):  # an InvalidSample (the bridge's writer went away)
                     continue
                 st = m.reserve[0] | (m.reserve[1] << 32)
                 if st:
@@ -97,6 +119,7 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
             now = time.time_ns() // 1000
             ts = joint_command_t.decode(data).timestamp_us
             lcm_lat.append((ts, now - ts))
+
         lc_rx.subscribe("EGO_JOINT_CMD" + suffix, on)
         while not stop.is_set():
             if select.select([lc_rx.fileno()], [], [], 0.05)[0]:
@@ -156,15 +179,23 @@ def measure(seconds: float, rate_hz: float, port: int) -> dict:
     summary = json.loads((tmp / "summary.json").read_text()) if (tmp / "summary.json").exists() else {}
     bs, ds = _stats(b), _stats(d)
     return {
-        "bench": "bridge", "rate_hz_target": rate_hz, "seconds": seconds,
-        "commands_sent": len(sent), "sent_rate_hz": len(sent) / span if span > 0 else None,
-        "lowcmd_received": len(d), "received_rate_hz": len(d) / span if span > 0 else None,
-        "lowcmd_lost": len(want - {st for st, _ in dds_lat}), "harness_overruns": overruns,
-        "latency_us": ds, "baseline_lcm_hop_us": bs,
+        "bench": "bridge",
+        "rate_hz_target": rate_hz,
+        "seconds": seconds,
+        "commands_sent": len(sent),
+        "sent_rate_hz": len(sent) / span if span > 0 else None,
+        "lowcmd_received": len(d),
+        "received_rate_hz": len(d) / span if span > 0 else None,
+        "lowcmd_lost": len(want - {st for st, _ in dds_lat}),
+        "harness_overruns": overruns,
+        "latency_us": ds,
+        "baseline_lcm_hop_us": bs,
         "ratio_p50": ds["p50"] / bs["p50"] if ds and bs and bs["p50"] > 0 else None,
         "bridge_overhead_p50_us": ds["p50"] - bs["p50"] if ds and bs else None,
-        "bridge": {k: summary.get(k) for k in ("states", "joint_commands", "body_cmds_sent", "states_bad_crc",
-                                                "tripped", "trip_reason")},
+        "bridge": {
+            k: summary.get(k)
+            for k in ("states", "joint_commands", "body_cmds_sent", "states_bad_crc", "tripped", "trip_reason")
+        },
         "note": "wall-clock figures on a shared machine: compare the ratio, not absolute times",
     }
 
@@ -181,7 +212,9 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(r))
     else:
         lat, base = r["latency_us"], r["baseline_lcm_hop_us"]
-        print(f"LCM joint command -> DDS LowCmd_: p50 {lat.get('p50', float('nan')):.0f} us, p99 "
-              f"{lat.get('p99', float('nan')):.0f} us (baseline LCM hop p50 {base.get('p50', float('nan')):.0f} us); "
-              f"sent {r['sent_rate_hz']:.1f} Hz, received {r['received_rate_hz']:.1f} Hz, lost {r['lowcmd_lost']}")
+        print(
+            f"LCM joint command -> DDS LowCmd_: p50 {lat.get('p50', float('nan')):.0f} us, p99 "
+            f"{lat.get('p99', float('nan')):.0f} us (baseline LCM hop p50 {base.get('p50', float('nan')):.0f} us); "
+            f"sent {r['sent_rate_hz']:.1f} Hz, received {r['received_rate_hz']:.1f} Hz, lost {r['lowcmd_lost']}"
+        )
     return 0

@@ -84,8 +84,9 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
     status: list = []
     lc.subscribe(ch["controller_status"], lambda c, d: status.append(controller_status_t.decode(d)))
     actions = np.zeros((50, 18), np.float32)
-    with ControllerProcess(url, suffix, clock="wall", log_dir=REPO_ROOT / "build" / "logs",
-                           config_overrides=config_overrides) as proc:
+    with ControllerProcess(
+        url, suffix, clock="wall", log_dir=REPO_ROOT / "build" / "logs", config_overrides=config_overrides
+    ) as proc:
         t_end = time.monotonic() + 10.0
         while not status and time.monotonic() < t_end:  # wait until the controller is up
             lc.handle_timeout(50)
@@ -107,29 +108,44 @@ def lcm_chunk_latency(n_chunks: int, rate_hz: float = 20.0, config_overrides: di
         while len(status) < n0 + 3:
             lc.handle_timeout(50)
         st = status[-1]
-    return {"lcm_chunk_latency_p50_us": st.chunk_latency_p50_us, "lcm_chunk_latency_p99_us": st.chunk_latency_p99_us,
-            "lcm_publisher_encode_p50_us": float(np.percentile(encode_us, 50)),
-            "lcm_publisher_encode_p99_us": float(np.percentile(encode_us, 99)),
-            "lcm_chunk_wire_p50_us": st.chunk_wire_p50_us, "lcm_chunk_wire_p99_us": st.chunk_wire_p99_us,
-            "lcm_chunk_decode_p50_us": st.chunk_decode_p50_us, "lcm_chunk_decode_p99_us": st.chunk_decode_p99_us,
-            "lcm_chunk_pickup_p50_us": st.chunk_pickup_p50_us, "lcm_chunk_pickup_p99_us": st.chunk_pickup_p99_us,
-            "lcm_chunks_sent": n_chunks, "lcm_chunks_received": st.chunks_received,
-            "lcm_chunks_superseded": st.chunks_superseded,
-            "controller_cycle_mean_us": st.cycle_mean_us, "controller_cycle_p99_us": st.cycle_p99_us,
-            "controller_overruns": st.overruns, "controller_cycles": st.cycles,
-            "controller_realtime_priority": bool(st.realtime_priority),
-            "load_average_1min": os.getloadavg()[0]}
+    return {
+        "lcm_chunk_latency_p50_us": st.chunk_latency_p50_us,
+        "lcm_chunk_latency_p99_us": st.chunk_latency_p99_us,
+        "lcm_publisher_encode_p50_us": float(np.percentile(encode_us, 50)),
+        "lcm_publisher_encode_p99_us": float(np.percentile(encode_us, 99)),
+        "lcm_chunk_wire_p50_us": st.chunk_wire_p50_us,
+        "lcm_chunk_wire_p99_us": st.chunk_wire_p99_us,
+        "lcm_chunk_decode_p50_us": st.chunk_decode_p50_us,
+        "lcm_chunk_decode_p99_us": st.chunk_decode_p99_us,
+        "lcm_chunk_pickup_p50_us": st.chunk_pickup_p50_us,
+        "lcm_chunk_pickup_p99_us": st.chunk_pickup_p99_us,
+        "lcm_chunks_sent": n_chunks,
+        "lcm_chunks_received": st.chunks_received,
+        "lcm_chunks_superseded": st.chunks_superseded,
+        "controller_cycle_mean_us": st.cycle_mean_us,
+        "controller_cycle_p99_us": st.cycle_p99_us,
+        "controller_overruns": st.overruns,
+        "controller_cycles": st.cycles,
+        "controller_realtime_priority": bool(st.realtime_priority),
+        "load_average_1min": os.getloadavg()[0],
+    }
 
 
 def run(args: argparse.Namespace) -> dict:
     urdf = str(REPO_ROOT / "models" / "g1" / "g1_29dof_dex3.urdf")
-    out: dict = {"machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
-                 "cores": __import__("os").cpu_count()}
+    out: dict = {
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "cores": __import__("os").cpu_count(),
+    }
     steps = [
-        ("IK (cold, warm, KDL NR_JL baseline)", [str(build_binary("ego_bench_ik")), "--urdf", urdf, "--n",
-                                                 str(args.ik_n), "--seed", str(args.seed)]),
-        ("control cycle", [str(build_binary("ego_bench_cycle")), "--seconds", str(args.cycle_seconds),
-                           "--seed", str(args.seed)]),
+        (
+            "IK (cold, warm, KDL NR_JL baseline)",
+            [str(build_binary("ego_bench_ik")), "--urdf", urdf, "--n", str(args.ik_n), "--seed", str(args.seed)],
+        ),
+        (
+            "control cycle",
+            [str(build_binary("ego_bench_cycle")), "--seconds", str(args.cycle_seconds), "--seed", str(args.seed)],
+        ),
         ("ruckig smoother", [str(build_binary("ego_bench_smoother")), "--seed", str(args.seed)]),
         ("raw UDP round trip (LCM baseline)", [str(build_binary("ego_bench_udp"))]),
     ]
@@ -139,7 +155,9 @@ def run(args: argparse.Namespace) -> dict:
         if what == "ruckig smoother":  # its counters get the prefix too ("cycles" -> "ruckig_cycles")
             res = {k if k.startswith("ruckig_") else f"ruckig_{k}": v for k, v in res.items()}
         out.update(res)
-    print(f"[{len(steps) + 1}/{len(steps) + 1}] LCM chunk latency through ego_controller ...", file=sys.stderr, flush=True)
+    print(
+        f"[{len(steps) + 1}/{len(steps) + 1}] LCM chunk latency through ego_controller ...", file=sys.stderr, flush=True
+    )
     out.update(lcm_chunk_latency(args.lcm_chunks))
     checks = {}
     for key, (op, bound) in TARGETS.items():

@@ -38,12 +38,22 @@ def _cpu_s() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path, human_fn: str | None = None) -> dict:
+def measure(
+    task: str, robot_episodes: int, human_episodes: int, fmt: str, out: Path, human_fn: str | None = None
+) -> dict:
     human_fn = human_fn or HUMAN_FN
     ncpu = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     missing = human_generator_missing(human_fn) if human_episodes else None
-    plan = BuildPlan(tasks=[task], robot_episodes=robot_episodes, human_episodes=0 if missing else human_episodes,
-                     seed=0, out=out, fmt=fmt, plot=False, human_fn=human_fn)
+    plan = BuildPlan(
+        tasks=[task],
+        robot_episodes=robot_episodes,
+        human_episodes=0 if missing else human_episodes,
+        seed=0,
+        out=out,
+        fmt=fmt,
+        plot=False,
+        human_fn=human_fn,
+    )
     load0, cpu0, t0 = os.getloadavg()[0], _cpu_s(), time.monotonic()
     r = build(plan, "local", 1)[task]
     wall, cpu = time.monotonic() - t0, _cpu_s() - cpu0
@@ -56,21 +66,40 @@ def measure(task: str, robot_episodes: int, human_episodes: int, fmt: str, out: 
         n = counts[kind] if not stage.startswith("export") else r.ok[kind]
         if n:
             c = r.seconds.get(f"{stage}_cpu")
-            stages[stage] = {"wall_s_per_episode": s / n, "cpu_s_per_episode": None if c is None else c / n,
-                             "episodes_per_hour_one_worker": 3600.0 * n / s if s > 0 else None,
-                             "episodes_per_hour_all_cores": 3600.0 * n * ncpu / c if c else None}
+            stages[stage] = {
+                "wall_s_per_episode": s / n,
+                "cpu_s_per_episode": None if c is None else c / n,
+                "episodes_per_hour_one_worker": 3600.0 * n / s if s > 0 else None,
+                "episodes_per_hour_all_cores": 3600.0 * n * ncpu / c if c else None,
+            }
     per_kind = {}
     for kind in ("robot", "human"):
         mine = [v for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}"]
         w_ep = sum(v["wall_s_per_episode"] for v in mine)
         c_ep = sum(v["cpu_s_per_episode"] or 0.0 for v in mine)
         if counts[kind]:
-            per_kind[kind] = {"episodes": counts[kind], "kept": r.ok[kind], "wall_s_per_episode": w_ep,
-                              "cpu_s_per_episode": c_ep, "episodes_per_hour_one_worker": 3600.0 / w_ep if w_ep else None,
-                              "episodes_per_hour_all_cores": 3600.0 * ncpu / c_ep if c_ep else None}
-    return {"task": task, "format": fmt, "stages": stages, "per_kind": per_kind, "wall_s": wall, "cpu_s": cpu,
-            "cpus": os.cpu_count(), "load_average_start": load0, "load_average_end": os.getloadavg()[0],
-            "human_skipped": missing, "errors": r.errors, "failures": r.failures}
+            per_kind[kind] = {
+                "episodes": counts[kind],
+                "kept": r.ok[kind],
+                "wall_s_per_episode": w_ep,
+                "cpu_s_per_episode": c_ep,
+                "episodes_per_hour_one_worker": 3600.0 / w_ep if w_ep else None,
+                "episodes_per_hour_all_cores": 3600.0 * ncpu / c_ep if c_ep else None,
+            }
+    return {
+        "task": task,
+        "format": fmt,
+        "stages": stages,
+        "per_kind": per_kind,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "cpus": os.cpu_count(),
+        "load_average_start": load0,
+        "load_average_end": os.getloadavg()[0],
+        "human_skipped": missing,
+        "errors": r.errors,
+        "failures": r.failures,
+    }
 
 
 def main(args) -> int:
@@ -83,13 +112,19 @@ def main(args) -> int:
         print(json.dumps(res))
     else:
         for k, v in res["stages"].items():
-            print(f"{k:14s} wall {v['wall_s_per_episode']:6.1f} s/episode, CPU {v['cpu_s_per_episode'] or 0:6.1f} s/episode: "
-                  f"{v['episodes_per_hour_all_cores'] or 0:6.0f} episodes/h on all cores")
+            print(
+                f"{k:14s} wall {v['wall_s_per_episode']:6.1f} s/episode, CPU {v['cpu_s_per_episode'] or 0:6.1f} s/episode: "
+                f"{v['episodes_per_hour_all_cores'] or 0:6.0f} episodes/h on all cores"
+            )
         for k, v in res["per_kind"].items():
-            print(f"{k}: {v['episodes']} episodes ({v['kept']} kept), wall {v['wall_s_per_episode']:.1f} s, CPU "
-                  f"{v['cpu_s_per_episode']:.1f} s each: {v['episodes_per_hour_all_cores'] or 0:.0f} episodes/h on all cores")
-        print(f"wall {res['wall_s']:.0f} s, CPU {res['cpu_s']:.0f} s on {res['cpus']} cores, load average "
-              f"{res['load_average_start']:.1f} -> {res['load_average_end']:.1f}")
+            print(
+                f"{k}: {v['episodes']} episodes ({v['kept']} kept), wall {v['wall_s_per_episode']:.1f} s, CPU "
+                f"{v['cpu_s_per_episode']:.1f} s each: {v['episodes_per_hour_all_cores'] or 0:.0f} episodes/h on all cores"
+            )
+        print(
+            f"wall {res['wall_s']:.0f} s, CPU {res['cpu_s']:.0f} s on {res['cpus']} cores, load average "
+            f"{res['load_average_start']:.1f} -> {res['load_average_end']:.1f}"
+        )
         if res["human_skipped"]:
             print(f"human: {res['human_skipped']}", file=sys.stderr)
     return 0 if not res["errors"] else 1

@@ -39,8 +39,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out: Path) -> dict:
     cfg = default_config().task(task)
-    plan = EvalPlan(task, family, seed, [("oracle", ALIASES["oracle"])], trial_starts(task, family, seed, trials), out,
-                    cfg.instruction, cfg.time_limit_s, 0, workers)
+    plan = EvalPlan(
+        task,
+        family,
+        seed,
+        [("oracle", ALIASES["oracle"])],
+        trial_starts(task, family, seed, trials),
+        out,
+        cfg.instruction,
+        cfg.time_limit_s,
+        0,
+        workers,
+    )
     recs: list[dict] = []
     load0, t0 = os.getloadavg()[0], time.monotonic()
     Runner(plan, recs.append).run(pending_jobs(plan, []))
@@ -50,18 +60,25 @@ def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out
     for r in recs:
         for k, v in (r.get("cpu_breakdown_s") or {}).items():
             parts[k] = parts.get(k, 0.0) + v / n
-    headline = ("physics", "rendering", "controller", "policy", "transport")   # the breakdown
+    headline = ("physics", "rendering", "controller", "policy", "transport")  # the breakdown
     cpu = sum((r.get("cpu_s") or {}).get("trial_total", 0.0) for r in recs) / max(1, n)
     sim_s = sum(r.get("sim_time_s") or 0.0 for r in recs) / max(1, n)
     per20 = wall / max(1, n) * TARGET_TRIALS / 60.0
     return {
-        "trials": n, "workers": workers, "wall_s": wall, "load_avg_1min_start": load0, "load_avg_1min_end": os.getloadavg()[0],
+        "trials": n,
+        "workers": workers,
+        "wall_s": wall,
+        "load_avg_1min_start": load0,
+        "load_avg_1min_end": os.getloadavg()[0],
         "rollouts_per_hour": 3600.0 * n / wall if wall > 0 else None,
-        "projected_20_trials_min": per20, "meets_target_20_in_10_min": per20 <= TARGET_MIN,
+        "projected_20_trials_min": per20,
+        "meets_target_20_in_10_min": per20 <= TARGET_MIN,
         # the same from CPU seconds alone: 20 trials on this many free cores (no other load)
         "projected_20_trials_min_from_cpu": TARGET_TRIALS * cpu / min(workers, os.cpu_count() or 1) / 60.0,
-        "success": sum(r["success"] for r in recs), "errors": sum(1 for r in recs if r.get("error")),
-        "sim_s_per_trial": sim_s, "cpu_s_per_trial": cpu,
+        "success": sum(r["success"] for r in recs),
+        "errors": sum(1 for r in recs if r.get("error")),
+        "sim_s_per_trial": sim_s,
+        "cpu_s_per_trial": cpu,
         "sim_s_per_cpu_s": sim_s / cpu if cpu > 0 else None,
         "breakdown_cpu_s_per_trial": parts,
         "breakdown_fraction": {k: parts[k] / cpu for k in headline if k in parts} if cpu > 0 else {},
@@ -71,6 +88,7 @@ def bench_task(task: str, family: str, trials: int, workers: int, seed: int, out
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.tasks.oracle import ORACLES
+
     if not controller_binary().exists():
         print(f"bench eval: {controller_binary()} not built", file=sys.stderr)
         return 2
@@ -79,8 +97,12 @@ def main(args: argparse.Namespace) -> int:
     if bad:
         print(f"bench eval: no oracle for {', '.join(bad)} (oracles: {', '.join(ORACLES)})", file=sys.stderr)
         return 2
-    out = {"cores": os.cpu_count(), "scene": args.scene, "target": f"{TARGET_TRIALS} trials in <= {TARGET_MIN:.0f} min",
-           "tasks": {}}
+    out = {
+        "cores": os.cpu_count(),
+        "scene": args.scene,
+        "target": f"{TARGET_TRIALS} trials in <= {TARGET_MIN:.0f} min",
+        "tasks": {},
+    }
     with tempfile.TemporaryDirectory(prefix="bench_eval_") as tmp:
         for task in tasks:
             print(f"bench eval: {task}, {args.trials} oracle trials, {args.workers} workers ...", file=sys.stderr)
@@ -90,8 +112,10 @@ def main(args: argparse.Namespace) -> int:
     else:
         for task, r in out["tasks"].items():
             parts = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["breakdown_fraction"].items())
-            print(f"{task}: {r['rollouts_per_hour']:.0f} rollouts/h ({r['trials']} trials, {r['workers']} workers, "
-                  f"{r['wall_s']:.0f} s wall, load {r['load_avg_1min_start']:.1f}); 20 trials ~{r['projected_20_trials_min']:.1f} min "
-                  f"(~{r['projected_20_trials_min_from_cpu']:.1f} min from CPU s on free cores); "
-                  f"per trial {r['sim_s_per_trial']:.1f} sim s, {r['cpu_s_per_trial']:.1f} CPU s ({parts})")
+            print(
+                f"{task}: {r['rollouts_per_hour']:.0f} rollouts/h ({r['trials']} trials, {r['workers']} workers, "
+                f"{r['wall_s']:.0f} s wall, load {r['load_avg_1min_start']:.1f}); 20 trials ~{r['projected_20_trials_min']:.1f} min "
+                f"(~{r['projected_20_trials_min_from_cpu']:.1f} min from CPU s on free cores); "
+                f"per trial {r['sim_s_per_trial']:.1f} sim s, {r['cpu_s_per_trial']:.1f} CPU s ({parts})"
+            )
     return 0

@@ -52,6 +52,7 @@ def _sim_alone(seconds: float = 3.0) -> float:
     from egohumanoid.sim.camera import HeadCamera
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
+
     cfg = load_sim_config()
     sc = get_scene("empty", cfg)
     r = FakeRobot(sc, cfg)
@@ -71,16 +72,25 @@ def _sim_alone(seconds: float = 3.0) -> float:
 
 def _image_transport_ms(run_dir: Path, suffix: str, sim: dict) -> dict:
     published = {seq: pub for seq, _, pub in sim.get("frame_publish_us", [])}
-    lat = [(t_recv - published[m.seq]) / 1e3 for _, t_recv, m in read_log(run_dir / "lcm.log", suffix, ("camera_rgb",))
-           if m is not None and m.seq in published]
+    lat = [
+        (t_recv - published[m.seq]) / 1e3
+        for _, t_recv, m in read_log(run_dir / "lcm.log", suffix, ("camera_rgb",))
+        if m is not None and m.seq in published
+    ]
     if not lat:
         return {}
     return {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99))}
 
 
 def _run(run_dir: Path, lockstep: bool, duration: float, port: int) -> tuple[dict, dict]:
-    spec = RunSpec(run_dir=run_dir, lcm_url=lcm_url(port), suffix="_BENCH", policy="scripted:demo",
-                   duration_s=duration, lockstep=lockstep)
+    spec = RunSpec(
+        run_dir=run_dir,
+        lcm_url=lcm_url(port),
+        suffix="_BENCH",
+        policy="scripted:demo",
+        duration_s=duration,
+        lockstep=lockstep,
+    )
     with Launcher(spec) as la:
         la.start()
         while not la.sim_done():
@@ -115,8 +125,11 @@ def main(args: argparse.Namespace) -> int:
         # paced to the wall clock the factor cannot exceed 1.0 (the last step's sleep is in the wall time):
         # the target (>= 1.0, camera at 20 Hz, controller and client beside it) is met when the run kept up
         # (no lag re-sync, factor within 1% of 1); lockstep_real_time_factor is the headroom
-        "meets_real_time_target": bool(rt_sim["realtime_resyncs"] == 0 and (rt_sim["real_time_factor"] or 0) >= 0.99
-                                       and rt_sim["camera"]["rate_hz"] >= 20.0),
+        "meets_real_time_target": bool(
+            rt_sim["realtime_resyncs"] == 0
+            and (rt_sim["real_time_factor"] or 0) >= 0.99
+            and rt_sim["camera"]["rate_hz"] >= 20.0
+        ),
         **_pct(lat["camera_to_first_joint_command_ms"], "camera_to_first_joint_command_ms"),
         **_pct(img, "image_message_latency_ms"),
         **_pct(rt["image_transport_ms"], "image_transport_ms"),
@@ -126,7 +139,7 @@ def main(args: argparse.Namespace) -> int:
         "chunk_transport_p99_us": lat["chunk_transport_us"]["p99"],
         "controller_cycle_p99_us": (rt["controller"] or {}).get("cycle_p99_us"),
         "controller_overruns": (rt["controller"] or {}).get("overruns"),
-        "controller_hold_events": holds,        # while the sim ran (a HOLD after it stops is expected)
+        "controller_hold_events": holds,  # while the sim ran (a HOLD after it stops is expected)
         "camera_frames": rt_sim["camera_frames"],
         "camera": rt_sim["camera"],
         "lockstep_real_time_factor": ls_sim["real_time_factor"],

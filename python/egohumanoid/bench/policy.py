@@ -48,6 +48,7 @@ def untrained_checkpoint(out: Path, image_size: int | None = None) -> Path:
     from egohumanoid.learn import checkpoint
     from egohumanoid.learn.configs import get_config
     from egohumanoid.learn.model import VLA
+
     cfg = get_config("cotrain")
     if image_size:
         cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, image_size=image_size))
@@ -79,9 +80,17 @@ def _measure(ckpt: str, threads: int, iterations: int) -> dict:
 
 
 def _child(ckpt: str, threads: int, iterations: int) -> dict:
-    r = subprocess.run([sys.executable, "-c", "import json, sys; from egohumanoid.bench.policy import _measure; "
-                        f"print(json.dumps(_measure({ckpt!r}, {threads}, {iterations})))"],
-                       capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": str(threads)})
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import json, sys; from egohumanoid.bench.policy import _measure; "
+            f"print(json.dumps(_measure({ckpt!r}, {threads}, {iterations})))",
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OMP_NUM_THREADS": str(threads)},
+    )
     if r.returncode != 0:
         raise RuntimeError(f"bench child failed: {r.stderr[-2000:]}")
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -97,19 +106,33 @@ def main(args) -> int:
         baseline = {f"threads_{n}": _child(base, n, max(5, args.iterations // 4)) for n in threads}
     best = min(r["total"]["p50"] for r in res.values())
     best_cpu = min(r["cpu"]["p50"] for r in res.values())
-    report = {"benchmark": "policy", "checkpoint": args.checkpoint or "untrained default config",
-              "cpu_count": os.cpu_count(), "load_average_before": load_before, "load_average_after": os.getloadavg(),
-              "per_chunk_ms": res, "baseline_224px_ms": {k: v["total"] for k, v in baseline.items()},
-              "target_ms": TARGET_MS, "best_p50_ms": best, "meets_target_p50": best <= TARGET_MS,
-              "best_cpu_p50_ms": best_cpu, "cpu_meets_target_p50": best_cpu <= TARGET_MS,
-              "speedup_vs_224px": {k: baseline[k]["total"]["p50"] / res[k]["total"]["p50"] for k in res}}
+    report = {
+        "benchmark": "policy",
+        "checkpoint": args.checkpoint or "untrained default config",
+        "cpu_count": os.cpu_count(),
+        "load_average_before": load_before,
+        "load_average_after": os.getloadavg(),
+        "per_chunk_ms": res,
+        "baseline_224px_ms": {k: v["total"] for k, v in baseline.items()},
+        "target_ms": TARGET_MS,
+        "best_p50_ms": best,
+        "meets_target_p50": best <= TARGET_MS,
+        "best_cpu_p50_ms": best_cpu,
+        "cpu_meets_target_p50": best_cpu <= TARGET_MS,
+        "speedup_vs_224px": {k: baseline[k]["total"]["p50"] / res[k]["total"]["p50"] for k in res},
+    }
     if args.json:
         print(json.dumps(report))
     else:
         for k, r in res.items():
-            print(f"{k}: total p50 {r['total']['p50']:.1f} ms p99 {r['total']['p99']:.1f} ms  (" + ", ".join(
-                f"{p} {r[p]['p50']:.1f}" for p in PARTS[:-1]) + f"; CPU {r['cpu']['p50']:.1f}); 224 px baseline {baseline[k]['total']['p50']:.1f} ms")
-        print(f"target <= {TARGET_MS:.0f} ms: {'met' if report['meets_target_p50'] else 'NOT met'} in wall time, "
-              f"{'met' if report['cpu_meets_target_p50'] else 'NOT met'} in CPU time per chunk "
-              f"(load average {load_before[0]:.1f} on {os.cpu_count()} cores)")
+            print(
+                f"{k}: total p50 {r['total']['p50']:.1f} ms p99 {r['total']['p99']:.1f} ms  ("
+                + ", ".join(f"{p} {r[p]['p50']:.1f}" for p in PARTS[:-1])
+                + f"; CPU {r['cpu']['p50']:.1f}); 224 px baseline {baseline[k]['total']['p50']:.1f} ms"
+            )
+        print(
+            f"target <= {TARGET_MS:.0f} ms: {'met' if report['meets_target_p50'] else 'NOT met'} in wall time, "
+            f"{'met' if report['cpu_meets_target_p50'] else 'NOT met'} in CPU time per chunk "
+            f"(load average {load_before[0]:.1f} on {os.cpu_count()} cores)"
+        )
     return 0

@@ -44,9 +44,20 @@ def _pct(ms: list[float]) -> dict:
 def _observations(n: int):
     rng = np.random.default_rng(0)
     ee = np.stack([np.eye(4)] * 2)
-    img = rng.integers(0, 255, (224, 224, 3), dtype=np.uint8)     # not compressible, like a camera frame
-    return [Observation(timestamp_us=1_000_000 + i * 50_000, seq=i, image=img, q=np.zeros(29), hand_q=np.zeros(14),
-                        base_pos=np.zeros(3), base_quat=np.array([1.0, 0, 0, 0]), ee_poses_base=ee) for i in range(n)]
+    img = rng.integers(0, 255, (224, 224, 3), dtype=np.uint8)  # not compressible, like a camera frame
+    return [
+        Observation(
+            timestamp_us=1_000_000 + i * 50_000,
+            seq=i,
+            image=img,
+            q=np.zeros(29),
+            hand_q=np.zeros(14),
+            base_pos=np.zeros(3),
+            base_quat=np.array([1.0, 0, 0, 0]),
+            ee_poses_base=ee,
+        )
+        for i in range(n)
+    ]
 
 
 def _timed(fn, items) -> list[float]:
@@ -64,6 +75,7 @@ def main(args: argparse.Namespace) -> int:
     from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
     from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, RemoteConfig
     from egohumanoid.policy.openpi.wire import packb, unpackb
+
     n, warm = max(10, args.n), 20
     obs = _observations(n + warm)
     spec = "scripted:demo"
@@ -74,8 +86,10 @@ def main(args: argparse.Namespace) -> int:
     reply = {"actions": local.infer(obs[0]), "policy_timing": {"infer_ms": 0.1}, "server_timing": {"infer_ms": 0.1}}
     codec_ms = _timed(lambda _: (unpackb(packb(d)), unpackb(packb(reply))), range(n))
     out: dict = {}
-    with tempfile.TemporaryDirectory(prefix="bench_serve_") as tmp, \
-            ServerProcess(spec, Path(tmp) / "serve.log") as server:
+    with (
+        tempfile.TemporaryDirectory(prefix="bench_serve_") as tmp,
+        ServerProcess(spec, Path(tmp) / "serve.log") as server,
+    ):
         remote = OpenpiRemotePolicy(server.url, cfg)
         _timed(remote.infer, obs[:warm])
         rt = _timed(remote.infer, obs[warm:])
@@ -93,11 +107,17 @@ def main(args: argparse.Namespace) -> int:
             dicts = [to_openpi(o, OpenpiKeys(), cfg.prompt, (224, 224)) for o in obs]
             _timed(stock.infer, dicts[:warm])
             out["stock_client_round_trip_ms"] = _pct(_timed(stock.infer, dicts[warm:]))
-    out = {**out, "local_infer_ms": _pct(local_ms),
-           "overhead_ms_p50": out["round_trip_ms"]["p50"] - float(np.percentile(local_ms, 50)),
-           "encode_decode_ms_p50": float(np.percentile(codec_ms, 50)),
-           "observation_bytes": len(packb(d)), "reply_bytes": len(packb(reply)), "requests": n, "policy": spec,
-           "cpus": os.cpu_count()}
+    out = {
+        **out,
+        "local_infer_ms": _pct(local_ms),
+        "overhead_ms_p50": out["round_trip_ms"]["p50"] - float(np.percentile(local_ms, 50)),
+        "encode_decode_ms_p50": float(np.percentile(codec_ms, 50)),
+        "observation_bytes": len(packb(d)),
+        "reply_bytes": len(packb(reply)),
+        "requests": n,
+        "policy": spec,
+        "cpus": os.cpu_count(),
+    }
     if args.json:
         print(json.dumps(out))
     else:

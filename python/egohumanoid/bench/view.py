@@ -30,8 +30,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", default=None, help="view config (default config/view.yaml)")
 
 
-def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: int = 12,
-        config: str | None = None, progress: bool = True) -> dict:
+def run(
+    scenes: int = 4,
+    views: int = 3,
+    iterations: int = 300,
+    flicker_frames: int = 12,
+    config: str | None = None,
+    progress: bool = True,
+) -> dict:
     # One thread everywhere. The env vars reach OpenMP/BLAS pools not yet started (set them in the
     # shell too for a strict run: OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1); the per-frame hot
     # paths use only numpy element-wise kernels and OpenCV, which run single-threaded below.
@@ -61,6 +67,7 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
     moving_cold = ev.reproject_cpu_ms_moving(samples, cfg.out_hw, iterations, cold_rays=True, **opts)
     # the baseline of the native splat in the same run: the numpy reference (bit-identical output)
     from egohumanoid.align.view.warp import _use_native
+
     native = _use_native("auto")
     moving_numpy = ev.reproject_cpu_ms_moving(samples, cfg.out_hw, iterations, backend="numpy", **opts)
     inp = ev.inpaint_fps(samples, cfg, iterations)
@@ -108,14 +115,24 @@ def run(scenes: int = 4, views: int = 3, iterations: int = 300, flicker_frames: 
             "inpaint_fps_ge_100": bool(inp["inpaint_fps"] >= 100.0),
         },
         "setup": {
-            "scenes": scenes, "views_per_scene": views, "samples": len(samples),
-            "source_hw": list(samples[0].human_rgb.shape[:2]), "output_hw": list(cfg.out_hw),
+            "scenes": scenes,
+            "views_per_scene": views,
+            "samples": len(samples),
+            "source_hw": list(samples[0].human_rgb.shape[:2]),
+            "output_hw": list(cfg.out_hw),
             "drop_m_range": [float(min(s.drop_m for s in samples)), float(max(s.drop_m for s in samples))],
-            "threads": 1, "timing": "reproject: every sample, best of 3 rounds each, warm cache (one transform); moving camera: CPU ms per frame with a new transform every frame (the geometry cache misses), with the ray cache and without it (the baseline), and with the numpy z-buffer instead of the C++ splat (its baseline), best of 3 rounds; "
-                      "inpaint: mean over the scene set's holes",
+            "threads": 1,
+            "timing": "reproject: every sample, best of 3 rounds each, warm cache (one transform); moving camera: "
+            "CPU ms per frame with a new transform every frame (the geometry cache misses), with the ray cache and "
+            "without it (the baseline), and with the numpy z-buffer instead of the C++ splat (its baseline), best of "
+            "3 rounds; "
+            "inpaint: mean over the scene set's holes",
             "inpaint": f"opencv-{cfg.inpaint.method} r={cfg.inpaint.radius_px}",
-            "render_s": t_render, "machine": platform.machine(), "python": platform.python_version(),
-            "numpy": np.__version__, "opencv": cv2.__version__,
+            "render_s": t_render,
+            "machine": platform.machine(),
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "opencv": cv2.__version__,
         },
     }
     return result

@@ -30,8 +30,12 @@ def add_arguments(p) -> None:
     p.add_argument("--task", required=True, help="task instruction stored for every frame")
     p.add_argument("--force", action="store_true", help="replace an existing dataset")
     p.add_argument("--aligned-frames", default=None, help="folder of view-aligned frames per episode")
-    p.add_argument("--resize", choices=("stretch", "pad", "crop"), default="stretch",
-                   help="how frames become 224x224 (stretch, as the paper)")
+    p.add_argument(
+        "--resize",
+        choices=("stretch", "pad", "crop"),
+        default="stretch",
+        help="how frames become 224x224 (stretch, as the paper)",
+    )
     p.add_argument("--codec", default="libx264", help="video codec (libx264 or libsvtav1)")
     p.add_argument("--config", default=None, help="alignment YAML for raw inputs")
 
@@ -54,7 +58,9 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
         cands = [root / f"{name}.mp4", root / name / "frames", root / name]
         src = next((c for c in cands if c.exists()), None)
         if src is None:
-            raise FileNotFoundError(f"no aligned frames for '{name}' in {aligned_dir} (expected {name}/frames/, {name}.mp4 or {name}/)")
+            raise FileNotFoundError(
+                f"no aligned frames for '{name}' in {aligned_dir} (expected {name}/frames/, {name}.mp4 or {name}/)"
+            )
         v = VideoFrames(src, recording_t0_ns=0, fps=20.0)
         if len(v) == len(ep):
             idx = np.arange(len(ep))
@@ -64,7 +70,9 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
             raise ValueError(f"{src}: {len(v)} aligned frames match neither the {len(ep)} steps nor the source video")
         return lambda: v.frames(idx)
     if ep.frame_index.min() < 0:
-        raise ValueError(f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)")
+        raise ValueError(
+            f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)"
+        )
     if ep.source == "robot":
         rec = read_robot_log(ep.meta["path"])
         return lambda: rec.camera_frames(ep.frame_index)
@@ -78,7 +86,7 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
 def main(args) -> int:
     from tqdm import tqdm
 
-    if Path(args.out).exists() and not args.force:      # before minutes of loading, not after
+    if Path(args.out).exists() and not args.force:  # before minutes of loading, not after
         print(f"export lerobot: {args.out} exists; pass --force to replace it", file=sys.stderr)
         return 2
     items, failures = [], []
@@ -91,8 +99,15 @@ def main(args) -> int:
         p = Path(s)
         try:
             ep = _load(p, args.config)
-            items.append(ExportItem(actions=ep.actions, task=args.task, source=ep.source,
-                                    frames=frame_provider(ep, p.stem, args.aligned_frames), name=p.stem))
+            items.append(
+                ExportItem(
+                    actions=ep.actions,
+                    task=args.task,
+                    source=ep.source,
+                    frames=frame_provider(ep, p.stem, args.aligned_frames),
+                    name=p.stem,
+                )
+            )
         except Exception as e:  # reported by name; the others go on
             failures.append((s, f"{type(e).__name__}: {e}"))
     for s, err in failures:
@@ -102,8 +117,9 @@ def main(args) -> int:
         return 2
     bar = tqdm(total=len(items), desc="write episodes", unit="episode", file=sys.stderr)
     try:
-        out = write_lerobot(items, args.out, force=args.force, resize=args.resize, codec=args.codec,
-                            progress=lambda e: bar.update())
+        out = write_lerobot(
+            items, args.out, force=args.force, resize=args.resize, codec=args.codec, progress=lambda e: bar.update()
+        )
     except FileExistsError as e:
         print(f"export lerobot: {e}", file=sys.stderr)
         return 2

@@ -43,8 +43,9 @@ _EPISODE_META = ("task", "style", "family", "trial_seed", "instruction", "scene"
 
 
 def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcome:
-    return EpisodeOutcome(kind="human", task=job.task, style=job.style, trial_seed=int(job.trial_seed), ok=ok,
-                          reason=reason, **kw)
+    return EpisodeOutcome(
+        kind="human", task=job.task, style=job.style, trial_seed=int(job.trial_seed), ok=ok, reason=reason, **kw
+    )
 
 
 def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None) -> int:
@@ -52,7 +53,7 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
     from egohumanoid.align.view import align_view, load_view_config, make_depth_provider
 
     vcfg = view_cfg or load_view_config()
-    hw = (ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px))
+    ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px)
     provider = None if depth_spec == "sim" else make_depth_provider(vcfg, depth_spec)
     idx = np.asarray(aligned.frame_index)
     if idx.min() < 0:
@@ -60,9 +61,9 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
 
     def batches():
         with open_video(ep.video) as v:
-            decoded = v.frames(idx)                     # one sequential decode of the whole video
+            decoded = v.frames(idx)  # one sequential decode of the whole video
             for s in range(0, len(idx), VIEW_BATCH):
-                ids = idx[s:s + VIEW_BATCH]
+                ids = idx[s : s + VIEW_BATCH]
                 frames = list(itertools.islice(decoded, len(ids)))
                 if provider is None:
                     depth = ep.depth_frames(ids)
@@ -95,31 +96,55 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
         return time.perf_counter(), time.process_time()
 
     try:
-        ep = generate_human_episode(job.task, job.style, job.trial_seed, out / "raw",
-                                    HumanEpisodeConfig(keep_depth=job.depth == "sim"))
+        ep = generate_human_episode(
+            job.task, job.style, job.trial_seed, out / "raw", HumanEpisodeConfig(keep_depth=job.depth == "sim")
+        )
     except (ValueError, FileNotFoundError) as e:
         return _outcome(job, False, f"bad input: {e}")
     t1, c1 = done("generate", t0, c0)
     try:
         stages = dict(ep.trial["stages"])
         if not ep.ok:
-            return _outcome(job, False, f"the human failed the task: {ep.reason}", stages=stages,
-                            seconds_per_stage=times)
+            return _outcome(
+                job, False, f"the human failed the task: {ep.reason}", stages=stages, seconds_per_stage=times
+            )
         aligned = align_human_episode(ep.hdf5, video=ep.video)
         t2, c2 = done("align_actions", t1, c1)
-        aligned.meta.update({"task": job.task, "style": job.style, "family": ep.info["family"],
-                             "trial_seed": int(job.trial_seed), "instruction": default_config().task(job.task).instruction,
-                             "scene": str(ep.scene_path), "height_m": ep.info["height_m"], "stages": stages,
-                             "labels_version": HUMAN_LABELS_VERSION})
+        aligned.meta.update(
+            {
+                "task": job.task,
+                "style": job.style,
+                "family": ep.info["family"],
+                "trial_seed": int(job.trial_seed),
+                "instruction": default_config().task(job.task).instruction,
+                "scene": str(ep.scene_path),
+                "height_m": ep.info["height_m"],
+                "stages": stages,
+                "labels_version": HUMAN_LABELS_VERSION,
+            }
+        )
         video = out / "views" / f"{ep.name}.mp4"
         n = view_align_episode(ep, aligned, job.depth, video)
         done("align_view", t2, c2)
         if n != len(aligned):
-            return _outcome(job, False, f"view alignment wrote {n} frames for {len(aligned)} steps", stages=stages,
-                            seconds_per_stage=times)
+            return _outcome(
+                job,
+                False,
+                f"view alignment wrote {n} frames for {len(aligned)} steps",
+                stages=stages,
+                seconds_per_stage=times,
+            )
         path = aligned.save(out / f"{ep.name}.npz")
-        return _outcome(job, True, None, stages=stages, aligned_path=path, video_path=video, frames=len(aligned),
-                        seconds_per_stage=times)
+        return _outcome(
+            job,
+            True,
+            None,
+            stages=stages,
+            aligned_path=path,
+            video_path=video,
+            frames=len(aligned),
+            seconds_per_stage=times,
+        )
     except (ValueError, OSError) as e:
         return _outcome(job, False, f"processing failed: {e}", stages=dict(ep.trial["stages"]), seconds_per_stage=times)
     finally:
@@ -145,12 +170,16 @@ def refresh_human_labels(outcome: EpisodeOutcome) -> bool:
     video = path.parent / "raw" / f"{path.stem}.mp4"
     again = f"delete {path.parent} to build the episode again"
     if not raw.exists() or not video.exists():
-        raise FileNotFoundError(f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
-                                f"{HUMAN_LABELS_VERSION}) and its recording {raw} or {video} is gone: {again}")
+        raise FileNotFoundError(
+            f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
+            f"{HUMAN_LABELS_VERSION}) and its recording {raw} or {video} is gone: {again}"
+        )
     ep = align_human_episode(raw, video=video)
     if len(ep) != len(old) or not np.array_equal(ep.frame_index, old.frame_index):
-        raise ValueError(f"{path}: re-aligned to {len(ep)} steps (was {len(old)}) or other video frames, so its "
-                         f"view-aligned video no longer matches: {again}")
+        raise ValueError(
+            f"{path}: re-aligned to {len(ep)} steps (was {len(old)}) or other video frames, so its "
+            f"view-aligned video no longer matches: {again}"
+        )
     ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
     ep.meta["labels_version"] = HUMAN_LABELS_VERSION
     ep.save(path)

@@ -28,23 +28,23 @@ OUTCOME_FILE = "outcome.json"
 @dataclass(frozen=True)
 class HumanJob:
     task: str
-    style: str                      # a non-held-out scene style of the task (lab or generalized)
+    style: str  # a non-held-out scene style of the task (lab or generalized)
     trial_seed: int
     out_dir: Path
-    depth: str = "sim"              # view alignment depth: sim (the simulator's), file or moge
+    depth: str = "sim"  # view alignment depth: sim (the simulator's), file or moge
 
 
 @dataclass(frozen=True)
 class RobotJob:
     task: str
     trial_seed: int
-    tier: str                       # operator tier: proficient | mixed
+    tier: str  # operator tier: proficient | mixed
     out_dir: Path
 
 
 @dataclass(frozen=True)
 class EpisodeOutcome:
-    kind: str                                   # robot | human
+    kind: str  # robot | human
     task: str
     style: str
     trial_seed: int
@@ -53,8 +53,8 @@ class EpisodeOutcome:
     stages: dict = field(default_factory=dict)  # stage name -> succeeded
     aligned_path: Path | None = None
     video_path: Path | None = None
-    frames: int = 0                             # aligned steps at 20 Hz
-    seconds_per_stage: dict = field(default_factory=dict)   # pipeline stage (generate, score, align ...) -> wall s
+    frames: int = 0  # aligned steps at 20 Hz
+    seconds_per_stage: dict = field(default_factory=dict)  # pipeline stage (generate, score, align ...) -> wall s
     tier: str | None = None
 
     def __post_init__(self):
@@ -92,4 +92,4 @@ def load_outcome(out_dir: Path) -> EpisodeOutcome | None:
     try:
         return EpisodeOutcome.from_json(json.loads(path.read_text()))
     except (ValueError, TypeError, KeyError):
-        return None          # a torn or foreign file: the episode is redone
+        return None  # a torn or foreign file: the episode is redone

@@ -16,6 +16,7 @@ _COLORS = {"robot": "tab:blue", "human": "tab:orange"}
 
 def _actions(outcomes, kind: str) -> np.ndarray | None:
     from egohumanoid.align.episode import AlignedEpisode
+
     eps = [AlignedEpisode.load(o.aligned_path).actions for o in outcomes if o.ok and o.kind == kind]
     return np.concatenate(eps) if eps else None
 
@@ -31,6 +32,7 @@ def _frame(path, index: int) -> np.ndarray | None:
 def sample_frames(outcomes) -> dict[str, np.ndarray | None]:
     """{'human raw', 'human aligned', 'robot'} frames from the first kept episode of each kind (its middle step)."""
     from egohumanoid.align.episode import AlignedEpisode
+
     out: dict[str, np.ndarray | None] = {"human raw": None, "human aligned": None, "robot": None}
     for o in outcomes:
         if not o.ok:
@@ -54,6 +56,7 @@ def sample_frames(outcomes) -> dict[str, np.ndarray | None]:
 
 def plot_dataset(path: str | Path, task: str, outcomes) -> Path:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -66,7 +69,7 @@ def plot_dataset(path: str | Path, task: str, outcomes) -> Path:
         data = [a[:, d] for a in acts.values() if a is not None]
         discrete = spec.LOCOMOTION.start <= d < spec.GRIPPER.stop
         if data:
-            if discrete:             # share of steps per allowed value (bins -1/0/+1, grippers 0/1)
+            if discrete:  # share of steps per allowed value (bins -1/0/+1, grippers 0/1)
                 lo = -1 if d < spec.GRIPPER.start else 0
                 bins = np.arange(lo - 0.5, 1.6, 1.0)
                 ax.set_xticks(np.arange(lo, 2))
@@ -76,16 +79,24 @@ def plot_dataset(path: str | Path, task: str, outcomes) -> Path:
             for kind, a in acts.items():
                 if a is not None:
                     w = np.full(len(a), 1.0 / len(a)) if discrete else None
-                    ax.hist(a[:, d], bins=bins, density=not discrete, weights=w, alpha=0.55, color=_COLORS[kind],
-                            label=f"{kind} ({len(a)} steps)", rwidth=0.8 if discrete else None)
+                    ax.hist(
+                        a[:, d],
+                        bins=bins,
+                        density=not discrete,
+                        weights=w,
+                        alpha=0.55,
+                        color=_COLORS[kind],
+                        label=f"{kind} ({len(a)} steps)",
+                        rwidth=0.8 if discrete else None,
+                    )
         if data and not discrete:
-            ax.set_yscale("log")         # most steps are still (zero deltas): a log scale shows the motions
+            ax.set_yscale("log")  # most steps are still (zero deltas): a log scale shows the motions
         ax.set_title(spec.ACTION_NAMES[d], fontsize=8)
         ax.tick_params(labelsize=6)
         if d == 0:
             ax.legend(fontsize=6)
     for i, (name, img) in enumerate(sample_frames(outcomes).items()):
-        ax = fig.add_subplot(gs[3, 2 * i:2 * i + 2])
+        ax = fig.add_subplot(gs[3, 2 * i : 2 * i + 2])
         if img is not None:
             ax.imshow(img)
         else:

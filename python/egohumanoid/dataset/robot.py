@@ -36,7 +36,7 @@ from egohumanoid.sim.config import load_sim_config
 from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.monitor import TaskMonitor
 
-TAIL_S = 1.0          # aligned steps kept after the last stage succeeded [s]
+TAIL_S = 1.0  # aligned steps kept after the last stage succeeded [s]
 TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
 #: The referee re-simulates the logged commands and must reproduce the run's final poses: within 0.1 mm
 #: (runs here reproduce to ~1e-6 m or better; a run whose log lost commands misses by centimetres)
@@ -71,6 +71,7 @@ def time_limit_s(task: str) -> float:
     teleoperator's ``episode_time_limit_factor`` (config/teleop.yaml): an operator slower than a
     policy is allowed is still demonstrating, and the mixed tier took 59.5-60+ s of Toy Transfer's 60."""
     from egohumanoid.demos.teleop import load_teleop_config
+
     return float(default_config().task(task).time_limit_s) * load_teleop_config().episode_time_limit_factor
 
 
@@ -105,8 +106,9 @@ class DemoMonitor(TaskMonitor):
 
 
 def _cli(*args: str, env: dict, timeout: float) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "egohumanoid.cli", *args], capture_output=True, text=True,
-                          env=env, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", *args], capture_output=True, text=True, env=env, timeout=timeout
+    )
 
 
 class NotLockstep(RuntimeError):
@@ -120,8 +122,9 @@ def lockstep_timeouts(run_dir: Path) -> int:
     return int(waits["command_timeouts"]) + int(waits["chunk_timeouts"])
 
 
-def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict,
-               monitor_args: list[str] | None = None) -> dict:
+def record_run(
+    scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict, monitor_args: list[str] | None = None
+) -> dict:
     """A lock-step ``egohumanoid run`` in the task scene, recorded to ``run_dir``; its report.
 
     Its outcome is a function of the scene, the policy and its environment only, whatever runs beside it:
@@ -132,27 +135,52 @@ def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_e
       give up on a process, and a run in which one still gave up raises ``NotLockstep``.
     ``monitor_args``: the sim runs ``DemoMonitor`` with these KEY=VALUE arguments (None: no monitor)."""
     from egohumanoid.tasks.oracle_steps import SCENE_ENV
+
     env = {k: v for k, v in os.environ.items() if k != netns.ENV}
     env.update(MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **{SCENE_ENV: str(scene)}, **env_extra)
-    if run_dir.exists():            # a run cut short by an interruption: redo it
+    if run_dir.exists():  # a run cut short by an interruption: redo it
         shutil.rmtree(run_dir)
-    waits = [f"lockstep.{k}={LOCKSTEP_TIMEOUT_S:g}" for k in ("command_timeout_s", "chunk_timeout_s", "startup_timeout_s")]
-    mon = [] if monitor_args is None else ["--monitor", DEMO_MONITOR, *(x for a in monitor_args for x in ("--monitor-arg", a))]
-    r = _cli("run", "--scene", f"file:{scene}", "--lockstep", "--duration", f"{duration_s:g}", "--policy", policy,
-             "--record", str(run_dir), "--no-plot", "--json", *(a for w in waits for a in ("--sim-set", w)), *mon,
-             env=env, timeout=60 + 20 * duration_s)
+    waits = [
+        f"lockstep.{k}={LOCKSTEP_TIMEOUT_S:g}" for k in ("command_timeout_s", "chunk_timeout_s", "startup_timeout_s")
+    ]
+    mon = (
+        []
+        if monitor_args is None
+        else ["--monitor", DEMO_MONITOR, *(x for a in monitor_args for x in ("--monitor-arg", a))]
+    )
+    r = _cli(
+        "run",
+        "--scene",
+        f"file:{scene}",
+        "--lockstep",
+        "--duration",
+        f"{duration_s:g}",
+        "--policy",
+        policy,
+        "--record",
+        str(run_dir),
+        "--no-plot",
+        "--json",
+        *(a for w in waits for a in ("--sim-set", w)),
+        *mon,
+        env=env,
+        timeout=60 + 20 * duration_s,
+    )
     if r.returncode != 0:
         raise RuntimeError(f"egohumanoid run failed (status {r.returncode}): {(r.stderr or r.stdout)[-1500:]}")
     n = lockstep_timeouts(run_dir)
     if n:
-        raise NotLockstep(f"{run_dir}: the sim gave up waiting for a process {n} times (lock-step waits of "
-                          f"{LOCKSTEP_TIMEOUT_S:g} s timed out; see sim.log): the run depends on the machine's load")
+        raise NotLockstep(
+            f"{run_dir}: the sim gave up waiting for a process {n} times (lock-step waits of "
+            f"{LOCKSTEP_TIMEOUT_S:g} s timed out; see sim.log): the run depends on the machine's load"
+        )
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 def trim(ep, t_end_s: float):
     """The aligned episode up to ``t_end_s`` (recording clock) inclusive."""
     from egohumanoid.align.episode import AlignedEpisode, Flag
+
     n = max(2, int(np.searchsorted(ep.timestamps_s, t_end_s, side="right")))
     if n >= len(ep):
         return ep
@@ -181,7 +209,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     from egohumanoid.tasks.referee import referee
     from egohumanoid.tasks.scene import write_task_scene
 
-    get_tier(job.tier)                                  # a bad tier fails before minutes of simulation
+    get_tier(job.tier)  # a bad tier fails before minutes of simulation
     done = load_outcome(job.out_dir)
     if done is not None:
         return done
@@ -193,14 +221,22 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     style = default_config().family(job.task).lab
     run_dir = out / "run"
     limit = time_limit_s(job.task) if time_limit is None else float(time_limit)
-    record_run(scene, run_dir, TELEOP_POLICY, run_duration_s(limit), {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
-               monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"])
+    record_run(
+        scene,
+        run_dir,
+        TELEOP_POLICY,
+        run_duration_s(limit),
+        {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
+        monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"],
+    )
     st.done("generate")
     result, check = referee(run_dir, tol_m=REPRODUCE_TOL_M)
     st.done("score")
     if not check.get("monitor_agrees", True):
-        raise RuntimeError(f"{run_dir}: the referee's re-simulation scored the run otherwise than the sim's monitor "
-                           f"(sim_summary.json 'monitor' against {result.as_dict()})")
+        raise RuntimeError(
+            f"{run_dir}: the referee's re-simulation scored the run otherwise than the sim's monitor "
+            f"(sim_summary.json 'monitor' against {result.as_dict()})"
+        )
     stages = result.as_dict()["stages"]
     base = dict(kind="robot", task=job.task, style=style, trial_seed=job.trial_seed, stages=stages, tier=job.tier)
     if not result.success:
@@ -211,11 +247,20 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
         return outcome
     t_wire0 = load_sim_config().lockstep.start_time_us * 1e-6
     ep = trim(align_robot_episode(run_dir), t_wire0 + result.t_end_s + TAIL_S)
-    ep.meta.update({"task": job.task, "style": style, "tier": job.tier, "trial_seed": job.trial_seed,
-                    "scene": str(scene), "stages": stages, "referee_max_error_m": float(check["max_error_m"]),
-                    "stage_times_s": result.as_dict()["stage_times_s"],
-                    "instruction": default_config().task(job.task).instruction,
-                    "labels_version": ROBOT_LABELS_VERSION})
+    ep.meta.update(
+        {
+            "task": job.task,
+            "style": style,
+            "tier": job.tier,
+            "trial_seed": job.trial_seed,
+            "scene": str(scene),
+            "stages": stages,
+            "referee_max_error_m": float(check["max_error_m"]),
+            "stage_times_s": result.as_dict()["stage_times_s"],
+            "instruction": default_config().task(job.task).instruction,
+            "labels_version": ROBOT_LABELS_VERSION,
+        }
+    )
     aligned = ep.save(out / "aligned.npz")
     st.done("align")
     video = out / "ego.mp4"
@@ -223,8 +268,9 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     if n != len(ep):
         raise RuntimeError(f"{video}: {n} frames for {len(ep)} steps")
     st.done("video")
-    outcome = EpisodeOutcome(ok=True, aligned_path=aligned, video_path=video, frames=len(ep), seconds_per_stage=secs,
-                             **base)
+    outcome = EpisodeOutcome(
+        ok=True, aligned_path=aligned, video_path=video, frames=len(ep), seconds_per_stage=secs, **base
+    )
     outcome.save(out)
     return outcome
 
@@ -235,8 +281,17 @@ REPLAY_FILE = "replay.json"
 #: re-simulated). 2: the locomotion bins the controller executed (align.yaml ``robot.loco_source``).
 ROBOT_LABELS_VERSION = 2
 #: What a robot episode's aligned meta carries beside the aligner's own keys.
-_EPISODE_META = ("task", "style", "tier", "trial_seed", "scene", "stages", "referee_max_error_m", "stage_times_s",
-                 "instruction")
+_EPISODE_META = (
+    "task",
+    "style",
+    "tier",
+    "trial_seed",
+    "scene",
+    "stages",
+    "referee_max_error_m",
+    "stage_times_s",
+    "instruction",
+)
 
 
 def refresh_labels(outcome: EpisodeOutcome) -> bool:
@@ -254,9 +309,11 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
         return False
     run_dir = path.parent / "run"
     if not (run_dir / "lcm.log").exists():
-        raise FileNotFoundError(f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
-                                f"{ROBOT_LABELS_VERSION}) and its log {run_dir / 'lcm.log'} is gone: delete the episode "
-                                "directory to record it again")
+        raise FileNotFoundError(
+            f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
+            f"{ROBOT_LABELS_VERSION}) and its log {run_dir / 'lcm.log'} is gone: delete the episode "
+            "directory to record it again"
+        )
     ep = trim(align_robot_episode(run_dir), float(old.timestamps_s[-1]) + 1e-6)
     if len(ep) != len(old):
         raise ValueError(f"{path}: re-aligned to {len(ep)} steps, was {len(old)}")
@@ -274,6 +331,7 @@ def replay_robot_episode(out_dir: Path) -> dict:
     same stages. Also the final pelvis distance between episode and replay. Kept in ``OUT/replay.json``."""
     from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.tasks.referee import referee
+
     out = Path(out_dir)
     done = out / REPLAY_FILE
     if done.exists():
@@ -282,15 +340,24 @@ def replay_robot_episode(out_dir: Path) -> dict:
     actions = out / "replay_actions.npy"
     np.save(actions, ep.actions)
     t0 = time.monotonic()
-    report = record_run(Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {})
+    report = record_run(
+        Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {}
+    )
     result, check = referee(out / "replay", tol_m=REPRODUCE_TOL_M)
     stages = result.as_dict()["stages"]
     base_ep = np.asarray(ep.base_poses[-1][:2, 3]) if ep.base_poses is not None else None
     base_re = np.asarray(report["final_base"]["pos"][:2]) if report.get("final_base") else None
-    res = {"episode": out.name, "stages": stages, "episode_stages": ep.meta.get("stages"),
-           "reproduced": stages == ep.meta.get("stages"), "replay_success": result.success,
-           "final_base_distance_m": None if base_ep is None or base_re is None else float(np.linalg.norm(base_ep - base_re)),
-           "wall_s": time.monotonic() - t0}
+    res = {
+        "episode": out.name,
+        "stages": stages,
+        "episode_stages": ep.meta.get("stages"),
+        "reproduced": stages == ep.meta.get("stages"),
+        "replay_success": result.success,
+        "final_base_distance_m": None
+        if base_ep is None or base_re is None
+        else float(np.linalg.norm(base_ep - base_re)),
+        "wall_s": time.monotonic() - t0,
+    }
     tmp = done.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(res, indent=1))
     tmp.replace(done)

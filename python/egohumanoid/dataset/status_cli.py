@@ -24,7 +24,9 @@ def add_arguments(p) -> None:
     p.add_argument("out", type=Path, help="the build's --out folder")
     p.add_argument("--robot-episodes", type=int, default=50, help="robot episodes asked per task (default 50)")
     p.add_argument("--human-episodes", type=int, default=150, help="human episodes asked per task (default 150)")
-    p.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="cores for the estimate (default: this machine's)")
+    p.add_argument(
+        "--cores", type=int, default=os.cpu_count() or 1, help="cores for the estimate (default: this machine's)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -52,16 +54,27 @@ def status(out: Path, asked: dict[str, int], cores: int) -> dict:
             mean_cpu = sum(cpu) / len(cpu) if cpu else None
             left = max(0, asked[kind] - len(outs))
             tasks.setdefault(task, {})[kind] = {
-                "finished": len(outs), "kept": len(kept), "kept_out": len(outs) - len(kept),
-                "yield": len(kept) / len(outs) if outs else None, "unfinished": len(dirs) - len(outs),
+                "finished": len(outs),
+                "kept": len(kept),
+                "kept_out": len(outs) - len(kept),
+                "yield": len(kept) / len(outs) if outs else None,
+                "unfinished": len(dirs) - len(outs),
                 "frames": int(sum(o.frames for o in kept)),
-                "cpu_s_per_episode": mean_cpu, "asked": asked[kind], "left": left,
+                "cpu_s_per_episode": mean_cpu,
+                "asked": asked[kind],
+                "left": left,
                 "hours_left_on_cores": None if mean_cpu is None else left * mean_cpu / cores / 3600.0,
-                "reasons": dict(Counter((o.reason or "")[:120] for o in outs if not o.ok).most_common(5))}
+                "reasons": dict(Counter((o.reason or "")[:120] for o in outs if not o.ok).most_common(5)),
+            }
     total = sum(k["hours_left_on_cores"] or 0.0 for t in tasks.values() for k in t.values())
-    return {"out": str(out), "cores": cores, "tasks": tasks, "hours_left_on_cores": total,
-            "note": "hours left: left episodes x CPU s per finished episode / cores (tasks and kinds not started "
-                    "yet are not counted)"}
+    return {
+        "out": str(out),
+        "cores": cores,
+        "tasks": tasks,
+        "hours_left_on_cores": total,
+        "note": "hours left: left episodes x CPU s per finished episode / cores (tasks and kinds not started "
+        "yet are not counted)",
+    }
 
 
 def main(args) -> int:
@@ -73,17 +86,23 @@ def main(args) -> int:
     if args.json:
         print(json.dumps(res, indent=1))
         return 0
-    print(f"{'task':18s} {'kind':6s} {'done':>5s} {'kept':>5s} {'out':>4s} {'yield':>6s} {'open':>5s} {'frames':>7s} "
-          f"{'CPU s/ep':>8s} {'left':>5s} {'h left':>6s}")
+    print(
+        f"{'task':18s} {'kind':6s} {'done':>5s} {'kept':>5s} {'out':>4s} {'yield':>6s} {'open':>5s} {'frames':>7s} "
+        f"{'CPU s/ep':>8s} {'left':>5s} {'h left':>6s}"
+    )
     for task, kinds in res["tasks"].items():
         for kind, k in kinds.items():
             y = "-" if k["yield"] is None else f"{100 * k['yield']:.0f}%"
             c = "-" if k["cpu_s_per_episode"] is None else f"{k['cpu_s_per_episode']:.1f}"
             h = "-" if k["hours_left_on_cores"] is None else f"{k['hours_left_on_cores']:.2f}"
-            print(f"{task:18s} {kind:6s} {k['finished']:5d} {k['kept']:5d} {k['kept_out']:4d} {y:>6s} {k['unfinished']:5d} "
-                  f"{k['frames']:7d} {c:>8s} {k['left']:5d} {h:>6s}")
+            print(
+                f"{task:18s} {kind:6s} {k['finished']:5d} {k['kept']:5d} {k['kept_out']:4d} {y:>6s} {k['unfinished']:5d} "
+                f"{k['frames']:7d} {c:>8s} {k['left']:5d} {h:>6s}"
+            )
             for reason, n in k["reasons"].items():
                 print(f"    kept out x{n}: {reason}")
-    print(f"about {res['hours_left_on_cores']:.1f} h left on {res['cores']} cores for the started tasks and kinds "
-          f"(asked: {args.robot_episodes} robot + {args.human_episodes} human per task)")
+    print(
+        f"about {res['hours_left_on_cores']:.1f} h left on {res['cores']} cores for the started tasks and kinds "
+        f"(asked: {args.robot_episodes} robot + {args.human_episodes} human per task)"
+    )
     return 0

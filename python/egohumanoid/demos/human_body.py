@@ -20,9 +20,23 @@ from egohumanoid.formats.human_hdf5 import BODY, HAND
 from egohumanoid.formats.synthetic import hand_joints_in_ee
 
 #: Segment lengths and heights as fractions of the body height.
-RATIOS = {"eye_z": 0.936, "head_z": 0.91, "neck_z": 0.85, "shoulder_z": 0.818, "pelvis_z": 0.55, "hip_z": 0.530,
-          "shoulder_half": 0.1295, "hip_half": 0.05, "upper_arm": 0.186, "forearm": 0.146, "hand": 0.108,
-          "thigh": 0.245, "shank": 0.246, "ankle_z": 0.039, "foot": 0.10}
+RATIOS = {
+    "eye_z": 0.936,
+    "head_z": 0.91,
+    "neck_z": 0.85,
+    "shoulder_z": 0.818,
+    "pelvis_z": 0.55,
+    "hip_z": 0.530,
+    "shoulder_half": 0.1295,
+    "hip_half": 0.05,
+    "upper_arm": 0.186,
+    "forearm": 0.146,
+    "hand": 0.108,
+    "thigh": 0.245,
+    "shank": 0.246,
+    "ankle_z": 0.039,
+    "foot": 0.10,
+}
 #: The hand model of formats/synthetic.py is a 1.70 m person's; other heights scale it.
 HAND_MODEL_HEIGHT_M = 1.70
 #: The eyes sit this far ahead of the head joint (the headset's tracked point) [m, per m of height].
@@ -62,7 +76,9 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)
 
 
-def two_bone(root: np.ndarray, tip: np.ndarray, l1: float, l2: float, pole: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def two_bone(
+    root: np.ndarray, tip: np.ndarray, l1: float, l2: float, pole: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(N, 3) root and target -> the middle joint (elbow, knee) and the reached tip, bending toward
     ``pole`` (N, 3); a target out of reach is approached along the line (straight limb)."""
     d = tip - root
@@ -70,8 +86,8 @@ def two_bone(root: np.ndarray, tip: np.ndarray, l1: float, l2: float, pole: np.n
     reach = np.clip(dist, abs(l1 - l2) + 1e-4, l1 + l2 - 1e-4)
     u = _unit(d)
     tip_r = root + u * reach
-    a = (l1 ** 2 - l2 ** 2 + reach ** 2) / (2 * reach)            # along the root-tip line
-    h = np.sqrt(np.maximum(l1 ** 2 - a ** 2, 0.0))
+    a = (l1**2 - l2**2 + reach**2) / (2 * reach)  # along the root-tip line
+    h = np.sqrt(np.maximum(l1**2 - a**2, 0.0))
     side = pole - np.sum(pole * u, axis=-1, keepdims=True) * u
     side = _unit(np.where(np.linalg.norm(side, axis=-1, keepdims=True) > 1e-6, side, np.cross(u, [0.0, 1.0, 0.0])))
     return root + u * a + side * h, tip_r
@@ -81,12 +97,12 @@ def two_bone(root: np.ndarray, tip: np.ndarray, l1: float, l2: float, pole: np.n
 class Posture:
     """N postures in a z-up world."""
 
-    pelvis: np.ndarray        # (N, 3) pelvis joint [m]
-    heading: np.ndarray       # (N,) pelvis heading (yaw) incl. gait sway [rad]
-    lean: np.ndarray          # (N,) forward torso lean [rad]
-    ee_world: np.ndarray      # (N, 2, 4, 4) palm (EE) poses, left then right
-    curl: np.ndarray          # (N, 2) finger closure in [0, 1]
-    feet: np.ndarray          # (N, 2, 3) ankle positions, left then right [m]
+    pelvis: np.ndarray  # (N, 3) pelvis joint [m]
+    heading: np.ndarray  # (N,) pelvis heading (yaw) incl. gait sway [rad]
+    lean: np.ndarray  # (N,) forward torso lean [rad]
+    ee_world: np.ndarray  # (N, 2, 4, 4) palm (EE) poses, left then right
+    curl: np.ndarray  # (N, 2) finger closure in [0, 1]
+    feet: np.ndarray  # (N, 2, 3) ankle positions, left then right [m]
 
 
 def skeleton(shape: BodyShape, p: Posture) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +113,7 @@ def skeleton(shape: BodyShape, p: Posture) -> tuple[np.ndarray, np.ndarray]:
     left = np.stack([-s, c, np.zeros(n)], axis=1)
     up = np.array([0.0, 0.0, 1.0])
     cl, sl = np.cos(p.lean)[:, None], np.sin(p.lean)[:, None]
-    spine_dir = cl * up + sl * fwd                                   # the torso leans forward
+    spine_dir = cl * up + sl * fwd  # the torso leans forward
     body = np.zeros((n, 24, 3))
     pel = p.pelvis
     body[:, BODY["pelvis"]] = pel
@@ -117,7 +133,7 @@ def skeleton(shape: BodyShape, p: Posture) -> tuple[np.ndarray, np.ndarray]:
         hand = hand_joints_in_ee(p.curl[:, k], side) * shape.hand_scale
         hj = np.einsum("nij,nkj->nki", ee[:, :3, :3], hand) + ee[:, None, :3, 3]
         wrist = hj[:, HAND["wrist"]]
-        pole = -up + sgn * 0.5 * left - 0.3 * fwd                    # elbows down, a little out and back
+        pole = -up + sgn * 0.5 * left - 0.3 * fwd  # elbows down, a little out and back
         elbow, _ = two_bone(shoulder, wrist, shape.upper_arm, shape.forearm, pole)
         body[:, BODY[f"{side}_elbow"]] = elbow
         body[:, BODY[f"{side}_wrist"]] = wrist

@@ -31,12 +31,12 @@ T0_NS = 1_700_000_000_000_000_000
 
 @dataclass(frozen=True)
 class HumanEpisodeConfig:
-    height_range_m: tuple[float, float] = (1.60, 1.80)   # the demonstrator's body height [m]
-    fps: float = 30.0                 # head camera (ZED X Mini at 640x360) [Hz]
+    height_range_m: tuple[float, float] = (1.60, 1.80)  # the demonstrator's body height [m]
+    fps: float = 30.0  # head camera (ZED X Mini at 640x360) [Hz]
     width_px: int = 640
     height_px: int = 360
-    fovy_deg: float = 60.0            # config/view.yaml camera.fovy_deg
-    pitch_down_deg: float = 30.0      # config/view.yaml camera.pitch_down_deg
+    fovy_deg: float = 60.0  # config/view.yaml camera.fovy_deg
+    pitch_down_deg: float = 30.0  # config/view.yaml camera.pitch_down_deg
     gait: GaitConfig = field(default_factory=GaitConfig)
     noise: TrackerNoise = field(default_factory=TrackerNoise)
     video: bool = True
@@ -50,8 +50,10 @@ def check_style(task: str, style: str) -> str:
     for evaluation only and never appear in demonstrations."""
     fam = default_config().family(task)
     if style in fam.held_out:
-        raise ValueError(f"style '{style}' of {task} is held out (evaluation only): human demonstrations never use "
-                         f"it; use one of {', '.join(fam.styles('generalized'))} or the lab style {fam.lab}")
+        raise ValueError(
+            f"style '{style}' of {task} is held out (evaluation only): human demonstrations never use "
+            f"it; use one of {', '.join(fam.styles('generalized'))} or the lab style {fam.lab}"
+        )
     if style == fam.lab:
         return "lab"
     if style in fam.generalized:
@@ -64,9 +66,11 @@ def scene_info(scene: HumanScene) -> SceneInfo:
 
     d = mujoco.MjData(scene.model)
     mujoco.mj_kinematics(scene.model, d)
-    sites = {scene.model.site(i).name: (d.site_xpos[i].copy(), d.site_xmat[i].reshape(3, 3).copy())
-             for i in range(scene.model.nsite)}
-    for name, (b, _, _) in scene.free.items():       # the movable objects' start poses, as "body:NAME"
+    sites = {
+        scene.model.site(i).name: (d.site_xpos[i].copy(), d.site_xmat[i].reshape(3, 3).copy())
+        for i in range(scene.model.nsite)
+    }
+    for name, (b, _, _) in scene.free.items():  # the movable objects' start poses, as "body:NAME"
         sites[f"body:{name}"] = (d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy())
     sizes = {scene.model.site(i).name: scene.model.site_size[i].copy() for i in range(scene.model.nsite)}
     return SceneInfo(scene.meta, sites, sizes)
@@ -82,23 +86,23 @@ class HumanEpisode:
     scene_path: Path
     ok: bool
     reason: str | None
-    trial: dict                     # the detectors' TrialResult as a dict
-    info: dict                      # what was simulated (height, noise, events, timings)
-    scene: HumanScene               # kept open for rendering (close() when done)
+    trial: dict  # the detectors' TrialResult as a dict
+    info: dict  # what was simulated (height, noise, events, timings)
+    scene: HumanScene  # kept open for rendering (close() when done)
     motion: Motion
-    record: object                  # SimRecord
-    cam_T: np.ndarray               # (F, 4, 4) head-camera poses at the frames (world = task frame)
-    start: np.ndarray               # the human's start (x, y, yaw) in the task frame
-    depth_cache: np.ndarray | None = None   # (F, H, W) z-depth of every video frame (keep_depth)
+    record: object  # SimRecord
+    cam_T: np.ndarray  # (F, 4, 4) head-camera poses at the frames (world = task frame)
+    start: np.ndarray  # the human's start (x, y, yaw) in the task frame
+    depth_cache: np.ndarray | None = None  # (F, H, W) z-depth of every video frame (keep_depth)
 
     def close(self) -> None:
-        self.depth_cache = None             # its temporary file is deleted with the last reference
+        self.depth_cache = None  # its temporary file is deleted with the last reference
         self.scene.close()
 
     def pitch_down_rad(self, frame_ids) -> np.ndarray:
         """The head camera's pitch below the horizon at those frames [rad] (what the headset's IMU
         reports): the mount's 30 deg plus the head's tilt, which changes while manipulating."""
-        fwd = self.cam_T[np.asarray(frame_ids, int)][:, :3, 2]          # OpenCV z: the viewing direction
+        fwd = self.cam_T[np.asarray(frame_ids, int)][:, :3, 2]  # OpenCV z: the viewing direction
         return np.arcsin(np.clip(-fwd[:, 2], -1.0, 1.0))
 
     def target_transforms(self, frame_ids, view_cfg) -> np.ndarray:
@@ -110,8 +114,12 @@ class HumanEpisode:
         t = view_cfg.target
         if t.T_src_to_dst or not t.along_gravity:
             return np.repeat(view_cfg.target_transform()[None], len(frame_ids), axis=0)
-        return np.stack([vcam.lowered_camera_transform(t.drop_m, float(p), math.radians(t.extra_pitch_down_deg))
-                         for p in self.pitch_down_rad(frame_ids)])
+        return np.stack(
+            [
+                vcam.lowered_camera_transform(t.drop_m, float(p), math.radians(t.extra_pitch_down_deg))
+                for p in self.pitch_down_rad(frame_ids)
+            ]
+        )
 
     def depth_frames(self, frame_ids) -> np.ndarray:
         """z-depth (K, H, W) [m] of video frames ``frame_ids`` from the head camera, the human's
@@ -129,8 +137,14 @@ class HumanEpisode:
             dep[j] = self.scene.render_depth(self.record.frame_qpos[i], self.cam_T[i], self.info["fovy_deg"], hw)
         return dep
 
-    def render_frames(self, frame_ids, depth: bool = False, human: bool = True, T_world_cam: np.ndarray | None = None,
-                      hw: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    def render_frames(
+        self,
+        frame_ids,
+        depth: bool = False,
+        human: bool = True,
+        T_world_cam: np.ndarray | None = None,
+        hw: tuple[int, int] | None = None,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB (K, H, W, 3) and, with ``depth``, z-depth (K, H, W) [m] of video frames ``frame_ids``:
         the scene as it was at those frames, from the head camera (or ``T_world_cam`` (K, 4, 4)),
         with the human's forearms and hands (``human``) or without them."""
@@ -150,9 +164,15 @@ class HumanEpisode:
         return rgb, dep
 
 
-def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str | Path,
-                           cfg: HumanEpisodeConfig = HumanEpisodeConfig(), seed: int | None = None,
-                           plan=None) -> HumanEpisode:
+def generate_human_episode(
+    task: str,
+    style: str,
+    trial_seed: int,
+    out_dir: str | Path,
+    cfg: HumanEpisodeConfig = HumanEpisodeConfig(),
+    seed: int | None = None,
+    plan=None,
+) -> HumanEpisode:
     """Write the scene and the episode under ``out_dir``; ``seed`` (default: the trial seed) draws the
     human (height, pace, timings, noise); ``plan(info, shape, rng) -> Timeline`` replaces the task's
     plan (human_tasks.PLANS)."""
@@ -174,7 +194,7 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
     # tracker streams at ~100 Hz (jittered), from the noise-free joints
     t = sample_times(motion.duration_s, cfg.noise, rng)
     body, hands, post = scene.joints_at(motion, t)
-    t0 = T0_NS + int(rng.integers(0, 10 ** 12))
+    t0 = T0_NS + int(rng.integers(0, 10**12))
     h5 = out / f"{name}.hdf5"
     noise_info = write_episode_hdf5(h5, t, t0, body, hands, post.heading, post.ee_world, cfg.noise, rng)
     fb, fh, fpost = scene.joints_at(motion, rec.frame_t)
@@ -183,8 +203,12 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
     if cfg.video:
         hw = (cfg.height_px, cfg.width_px)
         if cfg.keep_depth:
-            depth = np.memmap(tempfile.TemporaryFile(dir=out, prefix=f".{name}.depth."), np.float32, "w+",
-                              shape=(len(rec.frame_t), *hw))
+            depth = np.memmap(
+                tempfile.TemporaryFile(dir=out, prefix=f".{name}.depth."),  # noqa: SIM115 - lives as long as the memmap over it
+                np.float32,
+                "w+",
+                shape=(len(rec.frame_t), *hw),
+            )
 
         def frames():
             for i in range(len(rec.frame_t)):
@@ -194,25 +218,59 @@ def generate_human_episode(task: str, style: str, trial_seed: int, out_dir: str 
                 else:
                     rgb, depth[i] = scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw, depth=True)
                     yield rgb
+
         video = out / f"{name}.mp4"
         write_video(video, frames(), cfg.fps, t0, rec.frame_t)
     ok = bool(res.success)
     reason = None if ok else (res.failure or {}).get("reason") or res.ended or "the stages did not finish"
-    info = {"task": task, "style": style, "family": family, "trial_seed": int(trial_seed), "height_m": shape.height_m,
-            "duration_s": motion.duration_s, "eye_height_m": float(cam_T[0, 2, 3]),
-            "fovy_deg": cfg.fovy_deg, "video_hw": [cfg.height_px, cfg.width_px], "fps": cfg.fps, "marks": motion.marks,
-            "events": [[e[0], e[1], list(e[2]), e[3]] for e in rec.events], "tracker": noise_info,
-            "gait": asdict(cfg.gait), "ok": ok, "reason": reason, "trial": res.as_dict()}
+    info = {
+        "task": task,
+        "style": style,
+        "family": family,
+        "trial_seed": int(trial_seed),
+        "height_m": shape.height_m,
+        "duration_s": motion.duration_s,
+        "eye_height_m": float(cam_T[0, 2, 3]),
+        "fovy_deg": cfg.fovy_deg,
+        "video_hw": [cfg.height_px, cfg.width_px],
+        "fps": cfg.fps,
+        "marks": motion.marks,
+        "events": [[e[0], e[1], list(e[2]), e[3]] for e in rec.events],
+        "tracker": noise_info,
+        "gait": asdict(cfg.gait),
+        "ok": ok,
+        "reason": reason,
+        "trial": res.as_dict(),
+    }
     (out / f"{name}.json").write_text(json.dumps(info, indent=1, default=float))
-    return HumanEpisode(name, h5, video, scene_path, ok, reason, res.as_dict(), info, scene, motion, rec, cam_T,
-                        np.asarray(scene.meta["robot_start"], float), depth)
+    return HumanEpisode(
+        name,
+        h5,
+        video,
+        scene_path,
+        ok,
+        reason,
+        res.as_dict(),
+        info,
+        scene,
+        motion,
+        rec,
+        cam_T,
+        np.asarray(scene.meta["robot_start"], float),
+        depth,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_episode", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m egohumanoid.demos.human_episode",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--task", required=True, choices=sorted(PLANS))
-    p.add_argument("--style", default=None, help="scene style (default: the task's lab style); held-out styles are refused")
+    p.add_argument(
+        "--style", default=None, help="scene style (default: the task's lab style); held-out styles are refused"
+    )
     p.add_argument("--trial-seed", type=int, default=0)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--no-video", action="store_true")
@@ -220,13 +278,23 @@ def main(argv: list[str] | None = None) -> int:
 
     style = args.style or default_config().family(args.task).lab
     try:
-        ep = generate_human_episode(args.task, style, args.trial_seed, args.out,
-                                    HumanEpisodeConfig(video=not args.no_video))
+        ep = generate_human_episode(
+            args.task, style, args.trial_seed, args.out, HumanEpisodeConfig(video=not args.no_video)
+        )
     except ValueError as e:
         p.error(str(e))
     ep.close()
-    print(json.dumps({"hdf5": str(ep.hdf5), "video": str(ep.video) if ep.video else None, "ok": ep.ok,
-                      "reason": ep.reason, "stages": ep.trial["stages"]}))
+    print(
+        json.dumps(
+            {
+                "hdf5": str(ep.hdf5),
+                "video": str(ep.video) if ep.video else None,
+                "ok": ep.ok,
+                "reason": ep.reason,
+                "stages": ep.trial["stages"],
+            }
+        )
+    )
     return 0 if ep.ok else 1
 
 

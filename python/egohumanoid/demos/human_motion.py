@@ -22,26 +22,50 @@ from egohumanoid.demos.human_body import BodyShape, Posture
 from egohumanoid.geometry.so3 import make_poses, rot_z
 
 #: The timeline's channels (one column each).
-CHANNELS = ("x", "y", "yaw", "squat", "lean", "lx", "ly", "lz", "lrx", "lry", "lrz", "rx", "ry", "rz", "rrx", "rry",
-            "rrz", "lcurl", "rcurl", "gaze")
+CHANNELS = (
+    "x",
+    "y",
+    "yaw",
+    "squat",
+    "lean",
+    "lx",
+    "ly",
+    "lz",
+    "lrx",
+    "lry",
+    "lrz",
+    "rx",
+    "ry",
+    "rz",
+    "rrx",
+    "rry",
+    "rrz",
+    "lcurl",
+    "rcurl",
+    "gaze",
+)
 COL = {c: i for i, c in enumerate(CHANNELS)}
-_GROUPS = {"left_pos": ("lx", "ly", "lz"), "left_rot": ("lrx", "lry", "lrz"), "right_pos": ("rx", "ry", "rz"),
-           "right_rot": ("rrx", "rry", "rrz")}
+_GROUPS = {
+    "left_pos": ("lx", "ly", "lz"),
+    "left_rot": ("lrx", "lry", "lrz"),
+    "right_pos": ("rx", "ry", "rz"),
+    "right_rot": ("rrx", "rry", "rrz"),
+}
 
 
 @dataclass(frozen=True)
 class GaitConfig:
-    step_hz: float = 1.9              # steps per second (two per stride); adults walk at 1.8-2.0 Hz
-    bob_m: float = 0.012              # pelvis/head vertical bob amplitude at the step frequency [m]
-    sway_lateral_m: float = 0.015     # pelvis lateral sway amplitude at the stride frequency [m]
-    sway_yaw_rad: float = 0.04        # heading sway amplitude at the stride frequency [rad]
-    step_m_per_m_s: float = 0.26      # step length per unit speed (slow walking: short steps) [s]
-    nominal_speed_m_s: float = 0.2    # speed at which the sway reaches its full amplitude [m/s]
+    step_hz: float = 1.9  # steps per second (two per stride); adults walk at 1.8-2.0 Hz
+    bob_m: float = 0.012  # pelvis/head vertical bob amplitude at the step frequency [m]
+    sway_lateral_m: float = 0.015  # pelvis lateral sway amplitude at the stride frequency [m]
+    sway_yaw_rad: float = 0.04  # heading sway amplitude at the stride frequency [rad]
+    step_m_per_m_s: float = 0.26  # step length per unit speed (slow walking: short steps) [s]
+    nominal_speed_m_s: float = 0.2  # speed at which the sway reaches its full amplitude [m/s]
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
     u = np.clip(u, 0.0, 1.0)
-    return u ** 3 * (10 - 15 * u + 6 * u ** 2)
+    return u**3 * (10 - 15 * u + 6 * u**2)
 
 
 class Timeline:
@@ -105,7 +129,7 @@ class Timeline:
     def _profile(self, deltas: dict, dist: float, speed: float, ramp: float) -> Timeline:
         if dist < 1e-6:
             return self
-        cruise = max(dist / speed - ramp, 0.0)        # area of a trapezoid with ramps of `ramp`
+        cruise = max(dist / speed - ramp, 0.0)  # area of a trapezoid with ramps of `ramp`
         total = cruise + 2 * ramp if cruise > 0 else 2 * math.sqrt(dist * ramp / speed)
         n = max(int(round(total / self.dt)), 2)
         t = np.arange(1, n + 1) * self.dt
@@ -126,7 +150,7 @@ class Timeline:
 class Motion:
     """The timeline with the gait on top; ``posture(t)`` at any times in [0, duration]."""
 
-    rows: np.ndarray                  # (M, channels) at dt
+    rows: np.ndarray  # (M, channels) at dt
     dt: float
     gait: GaitConfig
     shape: BodyShape
@@ -193,25 +217,39 @@ class Motion:
         for k, sgn in enumerate((1.0, -1.0)):
             swing = 0.5 * step * np.sin(ph + (0 if k == 0 else np.pi))
             lift = 0.04 * m * np.maximum(np.sin(ph + (0 if k == 0 else np.pi) + np.pi / 2), 0)
-            feet[:, k] = (base_pel * [1, 1, 0] + sgn * sh.hip_half * R[:, :, 1] + swing[:, None] * R[:, :, 0]
-                          + (sh.ankle_z + lift)[:, None] * np.array([0, 0, 1.0]))
-        return Posture(pelvis=pel, heading=heading, lean=c["lean"], ee_world=ee,
-                       curl=np.stack([c["lcurl"], c["rcurl"]], axis=1), feet=feet)
+            feet[:, k] = (
+                base_pel * [1, 1, 0]
+                + sgn * sh.hip_half * R[:, :, 1]
+                + swing[:, None] * R[:, :, 0]
+                + (sh.ankle_z + lift)[:, None] * np.array([0, 0, 1.0])
+            )
+        return Posture(
+            pelvis=pel,
+            heading=heading,
+            lean=c["lean"],
+            ee_world=ee,
+            curl=np.stack([c["lcurl"], c["rcurl"]], axis=1),
+            feet=feet,
+        )
 
-    def head_camera(self, t: np.ndarray, body: np.ndarray, heading: np.ndarray, lean: np.ndarray,
-                    pitch_down_rad: float) -> np.ndarray:
+    def head_camera(
+        self, t: np.ndarray, body: np.ndarray, heading: np.ndarray, lean: np.ndarray, pitch_down_rad: float
+    ) -> np.ndarray:
         """(N, 4, 4) head-camera poses (OpenCV axes) at the eyes, looking along the heading, pitched
         down by the camera's mount pitch, half the torso lean (the head follows the torso) and the
         gaze (the head tilts down to look at the hands while manipulating)."""
         from egohumanoid.align.view import camera as cam
-        from egohumanoid.formats.human_hdf5 import BODY
         from egohumanoid.demos.human_body import EYE_FORWARD
+        from egohumanoid.formats.human_hdf5 import BODY
 
         gaze = self.channels(t)["gaze"]
         out = np.zeros((len(t), 4, 4))
         for i in range(len(t)):
             R = cam.look_rotation(float(heading[i]), pitch_down_rad + 0.5 * float(lean[i]) + float(gaze[i]))
-            eye = body[i, BODY["head"]] + EYE_FORWARD * self.shape.height_m * np.array(
-                [math.cos(heading[i]), math.sin(heading[i]), 0.0]) + [0.0, 0.0, self.shape.eye_z - self.shape.head_z]
+            eye = (
+                body[i, BODY["head"]]
+                + EYE_FORWARD * self.shape.height_m * np.array([math.cos(heading[i]), math.sin(heading[i]), 0.0])
+                + [0.0, 0.0, self.shape.eye_z - self.shape.head_z]
+            )
             out[i] = cam.pose(R, eye)
         return out

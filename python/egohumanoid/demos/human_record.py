@@ -53,9 +53,17 @@ def tracking_losses(t: np.ndarray, noise: TrackerNoise, rng: np.random.Generator
     return active
 
 
-def write_episode_hdf5(path: str | Path, t_s: np.ndarray, t0_ns: int, body: np.ndarray, hands: np.ndarray,
-                       heading: np.ndarray, ee_world: np.ndarray, noise: TrackerNoise,
-                       rng: np.random.Generator) -> dict:
+def write_episode_hdf5(
+    path: str | Path,
+    t_s: np.ndarray,
+    t0_ns: int,
+    body: np.ndarray,
+    hands: np.ndarray,
+    heading: np.ndarray,
+    ee_world: np.ndarray,
+    noise: TrackerNoise,
+    rng: np.random.Generator,
+) -> dict:
     """Write the noisy tracker streams of noise-free joints ``body`` (N, 24, 3) and ``hands``
     (N, 2, 26, 3) (z-up world) as the official HDF5. Returns what was simulated (losses, noise)."""
     n = len(t_s)
@@ -63,7 +71,7 @@ def write_episode_hdf5(path: str | Path, t_s: np.ndarray, t0_ns: int, body: np.n
     body_n = body + rng.normal(0.0, 1.0, body.shape) * sigma
     hands_n = hands + rng.normal(0.0, noise.hand_noise_m, hands.shape)
     active = tracking_losses(t_s, noise, rng)
-    to_file = Y_UP_TO_Z_UP.T                           # z-up world -> PICO's y-up world
+    to_file = Y_UP_TO_Z_UP.T  # z-up world -> PICO's y-up world
     R_file = Rotation.from_matrix(to_file)
     # body trackers: the heading's rotation and a fixed per-joint axis offset (device-specific axes)
     offset = Rotation.from_rotvec(rng.normal(0.0, 1.0, (24, 3)))
@@ -82,16 +90,21 @@ def write_episode_hdf5(path: str | Path, t_s: np.ndarray, t0_ns: int, body: np.n
         ctrl_rows[k, :, :3] = body_n[:, BODY["left_hand" if k == 0 else "right_hand"]] @ to_file.T
         ctrl_rows[k, :, 3:] = q
     ts_ns = int(t0_ns) + np.round(t_s * 1e9).astype(np.int64)
-    write_human_hdf5(path, ts_ns, body_rows, hand_rows[0], hand_rows[1], ctrl_rows[0], ctrl_rows[1],
-                     active[:, 0], active[:, 1])
-    return {"samples": int(n), "hand_tracked_share": active.mean(axis=0).tolist(),
-            "body_noise_m": sigma[0, :, 0].tolist()}
+    write_human_hdf5(
+        path, ts_ns, body_rows, hand_rows[0], hand_rows[1], ctrl_rows[0], ctrl_rows[1], active[:, 0], active[:, 1]
+    )
+    return {
+        "samples": int(n),
+        "hand_tracked_share": active.mean(axis=0).tolist(),
+        "body_noise_m": sigma[0, :, 0].tolist(),
+    }
 
 
 def write_video(path: str | Path, frames, fps: float, t0_ns: int, frame_t: np.ndarray) -> int:
     """The head camera's mp4 and its frame timestamps (``PATH.timestamps.txt``, ns, the HDF5's clock)."""
     path = Path(path)
     count = write_mp4(path, frames, fps)
-    np.savetxt(path.with_name(path.name + ".timestamps.txt"), int(t0_ns) + np.round(frame_t * 1e9).astype(np.int64),
-               fmt="%d")
+    np.savetxt(
+        path.with_name(path.name + ".timestamps.txt"), int(t0_ns) + np.round(frame_t * 1e9).astype(np.int64), fmt="%d"
+    )
     return count

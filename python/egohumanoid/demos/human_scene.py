@@ -23,20 +23,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from egohumanoid.formats.human_hdf5 import BODY, FINGERS, HAND
-from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.demos.human_body import BodyShape, skeleton
 from egohumanoid.demos.human_motion import Motion
+from egohumanoid.formats.human_hdf5 import BODY, FINGERS, HAND
+from egohumanoid.formats.synthetic import hand_joints_in_ee
 from egohumanoid.geometry.so3 import make_poses, rot_z
 from egohumanoid.sim.config import GraspConfig, HandleConfig
 from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.state import SceneReader, TaskState
 
 SKIN_RGBA = (0.80, 0.62, 0.50, 1.0)
-FOREARM_RADIUS = 0.032 / 1.7      # per m of body height
+FOREARM_RADIUS = 0.032 / 1.7  # per m of body height
 PALM_RADIUS = 0.018 / 1.7
 FINGER_RADIUS = 0.009 / 1.7
-FOREARM_DRAWN = 0.6               # share of the forearm drawn from the wrist (the rest is out of view)
+FOREARM_DRAWN = 0.6  # share of the forearm drawn from the wrist (the rest is out of view)
 CAMERA = "human_view"
 HANDS = ("left", "right")
 
@@ -48,9 +48,16 @@ def grip_site(side: str) -> str:
 
 def hand_segments() -> list[tuple[int, int, str]]:
     """(joint a, joint b, kind) per capsule of one hand: palm outline and finger bones."""
-    segs = [(HAND[a], HAND[b], "palm") for a, b in (("wrist", "index_metacarpal"), ("wrist", "little_metacarpal"),
-                                                    ("index_proximal", "little_proximal"),
-                                                    ("wrist", "thumb_metacarpal"), ("wrist", "middle_proximal"))]
+    segs = [
+        (HAND[a], HAND[b], "palm")
+        for a, b in (
+            ("wrist", "index_metacarpal"),
+            ("wrist", "little_metacarpal"),
+            ("index_proximal", "little_proximal"),
+            ("wrist", "thumb_metacarpal"),
+            ("wrist", "middle_proximal"),
+        )
+    ]
     for idx in FINGERS.values():
         segs += [(a, b, "finger") for a, b in zip(idx[:-1], idx[1:])]
     return segs
@@ -68,24 +75,26 @@ def read_scene_meta(path: str | Path) -> dict:
     props = mujoco.MjSpec.from_file(str(path))
     text = next((t for t in props.texts if t.name == "ego_scene"), None)
     if text is None:
-        raise ValueError(f"{path}: not a task scene file (no ego_scene metadata); write one with egohumanoid tasks scene")
+        raise ValueError(
+            f"{path}: not a task scene file (no ego_scene metadata); write one with egohumanoid tasks scene"
+        )
     return json.loads(text.data)
 
 
 @dataclass
 class Grip:
     hands: tuple[int, ...]
-    rel: np.ndarray              # object pose in the grip frame (4x4)
+    rel: np.ndarray  # object pose in the grip frame (4x4)
 
 
 @dataclass
 class SimRecord:
     """What the simulation produced: the detectors' verdict and the states to render."""
 
-    result: object                                   # tasks.tracker.TrialResult
-    frame_t: np.ndarray                              # (F,) frame times [s]
-    frame_qpos: np.ndarray                           # (F, nq) scene state at each frame
-    events: list = field(default_factory=list)       # (t, event, hand(s), object)
+    result: object  # tasks.tracker.TrialResult
+    frame_t: np.ndarray  # (F,) frame times [s]
+    frame_qpos: np.ndarray  # (F, nq) scene state at each frame
+    events: list = field(default_factory=list)  # (t, event, hand(s), object)
     object_paths: dict = field(default_factory=dict)  # object -> (F, 3) positions at the frames
 
 
@@ -103,14 +112,19 @@ class HumanScene:
         G = mujoco.mjtGeom
         for side in ("left", "right"):
             b = spec.worldbody.add_body(name=f"human_{side}_forearm", mocap=True)
-            b.add_geom(type=G.mjGEOM_CAPSULE, size=[FOREARM_RADIUS * h, FOREARM_DRAWN * shape.forearm / 2, 0],
-                       rgba=list(SKIN_RGBA), contype=0, conaffinity=0)
+            b.add_geom(
+                type=G.mjGEOM_CAPSULE,
+                size=[FOREARM_RADIUS * h, FOREARM_DRAWN * shape.forearm / 2, 0],
+                rgba=list(SKIN_RGBA),
+                contype=0,
+                conaffinity=0,
+            )
             for j, (a, c, kind) in enumerate(self.segs):
                 r = (PALM_RADIUS if kind == "palm" else FINGER_RADIUS) * h
                 half = max(float(np.linalg.norm(rest[c] - rest[a])) / 2, 1e-3)
                 b = spec.worldbody.add_body(name=f"human_{side}_seg{j}", mocap=True)
                 b.add_geom(type=G.mjGEOM_CAPSULE, size=[r, half, 0], rgba=list(SKIN_RGBA), contype=0, conaffinity=0)
-        if "handle" in self.meta:         # invisible palm bodies that hold the bar by connect equalities
+        if "handle" in self.meta:  # invisible palm bodies that hold the bar by connect equalities
             from egohumanoid.sim.handle import add_handle_constraints
 
             for side in HANDS:
@@ -123,11 +137,16 @@ class HumanScene:
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, 720)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self.mocap = {side: [int(m.body(f"human_{side}_forearm").mocapid[0])]
-                      + [int(m.body(f"human_{side}_seg{j}").mocapid[0]) for j in range(len(self.segs))]
-                      for side in ("left", "right")}
-        self.grip_sites = tuple(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, grip_site(s)) for s in HANDS) \
-            if "handle" in self.meta else None
+        self.mocap = {
+            side: [int(m.body(f"human_{side}_forearm").mocapid[0])]
+            + [int(m.body(f"human_{side}_seg{j}").mocapid[0]) for j in range(len(self.segs))]
+            for side in ("left", "right")
+        }
+        self.grip_sites = (
+            tuple(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, grip_site(s)) for s in HANDS)
+            if "handle" in self.meta
+            else None
+        )
         self.grip_mocap = tuple(int(m.body(grip_site(s)).mocapid[0]) for s in HANDS) if self.grip_sites else None
         self.reader = SceneReader(m, self.meta, self.meta.get("name", self.path.stem))
         self.free = {}
@@ -151,11 +170,11 @@ class HumanScene:
         _, qa, da = self.free[name]
         q = np.empty(4)
         mujoco.mju_mat2Quat(q, np.ascontiguousarray(T[:3, :3]).reshape(-1))
-        self.data.qpos[qa:qa + 3] = T[:3, 3]
-        self.data.qpos[qa + 3:qa + 7] = q
-        self.data.qvel[da:da + 6] = 0.0
+        self.data.qpos[qa : qa + 3] = T[:3, 3]
+        self.data.qpos[qa + 3 : qa + 7] = q
+        self.data.qvel[da : da + 6] = 0.0
         if vel is not None:
-            self.data.qvel[da:da + 3] = vel
+            self.data.qvel[da : da + 3] = vel
 
     def _handle_coupling(self, tracker, close_curl: float, open_curl: float):
         """The palms-to-handle coupling of a scene with a handle bar (None without one): the robot's
@@ -164,12 +183,17 @@ class HumanScene:
             return None
         from egohumanoid.sim.handle import HandleCoupling
 
-        return HandleCoupling(self.model, self.meta["handle"], self.grip_sites,
-                              GraspConfig(close_threshold=close_curl, open_threshold=open_curl),
-                              HandleConfig(margin_m=tracker.ctx.task.handle_margin_m))
+        return HandleCoupling(
+            self.model,
+            self.meta["handle"],
+            self.grip_sites,
+            GraspConfig(close_threshold=close_curl, open_threshold=open_curl),
+            HandleConfig(margin_m=tracker.ctx.task.handle_margin_m),
+        )
 
-    def simulate(self, motion: Motion, task: str, fps: float, close_curl: float = 0.5,
-                 open_curl: float = 0.3) -> SimRecord:
+    def simulate(
+        self, motion: Motion, task: str, fps: float, close_curl: float = 0.5, open_curl: float = 0.3
+    ) -> SimRecord:
         from egohumanoid.tasks.tracker import TaskTracker
 
         m, d = self.model, self.data
@@ -195,7 +219,7 @@ class HumanScene:
         if handle is not None:
             d.mocap_pos[list(self.grip_mocap)] = ee[0, :, :3, 3]
         mujoco.mj_forward(m, d)
-        for obj, hands in held0.items():         # into the human's hands: the grip box centred on the grip
+        for obj, hands in held0.items():  # into the human's hands: the grip box centred on the grip
             G = self._grip_frame(tuple(sorted(hands)), ee[0], heading[0])
             R = rot_z(np.array(heading[0]))
             T_obj = make_poses(R, G[:3, 3] - R @ boxes[obj][0])
@@ -231,10 +255,13 @@ class HumanScene:
                 for obj, (c, half) in boxes.items():
                     if obj not in self.free:
                         continue
-                    T = self._object_pose(obj) if obj not in grips else (
-                        self._grip_frame(grips[obj].hands, ee[k], heading[k]) @ grips[obj].rel)
+                    T = (
+                        self._object_pose(obj)
+                        if obj not in grips
+                        else (self._grip_frame(grips[obj].hands, ee[k], heading[k]) @ grips[obj].rel)
+                    )
                     local = T[:3, :3].T @ (ee[k, h, :3, 3] - T[:3, 3]) - c
-                    if np.all(np.abs(local) <= half + margin):      # a second hand joins a one-hand grip
+                    if np.all(np.abs(local) <= half + margin):  # a second hand joins a one-hand grip
                         hands_now = tuple(sorted((grips[obj].hands if obj in grips else ()) + (h,)))
                         G = self._grip_frame(hands_now, ee[k], heading[k])
                         grips[obj] = Grip(hands_now, np.linalg.inv(G) @ T)
@@ -255,12 +282,14 @@ class HumanScene:
                 fi += 1
             mujoco.mj_step(m, d)
         if handle is not None:
-            events += [(t_ev, "grasp" if ev == "hold" else "release", (HANDS.index(hand),), body)
-                       for t_ev, hand, ev, body in handle.events]
+            events += [
+                (t_ev, "grasp" if ev == "hold" else "release", (HANDS.index(hand),), body)
+                for t_ev, hand, ev, body in handle.events
+            ]
             events.sort(key=lambda e: e[0])
         paths = {}
         for obj, (_, qa, _) in self.free.items():
-            paths[obj] = frame_qpos[:, qa:qa + 3].copy()
+            paths[obj] = frame_qpos[:, qa : qa + 3].copy()
         return SimRecord(tracker.result, frame_t, frame_qpos, events, paths)
 
     def _task_state(self, t: float, post, k: int, prev) -> TaskState:
@@ -274,9 +303,20 @@ class HumanScene:
             vel = (pel - prev[1]) / dt
             yaw_rate = ((yaw - prev[2] + np.pi) % (2 * np.pi) - np.pi) / dt
             palm_vel = (palms - prev[3]) / dt
-        return TaskState(t=t, base_pos=pel, base_yaw=yaw, base_vel=vel, base_yaw_rate=yaw_rate, palms=palms,
-                         palm_vel=palm_vel, closure=np.clip(post.curl[k], 0, 1), objects=objects, regions=regions,
-                         faces=faces, contacts=contacts)
+        return TaskState(
+            t=t,
+            base_pos=pel,
+            base_yaw=yaw,
+            base_vel=vel,
+            base_yaw_rate=yaw_rate,
+            palms=palms,
+            palm_vel=palm_vel,
+            closure=np.clip(post.curl[k], 0, 1),
+            objects=objects,
+            regions=regions,
+            faces=faces,
+            contacts=contacts,
+        )
 
     # ---- rendering --------------------------------------------------------------------------
     def pose_avatar(self, body: np.ndarray | None, hands: np.ndarray | None) -> None:
@@ -301,8 +341,9 @@ class HumanScene:
                 d.mocap_pos[ids[1 + j]] = (a[j] + b[j]) / 2
                 d.mocap_quat[ids[1 + j]] = q[j]
 
-    def render(self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float, hw: tuple[int, int],
-               depth: bool = False):
+    def render(
+        self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float, hw: tuple[int, int], depth: bool = False
+    ):
         """RGB (H, W, 3) uint8, and z-depth [m] (0 = nothing) with ``depth``, from a camera at
         ``T_world_cam`` (OpenCV axes) with the scene in state ``qpos`` (the avatar as posed)."""
         r = self._prepare(qpos, T_world_cam, fovy_deg, hw)
@@ -311,8 +352,9 @@ class HumanScene:
             return rgb
         return rgb, self._depth_of_last_render(r)
 
-    def render_depth(self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float,
-                     hw: tuple[int, int]) -> np.ndarray:
+    def render_depth(
+        self, qpos: np.ndarray, T_world_cam: np.ndarray, fovy_deg: float, hw: tuple[int, int]
+    ) -> np.ndarray:
         """The z-depth alone (what ``render(..., depth=True)`` returns beside the RGB): one pass
         instead of two where the colour comes from elsewhere (the episode's video)."""
         return self._depth(self._prepare(qpos, T_world_cam, fovy_deg, hw))
@@ -350,10 +392,10 @@ class HumanScene:
     def _depth_of_last_render(self, r: mujoco.Renderer) -> np.ndarray:
         """The z-depth [m] of the pass ``r.render()`` just drew (its depth buffer, read back and made
         metric as ``Renderer`` does in depth mode): bit for bit ``_depth``'s second pass, at the cost
-        of a read-back instead of a render (tests/python/test_demos_human.py compares the two)."""
+        of a read-back instead of a render (tests/python/demos/test_demos_human.py compares the two)."""
         m = self.model
         raw = np.empty((r.height, r.width), np.float32)
-        mujoco.mjr_readPixels(None, raw, r._rect, r._mjr_context)    # reversed z (mjDEPTH_ZEROFAR), bottom row first
+        mujoco.mjr_readPixels(None, raw, r._rect, r._mjr_context)  # reversed z (mjDEPTH_ZEROFAR), bottom row first
         near = np.float32(m.vis.map.znear * m.stat.extent)
         far = np.float32(m.vis.map.zfar * m.stat.extent)
         c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)

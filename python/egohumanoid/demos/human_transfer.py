@@ -38,14 +38,15 @@ from egohumanoid import spec
 from egohumanoid.formats.video import open_video
 from egohumanoid.tasks.config import TASKS, ConfigError, check_task, default_config
 
-#: Tolerances the action transfer is held to (tests/python/test_demos_human.py), with their reasons.
+
+#: Tolerances the action transfer is held to (tests/python/demos/test_demos_human.py), with their reasons.
 @dataclass(frozen=True)
 class TransferTolerances:
-    base_rms_m: float = 0.15          # base path rms error: bins execute 0.2 m/s vs the human's ~0.21 m/s, plus the
-                                      # base's lag at each start and stop (~0.05 m each)
-    base_final_m: float = 0.25        # where the replay ends vs where the human ended [m]
-    yaw_rms_rad: float = 0.12         # 0.3 rad/s bins vs the human's 0.27-0.32 rad/s turns
-    wrist_carry_rms_m: float = 0.03   # wrist displacement while carrying (stage 1): arms held still by both
+    base_rms_m: float = 0.15  # base path rms error: bins execute 0.2 m/s vs the human's ~0.21 m/s, plus the
+    # base's lag at each start and stop (~0.05 m each)
+    base_final_m: float = 0.25  # where the replay ends vs where the human ended [m]
+    yaw_rms_rad: float = 0.12  # 0.3 rad/s bins vs the human's 0.27-0.32 rad/s turns
+    wrist_carry_rms_m: float = 0.03  # wrist displacement while carrying (stage 1): arms held still by both
 
 
 def _yaw(T: np.ndarray) -> np.ndarray:
@@ -76,13 +77,19 @@ def compare_paths(human, robot, start, until_s: float | None = None) -> dict:
     hw = human.wrist_poses[:, :, :3, 3] - human.wrist_poses[:1, :, :3, 3]
     rw = robot.wrist_poses[:, :, :3, 3] - robot.wrist_poses[:1, :, :3, 3]
     rwi = np.stack([[np.interp(th, tr, rw[:, k, c]) for c in range(3)] for k in range(2)], axis=0).transpose(2, 0, 1)
-    werr = np.linalg.norm(hw - rwi, axis=2)                          # (T, 2)
+    werr = np.linalg.norm(hw - rwi, axis=2)  # (T, 2)
     m = th <= (until_s if until_s is not None else th[-1])
-    return {"steps": int(n), "base_rms_m": float(np.sqrt(np.mean(err ** 2))), "base_max_m": float(err.max()),
-            "base_final_m": float(err[-1]), "yaw_rms_rad": float(np.sqrt(np.mean(yerr ** 2))),
-            "human_path_m": float(np.sum(np.linalg.norm(np.diff(hb[:, :2, 3], axis=0), axis=1))),
-            "wrist_rms_m": float(np.sqrt(np.mean(werr ** 2))),
-            "wrist_carry_rms_m": float(np.sqrt(np.mean(werr[m] ** 2))), "carry_until_s": float(th[m][-1])}
+    return {
+        "steps": int(n),
+        "base_rms_m": float(np.sqrt(np.mean(err**2))),
+        "base_max_m": float(err.max()),
+        "base_final_m": float(err[-1]),
+        "yaw_rms_rad": float(np.sqrt(np.mean(yerr**2))),
+        "human_path_m": float(np.sum(np.linalg.norm(np.diff(hb[:, :2, 3], axis=0), axis=1))),
+        "wrist_rms_m": float(np.sqrt(np.mean(werr**2))),
+        "wrist_carry_rms_m": float(np.sqrt(np.mean(werr[m] ** 2))),
+        "carry_until_s": float(th[m][-1]),
+    }
 
 
 def _planar(T: np.ndarray) -> np.ndarray:
@@ -105,8 +112,9 @@ def path_sources(human, robot, truth_world: np.ndarray, start) -> dict:
     n = min(len(truth), len(human))
     truth = truth[:n]
     aligned = _planar(to_start_frame(human.base_poses[:n], start))
-    bins = integrate_bins(human.actions[:n, spec.LOCOMOTION], spec.LocomotionVelocity(), spec.STEP_PERIOD_S,
-                          tuple(truth[0]))[:n]
+    bins = integrate_bins(
+        human.actions[:n, spec.LOCOMOTION], spec.LocomotionVelocity(), spec.STEP_PERIOD_S, tuple(truth[0])
+    )[:n]
     th = human.timestamps_s[:n] - human.timestamps_s[0]
     tr = robot.timestamps_s - robot.timestamps_s[0]
     rb = _planar(robot.base_poses)
@@ -114,10 +122,14 @@ def path_sources(human, robot, truth_world: np.ndarray, start) -> dict:
 
     def errs(a, b, name):
         e = np.linalg.norm(a[:, :2] - b[:, :2], axis=1)
-        return {f"{name}_rms_m": float(np.sqrt(np.mean(e ** 2))), f"{name}_final_m": float(e[-1])}
+        return {f"{name}_rms_m": float(np.sqrt(np.mean(e**2))), f"{name}_final_m": float(e[-1])}
 
-    return {**errs(aligned, truth, "aligned"), **errs(bins, truth, "bins"), **errs(replay, bins, "replay_vs_bins"),
-            **errs(replay, truth, "replay")}
+    return {
+        **errs(aligned, truth, "aligned"),
+        **errs(bins, truth, "bins"),
+        **errs(replay, bins, "replay_vs_bins"),
+        **errs(replay, truth, "replay"),
+    }
 
 
 def replay_on_robot(actions: np.ndarray, scene_path: Path, run_dir: Path, timeout_s: float = 900.0) -> Path:
@@ -127,23 +139,39 @@ def replay_on_robot(actions: np.ndarray, scene_path: Path, run_dir: Path, timeou
     np.save(npy, np.asarray(actions, np.float32))
     rec = run_dir / "run"
     duration = len(actions) * 0.05 + 0.5
-    cmd = [sys.executable, "-m", "egohumanoid.cli", "run", "--lockstep", "--scene", f"file:{scene_path}",
-           "--policy", f"replay:{npy}", "--record", str(rec), "--duration", f"{duration:.2f}", "--no-plot", "--json"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "egohumanoid.cli",
+        "run",
+        "--lockstep",
+        "--scene",
+        f"file:{scene_path}",
+        "--policy",
+        f"replay:{npy}",
+        "--record",
+        str(rec),
+        "--duration",
+        f"{duration:.2f}",
+        "--no-plot",
+        "--json",
+    ]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=os.environ.copy())
     if p.returncode != 0:
         raise RuntimeError(f"the replay run failed ({p.returncode}): {p.stderr[-2000:]}")
     return rec
 
 
-def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float | None = None,
-                    truth_world: np.ndarray | None = None) -> dict:
+def action_transfer(
+    human, scene_path: Path, run_dir: Path, carry_until_s: float | None = None, truth_world: np.ndarray | None = None
+) -> dict:
     """Replay ``human`` (an aligned human episode) on the robot in ``scene_path``; compare; score.
     With ``truth_world`` (the human's true (x, y, yaw) at the aligned steps, task frame) the base
     path's errors by source come too (``path_sources``, under "sources")."""
     from egohumanoid.align import align_robot_episode
+    from egohumanoid.demos.human_scene import read_scene_meta
     from egohumanoid.tasks.referee import referee
     from egohumanoid.tasks.scene import STAGES
-    from egohumanoid.demos.human_scene import read_scene_meta
 
     meta = read_scene_meta(scene_path)
     rec = replay_on_robot(human.actions, scene_path, run_dir)
@@ -153,8 +181,15 @@ def action_transfer(human, scene_path: Path, run_dir: Path, carry_until_s: float
     if truth_world is not None:
         out["sources"] = path_sources(human, robot, truth_world, meta["robot_start"])
     first = STAGES[meta["task"]][0][0]
-    out.update({"replay_stages": res.as_dict()["stages"], "replay_stage1": bool(res.stages[0]), "stage1": first,
-                "replay_success": bool(res.success), "run": str(rec)})
+    out.update(
+        {
+            "replay_stages": res.as_dict()["stages"],
+            "replay_stage1": bool(res.stages[0]),
+            "stage1": first,
+            "replay_success": bool(res.success),
+            "run": str(rec),
+        }
+    )
     return out
 
 
@@ -186,9 +221,14 @@ def view_transfer(ep, aligned, n_frames: int = 8, view_cfg=None) -> dict:
         aligned_db.append(psnr(reprojected[j], target, m))
         raw_db.append(psnr(raw, target, m))
         valid.append(float(m.mean()))
-    return {"frames": int(len(ids)), "psnr_aligned_db": float(np.mean(aligned_db)),
-            "psnr_unaligned_db": float(np.mean(raw_db)), "valid_share": float(np.mean(valid)),
-            "per_frame_aligned_db": [float(x) for x in aligned_db], "per_frame_unaligned_db": [float(x) for x in raw_db]}
+    return {
+        "frames": int(len(ids)),
+        "psnr_aligned_db": float(np.mean(aligned_db)),
+        "psnr_unaligned_db": float(np.mean(raw_db)),
+        "valid_share": float(np.mean(valid)),
+        "per_frame_aligned_db": [float(x) for x in aligned_db],
+        "per_frame_unaligned_db": [float(x) for x in raw_db],
+    }
 
 
 def true_base(ep, aligned) -> np.ndarray:
@@ -203,13 +243,13 @@ def dataset_picks(dataset: Path, task: str, episodes: int) -> list[tuple[str, in
     their trial seeds: (style, trial seed, aligned .npz)."""
     root = Path(dataset) / task / "episodes" / "human"
     kept = []
-    for f in sorted(root.glob("*/outcome.json")):     # the build's marker of a finished episode (dataset/jobs.py)
+    for f in sorted(root.glob("*/outcome.json")):  # the build's marker of a finished episode (dataset/jobs.py)
         try:
             o = json.loads(f.read_text())
             if o.get("ok") and o.get("kind") == "human":
                 kept.append((str(o["style"]), int(o["trial_seed"]), Path(o["aligned_path"])))
         except (ValueError, KeyError, TypeError):
-            continue                                   # a torn or foreign file: not a kept episode
+            continue  # a torn or foreign file: not a kept episode
     kept.sort(key=lambda k: k[1])
     if not kept:
         raise ValueError(f"{root}: no kept human episodes (build them with egohumanoid dataset build)")
@@ -219,13 +259,23 @@ def dataset_picks(dataset: Path, task: str, episodes: int) -> list[tuple[str, in
 
 def within(action: dict, tol: TransferTolerances = TransferTolerances()) -> dict:
     """Which tolerances one replay meets (see TransferTolerances)."""
-    return {"base_rms": action["base_rms_m"] <= tol.base_rms_m, "base_final": action["base_final_m"] <= tol.base_final_m,
-            "yaw_rms": action["yaw_rms_rad"] <= tol.yaw_rms_rad,
-            "wrist_carry_rms": action["wrist_carry_rms_m"] <= tol.wrist_carry_rms_m}
+    return {
+        "base_rms": action["base_rms_m"] <= tol.base_rms_m,
+        "base_final": action["base_final_m"] <= tol.base_final_m,
+        "yaw_rms": action["yaw_rms_rad"] <= tol.yaw_rms_rad,
+        "wrist_carry_rms": action["wrist_carry_rms_m"] <= tol.wrist_carry_rms_m,
+    }
 
 
-def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, replay: bool = True,
-                    align_overrides: dict | None = None, dataset: Path | None = None) -> dict:
+def transfer_report(
+    task: str,
+    episodes: int,
+    out: Path,
+    view_frames: int = 8,
+    replay: bool = True,
+    align_overrides: dict | None = None,
+    dataset: Path | None = None,
+) -> dict:
     """Both checks on human episodes with trial seeds 0..episodes-1 (the task's non-held-out styles in
     turn, lab first), or with ``dataset`` on ``episodes`` of a built dataset's kept human episodes
     (regenerated from their task, style and seed; ``matches_dataset`` says whether the regenerated
@@ -255,8 +305,9 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
                 row["view"] = view_transfer(ep, aligned, view_frames)
                 if replay:
                     carry = ep.trial["stage_times_s"][next(iter(ep.trial["stages"]))]
-                    row["action"] = action_transfer(aligned, ep.scene_path, work / "replay", carry,
-                                                    true_base(ep, aligned))
+                    row["action"] = action_transfer(
+                        aligned, ep.scene_path, work / "replay", carry, true_base(ep, aligned)
+                    )
                     row["action"]["within"] = within(row["action"])
         finally:
             ep.close()
@@ -273,8 +324,9 @@ def transfer_report(task: str, episodes: int, out: Path, view_frames: int = 8, r
                 summary[f"sources_{k}"] = float(np.mean([r["action"]["sources"][k] for r in ok]))
             summary["replay_stage1_rate"] = float(np.mean([r["action"]["replay_stage1"] for r in ok]))
             summary["replay_success_rate"] = float(np.mean([r["action"]["replay_success"] for r in ok]))
-            summary["within_tolerance_rate"] = {k: float(np.mean([r["action"]["within"][k] for r in ok]))
-                                                for k in ok[0]["action"]["within"]}
+            summary["within_tolerance_rate"] = {
+                k: float(np.mean([r["action"]["within"][k] for r in ok])) for k in ok[0]["action"]["within"]
+            }
             summary["tolerances"] = asdict(TransferTolerances())
         if dataset is not None:
             summary["matches_dataset"] = int(sum(r.get("matches_dataset", False) for r in ok))
@@ -305,8 +357,17 @@ def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
             T_dst = ep.cam_T[ids[1:]] @ np.linalg.inv(T)
             tgt, _ = ep.render_frames(ids[1:], human=False, T_world_cam=T_dst)
             sz = (cfg.out_hw[1], cfg.out_hw[0])
-            rows.append(np.concatenate([cv2.resize(raw[0], (398, 224)), cv2.resize(raw[1], (398, 224)), al,
-                                        cv2.resize(tgt[0], sz, interpolation=cv2.INTER_AREA)], axis=1))
+            rows.append(
+                np.concatenate(
+                    [
+                        cv2.resize(raw[0], (398, 224)),
+                        cv2.resize(raw[1], (398, 224)),
+                        al,
+                        cv2.resize(tgt[0], sz, interpolation=cv2.INTER_AREA),
+                    ],
+                    axis=1,
+                )
+            )
         finally:
             ep.close()
     out_png.parent.mkdir(parents=True, exist_ok=True)
@@ -315,19 +376,36 @@ def picture(tasks, out_png: Path, work: Path, seed: int = 1) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.human_transfer", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m egohumanoid.demos.human_transfer",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("--task", required=True, help="a task, several comma-separated, or all")
     p.add_argument("--episodes", type=int, default=5)
-    p.add_argument("--dataset", type=Path, default=None, help="check --episodes of this `dataset build` output's "
-                   "kept human episodes (spread over their seeds) instead of generating seeds 0..N-1")
+    p.add_argument(
+        "--dataset",
+        type=Path,
+        default=None,
+        help="check --episodes of this `dataset build` output's "
+        "kept human episodes (spread over their seeds) instead of generating seeds 0..N-1",
+    )
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--view-frames", type=int, default=8)
     p.add_argument("--no-replay", action="store_true", help="view transfer only (no robot runs)")
-    p.add_argument("--discretisation", choices=("displacement", "threshold"), default=None,
-                   help="override config/align.yaml locomotion.discretisation (threshold: the paper's rule)")
-    p.add_argument("--picture", type=Path, default=None, help="only write a PNG of ego frames (raw while carrying, "
-                   "raw / view-aligned / target while manipulating), one row per task in --task (comma-separated)")
+    p.add_argument(
+        "--discretisation",
+        choices=("displacement", "threshold"),
+        default=None,
+        help="override config/align.yaml locomotion.discretisation (threshold: the paper's rule)",
+    )
+    p.add_argument(
+        "--picture",
+        type=Path,
+        default=None,
+        help="only write a PNG of ego frames (raw while carrying, "
+        "raw / view-aligned / target while manipulating), one row per task in --task (comma-separated)",
+    )
     args = p.parse_args(argv)
     if args.picture is not None:
         print(picture(args.task.split(","), args.picture, args.out))
@@ -342,8 +420,9 @@ def main(argv: list[str] | None = None) -> int:
     for task in tasks:
         out = args.out / task if len(tasks) > 1 else args.out
         try:
-            rep = transfer_report(task, args.episodes, out, args.view_frames, not args.no_replay, overrides,
-                                  dataset=args.dataset)
+            rep = transfer_report(
+                task, args.episodes, out, args.view_frames, not args.no_replay, overrides, dataset=args.dataset
+            )
         except ValueError as e:
             print(f"human_transfer: {task}: {e}", file=sys.stderr)
             return 2

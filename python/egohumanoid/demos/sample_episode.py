@@ -11,11 +11,14 @@ from pathlib import Path
 
 
 def main(argv: list[str] | None = None) -> int:
-    from egohumanoid.formats.synthetic import SyntheticConfig, generate
     from egohumanoid.demos.ego_video import EgoVideoConfig, write_ego_video
+    from egohumanoid.formats.synthetic import SyntheticConfig, generate
 
-    p = argparse.ArgumentParser(prog="python -m egohumanoid.demos.sample_episode", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m egohumanoid.demos.sample_episode",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("out", help="HDF5 file to write (the video goes beside it, same name, .mp4)")
     p.add_argument("--seed", type=int, default=0, help="motion and tracker-noise seed")
     p.add_argument("--room-seed", type=int, default=0, help="which generated room the video is filmed in")
@@ -35,8 +38,10 @@ def main(argv: list[str] | None = None) -> int:
         with tqdm(total=1, desc="rendering the ego video", disable=not sys.stderr.isatty()) as bar:
             info = write_ego_video(truth, out.with_suffix(".mp4"), cfg.t0_ns, vcfg)
             bar.update(1)
-        print(f"wrote {info['video']}: {info['frames']} frames at {info['fps']:.0f} fps "
-              f"({info['size'][0]}x{info['size'][1]}, room {info['room_seed']})")
+        print(
+            f"wrote {info['video']}: {info['frames']} frames at {info['fps']:.0f} fps "
+            f"({info['size'][0]}x{info['size'][1]}, room {info['room_seed']})"
+        )
     return 0
 
 

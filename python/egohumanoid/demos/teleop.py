@@ -38,8 +38,11 @@ TELEOP_ENV = "EGOHUMANOID_TELEOP"
 Range = tuple[float, float]
 _STEP = spec.STEP_PERIOD_S
 #: the continuous action dimensions (wrist deltas, delta height): what motions and stretches act on
-_CONT = np.r_[np.arange(spec.LEFT_WRIST.start, spec.LEFT_WRIST.stop),
-              np.arange(spec.RIGHT_WRIST.start, spec.RIGHT_WRIST.stop), spec.DELTA_HEIGHT]
+_CONT = np.r_[
+    np.arange(spec.LEFT_WRIST.start, spec.LEFT_WRIST.stop),
+    np.arange(spec.RIGHT_WRIST.start, spec.RIGHT_WRIST.stop),
+    spec.DELTA_HEIGHT,
+]
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,7 @@ class Tier:
 class TeleopConfig:
     tiers: dict
     rate_margin: float = 0.9
-    episode_time_limit_factor: float = 1.5    # a demonstration's time limit: the task's (eval) limit times this
+    episode_time_limit_factor: float = 1.5  # a demonstration's time limit: the task's (eval) limit times this
 
 
 @lru_cache(maxsize=4)
@@ -95,7 +98,7 @@ def _u(rng: np.random.Generator, r: Range) -> float:
 
 def _min_jerk(n: int) -> np.ndarray:
     s = np.linspace(0.0, 1.0, n + 1)
-    return np.diff(10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
+    return np.diff(10 * s**3 - 15 * s**4 + 6 * s**5)
 
 
 def _still(n: int, grip: np.ndarray) -> np.ndarray:
@@ -166,9 +169,11 @@ def _rate_limit(a: np.ndarray, margin: float, bounds: tuple[float, float, float]
     bt, br, bh = (margin * b for b in bounds)
     rows = []
     for r in a:
-        ratio = max([np.linalg.norm(r[sl.start:sl.start + 3]) / bt for sl in spec.WRISTS]
-                    + [np.linalg.norm(r[sl.start + 3:sl.stop]) / br for sl in spec.WRISTS]
-                    + [abs(r[spec.DELTA_HEIGHT]) / bh])
+        ratio = max(
+            [np.linalg.norm(r[sl.start : sl.start + 3]) / bt for sl in spec.WRISTS]
+            + [np.linalg.norm(r[sl.start + 3 : sl.stop]) / br for sl in spec.WRISTS]
+            + [abs(r[spec.DELTA_HEIGHT]) / bh]
+        )
         k = int(math.ceil(ratio)) if ratio > 1 else 1
         if k == 1:
             rows.append(r[None])
@@ -186,8 +191,13 @@ def chunk_bounds() -> tuple[float, float, float]:
     return c.max_wrist_translation_m, c.max_wrist_rotation_rad, c.max_delta_height_m
 
 
-def perturb_script(actions: np.ndarray, tier: Tier, rng: np.random.Generator, margin: float = 0.9,
-                   bounds: tuple[float, float, float] | None = None) -> np.ndarray:
+def perturb_script(
+    actions: np.ndarray,
+    tier: Tier,
+    rng: np.random.Generator,
+    margin: float = 0.9,
+    bounds: tuple[float, float, float] | None = None,
+) -> np.ndarray:
     """The oracle's open-loop (T, 18) script as an operator executes it: a reaction hold first and
     before every gripper change, arm/height motions slowed, some overshot and corrected (ending
     within ``wrist_stop_sigma_m`` of the goal), pauses between segments; within the chunk bounds."""
@@ -255,11 +265,17 @@ class TeleopWalk(Walk):
         # the stop-pose variance: an offset of whatever goal the step has, forward and sideways of the
         # goal's heading, within STOP_WITHIN_TOL of the tolerance
         tol = np.asarray(w.tol, float)
-        tw.offset_fs = np.clip(rng.normal(0.0, 1.0, 2) * tier.stop_sigma_frac * tol, -STOP_WITHIN_TOL * tol,
-                               STOP_WITHIN_TOL * tol)
-        tw.offset_yaw = float(np.clip(rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw), -STOP_WITHIN_TOL * w.tol_yaw,
-                                      STOP_WITHIN_TOL * w.tol_yaw))
-        tw.offset_xy = np.zeros(2)           # the last goal's offset in the world [m]
+        tw.offset_fs = np.clip(
+            rng.normal(0.0, 1.0, 2) * tier.stop_sigma_frac * tol, -STOP_WITHIN_TOL * tol, STOP_WITHIN_TOL * tol
+        )
+        tw.offset_yaw = float(
+            np.clip(
+                rng.normal(0.0, tier.stop_sigma_frac * w.tol_yaw),
+                -STOP_WITHIN_TOL * w.tol_yaw,
+                STOP_WITHIN_TOL * w.tol_yaw,
+            )
+        )
+        tw.offset_xy = np.zeros(2)  # the last goal's offset in the world [m]
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
         tw._t_prev, tw._still = None, 0
@@ -289,28 +305,28 @@ class TeleopWalk(Walk):
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         self._t_prev = t
         if self._hold_until is None and not self._armed and not any(self._last) and self.frames == 0:
-            self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True   # reacting to the cue
+            self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True  # reacting to the cue
         if self._hold_until is not None and t < self._hold_until:
             return self._row((0, 0, 0))
         self._hold_until = None
         if self._coast_until is not None and t < self._coast_until:
             self.settle = 0
             return self._row(self._last)
-        if self._coast_until is not None:     # the coast is over: whatever comes next starts after a reaction
+        if self._coast_until is not None:  # the coast is over: whatever comes next starts after a reaction
             self._coast_until, self._last = None, np.zeros(3, np.float32)
             self._still = RESTART_STILL_FRAMES
         r = super().row(obs)
         if r is None:
             return None
         bins = r[spec.LOCOMOTION].copy()
-        if any(bins) and self._still >= RESTART_STILL_FRAMES and not self._armed:   # about to start: react first
+        if any(bins) and self._still >= RESTART_STILL_FRAMES and not self._armed:  # about to start: react first
             self._hold_until, self._armed = t + _u(self.rng, self.tier.reaction_s), True
             return self._row((0, 0, 0))
-        if any(bins) and self.rng.random() < self.tier.walk_pause_rate_hz * dt:   # a mid-walk pause
+        if any(bins) and self.rng.random() < self.tier.walk_pause_rate_hz * dt:  # a mid-walk pause
             self._hold_until, self._armed = t + _u(self.rng, self.tier.pause_s), True
             self._last[:] = 0
             return self._row((0, 0, 0))
-        if not any(bins) and any(self._last) and not self._coasted:        # should stop: coasts on once
+        if not any(bins) and any(self._last) and not self._coasted:  # should stop: coasts on once
             self._coasted = True
             d = _u(self.rng, self.tier.walk_overshoot_s)
             if d > 0:
@@ -335,7 +351,9 @@ class TeleopPolicy:
     def reset(self) -> None:
         self._last, self.stale_frames = None, 0
         self.oracle.reset()
-        rngs = [np.random.default_rng(s) for s in np.random.SeedSequence([self.seed, 0x7E1E]).spawn(len(self.oracle.queue))]
+        rngs = [
+            np.random.default_rng(s) for s in np.random.SeedSequence([self.seed, 0x7E1E]).spawn(len(self.oracle.queue))
+        ]
         self.oracle.queue = [self._wrap(step, rng) for step, rng in zip(self.oracle.queue, rngs)]
 
     def _wrap(self, step, rng):
@@ -380,9 +398,12 @@ def from_env() -> TeleopPolicy:
     """The operator for the scene named by ``EGOHUMANOID_TASK_SCENE``, tier and seed from
     ``EGOHUMANOID_TELEOP=TIER:SEED``."""
     from egohumanoid.tasks.oracle import from_env as oracle_from_env
+
     value = os.environ.get(TELEOP_ENV)
     if not value:
-        raise ValueError(f"the teleoperator reads {TELEOP_ENV}=TIER:SEED (tiers: {', '.join(load_teleop_config().tiers)}) "
-                         f"and the scene file named by {SCENE_ENV}")
+        raise ValueError(
+            f"the teleoperator reads {TELEOP_ENV}=TIER:SEED (tiers: {', '.join(load_teleop_config().tiers)}) "
+            f"and the scene file named by {SCENE_ENV}"
+        )
     tier, seed = parse_teleop(value)
     return TeleopPolicy(oracle_from_env(), tier, seed)

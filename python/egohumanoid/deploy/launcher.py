@@ -11,6 +11,7 @@ LCM multicast works (see deploy/netns.py).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import shutil
@@ -42,8 +43,9 @@ def _signal_name(n: int) -> str:
 class ProcessDied(RuntimeError):
     def __init__(self, name: str, rc: int, tail: str):
         how = f"was killed by {_signal_name(-rc)}" if rc < 0 else f"exited with status {rc}"
-        super().__init__(f"{name} {how} before the run ended; the other processes were stopped. "
-                         f"Last lines of its log:\n{tail}")
+        super().__init__(
+            f"{name} {how} before the run ended; the other processes were stopped. Last lines of its log:\n{tail}"
+        )
         self.name, self.rc, self.tail = name, rc, tail
 
 
@@ -57,6 +59,7 @@ def die_with_parent() -> bool:
     Returns whether the signal is set (False without prctl)."""
     try:
         import ctypes
+
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
     except (OSError, AttributeError):
         return False
@@ -102,18 +105,18 @@ class RunSpec:
     record: bool = True
     controller_config: Path = CONFIG_DIR / "controller.yaml"
     sim_overrides: list[str] = field(default_factory=list)
-    chunk_every_n_frames: int | None = None      # None: config/policy.yaml
+    chunk_every_n_frames: int | None = None  # None: config/policy.yaml
     depth: bool = False
-    logger: str = "recorder"                     # "recorder" (transport/recorder.py) or "lcm-logger"
-    viewer: bool = False                         # MuJoCo viewer on the sim (needs a display)
-    prompt: str | None = None                    # task instruction for the policy (None: the policy's default)
-    robot: str = "sim"                           # egohumanoid.robot.registry: "sim" (the fake on LCM) or "dds"
-                                                 # (ego_dds_bridge + the fake's DDS face)
+    logger: str = "recorder"  # "recorder" (transport/recorder.py) or "lcm-logger"
+    viewer: bool = False  # MuJoCo viewer on the sim (needs a display)
+    prompt: str | None = None  # task instruction for the policy (None: the policy's default)
+    robot: str = "sim"  # egohumanoid.robot.registry: "sim" (the fake on LCM) or "dds"
+    # (ego_dds_bridge + the fake's DDS face)
     bridge_config: Path = CONFIG_DIR / "dds_bridge.yaml"
-    dds_faults: list[str] = field(default_factory=list)   # robot = dds: faults the fake injects (KIND@T_S)
-    monitor: str | None = None                   # sim --monitor MODULE:ATTR (e.g. the task tracker; may end the run)
+    dds_faults: list[str] = field(default_factory=list)  # robot = dds: faults the fake injects (KIND@T_S)
+    monitor: str | None = None  # sim --monitor MODULE:ATTR (e.g. the task tracker; may end the run)
     monitor_args: list[str] = field(default_factory=list)  # its --monitor-arg KEY=VALUE
-    env: dict = field(default_factory=dict)      # extra environment for every process (e.g. EGOHUMANOID_TASK_SCENE)
+    env: dict = field(default_factory=dict)  # extra environment for every process (e.g. EGOHUMANOID_TASK_SCENE)
 
 
 class Launcher:
@@ -136,17 +139,24 @@ class Launcher:
         self._files = []
         self._controller: ControllerProcess | None = None
         self.client_generation = 0
-        self.killed: set[str] = set()      # stopped on purpose (kill()): not reported as died
+        self.killed: set[str] = set()  # stopped on purpose (kill()): not reported as died
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **spec.env)
 
     # ---- process management ------------------------------------------------------------------
     def _spawn(self, name: str, argv: list[str], log_name: str | None = None) -> subprocess.Popen:
         path = self.spec.run_dir / f"{log_name or name}.log"
-        f = open(path, "w")
+        f = open(path, "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
         self._files.append(f)
         log.info("starting %s: %s", name, " ".join(argv))
-        p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
-                             start_new_session=True, preexec_fn=die_with_parent)
+        p = subprocess.Popen(
+            argv,
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            env=self.env,
+            cwd=REPO_ROOT,
+            start_new_session=True,
+            preexec_fn=die_with_parent,
+        )
         self.procs[name], self.logs[name] = p, path
         return p
 
@@ -160,10 +170,16 @@ class Launcher:
         if self.spec.logger == "lcm-logger":
             argv = [lcm_logger_binary(), "-f", "-q", f"--lcm-url={self.spec.lcm_url}", str(self.lcm_log)]
         else:
-            argv = [sys.executable, "-m", "egohumanoid.transport.recorder", "--lcm-url", self.spec.lcm_url,
-                    str(self.lcm_log)]
+            argv = [
+                sys.executable,
+                "-m",
+                "egohumanoid.transport.recorder",
+                "--lcm-url",
+                self.spec.lcm_url,
+                str(self.lcm_log),
+            ]
         p = self._spawn("lcm-logger", argv)
-        try:     # a recorder that is descheduled falls behind; keep it scheduled where permitted
+        try:  # a recorder that is descheduled falls behind; keep it scheduled where permitted
             os.setpriority(os.PRIO_PGRP, p.pid, -10)
         except (PermissionError, ProcessLookupError) as e:
             log.info("cannot raise the recorder's priority (%s)", e)
@@ -177,8 +193,13 @@ class Launcher:
 
     def start_controller(self) -> None:
         """The controller through transport.ControllerProcess (the one way to start it), watched like the others."""
-        ctl = ControllerProcess(self.spec.lcm_url, self.spec.suffix, clock="sim" if self.spec.lockstep else "wall",
-                                config=self.spec.controller_config, log_path=self.spec.run_dir / "controller.log")
+        ctl = ControllerProcess(
+            self.spec.lcm_url,
+            self.spec.suffix,
+            clock="sim" if self.spec.lockstep else "wall",
+            config=self.spec.controller_config,
+            log_path=self.spec.run_dir / "controller.log",
+        )
         p = ctl.start(env=self.env, start_new_session=True, preexec_fn=die_with_parent)
         self.procs["controller"], self.logs["controller"] = p, ctl.log_path
         self._controller = ctl
@@ -202,8 +223,16 @@ class Launcher:
             self._spawn_ready(proc)
 
     def client_argv(self, policy: str | None = None) -> list[str]:
-        argv = [sys.executable, "-m", "egohumanoid.deploy.policy_client", "--policy", policy or self.spec.policy,
-                *self._common(), "--summary", str(self.spec.run_dir / f"client_summary{self._gen_suffix()}.json")]
+        argv = [
+            sys.executable,
+            "-m",
+            "egohumanoid.deploy.policy_client",
+            "--policy",
+            policy or self.spec.policy,
+            *self._common(),
+            "--summary",
+            str(self.spec.run_dir / f"client_summary{self._gen_suffix()}.json"),
+        ]
         if self.spec.lockstep:
             argv.append("--lockstep")
         if self.spec.chunk_every_n_frames is not None:
@@ -216,8 +245,16 @@ class Launcher:
         return "" if self.client_generation == 0 else f"_{self.client_generation}"
 
     def start_client(self, policy: str | None = None, wait_ready_s: float = 60.0) -> None:
-        self._spawn_ready(Process("client", tuple(self.client_argv(policy)), ready_line="policy client ready",
-                                  what="policy client", ready_s=wait_ready_s), log_name=f"client{self._gen_suffix()}")
+        self._spawn_ready(
+            Process(
+                "client",
+                tuple(self.client_argv(policy)),
+                ready_line="policy client ready",
+                what="policy client",
+                ready_s=wait_ready_s,
+            ),
+            log_name=f"client{self._gen_suffix()}",
+        )
 
     def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
         """Kill one process now (tests use it to drop the policy client mid-run)."""
@@ -236,9 +273,20 @@ class Launcher:
 
     def start_sim(self) -> None:
         s = self.spec
-        argv = [sys.executable, "-m", self.robot.body_module, "--scene", s.scene, *self._common(),
-                "--duration", str(s.duration_s), "--summary", str(self.sim_summary),
-                "--trajectory", str(s.run_dir / "trajectory.npy")]
+        argv = [
+            sys.executable,
+            "-m",
+            self.robot.body_module,
+            "--scene",
+            s.scene,
+            *self._common(),
+            "--duration",
+            str(s.duration_s),
+            "--summary",
+            str(self.sim_summary),
+            "--trajectory",
+            str(s.run_dir / "trajectory.npy"),
+        ]
         if s.lockstep:
             argv.append("--lockstep")
             every = s.chunk_every_n_frames or load_client_config().chunk_every_n_frames
@@ -294,17 +342,18 @@ class Launcher:
         """Stop everything still running: the simulator, the client, the controller, the robot's links,
         the logger last (so it records the end). Returns exit codes."""
         first = [n for n in ("sim", "client", "controller") if n in self.procs]
-        order = first + [n for n in self.procs if n not in first and n != "lcm-logger"] + (
-            ["lcm-logger"] if "lcm-logger" in self.procs else [])
+        order = (
+            first
+            + [n for n in self.procs if n not in first and n != "lcm-logger"]
+            + (["lcm-logger"] if "lcm-logger" in self.procs else [])
+        )
         for name in order:
             p = self.procs[name]
             if p.poll() is None:
                 if name == "lcm-logger":
-                    time.sleep(0.3)    # let it write the last messages
-                try:
+                    time.sleep(0.3)  # let it write the last messages
+                with contextlib.suppress(ProcessLookupError):
                     os.killpg(p.pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
         deadline = time.monotonic() + self.GRACE_S
         for name in order:
             p = self.procs[name]
@@ -312,10 +361,8 @@ class Launcher:
                 p.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 log.warning("%s did not stop on SIGTERM: killing it", name)
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.killpg(p.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
                 p.wait(timeout=5)
         for f in self._files:
             f.close()
@@ -324,7 +371,7 @@ class Launcher:
             self._controller.close_log()
         return {n: p.returncode for n, p in self.procs.items()}
 
-    def __enter__(self) -> "Launcher":
+    def __enter__(self) -> Launcher:
         return self
 
     def __exit__(self, *exc) -> None:

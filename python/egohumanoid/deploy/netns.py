@@ -32,16 +32,20 @@ def _setup_lo() -> None:
 def reexec_in_netns(argv: list[str]) -> None:
     """Replace this process by ``argv`` inside a fresh network namespace (does not return)."""
     if shutil.which("unshare") is None or shutil.which("ip") is None:
-        raise RuntimeError("'unshare' and 'ip' (util-linux, iproute2) are needed for the private network "
-                           "namespace; install them or pass --no-netns")
+        raise RuntimeError(
+            "'unshare' and 'ip' (util-linux, iproute2) are needed for the private network "
+            "namespace; install them or pass --no-netns"
+        )
     unshare = ["unshare", "-n"] if os.geteuid() == 0 else ["unshare", "-rn"]
     setup = "ip link set lo up && ip route add 224.0.0.0/4 dev lo"
     probe = subprocess.run(unshare + ["bash", "-c", setup], capture_output=True, text=True)
-    if probe.returncode != 0:     # say so here: after exec the user would only see unshare's own message
-        raise RuntimeError(f"cannot create a private network namespace ({' '.join(unshare)}: "
-                           f"{(probe.stderr or probe.stdout).strip() or 'exit status ' + str(probe.returncode)}); "
-                           "allow user namespaces (sysctl kernel.unprivileged_userns_clone=1), run as root, or pass "
-                           "--no-netns (LCM traffic then uses the host's network: make sure no robot listens on it)")
+    if probe.returncode != 0:  # say so here: after exec the user would only see unshare's own message
+        raise RuntimeError(
+            f"cannot create a private network namespace ({' '.join(unshare)}: "
+            f"{(probe.stderr or probe.stdout).strip() or 'exit status ' + str(probe.returncode)}); "
+            "allow user namespaces (sysctl kernel.unprivileged_userns_clone=1), run as root, or pass "
+            "--no-netns (LCM traffic then uses the host's network: make sure no robot listens on it)"
+        )
     os.environ[ENV] = "1"
     cmd = unshare + ["bash", "-c", setup + ' && exec "$@"', "netns"] + argv
     sys.stdout.flush()
@@ -63,10 +67,12 @@ def cli_enter(no_netns: bool = False) -> int | None:
     return None
 
 
-def enter_netns() -> None:
+def enter_netns(fresh: bool = False) -> None:
     """Move this (single-threaded) process into a new network namespace with LCM on loopback.
-    Raises OSError when the kernel refuses (no privileges, user namespaces disabled)."""
-    if in_netns():
+    ``fresh``: a namespace of its own even when already inside one (each pytest-xdist worker gets
+    its own, so parallel tests never hear each other's LCM traffic). Raises OSError when the kernel
+    refuses (no privileges, user namespaces disabled)."""
+    if in_netns() and not fresh:
         return
     libc = ctypes.CDLL(None, use_errno=True)
     uid, gid = os.geteuid(), os.getegid()

@@ -52,10 +52,12 @@ log = logging.getLogger("egohumanoid.policy_client")
 
 @dataclass(frozen=True)
 class ClientConfig:
-    chunk_every_n_frames: int = 1       # infer on every Nth camera frame
-    expected_width: int = 224           # reject images of another size (0: any) [px]
+    chunk_every_n_frames: int = 1  # infer on every Nth camera frame
+    expected_width: int = 224  # reject images of another size (0: any) [px]
     expected_height: int = 224
-    state_max_age_ms: float = 100.0     # newest state must be at most this older than the frame [ms]
+    state_max_age_ms: float = 100.0  # newest state must be at most this older than the frame [ms]
+
+
 #: Robot states LCM may queue for the client between two handle() calls (LCM's default is 30: at
 #: 500 Hz a client off the CPU for 60 ms would lose the newest ones).
 STATE_QUEUE = 1000
@@ -67,10 +69,11 @@ def load_client_config(path: str | Path | None = None) -> ClientConfig:
 
 class PalmPoses:
     """``poses(q) -> (2, 4, 4)``: left/right end-effector (palm) frames in the pelvis frame, by the C++
-    model's KDL FK (the controller's own kinematics; equal to MuJoCo's sites, tests/python/test_kinematics.py)."""
+    model's KDL FK (the controller's own kinematics; equal to MuJoCo's sites, tests/python/model/test_kinematics.py)."""
 
     def __init__(self):
         from egohumanoid.native.kinematics import RobotModel
+
         self.model = RobotModel()
 
     def poses(self, q: np.ndarray) -> np.ndarray:
@@ -84,12 +87,21 @@ class PalmPoses:
 class PolicyClient:
     """One policy on one LCM link. Single-threaded: ``run()`` handles messages and infers."""
 
-    def __init__(self, policy: Policy, cfg: ClientConfig, url: str, suffix: str = "", lockstep: bool = False,
-                 with_kinematics: bool = True, prompt: str | None = None):
+    def __init__(
+        self,
+        policy: Policy,
+        cfg: ClientConfig,
+        url: str,
+        suffix: str = "",
+        lockstep: bool = False,
+        with_kinematics: bool = True,
+        prompt: str | None = None,
+    ):
         from egolcm import action_chunk_t, camera_image_t, robot_state_t
+
         self.T_chunk, self.T_img, self.T_state = action_chunk_t, camera_image_t, robot_state_t
         self.policy, self.cfg, self.lockstep = policy, cfg, lockstep
-        self.prompt = prompt or None         # the task instruction put on every Observation
+        self.prompt = prompt or None  # the task instruction put on every Observation
         self.ch = Channels(suffix)
         self.lc = connect(url)
         self.lc.subscribe(self.ch.camera_rgb, self._on_image)
@@ -97,15 +109,15 @@ class PolicyClient:
         self.lc.subscribe(self.ch.robot_state, self._on_state).set_queue_capacity(STATE_QUEUE)
         self.kin = PalmPoses() if with_kinematics else None
         self.rej = msgs.Rejections(log)
-        self.frame = None            # newest unanswered (msg, image)
+        self.frame = None  # newest unanswered (msg, image)
         self.depth: dict[int, np.ndarray] = {}
         self.state = None
         self.last_answered = -1
         self.frames = 0
         self.chunks = 0
         self.inference_ms = RunningStats()
-        self.unavailable = 0          # frames the policy could not answer (PolicyUnavailable)
-        self.awaiting_state = 0       # lock-step: frames put off until their own state arrived
+        self.unavailable = 0  # frames the policy could not answer (PolicyUnavailable)
+        self.awaiting_state = 0  # lock-step: frames put off until their own state arrived
         self.image_latency_ms = RunningStats()
         self.stop_requested = False
 
@@ -125,7 +137,7 @@ class PolicyClient:
         if not self.lockstep:
             self.image_latency_ms.add((wall_us() - m.timestamp_us) / 1e3)
         if m.seq <= self.last_answered:
-            return     # a repeat of a frame already answered
+            return  # a repeat of a frame already answered
         self.frames += 1
         self.frame = (m, img)
 
@@ -156,14 +168,22 @@ class PolicyClient:
             if s is None or s.timestamp_us != m.timestamp_us:
                 return None
         elif s is not None and abs(m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
-            s = None       # too old for this frame, or stamped far after it (another clock, a stray message)
+            s = None  # too old for this frame, or stamped far after it (another clock, a stray message)
         q = np.asarray(s.q) if s is not None else None
         hq = np.asarray(s.hand_q) if s is not None else None
         ee = self.kin.poses(q) if (self.kin is not None and q is not None) else None
-        return Observation(timestamp_us=int(m.timestamp_us), seq=int(m.seq), image=img, depth=self.depth.get(m.seq),
-                           q=q, hand_q=hq, base_pos=None if s is None else np.asarray(s.base_pos),
-                           base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee,
-                           instruction=self.prompt)
+        return Observation(
+            timestamp_us=int(m.timestamp_us),
+            seq=int(m.seq),
+            image=img,
+            depth=self.depth.get(m.seq),
+            q=q,
+            hand_q=hq,
+            base_pos=None if s is None else np.asarray(s.base_pos),
+            base_quat=None if s is None else np.asarray(s.base_quat),
+            ee_poses_base=ee,
+            instruction=self.prompt,
+        )
 
     def answer(self) -> bool:
         """Infer on the pending frame if it is due; True if a chunk was published."""
@@ -174,13 +194,13 @@ class PolicyClient:
         if not self._due(m.seq):
             return False
         obs = self._observation(m, img)
-        if obs is None:       # lock-step: answered when the sim re-sends the state and the frame
+        if obs is None:  # lock-step: answered when the sim re-sends the state and the frame
             self.awaiting_state += 1
             return False
         t0 = time.perf_counter()
         try:
             chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
-        except PolicyUnavailable as e:       # no chunk for this frame: the controller holds; asked again next frame
+        except PolicyUnavailable as e:  # no chunk for this frame: the controller holds; asked again next frame
             self.unavailable += 1
             self.rej.last_error = f"policy: {e}"
             if self.unavailable <= 5 or self.unavailable % 100 == 0:
@@ -188,10 +208,11 @@ class PolicyClient:
             return False
         ms = (time.perf_counter() - t0) * 1e3
         if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
-            raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
-                               f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
-        out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us, policy=self.policy.name,
-                                 inference_ms=ms)
+            raise RuntimeError(
+                f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
+                f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)"
+            )
+        out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us, policy=self.policy.name, inference_ms=ms)
         # lock-step: stamped with the observation's sim time; wall clock: at the send, after encoding
         data = out.encode() if self.lockstep else msgs.encode_chunk_at_send(out, wall_us)
         self.lc.publish(self.ch.action_chunk, data)
@@ -210,7 +231,7 @@ class PolicyClient:
             if not r:
                 continue
             self.lc.handle()
-            while select.select([fd], [], [], 0)[0]:   # drain: answer only the newest frame
+            while select.select([fd], [], [], 0)[0]:  # drain: answer only the newest frame
                 self.lc.handle()
                 if self.lockstep and self.frame is not None:
                     self.answer()
@@ -219,15 +240,28 @@ class PolicyClient:
 
     def summary(self) -> dict:
         remote = getattr(self.policy, "stats", None)
-        return {"policy": self.policy.name, "prompt": self.prompt, "frames": self.frames, "chunks": self.chunks,
-                "policy_unavailable": self.unavailable, "frames_awaiting_state": self.awaiting_state, **({"remote": remote()} if callable(remote) else {}),
-                "inference_ms": self.inference_ms.summary(), "image_latency_ms": self.image_latency_ms.summary(),
-                "rejected": self.rej.as_dict(), "rejected_total": self.rej.total(), "last_error": self.rej.last_error}
+        return {
+            "policy": self.policy.name,
+            "prompt": self.prompt,
+            "frames": self.frames,
+            "chunks": self.chunks,
+            "policy_unavailable": self.unavailable,
+            "frames_awaiting_state": self.awaiting_state,
+            **({"remote": remote()} if callable(remote) else {}),
+            "inference_ms": self.inference_ms.summary(),
+            "image_latency_ms": self.image_latency_ms.summary(),
+            "rejected": self.rej.as_dict(),
+            "rejected_total": self.rej.total(),
+            "last_error": self.rej.last_error,
+        }
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True,
-                   help="replay:PATH, scripted:NAME, vla:CHECKPOINT, python:MODULE:ATTR or openpi:ws://HOST:PORT")
+    p.add_argument(
+        "--policy",
+        required=True,
+        help="replay:PATH, scripted:NAME, vla:CHECKPOINT, python:MODULE:ATTR or openpi:ws://HOST:PORT",
+    )
     p.add_argument("--prompt", default=None, help="the task instruction on every observation (default: the policy's)")
     p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
     p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
@@ -242,13 +276,17 @@ def main(argv: list[str] | None = None) -> int:
     add_arguments(p)
     p.add_argument("-v", "--verbose", action="store_true")
     args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(asctime)s %(levelname)s policy: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(asctime)s %(levelname)s policy: %(message)s",
+        stream=sys.stderr,
+    )
     cfg = load_client_config(args.config)
     if args.every is not None:
         cfg = dataclasses.replace(cfg, chunk_every_n_frames=args.every)
-    client = PolicyClient(make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep,
-                          prompt=args.prompt)
+    client = PolicyClient(
+        make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep, prompt=args.prompt
+    )
 
     def _stop(signum, frame):  # noqa: ARG001
         client.stop_requested = True

@@ -15,12 +15,39 @@ import numpy as np
 
 from egohumanoid.transport.log import read_log
 
-_STATUS_FIELDS = ("timestamp_us", "mode", "mode_name", "mode_since_us", "mode_reason", "cycles", "overruns",
-                  "chunks_received", "chunks_accepted",
-                  "chunks_rejected", "reject_stale", "reject_nonfinite", "reject_shape", "reject_bounds",
-                  "messages_rejected", "queue_drops", "chunks_superseded", "ik_unreachable", "active_chunk_seq", "last_chunk_age_us", "cycle_mean_us",
-                  "cycle_p99_us", "cycle_max_us", "chunk_latency_p50_us", "chunk_latency_p99_us", "state_age_us",
-                  "realtime_priority", "memory_locked", "error_count", "last_error_us", "last_error")
+_STATUS_FIELDS = (
+    "timestamp_us",
+    "mode",
+    "mode_name",
+    "mode_since_us",
+    "mode_reason",
+    "cycles",
+    "overruns",
+    "chunks_received",
+    "chunks_accepted",
+    "chunks_rejected",
+    "reject_stale",
+    "reject_nonfinite",
+    "reject_shape",
+    "reject_bounds",
+    "messages_rejected",
+    "queue_drops",
+    "chunks_superseded",
+    "ik_unreachable",
+    "active_chunk_seq",
+    "last_chunk_age_us",
+    "cycle_mean_us",
+    "cycle_p99_us",
+    "cycle_max_us",
+    "chunk_latency_p50_us",
+    "chunk_latency_p99_us",
+    "state_age_us",
+    "realtime_priority",
+    "memory_locked",
+    "error_count",
+    "last_error_us",
+    "last_error",
+)
 
 
 def status_dict(m) -> dict:
@@ -31,23 +58,39 @@ def _pct(v: list[float]) -> dict:
     if not v:
         return {}
     a = np.asarray(v, dtype=float)
-    return {"n": int(a.size), "p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
-            "max": float(a.max())}
+    return {
+        "n": int(a.size),
+        "p50": float(np.percentile(a, 50)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+    }
 
 
 def analyse_log(path: Path, suffix: str) -> dict:
     """Controller status (last, mode changes), message counts, camera-to-command latency."""
     counts: dict[str, int] = {}
     undecodable: dict[str, int] = {}
-    last_status = None          # the last status while the robot was still publishing state
-    final_status = None         # the very last status (after the sim stopped, real time: HOLD on stale state)
+    last_status = None  # the last status while the robot was still publishing state
+    final_status = None  # the very last status (after the sim stopped, real time: HOLD on stale state)
     last_state_ts = None
     modes: list[dict] = []
     pending_obs: int | None = None
     cam_to_cmd_ms: list[float] = []
     t0 = None
-    for key, _, msg in read_log(path, suffix, ("controller_status", "action_chunk", "joint_command", "robot_state",
-                                               "locomotion_command", "camera_rgb", "sim_clock", "operator_command")):
+    for key, _, msg in read_log(
+        path,
+        suffix,
+        (
+            "controller_status",
+            "action_chunk",
+            "joint_command",
+            "robot_state",
+            "locomotion_command",
+            "camera_rgb",
+            "sim_clock",
+            "operator_command",
+        ),
+    ):
         counts[key] = counts.get(key, 0) + 1
         if msg is None:
             undecodable[key] = undecodable.get(key, 0) + 1
@@ -59,8 +102,14 @@ def analyse_log(path: Path, suffix: str) -> dict:
                 t0 = msg.timestamp_us
             if not modes or modes[-1]["mode"] != msg.mode_name:
                 # when the controller entered the mode, and why (the status that first shows it comes later)
-                modes.append({"timestamp_us": msg.timestamp_us, "mode": msg.mode_name,
-                              "since_us": msg.mode_since_us, "reason": msg.mode_reason})
+                modes.append(
+                    {
+                        "timestamp_us": msg.timestamp_us,
+                        "mode": msg.mode_name,
+                        "since_us": msg.mode_since_us,
+                        "reason": msg.mode_reason,
+                    }
+                )
             final_status = msg
             if last_state_ts is not None and msg.timestamp_us - last_state_ts < 40_000:
                 last_status = msg
@@ -71,7 +120,8 @@ def analyse_log(path: Path, suffix: str) -> dict:
             cam_to_cmd_ms.append((msg.timestamp_us - pending_obs) / 1e3)
             pending_obs = None
     return {
-        "messages": counts, "undecodable_messages": undecodable,
+        "messages": counts,
+        "undecodable_messages": undecodable,
         "controller": status_dict(last_status) if last_status is not None else None,
         "controller_final": status_dict(final_status) if final_status is not None else None,
         "mode_changes": modes,
@@ -110,9 +160,23 @@ def build_report(run_dir: Path, suffix: str, meta: dict) -> dict:
             "server_policy_infer_ms": [c["remote"]["policy_infer_ms"] for c in client if "remote" in c],
             "clock": "simulated time (lock-step)" if meta.get("lockstep") else "wall clock (CLOCK_REALTIME)",
         },
-        "sim": {k: sim[k] for k in ("sim_time_s", "wall_time_s", "real_time_factor", "camera_frames", "render_ms",
-                                    "rejected", "rejected_total", "lockstep_waits", "grasp_events", "holding")}
-        if sim else None,
+        "sim": {
+            k: sim[k]
+            for k in (
+                "sim_time_s",
+                "wall_time_s",
+                "real_time_factor",
+                "camera_frames",
+                "render_ms",
+                "rejected",
+                "rejected_total",
+                "lockstep_waits",
+                "grasp_events",
+                "holding",
+            )
+        }
+        if sim
+        else None,
         "client": client,
         "policy_unavailable": sum(c.get("policy_unavailable", 0) for c in client),
         "messages": lg.get("messages", {}),
@@ -124,6 +188,7 @@ def build_report(run_dir: Path, suffix: str, meta: dict) -> dict:
 def plot_trajectories(traj: np.ndarray, out: Path, title: str = "") -> Path:
     """PNG: base path (top view), base height and yaw, wrist positions in the base frame."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -134,7 +199,9 @@ def plot_trajectories(traj: np.ndarray, out: Path, title: str = "") -> Path:
         a = ax[0, 0]
         a.plot(x, y, "k-", lw=1.5)
         step = max(1, len(t) // 15)
-        a.quiver(x[::step], y[::step], np.cos(yaw[::step]), np.sin(yaw[::step]), color="tab:blue", scale=25, width=0.004)
+        a.quiver(
+            x[::step], y[::step], np.cos(yaw[::step]), np.sin(yaw[::step]), color="tab:blue", scale=25, width=0.004
+        )
         a.plot(x[0], y[0], "go", label="start")
         a.plot(x[-1], y[-1], "rs", label="end")
         a.set_xlabel("x [m]")

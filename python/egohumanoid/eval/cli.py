@@ -25,8 +25,16 @@ from pathlib import Path
 from egohumanoid.config import ConfigError
 from egohumanoid.deploy.launcher import absolute_policy_spec
 from egohumanoid.deploy.run_cli import check_policy
-from egohumanoid.eval.runner import (TRIALS_FILE, EvalPlan, Runner, append_record, check_identity, pending_jobs,
-                                     read_records, rewrite_records)
+from egohumanoid.eval.runner import (
+    TRIALS_FILE,
+    EvalPlan,
+    Runner,
+    append_record,
+    check_identity,
+    pending_jobs,
+    read_records,
+    rewrite_records,
+)
 from egohumanoid.eval.starts import explicit_starts, trial_starts
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
@@ -36,35 +44,56 @@ ALIASES = {"oracle": "python:egohumanoid.tasks.oracle:from_env", "zero": "python
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--task", required=True, help=f"one of {', '.join(TASKS)}")
-    p.add_argument("--scene", default="lab", choices=FAMILIES,
-                   help="scene family: lab, generalized (non-held-out styles) or heldout (evaluation-only styles)")
-    p.add_argument("--policy", action="append", required=True, metavar="[LABEL=]SPEC",
-                   help="oracle, zero, or an `egohumanoid run` policy spec; repeat to compare on the same starts")
+    p.add_argument(
+        "--scene",
+        default="lab",
+        choices=FAMILIES,
+        help="scene family: lab, generalized (non-held-out styles) or heldout (evaluation-only styles)",
+    )
+    p.add_argument(
+        "--policy",
+        action="append",
+        required=True,
+        metavar="[LABEL=]SPEC",
+        help="oracle, zero, or an `egohumanoid run` policy spec; repeat to compare on the same starts",
+    )
     p.add_argument("--trials", type=int, default=20, help="trials per policy")
     p.add_argument("--seed", type=int, default=0, help="seeds the list of initial states (same seed, same starts)")
-    p.add_argument("--trial-seeds", default=None, metavar="LIST",
-                   help="run on these starts instead (comma-separated SEED or STYLE:SEED, e.g. the trial seeds of "
-                        "recorded demonstrations); --trials is then their count")
+    p.add_argument(
+        "--trial-seeds",
+        default=None,
+        metavar="LIST",
+        help="run on these starts instead (comma-separated SEED or STYLE:SEED, e.g. the trial seeds of "
+        "recorded demonstrations); --trials is then their count",
+    )
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="trials run in parallel")
     p.add_argument("--video", type=int, default=0, metavar="K", help="mp4 of the first K trials of each policy")
     p.add_argument("--out", type=Path, required=True, help="output folder (resumes an eval already there)")
     p.add_argument("--prompt", default=None, help="instruction for the policy (default: the task's, config/tasks.yaml)")
-    p.add_argument("--time-limit", type=float, default=None,
-                   help="simulated seconds per trial (default: the task's time_limit_s in config/tasks.yaml)")
-    p.add_argument("--no-netns", action="store_true",
-                   help="run trials in this network namespace (each keeps its own LCM port and suffix)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="simulated seconds per trial (default: the task's time_limit_s in config/tasks.yaml)",
+    )
+    p.add_argument(
+        "--no-netns",
+        action="store_true",
+        help="run trials in this network namespace (each keeps its own LCM port and suffix)",
+    )
     p.add_argument("--json", action="store_true", help="print results.json on stdout")
 
 
 def resolve_policies(items: list[str], task: str) -> list[tuple[str, str]]:
     """``[LABEL=]SPEC`` items -> (label, spec) with aliases expanded and specs checked now."""
     from egohumanoid.tasks.oracle import ORACLES
+
     out: list[tuple[str, str]] = []
     for it in items:
         label, sep, spec = it.partition("=")
         if not sep or ":" in label:
             label, spec = it, it
-        if not label.replace("_", "").replace("-", "").isalnum():     # a folder and file name part
+        if not label.replace("_", "").replace("-", "").isalnum():  # a folder and file name part
             label = "".join(c if c.isalnum() or c in "_-" else "_" for c in label).strip("_")[-60:]
         if label in [lab for lab, _ in out]:
             raise ValueError(f"--policy {label} given twice (name them LABEL=SPEC)")
@@ -79,12 +108,16 @@ def resolve_policies(items: list[str], task: str) -> list[tuple[str, str]]:
 
 
 def _summary_line(recs: dict[str, list[dict]]) -> str:
-    return " | ".join(f"{lab} {sum(r['success'] for r in rs)}/{len(rs)}" + (f" ({100 * sum(r['success'] for r in rs) / len(rs):.0f}%)" if rs else "")
-                      for lab, rs in recs.items())
+    return " | ".join(
+        f"{lab} {sum(r['success'] for r in rs)}/{len(rs)}"
+        + (f" ({100 * sum(r['success'] for r in rs) / len(rs):.0f}%)" if rs else "")
+        for lab, rs in recs.items()
+    )
 
 
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.eval.report import write_outputs
+
     try:
         check_task(args.task)
         if args.trials < 1 or args.workers < 1 or args.video < 0:
@@ -97,9 +130,19 @@ def main(args: argparse.Namespace) -> int:
             starts = explicit_starts(args.task, args.scene, args.trial_seeds.split(","), cfg)
         else:
             starts = trial_starts(args.task, args.scene, args.seed, args.trials, cfg)
-        plan = EvalPlan(args.task, args.scene, args.seed, policies, starts, args.out.resolve(),
-                        args.prompt if args.prompt is not None else cfg.task(args.task).instruction,
-                        args.time_limit or cfg.task(args.task).time_limit_s, args.video, args.workers, not args.no_netns)
+        plan = EvalPlan(
+            args.task,
+            args.scene,
+            args.seed,
+            policies,
+            starts,
+            args.out.resolve(),
+            args.prompt if args.prompt is not None else cfg.task(args.task).instruction,
+            args.time_limit or cfg.task(args.task).time_limit_s,
+            args.video,
+            args.workers,
+            not args.no_netns,
+        )
         check_identity(plan)
     except (ConfigError, ValueError, FileNotFoundError) as e:
         print(f"egohumanoid eval: {e}", file=sys.stderr)
@@ -108,13 +151,17 @@ def main(args: argparse.Namespace) -> int:
     records = read_records(path)
     errored = [r for r in records if r.get("error")]
     records = [r for r in records if not r.get("error")]
-    rewrite_records(path, records)          # drops a torn last line (and errored trials, run again) before appending
+    rewrite_records(path, records)  # drops a torn last line (and errored trials, run again) before appending
     jobs = pending_jobs(plan, records)
     by_pol = {lab: [r for r in records if r["policy_label"] == lab] for lab, _ in policies}
     if records or errored:
-        print(f"egohumanoid eval: resuming {plan.out}: {len(records)} trials done, {len(jobs)} to run"
-              + (f" ({len(errored)} that errored run again)" if errored else ""), file=sys.stderr)
+        print(
+            f"egohumanoid eval: resuming {plan.out}: {len(records)} trials done, {len(jobs)} to run"
+            + (f" ({len(errored)} that errored run again)" if errored else ""),
+            file=sys.stderr,
+        )
     from tqdm import tqdm
+
     bar = tqdm(total=len(jobs), unit="trial", file=sys.stderr, disable=not sys.stderr.isatty(), mininterval=0.5)
     bar.set_postfix_str(_summary_line(by_pol))
 
@@ -125,9 +172,16 @@ def main(args: argparse.Namespace) -> int:
         bar.update(1)
         bar.set_postfix_str(_summary_line(by_pol))
         if not sys.stderr.isatty():
-            why = "" if rec["success"] else f" ({rec['ended']}: {(rec.get('failure') or {}).get('reason', rec.get('error'))})"
-            print(f"eval: {rec['policy_label']} trial {rec['index']} {rec['style']} score {rec['score']:.2f}{why}; "
-                  f"{_summary_line(by_pol)}", file=sys.stderr)
+            why = (
+                ""
+                if rec["success"]
+                else f" ({rec['ended']}: {(rec.get('failure') or {}).get('reason', rec.get('error'))})"
+            )
+            print(
+                f"eval: {rec['policy_label']} trial {rec['index']} {rec['style']} score {rec['score']:.2f}{why}; "
+                f"{_summary_line(by_pol)}",
+                file=sys.stderr,
+            )
 
     def _term(signum, frame):  # noqa: ARG001
         raise KeyboardInterrupt
@@ -138,8 +192,10 @@ def main(args: argparse.Namespace) -> int:
     try:
         Runner(plan, on_record).run(jobs)
     except KeyboardInterrupt:
-        print(f"egohumanoid eval: interrupted; run the same command again to resume ({len(records)} trials kept)",
-              file=sys.stderr)
+        print(
+            f"egohumanoid eval: interrupted; run the same command again to resume ({len(records)} trials kept)",
+            file=sys.stderr,
+        )
         rc = 130
     finally:
         bar.close()
@@ -161,8 +217,10 @@ def format_results(res: dict, wall_s: float, ran: int) -> str:
     for p in res["policies"]:
         st = ", ".join(f"{s['name']} {s['rate']:.2f}" for s in p["stages"])
         lo, hi = p["success"]["ci95"]
-        lines.append(f"  {p['label']}: success {p['success']['k']}/{p['trials']} [{lo:.2f}, {hi:.2f}], "
-                     f"Average Score {p['average_score']['value']:.2f}; stages {st}" +
-                     (f"; {p['errors']} errored" if p["errors"] else ""))
+        lines.append(
+            f"  {p['label']}: success {p['success']['k']}/{p['trials']} [{lo:.2f}, {hi:.2f}], "
+            f"Average Score {p['average_score']['value']:.2f}; stages {st}"
+            + (f"; {p['errors']} errored" if p["errors"] else "")
+        )
     lines.append("  -> results.json, results.png" + (", videos/" if any(p["videos"] for p in res["policies"]) else ""))
     return "\n".join(lines)

@@ -10,6 +10,7 @@ skipped, a torn last line is dropped. ``eval.json`` in the output folder pins wh
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -37,19 +38,25 @@ class EvalPlan:
     task: str
     family: str
     seed: int
-    policies: list[tuple[str, str]]          # (label, spec)
+    policies: list[tuple[str, str]]  # (label, spec)
     starts: list[TrialStart]
     out: Path
     prompt: str
     time_limit_s: float
-    video: int = 0                           # videos of the first K trials of each policy
+    video: int = 0  # videos of the first K trials of each policy
     workers: int = 1
     use_netns: bool = True
     jobs: list[dict] = field(default_factory=list)
 
     def identity(self) -> dict:
-        return {"task": self.task, "scene": self.family, "seed": self.seed, "prompt": self.prompt,
-                "time_limit_s": self.time_limit_s, "policies": dict(self.policies)}
+        return {
+            "task": self.task,
+            "scene": self.family,
+            "seed": self.seed,
+            "prompt": self.prompt,
+            "time_limit_s": self.time_limit_s,
+            "policies": dict(self.policies),
+        }
 
 
 def read_records(path: Path) -> list[dict]:
@@ -82,10 +89,14 @@ def check_identity(plan: EvalPlan) -> None:
     if f.exists():
         old = json.loads(f.read_text())
         diff = [k for k in ("task", "scene", "seed", "prompt", "time_limit_s") if old.get(k) != ident[k]]
-        diff += [f"policy {lab}" for lab, spec in plan.policies if lab in old["policies"] and old["policies"][lab] != spec]
+        diff += [
+            f"policy {lab}" for lab, spec in plan.policies if lab in old["policies"] and old["policies"][lab] != spec
+        ]
         if diff:
-            raise ValueError(f"{plan.out} holds an eval with other settings ({', '.join(diff)}): give another --out "
-                             "or delete that folder")
+            raise ValueError(
+                f"{plan.out} holds an eval with other settings ({', '.join(diff)}): give another --out "
+                "or delete that folder"
+            )
         ident["policies"] = {**old["policies"], **ident["policies"]}
     plan.out.mkdir(parents=True, exist_ok=True)
     f.write_text(json.dumps(ident, indent=2))
@@ -100,10 +111,20 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
             if (label, st.index, st.trial_seed) in have:
                 continue
             d = plan.out / "runs" / label / f"{st.index:04d}"
-            jobs.append({"task": plan.task, "family": plan.family, **asdict(st), "policy_label": label,
-                         "policy": spec, "prompt": plan.prompt, "time_limit_s": plan.time_limit_s,
-                         "video": st.index < plan.video, "run_dir": str(d),
-                         "video_path": str(plan.out / "videos" / f"{label}_{st.index:04d}.mp4")})
+            jobs.append(
+                {
+                    "task": plan.task,
+                    "family": plan.family,
+                    **asdict(st),
+                    "policy_label": label,
+                    "policy": spec,
+                    "prompt": plan.prompt,
+                    "time_limit_s": plan.time_limit_s,
+                    "video": st.index < plan.video,
+                    "run_dir": str(d),
+                    "video_path": str(plan.out / "videos" / f"{label}_{st.index:04d}.mp4"),
+                }
+            )
     return jobs
 
 
@@ -113,12 +134,12 @@ class Runner:
     def __init__(self, plan: EvalPlan, on_record):
         self.plan, self.on_record = plan, on_record
         self.running: dict[int, tuple[subprocess.Popen, dict, Path]] = {}
-        self.env = {k: v for k, v in os.environ.items() if k != netns.ENV}   # each trial makes its own namespace
+        self.env = {k: v for k, v in os.environ.items() if k != netns.ENV}  # each trial makes its own namespace
         self.env["EGOHUMANOID_EVAL_PID"] = str(os.getpid())
 
     def _start(self, slot: int, job: dict) -> None:
         d = Path(job["run_dir"])
-        if d.exists():                # a trial that was cut off: start it afresh
+        if d.exists():  # a trial that was cut off: start it afresh
             shutil.rmtree(d)
         d.mkdir(parents=True)
         job = {**job, "port": BASE_PORT + slot, "suffix": f"_e{slot}"}
@@ -126,9 +147,16 @@ class Runner:
         argv = [sys.executable, "-m", "egohumanoid.eval.trial", "--request", json.dumps(job), "--result", str(res)]
         if self.plan.use_netns:
             argv = [sys.executable, str(Path(netns.__file__).resolve())] + argv
-        logf = open(d / "trial.log", "w")
-        p = subprocess.Popen(argv, stdout=logf, stderr=subprocess.STDOUT, env=self.env, cwd=REPO_ROOT,
-                             start_new_session=True, preexec_fn=die_with_parent)
+        logf = open(d / "trial.log", "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
+        p = subprocess.Popen(
+            argv,
+            stdout=logf,
+            stderr=subprocess.STDOUT,
+            env=self.env,
+            cwd=REPO_ROOT,
+            start_new_session=True,
+            preexec_fn=die_with_parent,
+        )
         logf.close()
         self.running[slot] = (p, job, res)
 
@@ -140,9 +168,18 @@ class Runner:
             tail = (Path(job["run_dir"]) / "trial.log").read_text(errors="replace")[-1500:]
             rec = {k: job[k] for k in ("policy_label", "policy", "index", "trial_seed", "style", "task", "family")}
             from egohumanoid.tasks.scene import STAGES
-            rec.update({"stages": {n: False for n, _ in STAGES[job["task"]]}, "score": 0.0, "success": False,
-                        "ended": "error", "failure": None, "video": None,
-                        "error": f"trial process exited with status {p.returncode}: {tail}"})
+
+            rec.update(
+                {
+                    "stages": {n: False for n, _ in STAGES[job["task"]]},
+                    "score": 0.0,
+                    "success": False,
+                    "ended": "error",
+                    "failure": None,
+                    "video": None,
+                    "error": f"trial process exited with status {p.returncode}: {tail}",
+                }
+            )
         self.on_record(rec)
 
     def run(self, jobs: list[dict]) -> None:
@@ -162,10 +199,8 @@ class Runner:
     def stop(self) -> None:
         for p, _, _ in self.running.values():
             if p.poll() is None:
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.killpg(p.pid, signal.SIGTERM)
-                except ProcessLookupError:
-                    pass
         for p, _, _ in self.running.values():
             try:
                 p.wait(timeout=10)

@@ -16,9 +16,9 @@ _STYLE_SALT = 0x5EED
 
 @dataclass(frozen=True)
 class TrialStart:
-    index: int           # trial number in the eval, from 0
-    trial_seed: int      # seeds the scene's start, layout, camera and distractors (tasks/scene.py)
-    style: str           # the scene style (lab: the lab style; generalized / heldout: one of the family's)
+    index: int  # trial number in the eval, from 0
+    trial_seed: int  # seeds the scene's start, layout, camera and distractors (tasks/scene.py)
+    style: str  # the scene style (lab: the lab style; generalized / heldout: one of the family's)
 
 
 def trial_starts(task: str, family: str, seed: int, n: int, cfg: TasksConfig | None = None) -> list[TrialStart]:
@@ -51,8 +51,9 @@ def explicit_starts(task: str, family: str, items: list[str], cfg: TasksConfig |
         if not sep:
             style = styles[i % len(styles)]
         elif style not in styles:
-            raise ValueError(f"trial seed '{it}': style '{style}' is not a {family} style of {task} "
-                             f"({', '.join(styles)})")
+            raise ValueError(
+                f"trial seed '{it}': style '{style}' is not a {family} style of {task} ({', '.join(styles)})"
+            )
         out.append(TrialStart(i, ts, style))
     if not out:
         raise ValueError("--trial-seeds needs at least one seed")

@@ -61,14 +61,15 @@ def _breakdown(sim: dict | None, client: dict | None, cpu: dict) -> dict:
         out["rendering"] = float(parts.get("rendering", 0.0))
         out["task_monitor"] = float(parts.get("monitor", 0.0))
         out["sim_startup"] = float(sim.get("cpu_startup_s") or 0.0)
-    if client:      # the client times inference on the wall clock: an upper bound of its CPU time
+    if client:  # the client times inference on the wall clock: an upper bound of its CPU time
         inf = client.get("inference_ms") or {}
         out["policy"] = float(inf.get("n", 0)) * float(inf.get("mean", 0.0)) * 1e-3
     if cpu.get("controller") is not None:
         out["controller"] = cpu["controller"]
     if cpu.get("sim") is not None and "physics" in out:
-        out["sim_transport_and_loop"] = max(0.0, cpu["sim"] - out["sim_startup"] - out["physics"] - out["rendering"]
-                                            - out["task_monitor"])
+        out["sim_transport_and_loop"] = max(
+            0.0, cpu["sim"] - out["sim_startup"] - out["physics"] - out["rendering"] - out["task_monitor"]
+        )
     if cpu.get("client") is not None and "policy" in out:
         out["client_transport_and_other"] = max(0.0, cpu["client"] - out["policy"])
     if "sim_transport_and_loop" in out and "client_transport_and_other" in out:
@@ -81,13 +82,32 @@ def run_trial(req: dict) -> dict:
     run_dir = Path(req["run_dir"])
     scene = write_task_scene(run_dir, task, req["family"], req["trial_seed"], req["style"])
     tl = float(req["time_limit_s"])
-    spec = RunSpec(run_dir=run_dir, lcm_url=lcm_url(req["port"]), suffix=req["suffix"], scene=f"file:{scene}",
-                   policy=req["policy"], duration_s=tl + DURATION_MARGIN_S, lockstep=True, record=bool(req["video"]),
-                   prompt=req["prompt"], monitor=MONITOR, monitor_args=[f"time_limit_s={tl}"],
-                   env={SCENE_ENV: str(scene)})
+    spec = RunSpec(
+        run_dir=run_dir,
+        lcm_url=lcm_url(req["port"]),
+        suffix=req["suffix"],
+        scene=f"file:{scene}",
+        policy=req["policy"],
+        duration_s=tl + DURATION_MARGIN_S,
+        lockstep=True,
+        record=bool(req["video"]),
+        prompt=req["prompt"],
+        monitor=MONITOR,
+        monitor_args=[f"time_limit_s={tl}"],
+        env={SCENE_ENV: str(scene)},
+    )
     rec = {k: req[k] for k in ("policy_label", "policy", "index", "trial_seed", "style")}
-    rec.update({"task": task, "family": req["family"], "scene_file": str(scene), "run_dir": str(run_dir),
-                "prompt": req["prompt"], "time_limit_s": tl, "error": None})
+    rec.update(
+        {
+            "task": task,
+            "family": req["family"],
+            "scene_file": str(scene),
+            "run_dir": str(run_dir),
+            "prompt": req["prompt"],
+            "time_limit_s": tl,
+            "error": None,
+        }
+    )
     cpu: dict = {}
     wall_limit = WALL_STARTUP_S + WALL_PER_SIM_S * spec.duration_s
     launcher = Launcher(spec)
@@ -110,18 +130,31 @@ def run_trial(req: dict) -> dict:
     mon = (sim or {}).get("monitor")
     if mon is None or rec["error"]:
         names = [n for n, _ in STAGES[task]]
-        mon = {"stages": dict.fromkeys(names, False), "score": 0.0, "success": False, "ended": "error",
-               "failure": {"stage": names[0], "reason": rec["error"] or "the sim wrote no monitor result", "t_s": None},
-               "stage_times_s": dict.fromkeys(names), "t_end_s": None}
+        mon = {
+            "stages": dict.fromkeys(names, False),
+            "score": 0.0,
+            "success": False,
+            "ended": "error",
+            "failure": {"stage": names[0], "reason": rec["error"] or "the sim wrote no monitor result", "t_s": None},
+            "stage_times_s": dict.fromkeys(names),
+            "t_end_s": None,
+        }
         rec["error"] = rec["error"] or "the sim wrote no monitor result"
     mon.pop("time_limit_s", None)
     mon.pop("stopped_run", None)
     rec.update(mon)
     if sim:
         cpu["sim"] = sim.get("cpu_s")
-        rec.update({"sim_time_s": sim["sim_time_s"], "steps": sim["steps"], "final_base": sim["final_base"]["pos"],
-                    "final_objects": sim["objects_world"], "lockstep_timeouts": sim["lockstep_waits"]["command_timeouts"]
-                    + sim["lockstep_waits"]["chunk_timeouts"]})
+        rec.update(
+            {
+                "sim_time_s": sim["sim_time_s"],
+                "steps": sim["steps"],
+                "final_base": sim["final_base"]["pos"],
+                "final_objects": sim["objects_world"],
+                "lockstep_timeouts": sim["lockstep_waits"]["command_timeouts"]
+                + sim["lockstep_waits"]["chunk_timeouts"],
+            }
+        )
     rec["wall_s"] = time.monotonic() - t0
     rec["cpu_s"] = cpu
     rec["cpu_breakdown_s"] = _breakdown(sim, client, cpu)
@@ -141,21 +174,34 @@ def _video(req: dict, spec: RunSpec, run_dir: Path) -> dict:
     """Re-simulate the recorded run with the referee and render the video from it."""
     from egohumanoid.eval.video import TrialVideo
     from egohumanoid.tasks.referee import referee
-    meta = {"scene": spec.scene, "policy": spec.policy, "prompt": spec.prompt, "duration_s": spec.duration_s,
-            "lockstep": True, "lcm_url": spec.lcm_url, "channel_suffix": spec.suffix, "run_dir": str(run_dir)}
+
+    meta = {
+        "scene": spec.scene,
+        "policy": spec.policy,
+        "prompt": spec.prompt,
+        "duration_s": spec.duration_s,
+        "lockstep": True,
+        "lcm_url": spec.lcm_url,
+        "channel_suffix": spec.suffix,
+        "run_dir": str(run_dir),
+    }
     (run_dir / "report.json").write_text(json.dumps(build_report(run_dir, spec.suffix, meta), indent=2))
     cfg = load_sim_config()
     t0 = time.process_time()
-    video = TrialVideo(Path(req["video_path"]), cfg.model.head_camera, cfg.camera.rate_hz, cfg.camera.width,
-                       cfg.camera.slices)
+    video = TrialVideo(
+        Path(req["video_path"]), cfg.model.head_camera, cfg.camera.rate_hz, cfg.camera.width, cfg.camera.slices
+    )
     try:
         _, check = referee(run_dir, on_frame=video.add)
     except ValueError as e:
         return {"video": None, "referee": {"error": str(e)}}
     finally:
         video.close()
-    return {"video": str(req["video_path"]), "video_frames": video.frames,
-            "referee": {**check, "cpu_s": time.process_time() - t0}}
+    return {
+        "video": str(req["video_path"]),
+        "video_frames": video.frames,
+        "referee": {**check, "cpu_s": time.process_time() - t0},
+    }
 
 
 def _die_with_eval() -> None:
@@ -166,7 +212,7 @@ def _die_with_eval() -> None:
     want = os.environ.get("EGOHUMANOID_EVAL_PID")
     if not die_with_parent():
         return
-    if want and os.getppid() != int(want):       # the eval died before the prctl
+    if want and os.getppid() != int(want):  # the eval died before the prctl
         raise SystemExit(143)
 
 

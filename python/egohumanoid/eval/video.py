@@ -9,7 +9,7 @@ import numpy as np
 
 from egohumanoid.sim.camera import HeadCamera
 
-THIRD_PERSON = "third_person"     # the camera every task scene has (tasks/scene.py)
+THIRD_PERSON = "third_person"  # the camera every task scene has (tasks/scene.py)
 
 
 class TrialVideo:
@@ -23,12 +23,16 @@ class TrialVideo:
 
     def add(self, robot) -> None:
         import cv2
+
         if not self.cams:
-            self.cams = [HeadCamera(robot.model, c, self.size, self.size, slices=self.slices)
-                         for c in (self.head_camera, THIRD_PERSON)]
+            self.cams = [
+                HeadCamera(robot.model, c, self.size, self.size, slices=self.slices)
+                for c in (self.head_camera, THIRD_PERSON)
+            ]
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
-                                          (2 * self.size, self.size))
+            self.writer = cv2.VideoWriter(
+                str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (2 * self.size, self.size)
+            )
             if not self.writer.isOpened():
                 raise RuntimeError(f"cannot open an mp4v video writer for {self.path} (OpenCV without FFmpeg?)")
         img = np.concatenate([c.render(robot.data)[0] for c in self.cams], axis=1)

@@ -7,7 +7,7 @@ File layout (gzip datasets, about 100 Hz; every pose row is ``x y z qx qy qz qw`
 
 :func:`read_human_hdf5` returns a :class:`HumanRecording` in the project's conventions: seconds,
 a z-up world (x forward, y left), quaternions w x y z. Each conversion is a named constant here
-and has its own test (tests/python/test_data_conventions.py).
+and has its own test (tests/python/formats/test_formats_conventions.py).
 """
 
 from __future__ import annotations
@@ -20,20 +20,62 @@ from scipy.spatial.transform import Rotation
 
 #: PICO body tracking joint order (SMPL-like), index = position in ``body_pose``.
 BODY_JOINTS: tuple[str, ...] = (
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
-    "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head",
-    "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist",
-    "left_hand", "right_hand")
+    "pelvis",
+    "left_hip",
+    "right_hip",
+    "spine1",
+    "left_knee",
+    "right_knee",
+    "spine2",
+    "left_ankle",
+    "right_ankle",
+    "spine3",
+    "left_foot",
+    "right_foot",
+    "neck",
+    "left_collar",
+    "right_collar",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_hand",
+    "right_hand",
+)
 BODY = {name: i for i, name in enumerate(BODY_JOINTS)}
 
 #: OpenXR XR_EXT_hand_tracking joint order (26), index = position in ``*_hand_pose``.
 HAND_JOINTS: tuple[str, ...] = (
-    "palm", "wrist",
-    "thumb_metacarpal", "thumb_proximal", "thumb_distal", "thumb_tip",
-    "index_metacarpal", "index_proximal", "index_intermediate", "index_distal", "index_tip",
-    "middle_metacarpal", "middle_proximal", "middle_intermediate", "middle_distal", "middle_tip",
-    "ring_metacarpal", "ring_proximal", "ring_intermediate", "ring_distal", "ring_tip",
-    "little_metacarpal", "little_proximal", "little_intermediate", "little_distal", "little_tip")
+    "palm",
+    "wrist",
+    "thumb_metacarpal",
+    "thumb_proximal",
+    "thumb_distal",
+    "thumb_tip",
+    "index_metacarpal",
+    "index_proximal",
+    "index_intermediate",
+    "index_distal",
+    "index_tip",
+    "middle_metacarpal",
+    "middle_proximal",
+    "middle_intermediate",
+    "middle_distal",
+    "middle_tip",
+    "ring_metacarpal",
+    "ring_proximal",
+    "ring_intermediate",
+    "ring_distal",
+    "ring_tip",
+    "little_metacarpal",
+    "little_proximal",
+    "little_intermediate",
+    "little_distal",
+    "little_tip",
+)
 HAND = {name: i for i, name in enumerate(HAND_JOINTS)}
 #: Joints of each finger's polyline, from the metacarpal to the tip.
 FINGERS: dict[str, tuple[int, ...]] = {
@@ -48,8 +90,16 @@ FINGERS: dict[str, tuple[int, ...]] = {
 #: (x forward, y left, z up): p_robot = Y_UP_TO_Z_UP @ p_pico.
 Y_UP_TO_Z_UP = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
-DATASETS = ("body_pose", "left_hand_pose", "right_hand_pose", "left_controller_pose",
-            "right_controller_pose", "left_hand_active", "right_hand_active", "local_timestamps_ns")
+DATASETS = (
+    "body_pose",
+    "left_hand_pose",
+    "right_hand_pose",
+    "left_controller_pose",
+    "right_controller_pose",
+    "left_hand_active",
+    "right_hand_active",
+    "local_timestamps_ns",
+)
 _TIME_UNITS = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
@@ -62,15 +112,15 @@ class HumanRecording:
     """One human episode in project conventions (z-up world [m], seconds, quaternions w x y z)."""
 
     path: str
-    t_s: np.ndarray               # (N,) timestamps [s], strictly increasing, recording clock
-    t0_ns: int                    # first raw timestamp [ns], for lining up the video
-    body_pos: np.ndarray          # (N, 24, 3) [m]
-    body_quat: np.ndarray         # (N, 24, 4) w x y z (tracker axes: device-specific, not used for frames)
-    hand_pos: np.ndarray          # (N, 2, 26, 3) [m], left then right; NaN where tracking was lost
-    hand_valid: np.ndarray        # (N, 2) bool: active flag set and all joints finite
-    controller_pose: np.ndarray   # (N, 2, 7) x y z qw qx qy qz
-    dropped_samples: int = 0      # duplicate / out-of-order timestamps removed
-    body_lost_samples: int = 0    # samples removed because body tracking was lost (NaN or collapsed rows)
+    t_s: np.ndarray  # (N,) timestamps [s], strictly increasing, recording clock
+    t0_ns: int  # first raw timestamp [ns], for lining up the video
+    body_pos: np.ndarray  # (N, 24, 3) [m]
+    body_quat: np.ndarray  # (N, 24, 4) w x y z (tracker axes: device-specific, not used for frames)
+    hand_pos: np.ndarray  # (N, 2, 26, 3) [m], left then right; NaN where tracking was lost
+    hand_valid: np.ndarray  # (N, 2) bool: active flag set and all joints finite
+    controller_pose: np.ndarray  # (N, 2, 7) x y z qw qx qy qz
+    dropped_samples: int = 0  # duplicate / out-of-order timestamps removed
+    body_lost_samples: int = 0  # samples removed because body tracking was lost (NaN or collapsed rows)
 
 
 def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
@@ -84,7 +134,7 @@ def quat_wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
     return np.concatenate([q[..., 1:4], q[..., 0:1]], axis=-1)
 
 
-_Q_C = Rotation.from_matrix(Y_UP_TO_Z_UP).as_quat(scalar_first=True)   # w x y z of the world change
+_Q_C = Rotation.from_matrix(Y_UP_TO_Z_UP).as_quat(scalar_first=True)  # w x y z of the world change
 
 
 def poses_y_up_to_z_up(rows: np.ndarray, orientation: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
@@ -130,23 +180,29 @@ def _check_time(raw: np.ndarray, unit: str, path: str) -> np.ndarray:
     if back > max(2, 0.01 * len(steps)):
         raise HumanFormatError(
             f"{path}: local_timestamps_ns is not monotonic ({back} of {len(steps)} steps go backwards); "
-            f"the samples must be stored in time order")
+            f"the samples must be stored in time order"
+        )
     median = float(np.median(steps[steps > 0]))
     rate = 1.0 / (median * _TIME_UNITS[unit])
     if not 20.0 <= rate <= 1000.0:
         guess = next((u for u, s in _TIME_UNITS.items() if 20.0 <= 1.0 / (median * s) <= 1000.0), None)
-        hint = (f"; the step looks like '{guess}': pass timestamp_unit='{guess}' "
-                f"(CLI: --timestamp-unit {guess})") if guess else ""
+        hint = (
+            (f"; the step looks like '{guess}': pass timestamp_unit='{guess}' (CLI: --timestamp-unit {guess})")
+            if guess
+            else ""
+        )
         raise HumanFormatError(
             f"{path}: local_timestamps_ns has a median step of {median:g}, i.e. {rate:.3g} Hz if the unit is "
-            f"'{unit}' (expected about 100 Hz){hint}")
+            f"'{unit}' (expected about 100 Hz){hint}"
+        )
     t = t * _TIME_UNITS[unit]
     drop = np.maximum.accumulate(t)[:-1] - t[1:]
     if np.any(drop > MAX_BACKWARD_S):
         j = int(np.argmax(drop > MAX_BACKWARD_S)) + 1
         raise HumanFormatError(
             f"{path}: local_timestamps_ns jumps back by {drop[j - 1]:.3g} s at sample {j} (a clock reset or "
-            f"concatenated recordings?); split the file there or fix the timestamps")
+            f"concatenated recordings?); split the file there or fix the timestamps"
+        )
     return t
 
 
@@ -155,9 +211,16 @@ BODY_MIN_EXTENT_M = 0.05
 #: Share of samples with body tracking an episode needs.
 MIN_BODY_SHARE = 0.5
 
-_NUMERIC = {"body_pose": "f", "left_hand_pose": "f", "right_hand_pose": "f", "left_controller_pose": "f",
-            "right_controller_pose": "f", "left_hand_active": "biuf", "right_hand_active": "biuf",
-            "local_timestamps_ns": "iuf"}
+_NUMERIC = {
+    "body_pose": "f",
+    "left_hand_pose": "f",
+    "right_hand_pose": "f",
+    "left_controller_pose": "f",
+    "right_controller_pose": "f",
+    "left_hand_active": "biuf",
+    "right_hand_active": "biuf",
+    "local_timestamps_ns": "iuf",
+}
 
 
 def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis: bool = True) -> HumanRecording:
@@ -185,21 +248,29 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
                 raise HumanFormatError(f"{path}: '{d}' is a {type(f[d]).__name__}, expected a dataset")
             try:
                 data[d] = f[d][()]
-            except (OSError, ValueError) as e:      # truncated / corrupt chunks
+            except (OSError, ValueError) as e:  # truncated / corrupt chunks
                 raise HumanFormatError(f"{path}: dataset '{d}' cannot be read, the file is damaged ({e})") from e
             if np.asarray(data[d]).dtype.kind not in _NUMERIC[d]:
-                raise HumanFormatError(f"{path}: {d} has dtype {np.asarray(data[d]).dtype}, expected a numeric "
-                                       f"({'float' if _NUMERIC[d] == 'f' else 'integer, bool or float'}) array")
+                raise HumanFormatError(
+                    f"{path}: {d} has dtype {np.asarray(data[d]).dtype}, expected a numeric "
+                    f"({'float' if _NUMERIC[d] == 'f' else 'integer, bool or float'}) array"
+                )
     for d in ("local_timestamps_ns", "left_hand_active", "right_hand_active"):
         a = np.asarray(data[d])
-        if a.ndim == 2 and a.shape[1] == 1:          # (N, 1) columns, as some writers store them
+        if a.ndim == 2 and a.shape[1] == 1:  # (N, 1) columns, as some writers store them
             data[d] = a[:, 0]
         elif a.ndim == 0:
             raise HumanFormatError(f"{path}: {d} is a scalar, expected one value per sample")
     n = len(data["local_timestamps_ns"])
-    shapes = {"body_pose": (n, 24, 7), "left_hand_pose": (n, 26, 7), "right_hand_pose": (n, 26, 7),
-              "left_controller_pose": (n, 7), "right_controller_pose": (n, 7),
-              "left_hand_active": (n,), "right_hand_active": (n,)}
+    shapes = {
+        "body_pose": (n, 24, 7),
+        "left_hand_pose": (n, 26, 7),
+        "right_hand_pose": (n, 26, 7),
+        "left_controller_pose": (n, 7),
+        "right_controller_pose": (n, 7),
+        "left_hand_active": (n,),
+        "right_hand_active": (n,),
+    }
     for d, shape in shapes.items():
         if data[d].shape != shape:
             raise HumanFormatError(f"{path}: {d} has shape {data[d].shape}, expected {shape}")
@@ -224,7 +295,8 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
         first = int(np.flatnonzero(keep & ~body_ok)[0])
         raise HumanFormatError(
             f"{path}: body tracking is lost in {body_lost} of {int(keep.sum())} samples (non-finite or "
-            f"collapsed body_pose rows, first at sample {first}); at least {MIN_BODY_SHARE:.0%} must be tracked")
+            f"collapsed body_pose rows, first at sample {first}); at least {MIN_BODY_SHARE:.0%} must be tracked"
+        )
     keep &= body_ok
     body_rows = data["body_pose"][keep]
     body_pos, body_quat = poses_y_up_to_z_up(body_rows)
@@ -237,12 +309,13 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
             raise HumanFormatError(
                 f"{path}: after the y-up -> z-up conversion the head is {up:.2f} m above the pelvis (expected "
                 f"> 0.2 m); in the file the head is offset from the pelvis mostly along {axis}: the file is "
-                f"probably not in PICO's y-up world")
+                f"probably not in PICO's y-up world"
+            )
     hands = []
     valid = []
     for side in ("left", "right"):
         rows = data[f"{side}_hand_pose"][keep]
-        pos, _ = poses_y_up_to_z_up(rows, orientation=False)   # frames come from positions
+        pos, _ = poses_y_up_to_z_up(rows, orientation=False)  # frames come from positions
         finite = np.all(np.isfinite(pos), axis=(1, 2))
         # A collapsed hand (all joints within 1 cm, e.g. zero rows flagged active) is a loss too.
         extent = np.where(finite, np.ptp(np.where(finite[:, None, None], pos, 0.0), axis=1).max(axis=1), 0.0)
@@ -255,16 +328,30 @@ def read_human_hdf5(path: str | Path, timestamp_unit: str = "ns", check_up_axis:
         p, q = poses_y_up_to_z_up(data[f"{side}_controller_pose"][keep])
         ctrl.append(np.concatenate([p, q], axis=-1))
     return HumanRecording(
-        path=path, t_s=t[keep], t0_ns=int(raw_t[keep][0]) if timestamp_unit == "ns" else int(round(t[keep][0] * 1e9)),
-        body_pos=body_pos, body_quat=body_quat, hand_pos=np.stack(hands, axis=1),
-        hand_valid=np.stack(valid, axis=1), controller_pose=np.stack(ctrl, axis=1), dropped_samples=dropped,
-        body_lost_samples=body_lost)
+        path=path,
+        t_s=t[keep],
+        t0_ns=int(raw_t[keep][0]) if timestamp_unit == "ns" else int(round(t[keep][0] * 1e9)),
+        body_pos=body_pos,
+        body_quat=body_quat,
+        hand_pos=np.stack(hands, axis=1),
+        hand_valid=np.stack(valid, axis=1),
+        controller_pose=np.stack(ctrl, axis=1),
+        dropped_samples=dropped,
+        body_lost_samples=body_lost,
+    )
 
 
-def write_human_hdf5(path: str | Path, timestamps_ns: np.ndarray, body_pose: np.ndarray,
-                     left_hand_pose: np.ndarray, right_hand_pose: np.ndarray,
-                     left_controller_pose: np.ndarray, right_controller_pose: np.ndarray,
-                     left_hand_active: np.ndarray, right_hand_active: np.ndarray) -> None:
+def write_human_hdf5(
+    path: str | Path,
+    timestamps_ns: np.ndarray,
+    body_pose: np.ndarray,
+    left_hand_pose: np.ndarray,
+    right_hand_pose: np.ndarray,
+    left_controller_pose: np.ndarray,
+    right_controller_pose: np.ndarray,
+    left_hand_active: np.ndarray,
+    right_hand_active: np.ndarray,
+) -> None:
     """Write arrays already in the file convention (y-up, x y z qx qy qz qw) as the official format."""
     import h5py
 

@@ -21,13 +21,24 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportError, ExportItem, check_norm_stats,
-                                              checked_actions, episode_stats, episode_tags, frames_table, info_json,
-                                              read_info, sampled_frames, staged, video_frame_count, write_frames,
-                                              write_stats)
-# what callers (and tests) reach as lerobot.X: the v2.1 writer's public names, defined in the core
-from egohumanoid.formats.lerobot_core import (IMAGE_SIZE, MIN_QUANTILE_RANGE, MIN_STD, norm_stats,  # noqa: F401
-                                              resize_frame)
+from egohumanoid.formats.lerobot_core import (
+    CHUNKS_SIZE,
+    IMAGE_KEY,
+    ExportError,
+    ExportItem,
+    check_norm_stats,
+    checked_actions,
+    episode_stats,
+    episode_tags,
+    frames_table,
+    info_json,
+    read_info,
+    sampled_frames,
+    staged,
+    video_frame_count,
+    write_frames,
+    write_stats,
+)
 from egohumanoid.formats.video import write_mp4
 
 CODEBASE_VERSION = "v2.1"
@@ -35,9 +46,16 @@ DATA_PATH = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
 VIDEO_PATH = "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
 
 
-def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
-                  resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
-                  progress=None) -> Path:
+def write_lerobot(
+    items: list[ExportItem],
+    out: str | Path,
+    fps: float = spec.RATE_HZ,
+    force: bool = False,
+    resize: str = "stretch",
+    codec: str = "libx264",
+    robot_type: str = "unitree_g1_dex3",
+    progress=None,
+) -> Path:
     """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
     out = Path(out)
     with staged(out, items, force) as tmp:
@@ -59,14 +77,26 @@ def write_lerobot(items: list[ExportItem], out: str | Path, fps: float = spec.RA
                 raise ExportError(f"episode {item.name or e}: {n} frames for {len(actions)} actions")
             t = len(actions)
             ep_stats.append({"episode_index": e, "stats": episode_stats(actions, e, total, ti, fps, samples)})
-            episodes.append({"episode_index": e, "tasks": [item.task], "length": t, "source": item.source,
-                             **episode_tags(item)})
+            episodes.append(
+                {"episode_index": e, "tasks": [item.task], "length": t, "source": item.source, **episode_tags(item)}
+            )
             total += t
             if progress is not None:
                 progress(e)
-        info = info_json(CODEBASE_VERSION, robot_type, len(items), total, len(tasks), fps, DATA_PATH, VIDEO_PATH,
-                         codec, total_videos=len(items), total_chunks=(len(items) - 1) // CHUNKS_SIZE + 1,
-                         chunks_size=CHUNKS_SIZE)
+        info = info_json(
+            CODEBASE_VERSION,
+            robot_type,
+            len(items),
+            total,
+            len(tasks),
+            fps,
+            DATA_PATH,
+            VIDEO_PATH,
+            codec,
+            total_videos=len(items),
+            total_chunks=(len(items) - 1) // CHUNKS_SIZE + 1,
+            chunks_size=CHUNKS_SIZE,
+        )
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4))
         _jsonl(tmp / "meta" / "episodes.jsonl", episodes)
         _jsonl(tmp / "meta" / "tasks.jsonl", [{"task_index": i, "task": t} for t, i in tasks.items()])
@@ -97,7 +127,9 @@ def verify_lerobot(root: str | Path) -> dict:
     tasks = _read_jsonl(root / "meta" / "tasks.jsonl")
     stats = _read_jsonl(root / "meta" / "episodes_stats.jsonl")
     if not (len(episodes) == len(stats) == info["total_episodes"]):
-        raise ExportError(f"{root}: {len(episodes)} episodes, {len(stats)} stats rows, info says {info['total_episodes']}")
+        raise ExportError(
+            f"{root}: {len(episodes)} episodes, {len(stats)} stats rows, info says {info['total_episodes']}"
+        )
     if len(tasks) != info["total_tasks"]:
         raise ExportError(f"{root}: {len(tasks)} tasks, info says {info['total_tasks']}")
     index = 0

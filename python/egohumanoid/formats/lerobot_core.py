@@ -24,10 +24,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -38,8 +38,10 @@ IMAGE_SIZE = 224
 CHUNKS_SIZE = 1000
 MIN_STD = 1e-4
 MIN_QUANTILE_RANGE = 4e-4
-_DISCRETE_RANGE = {**{d: (-1.0, 1.0) for d in range(spec.LOCOMOTION.start, spec.LOCOMOTION.stop)},
-                   **{d: (0.0, 1.0) for d in range(spec.GRIPPER.start, spec.GRIPPER.stop)}}
+_DISCRETE_RANGE = {
+    **{d: (-1.0, 1.0) for d in range(spec.LOCOMOTION.start, spec.LOCOMOTION.stop)},
+    **{d: (0.0, 1.0) for d in range(spec.GRIPPER.start, spec.GRIPPER.stop)},
+}
 
 
 class ExportError(ValueError):
@@ -50,13 +52,13 @@ class ExportError(ValueError):
 class ExportItem:
     """One episode to export: its actions, task, source and a frame provider (one frame per step)."""
 
-    actions: np.ndarray                               # (T, 18)
+    actions: np.ndarray  # (T, 18)
     task: str
-    source: str                                       # "robot" or "human"
-    frames: Callable[[], Iterable[np.ndarray]]        # yields T RGB uint8 frames (any size)
+    source: str  # "robot" or "human"
+    frames: Callable[[], Iterable[np.ndarray]]  # yields T RGB uint8 frames (any size)
     name: str = ""
-    tags: dict = field(default_factory=dict)          # per-episode tags (scene style, operator tier ...),
-                                                      # stored in the episode's metadata row
+    tags: dict = field(default_factory=dict)  # per-episode tags (scene style, operator tier ...),
+    # stored in the episode's metadata row
 
 
 def episode_tags(item: ExportItem) -> dict:
@@ -90,14 +92,14 @@ def resize_frame(img: np.ndarray, size: int = IMAGE_SIZE, mode: str = "stretch")
     if mode == "crop":
         s = min(h, w)
         y, x = (h - s) // 2, (w - s) // 2
-        return cv2.resize(img[y:y + s, x:x + s], (size, size), interpolation=cv2.INTER_AREA)
+        return cv2.resize(img[y : y + s, x : x + s], (size, size), interpolation=cv2.INTER_AREA)
     if mode == "pad":
         scale = size / max(h, w)
         nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
         small = cv2.resize(img, (nw, nh), interpolation=cv2.INTER_AREA)
         out = np.zeros((size, size, 3), dtype=np.uint8)
         y, x = (size - nh) // 2, (size - nw) // 2
-        out[y:y + nh, x:x + nw] = small
+        out[y : y + nh, x : x + nw] = small
         return out
     raise ValueError(f"resize mode must be stretch, pad or crop, got '{mode}'")
 
@@ -116,31 +118,71 @@ def sampled_frames(item: ExportItem, resize: str, samples: list[np.ndarray]) -> 
 def _features(fps: float, codec: str) -> dict:
     scalar = lambda dt: {"dtype": dt, "shape": [1], "names": None}  # noqa: E731
     return {
-        IMAGE_KEY: {"dtype": "video", "shape": [IMAGE_SIZE, IMAGE_SIZE, 3], "names": ["height", "width", "channels"],
-                    "info": {"video.height": IMAGE_SIZE, "video.width": IMAGE_SIZE, "video.codec": codec,
-                             "video.pix_fmt": "yuv420p", "video.is_depth_map": False, "video.fps": float(fps),
-                             "video.channels": 3, "has_audio": False}},
+        IMAGE_KEY: {
+            "dtype": "video",
+            "shape": [IMAGE_SIZE, IMAGE_SIZE, 3],
+            "names": ["height", "width", "channels"],
+            "info": {
+                "video.height": IMAGE_SIZE,
+                "video.width": IMAGE_SIZE,
+                "video.codec": codec,
+                "video.pix_fmt": "yuv420p",
+                "video.is_depth_map": False,
+                "video.fps": float(fps),
+                "video.channels": 3,
+                "has_audio": False,
+            },
+        },
         "action": {"dtype": "float32", "shape": [spec.ACTION_DIM], "names": list(spec.ACTION_NAMES)},
-        "timestamp": scalar("float32"), "frame_index": scalar("int64"), "episode_index": scalar("int64"),
-        "index": scalar("int64"), "task_index": scalar("int64"), "source": scalar("string"),
+        "timestamp": scalar("float32"),
+        "frame_index": scalar("int64"),
+        "episode_index": scalar("int64"),
+        "index": scalar("int64"),
+        "task_index": scalar("int64"),
+        "source": scalar("string"),
     }
 
 
 def _hf_features() -> dict:
     v = lambda dt: {"dtype": dt, "_type": "Value"}  # noqa: E731
-    return {"action": {"feature": v("float32"), "length": spec.ACTION_DIM, "_type": "Sequence"},
-            "timestamp": v("float32"), "frame_index": v("int64"), "episode_index": v("int64"),
-            "index": v("int64"), "task_index": v("int64"), "source": v("string")}
+    return {
+        "action": {"feature": v("float32"), "length": spec.ACTION_DIM, "_type": "Sequence"},
+        "timestamp": v("float32"),
+        "frame_index": v("int64"),
+        "episode_index": v("int64"),
+        "index": v("int64"),
+        "task_index": v("int64"),
+        "source": v("string"),
+    }
 
 
-def info_json(version: str, robot_type: str, n_episodes: int, total_frames: int, n_tasks: int, fps: float,
-              data_path: str, video_path: str, codec: str, **layout) -> dict:
+def info_json(
+    version: str,
+    robot_type: str,
+    n_episodes: int,
+    total_frames: int,
+    n_tasks: int,
+    fps: float,
+    data_path: str,
+    video_path: str,
+    codec: str,
+    **layout,
+) -> dict:
     """meta/info.json; ``layout``: the version's own counts and sizes, placed after total_tasks."""
     codec_name = {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec)
-    return {"codebase_version": version, "robot_type": robot_type, "total_episodes": n_episodes,
-            "total_frames": total_frames, "total_tasks": n_tasks, **layout, "fps": int(fps),
-            "splits": {"train": f"0:{n_episodes}"}, "data_path": data_path, "video_path": video_path,
-            "features": _features(fps, codec_name)}
+    return {
+        "codebase_version": version,
+        "robot_type": robot_type,
+        "total_episodes": n_episodes,
+        "total_frames": total_frames,
+        "total_tasks": n_tasks,
+        **layout,
+        "fps": int(fps),
+        "splits": {"train": f"0:{n_episodes}"},
+        "data_path": data_path,
+        "video_path": video_path,
+        "features": _features(fps, codec_name),
+    }
 
 
 def frames_table(actions: np.ndarray, ep: int, start: int, task_index: int, source: str, fps: float):
@@ -148,16 +190,18 @@ def frames_table(actions: np.ndarray, ep: int, start: int, task_index: int, sour
     import pyarrow as pa
 
     t = len(actions)
-    return pa.table({
-        # fixed_size_list<float>[18]: the Arrow type of datasets.Sequence(length=18), as LeRobot writes it
-        "action": pa.FixedSizeListArray.from_arrays(pa.array(actions.astype(np.float32).ravel()), spec.ACTION_DIM),
-        "timestamp": pa.array((np.arange(t) / fps).astype(np.float32)),
-        "frame_index": pa.array(np.arange(t, dtype=np.int64)),
-        "episode_index": pa.array(np.full(t, ep, dtype=np.int64)),
-        "index": pa.array(np.arange(start, start + t, dtype=np.int64)),
-        "task_index": pa.array(np.full(t, task_index, dtype=np.int64)),
-        "source": pa.array([source] * t, type=pa.string()),
-    })
+    return pa.table(
+        {
+            # fixed_size_list<float>[18]: the Arrow type of datasets.Sequence(length=18), as LeRobot writes it
+            "action": pa.FixedSizeListArray.from_arrays(pa.array(actions.astype(np.float32).ravel()), spec.ACTION_DIM),
+            "timestamp": pa.array((np.arange(t) / fps).astype(np.float32)),
+            "frame_index": pa.array(np.arange(t, dtype=np.int64)),
+            "episode_index": pa.array(np.full(t, ep, dtype=np.int64)),
+            "index": pa.array(np.arange(start, start + t, dtype=np.int64)),
+            "task_index": pa.array(np.full(t, task_index, dtype=np.int64)),
+            "source": pa.array([source] * t, type=pa.string()),
+        }
+    )
 
 
 def write_frames(path: Path, table) -> None:
@@ -172,25 +216,41 @@ def _stats(x: np.ndarray) -> dict:
     x = np.asarray(x, dtype=np.float64)
     if x.ndim == 1:
         x = x[:, None]
-    return {"min": x.min(0).tolist(), "max": x.max(0).tolist(), "mean": x.mean(0).tolist(),
-            "std": x.std(0).tolist(), "count": [int(len(x))]}
+    return {
+        "min": x.min(0).tolist(),
+        "max": x.max(0).tolist(),
+        "mean": x.mean(0).tolist(),
+        "std": x.std(0).tolist(),
+        "count": [int(len(x))],
+    }
 
 
 def _image_stats(samples: list[np.ndarray]) -> dict:
-    a = np.stack(samples).astype(np.float64) / 255.0              # (K, H, W, 3)
+    a = np.stack(samples).astype(np.float64) / 255.0  # (K, H, W, 3)
     per = lambda f: [[[float(v)]] for v in f(a, axis=(0, 1, 2))]  # noqa: E731  (3, 1, 1)
-    return {"min": per(np.min), "max": per(np.max), "mean": per(np.mean), "std": per(np.std),
-            "count": [int(len(samples))]}
+    return {
+        "min": per(np.min),
+        "max": per(np.max),
+        "mean": per(np.mean),
+        "std": per(np.std),
+        "count": [int(len(samples))],
+    }
 
 
-def episode_stats(actions: np.ndarray, ep: int, start: int, task_index: int, fps: float,
-                  samples: list[np.ndarray]) -> dict:
+def episode_stats(
+    actions: np.ndarray, ep: int, start: int, task_index: int, fps: float, samples: list[np.ndarray]
+) -> dict:
     """LeRobot's per-episode stats of the numeric columns and the image (from ``samples``)."""
     t = len(actions)
-    return {"action": _stats(actions), "timestamp": _stats(np.arange(t) / fps),
-            "frame_index": _stats(np.arange(t)), "episode_index": _stats(np.full(t, ep)),
-            "index": _stats(np.arange(start, start + t)), "task_index": _stats(np.full(t, task_index)),
-            IMAGE_KEY: _image_stats(samples)}
+    return {
+        "action": _stats(actions),
+        "timestamp": _stats(np.arange(t) / fps),
+        "frame_index": _stats(np.arange(t)),
+        "episode_index": _stats(np.full(t, ep)),
+        "index": _stats(np.arange(start, start + t)),
+        "task_index": _stats(np.full(t, task_index)),
+        IMAGE_KEY: _image_stats(samples),
+    }
 
 
 def _aggregate(stats: list[dict]) -> dict:
@@ -204,9 +264,13 @@ def _aggregate(stats: list[dict]) -> dict:
         w = cnt.reshape((-1,) + (1,) * (mean.ndim - 1))
         tm = (mean * w).sum(0) / cnt.sum()
         tv = ((var + (mean - tm) ** 2) * w).sum(0) / cnt.sum()
-        out[key] = {"min": np.min([e["min"] for e in s], axis=0).tolist(),
-                    "max": np.max([e["max"] for e in s], axis=0).tolist(),
-                    "mean": tm.tolist(), "std": np.sqrt(tv).tolist(), "count": [int(cnt.sum())]}
+        out[key] = {
+            "min": np.min([e["min"] for e in s], axis=0).tolist(),
+            "max": np.max([e["max"] for e in s], axis=0).tolist(),
+            "mean": tm.tolist(),
+            "std": np.sqrt(tv).tolist(),
+            "count": [int(cnt.sum())],
+        }
     return out
 
 
@@ -224,8 +288,11 @@ def norm_stats(actions: np.ndarray) -> dict:
         std[d] = max(std[d], MIN_STD)
         if q99[d] - q01[d] < MIN_QUANTILE_RANGE:
             q01[d], q99[d] = med[d] - MIN_QUANTILE_RANGE / 2, med[d] + MIN_QUANTILE_RANGE / 2
-    return {"norm_stats": {"actions": {"mean": mean.tolist(), "std": std.tolist(), "q01": q01.tolist(),
-                                       "q99": q99.tolist()}}}
+    return {
+        "norm_stats": {
+            "actions": {"mean": mean.tolist(), "std": std.tolist(), "q01": q01.tolist(), "q99": q99.tolist()}
+        }
+    }
 
 
 def write_stats(root: Path, per_episode: list[dict], items: list[ExportItem]) -> None:

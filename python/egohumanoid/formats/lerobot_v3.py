@@ -25,10 +25,24 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.formats.lerobot_core import (CHUNKS_SIZE, IMAGE_KEY, ExportError, ExportItem, check_norm_stats,
-                                              checked_actions, episode_stats, episode_tags, frames_table, info_json,
-                                              read_info, sampled_frames, staged, video_frame_count, write_frames,
-                                              write_stats)
+from egohumanoid.formats.lerobot_core import (
+    CHUNKS_SIZE,
+    IMAGE_KEY,
+    ExportError,
+    ExportItem,
+    check_norm_stats,
+    checked_actions,
+    episode_stats,
+    episode_tags,
+    frames_table,
+    info_json,
+    read_info,
+    sampled_frames,
+    staged,
+    video_frame_count,
+    write_frames,
+    write_stats,
+)
 from egohumanoid.formats.video import write_mp4
 
 CODEBASE_VERSION = "v3.0"
@@ -49,20 +63,40 @@ def _write_tasks(path: Path, tasks: dict[str, int]) -> None:
     """tasks.parquet as pandas writes a frame indexed by the task text (LeRobot reads it with pandas)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
+
     names = sorted(tasks, key=tasks.get)
-    table = pa.table({"task_index": pa.array([tasks[n] for n in names], pa.int64()), "task": pa.array(names, pa.string())})
-    pandas_meta = {"index_columns": ["task"], "column_indexes": [],
-                   "columns": [{"name": "task_index", "field_name": "task_index", "pandas_type": "int64",
-                                "numpy_type": "int64", "metadata": None},
-                               {"name": "task", "field_name": "task", "pandas_type": "unicode",
-                                "numpy_type": "object", "metadata": None}],
-                   "creator": {"library": "pyarrow", "version": pa.__version__}, "pandas_version": "2.2.0"}
+    table = pa.table(
+        {"task_index": pa.array([tasks[n] for n in names], pa.int64()), "task": pa.array(names, pa.string())}
+    )
+    pandas_meta = {
+        "index_columns": ["task"],
+        "column_indexes": [],
+        "columns": [
+            {
+                "name": "task_index",
+                "field_name": "task_index",
+                "pandas_type": "int64",
+                "numpy_type": "int64",
+                "metadata": None,
+            },
+            {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object", "metadata": None},
+        ],
+        "creator": {"library": "pyarrow", "version": pa.__version__},
+        "pandas_version": "2.2.0",
+    }
     pq.write_table(table.replace_schema_metadata({b"pandas": json.dumps(pandas_meta).encode()}), path)
 
 
-def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec.RATE_HZ, force: bool = False,
-                     resize: str = "stretch", codec: str = "libx264", robot_type: str = "unitree_g1_dex3",
-                     progress=None) -> Path:
+def write_lerobot_v3(
+    items: list[ExportItem],
+    out: str | Path,
+    fps: float = spec.RATE_HZ,
+    force: bool = False,
+    resize: str = "stretch",
+    codec: str = "libx264",
+    robot_type: str = "unitree_g1_dex3",
+    progress=None,
+) -> Path:
     """Write the dataset atomically to ``out``; returns ``out``. Raises ExportError / FileExistsError."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -92,7 +126,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
             counts: dict[int, int] = {}
             samples: dict[int, list] = {}
 
-            def frames():
+            def frames(group=group, samples=samples, counts=counts):  # bound now: consumed in this iteration
                 for e in group:
                     item = items[e]
                     samples[e], counts[e] = [], 0
@@ -100,7 +134,9 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
                         counts[e] += 1
                         yield f
                     if counts[e] != len(item.actions):
-                        raise ExportError(f"episode {item.name or e}: {counts[e]} frames for {len(item.actions)} actions")
+                        raise ExportError(
+                            f"episode {item.name or e}: {counts[e]} frames for {len(item.actions)} actions"
+                        )
 
             write_mp4(vpath, frames(), fps, codec=codec)
             v_start = 0
@@ -116,13 +152,22 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
                 data_frames += t
                 st = episode_stats(actions, e, total, ti, fps, samples[e])
                 all_stats.append(st)
-                row = {"episode_index": e, "tasks": [item.task], "length": t,
-                       "data/chunk_index": dc, "data/file_index": df,
-                       "dataset_from_index": total, "dataset_to_index": total + t,
-                       f"videos/{IMAGE_KEY}/chunk_index": vc, f"videos/{IMAGE_KEY}/file_index": vf,
-                       f"videos/{IMAGE_KEY}/from_timestamp": v_start / fps,
-                       f"videos/{IMAGE_KEY}/to_timestamp": (v_start + t) / fps,
-                       "meta/episodes/chunk_index": 0, "meta/episodes/file_index": 0, "source": item.source}
+                row = {
+                    "episode_index": e,
+                    "tasks": [item.task],
+                    "length": t,
+                    "data/chunk_index": dc,
+                    "data/file_index": df,
+                    "dataset_from_index": total,
+                    "dataset_to_index": total + t,
+                    f"videos/{IMAGE_KEY}/chunk_index": vc,
+                    f"videos/{IMAGE_KEY}/file_index": vf,
+                    f"videos/{IMAGE_KEY}/from_timestamp": v_start / fps,
+                    f"videos/{IMAGE_KEY}/to_timestamp": (v_start + t) / fps,
+                    "meta/episodes/chunk_index": 0,
+                    "meta/episodes/file_index": 0,
+                    "source": item.source,
+                }
                 row.update({f"stats/action/{k}": v for k, v in st["action"].items()})
                 row.update(episode_tags(item))
                 rows.append(row)
@@ -132,15 +177,27 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
                     progress(e)
         flush_data()
         all_keys = sorted(set().union(*rows))
-        for r in rows:                      # every row holds every tag column (None where an episode lacks it)
+        for r in rows:  # every row holds every tag column (None where an episode lacks it)
             for k in all_keys:
                 r.setdefault(k, None)
         ep_path = tmp / EPISODES_PATH.format(chunk_index=0, file_index=0)
         ep_path.parent.mkdir(parents=True, exist_ok=True)
         pq.write_table(pa.Table.from_pylist(rows), ep_path)
         _write_tasks(tmp / TASKS_PATH, tasks)
-        info = info_json(CODEBASE_VERSION, robot_type, len(items), total, len(tasks), fps, DATA_PATH, VIDEO_PATH,
-                         codec, chunks_size=CHUNKS_SIZE, data_files_size_in_mb=100, video_files_size_in_mb=200)
+        info = info_json(
+            CODEBASE_VERSION,
+            robot_type,
+            len(items),
+            total,
+            len(tasks),
+            fps,
+            DATA_PATH,
+            VIDEO_PATH,
+            codec,
+            chunks_size=CHUNKS_SIZE,
+            data_files_size_in_mb=100,
+            video_files_size_in_mb=200,
+        )
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=4))
         write_stats(tmp, all_stats, items)
         verify_lerobot_v3(tmp)
@@ -150,6 +207,7 @@ def write_lerobot_v3(items: list[ExportItem], out: str | Path, fps: float = spec
 def read_episodes_v3(root: str | Path) -> list[dict]:
     """The episode metadata rows of a v3.0 dataset, in episode order."""
     import pyarrow.parquet as pq
+
     rows = []
     for p in sorted(Path(root, "meta", "episodes").glob("chunk-*/file-*.parquet")):
         rows += pq.read_table(p).to_pylist()
@@ -164,7 +222,9 @@ def verify_lerobot_v3(root: str | Path) -> dict:
     info = read_info(root, CODEBASE_VERSION)
     episodes = read_episodes_v3(root)
     if len(episodes) != info["total_episodes"] or [r["episode_index"] for r in episodes] != list(range(len(episodes))):
-        raise ExportError(f"{root}: episode rows {len(episodes)} (indices not 0..N-1?), info says {info['total_episodes']}")
+        raise ExportError(
+            f"{root}: episode rows {len(episodes)} (indices not 0..N-1?), info says {info['total_episodes']}"
+        )
     tasks = pq.read_table(root / TASKS_PATH).to_pylist()
     if len(tasks) != info["total_tasks"] or sorted(t["task_index"] for t in tasks) != list(range(len(tasks))):
         raise ExportError(f"{root}: {len(tasks)} tasks in {TASKS_PATH}, info says {info['total_tasks']}")
@@ -181,8 +241,10 @@ def verify_lerobot_v3(root: str | Path) -> dict:
         sel = np.flatnonzero(np.asarray(table.column("episode_index")) == ep["episode_index"])
         t = ep["length"]
         if len(sel) != t or ep["dataset_to_index"] - ep["dataset_from_index"] != t:
-            raise ExportError(f"{root}: episode {ep['episode_index']}: {len(sel)} rows, length {t}, "
-                              f"index range {ep['dataset_from_index']}..{ep['dataset_to_index']}")
+            raise ExportError(
+                f"{root}: episode {ep['episode_index']}: {len(sel)} rows, length {t}, "
+                f"index range {ep['dataset_from_index']}..{ep['dataset_to_index']}"
+            )
         if not np.array_equal(idx[sel], np.arange(ep["dataset_from_index"], ep["dataset_to_index"])):
             raise ExportError(f"{root}: episode {ep['episode_index']}: global index not contiguous at its range")
         if not np.array_equal(np.asarray(table.column("frame_index"))[sel], np.arange(t)):
@@ -194,9 +256,13 @@ def verify_lerobot_v3(root: str | Path) -> dict:
             raise ExportError(f"{root}: episode {ep['episode_index']}: tasks {ep['tasks']} vs frames' task_index {tis}")
         vkey = (ep[f"videos/{IMAGE_KEY}/chunk_index"], ep[f"videos/{IMAGE_KEY}/file_index"])
         start = expected_video.get(vkey, 0.0)
-        if abs(ep[f"videos/{IMAGE_KEY}/from_timestamp"] - start) > 1e-6 or \
-                abs(ep[f"videos/{IMAGE_KEY}/to_timestamp"] - start - t / info["fps"]) > 1e-6:
-            raise ExportError(f"{root}: episode {ep['episode_index']}: video window does not follow the previous episode's")
+        if (
+            abs(ep[f"videos/{IMAGE_KEY}/from_timestamp"] - start) > 1e-6
+            or abs(ep[f"videos/{IMAGE_KEY}/to_timestamp"] - start - t / info["fps"]) > 1e-6
+        ):
+            raise ExportError(
+                f"{root}: episode {ep['episode_index']}: video window does not follow the previous episode's"
+            )
         expected_video[vkey] = start + t / info["fps"]
         video_frames[vkey] = video_frames.get(vkey, 0) + t
     if sum(len(np.asarray(tb.column("index"))) for tb in data.values()) != info["total_frames"]:

@@ -28,23 +28,23 @@ __all__ = ["RobotLogError", "RobotRecording", "find_log", "read_robot_log"]
 @dataclass
 class RobotRecording:
     path: str
-    state_t_s: np.ndarray          # (N,) [s]
-    q: np.ndarray                  # (N, 29) [rad]
-    hand_q: np.ndarray             # (N, 14) [rad]
-    base_pos: np.ndarray           # (N, 3) pelvis in the world [m]
-    base_quat: np.ndarray          # (N, 4) w x y z
-    loco_t_s: np.ndarray           # (M,) [s]
-    loco: np.ndarray               # (M, 4) vx [m/s], vy [m/s], yaw rate [rad/s], base height [m]
-    cmd_t_s: np.ndarray            # (K,) joint command times [s]
-    cmd_hand_q: np.ndarray         # (K, 14) commanded hand targets [rad]
-    camera_t_s: np.ndarray         # (F,) [s]
-    camera_offsets: list = field(default_factory=list)   # file offsets of the camera events
+    state_t_s: np.ndarray  # (N,) [s]
+    q: np.ndarray  # (N, 29) [rad]
+    hand_q: np.ndarray  # (N, 14) [rad]
+    base_pos: np.ndarray  # (N, 3) pelvis in the world [m]
+    base_quat: np.ndarray  # (N, 4) w x y z
+    loco_t_s: np.ndarray  # (M,) [s]
+    loco: np.ndarray  # (M, 4) vx [m/s], vy [m/s], yaw rate [rad/s], base height [m]
+    cmd_t_s: np.ndarray  # (K,) joint command times [s]
+    cmd_hand_q: np.ndarray  # (K, 14) commanded hand targets [rad]
+    camera_t_s: np.ndarray  # (F,) [s]
+    camera_offsets: list = field(default_factory=list)  # file offsets of the camera events
     camera_channel: str = ""
     # the action chunks the controller received (policy or teleoperator), in log order
     chunk_seq: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    chunk_obs_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))      # observation time [us]
+    chunk_obs_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # observation time [us]
     chunk_publish_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # publish time [us]
-    chunk_step_s: np.ndarray = field(default_factory=lambda: np.zeros(0))                # step period [s]
+    chunk_step_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # step period [s]
     chunk_actions: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 18), np.float32))  # (C, steps, 18)
 
     def camera_frames(self, indices):
@@ -80,28 +80,37 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
         try:
             if ch == names["robot_state"]:
                 m = robot_state_t.decode(data)
-                st_t.append(m.timestamp_us); q.append(m.q); hq.append(m.hand_q)
-                bp.append(m.base_pos); bq.append(m.base_quat)
+                st_t.append(m.timestamp_us)
+                q.append(m.q)
+                hq.append(m.hand_q)
+                bp.append(m.base_pos)
+                bq.append(m.base_quat)
             elif ch == names["locomotion_command"]:
                 m = locomotion_command_t.decode(data)
-                lo_t.append(m.timestamp_us); lo.append((m.vx, m.vy, m.yaw_rate, m.base_height))
+                lo_t.append(m.timestamp_us)
+                lo.append((m.vx, m.vy, m.yaw_rate, m.base_height))
             elif ch == names["joint_command"]:
                 m = joint_command_t.decode(data)
-                jc_t.append(m.timestamp_us); jc.append(m.hand_q)
+                jc_t.append(m.timestamp_us)
+                jc.append(m.hand_q)
             elif ch == names["camera_rgb"]:
                 m = camera_image_t.decode(data)
-                cam_t.append(m.timestamp_us); cam_off.append(off)
+                cam_t.append(m.timestamp_us)
+                cam_off.append(off)
             elif ch == names["action_chunk"]:
                 m = action_chunk_t.decode(data)
                 a = np.asarray(m.actions, np.float32)
                 if a.ndim != 2 or a.shape[1] != 18 or (ch_act and a.shape != ch_act[0].shape):
                     raise ValueError(f"action chunk of shape {a.shape}")
-                ch_meta.append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, m.step_period_s)); ch_act.append(a)
+                ch_meta.append((m.seq, m.obs_timestamp_us, m.publish_timestamp_us, m.step_period_s))
+                ch_act.append(a)
         except ValueError:
             bad += 1
     if len(st_t) < 2:
-        raise RobotLogError(f"{log_path}: fewer than 2 robot_state messages on '{names['robot_state']}' "
-                            f"(channels in the log: {sorted(seen)})")
+        raise RobotLogError(
+            f"{log_path}: fewer than 2 robot_state messages on '{names['robot_state']}' "
+            f"(channels in the log: {sorted(seen)})"
+        )
 
     def order(t, *arrays):
         t = np.asarray(t, dtype=np.int64)
@@ -119,16 +128,28 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     jc_ = order(jc_t, np.asarray(jc, float).reshape(-1, 14))
     cam_t_arr = np.asarray(cam_t, dtype=np.int64)
     corder = np.argsort(cam_t_arr, kind="stable")
-    if len(corder):      # a frame re-sent by a lock-step sim waiting for its chunk: the first copy only
+    if len(corder):  # a frame re-sent by a lock-step sim waiting for its chunk: the first copy only
         corder = corder[np.r_[True, np.diff(cam_t_arr[corder]) > 0]]
-    rec = RobotRecording(path=str(log_path), state_t_s=st[0], q=st[1], hand_q=st[2], base_pos=st[3], base_quat=st[4],
-                         loco_t_s=lo_[0], loco=lo_[1], cmd_t_s=jc_[0], cmd_hand_q=jc_[1],
-                         camera_t_s=cam_t_arr[corder] * US, camera_offsets=[cam_off[i] for i in corder],
-                         camera_channel=names["camera_rgb"])
+    rec = RobotRecording(
+        path=str(log_path),
+        state_t_s=st[0],
+        q=st[1],
+        hand_q=st[2],
+        base_pos=st[3],
+        base_quat=st[4],
+        loco_t_s=lo_[0],
+        loco=lo_[1],
+        cmd_t_s=jc_[0],
+        cmd_hand_q=jc_[1],
+        camera_t_s=cam_t_arr[corder] * US,
+        camera_offsets=[cam_off[i] for i in corder],
+        camera_channel=names["camera_rgb"],
+    )
     if ch_meta:
         meta = np.asarray(ch_meta, dtype=np.float64)
-        rec.chunk_seq, rec.chunk_obs_us, rec.chunk_publish_us = (np.asarray([c[i] for c in ch_meta], np.int64)
-                                                                 for i in range(3))
+        rec.chunk_seq, rec.chunk_obs_us, rec.chunk_publish_us = (
+            np.asarray([c[i] for c in ch_meta], np.int64) for i in range(3)
+        )
         rec.chunk_step_s = meta[:, 3]
         rec.chunk_actions = np.stack(ch_act)
     rec.undecodable = bad  # type: ignore[attr-defined]

@@ -26,12 +26,12 @@ class Segment:
     """One piece of the motion script; velocities in the base frame."""
 
     duration_s: float
-    vx: float = 0.0                 # [m/s], + forward
-    vy: float = 0.0                 # [m/s], + left
-    yaw: float = 0.0                # [rad/s], + counter-clockwise
-    height_rate: float = 0.0        # pelvis height change [m/s] (squat < 0)
-    reach: float = 0.0              # 0..1 reach forward/up of both wrists
-    grasp: tuple[float, float] = (0.0, 0.0)   # target finger closure (left, right), 0 open .. 1 closed
+    vx: float = 0.0  # [m/s], + forward
+    vy: float = 0.0  # [m/s], + left
+    yaw: float = 0.0  # [rad/s], + counter-clockwise
+    height_rate: float = 0.0  # pelvis height change [m/s] (squat < 0)
+    reach: float = 0.0  # 0..1 reach forward/up of both wrists
+    grasp: tuple[float, float] = (0.0, 0.0)  # target finger closure (left, right), 0 open .. 1 closed
     name: str = ""
 
 
@@ -60,50 +60,50 @@ DEFAULT_SCRIPT: tuple[Segment, ...] = (
 @dataclass(frozen=True)
 class SyntheticConfig:
     seed: int = 0
-    rate_hz: float = 100.0                  # nominal tracker rate [Hz]
-    jitter_s: float = 0.001                 # timestamp jitter (std) [s]
-    body_noise_m: float = 0.0015            # tracker noise (std) on body joints [m]
+    rate_hz: float = 100.0  # nominal tracker rate [Hz]
+    jitter_s: float = 0.001  # timestamp jitter (std) [s]
+    body_noise_m: float = 0.0015  # tracker noise (std) on body joints [m]
     body_noise_range_m: tuple[float, float] | None = None  # if set: each body joint's own noise std, drawn
-                                            # uniformly from this range (body tracking jitter of 3-8 mm) [m]
-    hand_noise_m: float = 0.0015            # on hand joints [m]
-    sway_yaw_rad: float = 0.08              # pelvis yaw sway amplitude while walking [rad]
-    sway_lateral_m: float = 0.02            # lateral sway amplitude [m]
-    bob_m: float = 0.01                     # vertical bob amplitude [m]
-    stride_hz: float = 0.9                  # stride frequency [Hz]
-    ramp_s: float = 0.3                     # velocity ramps at segment boundaries [s]
-    dropouts_per_hand: int = 2              # hand-tracking losses per hand
+    # uniformly from this range (body tracking jitter of 3-8 mm) [m]
+    hand_noise_m: float = 0.0015  # on hand joints [m]
+    sway_yaw_rad: float = 0.08  # pelvis yaw sway amplitude while walking [rad]
+    sway_lateral_m: float = 0.02  # lateral sway amplitude [m]
+    bob_m: float = 0.01  # vertical bob amplitude [m]
+    stride_hz: float = 0.9  # stride frequency [Hz]
+    ramp_s: float = 0.3  # velocity ramps at segment boundaries [s]
+    dropouts_per_hand: int = 2  # hand-tracking losses per hand
     dropout_s: tuple[float, float] = (0.2, 0.6)
     t0_ns: int = 1_700_000_000_000_000_000  # first timestamp [ns]
     script: tuple[Segment, ...] = DEFAULT_SCRIPT
-    step_s: float = 0.05                    # truth sampling (the action rate) [s]
-    finger_open_rad: float = 0.12           # flexion of each finger joint with the hand open [rad]
-    finger_closed_rad: float = 0.87         # ... and closed on an object; truth closed above the midpoint
+    step_s: float = 0.05  # truth sampling (the action rate) [s]
+    finger_open_rad: float = 0.12  # flexion of each finger joint with the hand open [rad]
+    finger_closed_rad: float = 0.87  # ... and closed on an object; truth closed above the midpoint
 
 
 @dataclass
 class SyntheticTruth:
-    t_s: np.ndarray              # (T,) step times relative to the first sample [s]
-    base_poses: np.ndarray       # (T, 4, 4) base frame in the z-up world (with gait sway)
-    wrist_poses: np.ndarray      # (T, 2, 4, 4) EE poses in the base frame, left first
-    bins: np.ndarray             # (T, 3) locomotion bins from the script
-    grippers: np.ndarray         # (T, 2) {0, 1}
+    t_s: np.ndarray  # (T,) step times relative to the first sample [s]
+    base_poses: np.ndarray  # (T, 4, 4) base frame in the z-up world (with gait sway)
+    wrist_poses: np.ndarray  # (T, 2, 4, 4) EE poses in the base frame, left first
+    bins: np.ndarray  # (T, 3) locomotion bins from the script
+    grippers: np.ndarray  # (T, 2) {0, 1}
     near_transition: np.ndarray  # (T,) within 0.75 s of a change of the commanded bins
-    segment: np.ndarray          # (T,) index into the script
-    hand_lost: np.ndarray        # (T, 2) tracking was lost at this step time
+    segment: np.ndarray  # (T,) index into the script
+    hand_lost: np.ndarray  # (T, 2) tracking was lost at this step time
     script: tuple[Segment, ...] = field(default_factory=tuple)
     # Noise-free tracker samples (z-up world, the file's frame rotated to z up): what a camera sees.
-    sample_t_s: np.ndarray | None = None      # (N,) sample times relative to the first sample [s]
-    body_world: np.ndarray | None = None      # (N, 24, 3) body joints [m]
-    hands_world: np.ndarray | None = None     # (N, 2, 26, 3) hand joints, left first [m]
-    heading_world: np.ndarray | None = None   # (N,) pelvis heading (yaw, with gait sway) [rad]
-    height: np.ndarray | None = None          # (T,) the script's pelvis height, without the gait's bob: what the
-                                              #   stand/squat commands (delta height) follow [m]
+    sample_t_s: np.ndarray | None = None  # (N,) sample times relative to the first sample [s]
+    body_world: np.ndarray | None = None  # (N, 24, 3) body joints [m]
+    hands_world: np.ndarray | None = None  # (N, 2, 26, 3) hand joints, left first [m]
+    heading_world: np.ndarray | None = None  # (N,) pelvis heading (yaw, with gait sway) [rad]
+    height: np.ndarray | None = None  # (T,) the script's pelvis height, without the gait's bob: what the
+    #   stand/squat commands (delta height) follow [m]
 
 
 # --- hand model in the EE frame (right hand; the left is mirrored in y) --------------------------
 _LATERAL = {"index": 0.023, "middle": 0.0, "ring": -0.018, "little": -0.034}  # middle on the x axis
-_SEGMENTS = (0.040, 0.025, 0.020)           # proximal, intermediate, distal phalanx [m]
-_THUMB_SEGMENTS = (0.040, 0.032, 0.025)     # metacarpal->proximal, proximal->distal, distal->tip
+_SEGMENTS = (0.040, 0.025, 0.020)  # proximal, intermediate, distal phalanx [m]
+_THUMB_SEGMENTS = (0.040, 0.032, 0.025)  # metacarpal->proximal, proximal->distal, distal->tip
 
 
 def hand_joints_in_ee(curl: np.ndarray, side: str, open_rad: float = 0.12, closed_rad: float = 0.87) -> np.ndarray:
@@ -111,10 +111,10 @@ def hand_joints_in_ee(curl: np.ndarray, side: str, open_rad: float = 0.12, close
     x toward the fingers, z out of the back of the hand). Each finger joint flexes by
     ``open_rad + curl * (closed_rad - open_rad)`` [rad]."""
     n = len(curl)
-    theta = open_rad + np.asarray(curl) * (closed_rad - open_rad)   # per-joint flexion [rad]
+    theta = open_rad + np.asarray(curl) * (closed_rad - open_rad)  # per-joint flexion [rad]
     P = np.zeros((n, 26, 3))
     P[:, HAND["palm"]] = 0.0
-    P[:, HAND["wrist"]] = (-0.045, 0.0, 0.0)       # wrist -> middle knuckle is the EE x axis exactly
+    P[:, HAND["wrist"]] = (-0.045, 0.0, 0.0)  # wrist -> middle knuckle is the EE x axis exactly
     for name, y in _LATERAL.items():
         idx = FINGERS[name]
         P[:, idx[0]] = (-0.035, 0.5 * y, 0.0)
@@ -157,25 +157,45 @@ def _wrist_in_base(t: np.ndarray, reach: np.ndarray, side: str) -> np.ndarray:
     """EE pose in the base frame: a nominal pose, slow wobble, and the reach motion."""
     s = 1.0 if side == "left" else -1.0
     ph = 0.7 if side == "left" else 1.9
-    p = np.stack([0.30 + 0.03 * np.sin(0.8 * t + ph) + 0.18 * reach,
-                  s * (0.20 + 0.02 * np.sin(0.5 * t + ph)) - s * 0.06 * reach,
-                  0.10 + 0.03 * np.sin(0.6 * t + 2 * ph) + 0.12 * reach], axis=1)
-    rv = np.stack([s * (0.4 + 0.25 * np.sin(0.7 * t + ph)) + s * 0.6 * reach,
-                   0.3 * np.sin(0.45 * t + ph) - 0.3 * reach,
-                   s * 0.3 * np.sin(0.35 * t + 2 * ph)], axis=1)
+    p = np.stack(
+        [
+            0.30 + 0.03 * np.sin(0.8 * t + ph) + 0.18 * reach,
+            s * (0.20 + 0.02 * np.sin(0.5 * t + ph)) - s * 0.06 * reach,
+            0.10 + 0.03 * np.sin(0.6 * t + 2 * ph) + 0.12 * reach,
+        ],
+        axis=1,
+    )
+    rv = np.stack(
+        [
+            s * (0.4 + 0.25 * np.sin(0.7 * t + ph)) + s * 0.6 * reach,
+            0.3 * np.sin(0.45 * t + ph) - 0.3 * reach,
+            s * 0.3 * np.sin(0.35 * t + 2 * ph),
+        ],
+        axis=1,
+    )
     return make_poses(Rotation.from_rotvec(rv).as_matrix(), p)
 
 
 _SKELETON = {  # body joint offsets from the pelvis in the base frame [m] (legs / torso)
-    "spine1": (0.0, 0.0, 0.10), "spine2": (0.0, 0.0, 0.22), "spine3": (0.0, 0.0, 0.34),
-    "neck": (0.0, 0.0, 0.48), "head": (0.05, 0.0, 0.62), "left_collar": (0.0, 0.07, 0.42),
-    "right_collar": (0.0, -0.07, 0.42), "left_shoulder": (0.0, 0.18, 0.42), "right_shoulder": (0.0, -0.18, 0.42),
-    "left_elbow": (0.10, 0.24, 0.18), "right_elbow": (0.10, -0.24, 0.18),
-    "left_knee": (0.03, 0.10, -0.45), "right_knee": (0.03, -0.10, -0.45),
-    "left_ankle": (0.0, 0.10, -0.85), "right_ankle": (0.0, -0.10, -0.85),
-    "left_foot": (0.12, 0.10, -0.90), "right_foot": (0.12, -0.10, -0.90),
+    "spine1": (0.0, 0.0, 0.10),
+    "spine2": (0.0, 0.0, 0.22),
+    "spine3": (0.0, 0.0, 0.34),
+    "neck": (0.0, 0.0, 0.48),
+    "head": (0.05, 0.0, 0.62),
+    "left_collar": (0.0, 0.07, 0.42),
+    "right_collar": (0.0, -0.07, 0.42),
+    "left_shoulder": (0.0, 0.18, 0.42),
+    "right_shoulder": (0.0, -0.18, 0.42),
+    "left_elbow": (0.10, 0.24, 0.18),
+    "right_elbow": (0.10, -0.24, 0.18),
+    "left_knee": (0.03, 0.10, -0.45),
+    "right_knee": (0.03, -0.10, -0.45),
+    "left_ankle": (0.0, 0.10, -0.85),
+    "right_ankle": (0.0, -0.10, -0.85),
+    "left_foot": (0.12, 0.10, -0.90),
+    "right_foot": (0.12, -0.10, -0.90),
 }
-HIP_OFFSET = 0.09   # half the hip width [m]
+HIP_OFFSET = 0.09  # half the hip width [m]
 
 
 def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> SyntheticTruth:
@@ -201,14 +221,22 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     bob = cfg.bob_m * moving * np.sin(2 * phase)
 
     def at(times: np.ndarray) -> dict:
-        col = lambda a: np.interp(times, tf, a)   # noqa: E731
+        col = lambda a: np.interp(times, tf, a)  # noqa: E731
         h = col(heading) + col(sway_yaw)
         base_h = col(heading)
-        pel = np.stack([col(xy[:, 0]) - np.sin(base_h) * col(lat), col(xy[:, 1]) + np.cos(base_h) * col(lat),
-                        col(z) + col(bob)], axis=1)
+        pel = np.stack(
+            [col(xy[:, 0]) - np.sin(base_h) * col(lat), col(xy[:, 1]) + np.cos(base_h) * col(lat), col(z) + col(bob)],
+            axis=1,
+        )
         seg = np.clip(np.searchsorted(bounds, times, side="right") - 1, 0, len(script) - 1)
-        return {"heading": h, "pelvis": pel, "height": col(z), "reach": col(smooth[:, 4]),
-                "grasp": np.stack([col(smooth[:, 5]), col(smooth[:, 6])], axis=1), "seg": seg}
+        return {
+            "heading": h,
+            "pelvis": pel,
+            "height": col(z),
+            "reach": col(smooth[:, 4]),
+            "grasp": np.stack([col(smooth[:, 5]), col(smooth[:, 6])], axis=1),
+            "seg": seg,
+        }
 
     # Raw timestamps: ~100 Hz with jitter; the first sample exactly at t = 0.
     n_raw = int(dur * cfg.rate_hz)
@@ -260,8 +288,7 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     tracker_offset = Rotation.from_rotvec(rng.normal(0, 1.0, (24, 3)))
     body_rows = np.zeros((n, 24, 7))
     body_rows[..., :3] = body_w @ to_file.T
-    r_world = Rotation.from_matrix(np.repeat(R_base, 24, axis=0)) * Rotation.concatenate(
-        [tracker_offset] * n)
+    r_world = Rotation.from_matrix(np.repeat(R_base, 24, axis=0)) * Rotation.concatenate([tracker_offset] * n)
     body_rows[..., 3:] = (Rotation.from_matrix(to_file) * r_world).as_quat().reshape(n, 24, 4)
     hand_rows = np.zeros((2, n, 26, 7))
     ctrl_rows = np.zeros((2, n, 7))
@@ -273,8 +300,9 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
         ctrl_rows[k, :, :3] = (body_w[:, BODY["left_hand" if k == 0 else "right_hand"]]) @ to_file.T
         ctrl_rows[k, :, 3:] = q
     ts_ns = cfg.t0_ns + np.round(t_raw * 1e9).astype(np.int64)
-    write_human_hdf5(path, ts_ns, body_rows, hand_rows[0], hand_rows[1], ctrl_rows[0], ctrl_rows[1],
-                     active[:, 0], active[:, 1])
+    write_human_hdf5(
+        path, ts_ns, body_rows, hand_rows[0], hand_rows[1], ctrl_rows[0], ctrl_rows[1], active[:, 0], active[:, 1]
+    )
 
     # Truth at the step times of the aligned grid.
     t_steps = np.arange(0.0, t_raw[-1] + 1e-9, cfg.step_s)
@@ -283,18 +311,34 @@ def generate(path: str | Path, cfg: SyntheticConfig = SyntheticConfig()) -> Synt
     wrists = np.stack([_wrist_in_base(t_steps, tr["reach"], side) for side in ("left", "right")], axis=1)
     seg_cmd = np.array([[s.vx, s.vy, s.yaw] for s in script])[tr["seg"]]
     bins = np.sign(seg_cmd).astype(np.float32)
-    change_times = [bounds[i] for i in range(1, len(script))
-                    if np.any(np.sign([script[i].vx, script[i].vy, script[i].yaw])
-                              != np.sign([script[i - 1].vx, script[i - 1].vy, script[i - 1].yaw]))]
+    change_times = [
+        bounds[i]
+        for i in range(1, len(script))
+        if np.any(
+            np.sign([script[i].vx, script[i].vy, script[i].yaw])
+            != np.sign([script[i - 1].vx, script[i - 1].vy, script[i - 1].yaw])
+        )
+    ]
     near = np.zeros(len(t_steps), dtype=bool)
     for tc in change_times:
         near |= np.abs(t_steps - tc) < 0.75
     lost = np.stack([np.interp(t_steps, t_raw, (~active[:, k]).astype(float)) > 0 for k in range(2)], axis=1)
-    return SyntheticTruth(t_s=t_steps, base_poses=T_base_s, wrist_poses=wrists, bins=bins,
-                          grippers=(tr["grasp"] > 0.5).astype(np.float32), near_transition=near,
-                          segment=tr["seg"], hand_lost=lost, script=script, sample_t_s=t_raw,
-                          body_world=body_true, hands_world=hands_true, heading_world=st["heading"],
-                          height=tr["height"])
+    return SyntheticTruth(
+        t_s=t_steps,
+        base_poses=T_base_s,
+        wrist_poses=wrists,
+        bins=bins,
+        grippers=(tr["grasp"] > 0.5).astype(np.float32),
+        near_transition=near,
+        segment=tr["seg"],
+        hand_lost=lost,
+        script=script,
+        sample_t_s=t_raw,
+        body_world=body_true,
+        hands_world=hands_true,
+        heading_world=st["heading"],
+        height=tr["height"],
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,9 +10,9 @@ Timestamps, in order of preference:
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -33,8 +33,11 @@ def find_video(h5: str | Path) -> Path | None:
 
 
 def _sidecar(path: Path) -> np.ndarray | None:
-    cands = [path / "timestamps.txt", path / "timestamps.npy"] if path.is_dir() else [
-        path.with_name(path.name + ".timestamps.txt"), path.with_name(path.name + ".timestamps.npy")]
+    cands = (
+        [path / "timestamps.txt", path / "timestamps.npy"]
+        if path.is_dir()
+        else [path.with_name(path.name + ".timestamps.txt"), path.with_name(path.name + ".timestamps.npy")]
+    )
     for c in cands:
         if c.exists():
             ts = np.load(c) if c.suffix == ".npy" else np.loadtxt(c, dtype=np.int64, ndmin=1)
@@ -65,8 +68,10 @@ class VideoFrames:
             elif fps and recording_t0_ns is not None:
                 ts_ns = recording_t0_ns + np.round(np.arange(n) / fps * 1e9).astype(np.int64)
             else:
-                raise VideoError(f"{self.path}: no frame timestamps: add timestamps.txt (ns per line), name the "
-                                 f"images by their ns timestamps, or pass fps")
+                raise VideoError(
+                    f"{self.path}: no frame timestamps: add timestamps.txt (ns per line), name the "
+                    f"images by their ns timestamps, or pass fps"
+                )
         else:
             import av
 

@@ -9,7 +9,7 @@ Ends of a series: the first and last ``window // 2`` samples have no centred win
 'interp' evaluates the order-3 fit off-centre there: at the very first sample (window 11) the
 noise is 1.95x the centre's. These samples instead get a straight line fitted to the same window
 (EDGE_ORDER): 1.24x, exact for constant velocity. This matters: the first pose of an episode is
-where integrated deltas start from (tested in tests/python/test_align_filters.py).
+where integrated deltas start from (tested in tests/python/align/test_align_filters.py).
 """
 
 from __future__ import annotations
@@ -92,8 +92,12 @@ def _sg_table(window: int, order: int) -> np.ndarray:
     """(window, window) table: row ``pos`` = dot coefficients of the fit over one window evaluated at
     ``pos``: order ``order`` at the centre, min(order, EDGE_ORDER) off-centre (only the ends use those)."""
     h = window // 2
-    return np.stack([savgol_coeffs(window, order if pos == h else min(order, EDGE_ORDER), pos=pos, use="dot")
-                     for pos in range(window)])
+    return np.stack(
+        [
+            savgol_coeffs(window, order if pos == h else min(order, EDGE_ORDER), pos=pos, use="dot")
+            for pos in range(window)
+        ]
+    )
 
 
 def _fit_window(n: int, window: int, order: int) -> tuple[int, int]:
@@ -115,7 +119,7 @@ def savgol(x: np.ndarray, window: int, order: int) -> np.ndarray:
     h = w // 2
     tab = _sg_table(w, o)
     y[:h] = np.tensordot(tab[:h], x[:w], axes=(1, 0))
-    y[len(x) - h:] = np.tensordot(tab[w - h:], x[len(x) - w:], axes=(1, 0))
+    y[len(x) - h :] = np.tensordot(tab[w - h :], x[len(x) - w :], axes=(1, 0))
     return y
 
 
@@ -135,9 +139,9 @@ def smooth_rotations(R: np.ndarray, window: int, order: int, at: np.ndarray | No
     h = w // 2
     start = np.clip(idx - h, 0, n - w)
     pos = idx - start
-    coeffs = _sg_table(w, o)[pos]                                  # (M, w)
-    win = start[:, None] + np.arange(w)[None, :]                   # (M, w)
-    ref_t = np.swapaxes(R[idx], -1, -2)                            # (M, 3, 3)
-    rel = np.einsum("mij,mkjl->mkil", ref_t, R[win])               # R_i^T R_k, (M, w, 3, 3)
-    tangent = np.einsum("mk,mkj->mj", coeffs, so3_log(rel))        # (M, 3)
+    coeffs = _sg_table(w, o)[pos]  # (M, w)
+    win = start[:, None] + np.arange(w)[None, :]  # (M, w)
+    ref_t = np.swapaxes(R[idx], -1, -2)  # (M, 3, 3)
+    rel = np.einsum("mij,mkjl->mkil", ref_t, R[win])  # R_i^T R_k, (M, w, 3, 3)
+    tangent = np.einsum("mk,mkj->mj", coeffs, so3_log(rel))  # (M, 3)
     return R[idx] @ so3_exp(tangent)

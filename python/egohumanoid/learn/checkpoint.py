@@ -37,8 +37,18 @@ def _plain(sd: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return {k: v.detach().to("cpu").contiguous().clone() for k, v in sd.items()}
 
 
-def save(run_dir: Path, step: int, cfg: TrainConfig, model: VLA, ema: dict | None, opt: torch.optim.Optimizer,
-         norm: QuantileNorm, tasks: list[str], precision: str, keep: int = 2) -> Path:
+def save(
+    run_dir: Path,
+    step: int,
+    cfg: TrainConfig,
+    model: VLA,
+    ema: dict | None,
+    opt: torch.optim.Optimizer,
+    norm: QuantileNorm,
+    tasks: list[str],
+    precision: str,
+    keep: int = 2,
+) -> Path:
     ck = Path(run_dir) / "checkpoints"
     ck.mkdir(parents=True, exist_ok=True)
     final = ck / f"step_{step:06d}"
@@ -58,9 +68,19 @@ def save(run_dir: Path, step: int, cfg: TrainConfig, model: VLA, ema: dict | Non
     (tmp / "config.json").write_text(json.dumps(to_dict(cfg), indent=1))
     (tmp / "norm_stats.json").write_text(json.dumps({"norm_stats": {"actions": norm.to_dict()}}, indent=1))
     groups = [{k: v for k, v in g.items() if k != "params"} for g in osd["param_groups"]]
-    (tmp / "meta.json").write_text(json.dumps({"format": FORMAT, "step": step, "tasks": tasks,
-                                               "default_prompt": tasks[0] if tasks else "",
-                                               "precision": precision, "param_groups": groups}, indent=1))
+    (tmp / "meta.json").write_text(
+        json.dumps(
+            {
+                "format": FORMAT,
+                "step": step,
+                "tasks": tasks,
+                "default_prompt": tasks[0] if tasks else "",
+                "precision": precision,
+                "param_groups": groups,
+            },
+            indent=1,
+        )
+    )
     if final.exists():
         shutil.rmtree(final)
     tmp.rename(final)
@@ -81,8 +101,10 @@ def latest(path: str | Path) -> Path | None:
 def _read(path: str | Path) -> tuple[Path, TrainConfig, dict]:
     ck = latest(path)
     if ck is None:
-        raise CheckpointError(f"{path}: no checkpoint (a folder with model.safetensors, or a training run folder "
-                              "with checkpoints/step_*); train one with `egohumanoid train`")
+        raise CheckpointError(
+            f"{path}: no checkpoint (a folder with model.safetensors, or a training run folder "
+            "with checkpoints/step_*); train one with `egohumanoid train`"
+        )
     meta = json.loads((ck / "meta.json").read_text())
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{ck}: format {meta.get('format')}, this code reads {FORMAT}")

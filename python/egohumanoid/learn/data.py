@@ -56,8 +56,10 @@ class LeRobotSource:
         self.root = Path(root).expanduser().resolve()
         info_path = self.root / "meta" / "info.json"
         if not info_path.exists():
-            raise DatasetError(f"{self.root}: no meta/info.json; give a LeRobot v2.1 dataset folder "
-                               "(`egohumanoid export lerobot ... --out DIR`)")
+            raise DatasetError(
+                f"{self.root}: no meta/info.json; give a LeRobot v2.1 dataset folder "
+                "(`egohumanoid export lerobot ... --out DIR`)"
+            )
         self.info = json.loads(info_path.read_text())
         if self.info.get("codebase_version") != "v2.1":
             raise DatasetError(f"{self.root}: codebase_version {self.info.get('codebase_version')}, need v2.1")
@@ -71,8 +73,10 @@ class LeRobotSource:
         for ep in self.episodes:
             e = ep["episode_index"]
             chunk = e // self.info["chunks_size"]
-            table = pq.read_table(self.root / self.info["data_path"].format(episode_chunk=chunk, episode_index=e),
-                                  columns=["action", "task_index", "source"])
+            table = pq.read_table(
+                self.root / self.info["data_path"].format(episode_chunk=chunk, episode_index=e),
+                columns=["action", "task_index", "source"],
+            )
             a = np.asarray(table.column("action").to_pylist(), dtype=np.float32)
             spec.validate_actions(a)
             acts.append(a)
@@ -100,8 +104,9 @@ class LeRobotSource:
 
     def video_path(self, ep: dict) -> Path:
         e = ep["episode_index"]
-        return self.root / self.info["video_path"].format(episode_chunk=e // self.info["chunks_size"],
-                                                           video_key=IMAGE_KEY, episode_index=e)
+        return self.root / self.info["video_path"].format(
+            episode_chunk=e // self.info["chunks_size"], video_key=IMAGE_KEY, episode_index=e
+        )
 
     def window(self, i: int, chunk_length: int) -> tuple[np.ndarray, np.ndarray]:
         """Actions of frame i's window (chunk_length, 18) and its padding flags (True = padded)."""
@@ -125,11 +130,11 @@ class FrameCache:
         self.path = d / f"frames_{src.image_size}_{key}.u8"
         self.done = self.path.with_suffix(".json")
         self.shape = (len(src), src.image_size, src.image_size, 3)
-        self.decoded_now = False         # True when this process decoded the videos
+        self.decoded_now = False  # True when this process decoded the videos
 
     def open(self) -> np.memmap:
         with open(self.path.with_suffix(".lock"), "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)       # one process builds; the others wait, then map it
+            fcntl.flock(lock, fcntl.LOCK_EX)  # one process builds; the others wait, then map it
             if not self.done.exists():
                 self._build()
         return np.memmap(self.path, dtype=np.uint8, mode="r", shape=self.shape)
@@ -168,8 +173,8 @@ class Pool:
     """All samples of one source ("robot" or "human") across the datasets: (dataset, frame) pairs."""
 
     name: str
-    dataset: np.ndarray     # (M,) index into TrainingData.sources
-    frame: np.ndarray       # (M,) frame index in that dataset
+    dataset: np.ndarray  # (M,) index into TrainingData.sources
+    frame: np.ndarray  # (M,) frame index in that dataset
 
     def __len__(self) -> int:
         return len(self.frame)
@@ -182,8 +187,16 @@ class TrainingData:
     actions still fill the windows of the frames before them); ``idle_dropped`` counts them per pool.
     """
 
-    def __init__(self, roots: list[str | Path], image_size: int, chunk_length: int, text_buckets: int,
-                 text_max_tokens: int, cache_dir: str | Path | None = None, idle: IdleFilter | None = None):
+    def __init__(
+        self,
+        roots: list[str | Path],
+        image_size: int,
+        chunk_length: int,
+        text_buckets: int,
+        text_max_tokens: int,
+        cache_dir: str | Path | None = None,
+        idle: IdleFilter | None = None,
+    ):
         if not roots:
             raise DatasetError("no datasets given: set datasets=[DIR, ...] (LeRobot v2.1 folders)")
         self.sources = [LeRobotSource(r, image_size, cache_dir) for r in roots]
@@ -202,11 +215,17 @@ class TrainingData:
             self.pools[name] = Pool(name, np.concatenate(ds).astype(np.int64), np.concatenate(fr).astype(np.int64))
             self.idle_dropped[name] = dropped
             if dropped and not len(self.pools[name]):
-                raise DatasetError(f"every {name} frame of {[str(s.root) for s in self.sources]} is idle (nothing "
-                                   f"moves: {idle}); check the recordings, or set idle_filter=false")
+                raise DatasetError(
+                    f"every {name} frame of {[str(s.root) for s in self.sources]} is idle (nothing "
+                    f"moves: {idle}); check the recordings, or set idle_filter=false"
+                )
         if any(self.idle_dropped.values()):
-            log.info("idle frames left out of the samples: %s (kept: robot %d, human %d)", self.idle_dropped,
-                     len(self.pools["robot"]), len(self.pools["human"]))
+            log.info(
+                "idle frames left out of the samples: %s (kept: robot %d, human %d)",
+                self.idle_dropped,
+                len(self.pools["robot"]),
+                len(self.pools["human"]),
+            )
         self.tasks = sorted({t for s in self.sources for t in s.tasks.values()})
 
     def all_actions(self) -> np.ndarray:
@@ -228,5 +247,9 @@ class TrainingData:
                 a, pad = s.window(i, self.chunk_length)
                 acts.append(a)
                 pads.append(pad)
-        return {"images": np.stack(imgs), "tokens": np.stack(toks), "actions": np.stack(acts),
-                "action_is_pad": np.stack(pads)}
+        return {
+            "images": np.stack(imgs),
+            "tokens": np.stack(toks),
+            "actions": np.stack(acts),
+            "action_is_pad": np.stack(pads),
+        }

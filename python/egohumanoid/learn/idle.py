@@ -33,8 +33,8 @@ from egohumanoid import spec
 
 @dataclass(frozen=True)
 class IdleFilter:
-    eps: float = 1e-4          # continuous dims within this are "not moving" [m or rad per 50 ms step]
-    keep_frames: int = 6       # frames kept at the start of an idle run that follows motion (0.3 s at 20 Hz)
+    eps: float = 1e-4  # continuous dims within this are "not moving" [m or rad per 50 ms step]
+    keep_frames: int = 6  # frames kept at the start of an idle run that follows motion (0.3 s at 20 Hz)
 
 
 def idle_actions(actions: np.ndarray, eps: float) -> np.ndarray:
@@ -55,7 +55,7 @@ def sample_mask(actions: np.ndarray, ep_start: np.ndarray, ep_len: np.ndarray, f
         raise ValueError(f"idle filter {filt}: keep_frames and eps must be >= 0")
     keep = np.ones(len(actions), dtype=bool)
     for s, n in zip(np.asarray(ep_start, dtype=np.int64), np.asarray(ep_len, dtype=np.int64)):
-        idle = idle_actions(actions[s:s + n], filt.eps)
+        idle = idle_actions(actions[s : s + n], filt.eps)
         i = 0
         while i < n:
             if not idle[i]:
@@ -64,7 +64,7 @@ def sample_mask(actions: np.ndarray, ep_start: np.ndarray, ep_len: np.ndarray, f
             j = i
             while j < n and idle[j]:
                 j += 1
-            first = i if i == 0 else i + filt.keep_frames     # a run at the start: all of it
-            keep[s + first:s + j] = False
+            first = i if i == 0 else i + filt.keep_frames  # a run at the start: all of it
+            keep[s + first : s + j] = False
             i = j
     return keep

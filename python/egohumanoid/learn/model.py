@@ -38,28 +38,28 @@ from egohumanoid.learn.norm import CONTINUOUS_DIMS
 NUM_CONT = len(CONTINUOUS_DIMS)
 NUM_BINS = spec.LOCOMOTION.stop - spec.LOCOMOTION.start
 NUM_GRIP = spec.GRIPPER.stop - spec.GRIPPER.start
-BIN_VALUES = (-1.0, 0.0, 1.0)          # class k <-> bin value BIN_VALUES[k]
+BIN_VALUES = (-1.0, 0.0, 1.0)  # class k <-> bin value BIN_VALUES[k]
 
 
 @dataclass(frozen=True)
 class ModelConfig:
-    image_size: int = 96                       # the model's input side [px] (frames are resized to it)
+    image_size: int = 96  # the model's input side [px] (frames are resized to it)
     widths: tuple[int, ...] = (16, 32, 64, 128)  # channels of the 4 ResNet stages
-    blocks_per_stage: int = 2                  # basic blocks per stage (2: ResNet-18 topology)
-    groups: int = 8                            # GroupNorm groups
-    text_buckets: int = 4096                   # hashed vocabulary size
-    text_max_tokens: int = 32                  # word + bigram ids per instruction
-    text_dim: int = 64                         # instruction embedding width
-    context_dim: int = 256                     # fused image + text feature width
-    flow_width: int = 128                      # velocity network token width (one token per chunk step)
-    flow_hidden: int = 256                     # its per-step MLP width
-    flow_blocks: int = 3                       # its residual blocks
-    discrete_hidden: int = 256                 # hidden width of the bin / gripper heads
-    flow_steps: int = 10                       # Euler steps at inference (pi0: 10)
+    blocks_per_stage: int = 2  # basic blocks per stage (2: ResNet-18 topology)
+    groups: int = 8  # GroupNorm groups
+    text_buckets: int = 4096  # hashed vocabulary size
+    text_max_tokens: int = 32  # word + bigram ids per instruction
+    text_dim: int = 64  # instruction embedding width
+    context_dim: int = 256  # fused image + text feature width
+    flow_width: int = 128  # velocity network token width (one token per chunk step)
+    flow_hidden: int = 256  # its per-step MLP width
+    flow_blocks: int = 3  # its residual blocks
+    discrete_hidden: int = 256  # hidden width of the bin / gripper heads
+    flow_steps: int = 10  # Euler steps at inference (pi0: 10)
     time_beta: tuple[float, float] = (1.5, 1.0)  # Beta(a, b) of the flow time in training (pi0)
-    bins_weight: float = 1.0                   # loss weight of the locomotion cross-entropy
-    gripper_weight: float = 1.0                # loss weight of the gripper BCE
-    chunk_length: int = spec.CHUNK_LENGTH      # actions per chunk
+    bins_weight: float = 1.0  # loss weight of the locomotion cross-entropy
+    gripper_weight: float = 1.0  # loss weight of the gripper BCE
+    chunk_length: int = spec.CHUNK_LENGTH  # actions per chunk
 
 
 def _gn(c: int, groups: int) -> nn.GroupNorm:
@@ -140,10 +140,10 @@ class _AdaBlock(nn.Module):
         nn.init.zeros_(self.mod.weight)
         nn.init.zeros_(self.mod.bias)
 
-    def forward(self, h, c):                          # h (B, L, W), c (B, cond)
+    def forward(self, h, c):  # h (B, L, W), c (B, cond)
         return self.modulated(h, self.mod(c))
 
-    def modulated(self, h, mod):                      # mod (B, 6 W): this block's self.mod(c), computed ahead
+    def modulated(self, h, mod):  # mod (B, 6 W): this block's self.mod(c), computed ahead
         s1, b1, g1, s2, b2, g2 = (m[:, None] for m in mod.chunk(6, dim=1))
         y = self.norm1(h) * (1 + s1) + b1
         h = h + (1 + g1) * self.conv(y.transpose(1, 2)).transpose(1, 2)
@@ -189,12 +189,19 @@ class VLA(nn.Module):
         nn.init.zeros_(self.film.weight)
         nn.init.zeros_(self.film.bias)
         self.vision = VisionEncoder(cfg)
-        self.fuse = nn.Sequential(nn.Linear(self.vision.out_dim + cfg.text_dim, cfg.context_dim), nn.SiLU(),
-                                  nn.Linear(cfg.context_dim, cfg.context_dim), nn.SiLU())
+        self.fuse = nn.Sequential(
+            nn.Linear(self.vision.out_dim + cfg.text_dim, cfg.context_dim),
+            nn.SiLU(),
+            nn.Linear(cfg.context_dim, cfg.context_dim),
+            nn.SiLU(),
+        )
         self.velocity = VelocityNet(cfg)
         chunk_length = cfg.chunk_length
-        self.discrete = nn.Sequential(nn.Linear(cfg.context_dim, cfg.discrete_hidden), nn.SiLU(),
-                                      nn.Linear(cfg.discrete_hidden, chunk_length * (NUM_BINS * 3 + NUM_GRIP)))
+        self.discrete = nn.Sequential(
+            nn.Linear(cfg.context_dim, cfg.discrete_hidden),
+            nn.SiLU(),
+            nn.Linear(cfg.discrete_hidden, chunk_length * (NUM_BINS * 3 + NUM_GRIP)),
+        )
 
     # -- parts (the benchmark times each) --
     def embed_text(self, tokens: torch.Tensor) -> torch.Tensor:
@@ -204,7 +211,7 @@ class VLA(nn.Module):
         gb = self.film(text_emb)
         film, k = [], 0
         for c in self.cfg.widths:
-            film.append((gb[:, k:k + c], gb[:, k + c:k + 2 * c]))
+            film.append((gb[:, k : k + c], gb[:, k + c : k + 2 * c]))
             k += 2 * c
         v = self.vision(images_u8, film)
         return self.fuse(torch.cat([v, text_emb], dim=1))
@@ -212,8 +219,8 @@ class VLA(nn.Module):
     def discrete_logits(self, ctx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         chunk_length = self.cfg.chunk_length
         out = self.discrete(ctx)
-        bins = out[:, :chunk_length * NUM_BINS * 3].view(-1, chunk_length, NUM_BINS, 3)
-        grip = out[:, chunk_length * NUM_BINS * 3:].view(-1, chunk_length, NUM_GRIP)
+        bins = out[:, : chunk_length * NUM_BINS * 3].view(-1, chunk_length, NUM_BINS, 3)
+        grip = out[:, chunk_length * NUM_BINS * 3 :].view(-1, chunk_length, NUM_GRIP)
         return bins, grip
 
     # -- training --
@@ -241,7 +248,11 @@ class VLA(nn.Module):
         bce = F.binary_cross_entropy_with_logits(gl.float(), grip, reduction="none")
         bce = (bce.mean(-1) * m).sum(1) / valid
         per = flow + self.cfg.bins_weight * ce + self.cfg.gripper_weight * bce
-        parts = {"flow": float(flow.detach().mean()), "bins": float(ce.detach().mean()), "gripper": float(bce.detach().mean())}
+        parts = {
+            "flow": float(flow.detach().mean()),
+            "bins": float(ce.detach().mean()),
+            "gripper": float(bce.detach().mean()),
+        }
         return per.mean(), parts
 
     # -- inference --
@@ -254,7 +265,7 @@ class VLA(nn.Module):
         ts = torch.cumsum(torch.cat([torch.ones(1), torch.full((n - 1,), dt)]), 0).to(x.device)
         mods = self.velocity.modulations(ts.repeat_interleave(b), ctx.repeat(n, 1))
         for k in range(n):
-            x = x + dt * self.velocity.forward_modulated(x, [m[k * b:(k + 1) * b] for m in mods])
+            x = x + dt * self.velocity.forward_modulated(x, [m[k * b : (k + 1) * b] for m in mods])
         return x
 
     @staticmethod

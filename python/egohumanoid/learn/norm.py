@@ -22,13 +22,13 @@ CONTINUOUS_DIMS: tuple[int, ...] = tuple(d for d in range(spec.ACTION_DIM) if d 
 
 @dataclass(frozen=True)
 class QuantileNorm:
-    q01: np.ndarray      # (C,) continuous dims
+    q01: np.ndarray  # (C,) continuous dims
     q99: np.ndarray
-    lo: np.ndarray       # (C,) smallest / largest value in the training data
+    lo: np.ndarray  # (C,) smallest / largest value in the training data
     hi: np.ndarray
 
     @classmethod
-    def from_actions(cls, actions: np.ndarray) -> "QuantileNorm":
+    def from_actions(cls, actions: np.ndarray) -> QuantileNorm:
         a = np.asarray(actions, dtype=np.float64)
         st = norm_stats(a)["norm_stats"]["actions"]
         c = list(CONTINUOUS_DIMS)
@@ -36,14 +36,21 @@ class QuantileNorm:
 
     def to_dict(self) -> dict:
         """openpi's norm_stats.json layout for the continuous dims, plus the data range."""
-        return {"dims": list(CONTINUOUS_DIMS), "q01": self.q01.tolist(), "q99": self.q99.tolist(),
-                "min": self.lo.tolist(), "max": self.hi.tolist()}
+        return {
+            "dims": list(CONTINUOUS_DIMS),
+            "q01": self.q01.tolist(),
+            "q99": self.q99.tolist(),
+            "min": self.lo.tolist(),
+            "max": self.hi.tolist(),
+        }
 
     @classmethod
-    def from_dict(cls, d: dict) -> "QuantileNorm":
+    def from_dict(cls, d: dict) -> QuantileNorm:
         if list(d.get("dims", [])) != list(CONTINUOUS_DIMS):
-            raise ValueError(f"norm stats are for dims {d.get('dims')}, this build's continuous dims are "
-                             f"{list(CONTINUOUS_DIMS)} (config/action_space.yaml changed?)")
+            raise ValueError(
+                f"norm stats are for dims {d.get('dims')}, this build's continuous dims are "
+                f"{list(CONTINUOUS_DIMS)} (config/action_space.yaml changed?)"
+            )
         return cls(*(np.asarray(d[k], dtype=np.float64) for k in ("q01", "q99", "min", "max")))
 
     def normalize(self, x: np.ndarray) -> np.ndarray:

@@ -33,8 +33,11 @@ def integrate_path(bins: np.ndarray) -> np.ndarray:
     out = np.zeros((len(v) + 1, 3))
     for k, (vx, vy, w) in enumerate(v):
         x, y, th = out[k]
-        out[k + 1] = (x + dt * (vx * np.cos(th) - vy * np.sin(th)), y + dt * (vx * np.sin(th) + vy * np.cos(th)),
-                      th + dt * w)
+        out[k + 1] = (
+            x + dt * (vx * np.cos(th) - vy * np.sin(th)),
+            y + dt * (vx * np.sin(th) + vy * np.cos(th)),
+            th + dt * w,
+        )
     return out
 
 
@@ -43,6 +46,7 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     import torch
 
     from egohumanoid.learn.checkpoint import load_for_inference
+
     model, norm, cfg, _ = load_for_inference(checkpoint)
     m = cfg.model
     if src.image_size != m.image_size:
@@ -56,9 +60,16 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
             img = torch.from_numpy(np.ascontiguousarray(src.frames[idx]))
             tok = torch.stack([toks[int(src.task_index[i])] for i in idx])
             ctx = model.context(img, model.embed_text(tok))
-            noise = torch.stack([torch.randn(chunk_length, len(CONTINUOUS_DIMS),
-                                             generator=torch.Generator().manual_seed(seed * 1_000_003 + int(i)))
-                                 for i in idx])
+            noise = torch.stack(
+                [
+                    torch.randn(
+                        chunk_length,
+                        len(CONTINUOUS_DIMS),
+                        generator=torch.Generator().manual_seed(seed * 1_000_003 + int(i)),
+                    )
+                    for i in idx
+                ]
+            )
             cont = model.sample_continuous(ctx, noise)
             bins, grip = model.decode_discrete(*model.discrete_logits(ctx))
             chunk = np.zeros((len(idx), chunk_length, spec.ACTION_DIM), dtype=np.float32)
@@ -69,35 +80,43 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     return out
 
 
-def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:
+def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:  # noqa: B008 - a frozen dataclass, never mutated
     """Per-episode agreement of ``pred`` (N, chunk, 18) with the dataset's windows (first ``steps`` steps)."""
     chunk_length = pred.shape[1]
     kept = sample_mask(src.actions, src.ep_start, src.ep_len, idle) if idle is not None else np.ones(len(src), bool)
     eps = []
     for e, ep in enumerate(src.episodes):
         s, n = int(src.ep_start[e]), int(src.ep_len[e])
-        win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])     # (n, steps, 18)
-        pw = pred[s:s + n, :steps]
+        win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])  # (n, steps, 18)
+        pw = pred[s : s + n, :steps]
         bins_ok = np.all(pw[..., spec.LOCOMOTION] == win[..., spec.LOCOMOTION], axis=-1).all(-1)
         grip_ok = np.all(pw[..., spec.GRIPPER] == win[..., spec.GRIPPER], axis=-1).all(-1)
         cont_err = np.abs(pw[..., list(CONTINUOUS_DIMS)] - win[..., list(CONTINUOUS_DIMS)]).mean(axis=(1, 2))
-        k = kept[s:s + n]
-        demo = integrate_path(src.actions[s:s + n, spec.LOCOMOTION])
-        mine = integrate_path(pred[s:s + n, 0, spec.LOCOMOTION])
+        k = kept[s : s + n]
+        demo = integrate_path(src.actions[s : s + n, spec.LOCOMOTION])
+        mine = integrate_path(pred[s : s + n, 0, spec.LOCOMOTION])
         wrong = np.flatnonzero(~bins_ok)
-        eps.append({
-            "episode_index": int(ep["episode_index"]), "trial_seed": ep.get("trial_seed"), "frames": n,
-            "kept_frames": int(k.sum()),
-            "bins_exact": {"all": float(bins_ok.mean()), "kept": float(bins_ok[k].mean()) if k.any() else None},
-            "gripper_exact": {"all": float(grip_ok.mean()), "kept": float(grip_ok[k].mean()) if k.any() else None},
-            "continuous_mae": float(cont_err.mean()),
-            "bins_wrong_frames": _ranges(wrong),
-            "path_end_demo_xy_yaw": demo[-1].round(3).tolist(), "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),
-            "path_max_gap_m": float(np.linalg.norm(demo[:, :2] - mine[:, :2], axis=1).max()),
-        })
-    return {"steps": steps, "episodes": eps,
-            "bins_exact_kept": float(np.mean([e["bins_exact"]["kept"] or 0.0 for e in eps])),
-            "gripper_exact_kept": float(np.mean([e["gripper_exact"]["kept"] or 0.0 for e in eps]))}
+        eps.append(
+            {
+                "episode_index": int(ep["episode_index"]),
+                "trial_seed": ep.get("trial_seed"),
+                "frames": n,
+                "kept_frames": int(k.sum()),
+                "bins_exact": {"all": float(bins_ok.mean()), "kept": float(bins_ok[k].mean()) if k.any() else None},
+                "gripper_exact": {"all": float(grip_ok.mean()), "kept": float(grip_ok[k].mean()) if k.any() else None},
+                "continuous_mae": float(cont_err.mean()),
+                "bins_wrong_frames": _ranges(wrong),
+                "path_end_demo_xy_yaw": demo[-1].round(3).tolist(),
+                "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),
+                "path_max_gap_m": float(np.linalg.norm(demo[:, :2] - mine[:, :2], axis=1).max()),
+            }
+        )
+    return {
+        "steps": steps,
+        "episodes": eps,
+        "bins_exact_kept": float(np.mean([e["bins_exact"]["kept"] or 0.0 for e in eps])),
+        "gripper_exact_kept": float(np.mean([e["gripper_exact"]["kept"] or 0.0 for e in eps])),
+    }
 
 
 def _ranges(idx: np.ndarray) -> list[list[int]]:
@@ -121,8 +140,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args(argv)
     import torch
+
     torch.set_num_threads(a.threads)
     from egohumanoid.learn.checkpoint import load_for_inference
+
     _, _, cfg, _ = load_for_inference(a.checkpoint)
     src = LeRobotSource(a.dataset, cfg.model.image_size, a.cache_dir or cfg.cache_dir or None)
     idle = IdleFilter(cfg.idle_eps, cfg.idle_keep_frames) if cfg.idle_filter else None
@@ -131,10 +152,12 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(rep))
     else:
         for e in rep["episodes"]:
-            print(f"episode {e['episode_index']} (trial seed {e['trial_seed']}): bins {e['bins_exact']['kept']:.3f} "
-                  f"kept / {e['bins_exact']['all']:.3f} all, gripper {e['gripper_exact']['kept']:.3f}, continuous "
-                  f"MAE {e['continuous_mae']:.2e}; path end demo {e['path_end_demo_xy_yaw']} vs "
-                  f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m)")
+            print(
+                f"episode {e['episode_index']} (trial seed {e['trial_seed']}): bins {e['bins_exact']['kept']:.3f} "
+                f"kept / {e['bins_exact']['all']:.3f} all, gripper {e['gripper_exact']['kept']:.3f}, continuous "
+                f"MAE {e['continuous_mae']:.2e}; path end demo {e['path_end_demo_xy_yaw']} vs "
+                f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m)"
+            )
     return 0
 
 

@@ -27,8 +27,10 @@ def split_counts(batch_size: int, ratio: tuple[int, int]) -> tuple[int, int]:
     n_r = Fraction(batch_size * r, r + h)
     if n_r.denominator != 1:
         ok = [b for b in range(max(1, batch_size - 8), batch_size + 9) if (b * r) % (r + h) == 0]
-        raise ValueError(f"batch_size {batch_size} cannot be split exactly {r}:{h} (robot:human); "
-                         f"use a multiple of {(r + h) // np.gcd(r + h, r) if r else 1}, e.g. {ok[:3]}")
+        raise ValueError(
+            f"batch_size {batch_size} cannot be split exactly {r}:{h} (robot:human); "
+            f"use a multiple of {(r + h) // np.gcd(r + h, r) if r else 1}, e.g. {ok[:3]}"
+        )
     return int(n_r), batch_size - int(n_r)
 
 
@@ -59,7 +61,7 @@ class RatioSampler:
     def _draw(self, source: int, n: int, k: int, step: int) -> np.ndarray:
         if k == 0:
             return np.zeros(0, dtype=np.int64)
-        pos = np.arange(step * k, (step + 1) * k)        # positions in the source's endless stream
+        pos = np.arange(step * k, (step + 1) * k)  # positions in the source's endless stream
         epochs, within = pos // n, pos % n
         out = np.empty(k, dtype=np.int64)
         for e in np.unique(epochs):

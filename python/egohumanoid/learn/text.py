@@ -30,5 +30,5 @@ def encode(text: str, num_buckets: int, max_tokens: int) -> np.ndarray:
     toks = w + [f"{a}_{b}" for a, b in zip(w, w[1:])]
     ids = sorted({_bucket(t, num_buckets) for t in toks})[:max_tokens]
     out = np.zeros(max_tokens, dtype=np.int64)
-    out[:len(ids)] = ids
+    out[: len(ids)] = ids
     return out

@@ -31,7 +31,7 @@ def toy_actions(task: str, steps: int) -> np.ndarray:
     build, _ = BEHAVIOURS[task]
     if build is not None:
         build(a)
-    else:                                    # reach 5 cm along the wrist's x, then close the hand
+    else:  # reach 5 cm along the wrist's x, then close the hand
         half = steps // 2
         a[:half, spec.LEFT_WRIST.start] = 0.05 / half
         a[half:, spec.GRIPPER.start] = 1.0
@@ -54,16 +54,30 @@ def toy_frames(task: str, steps: int, source: str, size: int = 224, seed: int = 
     return out
 
 
-def write_toy_dataset(out: str | Path, source: str, tasks: list[str], episodes_per_task: int = 1, steps: int = 60,
-                      seed: int = 0, force: bool = True) -> Path:
+def write_toy_dataset(
+    out: str | Path,
+    source: str,
+    tasks: list[str],
+    episodes_per_task: int = 1,
+    steps: int = 60,
+    seed: int = 0,
+    force: bool = True,
+) -> Path:
     items = []
     for ti, task in enumerate(tasks):
         if task not in BEHAVIOURS:
             raise ValueError(f"toy task '{task}': one of {sorted(BEHAVIOURS)}")
         for e in range(episodes_per_task):
             frames = toy_frames(task, steps, source, seed=seed * 1000 + ti * 100 + e)
-            items.append(ExportItem(actions=toy_actions(task, steps), task=task, source=source,
-                                    frames=lambda f=frames: iter(f), name=f"{source}-{ti}-{e}"))
+            items.append(
+                ExportItem(
+                    actions=toy_actions(task, steps),
+                    task=task,
+                    source=source,
+                    frames=lambda f=frames: iter(f),
+                    name=f"{source}-{ti}-{e}",
+                )
+            )
     return write_lerobot(items, out, force=force)
 
 

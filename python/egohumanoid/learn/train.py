@@ -34,8 +34,19 @@ from egohumanoid.learn.sampler import RatioSampler
 
 log = logging.getLogger(__name__)
 
-CSV_FIELDS = ("step", "loss", "flow", "bins", "gripper", "lr", "grad_norm", "samples_per_s",
-              "robot_epochs", "human_epochs", "wall_s")
+CSV_FIELDS = (
+    "step",
+    "loss",
+    "flow",
+    "bins",
+    "gripper",
+    "lr",
+    "grad_norm",
+    "samples_per_s",
+    "robot_epochs",
+    "human_epochs",
+    "wall_s",
+)
 
 
 def lr_at(cfg: TrainConfig, step: int) -> float:
@@ -84,6 +95,7 @@ def init_distributed() -> tuple[Dist, torch.device]:
         dev = torch.device("cuda" if torch.cuda.is_available() else "cpu")
         return Dist(), dev
     import torch.distributed as dist
+
     local = int(os.environ.get("LOCAL_RANK", "0"))
     if torch.cuda.is_available():
         torch.cuda.set_device(local)
@@ -97,11 +109,14 @@ def init_distributed() -> tuple[Dist, torch.device]:
 def _to_tensors(b: dict, norm: QuantileNorm, dev: torch.device) -> dict[str, torch.Tensor]:
     a = b["actions"]
     cont = norm.normalize(a[..., list(CONTINUOUS_DIMS)])
-    return {"images": torch.from_numpy(b["images"]).to(dev), "tokens": torch.from_numpy(b["tokens"]).to(dev),
-            "cont": torch.from_numpy(cont).to(dev),
-            "bins_cls": torch.from_numpy((a[..., spec.LOCOMOTION] + 1).round().astype(np.int64)).to(dev),
-            "grip": torch.from_numpy(a[..., spec.GRIPPER].astype(np.float32)).to(dev),
-            "mask": torch.from_numpy(~b["action_is_pad"]).to(dev)}
+    return {
+        "images": torch.from_numpy(b["images"]).to(dev),
+        "tokens": torch.from_numpy(b["tokens"]).to(dev),
+        "cont": torch.from_numpy(cont).to(dev),
+        "bins_cls": torch.from_numpy((a[..., spec.LOCOMOTION] + 1).round().astype(np.int64)).to(dev),
+        "grip": torch.from_numpy(a[..., spec.GRIPPER].astype(np.float32)).to(dev),
+        "mask": torch.from_numpy(~b["action_is_pad"]).to(dev),
+    }
 
 
 def _noise(cfg: TrainConfig, step: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -117,10 +132,10 @@ class _Log:
         if not enabled:
             return
         rows = []
-        if self.path.exists() and resume_step > 0:      # keep the rows up to the resumed step
+        if self.path.exists() and resume_step > 0:  # keep the rows up to the resumed step
             with open(self.path) as f:
                 rows = [r for r in csv.DictReader(f) if int(r["step"]) <= resume_step]
-        self.f = open(self.path, "w", newline="")
+        self.f = open(self.path, "w", newline="")  # noqa: SIM115 - a child process log, closed when the process is stopped
         self.w = csv.DictWriter(self.f, fieldnames=CSV_FIELDS)
         self.w.writeheader()
         self.w.writerows(rows)
@@ -137,6 +152,7 @@ class _Log:
 
 def plot_loss(csv_path: Path, png: Path, title: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -160,8 +176,9 @@ def plot_loss(csv_path: Path, png: Path, title: str) -> None:
     plt.close(fig)
 
 
-def train(cfg: TrainConfig, run_dir: str | Path, resume: bool = False, until: int | None = None,
-          progress: bool = True) -> dict:
+def train(
+    cfg: TrainConfig, run_dir: str | Path, resume: bool = False, until: int | None = None, progress: bool = True
+) -> dict:
     """Train ``cfg`` into ``run_dir``; ``until`` stops (with a checkpoint) at that step. Returns a summary."""
     run_dir = Path(run_dir).resolve()
     dd, dev = init_distributed()
@@ -171,6 +188,7 @@ def train(cfg: TrainConfig, run_dir: str | Path, resume: bool = False, until: in
         # destroyed it while another was still reducing aborted in gloo's threads). On an exception
         # the group is left alone: destroying it while others wait in a collective would hang them.
         import torch.distributed as dist
+
         dist.barrier()
         dist.destroy_process_group()
     return out
@@ -184,14 +202,20 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     precision = resolve_precision(cfg.precision, dev)
     run_dir.mkdir(parents=True, exist_ok=True)
     idle = IdleFilter(cfg.idle_eps, cfg.idle_keep_frames) if cfg.idle_filter else None
-    data = TrainingData(list(cfg.datasets), cfg.model.image_size, cfg.model.chunk_length, cfg.model.text_buckets,
-                        cfg.model.text_max_tokens, cfg.cache_dir or None, idle)
+    data = TrainingData(
+        list(cfg.datasets),
+        cfg.model.image_size,
+        cfg.model.chunk_length,
+        cfg.model.text_buckets,
+        cfg.model.text_max_tokens,
+        cfg.cache_dir or None,
+        idle,
+    )
     sampler = RatioSampler(len(data.pools["robot"]), len(data.pools["human"]), cfg.batch_size, cfg.ratio, cfg.seed)
     norm = QuantileNorm.from_actions(data.all_actions())
     torch.manual_seed(cfg.seed)
     model = VLA(cfg.model).to(dev)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay,
-                            foreach=True)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, foreach=True)
     ema = {k: v.detach().clone() for k, v in model.state_dict().items()} if cfg.ema_decay > 0 else None
     step = 0
     if resume:
@@ -206,6 +230,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     net = model
     if dd.world > 1:
         from torch.nn.parallel import DistributedDataParallel
+
         net = DistributedDataParallel(model, device_ids=[dev.index] if dev.type == "cuda" else None)
     if dd.main:
         (run_dir / "config.json").write_text(json.dumps(to_dict(cfg), indent=1))
@@ -216,6 +241,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     bar = None
     if progress and dd.main and sys.stderr.isatty():
         from tqdm import tqdm
+
         bar = tqdm(total=cfg.steps, initial=step, unit="step", file=sys.stderr, mininterval=0.5)
     t_start, t_last, last_step = time.monotonic(), time.monotonic(), step
     loss_v, parts, gn = float("nan"), {}, 0.0
@@ -224,11 +250,16 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         while step < end:
             r_idx, h_idx = sampler.batch(step)
             picks = [("robot", j) for j in r_idx] + [("human", j) for j in h_idx]
-            mine = picks[dd.rank * per:(dd.rank + 1) * per]
-            groups = [(name, np.array([j for n, j in mine if n == name], dtype=np.int64)) for name in ("robot", "human")]
+            mine = picks[dd.rank * per : (dd.rank + 1) * per]
+            groups = [
+                (name, np.array([j for n, j in mine if n == name], dtype=np.int64)) for name in ("robot", "human")
+            ]
             b = _to_tensors(data.batch(groups), norm, dev)
             noise, t = _noise(cfg, step, cfg.batch_size)
-            noise, t = noise[dd.rank * per:(dd.rank + 1) * per].to(dev), t[dd.rank * per:(dd.rank + 1) * per].to(dev)
+            noise, t = (
+                noise[dd.rank * per : (dd.rank + 1) * per].to(dev),
+                t[dd.rank * per : (dd.rank + 1) * per].to(dev),
+            )
             lr = lr_at(cfg, step)
             for g in opt.param_groups:
                 g["lr"] = lr
@@ -252,15 +283,27 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
                 now = time.monotonic()
                 sps = (step - last_step) * cfg.batch_size / max(now - t_last, 1e-9)
                 t_last, last_step = now, step
-                logf.row(step=step, loss=f"{loss_v:.6g}", flow=f"{parts['flow']:.6g}", bins=f"{parts['bins']:.6g}",
-                         gripper=f"{parts['gripper']:.6g}", lr=f"{lr:.6g}", grad_norm=f"{gn:.4g}",
-                         samples_per_s=f"{sps:.1f}", robot_epochs=f"{sampler.epoch_of('robot', step):.3f}",
-                         human_epochs=f"{sampler.epoch_of('human', step):.3f}", wall_s=f"{now - t_start:.2f}")
+                logf.row(
+                    step=step,
+                    loss=f"{loss_v:.6g}",
+                    flow=f"{parts['flow']:.6g}",
+                    bins=f"{parts['bins']:.6g}",
+                    gripper=f"{parts['gripper']:.6g}",
+                    lr=f"{lr:.6g}",
+                    grad_norm=f"{gn:.4g}",
+                    samples_per_s=f"{sps:.1f}",
+                    robot_epochs=f"{sampler.epoch_of('robot', step):.3f}",
+                    human_epochs=f"{sampler.epoch_of('human', step):.3f}",
+                    wall_s=f"{now - t_start:.2f}",
+                )
                 if bar is not None:
                     bar.set_postfix_str(f"loss {loss_v:.4f} lr {lr:.2e} {sps:.0f} samples/s")
                 elif progress and dd.main and step % (cfg.log_every * 10) == 0:
-                    print(f"train: step {step}/{cfg.steps} loss {loss_v:.4f} lr {lr:.2e} {sps:.0f} samples/s",
-                          file=sys.stderr, flush=True)
+                    print(
+                        f"train: step {step}/{cfg.steps} loss {loss_v:.4f} lr {lr:.2e} {sps:.0f} samples/s",
+                        file=sys.stderr,
+                        flush=True,
+                    )
             if bar is not None:
                 bar.update(1)
             if step % cfg.save_every == 0 or step == end:
@@ -270,14 +313,28 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         if bar is not None:
             bar.close()
     if dd.main and (run_dir / "train_log.csv").exists():
-        plot_loss(run_dir / "train_log.csv", run_dir / "loss.png", f"{cfg.name} ({precision}, ratio "
-                  f"{cfg.ratio[0]}:{cfg.ratio[1]}, batch {cfg.batch_size}, {dd.world} process(es))")
-    summary = {"config": cfg.name, "step": step, "loss": loss_v, **parts, "precision": precision,
-               "processes": dd.world, "device": str(dev), "batch_robot_human": [nr, nh],
-               "robot_frames": len(data.pools["robot"]), "human_frames": len(data.pools["human"]),
-               "idle_frames_dropped": data.idle_dropped,
-               "wall_s": time.monotonic() - t_start, "run_dir": str(run_dir),
-               "checkpoint": str(checkpoint.latest(run_dir))}
+        plot_loss(
+            run_dir / "train_log.csv",
+            run_dir / "loss.png",
+            f"{cfg.name} ({precision}, ratio "
+            f"{cfg.ratio[0]}:{cfg.ratio[1]}, batch {cfg.batch_size}, {dd.world} process(es))",
+        )
+    summary = {
+        "config": cfg.name,
+        "step": step,
+        "loss": loss_v,
+        **parts,
+        "precision": precision,
+        "processes": dd.world,
+        "device": str(dev),
+        "batch_robot_human": [nr, nh],
+        "robot_frames": len(data.pools["robot"]),
+        "human_frames": len(data.pools["human"]),
+        "idle_frames_dropped": data.idle_dropped,
+        "wall_s": time.monotonic() - t_start,
+        "run_dir": str(run_dir),
+        "checkpoint": str(checkpoint.latest(run_dir)),
+    }
     if dd.main:
         (run_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
@@ -287,6 +344,7 @@ def _global_mean(loss: float, parts: dict, dd: Dist) -> tuple[float, dict]:
     if dd.world == 1:
         return loss, parts
     import torch.distributed as dist
+
     keys = sorted(parts)
     v = torch.tensor([loss] + [parts[k] for k in keys], dtype=torch.float64)
     dist.all_reduce(v)
@@ -299,4 +357,5 @@ def _save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, dd: Dist)
         checkpoint.save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, cfg.keep_checkpoints)
     if dd.world > 1:
         import torch.distributed as dist
+
         dist.barrier()

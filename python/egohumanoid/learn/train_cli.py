@@ -23,13 +23,27 @@ from egohumanoid.paths import REPO_ROOT
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", required=True, help="a registered training config (e.g. cotrain, robot_only, "
-                   "human_only, cotrain_2to1, smoke, overfit)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="overrides",
-                   help="override a config field (YAML value; dotted for the model, e.g. model.image_size=64); "
-                        "datasets=[DIR,DIR] and ratio=[2,1] take lists")
-    p.add_argument("--dataset", action="append", default=[], metavar="DIR",
-                   help="a LeRobot v2.1 dataset (repeatable; replaces the config's datasets)")
+    p.add_argument(
+        "--config",
+        required=True,
+        help="a registered training config (e.g. cotrain, robot_only, human_only, cotrain_2to1, smoke, overfit)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="overrides",
+        help="override a config field (YAML value; dotted for the model, e.g. model.image_size=64); "
+        "datasets=[DIR,DIR] and ratio=[2,1] take lists",
+    )
+    p.add_argument(
+        "--dataset",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="a LeRobot v2.1 dataset (repeatable; replaces the config's datasets)",
+    )
     p.add_argument("--out", type=Path, default=None, help="run folder (default runs/train/<config>-<UTC time>)")
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
     p.add_argument("--until", type=int, default=None, help="stop at this step (with a checkpoint); resume later")
@@ -53,8 +67,10 @@ def main(args: argparse.Namespace) -> int:
     try:
         cfg = build_config(args.config, args.overrides, args.dataset)
         if not cfg.datasets:
-            raise ValueError("no datasets: pass --dataset DIR (repeatable) or --set datasets=[DIR,...]; "
-                             "`python -m egohumanoid.learn.toy OUT` writes small ones")
+            raise ValueError(
+                "no datasets: pass --dataset DIR (repeatable) or --set datasets=[DIR,...]; "
+                "`python -m egohumanoid.learn.toy OUT` writes small ones"
+            )
         out = args.out or REPO_ROOT / "runs" / "train" / f"{cfg.name}-{datetime.now(timezone.utc):%Y%m%d-%H%M%S}"
         if not args.resume and (Path(out) / "checkpoints").is_dir() and any((Path(out) / "checkpoints").iterdir()):
             raise ValueError(f"{out} already holds a training run; pass --resume to continue it or another --out")
@@ -65,7 +81,9 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(summary))
     elif summary["processes"] == 1 or int(__import__("os").environ.get("RANK", "0")) == 0:
-        print(f"train: {summary['config']} step {summary['step']} loss {summary['loss']:.4f} "
-              f"({summary['precision']}, {summary['processes']} process(es), {summary['wall_s']:.0f} s) -> "
-              f"{summary['checkpoint']}")
+        print(
+            f"train: {summary['config']} step {summary['step']} loss {summary['loss']:.4f} "
+            f"({summary['precision']}, {summary['processes']} process(es), {summary['wall_s']:.0f} s) -> "
+            f"{summary['checkpoint']}"
+        )
     return 0

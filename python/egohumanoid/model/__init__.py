@@ -8,9 +8,9 @@
   generated files (`egohumanoid model generate [--check]`).
 """
 
+from egohumanoid.model.generate import DEFAULT_CPP_HEADER
 from egohumanoid.model.parse import DEFAULT_SPEC_PATH, load_robot_spec
 from egohumanoid.model.schema import RobotSpec
-from egohumanoid.model.generate import DEFAULT_CPP_HEADER
 from egohumanoid.paths import MODELS_DIR
 
 #: The robot alone (floating base, actuators, keyframe `stand`).

@@ -9,7 +9,7 @@
 - **Intrinsics of a MuJoCo render.** MuJoCo's ``fovy`` is the vertical field of view, pixels are
   square, and OpenGL's frustum spans the whole viewport edge to edge, whose centre lies between
   pixels: ``fx = fy = (H / 2) / tan(fovy / 2)``, ``cx = (W - 1) / 2``, ``cy = (H - 1) / 2``.
-  ``tests/python/test_camera_convention.py`` checks this against rendered spheres (sub-pixel);
+  ``tests/python/model/test_camera_convention.py`` checks this against rendered spheres (sub-pixel);
   ``W / 2`` would put every projection half a pixel off.
 """
 

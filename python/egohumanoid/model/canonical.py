@@ -24,7 +24,7 @@ This module removes both:
   machine-dependent difference of a few ulps (~4e-16 relative) changes the printed text only
   when the value lies within those ulps of a rounding boundary at the 10th digit: a chance of
   ~1e-6 per trigonometric value, and the arithmetic values above do not differ at all.
-  ``tests/python/test_model.py`` regenerates under another BLAS kernel, numpy without its
+  ``tests/python/model/test_model.py`` regenerates under another BLAS kernel, numpy without its
   AVX dispatch, glibc without FMA, and with every input moved by one ulp, and compares bytes.
 """
 
@@ -127,8 +127,9 @@ def matrix_to_rpy(R) -> tuple[float, float, float]:
     return (roll + 0.0, pitch + 0.0, yaw + 0.0)
 
 
-def canonical_inertial(diaginertia: Sequence[float], quat: Sequence[float]
-                       ) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+def canonical_inertial(
+    diaginertia: Sequence[float], quat: Sequence[float]
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     """The one (principal moments, principal frame) of an inertia given by moments and a frame.
 
     An inertia tensor ``R diag(d) R^T`` has many (d, R): the axes in any order, any two flipped.

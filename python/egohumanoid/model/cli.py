@@ -13,14 +13,24 @@ from egohumanoid.model.parse import DEFAULT_SPEC_PATH, load_robot_spec
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT_DIR, help=f"output folder (default {DEFAULT_OUT_DIR})")
-    parser.add_argument("--cpp-dir", type=Path, default=None,
-                        help=f"folder of the generated C++ headers g1_tables.hpp and action_spec.hpp "
-                             f"(default {DEFAULT_CPP_DIR}; with --cpp-header only: that file's folder)")
-    parser.add_argument("--cpp-header", type=Path, default=None,
-                        help="another path for the generated C++ joint tables (g1_tables.hpp)")
-    parser.add_argument("--spec", type=Path, default=DEFAULT_SPEC_PATH, help=f"model spec (default {DEFAULT_SPEC_PATH})")
-    parser.add_argument("--check", action="store_true",
-                        help="write nothing; exit 1 if the files in --out and --cpp-dir are not the specs' output")
+    parser.add_argument(
+        "--cpp-dir",
+        type=Path,
+        default=None,
+        help=f"folder of the generated C++ headers g1_tables.hpp and action_spec.hpp "
+        f"(default {DEFAULT_CPP_DIR}; with --cpp-header only: that file's folder)",
+    )
+    parser.add_argument(
+        "--cpp-header", type=Path, default=None, help="another path for the generated C++ joint tables (g1_tables.hpp)"
+    )
+    parser.add_argument(
+        "--spec", type=Path, default=DEFAULT_SPEC_PATH, help=f"model spec (default {DEFAULT_SPEC_PATH})"
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; exit 1 if the files in --out and --cpp-dir are not the specs' output",
+    )
 
 
 def main(args: argparse.Namespace) -> int:

@@ -51,11 +51,11 @@ def cpp_tables(spec: RobotSpec) -> str:
     lines += [
         "",
         "// The 29 body joints (LowCmd/LowState motor index = array index).",
-        f"inline constexpr std::array<std::string_view, kNumBodyJoints> kBodyJointNames = {{",
+        "inline constexpr std::array<std::string_view, kNumBodyJoints> kBodyJointNames = {",
         _names(body) + "};",
         "",
         "// The 14 Dex3 joints, left 7 then right 7.",
-        f"inline constexpr std::array<std::string_view, kNumHandJoints> kHandJointNames = {{",
+        "inline constexpr std::array<std::string_view, kNumHandJoints> kHandJointNames = {",
         _names(hands) + "};",
         "",
     ]

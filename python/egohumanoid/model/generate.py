@@ -26,18 +26,30 @@ DEFAULT_CPP_HEADER = DEFAULT_CPP_DIR / TABLES_HEADER_NAME
 DEFAULT_ACTION_SPEC_HEADER = DEFAULT_CPP_DIR / ACTION_SPEC_HEADER_NAME
 
 
-def generated_files(spec: RobotSpec | None = None, out_dir: Path = DEFAULT_OUT_DIR, cpp_dir: Path = DEFAULT_CPP_DIR,
-                    cpp_header: Path | None = None) -> dict[Path, str]:
+def generated_files(
+    spec: RobotSpec | None = None,
+    out_dir: Path = DEFAULT_OUT_DIR,
+    cpp_dir: Path = DEFAULT_CPP_DIR,
+    cpp_header: Path | None = None,
+) -> dict[Path, str]:
     """Path -> text of every generated file: the model files in ``out_dir``, the C++ headers in
     ``cpp_dir`` (``cpp_header``: another path for the joint tables)."""
     spec = spec or load_robot_spec()
-    return {out_dir / ROBOT_FILE: robot_mjcf(spec), out_dir / URDF_FILE: robot_urdf(spec),
-            out_dir / SCENE_FILE: scene_mjcf(spec), (cpp_header or cpp_dir / TABLES_HEADER_NAME): cpp_tables(spec),
-            cpp_dir / ACTION_SPEC_HEADER_NAME: cpp_action_spec()}
+    return {
+        out_dir / ROBOT_FILE: robot_mjcf(spec),
+        out_dir / URDF_FILE: robot_urdf(spec),
+        out_dir / SCENE_FILE: scene_mjcf(spec),
+        (cpp_header or cpp_dir / TABLES_HEADER_NAME): cpp_tables(spec),
+        cpp_dir / ACTION_SPEC_HEADER_NAME: cpp_action_spec(),
+    }
 
 
-def write(out_dir: Path = DEFAULT_OUT_DIR, spec: RobotSpec | None = None, cpp_dir: Path = DEFAULT_CPP_DIR,
-          cpp_header: Path | None = None) -> list[Path]:
+def write(
+    out_dir: Path = DEFAULT_OUT_DIR,
+    spec: RobotSpec | None = None,
+    cpp_dir: Path = DEFAULT_CPP_DIR,
+    cpp_header: Path | None = None,
+) -> list[Path]:
     """Write the generated files; returns their paths."""
     paths = []
     for p, text in generated_files(spec, out_dir, cpp_dir, cpp_header).items():
@@ -52,8 +64,12 @@ def write(out_dir: Path = DEFAULT_OUT_DIR, spec: RobotSpec | None = None, cpp_di
     return paths
 
 
-def check(out_dir: Path = DEFAULT_OUT_DIR, spec: RobotSpec | None = None, cpp_dir: Path = DEFAULT_CPP_DIR,
-          cpp_header: Path | None = None) -> list[str]:
+def check(
+    out_dir: Path = DEFAULT_OUT_DIR,
+    spec: RobotSpec | None = None,
+    cpp_dir: Path = DEFAULT_CPP_DIR,
+    cpp_header: Path | None = None,
+) -> list[str]:
     """Differences between the files on disk and what the specs generate (empty = up to date)."""
     problems = []
     for p, text in generated_files(spec, out_dir, cpp_dir, cpp_header).items():
@@ -62,6 +78,8 @@ def check(out_dir: Path = DEFAULT_OUT_DIR, spec: RobotSpec | None = None, cpp_di
             continue
         have = p.read_text()
         if have != text:
-            diff = list(difflib.unified_diff(have.splitlines(), text.splitlines(), str(p), "generated", lineterm="", n=1))
+            diff = list(
+                difflib.unified_diff(have.splitlines(), text.splitlines(), str(p), "generated", lineterm="", n=1)
+            )
             problems.append(f"{p} differs from the spec's output:\n" + "\n".join(diff[:40]))
     return problems

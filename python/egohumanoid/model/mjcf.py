@@ -69,29 +69,48 @@ def _body(parent: ET.Element, b: Body, spec: RobotSpec, base_height: float) -> N
             attrs["quat"] = vec(b.quat)
     el = ET.SubElement(parent, "body", attrs)
     i = b.inertial
-    ET.SubElement(el, "inertial", {"pos": vec(i.pos), "quat": vec(i.quat), "mass": num(i.mass),
-                                   "diaginertia": vec(i.diaginertia)})
+    ET.SubElement(
+        el, "inertial", {"pos": vec(i.pos), "quat": vec(i.quat), "mass": num(i.mass), "diaginertia": vec(i.diaginertia)}
+    )
     if b.parent is None:
         ET.SubElement(el, "freejoint", {"name": "floating_base_joint"})
     else:
         j = b.joint
         m = spec.motors[j.motor]
-        ET.SubElement(el, "joint", {
-            "name": j.name, "type": "hinge", "axis": vec(j.axis), "range": vec(j.range),
-            "armature": num(m.armature), "damping": num(m.damping), "frictionloss": num(m.frictionloss),
-            "actuatorfrcrange": vec((-m.effort_n_m, m.effort_n_m)),
-        })
+        ET.SubElement(
+            el,
+            "joint",
+            {
+                "name": j.name,
+                "type": "hinge",
+                "axis": vec(j.axis),
+                "range": vec(j.range),
+                "armature": num(m.armature),
+                "damping": num(m.damping),
+                "frictionloss": num(m.frictionloss),
+                "actuatorfrcrange": vec((-m.effort_n_m, m.effort_n_m)),
+            },
+        )
     for k, g in enumerate(b.geoms):
         _geom(el, b, g, spec, k)
     for name, f in spec.frames.items():
         if f.parent == b.name:
-            ET.SubElement(el, "site", {"name": name, "pos": vec(f.pos), "quat": vec(f.quat), "size": "0.01",
-                                       "group": "4"})
+            ET.SubElement(
+                el, "site", {"name": name, "pos": vec(f.pos), "quat": vec(f.quat), "size": "0.01", "group": "4"}
+            )
     c = spec.camera
     if c.parent == b.name:
-        ET.SubElement(el, "camera", {"name": c.name, "mode": "fixed", "pos": vec(c.pos),
-                                     "quat": vec(matrix_to_quat(spec.camera_rotation_mujoco())),
-                                     "fovy": num(c.fovy_deg)})
+        ET.SubElement(
+            el,
+            "camera",
+            {
+                "name": c.name,
+                "mode": "fixed",
+                "pos": vec(c.pos),
+                "quat": vec(matrix_to_quat(spec.camera_rotation_mujoco())),
+                "fovy": num(c.fovy_deg),
+            },
+        )
     for child in spec.children(b.name):
         _body(el, child, spec, base_height)
 
@@ -115,10 +134,18 @@ def robot_mjcf(spec: RobotSpec) -> str:
     for jn in spec.sdk_joint_order:
         j = spec.joints[jn]
         m = spec.motors[j.motor]
-        ET.SubElement(act, "position", {
-            "name": jn, "joint": jn, "kp": num(m.kp), "kv": num(m.kd), "ctrlrange": vec(j.range),
-            "forcerange": vec((-m.effort_n_m, m.effort_n_m)),
-        })
+        ET.SubElement(
+            act,
+            "position",
+            {
+                "name": jn,
+                "joint": jn,
+                "kp": num(m.kp),
+                "kv": num(m.kd),
+                "ctrlrange": vec(j.range),
+                "forcerange": vec((-m.effort_n_m, m.effort_n_m)),
+            },
+        )
     q = spec.default_q()
     qpos = [0.0, 0.0, base_height, 1.0, 0.0, 0.0, 0.0] + [q[j] for j in spec.tree_joint_order]
     ctrl = [q[j] for j in spec.sdk_joint_order]
@@ -136,13 +163,37 @@ def scene_mjcf(spec: RobotSpec) -> str:
     ET.SubElement(visual, "headlight", {"diffuse": "0.6 0.6 0.6", "ambient": "0.3 0.3 0.3", "specular": "0 0 0"})
     ET.SubElement(visual, "global", {"azimuth": "150", "elevation": "-20"})
     asset = ET.SubElement(root, "asset")
-    ET.SubElement(asset, "texture", {"name": "floor", "type": "2d", "builtin": "checker", "rgb1": "0.55 0.55 0.5",
-                                     "rgb2": "0.45 0.45 0.4", "width": "256", "height": "256"})
-    ET.SubElement(asset, "material", {"name": "floor", "texture": "floor", "texrepeat": "8 8",
-                                      "texuniform": "true", "reflectance": "0"})
+    ET.SubElement(
+        asset,
+        "texture",
+        {
+            "name": "floor",
+            "type": "2d",
+            "builtin": "checker",
+            "rgb1": "0.55 0.55 0.5",
+            "rgb2": "0.45 0.45 0.4",
+            "width": "256",
+            "height": "256",
+        },
+    )
+    ET.SubElement(
+        asset,
+        "material",
+        {"name": "floor", "texture": "floor", "texrepeat": "8 8", "texuniform": "true", "reflectance": "0"},
+    )
     world = ET.SubElement(root, "worldbody")
-    ET.SubElement(world, "light", {"name": "sun", "pos": "0 0 3", "dir": "0 0 -1", "directional": "true",
-                                   "castshadow": "false", "diffuse": "0.6 0.6 0.6"})
+    ET.SubElement(
+        world,
+        "light",
+        {
+            "name": "sun",
+            "pos": "0 0 3",
+            "dir": "0 0 -1",
+            "directional": "true",
+            "castshadow": "false",
+            "diffuse": "0.6 0.6 0.6",
+        },
+    )
     ET.SubElement(world, "geom", {"name": "floor", "type": "plane", "size": "0 0 0.05", "material": "floor"})
     return to_text(root, HEADER)
 

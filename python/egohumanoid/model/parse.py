@@ -16,8 +16,23 @@ import yaml
 
 from egohumanoid.config import ConfigError, load_dataclass
 from egohumanoid.model.canonical import canonical_inertial, norm, unit_quat
-from egohumanoid.model.schema import (GEOM_COLORS, GEOM_ROLES, GEOM_TYPES, HAND_POSTURES, JOINT_GROUPS, Body, Camera,
-                                      Contact, Frame, Geom, Inertial, Joint, Motor, Quat, RobotSpec)
+from egohumanoid.model.schema import (
+    GEOM_COLORS,
+    GEOM_ROLES,
+    GEOM_TYPES,
+    HAND_POSTURES,
+    JOINT_GROUPS,
+    Body,
+    Camera,
+    Contact,
+    Frame,
+    Geom,
+    Inertial,
+    Joint,
+    Motor,
+    Quat,
+    RobotSpec,
+)
 from egohumanoid.paths import CONFIG_DIR
 
 #: Default location of the spec.
@@ -51,8 +66,12 @@ def _parse_geom(d, where: str) -> Geom:
         raise ConfigError(f"{where}: geom role must be one of {GEOM_ROLES}, got '{g.role}'")
     if g.color not in GEOM_COLORS:
         raise ConfigError(f"{where}: geom color must be one of {GEOM_COLORS}, got '{g.color}'")
-    need = {"capsule": ("fromto", "radius"), "cylinder": ("fromto", "radius"), "box": ("pos", "half_size"),
-            "sphere": ("pos", "radius")}[g.type]
+    need = {
+        "capsule": ("fromto", "radius"),
+        "cylinder": ("fromto", "radius"),
+        "box": ("pos", "half_size"),
+        "sphere": ("pos", "radius"),
+    }[g.type]
     for k in need:
         if getattr(g, k) is None:
             raise ConfigError(f"{where}: a {g.type} geom needs '{k}'")
@@ -91,8 +110,9 @@ def _parse_body(name: str, d: dict, motors: Mapping[str, Motor], where: str) -> 
         raise ConfigError(f"{where}.inertial: mass and diaginertia must be positive")
     # one representation of the tensor: moments ascending, a canonical principal frame
     moments, frame = canonical_inertial(moments, _normalized_quat(inertial.quat, f"{where}.inertial"))
-    inertial = dataclasses.replace(inertial, pos=_vec(inertial.pos, 3, f"{where}.inertial.pos"),
-                                   diaginertia=moments, quat=frame)
+    inertial = dataclasses.replace(
+        inertial, pos=_vec(inertial.pos, 3, f"{where}.inertial.pos"), diaginertia=moments, quat=frame
+    )
     geoms = tuple(_parse_geom(g, f"{where}.geoms[{i}]") for i, g in enumerate(d.get("geoms") or []))
     return Body(
         name=name,
@@ -107,15 +127,19 @@ def _parse_body(name: str, d: dict, motors: Mapping[str, Motor], where: str) -> 
 
 def _parse_groups(d, order: tuple[str, ...], where: str) -> dict[str, tuple[int, int]]:
     if not isinstance(d, dict) or list(d) != list(JOINT_GROUPS):
-        raise ConfigError(f"{where}: joint_groups must list exactly {', '.join(JOINT_GROUPS)} in that order, "
-                          f"got {list(d) if isinstance(d, dict) else d!r}")
+        raise ConfigError(
+            f"{where}: joint_groups must list exactly {', '.join(JOINT_GROUPS)} in that order, "
+            f"got {list(d) if isinstance(d, dict) else d!r}"
+        )
     out: dict[str, tuple[int, int]] = {}
     at = 0
     for name, size in JOINT_GROUPS.items():
         a, b = (int(x) for x in _vec(d[name], 2, f"{where}:joint_groups.{name}"))
         if a != at or b - a != size:
-            raise ConfigError(f"{where}: joint_groups.{name} must be [{at}, {at + size}) ({size} joints right after "
-                              f"the previous group), got [{a}, {b})")
+            raise ConfigError(
+                f"{where}: joint_groups.{name} must be [{at}, {at + size}) ({size} joints right after "
+                f"the previous group), got [{a}, {b})"
+            )
         out[name] = (a, b)
         at = b
     if at != len(order):
@@ -125,8 +149,10 @@ def _parse_groups(d, order: tuple[str, ...], where: str) -> dict[str, tuple[int,
 
 def _parse_postures(d, hands: tuple[str, ...], joints: Mapping[str, Joint], where: str) -> dict[str, tuple[float, ...]]:
     if not isinstance(d, dict) or sorted(d) != sorted(HAND_POSTURES):
-        raise ConfigError(f"{where}: hand_postures must give exactly {', '.join(HAND_POSTURES)}, got "
-                          f"{sorted(d) if isinstance(d, dict) else d!r}")
+        raise ConfigError(
+            f"{where}: hand_postures must give exactly {', '.join(HAND_POSTURES)}, got "
+            f"{sorted(d) if isinstance(d, dict) else d!r}"
+        )
     out = {}
     for name in HAND_POSTURES:
         angles = d[name] or {}
@@ -152,8 +178,18 @@ def load_robot_spec(path: str | Path | None = None) -> RobotSpec:
     with open(path) as f:
         data = yaml.safe_load(f) or {}
     where = path.name
-    known = {"name", "motors", "sdk_joint_order", "joint_groups", "default_pose", "hand_postures", "frames", "camera",
-             "contact", "bodies"}
+    known = {
+        "name",
+        "motors",
+        "sdk_joint_order",
+        "joint_groups",
+        "default_pose",
+        "hand_postures",
+        "frames",
+        "camera",
+        "contact",
+        "bodies",
+    }
     for k in data:
         if k not in known:
             raise ConfigError(f"{where}: unknown key '{k}' (known keys: {', '.join(sorted(known))})")
@@ -184,7 +220,7 @@ def load_robot_spec(path: str | Path | None = None) -> RobotSpec:
     groups = _parse_groups(data["joint_groups"], order, where)
     pose = {}
     joints = {b.joint.name: b.joint for b in bodies if b.joint is not None}
-    hands = order[groups["left_hand"][0]:groups["right_hand"][1]]
+    hands = order[groups["left_hand"][0] : groups["right_hand"][1]]
     postures = _parse_postures(data["hand_postures"], hands, joints, where)
     for j, v in (data["default_pose"] or {}).items():
         if j not in joints:
@@ -198,15 +234,19 @@ def load_robot_spec(path: str | Path | None = None) -> RobotSpec:
         fr = load_dataclass(Frame, fd, f"{where}:frames.{n}")
         if fr.parent not in seen:
             raise ConfigError(f"{where}: frame '{n}' has unknown parent body '{fr.parent}'")
-        frames[n] = dataclasses.replace(fr, pos=_vec(fr.pos, 3, f"{where}:frames.{n}.pos"),
-                                        quat=_normalized_quat(fr.quat, f"{where}:frames.{n}"))
+        frames[n] = dataclasses.replace(
+            fr, pos=_vec(fr.pos, 3, f"{where}:frames.{n}.pos"), quat=_normalized_quat(fr.quat, f"{where}:frames.{n}")
+        )
     cam = load_dataclass(Camera, data["camera"], f"{where}:camera")
     if cam.parent not in seen:
         raise ConfigError(f"{where}: camera parent '{cam.parent}' is not a body")
     cam = dataclasses.replace(cam, pos=_vec(cam.pos, 3, f"{where}:camera.pos"))
     contact = load_dataclass(Contact, data["contact"], f"{where}:contact")
-    contact = dataclasses.replace(contact, hand_friction=_vec(contact.hand_friction, 3, "contact.hand_friction"),
-                                  foot_friction=_vec(contact.foot_friction, 3, "contact.foot_friction"))
+    contact = dataclasses.replace(
+        contact,
+        hand_friction=_vec(contact.hand_friction, 3, "contact.hand_friction"),
+        foot_friction=_vec(contact.foot_friction, 3, "contact.foot_friction"),
+    )
     return RobotSpec(
         name=str(data["name"]),
         motors=motors,

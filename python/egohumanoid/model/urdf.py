@@ -52,8 +52,18 @@ def _link(robot: ET.Element, b: Body) -> None:
     inertial = ET.SubElement(link, "inertial")
     _origin(inertial, i.pos, quat_to_matrix(i.quat))
     ET.SubElement(inertial, "mass", {"value": num(i.mass)})
-    ET.SubElement(inertial, "inertia", {"ixx": num(i.diaginertia[0]), "ixy": "0", "ixz": "0",
-                                        "iyy": num(i.diaginertia[1]), "iyz": "0", "izz": num(i.diaginertia[2])})
+    ET.SubElement(
+        inertial,
+        "inertia",
+        {
+            "ixx": num(i.diaginertia[0]),
+            "ixy": "0",
+            "ixz": "0",
+            "iyy": num(i.diaginertia[1]),
+            "iyz": "0",
+            "izz": num(i.diaginertia[2]),
+        },
+    )
     for g in b.geoms:
         _geometry(link, "visual", g)
     for g in b.geoms:
@@ -85,8 +95,16 @@ def robot_urdf(spec: RobotSpec) -> str:
             ET.SubElement(j, "parent", {"link": b.parent})
             ET.SubElement(j, "child", {"link": b.name})
             ET.SubElement(j, "axis", {"xyz": vec(jt.axis)})
-            ET.SubElement(j, "limit", {"lower": num(jt.range[0]), "upper": num(jt.range[1]),
-                                       "effort": num(m.effort_n_m), "velocity": num(m.velocity_rad_s)})
+            ET.SubElement(
+                j,
+                "limit",
+                {
+                    "lower": num(jt.range[0]),
+                    "upper": num(jt.range[1]),
+                    "effort": num(m.effort_n_m),
+                    "velocity": num(m.velocity_rad_s),
+                },
+            )
             ET.SubElement(j, "dynamics", {"damping": num(m.damping), "friction": num(m.frictionloss)})
     for name, f in spec.frames.items():
         _fixed(robot, name, f.parent, f.pos, quat_to_matrix(f.quat))

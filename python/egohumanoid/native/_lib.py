@@ -17,9 +17,9 @@ import ctypes
 import enum
 import functools
 import os
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
-from typing import Callable
 
 from egohumanoid import paths
 
@@ -29,7 +29,7 @@ ABI_VERSION = 2
 
 class Status(enum.IntEnum):
     """enum ego_status of cpp/capi/egohumanoid_c.h (names and values checked against the library at
-    load time, and against the header by tests/python/test_native_abi.py)."""
+    load time, and against the header by tests/python/native/test_native_abi.py)."""
 
     EGO_OK = 0
     EGO_UNREACHABLE = 1  # IK: closest configuration returned, target not reached (a result)
@@ -108,14 +108,17 @@ _COMMON = {
 def _common() -> dict[str, Callable]:
     path = library_path()
     if not path.exists():
-        raise NativeLibraryMissing(f"{path} not found: build the C++ core first (make build), or point "
-                                   "EGOHUMANOID_BUILD_DIR (or EGOHUMANOID_LIB) at a build")
+        raise NativeLibraryMissing(
+            f"{path} not found: build the C++ core first (make build), or point "
+            "EGOHUMANOID_BUILD_DIR (or EGOHUMANOID_LIB) at a build"
+        )
     so = ctypes.CDLL(str(path))
     version = _declare(so, "ego_abi_version", [], ctypes.c_int)
     got = version()
     if got != ABI_VERSION:
         raise NativeLibraryMissing(
-            f"{path} has ABI version {got}, this Python package expects {ABI_VERSION}: rebuild (make build)")
+            f"{path} has ABI version {got}, this Python package expects {ABI_VERSION}: rebuild (make build)"
+        )
     fns = {name: _declare(so, name, a, r) for name, (a, r) in _COMMON.items()}
     _check_status_names(fns["ego_status_name"], path)
     fns["_so"] = so
@@ -127,8 +130,10 @@ def _check_status_names(status_name: Callable[[int], bytes | None], path: Path) 
     for s in Status:
         name = status_name(int(s))
         if name is None or name.decode() != s.name:
-            raise NativeLibraryMissing(f"{path}: status {int(s)} is {name!r} in C, {s.name} in Python: the "
-                                       "library and python/egohumanoid/native/_lib.py disagree; rebuild (make build)")
+            raise NativeLibraryMissing(
+                f"{path}: status {int(s)} is {name!r} in C, {s.name} in Python: the "
+                "library and python/egohumanoid/native/_lib.py disagree; rebuild (make build)"
+            )
 
 
 def lib() -> ctypes.CDLL:
@@ -192,8 +197,17 @@ def action_layout() -> dict[str, int]:
     """The action layout compiled into C++ (for cross-checks with egohumanoid.spec)."""
     buf = (ctypes.c_int * 9)()
     check(_common()["ego_action_layout"](buf, 9), "ego_action_layout")
-    keys = ["dim", "chunk_length", "left_wrist", "right_wrist", "locomotion", "gripper", "delta_height",
-            "body_joints", "hand_joints"]
+    keys = [
+        "dim",
+        "chunk_length",
+        "left_wrist",
+        "right_wrist",
+        "locomotion",
+        "gripper",
+        "delta_height",
+        "body_joints",
+        "hand_joints",
+    ]
     return dict(zip(keys, list(buf)))
 
 

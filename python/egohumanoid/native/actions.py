@@ -106,27 +106,31 @@ def _check_struct_sizes(c: _lib.Symbols) -> None:
     if list(sizes) != mine:
         raise _lib.NativeLibraryMissing(
             f"ego_actions.h struct sizes {list(sizes)} differ from the Python mirror {mine}: "
-            "rebuild the library (make build) or update python/egohumanoid/native/actions.py")
+            "rebuild the library (make build) or update python/egohumanoid/native/actions.py"
+        )
 
 
-_C = _lib.Symbols({
-    "ego_actions_struct_sizes": ([_I, _int], _int),
-    "ego_reject_reason_name": ([_int], ctypes.c_char_p),
-    "ego_blender_default_config": ([ctypes.POINTER(_BlenderConfigC)], _int),
-    "ego_blender_create": ([ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(_BlenderHandle)], _int),
-    "ego_blender_destroy": ([_BlenderHandle], None),
-    "ego_blender_submit": ([_BlenderHandle, _i64, _i64, _dbl, _int, _int, _F, _i64, _I, _I64, _I], _int),
-    "ego_blender_next_action": ([_BlenderHandle, _i64, _F, _I, _I, _I64], _int),
-    "ego_blender_counters": ([_BlenderHandle, _I64, _int], _int),
-    "ego_blender_plan": ([_BlenderHandle, _F, _int, _I, _I64], _int),
-    "ego_blender_reset": ([_BlenderHandle], _int),
-    "ego_integrator_default_config": ([ctypes.POINTER(_IntegratorConfigC)], _int),
-    "ego_integrator_create": ([ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(_IntegratorHandle)], _int),
-    "ego_integrator_destroy": ([_IntegratorHandle], None),
-    "ego_integrator_reset": ([_IntegratorHandle, _D, _D, _dbl], _int),
-    "ego_integrator_step": ([_IntegratorHandle, _D, ctypes.POINTER(_IntegratorOutputC)], _int),
-    "ego_integrator_integrate": ([_IntegratorHandle, _D, _D, _dbl, _D, _int, _D, _D, _D, _I], _int),
-}, after=_check_struct_sizes)
+_C = _lib.Symbols(
+    {
+        "ego_actions_struct_sizes": ([_I, _int], _int),
+        "ego_reject_reason_name": ([_int], ctypes.c_char_p),
+        "ego_blender_default_config": ([ctypes.POINTER(_BlenderConfigC)], _int),
+        "ego_blender_create": ([ctypes.POINTER(_BlenderConfigC), ctypes.POINTER(_BlenderHandle)], _int),
+        "ego_blender_destroy": ([_BlenderHandle], None),
+        "ego_blender_submit": ([_BlenderHandle, _i64, _i64, _dbl, _int, _int, _F, _i64, _I, _I64, _I], _int),
+        "ego_blender_next_action": ([_BlenderHandle, _i64, _F, _I, _I, _I64], _int),
+        "ego_blender_counters": ([_BlenderHandle, _I64, _int], _int),
+        "ego_blender_plan": ([_BlenderHandle, _F, _int, _I, _I64], _int),
+        "ego_blender_reset": ([_BlenderHandle], _int),
+        "ego_integrator_default_config": ([ctypes.POINTER(_IntegratorConfigC)], _int),
+        "ego_integrator_create": ([ctypes.POINTER(_IntegratorConfigC), ctypes.POINTER(_IntegratorHandle)], _int),
+        "ego_integrator_destroy": ([_IntegratorHandle], None),
+        "ego_integrator_reset": ([_IntegratorHandle, _D, _D, _dbl], _int),
+        "ego_integrator_step": ([_IntegratorHandle, _D, ctypes.POINTER(_IntegratorOutputC)], _int),
+        "ego_integrator_integrate": ([_IntegratorHandle, _D, _D, _dbl, _D, _int, _D, _D, _D, _I], _int),
+    },
+    after=_check_struct_sizes,
+)
 
 
 def reject_reason_name(code: int) -> str:
@@ -172,12 +176,18 @@ class BlenderConfig:
         cpp/src/loop/controller.cpp ``blender_config``): the controller's values, its defaults for keys
         the file does not set; the rules the controller does not configure keep the C++ defaults."""
         from egohumanoid.native.controller_config import load_controller_config
+
         c = load_controller_config(path).chunk
         return dataclasses.replace(
-            BlenderConfig.default(), max_overlap=c.max_overlap, max_wrist_translation_m=c.max_wrist_translation_m,
-            max_wrist_rotation_rad=c.max_wrist_rotation_rad, max_delta_height_m=c.max_delta_height_m,
+            BlenderConfig.default(),
+            max_overlap=c.max_overlap,
+            max_wrist_translation_m=c.max_wrist_translation_m,
+            max_wrist_rotation_rad=c.max_wrist_rotation_rad,
+            max_delta_height_m=c.max_delta_height_m,
             # int64_t(ms * 1000.0), as the controller converts (truncation toward zero)
-            max_obs_age_us=int(c.max_age_ms * 1000.0), future_tolerance_us=int(c.max_future_ms * 1000.0))
+            max_obs_age_us=int(c.max_age_ms * 1000.0),
+            future_tolerance_us=int(c.max_future_ms * 1000.0),
+        )
 
     def _to_c(self) -> _BlenderConfigC:
         return _BlenderConfigC(**dataclasses.asdict(self))
@@ -213,17 +223,28 @@ class Blender(_lib.NativeHandle):
         c = self.config._to_c()
         _lib.check(_C.ego_blender_create(ctypes.byref(c), ctypes.byref(self._h)), "ego_blender_create")
 
-    def submit(self, actions, *, seq: int, t_obs_us: int, t_now_us: int,
-               step_period_s: float | None = None) -> SubmitResult:
+    def submit(
+        self, actions, *, seq: int, t_obs_us: int, t_now_us: int, step_period_s: float | None = None
+    ) -> SubmitResult:
         """Offer one chunk (num_steps, action_dim) float32; rejection is a result, not an exception."""
         a = np.ascontiguousarray(actions, dtype=np.float32)
         if a.ndim != 2:
             raise ValueError(f"actions must be 2-D (num_steps, {ACTION_DIM}), got shape {a.shape}")
         period = self.config.step_period_s if step_period_s is None else float(step_period_s)
         reason, k, m = ctypes.c_int(), ctypes.c_int64(), ctypes.c_int()
-        st = _C.ego_blender_submit(self._handle(), int(seq), int(t_obs_us), period, a.shape[0], a.shape[1],
-                                         a.ctypes.data_as(_F), int(t_now_us), ctypes.byref(reason), ctypes.byref(k),
-                                         ctypes.byref(m))
+        st = _C.ego_blender_submit(
+            self._handle(),
+            int(seq),
+            int(t_obs_us),
+            period,
+            a.shape[0],
+            a.shape[1],
+            a.ctypes.data_as(_F),
+            int(t_now_us),
+            ctypes.byref(reason),
+            ctypes.byref(k),
+            ctypes.byref(m),
+        )
         _lib.check(st, "ego_blender_submit")  # errors raise; EGO_REJECTED is a result
         msg = _lib.last_error() if st == _lib.EGO_REJECTED else ""
         return SubmitResult(st == _lib.EGO_OK, reject_reason_name(reason.value), reason.value, k.value, m.value, msg)
@@ -231,17 +252,29 @@ class Blender(_lib.NativeHandle):
     def next_action(self, t_now_us: int) -> StepAction:
         out = np.zeros(ACTION_DIM, dtype=np.float32)
         avail, new, step = ctypes.c_int(), ctypes.c_int(), ctypes.c_int64()
-        _lib.check(_C.ego_blender_next_action(self._handle(), int(t_now_us), out.ctypes.data_as(_F),
-                                                    ctypes.byref(avail), ctypes.byref(new), ctypes.byref(step)),
-                   "ego_blender_next_action")
+        _lib.check(
+            _C.ego_blender_next_action(
+                self._handle(),
+                int(t_now_us),
+                out.ctypes.data_as(_F),
+                ctypes.byref(avail),
+                ctypes.byref(new),
+                ctypes.byref(step),
+            ),
+            "ego_blender_next_action",
+        )
         return StepAction(bool(avail.value), bool(new.value), step.value, out)
 
     def plan(self) -> tuple[int, np.ndarray]:
         """(first grid step, (n, 18) float32 copy of the executing plan)."""
         n, first = ctypes.c_int(), ctypes.c_int64()
         buf = np.zeros((self.config.chunk_length, ACTION_DIM), dtype=np.float32)
-        _lib.check(_C.ego_blender_plan(self._handle(), buf.ctypes.data_as(_F), buf.shape[0], ctypes.byref(n),
-                                             ctypes.byref(first)), "ego_blender_plan")
+        _lib.check(
+            _C.ego_blender_plan(
+                self._handle(), buf.ctypes.data_as(_F), buf.shape[0], ctypes.byref(n), ctypes.byref(first)
+            ),
+            "ego_blender_plan",
+        )
         return first.value, buf[: n.value].copy()
 
     def counters(self) -> dict[str, int]:
@@ -249,8 +282,18 @@ class Blender(_lib.NativeHandle):
         last_m, and rejected_<reason> for every reason."""
         buf = (ctypes.c_int64 * NUM_BLENDER_COUNTERS)()
         _lib.check(_C.ego_blender_counters(self._handle(), buf, NUM_BLENDER_COUNTERS), "ego_blender_counters")
-        keys = ["received", "accepted", "rejected", "blended", "reanchored", "exhausted", "skipped_steps",
-                "last_seq", "last_k", "last_m"]
+        keys = [
+            "received",
+            "accepted",
+            "rejected",
+            "blended",
+            "reanchored",
+            "exhausted",
+            "skipped_steps",
+            "last_seq",
+            "last_k",
+            "last_m",
+        ]
         d = dict(zip(keys, list(buf)[:10]))
         for code in range(1, NUM_REJECT_REASONS):
             d[f"rejected_{reject_reason_name(code)}"] = buf[10 + code]
@@ -287,7 +330,7 @@ class IntegratorConfig:
         c = _IntegratorConfigC()
         _lib.check(_C.ego_integrator_default_config(ctypes.byref(c)), "ego_integrator_default_config")
         d = {}
-        for f, t in _IntegratorConfigC._fields_:
+        for f, _t in _IntegratorConfigC._fields_:
             v = getattr(c, f)
             d[f] = tuple(v) if isinstance(v, ctypes.Array) else v
         return IntegratorConfig(**d)
@@ -296,9 +339,15 @@ class IntegratorConfig:
     def unbounded() -> IntegratorConfig:
         """Defaults without workspace or height clamping."""
         inf = float("inf")
-        return dataclasses.replace(IntegratorConfig.default(), left_workspace_min_m=(-inf,) * 3,
-                                   left_workspace_max_m=(inf,) * 3, right_workspace_min_m=(-inf,) * 3,
-                                   right_workspace_max_m=(inf,) * 3, height_min_m=-inf, height_max_m=inf)
+        return dataclasses.replace(
+            IntegratorConfig.default(),
+            left_workspace_min_m=(-inf,) * 3,
+            left_workspace_max_m=(inf,) * 3,
+            right_workspace_min_m=(-inf,) * 3,
+            right_workspace_max_m=(inf,) * 3,
+            height_min_m=-inf,
+            height_max_m=inf,
+        )
 
     def _to_c(self) -> _IntegratorConfigC:
         c = _IntegratorConfigC()
@@ -343,20 +392,29 @@ class Integrator(_lib.NativeHandle):
     def reset(self, left_wrist, right_wrist, height_m: float) -> None:
         """Re-anchor the targets to measured poses (4x4, base frame); hands open."""
         L, R = _pose(left_wrist, "left_wrist"), _pose(right_wrist, "right_wrist")
-        _lib.check(_C.ego_integrator_reset(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
-                                                 float(height_m)), "ego_integrator_reset")
+        _lib.check(
+            _C.ego_integrator_reset(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D), float(height_m)),
+            "ego_integrator_reset",
+        )
 
     def step(self, action) -> IntegratorStep:
         a = np.ascontiguousarray(action, dtype=np.float64)
         if a.shape != (ACTION_DIM,):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
         o = _IntegratorOutputC()
-        _lib.check(_C.ego_integrator_step(self._handle(), a.ctypes.data_as(_D), ctypes.byref(o)),
-                   "ego_integrator_step")
-        return IntegratorStep(np.array(o.left_wrist).reshape(4, 4), np.array(o.right_wrist).reshape(4, 4), o.height_m,
-                              np.array(o.velocity), np.array(o.hand_q_rad), bool(o.left_closed),
-                              bool(o.right_closed), bool(o.left_clamped), bool(o.right_clamped),
-                              bool(o.height_clamped))
+        _lib.check(_C.ego_integrator_step(self._handle(), a.ctypes.data_as(_D), ctypes.byref(o)), "ego_integrator_step")
+        return IntegratorStep(
+            np.array(o.left_wrist).reshape(4, 4),
+            np.array(o.right_wrist).reshape(4, 4),
+            o.height_m,
+            np.array(o.velocity),
+            np.array(o.hand_q_rad),
+            bool(o.left_closed),
+            bool(o.right_closed),
+            bool(o.left_clamped),
+            bool(o.right_clamped),
+            bool(o.height_clamped),
+        )
 
     def integrate(self, left0, right0, actions, height0_m: float = 0.0):
         """Integrate (T, 18) actions from the initial poses with this config (clamps included), without
@@ -371,11 +429,21 @@ class Integrator(_lib.NativeHandle):
         right = np.zeros((n + 1, 4, 4))
         heights = np.zeros(n + 1)
         clamps = ctypes.c_int()
-        _lib.check(_C.ego_integrator_integrate(self._handle(), L.ctypes.data_as(_D), R.ctypes.data_as(_D),
-                                                     float(height0_m), a.ctypes.data_as(_D), n,
-                                                     left.ctypes.data_as(_D), right.ctypes.data_as(_D),
-                                                     heights.ctypes.data_as(_D), ctypes.byref(clamps)),
-                   "ego_integrator_integrate")
+        _lib.check(
+            _C.ego_integrator_integrate(
+                self._handle(),
+                L.ctypes.data_as(_D),
+                R.ctypes.data_as(_D),
+                float(height0_m),
+                a.ctypes.data_as(_D),
+                n,
+                left.ctypes.data_as(_D),
+                right.ctypes.data_as(_D),
+                heights.ctypes.data_as(_D),
+                ctypes.byref(clamps),
+            ),
+            "ego_integrator_integrate",
+        )
         return left, right, heights, clamps.value
 
 

@@ -6,7 +6,7 @@ the blender, the policy checks before a run, the teleop operator model) read it 
 dataclasses with the controller's defaults. Unknown keys and values of the wrong type are a
 :class:`~egohumanoid.config.ConfigError` naming the file, the key and what to fix, as in the
 controller; a section left empty (``chunk:``) keeps its defaults, as in the controller. The value
-ranges are checked by the controller only. tests/python/test_controller_config.py checks the keys
+ranges are checked by the controller only. tests/python/native/test_controller_config.py checks the keys
 against the C++ loader's.
 
     from egohumanoid.native.controller_config import load_controller_config

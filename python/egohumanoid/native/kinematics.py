@@ -23,9 +23,9 @@ from egohumanoid.native import _lib
 
 _SPEC = load_robot_spec()
 DEFAULT_URDF = ROBOT_URDF
-NUM_BODY_JOINTS = len(_SPEC.body_joint_names)       # 29
-NUM_HAND_JOINTS = len(_SPEC.all_hand_joint_names)   # 14
-ARM_DOF = len(_SPEC.group("left_arm"))              # 7
+NUM_BODY_JOINTS = len(_SPEC.body_joint_names)  # 29
+NUM_HAND_JOINTS = len(_SPEC.all_hand_joint_names)  # 14
+ARM_DOF = len(_SPEC.group("left_arm"))  # 7
 
 _SIDES = {"left": 0, "right": 1, 0: 0, 1: 1}
 _GROUPS = {"body": (0, NUM_BODY_JOINTS), "hand": (1, NUM_HAND_JOINTS)}
@@ -98,18 +98,20 @@ _int = ctypes.c_int
 #: Typed handle (ego_robot_model*): no other handle kind can be passed where it is expected.
 _RobotModelHandle = _lib.handle_type("ego_robot_model")
 
-_C = _lib.Symbols({
-    "ego_robot_model_create": ([ctypes.c_char_p, ctypes.POINTER(_RobotModelHandle)], _int),
-    "ego_robot_model_destroy": ([_RobotModelHandle], None),
-    "ego_robot_model_fk": ([_RobotModelHandle, _D, _int, _D, _D, _D], _int),
-    "ego_robot_model_joint_limits": ([_RobotModelHandle, _int, _D, _D, _D, _D, _int], _int),
-    "ego_robot_model_has_hand_joints": ([_RobotModelHandle, ctypes.POINTER(_int)], _int),
-    "ego_joint_name": ([_int, _int, ctypes.POINTER(ctypes.c_char_p)], _int),
-    "ego_ik_config_default": ([ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_set_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_get_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
-    "ego_robot_model_arm_ik": ([_RobotModelHandle, _int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)], _int),
-})
+_C = _lib.Symbols(
+    {
+        "ego_robot_model_create": ([ctypes.c_char_p, ctypes.POINTER(_RobotModelHandle)], _int),
+        "ego_robot_model_destroy": ([_RobotModelHandle], None),
+        "ego_robot_model_fk": ([_RobotModelHandle, _D, _int, _D, _D, _D], _int),
+        "ego_robot_model_joint_limits": ([_RobotModelHandle, _int, _D, _D, _D, _D, _int], _int),
+        "ego_robot_model_has_hand_joints": ([_RobotModelHandle, ctypes.POINTER(_int)], _int),
+        "ego_joint_name": ([_int, _int, ctypes.POINTER(ctypes.c_char_p)], _int),
+        "ego_ik_config_default": ([ctypes.POINTER(_IkConfigC)], _int),
+        "ego_robot_model_set_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+        "ego_robot_model_get_ik_config": ([_RobotModelHandle, ctypes.POINTER(_IkConfigC)], _int),
+        "ego_robot_model_arm_ik": ([_RobotModelHandle, _int, _D, _D, _D, _D, ctypes.POINTER(_IkResultC)], _int),
+    }
+)
 
 
 def _ptr(a: np.ndarray):
@@ -165,8 +167,7 @@ class RobotModel(_lib.NativeHandle):
     def __init__(self, urdf_path: str | Path = DEFAULT_URDF):
         self._h = _RobotModelHandle()
         path = Path(urdf_path)
-        _lib.check(_C.ego_robot_model_create(str(path).encode(), ctypes.byref(self._h)),
-                   "ego_robot_model_create")
+        _lib.check(_C.ego_robot_model_create(str(path).encode(), ctypes.byref(self._h)), "ego_robot_model_create")
         self.urdf_path = path
 
     # -- lifetime ---------------------------------------------------------------------------------
@@ -188,9 +189,17 @@ class RobotModel(_lib.NativeHandle):
         h = self._handle()
         for i in range(n):
             row = np.ascontiguousarray(batch[i])
-            _lib.check(_C.ego_robot_model_fk(h, _ptr(row), NUM_BODY_JOINTS, _ptr(out["left_ee"][i]),
-                                                   _ptr(out["right_ee"][i]), _ptr(out["head_camera"][i])),
-                       "ego_robot_model_fk")
+            _lib.check(
+                _C.ego_robot_model_fk(
+                    h,
+                    _ptr(row),
+                    NUM_BODY_JOINTS,
+                    _ptr(out["left_ee"][i]),
+                    _ptr(out["right_ee"][i]),
+                    _ptr(out["head_camera"][i]),
+                ),
+                "ego_robot_model_fk",
+            )
         return {k: v[0] for k, v in out.items()} if single else out
 
     def arm_ik(self, side, target, seed=None, waist=None) -> IkResult:
@@ -205,13 +214,26 @@ class RobotModel(_lib.NativeHandle):
         waist_a = None if waist is None else _vector(waist, 3, "waist")
         q = np.empty(ARM_DOF)
         r = _IkResultC()
-        status = _C.ego_robot_model_arm_ik(self._handle(), s, _ptr(t),
-                                                 None if seed_a is None else _ptr(seed_a),
-                                                 None if waist_a is None else _ptr(waist_a), _ptr(q),
-                                                 ctypes.byref(r))
+        status = _C.ego_robot_model_arm_ik(
+            self._handle(),
+            s,
+            _ptr(t),
+            None if seed_a is None else _ptr(seed_a),
+            None if waist_a is None else _ptr(waist_a),
+            _ptr(q),
+            ctypes.byref(r),
+        )
         _lib.check(status, "ego_robot_model_arm_ik")  # errors raise; EGO_UNREACHABLE is a result
-        return IkResult(q=q, ok=status == _lib.EGO_OK, status=status, iterations=r.iterations, attempts=r.attempts,
-                        pos_error_m=r.pos_error_m, rot_error_rad=r.rot_error_rad, residual=r.residual)
+        return IkResult(
+            q=q,
+            ok=status == _lib.EGO_OK,
+            status=status,
+            iterations=r.iterations,
+            attempts=r.attempts,
+            pos_error_m=r.pos_error_m,
+            rot_error_rad=r.rot_error_rad,
+            residual=r.residual,
+        )
 
     # -- model facts ------------------------------------------------------------------------------
     def joint_limits(self, group: str = "body") -> dict[str, np.ndarray]:
@@ -220,23 +242,26 @@ class RobotModel(_lib.NativeHandle):
             raise ValueError(f"group must be 'body' or 'hand', got {group!r}")
         g, n = _GROUPS[group]
         out = {k: np.empty(n) for k in ("lower", "upper", "velocity", "effort")}
-        _lib.check(_C.ego_robot_model_joint_limits(self._handle(), g, _ptr(out["lower"]), _ptr(out["upper"]),
-                                                         _ptr(out["velocity"]), _ptr(out["effort"]), n),
-                   "ego_robot_model_joint_limits")
+        _lib.check(
+            _C.ego_robot_model_joint_limits(
+                self._handle(), g, _ptr(out["lower"]), _ptr(out["upper"]), _ptr(out["velocity"]), _ptr(out["effort"]), n
+            ),
+            "ego_robot_model_joint_limits",
+        )
         return out
 
     @property
     def has_hand_joints(self) -> bool:
         v = ctypes.c_int()
-        _lib.check(_C.ego_robot_model_has_hand_joints(self._handle(), ctypes.byref(v)),
-                   "ego_robot_model_has_hand_joints")
+        _lib.check(
+            _C.ego_robot_model_has_hand_joints(self._handle(), ctypes.byref(v)), "ego_robot_model_has_hand_joints"
+        )
         return bool(v.value)
 
     @property
     def ik_config(self) -> IkConfig:
         c = _IkConfigC()
-        _lib.check(_C.ego_robot_model_get_ik_config(self._handle(), ctypes.byref(c)),
-                   "ego_robot_model_get_ik_config")
+        _lib.check(_C.ego_robot_model_get_ik_config(self._handle(), ctypes.byref(c)), "ego_robot_model_get_ik_config")
         return _config_from_c(c)
 
     def set_ik_config(self, config: IkConfig) -> None:
@@ -244,5 +269,4 @@ class RobotModel(_lib.NativeHandle):
         d = asdict(config)
         d["closest_from_seed"] = int(bool(d["closest_from_seed"]))
         c = _IkConfigC(**d)
-        _lib.check(_C.ego_robot_model_set_ik_config(self._handle(), ctypes.byref(c)),
-                   "ego_robot_model_set_ik_config")
+        _lib.check(_C.ego_robot_model_set_ik_config(self._handle(), ctypes.byref(c)), "ego_robot_model_set_ik_config")

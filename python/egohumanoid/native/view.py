@@ -18,14 +18,20 @@ _U32 = ctypes.POINTER(ctypes.c_uint32)
 _U8 = ctypes.POINTER(ctypes.c_uint8)
 _U64 = ctypes.POINTER(ctypes.c_uint64)
 _I64 = ctypes.POINTER(ctypes.c_int64)
-_C = _lib.Symbols({"ego_view_splat": ([_F, _F, _F, _F, _F, _U32, _U8, ctypes.c_int64, ctypes.c_float, ctypes.c_int,
-                                       ctypes.c_int, _U64, _I64], ctypes.c_int)})
+_C = _lib.Symbols(
+    {
+        "ego_view_splat": (
+            [_F, _F, _F, _F, _F, _U32, _U8, ctypes.c_int64, ctypes.c_float, ctypes.c_int, ctypes.c_int, _U64, _I64],
+            ctypes.c_int,
+        )
+    }
+)
 
 
 def available() -> bool:
     """Whether the library is built and has the splat (else the numpy reference is the only path)."""
     try:
-        _C.ego_view_splat
+        _C.ego_view_splat  # noqa: B018 - the lookup itself is the check
     except (_lib.NativeLibraryMissing, OSError):
         return False
     return True
@@ -52,8 +58,22 @@ def splat(z, g, k, rgba, tag, near_m: float, out_h: int, out_w: int) -> np.ndarr
     tg = _arr(tag, np.uint8, n, "tag")
     out = np.empty(int(out_h) * int(out_w), np.uint64)
     landed = ctypes.c_int64(0)
-    _lib.check(_C.ego_view_splat(zf.ctypes.data_as(_F), g0.ctypes.data_as(_F), g1.ctypes.data_as(_F),
-                                 g2.ctypes.data_as(_F), kk.ctypes.data_as(_F), col.ctypes.data_as(_U32),
-                                 tg.ctypes.data_as(_U8), n, float(np.float32(near_m)), int(out_h), int(out_w),
-                                 out.ctypes.data_as(_U64), ctypes.byref(landed)), "ego_view_splat")
+    _lib.check(
+        _C.ego_view_splat(
+            zf.ctypes.data_as(_F),
+            g0.ctypes.data_as(_F),
+            g1.ctypes.data_as(_F),
+            g2.ctypes.data_as(_F),
+            kk.ctypes.data_as(_F),
+            col.ctypes.data_as(_U32),
+            tg.ctypes.data_as(_U8),
+            n,
+            float(np.float32(near_m)),
+            int(out_h),
+            int(out_w),
+            out.ctypes.data_as(_U64),
+            ctypes.byref(landed),
+        ),
+        "ego_view_splat",
+    )
     return out

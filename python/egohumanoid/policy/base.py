@@ -16,17 +16,17 @@ import numpy as np
 class Observation:
     """One observation, stamped with the camera's capture time."""
 
-    timestamp_us: int                          # capture time of the image [us] (sim or wall clock)
-    seq: int                                   # camera frame number
-    image: np.ndarray | None                   # (H, W, 3) uint8 RGB, head camera
-    depth: np.ndarray | None = None            # (H, W) float32 z-depth [m], when published
-    q: np.ndarray | None = None                # (29,) body joints, SDK order [rad]
-    hand_q: np.ndarray | None = None           # (14,) Dex3 joints [rad]
-    base_pos: np.ndarray | None = None         # (3,) pelvis in the world [m]
-    base_quat: np.ndarray | None = None        # (4,) w x y z
-    ee_poses_base: np.ndarray | None = None    # (2, 4, 4) left, right palm frames in the base frame
+    timestamp_us: int  # capture time of the image [us] (sim or wall clock)
+    seq: int  # camera frame number
+    image: np.ndarray | None  # (H, W, 3) uint8 RGB, head camera
+    depth: np.ndarray | None = None  # (H, W) float32 z-depth [m], when published
+    q: np.ndarray | None = None  # (29,) body joints, SDK order [rad]
+    hand_q: np.ndarray | None = None  # (14,) Dex3 joints [rad]
+    base_pos: np.ndarray | None = None  # (3,) pelvis in the world [m]
+    base_quat: np.ndarray | None = None  # (4,) w x y z
+    ee_poses_base: np.ndarray | None = None  # (2, 4, 4) left, right palm frames in the base frame
     extras: dict = field(default_factory=dict)
-    instruction: str | None = None             # the task instruction (language prompt); None: the policy's default
+    instruction: str | None = None  # the task instruction (language prompt); None: the policy's default
 
 
 class PolicyUnavailable(RuntimeError):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
-from typing import Callable
+from collections.abc import Callable
 
 from egohumanoid.policy.base import Policy
 from egohumanoid.policy.replay import ReplayPolicy
@@ -50,8 +50,9 @@ def _python(arg: str) -> Policy:
     is_instance = hasattr(obj, "infer") and not isinstance(obj, type)
     pol = obj if is_instance else obj() if callable(obj) else obj
     if not (callable(getattr(pol, "infer", None)) and callable(getattr(pol, "reset", None))):
-        raise ValueError(f"python policy {mod_name}:{attr} is not a policy: it needs infer(observation) -> (50, 18) "
-                         "and reset()")
+        raise ValueError(
+            f"python policy {mod_name}:{attr} is not a policy: it needs infer(observation) -> (50, 18) and reset()"
+        )
     if not isinstance(getattr(pol, "name", None), str):
         try:
             pol.name = f"python:{arg}"
@@ -64,6 +65,7 @@ def _openpi(arg: str) -> Policy:
     """``openpi:ws://HOST:PORT[?key=value...]``: a remote policy (config/policy.yaml section ``openpi``; the
     query overrides it). Nothing connects here: the first ``infer`` does, and reconnects after failures."""
     from egohumanoid.policy.openpi.remote import OpenpiRemotePolicy, parse_spec
+
     url, cfg = parse_spec(arg)
     return OpenpiRemotePolicy(url, cfg)
 
@@ -73,8 +75,11 @@ KINDS: dict[str, tuple[Callable[[str], Policy], str]] = {
     "scripted": (_scripted, "scripted:NAME  one of reach, walk, turn, squat, grasp, demo"),
     "vla": (_vla, "vla:CHECKPOINT  the local VLA (a checkpoint or `egohumanoid train` run folder)"),
     "python": (_python, "python:MODULE:ATTR  your Policy class/factory/instance (infer(obs) -> (50, 18), reset())"),
-    "openpi": (_openpi, "openpi:ws://HOST:PORT  a policy served over openpi's websocket protocol (pi0.5 by openpi, "
-                        "or `egohumanoid serve`)"),
+    "openpi": (
+        _openpi,
+        "openpi:ws://HOST:PORT  a policy served over openpi's websocket protocol (pi0.5 by openpi, "
+        "or `egohumanoid serve`)",
+    ),
 }
 
 
@@ -83,8 +88,9 @@ def make_policy(spec: str) -> Policy:
     if kind not in KINDS:
         close = difflib.get_close_matches(kind, list(KINDS), n=1)
         hint = f" (did you mean '{close[0]}:...'?)" if close else ""
-        raise ValueError(f"unknown policy kind '{kind}' in '{spec}'{hint}; use one of: "
-                         + "; ".join(h for _, h in KINDS.values()))
+        raise ValueError(
+            f"unknown policy kind '{kind}' in '{spec}'{hint}; use one of: " + "; ".join(h for _, h in KINDS.values())
+        )
     if not sep:
         raise ValueError(f"policy spec '{spec}' needs an argument: " + KINDS[kind][1])
     return KINDS[kind][0](arg)

@@ -35,37 +35,57 @@ def load_actions(path: str | Path) -> np.ndarray:
             if has_header:
                 names = [c.strip() for c in first.strip().split(",")]
                 if names != list(spec.ACTION_NAMES):
-                    raise ValueError(f"header must name the {spec.ACTION_DIM} action columns in order "
-                                     f"({', '.join(spec.ACTION_NAMES[:3])}, ...), got {', '.join(names[:3])}, ...")
+                    raise ValueError(
+                        f"header must name the {spec.ACTION_DIM} action columns in order "
+                        f"({', '.join(spec.ACTION_NAMES[:3])}, ...), got {', '.join(names[:3])}, ..."
+                    )
             a = np.loadtxt(path, delimiter=",", skiprows=1 if has_header else 0, ndmin=2)
         else:
-            raise ValueError(f"use .npy (a (T, {spec.ACTION_DIM}) array) or .csv ({spec.ACTION_DIM} columns), "
-                             f"not '{path.suffix or 'no extension'}'")
+            raise ValueError(
+                f"use .npy (a (T, {spec.ACTION_DIM}) array) or .csv ({spec.ACTION_DIM} columns), "
+                f"not '{path.suffix or 'no extension'}'"
+            )
         if a.ndim == 2 and a.shape[0] == 0:
             raise ValueError("holds no actions (0 rows)")
         return spec.validate_actions(a)
-    except (ValueError, OSError, EOFError) as e:   # np.load/loadtxt errors name neither the file nor the fix
+    except (ValueError, OSError, EOFError) as e:  # np.load/loadtxt errors name neither the file nor the fix
         raise ValueError(f"action file {path}: {e}") from None
 
 
-def check_bounds(actions: np.ndarray, max_translation_m: float, max_rotation_rad: float,
-                 max_delta_height_m: float) -> None:
+def check_bounds(
+    actions: np.ndarray, max_translation_m: float, max_rotation_rad: float, max_delta_height_m: float
+) -> None:
     """Raise ValueError naming the first step whose per-step delta exceeds the controller's chunk bounds
     (config/controller.yaml ``chunk.max_*``): the controller would reject every chunk holding it."""
     a = np.asarray(actions, dtype=float)
-    checks = [(f"{side} wrist translation", np.linalg.norm(a[:, sl.start:sl.start + 3], axis=1), max_translation_m,
-               "max_wrist_translation_m") for side, sl in (("left", spec.LEFT_WRIST), ("right", spec.RIGHT_WRIST))]
-    checks += [(f"{side} wrist rotation", np.linalg.norm(a[:, sl.start + 3:sl.stop], axis=1), max_rotation_rad,
-                "max_wrist_rotation_rad") for side, sl in (("left", spec.LEFT_WRIST), ("right", spec.RIGHT_WRIST))]
-    checks.append(("delta height", np.abs(a[:, spec.DELTA_HEIGHT]),
-                   max_delta_height_m, "max_delta_height_m"))
+    checks = [
+        (
+            f"{side} wrist translation",
+            np.linalg.norm(a[:, sl.start : sl.start + 3], axis=1),
+            max_translation_m,
+            "max_wrist_translation_m",
+        )
+        for side, sl in (("left", spec.LEFT_WRIST), ("right", spec.RIGHT_WRIST))
+    ]
+    checks += [
+        (
+            f"{side} wrist rotation",
+            np.linalg.norm(a[:, sl.start + 3 : sl.stop], axis=1),
+            max_rotation_rad,
+            "max_wrist_rotation_rad",
+        )
+        for side, sl in (("left", spec.LEFT_WRIST), ("right", spec.RIGHT_WRIST))
+    ]
+    checks.append(("delta height", np.abs(a[:, spec.DELTA_HEIGHT]), max_delta_height_m, "max_delta_height_m"))
     for what, v, bound, key in checks:
         bad = np.flatnonzero(v > bound)
         if bad.size:
             i = int(bad[0])
-            raise ValueError(f"step {i} ({i * spec.STEP_PERIOD_S:.2f} s): {what} {v[i]:.4g} per step exceeds the "
-                             f"controller's bound {bound:g} (chunk.{key}); {bad.size} steps do; the controller would "
-                             "reject every chunk holding them: split the motion over more steps")
+            raise ValueError(
+                f"step {i} ({i * spec.STEP_PERIOD_S:.2f} s): {what} {v[i]:.4g} per step exceeds the "
+                f"controller's bound {bound:g} (chunk.{key}); {bad.size} steps do; the controller would "
+                "reject every chunk holding them: split the motion over more steps"
+            )
 
 
 def save_actions(path: str | Path, actions: np.ndarray) -> Path:

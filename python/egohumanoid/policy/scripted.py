@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,7 +24,7 @@ STEP_S = spec.STEP_PERIOD_S
 def _min_jerk_increments(n: int) -> np.ndarray:
     """(n,) increments of a minimum-jerk profile from 0 to 1 over n steps (sum 1)."""
     s = np.linspace(0.0, 1.0, n + 1)
-    p = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+    p = 10 * s**3 - 15 * s**4 + 6 * s**5
     return np.diff(p)
 
 
@@ -41,35 +41,35 @@ class Script:
         a[:, spec.GRIPPER] = self.grip
         return a
 
-    def hold(self, seconds: float) -> "Script":
+    def hold(self, seconds: float) -> Script:
         self.rows.append(self._blank(max(1, int(round(seconds / STEP_S)))))
         return self
 
-    def move(self, seconds: float, left_m=(0, 0, 0), right_m=(0, 0, 0)) -> "Script":
+    def move(self, seconds: float, left_m=(0, 0, 0), right_m=(0, 0, 0)) -> Script:
         """Translate the wrists by these base-frame displacements [m] over ``seconds``."""
         n = max(1, int(round(seconds / STEP_S)))
         a = self._blank(n)
         inc = _min_jerk_increments(n)[:, None]
         for h, (sl, d) in enumerate(((spec.LEFT_WRIST, left_m), (spec.RIGHT_WRIST, right_m))):
-            d_wrist = self.rot[h].T @ np.asarray(d, dtype=float)   # base-frame -> wrist-frame translation
-            a[:, sl.start:sl.start + 3] = inc * d_wrist
+            d_wrist = self.rot[h].T @ np.asarray(d, dtype=float)  # base-frame -> wrist-frame translation
+            a[:, sl.start : sl.start + 3] = inc * d_wrist
         self.rows.append(a)
         return self
 
-    def loco(self, seconds: float, vx: int = 0, vy: int = 0, yaw: int = 0) -> "Script":
+    def loco(self, seconds: float, vx: int = 0, vy: int = 0, yaw: int = 0) -> Script:
         a = self._blank(max(1, int(round(seconds / STEP_S))))
         a[:, spec.LOCOMOTION] = (vx, vy, yaw)
         self.rows.append(a)
         return self
 
-    def height(self, seconds: float, dz_m: float) -> "Script":
+    def height(self, seconds: float, dz_m: float) -> Script:
         n = max(1, int(round(seconds / STEP_S)))
         a = self._blank(n)
         a[:, spec.DELTA_HEIGHT] = _min_jerk_increments(n) * dz_m
         self.rows.append(a)
         return self
 
-    def gripper(self, left: int | None = None, right: int | None = None, seconds: float = 0.5) -> "Script":
+    def gripper(self, left: int | None = None, right: int | None = None, seconds: float = 0.5) -> Script:
         if left is not None:
             self.grip[0] = left
         if right is not None:
@@ -108,22 +108,38 @@ def squat(s: Script) -> Script:
 
 
 def grasp(s: Script) -> Script:
-    from egohumanoid.sim.scenes import TABLE_OBJECT_OFFSET_M   # where the table scene puts the box
+    from egohumanoid.sim.scenes import TABLE_OBJECT_OFFSET_M  # where the table scene puts the box
+
     off = tuple(float(v) for v in TABLE_OBJECT_OFFSET_M)
-    return (s.hold(0.5).move(2.5, left_m=off).gripper(left=1, seconds=1.0)
-            .move(2.0, left_m=(0, 0, 0.10)).hold(1.0))
+    return s.hold(0.5).move(2.5, left_m=off).gripper(left=1, seconds=1.0).move(2.0, left_m=(0, 0, 0.10)).hold(1.0)
 
 
 def demo(s: Script) -> Script:
     """Walk ~1 m, turn 90 deg left, reach forward with both hands and back, squat and stand."""
-    return (s.hold(0.5).loco(_walk_seconds(1.0), vx=1).hold(1.0)
-            .loco(_turn_seconds(math.pi / 2), yaw=1).hold(1.0)
-            .move(2.0, (0.10, 0, 0.05), (0.10, 0, 0.05)).hold(0.5).move(2.0, (-0.10, 0, -0.05), (-0.10, 0, -0.05))
-            .height(2.0, -0.15).hold(1.0).height(2.0, 0.15).hold(1.0))
+    return (
+        s.hold(0.5)
+        .loco(_walk_seconds(1.0), vx=1)
+        .hold(1.0)
+        .loco(_turn_seconds(math.pi / 2), yaw=1)
+        .hold(1.0)
+        .move(2.0, (0.10, 0, 0.05), (0.10, 0, 0.05))
+        .hold(0.5)
+        .move(2.0, (-0.10, 0, -0.05), (-0.10, 0, -0.05))
+        .height(2.0, -0.15)
+        .hold(1.0)
+        .height(2.0, 0.15)
+        .hold(1.0)
+    )
 
 
 SCRIPTS: dict[str, Callable[[Script], Script]] = {
-    "reach": reach, "walk": walk, "turn": turn, "squat": squat, "grasp": grasp, "demo": demo}
+    "reach": reach,
+    "walk": walk,
+    "turn": turn,
+    "squat": squat,
+    "grasp": grasp,
+    "demo": demo,
+}
 
 
 def script_names() -> list[str]:
@@ -137,14 +153,16 @@ def build_actions(name: str, rot_left: np.ndarray | None = None, rot_right: np.n
         hint = f" (did you mean 'scripted:{close[0]}'?)" if close else ""
         raise ValueError(f"unknown script '{name}'{hint}; known: {', '.join(SCRIPTS)}")
     eye = np.eye(3)
-    return SCRIPTS[name](Script(eye if rot_left is None else rot_left, eye if rot_right is None else rot_right)).actions()
+    return SCRIPTS[name](
+        Script(eye if rot_left is None else rot_left, eye if rot_right is None else rot_right)
+    ).actions()
 
 
 class ScriptedPolicy(SequencePolicy):
     """Builds its sequence on the first observation (it needs the wrists' orientations)."""
 
     def __init__(self, name: str):
-        build_actions(name)   # validates the name now, not mid-run
+        build_actions(name)  # validates the name now, not mid-run
         super().__init__(np.zeros((0, spec.ACTION_DIM), np.float32), name=f"scripted:{name}")
         self.script = name
         self._built = False

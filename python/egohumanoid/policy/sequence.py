@@ -40,7 +40,7 @@ class SequencePolicy:
     def infer(self, observation: Observation) -> np.ndarray:
         i = self.index(observation.timestamp_us)
         n = spec.CHUNK_LENGTH
-        chunk = self.actions[i:i + n]
+        chunk = self.actions[i : i + n]
         if len(chunk) < n:
             last = self.actions[-1] if len(self.actions) else None
             pad = np.repeat(hold_row(last)[None], n - len(chunk), axis=0)

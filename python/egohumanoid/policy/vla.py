@@ -25,6 +25,7 @@ class VlaPolicy:
         import torch
 
         from egohumanoid.learn.checkpoint import load_for_inference
+
         self.torch = torch
         n = threads if threads is not None else int(os.environ.get("EGOHUMANOID_TORCH_THREADS", "1"))
         if n > 0:
@@ -48,6 +49,7 @@ class VlaPolicy:
 
     def preprocess(self, image: np.ndarray):
         import cv2
+
         s = self.cfg.model.image_size
         img = np.asarray(image, dtype=np.uint8)
         if img.ndim != 3 or img.shape[2] != 3:
@@ -80,7 +82,12 @@ class VlaPolicy:
         out[:, spec.LOCOMOTION] = bins[0].numpy()
         out[:, spec.GRIPPER] = grip[0].numpy()
         t5 = time.perf_counter()
-        self.last_timing_ms = {"preprocess": (t1 - t0) * 1e3, "vision_text": (t2 - t1) * 1e3,
-                               "flow": (t3 - t2) * 1e3, "discrete": (t4 - t3) * 1e3, "postprocess": (t5 - t4) * 1e3,
-                               "total": (t5 - t0) * 1e3}
-        return out[:spec.CHUNK_LENGTH]
+        self.last_timing_ms = {
+            "preprocess": (t1 - t0) * 1e3,
+            "vision_text": (t2 - t1) * 1e3,
+            "flow": (t3 - t2) * 1e3,
+            "discrete": (t4 - t3) * 1e3,
+            "postprocess": (t5 - t4) * 1e3,
+            "total": (t5 - t0) * 1e3,
+        }
+        return out[: spec.CHUNK_LENGTH]

@@ -23,18 +23,18 @@ from typing import ClassVar
 class Process:
     """A process the launcher starts for a robot and waits for until it is ready."""
 
-    name: str                  # the launcher's name for it; its log is <name>.log in the run directory
+    name: str  # the launcher's name for it; its log is <name>.log in the run directory
     argv: tuple[str, ...]
-    ready_line: str            # its log shows this once it is ready
-    what: str                  # how messages name it ("ego_dds_bridge not ready within 30 s")
-    ready_s: float = 30.0      # how long it may take to get ready [s]
+    ready_line: str  # its log shows this once it is ready
+    what: str  # how messages name it ("ego_dds_bridge not ready within 30 s")
+    ready_s: float = 30.0  # how long it may take to get ready [s]
 
 
 class Robot:
     """One kind of robot; the subclasses set the class attributes and override what they need."""
 
-    name: ClassVar[str]        # the --robot value
-    help: ClassVar[str]        # one line for --robot's help
+    name: ClassVar[str]  # the --robot value
+    help: ClassVar[str]  # one line for --robot's help
     body_module: ClassVar[str]  # the robot's own process (python -m MODULE, sim/node.py's arguments)
 
     def links(self, run) -> list[Process]:

@@ -21,8 +21,19 @@ class FakeDdsRobot(Robot):
         exe = BUILD_DIR / "bin" / "ego_dds_bridge"
         if not exe.exists():
             raise FileNotFoundError(f"{exe} not found: build with Cyclone DDS installed (scripts/setup.sh)")
-        argv = (str(exe), "--config", str(run.bridge_config), "--lcm-url", run.lcm_url, "--channel-suffix", run.suffix,
-                "--clock", "sim" if run.lockstep else "wall", "--summary", str(run.run_dir / "bridge_summary.json"))
+        argv = (
+            str(exe),
+            "--config",
+            str(run.bridge_config),
+            "--lcm-url",
+            run.lcm_url,
+            "--channel-suffix",
+            run.suffix,
+            "--clock",
+            "sim" if run.lockstep else "wall",
+            "--summary",
+            str(run.run_dir / "bridge_summary.json"),
+        )
         return [Process("bridge", argv, ready_line="ego_dds_bridge: mode", what="ego_dds_bridge")]
 
     def report(self, run_dir: Path) -> dict:

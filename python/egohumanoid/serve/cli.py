@@ -45,6 +45,7 @@ def _loopback(host: str) -> bool:
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.policy.openpi.observation import OpenpiKeys
     from egohumanoid.serve.server import PolicyServer
+
     if not 0 <= args.port <= 65535:
         print(f"egohumanoid serve: --port {args.port} is not a TCP port (0-65535)", file=sys.stderr)
         return 2
@@ -58,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
         return 2
     keys = OpenpiKeys(image=args.image_key, prompt=args.prompt_key, state_prefix=args.state_prefix)
     try:
-        server = PolicyServer(policy, args.host, args.port, keys, max_message_bytes=int(args.max_message_mb * 2 ** 20))
+        server = PolicyServer(policy, args.host, args.port, keys, max_message_bytes=int(args.max_message_mb * 2**20))
     except OSError as e:
         print(f"egohumanoid serve: cannot listen on {args.host}:{args.port} ({e})", file=sys.stderr)
         return 2
@@ -72,8 +73,13 @@ def main(args: argparse.Namespace) -> int:
     try:
         while not stop.wait(60.0):
             s = server.stats()
-            log.info("requests %d replies %d rejected %d open connections %d", s["requests"], s["replies"],
-                     s["errors_total"], s["open_connections"])
+            log.info(
+                "requests %d replies %d rejected %d open connections %d",
+                s["requests"],
+                s["replies"],
+                s["errors_total"],
+                s["open_connections"],
+            )
     finally:
         server.shutdown()
         stats = json.dumps(server.stats())

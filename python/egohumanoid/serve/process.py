@@ -12,8 +12,6 @@ import signal
 import subprocess
 import sys
 import time
-import urllib.error
-import urllib.request
 from pathlib import Path
 
 from egohumanoid.paths import REPO_ROOT
@@ -27,11 +25,27 @@ class ServerProcess:
     def __init__(self, policy: str, log: Path, port: int = 0, host: str = "127.0.0.1", extra: list[str] = ()):
         self.log, self.host, self.policy = Path(log), host, policy
         self.summary = self.log.with_suffix(".json")
-        self._f = open(self.log, "w")
-        self.proc = subprocess.Popen([sys.executable, "-m", "egohumanoid.cli", "serve", policy, "--host", host,
-                                      "--port", str(port), "--summary", str(self.summary), *extra],
-                                     stdout=self._f, stderr=subprocess.STDOUT, cwd=REPO_ROOT,
-                                     env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        self._f = open(self.log, "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
+        self.proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "egohumanoid.cli",
+                "serve",
+                policy,
+                "--host",
+                host,
+                "--port",
+                str(port),
+                "--summary",
+                str(self.summary),
+                *extra,
+            ],
+            stdout=self._f,
+            stderr=subprocess.STDOUT,
+            cwd=REPO_ROOT,
+            env=dict(os.environ, PYTHONUNBUFFERED="1"),
+        )
         try:
             self.port = self._read_port(port)
             wait_healthy(host, self.port, proc=self.proc)
@@ -46,8 +60,10 @@ class ServerProcess:
             if m:
                 return int(m.group(1))
             if self.proc.poll() is not None:
-                raise RuntimeError(f"egohumanoid serve exited with status {self.proc.returncode}:\n"
-                                   f"{self.log.read_text(errors='replace')[-2000:]}")
+                raise RuntimeError(
+                    f"egohumanoid serve exited with status {self.proc.returncode}:\n"
+                    f"{self.log.read_text(errors='replace')[-2000:]}"
+                )
             time.sleep(0.05)
         raise TimeoutError(f"egohumanoid serve printed no address within {timeout_s} s")
 
@@ -72,7 +88,7 @@ class ServerProcess:
         self._f.close()
         return self.proc.returncode
 
-    def __enter__(self) -> "ServerProcess":
+    def __enter__(self) -> ServerProcess:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -37,28 +37,43 @@ from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
 log = logging.getLogger(__name__)
 
 PROTOCOL = "openpi websocket (msgpack-numpy)"
-DEFAULT_MAX_MESSAGE_BYTES = 64 * 2 ** 20
+DEFAULT_MAX_MESSAGE_BYTES = 64 * 2**20
 
 
 class PolicyServer:
     """Serves ``policy`` on ws://host:port (port 0: any free port, see ``port``). Context manager."""
 
-    def __init__(self, policy: Policy, host: str = "127.0.0.1", port: int = 8000, keys: OpenpiKeys = OpenpiKeys(),
-                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, metadata: dict | None = None):
+    def __init__(
+        self,
+        policy: Policy,
+        host: str = "127.0.0.1",
+        port: int = 8000,
+        keys: OpenpiKeys = OpenpiKeys(),  # noqa: B008 - a frozen dataclass, never mutated
+        max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+        metadata: dict | None = None,
+    ):
         self.policy, self.keys = policy, keys
-        self.metadata = {"policy": policy.name, "protocol": PROTOCOL, "action_horizon": spec.CHUNK_LENGTH,
-                         "action_dim": spec.ACTION_DIM, "step_period_s": spec.STEP_PERIOD_S,
-                         "image_key": keys.image, "prompt_key": keys.prompt, "state_prefix": keys.state_prefix,
-                         **(metadata or {})}
-        self._lock = threading.Lock()           # the policy: one observation at a time
+        self.metadata = {
+            "policy": policy.name,
+            "protocol": PROTOCOL,
+            "action_horizon": spec.CHUNK_LENGTH,
+            "action_dim": spec.ACTION_DIM,
+            "step_period_s": spec.STEP_PERIOD_S,
+            "image_key": keys.image,
+            "prompt_key": keys.prompt,
+            "state_prefix": keys.state_prefix,
+            **(metadata or {}),
+        }
+        self._lock = threading.Lock()  # the policy: one observation at a time
         self._stats_lock = threading.Lock()
         self._errors: dict[str, int] = {}
         self._counts = {"connections": 0, "open_connections": 0, "requests": 0, "replies": 0, "resets": 0}
         self._infer_ms: deque[float] = deque(maxlen=100_000)
         self.last_error = ""
         self._thread: threading.Thread | None = None
-        self._server: Server = serve(self._handle, host, port, compression=None, max_size=max_message_bytes,
-                                     process_request=self._health)
+        self._server: Server = serve(
+            self._handle, host, port, compression=None, max_size=max_message_bytes, process_request=self._health
+        )
         self.host = host
         self.port = int(self._server.socket.getsockname()[1])
 
@@ -70,7 +85,7 @@ class PolicyServer:
     def serve_forever(self) -> None:
         self._server.serve_forever()
 
-    def start(self) -> "PolicyServer":
+    def start(self) -> PolicyServer:
         """Serve on a background thread (tests, benchmarks)."""
         self._thread = threading.Thread(target=self._server.serve_forever, name="policy-server", daemon=True)
         self._thread.start()
@@ -81,7 +96,7 @@ class PolicyServer:
         if self._thread is not None:
             self._thread.join(timeout=10)
 
-    def __enter__(self) -> "PolicyServer":
+    def __enter__(self) -> PolicyServer:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -145,15 +160,27 @@ class PolicyServer:
                     continue
                 a = np.asarray(chunk)
                 if a.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(a)):
-                    self._error(conn, peer, "policy_output", f"{self.policy.name} returned actions of shape {a.shape} "
-                                f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
+                    self._error(
+                        conn,
+                        peer,
+                        "policy_output",
+                        f"{self.policy.name} returned actions of shape {a.shape} "
+                        f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)",
+                    )
                     continue
                 server_ms = (time.perf_counter() - t_start) * 1e3
                 timing = {"infer_ms": server_ms}
                 if prev_total_ms is not None:
                     timing["prev_total_ms"] = prev_total_ms
-                conn.send(packb({"actions": np.ascontiguousarray(a, dtype=np.float32),
-                                 "policy_timing": {"infer_ms": policy_ms}, "server_timing": timing}))
+                conn.send(
+                    packb(
+                        {
+                            "actions": np.ascontiguousarray(a, dtype=np.float32),
+                            "policy_timing": {"infer_ms": policy_ms},
+                            "server_timing": timing,
+                        }
+                    )
+                )
                 prev_total_ms = (time.perf_counter() - t_start) * 1e3
                 self._count("replies")
                 with self._stats_lock:
@@ -167,9 +194,19 @@ class PolicyServer:
     def stats(self) -> dict:
         with self._stats_lock:
             ms = np.asarray(self._infer_ms) if self._infer_ms else None
-            out = {**self._counts, "errors": dict(self._errors), "errors_total": sum(self._errors.values()),
-                   "last_error": self.last_error, "policy": self.policy.name, "url": self.url}
+            out = {
+                **self._counts,
+                "errors": dict(self._errors),
+                "errors_total": sum(self._errors.values()),
+                "last_error": self.last_error,
+                "policy": self.policy.name,
+                "url": self.url,
+            }
         if ms is not None:
-            out["policy_infer_ms"] = {"n": int(ms.size), "p50": float(np.percentile(ms, 50)),
-                                      "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
+            out["policy_infer_ms"] = {
+                "n": int(ms.size),
+                "p50": float(np.percentile(ms, 50)),
+                "p99": float(np.percentile(ms, 99)),
+                "max": float(ms.max()),
+            }
         return out

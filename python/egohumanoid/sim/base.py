@@ -20,20 +20,24 @@ class BaseFollower:
 
     def __init__(self, cfg: BaseConfig, height_m: float, x: float = 0.0, y: float = 0.0, yaw: float = 0.0):
         self.cfg = cfg
-        self.pos = np.array([x, y, height_m], dtype=float)    # world [m]
-        self.yaw = float(yaw)                                  # [rad]
-        self.v_base = np.zeros(2)                              # lagged (vx, vy) in the base frame [m/s]
-        self.yaw_rate = 0.0                                    # [rad/s]
-        self.z_rate = 0.0                                      # [m/s]
-        self.target = np.array([0.0, 0.0, 0.0, height_m])      # vx, vy, yaw rate, height
+        self.pos = np.array([x, y, height_m], dtype=float)  # world [m]
+        self.yaw = float(yaw)  # [rad]
+        self.v_base = np.zeros(2)  # lagged (vx, vy) in the base frame [m/s]
+        self.yaw_rate = 0.0  # [rad/s]
+        self.z_rate = 0.0  # [m/s]
+        self.target = np.array([0.0, 0.0, 0.0, height_m])  # vx, vy, yaw rate, height
 
     def command(self, vx: float, vy: float, yaw_rate: float, height_m: float) -> None:
         """Set the target (values are clamped to the configured limits)."""
         c = self.cfg
-        self.target = np.array([
-            np.clip(vx, -c.vx_max_m_s, c.vx_max_m_s), np.clip(vy, -c.vy_max_m_s, c.vy_max_m_s),
-            np.clip(yaw_rate, -c.yaw_rate_max_rad_s, c.yaw_rate_max_rad_s),
-            np.clip(height_m, c.min_height_m, c.max_height_m)])
+        self.target = np.array(
+            [
+                np.clip(vx, -c.vx_max_m_s, c.vx_max_m_s),
+                np.clip(vy, -c.vy_max_m_s, c.vy_max_m_s),
+                np.clip(yaw_rate, -c.yaw_rate_max_rad_s, c.yaw_rate_max_rad_s),
+                np.clip(height_m, c.min_height_m, c.max_height_m),
+            ]
+        )
 
     def step(self, dt: float) -> None:
         c = self.cfg
@@ -59,8 +63,9 @@ class BaseFollower:
     @property
     def lin_vel_world(self) -> np.ndarray:
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
-        return np.array([cy * self.v_base[0] - sy * self.v_base[1], sy * self.v_base[0] + cy * self.v_base[1],
-                         self.z_rate])
+        return np.array(
+            [cy * self.v_base[0] - sy * self.v_base[1], sy * self.v_base[0] + cy * self.v_base[1], self.z_rate]
+        )
 
     @property
     def ang_vel_base(self) -> np.ndarray:

@@ -21,8 +21,9 @@ from egohumanoid.model.camera import intrinsics_from_fovy  # noqa: E402
 class HeadCamera:
     """Renders one named camera. Create and use from one thread."""
 
-    def __init__(self, model: mujoco.MjModel, camera: str, width: int, height: int, depth: bool = False,
-                 slices: int = 12):
+    def __init__(
+        self, model: mujoco.MjModel, camera: str, width: int, height: int, depth: bool = False, slices: int = 12
+    ):
         self.cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if self.cam_id < 0:
             raise ValueError(f"the model has no camera '{camera}' (model.head_camera in config/sim.yaml)")
@@ -43,8 +44,12 @@ class HeadCamera:
             self._depth = mujoco.Renderer(model, height, width)
             self._depth.enable_depth_rendering()
         self.K = intrinsics_from_fovy(float(model.cam_fovy[self.cam_id]), width, height)
-        self.fx, self.fy, self.cx, self.cy = (float(self.K[0, 0]), float(self.K[1, 1]), float(self.K[0, 2]),
-                                              float(self.K[1, 2]))
+        self.fx, self.fy, self.cx, self.cy = (
+            float(self.K[0, 0]),
+            float(self.K[1, 1]),
+            float(self.K[0, 2]),
+            float(self.K[1, 2]),
+        )
 
     def render(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray | None]:
         """(H, W, 3) uint8 RGB and, when enabled, (H, W) float32 z-depth [m]."""

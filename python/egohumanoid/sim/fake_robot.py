@@ -90,10 +90,12 @@ class FakeRobot:
         mujoco.mj_forward(self.model, self.data)
         self.grasp.update(self.data, self.hand_q_cmd)
         holding = {self.grasp.holding(0), self.grasp.holding(1)}
-        for hand, obj in held.items():   # a two-hand hold names the object for both; one hand attaches it
+        for hand, obj in held.items():  # a two-hand hold names the object for both; one hand attaches it
             if obj not in holding:
-                raise ValueError(f"scene '{self.scene.name}': the {hand} hand should hold '{obj}' at the start, but "
-                                 f"it is not within grasp.zone_radius_m ({self.cfg.grasp.zone_radius_m} m) of the palm")
+                raise ValueError(
+                    f"scene '{self.scene.name}': the {hand} hand should hold '{obj}' at the start, but "
+                    f"it is not within grasp.zone_radius_m ({self.cfg.grasp.zone_radius_m} m) of the palm"
+                )
         self.grasp.apply(self.data)
         mujoco.mj_forward(self.model, self.data)
 
@@ -161,9 +163,14 @@ class FakeRobot:
     def state(self) -> dict[str, np.ndarray]:
         d, j = self.data, self.j
         return {
-            "q": d.qpos[j.body_qpos].copy(), "dq": d.qvel[j.body_dof].copy(), "tau": self.tau.copy(),
-            "hand_q": d.qpos[j.hand_qpos].copy(), "hand_dq": d.qvel[j.hand_dof].copy(),
-            "base_pos": self.base.pos.copy(), "base_quat": self.base.quat, "base_lin_vel": self.base.lin_vel_world,
+            "q": d.qpos[j.body_qpos].copy(),
+            "dq": d.qvel[j.body_dof].copy(),
+            "tau": self.tau.copy(),
+            "hand_q": d.qpos[j.hand_qpos].copy(),
+            "hand_dq": d.qvel[j.hand_dof].copy(),
+            "base_pos": self.base.pos.copy(),
+            "base_quat": self.base.quat,
+            "base_lin_vel": self.base.lin_vel_world,
             "base_ang_vel": self.base.ang_vel_base,
         }
 

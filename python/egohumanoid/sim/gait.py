@@ -27,14 +27,14 @@ class _Leg:
         h, k, a = (data.xanchor[jid[0]], data.xanchor[jid[3]], data.xanchor[jid[4]])
         root = data.xpos[model.jnt_bodyid[jid[0]]]  # unused position reference
         del root
-        self.hip = np.array([h[0], h[2]])            # in the pelvis frame (pelvis at the origin) [m]
+        self.hip = np.array([h[0], h[2]])  # in the pelvis frame (pelvis at the origin) [m]
         knee = np.array([k[0], k[2]])
         ankle = np.array([a[0], a[2]])
         self.l1 = float(np.linalg.norm(knee - self.hip))
         self.l2 = float(np.linalg.norm(ankle - knee))
         self.a1_0 = math.atan2(knee[0] - self.hip[0], -(knee[1] - self.hip[1]))
         self.a2_0 = math.atan2(ankle[0] - knee[0], -(ankle[1] - knee[1]))
-        self.ankle0 = ankle - self.hip               # ankle relative to the hip in the zero pose
+        self.ankle0 = ankle - self.hip  # ankle relative to the hip in the zero pose
         # sole: lowest point of the ankle-roll body's geoms, below the ankle-pitch joint
         foot_body = model.jnt_bodyid[jid[5]]
         low = math.inf
@@ -52,7 +52,7 @@ class _Leg:
         d = math.hypot(fx, fz)
         d = min(max(d, abs(self.l1 - self.l2) + 1e-4), 0.9995 * (self.l1 + self.l2))
         phi = math.atan2(fx, -fz)
-        cos_alpha = (self.l1 ** 2 + d ** 2 - self.l2 ** 2) / (2 * self.l1 * d)
+        cos_alpha = (self.l1**2 + d**2 - self.l2**2) / (2 * self.l1 * d)
         a1 = phi + math.acos(max(-1.0, min(1.0, cos_alpha)))
         kx, kz = self.l1 * math.sin(a1), -self.l1 * math.cos(a1)
         fx2, fz2 = d * math.sin(phi), -d * math.cos(phi)
@@ -72,8 +72,8 @@ class Gait:
         mujoco.mj_kinematics(model, data)
         self.cfg = cfg
         self.legs = (_Leg(model, data, joints, 0), _Leg(model, data, joints, 6))
-        self.phase = 0.0                 # [0, 1)
-        self.weight = 0.0                # gait amplitude fade in [0, 1]
+        self.phase = 0.0  # [0, 1)
+        self.weight = 0.0  # gait amplitude fade in [0, 1]
         self.q = np.zeros(12)
         self.dq = np.zeros(12)
         self._first = True
@@ -87,14 +87,14 @@ class Gait:
             self.phase = (self.phase + dt / c.step_period_s) % 1.0
         else:
             self.phase = 0.0
-        stride = float(v_base[0]) * c.step_period_s / 2.0      # foot travel during one stance [m]
+        stride = float(v_base[0]) * c.step_period_s / 2.0  # foot travel during one stance [m]
         q = np.zeros(12)
         for i, leg in enumerate(self.legs):
             p = (self.phase + 0.5 * i) % 1.0
-            if p < 0.5:            # stance: slide back
+            if p < 0.5:  # stance: slide back
                 x = stride / 2 - stride * (p / 0.5)
                 lift = 0.0
-            else:                  # swing: forward with a lift
+            else:  # swing: forward with a lift
                 s = (p - 0.5) / 0.5
                 x = -stride / 2 + stride * s
                 lift = c.step_height_m * math.sin(math.pi * s)

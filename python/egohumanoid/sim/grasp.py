@@ -26,17 +26,24 @@ class _Held:
     body: int
     qpos_adr: int
     dof_adr: int
-    rel_pos: np.ndarray    # object position in the palm frame [m]
-    rel_mat: np.ndarray    # object rotation in the palm frame
-    both: bool = False     # a two-hand hold: the relative pose is in the palms' mid frame
-    sep0_m: float = 0.0    # palm-to-palm distance at the attach (two-hand holds) [m]
+    rel_pos: np.ndarray  # object position in the palm frame [m]
+    rel_mat: np.ndarray  # object rotation in the palm frame
+    both: bool = False  # a two-hand hold: the relative pose is in the palms' mid frame
+    sep0_m: float = 0.0  # palm-to-palm distance at the attach (two-hand holds) [m]
 
 
 class Grasp:
     """Attach/detach objects to the two palm sites. One thread."""
 
-    def __init__(self, model: mujoco.MjModel, joints: JointMap, cfg: GraspConfig, sites: tuple[int, int],
-                 objects: dict[str, int], two_handed: dict[str, GripBox] | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joints: JointMap,
+        cfg: GraspConfig,
+        sites: tuple[int, int],
+        objects: dict[str, int],
+        two_handed: dict[str, GripBox] | None = None,
+    ):
         self.cfg = cfg
         self.two_handed = dict(two_handed or {})
         unknown = set(self.two_handed) - set(objects)
@@ -53,7 +60,7 @@ class Grasp:
         self._curl_lim = [lim[np.array(HAND_CURL) + 7 * h] for h in range(2)]
         self.held: list[_Held | None] = [None, None]
         self.closure = np.zeros(2)
-        self.events: list[tuple[float, str, str, str]] = []   # (time, hand, event, object)
+        self.events: list[tuple[float, str, str, str]] = []  # (time, hand, event, object)
 
     def update(self, data: mujoco.MjData, hand_q_cmd: np.ndarray) -> None:
         """Decide attach/detach from the commanded hand posture (14,) and the current poses."""
@@ -82,15 +89,19 @@ class Grasp:
     def _release(self, data: mujoco.MjData, h: int, hand: str) -> None:
         held = self.held[h]
         self.events.append((float(data.time), hand, "detach", self._name(held.body)))
-        data.qvel[held.dof_adr:held.dof_adr + 6] = 0.0
+        data.qvel[held.dof_adr : held.dof_adr + 6] = 0.0
         for k in range(2):
             if self.held[k] is held:
                 self.held[k] = None
 
     def _palms(self, data: mujoco.MjData):
         (sl, sr) = self.sites
-        return (data.site_xpos[sl].copy(), data.site_xmat[sl].reshape(3, 3).copy(),
-                data.site_xpos[sr].copy(), data.site_xmat[sr].reshape(3, 3).copy())
+        return (
+            data.site_xpos[sl].copy(),
+            data.site_xmat[sl].reshape(3, 3).copy(),
+            data.site_xpos[sr].copy(),
+            data.site_xmat[sr].reshape(3, 3).copy(),
+        )
 
     def _update_two_hand(self, data: mujoco.MjData) -> None:
         """Release a two-hand hold when a hand opens or the palms separate; attach a two-handed object
@@ -125,11 +136,11 @@ class Grasp:
             else:
                 site = self.sites[h]
                 p, r = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)
-            data.qpos[held.qpos_adr:held.qpos_adr + 3] = p + r @ held.rel_pos
+            data.qpos[held.qpos_adr : held.qpos_adr + 3] = p + r @ held.rel_pos
             q = np.empty(4)
             mujoco.mju_mat2Quat(q, (r @ held.rel_mat).reshape(-1))
-            data.qpos[held.qpos_adr + 3:held.qpos_adr + 7] = q
-            data.qvel[held.dof_adr:held.dof_adr + 6] = 0.0
+            data.qpos[held.qpos_adr + 3 : held.qpos_adr + 7] = q
+            data.qvel[held.dof_adr : held.dof_adr + 6] = 0.0
 
     def holding(self, hand: int) -> str | None:
         return None if self.held[hand] is None else self._name(self.held[hand].body)

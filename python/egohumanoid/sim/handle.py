@@ -40,15 +40,22 @@ def add_handle_constraints(spec: mujoco.MjSpec, body: str, palm_sites: tuple[str
         if site is None:
             raise ValueError(f"the robot model has no site '{n}' (model.*_ee_site in config/sim.yaml)")
     for h, site in enumerate(sites):
-        spec.add_equality(name=equality_name(h), type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                          name1=site.parent.name, name2=body, active=False)
+        spec.add_equality(
+            name=equality_name(h),
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=site.parent.name,
+            name2=body,
+            active=False,
+        )
 
 
 class HandleCoupling:
     """Activates/deactivates the palm-to-handle equalities from the hands' commanded closure. One thread."""
 
-    def __init__(self, model: mujoco.MjModel, meta_handle: dict, sites: tuple[int, int], grasp: GraspConfig,
-                 cfg: HandleConfig):
+    def __init__(
+        self, model: mujoco.MjModel, meta_handle: dict, sites: tuple[int, int], grasp: GraspConfig, cfg: HandleConfig
+    ):
         self.model, self.sites, self.grasp, self.cfg = model, sites, grasp, cfg
         self.body_name = str(meta_handle["body"])
         self.body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, self.body_name)
@@ -62,15 +69,18 @@ class HandleCoupling:
         for h in range(2):
             e = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, equality_name(h))
             if e < 0:
-                raise ValueError(f"the scene has no equality '{equality_name(h)}' (build it with "
-                                 "sim/scenes.py, which adds them for a scene with a handle)")
+                raise ValueError(
+                    f"the scene has no equality '{equality_name(h)}' (build it with "
+                    "sim/scenes.py, which adds them for a scene with a handle)"
+                )
             self.eq.append(e)
         self.holding = [False, False]
-        self.events: list[tuple[float, str, str, str]] = []   # (time, hand, event, body)
+        self.events: list[tuple[float, str, str, str]] = []  # (time, hand, event, body)
 
     @staticmethod
-    def from_scene(model: mujoco.MjModel, meta: dict, sites: tuple[int, int], grasp: GraspConfig,
-                   cfg: HandleConfig) -> "HandleCoupling | None":
+    def from_scene(
+        model: mujoco.MjModel, meta: dict, sites: tuple[int, int], grasp: GraspConfig, cfg: HandleConfig
+    ) -> HandleCoupling | None:
         return HandleCoupling(model, meta["handle"], sites, grasp, cfg) if "handle" in meta else None
 
     def palm_in_reach(self, data: mujoco.MjData, hand: int) -> bool:
@@ -83,8 +93,12 @@ class HandleCoupling:
         """Couple/uncouple each hand from its commanded closure (2,) in [0, 1]; a ``busy`` hand (holding
         something else) does not take the handle."""
         for h in range(2):
-            if not self.holding[h] and not busy[h] and closure[h] >= self.grasp.close_threshold \
-                    and self.palm_in_reach(data, h):
+            if (
+                not self.holding[h]
+                and not busy[h]
+                and closure[h] >= self.grasp.close_threshold
+                and self.palm_in_reach(data, h)
+            ):
                 self._anchor(data, h)
                 data.eq_active[self.eq[h]] = 1
                 self.holding[h] = True
@@ -100,4 +114,4 @@ class HandleCoupling:
         p = data.site_xpos[self.sites[h]]
         b1 = int(m.eq_obj1id[e])
         for k, b in enumerate((b1, self.body)):
-            m.eq_data[e, 3 * k:3 * k + 3] = data.xmat[b].reshape(3, 3).T @ (p - data.xpos[b])
+            m.eq_data[e, 3 * k : 3 * k + 3] = data.xmat[b].reshape(3, 3).T @ (p - data.xpos[b])

@@ -7,7 +7,7 @@ timestamps <= 0, in the future or out of order) is rejected, counted per channel
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -23,7 +23,7 @@ LIMIT_MARGIN_RAD = 0.05
 class CommandInputs:
     """Handlers for the joint and locomotion command channels; ``now_us`` is the sim's wire clock."""
 
-    FUTURE_TOLERANCE_US = 1_000_000     # real time: the controller's clock may lead ours by this much
+    FUTURE_TOLERANCE_US = 1_000_000  # real time: the controller's clock may lead ours by this much
 
     def __init__(self, robot, cfg: SimConfig, rej: msgs.Rejections, now_us: Callable[[], int], lockstep: bool):
         self.T_jc, self.T_lc = message_type("joint_command"), message_type("locomotion_command")
@@ -81,8 +81,15 @@ class CommandInputs:
         if bad is not None:
             self.rej.reject(channel, *bad)
             return
-        self.robot.set_joint_command(arrays["q"], arrays["dq"], arrays["kp"], arrays["kd"], arrays["hand_q"],
-                                     arrays["hand_kp"], arrays["hand_kd"])
+        self.robot.set_joint_command(
+            arrays["q"],
+            arrays["dq"],
+            arrays["kp"],
+            arrays["kd"],
+            arrays["hand_q"],
+            arrays["hand_kp"],
+            arrays["hand_kd"],
+        )
         self.last_jc_ts = max(self.last_jc_ts, int(m.timestamp_us))
         self.joint_cmds += 1
         self.seen_command = True
@@ -92,8 +99,10 @@ class CommandInputs:
             return "nonfinite", "a velocity or the height is non-finite"
         b = self.cfg.base
         if np.hypot(v[0], v[1]) > b.accept_speed_m_s or abs(v[2]) > b.accept_yaw_rate_rad_s:
-            return "range", (f"velocity ({v[0]:.3g}, {v[1]:.3g}, {v[2]:.3g}) beyond the accepted "
-                             f"{b.accept_speed_m_s} m/s, {b.accept_yaw_rate_rad_s} rad/s")
+            return "range", (
+                f"velocity ({v[0]:.3g}, {v[1]:.3g}, {v[2]:.3g}) beyond the accepted "
+                f"{b.accept_speed_m_s} m/s, {b.accept_yaw_rate_rad_s} rad/s"
+            )
         lo, hi = b.accept_height_range_m
         if not lo <= v[3] <= hi:
             return "range", f"base_height {v[3]:.3g} m outside [{lo}, {hi}]"

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import select
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -77,12 +77,25 @@ class SimLink:
 
     def publish_state(self, ts: int, seq: int, s: dict) -> None:
         """``s``: FakeRobot.state() (q, dq, tau, hand_q, hand_dq, base pose and velocities)."""
-        self._state_msg = state_message(ts, s["q"], s["hand_q"], s["base_pos"], s["base_quat"], seq=seq, dq=s["dq"],
-                                        tau=s["tau"], hand_dq=s["hand_dq"], base_lin_vel=s["base_lin_vel"],
-                                        base_ang_vel=s["base_ang_vel"], out=self._state_msg)
+        self._state_msg = state_message(
+            ts,
+            s["q"],
+            s["hand_q"],
+            s["base_pos"],
+            s["base_quat"],
+            seq=seq,
+            dq=s["dq"],
+            tau=s["tau"],
+            hand_dq=s["hand_dq"],
+            base_lin_vel=s["base_lin_vel"],
+            base_ang_vel=s["base_ang_vel"],
+            out=self._state_msg,
+        )
         self.lc.publish(self.ch.robot_state, self._state_msg.encode())
 
-    def encode_frames(self, ts: int, seq: int, camera, rgb: np.ndarray, depth: np.ndarray | None) -> list[tuple[str, bytes]]:
+    def encode_frames(
+        self, ts: int, seq: int, camera, rgb: np.ndarray, depth: np.ndarray | None
+    ) -> list[tuple[str, bytes]]:
         """The camera messages of one capture (rgb8, and depth32f when rendered), ready to publish."""
         out = []
         for ch, img, enc in ((self.ch.camera_rgb, rgb, "rgb8"), (self.ch.camera_depth, depth, "depth32f")):

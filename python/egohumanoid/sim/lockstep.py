@@ -20,7 +20,7 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from typing import Callable
+from collections.abc import Callable
 
 from egohumanoid.sim.config import LockstepConfig
 from egohumanoid.sim.inputs import CommandInputs
@@ -36,19 +36,31 @@ RECENT_FRAMES = 400
 class Lockstep:
     """Steps 2 and 4 of the protocol; ``stopped()`` ends any wait (a signal asked the sim to stop)."""
 
-    def __init__(self, cfg: LockstepConfig, link: SimLink, inputs: CommandInputs, await_every: int,
-                 stopped: Callable[[], bool], clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        cfg: LockstepConfig,
+        link: SimLink,
+        inputs: CommandInputs,
+        await_every: int,
+        stopped: Callable[[], bool],
+        clock: Callable[[], float] = time.monotonic,
+    ):
         self.cfg, self.link, self.inputs, self.stopped, self.clock = cfg, link, inputs, stopped, clock
         self.T_chunk = message_type("action_chunk")
         self.await_every = max(1, int(await_every))
-        self.frame_times: deque[int] = deque(maxlen=RECENT_FRAMES)   # capture times of recent frames [us]
-        self.pending: deque[tuple[int, int]] = deque()                # (due step, obs timestamp)
+        self.frame_times: deque[int] = deque(maxlen=RECENT_FRAMES)  # capture times of recent frames [us]
+        self.pending: deque[tuple[int, int]] = deque()  # (due step, obs timestamp)
         self.last_chunk_obs_ts = -1
         self.chunks_seen = 0
         self.seen_chunk = False
         self.policy_absent = False
-        self.waits = {"command_timeouts": 0, "chunk_timeouts": 0, "command_wait_s": 0.0, "chunk_wait_s": 0.0,
-                      "retries": 0}
+        self.waits = {
+            "command_timeouts": 0,
+            "chunk_timeouts": 0,
+            "command_wait_s": 0.0,
+            "chunk_wait_s": 0.0,
+            "retries": 0,
+        }
 
     def frame_captured(self, step: int, seq: int, ts: int) -> None:
         """A camera frame was published at ``step``: the policy's chunk for it becomes due."""
@@ -62,7 +74,7 @@ class Lockstep:
         except Exception:  # noqa: BLE001 - the controller rejects and counts bad chunks; we only watch
             return
         if int(m.obs_timestamp_us) not in self.frame_times:
-            return     # not computed from one of our frames (a stray or malformed chunk): no lock-step effect
+            return  # not computed from one of our frames (a stray or malformed chunk): no lock-step effect
         self.last_chunk_obs_ts = max(self.last_chunk_obs_ts, int(m.obs_timestamp_us))
         self.chunks_seen += 1
         self.seen_chunk = True
@@ -70,8 +82,9 @@ class Lockstep:
             log.info("policy is back (chunk for t=%d us): waiting for its chunks again", m.obs_timestamp_us)
             self.policy_absent = False
 
-    def wait_due_chunks(self, step: int, ts: int, frames: list[tuple[str, bytes]],
-                        resend_state: Callable[[], None] | None = None) -> None:
+    def wait_due_chunks(
+        self, step: int, ts: int, frames: list[tuple[str, bytes]], resend_state: Callable[[], None] | None = None
+    ) -> None:
         """Step 2 for every chunk due by ``step``; ``frames``: this step's camera messages and
         ``resend_state()`` its robot state (both re-sent while waiting)."""
         while self.pending and self.pending[0][0] <= step:
@@ -79,8 +92,9 @@ class Lockstep:
             now = obs == ts
             self.wait_chunk(obs, frames if now else [], resend_state if now else None)
 
-    def wait_chunk(self, obs_ts: int, frames: list[tuple[str, bytes]],
-                   resend_state: Callable[[], None] | None = None) -> None:
+    def wait_chunk(
+        self, obs_ts: int, frames: list[tuple[str, bytes]], resend_state: Callable[[], None] | None = None
+    ) -> None:
         if self.policy_absent or self.last_chunk_obs_ts >= obs_ts:
             return
         t0 = self.clock()
@@ -89,14 +103,18 @@ class Lockstep:
             if self.clock() - t0 > limit:
                 self.waits["chunk_timeouts"] += 1
                 self.policy_absent = True
-                log.warning("no chunk for the frame at t=%.3f s within %.1f s: going on without the policy "
-                            "until it sends again", obs_ts / 1e6, limit)
+                log.warning(
+                    "no chunk for the frame at t=%.3f s within %.1f s: going on without the policy "
+                    "until it sends again",
+                    obs_ts / 1e6,
+                    limit,
+                )
                 break
             if not self.link.drain(self.cfg.retry_s) and self.last_chunk_obs_ts < obs_ts:
                 self.waits["retries"] += 1
-                if resend_state is not None and frames:     # the state first: the client pairs the frame with it
+                if resend_state is not None and frames:  # the state first: the client pairs the frame with it
                     resend_state()
-                for ch, raw in frames:              # the frame may have been sent before the client subscribed
+                for ch, raw in frames:  # the frame may have been sent before the client subscribed
                     self.link.publish(ch, raw)
         self.waits["chunk_wait_s"] += self.clock() - t0
 
@@ -107,8 +125,9 @@ class Lockstep:
         while not self.inputs.cover(ts) and not self.stopped():
             if self.clock() - t0 > limit:
                 self.waits["command_timeouts"] += 1
-                log.warning("no controller command for t=%.3f s within %.1f s: stepping with the last one",
-                            ts / 1e6, limit)
+                log.warning(
+                    "no controller command for t=%.3f s within %.1f s: stepping with the last one", ts / 1e6, limit
+                )
                 break
             if not self.link.drain(self.cfg.retry_s) and not self.inputs.cover(ts):
                 self.waits["retries"] += 1

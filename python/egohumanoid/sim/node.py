@@ -30,17 +30,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--channel-suffix", default="", help="suffix appended to every channel name")
     p.add_argument("--lockstep", action="store_true", help="publish EGO_SIM_CLOCK and wait for the controller")
     p.add_argument("--duration", type=float, default=None, help="simulated seconds to run (default: until stopped)")
-    p.add_argument("--await-chunk-every", type=int, default=1,
-                   help="lock-step: the policy answers every Nth camera frame; wait for those chunks")
+    p.add_argument(
+        "--await-chunk-every",
+        type=int,
+        default=1,
+        help="lock-step: the policy answers every Nth camera frame; wait for those chunks",
+    )
     p.add_argument("--depth", action="store_true", help="also publish depth images")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer (needs a display)")
     p.add_argument("--summary", type=Path, default=None, help="write a JSON summary here at exit")
     p.add_argument("--trajectory", type=Path, default=None, help="write the base/wrist trajectory (.npy) here")
-    p.add_argument("--monitor", default=None, metavar="MODULE:ATTR",
-                   help="per-frame monitor that may end the run (e.g. egohumanoid.tasks.monitor:TaskMonitor); "
-                        "its summary goes under 'monitor' in --summary")
-    p.add_argument("--monitor-arg", action="append", default=[], metavar="KEY=VALUE",
-                   help="keyword argument (a string) for the monitor's constructor")
+    p.add_argument(
+        "--monitor",
+        default=None,
+        metavar="MODULE:ATTR",
+        help="per-frame monitor that may end the run (e.g. egohumanoid.tasks.monitor:TaskMonitor); "
+        "its summary goes under 'monitor' in --summary",
+    )
+    p.add_argument(
+        "--monitor-arg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="keyword argument (a string) for the monitor's constructor",
+    )
 
 
 def monitor_kwargs(items: list[str]) -> dict[str, str]:
@@ -80,17 +93,32 @@ def main(argv: list[str] | None = None) -> int:
     add_arguments(p)
     p.add_argument("-v", "--verbose", action="store_true")
     args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(asctime)s %(levelname)s sim: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(asctime)s %(levelname)s sim: %(message)s",
+        stream=sys.stderr,
+    )
     overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
     cfg = load_sim_config(args.config, overrides)
-    node = SimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
-                   args.await_chunk_every, args.viewer, monitor=args.monitor,
-                   monitor_args=monitor_kwargs(args.monitor_arg))
+    node = SimNode(
+        cfg,
+        args.scene,
+        args.lcm_url,
+        args.channel_suffix,
+        args.lockstep,
+        args.duration,
+        args.await_chunk_every,
+        args.viewer,
+        monitor=args.monitor,
+        monitor_args=monitor_kwargs(args.monitor_arg),
+    )
 
     rc, summ = run_node(node, args)
-    print(f"sim done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s "
-          f"(real-time factor {summ['real_time_factor'] or 0:.2f}), rejected {summ['rejected_total']}", file=sys.stderr)
+    print(
+        f"sim done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s "
+        f"(real-time factor {summ['real_time_factor'] or 0:.2f}), rejected {summ['rejected_total']}",
+        file=sys.stderr,
+    )
     return rc
 
 

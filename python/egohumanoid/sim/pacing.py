@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 
 class Pacer:
@@ -11,8 +11,13 @@ class Pacer:
     re-syncs the deadlines to now (instead of running fast to catch up) and is counted in ``resyncs``.
     The clock and the sleep are injectable (tests drive them)."""
 
-    def __init__(self, period_s: float, resync_s: float = 0.05, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep):
+    def __init__(
+        self,
+        period_s: float,
+        resync_s: float = 0.05,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ):
         if period_s <= 0:
             raise ValueError(f"period_s must be > 0, got {period_s}")
         self.period_s, self.resync_s, self.clock, self.sleep = period_s, resync_s, clock, sleep

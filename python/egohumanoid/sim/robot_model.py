@@ -44,19 +44,19 @@ def resolve_path(p: str | Path) -> Path:
 class JointMap:
     """Indices into a compiled model for the 29 body and 14 hand joints (SDK order)."""
 
-    body_jnt: np.ndarray      # (29,) joint ids
-    hand_jnt: np.ndarray      # (14,)
-    body_qpos: np.ndarray     # (29,) qpos addresses
-    body_dof: np.ndarray      # (29,) dof addresses
+    body_jnt: np.ndarray  # (29,) joint ids
+    hand_jnt: np.ndarray  # (14,)
+    body_qpos: np.ndarray  # (29,) qpos addresses
+    body_dof: np.ndarray  # (29,) dof addresses
     hand_qpos: np.ndarray
     hand_dof: np.ndarray
-    body_range: np.ndarray    # (29, 2) [rad]
-    hand_range: np.ndarray    # (14, 2)
-    body_force: np.ndarray    # (29,) torque limit [N m], inf where none
+    body_range: np.ndarray  # (29, 2) [rad]
+    hand_range: np.ndarray  # (14, 2)
+    body_force: np.ndarray  # (29,) torque limit [N m], inf where none
     hand_force: np.ndarray
 
     @staticmethod
-    def build(model: mujoco.MjModel, force_limits: dict[str, float]) -> "JointMap":
+    def build(model: mujoco.MjModel, force_limits: dict[str, float]) -> JointMap:
         names = [model.joint(i).name for i in range(model.njnt)]
         hinges = [i for i in range(model.njnt) if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
 
@@ -65,11 +65,16 @@ class JointMap:
             if not missing:
                 return np.array([names.index(n) for n in wanted])
             if len(fallback) == len(wanted):
-                log.warning("model lacks %s joint names (%s ...): using its hinge joints in file order "
-                            "as the SDK order", what, missing[0])
+                log.warning(
+                    "model lacks %s joint names (%s ...): using its hinge joints in file order as the SDK order",
+                    what,
+                    missing[0],
+                )
                 return np.array(fallback)
-            raise ValueError(f"the robot model has no joint '{missing[0]}' ({len(missing)} of the {len(wanted)} "
-                             f"{what} joints missing); it must name its joints in Unitree's convention")
+            raise ValueError(
+                f"the robot model has no joint '{missing[0]}' ({len(missing)} of the {len(wanted)} "
+                f"{what} joints missing); it must name its joints in Unitree's convention"
+            )
 
         body = ids(BODY_JOINTS, "body", hinges[:NUM_BODY] if len(hinges) == NUM_BODY + NUM_HAND else [])
         hand = ids(HAND_JOINTS, "hand", hinges[NUM_BODY:] if len(hinges) == NUM_BODY + NUM_HAND else [])
@@ -77,9 +82,18 @@ class JointMap:
         def force(j: np.ndarray) -> np.ndarray:
             return np.array([force_limits.get(names[i], np.inf) for i in j])
 
-        return JointMap(body, hand, model.jnt_qposadr[body].copy(), model.jnt_dofadr[body].copy(),
-                        model.jnt_qposadr[hand].copy(), model.jnt_dofadr[hand].copy(),
-                        model.jnt_range[body].copy(), model.jnt_range[hand].copy(), force(body), force(hand))
+        return JointMap(
+            body,
+            hand,
+            model.jnt_qposadr[body].copy(),
+            model.jnt_dofadr[body].copy(),
+            model.jnt_qposadr[hand].copy(),
+            model.jnt_dofadr[hand].copy(),
+            model.jnt_range[body].copy(),
+            model.jnt_range[hand].copy(),
+            force(body),
+            force(hand),
+        )
 
 
 def default_standing_pose() -> tuple[np.ndarray, np.ndarray]:

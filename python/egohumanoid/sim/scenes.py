@@ -17,16 +17,26 @@ from __future__ import annotations
 import difflib
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import mujoco
 import numpy as np
 
 from egohumanoid.sim.config import SimConfig
-from egohumanoid.sim.robot_model import (ARM_IDX, BODY_JOINTS, HAND_JOINTS, LEG_IDX, NUM_BODY, NUM_HAND, WAIST_IDX,
-                                          JointMap, default_standing_pose, resolve_path)
+from egohumanoid.sim.robot_model import (
+    ARM_IDX,
+    BODY_JOINTS,
+    HAND_JOINTS,
+    LEG_IDX,
+    NUM_BODY,
+    NUM_HAND,
+    WAIST_IDX,
+    JointMap,
+    default_standing_pose,
+    resolve_path,
+)
 
 #: Where the table scene puts the box relative to the left palm site in the standing pose,
 #: in the base frame [m] (scripted:grasp reaches by this offset).
@@ -42,18 +52,18 @@ class Scene:
     name: str
     model: mujoco.MjModel
     joints: JointMap
-    root_body: int                      # the pelvis (a mocap body)
+    root_body: int  # the pelvis (a mocap body)
     mocap_id: int
-    standing_q: np.ndarray              # (29,) [rad]
-    standing_hand_q: np.ndarray         # (14,) [rad]
+    standing_q: np.ndarray  # (29,) [rad]
+    standing_hand_q: np.ndarray  # (14,) [rad]
     standing_height_m: float
-    default_kp: np.ndarray              # (29,) PD gains until the first joint command [N m / rad]
-    default_kd: np.ndarray              # (29,) [N m s / rad]
-    default_hand_kp: np.ndarray         # (14,)
+    default_kp: np.ndarray  # (29,) PD gains until the first joint command [N m / rad]
+    default_kd: np.ndarray  # (29,) [N m s / rad]
+    default_hand_kp: np.ndarray  # (14,)
     default_hand_kd: np.ndarray
-    objects: dict[str, int] = field(default_factory=dict)   # graspable object name -> body id
+    objects: dict[str, int] = field(default_factory=dict)  # graspable object name -> body id
     held_at_start: dict[str, str] = field(default_factory=dict)  # "left"/"right" -> object held at t = 0
-    meta: dict = field(default_factory=dict)   # a scene file's metadata (ego_scene text), else empty
+    meta: dict = field(default_factory=dict)  # a scene file's metadata (ego_scene text), else empty
 
 
 @dataclass(frozen=True)
@@ -64,16 +74,18 @@ class RobotFacts:
     force: dict[str, float]
     kp: dict[str, float]
     kd: dict[str, float]
-    stand_q: dict[str, float]           # joint name -> standing position [rad] (keyframe `stand`)
-    stand_height_m: float | None        # pelvis height in the keyframe [m]
+    stand_q: dict[str, float]  # joint name -> standing position [rad] (keyframe `stand`)
+    stand_height_m: float | None  # pelvis height in the keyframe [m]
     root_name: str
 
 
 def _load_robot_spec(cfg: SimConfig) -> tuple[mujoco.MjSpec, RobotFacts]:
     path = resolve_path(cfg.model.robot_mjcf)
     if not path.exists():
-        raise FileNotFoundError(f"robot model {path} not found: generate it (egohumanoid model generate) "
-                                "or set model.robot_mjcf in config/sim.yaml")
+        raise FileNotFoundError(
+            f"robot model {path} not found: generate it (egohumanoid model generate) "
+            "or set model.robot_mjcf in config/sim.yaml"
+        )
     spec = mujoco.MjSpec.from_file(str(path))
     original = spec.compile()
     force: dict[str, float] = {}
@@ -89,7 +101,7 @@ def _load_robot_spec(cfg: SimConfig) -> tuple[mujoco.MjSpec, RobotFacts]:
             lim = float(np.max(np.abs(original.jnt_actfrcrange[j])))
         if lim > 0:
             force[name] = lim * cfg.pd.torque_limit_scale
-        if original.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE:   # position actuator
+        if original.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE:  # position actuator
             kp[name] = float(original.actuator_gainprm[a, 0])
             kd[name] = float(-original.actuator_biasprm[a, 2])
     stand_q: dict[str, float] = {}
@@ -129,19 +141,26 @@ def _load_robot_spec(cfg: SimConfig) -> tuple[mujoco.MjSpec, RobotFacts]:
 def _add_floor(spec: mujoco.MjSpec) -> None:
     has_plane = any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.worldbody.geoms)
     if not has_plane:
-        spec.add_texture(name="ego_floor_tex", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.55, 0.6, 0.65],
-                         rgb2=[0.35, 0.4, 0.45], width=256, height=256)
-        spec.add_material(name="ego_floor_mat", textures=["", "ego_floor_tex"], texrepeat=[4, 4],
-                          texuniform=True)
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                                material="ego_floor_mat")
+        spec.add_texture(
+            name="ego_floor_tex",
+            type=mujoco.mjtTexture.mjTEXTURE_2D,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+            rgb1=[0.55, 0.6, 0.65],
+            rgb2=[0.35, 0.4, 0.45],
+            width=256,
+            height=256,
+        )
+        spec.add_material(name="ego_floor_mat", textures=["", "ego_floor_tex"], texrepeat=[4, 4], texuniform=True)
+        spec.worldbody.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="ego_floor_mat"
+        )
     if not any(True for _ in spec.worldbody.lights):
         spec.worldbody.add_light(name="ego_sun", pos=[0, 0, 3], dir=[0, 0, -1], castshadow=False)
 
 
-def _standing_site(model: mujoco.MjModel, joints: JointMap, root: int, q: np.ndarray, hand_q: np.ndarray,
-                   height: float, site: str) -> np.ndarray:
+def _standing_site(
+    model: mujoco.MjModel, joints: JointMap, root: int, q: np.ndarray, hand_q: np.ndarray, height: float, site: str
+) -> np.ndarray:
     data = mujoco.MjData(model)
     data.qpos[joints.body_qpos] = q
     data.qpos[joints.hand_qpos] = hand_q
@@ -149,7 +168,9 @@ def _standing_site(model: mujoco.MjModel, joints: JointMap, root: int, q: np.nda
     mujoco.mj_kinematics(model, data)
     sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
     if sid < 0:
-        raise ValueError(f"the robot model has no site '{site}' (model.left_ee_site / right_ee_site in config/sim.yaml)")
+        raise ValueError(
+            f"the robot model has no site '{site}' (model.left_ee_site / right_ee_site in config/sim.yaml)"
+        )
     return data.site_xpos[sid].copy()
 
 
@@ -168,13 +189,20 @@ def _default_gains(cfg: SimConfig, facts: RobotFacts) -> tuple[np.ndarray, ...]:
         for i, n in enumerate(names):
             if n in facts.kp:
                 gp[i], gd[i] = facts.kp[n], facts.kd[n]
-    kp[LEG_IDX] = 0.0   # legs are posed kinematically by the gait
+    kp[LEG_IDX] = 0.0  # legs are posed kinematically by the gait
     kd[LEG_IDX] = 0.0
     return kp, kd, hkp, hkd
 
 
-def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, objects: tuple[str, ...] = (),
-            held_at_start: dict[str, str] | None = None, meta: dict | None = None) -> Scene:
+def _finish(
+    name: str,
+    spec: mujoco.MjSpec,
+    cfg: SimConfig,
+    facts: RobotFacts,
+    objects: tuple[str, ...] = (),
+    held_at_start: dict[str, str] | None = None,
+    meta: dict | None = None,
+) -> Scene:
     spec.option.timestep = cfg.physics.timestep_s
     model = spec.compile()
     joints = JointMap.build(model, facts.force)
@@ -192,8 +220,23 @@ def _finish(name: str, spec: mujoco.MjSpec, cfg: SimConfig, facts: RobotFacts, o
     if missing:
         raise ValueError(f"scene '{name}': graspable object(s) {', '.join(missing)} are not bodies of the model")
     kp, kd, hkp, hkd = _default_gains(cfg, facts)
-    return Scene(name, model, joints, root, int(model.body_mocapid[root]), q, hand_q, height, kp, kd, hkp, hkd, obj,
-                 dict(held_at_start or {}), dict(meta or {}))
+    return Scene(
+        name,
+        model,
+        joints,
+        root,
+        int(model.body_mocapid[root]),
+        q,
+        hand_q,
+        height,
+        kp,
+        kd,
+        hkp,
+        hkd,
+        obj,
+        dict(held_at_start or {}),
+        dict(meta or {}),
+    )
 
 
 def build_empty(cfg: SimConfig) -> Scene:
@@ -206,21 +249,36 @@ def build_table(cfg: SimConfig) -> Scene:
     """A table whose top is 9 cm below the left palm in the standing pose, with a box on it
     TABLE_OBJECT_OFFSET_M from the palm (base frame; the robot starts at the origin facing +x)."""
     first = build_empty(cfg)
-    palm = _standing_site(first.model, first.joints, first.root_body, first.standing_q, first.standing_hand_q,
-                          first.standing_height_m, cfg.model.left_ee_site)
+    palm = _standing_site(
+        first.model,
+        first.joints,
+        first.root_body,
+        first.standing_q,
+        first.standing_hand_q,
+        first.standing_height_m,
+        cfg.model.left_ee_site,
+    )
     obj = palm + TABLE_OBJECT_OFFSET_M
-    top = obj[2] - TABLE_OBJECT_HALF_M[2]   # 9 cm below the palm: the fingers clear it standing
+    top = obj[2] - TABLE_OBJECT_HALF_M[2]  # 9 cm below the palm: the fingers clear it standing
     spec, facts = _load_robot_spec(cfg)
     _add_floor(spec)
     table = spec.worldbody.add_body(name="table", pos=[obj[0] + 0.12, 0.0, top / 2])
-    table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.2, 0.45, top / 2],
-                   rgba=[0.55, 0.4, 0.25, 1])
+    table.add_geom(
+        name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.2, 0.45, top / 2], rgba=[0.55, 0.4, 0.25, 1]
+    )
     cube = spec.worldbody.add_body(name="bottle", pos=obj.tolist())
     cube.add_freejoint(name="bottle_free")
     # contype 4 / conaffinity 5: the bottle rests on the table and floor (contype 1) but never collides
     # with the robot (contype 2, conaffinity 1), so a hand can close around it (grasp by attachment).
-    cube.add_geom(name="bottle_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=TABLE_OBJECT_HALF_M.tolist(),
-                  rgba=[0.85, 0.2, 0.15, 1], mass=0.1, contype=4, conaffinity=5)
+    cube.add_geom(
+        name="bottle_geom",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=TABLE_OBJECT_HALF_M.tolist(),
+        rgba=[0.85, 0.2, 0.15, 1],
+        mass=0.1,
+        contype=4,
+        conaffinity=5,
+    )
     return _finish("table", spec, cfg, facts, objects=("bottle",))
 
 
@@ -237,10 +295,20 @@ def _attach_keeping_names(spec: mujoco.MjSpec, props: mujoco.MjSpec, frame) -> N
     spec.attach(props, frame=frame, prefix=pre)
 
     def strip(name: str) -> str:
-        return name[len(pre):] if name.startswith(pre) else name
+        return name[len(pre) :] if name.startswith(pre) else name
 
-    for elements in (spec.bodies, spec.geoms, spec.joints, spec.sites, spec.cameras, spec.lights, spec.materials,
-                     spec.textures, spec.texts, spec.frames):
+    for elements in (
+        spec.bodies,
+        spec.geoms,
+        spec.joints,
+        spec.sites,
+        spec.cameras,
+        spec.lights,
+        spec.materials,
+        spec.textures,
+        spec.texts,
+        spec.frames,
+    ):
         for e in elements:
             e.name = strip(e.name)
     for g in spec.geoms:
@@ -271,8 +339,10 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
     props = mujoco.MjSpec.from_file(str(p))
     text = next((t for t in props.texts if t.name == SCENE_META_TEXT), None)
     if text is None:
-        raise ValueError(f"{p}: not a scene file (no <custom><text name='{SCENE_META_TEXT}'>); "
-                         "write one with: egohumanoid tasks scene")
+        raise ValueError(
+            f"{p}: not a scene file (no <custom><text name='{SCENE_META_TEXT}'>); "
+            "write one with: egohumanoid tasks scene"
+        )
     meta = json.loads(text.data)
     for k in ("graspable", "robot_start"):
         if k not in meta:
@@ -280,11 +350,13 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
     x, y, yaw = (float(v) for v in meta["robot_start"])
     c, s = math.cos(yaw), math.sin(yaw)
     spec, facts = _load_robot_spec(cfg)
-    frame = spec.worldbody.add_frame(pos=[-(c * x + s * y), s * x - c * y, 0.0],
-                                     quat=[math.cos(yaw / 2), 0.0, 0.0, -math.sin(yaw / 2)])
+    frame = spec.worldbody.add_frame(
+        pos=[-(c * x + s * y), s * x - c * y, 0.0], quat=[math.cos(yaw / 2), 0.0, 0.0, -math.sin(yaw / 2)]
+    )
     _attach_keeping_names(spec, props, frame)
     if "handle" in meta:
         from egohumanoid.sim.handle import add_handle_constraints
+
         add_handle_constraints(spec, str(meta["handle"]["body"]), (cfg.model.left_ee_site, cfg.model.right_ee_site))
     jitter = meta.get("head_camera_jitter")
     if jitter:
@@ -300,8 +372,9 @@ def build_from_file(path: str | Path, cfg: SimConfig) -> Scene:
     bad = [h for h in held if h not in ("left", "right")]
     if bad:
         raise ValueError(f"{p}: held_at_start keys must be 'left' or 'right', got {bad}")
-    return _finish(str(meta.get("name", p.stem)), spec, cfg, facts, objects=tuple(meta["graspable"]),
-                   held_at_start=held, meta=meta)
+    return _finish(
+        str(meta.get("name", p.stem)), spec, cfg, facts, objects=tuple(meta["graspable"]), held_at_start=held, meta=meta
+    )
 
 
 SCENES: dict[str, Callable[[SimConfig], Scene]] = {"empty": build_empty, "table": build_table}
@@ -310,7 +383,7 @@ SCENES: dict[str, Callable[[SimConfig], Scene]] = {"empty": build_empty, "table"
 def get_scene(name: str, cfg: SimConfig) -> Scene:
     """Build scene ``name`` (or a scene file ``file:PATH``); a typo gets the closest known name suggested."""
     if name.startswith(SCENE_FILE_PREFIX):
-        return build_from_file(name[len(SCENE_FILE_PREFIX):], cfg)
+        return build_from_file(name[len(SCENE_FILE_PREFIX) :], cfg)
     if name not in SCENES:
         close = difflib.get_close_matches(name, list(SCENES), n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""

@@ -68,17 +68,34 @@ def load_monitor(spec: str, robot: FakeRobot, **kwargs):
 class SimNode:
     """Owns the FakeRobot, the camera and the LCM link. Single-threaded."""
 
-    def __init__(self, cfg: SimConfig, scene: str, url: str, suffix: str, lockstep: bool, duration_s: float | None,
-                 await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True,
-                 monitor: str | None = None, monitor_args: dict | None = None):
+    def __init__(
+        self,
+        cfg: SimConfig,
+        scene: str,
+        url: str,
+        suffix: str,
+        lockstep: bool,
+        duration_s: float | None,
+        await_chunk_every: int = 1,
+        viewer: bool = False,
+        lcm_commands: bool = True,
+        monitor: str | None = None,
+        monitor_args: dict | None = None,
+    ):
         """``lcm_commands=False``: the robot's commands arrive through another face (robot/dds/node.py),
         which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input.
         ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring)."""
         self.cfg = cfg
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
-        self.camera = HeadCamera(self.scene.model, cfg.model.head_camera, cfg.camera.width, cfg.camera.height,
-                                 cfg.camera.depth, cfg.camera.slices)
+        self.camera = HeadCamera(
+            self.scene.model,
+            cfg.model.head_camera,
+            cfg.camera.width,
+            cfg.camera.height,
+            cfg.camera.depth,
+            cfg.camera.slices,
+        )
         self.link = SimLink(url, suffix)
         self.ch = self.link.ch
         self.lockstep = lockstep
@@ -88,10 +105,10 @@ class SimNode:
         self.cam_every = cfg.camera_every_n_steps
         self.stop_requested = False
         self.monitor = load_monitor(monitor, self.robot, **(monitor_args or {})) if monitor else None
-        self.monitor_stop = False          # the monitor ended the run (after the current step)
+        self.monitor_stop = False  # the monitor ended the run (after the current step)
         self.monitor_ms = RunningStats()
         self.physics_us = RunningStats()
-        self.cpu_parts_s = {"physics": 0.0, "rendering": 0.0, "monitor": 0.0}   # process CPU time [s] (all threads)
+        self.cpu_parts_s = {"physics": 0.0, "rendering": 0.0, "monitor": 0.0}  # process CPU time [s] (all threads)
         self.inputs = CommandInputs(self.robot, cfg, self.rej, self.now_us, lockstep)
         self.protocol = Lockstep(cfg.lockstep, self.link, self.inputs, await_chunk_every, lambda: self.stop_requested)
         self.pacer = Pacer(self.robot.dt, REALTIME_RESYNC_S)
@@ -110,6 +127,7 @@ class SimNode:
         if viewer:
             if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
                 import mujoco.viewer
+
                 self._viewer = mujoco.viewer.launch_passive(self.scene.model, self.robot.data)
             else:
                 log.warning("--viewer: no display (DISPLAY unset); running headless")
@@ -150,22 +168,32 @@ class SimNode:
         self.robot.forward_kinematics()
         left, right = self.robot.ee_poses_base()
         b = self.robot.base
-        self.traj.add(np.concatenate([[self.robot.time_s], b.pos, [b.yaw], left[:3, 3], right[:3, 3],
-                                      [self.robot.grasp.closure[0], self.robot.grasp.closure[1]]]))
+        self.traj.add(
+            np.concatenate(
+                [
+                    [self.robot.time_s],
+                    b.pos,
+                    [b.yaw],
+                    left[:3, 3],
+                    right[:3, 3],
+                    [self.robot.grasp.closure[0], self.robot.grasp.closure[1]],
+                ]
+            )
+        )
 
     def step(self) -> None:
         """One physics step with its messages (and, in lock-step, its waits)."""
         k = self.robot.step_count
         ts = self.now_us()
         t_step = time.perf_counter()
-        if k % self.cfg.physics.state_every_n_steps == 0 or k % self.cam_every == 0:   # a frame has its state
+        if k % self.cfg.physics.state_every_n_steps == 0 or k % self.cam_every == 0:  # a frame has its state
             self.publish_state(ts)
             self.state_seq += 1
         frames: list[tuple[str, bytes]] = []
         if k % self.cam_every == 0:
             frames = self.capture(ts)
             self.protocol.frame_captured(k, self.frame_seq, ts)
-            if not self.lockstep:     # handed to LCM at this time (the publish call sends the fragments)
+            if not self.lockstep:  # handed to LCM at this time (the publish call sends the fragments)
                 self.frame_publish.append((self.frame_seq, ts, self.now_us()))
             for ch, raw in frames:
                 self.link.publish(ch, raw)
@@ -198,7 +226,11 @@ class SimNode:
         self.cpu_at_start_s = time.process_time()
         self.pacer.start()
         log.info("sim running: scene=%s lockstep=%s duration=%s", self.scene.name, self.lockstep, self.duration_s)
-        while not self.stop_requested and not self.monitor_stop and (steps_total is None or self.robot.step_count < steps_total):
+        while (
+            not self.stop_requested
+            and not self.monitor_stop
+            and (steps_total is None or self.robot.step_count < steps_total)
+        ):
             self.step()
             if not self.lockstep:
                 self.pacer.wait()
@@ -222,21 +254,36 @@ class SimNode:
         wall = getattr(self, "wall_s", float("nan"))
         ls = self.protocol
         return {
-            "scene": self.scene.name, "lockstep": self.lockstep, "steps": self.robot.step_count,
-            "sim_time_s": sim_s, "wall_time_s": wall, "real_time_factor": sim_s / wall if wall > 0 else None,
-            "camera_frames": self.frame_seq, "camera": {"width": self.camera.width, "height": self.camera.height,
-                                                        "rate_hz": self.cfg.camera.rate_hz, "depth": self.cfg.camera.depth},
-            "render_ms": self.render_ms.summary(), "step_us": self.step_us.summary(),
-            "cpu_s": time.process_time(),      # this process's CPU seconds so far (all threads)
-            "cpu_startup_s": getattr(self, "cpu_at_start_s", None),   # ... of which before the first step
-            "physics_us": self.physics_us.summary(), "monitor_ms": self.monitor_ms.summary(),
-            "cpu_parts_s": dict(self.cpu_parts_s),     # CPU seconds in physics steps, rendering, the monitor
+            "scene": self.scene.name,
+            "lockstep": self.lockstep,
+            "steps": self.robot.step_count,
+            "sim_time_s": sim_s,
+            "wall_time_s": wall,
+            "real_time_factor": sim_s / wall if wall > 0 else None,
+            "camera_frames": self.frame_seq,
+            "camera": {
+                "width": self.camera.width,
+                "height": self.camera.height,
+                "rate_hz": self.cfg.camera.rate_hz,
+                "depth": self.cfg.camera.depth,
+            },
+            "render_ms": self.render_ms.summary(),
+            "step_us": self.step_us.summary(),
+            "cpu_s": time.process_time(),  # this process's CPU seconds so far (all threads)
+            "cpu_startup_s": getattr(self, "cpu_at_start_s", None),  # ... of which before the first step
+            "physics_us": self.physics_us.summary(),
+            "monitor_ms": self.monitor_ms.summary(),
+            "cpu_parts_s": dict(self.cpu_parts_s),  # CPU seconds in physics steps, rendering, the monitor
             "frame_publish_delay_ms": delays.summary(),
             "frame_publish_us": [list(x) for x in self.frame_publish],
-            "joint_commands": self.inputs.joint_cmds, "locomotion_commands": self.inputs.loco_cmds,
+            "joint_commands": self.inputs.joint_cmds,
+            "locomotion_commands": self.inputs.loco_cmds,
             "chunks_seen": ls.chunks_seen,
-            "rejected": self.rej.as_dict(), "rejected_total": self.rej.total(), "last_error": self.rej.last_error,
-            "lockstep_waits": ls.waits, "realtime_resyncs": self.pacer.resyncs,
+            "rejected": self.rej.as_dict(),
+            "rejected_total": self.rej.total(),
+            "last_error": self.rej.last_error,
+            "lockstep_waits": ls.waits,
+            "realtime_resyncs": self.pacer.resyncs,
             "trajectory_rows_dropped": self.traj.dropped,
             "final_base": {"pos": b.pos.tolist(), "yaw_rad": b.yaw, "quat_wxyz": b.quat.tolist()},
             "final_wrists_base": {"left": pose(left), "right": pose(right)},
@@ -245,7 +292,11 @@ class SimNode:
             "holding": {"left": self.robot.grasp.holding(0), "right": self.robot.grasp.holding(1)},
             "objects_world": {n: self.robot.data.xpos[b].tolist() for n, b in self.scene.objects.items()},
             "initial_objects_world": self.initial_objects,
-            **({"monitor": {**self.monitor.summary(), "stopped_run": self.monitor_stop}} if self.monitor is not None else {}),
+            **(
+                {"monitor": {**self.monitor.summary(), "stopped_run": self.monitor_stop}}
+                if self.monitor is not None
+                else {}
+            ),
         }
 
     def trajectory(self) -> np.ndarray:

@@ -4,10 +4,23 @@ from __future__ import annotations
 
 import numpy as np
 
-COLUMNS = ("t_s", "base_x", "base_y", "base_z", "yaw", "left_x", "left_y", "left_z", "right_x", "right_y",
-           "right_z", "left_closure", "right_closure")
+COLUMNS = (
+    "t_s",
+    "base_x",
+    "base_y",
+    "base_z",
+    "yaw",
+    "left_x",
+    "left_y",
+    "left_z",
+    "right_x",
+    "right_y",
+    "right_z",
+    "left_closure",
+    "right_closure",
+)
 ROW_WIDTH = len(COLUMNS)
-EVERY_N_STEPS = 10    # 50 Hz at the 500 Hz physics rate
+EVERY_N_STEPS = 10  # 50 Hz at the 500 Hz physics rate
 #: The newest rows kept: one hour at 50 Hz (~22 MB); older rows are dropped and counted.
 MAX_ROWS = 50 * 3600
 
@@ -21,7 +34,7 @@ class Trajectory:
             raise ValueError(f"max_rows must be >= 1, got {max_rows}")
         self._buf = np.empty((0, width))
         self.max_rows, self.width = int(max_rows), width
-        self.rows = 0                    # rows ever added
+        self.rows = 0  # rows ever added
 
     @property
     def dropped(self) -> int:
@@ -32,7 +45,7 @@ class Trajectory:
         if row.shape != (self.width,):
             raise ValueError(f"trajectory row must have {self.width} values, got shape {row.shape}")
         n = len(self._buf)
-        if self.rows < self.max_rows and self.rows == n:            # grow geometrically up to the cap
+        if self.rows < self.max_rows and self.rows == n:  # grow geometrically up to the cap
             grown = np.empty((min(self.max_rows, max(64, 2 * n)), self.width))
             grown[:n] = self._buf
             self._buf = grown
@@ -42,6 +55,6 @@ class Trajectory:
     def array(self) -> np.ndarray:
         """(N, width), oldest first (N <= max_rows)."""
         if self.rows <= self.max_rows:
-            return self._buf[:self.rows].copy()
+            return self._buf[: self.rows].copy()
         i = self.rows % self.max_rows
         return np.concatenate([self._buf[i:], self._buf[:i]])

@@ -25,8 +25,8 @@ from egohumanoid.sim.config import GraspConfig
 class GripBox:
     """An object's grip box in its body frame [m]."""
 
-    center: np.ndarray   # (3,)
-    half: np.ndarray     # (3,) half sizes
+    center: np.ndarray  # (3,)
+    half: np.ndarray  # (3,) half sizes
 
 
 def two_hand_boxes(meta: dict) -> dict[str, GripBox]:
@@ -38,17 +38,22 @@ def two_hand_boxes(meta: dict) -> dict[str, GripBox]:
             raise ValueError(f"scene metadata: two_handed object '{name}' is not in 'graspable'")
         box = meta.get("objects", {}).get(name, {})
         if "box_center" not in box or "box_half" not in box:
-            raise ValueError(f"scene metadata: two_handed object '{name}' needs objects.{name}.box_center and "
-                             "box_half (its grip box in the body frame)")
+            raise ValueError(
+                f"scene metadata: two_handed object '{name}' needs objects.{name}.box_center and "
+                "box_half (its grip box in the body frame)"
+            )
         half = np.asarray(box["box_half"], float)
         if half.shape != (3,) or np.any(half <= 0):
-            raise ValueError(f"scene metadata: objects.{name}.box_half must be 3 positive half sizes, got {box['box_half']}")
+            raise ValueError(
+                f"scene metadata: objects.{name}.box_half must be 3 positive half sizes, got {box['box_half']}"
+            )
         out[name] = GripBox(np.asarray(box["box_center"], float), half)
     return out
 
 
-def palms_grip(cfg: GraspConfig, box: GripBox, obj_pos: np.ndarray, obj_mat: np.ndarray, palm_l: np.ndarray,
-               palm_r: np.ndarray) -> bool:
+def palms_grip(
+    cfg: GraspConfig, box: GripBox, obj_pos: np.ndarray, obj_mat: np.ndarray, palm_l: np.ndarray, palm_r: np.ndarray
+) -> bool:
     """Whether the two palms (world positions) hold the box from opposite sides (see the module doc)."""
     centre = obj_pos + obj_mat @ box.center
     pl, pr = obj_mat.T @ (palm_l - centre), obj_mat.T @ (palm_r - centre)

@@ -1,9 +1,9 @@
 """``egohumanoid tasks``: write task scene files and render pictures of the task scenes.
 
-    egohumanoid tasks scene --task pillow_placement --family lab --trial-seed 3 --out /tmp/scenes
-    egohumanoid run --scene file:/tmp/scenes/pillow_placement-camp_bed_lab-3.xml --policy ...
-    egohumanoid tasks render --out docs/img     # each task's lab and one generalized scene
-    egohumanoid tasks referee RUN_DIR           # score a recorded lock-step run (re-simulation)
+egohumanoid tasks scene --task pillow_placement --family lab --trial-seed 3 --out /tmp/scenes
+egohumanoid run --scene file:/tmp/scenes/pillow_placement-camp_bed_lab-3.xml --policy ...
+egohumanoid tasks render --out docs/img     # each task's lab and one generalized scene
+egohumanoid tasks referee RUN_DIR           # score a recorded lock-step run (re-simulation)
 """
 
 from __future__ import annotations
@@ -38,15 +38,18 @@ def main(args: argparse.Namespace) -> int:
     try:
         if args.action == "scene":
             from egohumanoid.tasks.scene import write_task_scene
+
             path = write_task_scene(args.out, args.task, args.family, args.trial_seed, args.style)
             print(path)
             return 0
         if args.action == "referee":
             from egohumanoid.tasks.referee import referee
+
             result, check = referee(args.run_dir)
             print(json.dumps({**result.as_dict(), "check": check, "run_dir": str(args.run_dir)}))
             return 0
         from egohumanoid.tasks.render import render_pictures
+
         for path in render_pictures(args.out, args.tasks, args.trial_seed, args.size):
             print(path)
         return 0

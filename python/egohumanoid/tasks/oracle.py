@@ -23,12 +23,20 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.policy.base import Observation
 from egohumanoid.tasks.oracle_cart import CartOracle
-from egohumanoid.tasks.oracle_steps import (SCENE_ENV, ScriptStep, TaskOracle, Walk, palm_z, scene_sites_world,
-                                            script)
+from egohumanoid.tasks.oracle_steps import SCENE_ENV, ScriptStep, TaskOracle, Walk, palm_z, scene_sites_world, script
 from egohumanoid.tasks.oracle_toy import ToyOracle
 
-__all__ = ["SCENE_ENV", "ORACLES", "CartOracle", "PillowOracle", "ToyOracle", "TrashOracle", "ZeroPolicy", "from_env",
-           "scene_sites_world"]
+__all__ = [
+    "SCENE_ENV",
+    "ORACLES",
+    "CartOracle",
+    "PillowOracle",
+    "ToyOracle",
+    "TrashOracle",
+    "ZeroPolicy",
+    "from_env",
+    "scene_sites_world",
+]
 
 
 class PillowOracle(TaskOracle):
@@ -42,10 +50,10 @@ class PillowOracle(TaskOracle):
         face_p, n = self.face("bed")
         region_p, _ = self.sites[self.meta["regions"]["target"]]
         along = region_p - face_p
-        along -= np.dot(along, n) * n                       # the head region centre's spot along the face
+        along -= np.dot(along, n) * n  # the head region centre's spot along the face
         self.stop_xy = (face_p + along + self.stand_off_m * n)[:2]
         self.stop_yaw = math.atan2(-n[1], -n[0])
-        top = float(face_p[2])                              # mattress top [m]
+        top = float(face_p[2])  # mattress top [m]
 
         def place(obs: Observation) -> np.ndarray:
             # lower the pillow (its half height 6.5 cm below the palms) to 2 cm above the mattress
@@ -67,13 +75,13 @@ class TrashOracle(TaskOracle):
     reach 7 cm further through the opening (horizontally), open the hand, pull it back."""
 
     task = "trash_disposal"
-    pre_m, stand_off_m = 0.45, 0.24    # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
+    pre_m, stand_off_m = 0.45, 0.24  # pelvis to the front face; the palm is ~0.28 m ahead of the pelvis
 
     def steps(self) -> list:
         face_p, n = self.face("bin")
         opening, _ = self.sites[self.meta["regions"]["opening"]]
-        left = np.array([n[1], -n[0], 0.0])                 # the robot's left when it faces the bin (-n)
-        palm_y = 0.179                                      # the right palm's offset to the right of the pelvis
+        left = np.array([n[1], -n[0], 0.0])  # the robot's left when it faces the bin (-n)
+        palm_y = 0.179  # the right palm's offset to the right of the pelvis
         yaw = math.atan2(-n[1], -n[0])
         pre = opening + self.pre_m * n + palm_y * left
         stop = opening + self.stand_off_m * n + palm_y * left
@@ -93,13 +101,20 @@ class TrashOracle(TaskOracle):
             sc.gripper(right=0, seconds=1.5)
             return sc.move(1.5, right_m=(-0.10, 0, 0)).hold(2.0).actions()
 
-        return [Walk(pre[:2], yaw, grip=(0, 1), settle_frames=15), ScriptStep(squat),
-                Walk(stop[:2], yaw, grip=(0, 1), tol_m=0.02, lead_m=0.03, tol_y_m=0.06, max_frames=200),
-                ScriptStep(release)]
+        return [
+            Walk(pre[:2], yaw, grip=(0, 1), settle_frames=15),
+            ScriptStep(squat),
+            Walk(stop[:2], yaw, grip=(0, 1), tol_m=0.02, lead_m=0.03, tol_y_m=0.06, max_frames=200),
+            ScriptStep(release),
+        ]
 
 
-ORACLES = {"pillow_placement": PillowOracle, "trash_disposal": TrashOracle, "toy_transfer": ToyOracle,
-           "cart_stowing": CartOracle}
+ORACLES = {
+    "pillow_placement": PillowOracle,
+    "trash_disposal": TrashOracle,
+    "toy_transfer": ToyOracle,
+    "cart_stowing": CartOracle,
+}
 
 
 def from_env() -> TaskOracle:

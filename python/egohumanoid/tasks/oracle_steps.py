@@ -53,14 +53,24 @@ class Walk:
     ``settle_frames`` frames. Bang-bang on three-valued bins behind the base's lag: turn first, then
     translate; a wider band once aligned (hysteresis) so the base does not hunt around the pose."""
 
-    def __init__(self, xy, yaw: float, grip=(1.0, 1.0), tol_m: float = 0.04, tol_yaw_rad: float = math.radians(5.0),
-                 settle_frames: int = 10, lead_m: float = 0.04, tol_y_m: float | None = None,
-                 max_frames: int | None = None, lead_yaw_rad: float = 0.0):
+    def __init__(
+        self,
+        xy,
+        yaw: float,
+        grip=(1.0, 1.0),
+        tol_m: float = 0.04,
+        tol_yaw_rad: float = math.radians(5.0),
+        settle_frames: int = 10,
+        lead_m: float = 0.04,
+        tol_y_m: float | None = None,
+        max_frames: int | None = None,
+        lead_yaw_rad: float = 0.0,
+    ):
         self.xy, self.yaw, self.grip = np.asarray(xy, float), float(yaw), np.asarray(grip, np.float32)
-        self.tol = (tol_m, tol_m if tol_y_m is None else tol_y_m)   # forward, sideways [m]
+        self.tol = (tol_m, tol_m if tol_y_m is None else tol_y_m)  # forward, sideways [m]
         self.tol_yaw, self.settle_frames, self.lead_m = tol_yaw_rad, settle_frames, lead_m
-        self.max_frames = max_frames          # give up (hold where it is) after this many frames
-        self.lead_yaw = lead_yaw_rad          # already turning towards the heading: stop this early (it coasts)
+        self.max_frames = max_frames  # give up (hold where it is) after this many frames
+        self.lead_yaw = lead_yaw_rad  # already turning towards the heading: stop this early (it coasts)
         self.aligned, self.settle, self.moving, self.frames = False, 0, [0.0, 0.0], 0
         self.turning = 0.0
 
@@ -115,7 +125,7 @@ class ScriptStep:
         i = int(round((obs.timestamp_us - self.t0_us) / (spec.STEP_PERIOD_S * 1e6)))
         if i >= len(self.actions):
             return None
-        chunk = self.actions[i:i + spec.CHUNK_LENGTH]
+        chunk = self.actions[i : i + spec.CHUNK_LENGTH]
         if len(chunk) < spec.CHUNK_LENGTH:
             pad = np.zeros((spec.CHUNK_LENGTH - len(chunk), spec.ACTION_DIM), np.float32)
             pad[:, spec.GRIPPER] = self.actions[-1, spec.GRIPPER]
@@ -132,7 +142,9 @@ class TaskOracle:
         self.scene_path = scene_path
         self.meta, self.sites = scene_sites_world(scene_path)
         if self.meta.get("task") != self.task:
-            raise ValueError(f"{scene_path}: the {self.task} oracle needs a {self.task} scene, got {self.meta.get('task')}")
+            raise ValueError(
+                f"{scene_path}: the {self.task} oracle needs a {self.task} scene, got {self.meta.get('task')}"
+            )
         self.name = f"oracle:{self.task}"
         self.reset()
 

@@ -38,12 +38,12 @@ class ToyOracle(TaskOracle):
     # pelvis behind the toy centre: pre-pose (the open hands reach 14 cm ahead of the palms: they stay clear of
     # the stand's front until they are above its top), grasp pose (palms 0.28 m ahead), after backing off [m]
     pre_m, grasp_m, back_m = 0.62, 0.30, 0.25
-    grip_dz_m = 0.03                            # palms this far above the toy's centre: the open fingers reach 7.5 cm
-                                                # below the palm and must clear the stand's top (toy centre 7 cm above it)
-    gap_m, squeeze_m = 0.04, 0.012              # palm to the toy's side face: on the way in, when closing [m]
-    lift_m = 0.07                               # lift off the stand [m] (the stage needs 0.04)
-    table_in_m = 0.15                           # toy centre this far inside the table's near edge [m]
-    clear_m = 0.05                              # carried over the table with its bottom this high above the top [m]
+    grip_dz_m = 0.03  # palms this far above the toy's centre: the open fingers reach 7.5 cm
+    # below the palm and must clear the stand's top (toy centre 7 cm above it)
+    gap_m, squeeze_m = 0.04, 0.012  # palm to the toy's side face: on the way in, when closing [m]
+    lift_m = 0.07  # lift off the stand [m] (the stage needs 0.04)
+    table_in_m = 0.15  # toy centre this far inside the table's near edge [m]
+    clear_m = 0.05  # carried over the table with its bottom this high above the top [m]
 
     def steps(self) -> list:
         p_toy, r_toy = self.sites["toy_grip"]
@@ -59,28 +59,47 @@ class ToyOracle(TaskOracle):
         self.table_top = float(face_p[2])
         self.place = face_p + along - self.table_in_m * n
         yaw_t = math.atan2(-n[1], -n[0])
-        ahead = 0.281                                     # palms ahead of the pelvis, standing pose [m]
+        ahead = 0.281  # palms ahead of the pelvis, standing pose [m]
         self.home = None
         # walks stop within ~4 cm (sideways bins hunt around a tighter band); the arms correct the rest
         return [
             Walk((p_toy - self.pre_m * f)[:2], yaw_g, grip=(0, 0), settle_frames=12),
             ScriptStep(lambda obs: self._to_height(obs, (0, 0), float(p_toy[2]) + self.grip_dz_m).hold(0.3).actions()),
-            Walk((p_toy - self.grasp_m * f)[:2], yaw_g, grip=(0, 0), tol_m=0.03, lead_m=0.03, tol_y_m=0.05,
-                 max_frames=120),
+            Walk(
+                (p_toy - self.grasp_m * f)[:2],
+                yaw_g,
+                grip=(0, 0),
+                tol_m=0.03,
+                lead_m=0.03,
+                tol_y_m=0.05,
+                max_frames=120,
+            ),
             ScriptStep(self._grasp),
-            Walk((p_toy - (self.grasp_m + self.back_m) * f)[:2], yaw_g, grip=(1, 1), tol_m=0.05, tol_y_m=0.08,
-                 max_frames=120),
+            Walk(
+                (p_toy - (self.grasp_m + self.back_m) * f)[:2],
+                yaw_g,
+                grip=(1, 1),
+                tol_m=0.05,
+                tol_y_m=0.08,
+                max_frames=120,
+            ),
             # carried with its bottom clear of the table top (the arms and the toy pass over the table's edge)
-            ScriptStep(lambda obs: self._to_height(
-                obs, (1, 1), self.table_top + self.half[2] + self.clear_m + self.grip_dz_m).hold(0.3).actions()),
-            Walk((self.place + ahead * n)[:2], yaw_t, grip=(1, 1), tol_m=0.04, lead_m=0.04, tol_y_m=0.06,
-                 max_frames=500),
+            ScriptStep(
+                lambda obs: (
+                    self._to_height(obs, (1, 1), self.table_top + self.half[2] + self.clear_m + self.grip_dz_m)
+                    .hold(0.3)
+                    .actions()
+                )
+            ),
+            Walk(
+                (self.place + ahead * n)[:2], yaw_t, grip=(1, 1), tol_m=0.04, lead_m=0.04, tol_y_m=0.06, max_frames=500
+            ),
             ScriptStep(self._place),
         ]
 
     def infer(self, observation: Observation) -> np.ndarray:
         if self.home is None and observation.ee_poses_base is not None:
-            self.home = np.asarray(observation.ee_poses_base)[:, :3, 3].copy()   # palms, standing pose (base frame)
+            self.home = np.asarray(observation.ee_poses_base)[:, :3, 3].copy()  # palms, standing pose (base frame)
         return super().infer(observation)
 
     # ---- geometry in the observed base frame --------------------------------------------------------
@@ -118,8 +137,8 @@ class ToyOracle(TaskOracle):
     def _grasp(self, obs: Observation) -> np.ndarray:
         """Palms to the toy's side faces (a gap first, then squeeze), close both hands, lift."""
         pos, rb = self._base(obs)
-        c = rb.T @ (self.toy_c - pos) + [0, 0, self.grip_dz_m]   # the grip point in the base frame
-        ay = rb.T @ self.toy_r[:, 1]                  # the toy's grip axis (its left side) in the base frame
+        c = rb.T @ (self.toy_c - pos) + [0, 0, self.grip_dz_m]  # the grip point in the base frame
+        ay = rb.T @ self.toy_r[:, 1]  # the toy's grip axis (its left side) in the base frame
         hw = float(self.half[1])
         palms = self._palms(obs)
         pre = [self._clip_forward(c + s * (hw + self.gap_m) * ay, h) for h, s in ((0, 1), (1, -1))]

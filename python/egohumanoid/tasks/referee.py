@@ -27,7 +27,6 @@ from egohumanoid.tasks.monitor import tracker_for
 from egohumanoid.tasks.state import StateReader
 from egohumanoid.tasks.tracker import TrialResult
 
-
 #: The sim node refreshes kinematics (``FakeRobot.forward_kinematics``) before rendering a frame and
 #: after every 10th step (its trajectory record). The grasp reads the site poses MuJoCo last
 #: computed, so those calls change a held object's pose by a step's motion: the re-simulation makes
@@ -37,7 +36,9 @@ TRAJECTORY_EVERY = 10
 
 def _commands(log_path: Path, suffix: str):
     import lcm
+
     from egolcm import joint_command_t, locomotion_command_t
+
     ch = yaml.safe_load((CONFIG_DIR / "channels.yaml").read_text())["channels"]
     jc_name, lc_name = ch["joint_command"]["name"] + suffix, ch["locomotion_command"]["name"] + suffix
     joints, locos = {}, {}
@@ -77,13 +78,14 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6, on_frame=None) -> tuple[Tr
         i = int(np.searchsorted(jt, t, side="right")) - 1
         if i >= 0 and jt[i] != last_j:
             m, last_j = joints[int(jt[i])], jt[i]
-            robot.set_joint_command(*(np.asarray(getattr(m, f), float) for f in
-                                      ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")))
+            robot.set_joint_command(
+                *(np.asarray(getattr(m, f), float) for f in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd"))
+            )
         i = int(np.searchsorted(lt, t, side="right")) - 1
         if i >= 0 and lt[i] != last_l:
             m, last_l = locos[int(lt[i])], lt[i]
             robot.set_locomotion_command(m.vx, m.vy, m.yaw_rate, m.base_height)
-        if k % cam_every == 0:          # the node refreshes kinematics to render each frame
+        if k % cam_every == 0:  # the node refreshes kinematics to render each frame
             robot.forward_kinematics()
             if on_frame is not None:
                 on_frame(robot)
@@ -91,13 +93,15 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6, on_frame=None) -> tuple[Tr
                 tracker.update(reader.read())
         robot.step()
         if robot.step_count % TRAJECTORY_EVERY == 0:
-            robot.forward_kinematics()    # ... and to record its trajectory
-    robot.forward_kinematics()            # ... and for its summary
+            robot.forward_kinematics()  # ... and to record its trajectory
+    robot.forward_kinematics()  # ... and for its summary
     if not tracker.done:
         tracker.update(reader.read())
     got = {n: robot.data.xpos[b].tolist() for n, b in scene.objects.items()}
-    err = max([float(np.linalg.norm(np.subtract(got[n], summary["objects_world"][n]))) for n in got] +
-              [float(np.linalg.norm(robot.base.pos - summary["final_base"]["pos"]))])
+    err = max(
+        [float(np.linalg.norm(np.subtract(got[n], summary["objects_world"][n]))) for n in got]
+        + [float(np.linalg.norm(robot.base.pos - summary["final_base"]["pos"]))]
+    )
     check = {"reproduced": err <= tol_m, "max_error_m": err, "steps": int(summary["steps"])}
     if monitor:
         mine = tracker.result.as_dict()

@@ -37,6 +37,7 @@ def render_views(scene_path: Path, size: int, settle_steps: int = 100) -> np.nda
 def render_pictures(out: Path, tasks: list[str], trial_seed: int = 0, size: int = 256) -> list[Path]:
     """For each task, ``<task>_lab.png`` and ``<task>_generalized.png`` (its first generalized style)."""
     from PIL import Image
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg = default_config()

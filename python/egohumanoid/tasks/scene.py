@@ -51,6 +51,7 @@ def standing_palms() -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Left and right palm positions in the robot's start frame, standing pose [m] (from the fake)."""
     from egohumanoid.sim.fake_robot import FakeRobot
     from egohumanoid.sim.scenes import get_scene
+
     cfg = load_sim_config()
     robot = FakeRobot(get_scene("empty", cfg), cfg)
     return tuple(tuple(float(v) for v in robot.data.site_xpos[s]) for s in robot.ee_sites)
@@ -67,15 +68,18 @@ def resolve_style(task: str, family: str, style: str | None, trial_seed: int, cf
     return style
 
 
-def build_task_scene(task: str, family: str = "lab", trial_seed: int = 0, style: str | None = None,
-                     cfg: TasksConfig | None = None) -> TaskScene:
+def build_task_scene(
+    task: str, family: str = "lab", trial_seed: int = 0, style: str | None = None, cfg: TasksConfig | None = None
+) -> TaskScene:
     cfg = cfg or default_config()
     check_task(task)
     style_name = resolve_style(task, family, style, trial_seed, cfg)
     st = make_style(task, style_name, lab=(family == "lab"))
     rng = np.random.default_rng([style_seed(task, style_name), int(trial_seed)])
     com = cfg.common
-    start = np.array([0.0, float(rng.uniform(*com.start_lateral_m)), math.radians(float(rng.uniform(*com.start_yaw_deg)))])
+    start = np.array(
+        [0.0, float(rng.uniform(*com.start_lateral_m)), math.radians(float(rng.uniform(*com.start_yaw_deg)))]
+    )
     spec = mujoco.MjSpec()
     spec.modelname = f"{task}-{style_name}-{trial_seed}"
     P.add_room(spec, st)
@@ -85,27 +89,52 @@ def build_task_scene(task: str, family: str = "lab", trial_seed: int = 0, style:
     if not st.lab:
         hx, hy = st.room_half_m
         bounds = (-3.6 + 0.2, -hy + 0.2, 2 * hx - 3.6 - 0.2, hy - 0.2)
-        keepout = ctx.keepout + [(-0.6, start[1] - 0.5, 0.6, start[1] + 0.5),    # the robot at its start
-                                  (-2.3, -2.1, -1.5, -1.3)]                           # the third-person camera
-        n_distractors = P.place_distractors(spec, rng, int(rng.integers(com.distractors[0], com.distractors[1] + 1)),
-                                            keepout, bounds, com.distractor_clearance_m, st)
+        keepout = ctx.keepout + [
+            (-0.6, start[1] - 0.5, 0.6, start[1] + 0.5),  # the robot at its start
+            (-2.3, -2.1, -1.5, -1.3),
+        ]  # the third-person camera
+        n_distractors = P.place_distractors(
+            spec,
+            rng,
+            int(rng.integers(com.distractors[0], com.distractors[1] + 1)),
+            keepout,
+            bounds,
+            com.distractor_clearance_m,
+            st,
+        )
     look = np.array(meta.pop("look_at"))
     cam_pos = [-1.9, -1.7, 2.1]
     spec.worldbody.add_camera(name="third_person", pos=cam_pos, quat=P.look_at_quat(cam_pos, look), fovy=60.0)
     j = com.camera_pos_jitter_m
-    meta.update({
-        "name": spec.modelname, "task": task, "family": family, "style": style_name, "trial_seed": int(trial_seed),
-        "instruction": cfg.task(task).instruction, "stages": [list(s) for s in STAGES[task]],
-        "robot_start": start.tolist(), "distractors": n_distractors,
-        "head_camera_jitter": {"pos_m": rng.uniform(-j, j, 3).tolist(),
-                               "pitch_rad": math.radians(float(rng.uniform(-1, 1) * com.camera_pitch_jitter_deg))},
-    })
+    meta.update(
+        {
+            "name": spec.modelname,
+            "task": task,
+            "family": family,
+            "style": style_name,
+            "trial_seed": int(trial_seed),
+            "instruction": cfg.task(task).instruction,
+            "stages": [list(s) for s in STAGES[task]],
+            "robot_start": start.tolist(),
+            "distractors": n_distractors,
+            "head_camera_jitter": {
+                "pos_m": rng.uniform(-j, j, 3).tolist(),
+                "pitch_rad": math.radians(float(rng.uniform(-1, 1) * com.camera_pitch_jitter_deg)),
+            },
+        }
+    )
     spec.add_text(name="ego_scene", data=json.dumps(meta, separators=(",", ":")))
     return TaskScene(spec, meta)
 
 
-def write_task_scene(out_dir: str | Path, task: str, family: str = "lab", trial_seed: int = 0,
-                     style: str | None = None, cfg: TasksConfig | None = None) -> Path:
+def write_task_scene(
+    out_dir: str | Path,
+    task: str,
+    family: str = "lab",
+    trial_seed: int = 0,
+    style: str | None = None,
+    cfg: TasksConfig | None = None,
+) -> Path:
     """Write the scene file and return its absolute path (pass ``file:PATH`` as the sim's scene)."""
     scene = build_task_scene(task, family, trial_seed, style, cfg)
     out = Path(out_dir).resolve()

@@ -9,15 +9,15 @@ when the toy was stowed) lives in ``c.mem``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Union
 
 from egohumanoid.tasks import predicates as p
 from egohumanoid.tasks.config import TaskConfig, Thresholds
 from egohumanoid.tasks.state import TaskState, tilt_rad
 
 SUCCESS = True
-Outcome = Union[bool, str, None]
+Outcome = bool | str | None
 
 
 @dataclass
@@ -84,9 +84,13 @@ def trash_approach(s: TaskState, c: StageCtx) -> Outcome:
         return fail
     opening = s.regions["opening"].center
     front = p.front_distance(s, s.faces["bin"])
-    ok = (p.held(s, "trash", c.th) and p.stopped(s, c.th) and c.task.stop_front_m[0] <= front <= c.task.stop_front_m[1]
-          and p.xy_distance(s.base_pos, opening) <= c.task.reach_m
-          and p.facing_error(s, s.faces["bin"]) <= math.radians(c.task.facing_tol_deg))
+    ok = (
+        p.held(s, "trash", c.th)
+        and p.stopped(s, c.th)
+        and c.task.stop_front_m[0] <= front <= c.task.stop_front_m[1]
+        and p.xy_distance(s.base_pos, opening) <= c.task.reach_m
+        and p.facing_error(s, s.faces["bin"]) <= math.radians(c.task.facing_tol_deg)
+    )
     return SUCCESS if ok else None
 
 
@@ -111,8 +115,12 @@ def toy_reach(s: TaskState, c: StageCtx) -> Outcome:
     c.mem.setdefault("toy_z0", float(toy[2]))
     if s.touching("toy", "floor"):
         return "toy knocked off the stand"
-    ok = (p.stopped(s, c.th) and s.touching("toy", "support") and p.xy_distance(s.base_pos, toy) <= c.task.reach_m
-          and p.heading_error(s, toy) <= math.radians(c.task.facing_tol_deg))
+    ok = (
+        p.stopped(s, c.th)
+        and s.touching("toy", "support")
+        and p.xy_distance(s.base_pos, toy) <= c.task.reach_m
+        and p.heading_error(s, toy) <= math.radians(c.task.facing_tol_deg)
+    )
     return SUCCESS if ok else None
 
 
@@ -132,8 +140,12 @@ def toy_carry(s: TaskState, c: StageCtx) -> Outcome:
     if fail:
         return fail
     target = s.regions["target"].center
-    ok = (p.held(s, "toy", c.th, "both") and p.stopped(s, c.th) and p.xy_distance(s.base_pos, target) <= c.task.reach_m
-          and p.heading_error(s, target) <= math.radians(c.task.facing_tol_deg))
+    ok = (
+        p.held(s, "toy", c.th, "both")
+        and p.stopped(s, c.th)
+        and p.xy_distance(s.base_pos, target) <= c.task.reach_m
+        and p.heading_error(s, target) <= math.radians(c.task.facing_tol_deg)
+    )
     return SUCCESS if ok else None
 
 

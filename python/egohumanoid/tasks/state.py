@@ -43,33 +43,33 @@ class Box:
 
 @dataclass(frozen=True)
 class ObjectState:
-    pos: np.ndarray              # centre of mass, world [m]
-    rot: np.ndarray              # (3, 3) body orientation
-    vel: np.ndarray              # COM linear velocity [m/s]
-    ang_vel: np.ndarray          # [rad/s]
-    box: Box                     # box around the grip geometry (the palms' reference), world
+    pos: np.ndarray  # centre of mass, world [m]
+    rot: np.ndarray  # (3, 3) body orientation
+    vel: np.ndarray  # COM linear velocity [m/s]
+    ang_vel: np.ndarray  # [rad/s]
+    box: Box  # box around the grip geometry (the palms' reference), world
 
 
 @dataclass(frozen=True)
 class Face:
-    pos: np.ndarray              # a point on the furniture's face, world [m]
-    normal: np.ndarray           # outward horizontal unit normal (towards where the robot stands)
+    pos: np.ndarray  # a point on the furniture's face, world [m]
+    normal: np.ndarray  # outward horizontal unit normal (towards where the robot stands)
 
 
 @dataclass(frozen=True)
 class TaskState:
-    t: float                                 # simulated time [s]
-    base_pos: np.ndarray                     # pelvis, world [m]
-    base_yaw: float                          # [rad]
-    base_vel: np.ndarray                     # pelvis linear velocity, world [m/s]
-    base_yaw_rate: float                     # [rad/s]
-    palms: np.ndarray                        # (2, 3) left, right palm sites, world [m]
-    palm_vel: np.ndarray                     # (2, 3) [m/s]
-    closure: np.ndarray                      # (2,) measured curl closure of each hand in [0, 1]
+    t: float  # simulated time [s]
+    base_pos: np.ndarray  # pelvis, world [m]
+    base_yaw: float  # [rad]
+    base_vel: np.ndarray  # pelvis linear velocity, world [m/s]
+    base_yaw_rate: float  # [rad/s]
+    palms: np.ndarray  # (2, 3) left, right palm sites, world [m]
+    palm_vel: np.ndarray  # (2, 3) [m/s]
+    closure: np.ndarray  # (2,) measured curl closure of each hand in [0, 1]
     objects: dict[str, ObjectState]
     regions: dict[str, Box] = field(default_factory=dict)
     faces: dict[str, Face] = field(default_factory=dict)
-    contacts: frozenset = frozenset()        # {(object, surface group)}
+    contacts: frozenset = frozenset()  # {(object, surface group)}
 
     def touching(self, obj: str, group: str) -> bool:
         return (obj, group) in self.contacts
@@ -104,10 +104,14 @@ class SceneReader:
         boxes = dict(meta["objects"])
         if "handle" in meta:
             boxes[meta["handle"]["body"]] = meta["handle"]
-        self.objects = {n: (bid(n), np.array(b["box_center"], float), np.array(b["box_half"], float))
-                        for n, b in boxes.items()}
+        self.objects = {
+            n: (bid(n), np.array(b["box_center"], float), np.array(b["box_half"], float)) for n, b in boxes.items()
+        }
         self.sites = {}
-        for role, name in {**meta.get("regions", {}), **{f"face:{k}": v for k, v in meta.get("faces", {}).items()}}.items():
+        for role, name in {
+            **meta.get("regions", {}),
+            **{f"face:{k}": v for k, v in meta.get("faces", {}).items()},
+        }.items():
             i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
             if i < 0:
                 raise ValueError(f"task scene '{scene_name}': no site '{name}'")
@@ -116,7 +120,7 @@ class SceneReader:
         for group, names in meta.get("surfaces", {}).items():
             for n in names:
                 g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)
-                if g >= 0:       # optional parts (a headboard, a back panel) may be absent in a style
+                if g >= 0:  # optional parts (a headboard, a back panel) may be absent in a style
                     self.geom_group[g] = group
         self.body_object = {b: n for n, (b, _, _) in self.objects.items()}
         self._prev: dict | None = None
@@ -167,8 +171,13 @@ class StateReader:
     def __init__(self, robot):
         self.robot = robot
         self.scene = SceneReader(robot.model, robot.scene.meta, robot.scene.name)
-        sc = self.scene          # the lookups as before, for callers that used them
-        self.objects, self.sites, self.geom_group, self.body_object = sc.objects, sc.sites, sc.geom_group, sc.body_object
+        sc = self.scene  # the lookups as before, for callers that used them
+        self.objects, self.sites, self.geom_group, self.body_object = (
+            sc.objects,
+            sc.sites,
+            sc.geom_group,
+            sc.body_object,
+        )
         self._prev_palms: np.ndarray | None = None
 
     def read(self) -> TaskState:
@@ -185,9 +194,19 @@ class StateReader:
         self._prev_palms = palms
         st = r.state()
         return TaskState(
-            t=t, base_pos=st["base_pos"], base_yaw=float(r.base.yaw), base_vel=np.asarray(st["base_lin_vel"]),
-            base_yaw_rate=float(r.base.yaw_rate), palms=palms, palm_vel=palm_vel, closure=measured_closure(st["hand_q"], r.j.hand_range), objects=objects,
-            regions=regions, faces=faces, contacts=contacts)
+            t=t,
+            base_pos=st["base_pos"],
+            base_yaw=float(r.base.yaw),
+            base_vel=np.asarray(st["base_lin_vel"]),
+            base_yaw_rate=float(r.base.yaw_rate),
+            palms=palms,
+            palm_vel=palm_vel,
+            closure=measured_closure(st["hand_q"], r.j.hand_range),
+            objects=objects,
+            regions=regions,
+            faces=faces,
+            contacts=contacts,
+        )
 
 
 def _rotvec(r: np.ndarray) -> np.ndarray:

@@ -22,10 +22,10 @@ from egohumanoid.tasks.state import TaskState
 @dataclass
 class TrialResult:
     task: str
-    stages: list[bool]                       # consecutive stage indicators s_k
-    stage_times_s: list[float | None]        # when each stage succeeded [s]
-    ended: str | None = None                 # success | failure | time_limit | left_arena | impossible
-    failure: dict | None = None              # {"stage", "reason", "t_s"} of the stage that failed
+    stages: list[bool]  # consecutive stage indicators s_k
+    stage_times_s: list[float | None]  # when each stage succeeded [s]
+    ended: str | None = None  # success | failure | time_limit | left_arena | impossible
+    failure: dict | None = None  # {"stage", "reason", "t_s"} of the stage that failed
     t_end_s: float | None = None
 
     @property
@@ -38,9 +38,16 @@ class TrialResult:
 
     def as_dict(self) -> dict:
         names = [n for n, _ in STAGES[self.task]]
-        return {"task": self.task, "stages": dict(zip(names, self.stages)), "score": self.score,
-                "success": self.success, "ended": self.ended, "failure": self.failure,
-                "stage_times_s": dict(zip(names, self.stage_times_s)), "t_end_s": self.t_end_s}
+        return {
+            "task": self.task,
+            "stages": dict(zip(names, self.stages)),
+            "score": self.score,
+            "success": self.success,
+            "ended": self.ended,
+            "failure": self.failure,
+            "stage_times_s": dict(zip(names, self.stage_times_s)),
+            "t_end_s": self.t_end_s,
+        }
 
 
 @dataclass
@@ -72,7 +79,7 @@ class TaskTracker:
         if self.start_xy is None:
             self.start_xy = np.asarray(s.base_pos[:2], float).copy()
         self.ctx.t = s.t
-        while self.k < len(self.checks):      # a state may satisfy several consecutive stages
+        while self.k < len(self.checks):  # a state may satisfy several consecutive stages
             out = self.checks[self.k](s, self.ctx)
             if out is SUCCESS:
                 self.result.stages[self.k] = True

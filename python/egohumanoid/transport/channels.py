@@ -34,15 +34,15 @@ class ChannelTableError(ValueError):
 
 @dataclass(frozen=True)
 class ChannelSpec:
-    key: str      # e.g. "robot_state"
-    name: str     # base channel name, e.g. "EGO_ROBOT_STATE" (a run appends its suffix)
-    type: str     # LCM message type in package egolcm, e.g. "robot_state_t"
+    key: str  # e.g. "robot_state"
+    name: str  # base channel name, e.g. "EGO_ROBOT_STATE" (a run appends its suffix)
+    type: str  # LCM message type in package egolcm, e.g. "robot_state_t"
 
 
 @dataclass(frozen=True)
 class ChannelTable:
-    lcm_url: str                          # the default URL of a run
-    channels: dict[str, ChannelSpec]      # key -> spec, in file order
+    lcm_url: str  # the default URL of a run
+    channels: dict[str, ChannelSpec]  # key -> spec, in file order
 
     @property
     def default_port(self) -> int:
@@ -83,8 +83,10 @@ def message_type(key: str):
     try:
         return getattr(importlib.import_module(f"egolcm.{spec.type}"), spec.type)
     except ImportError as e:
-        raise ImportError(f"LCM type egolcm.{spec.type} (channel '{key}') is not generated ({e}): "
-                          "build the project first (make build)") from e
+        raise ImportError(
+            f"LCM type egolcm.{spec.type} (channel '{key}') is not generated ({e}): "
+            "build the project first (make build)"
+        ) from e
 
 
 def _spec(key: str) -> ChannelSpec:
@@ -173,5 +175,7 @@ def multicast_available(url: str | None = None, timeout_s: float = 0.5) -> tuple
     lc.unsubscribe(sub)
     if got:
         return True, "ok"
-    return False, ("LCM multicast is not routed here: run inside a private network namespace "
-                   "(scripts/netns.sh CMD, or `make test`)")
+    return False, (
+        "LCM multicast is not routed here: run inside a private network namespace "
+        "(scripts/netns.sh CMD, or `make test`)"
+    )

@@ -35,9 +35,17 @@ class ControllerProcess:
     ``log_path`` defaults to ``log_dir/ego_controller<suffix>.log`` (``log_dir``: build/logs).
     """
 
-    def __init__(self, url: str, suffix: str = "", clock: str = "wall", log_dir: str | Path | None = None,
-                 config: str | Path | None = None, config_overrides: dict | None = None,
-                 extra_args: list[str] | None = None, log_path: str | Path | None = None):
+    def __init__(
+        self,
+        url: str,
+        suffix: str = "",
+        clock: str = "wall",
+        log_dir: str | Path | None = None,
+        config: str | Path | None = None,
+        config_overrides: dict | None = None,
+        extra_args: list[str] | None = None,
+        log_path: str | Path | None = None,
+    ):
         if clock not in CLOCKS:
             raise ValueError(f"controller clock '{clock}' must be one of {CLOCKS}")
         self.url, self.suffix, self.clock = check_url(url), suffix, clock
@@ -49,8 +57,17 @@ class ControllerProcess:
         if config_overrides:
             cfg_path = self._write_overridden(cfg_path, config_overrides)
         self.config_path = cfg_path
-        self.command = [str(controller_binary()), "--config", str(cfg_path), "--lcm-url", url,
-                        "--channel-suffix", suffix, "--clock", clock] + list(extra_args or [])
+        self.command = [
+            str(controller_binary()),
+            "--config",
+            str(cfg_path),
+            "--lcm-url",
+            url,
+            "--channel-suffix",
+            suffix,
+            "--clock",
+            clock,
+        ] + list(extra_args or [])
         self.proc: subprocess.Popen | None = None
         self._log = None
 
@@ -61,7 +78,7 @@ class ControllerProcess:
             cfg.setdefault(section, {}).update(values)
         model = cfg.setdefault("model", {})
         urdf = model.get("urdf", "models/g1/g1_29dof_dex3.urdf")
-        if not Path(urdf).is_absolute():        # the file moves to the log folder: keep its paths
+        if not Path(urdf).is_absolute():  # the file moves to the log folder: keep its paths
             model["urdf"] = str(REPO_ROOT / urdf)
         out = self.log_path.parent / f"controller{self.suffix or ''}.yaml"
         with open(out, "w") as f:
@@ -73,10 +90,11 @@ class ControllerProcess:
         exe = controller_binary()
         if not exe.exists():
             raise FileNotFoundError(f"{exe} not found: build the C++ controller first (make build)")
-        self._log = open(self.log_path, "wb")
+        self._log = open(self.log_path, "wb")  # noqa: SIM115 - a child process log, closed when the process is stopped
         log.info("starting controller: %s", " ".join(self.command))
-        self.proc = subprocess.Popen(self.command, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO_ROOT,
-                                     **popen_kwargs)
+        self.proc = subprocess.Popen(
+            self.command, stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO_ROOT, **popen_kwargs
+        )
         return self.proc
 
     def alive(self) -> bool:

@@ -7,8 +7,8 @@ file offsets (so a reader can index large messages, e.g. camera frames, and ``re
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 from egohumanoid.transport.channels import Channels, channel_table, message_type
 
@@ -50,7 +50,7 @@ def _open(path: Path):
 
     try:
         return lcm.EventLog(str(path), "r")
-    except (IOError, OSError) as e:
+    except OSError as e:
         raise LogError(f"{path}: not a readable LCM log ({e})") from e
 
 
@@ -84,19 +84,22 @@ def detect_suffix(channels_seen: set[str], key: str = "robot_state", path: str =
     base = channel_table().channels[key].name
     if base in channels_seen:
         return ""
-    cands = sorted({c[len(base):] for c in channels_seen if c.startswith(base)})
+    cands = sorted({c[len(base) :] for c in channels_seen if c.startswith(base)})
     if len(cands) == 1:
         return cands[0]
     if not channels_seen:
         raise LogError(f"{path}: the log holds no complete event (empty, or cut off right after it started)")
     if not cands:
-        raise LogError(f"{path}: no '{base}' channel in the log (channels: {sorted(channels_seen)}); "
-                       f"record with egohumanoid run --record, which logs the robot state")
+        raise LogError(
+            f"{path}: no '{base}' channel in the log (channels: {sorted(channels_seen)}); "
+            f"record with egohumanoid run --record, which logs the robot state"
+        )
     raise LogError(f"{path}: several '{base}*' channels ({cands}); pass the channel suffix")
 
 
-def read_log(path: str | Path, suffix: str = "", keys: tuple[str, ...] | None = None
-             ) -> Iterator[tuple[str, int, object | None]]:
+def read_log(
+    path: str | Path, suffix: str = "", keys: tuple[str, ...] | None = None
+) -> Iterator[tuple[str, int, object | None]]:
     """Yield (channel key, log timestamp [us], decoded message or None if undecodable) in log order.
     ``keys`` restricts to some channel keys (e.g. ("joint_command",)); unknown channels are skipped."""
     by_name = {n: k for n, k in Channels(suffix).keys_by_name().items() if keys is None or k in keys}

@@ -26,7 +26,6 @@ NUM_HAND = 14
 BYTES_PER_PIXEL = {"rgb8": 3, "depth32f": 4}
 
 
-
 class Rejections:
     """Counts rejected messages per channel and reason; logs the first few of each kind."""
 
@@ -81,7 +80,9 @@ def check_robot_state(m):
 def joint_command_arrays(m):
     """The arrays of a joint_command_t as float vectors, checked for size and finiteness:
     ``(arrays, None)`` or ``(None, problem)``."""
-    arrays = {k: np.asarray(getattr(m, k), dtype=float) for k in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")}
+    arrays = {
+        k: np.asarray(getattr(m, k), dtype=float) for k in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")
+    }
     for k, v in arrays.items():
         want = NUM_HAND if k.startswith("hand") else NUM_BODY
         if v.shape != (want,):
@@ -100,8 +101,9 @@ def check_image(m, encoding: str, width: int = 0, height: int = 0):
         return "size", f"{m.width}x{m.height}, expected {width}x{height}"
     need = m.width * m.height * BYTES_PER_PIXEL[encoding]
     if m.size != need or len(m.data) != m.size:
-        return "size", (f"{len(m.data)} data bytes (size {m.size}) for a {m.width}x{m.height} {encoding} image; "
-                        f"expected {need}")
+        return "size", (
+            f"{len(m.data)} data bytes (size {m.size}) for a {m.width}x{m.height} {encoding} image; expected {need}"
+        )
     return None
 
 
@@ -130,8 +132,15 @@ def image_message(ts_us: int, seq: int, pixels: np.ndarray, encoding: str, fx: f
     return m
 
 
-def chunk_message(actions: np.ndarray, seq: int, obs_timestamp_us: int, publish_timestamp_us: int | None = None,
-                  step_period_s: float = spec.STEP_PERIOD_S, policy: str = "", inference_ms: float = 0.0):
+def chunk_message(
+    actions: np.ndarray,
+    seq: int,
+    obs_timestamp_us: int,
+    publish_timestamp_us: int | None = None,
+    step_period_s: float = spec.STEP_PERIOD_S,
+    policy: str = "",
+    inference_ms: float = 0.0,
+):
     """An egolcm.action_chunk_t from a (T, 18) array (not validated: the controller does that)."""
     from egolcm import action_chunk_t
 
@@ -161,21 +170,35 @@ def encode_chunk_at_send(msg, clock_us) -> bytes:
     0.1 ms for 50 x 18 floats)."""
     data = msg.encode()
     off = CHUNK_PUBLISH_STAMP_OFFSET
-    return data[:off] + struct.pack(">q", int(clock_us())) + data[off + 8:]
+    return data[:off] + struct.pack(">q", int(clock_us())) + data[off + 8 :]
 
 
-def state_message(t_us: int, q=None, hand_q=None, base_pos=(0.0, 0.0, 0.75), base_quat=(1.0, 0.0, 0.0, 0.0), seq: int = 0,
-                  dq=None, tau=None, hand_dq=None, base_lin_vel=(0.0, 0.0, 0.0), base_ang_vel=(0.0, 0.0, 0.0), out=None):
+def state_message(
+    t_us: int,
+    q=None,
+    hand_q=None,
+    base_pos=(0.0, 0.0, 0.75),
+    base_quat=(1.0, 0.0, 0.0, 0.0),
+    seq: int = 0,
+    dq=None,
+    tau=None,
+    hand_dq=None,
+    base_lin_vel=(0.0, 0.0, 0.0),
+    base_ang_vel=(0.0, 0.0, 0.0),
+    out=None,
+):
     """An egolcm.robot_state_t (zeros where not given); ``out``: a message to fill instead of a new one."""
+
     def vec(v, n):
         if v is None:
             return [0.0] * n
         if isinstance(v, np.ndarray) and v.dtype == np.float64:
-            return v.tolist()            # the sim's 500 Hz path: no copy
+            return v.tolist()  # the sim's 500 Hz path: no copy
         return np.asarray(v, dtype=float).tolist()
 
     if out is None:
         from egolcm import robot_state_t
+
         out = robot_state_t()
     m = out
     m.timestamp_us = int(t_us)

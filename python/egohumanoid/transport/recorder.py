@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     while not stop[0]:
         if select.select([fd], [], [], 0.1)[0]:
             lc.handle()
-    while select.select([fd], [], [], 0.05)[0]:     # drain what is queued
+    while select.select([fd], [], [], 0.05)[0]:  # drain what is queued
         lc.handle()
     out.close()
     print(f"recorder: {n[0]} messages written to {args.file}", file=sys.stderr)

@@ -38,7 +38,7 @@ class RunningStats:
         """The newest min(n, window) samples, oldest first (a copy)."""
         w = len(self._ring)
         if self.n <= w:
-            return self._ring[:self.n].copy()
+            return self._ring[: self.n].copy()
         i = self.n % w
         return np.concatenate([self._ring[i:], self._ring[:i]])
 
@@ -48,6 +48,11 @@ class RunningStats:
     def summary(self) -> dict:
         if self.n == 0:
             return {}
-        r = self._ring[:min(self.n, len(self._ring))]
-        return {"n": self.n, "mean": self._sum / self.n, "p50": float(np.percentile(r, 50)),
-                "p99": float(np.percentile(r, 99)), "max": self.max}
+        r = self._ring[: min(self.n, len(self._ring))]
+        return {
+            "n": self.n,
+            "mean": self._sum / self.n,
+            "p50": float(np.percentile(r, 50)),
+            "p99": float(np.percentile(r, 99)),
+            "max": self.max,
+        }

@@ -10,22 +10,64 @@ Pieces: :func:`reproject` (forward warp with a hard z-buffer), depth providers (
 since it sets up an EGL renderer). Camera frames are OpenCV's; see ``camera.py``.
 """
 
-from egohumanoid.align.view.camera import (intrinsics_from_fovy, lowered_camera_transform, relative_transform,
-                                           scale_intrinsics)
+from egohumanoid.align.view.camera import (
+    intrinsics_from_fovy,
+    lowered_camera_transform,
+    relative_transform,
+    scale_intrinsics,
+)
 from egohumanoid.align.view.config import ViewConfig, load_view_config
-from egohumanoid.align.view.depth import (DepthProvider, FileDepth, MoGeDepth, ProviderUnavailable, ScaleFreeDepth,
-                                          SimDepth, corrupt_depth, fit_floor_plane, metric_scale_from_floor)
-from egohumanoid.align.view.inpaint import (Inpainter, OpenCVInpainter, SD2Inpainter, TemporalConsistency,
-                                            make_inpainter, paste_back)
+from egohumanoid.align.view.depth import (
+    DepthProvider,
+    FileDepth,
+    MoGeDepth,
+    ProviderUnavailable,
+    ScaleFreeDepth,
+    SimDepth,
+    corrupt_depth,
+    fit_floor_plane,
+    metric_scale_from_floor,
+)
+from egohumanoid.align.view.inpaint import (
+    Inpainter,
+    OpenCVInpainter,
+    SD2Inpainter,
+    TemporalConsistency,
+    make_inpainter,
+    paste_back,
+)
 from egohumanoid.align.view.metrics import flicker, psnr, ssim
 from egohumanoid.align.view.pipeline import ViewResult, align_view, make_depth_provider, shift_baseline
 from egohumanoid.align.view.warp import reproject
 
 __all__ = [
-    "reproject", "align_view", "ViewResult", "ViewConfig", "load_view_config",
-    "DepthProvider", "SimDepth", "FileDepth", "MoGeDepth", "ScaleFreeDepth", "ProviderUnavailable",
-    "metric_scale_from_floor", "fit_floor_plane", "corrupt_depth", "make_depth_provider",
-    "Inpainter", "OpenCVInpainter", "SD2Inpainter", "TemporalConsistency", "make_inpainter", "paste_back",
-    "psnr", "ssim", "flicker", "shift_baseline",
-    "intrinsics_from_fovy", "scale_intrinsics", "lowered_camera_transform", "relative_transform",
+    "reproject",
+    "align_view",
+    "ViewResult",
+    "ViewConfig",
+    "load_view_config",
+    "DepthProvider",
+    "SimDepth",
+    "FileDepth",
+    "MoGeDepth",
+    "ScaleFreeDepth",
+    "ProviderUnavailable",
+    "metric_scale_from_floor",
+    "fit_floor_plane",
+    "corrupt_depth",
+    "make_depth_provider",
+    "Inpainter",
+    "OpenCVInpainter",
+    "SD2Inpainter",
+    "TemporalConsistency",
+    "make_inpainter",
+    "paste_back",
+    "psnr",
+    "ssim",
+    "flicker",
+    "shift_baseline",
+    "intrinsics_from_fovy",
+    "scale_intrinsics",
+    "lowered_camera_transform",
+    "relative_transform",
 ]

@@ -13,15 +13,30 @@ import math
 
 import numpy as np
 
-from egohumanoid.model.camera import (R_MJ_FROM_CV, intrinsics_from_fovy, mujoco_to_opencv_rotation,
-                                      opencv_to_mujoco_rotation, project)
+from egohumanoid.model.camera import (
+    R_MJ_FROM_CV,
+    intrinsics_from_fovy,
+    mujoco_to_opencv_rotation,
+    opencv_to_mujoco_rotation,
+    project,
+)
 
 #: Rotation taking MuJoCo camera-frame coordinates (x right, y up, z back) to OpenCV ones (and back).
 R_CV_FROM_MJ = R_MJ_FROM_CV
 
-__all__ = ["R_CV_FROM_MJ", "down_in_camera", "intrinsics_from_fovy", "look_rotation", "lowered_camera_transform",
-           "mujoco_to_opencv_rotation", "opencv_to_mujoco_rotation", "pose", "project", "relative_transform",
-           "scale_intrinsics"]
+__all__ = [
+    "R_CV_FROM_MJ",
+    "down_in_camera",
+    "intrinsics_from_fovy",
+    "look_rotation",
+    "lowered_camera_transform",
+    "mujoco_to_opencv_rotation",
+    "opencv_to_mujoco_rotation",
+    "pose",
+    "project",
+    "relative_transform",
+    "scale_intrinsics",
+]
 
 
 def scale_intrinsics(K: np.ndarray, src_hw: tuple[int, int], dst_hw: tuple[int, int]) -> np.ndarray:
@@ -73,8 +88,9 @@ def down_in_camera(pitch_down_rad: float) -> np.ndarray:
     return np.array([0.0, math.cos(pitch_down_rad), math.sin(pitch_down_rad)])
 
 
-def lowered_camera_transform(drop_m: float, pitch_down_rad: float | None = None,
-                             extra_pitch_down_rad: float = 0.0) -> np.ndarray:
+def lowered_camera_transform(
+    drop_m: float, pitch_down_rad: float | None = None, extra_pitch_down_rad: float = 0.0
+) -> np.ndarray:
     """``T_src_to_dst`` for a destination camera ``drop_m`` [m] lower than the source.
 
     With ``pitch_down_rad`` known (the source camera's pitch below the horizon, e.g. from the
@@ -87,8 +103,6 @@ def lowered_camera_transform(drop_m: float, pitch_down_rad: float | None = None,
     a = extra_pitch_down_rad
     # R_src_dst: columns are the destination axes in the source frame; pitching down turns the
     # forward axis towards +y: z' = (0, sin a, cos a), y' = (0, cos a, -sin a).
-    R_src_dst = np.array([[1.0, 0.0, 0.0],
-                          [0.0, math.cos(a), math.sin(a)],
-                          [0.0, -math.sin(a), math.cos(a)]])
+    R_src_dst = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), math.sin(a)], [0.0, -math.sin(a), math.cos(a)]])
     T_src_dst = pose(R_src_dst, c)  # dst camera pose in the source frame
     return np.linalg.inv(T_src_dst)

@@ -37,17 +37,30 @@ IMAGE_EXTS = (".png", ".jpg", ".jpeg", ".bmp")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="folder of images, an .mp4 file, or sim:SEEDS (e.g. sim:0-3)")
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--depth", default=None,
-                        help="file:DIR (recorded metric depth, <key>.npy or 16-bit png in mm), sim, or "
-                             "moge[:WEIGHTS] (default: config depth.provider; sim for sim: input)")
+    parser.add_argument(
+        "--depth",
+        default=None,
+        help="file:DIR (recorded metric depth, <key>.npy or 16-bit png in mm), sim, or "
+        "moge[:WEIGHTS] (default: config depth.provider; sim for sim: input)",
+    )
     parser.add_argument("--config", default=None, help="view config (default config/view.yaml)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a config value, e.g. --set target.drop_m=0.3 (repeatable)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config value, e.g. --set target.drop_m=0.3 (repeatable)",
+    )
     parser.add_argument("--inpaint", choices=("opencv", "sd2"), default=None, help="override inpaint.provider")
-    parser.add_argument("--training", action="store_true",
-                        help="apply the paper's +-noise to the camera drop (seeded by --seed)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the training-time draw (combined with the episode's name, so episodes differ)")
+    parser.add_argument(
+        "--training", action="store_true", help="apply the paper's +-noise to the camera drop (seeded by --seed)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the training-time draw (combined with the episode's name, so episodes differ)",
+    )
     parser.add_argument("--batch-size", type=int, default=None, help="frames per batch (default: config)")
     parser.add_argument("--views", type=int, default=3, help="sim input: view pairs per scene (default 3)")
     parser.add_argument("--preview", action="store_true", help="write a PNG grid per sample")
@@ -62,12 +75,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 @dataclasses.dataclass
 class _Item:
     key: str
-    rgb: np.ndarray | None = None      # sim only; folders and videos are read while processing
+    rgb: np.ndarray | None = None  # sim only; folders and videos are read while processing
     path: Path | None = None
-    depth: np.ndarray | None = None    # sim only
-    robot: np.ndarray | None = None    # sim only
-    T: np.ndarray | None = None        # sim only: true human -> robot transform
-    K: np.ndarray | None = None        # sim only
+    depth: np.ndarray | None = None  # sim only
+    robot: np.ndarray | None = None  # sim only
+    T: np.ndarray | None = None  # sim only: true human -> robot transform
+    K: np.ndarray | None = None  # sim only
     drop_m: float = float("nan")
 
 
@@ -95,8 +108,17 @@ def _sim_items(spec: str, views: int) -> list[_Item]:
         with GroundTruthScene(seed) as scene:
             for v, p in enumerate(scene.view_pairs(views)):
                 h, r = scene.render(p.T_world_human), scene.render(p.T_world_robot)
-                items.append(_Item(f"s{seed:03d}_v{v:02d}", h.rgb, depth=h.depth, robot=r.rgb,
-                                   T=p.T_human_to_robot, K=scene.K, drop_m=p.drop_m))
+                items.append(
+                    _Item(
+                        f"s{seed:03d}_v{v:02d}",
+                        h.rgb,
+                        depth=h.depth,
+                        robot=r.rgb,
+                        T=p.T_human_to_robot,
+                        K=scene.K,
+                        drop_m=p.drop_m,
+                    )
+                )
     return items
 
 
@@ -197,8 +219,13 @@ def _load_config(args):
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.align.view.depth import ProviderUnavailable, SimDepth
     from egohumanoid.align.view.inpaint import TemporalConsistency
-    from egohumanoid.align.view.pipeline import (align_view, make_depth_provider, make_inpainter_from_config,
-                                                 resize_to, sample_drops)
+    from egohumanoid.align.view.pipeline import (
+        align_view,
+        make_depth_provider,
+        make_inpainter_from_config,
+        resize_to,
+        sample_drops,
+    )
     from egohumanoid.align.view.preview import preview_grid
 
     cfg = _load_config(args)
@@ -237,8 +264,11 @@ def main(args: argparse.Namespace) -> int:
         if sim:
             provider = SimDepth({it.key: it.depth for it in items})
         else:
-            first = items[0].rgb if items[0].rgb is not None else (
-                next(_video_frames(src)) if src.is_file() else _read_rgb(items[0].path))
+            first = (
+                items[0].rgb
+                if items[0].rgb is not None
+                else (next(_video_frames(src)) if src.is_file() else _read_rgb(items[0].path))
+            )
             provider = make_depth_provider(cfg, args.depth, cfg.camera.K_for(first.shape[:2]))
     except (ProviderUnavailable, ValueError, FileNotFoundError) as e:
         print(f"egohumanoid align view: {e}", file=sys.stderr)
@@ -248,26 +278,39 @@ def main(args: argparse.Namespace) -> int:
     # The draw is keyed by (--seed, episode name): episodes processed with the same --seed still
     # get different offsets (the augmentation), and one episode always gets the same (resume).
     episode_id = zlib.crc32(_episode_name(args.input).encode())
-    drops = (np.array([it.drop_m for it in items]) if sim
-             else sample_drops(cfg, len(items), args.training, (args.seed, episode_id)))
+    drops = (
+        np.array([it.drop_m for it in items])
+        if sim
+        else sample_drops(cfg, len(items), args.training, (args.seed, episode_id))
+    )
     manifest_path = out / "manifest.json"
     depth_spec = args.depth or ("sim" if sim else cfg.depth.provider)
     if depth_spec.startswith("file:"):
         depth_spec = f"file:{Path(depth_spec[5:]).resolve()}"
-    settings = {"input": args.input if sim else str(src.resolve()), "depth": depth_spec,
-                "inpaint": cfg.inpaint.provider, "training": args.training, "seed": args.seed,
-                "episode_id": episode_id,
-                "out_hw": list(cfg.out_hw), "config": json.loads(json.dumps(dataclasses.asdict(cfg)))}
+    settings = {
+        "input": args.input if sim else str(src.resolve()),
+        "depth": depth_spec,
+        "inpaint": cfg.inpaint.provider,
+        "training": args.training,
+        "seed": args.seed,
+        "episode_id": episode_id,
+        "out_hw": list(cfg.out_hw),
+        "config": json.loads(json.dumps(dataclasses.asdict(cfg))),
+    }
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     if manifest:
+
         def output_affecting(d):  # batching changes no frame (tested), so a resume may use another
             return {**d, "config": {k: v for k, v in d.get("config", {}).items() if k != "batch_size"}}
 
         old = output_affecting(manifest)
         changed = sorted(k for k, v in output_affecting(settings).items() if k in old and old[k] != v)
         if changed:
-            print(f"egohumanoid align view: {out} holds a run with different settings ({', '.join(changed)}); "
-                  "resuming would mix them: use another --out or delete it", file=sys.stderr)
+            print(
+                f"egohumanoid align view: {out} holds a run with different settings ({', '.join(changed)}); "
+                "resuming would mix them: use another --out or delete it",
+                file=sys.stderr,
+            )
             return 2
     frames_meta = manifest.get("frames", {})
 
@@ -275,8 +318,11 @@ def main(args: argparse.Namespace) -> int:
         # a frame counts as done only once the manifest has it: a run killed inside a batch has
         # written some PNGs whose metadata never reached the manifest, and those are redone
         it = items[i]
-        return (it.key in frames_meta and (frames_dir / f"{it.key}.png").exists()
-                and not (args.preview and i % args.preview_every == 0 and not (prev_dir / f"{it.key}.png").exists()))
+        return (
+            it.key in frames_meta
+            and (frames_dir / f"{it.key}.png").exists()
+            and not (args.preview and i % args.preview_every == 0 and not (prev_dir / f"{it.key}.png").exists())
+        )
 
     todo = [i for i in range(len(items)) if not done(i)]
     temporal = TemporalConsistency(cfg.inpaint.temporal_alpha) if cfg.inpaint.temporal and not sim else None
@@ -288,8 +334,15 @@ def main(args: argparse.Namespace) -> int:
         if todo[0] > 0:
             k = todo[0] - 1
             prev = _read_rgb(frames_dir / f"{items[k].key}.png")
-            res = align_view([frames.get(k)], provider, cfg, keys=[items[k].key], drops_m=drops[k: k + 1],
-                             inpainter=inpainter, details=True)
+            res = align_view(
+                [frames.get(k)],
+                provider,
+                cfg,
+                keys=[items[k].key],
+                drops_m=drops[k : k + 1],
+                inpainter=inpainter,
+                details=True,
+            )
             temporal.seed(prev, ~res.valid[0])
     skipped = len(items) - len(todo)
     if skipped:
@@ -298,27 +351,49 @@ def main(args: argparse.Namespace) -> int:
     bar = tqdm(total=len(items), initial=skipped, desc="align view", unit="frame")
     try:
         for start in range(0, len(todo), cfg.batch_size):
-            idxs = todo[start: start + cfg.batch_size]
+            idxs = todo[start : start + cfg.batch_size]
             batch = [items[i] for i in idxs]
             rgbs = [frames.get(i) for i in idxs]
             if sim:
-                results = [align_view([r], provider, cfg, keys=[it.key], K_src=it.K, T_src_to_dst=it.T,
-                                      inpainter=inpainter, details=True) for r, it in zip(rgbs, batch)]
+                results = [
+                    align_view(
+                        [r],
+                        provider,
+                        cfg,
+                        keys=[it.key],
+                        K_src=it.K,
+                        T_src_to_dst=it.T,
+                        inpainter=inpainter,
+                        details=True,
+                    )
+                    for r, it in zip(rgbs, batch)
+                ]
                 per = [(res.images[0], res.reprojected[0], res.valid[0], res.depth[0]) for res in results]
             else:
-                res = align_view(rgbs, provider, cfg, keys=[it.key for it in batch], drops_m=drops[idxs],
-                                 inpainter=inpainter, temporal=temporal, details=True)
+                res = align_view(
+                    rgbs,
+                    provider,
+                    cfg,
+                    keys=[it.key for it in batch],
+                    drops_m=drops[idxs],
+                    inpainter=inpainter,
+                    temporal=temporal,
+                    details=True,
+                )
                 per = [(res.images[j], res.reprojected[j], res.valid[j], res.depth[j]) for j in range(len(batch))]
             for j, (it, (img, warped, valid, depth)) in enumerate(zip(batch, per)):
                 idx = idxs[j]
                 _write_png(frames_dir / f"{it.key}.png", img)
                 if args.preview and idx % args.preview_every == 0:
                     robot = resize_to(it.robot, cfg.out_hw) if it.robot is not None else None
-                    grid = preview_grid(rgbs[j], depth, warped, valid, img, robot,
-                                        title=f"{it.key}  drop {drops[idx]:.3f} m")
+                    grid = preview_grid(
+                        rgbs[j], depth, warped, valid, img, robot, title=f"{it.key}  drop {drops[idx]:.3f} m"
+                    )
                     _write_png(prev_dir / f"{it.key}.png", grid)
-                frames_meta[it.key] = {"drop_m": None if np.isnan(drops[idx]) else float(drops[idx]),
-                                       "hole_fraction": float((~valid).mean())}
+                frames_meta[it.key] = {
+                    "drop_m": None if np.isnan(drops[idx]) else float(drops[idx]),
+                    "hole_fraction": float((~valid).mean()),
+                }
             bar.update(len(batch))
             _write_json(manifest_path, {**settings, "frames": frames_meta})
     except (ValueError, FileNotFoundError, ProviderUnavailable) as e:

@@ -15,10 +15,10 @@ from egohumanoid.paths import CONFIG_DIR
 
 @dataclasses.dataclass(frozen=True)
 class CameraConfig:
-    fovy_deg: float = 60.0        # source camera vertical field of view [deg]
-    width_px: int = 640           # image size the intrinsics refer to
+    fovy_deg: float = 60.0  # source camera vertical field of view [deg]
+    width_px: int = 640  # image size the intrinsics refer to
     height_px: int = 360
-    height_m: float = 1.6         # source camera height above the floor [m]
+    height_m: float = 1.6  # source camera height above the floor [m]
     pitch_down_deg: float = 30.0  # source camera pitch below the horizon [deg]
 
     def K_for(self, hw: tuple[int, int]) -> np.ndarray:
@@ -31,10 +31,10 @@ class CameraConfig:
 
 @dataclasses.dataclass(frozen=True)
 class TargetConfig:
-    drop_m: float = 0.25               # robot camera below the human camera [m]
-    train_noise_m: float = 0.05        # +- uniform noise on drop_m at training time [m]
-    noise_per_frame: bool = False      # one draw per frame instead of per episode
-    along_gravity: bool = True         # drop along gravity (needs camera pitch) or camera +y
+    drop_m: float = 0.25  # robot camera below the human camera [m]
+    train_noise_m: float = 0.05  # +- uniform noise on drop_m at training time [m]
+    noise_per_frame: bool = False  # one draw per frame instead of per episode
+    along_gravity: bool = True  # drop along gravity (needs camera pitch) or camera +y
     extra_pitch_down_deg: float = 0.0  # extra downward pitch of the robot camera [deg]
     T_src_to_dst: tuple[float, ...] = ()  # calibrated 4x4 row-major; overrides the above
 
@@ -48,35 +48,35 @@ class OutputConfig:
 @dataclasses.dataclass(frozen=True)
 class ReprojectConfig:
     supersample: str | int = "auto"  # integer factor or "auto"
-    prefilter: bool = True           # anti-alias when downsampling
-    decimate: bool = True            # subsample the low-passed source (2x faster, ~0.5 dB)
-    fill_cracks: bool = True         # close one-pixel cracks
-    near_m: float = 0.05             # near clip of the robot camera [m]
+    prefilter: bool = True  # anti-alias when downsampling
+    decimate: bool = True  # subsample the low-passed source (2x faster, ~0.5 dB)
+    fill_cracks: bool = True  # close one-pixel cracks
+    near_m: float = 0.05  # near clip of the robot camera [m]
 
 
 @dataclasses.dataclass(frozen=True)
 class DepthConfig:
-    provider: str = "file"           # sim | file | moge
+    provider: str = "file"  # sim | file | moge
     file_scale: float | None = None  # metres per stored unit (None: npy m, png mm)
-    moge_weights: str = ""           # local MoGe weights
+    moge_weights: str = ""  # local MoGe weights
     moge_device: str = "cpu"
-    scale_from_floor: bool = False   # rescale with the floor-plane method
+    scale_from_floor: bool = False  # rescale with the floor-plane method
 
 
 @dataclasses.dataclass(frozen=True)
 class InpaintConfig:
-    provider: str = "opencv"         # opencv | sd2
-    method: str = "telea"            # opencv method: telea | ns
-    radius_px: float = 3.0           # opencv radius [px]
-    feather_px: float = 4.0          # paste-back feathering [px]
-    sd2_model_path: str = ""         # local diffusers folder
+    provider: str = "opencv"  # opencv | sd2
+    method: str = "telea"  # opencv method: telea | ns
+    radius_px: float = 3.0  # opencv radius [px]
+    feather_px: float = 4.0  # paste-back feathering [px]
+    sd2_model_path: str = ""  # local diffusers folder
     sd2_steps: int = 20
     sd2_guidance_scale: float = 7.5
     sd2_prompt: str = ""
     sd2_device: str = "cpu"
     seed: int = 0
-    temporal: bool = False           # video consistency option
-    temporal_alpha: float = 0.5      # current-frame weight in persistent holes
+    temporal: bool = False  # video consistency option
+    temporal_alpha: float = 0.5  # current-frame weight in persistent holes
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,19 +87,21 @@ class ViewConfig:
     reproject: ReprojectConfig = ReprojectConfig()
     depth: DepthConfig = DepthConfig()
     inpaint: InpaintConfig = InpaintConfig()
-    batch_size: int = 16             # frames per batch
+    batch_size: int = 16  # frames per batch
 
     @property
     def out_hw(self) -> tuple[int, int]:
         return (self.output.height_px, self.output.width_px)
 
-    def validate(self) -> "ViewConfig":
+    def validate(self) -> ViewConfig:
         if self.depth.provider not in ("sim", "file", "moge"):
             raise ConfigError(f"depth.provider must be sim, file or moge, got '{self.depth.provider}'")
         if self.inpaint.provider not in ("opencv", "sd2"):
             raise ConfigError(f"inpaint.provider must be opencv or sd2, got '{self.inpaint.provider}'")
         if self.target.T_src_to_dst and len(self.target.T_src_to_dst) != 16:
-            raise ConfigError(f"target.T_src_to_dst needs 16 numbers (4x4 row-major), got {len(self.target.T_src_to_dst)}")
+            raise ConfigError(
+                f"target.T_src_to_dst needs 16 numbers (4x4 row-major), got {len(self.target.T_src_to_dst)}"
+            )
         if self.target.train_noise_m < 0 or self.target.train_noise_m >= abs(self.target.drop_m) + 1.0:
             raise ConfigError(f"target.train_noise_m must be >= 0 and small, got {self.target.train_noise_m}")
         if min(self.out_hw) <= 0 or self.batch_size <= 0:
@@ -112,8 +114,9 @@ class ViewConfig:
         if t.T_src_to_dst:
             return np.asarray(t.T_src_to_dst, dtype=np.float64).reshape(4, 4)
         pitch = math.radians(self.camera.pitch_down_deg) if t.along_gravity else None
-        return cam.lowered_camera_transform(t.drop_m if drop_m is None else drop_m, pitch,
-                                            math.radians(t.extra_pitch_down_deg))
+        return cam.lowered_camera_transform(
+            t.drop_m if drop_m is None else drop_m, pitch, math.radians(t.extra_pitch_down_deg)
+        )
 
 
 DEFAULT_PATH = CONFIG_DIR / "view.yaml"

@@ -54,10 +54,18 @@ def backproject(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     return np.stack([x * depth, y * depth, depth], axis=-1)
 
 
-def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int = 500,
-                    inlier_rel: float = 0.01, max_tilt_deg: float = 15.0, min_support: float = 0.05,
-                    rel_support: float = 0.5, max_below: float = 0.03,
-                    seed: int = 0) -> tuple[np.ndarray, float, float]:
+def fit_floor_plane(
+    points: np.ndarray,
+    up_cam: np.ndarray,
+    *,
+    iterations: int = 500,
+    inlier_rel: float = 0.01,
+    max_tilt_deg: float = 15.0,
+    min_support: float = 0.05,
+    rel_support: float = 0.5,
+    max_below: float = 0.03,
+    seed: int = 0,
+) -> tuple[np.ndarray, float, float]:
     """RANSAC floor plane ``n . p + c = 0`` on (N, 3) points, ``n`` pointing up (towards the camera).
 
     Returns ``(n, c, support)``: ``c`` is then the camera's height above the plane in the points'
@@ -86,8 +94,10 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
     c = -np.einsum("ij,ij->i", n, tri[:, 0])
     good &= (n @ up) > cos_tilt
     if not good.any():
-        raise ValueError(f"no near-horizontal plane within {max_tilt_deg:g} deg of the pitch prior: the floor is "
-                         "not visible, or the camera pitch prior is wrong")
+        raise ValueError(
+            f"no near-horizontal plane within {max_tilt_deg:g} deg of the pitch prior: the floor is "
+            "not visible, or the camera pitch prior is wrong"
+        )
     n, c = n[good], c[good]
     inlier = np.abs(sample @ n.T + c) < tol  # (samples, hypotheses)
     support = inlier.mean(axis=0)
@@ -103,7 +113,7 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
     # That hypothesis may be a slightly tilted cut through the floor (with a wrong pitch prior the
     # deepest inliers favour tilts); of the hypotheses sharing most of its inliers (the same
     # physical plane), take the best-supported one.
-    share = (inlier & inlier[:, lowest:lowest + 1]).sum(axis=0) / max(int(inlier[:, lowest].sum()), 1)
+    share = (inlier & inlier[:, lowest : lowest + 1]).sum(axis=0) / max(int(inlier[:, lowest].sum()), 1)
     same = ok & (share >= 0.5)
     best = np.flatnonzero(same)[np.argmax(support[same])]
     n_r, c_r = n[best], c[best]
@@ -119,20 +129,30 @@ def fit_floor_plane(points: np.ndarray, up_cam: np.ndarray, *, iterations: int =
         n_r = vt[-1] * (1.0 if vt[-1] @ up > 0 else -1.0)
         c_r = -float(n_r @ centre)
     if c_r <= 0:
-        raise ValueError("the only well-supported horizontal plane is above the camera (a ceiling?): the floor "
-                         "is not visible, or the camera pitch prior is wrong")
+        raise ValueError(
+            "the only well-supported horizontal plane is above the camera (a ceiling?): the floor "
+            "is not visible, or the camera pitch prior is wrong"
+        )
     # Nothing real lies below the floor: a sizeable share of points well under the chosen plane
     # means it is a table top or seat and the floor itself was hidden or too poorly supported.
     below = float(np.mean(pts @ n_r + c_r < -5.0 * tol))
     if below > max_below:
-        raise ValueError(f"{below:.0%} of the points lie below the fitted floor plane: it is not the floor "
-                         "(a table top or seat?); the floor is hidden or too small in this frame, so its "
-                         "metric scale cannot be recovered")
+        raise ValueError(
+            f"{below:.0%} of the points lie below the fitted floor plane: it is not the floor "
+            "(a table top or seat?); the floor is hidden or too small in this frame, so its "
+            "metric scale cannot be recovered"
+        )
     return n_r, c_r, float(inl.mean())
 
 
-def metric_scale_from_floor(depth: np.ndarray, K: np.ndarray, camera_height_m: float,
-                            pitch_down_rad: float, valid: np.ndarray | None = None, **ransac) -> float:
+def metric_scale_from_floor(
+    depth: np.ndarray,
+    K: np.ndarray,
+    camera_height_m: float,
+    pitch_down_rad: float,
+    valid: np.ndarray | None = None,
+    **ransac,
+) -> float:
     """Factor ``s`` such that ``s * depth`` is metric, from the known camera height [m]."""
     if camera_height_m <= 0:
         raise ValueError(f"camera_height_m must be positive, got {camera_height_m}")
@@ -191,8 +211,9 @@ class FileDepth:
             if p.exists():
                 break
         else:
-            raise FileNotFoundError(f"no depth file for frame '{key}' in {self.directory} "
-                                    "(expected <key>.npy, .png or .tiff)")
+            raise FileNotFoundError(
+                f"no depth file for frame '{key}' in {self.directory} (expected <key>.npy, .png or .tiff)"
+            )
         if p.suffix == ".npy":
             d = np.load(p).astype(np.float32) * np.float32(1.0 if self.scale is None else self.scale)
         else:
@@ -204,8 +225,9 @@ class FileDepth:
             elif raw.dtype in (np.uint16, np.int32):
                 d = raw.astype(np.float32) * np.float32(0.001 if self.scale is None else self.scale)
             else:
-                raise ValueError(f"{p}: {raw.dtype} depth cannot hold metric depth; write 16-bit millimetres "
-                                 "or float32 metres")
+                raise ValueError(
+                    f"{p}: {raw.dtype} depth cannot hold metric depth; write 16-bit millimetres or float32 metres"
+                )
         if d.shape != rgb.shape[:2]:
             d = cv2.resize(d, (rgb.shape[1], rgb.shape[0]), interpolation=cv2.INTER_NEAREST)
         return d
@@ -222,18 +244,28 @@ class MoGeDepth:
     name = "moge"
     metric = True
 
-    def __init__(self, K: np.ndarray, camera_height_m: float, pitch_down_rad: float,
-                 weights: str | None = None, device: str = "cpu", infer_hw: tuple[int, int] = (720, 1280)):
+    def __init__(
+        self,
+        K: np.ndarray,
+        camera_height_m: float,
+        pitch_down_rad: float,
+        weights: str | None = None,
+        device: str = "cpu",
+        infer_hw: tuple[int, int] = (720, 1280),
+    ):
         try:
             import torch
             from moge.model.v1 import MoGeModel
         except ImportError as e:
-            raise ProviderUnavailable(f"MoGe depth needs the 'moge' package (pip install from "
-                                      f"github.com/microsoft/MoGe): {e}") from e
+            raise ProviderUnavailable(
+                f"MoGe depth needs the 'moge' package (pip install from github.com/microsoft/MoGe): {e}"
+            ) from e
         path = weights or os.environ.get("EGOHUMANOID_MOGE_WEIGHTS")
         if not path or not Path(path).exists():
-            raise ProviderUnavailable("MoGe weights not found: set depth.moge_weights in config/view.yaml "
-                                      "or EGOHUMANOID_MOGE_WEIGHTS to a local model.pt / model folder")
+            raise ProviderUnavailable(
+                "MoGe weights not found: set depth.moge_weights in config/view.yaml "
+                "or EGOHUMANOID_MOGE_WEIGHTS to a local model.pt / model folder"
+            )
         self._torch = torch
         self.model = MoGeModel.from_pretrained(path).to(device).eval()
         self.device = device
@@ -282,8 +314,9 @@ class ScaleFreeDepth:
         return d * np.float32(self.last_scale)
 
 
-def corrupt_depth(depth: np.ndarray, *, scale: float = 1.0, noise_rel: float = 0.0, holes: float = 0.0,
-                  seed: int = 0) -> np.ndarray:
+def corrupt_depth(
+    depth: np.ndarray, *, scale: float = 1.0, noise_rel: float = 0.0, holes: float = 0.0, seed: int = 0
+) -> np.ndarray:
     """Simulated depth error: global ``scale`` factor, multiplicative Gaussian noise of relative
     std ``noise_rel``, and ``holes`` fraction of the image removed in random blobs (set to 0)."""
     rng = np.random.default_rng(seed)

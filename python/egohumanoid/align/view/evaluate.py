@@ -20,13 +20,13 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+import egohumanoid.align.view.camera as cam
 import egohumanoid.align.view.metrics as metrics
 from egohumanoid.align.view.config import ViewConfig
 from egohumanoid.align.view.depth import corrupt_depth, metric_scale_from_floor
 from egohumanoid.align.view.inpaint import OpenCVInpainter
 from egohumanoid.align.view.pipeline import align_view, resize_to, shift_baseline
 from egohumanoid.align.view.warp import reproject
-import egohumanoid.align.view.camera as cam
 
 
 @dataclasses.dataclass
@@ -44,8 +44,14 @@ class Sample:
     human_height_m: float
 
 
-def render_samples(scene_seeds, views_per_scene: int, width: int = 640, height: int = 360,
-                   fovy_deg: float = 60.0, progress: bool = True) -> list[Sample]:
+def render_samples(
+    scene_seeds,
+    views_per_scene: int,
+    width: int = 640,
+    height: int = 360,
+    fovy_deg: float = 60.0,
+    progress: bool = True,
+) -> list[Sample]:
     from egohumanoid.align.view.scenes import GroundTruthScene
 
     out = []
@@ -54,8 +60,19 @@ def render_samples(scene_seeds, views_per_scene: int, width: int = 640, height: 
             for p in scene.view_pairs(views_per_scene):
                 h = scene.render(p.T_world_human)
                 r = scene.render(p.T_world_robot)
-                out.append(Sample(seed, scene.K, h.rgb, h.depth, r.rgb, p.T_human_to_robot, p.drop_m,
-                                  p.pitch_down_rad, float(p.T_world_human[2, 3])))
+                out.append(
+                    Sample(
+                        seed,
+                        scene.K,
+                        h.rgb,
+                        h.depth,
+                        r.rgb,
+                        p.T_human_to_robot,
+                        p.drop_m,
+                        p.pitch_down_rad,
+                        float(p.T_world_human[2, 3]),
+                    )
+                )
     return out
 
 
@@ -69,12 +86,15 @@ def best_shift_psnr(s: Sample, truth: np.ndarray, out_hw) -> float:
     (0.5-8 m, 40 steps) against the true robot view, an upper bound for any depth-free 2D shift
     along the camera motion (shows the heuristic's median depth is a fair choice, not a straw man)."""
     heuristic = float(np.median(s.human_depth[s.human_depth > 0]))
-    return max(metrics.psnr(shift_baseline(s.human_rgb, s.K, s.T, float(z), out_hw), truth)
-               for z in np.r_[np.geomspace(0.5, 8.0, 40), heuristic])
+    return max(
+        metrics.psnr(shift_baseline(s.human_rgb, s.K, s.T, float(z), out_hw), truth)
+        for z in np.r_[np.geomspace(0.5, 8.0, 40), heuristic]
+    )
 
 
-def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: bool = True,
-            shift_oracle: bool = False) -> dict:
+def quality(
+    samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: bool = True, shift_oracle: bool = False
+) -> dict:
     """Mean PSNR/SSIM of aligned, unaligned and shift baselines; ``depth_fn(sample) -> depth``
     replaces the true depth (for the depth-error study); ``shift_oracle`` adds
     ``psnr_shift_oracle`` (see :func:`best_shift_psnr`)."""
@@ -89,23 +109,25 @@ def quality(samples: list[Sample], cfg: ViewConfig, depth_fn=None, progress: boo
         shift = shift_baseline(s.human_rgb, s.K, s.T, ref, cfg.out_hw)
         v = res.valid[0]
         hole = ~v
-        rows.append(dict(
-            psnr_aligned=metrics.psnr(res.images[0], truth),
-            psnr_aligned_valid=metrics.psnr(res.reprojected[0], truth, v),
-            psnr_unaligned=metrics.psnr(unal, truth),
-            psnr_unaligned_valid=metrics.psnr(unal, truth, v),
-            psnr_shift=metrics.psnr(shift, truth),
-            psnr_shift_valid=metrics.psnr(shift, truth, v),
-            psnr_inpainted_holes=metrics.psnr(res.images[0], truth, hole) if hole.any() else float("nan"),
-            ssim_aligned=metrics.ssim(res.images[0], truth),
-            ssim_aligned_valid=metrics.ssim(res.reprojected[0], truth, v),
-            ssim_unaligned=metrics.ssim(unal, truth),
-            ssim_unaligned_valid=metrics.ssim(unal, truth, v),
-            ssim_shift=metrics.ssim(shift, truth),
-            ssim_shift_valid=metrics.ssim(shift, truth, v),
-            hole_fraction=float(hole.mean()),
-            **({"psnr_shift_oracle": best_shift_psnr(s, truth, cfg.out_hw)} if shift_oracle else {}),
-        ))
+        rows.append(
+            dict(
+                psnr_aligned=metrics.psnr(res.images[0], truth),
+                psnr_aligned_valid=metrics.psnr(res.reprojected[0], truth, v),
+                psnr_unaligned=metrics.psnr(unal, truth),
+                psnr_unaligned_valid=metrics.psnr(unal, truth, v),
+                psnr_shift=metrics.psnr(shift, truth),
+                psnr_shift_valid=metrics.psnr(shift, truth, v),
+                psnr_inpainted_holes=metrics.psnr(res.images[0], truth, hole) if hole.any() else float("nan"),
+                ssim_aligned=metrics.ssim(res.images[0], truth),
+                ssim_aligned_valid=metrics.ssim(res.reprojected[0], truth, v),
+                ssim_unaligned=metrics.ssim(unal, truth),
+                ssim_unaligned_valid=metrics.ssim(unal, truth, v),
+                ssim_shift=metrics.ssim(shift, truth),
+                ssim_shift_valid=metrics.ssim(shift, truth, v),
+                hole_fraction=float(hole.mean()),
+                **({"psnr_shift_oracle": best_shift_psnr(s, truth, cfg.out_hw)} if shift_oracle else {}),
+            )
+        )
     out = {k: _mean([r[k] for r in rows]) for k in rows[0]}
     out["gain_valid_db"] = out["psnr_aligned_valid"] - out["psnr_unaligned_valid"]
     out["per_sample_min_gain_valid_db"] = float(min(r["psnr_aligned_valid"] - r["psnr_unaligned_valid"] for r in rows))
@@ -125,8 +147,9 @@ DEPTH_ERRORS = {
 def depth_error_study(samples, cfg, progress=True) -> dict:
     out = {}
     for name, kw in DEPTH_ERRORS.items():
-        q = quality(samples, cfg, depth_fn=lambda s, kw=kw: corrupt_depth(s.human_depth, seed=s.seed, **kw),
-                    progress=progress)
+        q = quality(
+            samples, cfg, depth_fn=lambda s, kw=kw: corrupt_depth(s.human_depth, seed=s.seed, **kw), progress=progress
+        )
         out[name] = {k: q[k] for k in ("psnr_aligned", "psnr_aligned_valid", "psnr_unaligned_valid", "hole_fraction")}
     return out
 
@@ -137,8 +160,11 @@ def floor_scale_study(samples, unknown_factor: float = 1.7) -> dict:
     for s in samples:
         k = metric_scale_from_floor(s.human_depth / unknown_factor, s.K, s.human_height_m, s.pitch_down_rad)
         errs.append(abs(k / unknown_factor - 1.0))
-    return {"unknown_factor": unknown_factor, "mean_rel_error": float(np.mean(errs)),
-            "max_rel_error": float(np.max(errs))}
+    return {
+        "unknown_factor": unknown_factor,
+        "mean_rel_error": float(np.mean(errs)),
+        "max_rel_error": float(np.max(errs)),
+    }
 
 
 def reproject_fps(samples: Sample | list[Sample], out_hw, iterations: int = 300, **options) -> dict:
@@ -161,8 +187,9 @@ def reproject_fps(samples: Sample | list[Sample], out_hw, iterations: int = 300,
     return {"fps": len(times) / sum(times), "min_fps": 1.0 / max(times)}
 
 
-def reproject_cpu_ms_moving(samples: Sample | list[Sample], out_hw, iterations: int = 60, cold_rays: bool = False,
-                            **options) -> float:
+def reproject_cpu_ms_moving(
+    samples: Sample | list[Sample], out_hw, iterations: int = 60, cold_rays: bool = False, **options
+) -> float:
     """CPU milliseconds per frame of :func:`reproject` when the head camera moves every frame (a new
     transform each call, as the per-frame pitch of a head-mounted camera gives): every call misses
     the geometry cache. ``cold_rays`` also drops the per-(size, K) ray and buffer cache before each call: the
@@ -179,10 +206,12 @@ def reproject_cpu_ms_moving(samples: Sample | list[Sample], out_hw, iterations: 
             K_dst = cam.scale_intrinsics(s.K, s.human_rgb.shape[:2], out_hw)
             for _ in range(n):
                 k += 1
-                a = 1e-4 * k                    # a pitch change of 0.1 mrad per frame: a new geometry
+                a = 1e-4 * k  # a pitch change of 0.1 mrad per frame: a new geometry
                 T = s.T.copy()
-                T[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)],
-                                      [0.0, math.sin(a), math.cos(a)]]) @ T[:3, :3]
+                T[:3, :3] = (
+                    np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])
+                    @ T[:3, :3]
+                )
                 if cold_rays:
                     warp._SOURCES.clear()
                 t0 = time.process_time()

@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -77,9 +78,17 @@ class SD2Inpainter:
 
     name = "sd2"
 
-    def __init__(self, model_path: str | None = None, steps: int = 20, guidance_scale: float = 7.5,
-                 prompt: str = "", seed: int = 0, device: str = "cpu", batch_size: int = 4,
-                 fixed_seed: bool = True):
+    def __init__(
+        self,
+        model_path: str | None = None,
+        steps: int = 20,
+        guidance_scale: float = 7.5,
+        prompt: str = "",
+        seed: int = 0,
+        device: str = "cpu",
+        batch_size: int = 4,
+        fixed_seed: bool = True,
+    ):
         try:
             import torch
             from diffusers import StableDiffusionInpaintPipeline
@@ -87,11 +96,14 @@ class SD2Inpainter:
             raise ProviderUnavailable(f"SD2 inpainting needs the 'diffusers' package: {e}") from e
         path = model_path or os.environ.get("EGOHUMANOID_SD2_INPAINT")
         if not path or not Path(path).is_dir():
-            raise ProviderUnavailable("SD2 inpainting weights not found: set inpaint.sd2_model_path in "
-                                      "config/view.yaml or EGOHUMANOID_SD2_INPAINT to a local diffusers folder")
+            raise ProviderUnavailable(
+                "SD2 inpainting weights not found: set inpaint.sd2_model_path in "
+                "config/view.yaml or EGOHUMANOID_SD2_INPAINT to a local diffusers folder"
+            )
         dtype = torch.float16 if device.startswith("cuda") else torch.float32
         self.pipe = StableDiffusionInpaintPipeline.from_pretrained(
-            path, torch_dtype=dtype, local_files_only=True, safety_checker=None).to(device)
+            path, torch_dtype=dtype, local_files_only=True, safety_checker=None
+        ).to(device)
         self.pipe.set_progress_bar_config(disable=True)
         self._torch = torch
         self.steps, self.guidance_scale, self.prompt = int(steps), float(guidance_scale), prompt
@@ -103,22 +115,32 @@ class SD2Inpainter:
 
         out: list[np.ndarray] = []
         for i in range(0, len(images), self.batch_size):
-            imgs, hs = images[i: i + self.batch_size], holes[i: i + self.batch_size]
+            imgs, hs = images[i : i + self.batch_size], holes[i : i + self.batch_size]
             for img, hole in zip(imgs, hs):
                 _check(img, hole)
             pil = [Image.fromarray(cv2.resize(im, (512, 512), interpolation=cv2.INTER_CUBIC)) for im in imgs]
-            masks = [Image.fromarray(cv2.resize(h.astype(np.uint8) * 255, (512, 512),
-                                                interpolation=cv2.INTER_NEAREST)) for h in hs]
+            masks = [
+                Image.fromarray(cv2.resize(h.astype(np.uint8) * 255, (512, 512), interpolation=cv2.INTER_NEAREST))
+                for h in hs
+            ]
             # One seed for every frame keeps consecutive frames' generated content alike.
             seeds = [self.seed if self.fixed_seed else self.seed + self._calls + j for j in range(len(imgs))]
             gens = [self._torch.Generator(device="cpu").manual_seed(s) for s in seeds]
             self._calls += len(imgs)
-            res = self.pipe(prompt=[self.prompt] * len(imgs), image=pil, mask_image=masks,
-                            num_inference_steps=self.steps, guidance_scale=self.guidance_scale,
-                            generator=gens, height=512, width=512).images
+            res = self.pipe(
+                prompt=[self.prompt] * len(imgs),
+                image=pil,
+                mask_image=masks,
+                num_inference_steps=self.steps,
+                guidance_scale=self.guidance_scale,
+                generator=gens,
+                height=512,
+                width=512,
+            ).images
             for r, im in zip(res, imgs):
-                out.append(cv2.resize(np.asarray(r.convert("RGB")), (im.shape[1], im.shape[0]),
-                                      interpolation=cv2.INTER_AREA))
+                out.append(
+                    cv2.resize(np.asarray(r.convert("RGB")), (im.shape[1], im.shape[0]), interpolation=cv2.INTER_AREA)
+                )
         return out
 
 
@@ -131,8 +153,9 @@ def make_inpainter(kind: str, **kwargs) -> Inpainter:
     raise ValueError(f"unknown inpainter '{kind}' (choose opencv or sd2)")
 
 
-def paste_back(known: np.ndarray, hole: np.ndarray, generated: np.ndarray, feather_px: float = 4.0,
-               base: np.ndarray | None = None) -> np.ndarray:
+def paste_back(
+    known: np.ndarray, hole: np.ndarray, generated: np.ndarray, feather_px: float = 4.0, base: np.ndarray | None = None
+) -> np.ndarray:
     """Known pixels exactly from ``known``; inside the hole, ``generated`` feathered in.
 
     Inside the hole the weight of ``generated`` rises linearly from 0 at the rim to 1 at

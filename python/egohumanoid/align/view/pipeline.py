@@ -12,16 +12,15 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
 
 import egohumanoid.align.view.camera as cam
 from egohumanoid.align.view.config import ViewConfig, load_view_config
-from egohumanoid.align.view.depth import (DepthProvider, FileDepth, MoGeDepth, ScaleFreeDepth)
-from egohumanoid.align.view.inpaint import (Inpainter, OpenCVInpainter, SD2Inpainter, TemporalConsistency,
-                                            paste_back)
+from egohumanoid.align.view.depth import DepthProvider, FileDepth, MoGeDepth, ScaleFreeDepth
+from egohumanoid.align.view.inpaint import Inpainter, OpenCVInpainter, SD2Inpainter, TemporalConsistency, paste_back
 from egohumanoid.align.view.warp import reproject
 
 log = logging.getLogger(__name__)
@@ -31,11 +30,11 @@ log = logging.getLogger(__name__)
 class ViewResult:
     """Everything ``align_view(..., details=True)`` computed, per frame (N leading)."""
 
-    images: np.ndarray        # (N, h, w, 3) uint8 final frames
-    reprojected: np.ndarray   # (N, h, w, 3) uint8 warped frames, zeros in holes
-    valid: np.ndarray         # (N, h, w) bool, pixels with a source point
-    depth: np.ndarray         # (N, H, W) float32 source depth used [m]
-    drops_m: np.ndarray       # (N,) camera drop used per frame [m] (nan for a calibrated T)
+    images: np.ndarray  # (N, h, w, 3) uint8 final frames
+    reprojected: np.ndarray  # (N, h, w, 3) uint8 warped frames, zeros in holes
+    valid: np.ndarray  # (N, h, w) bool, pixels with a source point
+    depth: np.ndarray  # (N, H, W) float32 source depth used [m]
+    drops_m: np.ndarray  # (N,) camera drop used per frame [m] (nan for a calibrated T)
 
 
 class _ArrayDepth:
@@ -60,8 +59,9 @@ def make_depth_provider(cfg: ViewConfig, spec: str | None = None, K: np.ndarray 
             raise ValueError("file depth needs a directory: --depth file:DIR")
         prov = FileDepth(arg, cfg.depth.file_scale)
     elif kind == "moge":
-        prov = MoGeDepth(K, c.height_m, pitch, weights=arg or cfg.depth.moge_weights or None,
-                         device=cfg.depth.moge_device)
+        prov = MoGeDepth(
+            K, c.height_m, pitch, weights=arg or cfg.depth.moge_weights or None, device=cfg.depth.moge_device
+        )
     elif kind == "sim":
         raise ValueError("sim depth comes with simulated frames: use INPUT sim:SEEDS (see --help)")
     else:
@@ -75,8 +75,15 @@ def make_inpainter_from_config(cfg: ViewConfig) -> Inpainter:
     ic = cfg.inpaint
     if ic.provider == "opencv":
         return OpenCVInpainter(ic.method, ic.radius_px)
-    return SD2Inpainter(ic.sd2_model_path or None, ic.sd2_steps, ic.sd2_guidance_scale, ic.sd2_prompt,
-                        ic.seed, ic.sd2_device, batch_size=cfg.batch_size)
+    return SD2Inpainter(
+        ic.sd2_model_path or None,
+        ic.sd2_steps,
+        ic.sd2_guidance_scale,
+        ic.sd2_prompt,
+        ic.seed,
+        ic.sd2_device,
+        batch_size=cfg.batch_size,
+    )
 
 
 def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int | Sequence[int], start: int = 0) -> np.ndarray:
@@ -95,12 +102,21 @@ def sample_drops(cfg: ViewConfig, n: int, training: bool, seed: int | Sequence[i
     return np.full(n, t.drop_m + np.random.default_rng(key).uniform(-a, a))
 
 
-def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
-               cfg: ViewConfig | None = None, *, keys: Sequence[str] | None = None,
-               K_src: np.ndarray | None = None, T_src_to_dst: np.ndarray | None = None,
-               drops_m: Sequence[float] | None = None, training: bool = False, seed: int | Sequence[int] = 0,
-               inpainter: Inpainter | None = None, temporal: TemporalConsistency | None = None,
-               details: bool = False):
+def align_view(
+    frames: Sequence[np.ndarray] | np.ndarray,
+    depth: DepthProvider | Sequence[np.ndarray] | np.ndarray,
+    cfg: ViewConfig | None = None,
+    *,
+    keys: Sequence[str] | None = None,
+    K_src: np.ndarray | None = None,
+    T_src_to_dst: np.ndarray | None = None,
+    drops_m: Sequence[float] | None = None,
+    training: bool = False,
+    seed: int | Sequence[int] = 0,
+    inpainter: Inpainter | None = None,
+    temporal: TemporalConsistency | None = None,
+    details: bool = False,
+):
     """Align an episode's human frames to the robot viewpoint.
 
     Args:
@@ -163,9 +179,19 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
                 d = provider.depth(frames[i], keys[i])
             except ValueError as e:  # e.g. no floor for the metric scale: say which frame
                 raise ValueError(f"frame '{keys[i]}': {e}") from e
-            w, v = reproject(frames[i], d, K, transforms[i], K_dst, cfg.out_hw, supersample=ss,
-                             prefilter=rc.prefilter, decimate=rc.decimate, fill_cracks=rc.fill_cracks,
-                             near_m=rc.near_m)
+            w, v = reproject(
+                frames[i],
+                d,
+                K,
+                transforms[i],
+                K_dst,
+                cfg.out_hw,
+                supersample=ss,
+                prefilter=rc.prefilter,
+                decimate=rc.decimate,
+                fill_cracks=rc.fill_cracks,
+                near_m=rc.near_m,
+            )
             ws.append(w)
             vs.append(v)
             if details:
@@ -185,8 +211,9 @@ def align_view(frames: Sequence[np.ndarray] | np.ndarray, depth: DepthProvider |
     return out
 
 
-def shift_baseline(rgb: np.ndarray, K: np.ndarray, T_src_to_dst: np.ndarray, ref_depth_m: float,
-                   out_hw: tuple[int, int]) -> np.ndarray:
+def shift_baseline(
+    rgb: np.ndarray, K: np.ndarray, T_src_to_dst: np.ndarray, ref_depth_m: float, out_hw: tuple[int, int]
+) -> np.ndarray:
     """2D shift-and-crop heuristic: translate the whole image by the motion of a point straight
     ahead at ``ref_depth_m`` (edge pixels replicated into the uncovered border), then resize."""
     h, w = rgb.shape[:2]

@@ -34,16 +34,25 @@ def _tile(img: np.ndarray, label: str, height: int) -> np.ndarray:
     return np.concatenate([bar, body], axis=0)
 
 
-def preview_grid(human: np.ndarray, depth: np.ndarray, reprojected: np.ndarray, valid: np.ndarray,
-                 inpainted: np.ndarray, robot: np.ndarray | None = None, height: int = 224,
-                 title: str = "") -> np.ndarray:
+def preview_grid(
+    human: np.ndarray,
+    depth: np.ndarray,
+    reprojected: np.ndarray,
+    valid: np.ndarray,
+    inpainted: np.ndarray,
+    robot: np.ndarray | None = None,
+    height: int = 224,
+    title: str = "",
+) -> np.ndarray:
     """One row of labelled tiles (uint8 RGB), all scaled to ``height`` pixels."""
     holes = reprojected.copy()
     holes[~valid] = HOLE_COLOR
-    tiles = [_tile(human, "human view", height),
-             _tile(depth_image(depth), "depth", height),
-             _tile(holes, f"reprojected ({(~valid).mean():.0%} holes)", height),
-             _tile(inpainted, "inpainted", height)]
+    tiles = [
+        _tile(human, "human view", height),
+        _tile(depth_image(depth), "depth", height),
+        _tile(holes, f"reprojected ({(~valid).mean():.0%} holes)", height),
+        _tile(inpainted, "inpainted", height),
+    ]
     if robot is not None:
         tiles.append(_tile(robot, "true robot view", height))
     gap = np.full((height + _LABEL_H, 4, 3), 255, np.uint8)

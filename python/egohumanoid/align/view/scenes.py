@@ -97,7 +97,9 @@ def _texture(kind: str, rng: np.random.Generator) -> np.ndarray:
         t[grout] = 0.05
         return _colorize(t, base * 0.4, base * 1.25)
     if kind == "plaster":
-        t = 0.6 * _value_noise(rng, n, (6, 20, 64)) + 0.4 * (0.5 + 0.5 * np.sin(2 * np.pi * x * int(rng.integers(6, 16))))
+        t = 0.6 * _value_noise(rng, n, (6, 20, 64)) + 0.4 * (
+            0.5 + 0.5 * np.sin(2 * np.pi * x * int(rng.integers(6, 16)))
+        )
         return _colorize(t, base * 0.6, base * 1.15)
     if kind == "print":  # bold packaging-like pattern for objects
         c2 = rng.uniform(20, 235, 3)
@@ -136,8 +138,9 @@ class _Builder:
         for sx in (-1, 1):
             for sy in (-1, 1):
                 z = (top - 2 * t) / 2
-                self.geoms.append(_box(self.name("leg"), (cx + sx * (hx - leg * 2), cy + sy * (hy - leg * 2), z),
-                                       (leg, leg, z), mat))
+                self.geoms.append(
+                    _box(self.name("leg"), (cx + sx * (hx - leg * 2), cy + sy * (hy - leg * 2), z), (leg, leg, z), mat)
+                )
         self.surfaces.append((cx, cy, hx, hy, top))
 
     def cabinet(self, cx, cy, top, hx, hy, mat):
@@ -162,20 +165,26 @@ class _Builder:
             kind = self.rng.choice(["box", "cylinder", "sphere"])
             if kind == "box":
                 half = self.rng.uniform([0.03, 0.03, 0.03], [0.09, 0.09, 0.12])
-                self.geoms.append(_box(self.name("obj"), (x, y, top + half[2]), half, mat,
-                                       float(self.rng.uniform(0, math.pi))))
+                self.geoms.append(
+                    _box(self.name("obj"), (x, y, top + half[2]), half, mat, float(self.rng.uniform(0, math.pi)))
+                )
             elif kind == "cylinder":
                 r, hh = self.rng.uniform(0.025, 0.06), self.rng.uniform(0.04, 0.13)
-                self.geoms.append(f'<geom name="{self.name("obj")}" type="cylinder" pos="{x:.4f} {y:.4f} '
-                                  f'{top + hh:.4f}" size="{r:.4f} {hh:.4f}" material="{mat}"/>')
+                self.geoms.append(
+                    f'<geom name="{self.name("obj")}" type="cylinder" pos="{x:.4f} {y:.4f} '
+                    f'{top + hh:.4f}" size="{r:.4f} {hh:.4f}" material="{mat}"/>'
+                )
             else:
                 r = self.rng.uniform(0.03, 0.07)
-                self.geoms.append(f'<geom name="{self.name("obj")}" type="sphere" pos="{x:.4f} {y:.4f} '
-                                  f'{top + r:.4f}" size="{r:.4f}" material="{mat}"/>')
+                self.geoms.append(
+                    f'<geom name="{self.name("obj")}" type="sphere" pos="{x:.4f} {y:.4f} '
+                    f'{top + r:.4f}" size="{r:.4f}" material="{mat}"/>'
+                )
 
 
-def build_scene_xml(seed: int, extra_worldbody: str = "", extra_assets: str = ""
-                    ) -> tuple[str, dict[str, np.ndarray], list[tuple[float, float, float]]]:
+def build_scene_xml(
+    seed: int, extra_worldbody: str = "", extra_assets: str = ""
+) -> tuple[str, dict[str, np.ndarray], list[tuple[float, float, float]]]:
     """MJCF text, the numpy textures by name, and furniture footprints (cx, cy, radius).
     ``extra_worldbody`` / ``extra_assets``: MJCF added to the world body / assets (e.g. mocap bodies
     that move through the room)."""
@@ -225,10 +234,13 @@ def build_scene_xml(seed: int, extra_worldbody: str = "", extra_assets: str = ""
     assets = []
     for name in textures:
         rep = {"floor": "3 3", "wall": "2 1", "wood": "2 2"}.get(name, "8 8" if name.startswith("obj") else "1 1")
-        assets.append(f'<texture name="t_{name}" type="2d" builtin="flat" width="{TEX_SIZE}" '
-                      f'height="{TEX_SIZE}" rgb1="1 1 1"/>')
-        assets.append(f'<material name="{name}" texture="t_{name}" texrepeat="{rep}" texuniform="true" '
-                      f'specular="0" shininess="0" reflectance="0"/>')
+        assets.append(
+            f'<texture name="t_{name}" type="2d" builtin="flat" width="{TEX_SIZE}" height="{TEX_SIZE}" rgb1="1 1 1"/>'
+        )
+        assets.append(
+            f'<material name="{name}" texture="t_{name}" texrepeat="{rep}" texuniform="true" '
+            f'specular="0" shininess="0" reflectance="0"/>'
+        )
     xml = f"""<mujoco model="view_scene_{seed}">
   <statistic extent="10" center="0 0 1"/>
   <visual>
@@ -254,8 +266,9 @@ def build_scene_xml(seed: int, extra_worldbody: str = "", extra_assets: str = ""
     return xml, textures, b.footprints
 
 
-def render_view(model: mujoco.MjModel, data: mujoco.MjData, renderer: mujoco.Renderer,
-                T_world_cam: np.ndarray, camera: str = "view") -> Frame:
+def render_view(
+    model: mujoco.MjModel, data: mujoco.MjData, renderer: mujoco.Renderer, T_world_cam: np.ndarray, camera: str = "view"
+) -> Frame:
     """Render ``model`` from its world-body camera ``camera`` moved to ``T_world_cam`` (OpenCV
     axes): RGB and z-depth [m] (distance along the optical axis; 0 where nothing was hit)."""
     cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
@@ -285,8 +298,15 @@ def render_view(model: mujoco.MjModel, data: mujoco.MjData, renderer: mujoco.Ren
 class GroundTruthScene:
     """One procedurally generated room with a movable camera; renders RGB and z-depth."""
 
-    def __init__(self, seed: int, width: int = 640, height: int = 360, fovy_deg: float = 60.0,
-                 extra_worldbody: str = "", extra_assets: str = ""):
+    def __init__(
+        self,
+        seed: int,
+        width: int = 640,
+        height: int = 360,
+        fovy_deg: float = 60.0,
+        extra_worldbody: str = "",
+        extra_assets: str = "",
+    ):
         self.seed = int(seed)
         self.width, self.height, self.fovy_deg = int(width), int(height), float(fovy_deg)
         xml, textures, self.footprints = build_scene_xml(self.seed, extra_worldbody, extra_assets)
@@ -294,7 +314,7 @@ class GroundTruthScene:
         for name, tex in textures.items():
             tid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_TEXTURE, f"t_{name}")
             adr = self.model.tex_adr[tid]
-            self.model.tex_data[adr: adr + tex.size] = tex.reshape(-1)
+            self.model.tex_data[adr : adr + tex.size] = tex.reshape(-1)
         self.model.cam_fovy[0] = self.fovy_deg
         self.data = mujoco.MjData(self.model)
         self.renderer = mujoco.Renderer(self.model, self.height, self.width)
@@ -318,9 +338,14 @@ class GroundTruthScene:
             return False
         return all(math.hypot(x - fx, y - fy) > fr + margin for fx, fy, fr in self.footprints)
 
-    def view_pairs(self, count: int, drop_range_m: tuple[float, float] = (0.25, 0.45),
-                   human_height_range_m: tuple[float, float] = (1.5, 1.7),
-                   pitch_range_deg: tuple[float, float] = (20.0, 45.0), seed_offset: int = 0) -> list[ViewPair]:
+    def view_pairs(
+        self,
+        count: int,
+        drop_range_m: tuple[float, float] = (0.25, 0.45),
+        human_height_range_m: tuple[float, float] = (1.5, 1.7),
+        pitch_range_deg: tuple[float, float] = (20.0, 45.0),
+        seed_offset: int = 0,
+    ) -> list[ViewPair]:
         """Seeded human/robot camera pairs looking at furniture from 0.9-2 m away."""
         rng = np.random.default_rng(1000 + 7919 * self.seed + seed_offset)
         pairs: list[ViewPair] = []
@@ -340,12 +365,16 @@ class GroundTruthScene:
             z = rng.uniform(*human_height_range_m)
             drop = rng.uniform(*drop_range_m)
             R = cam.look_rotation(yaw, pitch)
-            pairs.append(ViewPair(cam.pose(R, np.array([x, y, z])), cam.pose(R, np.array([x, y, z - drop])),
-                                  float(drop), float(pitch)))
+            pairs.append(
+                ViewPair(
+                    cam.pose(R, np.array([x, y, z])), cam.pose(R, np.array([x, y, z - drop])), float(drop), float(pitch)
+                )
+            )
         return pairs
 
-    def camera_path(self, pair: ViewPair, frames: int, step_m: float = 0.01,
-                    yaw_step_rad: float = 0.004) -> list[ViewPair]:
+    def camera_path(
+        self, pair: ViewPair, frames: int, step_m: float = 0.01, yaw_step_rad: float = 0.004
+    ) -> list[ViewPair]:
         """A short smooth camera move (sideways translation and a slow turn) starting at ``pair``."""
         out = []
         R0 = pair.T_world_human[:3, :3]

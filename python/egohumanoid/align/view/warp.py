@@ -48,8 +48,8 @@ from egohumanoid.native.view import available, splat
 
 #: Key of an empty pixel: depth bits 0xFFFFFFFF (above every finite positive float) and colour 0.
 _EMPTY = np.uint64(0xFFFFFFFF_00000000)
-_CACHE: OrderedDict[bytes, "_Geometry"] = OrderedDict()
-_SOURCES: OrderedDict[bytes, "_Source"] = OrderedDict()
+_CACHE: OrderedDict[bytes, _Geometry] = OrderedDict()
+_SOURCES: OrderedDict[bytes, _Source] = OrderedDict()
 _CACHE_SIZE = 8
 #: Pixel coordinates are offset by this before truncation to int, so truncation is floor() for
 #: everything that can land in the image; anything below wraps to a huge unsigned value.
@@ -73,7 +73,7 @@ class _Source:
         # that lacks a source (invalid depth, disocclusion), which must stay a hole.
         self.tag = (((u.ravel().astype(np.int64) & 15) << 4) | (v.ravel().astype(np.int64) & 15)).astype(np.uint8)
         self.work = _Work(h * w)
-        self.lock = threading.Lock()        # held by the call using ``work``
+        self.lock = threading.Lock()  # held by the call using ``work``
 
 
 class _Work:
@@ -119,7 +119,7 @@ class _Geometry:
         off = 0.5 + _OFFSET
         M[:2] += off * M[2]
         k[:2] += off * k[2]
-        G = M.astype(np.float32) @ self.src.rays          # (3, n) C-contiguous: its rows are too
+        G = M.astype(np.float32) @ self.src.rays  # (3, n) C-contiguous: its rows are too
         self.G = [G[0], G[1], G[2]]
         self.k = [np.float32(x) for x in k]
 
@@ -136,12 +136,11 @@ def _geometry(h, w, K_src, T, K_dst, oh, ow) -> _Geometry:
     return geo
 
 
-def magnification(depth: np.ndarray, K_src: np.ndarray, T: np.ndarray, near_m: float = 0.05,
-                  step: int = 12) -> float:
+def magnification(depth: np.ndarray, K_src: np.ndarray, T: np.ndarray, near_m: float = 0.05, step: int = 12) -> float:
     """How much the move enlarges the scene: the 95th percentile of ``z_src / z_dst`` over a sparse
     grid of valid points (1 for sideways moves and rotations about the centre, > 1 when moving
     closer), clipped to [1, 4]. Sampling density must follow it, or moving closer cracks."""
-    d = np.asarray(depth)[step // 2::step, step // 2::step]
+    d = np.asarray(depth)[step // 2 :: step, step // 2 :: step]
     h, w = d.shape
     # z_dst / z_src = T[2, :3] . K^-1 [u v 1] + T[2, 3] / z_src, linear in u and v
     a = T[2, :3] @ np.linalg.inv(K_src)
@@ -173,8 +172,10 @@ def auto_decimate(K_src: np.ndarray, K_dst: np.ndarray, mag: float = 1.0) -> tup
     surfaces enlarged ``mag`` times by the move."""
     rx = abs(K_dst[0, 0] / K_src[0, 0])
     ry = abs(K_dst[1, 1] / K_src[1, 1])
-    return (max(1, min(math.floor(1.0 / (1.4 * rx)), math.floor(1.0 / (1.05 * rx * mag)))),
-            max(1, min(math.floor(1.0 / (1.4 * ry)), math.floor(1.0 / (1.05 * ry * mag)))))
+    return (
+        max(1, min(math.floor(1.0 / (1.4 * rx)), math.floor(1.0 / (1.05 * rx * mag)))),
+        max(1, min(math.floor(1.0 / (1.4 * ry)), math.floor(1.0 / (1.05 * ry * mag)))),
+    )
 
 
 def _prefilter(rgb: np.ndarray, K_src: np.ndarray, K_dst: np.ndarray) -> np.ndarray:
@@ -190,20 +191,22 @@ def _prefilter(rgb: np.ndarray, K_src: np.ndarray, K_dst: np.ndarray) -> np.ndar
         return rgb
     kx = 2 * max(1, round(1.5 * sx)) + 1 if sx >= 0.2 else 1
     ky = 2 * max(1, round(1.5 * sy)) + 1 if sy >= 0.2 else 1
-    return cv2.GaussianBlur(rgb, (kx, ky), sigmaX=max(sx, 1e-3), sigmaY=max(sy, 1e-3),
-                            borderType=cv2.BORDER_REPLICATE)
+    return cv2.GaussianBlur(rgb, (kx, ky), sigmaX=max(sx, 1e-3), sigmaY=max(sy, 1e-3), borderType=cv2.BORDER_REPLICATE)
 
 
 def _check_image(rgb, depth):
     if not isinstance(rgb, np.ndarray) or rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
-        raise ValueError(f"rgb must be a uint8 (H, W, 3) array, got {getattr(rgb, 'dtype', type(rgb))} "
-                         f"{getattr(rgb, 'shape', '')}")
+        raise ValueError(
+            f"rgb must be a uint8 (H, W, 3) array, got {getattr(rgb, 'dtype', type(rgb))} {getattr(rgb, 'shape', '')}"
+        )
     depth = np.asarray(depth)
     if depth.shape != rgb.shape[:2]:
         raise ValueError(f"depth shape {depth.shape} must equal the image's (H, W) = {rgb.shape[:2]}")
     if not np.issubdtype(depth.dtype, np.floating):
-        raise ValueError(f"depth must be a float array in metres, got {depth.dtype} (16-bit depth images in "
-                         "millimetres: pass depth.astype(np.float32) * 0.001)")
+        raise ValueError(
+            f"depth must be a float array in metres, got {depth.dtype} (16-bit depth images in "
+            "millimetres: pass depth.astype(np.float32) * 0.001)"
+        )
     return depth
 
 
@@ -218,7 +221,7 @@ def _check_geometry(K_src, T, K_dst, out_hw):
         raise ValueError("T_src_to_dst must be a 4x4 rigid transform with last row [0, 0, 0, 1]")
     if not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
         raise ValueError("T_src_to_dst[:3, :3] is not a rotation matrix")
-    if (len(out_hw) != 2 or any(not float(x).is_integer() for x in out_hw) or min(out_hw) <= 0):
+    if len(out_hw) != 2 or any(not float(x).is_integer() for x in out_hw) or min(out_hw) <= 0:
         raise ValueError(f"out_hw must be a positive integer (height, width), got {out_hw}")
 
 
@@ -233,17 +236,31 @@ def _native_available() -> bool:
 def _use_native(backend: str) -> bool:
     b = os.environ.get("EGOHUMANOID_WARP", "auto") if backend == "auto" else backend
     if b not in BACKENDS:
-        raise ValueError(f"warp backend must be one of {', '.join(BACKENDS)}, got {b!r} "
-                         "(the backend argument or EGOHUMANOID_WARP)")
+        raise ValueError(
+            f"warp backend must be one of {', '.join(BACKENDS)}, got {b!r} (the backend argument or EGOHUMANOID_WARP)"
+        )
     if b == "auto":
         return _native_available()
     return b == "native"
 
 
-def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_dst: np.ndarray,
-              K_dst: np.ndarray, out_hw: tuple[int, int], *, supersample: int | str = "auto",
-              prefilter: bool = True, decimate: bool = True, fill_cracks: bool = True, crack_rel_tol: float = 0.03,
-              near_m: float = 0.05, return_depth: bool = False, backend: str = "auto"):
+def reproject(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    K_src: np.ndarray,
+    T_src_to_dst: np.ndarray,
+    K_dst: np.ndarray,
+    out_hw: tuple[int, int],
+    *,
+    supersample: int | str = "auto",
+    prefilter: bool = True,
+    decimate: bool = True,
+    fill_cracks: bool = True,
+    crack_rel_tol: float = 0.03,
+    near_m: float = 0.05,
+    return_depth: bool = False,
+    backend: str = "auto",
+):
     """Warp ``rgb`` with per-pixel ``depth`` into the destination camera.
 
     Args:
@@ -323,7 +340,7 @@ def reproject(rgb: np.ndarray, depth: np.ndarray, K_src: np.ndarray, T_src_to_ds
     return img, valid
 
 
-def _zbuffer_numpy(z: np.ndarray, g: "_Geometry", rgba: np.ndarray, near_m: float, oh: int, ow: int) -> np.ndarray:
+def _zbuffer_numpy(z: np.ndarray, g: _Geometry, rgba: np.ndarray, near_m: float, oh: int, ow: int) -> np.ndarray:
     """The (oh * ow,) z-buffer keys of the points ``z`` (the numpy reference of the native splat,
     cpp/src/view/splat.cpp, which must match it bit for bit)."""
     G, k, src = g.G, g.k, g.src
@@ -335,29 +352,29 @@ def _zbuffer_numpy(z: np.ndarray, g: "_Geometry", rgba: np.ndarray, near_m: floa
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             zd, a, b = buf.zd, buf.a, buf.b
             np.multiply(z, G[2], out=zd)
-            zd += k[2]                       # destination z-depth
+            zd += k[2]  # destination z-depth
             np.divide(np.float32(1.0), zd, out=b)
             np.multiply(z, G[0], out=a)
             a += k[0]
-            a *= b                           # u + 0.5 + _OFFSET
+            a *= b  # u + 0.5 + _OFFSET
             np.copyto(buf.ui, a, casting="unsafe")
             ui, vi, c = buf.ui, buf.vi, buf.c
-            np.subtract(a, ui, out=c)        # fractional position in the pixel, 0..1 (0.5 = centre)
+            np.subtract(a, ui, out=c)  # fractional position in the pixel, 0..1 (0.5 = centre)
             c -= np.float32(0.5)
             c *= c
             np.multiply(z, G[1], out=a)
             a += k[1]
-            a *= b                           # v + 0.5 + _OFFSET
+            a *= b  # v + 0.5 + _OFFSET
             np.copyto(vi, a, casting="unsafe")
             a -= vi
             a -= np.float32(0.5)
             a *= a
-            c += a                           # squared distance to the pixel centre, 0..0.5
-            ui -= _OFFSET                    # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
+            c += a  # squared distance to the pixel centre, 0..0.5
+            ui -= _OFFSET  # floor(u + 0.5) for u > -_OFFSET; NaN/inf -> INT_MIN
             vi -= _OFFSET
             ok = z > 0
             ok &= zd > near_m
-            ok &= ui.view(np.uint32) < ow    # negative -> huge unsigned
+            ok &= ui.view(np.uint32) < ow  # negative -> huge unsigned
             ok &= vi.view(np.uint32) < oh
             vi *= ow
             vi += ui

@@ -20,16 +20,21 @@ from egohumanoid.policy.base import Observation
 
 @dataclass(frozen=True)
 class OpenpiKeys:
-    image: str = "observation/image"     # key of the head camera image, (H, W, 3) uint8 RGB
-    prompt: str = "prompt"               # key of the language instruction (str)
-    state_prefix: str = "egohumanoid/"   # prefix of the project's own fields (timestamp_us, q, ee_poses_base, ...)
+    image: str = "observation/image"  # key of the head camera image, (H, W, 3) uint8 RGB
+    prompt: str = "prompt"  # key of the language instruction (str)
+    state_prefix: str = "egohumanoid/"  # prefix of the project's own fields (timestamp_us, q, ee_poses_base, ...)
 
 
 # field -> (shape, dtype); None: a scalar int
 _FIELDS: dict[str, tuple[tuple[int, ...] | None, type]] = {
-    "timestamp_us": (None, np.int64), "seq": (None, np.int64),
-    "q": ((29,), np.float64), "hand_q": ((14,), np.float64), "base_pos": ((3,), np.float64),
-    "base_quat": ((4,), np.float64), "ee_poses_base": ((2, 4, 4), np.float64)}
+    "timestamp_us": (None, np.int64),
+    "seq": (None, np.int64),
+    "q": ((29,), np.float64),
+    "hand_q": ((14,), np.float64),
+    "base_pos": ((3,), np.float64),
+    "base_quat": ((4,), np.float64),
+    "ee_poses_base": ((2, 4, 4), np.float64),
+}
 
 
 class ObservationError(ValueError):
@@ -47,12 +52,13 @@ def resize_with_pad(img: np.ndarray, width: int, height: int) -> np.ndarray:
     small = cv2.resize(img, (nw, nh), interpolation=cv2.INTER_AREA)
     out = np.zeros((height, width, 3), np.uint8)
     y, x = (height - nh) // 2, (width - nw) // 2
-    out[y:y + nh, x:x + nw] = small
+    out[y : y + nh, x : x + nw] = small
     return out
 
 
-def to_openpi(obs: Observation, keys: OpenpiKeys, prompt: str, image_size: tuple[int, int] | None,
-              send_state: bool = True) -> dict:
+def to_openpi(
+    obs: Observation, keys: OpenpiKeys, prompt: str, image_size: tuple[int, int] | None, send_state: bool = True
+) -> dict:
     """The dict a robot sends for one observation. ``image_size`` (width, height) resizes with padding."""
     d: dict = {keys.prompt: prompt}
     if obs.image is not None:
@@ -108,6 +114,14 @@ def from_openpi(d, keys: OpenpiKeys, now_us: int | None = None) -> Observation:
     if "base_quat" in f and abs(float(np.linalg.norm(f["base_quat"])) - 1.0) > 1e-3:
         raise ObservationError(f"'{p}base_quat' must be a unit quaternion (w x y z), got {f['base_quat'].tolist()}")
     extras = {k: v for k, v in d.items() if k != keys.image and not k.startswith(p)}
-    return Observation(timestamp_us=int(ts), seq=int(f.get("seq", 0)), image=img, q=f.get("q"),
-                       hand_q=f.get("hand_q"), base_pos=f.get("base_pos"), base_quat=f.get("base_quat"),
-                       ee_poses_base=f.get("ee_poses_base"), extras=extras)
+    return Observation(
+        timestamp_us=int(ts),
+        seq=int(f.get("seq", 0)),
+        image=img,
+        q=f.get("q"),
+        hand_q=f.get("hand_q"),
+        base_pos=f.get("base_pos"),
+        base_quat=f.get("base_quat"),
+        ee_poses_base=f.get("ee_poses_base"),
+        extras=extras,
+    )

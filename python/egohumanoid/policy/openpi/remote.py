@@ -15,6 +15,7 @@ Query parameters override the config for one run: ``openpi:ws://gpu-box:8000?pro
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 import ipaddress
@@ -42,18 +43,18 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class RemoteConfig:
-    image_key: str = "observation/image"   # observation key of the head image
-    prompt_key: str = "prompt"             # observation key of the language instruction
-    prompt: str = ""                       # the instruction sent with every observation
-    image_width: int = 224                 # resize (keeping the aspect, padded) before sending [px]; 0: as is
+    image_key: str = "observation/image"  # observation key of the head image
+    prompt_key: str = "prompt"  # observation key of the language instruction
+    prompt: str = ""  # the instruction sent with every observation
+    image_width: int = 224  # resize (keeping the aspect, padded) before sending [px]; 0: as is
     image_height: int = 224
-    send_state: bool = True                # add the project's fields (time, joints, palm poses) under state_prefix
+    send_state: bool = True  # add the project's fields (time, joints, palm poses) under state_prefix
     state_prefix: str = "egohumanoid/"
-    connect_timeout_s: float = 1.0         # TCP + websocket handshake + metadata frame
-    reply_timeout_s: float = 0.5           # wait this long for a reply, then drop it and reconnect; below the
-                                           # controller's chunk.max_age_ms, so no late chunk is ever sent
-    reconnect_interval_s: float = 0.5      # at most one connection attempt per this interval
-    max_message_bytes: int = 64 * 2 ** 20  # largest reply accepted
+    connect_timeout_s: float = 1.0  # TCP + websocket handshake + metadata frame
+    reply_timeout_s: float = 0.5  # wait this long for a reply, then drop it and reconnect; below the
+    # controller's chunk.max_age_ms, so no late chunk is ever sent
+    reconnect_interval_s: float = 0.5  # at most one connection attempt per this interval
+    max_message_bytes: int = 64 * 2**20  # largest reply accepted
 
     def __post_init__(self):
         for f in ("connect_timeout_s", "reply_timeout_s", "reconnect_interval_s"):
@@ -73,8 +74,10 @@ def _typed(cfg: RemoteConfig, key: str, raw: str):
     fields = {f.name: f for f in dataclasses.fields(cfg)}
     if key not in fields:
         close = difflib.get_close_matches(key, list(fields), n=1)
-        raise ConfigError(f"openpi URL parameter '{key}' is not a setting"
-                          + (f" (did you mean '{close[0]}'?)" if close else f"; known: {', '.join(fields)}"))
+        raise ConfigError(
+            f"openpi URL parameter '{key}' is not a setting"
+            + (f" (did you mean '{close[0]}'?)" if close else f"; known: {', '.join(fields)}")
+        )
     kind = type(getattr(cfg, key))
     try:
         if kind is bool:
@@ -92,7 +95,7 @@ def parse_spec(arg: str, config_path: str | Path | None = None) -> tuple[str, Re
     if u.scheme not in ("ws", "wss") or not u.hostname:
         raise ValueError(f"openpi policy '{arg}': use openpi:ws://HOST:PORT (e.g. openpi:ws://127.0.0.1:8000)")
     try:
-        u.port
+        u.port  # noqa: B018 - reading it validates the port
     except ValueError as e:
         raise ValueError(f"openpi policy '{arg}': {e}") from None
     cfg = load_yaml(RemoteConfig, config_path or CONFIG_DIR / "policy.yaml", "openpi")
@@ -126,8 +129,13 @@ class _Series:
         if not self.v:
             return {}
         a = np.asarray(self.v)
-        return {"n": int(a.size), "mean": float(a.mean()), "p50": float(np.percentile(a, 50)),
-                "p99": float(np.percentile(a, 99)), "max": float(a.max())}
+        return {
+            "n": int(a.size),
+            "mean": float(a.mean()),
+            "p50": float(np.percentile(a, 50)),
+            "p99": float(np.percentile(a, 99)),
+            "max": float(a.max()),
+        }
 
 
 def check_server(url: str, in_private_netns: bool) -> str | None:
@@ -140,12 +148,16 @@ def check_server(url: str, in_private_netns: bool) -> str | None:
     except ValueError:
         local = False
     if in_private_netns and not local:
-        raise ValueError(f"{url} is not on this machine, but the run's private network namespace reaches only "
-                         "loopback: add --no-netns (LCM still stays on this host, ttl=0) or forward the port to "
-                         "127.0.0.1 (e.g. ssh -L)")
+        raise ValueError(
+            f"{url} is not on this machine, but the run's private network namespace reaches only "
+            "loopback: add --no-netns (LCM still stays on this host, ttl=0) or forward the port to "
+            "127.0.0.1 (e.g. ssh -L)"
+        )
     if not healthy(host, port):
-        return (f"no policy server answers GET http://{host}:{port}/healthz yet; the client keeps trying "
-                "(the controller stays idle until chunks arrive)")
+        return (
+            f"no policy server answers GET http://{host}:{port}/healthz yet; the client keeps trying "
+            "(the controller stays idle until chunks arrive)"
+        )
     return None
 
 
@@ -159,8 +171,16 @@ class OpenpiRemotePolicy:
         self._ws: ClientConnection | None = None
         self._next_connect = 0.0
         self._episode_start = True
-        self.counts = {"requests": 0, "replies": 0, "connects": 0, "connect_failures": 0, "timeouts": 0,
-                       "disconnects": 0, "server_errors": 0, "bad_replies": 0}
+        self.counts = {
+            "requests": 0,
+            "replies": 0,
+            "connects": 0,
+            "connect_failures": 0,
+            "timeouts": 0,
+            "disconnects": 0,
+            "server_errors": 0,
+            "bad_replies": 0,
+        }
         self.last_error = ""
         self.round_trip_ms, self.server_ms, self.policy_ms = _Series(), _Series(), _Series()
 
@@ -175,12 +195,20 @@ class OpenpiRemotePolicy:
     def _connect(self) -> ClientConnection:
         now = time.monotonic()
         if now < self._next_connect:
-            raise PolicyUnavailable(f"{self.name}: not connected ({self.last_error}); next attempt in "
-                                    f"{self._next_connect - now:.2f} s")
+            raise PolicyUnavailable(
+                f"{self.name}: not connected ({self.last_error}); next attempt in {self._next_connect - now:.2f} s"
+            )
         self._next_connect = now + self.cfg.reconnect_interval_s
         try:
-            ws = connect(self.url, open_timeout=self.cfg.connect_timeout_s, compression=None, proxy=None, legacy=True,
-                         max_size=self.cfg.max_message_bytes, close_timeout=0.2)
+            ws = connect(
+                self.url,
+                open_timeout=self.cfg.connect_timeout_s,
+                compression=None,
+                proxy=None,
+                legacy=True,
+                max_size=self.cfg.max_message_bytes,
+                close_timeout=0.2,
+            )
         except (OSError, TimeoutError, InvalidHandshake, InvalidURI) as e:
             raise self._fail("connect_failures", f"cannot connect ({type(e).__name__}: {e})", False) from None
         try:
@@ -188,12 +216,14 @@ class OpenpiRemotePolicy:
             self.metadata = unpackb(meta) if isinstance(meta, bytes) else None
         except (TimeoutError, ConnectionClosed, WireError) as e:
             ws.close()
-            raise self._fail("connect_failures", f"no metadata frame after connecting ({type(e).__name__}: {e})",
-                             False) from None
+            raise self._fail(
+                "connect_failures", f"no metadata frame after connecting ({type(e).__name__}: {e})", False
+            ) from None
         if not isinstance(self.metadata, dict):
             ws.close()
-            raise self._fail("connect_failures", "the first frame is not a msgpack map (is this an openpi server?)",
-                             False)
+            raise self._fail(
+                "connect_failures", "the first frame is not a msgpack map (is this an openpi server?)", False
+            )
         self.counts["connects"] += 1
         log.info("connected to %s: %s", self.url, self.metadata)
         self._ws = ws
@@ -201,21 +231,21 @@ class OpenpiRemotePolicy:
 
     def close(self) -> None:
         if self._ws is not None:
-            try:
+            # a broken connection may fail to close cleanly; it is dropped anyway
+            with contextlib.suppress(Exception):
                 self._ws.close()
-            except Exception:  # noqa: BLE001 - a broken connection may fail to close cleanly; it is dropped anyway
-                pass
             self._ws = None
 
     # ---- Policy ------------------------------------------------------------------------------------
     def reset(self) -> None:
-        self._episode_start = True       # the next observation tells a project server to reset its policy
+        self._episode_start = True  # the next observation tells a project server to reset its policy
 
     def infer(self, observation: Observation) -> np.ndarray:
         ws = self._ws or self._connect()
         c = self.cfg
-        obs = to_openpi(observation, c.keys, c.prompt, (c.image_width, c.image_height) if c.image_width else None,
-                        c.send_state)
+        obs = to_openpi(
+            observation, c.keys, c.prompt, (c.image_width, c.image_height) if c.image_width else None, c.send_state
+        )
         if c.send_state and self._episode_start:
             obs[c.state_prefix + "episode_start"] = True
         self.counts["requests"] += 1
@@ -224,8 +254,9 @@ class OpenpiRemotePolicy:
             ws.send(packb(obs))
             reply = ws.recv(timeout=c.reply_timeout_s)
         except TimeoutError:
-            raise self._fail("timeouts", f"no reply within {c.reply_timeout_s * 1e3:.0f} ms (reply_timeout_s)",
-                             True) from None
+            raise self._fail(
+                "timeouts", f"no reply within {c.reply_timeout_s * 1e3:.0f} ms (reply_timeout_s)", True
+            ) from None
         except (ConnectionClosed, OSError) as e:
             raise self._fail("disconnects", f"connection lost ({type(e).__name__}: {e})", True) from None
         rt_ms = (time.perf_counter() - t0) * 1e3
@@ -235,12 +266,17 @@ class OpenpiRemotePolicy:
             d = unpackb(reply)
             actions = np.asarray(d["actions"], dtype=np.float32)
         except (WireError, KeyError, TypeError, ValueError) as e:
-            raise self._fail("bad_replies", f"reply is not a map with 'actions' ({type(e).__name__}: {e})",
-                             True) from None
+            raise self._fail(
+                "bad_replies", f"reply is not a map with 'actions' ({type(e).__name__}: {e})", True
+            ) from None
         if actions.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(actions)):
-            raise self._fail("bad_replies", f"reply actions of shape {actions.shape}, expected "
-                             f"({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}) finite (check the server's output "
-                             f"transform: {spec.ACTION_DIM} dims, horizon {spec.CHUNK_LENGTH})", False)
+            raise self._fail(
+                "bad_replies",
+                f"reply actions of shape {actions.shape}, expected "
+                f"({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}) finite (check the server's output "
+                f"transform: {spec.ACTION_DIM} dims, horizon {spec.CHUNK_LENGTH})",
+                False,
+            )
         self._episode_start = False
         self.counts["replies"] += 1
         self.round_trip_ms.add(rt_ms)
@@ -251,6 +287,12 @@ class OpenpiRemotePolicy:
         return actions
 
     def stats(self) -> dict:
-        return {"url": self.url, "server_metadata": _jsonable(self.metadata), **self.counts, "last_error": self.last_error,
-                "round_trip_ms": self.round_trip_ms.summary(), "server_infer_ms": self.server_ms.summary(),
-                "policy_infer_ms": self.policy_ms.summary()}
+        return {
+            "url": self.url,
+            "server_metadata": _jsonable(self.metadata),
+            **self.counts,
+            "last_error": self.last_error,
+            "round_trip_ms": self.round_trip_ms.summary(),
+            "server_infer_ms": self.server_ms.summary(),
+            "policy_infer_ms": self.policy_ms.summary(),
+        }

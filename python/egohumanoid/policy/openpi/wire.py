@@ -27,15 +27,22 @@ class WireError(ValueError):
 
 def _encode(obj):
     if isinstance(obj, (np.ndarray, np.generic)) and obj.dtype.kind in _REFUSED_KINDS:
-        raise WireError(f"cannot send a numpy {_REFUSED_KINDS[obj.dtype.kind]} value ({obj.dtype}): "
-                        "use numeric, bool or string arrays")
+        raise WireError(
+            f"cannot send a numpy {_REFUSED_KINDS[obj.dtype.kind]} value ({obj.dtype}): "
+            "use numeric, bool or string arrays"
+        )
     if isinstance(obj, np.ndarray):
-        return {_ARRAY: True, b"data": np.ascontiguousarray(obj).tobytes(), b"dtype": obj.dtype.str,
-                b"shape": list(obj.shape)}
+        return {
+            _ARRAY: True,
+            b"data": np.ascontiguousarray(obj).tobytes(),
+            b"dtype": obj.dtype.str,
+            b"shape": list(obj.shape),
+        }
     if isinstance(obj, np.generic):
         return {_SCALAR: True, b"data": obj.item(), b"dtype": obj.dtype.str}
-    raise TypeError(f"cannot encode a {type(obj).__name__} in openpi msgpack (use dict, list, str, numbers, "
-                    "bytes or numpy arrays)")
+    raise TypeError(
+        f"cannot encode a {type(obj).__name__} in openpi msgpack (use dict, list, str, numbers, bytes or numpy arrays)"
+    )
 
 
 def _dtype(d) -> np.dtype:

@@ -25,7 +25,7 @@ import math
 from collections import defaultdict
 
 import numpy as np
-from cyclonedds.core import Qos, Policy
+from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
@@ -58,10 +58,18 @@ def parse_fault(text: str) -> tuple[str, float]:
 class DdsFace:
     """One participant; single-threaded (the sim's loop calls publish_state and poll)."""
 
-    def __init__(self, robot, scene, domain_id: int = 1, interface: str = "lo", mode_machine: int = 5,
-                 faults: list[tuple[str, float]] | None = None, hand_state_every: int = 1):
+    def __init__(
+        self,
+        robot,
+        scene,
+        domain_id: int = 1,
+        interface: str = "lo",
+        mode_machine: int = 5,
+        faults: list[tuple[str, float]] | None = None,
+        hand_state_every: int = 1,
+    ):
         self.robot, self.scene = robot, scene
-        self.hand_state_every = max(1, int(hand_state_every))   # hand states on every Nth LowState_
+        self.hand_state_every = max(1, int(hand_state_every))  # hand states on every Nth LowState_
         self.mode_machine = mode_machine
         self.faults = list(faults or [])
         self.domain = T.open_domain(domain_id, interface)
@@ -76,28 +84,31 @@ class DdsFace:
             return Topic(self.dp, name, typ)
 
         self.w_state = DataWriter(self.dp, topic("rt/lowstate", T.LowState_), qos=rel)
-        self.w_hand = [DataWriter(self.dp, topic(f"rt/dex3/{s}/state", T.HandState_), qos=rel) for s in ("left", "right")]
+        self.w_hand = [
+            DataWriter(self.dp, topic(f"rt/dex3/{s}/state", T.HandState_), qos=rel) for s in ("left", "right")
+        ]
         self.w_resp = DataWriter(self.dp, topic("rt/api/sport/response", T.Response_), qos=rel)
         self.w_ms_resp = DataWriter(self.dp, topic("rt/api/motion_switcher/response", T.Response_), qos=rel)
         self.r_arm = DataReader(self.dp, topic("rt/arm_sdk", T.LowCmd_), qos=newest)
         self.r_low = DataReader(self.dp, topic("rt/lowcmd", T.LowCmd_), qos=newest)
-        self.r_hand = [DataReader(self.dp, topic(f"rt/dex3/{s}/cmd", T.HandCmd_), qos=newest)
-                       for s in ("left", "right")]
+        self.r_hand = [
+            DataReader(self.dp, topic(f"rt/dex3/{s}/cmd", T.HandCmd_), qos=newest) for s in ("left", "right")
+        ]
         self.r_req = DataReader(self.dp, topic("rt/api/sport/request", T.Request_), qos=be)
         self.r_ms_req = DataReader(self.dp, topic("rt/api/motion_switcher/request", T.Request_), qos=be)
         self.counts: dict[str, int] = defaultdict(int)
         self.rejected: dict[str, int] = defaultdict(int)
         self.last_error = ""
-        self.fsm_id = 1                       # Damp until SetFsmId(500)
-        self.builtin_controller = True        # motion_switcher "ai"
+        self.fsm_id = 1  # Damp until SetFsmId(500)
+        self.builtin_controller = True  # motion_switcher "ai"
         self.weight = 0.0
-        self.last_stamp_us = -1               # lock-step stamp of the last applied LowCmd_ (reserve[0..1])
+        self.last_stamp_us = -1  # lock-step stamp of the last applied LowCmd_ (reserve[0..1])
         self.velocity_until_us = 0
         self.height_m = scene.standing_height_m
         self.velocity = (0.0, 0.0, 0.0)
-        self.hand = [None, None]              # last (q, kp, kd) per side
-        self.weights: list[tuple[int, float]] = []   # (time [us], weight) of applied arm_sdk commands
-        self.rpc_log: list[tuple[int, int, str, int]] = []   # (time, api_id, parameter, code)
+        self.hand = [None, None]  # last (q, kp, kd) per side
+        self.weights: list[tuple[int, float]] = []  # (time [us], weight) of applied arm_sdk commands
+        self.rpc_log: list[tuple[int, int, str, int]] = []  # (time, api_id, parameter, code)
 
     # ---- state out -------------------------------------------------------------------------
     def _fault(self, kind: str, t_s: float) -> bool:
@@ -110,7 +121,7 @@ class DdsFace:
         s = self.robot.state()
         m = T.LowState_(mode_machine=self.mode_machine, tick=(ts_us // 1000) & 0xFFFFFFFF)
         w, x, y, z = (float(v) for v in s["base_quat"])
-        if self._fault("tilt", t_s):                 # pitch the IMU by 1.2 rad
+        if self._fault("tilt", t_s):  # pitch the IMU by 1.2 rad
             c, sn = math.cos(0.6), math.sin(0.6)
             w, x, y, z = w * c - y * sn, x * c + z * sn, y * c + w * sn, z * c - x * sn
         imu = m.imu_state
@@ -120,8 +131,11 @@ class DdsFace:
             imu.gyroscope = [0.0, 7.0, 0.0]
         # gravity in the pelvis frame (the accelerometer at rest)
         imu.accelerometer = [2 * (x * z - w * y) * 9.81, 2 * (y * z + w * x) * 9.81, (1 - 2 * (x * x + y * y)) * 9.81]
-        imu.rpy = [math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)), math.asin(max(-1, min(1, 2 * (w * y - z * x)))),
-                   math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))]
+        imu.rpy = [
+            math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+            math.asin(max(-1, min(1, 2 * (w * y - z * x)))),
+            math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)),
+        ]
         imu.temperature = 40
         for i in range(NUM_BODY):
             ms = m.motor_state[i]
@@ -129,7 +143,7 @@ class DdsFace:
             ms.temperature = [40, 45]
             ms.vol = 48.0
         if self._fault("hot_motor", t_s):
-            m.motor_state[25].temperature = [90, 100]     # right elbow casing above 85 C
+            m.motor_state[25].temperature = [90, 100]  # right elbow casing above 85 C
         m.crc = T.lowstate_crc(m)
         if self._fault("bad_crc", t_s):
             m.crc ^= 0x1
@@ -138,10 +152,16 @@ class DdsFace:
         if (self.counts["lowstate"] - 1) % self.hand_state_every:
             return True
         for side in range(2):
-            hs = T.HandState_(motor_state=[T.MotorState_(q=float(s["hand_q"][7 * side + i]),
-                                                         dq=float(s["hand_dq"][7 * side + i]), temperature=[35, 35])
-                                           for i in range(7)],
-                              press_sensor_state=[T.PressSensorState_() for _ in range(9)], power_v=24.0)
+            hs = T.HandState_(
+                motor_state=[
+                    T.MotorState_(
+                        q=float(s["hand_q"][7 * side + i]), dq=float(s["hand_dq"][7 * side + i]), temperature=[35, 35]
+                    )
+                    for i in range(7)
+                ],
+                press_sensor_state=[T.PressSensorState_() for _ in range(9)],
+                power_v=24.0,
+            )
             self.w_hand[side].write(hs)
         return True
 
@@ -197,8 +217,12 @@ class DdsFace:
             code, data = handler(req, now_us)
             self.rpc_log.append((now_us, int(req.header.identity.api_id), req.parameter, code))
             if not req.header.policy.noreply:
-                writer.write(T.Response_(header=T.ResponseHeader_(identity=req.header.identity,
-                                                                  status=T.ResponseStatus_(code=code)), data=data))
+                writer.write(
+                    T.Response_(
+                        header=T.ResponseHeader_(identity=req.header.identity, status=T.ResponseStatus_(code=code)),
+                        data=data,
+                    )
+                )
         return n
 
     def _sport(self, req: T.Request_, now_us: int) -> tuple[int, str]:
@@ -209,10 +233,10 @@ class DdsFace:
             self._reject("sport request", f"parameter is not JSON: {req.parameter[:60]!r}")
             return 3103, ""
         self.counts[f"sport_{api}"] += 1
-        if api == 7101:                                   # SetFsmId
+        if api == 7101:  # SetFsmId
             self.fsm_id = int(p.get("data", -1))
             return (0 if self.fsm_id in (0, 1, 2, 3, 4, FSM_START) else 7302), ""
-        if api == 7105:                                   # SetVelocity
+        if api == 7105:  # SetVelocity
             if self.fsm_id != FSM_START:
                 return 7301, ""
             v = p.get("velocity", [0, 0, 0])
@@ -223,21 +247,21 @@ class DdsFace:
             self.velocity_until_us = now_us + int(float(p.get("duration", 1.0)) * 1e6)
             self.robot.set_locomotion_command(*self.velocity, self.height_m)
             return 0, ""
-        if api == 7104:                                   # SetStandHeight
+        if api == 7104:  # SetStandHeight
             self.height_m = float(p.get("data", self.height_m))
             self.robot.set_locomotion_command(*self.velocity, self.height_m)
             return 0, ""
-        if api == 7001:                                   # GetFsmId
+        if api == 7001:  # GetFsmId
             return 0, json.dumps({"data": self.fsm_id})
-        if api == 7005:                                   # GetStandHeight: where the pelvis is
+        if api == 7005:  # GetStandHeight: where the pelvis is
             return 0, json.dumps({"data": float(self.robot.base.pos[2])})
-        return 3102, ""                                   # not served by the fake
+        return 3102, ""  # not served by the fake
 
     def _motion_switcher(self, req: T.Request_, now_us: int) -> tuple[int, str]:  # noqa: ARG002
         api = int(req.header.identity.api_id)
-        if api == 1001:                                   # CheckMode
+        if api == 1001:  # CheckMode
             return 0, json.dumps({"name": "ai" if self.builtin_controller else "", "form": "0"})
-        if api == 1003:                                   # ReleaseMode
+        if api == 1003:  # ReleaseMode
             self.builtin_controller = False
             return 0, ""
         return 3102, ""
@@ -273,15 +297,22 @@ class DdsFace:
                 applied = True
         self._serve(self.r_req, self.w_resp, now_us, self._sport)
         self._serve(self.r_ms_req, self.w_ms_resp, now_us, self._motion_switcher)
-        if self.velocity_until_us and now_us > self.velocity_until_us:   # the request's duration ran out
+        if self.velocity_until_us and now_us > self.velocity_until_us:  # the request's duration ran out
             self.velocity, self.velocity_until_us = (0.0, 0.0, 0.0), 0
             self.robot.set_locomotion_command(0.0, 0.0, 0.0, self.height_m)
         return applied
 
     def summary(self) -> dict:
-        return {"counts": dict(self.counts), "rejected": dict(self.rejected), "last_error": self.last_error,
-                "fsm_id": self.fsm_id, "weight": self.weight, "builtin_controller": self.builtin_controller,
-                "weights": self.weights[-20000:], "rpc": [list(x) for x in self.rpc_log[-500:]]}
+        return {
+            "counts": dict(self.counts),
+            "rejected": dict(self.rejected),
+            "last_error": self.last_error,
+            "fsm_id": self.fsm_id,
+            "weight": self.weight,
+            "builtin_controller": self.builtin_controller,
+            "weights": self.weights[-20000:],
+            "rpc": [list(x) for x in self.rpc_log[-500:]],
+        }
 
     def close(self) -> None:
         # cyclonedds-python deletes entities when the objects go; drop the references in order

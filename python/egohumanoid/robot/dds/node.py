@@ -18,6 +18,7 @@ Lock-step through the bridge, per step k at simulated time t_k:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 import time
@@ -39,13 +40,14 @@ class DdsSimNode(SimNode):
         super().__init__(*args, lcm_commands=False, **kw)
         # cyclonedds-python serialises a LowState_ in ~1.5 ms and a HandState_ in ~0.8 ms: in real
         # time the hand states go out every 4th step (125 Hz) so that a step fits in 2 ms.
-        self.face = DdsFace(self.robot, self.scene, dds_domain, dds_interface, faults=faults,
-                            hand_state_every=1 if self.lockstep else 4)
+        self.face = DdsFace(
+            self.robot, self.scene, dds_domain, dds_interface, faults=faults, hand_state_every=1 if self.lockstep else 4
+        )
         self.T_state = message_type("robot_state")
-        self.echo_ts = -1                  # newest EGO_ROBOT_STATE the bridge forwarded [us]
+        self.echo_ts = -1  # newest EGO_ROBOT_STATE the bridge forwarded [us]
         self.lcm_commands_ignored = 0
         self.echo_timeouts = 0
-        self.link.subscribe("joint_command", self._ignore)    # the bridge's input, not the robot's
+        self.link.subscribe("joint_command", self._ignore)  # the bridge's input, not the robot's
         self.link.subscribe("locomotion_command", self._ignore)
         self.link.subscribe("robot_state", self._on_echo)
         self.link.add_source(self._poll_dds)
@@ -54,10 +56,9 @@ class DdsSimNode(SimNode):
         self.lcm_commands_ignored += 1
 
     def _on_echo(self, channel: str, data: bytes) -> None:  # noqa: ARG002
-        try:
+        # the controller counts bad states; here it is only a sync point
+        with contextlib.suppress(Exception):
             self.echo_ts = max(self.echo_ts, int(self.T_state.decode(data).timestamp_us))
-        except Exception:  # noqa: BLE001 - the controller counts bad states; here it is only a sync point
-            pass
 
     def _poll_dds(self) -> bool:
         if not self.face.poll(self.now_us()):
@@ -81,7 +82,7 @@ class DdsSimNode(SimNode):
                 self.echo_timeouts += 1
                 log.warning("the bridge did not forward the state of t=%.3f s within %.1f s", ts / 1e6, limit)
                 return
-            if now - last_send > ls.retry_s:       # the bridge may have missed it (best-effort reader)
+            if now - last_send > ls.retry_s:  # the bridge may have missed it (best-effort reader)
                 self.face.publish_state(ts, self.robot.time_s)
                 last_send = now
             self.link.drain(0.005)
@@ -93,8 +94,9 @@ class DdsSimNode(SimNode):
         last = 0.0
         while self.echo_ts < 0 and not self.stop_requested:
             if time.monotonic() - t0 > self.cfg.lockstep.startup_timeout_s:
-                log.warning("the bridge forwarded no state within %.0f s: starting anyway",
-                            self.cfg.lockstep.startup_timeout_s)
+                log.warning(
+                    "the bridge forwarded no state within %.0f s: starting anyway", self.cfg.lockstep.startup_timeout_s
+                )
                 break
             if time.monotonic() - last > 0.05:
                 self.face.publish_state(self.now_us(), self.robot.time_s)
@@ -119,27 +121,49 @@ def main(argv: list[str] | None = None) -> int:
     add_arguments(p)
     p.add_argument("--dds-domain", type=int, default=1, help="DDS domain (1: the fake's, never the robot's 0)")
     p.add_argument("--dds-interface", default="lo", help="the only network interface DDS uses")
-    p.add_argument("--fault", action="append", default=[], metavar="KIND@T_S",
-                   help="inject a fault from simulated time T_S on: tilt, hot_motor, gyro, stop_state, bad_crc")
+    p.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="KIND@T_S",
+        help="inject a fault from simulated time T_S on: tilt, hot_motor, gyro, stop_state, bad_crc",
+    )
     p.add_argument("-v", "--verbose", action="store_true")
     args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(asctime)s %(levelname)s sim-dds: %(message)s", stream=sys.stderr)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(asctime)s %(levelname)s sim-dds: %(message)s",
+        stream=sys.stderr,
+    )
     try:
         faults = [parse_fault(f) for f in args.fault]
     except ValueError as e:
         p.error(str(e))
     overrides = list(args.set) + (["camera.depth=true"] if args.depth else [])
     cfg = load_sim_config(args.config, overrides)
-    node = DdsSimNode(cfg, args.scene, args.lcm_url, args.channel_suffix, args.lockstep, args.duration,
-                      args.await_chunk_every, args.viewer, dds_domain=args.dds_domain,
-                      dds_interface=args.dds_interface, faults=faults, monitor=args.monitor,
-                      monitor_args=monitor_kwargs(args.monitor_arg))
+    node = DdsSimNode(
+        cfg,
+        args.scene,
+        args.lcm_url,
+        args.channel_suffix,
+        args.lockstep,
+        args.duration,
+        args.await_chunk_every,
+        args.viewer,
+        dds_domain=args.dds_domain,
+        dds_interface=args.dds_interface,
+        faults=faults,
+        monitor=args.monitor,
+        monitor_args=monitor_kwargs(args.monitor_arg),
+    )
 
     rc, summ = run_node(node, args)
     d = summ["dds"]
-    print(f"sim (DDS) done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s, arm_sdk "
-          f"{d['counts'].get('arm_sdk', 0)}, rejected {d['rejected']}", file=sys.stderr)
+    print(
+        f"sim (DDS) done: {summ['sim_time_s']:.2f} s simulated in {summ['wall_time_s']:.2f} s, arm_sdk "
+        f"{d['counts'].get('arm_sdk', 0)}, rejected {d['rejected']}",
+        file=sys.stderr,
+    )
     return rc
 
 

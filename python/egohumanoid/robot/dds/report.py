@@ -20,6 +20,19 @@ def dds_section(run_dir: Path) -> dict:
     face = sim.get("dds") or {}
     return {
         "bridge": bridge if bridge is not None else "no bridge_summary.json (the bridge did not exit normally)",
-        "fake": {k: face.get(k) for k in ("counts", "rejected", "last_error", "fsm_id", "weight", "builtin_controller",
-                                          "lcm_commands_ignored", "echo_timeouts")} if face else None,
+        "fake": {
+            k: face.get(k)
+            for k in (
+                "counts",
+                "rejected",
+                "last_error",
+                "fsm_id",
+                "weight",
+                "builtin_controller",
+                "lcm_commands_ignored",
+                "echo_timeouts",
+            )
+        }
+        if face
+        else None,
     }

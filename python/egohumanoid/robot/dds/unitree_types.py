@@ -7,14 +7,13 @@ Also: Unitree's CRC over the packed C struct (§5), written from the reference's
 (not from crc.cpp), and the Cyclone configuration that pins DDS to one network interface.
 """
 
-
 import binascii
 import struct
 from dataclasses import dataclass, field
 
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.annotations import final
 from cyclonedds.idl import types as t
+from cyclonedds.idl.annotations import final
 
 HG = "unitree_hg.msg.dds_."
 API = "unitree_api.msg.dds_."
@@ -169,7 +168,7 @@ class Response_(IdlStruct, typename=API + "Response_"):
 
 
 # ---- CRC (§5): the packed C struct, all words but the crc, MSB-first CRC-32 (MPEG-2) ------------
-_LOWCMD_FMT = "<2B2x" + "B3x5fI" * 35 + "4I"                               # 1000 bytes = 250 words
+_LOWCMD_FMT = "<2B2x" + "B3x5fI" * 35 + "4I"  # 1000 bytes = 250 words
 _LOWSTATE_FMT = "<2I2B2xI" + "4f3f3f3fh2x" + "B3x4f2hf2II4I" * 35 + "40B" + "4I"  # 2088 bytes = 522 words
 assert struct.calcsize(_LOWCMD_FMT) == 1000 and struct.calcsize(_LOWSTATE_FMT) == 2088
 
@@ -212,8 +211,17 @@ def pack_lowcmd(m: LowCmd_) -> bytes:
 
 def pack_lowstate(m: LowState_) -> bytes:
     i = m.imu_state
-    vals: list = [*m.version, m.mode_pr, m.mode_machine, m.tick, *i.quaternion, *i.gyroscope, *i.accelerometer,
-                  *i.rpy, i.temperature]
+    vals: list = [
+        *m.version,
+        m.mode_pr,
+        m.mode_machine,
+        m.tick,
+        *i.quaternion,
+        *i.gyroscope,
+        *i.accelerometer,
+        *i.rpy,
+        i.temperature,
+    ]
     for s in m.motor_state:
         vals += [s.mode, s.q, s.dq, s.ddq, s.tau_est, *s.temperature, s.vol, *s.sensor, s.motorstate, *s.reserve]
     vals += list(m.wireless_remote) + list(m.reserve)
@@ -235,6 +243,7 @@ def open_domain(domain_id: int, interface: str):
     """The process's Cyclone domain `domain_id`, bound to `interface` only (created once: a second
     Domain with the same id in one process is refused by Cyclone, and a live one may linger)."""
     from cyclonedds.domain import Domain
+
     have = _DOMAINS.get(domain_id)
     if have is None:
         _DOMAINS[domain_id] = (Domain(domain_id, cyclone_config(interface)), interface)
@@ -245,8 +254,10 @@ def open_domain(domain_id: int, interface: str):
 
 def cyclone_config(interface: str) -> str:
     """Cyclone DDS configuration using only this interface (loopback for the fake and tests)."""
-    return (f'<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="{interface}"/>'
-            f"</Interfaces></General></Domain></CycloneDDS>")
+    return (
+        f'<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="{interface}"/>'
+        f"</Interfaces></General></Domain></CycloneDDS>"
+    )
 
 
 def dex3_mode(motor_id: int, timeout: bool) -> int:
