@@ -22,7 +22,7 @@ fields:
 # yaw = atan2(W_R_P[1,0], W_R_P[0,0]) (W: world, z up; W_R_P from robot_state_t.base_quat). FK and
 # IK run in P (the KDL chains start at the pelvis link); the controller converts its targets with
 # the measured pelvis orientation (cpp/include/egohumanoid/base_frame.hpp), the robot-log aligner
-# its FK poses (python/egohumanoid/align/frames.py base_R_pelvis); tests/python/test_base_frame.py
+# its FK poses (python/egohumanoid/align/frames.py base_R_pelvis); tests/python/native/test_base_frame.py
 # checks both with a pitching pelvis. Human recordings: heading from the hip line, z up.
 base_frame: "origin at the pelvis; z up (against gravity); x the facing direction; y left"
 end_effector_frame: "palm centre; x toward the fingers; z out of the back of the hand; y = z cross x"

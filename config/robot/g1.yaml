@@ -1,6 +1,6 @@
 # The project's Unitree G1 29-DoF + Dex3-1 (7 joints per hand) model: the ONE source of truth.
 # `egohumanoid model generate` writes models/g1/g1_29dof_dex3.xml (MJCF), models/g1/g1_29dof_dex3.urdf
-# and models/g1/scene.xml from this file; tests/python/test_model.py checks the committed files are
+# and models/g1/scene.xml from this file; tests/python/model/test_model.py checks the committed files are
 # exactly what this file generates.
 #
 # Sources (facts, not copies): body offsets, joint axes and ranges, effort limits and inertials of the

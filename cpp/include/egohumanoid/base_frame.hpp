@@ -8,7 +8,7 @@
 // Wrist targets live in B (the integrator and the aligned data); FK and IK live in P (the KDL chains
 // start at the pelvis link): the controller converts with the measured pelvis orientation. Both
 // frames share the origin, so the conversions rotate only. The Python twin is
-// egohumanoid.align.frames.base_R_pelvis (compared through the C ABI by tests/python/test_base_frame.py).
+// egohumanoid.align.frames.base_R_pelvis (compared through the C ABI by tests/python/native/test_base_frame.py).
 //
 // Thread: pure functions. Allocation: none. Never throw.
 

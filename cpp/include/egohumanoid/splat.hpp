@@ -4,7 +4,7 @@
 // pixel, the smallest 64-bit key (depth bits with the sample's distance to the pixel centre in the
 // lowest 8 mantissa bits) << 32 | (RGB with the source position tag as alpha). One pass over the
 // points, the same float32 operations in the same order as the numpy reference, so both give
-// bit-identical buffers (tests/python/test_view_reproject.py).
+// bit-identical buffers (tests/python/align/view/test_view_reproject.py).
 
 #include <cstddef>
 #include <cstdint>
