@@ -91,7 +91,9 @@ file(GLOB EGO_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/cap
 if(EGO_CAPI_SOURCES)
   add_library(egohumanoid_c SHARED ${EGO_CAPI_SOURCES})
   target_link_libraries(egohumanoid_c PRIVATE egohumanoid_core ego_warnings)
-  target_include_directories(egohumanoid_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi)
+  target_include_directories(egohumanoid_c PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/capi
+                                          # the controller handle wraps the loop's internal headers, as the apps do
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   set_target_properties(egohumanoid_c PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib CXX_VISIBILITY_PRESET hidden)
 endif()
@@ -117,6 +119,9 @@ foreach(test_src ${EGO_TESTS})
   get_filename_component(test ${test_src} NAME_WE)
   add_executable(${test} ${test_src})
   target_link_libraries(${test} PRIVATE egohumanoid_core GTest::gtest_main ego_warnings)
+  if(test MATCHES "^test_capi_")   # tests of the C ABI call the shared library's exported symbols
+    target_link_libraries(${test} PRIVATE egohumanoid_c)
+  endif()
   target_include_directories(${test} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   set_target_properties(${test} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${test} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} DISCOVERY_TIMEOUT 30)

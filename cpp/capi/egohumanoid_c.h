@@ -20,7 +20,8 @@ extern "C" {
 #endif
 
 /* 2: normal non-success outcomes became positive (EGO_UNREACHABLE, EGO_REJECTED); ego_status_name. */
-#define EGO_ABI_VERSION 2
+/* 3: the in-process lock-step controller (ego_controller.h). */
+#define EGO_ABI_VERSION 3
 
 #define EGO_EXPORT __attribute__((visibility("default")))
 

@@ -15,16 +15,10 @@
 #include "egolcm/operator_command_t.hpp"
 #include "egolcm/robot_state_t.hpp"
 #include "egolcm/sim_clock_t.hpp"
+#include "loop/input_checks.hpp"
 
 namespace egohumanoid {
 namespace {
-
-template <class T>
-bool all_finite(const T* p, size_t n) {
-  for (size_t i = 0; i < n; ++i)
-    if (!std::isfinite(p[i])) return false;
-  return true;
-}
 
 // Decode; false for a message that does not decode. The generated decoders can throw (a
 // variable-length array resized from an unchecked size: std::length_error, std::bad_alloc), and an
@@ -69,7 +63,7 @@ WireResult decode_chunk(const lcm::ReceiveBuffer* rbuf, ChunkMessage& c) noexcep
   c.step_period_s = bef(b + 32);
   c.num_steps = static_cast<int32_t>(be32(b + 36));
   c.action_dim = static_cast<int32_t>(be32(b + 40));
-  if (c.action_dim != spec::kActionDim || c.num_steps <= 0 || c.num_steps > kMaxChunkSteps) return WireResult::kShape;
+  if (!chunk_shape_fits(c.num_steps, c.action_dim)) return WireResult::kShape;
   const size_t n = static_cast<size_t>(c.num_steps) * spec::kActionDim;
   const size_t tail = kHeader + 4 * n;
   if (size < tail + 8) return WireResult::kTooShort;
@@ -181,19 +175,6 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   egolcm::robot_state_t m{};
   if (!decode(rbuf, m))
     return reject(ch_.robot_state + ": undecodable message (wrong type?)", counters_.rejected_messages);
-  if (!all_finite(m.q, 29) || !all_finite(m.dq, 29) || !all_finite(m.tau, 29) || !all_finite(m.hand_q, 14) ||
-      !all_finite(m.hand_dq, 14) || !all_finite(m.base_pos, 3) || !all_finite(m.base_quat, 4) ||
-      !all_finite(m.base_lin_vel, 3) || !all_finite(m.base_ang_vel, 3))
-    return reject(ch_.robot_state + ": non-finite value", counters_.rejected_messages);
-  const double qn = std::sqrt(m.base_quat[0] * m.base_quat[0] + m.base_quat[1] * m.base_quat[1] +
-                              m.base_quat[2] * m.base_quat[2] + m.base_quat[3] * m.base_quat[3]);
-  if (std::abs(qn - 1.0) > 1e-3) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, ": base_quat (%g, %g, %g, %g) is not a unit quaternion (w x y z)", m.base_quat[0],
-                  m.base_quat[1], m.base_quat[2], m.base_quat[3]);
-    return reject(ch_.robot_state + buf, counters_.rejected_messages);
-  }
-  if (m.timestamp_us <= 0) return reject(ch_.robot_state + ": timestamp_us must be > 0", counters_.rejected_messages);
   RobotState s;
   s.timestamp_us = m.timestamp_us;
   std::copy_n(m.q, 29, s.q.begin());
@@ -205,6 +186,8 @@ void LcmBridge::on_state(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
   std::copy_n(m.base_quat, 4, s.base_quat.begin());
   std::copy_n(m.base_lin_vel, 3, s.base_lin_vel.begin());
   std::copy_n(m.base_ang_vel, 3, s.base_ang_vel.begin());
+  char why[160];
+  if (!check_robot_state(s, why, sizeof why)) return reject(ch_.robot_state + ": " + why, counters_.rejected_messages);
   counters_.states.fetch_add(1);
   if (!links_.states.try_push(s))
     reject(ch_.robot_state + ": dropped, the queue to the control thread is full", counters_.queue_full_drops);
@@ -227,7 +210,7 @@ void LcmBridge::on_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& /*ch
                     counters_.rejected_chunk_shape);
   }
   counters_.chunks.fetch_add(1);
-  if (!std::isfinite(c.step_period_s) || c.step_period_s <= 0)
+  if (!chunk_step_period_ok(c.step_period_s))
     return reject(ch_.action_chunk + ": step_period_s must be finite and > 0", counters_.rejected_chunk_nonfinite);
   c.receive_timestamp_us = clock_.now_us();
   c.handoff_mono_us = monotonic_us();

@@ -24,7 +24,7 @@ from typing import Callable
 from egohumanoid import paths
 
 #: Must equal EGO_ABI_VERSION in cpp/capi/egohumanoid_c.h.
-ABI_VERSION = 2
+ABI_VERSION = 3
 
 
 class Status(enum.IntEnum):
