@@ -81,6 +81,30 @@ class PalmPoses:
         self.model.close()
 
 
+def observation(timestamp_us: int, seq: int, image: np.ndarray, state, kin: PalmPoses | None,
+                depth: np.ndarray | None = None, prompt: str | None = None) -> Observation:
+    """The Observation of one camera frame: ``state`` (an object with the ``robot_state_t`` fields q,
+    hand_q, base_pos, base_quat, or None) gives the proprioception, ``kin`` the palm poses. The client
+    and the in-process lock-step runner (deploy/inproc.py) build their observations here."""
+    s = state
+    q = np.asarray(s.q) if s is not None else None
+    hq = np.asarray(s.hand_q) if s is not None else None
+    ee = kin.poses(q) if (kin is not None and q is not None) else None
+    return Observation(timestamp_us=int(timestamp_us), seq=int(seq), image=image, depth=depth, q=q, hand_q=hq,
+                       base_pos=None if s is None else np.asarray(s.base_pos),
+                       base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee, instruction=prompt)
+
+
+def infer_chunk(policy: Policy, obs: Observation) -> np.ndarray:
+    """``policy.infer(obs)`` as float32, checked: (CHUNK_LENGTH, ACTION_DIM) and finite, else RuntimeError
+    (a bug in the policy). ``PolicyUnavailable`` passes through."""
+    chunk = np.asarray(policy.infer(obs), dtype=np.float32)
+    if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
+        raise RuntimeError(f"policy {policy.name} returned a chunk of shape {chunk.shape} "
+                           f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
+    return chunk
+
+
 class PolicyClient:
     """One policy on one LCM link. Single-threaded: ``run()`` handles messages and infers."""
 
@@ -157,13 +181,7 @@ class PolicyClient:
                 return None
         elif s is not None and abs(m.timestamp_us - s.timestamp_us) > self.cfg.state_max_age_ms * 1e3:
             s = None       # too old for this frame, or stamped far after it (another clock, a stray message)
-        q = np.asarray(s.q) if s is not None else None
-        hq = np.asarray(s.hand_q) if s is not None else None
-        ee = self.kin.poses(q) if (self.kin is not None and q is not None) else None
-        return Observation(timestamp_us=int(m.timestamp_us), seq=int(m.seq), image=img, depth=self.depth.get(m.seq),
-                           q=q, hand_q=hq, base_pos=None if s is None else np.asarray(s.base_pos),
-                           base_quat=None if s is None else np.asarray(s.base_quat), ee_poses_base=ee,
-                           instruction=self.prompt)
+        return observation(int(m.timestamp_us), int(m.seq), img, s, self.kin, self.depth.get(m.seq), self.prompt)
 
     def answer(self) -> bool:
         """Infer on the pending frame if it is due; True if a chunk was published."""
@@ -179,7 +197,7 @@ class PolicyClient:
             return False
         t0 = time.perf_counter()
         try:
-            chunk = np.asarray(self.policy.infer(obs), dtype=np.float32)
+            chunk = infer_chunk(self.policy, obs)
         except PolicyUnavailable as e:       # no chunk for this frame: the controller holds; asked again next frame
             self.unavailable += 1
             self.rej.last_error = f"policy: {e}"
@@ -187,9 +205,6 @@ class PolicyClient:
                 log.warning("frame %d: no chunk (#%d): %s", m.seq, self.unavailable, e)
             return False
         ms = (time.perf_counter() - t0) * 1e3
-        if chunk.shape != (spec.CHUNK_LENGTH, spec.ACTION_DIM) or not np.all(np.isfinite(chunk)):
-            raise RuntimeError(f"policy {self.policy.name} returned a chunk of shape {chunk.shape} "
-                               f"(expected ({spec.CHUNK_LENGTH}, {spec.ACTION_DIM}), finite)")
         out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us, policy=self.policy.name,
                                  inference_ms=ms)
         # lock-step: stamped with the observation's sim time; wall clock: at the send, after encoding

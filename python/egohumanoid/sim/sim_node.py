@@ -70,16 +70,18 @@ class SimNode:
 
     def __init__(self, cfg: SimConfig, scene: str, url: str, suffix: str, lockstep: bool, duration_s: float | None,
                  await_chunk_every: int = 1, viewer: bool = False, lcm_commands: bool = True,
-                 monitor: str | None = None, monitor_args: dict | None = None):
+                 monitor: str | None = None, monitor_args: dict | None = None, link: SimLink | None = None):
         """``lcm_commands=False``: the robot's commands arrive through another face (robot/dds/node.py),
         which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input.
-        ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring)."""
+        ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring). ``link``: the
+        link to use instead of an LCM one on ``url`` (the in-process run, deploy/inproc.py, records
+        what the node publishes and replaces ``protocol`` too)."""
         self.cfg = cfg
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
         self.camera = HeadCamera(self.scene.model, cfg.model.head_camera, cfg.camera.width, cfg.camera.height,
                                  cfg.camera.depth, cfg.camera.slices)
-        self.link = SimLink(url, suffix)
+        self.link = link if link is not None else SimLink(url, suffix)
         self.ch = self.link.ch
         self.lockstep = lockstep
         self.duration_s = duration_s

@@ -1,0 +1,375 @@
+"""A lock-step run in one process: the sim node, the C++ controller and the policy, no LCM.
+
+``run_inproc(RunSpec-like arguments)`` makes the run directory a lock-step ``egohumanoid run`` makes
+(``lcm.log``, ``sim_summary.json``, ``trajectory.npy``, ``client_summary.json``, ``report.json``), from
+the same code:
+
+- the sim is ``SimNode`` (sim/sim_node.py), its step unchanged: physics, camera, the monitor, the
+  trajectory, the command checks (sim/inputs.py). Its LCM link is replaced by :class:`InprocLink`,
+  which writes every message it would publish into ``lcm.log`` and hands the robot state to the
+  controller, and its lock-step protocol by :class:`InprocLockstep`;
+- the controller is the C++ ``ControlLoop`` + ``Controller`` on the simulator's clock through the C
+  ABI (native/controller.py): per step it gets the state, then the chunk when one is due, then the
+  clock tick, the order the controller process receives them in (sim/lockstep.py);
+- the policy is called as the policy client calls it (deploy/policy_client.py ``observation`` and
+  ``infer_chunk``): on every ``chunk_every_n_frames``-th frame, with the state stamped at the frame's
+  time, once per frame; its chunk reaches the controller ``lockstep.policy_latency_steps`` steps
+  after the frame (the deadline the protocol gives; with the default 0, the frame's own step);
+- the commands reach the robot through ``CommandInputs`` as encoded messages, as from LCM.
+
+Everything LCM carries is lossless here (doubles, the chunk's float32, the image bytes), so both paths
+give the same commands, poses and stages (tests/integration/test_inproc_equivalence.py). The log is
+written from the messages' own timestamps (sim time), so it is a function of the run's inputs.
+What is not here: wall-clock pacing (lock-step only), DDS, the viewer, restarts of the policy.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import time
+from collections import deque
+from pathlib import Path
+from types import SimpleNamespace
+
+from egohumanoid.deploy.policy_client import PalmPoses, infer_chunk, load_client_config, observation
+from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy.base import PolicyUnavailable
+from egohumanoid.transport import messages as msgs
+from egohumanoid.transport.channels import Channels, message_type
+from egohumanoid.transport.stats import RunningStats
+
+log = logging.getLogger(__name__)
+
+#: Camera frames kept for chunks not yet due (policy_latency_steps > 0).
+FRAMES_KEPT = 64
+
+
+class _LogBus:
+    """What SimLink publishes on: each message becomes an event of ``lcm.log`` stamped ``utime`` [us]."""
+
+    def __init__(self, path: Path):
+        import lcm
+
+        self.log = lcm.EventLog(str(path), "w", overwrite=True)
+        self.utime = 0
+        self.messages = 0
+
+    def publish(self, channel: str, data: bytes) -> None:
+        self.log.write_event(self.utime, channel, data)
+        self.messages += 1
+
+    def close(self) -> None:
+        self.log.close()
+
+
+def _link_class():
+    from egohumanoid.sim.link import SimLink
+
+    class InprocLink(SimLink):
+        """SimLink without LCM: publishing writes the log; the robot state also goes to the controller,
+        and each camera frame is kept (decoded as the client decodes it) with the state of its step."""
+
+        def __init__(self, suffix: str, bus: _LogBus, controller):
+            self.T_clock = message_type("sim_clock")
+            self.T_img = message_type("camera_rgb")
+            self.ch = Channels(suffix)
+            self.lc = bus
+            self._state_msg = None
+            self._sources = []
+            self.controller = controller
+            self.frames: dict[int, tuple] = {}  # capture time [us] -> (seq, image, state, depth)
+            self._depth: dict[int, object] = {}
+            self.states_rejected = 0
+
+        def subscribe(self, key, handler) -> None:  # noqa: ARG002 - nothing arrives from outside
+            pass
+
+        def drain(self, timeout_s: float = 0.0) -> bool:  # noqa: ARG002
+            return False
+
+        def publish_state(self, ts: int, seq: int, s: dict) -> None:
+            self.lc.utime = ts
+            super().publish_state(ts, seq, s)
+            if not self.controller.push_state(ts, s):
+                self.states_rejected += 1
+
+        def publish(self, channel: str, raw: bytes) -> None:
+            self.lc.publish(channel, raw)
+            if channel == self.ch.camera_rgb:
+                m = self.T_img.decode(raw)
+                st = self._state_msg
+                state = SimpleNamespace(
+                    timestamp_us=st.timestamp_us,
+                    q=list(st.q),
+                    hand_q=list(st.hand_q),
+                    base_pos=list(st.base_pos),
+                    base_quat=list(st.base_quat),
+                )
+                self.frames[int(m.timestamp_us)] = (
+                    int(m.seq),
+                    msgs.image_array(m),
+                    state,
+                    self._depth.pop(m.seq, None),
+                )
+                while len(self.frames) > FRAMES_KEPT:
+                    self.frames.pop(next(iter(self.frames)))
+            elif channel == self.ch.camera_depth:
+                m = self.T_img.decode(raw)
+                self._depth = {m.seq: msgs.image_array(m)}
+
+    return InprocLink
+
+
+class InprocLockstep:
+    """The lock-step protocol's steps 2 and 4 (sim/lockstep.py) with the policy and the controller
+    called in place of waiting for them; the interface of ``Lockstep`` that ``SimNode`` uses."""
+
+    def __init__(
+        self,
+        cfg,
+        link,
+        inputs,
+        controller,
+        policy,
+        every: int,
+        prompt: str | None = None,
+        status_period_us: int = 20000,
+    ):
+        self.cfg, self.link, self.inputs, self.controller, self.policy = cfg, link, inputs, controller, policy
+        self.await_every = max(1, int(every))
+        self.prompt = prompt
+        self.kin = PalmPoses()
+        self.pending: deque[tuple[int, int]] = deque()  # (due step, obs timestamp)
+        self.chunks_seen = 0
+        self.unavailable = 0
+        self.inference_ms = RunningStats()
+        self.waits = {
+            "command_timeouts": 0,
+            "chunk_timeouts": 0,
+            "command_wait_s": 0.0,
+            "chunk_wait_s": 0.0,
+            "retries": 0,
+        }
+        self.T_jc, self.T_lc = message_type("joint_command"), message_type("locomotion_command")
+        self.T_status = message_type("controller_status")
+        self._jc, self._lc = self.T_jc(), self.T_lc()
+        self.status_period_us = int(status_period_us)
+        self._t_status = None
+        self.cpu_parts_s = {"controller": 0.0, "policy": 0.0}
+
+    def on_chunk(self, channel: str, data: bytes) -> None:  # noqa: ARG002 - chunks come from infer here
+        pass
+
+    def frame_captured(self, step: int, seq: int, ts: int) -> None:
+        if seq % self.await_every == 0:
+            self.pending.append((step + self.cfg.policy_latency_steps, ts))
+
+    def wait_due_chunks(self, step: int, ts: int, frames, resend_state=None) -> None:  # noqa: ARG002
+        while self.pending and self.pending[0][0] <= step:
+            _, obs_ts = self.pending.popleft()
+            self._answer(obs_ts)
+
+    def _answer(self, obs_ts: int) -> None:
+        seq, img, state, depth = self.link.frames[obs_ts]
+        obs = observation(obs_ts, seq, img, state, self.kin, depth, self.prompt)
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            chunk = infer_chunk(self.policy, obs)
+        except PolicyUnavailable as e:  # as the client: no chunk for this frame, the controller holds
+            self.unavailable += 1
+            log.warning("frame %d: no chunk (#%d): %s", seq, self.unavailable, e)
+            return
+        finally:
+            self.cpu_parts_s["policy"] += time.process_time() - c0
+        ms = (time.perf_counter() - t0) * 1e3
+        self.inference_ms.add(ms)
+        m = msgs.chunk_message(chunk, seq, obs_ts, obs_ts, policy=self.policy.name, inference_ms=ms)
+        self.link.lc.publish(self.link.ch.action_chunk, m.encode())
+        self.controller.push_chunk(m.seq, m.obs_timestamp_us, m.publish_timestamp_us, chunk, m.step_period_s)
+        self.chunks_seen += 1
+
+    def wait_commands(self, ts: int, resend=None) -> None:  # noqa: ARG002
+        c0 = time.process_time()
+        out = self.controller.step(ts)
+        if self._t_status is None or ts >= self._t_status:
+            self._publish_status(ts)
+            self._t_status = ts + self.status_period_us
+        self.cpu_parts_s["controller"] += time.process_time() - c0
+        if out is None:  # the LCM sim would wait for it in vain and step on with the last command
+            self.waits["command_timeouts"] += 1
+            return
+        joint, loco = out
+        lm, jm, ch = self._lc, self._jc, self.link.ch
+        lm.timestamp_us, lm.seq = loco["timestamp_us"], loco["seq"]
+        lm.vx, lm.vy, lm.yaw_rate, lm.base_height = loco["vx"], loco["vy"], loco["yaw_rate"], loco["base_height"]
+        jm.timestamp_us, jm.seq = joint["timestamp_us"], joint["seq"]
+        for f in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd"):
+            setattr(jm, f, joint[f].tolist())
+        # locomotion first, as the controller's publisher sends them; then as the sim receives them
+        for channel, data, handler in (
+            (ch.locomotion_command, lm.encode(), self.inputs.on_loco),
+            (ch.joint_command, jm.encode(), self.inputs.on_joint),
+        ):
+            self.link.lc.publish(channel, data)
+            handler(channel, data)
+
+    def _publish_status(self, ts: int) -> None:
+        s = self.controller.status(ts)
+        m = self.T_status()
+        for f in (
+            "timestamp_us",
+            "mode",
+            "mode_name",
+            "mode_since_us",
+            "mode_reason",
+            "cycles",
+            "overruns",
+            "chunks_received",
+            "chunks_accepted",
+            "chunks_rejected",
+            "reject_stale",
+            "reject_nonfinite",
+            "reject_shape",
+            "reject_bounds",
+            "messages_rejected",
+            "chunks_superseded",
+            "states_out_of_order",
+            "ik_unreachable",
+            "active_chunk_seq",
+            "last_chunk_age_us",
+            "cycle_mean_us",
+            "cycle_p99_us",
+            "cycle_max_us",
+            "state_age_us",
+            "error_count",
+            "last_error_us",
+            "last_error",
+        ):
+            setattr(m, f, s[f])
+        m.chunk_pickup_p50_us = m.chunk_pickup_p99_us = -1.0
+        self.link.lc.publish(self.link.ch.controller_status, m.encode())
+
+    def client_summary(self) -> dict:
+        return {
+            "policy": self.policy.name,
+            "prompt": self.prompt,
+            "frames": self.chunks_seen + self.unavailable,
+            "chunks": self.chunks_seen,
+            "policy_unavailable": self.unavailable,
+            "frames_awaiting_state": 0,
+            "inference_ms": self.inference_ms.summary(),
+            "image_latency_ms": RunningStats().summary(),
+            "rejected": {},
+            "rejected_total": 0,
+            "last_error": "",
+            "in_process": True,
+        }
+
+    def close(self) -> None:
+        self.kin.close()
+
+
+@contextlib.contextmanager
+def _environ(extra: dict):
+    """os.environ with ``extra`` set for the duration (the policy factories read their scene and tier there)."""
+    old = {k: os.environ.get(k) for k in extra}
+    os.environ.update({k: str(v) for k, v in extra.items()})
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def run_inproc(
+    run_dir: Path,
+    scene: str,
+    policy: str,
+    duration_s: float,
+    *,
+    env: dict | None = None,
+    monitor: str | None = None,
+    monitor_args: list[str] | None = None,
+    sim_overrides: list[str] | None = None,
+    controller_config: Path = CONFIG_DIR / "controller.yaml",
+    chunk_every_n_frames: int | None = None,
+    prompt: str | None = None,
+    suffix: str = "",
+) -> dict:
+    """One lock-step run in this process, recorded to ``run_dir`` as ``egohumanoid run --lockstep --record``
+    records it; returns its report (report.json). ``env``: environment the policy is built in (e.g. the
+    teleoperator's scene and tier)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from egohumanoid.deploy.launcher import absolute_policy_spec
+    from egohumanoid.deploy.report import build_report
+    from egohumanoid.native.controller import LockstepController
+    from egohumanoid.policy.registry import make_policy
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.node import monitor_kwargs
+    from egohumanoid.sim.sim_node import SimNode
+
+    run_dir = Path(run_dir).resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    t0, cpu0 = time.monotonic(), time.process_time()
+    every = chunk_every_n_frames or load_client_config().chunk_every_n_frames
+    policy = absolute_policy_spec(policy)
+    with _environ(env or {}):
+        pol = make_policy(policy)
+    cfg = load_sim_config(None, list(sim_overrides or []))
+    bus = _LogBus(run_dir / "lcm.log")
+    ctl = LockstepController(controller_config)
+    link = _link_class()(suffix, bus, ctl)
+    node = SimNode(
+        cfg,
+        scene,
+        "",
+        suffix,
+        True,
+        duration_s,
+        every,
+        link=link,
+        monitor=monitor,
+        monitor_args=monitor_kwargs(monitor_args or []),
+    )
+    proto = InprocLockstep(cfg.lockstep, link, node.inputs, ctl, pol, every, prompt)
+    node.protocol = proto
+    try:
+        node.run()
+    finally:
+        summ = node.summary()
+        summ["cpu_parts_s"].update(proto.cpu_parts_s)
+        summ["in_process"] = True
+        (run_dir / "sim_summary.json").write_text(json.dumps(summ, indent=2))
+        import numpy as np
+
+        np.save(run_dir / "trajectory.npy", node.trajectory())
+        (run_dir / "client_summary.json").write_text(json.dumps(proto.client_summary(), indent=2))
+        node.close()
+        proto.close()
+        bus.close()
+        ctl.close()
+    meta = {
+        "scene": scene,
+        "policy": policy,
+        "prompt": prompt,
+        "duration_s": duration_s,
+        "lockstep": True,
+        "lcm_url": None,
+        "channel_suffix": suffix,
+        "run_dir": str(run_dir),
+        "netns": False,
+        "robot": "sim",
+        "path": "inproc",
+        "exit_codes": {},
+        "wall_time_s": time.monotonic() - t0,
+        "cpu_s": time.process_time() - cpu0,
+    }
+    report = build_report(run_dir, suffix, meta)
+    (run_dir / "report.json").write_text(json.dumps(report, indent=2))
+    return report
