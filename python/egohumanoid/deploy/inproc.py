@@ -15,7 +15,7 @@ the same code:
   ``infer_chunk``): on every ``chunk_every_n_frames``-th frame, with the state stamped at the frame's
   time, once per frame; its chunk reaches the controller ``lockstep.policy_latency_steps`` steps
   after the frame (the deadline the protocol gives; with the default 0, the frame's own step);
-- the commands reach the robot through ``CommandInputs`` as encoded messages, as from LCM.
+- the commands reach the robot through ``CommandInputs``'s checks, as the messages LCM would carry.
 
 Everything LCM carries is lossless here (doubles, the chunk's float32, the image bytes), so both paths
 give the same commands, poses and stages (tests/integration/test_inproc_equivalence.py). The log is
@@ -208,13 +208,14 @@ class InprocLockstep:
         jm.timestamp_us, jm.seq = joint["timestamp_us"], joint["seq"]
         for f in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd"):
             setattr(jm, f, joint[f].tolist())
-        # locomotion first, as the controller's publisher sends them; then as the sim receives them
-        for channel, data, handler in (
-            (ch.locomotion_command, lm.encode(), self.inputs.on_loco),
-            (ch.joint_command, jm.encode(), self.inputs.on_joint),
+        # locomotion first, as the controller's publisher sends them; each recorded, then taken as the
+        # sim takes it from LCM (the message itself: decoding what was just encoded gives it back)
+        for channel, m, accept in (
+            (ch.locomotion_command, lm, self.inputs.accept_loco),
+            (ch.joint_command, jm, self.inputs.accept_joint),
         ):
-            self.link.lc.publish(channel, data)
-            handler(channel, data)
+            self.link.lc.publish(channel, m.encode())
+            accept(channel, m)
 
     def _publish_status(self, ts: int) -> None:
         s = self.controller.status(ts)

@@ -157,6 +157,11 @@ _STATE_ARRAYS = (
 )
 
 
+#: The state's doubles follow its timestamp without padding, in _STATE_ARRAYS order (one copy per state).
+_STATE_DOUBLES = sum(n for _, n in _STATE_ARRAYS)
+assert ctypes.sizeof(_StateC) == _StateC.q.offset + 8 * _STATE_DOUBLES
+
+
 def _fill(dst, values, n: int, name: str) -> None:
     a = np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
     if a.size != n:
@@ -192,8 +197,11 @@ class LockstepController(_lib.NativeHandle):
         checks refused it (counted in the status' ``messages_rejected``, the reason in ``last_error``)."""
         s = self._state
         s.timestamp_us = int(timestamp_us)
-        for name, n in _STATE_ARRAYS:
-            _fill(getattr(s, name), state[name], n, name)
+        flat = np.concatenate([np.asarray(state[name], dtype=np.float64).reshape(-1) for name, _ in _STATE_ARRAYS])
+        if flat.size != _STATE_DOUBLES:  # name the wrong one
+            for name, n in _STATE_ARRAYS:
+                _fill(getattr(s, name), state[name], n, name)
+        ctypes.memmove(ctypes.addressof(s) + _StateC.q.offset, flat.ctypes.data, 8 * _STATE_DOUBLES)
         return (
             _lib.check(_C.ego_controller_push_state(self._handle(), ctypes.byref(s)), "ego_controller_push_state")
             == _lib.EGO_OK

@@ -73,9 +73,15 @@ class CommandInputs:
 
     def on_joint(self, channel: str, data: bytes) -> None:
         m, bad = msgs.decode(self.T_jc, data)
-        arrays = None
-        if bad is None:
-            arrays, bad = msgs.joint_command_arrays(m)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
+            return
+        self.accept_joint(channel, m)
+
+    def accept_joint(self, channel: str, m) -> None:
+        """A decoded joint command (a ``joint_command_t``): checked and applied as ``on_joint`` does (the
+        in-process run, deploy/inproc.py, hands over the message it also records, without decoding it)."""
+        arrays, bad = msgs.joint_command_arrays(m)
         if bad is None:
             bad = self._joint_problem(arrays) or self._stamp_problem(int(m.timestamp_us), self.last_jc_ts)
         if bad is not None:
@@ -101,10 +107,15 @@ class CommandInputs:
 
     def on_loco(self, channel: str, data: bytes) -> None:
         m, bad = msgs.decode(self.T_lc, data)
-        v = None
-        if bad is None:
-            v = np.array([m.vx, m.vy, m.yaw_rate, m.base_height], dtype=float)
-            bad = self._loco_problem(v) or self._stamp_problem(int(m.timestamp_us), self.last_lc_ts)
+        if bad is not None:
+            self.rej.reject(channel, *bad)
+            return
+        self.accept_loco(channel, m)
+
+    def accept_loco(self, channel: str, m) -> None:
+        """A decoded locomotion command (a ``locomotion_command_t``), as ``on_loco`` takes it."""
+        v = np.array([m.vx, m.vy, m.yaw_rate, m.base_height], dtype=float)
+        bad = self._loco_problem(v) or self._stamp_problem(int(m.timestamp_us), self.last_lc_ts)
         if bad is not None:
             self.rej.reject(channel, *bad)
             return
