@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid.dataset.human import refresh_human_labels
-from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob, RobotJob, load_outcome
+from egohumanoid.dataset.jobs import ROBOT_PATHS, EpisodeOutcome, HumanJob, RobotJob, load_outcome
 from egohumanoid.dataset.plot import plot_dataset
 from egohumanoid.executors import make_executor
 from egohumanoid.formats.lerobot import ExportItem, write_lerobot
@@ -44,6 +44,17 @@ HUMAN_FN = "egohumanoid.dataset.human:build_human_episode"
 ROBOT_FN = "egohumanoid.dataset.robot:build_robot_episode"
 HUMAN_SEED_OFFSET = 50_000
 EXPORT_MANIFEST = "export.json"
+
+
+#: How robot runs are made (jobs.py ROBOT_PATHS): in one process by default (deploy/inproc.py; the same
+#: episodes as the LCM stack, tests/integration/test_inproc_equivalence.py, at a fraction of its CPU).
+DEFAULT_ROBOT_PATH = "inproc"
+#: The referee re-simulates every Nth robot episode. lcm: every one, since a run whose log lost a message
+#: (a loaded machine) is caught only that way. inproc: the log is written in the loop that runs (nothing
+#: can be lost) and the monitor scores the very states the referee would re-simulate (the test shows it
+#: bit for bit), so the referee is a regression check there: every 5th episode, which with the tiers
+#: alternating over episodes samples both tiers (10 of 50 per task).
+REFEREE_EVERY = {"lcm": 1, "inproc": 5}
 
 
 @dataclass
@@ -61,6 +72,8 @@ class BuildPlan:
     robot_fn: str = ROBOT_FN
     plot: bool = True
     replay_check: int = 0                  # re-execute the first K kept robot episodes per task (issue 10 §4)
+    robot_path: str = DEFAULT_ROBOT_PATH   # how robot runs are made (jobs.py ROBOT_PATHS): inproc | lcm
+    referee_every: int | None = None       # the referee re-simulates every Nth robot episode (0: none; None: REFEREE_EVERY)
 
 
 @dataclass
@@ -112,6 +125,12 @@ def human_styles(task: str, k: int | None) -> list[str]:
     return styles[:k]
 
 
+def _refereed(plan: BuildPlan, i: int) -> bool:
+    """Whether the referee re-simulates the plan's robot episode ``i`` (of each task)."""
+    every = REFEREE_EVERY[plan.robot_path] if plan.referee_every is None else plan.referee_every
+    return every > 0 and i % every == 0
+
+
 def plan_jobs(plan: BuildPlan, task: str) -> tuple[list[RobotJob], list[HumanJob]]:
     root = Path(plan.out) / task / "episodes"
     base = plan.seed * 100_000
@@ -119,7 +138,8 @@ def plan_jobs(plan: BuildPlan, task: str) -> tuple[list[RobotJob], list[HumanJob
     for i in range(plan.robot_episodes):
         tier = plan.tiers[i % len(plan.tiers)]
         s = base + i
-        robots.append(RobotJob(task, s, tier, (root / "robot" / f"{tier}-{s}").resolve()))
+        robots.append(RobotJob(task, s, tier, (root / "robot" / f"{tier}-{s}").resolve(), path=plan.robot_path,
+                               referee=_refereed(plan, i)))
     humans = []
     if plan.human_episodes:
         styles = human_styles(task, plan.human_styles)
@@ -311,6 +331,8 @@ def build(plan: BuildPlan, executor: str = "local", workers: int = 1) -> dict[st
     from egohumanoid.tasks.oracle import ORACLES
     for t in plan.tiers:
         get_tier(t)
+    if plan.robot_path not in ROBOT_PATHS:
+        raise ValueError(f"robot path must be one of {', '.join(ROBOT_PATHS)}, got {plan.robot_path!r}")
     if plan.fmt not in ("v2.1", "v3.0"):
         raise ValueError(f"--format must be v2.1 or v3.0, got {plan.fmt!r}")
     reports = {t: TaskReport(t) for t in plan.tasks}

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from egohumanoid.dataset.build import BuildPlan, build, human_styles
+from egohumanoid.dataset.build import DEFAULT_ROBOT_PATH, REFEREE_EVERY, ROBOT_PATHS, BuildPlan, build, human_styles
 from egohumanoid.executors import make_executor
 from egohumanoid.tasks.config import TASKS, check_task
 
@@ -39,6 +39,13 @@ def add_arguments(p) -> None:
     p.add_argument("--tiers", default="proficient,mixed", help="operator tiers, alternating over robot episodes")
     p.add_argument("--depth", choices=("sim", "file", "moge"), default="sim", help="depth for human view alignment")
     p.add_argument("--no-plot", action="store_true", help="skip OUT/<task>/dataset.png")
+    p.add_argument("--path", choices=ROBOT_PATHS, default=DEFAULT_ROBOT_PATH,
+                   help="how robot episodes are run: inproc (default: sim, C++ controller and teleoperator in one "
+                        "process, deploy/inproc.py) or lcm (the multi-process LCM stack, the deployment path); both "
+                        "give the same episodes")
+    p.add_argument("--referee-every", type=int, default=None, metavar="N",
+                   help="re-simulate every Nth robot episode with the referee to check its score (0: none; default: "
+                        f"{REFEREE_EVERY['inproc']} for --path inproc, {REFEREE_EVERY['lcm']} (all) for --path lcm)")
     p.add_argument("--replay-check", type=int, default=0, metavar="K",
                    help="re-execute the first K kept robot episodes per task open loop and report how many "
                         "reproduce their stage success (issue 10 §4)")
@@ -55,6 +62,8 @@ def _check(args) -> list[str]:
             raise ValueError(f"--{name.replace('_', '-')} must be {'>= 1' if name == 'workers' else '>= 0'}, got {v}")
     if args.robot_episodes == 0 and args.human_episodes == 0:
         raise ValueError("nothing to build: --robot-episodes and --human-episodes are both 0")
+    if args.referee_every is not None and args.referee_every < 0:
+        raise ValueError(f"--referee-every must be >= 0 (0: no referee), got {args.referee_every}")
     if args.out.exists() and not args.out.is_dir():
         raise ValueError(f"--out {args.out} is a file, not a folder")
     return tasks
@@ -123,7 +132,8 @@ def main(args) -> int:
         plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
                          human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
                          tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
-                         plot=not args.no_plot, replay_check=max(0, args.replay_check))
+                         plot=not args.no_plot, replay_check=max(0, args.replay_check), robot_path=args.path,
+                         referee_every=REFEREE_EVERY[args.path] if args.referee_every is None else args.referee_every)
         for t in tasks:       # bad --human-styles before any work
             if plan.human_episodes:
                 human_styles(t, plan.human_styles)

@@ -22,6 +22,10 @@ from pathlib import Path
 
 KINDS = ("robot", "human")
 TIERS = ("proficient", "mixed")
+#: How a robot episode's run is made: ``lcm`` the multi-process stack (``egohumanoid run --lockstep``: the
+#: deployment path), ``inproc`` the same sim node, C++ controller and policy in one process
+#: (deploy/inproc.py). Both give the same episode (tests/integration/test_inproc_equivalence.py).
+ROBOT_PATHS = ("lcm", "inproc")
 OUTCOME_FILE = "outcome.json"
 
 
@@ -40,6 +44,8 @@ class RobotJob:
     trial_seed: int
     tier: str                       # operator tier: proficient | mixed
     out_dir: Path
+    path: str = "lcm"               # how the run is made (ROBOT_PATHS): lcm | inproc
+    referee: bool = True            # re-simulate the run to check its score (False: the run's own monitor scores it)
 
 
 @dataclass(frozen=True)

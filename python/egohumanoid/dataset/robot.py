@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.dataset.jobs import EpisodeOutcome, RobotJob, load_outcome
+from egohumanoid.dataset.jobs import ROBOT_PATHS, EpisodeOutcome, RobotJob, load_outcome
 from egohumanoid.deploy import netns
 from egohumanoid.formats.robot_lcm import read_robot_log
 from egohumanoid.formats.video import write_mp4
@@ -150,6 +150,33 @@ def record_run(scene: Path, run_dir: Path, policy: str, duration_s: float, env_e
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+def record_run_inproc(scene: Path, run_dir: Path, policy: str, duration_s: float, env_extra: dict,
+                      monitor_args: list[str] | None = None) -> dict:
+    """``record_run``'s run in this process (deploy/inproc.py), with the same run directory and report.
+    Lock-step without waits, so it cannot time out: its outcome is a function of the scene, the policy
+    and ``env_extra`` (the policy is built with them in the environment)."""
+    from egohumanoid.deploy.inproc import run_inproc
+    from egohumanoid.tasks.oracle_steps import SCENE_ENV
+    if run_dir.exists():            # a run cut short by an interruption: redo it
+        shutil.rmtree(run_dir)
+    mon = None if monitor_args is None else DEMO_MONITOR
+    return run_inproc(run_dir, f"file:{scene}", policy, duration_s, env={SCENE_ENV: str(scene), **env_extra},
+                      monitor=mon, monitor_args=monitor_args)
+
+
+def monitor_result(run_dir: Path):
+    """The score the run's own monitor gave it (sim_summary.json ``monitor``), as ``referee`` returns one,
+    for an episode the referee does not re-simulate: ``check`` has ``max_error_m`` None (not checked)."""
+    from egohumanoid.tasks.tracker import TrialResult
+    mon = json.loads((Path(run_dir) / "sim_summary.json").read_text()).get("monitor")
+    if mon is None:
+        raise ValueError(f"{run_dir}: the run had no monitor, so only the referee can score it")
+    names = list(mon["stages"])
+    result = TrialResult(mon["task"], [bool(mon["stages"][n]) for n in names],
+                         [mon["stage_times_s"][n] for n in names], mon["ended"], mon["failure"], mon["t_end_s"])
+    return result, {"reproduced": None, "max_error_m": None, "monitor_agrees": True, "refereed": False}
+
+
 def trim(ep, t_end_s: float):
     """The aligned episode up to ``t_end_s`` (recording clock) inclusive."""
     from egohumanoid.align.episode import AlignedEpisode, Flag
@@ -193,10 +220,16 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     style = default_config().family(job.task).lab
     run_dir = out / "run"
     limit = time_limit_s(job.task) if time_limit is None else float(time_limit)
-    record_run(scene, run_dir, TELEOP_POLICY, run_duration_s(limit), {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
-               monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"])
+    if job.path not in ROBOT_PATHS:
+        raise ValueError(f"robot episode path must be one of {', '.join(ROBOT_PATHS)}, got {job.path!r}")
+    run = record_run if job.path == "lcm" else record_run_inproc
+    run(scene, run_dir, TELEOP_POLICY, run_duration_s(limit), {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
+        monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"])
     st.done("generate")
-    result, check = referee(run_dir, tol_m=REPRODUCE_TOL_M)
+    if job.referee:
+        result, check = referee(run_dir, tol_m=REPRODUCE_TOL_M)
+    else:
+        result, check = monitor_result(run_dir)
     st.done("score")
     if not check.get("monitor_agrees", True):
         raise RuntimeError(f"{run_dir}: the referee's re-simulation scored the run otherwise than the sim's monitor "
@@ -212,7 +245,8 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     t_wire0 = load_sim_config().lockstep.start_time_us * 1e-6
     ep = trim(align_robot_episode(run_dir), t_wire0 + result.t_end_s + TAIL_S)
     ep.meta.update({"task": job.task, "style": style, "tier": job.tier, "trial_seed": job.trial_seed,
-                    "scene": str(scene), "stages": stages, "referee_max_error_m": float(check["max_error_m"]),
+                    "scene": str(scene), "stages": stages, "path": job.path,
+                    "referee_max_error_m": None if check["max_error_m"] is None else float(check["max_error_m"]),
                     "stage_times_s": result.as_dict()["stage_times_s"],
                     "instruction": default_config().task(job.task).instruction,
                     "labels_version": ROBOT_LABELS_VERSION})
