@@ -68,8 +68,7 @@ handle:
   # MuJoCo connect constraint to it, released below grasp.open_threshold (sim/handle.py).
   margin_m: 0.06             # the task detectors' handle_margin_m (config/tasks.yaml) is the same
 camera:
-  width: 224
-  height: 224
+  # the render size is the head camera's own (config/robot/g1.yaml camera.width_px / height_px)
   rate_hz: 20.0
   depth: false               # also publish EGO_CAMERA_DEPTH
   slices: 12                 # facets around rendered capsules (MuJoCo's default 28 renders 2x slower on CPU)

@@ -18,10 +18,6 @@ target:
   extra_pitch_down_deg: 0.0   # additional downward pitch of the robot camera [deg]
   T_src_to_dst: []            # calibrated 4x4 row-major (16 numbers); when set, overrides the above
 
-output:
-  height_px: 224              # policy input size (LeRobot exporter)
-  width_px: 224
-
 reproject:
   supersample: auto           # integer factor or "auto" (when the output magnifies: upsampling or moving closer)
   prefilter: true             # anti-alias when the output is coarser than the input

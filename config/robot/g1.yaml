@@ -180,6 +180,8 @@ camera:
   pos: [0.08, 0, 0.4]
   pitch_down_deg: 40.0
   fovy_deg: 70.0
+  width_px: 224           # render size of the head camera [px]: the sim renders it, the policy client expects it
+  height_px: 224
 
 # Contacts: geoms with role `collision` (every link's primitive except the feet's display boxes;
 # the feet touch the ground through the four sole contact points of Unitree's model) collide with

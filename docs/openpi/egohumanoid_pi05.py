@@ -5,7 +5,7 @@ Copy this file into an openpi checkout as ``src/openpi/policies/egohumanoid_poli
 (docs/openpi.md walks through it: norm stats, the co-training sampler, training, serving).
 
 What it encodes, from the paper (appendix "Policy Architecture and Training", section
-"Multi-source Data Sampling") and from this project's export (python/egohumanoid/data/lerobot.py):
+"Multi-source Data Sampling") and from this project's export (python/egohumanoid/formats/lerobot.py):
 
 - one image, the head camera at 224 x 224; no proprioceptive state (the model's state input is
   all zeros); the language instruction from the dataset's task;

@@ -1,5 +1,5 @@
 """The direction of imports inside python/egohumanoid (read with ast, nothing imported): the layer
-order of the Layout in /work/shared/ARCHITECTURE.md, bottom-up, each package importing only from
+order of the Layout in the project's architecture notes (docs/architecture.md), bottom-up, each package importing only from
 its own layer or below. Packages named on one line of the Layout are ordered left to right
 (formats/ below align/, policy/ below sim/, ...). Function-level imports count too, and so do
 ``importlib.import_module("egohumanoid...")`` / ``import_module("...")`` calls with a literal name.
@@ -19,7 +19,7 @@ PKG_ROOT = Path(__file__).resolve().parents[2] / "python" / "egohumanoid"
 
 #: Bottom-up. The first entry holds the top-level foundation modules (paths.py, config.py, spec.py).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("paths", "config", "spec", "executors", "__init__"),
+    ("paths", "config", "spec", "policy_input", "executors", "__init__"),
     ("geometry",),
     ("transport",),
     ("model",),
@@ -104,8 +104,8 @@ def _target(module: str) -> str:
 def test_every_package_has_a_layer():
     missing = sorted({_package(p.relative_to(PKG_ROOT)) for p in _modules()} - set(LAYER))
     assert not missing, (
-        f"packages {missing} are not in the Layout: add them to /work/shared/ARCHITECTURE.md "
-        f"'Layout' and to LAYERS here, at the layer they belong to"
+        f"packages {missing} are not in the Layout: add them to docs/architecture.md "
+        f"(import layering) and to LAYERS here, at the layer they belong to"
     )
 
 

@@ -28,6 +28,7 @@ from egohumanoid import spec
 from egohumanoid.learn.norm import QuantileNorm
 from egohumanoid.policy.base import Observation
 from egohumanoid.policy.vla import VlaPolicy
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 TARGET_MS = 50.0
 PARTS = ("preprocess", "vision_text", "flow", "discrete", "postprocess", "total")
@@ -101,7 +102,7 @@ def main(args) -> int:
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         ckpt = args.checkpoint or str(untrained_checkpoint(Path(tmp) / "default"))
-        base = str(untrained_checkpoint(Path(tmp) / "full_res", image_size=224))
+        base = str(untrained_checkpoint(Path(tmp) / "full_res", image_size=IMAGE_SIZE_PX))
         res = {f"threads_{n}": _child(ckpt, n, args.iterations) for n in threads}
         baseline = {f"threads_{n}": _child(base, n, max(5, args.iterations // 4)) for n in threads}
     best = min(r["total"]["p50"] for r in res.values())

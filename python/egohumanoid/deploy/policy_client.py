@@ -39,6 +39,7 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.config import load_yaml
+from egohumanoid.model.parse import head_camera_size
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import Observation, Policy, PolicyUnavailable
 from egohumanoid.policy.registry import make_policy
@@ -53,8 +54,7 @@ log = logging.getLogger("egohumanoid.policy_client")
 @dataclass(frozen=True)
 class ClientConfig:
     chunk_every_n_frames: int = 1  # infer on every Nth camera frame
-    expected_width: int = 224  # reject images of another size (0: any) [px]
-    expected_height: int = 224
+    check_image_size: bool = True  # reject images whose size is not the head camera's (config/robot/g1.yaml)
     state_max_age_ms: float = 100.0  # newest state must be at most this older than the frame [ms]
 
 
@@ -143,6 +143,7 @@ class PolicyClient:
 
         self.T_chunk, self.T_img, self.T_state = action_chunk_t, camera_image_t, robot_state_t
         self.policy, self.cfg, self.lockstep = policy, cfg, lockstep
+        self._image_size = head_camera_size() if cfg.check_image_size else (0, 0)  # (0, 0): any size
         self.prompt = prompt or None  # the task instruction put on every Observation
         self.ch = Channels(suffix)
         self.lc = connect(url)
@@ -166,7 +167,7 @@ class PolicyClient:
     def _decode_image(self, channel: str, data: bytes, encoding: str):
         m, bad = msgs.decode(self.T_img, data)
         if bad is None:
-            bad = msgs.check_image(m, encoding, self.cfg.expected_width, self.cfg.expected_height)
+            bad = msgs.check_image(m, encoding, *self._image_size)
         if bad is not None:
             self.rej.reject(channel, *bad)
             return None, None

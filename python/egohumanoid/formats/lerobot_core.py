@@ -32,9 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 IMAGE_KEY = "observation.images.ego"
-IMAGE_SIZE = 224
+IMAGE_SIZE = IMAGE_SIZE_PX  # config/policy.yaml input.image_size_px (policy_input.py)
 CHUNKS_SIZE = 1000
 MIN_STD = 1e-4
 MIN_QUANTILE_RANGE = 4e-4

@@ -17,6 +17,7 @@ import numpy as np
 
 from egohumanoid import spec
 from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 #: task -> (action builder over T steps, marker colour)
 BEHAVIOURS = {
@@ -38,7 +39,7 @@ def toy_actions(task: str, steps: int) -> np.ndarray:
     return a
 
 
-def toy_frames(task: str, steps: int, source: str, size: int = 224, seed: int = 0) -> np.ndarray:
+def toy_frames(task: str, steps: int, source: str, size: int = IMAGE_SIZE_PX, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     bg = np.array((90, 90, 110) if source == "robot" else (130, 110, 80), dtype=np.float64)
     col = np.array(BEHAVIOURS[task][1], dtype=np.float64)

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-import numpy as np
-
 from egohumanoid.model._xml import to_text
 from egohumanoid.model.canonical import matrix_to_quat, num, vec
 from egohumanoid.model.schema import Body, Geom, RobotSpec
@@ -196,10 +194,3 @@ def scene_mjcf(spec: RobotSpec) -> str:
     )
     ET.SubElement(world, "geom", {"name": "floor", "type": "plane", "size": "0 0 0.05", "material": "floor"})
     return to_text(root, HEADER)
-
-
-def default_qpos(spec: RobotSpec) -> np.ndarray:
-    """MuJoCo qpos of the default standing pose (free joint then hinges in tree order)."""
-    q = spec.default_q()
-    h = round(spec.standing_pelvis_height(), 6)
-    return np.array([0.0, 0.0, h, 1.0, 0.0, 0.0, 0.0] + [q[j] for j in spec.tree_joint_order])

@@ -8,6 +8,7 @@ naming the file, the key and what to fix.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -240,6 +241,10 @@ def load_robot_spec(path: str | Path | None = None) -> RobotSpec:
     cam = load_dataclass(Camera, data["camera"], f"{where}:camera")
     if cam.parent not in seen:
         raise ConfigError(f"{where}: camera parent '{cam.parent}' is not a body")
+    if not (cam.width_px > 0 and cam.height_px > 0):
+        raise ConfigError(
+            f"{where}: camera width_px and height_px must be positive, got {cam.width_px}x{cam.height_px}"
+        )
     cam = dataclasses.replace(cam, pos=_vec(cam.pos, 3, f"{where}:camera.pos"))
     contact = load_dataclass(Contact, data["contact"], f"{where}:contact")
     contact = dataclasses.replace(
@@ -260,3 +265,10 @@ def load_robot_spec(path: str | Path | None = None) -> RobotSpec:
         bodies=tuple(bodies),
         source=path,
     )
+
+
+@functools.lru_cache(maxsize=1)
+def head_camera_size() -> tuple[int, int]:
+    """(width, height) [px] the head camera renders at: the default spec's ``camera.width_px/height_px``."""
+    c = load_robot_spec().camera
+    return c.width_px, c.height_px

@@ -117,6 +117,8 @@ class Camera:
     pos: Vec3
     pitch_down_deg: float  # rotation of the viewing direction below the parent's x-y plane [deg]
     fovy_deg: float  # vertical field of view [deg]
+    width_px: int  # render size of the head camera [px] (the sim renders it; the policy client expects it)
+    height_px: int
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,12 +170,6 @@ class RobotSpec:
     def tree_joint_order(self) -> tuple[str, ...]:
         """Joint names in body-tree order: the order of MuJoCo's qpos after the free joint."""
         return tuple(self.joints)
-
-    def joint_body(self, joint: str) -> Body:
-        for b in self.bodies:
-            if b.joint is not None and b.joint.name == joint:
-                return b
-        raise KeyError(f"no joint '{joint}' in the G1 spec")
 
     def motor(self, joint: str) -> Motor:
         return self.motors[self.joints[joint].motor]

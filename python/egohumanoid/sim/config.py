@@ -9,6 +9,7 @@ from pathlib import Path
 import yaml
 
 from egohumanoid.config import ConfigError, load_dataclass, override
+from egohumanoid.model.parse import head_camera_size
 from egohumanoid.paths import CONFIG_DIR
 
 
@@ -86,8 +87,8 @@ class HandleConfig:
 
 @dataclass(frozen=True)
 class CameraConfig:
-    width: int = 224  # [px]
-    height: int = 224
+    width: int = field(default_factory=lambda: head_camera_size()[0])  # [px]; default: the head camera's
+    height: int = field(default_factory=lambda: head_camera_size()[1])  # (config/robot/g1.yaml camera)
     rate_hz: float = 20.0
     depth: bool = False  # also publish depth (float32 z-depth [m])
     slices: int = 12  # facets around rendered capsules/cylinders (MuJoCo default 28)

@@ -16,6 +16,7 @@ from egohumanoid import spec
 from egohumanoid.formats import lerobot, lerobot_core
 from egohumanoid.paths import REPO_ROOT
 from egohumanoid.policy.openpi.remote import RemoteConfig
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 pytest.importorskip("pyarrow")
 pytest.importorskip("av")
@@ -60,7 +61,7 @@ def test_the_config_names_what_the_project_writes_and_sends():
     assert pi05.FPS == spec.RATE_HZ and pi05.MODEL_ACTION_DIM >= spec.ACTION_DIM
     robot = RemoteConfig()
     assert (robot.image_key, robot.prompt_key) == (pi05.OBS_IMAGE_KEY, pi05.PROMPT_KEY)
-    assert (robot.image_width, robot.image_height) == (pi05.IMAGE_SIZE, pi05.IMAGE_SIZE)
+    assert robot.resize_image and pi05.IMAGE_SIZE == IMAGE_SIZE_PX
     assert pi05.TRAIN_CONFIGS == [], "openpi is not installed here: no TrainConfig is built"
 
 

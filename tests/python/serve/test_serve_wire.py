@@ -148,7 +148,7 @@ def test_openpi_specs_take_overrides_from_the_query():
         ("ws://h:1?promt=x", "did you mean 'prompt'"),
         ("ws://h:1?reply_timeout_s=soon", "not a float"),
         ("ws://h:1?reply_timeout_s=0", "must be > 0"),
-        ("ws://h:1?image_width=0", "both"),
+        ("ws://h:1?resize_image=sometimes", "resize_image"),
     ],
 )
 def test_bad_openpi_specs_say_what_to_fix(arg, words):

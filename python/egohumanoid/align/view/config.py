@@ -11,6 +11,7 @@ import numpy as np
 import egohumanoid.align.view.camera as cam
 from egohumanoid.config import ConfigError, load_dataclass, load_yaml
 from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,8 +42,8 @@ class TargetConfig:
 
 @dataclasses.dataclass(frozen=True)
 class OutputConfig:
-    height_px: int = 224
-    width_px: int = 224
+    height_px: int = IMAGE_SIZE_PX  # the policy's input (config/policy.yaml input.image_size_px)
+    width_px: int = IMAGE_SIZE_PX
 
 
 @dataclasses.dataclass(frozen=True)

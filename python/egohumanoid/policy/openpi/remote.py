@@ -37,6 +37,7 @@ from egohumanoid.policy.base import Observation, PolicyUnavailable
 from egohumanoid.policy.openpi.health import healthy
 from egohumanoid.policy.openpi.observation import OpenpiKeys, to_openpi
 from egohumanoid.policy.openpi.wire import WireError, packb, unpackb
+from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 log = logging.getLogger(__name__)
 
@@ -46,8 +47,7 @@ class RemoteConfig:
     image_key: str = "observation/image"  # observation key of the head image
     prompt_key: str = "prompt"  # observation key of the language instruction
     prompt: str = ""  # the instruction sent with every observation
-    image_width: int = 224  # resize (keeping the aspect, padded) before sending [px]; 0: as is
-    image_height: int = 224
+    resize_image: bool = True  # resize (keeping the aspect, padded) to policy_input.IMAGE_SIZE_PX before sending
     send_state: bool = True  # add the project's fields (time, joints, palm poses) under state_prefix
     state_prefix: str = "egohumanoid/"
     connect_timeout_s: float = 1.0  # TCP + websocket handshake + metadata frame
@@ -62,8 +62,6 @@ class RemoteConfig:
                 raise ConfigError(f"openpi.{f} must be > 0, got {getattr(self, f)}")
         if not self.state_prefix:
             raise ConfigError("openpi.state_prefix must not be empty (it separates the project's fields)")
-        if (self.image_width > 0) != (self.image_height > 0):
-            raise ConfigError("openpi.image_width and image_height must both be > 0 (resize) or both 0 (as is)")
 
     @property
     def keys(self) -> OpenpiKeys:
@@ -244,7 +242,7 @@ class OpenpiRemotePolicy:
         ws = self._ws or self._connect()
         c = self.cfg
         obs = to_openpi(
-            observation, c.keys, c.prompt, (c.image_width, c.image_height) if c.image_width else None, c.send_state
+            observation, c.keys, c.prompt, (IMAGE_SIZE_PX, IMAGE_SIZE_PX) if c.resize_image else None, c.send_state
         )
         if c.send_state and self._episode_start:
             obs[c.state_prefix + "episode_start"] = True
