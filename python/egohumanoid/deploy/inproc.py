@@ -220,36 +220,9 @@ class InprocLockstep:
     def _publish_status(self, ts: int) -> None:
         s = self.controller.status(ts)
         m = self.T_status()
-        for f in (
-            "timestamp_us",
-            "mode",
-            "mode_name",
-            "mode_since_us",
-            "mode_reason",
-            "cycles",
-            "overruns",
-            "chunks_received",
-            "chunks_accepted",
-            "chunks_rejected",
-            "reject_stale",
-            "reject_nonfinite",
-            "reject_shape",
-            "reject_bounds",
-            "messages_rejected",
-            "chunks_superseded",
-            "states_out_of_order",
-            "ik_unreachable",
-            "active_chunk_seq",
-            "last_chunk_age_us",
-            "cycle_mean_us",
-            "cycle_p99_us",
-            "cycle_max_us",
-            "state_age_us",
-            "error_count",
-            "last_error_us",
-            "last_error",
-        ):
-            setattr(m, f, s[f])
+        for f in m.__slots__:  # every field the controller process fills from the same status
+            if f in s:
+                setattr(m, f, s[f])
         m.chunk_pickup_p50_us = m.chunk_pickup_p99_us = -1.0
         self.link.lc.publish(self.link.ch.controller_status, m.encode())
 
