@@ -10,6 +10,7 @@ robot's joint counts, from the generated G1 tables).
 from __future__ import annotations
 
 from egohumanoid import spec
+from egohumanoid.model.canonical import cpp_double
 
 HEADER_NAME = "action_spec.hpp"
 
@@ -23,11 +24,6 @@ _CPP_FIELDS: dict[str, tuple[str, str | None, str]] = {
     "gripper": ("kGripper", "kGripperSize", "{0 open, 1 closed}"),
     "delta_height": ("kDeltaHeight", None, "[m]"),
 }
-
-
-def _cpp_double(x: float) -> str:
-    """A YAML number as a C++ double literal: the shortest text that reads back as the same double."""
-    return repr(float(x))
 
 
 def _field_slices() -> dict[str, slice]:
@@ -62,7 +58,7 @@ def cpp_action_spec() -> str:
         "// Actions per chunk (chunk_length). On the wire it is action_chunk_t.num_steps: the LCM field keeps",
         "// that name, since renaming it would change the message type and make every recorded log undecodable.",
         f"inline constexpr int kChunkLength = {spec.CHUNK_LENGTH};",
-        f"inline constexpr double kRateHz = {_cpp_double(spec.RATE_HZ)};  // action rate [Hz]",
+        f"inline constexpr double kRateHz = {cpp_double(spec.RATE_HZ)};  // action rate [Hz]",
         "inline constexpr double kStepPeriodS = 1.0 / kRateHz;  // [s]",
         "",
         "// Field offsets, [start, start + size).",
@@ -96,10 +92,10 @@ def cpp_action_spec() -> str:
     ]
     v = spec.LocomotionVelocity()
     lines += [
-        f"inline constexpr double kVxForward = {_cpp_double(v.vx_forward_m_s)};",
-        f"inline constexpr double kVxBackward = {_cpp_double(v.vx_backward_m_s)};",
-        f"inline constexpr double kVy = {_cpp_double(v.vy_m_s)};",
-        f"inline constexpr double kYawRate = {_cpp_double(v.yaw_rad_s)};",
+        f"inline constexpr double kVxForward = {cpp_double(v.vx_forward_m_s)};",
+        f"inline constexpr double kVxBackward = {cpp_double(v.vx_backward_m_s)};",
+        f"inline constexpr double kVy = {cpp_double(v.vy_m_s)};",
+        f"inline constexpr double kYawRate = {cpp_double(v.yaw_rad_s)};",
         "",
         "}  // namespace egohumanoid::spec",
         "",
