@@ -20,13 +20,23 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid.demos.human_body import BodyShape
+from egohumanoid.demos.human_cart import plan_cart_stowing
 from egohumanoid.demos.human_motion import GaitConfig, Motion
 from egohumanoid.demos.human_record import TrackerNoise, sample_times, write_episode_hdf5, write_video
 from egohumanoid.demos.human_scene import HumanScene
-from egohumanoid.demos.human_tasks import PLANS, SceneInfo
+from egohumanoid.demos.human_tasks import SceneInfo, plan_pillow_placement, plan_toy_transfer, plan_trash_disposal
 from egohumanoid.tasks.config import default_config
 
 T0_NS = 1_700_000_000_000_000_000
+
+
+#: The human's plan of each task (human_tasks.py, human_cart.py).
+PLANS = {
+    "pillow_placement": plan_pillow_placement,
+    "trash_disposal": plan_trash_disposal,
+    "toy_transfer": plan_toy_transfer,
+    "cart_stowing": plan_cart_stowing,
+}
 
 
 @dataclass(frozen=True)
@@ -175,7 +185,7 @@ def generate_human_episode(
 ) -> HumanEpisode:
     """Write the scene and the episode under ``out_dir``; ``seed`` (default: the trial seed) draws the
     human (height, pace, timings, noise); ``plan(info, shape, rng) -> Timeline`` replaces the task's
-    plan (human_tasks.PLANS)."""
+    plan (PLANS)."""
     from egohumanoid.tasks.scene import write_task_scene
 
     if plan is None and task not in PLANS:

@@ -15,10 +15,11 @@ from egohumanoid.align import align_human_episode
 from egohumanoid.dataset.human import build_human_episode
 from egohumanoid.dataset.jobs import HumanJob
 from egohumanoid.demos.human_body import RATIOS, BodyShape
+from egohumanoid.demos.human_cart import plan_cart_stowing
 from egohumanoid.demos.human_episode import HumanEpisodeConfig, check_style, generate_human_episode
 from egohumanoid.demos.human_motion import COL
 from egohumanoid.demos.human_record import TrackerNoise
-from egohumanoid.demos.human_tasks import plan_cart_stowing, plan_trash_disposal
+from egohumanoid.demos.human_tasks import plan_trash_disposal
 from egohumanoid.demos.human_transfer import TransferTolerances, action_transfer, view_transfer
 from egohumanoid.formats.human_hdf5 import BODY, DATASETS, read_human_hdf5
 from egohumanoid.formats.video import open_video
