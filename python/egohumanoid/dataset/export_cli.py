@@ -19,7 +19,7 @@ import numpy as np
 
 from egohumanoid.formats.lerobot import ExportItem, write_lerobot
 from egohumanoid.formats.robot_lcm import read_robot_log
-from egohumanoid.formats.video import VideoFrames, find_video
+from egohumanoid.formats.video import CODECS, LOSSLESS, VideoFrames, find_video
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +36,13 @@ def add_arguments(p) -> None:
         default="stretch",
         help="how frames become 224x224 (stretch, as the paper)",
     )
-    p.add_argument("--codec", default="libx264", help="video codec (libx264 or libsvtav1)")
+    p.add_argument(
+        "--codec",
+        default=LOSSLESS,
+        choices=CODECS,
+        help=f"video codec: {LOSSLESS} (default: H.264 RGB at quantiser 0, the frames exactly as rendered, "
+        "what training needs) or a lossy encoder (libx264 yuv420p, libsvtav1) for a smaller copy",
+    )
     p.add_argument("--config", default=None, help="alignment YAML for raw inputs")
 
 

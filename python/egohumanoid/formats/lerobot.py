@@ -4,7 +4,7 @@ Layout written::
 
     meta/info.json  meta/episodes.jsonl  meta/tasks.jsonl  meta/episodes_stats.jsonl  meta/stats.json
     data/chunk-000/episode_000000.parquet
-    videos/chunk-000/observation.images.ego/episode_000000.mp4     (224x224, h264, yuv420p)
+    videos/chunk-000/observation.images.ego/episode_000000.mp4     (224x224, h264 rgb24 lossless)
     norm_stats.json                                                 (openpi: mean, std, q01, q99)
 
 Per frame the columns of ``lerobot_core`` (``action``, ``timestamp``, ``frame_index``,
@@ -39,7 +39,7 @@ from egohumanoid.formats.lerobot_core import (
     write_frames,
     write_stats,
 )
-from egohumanoid.formats.video import write_mp4
+from egohumanoid.formats.video import LOSSLESS, write_mp4
 
 CODEBASE_VERSION = "v2.1"
 DATA_PATH = "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
@@ -52,7 +52,7 @@ def write_lerobot(
     fps: float = spec.RATE_HZ,
     force: bool = False,
     resize: str = "stretch",
-    codec: str = "libx264",
+    codec: str = LOSSLESS,
     robot_type: str = "unitree_g1_dex3",
     progress=None,
 ) -> Path:

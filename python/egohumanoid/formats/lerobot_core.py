@@ -5,7 +5,7 @@ the statistics, the openpi norm stats, and the atomic staging folder.
 Per frame: ``action`` (18 float32, names from egohumanoid.spec), ``timestamp`` (within its episode),
 ``frame_index``, ``episode_index``, ``index``, ``task_index`` and ``source`` ("robot" or "human"; a
 string column, which LeRobot skips in its stats). The ego camera is ``observation.images.ego``,
-224x224, h264, yuv420p.
+224x224, lossless H.264 in RGB (formats/video.py ``LOSSLESS``; ``--codec`` picks a lossy one).
 
 Norm stats, the rule for discrete dimensions: the locomotion bins and grippers take their
 spec value range, not the data's: q01 / q99 = the smallest / largest allowed value, mean = the
@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
+from egohumanoid.formats.video import codec_info
 from egohumanoid.policy_input import IMAGE_SIZE_PX
 
 IMAGE_KEY = "observation.images.ego"
@@ -116,7 +117,7 @@ def sampled_frames(item: ExportItem, resize: str, samples: list[np.ndarray]) -> 
         yield f
 
 
-def _features(fps: float, codec: str) -> dict:
+def _features(fps: float, codec: str, pix_fmt: str) -> dict:
     scalar = lambda dt: {"dtype": dt, "shape": [1], "names": None}  # noqa: E731
     return {
         IMAGE_KEY: {
@@ -127,7 +128,7 @@ def _features(fps: float, codec: str) -> dict:
                 "video.height": IMAGE_SIZE,
                 "video.width": IMAGE_SIZE,
                 "video.codec": codec,
-                "video.pix_fmt": "yuv420p",
+                "video.pix_fmt": pix_fmt,
                 "video.is_depth_map": False,
                 "video.fps": float(fps),
                 "video.channels": 3,
@@ -170,7 +171,7 @@ def info_json(
     **layout,
 ) -> dict:
     """meta/info.json; ``layout``: the version's own counts and sizes, placed after total_tasks."""
-    codec_name = {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec)
+    codec_name, pix_fmt = codec_info(codec)
     return {
         "codebase_version": version,
         "robot_type": robot_type,
@@ -182,7 +183,7 @@ def info_json(
         "splits": {"train": f"0:{n_episodes}"},
         "data_path": data_path,
         "video_path": video_path,
-        "features": _features(fps, codec_name),
+        "features": _features(fps, codec_name, pix_fmt),
     }
 
 

@@ -43,7 +43,7 @@ from egohumanoid.formats.lerobot_core import (
     write_frames,
     write_stats,
 )
-from egohumanoid.formats.video import write_mp4
+from egohumanoid.formats.video import LOSSLESS, write_mp4
 
 CODEBASE_VERSION = "v3.0"
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -93,7 +93,7 @@ def write_lerobot_v3(
     fps: float = spec.RATE_HZ,
     force: bool = False,
     resize: str = "stretch",
-    codec: str = "libx264",
+    codec: str = LOSSLESS,
     robot_type: str = "unitree_g1_dex3",
     progress=None,
 ) -> Path:

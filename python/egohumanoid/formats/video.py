@@ -146,20 +146,47 @@ def open_video(path: str | Path, recording_t0_ns: int | None = None, fps: float 
     return VideoFrames(path, recording_t0_ns=recording_t0_ns, fps=fps)
 
 
-def write_mp4(path: str | Path, frames, fps: float, codec: str = "libx264", crf: int = 23) -> int:
-    """Encode RGB uint8 frames (iterable of (H, W, 3)) to an mp4, yuv420p. Returns the frame count."""
+#: The frame codec of every video the project writes for training or re-alignment: H.264 in RGB with
+#: quantiser 0 (libx264rgb, High 4:4:4 Predictive), i.e. lossless: the decoded frames are the rendered
+#: ones bit for bit, so a policy trains on exactly what it sees live (issue 23 item 1). A Pillow robot
+#: episode's 476 frames at 224 px: 7.1 MB (the old yuv420p CRF 23: 0.22 MB, errors up to 105 levels).
+LOSSLESS = "h264-lossless"
+#: Codecs ``write_mp4`` takes: LOSSLESS, or an ffmpeg encoder name (libx264: yuv420p at ``crf``).
+CODECS = (LOSSLESS, "libx264", "libsvtav1")
+
+
+def codec_info(codec: str) -> tuple[str, str]:
+    """(codec name as ffprobe reports it, pixel format) of what ``write_mp4(codec=codec)`` writes."""
+    if codec == LOSSLESS:
+        return "h264", "rgb24"
+    return {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec), "yuv420p"
+
+
+def write_mp4(path: str | Path, frames, fps: float, codec: str = LOSSLESS, crf: int = 23) -> int:
+    """Encode RGB uint8 frames (iterable of (H, W, 3)) to an mp4. Returns the frame count.
+
+    ``codec``: LOSSLESS (default: exact frames) or an encoder (libx264 yuv420p at ``crf``: lossy, for
+    videos people watch)."""
     import av
 
+    if codec not in CODECS:
+        raise VideoError(f"unknown video codec {codec!r}; one of {', '.join(CODECS)}")
     n = 0
     with av.open(str(path), mode="w") as c:
         stream = None
         for img in frames:
             if stream is None:
-                stream = c.add_stream(codec, rate=Fraction(fps).limit_denominator(1000))
+                rate = Fraction(fps).limit_denominator(1000)
+                if codec == LOSSLESS:
+                    stream = c.add_stream("libx264rgb", rate=rate)
+                    stream.pix_fmt = "rgb24"
+                    stream.options = {"qp": "0", "preset": "veryfast", "g": "20"}
+                else:
+                    stream = c.add_stream(codec, rate=rate)
+                    stream.pix_fmt = "yuv420p"
+                    if codec == "libx264":
+                        stream.options = {"crf": str(crf), "preset": "veryfast", "g": "20"}
                 stream.width, stream.height = img.shape[1], img.shape[0]
-                stream.pix_fmt = "yuv420p"
-                if codec == "libx264":
-                    stream.options = {"crf": str(crf), "preset": "veryfast", "g": "20"}
             for pkt in stream.encode(av.VideoFrame.from_ndarray(np.ascontiguousarray(img), format="rgb24")):
                 c.mux(pkt)
             n += 1

@@ -52,7 +52,7 @@ def test_export_layout_and_read_back(episodes, tmp_path):
     f = info["features"]
     assert f["action"]["shape"] == [18] and f["action"]["names"] == list(spec.ACTION_NAMES)
     assert f["observation.images.ego"]["dtype"] == "video" and f["observation.images.ego"]["shape"] == [224, 224, 3]
-    assert f["observation.images.ego"]["info"]["video.pix_fmt"] == "yuv420p"
+    assert f["observation.images.ego"]["info"]["video.pix_fmt"] == "rgb24"  # lossless (formats/video.py)
     for k in ("timestamp", "frame_index", "episode_index", "index", "task_index", "source"):
         assert k in f
     tasks = [json.loads(x) for x in (ds / "meta" / "tasks.jsonl").read_text().splitlines()]

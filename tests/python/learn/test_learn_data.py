@@ -49,11 +49,11 @@ def test_frames_decoded_once_into_a_memory_map(datasets, tmp_path):
     again = LeRobotSource(datasets[0], 32, cache_dir=tmp_path)
     assert cache[0].stat().st_mtime_ns == mtime  # not rebuilt
     assert np.array_equal(np.asarray(again.frames), np.asarray(first.frames))
-    # the cached frame is the stored frame at training resolution (h264 loses a little)
+    # the cached frame is the stored frame at training resolution, exactly (the export is lossless)
     import cv2
 
     truth = cv2.resize(toy_frames("walk forward", 30, "robot", seed=0)[10], (32, 32), interpolation=cv2.INTER_AREA)
-    assert np.abs(first.frames[10].astype(int) - truth.astype(int)).mean() < 6
+    assert np.array_equal(first.frames[10], truth)
     LeRobotSource(datasets[0], 48, cache_dir=tmp_path)
     assert len(list(tmp_path.glob("frames_*.u8"))) == 2  # another resolution, another cache
 
