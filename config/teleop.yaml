@@ -17,6 +17,10 @@ tiers:
     pause_s: [0.2, 0.6]              # ... this long
     walk_overshoot_s: [0.0, 0.15]    # a walk keeps going this long past where it should stop (once per walk)
     walk_pause_rate_hz: 0.02         # mid-walk stops per second of walking
+    dart_rate_hz: 0.15               # DART mistakes per second of walking (a wrong lateral / yaw bin, a forward
+                                     # bin held on, an early stop), then corrected; marked and masked in training
+    dart_s: [0.2, 0.8]               # how long one lasts
+    dart_forward_min_m: 0.6          # a held forward bin only this far or further from the walk's goal
     stop_sigma_frac: 0.3             # the walk's goal is offset by this fraction of its tolerance (1 sigma)
   mixed:
     reaction_s: [0.25, 0.5]
@@ -29,6 +33,9 @@ tiers:
     pause_s: [0.3, 1.0]
     walk_overshoot_s: [0.05, 0.3]
     walk_pause_rate_hz: 0.06
+    dart_rate_hz: 0.2
+    dart_s: [0.2, 0.8]
+    dart_forward_min_m: 0.6
     stop_sigma_frac: 0.6
 # Per-step bounds the perturbed commands keep below (a fraction of config/controller.yaml chunk.max_*,
 # which rejects whole chunks beyond them): faster rows are spread over more steps.

@@ -22,6 +22,8 @@ class Flag(IntFlag):
     RECORDING_GAP = 16  # the raw stream had a gap longer than resample.max_gap_s
     NO_VIDEO_FRAME = 32  # no video frame within one step of this step's time
     FINAL_STEP = 64  # last step: its delta is zero (no next pose)
+    PERTURBED = 128  # the robot executed an operator's mistake here (a DART perturbation, a coast past
+    # the stop: demos/teleop.py MARKS_ENV): never a training sample, masked out of the loss
 
 
 @dataclass
@@ -58,8 +60,10 @@ class AlignedEpisode:
 
     @property
     def flagged_share(self) -> float:
-        """Share of steps with any flag except FINAL_STEP."""
-        return float(np.mean((self.flags & ~np.uint8(Flag.FINAL_STEP)) != 0)) if len(self) else 0.0
+        """Share of steps with a quality flag (any except FINAL_STEP and PERTURBED, which say what the
+        operator did, not how well it was recorded)."""
+        ok = ~np.uint8(Flag.FINAL_STEP | Flag.PERTURBED)
+        return float(np.mean((self.flags & ok) != 0)) if len(self) else 0.0
 
     def save(self, path: str | Path) -> Path:
         """Write an .npz (arrays) with the meta as JSON inside, atomically (a temporary file beside it,

@@ -160,8 +160,10 @@ def bins_from_velocity(
 
 
 def delta_height(z_steps: np.ndarray) -> np.ndarray:
-    """Step-to-step change of pelvis height at the action rate; 0 for the first step."""
-    return np.concatenate([[0.0], np.diff(z_steps)]) if len(z_steps) else np.zeros(0)
+    """Step-to-step change of pelvis height at the action rate, forward: step k's action is the change
+    from step k to step k + 1 (as the wrist deltas, align/upper_body.py: executing step k's action moves
+    the robot to step k + 1's pose); 0 for the last step."""
+    return np.concatenate([np.diff(z_steps), [0.0]]) if len(z_steps) else np.zeros(0)
 
 
 def _mirrored_lowpass(x: np.ndarray, cutoff_hz: float, rate_hz: float) -> np.ndarray:
@@ -194,7 +196,7 @@ def height_commands(z: np.ndarray, rate_hz: float, steps: np.ndarray, cfg: Locom
     moving = clean_runs(moving, int(round(cfg.min_stand_s * rate_hz)), int(round(cfg.min_motion_s * rate_hz)))
     smooth = _mirrored_lowpass(z, cfg.height_smooth_hz, rate_hz) if cfg.height_smooth_hz > 0 else z
     d = delta_height(smooth[steps])
-    # step k's change spans the samples after step k-1 up to step k
+    # step k's change spans the samples after step k up to step k + 1
     csum = np.concatenate([[0], np.cumsum(moving)])
-    prev = np.concatenate([[steps[0]], steps[:-1]])
-    return np.where(csum[steps + 1] - csum[prev + 1] > 0, d, 0.0)
+    nxt = np.concatenate([steps[1:], [steps[-1]]])
+    return np.where(csum[nxt + 1] - csum[steps + 1] > 0, d, 0.0)

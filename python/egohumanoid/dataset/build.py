@@ -250,7 +250,7 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     """Write one LeRobot dataset from the kept episodes (skipped when the same set is already there)."""
     from tqdm import tqdm
 
-    from egohumanoid.align.episode import AlignedEpisode
+    from egohumanoid.align.episode import AlignedEpisode, Flag
     kept = sorted((o for o in outcomes if o.ok and o.kind == kind), key=lambda o: o.trial_seed)
     out = Path(plan.out) / task / kind
     if not kept:
@@ -266,8 +266,9 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     for o in kept:
         ep = AlignedEpisode.load(o.aligned_path)
         tags = {"task_name": task, "scene_style": o.style, "operator_tier": o.tier, "trial_seed": o.trial_seed}
+        perturbed = (ep.flags & np.uint8(Flag.PERTURBED)) != 0
         items.append(ExportItem(actions=ep.actions, task=instruction, source=kind, frames=_frames(o, ep),
-                                name=Path(o.aligned_path).parent.name, tags=tags))
+                                name=Path(o.aligned_path).parent.name, tags=tags, perturbed=perturbed))
     t0, c0 = time.monotonic(), time.process_time()
     writer = write_lerobot_v3 if plan.fmt == "v3.0" else write_lerobot
     with tqdm(total=len(items), desc=f"export {task}/{kind} ({plan.fmt})", unit="episode", file=sys.stderr,

@@ -35,9 +35,10 @@ from egohumanoid.tasks.config import default_config
 VIEW_BATCH = 32
 #: Version of a human episode's labels (aligned .npz meta ``labels_version``). A kept episode aligned by
 #: an older version is re-aligned from its raw recording when a build reuses it (nothing is generated or
-#: view-aligned again). 2: delta height is the stand/squat primitive (align/locomotion.py
-#: ``height_commands``: no gait bob); 1 (no ``labels_version``): plain differences of the pelvis height.
-HUMAN_LABELS_VERSION = 2
+#: view-aligned again). 3: delta height is a forward difference (step k -> k + 1), as the wrist deltas;
+#: 2: delta height is the stand/squat primitive (align/locomotion.py ``height_commands``: no gait bob);
+#: 1 (no ``labels_version``): plain differences of the pelvis height.
+HUMAN_LABELS_VERSION = 3
 #: What a human episode's aligned meta carries beside the aligner's own keys.
 _EPISODE_META = ("task", "style", "family", "trial_seed", "instruction", "scene", "height_m", "stages")
 

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import resource
 import shutil
@@ -236,6 +237,38 @@ def trim(ep, t_end_s: float):
     return AlignedEpisode(source=ep.source, meta=dict(ep.meta), **kw)
 
 
+MARKS_FILE = "teleop_marks.jsonl"
+
+
+def executed_lag_s() -> float:
+    """How long after a command is sent the controller executes it: a new chunk's discrete dims take
+    over at the blend's midpoint (blender.hpp ``switch_to_new``: overlap step ceil((m - 1) / 2), m =
+    chunk.max_overlap), one step period each."""
+    from egohumanoid.native.controller_config import load_controller_config
+
+    m = load_controller_config().chunk.max_overlap
+    return math.ceil((m - 1) / 2) * spec.STEP_PERIOD_S if m >= 2 else 0.0
+
+
+def mark_perturbed(ep, marks_path: Path) -> int:
+    """Set ``Flag.PERTURBED`` on the steps whose executed commands came from the operator's mistakes
+    (``marks_path``: demos/teleop.py ``MARKS_ENV``'s file, observation times): [t0, t1] shifted by
+    ``executed_lag_s``. Returns how many steps it marked (0 without a file)."""
+    from egohumanoid.align.episode import Flag
+
+    if not Path(marks_path).exists():
+        return 0
+    lag = executed_lag_s()
+    t = np.asarray(ep.timestamps_s, float)
+    hit = np.zeros(len(t), bool)
+    for line in Path(marks_path).read_text().splitlines():
+        if line.strip():
+            m = json.loads(line)
+            hit |= (t >= m["t0_us"] * 1e-6 + lag) & (t <= m["t1_us"] * 1e-6 + lag)
+    ep.flags[hit] |= np.uint8(Flag.PERTURBED)
+    return int(hit.sum())
+
+
 def write_step_video(rec, ep, path: Path) -> int:
     """The camera frame of every aligned step, as an mp4 at the action rate."""
     tmp = path.with_name(f".{path.name}.tmp.mp4")
@@ -248,7 +281,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
     the trial's [s] (default the task's, config/tasks.yaml)."""
     from egohumanoid.align.actions import align_robot_episode
-    from egohumanoid.demos.teleop import TELEOP_ENV, get_tier
+    from egohumanoid.demos.teleop import MARKS_ENV, TELEOP_ENV, get_tier
     from egohumanoid.tasks.referee import referee
     from egohumanoid.tasks.scene import write_task_scene
 
@@ -267,12 +300,14 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     if job.path not in ROBOT_PATHS:
         raise ValueError(f"robot episode path must be one of {', '.join(ROBOT_PATHS)}, got {job.path!r}")
     run = record_run if job.path == "lcm" else record_run_inproc
+    marks = out / MARKS_FILE
+    marks.unlink(missing_ok=True)
     run(
         scene,
         run_dir,
         TELEOP_POLICY,
         run_duration_s(limit),
-        {TELEOP_ENV: f"{job.tier}:{job.trial_seed}"},
+        {TELEOP_ENV: f"{job.tier}:{job.trial_seed}", MARKS_ENV: str(marks)},
         monitor_args=[f"time_limit_s={limit:g}", f"tail_s={RUN_TAIL_S:g}"],
     )
     st.done("generate")
@@ -296,6 +331,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
         return outcome
     t_wire0 = load_sim_config().lockstep.start_time_us * 1e-6
     ep = trim(align_robot_episode(run_dir), t_wire0 + result.t_end_s + TAIL_S)
+    perturbed = mark_perturbed(ep, marks)
     ep.meta.update(
         {
             "task": job.task,
@@ -309,6 +345,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
             "stage_times_s": result.as_dict()["stage_times_s"],
             "instruction": default_config().task(job.task).instruction,
             "labels_version": ROBOT_LABELS_VERSION,
+            "perturbed_steps": perturbed,
         }
     )
     aligned = ep.save(out / "aligned.npz")
@@ -328,8 +365,10 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
 REPLAY_FILE = "replay.json"
 #: Version of a robot episode's labels (aligned.npz meta ``labels_version``). A kept episode aligned
 #: by an older version is re-aligned from its run's LCM log when a build reuses it (nothing is
-#: re-simulated). 2: the locomotion bins the controller executed (align.yaml ``robot.loco_source``).
-ROBOT_LABELS_VERSION = 2
+#: re-simulated). 2: the locomotion bins the controller executed (align.yaml ``robot.loco_source``);
+#: 3: delta height a forward difference (step k -> k + 1), as the wrist deltas (was one step late), and
+#: the operator's mistakes flagged (``Flag.PERTURBED``, ``mark_perturbed``).
+ROBOT_LABELS_VERSION = 3
 #: What a robot episode's aligned meta carries beside the aligner's own keys.
 _EPISODE_META = (
     "task",
@@ -367,6 +406,7 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
     ep = trim(align_robot_episode(run_dir), float(old.timestamps_s[-1]) + 1e-6)
     if len(ep) != len(old):
         raise ValueError(f"{path}: re-aligned to {len(ep)} steps, was {len(old)}")
+    ep.meta["perturbed_steps"] = mark_perturbed(ep, path.parent / MARKS_FILE)
     ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
     ep.meta["labels_version"] = ROBOT_LABELS_VERSION
     ep.save(path)

@@ -4,8 +4,9 @@ motions), in two operator tiers (config/teleop.yaml: proficient / mixed, as robo
 
 ``TeleopPolicy(oracle, tier, seed)`` wraps any oracle built from ``Walk`` / ``ScriptStep`` steps
 (tasks/oracle_steps.py; every entry of tasks.oracle ``ORACLES``): each ``Walk`` becomes a
-``TeleopWalk`` (goal offset, reaction before moving, coasting past the stop once, mid-walk pauses;
-still closed loop, so the operator corrects), each ``ScriptStep`` gets its actions perturbed by
+``TeleopWalk`` (goal offset, reaction before moving, coasting past the stop once, mid-walk pauses,
+DART perturbations; still closed loop, so the operator corrects; the coast and the perturbations are
+mistakes, written to ``MARKS_ENV``'s file so the dataset can mask them), each ``ScriptStep`` gets its actions perturbed by
 ``perturb_script`` when it is built. Steps of other kinds run unchanged. The same (oracle, tier,
 seed) gives the same commands for the same observations, so a lock-step run is reproducible.
 
@@ -35,6 +36,14 @@ from egohumanoid.policy.base import Observation
 from egohumanoid.tasks.oracle_steps import SCENE_ENV, ScriptStep, TaskOracle, Walk
 
 TELEOP_ENV = "EGOHUMANOID_TELEOP"
+#: A file the operator appends its mistakes to (JSON lines ``{"t0_us", "t1_us", "kind"}``, observation
+#: times): the walk's coast past its stop and the DART perturbations. The dataset marks the steps they
+#: drove as perturbed (dataset/robot.py), and training never learns them (learn/data.py).
+MARKS_ENV = "EGOHUMANOID_TELEOP_MARKS"
+#: DART perturbations (Laskey et al. 2017) mid-walk: a wrong lateral or yaw bin, a forward bin held on,
+#: or an early stop, for ``dart_s``; then the closed loop corrects, and that correction is what the
+#: policy learns (the mistake itself is masked out of the loss).
+PERTURBATION_KINDS = ("lateral", "yaw", "forward", "stop")
 Range = tuple[float, float]
 _STEP = spec.STEP_PERIOD_S
 #: the continuous action dimensions (wrist deltas, delta height): what motions and stretches act on
@@ -58,6 +67,9 @@ class Tier:
     walk_overshoot_s: Range = (0.0, 0.0)
     walk_pause_rate_hz: float = 0.0
     stop_sigma_frac: float = 0.0
+    dart_rate_hz: float = 0.0  # DART-style mistakes per second of walking (marked, see PERTURBATION_KINDS)
+    dart_s: Range = (0.2, 0.8)  # how long one lasts
+    dart_forward_min_m: float = 0.6  # a held forward bin only this far or further from the walk's goal
 
 
 @dataclass(frozen=True)
@@ -279,7 +291,31 @@ class TeleopWalk(Walk):
         tw._hold_until = tw._coast_until = None
         tw._armed, tw._coasted, tw._last = False, False, np.zeros(3, np.float32)
         tw._t_prev, tw._still = None, 0
+        tw._dart = None  # (until [s], bins) of a perturbation under way
+        tw.marks = None  # the policy's list of mistakes (TeleopPolicy._wrap sets it)
         return tw
+
+    def _mark(self, t0_s: float, t1_s: float, kind: str) -> None:
+        if self.marks is not None:
+            self.marks.append({"t0_us": int(round(t0_s * 1e6)), "t1_us": int(round(t1_s * 1e6)), "kind": kind})
+
+    def _perturbation(self, obs: Observation, bins: np.ndarray) -> tuple[str, np.ndarray]:
+        """A DART mistake (its kind and bins), drawn for this walking frame (``bins``: the correct ones)."""
+        kinds = list(PERTURBATION_KINDS)
+        goal_xy, _ = self.goal(obs)
+        if np.linalg.norm(np.asarray(goal_xy) - np.asarray(obs.base_pos)[:2]) < self.tier.dart_forward_min_m:
+            kinds.remove("forward")  # held on near the goal it walks into the furniture
+        kind = kinds[int(self.rng.integers(len(kinds)))]
+        b = np.array(bins, np.float32)
+        if kind == "lateral":
+            b[1] = float(self.rng.choice([v for v in (-1.0, 1.0) if v != b[1]]))
+        elif kind == "yaw":
+            b[2] = float(self.rng.choice([v for v in (-1.0, 1.0) if v != b[2]]))
+        elif kind == "forward":
+            b[:] = (1.0, 0.0, 0.0)
+        else:
+            b[:] = 0.0
+        return kind, b
 
     def goal(self, obs: Observation) -> tuple[np.ndarray, float]:
         xy, yaw = super().goal(obs)
@@ -312,6 +348,12 @@ class TeleopWalk(Walk):
         if self._coast_until is not None and t < self._coast_until:
             self.settle = 0
             return self._row(self._last)
+        if self._dart is not None:
+            until, bins_p = self._dart
+            if t < until:
+                self.settle = 0
+                return self._row(bins_p)
+            self._dart = None  # over: the closed loop corrects from wherever it got to
         if self._coast_until is not None:  # the coast is over: whatever comes next starts after a reaction
             self._coast_until, self._last = None, np.zeros(3, np.float32)
             self._still = RESTART_STILL_FRAMES
@@ -326,11 +368,19 @@ class TeleopWalk(Walk):
             self._hold_until, self._armed = t + _u(self.rng, self.tier.pause_s), True
             self._last[:] = 0
             return self._row((0, 0, 0))
+        if any(bins) and self.tier.dart_rate_hz > 0 and self.rng.random() < self.tier.dart_rate_hz * dt:
+            kind, bins_p = self._perturbation(obs, bins)
+            d = _u(self.rng, self.tier.dart_s)
+            self._dart = (t + d, bins_p)
+            self._mark(t, t + d, kind)
+            self.settle = 0
+            return self._row(bins_p)
         if not any(bins) and any(self._last) and not self._coasted:  # should stop: coasts on once
             self._coasted = True
             d = _u(self.rng, self.tier.walk_overshoot_s)
             if d > 0:
                 self._coast_until = t + d
+                self._mark(t, t + d, "coast")
                 self.settle = 0
                 return self._row(self._last)
         if any(bins):
@@ -342,14 +392,26 @@ class TeleopWalk(Walk):
 class TeleopPolicy:
     """An operator of one tier executing the oracle's plan; see the module docstring."""
 
-    def __init__(self, oracle: TaskOracle, tier: str, seed: int, cfg: TeleopConfig | None = None):
+    def __init__(
+        self,
+        oracle: TaskOracle,
+        tier: str,
+        seed: int,
+        cfg: TeleopConfig | None = None,
+        marks_path: str | Path | None = None,
+    ):
         self.cfg = cfg or load_teleop_config()
         self.oracle, self.tier_name, self.tier, self.seed = oracle, tier, get_tier(tier, self.cfg), int(seed)
         self.name = f"teleop:{tier}:{oracle.task}"
+        self.marks_path = Path(marks_path) if marks_path else None
         self.reset()
 
     def reset(self) -> None:
         self._last, self.stale_frames = None, 0
+        self.marks: list[dict] = []  # the operator's mistakes so far (MARKS_ENV)
+        self._marks_written = 0
+        if self.marks_path is not None:
+            self.marks_path.write_text("")
         self.oracle.reset()
         rngs = [
             np.random.default_rng(s) for s in np.random.SeedSequence([self.seed, 0x7E1E]).spawn(len(self.oracle.queue))
@@ -358,7 +420,9 @@ class TeleopPolicy:
 
     def _wrap(self, step, rng):
         if isinstance(step, Walk):
-            return TeleopWalk.wrap(step, self.tier, rng)
+            tw = TeleopWalk.wrap(step, self.tier, rng)
+            tw.marks = self.marks
+            return tw
         if isinstance(step, ScriptStep):
             build, tier, margin = step.build, self.tier, self.cfg.rate_margin
             return ScriptStep(lambda obs: perturb_script(build(obs), tier, rng, margin))
@@ -369,6 +433,13 @@ class TeleopPolicy:
             return self._carry_on(observation)
         chunk = self.oracle.infer(observation)
         self._last = (int(observation.timestamp_us), np.asarray(chunk, np.float32))
+        if self.marks_path is not None and len(self.marks) > self._marks_written:
+            import json
+
+            with open(self.marks_path, "a") as f:
+                for m in self.marks[self._marks_written :]:
+                    f.write(json.dumps(m) + "\n")
+            self._marks_written = len(self.marks)
         return chunk
 
     def _carry_on(self, observation: Observation) -> np.ndarray:
@@ -406,4 +477,4 @@ def from_env() -> TeleopPolicy:
             f"and the scene file named by {SCENE_ENV}"
         )
     tier, seed = parse_teleop(value)
-    return TeleopPolicy(oracle_from_env(), tier, seed)
+    return TeleopPolicy(oracle_from_env(), tier, seed, marks_path=os.environ.get(MARKS_ENV) or None)

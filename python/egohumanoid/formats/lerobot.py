@@ -32,6 +32,7 @@ from egohumanoid.formats.lerobot_core import (
     episode_tags,
     frames_table,
     info_json,
+    perturbed_flags,
     read_info,
     sampled_frames,
     staged,
@@ -70,13 +71,15 @@ def write_lerobot(
             vpath = tmp / VIDEO_PATH.format(episode_chunk=chunk, video_key=IMAGE_KEY, episode_index=e)
             ppath.parent.mkdir(parents=True, exist_ok=True)
             vpath.parent.mkdir(parents=True, exist_ok=True)
-            write_frames(ppath, frames_table(actions, e, total, ti, item.source, fps))
+            write_frames(ppath, frames_table(actions, e, total, ti, item.source, fps, perturbed_flags(item)))
             samples: list[np.ndarray] = []
             n = write_mp4(vpath, sampled_frames(item, resize, samples), fps, codec=codec)
             if n != len(actions):
                 raise ExportError(f"episode {item.name or e}: {n} frames for {len(actions)} actions")
             t = len(actions)
-            ep_stats.append({"episode_index": e, "stats": episode_stats(actions, e, total, ti, fps, samples)})
+            ep_stats.append(
+                {"episode_index": e, "stats": episode_stats(actions, e, total, ti, fps, samples, perturbed_flags(item))}
+            )
             episodes.append(
                 {"episode_index": e, "tasks": [item.task], "length": t, "source": item.source, **episode_tags(item)}
             )

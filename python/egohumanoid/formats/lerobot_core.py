@@ -61,6 +61,8 @@ class ExportItem:
     name: str = ""
     tags: dict = field(default_factory=dict)  # per-episode tags (scene style, operator tier ...),
     # stored in the episode's metadata row
+    perturbed: np.ndarray | None = None  # (T,) bool: the step executed an operator's mistake (the
+    # ``perturbed`` column; training masks it); None: no step was
 
 
 def episode_tags(item: ExportItem) -> dict:
@@ -70,6 +72,17 @@ def episode_tags(item: ExportItem) -> dict:
     if bad:
         raise ExportError(f"episode {item.name}: tag names {bad} clash with LeRobot's episode keys")
     return dict(item.tags)
+
+
+def perturbed_flags(item: ExportItem) -> np.ndarray:
+    """(T,) bool ``perturbed`` column of an item (all False when it has none)."""
+    t = len(item.actions)
+    if item.perturbed is None:
+        return np.zeros(t, bool)
+    p = np.asarray(item.perturbed)
+    if p.shape != (t,):
+        raise ExportError(f"episode {item.name}: perturbed has shape {p.shape}, expected ({t},)")
+    return p.astype(bool)
 
 
 def checked_actions(item: ExportItem, e: int) -> np.ndarray:
@@ -142,6 +155,7 @@ def _features(fps: float, codec: str, pix_fmt: str) -> dict:
         "index": scalar("int64"),
         "task_index": scalar("int64"),
         "source": scalar("string"),
+        "perturbed": scalar("bool"),
     }
 
 
@@ -155,6 +169,7 @@ def _hf_features() -> dict:
         "index": v("int64"),
         "task_index": v("int64"),
         "source": v("string"),
+        "perturbed": v("bool"),
     }
 
 
@@ -187,8 +202,17 @@ def info_json(
     }
 
 
-def frames_table(actions: np.ndarray, ep: int, start: int, task_index: int, source: str, fps: float):
-    """One episode's frame columns (a pyarrow table); ``start``: the global index of its first frame."""
+def frames_table(
+    actions: np.ndarray,
+    ep: int,
+    start: int,
+    task_index: int,
+    source: str,
+    fps: float,
+    perturbed: np.ndarray | None = None,
+):
+    """One episode's frame columns (a pyarrow table); ``start``: the global index of its first frame;
+    ``perturbed``: (T,) bool (default all False)."""
     import pyarrow as pa
 
     t = len(actions)
@@ -202,6 +226,7 @@ def frames_table(actions: np.ndarray, ep: int, start: int, task_index: int, sour
             "index": pa.array(np.arange(start, start + t, dtype=np.int64)),
             "task_index": pa.array(np.full(t, task_index, dtype=np.int64)),
             "source": pa.array([source] * t, type=pa.string()),
+            "perturbed": pa.array(np.zeros(t, bool) if perturbed is None else np.asarray(perturbed, bool)),
         }
     )
 
@@ -240,11 +265,18 @@ def _image_stats(samples: list[np.ndarray]) -> dict:
 
 
 def episode_stats(
-    actions: np.ndarray, ep: int, start: int, task_index: int, fps: float, samples: list[np.ndarray]
+    actions: np.ndarray,
+    ep: int,
+    start: int,
+    task_index: int,
+    fps: float,
+    samples: list[np.ndarray],
+    perturbed: np.ndarray | None = None,
 ) -> dict:
     """LeRobot's per-episode stats of the numeric columns and the image (from ``samples``)."""
     t = len(actions)
     return {
+        "perturbed": _stats(np.zeros(t) if perturbed is None else np.asarray(perturbed, float)),
         "action": _stats(actions),
         "timestamp": _stats(np.arange(t) / fps),
         "frame_index": _stats(np.arange(t)),

@@ -36,6 +36,7 @@ from egohumanoid.formats.lerobot_core import (
     episode_tags,
     frames_table,
     info_json,
+    perturbed_flags,
     read_info,
     sampled_frames,
     staged,
@@ -148,9 +149,9 @@ def write_lerobot_v3(
                 if data_frames and data_frames + t > FRAMES_PER_DATA_FILE:
                     flush_data()
                 dc, df = _loc(data_file)
-                tables.append(frames_table(actions, e, total, ti, item.source, fps))
+                tables.append(frames_table(actions, e, total, ti, item.source, fps, perturbed_flags(item)))
                 data_frames += t
-                st = episode_stats(actions, e, total, ti, fps, samples[e])
+                st = episode_stats(actions, e, total, ti, fps, samples[e], perturbed_flags(item))
                 all_stats.append(st)
                 row = {
                     "episode_index": e,

@@ -14,6 +14,7 @@ import difflib
 from dataclasses import dataclass, field
 
 from egohumanoid.config import load_dataclass
+from egohumanoid.learn.augment import AugmentConfig
 from egohumanoid.learn.model import ModelConfig
 
 
@@ -23,7 +24,9 @@ class TrainConfig:
     datasets: tuple[str, ...] = ()  # LeRobot v2.1 folders; each frame's `source` column says robot/human
     ratio: tuple[int, int] = (1, 1)  # robot:human samples per batch, exact ((1, 0) robot-only)
     batch_size: int = 32  # global batch (split across processes under torchrun)
-    steps: int = 2000  # optimizer steps
+    steps: int = 2000  # optimizer steps (ignored when epochs > 0)
+    epochs: float = 0.0  # > 0: train this many epochs of the robot pool's samples (of the human pool's when
+    # ratio is (0, h)); steps = ceil(epochs * samples / samples of that pool per batch), fixed at the start
     lr: float = 3e-4  # peak learning rate (AdamW)
     warmup_steps: int = 100  # linear warmup, then cosine decay to lr * final_lr_ratio
     final_lr_ratio: float = 0.1  # lr at the last step / peak lr
@@ -44,6 +47,9 @@ class TrainConfig:
     # (learn/idle.py: a policy without memory cannot learn how long to wait)
     idle_eps: float = 1e-4  # a continuous dim within this "moves nothing" [m or rad per step]
     idle_keep_frames: int = 6  # frames kept at the start of an idle run after motion (coasting to rest)
+    idle_compress: bool = True  # the dropped idle frames also leave the action windows: a window skips a
+    # wait, so the frame where the robot has come to rest is labelled with what comes next (learn/idle.py)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)  # random shift + colour jitter (learn/augment.py)
     model: ModelConfig = field(default_factory=ModelConfig)  # the network
 
 
@@ -108,6 +114,7 @@ register(
         ema_decay=0.0,
         save_every=60,
         log_every=5,
+        augment=AugmentConfig(shift_px=0, brightness=0.0, contrast=0.0, saturation=0.0),  # the tests' exact images
         model=TINY_MODEL,
     )
 )

@@ -68,18 +68,21 @@ class LeRobotSource:
             raise DatasetError(f"{self.root}: fps {self.fps}, the action space is {spec.RATE_HZ} Hz")
         self.episodes = sorted(_read_jsonl(self.root / "meta" / "episodes.jsonl"), key=lambda e: e["episode_index"])
         self.tasks = {t["task_index"]: t["task"] for t in _read_jsonl(self.root / "meta" / "tasks.jsonl")}
-        acts, src, task, starts, lens = [], [], [], [], []
+        acts, src, task, starts, lens, pert = [], [], [], [], [], []
         n = 0
         for ep in self.episodes:
             e = ep["episode_index"]
             chunk = e // self.info["chunks_size"]
-            table = pq.read_table(
-                self.root / self.info["data_path"].format(episode_chunk=chunk, episode_index=e),
-                columns=["action", "task_index", "source"],
-            )
+            path = self.root / self.info["data_path"].format(episode_chunk=chunk, episode_index=e)
+            cols = ["action", "task_index", "source"]
+            has_pert = "perturbed" in pq.read_schema(path).names  # datasets before the column have none
+            table = pq.read_table(path, columns=cols + (["perturbed"] if has_pert else []))
             a = np.asarray(table.column("action").to_pylist(), dtype=np.float32)
             spec.validate_actions(a)
             acts.append(a)
+            pert.append(
+                np.asarray(table.column("perturbed").to_pylist(), dtype=bool) if has_pert else np.zeros(len(a), bool)
+            )
             src += table.column("source").to_pylist()
             task.append(np.asarray(table.column("task_index"), dtype=np.int64))
             starts.append(n)
@@ -88,6 +91,9 @@ class LeRobotSource:
         if n == 0:
             raise DatasetError(f"{self.root}: no frames")
         self.actions = np.concatenate(acts)
+        #: (N,) the step executed an operator's mistake (the ``perturbed`` column): never a sample, and
+        #: masked out of every window that holds it, as padding is
+        self.perturbed = np.concatenate(pert)
         self.source = np.asarray(src)
         bad = set(np.unique(self.source)) - {"robot", "human"}
         if bad:
@@ -108,14 +114,42 @@ class LeRobotSource:
             episode_chunk=e // self.info["chunks_size"], video_key=IMAGE_KEY, episode_index=e
         )
 
+    def compress(self, keep: np.ndarray) -> None:
+        """Windows from now on run over the frames ``keep`` (N,) marks only: a window skips the others, as
+        if the demonstration had not spent those steps (learn/idle.py: the dropped idle frames, during
+        which nothing moves). A frame not kept still has a window (from the next kept frame on)."""
+        keep = np.asarray(keep, dtype=bool)
+        if keep.shape != (len(self),):
+            raise ValueError(f"compress: {keep.shape} flags for {len(self)} frames")
+        self._timeline = []  # per episode: the global frame indices its windows step through
+        self._pos = np.zeros(len(self), dtype=np.int64)  # frame -> position of the next kept frame
+        for e in range(len(self.ep_len)):
+            s, n = int(self.ep_start[e]), int(self.ep_len[e])
+            k = keep[s : s + n].copy()
+            k[-1] = True  # the episode's last frame stays: windows past it repeat it as padding
+            idx = s + np.flatnonzero(k)
+            self._timeline.append(idx)
+            self._pos[s : s + n] = np.searchsorted(idx, np.arange(s, s + n))
+
     def window(self, i: int, chunk_length: int) -> tuple[np.ndarray, np.ndarray]:
-        """Actions of frame i's window (chunk_length, 18) and its padding flags (True = padded)."""
+        """Actions of frame i's window (chunk_length, 18) and its mask flags (True = not learned: padding
+        past the episode's end, or a perturbed step)."""
         e = self.frame_ep[i]
         start, length = self.ep_start[e], self.ep_len[e]
         offs = np.round(np.asarray(delta_timestamps(chunk_length, self.fps)["action"]) * self.fps).astype(np.int64)
-        f = i - start + offs
-        pad = f >= length
-        return self.actions[start + np.minimum(f, length - 1)], pad
+        tl = getattr(self, "_timeline", None)
+        if tl is not None:
+            idx = tl[e]
+            f = self._pos[i] + offs
+            if idx[self._pos[i]] != i:  # a frame left out: its window starts with its own action
+                f = np.concatenate([[-1], f[:-1] + 0])
+            pad = f >= len(idx)
+            rows = np.where(f < 0, i, idx[np.minimum(f, len(idx) - 1)])
+        else:
+            f = i - start + offs
+            pad = f >= length
+            rows = start + np.minimum(f, length - 1)
+        return self.actions[rows], pad | self.perturbed[rows]
 
 
 class FrameCache:
@@ -183,8 +217,10 @@ class Pool:
 class TrainingData:
     """The datasets of a run, split into a robot and a human pool, and batch assembly.
 
-    With ``idle`` (learn.idle), the frames where a demonstration waits are not samples (their
-    actions still fill the windows of the frames before them); ``idle_dropped`` counts them per pool.
+    With ``idle`` (learn.idle), the frames where a demonstration waits are not samples;
+    ``idle_dropped`` counts them per pool. With ``idle_compress`` they also leave the action windows
+    (``LeRobotSource.compress``: a window skips the wait), else their actions still fill the windows
+    of the frames before them.
     """
 
     def __init__(
@@ -196,6 +232,7 @@ class TrainingData:
         text_max_tokens: int,
         cache_dir: str | Path | None = None,
         idle: IdleFilter | None = None,
+        idle_compress: bool = False,
     ):
         if not roots:
             raise DatasetError("no datasets given: set datasets=[DIR, ...] (LeRobot v2.1 folders)")
@@ -204,12 +241,19 @@ class TrainingData:
         self.tb, self.tm = text_buckets, text_max_tokens
         self.pools = {}
         self.idle_dropped = {}
+        self.perturbed_dropped: dict[str, int] = {}
+        masks = [sample_mask(s.actions, s.ep_start, s.ep_len, idle) if idle is not None else None for s in self.sources]
+        if idle_compress and idle is not None:
+            for s, m in zip(self.sources, masks):
+                s.compress(m)
         for name in ("robot", "human"):
             ds, fr, dropped = [], [], 0
             for k, s in enumerate(self.sources):
                 mine = s.source == name
-                ok = mine & (sample_mask(s.actions, s.ep_start, s.ep_len, idle) if idle is not None else True)
-                dropped += int(mine.sum() - ok.sum())
+                idle_ok = mine & (masks[k] if masks[k] is not None else True)
+                ok = idle_ok & ~s.perturbed
+                self.perturbed_dropped[name] = self.perturbed_dropped.get(name, 0) + int((idle_ok & s.perturbed).sum())
+                dropped += int(mine.sum() - idle_ok.sum())
                 fr.append(np.flatnonzero(ok))
                 ds.append(np.full(len(fr[-1]), k))
             self.pools[name] = Pool(name, np.concatenate(ds).astype(np.int64), np.concatenate(fr).astype(np.int64))

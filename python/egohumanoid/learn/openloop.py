@@ -2,13 +2,19 @@
 
 ``python -m egohumanoid.learn.openloop CHECKPOINT DATASET [--json]`` runs the checkpoint on every
 frame of a LeRobot v2.1 dataset (frames from the training cache, the task's instruction as the
-prompt) and compares the chunk's first ``steps`` actions with the episode's window there, per
-episode: the locomotion bins (all three dims right) and grippers as exact-match rates, the
-continuous dims as a mean absolute error in their own units (the flow is sampled with the frame's
-seeded noise, as ``vla:`` does), and the base path the predicted bins would drive against the
-demonstration's: bins integrated at the action space's nominal velocities (config/action_space.yaml),
-no lag, so it shows where the two part, not where the robot goes. Frames the training left out
-(learn.idle) are scored apart ("kept" vs "all").
+prompt) and scores, per episode, **what the controller would execute**: the chunks of consecutive
+frames go through the C++ chunk blender (native/actions.py ``Blender``, config/controller.yaml's
+``chunk`` section) as a lock-step run submits them, one per frame, and the action it hands out at
+each step is compared with the demonstration's action at that step. So the bins and grippers scored
+are a chunk's step 5 (the blender switches discrete dims at the overlap's midpoint) and the
+continuous dims the blend of steps 1-9 of the last nine chunks, not any chunk's step 0. Scores: the
+locomotion bins (all three dims right) and grippers as exact-match rates, the continuous dims as a
+mean absolute error in their own units (the flow is sampled with the frame's seeded noise, as
+``vla:`` does), and the base path the executed bins would drive against the demonstration's: bins
+integrated at the action space's nominal velocities (config/action_space.yaml), no lag, so it shows
+where the two part, not where the robot goes. Frames the training left out (learn.idle) are scored
+apart ("kept" vs "all"). ``step0`` keeps the older figure: each chunk's first action against the
+frame's window.
 """
 
 from __future__ import annotations
@@ -80,21 +86,52 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     return out
 
 
+def executed_actions(chunks: np.ndarray, blender_config=None) -> np.ndarray:
+    """(n, 18) actions the controller executes at steps 0..n-1 of an episode when the policy's chunk
+    ``chunks[t]`` (n, chunk, 18) arrives at step t (lock-step, no latency): the C++ blender, fed as the
+    controller feeds it (the chunk, then the step's action)."""
+    from egohumanoid.native.actions import Blender, BlenderConfig
+    from egohumanoid.paths import CONFIG_DIR
+
+    cfg = blender_config or BlenderConfig.from_controller_yaml(CONFIG_DIR / "controller.yaml")
+    period_us = int(round(cfg.step_period_s * 1e6))
+    out = np.zeros((len(chunks), spec.ACTION_DIM), np.float32)
+    with Blender(cfg) as b:
+        for t, c in enumerate(chunks):
+            now = t * period_us
+            r = b.submit(c[: cfg.chunk_length], seq=t, t_obs_us=now, t_now_us=now)
+            if not r.accepted:
+                raise ValueError(f"step {t}: the blender rejected the chunk ({r.reason}: {r.message})")
+            a = b.next_action(now)
+            if not a.available:
+                raise ValueError(f"step {t}: no plan covers the step")
+            out[t] = a.action
+    return out
+
+
+def _agreement(pw: np.ndarray, win: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per frame: bins all right, grippers all right, continuous MAE; (n, steps, 18) each."""
+    bins_ok = np.all(pw[..., spec.LOCOMOTION] == win[..., spec.LOCOMOTION], axis=-1).all(-1)
+    grip_ok = np.all(pw[..., spec.GRIPPER] == win[..., spec.GRIPPER], axis=-1).all(-1)
+    cont_err = np.abs(pw[..., list(CONTINUOUS_DIMS)] - win[..., list(CONTINUOUS_DIMS)]).mean(axis=(1, 2))
+    return bins_ok, grip_ok, cont_err
+
+
 def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:  # noqa: B008 - a frozen dataclass, never mutated
-    """Per-episode agreement of ``pred`` (N, chunk, 18) with the dataset's windows (first ``steps`` steps)."""
+    """Per-episode agreement of what the blender executes from ``pred`` (N, chunk, 18) with the
+    demonstration's actions; ``step0``: the chunks' first ``steps`` steps against the frames' windows."""
     chunk_length = pred.shape[1]
     kept = sample_mask(src.actions, src.ep_start, src.ep_len, idle) if idle is not None else np.ones(len(src), bool)
     eps = []
     for e, ep in enumerate(src.episodes):
         s, n = int(src.ep_start[e]), int(src.ep_len[e])
         win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])  # (n, steps, 18)
-        pw = pred[s : s + n, :steps]
-        bins_ok = np.all(pw[..., spec.LOCOMOTION] == win[..., spec.LOCOMOTION], axis=-1).all(-1)
-        grip_ok = np.all(pw[..., spec.GRIPPER] == win[..., spec.GRIPPER], axis=-1).all(-1)
-        cont_err = np.abs(pw[..., list(CONTINUOUS_DIMS)] - win[..., list(CONTINUOUS_DIMS)]).mean(axis=(1, 2))
+        b0, g0, c0 = _agreement(pred[s : s + n, :steps], win)
+        run = executed_actions(pred[s : s + n])
+        bins_ok, grip_ok, cont_err = _agreement(run[:, None], src.actions[s : s + n, None])
         k = kept[s : s + n]
         demo = integrate_path(src.actions[s : s + n, spec.LOCOMOTION])
-        mine = integrate_path(pred[s : s + n, 0, spec.LOCOMOTION])
+        mine = integrate_path(run[:, spec.LOCOMOTION])
         wrong = np.flatnonzero(~bins_ok)
         eps.append(
             {
@@ -109,13 +146,20 @@ def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilt
                 "path_end_demo_xy_yaw": demo[-1].round(3).tolist(),
                 "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),
                 "path_max_gap_m": float(np.linalg.norm(demo[:, :2] - mine[:, :2], axis=1).max()),
+                "step0": {
+                    "bins_exact_kept": float(b0[k].mean()) if k.any() else None,
+                    "gripper_exact_kept": float(g0[k].mean()) if k.any() else None,
+                    "continuous_mae": float(c0.mean()),
+                },
             }
         )
     return {
+        "scored": "executed",
         "steps": steps,
         "episodes": eps,
         "bins_exact_kept": float(np.mean([e["bins_exact"]["kept"] or 0.0 for e in eps])),
         "gripper_exact_kept": float(np.mean([e["gripper_exact"]["kept"] or 0.0 for e in eps])),
+        "step0_bins_exact_kept": float(np.mean([e["step0"]["bins_exact_kept"] or 0.0 for e in eps])),
     }
 
 
@@ -134,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m egohumanoid.learn.openloop", description=__doc__.splitlines()[0])
     p.add_argument("checkpoint", help="a checkpoint folder or an `egohumanoid train` run folder")
     p.add_argument("dataset", help="a LeRobot v2.1 dataset folder (the training data)")
-    p.add_argument("--steps", type=int, default=1, help="compare the first N actions of each chunk")
+    p.add_argument("--steps", type=int, default=1, help="step0 figures: compare the first N actions of each chunk")
     p.add_argument("--cache-dir", default=None, help="frame cache folder (default: the dataset's)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (1: see TrainConfig.threads)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -153,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         for e in rep["episodes"]:
             print(
-                f"episode {e['episode_index']} (trial seed {e['trial_seed']}): bins {e['bins_exact']['kept']:.3f} "
+                f"episode {e['episode_index']} (trial seed {e['trial_seed']}): executed bins {e['bins_exact']['kept']:.3f} "
                 f"kept / {e['bins_exact']['all']:.3f} all, gripper {e['gripper_exact']['kept']:.3f}, continuous "
                 f"MAE {e['continuous_mae']:.2e}; path end demo {e['path_end_demo_xy_yaw']} vs "
                 f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m)"

@@ -11,6 +11,7 @@ statistics), up to floating-point summation order.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import logging
 import math
@@ -25,6 +26,7 @@ import torch
 
 from egohumanoid import spec
 from egohumanoid.learn import checkpoint
+from egohumanoid.learn.augment import augment, generator
 from egohumanoid.learn.configs import TrainConfig, to_dict
 from egohumanoid.learn.data import TrainingData
 from egohumanoid.learn.idle import IdleFilter
@@ -57,6 +59,19 @@ def lr_at(cfg: TrainConfig, step: int) -> float:
     p = min(1.0, (step - cfg.warmup_steps) / span)
     lo = cfg.lr * cfg.final_lr_ratio
     return lo + (cfg.lr - lo) * 0.5 * (1 + math.cos(math.pi * p))
+
+
+def resolve_steps(cfg: TrainConfig, robot_samples: int, human_samples: int) -> TrainConfig:
+    """``cfg`` with ``steps`` fixed from ``epochs`` (when > 0): epochs of the robot pool (of the human pool
+    for a human-only ratio) at that pool's exact share of each batch."""
+    if cfg.epochs <= 0:
+        return cfg
+    r, h = cfg.ratio
+    share, n, name = (r, robot_samples, "robot") if r > 0 else (h, human_samples, "human")
+    per_batch = cfg.batch_size * share // (r + h)
+    if n == 0 or per_batch == 0:
+        raise ValueError(f"epochs={cfg.epochs}: the {name} pool has {n} samples and {per_batch} per batch")
+    return dataclasses.replace(cfg, steps=int(math.ceil(cfg.epochs * n / per_batch)))
 
 
 def bf16_supported(device: torch.device) -> bool:
@@ -210,7 +225,9 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         cfg.model.text_max_tokens,
         cfg.cache_dir or None,
         idle,
+        cfg.idle_compress,
     )
+    cfg = resolve_steps(cfg, len(data.pools["robot"]), len(data.pools["human"]))
     sampler = RatioSampler(len(data.pools["robot"]), len(data.pools["human"]), cfg.batch_size, cfg.ratio, cfg.seed)
     norm = QuantileNorm.from_actions(data.all_actions())
     torch.manual_seed(cfg.seed)
@@ -255,6 +272,9 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
                 (name, np.array([j for n, j in mine if n == name], dtype=np.int64)) for name in ("robot", "human")
             ]
             b = _to_tensors(data.batch(groups), norm, dev)
+            if cfg.augment.enabled:  # drawn for the global batch's samples of this process, from (seed, step)
+                g = generator(cfg.seed, step)
+                b["images"] = augment(b["images"].cpu(), cfg.augment, g, dd.rank * per, cfg.batch_size).to(dev)
             noise, t = _noise(cfg, step, cfg.batch_size)
             noise, t = (
                 noise[dd.rank * per : (dd.rank + 1) * per].to(dev),
@@ -331,6 +351,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         "robot_frames": len(data.pools["robot"]),
         "human_frames": len(data.pools["human"]),
         "idle_frames_dropped": data.idle_dropped,
+        "perturbed_frames_dropped": data.perturbed_dropped,
         "wall_s": time.monotonic() - t_start,
         "run_dir": str(run_dir),
         "checkpoint": str(checkpoint.latest(run_dir)),

@@ -44,7 +44,8 @@ class PillowOracle(TaskOracle):
     mattress, open both hands, lift them clear and stand up."""
 
     task = "pillow_placement"
-    stand_off_m = 0.17
+    stand_off_m = 0.33
+    reach_fwd_m = 0.24  # the palms' forward reach over the mattress while lowering
 
     def steps(self) -> list:
         face_p, n = self.face("bed")
@@ -61,7 +62,8 @@ class PillowOracle(TaskOracle):
             squat = min(drop, 0.30)
             arms = drop - squat
             sc = script(obs, (1, 1))
-            sc.hold(0.3).height(3.0, -squat).move(2.0, (0.08, 0, -arms), (0.08, 0, -arms)).hold(0.5)
+            fw = self.reach_fwd_m
+            sc.hold(0.3).height(3.0, -squat).move(2.0, (fw, 0, -arms), (fw, 0, -arms)).hold(0.5)
             sc.gripper(left=0, right=0, seconds=1.0)
             return sc.move(2.0, (-0.05, 0.06, 0.15), (-0.05, -0.06, 0.15)).height(3.0, squat).hold(2.0).actions()
 

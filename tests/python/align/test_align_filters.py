@@ -193,7 +193,7 @@ def test_quantise_signs_and_thresholds():
 def test_window_mean_and_delta_height():
     x = np.arange(12.0)[:, None]
     assert np.allclose(window_mean(x, np.array([0, 5, 10]), 5)[:, 0], [2, 7, 10.5])
-    assert np.allclose(delta_height(np.array([1.0, 1.1, 0.9])), [0.0, 0.1, -0.2])
+    assert np.allclose(delta_height(np.array([1.0, 1.1, 0.9])), [0.1, -0.2, 0.0])  # forward, as the wrist deltas
 
 
 @pytest.mark.parametrize("stride_hz", [0.5, 0.9, 1.8])

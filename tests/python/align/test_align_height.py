@@ -46,8 +46,9 @@ def test_a_walk_gives_no_height_command_and_a_squat_keeps_its_depth(tmp_path, ki
     assert np.all(dz[walking & (np.arange(len(dz)) > up + 10)] == 0.0), "height commands while walking"
     if kind == "walk, squat, walk":
         assert np.all(dz[walking] == 0.0), f"height commands while walking: {np.flatnonzero(dz[walking])}"
-    # the commanded height follows the human's sway-free pelvis height (its squat) within 1 cm
-    height = np.cumsum(dz)
+    # the commanded height follows the human's sway-free pelvis height (its squat) within 1 cm; step k's
+    # action is the change to step k + 1 (forward, as the wrist deltas), so the height at k sums those before it
+    height = np.concatenate([[0.0], np.cumsum(dz)[:-1]])
     assert np.max(np.abs(height - truth)) < 0.01, np.max(np.abs(height - truth))
     assert abs(height.min() + squat_m) < 0.01, (height.min(), squat_m)
     assert abs(height[-1]) < 0.006, height[-1]
@@ -69,10 +70,10 @@ def test_height_commands_are_the_height_changes_where_the_height_moves():
     steps = np.arange(0, len(t), step)
     cfg = load_align_config().locomotion
     d = height_commands(z, rate, steps, cfg)
-    assert d[0] == 0.0 and len(d) == len(steps)
+    assert d[-1] == 0.0 and len(d) == len(steps)
     middle = (t[steps] > 3.3) & (t[steps] < 4.2)
     np.testing.assert_allclose(d[middle], -0.2 / 1.5 * step / rate, atol=3e-4)
     assert np.all(d[(t[steps] < 2.5) | (t[steps] > 5.0)] == 0.0)
     assert abs(np.sum(d) + 0.2) < 0.005
     off = load_align_config(overrides={"locomotion": {"height_lowpass_hz": 0.0}}).locomotion
-    np.testing.assert_allclose(height_commands(z, rate, steps, off), np.r_[0.0, np.diff(z[steps])])
+    np.testing.assert_allclose(height_commands(z, rate, steps, off), np.r_[np.diff(z[steps]), 0.0])

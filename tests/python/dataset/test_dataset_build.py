@@ -138,6 +138,64 @@ def test_teleop_walk_reacts_coasts_and_corrects():
     assert ps[:, 0].max() > 1.08 and np.any(bs[:, 0] < 0) and abs(ps[-1, 0] - 1.0) < 0.08
 
 
+def test_dart_perturbations_are_marked_and_corrected():
+    """DART mistakes mid-walk (a wrong lateral / yaw bin, a held forward bin, an early stop): each is
+    written to the marks list with its kind and interval, the bins during it are the mistake's, and the
+    closed loop still brings the base to its stop pose afterwards."""
+    from dataclasses import replace
+
+    from egohumanoid.demos.teleop import PERTURBATION_KINDS
+
+    tier = replace(get_tier("proficient"), dart_rate_hz=1.5, dart_s=(0.3, 0.5), walk_pause_rate_hz=0.0)
+    kinds = set()
+    for seed in range(4):
+        w = TeleopWalk.wrap(Walk((2.0, 0.5), 0.0), tier, np.random.default_rng(seed))
+        w.marks = []
+        ts, ps, bs = _walk_sim(w, seconds=40.0)
+        assert w.marks, "no perturbation in a 2 m walk at 1.5 per second"
+        goal = np.array([2.0, 0.5]) + w.offset_xy
+        assert np.linalg.norm(ps[-1] - goal) < 0.1, f"seed {seed}: not corrected, ended at {ps[-1]}"
+        for m in w.marks:
+            assert m["kind"] in PERTURBATION_KINDS + ("coast",) and m["t1_us"] > m["t0_us"]
+            kinds.add(m["kind"])
+            if m["kind"] == "stop":  # the bins of the frames inside an early stop are all zero
+                inside = (ts * 1e6 + 1_000_000 > m["t0_us"]) & (ts * 1e6 + 1_000_000 < m["t1_us"])
+                assert np.all(bs[inside] == 0)
+    assert len(kinds - {"coast"}) >= 3, kinds
+    # off (the default rate 0 for a tier without it): no draws, so earlier episodes replay unchanged
+    plain = replace(tier, dart_rate_hz=0.0)
+    a = TeleopWalk.wrap(Walk((2.0, 0.5), 0.0), plain, np.random.default_rng(0))
+    a.marks = []
+    _, _, bs_a = _walk_sim(a)
+    assert not [m for m in a.marks if m["kind"] != "coast"]
+
+
+def test_marked_mistakes_flag_the_steps_they_drove(tmp_path):
+    from egohumanoid.align.episode import AlignedEpisode, Flag
+    from egohumanoid.dataset.robot import executed_lag_s, mark_perturbed
+
+    n = 40
+    t = 1.0 + np.arange(n) * 0.05
+    ep = AlignedEpisode(
+        source="robot",
+        actions=spec.empty_actions(n),
+        timestamps_s=t,
+        frame_index=np.arange(n),
+        wrist_poses=np.tile(np.eye(4), (n, 2, 1, 1)),
+        flags=np.zeros(n, np.uint8),
+        meta={},
+    )
+    assert mark_perturbed(ep, tmp_path / "none.jsonl") == 0
+    marks = tmp_path / "m.jsonl"
+    marks.write_text(json.dumps({"t0_us": 1_300_000, "t1_us": 1_500_000, "kind": "lateral"}) + "\n")
+    lag = executed_lag_s()
+    assert lag == pytest.approx(0.25)  # max_overlap 10: the switch at overlap step 5
+    k = mark_perturbed(ep, marks)
+    hit = (ep.flags & Flag.PERTURBED) != 0
+    assert k == hit.sum() == 5 and np.all(np.flatnonzero(hit) == np.arange(11, 16))  # 1.55-1.75 s
+    assert ep.flagged_share == 0.0  # a mistake is not a recording-quality flag
+
+
 def test_teleop_stops_vary_inside_the_walks_tolerance():
     """The stop-pose variance stays near the band the oracle's step tolerates: the operator's stops
     spread, and end within 1.5x the step's tolerance of its goal (offsets of up to 1.2x the tolerance,

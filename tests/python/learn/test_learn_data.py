@@ -82,3 +82,31 @@ def test_not_a_dataset_says_what_to_give(tmp_path, datasets):
         LeRobotSource(bad, 32)
     with pytest.raises(DatasetError, match="no datasets"):
         TrainingData([], 32, 50, 512, 16)
+
+
+def test_perturbed_steps_are_never_samples_and_masked_in_every_window(tmp_path):
+    """The operator's marked mistakes (the export's ``perturbed`` column): no sample starts on one,
+    and every window that holds one masks it as it masks padding, so the loss learns the correction
+    and never the mistake."""
+    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+
+    a = toy_actions("walk forward", 40)
+    pert = np.zeros(40, bool)
+    pert[10:15] = True
+    frames = toy_frames("walk forward", 40, "robot", seed=0)
+    item = ExportItem(
+        actions=a, task="walk forward", source="robot", frames=lambda: iter(frames), name="p", perturbed=pert
+    )
+    root = write_lerobot([item], tmp_path / "ds")
+    d = TrainingData([root], 32, 50, 512, 16, cache_dir=tmp_path / "c")
+    assert d.perturbed_dropped["robot"] == 5
+    assert not set(range(10, 15)) & set(d.pools["robot"].frame.tolist()) and len(d.pools["robot"]) == 35
+    _, mask = d.sources[0].window(8, 50)
+    assert not mask[:2].any() and mask[2:7].all() and not mask[7:32].any() and mask[32:].all()
+    b = d.batch([("robot", np.array([8]))])
+    assert b["action_is_pad"][0, 2:7].all()
+    with pytest.raises(Exception, match="perturbed"):
+        write_lerobot(
+            [ExportItem(actions=a, task="t", source="robot", frames=lambda: iter(frames), perturbed=pert[:3])],
+            tmp_path / "bad",
+        )

@@ -121,3 +121,32 @@ def test_a_dataset_that_only_waits_says_so(tmp_path):
         TrainingData([ds], 32, 50, 512, 16, cache_dir=tmp_path / "c", idle=IdleFilter())
     d = TrainingData([ds], 32, 50, 512, 16, cache_dir=tmp_path / "c")  # no filter: every frame a sample
     assert len(d.pools["robot"]) == 20 and d.idle_dropped == {"robot": 0, "human": 0}
+
+
+def test_compressed_windows_skip_the_waits(tmp_path):
+    """With idle_compress the dropped idle frames also leave the windows: the frame where the robot
+    has come to rest (the last kept coasting frame) is labelled with the motion that follows the wait,
+    never with the wait, so a policy that sees that image acts instead of standing for ever."""
+    from egohumanoid.formats.lerobot import ExportItem, write_lerobot
+    from egohumanoid.learn.data import TrainingData
+    from egohumanoid.learn.toy import toy_frames
+
+    a = _episode()
+    frames = toy_frames("walk forward", len(a), "robot", seed=0)
+    item = ExportItem(actions=a, task="walk forward", source="robot", frames=lambda: iter(frames), name="e")
+    root = write_lerobot([item], tmp_path / "ds")
+    filt = IdleFilter(1e-4, 6)
+    plain = TrainingData([root], 32, 50, 512, 16, cache_dir=tmp_path / "c1", idle=filt)
+    comp = TrainingData([root], 32, 50, 512, 16, cache_dir=tmp_path / "c2", idle=filt, idle_compress=True)
+    assert np.array_equal(plain.pools["robot"].frame, comp.pools["robot"].frame)  # the same samples
+    src_p, src_c = plain.sources[0], comp.sources[0]
+    w_p, _ = src_p.window(35, 50)  # the 6th coasting frame (frames 30-35 kept, 36-44 dropped)
+    w_c, pad = src_c.window(35, 50)
+    assert np.array_equal(w_p[:10], a[35:45])  # uncompressed: nine more frames of waiting first
+    assert np.array_equal(w_c[0], a[35]) and np.array_equal(w_c[1:11], a[45:55])  # then the hands open
+    assert not pad[:16].any() and pad[16:].all()  # frame 35 and the 15 frames 45-59, then padding
+    # before the wait: the walk's windows run on past it the same way
+    w_c, _ = src_c.window(28, 50)
+    assert np.array_equal(w_c[:8], a[28:36]) and np.array_equal(w_c[8:18], a[45:55])
+    # the start run (dropped whole) is not in any kept frame's window: windows only look ahead
+    assert np.array_equal(src_c.window(10, 50)[0][:26], a[10:36])

@@ -59,3 +59,21 @@ def test_open_loop_report_of_an_overfit_policy(tmp_path, capsys):
     assert walk["path_end_pred_xy_yaw"] == pytest.approx([0.3, 0.0, 0.0], abs=1e-3)  # 30 steps at 0.2 m/s
     assert turn["path_end_pred_xy_yaw"][2] == pytest.approx(30 * 0.3 / spec.RATE_HZ, abs=1e-3)
     assert walk["path_max_gap_m"] < 1e-9
+
+
+def test_executed_actions_are_what_the_blender_hands_out():
+    """The open-loop check scores what the controller executes: a chunk's bins take over at overlap
+    step 5 (the switch at the blend's midpoint) and its continuous dims blend in over 9 steps."""
+    from egohumanoid.learn.openloop import executed_actions
+
+    n, h = 30, spec.DELTA_HEIGHT
+    chunks = np.zeros((n, spec.CHUNK_LENGTH, spec.ACTION_DIM), np.float32)
+    chunks[:10, :, spec.LOCOMOTION.start] = 1.0  # walk forward ...
+    chunks[:10, :, h] = -0.01  # ... while lowering 1 cm per step
+    chunks[10:, :, h] = 0.01  # from frame 10 on every chunk says: stop, raise
+    run = executed_actions(chunks)
+    assert run.shape == (n, spec.ACTION_DIM)
+    vx = run[:, spec.LOCOMOTION.start]
+    assert np.all(vx[:15] == 1) and np.all(vx[15:] == 0)  # the stop is executed 5 steps after it is seen
+    assert run[10, h] == pytest.approx(-0.01) and run[19, h] == pytest.approx(0.01)  # old, then new
+    assert -0.01 < run[12, h] < 0.01 and np.all(np.diff(run[10:20, h]) >= -1e-7)  # a blend in between
