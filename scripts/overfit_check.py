@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             f"vla:{run}",
             "--trial-seeds",
             ",".join(map(str, seeds)),
+            "--allow-training-starts",  # an overfit check evaluates on its own training starts
             "--workers",
             str(a.workers),
             "--video",

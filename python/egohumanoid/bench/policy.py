@@ -57,7 +57,8 @@ def untrained_checkpoint(out: Path, image_size: int | None = None) -> Path:
     a = spec.empty_actions(100)
     a[:, :12] = np.random.default_rng(0).normal(0, 0.003, (100, 12))
     opt = torch.optim.AdamW(model.parameters())
-    return checkpoint.save(out, 0, cfg, model, None, opt, QuantileNorm.from_actions(a), ["walk forward"], "fp32")
+    norm = QuantileNorm.from_actions(a)
+    return checkpoint.save(out, 0, cfg, model, None, opt, norm, ["walk forward"], "fp32", training_starts=[])
 
 
 def _measure(ckpt: str, threads: int, iterations: int) -> dict:

@@ -71,7 +71,8 @@ class BuildPlan:
     human_fn: str = HUMAN_FN
     robot_fn: str = ROBOT_FN
     plot: bool = True
-    replay_check: int = 0                  # re-execute the first K kept robot episodes per task (issue 10 §4)
+    replay_check: int = 0                  # re-execute the first K (-1: all) kept robot episodes per task; one that
+                                           # does not reproduce its stages is kept out of the export
     robot_path: str = DEFAULT_ROBOT_PATH   # how robot runs are made (jobs.py ROBOT_PATHS): inproc | lcm
     referee_every: int | None = None       # the referee re-simulates every Nth robot episode (0: none; None: REFEREE_EVERY)
 
@@ -251,7 +252,7 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     from tqdm import tqdm
 
     from egohumanoid.align.episode import AlignedEpisode, Flag
-    kept = sorted((o for o in outcomes if o.ok and o.kind == kind), key=lambda o: o.trial_seed)
+    kept = sorted((o for o in outcomes if o.ok and o.kind == kind and not replay_failed(o)), key=lambda o: o.trial_seed)
     out = Path(plan.out) / task / kind
     if not kept:
         return None
@@ -288,7 +289,7 @@ def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, r
     todo = []
     for task, outs in outcomes.items():
         kept = sorted((o for o in outs if o.ok and o.kind == "robot"), key=lambda o: o.trial_seed)
-        todo += [(str(Path(o.aligned_path).parent),) for o in kept[:plan.replay_check]]
+        todo += [(str(Path(o.aligned_path).parent),) for o in (kept if plan.replay_check < 0 else kept[:plan.replay_check])]
     results: dict[str, list] = {t: [] for t in outcomes}
     task_of = {str(Path(o.aligned_path).parent): t for t, outs in outcomes.items() for o in outs if o.ok}
     with tqdm(total=len(todo), desc="replay check", unit="episode", file=sys.stderr, disable=None) as bar, \
@@ -305,7 +306,17 @@ def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, r
             dist = [r["final_base_distance_m"] for r in rs if r["final_base_distance_m"] is not None]
             reports[t].replay = {"episodes": len(rs), "reproduced": sum(r["reproduced"] for r in rs),
                                  "rate": sum(r["reproduced"] for r in rs) / len(rs),
+                                 "kept_out": sum(not r["reproduced"] for r in rs),
                                  "final_base_distance_m_max": max(dist) if dist else None, "per_episode": rs}
+
+
+def replay_failed(o: EpisodeOutcome) -> bool:
+    """A robot episode whose open-loop re-execution (replay check) did not reproduce its stage success."""
+    from egohumanoid.dataset.robot import REPLAY_FILE
+    if o.kind != "robot" or o.aligned_path is None:
+        return False
+    f = Path(o.aligned_path).parent / REPLAY_FILE
+    return f.exists() and not json.loads(f.read_text())["reproduced"]
 
 
 def _replay(out_dir: str) -> dict:

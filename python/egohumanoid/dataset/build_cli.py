@@ -46,9 +46,25 @@ def add_arguments(p) -> None:
     p.add_argument("--referee-every", type=int, default=None, metavar="N",
                    help="re-simulate every Nth robot episode with the referee to check its score (0: none; default: "
                         f"{REFEREE_EVERY['inproc']} for --path inproc, {REFEREE_EVERY['lcm']} (all) for --path lcm)")
-    p.add_argument("--replay-check", type=int, default=0, metavar="K",
-                   help="re-execute the first K kept robot episodes per task open loop and report how many "
-                        "reproduce their stage success (issue 10 §4)")
+    p.add_argument("--replay-check", type=_replay_count, default=0, metavar="K|all",
+                   help="re-execute the first K (or all) kept robot episodes per task open loop from their labels; "
+                        "one that does not reproduce its stage success is kept out of the dataset and counted "
+                        "(its labels would teach what the demonstration did not do)")
+
+
+def _replay_count(v: str) -> int:
+    """--replay-check: a count >= 0, or 'all' (-1)."""
+    import argparse
+
+    if v == "all":
+        return -1
+    try:
+        k = int(v)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--replay-check takes a count or 'all', got {v!r}") from None
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"--replay-check must be >= 0 or 'all', got {k}")
+    return k
 
 
 def _check(args) -> list[str]:
@@ -87,7 +103,8 @@ def format_summary(reports: dict, wall_s: float) -> str:
             rp = r.replay
             far = rp["final_base_distance_m_max"]
             lines.append(f"    replay check: {rp['reproduced']}/{rp['episodes']} robot episodes reproduce their stage success "
-                         f"when re-executed" + (f" (final pelvis within {far:.3f} m)" if far is not None else ""))
+                         f"when re-executed" + (f" (final pelvis within {far:.3f} m)" if far is not None else "")
+                         + f"; {rp['kept_out']} kept out of the dataset")
         for s in r.skipped:
             lines.append(f"    SKIPPED {s}")
         for e in r.errors:
@@ -132,7 +149,7 @@ def main(args) -> int:
         plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
                          human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
                          tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
-                         plot=not args.no_plot, replay_check=max(0, args.replay_check), robot_path=args.path,
+                         plot=not args.no_plot, replay_check=args.replay_check, robot_path=args.path,
                          referee_every=REFEREE_EVERY[args.path] if args.referee_every is None else args.referee_every)
         for t in tasks:       # bad --human-styles before any work
             if plan.human_episodes:

@@ -430,9 +430,8 @@ def replay_robot_episode(out_dir: Path) -> dict:
     actions = out / "replay_actions.npy"
     np.save(actions, ep.actions)
     t0 = time.monotonic()
-    report = record_run(
-        Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {}
-    )
+    run = record_run if ep.meta.get("path", "lcm") == "lcm" else record_run_inproc  # as the episode was run
+    report = run(Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {})
     result, check = referee(out / "replay", tol_m=REPRODUCE_TOL_M)
     stages = result.as_dict()["stages"]
     base_ep = np.asarray(ep.base_poses[-1][:2, 3]) if ep.base_poses is not None else None

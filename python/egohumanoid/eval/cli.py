@@ -35,6 +35,7 @@ from egohumanoid.eval.runner import (
     read_records,
     rewrite_records,
 )
+from egohumanoid.eval.seeds import check_disjoint
 from egohumanoid.eval.starts import explicit_starts, trial_starts
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
@@ -80,6 +81,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--no-netns",
         action="store_true",
         help="run trials in this network namespace (each keeps its own LCM port and suffix)",
+    )
+    p.add_argument(
+        "--allow-training-starts",
+        action="store_true",
+        help="evaluate learned policies on starts they were trained or selected on (the overfit check); "
+        "without it such an evaluation is refused (eval/seeds.py)",
     )
     p.add_argument("--json", action="store_true", help="print results.json on stdout")
 
@@ -130,6 +137,7 @@ def main(args: argparse.Namespace) -> int:
             starts = explicit_starts(args.task, args.scene, args.trial_seeds.split(","), cfg)
         else:
             starts = trial_starts(args.task, args.scene, args.seed, args.trials, cfg)
+        check_disjoint(policies, starts, args.allow_training_starts)
         plan = EvalPlan(
             args.task,
             args.scene,

@@ -48,7 +48,11 @@ def save(
     tasks: list[str],
     precision: str,
     keep: int = 2,
+    training_starts: list | None = None,
 ) -> Path:
+    """Write checkpoint ``step`` (EMA weights for inference, raw weights + EMA + AdamW moments for
+    resuming); ``training_starts``: the (task, style, trial seed) of every training episode, kept in
+    meta.json so an evaluation can refuse those starts wherever the checkpoint goes (eval/seeds.py)."""
     ck = Path(run_dir) / "checkpoints"
     ck.mkdir(parents=True, exist_ok=True)
     final = ck / f"step_{step:06d}"
@@ -77,6 +81,7 @@ def save(
                 "default_prompt": tasks[0] if tasks else "",
                 "precision": precision,
                 "param_groups": groups,
+                "training_starts": training_starts,
             },
             indent=1,
         )

@@ -34,7 +34,8 @@ class TrainConfig:
     betas: tuple[float, float] = (0.9, 0.95)  # AdamW betas (openpi's)
     clip_grad_norm: float = 1.0  # global gradient-norm clip (the paper's)
     ema_decay: float = 0.999  # EMA of weights (warmed up: min(decay, (1+k)/(10+k))); 0 = off
-    precision: str = "auto"  # auto (bf16 autocast where the CPU has bf16, else fp32), bf16, fp32
+    precision: str = "fp32"  # fp32 (default: the same numbers on every CPU), bf16 (autocast; where the CPU
+    # has it), auto (bf16 where the CPU has it, else fp32: results then differ between machines)
     seed: int = 0  # data order, noise and flow times, init
     log_every: int = 10  # CSV rows every N steps
     save_every: int = 500  # checkpoint every N steps (and at the end)
@@ -66,7 +67,10 @@ def register(cfg: TrainConfig) -> TrainConfig:
 register(TrainConfig(name="cotrain", ratio=(1, 1)))  # the paper's co-training, 1:1
 register(TrainConfig(name="cotrain_2to1", ratio=(2, 1), batch_size=30))  # more robot exposure
 register(TrainConfig(name="cotrain_1to2", ratio=(1, 2), batch_size=30))
-register(TrainConfig(name="robot_only", ratio=(1, 0)))
+# the robot-only recipe of the per-task models (issue 23): 20 epochs of the task's lab robot episodes
+# (~20k steps for 100 Pillow episodes), a checkpoint every 2,000 steps for the closed-loop selection
+# (learn/select.py); `--set steps=N` trains N steps instead
+register(TrainConfig(name="robot_only", ratio=(1, 0), epochs=20.0, save_every=2000, keep_checkpoints=12))
 register(TrainConfig(name="human_only", ratio=(0, 1)))
 # a 2,000-step smoke run of the full recipe (README: time on this machine)
 register(TrainConfig(name="smoke", ratio=(1, 1), steps=2000, save_every=1000))

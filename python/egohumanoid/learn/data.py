@@ -272,6 +272,18 @@ class TrainingData:
             )
         self.tasks = sorted({t for s in self.sources for t in s.tasks.values()})
 
+    def training_starts(self) -> list[list]:
+        """[task, style, trial seed] of every episode of the datasets that carries them (the export's
+        episode tags ``task_name``, ``scene_style``, ``trial_seed``), sorted; an episode without them
+        is [task string, None, None]."""
+        rows = set()
+        for s in self.sources:
+            for ep in s.episodes:
+                task = ep.get("task_name") or (ep.get("tasks") or [""])[0]
+                seed = ep.get("trial_seed")
+                rows.add((task, ep.get("scene_style"), None if seed is None else int(seed)))
+        return [list(r) for r in sorted(rows, key=lambda r: (r[0], str(r[1]), -1 if r[2] is None else r[2]))]
+
     def all_actions(self) -> np.ndarray:
         return np.concatenate([s.actions for s in self.sources])
 

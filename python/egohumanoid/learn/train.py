@@ -228,6 +228,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         cfg.idle_compress,
     )
     cfg = resolve_steps(cfg, len(data.pools["robot"]), len(data.pools["human"]))
+    starts = data.training_starts()
     sampler = RatioSampler(len(data.pools["robot"]), len(data.pools["human"]), cfg.batch_size, cfg.ratio, cfg.seed)
     norm = QuantileNorm.from_actions(data.all_actions())
     torch.manual_seed(cfg.seed)
@@ -253,6 +254,20 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         (run_dir / "config.json").write_text(json.dumps(to_dict(cfg), indent=1))
     end = cfg.steps if until is None else min(cfg.steps, until)
     nr, nh = sampler.per_batch
+    if progress and dd.main and step < end:
+        per_step = _time_one_step(model, data, norm, sampler, cfg, precision, dev)
+        left = (end - step) * per_step
+        eps = ", ".join(
+            f"{sampler.epoch_of(k, end) - sampler.epoch_of(k, step):.1f} epochs of {len(data.pools[k])} {k} samples"
+            for k, n in (("robot", nr), ("human", nh))
+            if n
+        )
+        print(
+            f"train: {end - step} steps ({eps}); one step took {per_step:.2f} s here, so expect "
+            f"~{left / 3600:.1f} h of wall time ({dd.world} process(es), {cfg.threads or 'default'} thread(s) each)",
+            file=sys.stderr,
+            flush=True,
+        )
     per = cfg.batch_size // dd.world
     logf = _Log(run_dir, step, dd.main)
     bar = None
@@ -327,7 +342,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
             if bar is not None:
                 bar.update(1)
             if step % cfg.save_every == 0 or step == end:
-                _save(run_dir, step, cfg, model, ema, opt, norm, data.tasks, precision, dd)
+                _save(run_dir, step, cfg, model, ema, opt, norm, data.tasks, precision, dd, starts)
     finally:
         logf.close()
         if bar is not None:
@@ -361,6 +376,22 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     return summary
 
 
+def _time_one_step(model, data, norm, sampler, cfg, precision, dev) -> float:
+    """Wall seconds of one forward + backward on the first batch, on a copy of the model (the run's
+    weights, optimizer and random streams are untouched): the basis of the expected wall time."""
+    import copy
+
+    m = copy.deepcopy(model)
+    r_idx, h_idx = sampler.batch(0)
+    b = _to_tensors(data.batch([("robot", np.asarray(r_idx)), ("human", np.asarray(h_idx))]), norm, dev)
+    noise, t = _noise(cfg, 0, cfg.batch_size)
+    t0 = time.perf_counter()
+    with torch.autocast(dev.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+        loss, _ = m(b["images"], b["tokens"], b["cont"], b["bins_cls"], b["grip"], b["mask"], noise.to(dev), t.to(dev))
+    loss.backward()
+    return (time.perf_counter() - t0) * 1.15  # + the optimizer, EMA and batch assembly (~15 % here)
+
+
 def _global_mean(loss: float, parts: dict, dd: Dist) -> tuple[float, dict]:
     if dd.world == 1:
         return loss, parts
@@ -373,9 +404,11 @@ def _global_mean(loss: float, parts: dict, dd: Dist) -> tuple[float, dict]:
     return float(v[0]), {k: float(x) for k, x in zip(keys, v[1:])}
 
 
-def _save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, dd: Dist) -> None:
+def _save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, dd: Dist, training_starts=None) -> None:
     if dd.main:
-        checkpoint.save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, cfg.keep_checkpoints)
+        checkpoint.save(
+            run_dir, step, cfg, model, ema, opt, norm, tasks, precision, cfg.keep_checkpoints, training_starts
+        )
     if dd.world > 1:
         import torch.distributed as dist
 

@@ -54,6 +54,9 @@ def build_config(name: str, overrides: list[str], datasets: list[str]):
     from egohumanoid.learn.configs import get_config
 
     cfg = get_config(name)
+    keys = {o.split("=", 1)[0].strip() for o in overrides}
+    if "steps" in keys and "epochs" not in keys and cfg.epochs > 0:
+        cfg = dataclasses.replace(cfg, epochs=0.0)  # --set steps=N means N steps, not the config's epochs
     for o in overrides:
         cfg = override(cfg, o)
     if datasets:
