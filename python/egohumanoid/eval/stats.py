@@ -1,4 +1,5 @@
-"""Rates with Wilson score intervals, and the per-policy aggregate of trial records."""
+"""Rates with Wilson score intervals, the Average Score with a trial bootstrap interval, and the
+per-policy aggregate of trial records."""
 
 from __future__ import annotations
 
@@ -28,11 +29,29 @@ def rate(k: int, n: int) -> dict:
     return {"rate": k / n if n else 0.0, "k": int(k), "n": int(n), "ci95": [lo, hi]}
 
 
+#: Bootstrap resamples of the Average Score's interval, and the seed that makes it reproducible.
+BOOTSTRAP_N, BOOTSTRAP_SEED = 10_000, 0
+
+
+def bootstrap_mean(values: list[float], n_boot: int = BOOTSTRAP_N, seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
+    """Percentile 95 % interval of the mean of ``values`` over trials resampled with replacement (the
+    same numbers for the same values: a fixed seed); ``(0, 1)`` for no values."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=float)
+    if len(v) == 0:
+        return 0.0, 1.0
+    idx = np.random.default_rng(seed).integers(0, len(v), (n_boot, len(v)))
+    means = v[idx].mean(axis=1)
+    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+
+
 def aggregate(records: list[dict], stages: list[tuple[str, str]]) -> dict:
     """One policy's trials (JSONL records) -> success rate, Average Score and per-stage consecutive
-    rates, each with its Wilson 95 % interval. The Average Score's interval treats the n x K stage
-    outcomes as Bernoulli trials (k = stages passed): stages of one trial are correlated, so it is
-    narrower than a trial-level interval would be; the success rate's interval is exact Wilson."""
+    rates. Success and stage rates carry Wilson 95 % intervals; the Average Score (the mean over trials
+    of the share of stages passed) a trial bootstrap interval (``ci95``: trials resampled, so the
+    stages of one trial stay together), and beside it ``ci95_stage_wilson``, the older interval that
+    treats the n x K stage outcomes as independent Bernoulli trials (narrower: they are correlated)."""
     n = len(records)
     names = [s for s, _ in stages]
     passed = [[bool(r["stages"].get(s, False)) for s in names] for r in records]
@@ -46,7 +65,13 @@ def aggregate(records: list[dict], stages: list[tuple[str, str]]) -> dict:
     return {
         "trials": n,
         "success": rate(succ, n),
-        "average_score": {"value": avg["rate"], "ci95": avg["ci95"], "stage_passes": total, "stage_trials": avg["n"]},
+        "average_score": {
+            "value": avg["rate"],
+            "ci95": list(bootstrap_mean([sum(p) / len(names) for p in passed])) if names else [0.0, 1.0],
+            "ci95_stage_wilson": avg["ci95"],
+            "stage_passes": total,
+            "stage_trials": avg["n"],
+        },
         "stages": [{"name": s, "kind": kind, **rate(per_stage[j], n)} for j, (s, kind) in enumerate(stages)],
         "ended": ended,
         "errors": sum(1 for r in records if r.get("error")),

@@ -132,7 +132,19 @@ def test_aggregate_consecutive_rates_average_score_and_failures(tmp_path):
     assert agg["stages"][0]["ci95"] == pytest.approx(list(wilson(3, 4)))
     assert agg["success"]["k"] == 2 and agg["success"]["ci95"] == pytest.approx(list(wilson(2, 4)))
     assert agg["average_score"]["value"] == pytest.approx(np.mean([1, 0.5, 0, 1]))
-    assert agg["average_score"]["ci95"] == pytest.approx(list(wilson(5, 8)))
+    assert agg["average_score"]["ci95_stage_wilson"] == pytest.approx(list(wilson(5, 8)))
+    # the headline interval resamples trials: trial scores 1, 0.5, 0, 1 -> means between 0 and 1
+    lo, hi = agg["average_score"]["ci95"]
+    assert (
+        0.0 <= lo < 0.625 < hi <= 1.0
+        and agg["average_score"]["ci95"]
+        == aggregate(recs[:4], [("carry", "L"), ("place", "M")])["average_score"]["ci95"]
+    )
+    from egohumanoid.eval.stats import bootstrap_mean
+
+    assert bootstrap_mean([0.5] * 10) == (0.5, 0.5) and bootstrap_mean([]) == (0.0, 1.0)
+    wide, narrow = bootstrap_mean([0, 1] * 5), bootstrap_mean([0, 1] * 50)
+    assert narrow[1] - narrow[0] < wide[1] - wide[0]  # more trials, a narrower interval
     assert agg["ended"] == {"success": 2, "failure": 2}
     starts = [TrialStart(i, 100 + i, "s") for i in range(4)]
     ident = {"task": "pillow_placement", "scene": "lab", "seed": 0, "prompt": "p", "time_limit_s": 40.0}
