@@ -684,6 +684,23 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
         json.loads(x) for x in (out / "pillow_placement" / "robot" / "meta" / "episodes.jsonl").read_text().splitlines()
     ]
     assert eps[0]["operator_tier"] == "proficient" and eps[0]["source"] == "robot" and eps[0]["length"] == len(ep)
+    # issue 23 item 1: the frames training reads are the frames the policy sees live, bit for bit: the
+    # export's video decodes to the raw rendered camera frames, and the training cache at the model's
+    # size is what the live policy's preprocessing makes of them
+    from egohumanoid.formats.robot_lcm import read_robot_log
+    from egohumanoid.learn.data import LeRobotSource
+    from egohumanoid.policy.vla import VlaPolicy
+
+    raw = list(read_robot_log(job / "run").camera_frames(ep.frame_index[[0, len(ep) // 2, len(ep) - 1]]))
+    src = LeRobotSource(out / "pillow_placement" / "robot", 96, cache_dir=tmp_path / "cache")
+    pre = VlaPolicy.__new__(VlaPolicy)  # its preprocessing alone (no checkpoint needed)
+    from types import SimpleNamespace
+
+    import torch
+
+    pre.torch, pre.cfg = torch, SimpleNamespace(model=SimpleNamespace(image_size=96))
+    for k, i in enumerate([0, len(ep) // 2, len(ep) - 1]):
+        np.testing.assert_array_equal(src.frames[i], pre.preprocess(raw[k])[0].numpy())
     # §4: re-executing the recorded actions reproduces the episode's stage success
     replay = task["replay"]
     assert replay["episodes"] == 1 and replay["reproduced"] == 1, replay
