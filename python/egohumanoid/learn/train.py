@@ -264,7 +264,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         )
         print(
             f"train: {end - step} steps ({eps}); one step took {per_step:.2f} s here, so expect "
-            f"~{left / 3600:.1f} h of wall time ({dd.world} process(es), {cfg.threads or 'default'} thread(s) each)",
+            f"~{_duration(left)} of wall time ({dd.world} process(es), {cfg.threads or 'default'} thread(s) each)",
             file=sys.stderr,
             flush=True,
         )
@@ -374,6 +374,10 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     if dd.main:
         (run_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     return summary
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{max(1, round(seconds / 60))} min"
 
 
 def _time_one_step(model, data, norm, sampler, cfg, precision, dev) -> float:
