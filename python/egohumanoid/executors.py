@@ -79,9 +79,24 @@ class RayExecutor:
             if self.address:
                 ray.init(address=self.address, **kw)
             else:
-                ray.init(num_cpus=self.jobs or os.cpu_count() or 1, **kw)
+                self._init_local(ray, kw)
             self._started = True
         return self
+
+    #: Attempts at starting a local instance: Ray waits a fixed 30 s for its raylet to register (not
+    #: configurable), which a loaded 2-core machine can miss; a second start usually finds it warm.
+    LOCAL_START_ATTEMPTS = 3
+
+    def _init_local(self, ray, kw: dict) -> None:
+        for attempt in range(1, self.LOCAL_START_ATTEMPTS + 1):
+            try:
+                ray.init(num_cpus=self.jobs or os.cpu_count() or 1, **kw)
+                return
+            except Exception as e:  # noqa: BLE001 - Ray raises a bare Exception for this timeout
+                if "timed out during startup" not in str(e) or attempt == self.LOCAL_START_ATTEMPTS:
+                    raise
+                logging.getLogger(__name__).warning("Ray's local start timed out (attempt %d); trying again", attempt)
+                ray.shutdown()
 
     def __exit__(self, *exc) -> None:
         if self._started:
