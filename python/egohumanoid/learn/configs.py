@@ -44,6 +44,8 @@ class TrainConfig:
     # (learn/idle.py: a policy without memory cannot learn how long to wait)
     idle_eps: float = 1e-4  # a continuous dim within this "moves nothing" [m or rad per step]
     idle_keep_frames: int = 6  # frames kept at the start of an idle run after motion (coasting to rest)
+    fast_step: bool = True  # the training step's fast path (learn/kernels.py in the model, fused AdamW, foreach
+    # clipping and EMA); false: the reference code it replaced (`egohumanoid bench train` measures both)
     model: ModelConfig = field(default_factory=ModelConfig)  # the network
 
 

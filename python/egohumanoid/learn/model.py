@@ -33,6 +33,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from egohumanoid import spec
+from egohumanoid.learn import kernels
 from egohumanoid.learn.norm import CONTINUOUS_DIMS
 
 NUM_CONT = len(CONTINUOUS_DIMS)
@@ -67,6 +68,8 @@ def _gn(c: int, groups: int) -> nn.GroupNorm:
 
 
 class _Block(nn.Module):
+    fast = True  # learn.kernels (VLA.set_fast); False: the reference ops below
+
     def __init__(self, cin: int, cout: int, stride: int, groups: int):
         super().__init__()
         self.c1 = nn.Conv2d(cin, cout, 3, stride, 1, bias=False)
@@ -77,7 +80,12 @@ class _Block(nn.Module):
         if stride != 1 or cin != cout:
             self.skip = nn.Sequential(nn.Conv2d(cin, cout, 1, stride, bias=False), _gn(cout, groups))
 
-    def forward(self, x):
+    def forward(self, x, film: tuple[torch.Tensor, torch.Tensor] | None = None):
+        """film (fast path only): the stage's FiLM (scale, shift), applied to the output."""
+        if self.fast:
+            y = kernels.group_norm(self.c1(x), self.n1, relu=True)
+            r = x if self.skip is None else kernels.group_norm(self.skip[0](x), self.skip[1], relu=False)
+            return kernels.group_norm(self.c2(y), self.n2, residual=r, relu=True, film=film)
         y = F.relu(self.n1(self.c1(x)))
         y = self.n2(self.c2(y))
         return F.relu(y + (x if self.skip is None else self.skip(x)))
@@ -85,6 +93,8 @@ class _Block(nn.Module):
 
 class VisionEncoder(nn.Module):
     """Narrow ResNet-18 with GroupNorm, FiLM after every stage, spatial-softmax + mean readout."""
+
+    fast = True
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
@@ -103,11 +113,20 @@ class VisionEncoder(nn.Module):
 
     def forward(self, images_u8: torch.Tensor, film: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         """(B, H, W, 3) uint8 -> (B, out_dim)."""
-        x = images_u8.permute(0, 3, 1, 2).float().div(255.0)
-        x = self.stem((x - self.mean) / self.std)
+        x = images_u8.permute(0, 3, 1, 2).float()  # channels-last strides (the convolutions' fast layout)
+        if self.fast:  # (x / 255 - mean) / std as one multiply-add; the stem's norm and ReLU fused
+            x = torch.addcmul(-self.mean / self.std, x, 1.0 / (255.0 * self.std))
+            x = kernels.group_norm(self.stem[0](x), self.stem[1], relu=True)
+        else:
+            x = self.stem((x.div(255.0) - self.mean) / self.std)
         for stage, (g, b) in zip(self.stages, film):
-            x = stage(x)
-            x = x * (1.0 + g[:, :, None, None]) + b[:, :, None, None]
+            if self.fast:  # the FiLM fused into the stage's last normalisation
+                for block in stage[:-1]:
+                    x = block(x)
+                x = stage[-1](x, film=(1.0 + g, b))
+            else:
+                x = stage(x)
+                x = x * (1.0 + g[:, :, None, None]) + b[:, :, None, None]
         bsz, c, h, w_ = x.shape
         att = torch.softmax(x.reshape(bsz, c, h * w_).float(), dim=-1)
         ys = torch.linspace(-1, 1, h, device=x.device).repeat_interleave(w_)
@@ -129,6 +148,8 @@ class _AdaBlock(nn.Module):
     """Per-step tokens: adaptive LayerNorm (scale, shift, gate from the condition), a depthwise
     temporal convolution (neighbouring steps of the chunk) and a per-step MLP, both residual."""
 
+    fast = True
+
     def __init__(self, width: int, cond: int, hidden: int):
         super().__init__()
         self.norm1 = nn.LayerNorm(width, elementwise_affine=False)
@@ -145,6 +166,11 @@ class _AdaBlock(nn.Module):
 
     def modulated(self, h, mod):  # mod (B, 6 W): this block's self.mod(c), computed ahead
         s1, b1, g1, s2, b2, g2 = (m[:, None] for m in mod.chunk(6, dim=1))
+        if self.fast:
+            y = torch.addcmul(b1, self.norm1(h), 1 + s1)
+            h = torch.addcmul(h, 1 + g1, kernels.temporal_conv(y, self.conv))
+            y = torch.addcmul(b2, self.norm2(h), 1 + s2)
+            return torch.addcmul(h, 1 + g2, kernels.token_linear(F.silu(kernels.token_linear(y, self.fc1)), self.fc2))
         y = self.norm1(h) * (1 + s1) + b1
         h = h + (1 + g1) * self.conv(y.transpose(1, 2)).transpose(1, 2)
         y = self.norm2(h) * (1 + s2) + b2
@@ -202,6 +228,15 @@ class VLA(nn.Module):
             nn.SiLU(),
             nn.Linear(cfg.discrete_hidden, chunk_length * (NUM_BINS * 3 + NUM_GRIP)),
         )
+
+    def set_fast(self, fast: bool) -> VLA:
+        """Run the training step's fast kernels (learn/kernels.py; the default) or the reference
+        ops (the code before them; ``egohumanoid bench train`` measures both). Same parameters,
+        same maths: the two agree to float rounding."""
+        for m in self.modules():
+            if hasattr(type(m), "fast"):
+                m.fast = bool(fast)
+        return self
 
     # -- parts (the benchmark times each) --
     def embed_text(self, tokens: torch.Tensor) -> torch.Tensor:

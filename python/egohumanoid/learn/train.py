@@ -119,6 +119,48 @@ def _to_tensors(b: dict, norm: QuantileNorm, dev: torch.device) -> dict[str, tor
     }
 
 
+def make_optimizer(cfg: TrainConfig, model: torch.nn.Module) -> torch.optim.AdamW:
+    """AdamW: one fused kernel per parameter with ``fast_step`` (the reference: torch's foreach
+    path, a chain of list-wide ops); the same update to float rounding, the same state_dict."""
+    kw = {"fused": True} if cfg.fast_step else {"foreach": True}
+    return torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, **kw)
+
+
+def clip_gradients(cfg: TrainConfig, model: torch.nn.Module) -> float:
+    """Clip the global gradient norm to cfg.clip_grad_norm; returns the norm before clipping."""
+    kw = {"foreach": True} if cfg.fast_step else {}
+    return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm, **kw))
+
+
+class Ema:
+    """The EMA of the weights (``ema`` maps state_dict names to tensors, as checkpoints store it),
+    warmed up: decay min(cfg.ema_decay, (1 + k) / (10 + k)) at step k. ``fast_step``: one
+    ``_foreach_lerp_`` over every floating tensor (the reference: two ops per tensor)."""
+
+    def __init__(self, cfg: TrainConfig, model: torch.nn.Module, ema: dict[str, torch.Tensor] | None = None):
+        self.cfg, self.model = cfg, model
+        sd = model.state_dict()
+        self.ema = ema if ema is not None else {k: v.detach().clone() for k, v in sd.items()}
+        keys = [k for k, v in sd.items() if v.dtype.is_floating_point]
+        self._dst = [self.ema[k] for k in keys]
+        self._src = [sd[k] for k in keys]  # the live tensors: the optimizer updates them in place
+        self._other = [(self.ema[k], v) for k, v in sd.items() if not v.dtype.is_floating_point]
+
+    @torch.no_grad()
+    def update(self, step: int) -> None:
+        d = min(self.cfg.ema_decay, (1 + step) / (10 + step))
+        if self.cfg.fast_step:
+            torch._foreach_lerp_(self._dst, self._src, 1 - d)
+            for e, v in self._other:
+                e.copy_(v)
+            return
+        for k, v in self.model.state_dict().items():
+            if v.dtype.is_floating_point:
+                self.ema[k].mul_(d).add_(v.detach(), alpha=1 - d)
+            else:
+                self.ema[k].copy_(v)
+
+
 def _noise(cfg: TrainConfig, step: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
     g = torch.Generator().manual_seed(int(np.random.default_rng([cfg.seed, step, 7]).integers(2**62)))
     noise = torch.randn(n, cfg.model.chunk_length, len(CONTINUOUS_DIMS), generator=g)
@@ -214,19 +256,21 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
     sampler = RatioSampler(len(data.pools["robot"]), len(data.pools["human"]), cfg.batch_size, cfg.ratio, cfg.seed)
     norm = QuantileNorm.from_actions(data.all_actions())
     torch.manual_seed(cfg.seed)
-    model = VLA(cfg.model).to(dev)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, foreach=True)
-    ema = {k: v.detach().clone() for k, v in model.state_dict().items()} if cfg.ema_decay > 0 else None
+    model = VLA(cfg.model).to(dev).set_fast(cfg.fast_step)
+    opt = make_optimizer(cfg, model)
+    ema = None
     step = 0
     if resume:
         ck = checkpoint.latest(run_dir)
         if ck is None:
             raise ValueError(f"--resume: {run_dir} has no checkpoint yet; start without --resume")
         step, ema_saved = checkpoint.load_for_resume(ck, model, opt)
-        if ema is not None and ema_saved is not None:
+        if cfg.ema_decay > 0 and ema_saved is not None:
             ema = {k: v.to(dev) for k, v in ema_saved.items()}
         if dd.main:
             log.info("resumed %s at step %d", ck, step)
+    averager = Ema(cfg, model, ema) if cfg.ema_decay > 0 else None
+    ema = averager.ema if averager is not None else None
     net = model
     if dd.world > 1:
         from torch.nn.parallel import DistributedDataParallel
@@ -267,16 +311,10 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
                 loss, parts = net(b["images"], b["tokens"], b["cont"], b["bins_cls"], b["grip"], b["mask"], noise, t)
             opt.zero_grad(set_to_none=True)
             loss.backward()
-            gn = float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm))
+            gn = clip_gradients(cfg, model)
             opt.step()
-            if ema is not None:
-                d = min(cfg.ema_decay, (1 + step) / (10 + step))
-                with torch.no_grad():
-                    for k, v in model.state_dict().items():
-                        if v.dtype.is_floating_point:
-                            ema[k].mul_(d).add_(v.detach(), alpha=1 - d)
-                        else:
-                            ema[k].copy_(v)
+            if averager is not None:
+                averager.update(step)
             step += 1
             loss_v, parts = _global_mean(float(loss.detach()), parts, dd)
             if step % cfg.log_every == 0 or step == cfg.steps:

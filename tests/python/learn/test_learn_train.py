@@ -123,6 +123,20 @@ def test_n_steps_plus_resume_n_steps_equals_2n_steps(data, tmp_path):
     assert [r["loss"] for r in _rows(full)] == [r["loss"] for r in _rows(split)]
 
 
+def test_the_fast_step_follows_the_reference_loss_curve(data, tmp_path):
+    """fast_step (learn/kernels.py, fused AdamW, foreach EMA) against the code it replaced: the same
+    run, the same losses to float rounding (which grows a little over the steps, as any change of
+    summation order does)."""
+    common = _sets(data, "ratio=[1,1]", "steps=12", "log_every=1", "precision=fp32", "ema_decay=0.99")
+    fast, ref = tmp_path / "fast", tmp_path / "ref"
+    assert cli_main(["train", "--config", "tiny", *common, "--out", str(fast)]) == 0
+    assert cli_main(["train", "--config", "tiny", *common, "--set", "fast_step=false", "--out", str(ref)]) == 0
+    a = np.array([float(r["loss"]) for r in _rows(fast)])
+    b = np.array([float(r["loss"]) for r in _rows(ref)])
+    assert len(a) == len(b) == 12 and b[-1] < 0.8 * b[0]
+    np.testing.assert_allclose(a, b, rtol=1e-3)
+
+
 @pytest.mark.slow
 def test_torchrun_two_processes_follow_the_one_process_loss_curve(data, tmp_path):
     common = [
