@@ -28,6 +28,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("bench", "align"): ("egohumanoid.bench.align", "action-alignment throughput"),
     ("bench", "view"): ("egohumanoid.bench.view", "view-alignment quality and speed against ground truth"),
     ("bench", "policy"): ("egohumanoid.bench.policy", "local VLA inference time per chunk, per part"),
+    ("bench", "train"): (
+        "egohumanoid.bench.train",
+        "local VLA training step: CPU-s per part, fast vs reference, roofline",
+    ),
     ("bench", "serve"): ("egohumanoid.bench.serve", "openpi-protocol round trip against a local policy call"),
     ("bench", "dataset"): ("egohumanoid.bench.dataset", "dataset build throughput: episodes per hour per stage"),
     ("bench", "bridge"): ("egohumanoid.bench.bridge", "DDS bridge: LCM joint command -> LowCmd_ latency and rate"),
