@@ -19,7 +19,8 @@ CPU seconds of forward + backward, and of the whole step) are set against two ce
 nominal fp32 peak, FMA lanes x units x 2 x the frequency the CPU reports (the assumption is printed
 with it), and the best FLOP/s a 3 x 3 convolution of the model's kind reaches on this core in the
 same run (hot cache, oneDNN), which is what the step's kernels can reach at most. ``--compile``
-adds a third path: the fast model's loss under ``torch.compile`` (inductor), with its compile time.
+adds a third path: the reference code with its loss under ``torch.compile`` (inductor fusing the
+plain modules' ops instead of the hand-written kernels), with its compile time.
 Without ``--dataset`` a small toy robot + human dataset is written to a temporary folder
 (learn/toy.py), as the smoke run uses.
 """
@@ -50,7 +51,7 @@ def add_arguments(p) -> None:
     p.add_argument("--steps", type=int, default=20, help="timed steps per path (default 20)")
     p.add_argument("--warmup", type=int, default=3, help="untimed steps per path first (default 3)")
     p.add_argument("--no-profile", action="store_true", help="skip the per-op profile of one step per path")
-    p.add_argument("--compile", action="store_true", help="also time the fast model under torch.compile (minutes)")
+    p.add_argument("--compile", action="store_true", help="also time the reference model under torch.compile (minutes)")
 
 
 # -- the CPU's fp32 peak -------------------------------------------------------------------------
@@ -324,7 +325,7 @@ def measure(cfg, steps: int, warmup: int, profile: bool = True, compile_arm: boo
     arms = [_make_arm("reference", ref_cfg, init, base), _make_arm("fast", fast_cfg, init, base)]
     compile_info = None
     if compile_arm:
-        comp = _make_arm("compiled", fast_cfg, init, base)
+        comp = _make_arm("compiled", ref_cfg, init, base)
         c0, w0 = _cpu_self_children(), time.monotonic()
         comp.loss_fn = torch.compile(comp.model.loss)
         _step(comp, shared, 0, record=False)  # compiles
@@ -346,7 +347,7 @@ def measure(cfg, steps: int, warmup: int, profile: bool = True, compile_arm: boo
     ceiling["gflops_before_steps"] = ceiling_before["gflops"]
     res = {a.name: _summary(a, cfg.batch_size) for a in arms}
     for a in arms:
-        r, fl = res[a.name], flops["fast" if a.name == "compiled" else a.name]
+        r, fl = res[a.name], flops["reference" if a.name == "compiled" else a.name]
         fb = r["breakdown_cpu_s"]["forward"] + r["breakdown_cpu_s"]["backward"]
         r["flops_per_step_by_op"] = fl["per_op"]
         r["gflops_achieved_step"] = fl["total"] / r["cpu_s_per_step"] / 1e9

@@ -127,9 +127,22 @@ def make_optimizer(cfg: TrainConfig, model: torch.nn.Module) -> torch.optim.Adam
 
 
 def clip_gradients(cfg: TrainConfig, model: torch.nn.Module) -> float:
-    """Clip the global gradient norm to cfg.clip_grad_norm; returns the norm before clipping."""
-    kw = {"foreach": True} if cfg.fast_step else {}
-    return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm, **kw))
+    """Clip the global gradient norm to cfg.clip_grad_norm; returns the norm before clipping.
+
+    With ``fast_step`` every gradient is first laid out as its parameter: fused AdamW reads
+    parameter, gradient and moments as flat arrays of the same order, so a gradient with other
+    strides (a channels-last convolution weight gradient, say) would be misread, silently."""
+    if not cfg.fast_step:
+        return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm))
+    for p in model.parameters():
+        if p.grad is not None and not _same_layout(p.grad, p):
+            p.grad = p.grad.contiguous() if p.is_contiguous() else torch.empty_like(p).copy_(p.grad)
+    return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm, foreach=True))
+
+
+def _same_layout(a: torch.Tensor, b: torch.Tensor) -> bool:
+    """Whether a and b store their elements in the same order (strides of size-1 dims do not count)."""
+    return a.shape == b.shape and all(sa == sb for n, sa, sb in zip(a.shape, a.stride(), b.stride()) if n > 1)
 
 
 class Ema:

@@ -190,3 +190,22 @@ def test_fast_optimizer_clipping_and_ema_follow_the_reference():
     for k in w0:
         torch.testing.assert_close(w1[k], w0[k], rtol=1e-5, atol=1e-6)
         torch.testing.assert_close(e1[k], e0[k], rtol=1e-5, atol=1e-6)
+
+
+def test_fast_clipping_lays_gradients_out_as_their_parameters():
+    """Fused AdamW reads parameter, gradient and moments as flat arrays: a channels-last gradient of
+    a contiguous 3 x 3 convolution weight must be reordered first, or the update is wrong."""
+    from egohumanoid.learn.train import clip_gradients, make_optimizer
+
+    cfg = dataclasses.replace(get_config("tiny"), clip_grad_norm=1e9)
+    torch.manual_seed(0)
+    a, b = torch.nn.Conv2d(4, 8, 3), torch.nn.Conv2d(4, 8, 3)
+    b.load_state_dict(a.state_dict())
+    g = torch.randn(8, 4, 3, 3)
+    for m, grad in ((a, g.clone()), (b, g.contiguous(memory_format=CL))):
+        opt = make_optimizer(cfg, m)
+        m.weight.grad, m.bias.grad = grad, torch.ones(8)
+        clip_gradients(cfg, m)
+        assert m.weight.grad.stride() == m.weight.stride()
+        opt.step()
+    torch.testing.assert_close(b.weight, a.weight, rtol=0, atol=0)
