@@ -119,25 +119,33 @@ def fp32_peak() -> dict:
     }
 
 
-def conv_ceiling(repeats: int = 9) -> dict:
-    """The best fp32 FLOP/s of a 3 x 3 convolution of the model's kind (batch 32, channels-last,
-    oneDNN) on one core of this machine now: the ceiling the step's kernels can reach."""
+def conv_ceiling(repeats: int = 15) -> dict:
+    """The fp32 FLOP/s of a 3 x 3 convolution of the model's kind (batch 32, channels-last, oneDNN)
+    on one core of this machine now, the best of ``repeats`` (``gflops``: the ceiling the step's
+    kernels can reach) and their median (what such a kernel typically got on this shared machine
+    meanwhile); MKL's sgemm beside them for reference."""
     import torch
     import torch.nn.functional as F
 
-    best = {}
+    best, median = {}, {}
     for c, s in ((64, 12), (128, 6)):
         x = torch.randn(32, c, s, s).contiguous(memory_format=torch.channels_last)
         w = torch.randn(c, c, 3, 3)
         flops = 2 * 32 * s * s * c * c * 9
         for _ in range(3):
             F.conv2d(x, w, padding=1)
-        t = min(_timed(lambda: F.conv2d(x, w, padding=1)) for _ in range(repeats))  # noqa: B023
-        best[f"conv3x3_{c}ch_{s}px"] = flops / t / 1e9
+        ts = [_timed(lambda: F.conv2d(x, w, padding=1)) for _ in range(repeats)]  # noqa: B023
+        best[f"conv3x3_{c}ch_{s}px"] = flops / min(ts) / 1e9
+        median[f"conv3x3_{c}ch_{s}px"] = flops / float(np.median(ts)) / 1e9
     a = torch.randn(1024, 1024)
     t = min(_timed(lambda: a @ a) for _ in range(5))
     best["mkl_sgemm_1024"] = 2 * 1024**3 / t / 1e9
-    return {"gflops": max(v for k, v in best.items() if k.startswith("conv")), "kernels_gflops": best}
+    return {
+        "gflops": max(best[k] for k in median),
+        "gflops_median": max(median.values()),
+        "kernels_gflops_best": best,
+        "kernels_gflops_median": median,
+    }
 
 
 def _timed(fn) -> float:
@@ -344,7 +352,7 @@ def measure(cfg, steps: int, warmup: int, profile: bool = True, compile_arm: boo
     b, noise, t = _batch(shared, fast_cfg, warmup + steps)
     flops = {a.name: count_flops(a, b, noise, t) for a in (ref, fast)}
     peak, ceiling = fp32_peak(), conv_ceiling()
-    ceiling["gflops_before_steps"] = ceiling_before["gflops"]
+    ceiling["before_steps"] = {k: ceiling_before[k] for k in ("gflops", "gflops_median")}
     res = {a.name: _summary(a, cfg.batch_size) for a in arms}
     for a in arms:
         r, fl = res[a.name], flops["reference" if a.name == "compiled" else a.name]
@@ -354,6 +362,7 @@ def measure(cfg, steps: int, warmup: int, profile: bool = True, compile_arm: boo
         r["gflops_achieved_forward_backward"] = fl["total"] / fb / 1e9
         r["fraction_of_nominal_peak_step"] = r["gflops_achieved_step"] / peak["gflops"] if peak["gflops"] else None
         r["fraction_of_conv_ceiling_step"] = r["gflops_achieved_step"] / ceiling["gflops"]
+        r["fraction_of_conv_median_step"] = r["gflops_achieved_step"] / ceiling["gflops_median"]
         if profile:
             pr = r["profile"] = _profile(a, shared, warmup + steps)
             conv_flops = fl["per_op"].get("convolution", 0) + fl["per_op"].get("convolution_backward", 0)
@@ -378,8 +387,8 @@ def measure(cfg, steps: int, warmup: int, profile: bool = True, compile_arm: boo
         "paths": res,
         "speedup_cpu_s_per_step": res["reference"]["cpu_s_per_step"] / res["fast"]["cpu_s_per_step"],
         "speedup_paired_median": float(np.median(paired)),
-        "losses": {"reference": lr.tolist(), "fast": lf.tolist()},
-        "loss_max_relative_difference": float(rel.max()),
+        "losses": {a.name: list(a.losses) for a in arms},
+        "loss_max_relative_difference": float(rel.max()),  # fast against reference, step by step
         "flops_per_step": flops["fast"]["total"],
         "flops_counted_equal": flops["fast"]["total"] == flops["reference"]["total"],
         "peak_fp32": peak,
@@ -412,7 +421,8 @@ def _print(r: dict) -> None:
     print(
         f"speedup {r['speedup_cpu_s_per_step']:.2f}x (paired {r['speedup_paired_median']:.2f}x); "
         f"{r['flops_per_step'] / 1e9:.1f} GFLOP/step; nominal peak {pk['gflops']:.0f} GFLOP/s "
-        f"({pk['flop_per_cycle']} FLOP/cycle x {pk['ghz']:.2f} GHz), conv ceiling {ce['gflops']:.0f} GFLOP/s; "
+        f"({pk['flop_per_cycle']} FLOP/cycle x {pk['ghz']:.2f} GHz), conv ceiling {ce['gflops']:.0f} GFLOP/s "
+        f"(median {ce['gflops_median']:.0f}); "
         f"losses agree to {r['loss_max_relative_difference']:.1e} (relative); load {r['load_average_before'][0]:.1f}"
     )
 

@@ -39,4 +39,5 @@ def test_bench_train_reports_both_paths_parts_flops_and_peak(tmp_path, capsys):
         assert {"convolution", "convolution_backward"} <= set(by_op)
     pk = rep["peak_fp32"]
     assert pk["flop_per_cycle"] in (8, 16, 32, 64) and pk["assumption"]
-    assert rep["conv_ceiling"]["gflops"] > 0 and rep["compile"] is None
+    ce = rep["conv_ceiling"]
+    assert ce["gflops"] >= ce["gflops_median"] > 0 and ce["before_steps"]["gflops"] > 0 and rep["compile"] is None
