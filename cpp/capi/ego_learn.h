@@ -22,8 +22,8 @@ extern "C" {
  * multiple of groups, eps <= 0 or not finite. */
 EGO_EXPORT int ego_learn_group_norm_forward(const float* x, const float* residual, const float* gamma,
                                             const float* beta, const float* scale, const float* shift, int64_t batch,
-                                            int64_t hw, int64_t channels, int64_t groups, float eps, int relu,
-                                            float* y, float* z, float* mean, float* rstd);
+                                            int64_t hw, int64_t channels, int64_t groups, float eps, int relu, float* y,
+                                            float* z, float* mean, float* rstd);
 
 /* The gradients of ego_learn_group_norm_forward given gy (the gradient of y) and the forward's x,
  * z (y when it had no FiLM), scale (NULL when it had no FiLM), mean and rstd: gx (as x),

@@ -32,7 +32,8 @@ int ego_learn_group_norm_forward(const float* x, const float* residual, const fl
         (scale != nullptr && (shift == nullptr || z == nullptr))) {
       return capi::fail(EGO_ERR_ARG, "ego_learn_group_norm_forward: NULL argument");
     }
-    if (const int st = check_shape("ego_learn_group_norm_forward", batch, hw, channels, groups); st != EGO_OK) return st;
+    if (const int st = check_shape("ego_learn_group_norm_forward", batch, hw, channels, groups); st != EGO_OK)
+      return st;
     if (!std::isfinite(eps) || eps <= 0.0f) {
       return capi::fail(EGO_ERR_ARG, "ego_learn_group_norm_forward: eps must be finite and > 0");
     }
@@ -64,7 +65,8 @@ int ego_learn_group_norm_backward(const float* gy, const float* x, const float* 
         (scale != nullptr && (dscale == nullptr || dshift == nullptr))) {
       return capi::fail(EGO_ERR_ARG, "ego_learn_group_norm_backward: NULL argument");
     }
-    if (const int st = check_shape("ego_learn_group_norm_backward", batch, hw, channels, groups); st != EGO_OK) return st;
+    if (const int st = check_shape("ego_learn_group_norm_backward", batch, hw, channels, groups); st != EGO_OK)
+      return st;
     learn::GroupNormBackward b;
     b.gy = gy;
     b.x = x;

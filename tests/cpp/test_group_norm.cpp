@@ -72,8 +72,8 @@ TEST_P(GroupNormTest, ForwardAndGradientsMatchTheDoubleReference) {
     for (auto& e : v) e = mean + sd * nd(rng);
     return v;
   };
-  Inputs in{draw(n, 0.3, 2.0),   draw(n, 0.0, 1.0),  draw(s.channels, 1.0, 0.2), draw(s.channels, 0.0, 0.3),
-            draw(nc, 1.0, 0.3), draw(nc, 0.0, 0.3)};
+  Inputs in{draw(n, 0.3, 2.0),          draw(n, 0.0, 1.0),  draw(s.channels, 1.0, 0.2),
+            draw(s.channels, 0.0, 0.3), draw(nc, 1.0, 0.3), draw(nc, 0.0, 0.3)};
   const std::vector<double> gy = draw(n, 0.0, 1.0);
 
   // forward in float

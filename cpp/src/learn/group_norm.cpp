@@ -91,8 +91,8 @@ EGO_CLONES void grad_sums(const float* gy, const float* x, const float* z, const
 // One sample, second backward pass: gx = a * g + c2 * x + c3 (per channel a, c2, c3), g read from
 // gmasked (the residual's gradient) or recomputed from gy, fs and z.
 EGO_CLONES void grad_input(const float* gy, const float* gmasked, const float* x, const float* z, const float* fs,
-                           const float* a, const float* c2, const float* c3, std::int64_t hw, std::int64_t c,
-                           bool relu, float* gx, float* g) {
+                           const float* a, const float* c2, const float* c3, std::int64_t hw, std::int64_t c, bool relu,
+                           float* gx, float* g) {
   for (std::int64_t p = 0; p < hw; ++p) {
     const float* xp = x + p * c;
     float* op = gx + p * c;
