@@ -71,4 +71,5 @@ def augment(
     x = grey.mean(dim=(1, 2, 3), keepdim=True) + (x - grey.mean(dim=(1, 2, 3), keepdim=True)) * fc
     grey = (x * torch.tensor([0.299, 0.587, 0.114])).sum(-1, keepdim=True)
     x = grey + (x - grey) * fs
-    return x.round_().clamp_(0, 255).to(torch.uint8)
+    # contiguous (N, H, W, 3): the model's fast path reads channels-last input (learn/kernels.py)
+    return x.round_().clamp_(0, 255).to(torch.uint8).contiguous()

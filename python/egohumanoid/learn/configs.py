@@ -51,6 +51,8 @@ class TrainConfig:
     idle_compress: bool = True  # the dropped idle frames also leave the action windows: a window skips a
     # wait, so the frame where the robot has come to rest is labelled with what comes next (learn/idle.py)
     augment: AugmentConfig = field(default_factory=AugmentConfig)  # random shift + colour jitter (learn/augment.py)
+    fast_step: bool = True  # the training step's fast path (learn/kernels.py in the model, fused AdamW, foreach
+    # clipping and EMA); false: the reference code it replaced (`egohumanoid bench train` measures both)
     model: ModelConfig = field(default_factory=ModelConfig)  # the network
 
 
