@@ -144,6 +144,7 @@ _C = _lib.Symbols(
 
 #: Operator commands (operator_command_t's constants).
 START, HOLD, ESTOP, RESET = 1, 2, 3, 4
+_JOINT_ARRAYS = ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")
 _STATE_ARRAYS = (
     ("q", NB),
     ("dq", NB),
@@ -187,6 +188,13 @@ class LockstepController(_lib.NativeHandle):
             "ego_controller_create",
         )
         self._state, self._jc, self._lc = _StateC(), _JointC(), _LocoC()
+        # numpy views, made once: of the command struct's arrays (as_array per field and step costs more
+        # than the copy) and of the state struct's doubles (filled in place)
+        self._jc_views = {f: np.ctypeslib.as_array(getattr(self._jc, f)) for f in _JOINT_ARRAYS}
+        self._state_doubles = np.frombuffer(
+            (ctypes.c_double * _STATE_DOUBLES).from_address(ctypes.addressof(self._state) + _StateC.q.offset),
+            dtype=np.float64,
+        )
         self._produced = ctypes.c_int(0)
         p = ctypes.c_int64(0)
         _lib.check(_C.ego_controller_period_us(self._h, ctypes.byref(p)), "ego_controller_period_us")
@@ -197,11 +205,13 @@ class LockstepController(_lib.NativeHandle):
         checks refused it (counted in the status' ``messages_rejected``, the reason in ``last_error``)."""
         s = self._state
         s.timestamp_us = int(timestamp_us)
-        flat = np.concatenate([np.asarray(state[name], dtype=np.float64).reshape(-1) for name, _ in _STATE_ARRAYS])
-        if flat.size != _STATE_DOUBLES:  # name the wrong one
+        parts = [np.asarray(state[name], dtype=np.float64).reshape(-1) for name, _ in _STATE_ARRAYS]
+        try:
+            np.concatenate(parts, out=self._state_doubles)  # into the struct, in _STATE_ARRAYS order
+        except ValueError:  # not as many doubles as the struct holds: name the wrong array
             for name, n in _STATE_ARRAYS:
                 _fill(getattr(s, name), state[name], n, name)
-        ctypes.memmove(ctypes.addressof(s) + _StateC.q.offset, flat.ctypes.data, 8 * _STATE_DOUBLES)
+            raise
         return (
             _lib.check(_C.ego_controller_push_state(self._handle(), ctypes.byref(s)), "ego_controller_push_state")
             == _lib.EGO_OK
@@ -247,14 +257,9 @@ class LockstepController(_lib.NativeHandle):
         if not self._produced.value:
             return None
         j, lo = self._jc, self._lc
-        joint = {
-            "timestamp_us": int(j.timestamp_us),
-            "seq": int(j.seq),
-            **{
-                f: np.ctypeslib.as_array(getattr(j, f)).copy()
-                for f in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")
-            },
-        }
+        joint = {"timestamp_us": int(j.timestamp_us), "seq": int(j.seq)}
+        for f, v in self._jc_views.items():
+            joint[f] = v.copy()
         loco = {
             "timestamp_us": int(lo.timestamp_us),
             "seq": int(lo.seq),

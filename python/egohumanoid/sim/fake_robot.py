@@ -55,6 +55,7 @@ class FakeRobot:
         self.hand_kd = scene.default_hand_kd.copy()
         self.tau = np.zeros(NUM_BODY)
         self.hand_tau = np.zeros(NUM_HAND)
+        self._body_force_lo, self._hand_force_lo = -self.j.body_force, -self.j.hand_force
         self.base = BaseFollower(cfg.base, scene.standing_height_m)
         self.gait = Gait(self.model, self.j, cfg.gait, scene.root_body)
         sites = []
@@ -137,11 +138,12 @@ class FakeRobot:
         q = d.qpos[j.body_qpos]
         dq = d.qvel[j.body_dof]
         tau = self.kp * (self.q_cmd - q) + self.kd * (self.dq_cmd - dq)
-        tau = np.clip(tau, -j.body_force, j.body_force)
+        tau = np.minimum(np.maximum(tau, self._body_force_lo), j.body_force)  # np.clip's values, cheaper
         tau[LEG_IDX] = 0.0
         hq = d.qpos[j.hand_qpos]
         hdq = d.qvel[j.hand_dof]
-        htau = np.clip(self.hand_kp * (self.hand_q_cmd - hq) - self.hand_kd * hdq, -j.hand_force, j.hand_force)
+        htau = self.hand_kp * (self.hand_q_cmd - hq) - self.hand_kd * hdq
+        htau = np.minimum(np.maximum(htau, self._hand_force_lo), j.hand_force)
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[j.body_dof] = tau
         d.qfrc_applied[j.hand_dof] = htau

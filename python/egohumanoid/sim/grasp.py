@@ -57,7 +57,9 @@ class Grasp:
                 raise ValueError(f"graspable object '{name}' needs a free joint")
             self.objects[name] = (body, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
         lim = np.max(np.abs(joints.hand_range), axis=1)
-        self._curl_lim = [lim[np.array(HAND_CURL) + 7 * h] for h in range(2)]
+        self._curl_idx = [np.array(HAND_CURL) + 7 * h for h in range(2)]
+        self._curl_lim = [lim[self._curl_idx[h]] for h in range(2)]
+        self._curl_den = [np.maximum(c, 1e-6) for c in self._curl_lim]
         self.held: list[_Held | None] = [None, None]
         self.closure = np.zeros(2)
         self.events: list[tuple[float, str, str, str]] = []  # (time, hand, event, object)
@@ -65,8 +67,9 @@ class Grasp:
     def update(self, data: mujoco.MjData, hand_q_cmd: np.ndarray) -> None:
         """Decide attach/detach from the commanded hand posture (14,) and the current poses."""
         for h in range(2):
-            curl = np.abs(hand_q_cmd[np.array(HAND_CURL) + 7 * h]) / np.maximum(self._curl_lim[h], 1e-6)
-            self.closure[h] = float(np.clip(curl, 0, 1).mean())
+            curl = np.abs(hand_q_cmd[self._curl_idx[h]]) / self._curl_den[h]
+            c = np.minimum(np.maximum(curl, 0.0), 1.0)  # np.clip(curl, 0, 1)
+            self.closure[h] = float(np.add.reduce(c)) / c.size  # its mean()
         self._update_two_hand(data)
         for h in range(2):
             hand = ("left", "right")[h]
@@ -106,9 +109,11 @@ class Grasp:
     def _update_two_hand(self, data: mujoco.MjData) -> None:
         """Release a two-hand hold when a hand opens or the palms separate; attach a two-handed object
         when both hands are closed and free and hold it from opposite sides."""
+        held = self.held[0]
+        if not self.two_handed and (held is None or not held.both):  # nothing two-handed to decide
+            return
         pl, rl, pr, rr = self._palms(data)
         sep = float(np.linalg.norm(pl - pr))
-        held = self.held[0]
         if held is not None and held.both:
             if min(self.closure) < self.cfg.open_threshold or sep > held.sep0_m + self.cfg.two_hand_release_m:
                 self._release(data, 0, "both")

@@ -34,6 +34,36 @@ class CommandInputs:
         self.loco_cmds = 0
         self.seen_command = False
         self._upper = np.setdiff1d(np.arange(NUM_BODY), LEG_IDX)
+        self._joint_bounds = self._joint_bounds_vectors()
+
+    def _joint_bounds_vectors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of every value ``_joint_problem`` checks, in the order of
+        ``_joint_values``: one comparison of a whole command against them finds a command with no
+        problem (almost every one) at the cost of a few numpy calls instead of some twenty."""
+        pd, j, up, margin = self.cfg.pd, self.robot.j, self._upper, LIMIT_MARGIN_RAD
+        nb, nh = NUM_BODY, len(j.hand_range)
+        lo = np.concatenate(
+            [
+                np.zeros(nb + nh),  # kp, hand_kp
+                np.zeros(nb + nh),  # kd, hand_kd
+                np.full(nb, -pd.max_dq),  # dq
+                j.body_range[up, 0] - margin,  # q of the upper body
+                j.hand_range[:, 0] - margin,  # hand_q
+            ]
+        )
+        hi = np.concatenate(
+            [
+                np.full(nb + nh, pd.max_kp),
+                np.full(nb + nh, pd.max_kd),
+                np.full(nb, pd.max_dq),
+                j.body_range[up, 1] + margin,
+                j.hand_range[:, 1] + margin,
+            ]
+        )
+        return lo, hi
+
+    def _joint_values(self, a: dict) -> np.ndarray:
+        return np.concatenate([a["kp"], a["hand_kp"], a["kd"], a["hand_kd"], a["dq"], a["q"][self._upper], a["hand_q"]])
 
     def cover(self, ts: int) -> bool:
         """Both commands for the step stamped ``ts`` have arrived."""
@@ -50,6 +80,10 @@ class CommandInputs:
             self.last_lc_ts = max(self.last_lc_ts, ts)
 
     def _joint_problem(self, a: dict) -> tuple[str, str] | None:
+        lo, hi = self._joint_bounds
+        v = self._joint_values(a)
+        if not (np.less(v, lo).any() or np.greater(v, hi).any()):  # the checks below would all pass
+            return None
         pd = self.cfg.pd
         for k in ("kp", "hand_kp"):
             if np.any(a[k] < 0) or np.any(a[k] > pd.max_kp):
@@ -82,8 +116,18 @@ class CommandInputs:
         """A decoded joint command (a ``joint_command_t``): checked and applied as ``on_joint`` does (the
         in-process run, deploy/inproc.py, hands over the message it also records, without decoding it)."""
         arrays, bad = msgs.joint_command_arrays(m)
+        self._accept_joint(channel, int(m.timestamp_us), arrays, bad)
+
+    def accept_joint_arrays(self, channel: str, ts: int, arrays: dict) -> None:
+        """A joint command as the float64 arrays of its ``joint_command_t`` fields (q, dq, kp, kd, hand_q,
+        hand_kp, hand_kd) stamped ``ts`` [us]: the same checks and application as ``accept_joint`` of the
+        message carrying them (the in-process run when it records no log: no message is built)."""
+        arrays = {k: np.asarray(arrays[k], dtype=float) for k in msgs.JOINT_COMMAND_ARRAYS}
+        self._accept_joint(channel, int(ts), arrays, msgs.check_joint_command_arrays(arrays))
+
+    def _accept_joint(self, channel: str, ts: int, arrays: dict, bad) -> None:
         if bad is None:
-            bad = self._joint_problem(arrays) or self._stamp_problem(int(m.timestamp_us), self.last_jc_ts)
+            bad = self._joint_problem(arrays) or self._stamp_problem(ts, self.last_jc_ts)
         if bad is not None:
             self.rej.reject(channel, *bad)
             return
@@ -96,7 +140,7 @@ class CommandInputs:
             arrays["hand_kp"],
             arrays["hand_kd"],
         )
-        self.last_jc_ts = max(self.last_jc_ts, int(m.timestamp_us))
+        self.last_jc_ts = max(self.last_jc_ts, ts)
         self.joint_cmds += 1
         self.seen_command = True
 
@@ -123,13 +167,19 @@ class CommandInputs:
 
     def accept_loco(self, channel: str, m) -> None:
         """A decoded locomotion command (a ``locomotion_command_t``), as ``on_loco`` takes it."""
-        v = np.array([m.vx, m.vy, m.yaw_rate, m.base_height], dtype=float)
-        bad = self._loco_problem(v) or self._stamp_problem(int(m.timestamp_us), self.last_lc_ts)
+        self.accept_loco_values(channel, int(m.timestamp_us), m.vx, m.vy, m.yaw_rate, m.base_height)
+
+    def accept_loco_values(
+        self, channel: str, ts: int, vx: float, vy: float, yaw_rate: float, base_height: float
+    ) -> None:
+        """A locomotion command as its fields, stamped ``ts`` [us]: checked and applied as ``accept_loco``."""
+        v = np.array([vx, vy, yaw_rate, base_height], dtype=float)
+        bad = self._loco_problem(v) or self._stamp_problem(int(ts), self.last_lc_ts)
         if bad is not None:
             self.rej.reject(channel, *bad)
             return
         self.robot.set_locomotion_command(*v)
-        self.last_lc_ts = max(self.last_lc_ts, int(m.timestamp_us))
+        self.last_lc_ts = max(self.last_lc_ts, int(ts))
         self.loco_cmds += 1
 
     def _stamp_problem(self, ts: int, last: int) -> tuple[str, str] | None:

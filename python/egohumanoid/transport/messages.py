@@ -77,19 +77,32 @@ def check_robot_state(m):
     return None
 
 
+#: The array fields of a joint_command_t.
+JOINT_COMMAND_ARRAYS = ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")
+_JOINT_SHAPES = [(NUM_HAND,) if k.startswith("hand") else (NUM_BODY,) for k in JOINT_COMMAND_ARRAYS]
+
+
 def joint_command_arrays(m):
     """The arrays of a joint_command_t as float vectors, checked for size and finiteness:
     ``(arrays, None)`` or ``(None, problem)``."""
-    arrays = {
-        k: np.asarray(getattr(m, k), dtype=float) for k in ("q", "dq", "kp", "kd", "hand_q", "hand_kp", "hand_kd")
-    }
-    for k, v in arrays.items():
+    arrays = {k: np.asarray(getattr(m, k), dtype=float) for k in JOINT_COMMAND_ARRAYS}
+    bad = check_joint_command_arrays(arrays)
+    return (arrays, None) if bad is None else (None, bad)
+
+
+def check_joint_command_arrays(arrays: dict):
+    """None when each of a joint command's float arrays has its size and only finite values, else the problem."""
+    vals = [arrays[k] for k in JOINT_COMMAND_ARRAYS]
+    if [v.shape for v in vals] == _JOINT_SHAPES and np.isfinite(np.concatenate(vals)).all():
+        return None  # one check of the whole command; a problem is named below
+    for k in JOINT_COMMAND_ARRAYS:
+        v = arrays[k]
         want = NUM_HAND if k.startswith("hand") else NUM_BODY
         if v.shape != (want,):
-            return None, ("size", f"{k} has {v.size} entries, expected {want}")
-        if not np.all(np.isfinite(v)):
-            return None, ("nonfinite", f"{k} has a non-finite value")
-    return arrays, None
+            return "size", f"{k} has {v.size} entries, expected {want}"
+        if not np.isfinite(v).all():
+            return "nonfinite", f"{k} has a non-finite value"
+    return None
 
 
 def check_image(m, encoding: str, width: int = 0, height: int = 0):
