@@ -21,6 +21,12 @@ Everything LCM carries is lossless here (doubles, the chunk's float32, the image
 give the same commands, poses and stages (tests/integration/test_inproc_equivalence.py). The log is
 written from the messages' own timestamps (sim time), so it is a function of the run's inputs.
 What is not here: wall-clock pacing (lock-step only), DDS, the viewer, restarts of the policy.
+
+Two savings for runs that need less (an evaluation trial, eval/trial.py): ``record`` = ``"no_camera"``
+writes the log without the camera frames (the referee and the report read none of them), ``"none"``
+writes no log at all (no message is then even built: the commands reach ``CommandInputs``'s checks as
+the arrays the messages would carry); ``render=None`` renders the head camera only for a policy that
+reads images (policy/base.py ``uses_image``). Neither changes the commands, poses or stages.
 """
 
 from __future__ import annotations
@@ -34,6 +40,8 @@ from collections import deque
 from pathlib import Path
 from types import SimpleNamespace
 
+import numpy as np
+
 from egohumanoid.deploy.policy_client import PalmPoses, infer_chunk, load_client_config, observation
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import PolicyUnavailable
@@ -45,6 +53,8 @@ log = logging.getLogger(__name__)
 
 #: Camera frames kept for chunks not yet due (policy_latency_steps > 0).
 FRAMES_KEPT = 64
+#: What ``run_inproc`` writes into lcm.log: every message, every message but the camera frames, none.
+RECORD_LEVELS = ("all", "no_camera", "none")
 
 
 class _LogBus:
@@ -69,18 +79,22 @@ def _link_class():
     from egohumanoid.sim.link import SimLink
 
     class InprocLink(SimLink):
-        """SimLink without LCM: publishing writes the log; the robot state also goes to the controller,
-        and each camera frame is kept (decoded as the client decodes it) with the state of its step."""
+        """SimLink without LCM: publishing writes the log (``bus``; None: nothing is written, nor encoded);
+        the robot state also goes to the controller, and each camera frame is kept (decoded as the client
+        decodes it) with the state of its step. ``camera_in_log``: whether camera frames go into the log."""
 
-        def __init__(self, suffix: str, bus: _LogBus, controller):
+        def __init__(self, suffix: str, bus: _LogBus | None, controller, camera_in_log: bool = True):
             self.T_clock = message_type("sim_clock")
             self.T_img = message_type("camera_rgb")
             self.ch = Channels(suffix)
             self.lc = bus
+            self.camera_in_log = camera_in_log
+            self._camera_channels = (self.ch.camera_rgb, self.ch.camera_depth)
             self._state_msg = None
+            self._state = None  # the last state as the client would decode it (for the frames)
             self._sources = []
             self.controller = controller
-            self.frames: dict[int, tuple] = {}  # capture time [us] -> (seq, image, state, depth)
+            self.frames: dict[int, list] = {}  # capture time [us] -> [seq, image, state, depth]
             self._depth: dict[int, object] = {}
             self.states_rejected = 0
 
@@ -91,31 +105,39 @@ def _link_class():
             return False
 
         def publish_state(self, ts: int, seq: int, s: dict) -> None:
-            self.lc.utime = ts
-            super().publish_state(ts, seq, s)
+            if self.lc is not None:
+                self.lc.utime = ts
+                super().publish_state(ts, seq, s)
+            self._state = (int(ts), s)  # FakeRobot.state(): fresh arrays each step
             if not self.controller.push_state(ts, s):
                 self.states_rejected += 1
 
+        def publish_clock(self, ts: int, step: int) -> None:
+            if self.lc is not None:
+                super().publish_clock(ts, step)
+
+        def frame_captured(self, ts: int, seq: int) -> None:
+            """A camera frame at ``ts``: kept with the state of its step (its image, if rendered, follows)."""
+            t, s = self._state
+            # the fields of robot_state_t the observation reads, the values LCM carries (float64)
+            state = SimpleNamespace(
+                timestamp_us=t,
+                q=s["q"].tolist(),
+                hand_q=s["hand_q"].tolist(),
+                base_pos=s["base_pos"].tolist(),
+                base_quat=np.asarray(s["base_quat"], dtype=float).tolist(),
+            )
+            self.frames[int(ts)] = [int(seq), None, state, None]
+            while len(self.frames) > FRAMES_KEPT:
+                self.frames.pop(next(iter(self.frames)))
+
         def publish(self, channel: str, raw: bytes) -> None:
-            self.lc.publish(channel, raw)
+            if self.lc is not None and (self.camera_in_log or channel not in self._camera_channels):
+                self.lc.publish(channel, raw)
             if channel == self.ch.camera_rgb:
                 m = self.T_img.decode(raw)
-                st = self._state_msg
-                state = SimpleNamespace(
-                    timestamp_us=st.timestamp_us,
-                    q=list(st.q),
-                    hand_q=list(st.hand_q),
-                    base_pos=list(st.base_pos),
-                    base_quat=list(st.base_quat),
-                )
-                self.frames[int(m.timestamp_us)] = (
-                    int(m.seq),
-                    msgs.image_array(m),
-                    state,
-                    self._depth.pop(m.seq, None),
-                )
-                while len(self.frames) > FRAMES_KEPT:
-                    self.frames.pop(next(iter(self.frames)))
+                fr = self.frames[int(m.timestamp_us)]
+                fr[1], fr[3] = msgs.image_array(m), self._depth.pop(m.seq, None)
             elif channel == self.ch.camera_depth:
                 m = self.T_img.decode(raw)
                 self._depth = {m.seq: msgs.image_array(m)}
@@ -164,6 +186,7 @@ class InprocLockstep:
         pass
 
     def frame_captured(self, step: int, seq: int, ts: int) -> None:
+        self.link.frame_captured(ts, seq)
         if seq % self.await_every == 0:
             self.pending.append((step + self.cfg.policy_latency_steps, ts))
 
@@ -187,14 +210,16 @@ class InprocLockstep:
         ms = (time.perf_counter() - t0) * 1e3
         self.inference_ms.add(ms)
         m = msgs.chunk_message(chunk, seq, obs_ts, obs_ts, policy=self.policy.name, inference_ms=ms)
-        self.link.lc.publish(self.link.ch.action_chunk, m.encode())
+        if self.link.lc is not None:
+            self.link.lc.publish(self.link.ch.action_chunk, m.encode())
         self.controller.push_chunk(m.seq, m.obs_timestamp_us, m.publish_timestamp_us, chunk, m.step_period_s)
         self.chunks_seen += 1
 
     def wait_commands(self, ts: int, resend=None) -> None:  # noqa: ARG002
         c0 = time.process_time()
         out = self.controller.step(ts)
-        if self._t_status is None or ts >= self._t_status:
+        recording = self.link.lc is not None
+        if recording and (self._t_status is None or ts >= self._t_status):  # the status is only logged
             self._publish_status(ts)
             self._t_status = ts + self.status_period_us
         self.cpu_parts_s["controller"] += time.process_time() - c0
@@ -202,7 +227,19 @@ class InprocLockstep:
             self.waits["command_timeouts"] += 1
             return
         joint, loco = out
-        lm, jm, ch = self._lc, self._jc, self.link.ch
+        ch = self.link.ch
+        if not recording:  # the same checks and application, from the values the messages would carry
+            self.inputs.accept_loco_values(
+                ch.locomotion_command,
+                loco["timestamp_us"],
+                loco["vx"],
+                loco["vy"],
+                loco["yaw_rate"],
+                loco["base_height"],
+            )
+            self.inputs.accept_joint_arrays(ch.joint_command, joint["timestamp_us"], joint)
+            return
+        lm, jm = self._lc, self._jc
         lm.timestamp_us, lm.seq = loco["timestamp_us"], loco["seq"]
         lm.vx, lm.vy, lm.yaw_rate, lm.base_height = loco["vx"], loco["vy"], loco["yaw_rate"], loco["base_height"]
         jm.timestamp_us, jm.seq = joint["timestamp_us"], joint["seq"]
@@ -235,6 +272,7 @@ class InprocLockstep:
             "policy_unavailable": self.unavailable,
             "frames_awaiting_state": 0,
             "inference_ms": self.inference_ms.summary(),
+            "inference_cpu_s": self.cpu_parts_s["policy"],
             "image_latency_ms": RunningStats().summary(),
             "rejected": {},
             "rejected_total": 0,
@@ -275,14 +313,20 @@ def run_inproc(
     chunk_every_n_frames: int | None = None,
     prompt: str | None = None,
     suffix: str = "",
+    record: str = "all",
+    render: bool | None = True,
 ) -> dict:
     """One lock-step run in this process, recorded to ``run_dir`` as ``egohumanoid run --lockstep --record``
     records it; returns its report (report.json). ``env``: environment the policy is built in (e.g. the
-    teleoperator's scene and tier)."""
+    teleoperator's scene and tier). ``record``: what lcm.log holds (``RECORD_LEVELS``: all, no_camera, or
+    none: no lcm.log). ``render``: render the head camera (None: if the policy reads images)."""
+    if record not in RECORD_LEVELS:
+        raise ValueError(f"record must be one of {', '.join(RECORD_LEVELS)}, got {record!r}")
     os.environ.setdefault("MUJOCO_GL", "egl")
     from egohumanoid.deploy.launcher import absolute_policy_spec
     from egohumanoid.deploy.report import build_report
     from egohumanoid.native.controller import LockstepController
+    from egohumanoid.policy.base import uses_image
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.node import monitor_kwargs
@@ -295,10 +339,12 @@ def run_inproc(
     policy = absolute_policy_spec(policy)
     with _environ(env or {}):
         pol = make_policy(policy)
+    if render is None:
+        render = uses_image(pol)
     cfg = load_sim_config(None, list(sim_overrides or []))
-    bus = _LogBus(run_dir / "lcm.log")
+    bus = _LogBus(run_dir / "lcm.log") if record != "none" else None
     ctl = LockstepController(controller_config)
-    link = _link_class()(suffix, bus, ctl)
+    link = _link_class()(suffix, bus, ctl, camera_in_log=record == "all")
     node = SimNode(
         cfg,
         scene,
@@ -310,6 +356,7 @@ def run_inproc(
         link=link,
         monitor=monitor,
         monitor_args=monitor_kwargs(monitor_args or []),
+        render=render,
     )
     proto = InprocLockstep(cfg.lockstep, link, node.inputs, ctl, pol, every, prompt)
     node.protocol = proto
@@ -326,7 +373,8 @@ def run_inproc(
         (run_dir / "client_summary.json").write_text(json.dumps(proto.client_summary(), indent=2))
         node.close()
         proto.close()
-        bus.close()
+        if bus is not None:
+            bus.close()
         ctl.close()
     meta = {
         "scene": scene,
@@ -340,6 +388,8 @@ def run_inproc(
         "netns": False,
         "robot": "sim",
         "path": "inproc",
+        "record": record,
+        "rendered": bool(render),
         "exit_codes": {},
         "wall_time_s": time.monotonic() - t0,
         "cpu_s": time.process_time() - cpu0,

@@ -159,6 +159,7 @@ class PolicyClient:
         self.frames = 0
         self.chunks = 0
         self.inference_ms = RunningStats()
+        self.inference_cpu_s = 0.0  # this process's CPU time inside infer calls [s]
         self.unavailable = 0  # frames the policy could not answer (PolicyUnavailable)
         self.awaiting_state = 0  # lock-step: frames put off until their own state arrived
         self.image_latency_ms = RunningStats()
@@ -226,7 +227,7 @@ class PolicyClient:
         if obs is None:  # lock-step: answered when the sim re-sends the state and the frame
             self.awaiting_state += 1
             return False
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             chunk = infer_chunk(self.policy, obs)
         except PolicyUnavailable as e:  # no chunk for this frame: the controller holds; asked again next frame
@@ -235,6 +236,8 @@ class PolicyClient:
             if self.unavailable <= 5 or self.unavailable % 100 == 0:
                 log.warning("frame %d: no chunk (#%d): %s", m.seq, self.unavailable, e)
             return False
+        finally:
+            self.inference_cpu_s += time.process_time() - c0
         ms = (time.perf_counter() - t0) * 1e3
         out = msgs.chunk_message(chunk, m.seq, m.timestamp_us, m.timestamp_us, policy=self.policy.name, inference_ms=ms)
         # lock-step: stamped with the observation's sim time; wall clock: at the send, after encoding
@@ -273,6 +276,7 @@ class PolicyClient:
             "frames_awaiting_state": self.awaiting_state,
             **({"remote": remote()} if callable(remote) else {}),
             "inference_ms": self.inference_ms.summary(),
+            "inference_cpu_s": self.inference_cpu_s,
             "image_latency_ms": self.image_latency_ms.summary(),
             "rejected": self.rej.as_dict(),
             "rejected_total": self.rej.total(),

@@ -37,7 +37,12 @@ class PolicyUnavailable(RuntimeError):
 
 @runtime_checkable
 class Policy(Protocol):
-    """A policy maps an observation to a chunk of CHUNK_LENGTH actions."""
+    """A policy maps an observation to a chunk of CHUNK_LENGTH actions.
+
+    Optional attribute ``uses_image`` (absent: True): False declares that ``infer`` never reads the
+    observation's ``image`` or ``depth`` (the task oracles, the zero floor, scripted and replayed
+    sequences). An in-process lock-step run (deploy/inproc.py) then renders no head camera for it and
+    gives it ``image=None``: the run's commands, poses and stages are the same, its rendering is saved."""
 
     name: str
 
@@ -48,3 +53,8 @@ class Policy(Protocol):
     def reset(self) -> None:
         """Forget any episode state (the next infer starts a new episode)."""
         ...
+
+
+def uses_image(policy) -> bool:
+    """Whether ``policy`` reads the observation's image (its ``uses_image`` attribute; absent: True)."""
+    return bool(getattr(policy, "uses_image", True))

@@ -23,6 +23,8 @@ def hold_row(last: np.ndarray | None) -> np.ndarray:
 class SequencePolicy:
     """Plays ``actions`` (T, 18) from the first observation's time on."""
 
+    uses_image = False  # a fixed sequence: the image is never read (policy/base.py)
+
     def __init__(self, actions: np.ndarray, name: str, rate_hz: float = spec.RATE_HZ):
         self.actions = spec.validate_actions(actions)
         self.name = name

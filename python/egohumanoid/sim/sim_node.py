@@ -82,22 +82,31 @@ class SimNode:
         monitor: str | None = None,
         monitor_args: dict | None = None,
         link: SimLink | None = None,
+        render: bool = True,
     ):
         """``lcm_commands=False``: the robot's commands arrive through another face (robot/dds/node.py),
         which subscribes what it needs; EGO_JOINT_CMD and EGO_LOCO_CMD are then not the robot's input.
         ``monitor``: ``module:attr`` of a per-frame monitor (see the module docstring). ``link``: the
         link to use instead of an LCM one on ``url`` (the in-process run, deploy/inproc.py, records
-        what the node publishes and replaces ``protocol`` too)."""
+        what the node publishes and replaces ``protocol`` too). ``render=False``: no head camera (no
+        renderer is made, nothing is rendered or published on the camera channels), for a run whose
+        policy reads no image (the in-process run decides, deploy/inproc.py); every camera frame's step
+        is otherwise the same: the kinematics refresh, the frame count, the monitor's call."""
         self.cfg = cfg
         self.scene = get_scene(scene, cfg)
         self.robot = FakeRobot(self.scene, cfg)
-        self.camera = HeadCamera(
-            self.scene.model,
-            cfg.model.head_camera,
-            cfg.camera.width,
-            cfg.camera.height,
-            cfg.camera.depth,
-            cfg.camera.slices,
+        self.render = bool(render)
+        self.camera = (
+            HeadCamera(
+                self.scene.model,
+                cfg.model.head_camera,
+                cfg.camera.width,
+                cfg.camera.height,
+                cfg.camera.depth,
+                cfg.camera.slices,
+            )
+            if self.render
+            else None
         )
         self.link = link if link is not None else SimLink(url, suffix)
         self.ch = self.link.ch
@@ -156,7 +165,11 @@ class SimNode:
         self.link.publish_clock(self.sim_us(), self.robot.step_count)
 
     def capture(self, ts: int) -> list[tuple[str, bytes]]:
-        """Render the head camera; return the encoded messages (published by the caller)."""
+        """Render the head camera; return the encoded messages (published by the caller). Without a
+        camera (``render=False``) only the kinematics refresh that precedes a render."""
+        if self.camera is None:
+            self.robot.forward_kinematics()
+            return []
         t0, c0 = time.perf_counter(), time.process_time()
         self.robot.forward_kinematics()
         rgb, depth = self.camera.render(self.robot.data)
@@ -265,8 +278,9 @@ class SimNode:
             "real_time_factor": sim_s / wall if wall > 0 else None,
             "camera_frames": self.frame_seq,
             "camera": {
-                "width": self.camera.width,
-                "height": self.camera.height,
+                "width": self.cfg.camera.width,
+                "height": self.cfg.camera.height,
+                "rendered": self.render,
                 "rate_hz": self.cfg.camera.rate_hz,
                 "depth": self.cfg.camera.depth,
             },
@@ -307,6 +321,7 @@ class SimNode:
         return self.traj.array()
 
     def close(self) -> None:
-        self.camera.close()
+        if self.camera is not None:
+            self.camera.close()
         if self._viewer is not None:
             self._viewer.close()

@@ -132,6 +132,7 @@ class ZeroPolicy:
     """The floor: all-zero actions (no motion, grippers open)."""
 
     name = "zero"
+    uses_image = False
 
     def reset(self) -> None:
         pass

@@ -137,6 +137,7 @@ class TaskOracle:
     """Runs its steps in order; past the last one it holds still with the last grippers."""
 
     task = ""
+    uses_image = False  # reads the scene file and the proprioception only (policy/base.py)
 
     def __init__(self, scene_path: str | Path):
         self.scene_path = scene_path
