@@ -8,6 +8,8 @@ eval run again with the same arguments resumes), results.json, results.png, vide
 trials of each policy: head | third-person camera), runs/<policy>/<trial>/ (the trials' logs).
 ``--policy``: ``oracle`` (the task's privileged scripted policy), ``zero`` (all-zero actions) or
 any ``egohumanoid run`` policy spec (scripted:, replay:, python:, vla:, openpi:); LABEL=SPEC names one.
+``--path``: inproc (default; one process per trial: sim, C++ controller through the C ABI, policy) or
+lcm (the deployment stack's processes over LCM); both give the same trials.
 Exit status: 0 done, 1 some trials errored (a process died: counted as failed trials, and run
 again on a resume), 2 bad arguments, 130 interrupted (resume by running the same command again).
 """
@@ -36,6 +38,7 @@ from egohumanoid.eval.runner import (
     rewrite_records,
 )
 from egohumanoid.eval.starts import explicit_starts, trial_starts
+from egohumanoid.eval.trial import DEFAULT_PATH, PATHS
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
 
@@ -75,6 +78,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         help="simulated seconds per trial (default: the task's time_limit_s in config/tasks.yaml)",
+    )
+    p.add_argument(
+        "--path",
+        choices=PATHS,
+        default=DEFAULT_PATH,
+        help="how trials run: inproc (default: sim, C++ controller and policy in one process per trial, "
+        "deploy/inproc.py) or lcm (the controller, sim and policy client as processes over LCM, the "
+        "deployment path); both give the same trials",
     )
     p.add_argument(
         "--no-netns",
@@ -142,6 +153,7 @@ def main(args: argparse.Namespace) -> int:
             args.video,
             args.workers,
             not args.no_netns,
+            args.path,
         )
         check_identity(plan)
     except (ConfigError, ValueError, FileNotFoundError) as e:

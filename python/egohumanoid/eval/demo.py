@@ -109,6 +109,8 @@ def main(args: argparse.Namespace) -> int:
         "1",
         "--workers",
         "1",
+        "--path",
+        "lcm",  # the demo shows the deployment stack
         "--out",
         str(out),
     ]

@@ -1,8 +1,12 @@
 """Runs an evaluation's trials in parallel workers and appends each result to ``trials.jsonl``.
 
-Every trial is its own process (eval/trial.py) in its own private network namespace
+``--path lcm``: every trial is its own process (eval/trial.py) in its own private network namespace
 (deploy/netns.py) with its own LCM port and channel suffix, so parallel trials never hear each
-other. The parent is the only writer of the JSONL file (one line per finished trial, flushed), so
+other. ``--path inproc``: each worker slot keeps one process (eval/worker.py, in a private network
+namespace of its own) that runs its slot's trials one after another, each in that one process with
+no LCM, so that the interpreter and the imports are paid once per slot, not per trial; a worker that
+dies (its trial is then an errored trial) is replaced for the next trial. Either way up to
+``workers`` trials run at once. The parent is the only writer of the JSONL file (one line per finished trial, flushed), so
 an interrupted eval (Ctrl-C, SIGTERM, even SIGKILL) resumes: trials already in the file are
 skipped, a torn last line is dropped. ``eval.json`` in the output folder pins what the folder holds
 (task, scene family, seed, policies' specs); a resume with other settings is refused.
@@ -14,6 +18,7 @@ import contextlib
 import json
 import logging
 import os
+import select
 import shutil
 import signal
 import subprocess
@@ -46,6 +51,7 @@ class EvalPlan:
     video: int = 0  # videos of the first K trials of each policy
     workers: int = 1
     use_netns: bool = True
+    path: str = "inproc"  # how trials run (eval/trial.py PATHS): in one process, or over LCM
     jobs: list[dict] = field(default_factory=list)
 
     def identity(self) -> dict:
@@ -120,6 +126,7 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
                     "policy": spec,
                     "prompt": plan.prompt,
                     "time_limit_s": plan.time_limit_s,
+                    "path": plan.path,
                     "video": st.index < plan.video,
                     "run_dir": str(d),
                     "video_path": str(plan.out / "videos" / f"{label}_{st.index:04d}.mp4"),
@@ -128,14 +135,68 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
     return jobs
 
 
+class _Worker:
+    """One eval/worker.py process: ``send`` a request, ``answer()`` is its status once it is done."""
+
+    def __init__(self, argv: list[str], env: dict, log_path: Path):
+        self.log_path = log_path
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(log_path, "w") as logf:
+            self.p = subprocess.Popen(
+                argv,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=logf,
+                env=env,
+                cwd=REPO_ROOT,
+                start_new_session=True,
+                preexec_fn=die_with_parent,
+            )
+        self._buf = b""
+
+    def send(self, msg: dict) -> None:
+        self.p.stdin.write((json.dumps(msg) + "\n").encode())
+        self.p.stdin.flush()
+
+    def answer(self) -> int | None:
+        """The exit status of the trial it was sent (0: its record is written), or None while it runs."""
+        fd = self.p.stdout.fileno()
+        while b"\n" not in self._buf and select.select([fd], [], [], 0)[0]:
+            chunk = os.read(fd, 4096)
+            if not chunk:  # EOF: the worker is gone
+                break
+            self._buf += chunk
+        if b"\n" not in self._buf:
+            return None
+        line, self._buf = self._buf.split(b"\n", 1)
+        return int(line.split()[1])
+
+    def alive(self) -> bool:
+        return self.p.poll() is None
+
+
 class Runner:
-    """Starts up to ``workers`` trial processes at a time; ``on_record(record)`` after each one."""
+    """Starts up to ``workers`` trials at a time (a process each, or ``--path inproc``: in a worker process
+    per slot); ``on_record(record)`` after each one."""
 
     def __init__(self, plan: EvalPlan, on_record):
         self.plan, self.on_record = plan, on_record
-        self.running: dict[int, tuple[subprocess.Popen, dict, Path]] = {}
+        self.running: dict[int, tuple[subprocess.Popen | _Worker, dict, Path]] = {}
+        self.workers: dict[int, _Worker] = {}
         self.env = {k: v for k, v in os.environ.items() if k != netns.ENV}  # each trial makes its own namespace
         self.env["EGOHUMANOID_EVAL_PID"] = str(os.getpid())
+
+    def _argv(self, argv: list[str]) -> list[str]:
+        if self.plan.use_netns:
+            return [sys.executable, str(Path(netns.__file__).resolve())] + argv
+        return argv
+
+    def _worker(self, slot: int) -> _Worker:
+        w = self.workers.get(slot)
+        if w is None or not w.alive():
+            argv = self._argv([sys.executable, "-m", "egohumanoid.eval.worker"])
+            w = self.workers[slot] = _Worker(argv, self.env, self.plan.out / "runs" / f"worker{slot}.log")
+        return w
 
     def _start(self, slot: int, job: dict) -> None:
         d = Path(job["run_dir"])
@@ -144,9 +205,20 @@ class Runner:
         d.mkdir(parents=True)
         job = {**job, "port": BASE_PORT + slot, "suffix": f"_e{slot}"}
         res = d / "result.json"
-        argv = [sys.executable, "-m", "egohumanoid.eval.trial", "--request", json.dumps(job), "--result", str(res)]
-        if self.plan.use_netns:
-            argv = [sys.executable, str(Path(netns.__file__).resolve())] + argv
+        if job.get("path") == "inproc":
+            (d / "trial.log").touch()
+            w = self._worker(slot)
+            try:
+                w.send({"request": job, "result": str(res)})
+            except (BrokenPipeError, OSError):  # it died since its last trial: a new one
+                self.workers.pop(slot, None)
+                w = self._worker(slot)
+                w.send({"request": job, "result": str(res)})
+            self.running[slot] = (w, job, res)
+            return
+        argv = self._argv(
+            [sys.executable, "-m", "egohumanoid.eval.trial", "--request", json.dumps(job), "--result", str(res)]
+        )
         logf = open(d / "trial.log", "w")  # noqa: SIM115 - a child process log, closed when the process is stopped
         p = subprocess.Popen(
             argv,
@@ -160,12 +232,27 @@ class Runner:
         logf.close()
         self.running[slot] = (p, job, res)
 
-    def _finish(self, slot: int) -> None:
+    def _done(self, slot: int) -> int | None:
+        """The finished trial's exit status (negative: killed by that signal), or None while it runs."""
+        p = self.running[slot][0]
+        if isinstance(p, subprocess.Popen):
+            return p.poll()
+        st = p.answer()
+        if st is None and not p.alive():
+            st = p.answer()  # an answer written just before it died
+            if st is None:
+                self.workers.pop(slot, None)
+                return p.p.returncode if p.p.returncode != 0 else 1
+        return st
+
+    def _finish(self, slot: int, rc: int) -> None:
         p, job, res = self.running.pop(slot)
-        if p.returncode == 0 and res.exists():
+        if rc == 0 and res.exists():
             rec = json.loads(res.read_text())
         else:
             tail = (Path(job["run_dir"]) / "trial.log").read_text(errors="replace")[-1500:]
+            if isinstance(p, _Worker) and not p.alive():
+                tail += "\n" + p.log_path.read_text(errors="replace")[-500:]
             rec = {k: job[k] for k in ("policy_label", "policy", "index", "trial_seed", "style", "task", "family")}
             from egohumanoid.tasks.scene import STAGES
 
@@ -177,7 +264,7 @@ class Runner:
                     "ended": "error",
                     "failure": None,
                     "video": None,
-                    "error": f"trial process exited with status {p.returncode}: {tail}",
+                    "error": f"trial process exited with status {rc}: {tail}",
                 }
             )
         self.on_record(rec)
@@ -190,24 +277,34 @@ class Runner:
                     if slot not in self.running and queue:
                         self._start(slot, queue.pop(0))
                 for slot in list(self.running):
-                    if self.running[slot][0].poll() is not None:
-                        self._finish(slot)
+                    rc = self._done(slot)
+                    if rc is not None:
+                        self._finish(slot, rc)
                 time.sleep(0.1)
         finally:
             self.stop()
 
     def stop(self) -> None:
-        for p, _, _ in self.running.values():
+        """End every trial still running and every worker process."""
+        procs = [p for p, _, _ in self.running.values() if isinstance(p, subprocess.Popen)]
+        procs += [w.p for w in self.workers.values()]
+        for p in procs:
             if p.poll() is None:
                 with contextlib.suppress(ProcessLookupError):
                     os.killpg(p.pid, signal.SIGTERM)
-        for p, _, _ in self.running.values():
+        for p in procs:
             try:
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGKILL)
                 p.wait(timeout=5)
+        for w in self.workers.values():
+            for f in (w.p.stdin, w.p.stdout):
+                with contextlib.suppress(OSError):
+                    f.close()
         self.running.clear()
+        self.workers.clear()
 
 
 def append_record(path: Path, rec: dict) -> None:
