@@ -1,6 +1,7 @@
 """``egohumanoid eval``: Wilson intervals, the fixed starts, the aggregate and report, the task
 monitor inside the sim, and (integration) whole evals: oracle and zero side by side with a video,
-determinism per seed, resume after an interruption."""
+determinism per seed, resume after an interruption, the in-process and LCM paths giving the same
+trials, the in-process workers' trials independent of the trials before them."""
 
 from __future__ import annotations
 
@@ -234,6 +235,11 @@ def test_eval_rejects_bad_arguments(tmp_path):
     assert r.returncode == 2 and "did you mean 'pillow_placement'" in r.stderr
     r = _eval(tmp_path / "x", "--task", "pillow_placement", "--policy", "zero", "--trials", "0", check=False)
     assert r.returncode == 2 and "--trials" in r.stderr
+    r = _eval(tmp_path / "x", "--task", "pillow_placement", "--policy", "zero", "--path", "inprocess", check=False)
+    assert r.returncode == 2 and "--path: invalid choice: 'inprocess'" in r.stderr and "'inproc', 'lcm'" in r.stderr
+    r = _eval(tmp_path / "x", "--task", "pillow_placement", "--policy", "zero", "--path", check=False)
+    assert r.returncode == 2 and "--path: expected one argument" in r.stderr
+    assert not (tmp_path / "x").exists(), "nothing is written for refused arguments"
     r = _eval(
         tmp_path / "y",
         "--task",
@@ -349,6 +355,116 @@ def test_same_seed_same_result(tmp_path):
         assert a[k] == b[k], k
 
 
+#: What a trial's record says about the trial itself (not how it was run: path, timing, CPU).
+TRIAL_KEYS = (
+    "trial_seed",
+    "style",
+    "stages",
+    "score",
+    "success",
+    "ended",
+    "failure",
+    "stage_times_s",
+    "t_end_s",
+    "steps",
+    "sim_time_s",
+    "final_base",
+    "final_objects",
+)
+
+
+@needs_model
+@pytest.mark.integration
+@pytest.mark.slow
+def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
+    """The same eval through both paths: the trash oracle walks to the bin (approach passes at ~10.8 s)
+    and runs out of the 11.5 s limit before the insert; the zero floor drops the trash. Stage results,
+    scores, how and when each trial ended, the failure and the final poses are the same."""
+    args = (
+        "--task",
+        "trash_disposal",
+        "--policy",
+        "oracle",
+        "--policy",
+        "zero",
+        "--trials",
+        "1",
+        "--time-limit",
+        "11.5",
+        "--workers",
+        "2",
+    )
+    recs = {}
+    for path in ("lcm", "inproc"):
+        _eval(tmp_path / path, *args, "--path", path)
+        recs[path] = {r["policy_label"]: r for r in read_records(tmp_path / path / "trials.jsonl")}
+    for label in ("oracle", "zero"):
+        a, b = recs["lcm"][label], recs["inproc"][label]
+        assert a["path"] == "lcm" and b["path"] == "inproc" and not a["error"] and not b["error"]
+        for k in TRIAL_KEYS:
+            assert a[k] == b[k], (label, k, a[k], b[k])
+    oracle, zero = recs["inproc"]["oracle"], recs["inproc"]["zero"]
+    assert oracle["stages"] == {"approach": True, "insert": False} and oracle["score"] == 0.5
+    assert oracle["ended"] == "time_limit" and oracle["failure"]["stage"] == "insert"
+    assert zero["ended"] == "failure" and "dropped" in zero["failure"]["reason"]
+    # the in-process record has the parts of its one process, the LCM one the processes' transport
+    assert {"physics", "controller", "policy", "startup", "loop_and_other"} <= set(oracle["cpu_breakdown_s"])
+    assert oracle["cpu_breakdown_s"]["rendering"] == 0.0, "the oracle reads no image: nothing rendered"
+    assert "transport" in recs["lcm"]["oracle"]["cpu_breakdown_s"]
+    assert recs["lcm"]["oracle"]["cpu_breakdown_s"]["rendering"] > 0
+
+
+@needs_model
+@pytest.mark.integration
+@pytest.mark.slow
+def test_a_worker_s_trials_do_not_depend_on_the_trials_before_them(tmp_path):
+    """One worker runs starts 3, 7, 3 (trash, lab) of the oracle and of a VLA (an untrained
+    checkpoint, which reads the camera): the second run of start 3 equals its first, and both equal
+    start 3 run alone in a fresh worker, to the bit (the 50 Hz trajectory too)."""
+    from egohumanoid.bench.policy import untrained_checkpoint
+
+    ckpt = untrained_checkpoint(tmp_path / "vla")
+    args = ["--task", "trash_disposal", "--scene", "lab", "--policy", "oracle"]
+    args += ["--policy", f"vla=vla:{ckpt}", "--time-limit", "1.5", "--workers", "1"]
+    _eval(tmp_path / "seq", *args, "--trial-seeds", "3,7,3")
+    _eval(tmp_path / "alone", *args, "--trial-seeds", "3")
+    seq = {(r["policy_label"], r["index"]): r for r in read_records(tmp_path / "seq" / "trials.jsonl")}
+    alone = {r["policy_label"]: r for r in read_records(tmp_path / "alone" / "trials.jsonl")}
+    assert seq[("oracle", 0)]["cpu_breakdown_s"]["rendering"] == 0.0
+    for label in ("oracle", "vla"):
+        assert seq[(label, 1)]["final_objects"] != seq[(label, 0)]["final_objects"], "another start"
+        for a, b in ((seq[(label, 0)], seq[(label, 2)]), (seq[(label, 0)], alone[label])):
+            for k in TRIAL_KEYS:
+                assert a[k] == b[k], (label, k)
+            ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
+            assert np.array_equal(ta, tb), label
+    vla = seq[("vla", 0)]
+    assert vla["cpu_breakdown_s"]["rendering"] > 0 and vla["cpu_breakdown_s"]["policy"] > 0
+    assert sum("worker_startup" in r["cpu_s"] for r in seq.values()) == 1, "one worker, started once"
+
+
+@needs_model
+@pytest.mark.integration
+def test_a_worker_that_dies_is_an_errored_trial_and_is_replaced(tmp_path):
+    """A policy that kills its own process (inproc: the worker) errors that trial; the next trial gets a
+    new worker (it errors the same way, so both records say how the process ended)."""
+    (tmp_path / "dying_policy.py").write_text(
+        "import os, signal\nclass Die:\n    name = 'die'\n    def reset(self):\n        pass\n"
+        "    def infer(self, observation):\n        os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    env = dict(
+        os.environ, MUJOCO_GL="egl", PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])
+    )
+    argv = [sys.executable, "-m", "egohumanoid.cli", "eval", "--out", str(tmp_path / "ev"), "--task"]
+    argv += ["pillow_placement", "--policy", "python:dying_policy:Die", "--trials", "2", "--time-limit", "2"]
+    r = subprocess.run(argv + ["--workers", "1"], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 1, r.stderr[-2000:]
+    recs = read_records(tmp_path / "ev" / "trials.jsonl")
+    assert sorted(x["index"] for x in recs) == [0, 1]
+    for x in recs:
+        assert x["ended"] == "error" and "exited with status -9" in x["error"], x["error"]
+
+
 def _processes_of_eval(pid: int) -> list[int]:
     """Live processes started by the eval ``pid`` (their environment names it)."""
     tag = f"EGOHUMANOID_EVAL_PID={pid}".encode()
@@ -399,7 +515,8 @@ def test_interrupted_eval_resumes_and_skips_finished_trials(tmp_path):
 
 @needs_model
 @pytest.mark.integration
-def test_a_policy_that_crashes_is_an_errored_trial_run_again_on_resume(tmp_path):
+@pytest.mark.parametrize("path", ["inproc", "lcm"])
+def test_a_policy_that_crashes_is_an_errored_trial_run_again_on_resume(tmp_path, path):
     (tmp_path / "crashing_policy.py").write_text(
         "class Crash:\n    name = 'crash'\n    def reset(self):\n        pass\n"
         "    def infer(self, observation):\n        raise RuntimeError('boom in infer')\n"
@@ -422,11 +539,15 @@ def test_a_policy_that_crashes_is_an_errored_trial_run_again_on_resume(tmp_path)
         "1",
         "--time-limit",
         "2",
+        "--path",
+        path,
     ]
     r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=600)
     assert r.returncode == 1, r.stderr[-2000:]
     rec = read_records(tmp_path / "ev" / "trials.jsonl")[0]
-    assert rec["ended"] == "error" and "client" in rec["error"] and "boom in infer" in rec["error"]
+    assert rec["ended"] == "error" and "boom in infer" in rec["error"]
+    # who failed: the client process (lcm), the policy inside the one process (inproc)
+    assert ("client" if path == "lcm" else "the in-process trial failed") in rec["error"], rec["error"]
     res = json.loads((tmp_path / "ev" / "results.json").read_text())["policies"][0]
     assert res["errors"] == 1 and res["success"]["k"] == 0 and res["failures"][0]["ended"] == "error"
     r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=600)
@@ -445,24 +566,67 @@ def test_cpu_breakdown_splits_the_processes_cpu():
     assert b["sim_transport_and_loop"] == pytest.approx(3.0) and b["client_transport_and_other"] == pytest.approx(1.5)
     assert b["transport"] == pytest.approx(4.5)
     assert "transport" not in _breakdown(sim, None, {"sim": 10.0})
+    # a client that measured its inference's CPU time: that, not the wall time
+    b = _breakdown(sim, {"inference_ms": {"n": 100, "mean": 5.0}, "inference_cpu_s": 0.3}, {"sim": 10.0, "client": 2.0})
+    assert b["policy"] == pytest.approx(0.3) and b["client_transport_and_other"] == pytest.approx(1.7)
 
 
-def test_bench_eval_refuses_a_task_without_an_oracle():
-    r = subprocess.run(
-        [sys.executable, "-m", "egohumanoid.cli", "bench", "eval", "--tasks", "no_such_task"],
-        capture_output=True,
-        text=True,
-        timeout=120,
+def test_cpu_breakdown_of_an_in_process_trial():
+    """One process: the parts are its CPU timers inside the run, counted from the trial's start (c0), so a
+    worker's earlier trials are not in them; the rest of the run is loop_and_other."""
+    from egohumanoid.eval.trial import _breakdown_inproc
+
+    sim = {
+        "cpu_s": 107.0,  # the process's CPU time when the sim wrote its summary
+        "cpu_startup_s": 100.5,  # ... when the first step began
+        "cpu_parts_s": {"physics": 2.0, "rendering": 1.0, "monitor": 0.25, "controller": 0.5, "policy": 1.5},
+    }
+    b = _breakdown_inproc(sim, c0=100.0)
+    assert b == pytest.approx(
+        {
+            "physics": 2.0,
+            "rendering": 1.0,
+            "task_monitor": 0.25,
+            "controller": 0.5,
+            "policy": 1.5,
+            "startup": 0.5,
+            "loop_and_other": 1.25,
+        }
     )
+    assert sum(b.values()) == pytest.approx(7.0)
+    assert _breakdown_inproc(None) == {}
+
+
+def test_a_trial_request_with_an_unknown_path_is_refused(tmp_path):
+    from egohumanoid.eval.trial import run_trial
+
+    with pytest.raises(ValueError, match="trial path must be one of inproc, lcm, got 'udp'"):
+        run_trial({"path": "udp", "task": "pillow_placement", "run_dir": str(tmp_path)})
+
+
+def test_bench_eval_refuses_a_task_without_an_oracle_and_unknown_paths():
+    def bench(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "egohumanoid.cli", "bench", "eval", *args],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+
+    r = bench("--tasks", "no_such_task")
     assert r.returncode == 2 and "no oracle for no_such_task" in r.stderr
+    r = bench("--tasks", "pillow_placement", "--paths", "inproc,tcp")
+    assert r.returncode == 2 and "--paths takes inproc, lcm" in r.stderr
 
 
 @needs_model
 @pytest.mark.integration
 @pytest.mark.slow
-def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path):
-    """SIGKILL the eval during an oracle trial (~20 sim s): the trial's processes (controller, sim,
-    client in their namespace) stop within seconds instead of running the trial to its end."""
+@pytest.mark.parametrize("path", ["inproc", "lcm"])
+def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path, path):
+    """SIGKILL the eval during an oracle trial (~20 sim s): the trial's processes (lcm: controller, sim,
+    client in their namespace; inproc: the worker) stop within seconds instead of running the trial to
+    its end."""
     p = subprocess.Popen(
         [
             sys.executable,
@@ -479,14 +643,21 @@ def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path):
             "1",
             "--workers",
             "1",
+            "--path",
+            path,
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=dict(os.environ, MUJOCO_GL="egl"),
     )
-    sim_log = tmp_path / "ev" / "runs" / "oracle" / "0000" / "sim.log"
+    run = tmp_path / "ev" / "runs" / "oracle" / "0000"
+    # lcm: the sim's log, and trial, controller, client and sim processes; inproc: the trial's scene file
+    # (the worker has begun the trial) and the worker process
+    started, procs = (run / "sim.log", 4) if path == "lcm" else (run, 1)
     t0 = time.monotonic()
-    while not (sim_log.exists() and len(_processes_of_eval(p.pid)) >= 4):  # trial, controller, client, sim
+    while not (
+        started.exists() and (path == "lcm" or any(run.glob("*.xml"))) and len(_processes_of_eval(p.pid)) >= procs
+    ):
         assert p.poll() is None and time.monotonic() - t0 < 300
         time.sleep(0.2)
     time.sleep(2.0)
