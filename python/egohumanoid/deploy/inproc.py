@@ -39,6 +39,7 @@ import time
 from collections import deque
 from pathlib import Path
 from types import SimpleNamespace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -73,6 +74,18 @@ class _LogBus:
 
     def close(self) -> None:
         self.log.close()
+
+
+class _Pixels(NamedTuple):
+    """A camera frame handed to the in-process client without a message: capture time [us], frame number, pixels."""
+
+    ts: int
+    seq: int
+    pixels: np.ndarray
+
+
+def _decoded(m) -> tuple[int, int, np.ndarray]:
+    return int(m.timestamp_us), int(m.seq), msgs.image_array(m)
 
 
 def _link_class():
@@ -131,16 +144,32 @@ def _link_class():
             while len(self.frames) > FRAMES_KEPT:
                 self.frames.pop(next(iter(self.frames)))
 
-        def publish(self, channel: str, raw: bytes) -> None:
-            if self.lc is not None and (self.camera_in_log or channel not in self._camera_channels):
+        def encode_frames(self, ts: int, seq: int, camera, rgb, depth) -> list:
+            """As SimLink's when the frames go into the log; otherwise no message is encoded (~0.35 ms a
+            224 x 224 frame): the pixels are handed over as the client would decode them (a read-only
+            copy: uint8 RGB, float32 depth)."""
+            if self.lc is not None and self.camera_in_log:
+                return super().encode_frames(ts, seq, camera, rgb, depth)
+            out = []
+            for ch, img, dtype in ((self.ch.camera_rgb, rgb, np.uint8), (self.ch.camera_depth, depth, np.float32)):
+                if img is None:
+                    continue
+                a = np.array(img, dtype=dtype, copy=True)  # the renderer reuses its buffer
+                a.flags.writeable = False
+                out.append((ch, _Pixels(int(ts), int(seq), a)))
+            return out
+
+        def publish(self, channel: str, raw) -> None:
+            px = raw if isinstance(raw, _Pixels) else None
+            if px is None and self.lc is not None and (self.camera_in_log or channel not in self._camera_channels):
                 self.lc.publish(channel, raw)
             if channel == self.ch.camera_rgb:
-                m = self.T_img.decode(raw)
-                fr = self.frames[int(m.timestamp_us)]
-                fr[1], fr[3] = msgs.image_array(m), self._depth.pop(m.seq, None)
+                px = px or _Pixels(*_decoded(self.T_img.decode(raw)))
+                fr = self.frames[px.ts]
+                fr[1], fr[3] = px.pixels, self._depth.pop(px.seq, None)
             elif channel == self.ch.camera_depth:
-                m = self.T_img.decode(raw)
-                self._depth = {m.seq: msgs.image_array(m)}
+                px = px or _Pixels(*_decoded(self.T_img.decode(raw)))
+                self._depth = {px.seq: px.pixels}
 
     return InprocLink
 
@@ -376,6 +405,8 @@ def run_inproc(
         if bus is not None:
             bus.close()
         ctl.close()
+        if callable(getattr(pol, "close", None)):  # e.g. a remote policy's connection (a worker goes on)
+            pol.close()
     meta = {
         "scene": scene,
         "policy": policy,
