@@ -403,6 +403,8 @@ def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
         assert a["path"] == "lcm" and b["path"] == "inproc" and not a["error"] and not b["error"]
         for k in TRIAL_KEYS:
             assert a[k] == b[k], (label, k, a[k], b[k])
+        ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
+        assert np.array_equal(ta, tb), f"{label}: the 50 Hz base and wrist trajectories differ"
     oracle, zero = recs["inproc"]["oracle"], recs["inproc"]["zero"]
     assert oracle["stages"] == {"approach": True, "insert": False} and oracle["score"] == 0.5
     assert oracle["ended"] == "time_limit" and oracle["failure"]["stage"] == "insert"
@@ -595,6 +597,14 @@ def test_cpu_breakdown_of_an_in_process_trial():
     )
     assert sum(b.values()) == pytest.approx(7.0)
     assert _breakdown_inproc(None) == {}
+
+
+def test_an_in_process_run_refuses_an_unknown_record_level(tmp_path):
+    from egohumanoid.deploy.inproc import run_inproc
+
+    with pytest.raises(ValueError, match="record must be one of all, no_camera, none, got 'camera'"):
+        run_inproc(tmp_path / "r", "empty", "scripted:demo", 1.0, record="camera")
+    assert not (tmp_path / "r").exists()
 
 
 def test_a_trial_request_with_an_unknown_path_is_refused(tmp_path):
