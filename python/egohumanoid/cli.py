@@ -22,7 +22,7 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ),
     (None, "run"): ("egohumanoid.deploy.run_cli", "run controller + MuJoCo fake G1 + policy client over LCM"),
     (None, "train"): ("egohumanoid.learn.train_cli", "train the local VLA on robot + human LeRobot datasets"),
-    (None, "select"): ("egohumanoid.learn.select", "pick a training run's checkpoint by closed-loop validation score"),
+    (None, "select"): ("egohumanoid.eval.select", "pick a training run's checkpoint by closed-loop validation score"),
     (None, "serve"): ("egohumanoid.serve.cli", "serve a policy over openpi's websocket protocol"),
     ("bench", "controller"): ("egohumanoid.bench.controller", "IK, control-cycle, ruckig and LCM latency benchmark"),
     ("bench", "loop"): ("egohumanoid.bench.loop", "closed-loop sim real-time factor and latencies"),

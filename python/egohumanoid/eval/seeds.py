@@ -3,7 +3,7 @@ code, not a convention).
 
 A ``vla:`` checkpoint records the (task, style, trial seed) of every training episode in its
 meta.json (``training_starts``, learn/checkpoint.py) and, once a checkpoint was selected by
-closed-loop validation (learn/select.py), the validation starts in ``selection.json`` beside it.
+closed-loop validation (eval/select.py), the validation starts in ``selection.json`` beside it.
 ``check_disjoint`` refuses an evaluation whose starts meet either set; the overfit check, which
 evaluates on its own training starts on purpose, says so with ``allow_training_starts``.
 """

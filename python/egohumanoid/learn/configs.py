@@ -71,7 +71,7 @@ register(TrainConfig(name="cotrain_2to1", ratio=(2, 1), batch_size=30))  # more 
 register(TrainConfig(name="cotrain_1to2", ratio=(1, 2), batch_size=30))
 # the robot-only recipe of the per-task models (issue 23): 20 epochs of the task's lab robot episodes
 # (~20k steps for 100 Pillow episodes), a checkpoint every 2,000 steps for the closed-loop selection
-# (learn/select.py); `--set steps=N` trains N steps instead
+# (eval/select.py); `--set steps=N` trains N steps instead
 register(TrainConfig(name="robot_only", ratio=(1, 0), epochs=20.0, save_every=2000, keep_checkpoints=12))
 register(TrainConfig(name="human_only", ratio=(0, 1)))
 # a 2,000-step smoke run of the full recipe (README: time on this machine)

@@ -28,7 +28,10 @@ def test_oracle_stop_pose_faces_the_head_region(tmp_path):
     face_p, face_r = sites[meta["faces"]["bed"]]
     region = sites[meta["regions"]["target"]][0]
     n = face_r[:, 0]
-    assert np.dot(o.stop_xy - face_p[:2], n[:2]) == pytest.approx(0.17, abs=1e-6)
+    # 0.33 m out: the stop band is 0.05-0.60 m, so the teleoperator's stops (0.22-0.30 m after its
+    # coast) keep 17-25 cm to the nearer edge (issue 23 item 6)
+    assert np.dot(o.stop_xy - face_p[:2], n[:2]) == pytest.approx(PillowOracle.stand_off_m, abs=1e-6)
+    assert PillowOracle.stand_off_m == pytest.approx(0.33)
     assert np.hypot(*(o.stop_xy - region[:2])) < 0.75
     assert abs(math.cos(o.stop_yaw) * n[0] + math.sin(o.stop_yaw) * n[1] + 1) < 1e-9, "faces the bed"
     bad = tmp_path / "trash.xml"

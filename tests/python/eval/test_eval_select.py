@@ -1,4 +1,4 @@
-"""Checkpoint selection by closed-loop validation score (learn/select.py): the rule and the export."""
+"""Checkpoint selection by closed-loop validation score (eval/select.py): the rule and the export."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from egohumanoid.learn.select import INFERENCE_FILES, choose, export, main
+from egohumanoid.eval.select import INFERENCE_FILES, choose, export, main
 
 
 def _c(step, score, success):
@@ -38,7 +38,7 @@ def test_export_copies_the_inference_files_and_the_record(tmp_path):
 def test_bad_input_is_refused(tmp_path, capsys):
     import argparse
 
-    from egohumanoid.learn.select import add_arguments
+    from egohumanoid.eval.select import add_arguments
 
     p = argparse.ArgumentParser()
     add_arguments(p)
