@@ -419,6 +419,8 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         "idle_frames_dropped": data.idle_dropped,
         "perturbed_frames_dropped": data.perturbed_dropped,
         "wall_s": time.monotonic() - t_start,
+        # this process's CPU seconds (rank 0 of a distributed run: the others spend about as much)
+        "cpu_s": time.process_time(),
         "run_dir": str(run_dir),
         "checkpoint": str(checkpoint.latest(run_dir)),
     }
