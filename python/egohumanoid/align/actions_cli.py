@@ -19,7 +19,7 @@ import numpy as np
 
 from egohumanoid.executors import make_executor
 from egohumanoid.formats.video import find_video
-from egohumanoid.transport.log import is_lcm_log
+from egohumanoid.transport.log import COMPRESSED_SUFFIX, is_lcm_log
 
 log = logging.getLogger(__name__)
 HUMAN_EXTS = (".hdf5", ".h5")
@@ -52,6 +52,12 @@ def discover(inputs: list[str]) -> list[tuple[str, Path]]:
         elif p.is_dir():
             humans = sorted(x for x in p.rglob("*") if x.suffix.lower() in HUMAN_EXTS)
             logs = sorted(x for x in p.rglob("*") if x.is_file() and is_lcm_log(x))
+            # a run holding its raw log and its compact form (a compaction not finished): one episode, the raw log
+            logs = [
+                x
+                for x in logs
+                if not (x.name.endswith(COMPRESSED_SUFFIX) and x.with_name(x.name[: -len(COMPRESSED_SUFFIX)]) in logs)
+            ]
             if not humans and not logs:
                 out.append(("unknown", p))
             out += [("human", x) for x in humans] + [("robot", x) for x in logs]
@@ -61,6 +67,8 @@ def discover(inputs: list[str]) -> list[tuple[str, Path]]:
 
 
 def _episode_name(kind: str, p: Path, taken: set[str]) -> str:
+    if kind == "robot" and p.name.endswith(COMPRESSED_SUFFIX):  # a compact run's lcm.log.xz: named as its lcm.log
+        p = p.with_name(p.name[: -len(COMPRESSED_SUFFIX)])
     generic = p.stem.lower() in ("lcm", "log", "lcmlog", "lcm_log", "recording", "episode")
     base = f"{p.parent.name}_{p.stem}" if kind == "robot" and generic and p.parent.name else p.stem
     name, i = base, 1

@@ -5,6 +5,9 @@ name; it is detected when not given). Times are the messages' own ``timestamp_us
 time, int64 microseconds), not the logger's receive times; a message recorded twice with the same
 time (a lock-step sim re-sends the state and frame it waits on) counts once. Joint order: Unitree SDK (29 body
 joints; hands left 7 then right 7 in Dex3 order). Base quaternion w x y z.
+
+A log may be in its compact form (formats/lcm_compact.py: ``lcm.log.xz`` with the camera frames'
+pixels in ``lcm.log.camera.mp4``): read alike, the same arrays, frames and times.
 """
 
 from __future__ import annotations
@@ -14,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from egohumanoid.formats.lcm_compact import camera_video_name, stripped_frame
 from egohumanoid.transport.channels import Channels, message_type
-from egohumanoid.transport.log import LogError, detect_suffix, find_log, iter_events, read_events_at
+from egohumanoid.transport.log import LogError, detect_suffix, find_log, is_compressed_log, iter_events, read_events_at
 from egohumanoid.transport.messages import image_array
 
 US = 1e-6
@@ -40,6 +44,9 @@ class RobotRecording:
     camera_t_s: np.ndarray  # (F,) [s]
     camera_offsets: list = field(default_factory=list)  # file offsets of the camera events
     camera_channel: str = ""
+    # a compact log: its camera video, and per camera frame the video frame holding its pixels (-1: in the log)
+    camera_video: str = ""
+    camera_video_frames: list = field(default_factory=list)
     # the action chunks the controller received (policy or teleoperator), in log order
     chunk_seq: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     chunk_obs_us: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # observation time [us]
@@ -49,9 +56,29 @@ class RobotRecording:
 
     def camera_frames(self, indices):
         """Yield RGB uint8 (H, W, 3) camera frames at ``indices``."""
-        camera_image_t = message_type("camera_rgb")
+        indices = [int(i) for i in indices]
+        vids = [self.camera_video_frames[i] for i in indices] if self.camera_video_frames else [-1] * len(indices)
+        if all(v < 0 for v in vids):
+            yield from self._logged_frames(indices)
+            return
+        from egohumanoid.formats.video import VideoFrames
 
-        offsets = [self.camera_offsets[int(i)] for i in indices]
+        if not Path(self.camera_video).exists():
+            raise RobotLogError(f"{self.path}: its camera frames' video {self.camera_video} is missing")
+        video = VideoFrames(self.camera_video, recording_t0_ns=0)
+        if all(v >= 0 for v in vids) and all(b >= a for a, b in zip(vids, vids[1:])):
+            yield from video.frames(vids)  # the usual request: in time order, decoded as it goes
+            return
+        wanted = sorted({v for v in vids if v >= 0})  # mixed or out of order: the frames asked for, once
+        got = dict(zip(wanted, video.frames(wanted)))
+        in_log = sorted({i for i, v in zip(indices, vids) if v < 0})
+        logged = dict(zip(in_log, self._logged_frames(in_log)))
+        for i, v in zip(indices, vids):
+            yield got[v] if v >= 0 else logged[i]
+
+    def _logged_frames(self, indices):
+        camera_image_t = message_type("camera_rgb")
+        offsets = [self.camera_offsets[i] for i in indices]
         for i, data in zip(indices, read_events_at(self.path, offsets)):
             msg = camera_image_t.decode(data)
             if msg.encoding != "rgb8":
@@ -66,6 +93,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     action_chunk_t = message_type("action_chunk")
 
     log_path = find_log(path)
+    compact = is_compressed_log(log_path)
     events = [(off, ch, data) for off, ch, _, data in iter_events(log_path)]
     seen = {ch for _, ch, _ in events}
     suffix = channel_suffix if channel_suffix is not None else detect_suffix(seen, "robot_state", str(log_path))
@@ -73,7 +101,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     st_t, q, hq, bp, bq = [], [], [], [], []
     lo_t, lo = [], []
     jc_t, jc = [], []
-    cam_t, cam_off = [], []
+    cam_t, cam_off, cam_vid = [], [], []
     ch_meta, ch_act = [], []
     bad = 0
     for off, ch, data in events:
@@ -97,6 +125,7 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
                 m = camera_image_t.decode(data)
                 cam_t.append(m.timestamp_us)
                 cam_off.append(off)
+                cam_vid.append(compact and stripped_frame(m))  # its pixels are in the camera video
             elif ch == names["action_chunk"]:
                 m = action_chunk_t.decode(data)
                 a = np.asarray(m.actions, np.float32)
@@ -130,6 +159,8 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
     corder = np.argsort(cam_t_arr, kind="stable")
     if len(corder):  # a frame re-sent by a lock-step sim waiting for its chunk: the first copy only
         corder = corder[np.r_[True, np.diff(cam_t_arr[corder]) > 0]]
+    # a compact log's camera video: one frame per time stamp of the frames whose pixels it holds, in time order
+    rank = {t: k for k, t in enumerate(sorted({int(t) for t, moved in zip(cam_t, cam_vid) if moved}))}
     rec = RobotRecording(
         path=str(log_path),
         state_t_s=st[0],
@@ -144,6 +175,8 @@ def read_robot_log(path: str | Path, channel_suffix: str | None = None) -> Robot
         camera_t_s=cam_t_arr[corder] * US,
         camera_offsets=[cam_off[i] for i in corder],
         camera_channel=names["camera_rgb"],
+        camera_video=str(camera_video_name(log_path)) if rank else "",
+        camera_video_frames=[rank[int(cam_t[i])] if cam_vid[i] else -1 for i in corder] if rank else [],
     )
     if ch_meta:
         meta = np.asarray(ch_meta, dtype=np.float64)

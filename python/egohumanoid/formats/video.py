@@ -162,11 +162,24 @@ def codec_info(codec: str) -> tuple[str, str]:
     return {"libx264": "h264", "libsvtav1": "av1"}.get(codec, codec), "yuv420p"
 
 
-def write_mp4(path: str | Path, frames, fps: float, codec: str = LOSSLESS, crf: int = 23) -> int:
-    """Encode RGB uint8 frames (iterable of (H, W, 3)) to an mp4. Returns the frame count.
+def write_mp4(
+    path: str | Path,
+    frames,
+    fps: float,
+    codec: str = LOSSLESS,
+    crf: int = 23,
+    preset: str = "veryfast",
+    gop: int = 20,
+    x264_params: str = "",
+) -> int:
+    """Encode RGB uint8 frames (iterable of (H, W, 3)) to an mp4. Returns the frame count (no file
+    is written for none).
 
     ``codec``: LOSSLESS (default: exact frames) or an encoder (libx264 yuv420p at ``crf``: lossy, for
-    videos people watch)."""
+    videos people watch). ``preset``, ``gop`` (frames between key frames) and ``x264_params`` (x264's
+    own ``key=value:...`` options, e.g. ``ref=6``): speed against size (the decoded frames of LOSSLESS
+    are the same whatever they are; an archive takes more reference frames and longer groups for
+    smaller files, formats/lcm_compact.py)."""
     import av
 
     if codec not in CODECS:
@@ -180,12 +193,14 @@ def write_mp4(path: str | Path, frames, fps: float, codec: str = LOSSLESS, crf: 
                 if codec == LOSSLESS:
                     stream = c.add_stream("libx264rgb", rate=rate)
                     stream.pix_fmt = "rgb24"
-                    stream.options = {"qp": "0", "preset": "veryfast", "g": "20"}
+                    stream.options = {"qp": "0", "preset": preset, "g": str(gop)}
+                    if x264_params:
+                        stream.options = {**stream.options, "x264-params": x264_params}
                 else:
                     stream = c.add_stream(codec, rate=rate)
                     stream.pix_fmt = "yuv420p"
                     if codec == "libx264":
-                        stream.options = {"crf": str(crf), "preset": "veryfast", "g": "20"}
+                        stream.options = {"crf": str(crf), "preset": preset, "g": str(gop)}
                 stream.width, stream.height = img.shape[1], img.shape[0]
             for pkt in stream.encode(av.VideoFrame.from_ndarray(np.ascontiguousarray(img), format="rgb24")):
                 c.mux(pkt)

@@ -3,7 +3,7 @@
 A run with the task monitor (tasks/monitor.py) scored itself while it ran, and may have stopped
 early; the referee is the check of that score and the renderer of videos. A lock-step run is deterministic, so
 the referee rebuilds the same scene, feeds a fresh ``FakeRobot`` the joint and locomotion commands
-recorded in the run's ``lcm.log`` (step k gets the newest command stamped <= t_k, as the node
+recorded in the run's ``lcm.log`` (or its compact form, ``lcm.log.xz``; step k gets the newest command stamped <= t_k, as the node
 applies them), reads the task state on every camera frame (20 Hz) and runs the ``TaskTracker``. It checks
 that the re-simulation reproduces the run (the final object and base positions against
 ``sim_summary.json``) and refuses to score a run it does not reproduce. When the run had a monitor,
@@ -26,6 +26,7 @@ from egohumanoid.sim.scenes import SCENE_FILE_PREFIX, get_scene
 from egohumanoid.tasks.monitor import tracker_for
 from egohumanoid.tasks.state import StateReader
 from egohumanoid.tasks.tracker import TrialResult
+from egohumanoid.transport.log import find_log, iter_events
 
 #: The sim node refreshes kinematics (``FakeRobot.forward_kinematics``) before rendering a frame and
 #: after every 10th step (its trajectory record). The grasp reads the site poses MuJoCo last
@@ -35,19 +36,19 @@ TRAJECTORY_EVERY = 10
 
 
 def _commands(log_path: Path, suffix: str):
-    import lcm
-
+    """The run's joint and locomotion commands by their time stamps, from its log (raw or compact:
+    ``lcm.log`` or ``lcm.log.xz``, transport/log.py)."""
     from egolcm import joint_command_t, locomotion_command_t
 
     ch = yaml.safe_load((CONFIG_DIR / "channels.yaml").read_text())["channels"]
     jc_name, lc_name = ch["joint_command"]["name"] + suffix, ch["locomotion_command"]["name"] + suffix
     joints, locos = {}, {}
-    for ev in lcm.EventLog(str(log_path), "r"):
-        if ev.channel == jc_name:
-            m = joint_command_t.decode(ev.data)
+    for _, channel, _, data in iter_events(find_log(log_path)):
+        if channel == jc_name:
+            m = joint_command_t.decode(data)
             joints[int(m.timestamp_us)] = m
-        elif ev.channel == lc_name:
-            m = locomotion_command_t.decode(ev.data)
+        elif channel == lc_name:
+            m = locomotion_command_t.decode(data)
             locos[int(m.timestamp_us)] = m
     return joints, locos
 
