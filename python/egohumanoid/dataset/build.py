@@ -2,7 +2,8 @@
 
 Layout under OUT::
 
-    OUT/<task>/episodes/robot/<tier>-<seed>/   one robot job (dataset/robot.py): scene, run/, aligned.npz, ego.mp4
+    OUT/<task>/episodes/robot/<tier>-<seed>/   one robot job (dataset/robot.py): scene, run/ (its log compact:
+                                               lcm.log.xz, lcm.log.camera.mp4), aligned.npz, outcome.json
     OUT/<task>/episodes/human/<style>-<seed>/  one human job (dataset/human.py)
     OUT/<task>/robot/  OUT/<task>/human/       the LeRobot datasets (v2.1 or v3.0), norm_stats.json inside
     OUT/<task>/dataset.png                     action distributions and sample frames (dataset/plot.py)
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid.dataset.human import refresh_human_labels
-from egohumanoid.dataset.jobs import ROBOT_PATHS, EpisodeOutcome, HumanJob, RobotJob, load_outcome
+from egohumanoid.dataset.jobs import ROBOT_PATHS, EpisodeOutcome, HumanJob, RobotJob, load_outcome, step_frames
 from egohumanoid.dataset.plot import plot_dataset
 from egohumanoid.executors import make_executor
 from egohumanoid.formats.lerobot import ExportItem, write_lerobot
@@ -75,6 +76,8 @@ class BuildPlan:
                                            # does not reproduce its stages is kept out of the export
     robot_path: str = DEFAULT_ROBOT_PATH   # how robot runs are made (jobs.py ROBOT_PATHS): inproc | lcm
     referee_every: int | None = None       # the referee re-simulates every Nth robot episode (0: none; None: REFEREE_EVERY)
+    compact: bool = True                   # robot runs stored compact, old ones compacted when reused (dataset/robot.py
+                                           # compact_episode); False: raw LCM logs and ego.mp4 (--keep-raw-logs)
 
 
 @dataclass
@@ -140,7 +143,7 @@ def plan_jobs(plan: BuildPlan, task: str) -> tuple[list[RobotJob], list[HumanJob
         tier = plan.tiers[i % len(plan.tiers)]
         s = base + i
         robots.append(RobotJob(task, s, tier, (root / "robot" / f"{tier}-{s}").resolve(), path=plan.robot_path,
-                               referee=_refereed(plan, i)))
+                               referee=_refereed(plan, i), compact=plan.compact))
     humans = []
     if plan.human_episodes:
         styles = human_styles(task, plan.human_styles)
@@ -177,9 +180,12 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     todo, bars = [], {}
     refreshed = {"robot": 0, "human": 0}
     refreshers = {}         # today's labels for finished episodes of the default jobs (others are not ours to redo)
+    compacted = 0
+    compact = None          # finished robot episodes stored the older way get compact (default jobs only)
     if plan.robot_fn == ROBOT_FN:
-        from egohumanoid.dataset.robot import refresh_labels
+        from egohumanoid.dataset.robot import compact_episode, refresh_labels
         refreshers["robot"] = refresh_labels
+        compact = compact_episode if plan.compact else None
     if plan.human_fn == HUMAN_FN:
         refreshers["human"] = refresh_human_labels
     for kind, job in tqdm(jobs, desc="finished episodes (labels checked)", unit="episode", file=sys.stderr,
@@ -194,6 +200,16 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
                     reports[job.task].errors.append({"episode": f"{kind}/{_name(job)}",
                                                      "error": f"re-aligning its labels failed: {type(e).__name__}: {e}"})
                     continue
+            if kind == "robot" and compact is not None:
+                try:
+                    now = compact(job.out_dir)
+                except (OSError, ValueError) as e:   # the episode stands as it was (or as far as it got)
+                    reports[job.task].errors.append({"episode": f"{kind}/{_name(job)}",
+                                                     "error": f"compacting its run failed: {type(e).__name__}: {e}"})
+                    now = load_outcome(job.out_dir)
+                if now is not None:
+                    compacted += now != done
+                    done = now
             outcomes[job.task].append(done)
         else:
             todo.append((plan.robot_fn if kind == "robot" else plan.human_fn, job))
@@ -201,6 +217,9 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
         if n:
             print(f"dataset build: re-aligned the labels of {n} finished {kind} episodes (made by an older aligner)",
                   file=sys.stderr, flush=True)
+    if compacted:
+        print(f"dataset build: stored {compacted} finished robot episodes compact (their raw logs removed)",
+              file=sys.stderr, flush=True)
     finished, totals = {}, {}
     for kind in ("robot", "human"):
         n = sum(1 for k, _ in jobs if k == kind)
@@ -238,12 +257,7 @@ def _frames(outcome: EpisodeOutcome, ep):
     if outcome.video_path is None:
         raise FileNotFoundError(f"{outcome.aligned_path}: the episode has no video")
     v = VideoFrames(outcome.video_path, recording_t0_ns=0, fps=20.0)
-    if len(v) == len(ep):
-        idx = np.arange(len(ep))
-    elif ep.frame_index.min() >= 0 and len(v) > int(ep.frame_index.max()):
-        idx = ep.frame_index
-    else:
-        raise ValueError(f"{outcome.video_path}: {len(v)} frames match neither the {len(ep)} steps nor the frame index")
+    idx = step_frames(outcome, ep, len(v))
     return lambda: v.frames(idx)
 
 
@@ -289,12 +303,13 @@ def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, r
     todo = []
     for task, outs in outcomes.items():
         kept = sorted((o for o in outs if o.ok and o.kind == "robot"), key=lambda o: o.trial_seed)
-        todo += [(str(Path(o.aligned_path).parent),) for o in (kept if plan.replay_check < 0 else kept[:plan.replay_check])]
+        todo += [(str(Path(o.aligned_path).parent), not plan.compact)
+                 for o in (kept if plan.replay_check < 0 else kept[:plan.replay_check])]
     results: dict[str, list] = {t: [] for t in outcomes}
     task_of = {str(Path(o.aligned_path).parent): t for t, outs in outcomes.items() for o in outs if o.ok}
     with tqdm(total=len(todo), desc="replay check", unit="episode", file=sys.stderr, disable=None) as bar, \
             make_executor(executor, workers) as ex:
-        for (d,), res, err in ex.map_unordered(_replay, todo):
+        for (d, _), res, err in ex.map_unordered(_replay, todo):
             t = task_of[d]
             if err is not None:
                 reports[t].errors.append({"episode": f"robot replay {Path(d).name}", "error": f"{type(err).__name__}: {err}"})
@@ -319,9 +334,9 @@ def replay_failed(o: EpisodeOutcome) -> bool:
     return f.exists() and not json.loads(f.read_text())["reproduced"]
 
 
-def _replay(out_dir: str) -> dict:
+def _replay(out_dir: str, keep_log: bool = False) -> dict:
     from egohumanoid.dataset.robot import replay_robot_episode
-    return replay_robot_episode(Path(out_dir))
+    return replay_robot_episode(Path(out_dir), keep_log=keep_log)
 
 
 def tally(report: TaskReport, outcomes: list[EpisodeOutcome]) -> None:

@@ -50,6 +50,10 @@ def add_arguments(p) -> None:
                    help="re-execute the first K (or all) kept robot episodes per task open loop from their labels; "
                         "one that does not reproduce its stage success is kept out of the dataset and counted "
                         "(its labels would teach what the demonstration did not do)")
+    p.add_argument("--keep-raw-logs", action="store_true",
+                   help="keep each robot run's raw LCM log (~100 MB for a Pillow episode) and a step video ego.mp4, "
+                        "and the logs of failed episodes and replays, instead of storing runs compact (the log "
+                        "xz-compressed, its camera frames in a lossless video: ~15 MB; docs/datasets.md)")
 
 
 def _replay_count(v: str) -> int:
@@ -150,7 +154,8 @@ def main(args) -> int:
                          human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
                          tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
                          plot=not args.no_plot, replay_check=args.replay_check, robot_path=args.path,
-                         referee_every=REFEREE_EVERY[args.path] if args.referee_every is None else args.referee_every)
+                         referee_every=REFEREE_EVERY[args.path] if args.referee_every is None else args.referee_every,
+                         compact=not args.keep_raw_logs)
         for t in tasks:       # bad --human-styles before any work
             if plan.human_episodes:
                 human_styles(t, plan.human_styles)

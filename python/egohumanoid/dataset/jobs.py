@@ -10,7 +10,10 @@ so jobs and outcomes are frozen, picklable dataclasses of plain values and paths
 ``EpisodeOutcome.aligned_path`` is an aligned-episode ``.npz`` (align/episode.py
 ``AlignedEpisode.save``), the file the exporter reads. ``video_path`` holds the frames the exporter
 writes: one frame per aligned step, or one per source-video frame (then indexed by the episode's
-``frame_index``); for a human episode the view-aligned video. ``ok`` False: the episode failed its
+``frame_index``; ``video_index`` says which, or None: told by the frame count); for a human episode
+the view-aligned video, for a kept robot episode its run's camera video (``run/lcm.log.camera.mp4``,
+every camera frame of the run, indexed; episodes made before runs were compacted: ``ego.mp4``, one
+frame per step). ``ok`` False: the episode failed its
 stage detectors (or could not be made) and is kept out of the dataset; ``reason`` says why.
 """
 
@@ -27,6 +30,10 @@ TIERS = ("proficient", "mixed")
 #: (deploy/inproc.py). Both give the same episode (tests/integration/test_inproc_equivalence.py).
 ROBOT_PATHS = ("lcm", "inproc")
 OUTCOME_FILE = "outcome.json"
+#: ``EpisodeOutcome.video_index``: the video has one frame per aligned step ...
+VIDEO_STEPS = "steps"
+#: ... or is a source video, the step k's frame at ``frame_index[k]``.
+VIDEO_FRAME_INDEX = "frame_index"
 
 
 @dataclass(frozen=True)
@@ -46,6 +53,7 @@ class RobotJob:
     out_dir: Path
     path: str = "lcm"  # how the run is made (ROBOT_PATHS): lcm | inproc
     referee: bool = True  # re-simulate the run to check its score (False: the run's own monitor scores it)
+    compact: bool = True  # store the run compact (dataset/robot.py compact_episode); False: raw log + ego.mp4
 
 
 @dataclass(frozen=True)
@@ -62,10 +70,15 @@ class EpisodeOutcome:
     frames: int = 0  # aligned steps at 20 Hz
     seconds_per_stage: dict = field(default_factory=dict)  # pipeline stage (generate, score, align ...) -> wall s
     tier: str | None = None
+    #: how ``video_path``'s frames map to the steps: VIDEO_STEPS, VIDEO_FRAME_INDEX, or None (older
+    #: outcomes: one per step when the counts agree, else by ``frame_index``)
+    video_index: str | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f"EpisodeOutcome.kind must be one of {KINDS}, got {self.kind!r}")
+        if self.video_index not in (None, VIDEO_STEPS, VIDEO_FRAME_INDEX):
+            raise ValueError(f"EpisodeOutcome.video_index must be None, {VIDEO_STEPS!r} or {VIDEO_FRAME_INDEX!r}")
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -99,3 +112,17 @@ def load_outcome(out_dir: Path) -> EpisodeOutcome | None:
         return EpisodeOutcome.from_json(json.loads(path.read_text()))
     except (ValueError, TypeError, KeyError):
         return None  # a torn or foreign file: the episode is redone
+
+
+def step_frames(outcome: EpisodeOutcome, ep, n_video: int):
+    """The frame of each of ``ep``'s steps in the outcome's video of ``n_video`` frames (an int array):
+    one per step, or the episode's ``frame_index`` (``outcome.video_index``; older outcomes: one per step
+    when the counts agree)."""
+    import numpy as np
+
+    steps = outcome.video_index == VIDEO_STEPS or (outcome.video_index is None and n_video == len(ep))
+    if steps and n_video == len(ep):
+        return np.arange(len(ep))
+    if not steps and len(ep) and ep.frame_index.min() >= 0 and n_video > int(ep.frame_index.max()):
+        return np.asarray(ep.frame_index)
+    raise ValueError(f"{outcome.video_path}: {n_video} frames match neither the {len(ep)} steps nor the frame index")

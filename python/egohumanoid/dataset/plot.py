@@ -40,18 +40,24 @@ def sample_frames(outcomes) -> dict[str, np.ndarray | None]:
         ep = AlignedEpisode.load(o.aligned_path)
         mid = len(ep) // 2
         if o.kind == "robot" and out["robot"] is None and o.video_path:
-            out["robot"] = _frame(o.video_path, mid)
+            out["robot"] = _frame(o.video_path, _step_frame(o, ep, mid))
         elif o.kind == "human" and out["human raw"] is None:
             src = ep.meta.get("video")
             if src and ep.frame_index[mid] >= 0:
                 out["human raw"] = _frame(src, ep.frame_index[mid])
             if o.video_path:
-                try:
-                    n = len(VideoFrames(o.video_path, recording_t0_ns=0, fps=20.0))
-                except Exception:  # noqa: BLE001
-                    n = 0
-                out["human aligned"] = _frame(o.video_path, mid if n == len(ep) else ep.frame_index[mid])
+                out["human aligned"] = _frame(o.video_path, _step_frame(o, ep, mid))
     return out
+
+
+def _step_frame(o, ep, k: int) -> int:
+    """The frame of step ``k`` in the outcome's video (jobs.py ``step_frames``; 0 when that cannot be told)."""
+    from egohumanoid.dataset.jobs import step_frames
+
+    try:
+        return int(step_frames(o, ep, len(VideoFrames(o.video_path, recording_t0_ns=0, fps=20.0)))[k])
+    except Exception:  # noqa: BLE001 - a missing picture leaves its panel empty, not the plot unwritten
+        return 0
 
 
 def plot_dataset(path: str | Path, task: str, outcomes) -> Path:

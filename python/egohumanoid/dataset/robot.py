@@ -9,9 +9,17 @@
    (tasks/referee.py); an episode that does not succeed is kept out (``ok`` False, the reason kept);
 3. align: the robot-log reader and aligner (100 Hz state -> 20 Hz actions: the labels are what
    the robot did), cut 1 s after the last stage succeeded, saved as ``OUT/aligned.npz``;
-4. video: the head-camera frame of every aligned step as ``OUT/ego.mp4`` (what the exporter writes).
+4. compact: the run's log stored small and lossless (formats/lcm_compact.py): ``OUT/run/lcm.log.xz``
+   (every event, xz-compressed, the camera messages without their pixels) and
+   ``OUT/run/lcm.log.camera.mp4`` (every camera frame, lossless H.264 RGB: the frames the exporter
+   writes, indexed by the aligned ``frame_index``); the raw ``lcm.log`` goes once ``outcome.json`` points
+   at them. A failed episode keeps what explains its failure (outcome, sim summary, report, trajectory,
+   scene), not its log. With ``RobotJob.compact`` False (``dataset build --keep-raw-logs``) the episode
+   keeps the raw log and gets ``OUT/ego.mp4``, the camera frame of every aligned step (step 4 as it was).
 
 ``OUT/outcome.json`` (jobs.py) is written last: a job whose outcome exists is finished (resume).
+``compact_episode`` stores a finished episode of the older form (raw log, ``ego.mp4``) compact, as a
+build that reuses it does.
 """
 
 from __future__ import annotations
@@ -24,18 +32,28 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.dataset.jobs import ROBOT_PATHS, EpisodeOutcome, RobotJob, load_outcome
+from egohumanoid.dataset.jobs import (
+    ROBOT_PATHS,
+    VIDEO_FRAME_INDEX,
+    VIDEO_STEPS,
+    EpisodeOutcome,
+    RobotJob,
+    load_outcome,
+)
 from egohumanoid.deploy import netns
+from egohumanoid.formats.lcm_compact import camera_video_name, compact_log, fsync_path
 from egohumanoid.formats.robot_lcm import read_robot_log
 from egohumanoid.formats.video import write_mp4
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.monitor import TaskMonitor
+from egohumanoid.transport.log import compressed_name
 
 TAIL_S = 1.0  # aligned steps kept after the last stage succeeded [s]
 TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
@@ -277,6 +295,95 @@ def write_step_video(rec, ep, path: Path) -> int:
     return n
 
 
+#: A run's raw LCM log, and the step video of an episode stored the older way (``compact`` False).
+RUN_LOG, STEP_VIDEO = "lcm.log", "ego.mp4"
+
+
+def run_log_files(run_dir: Path) -> list[Path]:
+    """The run's log in both forms: the raw ``lcm.log``, ``lcm.log.xz`` and its camera video."""
+    raw = Path(run_dir) / RUN_LOG
+    return [raw, compressed_name(raw), camera_video_name(raw)]
+
+
+def compact_run(run_dir: Path) -> tuple[Path, bool, dict]:
+    """Make the compact form of the run's log beside its raw ``lcm.log`` (formats/lcm_compact.py; the raw
+    log is left for the caller to remove). Returns (camera video, whether the video's frames are the
+    reader's camera frames one for one, the figures of ``compact_log``). A run whose raw log is gone and
+    whose compact form is there (a compaction that stopped after it) is taken as it is."""
+    raw = Path(run_dir) / RUN_LOG
+    video = camera_video_name(raw)
+    if raw.exists():
+        st = compact_log(raw)
+        return video, bool(st["indexed"]) and st["frames"] > 0, st
+    if not compressed_name(raw).exists():
+        raise FileNotFoundError(f"{run_dir}: the run has no log ({RUN_LOG} or {compressed_name(raw).name})")
+    rec = read_robot_log(run_dir)
+    n = len(rec.camera_t_s)
+    return video, n > 0 and rec.camera_video_frames == list(range(n)), {}
+
+
+def _store_compact(out: Path, run_dir: Path, outcome: EpisodeOutcome, ep=None) -> EpisodeOutcome:
+    """Compact the run of a kept episode and point its outcome at the camera video (written last, flushed
+    to the disk), then remove what the compact form replaces: the raw log and the step video. When the
+    video is not the reader's frames one for one (a log with frames of another size), the episode's
+    frames stay (or are written) in ``ego.mp4``, one per step."""
+    st = _Stages()
+    video, indexed, _ = compact_run(run_dir)
+    step_video = out / STEP_VIDEO
+    if not indexed:
+        if not step_video.exists():
+            from egohumanoid.align.episode import AlignedEpisode
+
+            ep = ep if ep is not None else AlignedEpisode.load(outcome.aligned_path)
+            write_step_video(read_robot_log(compressed_name(run_dir / RUN_LOG)), ep, step_video)
+        video = step_video
+    st.done("compact")
+    outcome = replace(
+        outcome,
+        video_path=video,
+        video_index=VIDEO_FRAME_INDEX if indexed else VIDEO_STEPS,
+        seconds_per_stage={**outcome.seconds_per_stage, **st.secs},
+    )
+    fsync_path(outcome.save(out))
+    fsync_path(out)
+    (run_dir / RUN_LOG).unlink(missing_ok=True)
+    if indexed:
+        step_video.unlink(missing_ok=True)
+    return outcome
+
+
+def _drop_logs(run_dir: Path) -> None:
+    for p in run_log_files(run_dir):
+        p.unlink(missing_ok=True)
+
+
+def compact_episode(out_dir: Path) -> EpisodeOutcome | None:
+    """Store a finished robot episode of the older form compact, as ``build_robot_episode`` stores new
+    ones (a build reusing it calls this): a kept one gets its run's compact log and camera video and
+    loses its raw log, ``ego.mp4`` and its replay's raw log; a failed one loses its run's log. Nothing
+    for an episode already stored so (idempotent), a human one, or one not finished; a crash part way
+    leaves the episode readable, the outcome pointing at what is there. Returns the outcome as it is now."""
+    out = Path(out_dir)
+    outcome = load_outcome(out)
+    if outcome is None or outcome.kind != "robot":
+        return outcome
+    run_dir = out / "run"
+    if not outcome.ok:
+        _drop_logs(run_dir)
+        return outcome
+    raw, video = run_dir / RUN_LOG, camera_video_name(run_dir / RUN_LOG)
+    done = outcome.video_index == VIDEO_FRAME_INDEX and outcome.video_path is not None
+    # ... or compact with its frames in ego.mp4 (compact_run's video was not the reader's frames one for one)
+    done = done or (outcome.video_index == VIDEO_STEPS and compressed_name(raw).exists() and not raw.exists())
+    if not done:
+        outcome = _store_compact(out, run_dir, outcome)
+    elif Path(outcome.video_path) == video:
+        (out / STEP_VIDEO).unlink(missing_ok=True)
+    (run_dir / RUN_LOG).unlink(missing_ok=True)  # after the outcome points at the compact form
+    (out / "replay" / RUN_LOG).unlink(missing_ok=True)
+    return outcome
+
+
 def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> EpisodeOutcome:
     """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
     the trial's [s] (default the task's, config/tasks.yaml)."""
@@ -326,6 +433,8 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     if not result.success:
         f = result.failure or {}
         reason = f"stage {f.get('stage')} failed: {f.get('reason')} at {f.get('t_s', 0):.1f} s" if f else result.ended
+        if job.compact:  # what explains the failure stays (outcome, sim summary, report, trajectory, scene)
+            _drop_logs(run_dir)
         outcome = EpisodeOutcome(ok=False, reason=reason, seconds_per_stage=secs, **base)
         outcome.save(out)
         return outcome
@@ -350,14 +459,15 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     )
     aligned = ep.save(out / "aligned.npz")
     st.done("align")
-    video = out / "ego.mp4"
+    outcome = EpisodeOutcome(ok=True, aligned_path=aligned, frames=len(ep), seconds_per_stage=secs, **base)
+    if job.compact:
+        return _store_compact(out, run_dir, outcome, ep)
+    video = out / STEP_VIDEO
     n = write_step_video(read_robot_log(run_dir), ep, video)
     if n != len(ep):
         raise RuntimeError(f"{video}: {n} frames for {len(ep)} steps")
     st.done("video")
-    outcome = EpisodeOutcome(
-        ok=True, aligned_path=aligned, video_path=video, frames=len(ep), seconds_per_stage=secs, **base
-    )
+    outcome = replace(outcome, video_path=video, video_index=VIDEO_STEPS, seconds_per_stage=secs)
     outcome.save(out)
     return outcome
 
@@ -397,10 +507,10 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
     if old.meta.get("labels_version") == ROBOT_LABELS_VERSION:
         return False
     run_dir = path.parent / "run"
-    if not (run_dir / "lcm.log").exists():
+    if not any(p.exists() for p in run_log_files(run_dir)[:2]):
         raise FileNotFoundError(
             f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
-            f"{ROBOT_LABELS_VERSION}) and its log {run_dir / 'lcm.log'} is gone: delete the episode "
+            f"{ROBOT_LABELS_VERSION}) and its log {run_dir / RUN_LOG} is gone: delete the episode "
             "directory to record it again"
         )
     ep = trim(align_robot_episode(run_dir), float(old.timestamps_s[-1]) + 1e-6)
@@ -410,15 +520,18 @@ def refresh_labels(outcome: EpisodeOutcome) -> bool:
     ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
     ep.meta["labels_version"] = ROBOT_LABELS_VERSION
     ep.save(path)
-    if not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
+    steps = outcome.video_index != VIDEO_FRAME_INDEX  # a video indexed by frame_index needs nothing new
+    if steps and not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
         write_step_video(read_robot_log(run_dir), ep, Path(outcome.video_path))
     return True
 
 
-def replay_robot_episode(out_dir: Path) -> dict:
+def replay_robot_episode(out_dir: Path, keep_log: bool = False) -> dict:
     """Issue 10 §4: re-execute a kept robot episode's recorded (aligned) actions open loop in the same
     scene (``replay:`` policy, lock-step) and score the replay; ``reproduced`` when it succeeds at the
-    same stages. Also the final pelvis distance between episode and replay. Kept in ``OUT/replay.json``."""
+    same stages. Also the final pelvis distance between episode and replay. Kept in ``OUT/replay.json``;
+    the replay's run stays in ``OUT/replay/`` without its raw log (``keep_log``: with it), which only the
+    referee reads, right after the run."""
     from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.tasks.referee import referee
 
@@ -450,4 +563,6 @@ def replay_robot_episode(out_dir: Path) -> dict:
     tmp = done.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(res, indent=1))
     tmp.replace(done)
+    if not keep_log:
+        (out / "replay" / RUN_LOG).unlink(missing_ok=True)
     return res

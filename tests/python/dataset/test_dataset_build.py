@@ -621,12 +621,50 @@ def test_summary_keeps_the_tasks_earlier_runs_built(tmp_path, capsys):
 # ---------------------------------------------------------------- through the real stack
 
 
+def _build_one_pillow_episode(out: Path, *extra: str) -> subprocess.CompletedProcess:
+    """``dataset build`` of one proficient Pillow Placement episode (seed 3) into ``out``."""
+    env = dict(os.environ, MUJOCO_GL="egl")
+    args = ["--task", "pillow_placement", "--robot-episodes", "1", "--human-episodes", "0", "--seed", "3"]
+    r = subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", "dataset", "build", *args, *extra, "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=1500,
+    )
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return r
+
+
+def _folder_bytes(p: Path) -> int:
+    return sum(f.stat().st_size for f in p.rglob("*") if f.is_file())
+
+
+def _dataset_files(root: Path) -> tuple[dict, dict]:
+    """A LeRobot export: {name: bytes} of its files but the videos, {name: decoded frames} of those."""
+    import av
+
+    files = {str(p.relative_to(root)): p for p in sorted(root.rglob("*")) if p.is_file()}
+    frames = {}
+    for k, p in files.items():
+        if p.suffix == ".mp4":
+            with av.open(str(p)) as c:
+                frames[k] = [f.to_ndarray(format="rgb24") for f in c.decode(video=0)]
+    return {k: p.read_bytes() for k, p in files.items() if p.suffix != ".mp4"}, frames
+
+
+#: The disk target of a kept robot episode (issue 24), its run stored compact (dataset/robot.py).
+EPISODE_BYTES_MAX = 20_000_000
+
+
 @pytest.mark.integration
 @pytest.mark.slow
 def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run ended by the
-    sim's monitor after success, referee, aligner, export v2.1), then (--replay-check 1) its recorded actions replayed open loop in the same
-    scene reproduce the episode's stage success."""
+    sim's monitor after success, referee, aligner, its run stored compact, export v2.1), then (--replay-check
+    1) its recorded actions replayed open loop in the same scene reproduce the episode's stage success. The
+    same episode built with --keep-raw-logs (the older form: raw LCM log, ego.mp4) exports the same dataset,
+    and a build reusing it stores it compact: the same log back byte for byte, the same labels re-aligned."""
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.scenes import model_path
 
@@ -635,36 +673,15 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     from egohumanoid.align.episode import AlignedEpisode
 
     out = tmp_path / "b"
-    env = dict(os.environ, MUJOCO_GL="egl")
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "egohumanoid.cli",
-            "dataset",
-            "build",
-            "--task",
-            "pillow_placement",
-            "--robot-episodes",
-            "1",
-            "--human-episodes",
-            "0",
-            "--seed",
-            "3",
-            "--replay-check",
-            "1",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=1500,
-    )
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    r = _build_one_pillow_episode(out, "--replay-check", "1")
     task = json.loads((out / "summary.json").read_text())["tasks"]["pillow_placement"]
     assert task["ok"]["robot"] == 1 and task["yield"]["robot"] == 1.0, task
     job = out / "pillow_placement" / "episodes" / "robot" / "proficient-300000"
+    # issue 24: the run is stored compact (its log xz-compressed, every camera frame in a lossless video)
+    runfiles = sorted(p.name for p in (job / "run").iterdir())
+    assert "lcm.log" not in runfiles and {"lcm.log.xz", "lcm.log.camera.mp4"} <= set(runfiles), runfiles
+    assert not (job / "ego.mp4").exists() and not (job / "replay" / "lcm.log").exists()
+    assert _folder_bytes(job) <= EPISODE_BYTES_MAX, _folder_bytes(job)
     outcome = json.loads((job / "outcome.json").read_text())
     assert outcome["stages"] == {"carry": True, "place": True} and outcome["tier"] == "proficient"
     ep = AlignedEpisode.load(job / "aligned.npz")
@@ -731,6 +748,60 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
 
     manifest = json.loads((out / "pillow_placement" / "robot.export.json").read_text())
     assert manifest["sha1"] == [hashlib.sha1((job / "aligned.npz").read_bytes()).hexdigest()]
+    # the same episode in the older form (raw LCM log ~100 MB, a step video): the same export, byte for
+    # byte but the videos, whose decoded frames are the same
+    old = tmp_path / "old"
+    _build_one_pillow_episode(old, "--keep-raw-logs")
+    oldjob = old / "pillow_placement" / "episodes" / "robot" / "proficient-300000"
+    assert (oldjob / "run" / "lcm.log").exists() and (oldjob / "ego.mp4").exists()
+    before = _folder_bytes(oldjob)
+    assert before > 5 * EPISODE_BYTES_MAX, before
+    files, frames = _dataset_files(out / "pillow_placement" / "robot")
+    old_files, old_frames = _dataset_files(old / "pillow_placement" / "robot")
+    assert files.keys() == old_files.keys() and all(files[k] == old_files[k] for k in files), [
+        k for k in files if files[k] != old_files.get(k)
+    ]
+    assert frames.keys() == old_frames.keys()
+    for k, fr in frames.items():
+        assert len(fr) == len(old_frames[k]) and all(np.array_equal(a, b) for a, b in zip(fr, old_frames[k])), k
+    # a build reusing the old form stores it compact: the original log back byte for byte, the same labels
+    raw_sha = hashlib.sha1((oldjob / "run" / "lcm.log").read_bytes()).hexdigest()
+    kept = AlignedEpisode.load(oldjob / "aligned.npz")
+    rep = build(BuildPlan(tasks=["pillow_placement"], robot_episodes=1, human_episodes=0, seed=3, out=old, plot=False))[
+        "pillow_placement"
+    ]
+    assert not rep.errors and rep.ok["robot"] == 1, rep.as_dict()
+    assert not (oldjob / "run" / "lcm.log").exists() and not (oldjob / "ego.mp4").exists()
+    assert _folder_bytes(oldjob) <= EPISODE_BYTES_MAX, _folder_bytes(oldjob)
+    from egohumanoid.align.actions import align_robot_episode
+    from egohumanoid.formats.lcm_compact import restore_log
+
+    restore_log(oldjob / "run" / "lcm.log.xz", tmp_path / "restored.log")
+    assert hashlib.sha1((tmp_path / "restored.log").read_bytes()).hexdigest() == raw_sha
+    realigned = align_robot_episode(oldjob / "run")
+    end = len(kept)  # the episode is the aligned run cut 1 s after its last stage
+    for k in ("actions", "timestamps_s", "frame_index", "wrist_poses", "velocities", "grasp_signal", "base_poses"):
+        np.testing.assert_array_equal(getattr(realigned, k)[:end], getattr(kept, k), err_msg=k)
+
+
+@pytest.mark.integration
+def test_a_failed_robot_episode_keeps_what_explains_it_not_its_log(tmp_path):
+    """A robot episode kept out (here: out of time after 0.5 s) keeps its outcome, the run's report, sim
+    summary and trajectory, not the run's LCM log (issue 24)."""
+    from egohumanoid.sim.config import load_sim_config
+    from egohumanoid.sim.scenes import model_path
+
+    if not model_path(load_sim_config()).exists():
+        pytest.skip("robot model not generated (egohumanoid model generate)")
+    from egohumanoid.dataset.jobs import RobotJob, load_outcome
+    from egohumanoid.dataset.robot import build_robot_episode
+
+    job = RobotJob("pillow_placement", 1, "proficient", tmp_path / "ep", path="inproc", referee=False)
+    o = build_robot_episode(job, time_limit=0.5)
+    assert not o.ok and "time" in o.reason and load_outcome(job.out_dir) == o
+    run = {p.name for p in (job.out_dir / "run").iterdir()}
+    assert {"sim_summary.json", "report.json", "trajectory.npy"} <= run, run
+    assert not run & {"lcm.log", "lcm.log.xz", "lcm.log.camera.mp4"}, run
 
 
 def test_dataset_status_counts_kept_left_and_time(tmp_path, capsys):
