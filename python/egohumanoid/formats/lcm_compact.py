@@ -9,7 +9,7 @@ is doubles that compress ~4x. The compact form keeps everything, bit for bit:
   a lock-step sim's re-sent frame is the same frame), in time order: the reader's camera frames
   (formats/robot_lcm.py), so an aligned episode's ``frame_index`` indexes the video. H.264 RGB at
   quantiser 0 (formats/video.py ``LOSSLESS``, with more reference frames and longer groups of pictures
-  than the training videos', ~15 % smaller): the decoded frames are the logged pixels exactly, which
+  than the training videos', ~20 % smaller): the decoded frames are the logged pixels exactly, which
   ``compact_log`` checks before it renames anything;
 - ``<log>.xz``: the log's event stream (lcm-logger's format, every event with its number, timestamp,
   channel and data), xz-compressed (the standard library's ``lzma``; ``xz -dc`` gives an LCM log),
@@ -52,10 +52,11 @@ CAMERA_VIDEO_SUFFIX = ".camera.mp4"
 #: stream without its pixels, 34.2 MB: 8.39 MB at 0, 8.13 MB at 6, 10.18 MB with zlib level 6).
 XZ_PRESET = 0
 #: x264 preset, key-frame interval and options of the camera video (the same lossless frames whatever
-#: they are). 495 Pillow frames: veryfast, 20 (the training videos' setting) 7.55 MB in ~1.0 CPU-s;
-#: faster, 250, 6 reference frames 6.33 MB in ~1.1-1.3; medium, 250 6.17 MB in ~2.1-2.7 (a head camera
-#: looks back at what it saw a few frames before: more reference frames are most of the gain).
-VIDEO_PRESET, VIDEO_GOP, VIDEO_X264 = "faster", 250, "ref=6"
+#: they are). 495 Pillow frames (one load-shared run each, CPU-s noisy by ~20 %): veryfast, 20 (the
+#: training videos' setting) 7.55 MB in 1.0-1.3 CPU-s; faster, 250, ref=6: 6.33 MB in 1.1-1.3; the same
+#: with partitions=all:mixed-refs=1: 5.91 MB in 1.8-1.9; medium, 250: 6.17 MB in 2.1-2.7 (a head camera
+#: sees again what it saw a few frames before: reference frames are most of the gain).
+VIDEO_PRESET, VIDEO_GOP, VIDEO_X264 = "faster", 250, "ref=6:partitions=all:mixed-refs=1"
 #: Frame rate written into the camera video's container (the camera's; the log's timestamps are the times).
 VIDEO_FPS = 20.0
 
