@@ -3,7 +3,8 @@
 INPUT: aligned episodes (``.npz`` from ``egohumanoid align actions``) or raw ones (human HDF5,
 robot LCM log / run dir), aligned on the fly. Frames: the episode's own ego video (human: the
 video recorded in the aligned episode's meta or ``<stem>.mp4`` / ``<stem>/`` next to the HDF5;
-robot: the camera frames in the log), resized to 224x224; or, with ``--aligned-frames DIR``,
+robot: the camera frames of its log, raw or compact; a ``dataset build`` episode's aligned file: of
+the run beside it), resized to 224x224; or, with ``--aligned-frames DIR``,
 the view-aligned frames of each episode: ``DIR/<stem>/frames/`` (what ``egohumanoid align view
 EGO_VIDEO --out DIR/<stem>`` writes), ``DIR/<stem>.mp4`` or an image folder ``DIR/<stem>/``; one
 frame per step, or one per source-video frame (then indexed like the source video).
@@ -57,8 +58,20 @@ def _load(path: Path, config):
     return align_robot_episode(path, config=config)
 
 
-def frame_provider(ep, name: str, aligned_dir: str | None):
-    """A callable yielding one frame per step of ``ep``."""
+def _robot_log(ep, source: Path | None) -> str:
+    """The run log of a robot episode: its aligner's ``meta["path"]``, or, for an aligned file of a
+    ``dataset build`` episode (whose meta ``path`` names how it was run: inproc, lcm), the run beside it
+    (``run/``, raw or compact)."""
+    log = str(ep.meta.get("path", ""))
+    if (log and Path(log).exists()) or (log and Path(log + ".xz").exists()):
+        return log
+    if source is not None and source.suffix == ".npz" and (source.parent / "run").is_dir():
+        return str(source.parent / "run")
+    return log
+
+
+def frame_provider(ep, name: str, aligned_dir: str | None, source: Path | None = None):
+    """A callable yielding one frame per step of ``ep`` (``source``: the file it was loaded from)."""
     if aligned_dir is not None:
         root = Path(aligned_dir)
         cands = [root / f"{name}.mp4", root / name / "frames", root / name]
@@ -80,7 +93,7 @@ def frame_provider(ep, name: str, aligned_dir: str | None):
             f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)"
         )
     if ep.source == "robot":
-        rec = read_robot_log(ep.meta["path"])
+        rec = read_robot_log(_robot_log(ep, source))
         return lambda: rec.camera_frames(ep.frame_index)
     video = ep.meta.get("video")
     if not video or not Path(video).exists():
@@ -110,7 +123,7 @@ def main(args) -> int:
                     actions=ep.actions,
                     task=args.task,
                     source=ep.source,
-                    frames=frame_provider(ep, p.stem, args.aligned_frames),
+                    frames=frame_provider(ep, p.stem, args.aligned_frames, p),
                     name=p.stem,
                 )
             )

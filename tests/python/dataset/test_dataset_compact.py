@@ -82,6 +82,17 @@ def _export_of(out: Path) -> dict:
     return {"files": got, "frames": frames}
 
 
+def _same_export(new: dict, old: dict) -> None:
+    """Every file the same, byte for byte, and the videos' decoded frames the same."""
+    assert new["files"].keys() == old["files"].keys()
+    assert all(new["files"][k] == v for k, v in old["files"].items()), [
+        k for k, v in old["files"].items() if new["files"][k] != v
+    ]
+    assert new["frames"].keys() == old["frames"].keys() and new["frames"]
+    for k, fr in old["frames"].items():
+        assert len(fr) == len(new["frames"][k]) and all(np.array_equal(a, b) for a, b in zip(fr, new["frames"][k])), k
+
+
 def test_an_old_episode_is_stored_compact_and_exports_the_same(tmp_path):
     from egohumanoid.align import align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
@@ -97,6 +108,10 @@ def test_an_old_episode_is_stored_compact_and_exports_the_same(tmp_path):
     assert not r.errors and r.ok["robot"] == 1, r.as_dict()
     assert (job / "run" / "lcm.log").exists() and (job / "ego.mp4").exists()
     old_export = _export_of(out)
+    from egohumanoid.cli import main as cli_main
+
+    export = ["export", "lerobot", str(job / "aligned.npz"), "--task", "x", "--out"]  # frames from the log
+    assert cli_main([*export, str(tmp_path / "cli_old" / TASK / "robot")]) == 0
     r = build(_plan(out))[TASK]  # a build reusing it stores it compact
     assert not r.errors and r.ok["robot"] == 1, r.as_dict()
     o = load_outcome(job)
@@ -116,14 +131,9 @@ def test_an_old_episode_is_stored_compact_and_exports_the_same(tmp_path):
     shutil.rmtree(out / TASK / "robot")
     r = build(_plan(out))[TASK]
     assert not r.errors and r.datasets.get("robot")
-    new_export = _export_of(out)
-    assert new_export["files"].keys() == old_export["files"].keys()
-    assert all(new_export["files"][k] == v for k, v in old_export["files"].items())
-    assert new_export["frames"].keys() == old_export["frames"].keys()
-    for k, fr in old_export["frames"].items():
-        assert len(fr) == len(new_export["frames"][k]) and all(
-            np.array_equal(a, b) for a, b in zip(fr, new_export["frames"][k])
-        )
+    _same_export(_export_of(out), old_export)
+    assert cli_main([*export, str(tmp_path / "cli_new" / TASK / "robot")]) == 0  # its meta names lcm.log
+    _same_export(_export_of(tmp_path / "cli_new"), _export_of(tmp_path / "cli_old"))
     # re-aligned from the compact log: the same labels, bit for bit
     kept = AlignedEpisode.load(job / "aligned.npz")
     again = align_robot_episode(job / "run")
