@@ -10,6 +10,16 @@ is 3600 x cores / (mean CPU seconds per episode: the stage's process and its chi
 build with one worker per core reaches when nothing else runs; ``cpu_s`` is the whole build's.
 Wall times on a shared machine depend on its load: the load average is reported with them.
 
+Disk (issue 24): the robot episodes are built first as ``dataset build --keep-raw-logs`` keeps them (the
+older form: the run's raw LCM log and a step video ``ego.mp4``), then stored compact by a second build
+that reuses them, as every build does with episodes of the older form (dataset/robot.py
+``compact_episode``: the log xz-compressed, its camera frames in a lossless video). ``disk`` holds the
+bytes per kept (and failed) episode folder before and after, in the same run, the compaction's CPU
+seconds per episode against the step video's it replaces, and whether every kept episode re-aligned
+from its compact log gives its labels bit for bit. The stages hold both ``robot_video`` (the older
+form's) and ``robot_compact``; ``per_kind.robot`` counts a default build's (``robot_compact``, not
+``robot_video``).
+
 Robot episodes are made by each of ``--paths`` (dataset/jobs.py ROBOT_PATHS) in the same run, the same
 episodes (same plan, same seeds): ``lcm`` (the multi-process lock-step stack, the baseline) and ``inproc``
 (deploy/inproc.py). ``paths.<path>`` holds each one's measurement (human episodes are made once, with the
@@ -26,6 +36,7 @@ import resource
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from egohumanoid.dataset.build import HUMAN_FN, BuildPlan, build, human_generator_missing
@@ -82,8 +93,14 @@ def measure(
         referee_every=referee_every,
     )
     load0, cpu0, t0 = os.getloadavg()[0], _cpu_s(), time.monotonic()
-    r = build(plan, "local", 1)[task]
+    first = build(replace(plan, compact=False), "local", 1)[task]  # the older form: raw logs, ego.mp4
+    before = episode_bytes(out, task)
+    r = build(plan, "local", 1)[task]  # reuses them all and stores the robot episodes compact
     wall, cpu = time.monotonic() - t0, _cpu_s() - cpu0
+    after = episode_bytes(out, task)
+    # the stages recorded in the outcomes (both builds' robot stages), the first build's exports
+    r.seconds.update({k: v for k, v in first.seconds.items() if k.startswith("export")})
+    r.errors = first.errors + r.errors
     counts = {"robot": r.ok["robot"] + r.failed["robot"], "human": r.ok["human"] + r.failed["human"]}
     stages = {}
     for stage, s in sorted(r.seconds.items()):
@@ -101,7 +118,7 @@ def measure(
             }
     per_kind = {}
     for kind in ("robot", "human"):
-        mine = [v for k, v in stages.items() if k.startswith(kind) or k == f"export_{kind}"]
+        mine = [v for k, v in stages.items() if (k.startswith(kind) or k == f"export_{kind}") and k != "robot_video"]
         w_ep = sum(v["wall_s_per_episode"] for v in mine)
         c_ep = sum(v["cpu_s_per_episode"] or 0.0 for v in mine)
         if counts[kind]:
@@ -113,6 +130,28 @@ def measure(
                 "episodes_per_hour_one_worker": 3600.0 / w_ep if w_ep else None,
                 "episodes_per_hour_all_cores": 3600.0 * ncpu / c_ep if c_ep else None,
             }
+
+    def cpu_of(stage: str):
+        return (stages.get(stage) or {}).get("cpu_s_per_episode")
+
+    disk = {
+        "bytes_per_kept_episode_raw": before["kept_mean"],
+        "bytes_per_kept_episode": after["kept_mean"],
+        "ratio": before["kept_mean"] / after["kept_mean"] if after["kept_mean"] else None,
+        "largest_kept_episode_bytes_raw": before["kept_max"],
+        "largest_kept_episode_bytes": after["kept_max"],
+        "bytes_per_failed_episode_raw": before["failed_mean"],
+        "bytes_per_failed_episode": after["failed_mean"],
+        "per_episode": {n: [before["each"].get(n), b] for n, b in after["each"].items()},
+        "compact_cpu_s_per_episode": cpu_of("robot_compact"),
+        "step_video_cpu_s_per_episode": cpu_of("robot_video"),
+        "labels_identical": realigned_labels_identical(out, task),
+    }
+    if "robot" in per_kind:
+        c = per_kind["robot"]["cpu_s_per_episode"]
+        per_kind["robot"]["cpu_s_per_episode_keep_raw_logs"] = (
+            c - (cpu_of("robot_compact") or 0.0) + (cpu_of("robot_video") or 0.0)
+        )
     return {
         "task": task,
         "format": fmt,
@@ -120,6 +159,7 @@ def measure(
         "referee_every": referee_every,
         "stages": stages,
         "per_kind": per_kind,
+        "disk": disk,
         "wall_s": wall,
         "cpu_s": cpu,
         "cpus": os.cpu_count(),
@@ -129,6 +169,45 @@ def measure(
         "errors": r.errors,
         "failures": r.failures,
     }
+
+
+def episode_bytes(out: Path, task: str) -> dict:
+    """Bytes of the robot episode folders of a build (everything in each: run, aligned file, videos,
+    replay): ``each`` by name, the mean and largest of the kept ones, the mean of the failed ones."""
+    from egohumanoid.dataset.jobs import load_outcome
+
+    each, kept, failed = {}, [], []
+    for d in sorted((out / task / "episodes" / "robot").glob("*/")):
+        o = load_outcome(d)
+        if o is None:
+            continue
+        each[d.name] = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+        (kept if o.ok else failed).append(each[d.name])
+    return {
+        "each": each,
+        "kept_mean": sum(kept) / len(kept) if kept else None,
+        "kept_max": max(kept) if kept else None,
+        "failed_mean": sum(failed) / len(failed) if failed else None,
+    }
+
+
+def realigned_labels_identical(out: Path, task: str) -> bool | None:
+    """Whether every kept robot episode of a build, re-aligned from its run's (compact) log, gives its
+    aligned actions, timestamps and frame indices bit for bit (None: none kept)."""
+    import numpy as np
+
+    from egohumanoid.align.actions import align_robot_episode
+
+    kept = _kept_labels(out, task)
+    if not kept:
+        return None
+    for name, labels in kept.items():
+        again = align_robot_episode(out / task / "episodes" / "robot" / name / "run")
+        n = len(labels[0])
+        got = (again.actions[:n], again.timestamps_s[:n], again.frame_index[:n])
+        if not all(np.array_equal(a, b) for a, b in zip(got, labels)):
+            return False
+    return True
 
 
 def _kept_labels(out: Path, task: str) -> dict:
@@ -238,6 +317,15 @@ def _print(res: dict) -> None:
         print(
             f"{k}: {v['episodes']} episodes ({v['kept']} kept), wall {v['wall_s_per_episode']:.1f} s, CPU "
             f"{v['cpu_s_per_episode']:.1f} s each: {v['episodes_per_hour_all_cores'] or 0:.0f} episodes/h on all cores"
+        )
+    d = res.get("disk") or {}
+    if d.get("bytes_per_kept_episode"):
+        print(
+            f"disk per kept robot episode: {d['bytes_per_kept_episode_raw'] / 1e6:.1f} MB raw -> "
+            f"{d['bytes_per_kept_episode'] / 1e6:.1f} MB compact ({d['ratio']:.1f}x; largest "
+            f"{d['largest_kept_episode_bytes'] / 1e6:.1f} MB), compaction {d['compact_cpu_s_per_episode'] or 0:.1f} "
+            f"CPU-s per episode (the step video it replaces: {d['step_video_cpu_s_per_episode'] or 0:.1f}); "
+            f"labels re-aligned from the compact logs identical: {d['labels_identical']}"
         )
     print(
         f"wall {res['wall_s']:.0f} s, CPU {res['cpu_s']:.0f} s on {res['cpus']} cores, load average "

@@ -543,6 +543,8 @@ def test_bench_dataset_reports_rates_per_stage(tmp_path):
         )
     assert res["stages"]["export_human"]["episodes_per_hour_all_cores"] > 0
     assert res["per_kind"]["human"]["wall_s_per_episode"] < res["wall_s"]  # the whole build, not one stage
+    # no robot episode: nothing to store compact (the real figures: docs/measured_figures.md, Dataset disk)
+    assert res["disk"]["bytes_per_kept_episode"] is None and res["disk"]["labels_identical"] is None
 
 
 def test_cli_rejects_bad_input(tmp_path, capsys):
