@@ -665,8 +665,9 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     """One proficient teleop episode of Pillow Placement through `dataset build` (lock-step run ended by the
     sim's monitor after success, referee, aligner, its run stored compact, export v2.1), then (--replay-check
     1) its recorded actions replayed open loop in the same scene reproduce the episode's stage success. The
-    same episode built with --keep-raw-logs (the older form: raw LCM log, ego.mp4) exports the same dataset,
-    and a build reusing it stores it compact: the same log back byte for byte, the same labels re-aligned."""
+    same episode built with --keep-raw-logs (the older form: raw LCM log, ego.mp4) and then stored compact
+    by a build reusing it exports the same dataset, gives its log back byte for byte and its labels
+    re-aligned bit for bit."""
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.scenes import model_path
 
@@ -750,31 +751,36 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
 
     manifest = json.loads((out / "pillow_placement" / "robot.export.json").read_text())
     assert manifest["sha1"] == [hashlib.sha1((job / "aligned.npz").read_bytes()).hexdigest()]
-    # the same episode in the older form (raw LCM log ~100 MB, a step video): the same export, byte for
-    # byte but the videos, whose decoded frames are the same
+    # the same episode in the older form (raw LCM log ~100 MB, a step video), then stored compact by a
+    # build that reuses it: the same export, byte for byte but the videos, whose decoded frames are the
+    # same (the same episode: two runs of one job may differ in the last bits of a double)
     old = tmp_path / "old"
     _build_one_pillow_episode(old, "--keep-raw-logs")
     oldjob = old / "pillow_placement" / "episodes" / "robot" / "proficient-300000"
     assert (oldjob / "run" / "lcm.log").exists() and (oldjob / "ego.mp4").exists()
     before = _folder_bytes(oldjob)
     assert before > 5 * EPISODE_BYTES_MAX, before
-    files, frames = _dataset_files(out / "pillow_placement" / "robot")
     old_files, old_frames = _dataset_files(old / "pillow_placement" / "robot")
-    assert files.keys() == old_files.keys() and all(files[k] == old_files[k] for k in files), [
-        k for k in files if files[k] != old_files.get(k)
-    ]
-    assert frames.keys() == old_frames.keys()
-    for k, fr in frames.items():
-        assert len(fr) == len(old_frames[k]) and all(np.array_equal(a, b) for a, b in zip(fr, old_frames[k])), k
-    # a build reusing the old form stores it compact: the original log back byte for byte, the same labels
     raw_sha = hashlib.sha1((oldjob / "run" / "lcm.log").read_bytes()).hexdigest()
     kept = AlignedEpisode.load(oldjob / "aligned.npz")
+    import shutil
+
+    (old / "pillow_placement" / "robot.export.json").unlink()  # exported again, from the compact form
+    shutil.rmtree(old / "pillow_placement" / "robot")
     rep = build(BuildPlan(tasks=["pillow_placement"], robot_episodes=1, human_episodes=0, seed=3, out=old, plot=False))[
         "pillow_placement"
     ]
     assert not rep.errors and rep.ok["robot"] == 1, rep.as_dict()
     assert not (oldjob / "run" / "lcm.log").exists() and not (oldjob / "ego.mp4").exists()
     assert _folder_bytes(oldjob) <= EPISODE_BYTES_MAX, _folder_bytes(oldjob)
+    files, frames = _dataset_files(old / "pillow_placement" / "robot")
+    assert files.keys() == old_files.keys() and all(files[k] == old_files[k] for k in files), [
+        k for k in files if files[k] != old_files.get(k)
+    ]
+    assert frames.keys() == old_frames.keys() and frames
+    for k, fr in frames.items():
+        assert len(fr) == len(old_frames[k]) and all(np.array_equal(a, b) for a, b in zip(fr, old_frames[k])), k
+    # the original log back byte for byte, the same labels re-aligned from the compact one
     from egohumanoid.align.actions import align_robot_episode
     from egohumanoid.formats.lcm_compact import restore_log
 
