@@ -174,6 +174,12 @@ class _Worker:
     def alive(self) -> bool:
         return self.p.poll() is None
 
+    def close(self) -> None:
+        """Close the pipes to it (after it ended)."""
+        for f in (self.p.stdin, self.p.stdout):
+            with contextlib.suppress(OSError):
+                f.close()
+
 
 class Runner:
     """Starts up to ``workers`` trials at a time (a process each, or ``--path inproc``: in a worker process
@@ -210,8 +216,8 @@ class Runner:
             w = self._worker(slot)
             try:
                 w.send({"request": job, "result": str(res)})
-            except (BrokenPipeError, OSError):  # it died since its last trial: a new one
-                self.workers.pop(slot, None)
+            except OSError:  # it died since its last trial (a broken pipe): a new one
+                self.workers.pop(slot).close()
                 w = self._worker(slot)
                 w.send({"request": job, "result": str(res)})
             self.running[slot] = (w, job, res)
@@ -240,8 +246,9 @@ class Runner:
         st = p.answer()
         if st is None and not p.alive():
             st = p.answer()  # an answer written just before it died
-            if st is None:
+            if st is None:  # it died in the trial: replaced at the next one
                 self.workers.pop(slot, None)
+                p.close()
                 return p.p.returncode if p.p.returncode != 0 else 1
         return st
 
@@ -300,9 +307,7 @@ class Runner:
                     os.killpg(p.pid, signal.SIGKILL)
                 p.wait(timeout=5)
         for w in self.workers.values():
-            for f in (w.p.stdin, w.p.stdout):
-                with contextlib.suppress(OSError):
-                    f.close()
+            w.close()
         self.running.clear()
         self.workers.clear()
 
