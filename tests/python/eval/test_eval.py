@@ -368,6 +368,15 @@ def test_same_seed_same_result(tmp_path):
 
 
 #: What a trial's record says about the trial itself (not how it was run: path, timing, CPU).
+def _floats(v) -> list[float]:
+    """Every number in a nested record value, in order (dicts by key)."""
+    if isinstance(v, dict):
+        return [x for k in sorted(v) for x in _floats(v[k])]
+    if isinstance(v, (list, tuple)):
+        return [x for e in v for x in _floats(e)]
+    return [float(v)]
+
+
 TRIAL_KEYS = (
     "trial_seed",
     "style",
@@ -413,10 +422,15 @@ def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
     for label in ("oracle", "zero"):
         a, b = recs["lcm"][label], recs["inproc"][label]
         assert a["path"] == "lcm" and b["path"] == "inproc" and not a["error"] and not b["error"]
-        for k in TRIAL_KEYS:
-            assert a[k] == b[k], (label, k, a[k], b[k])
+        for k in TRIAL_KEYS:  # poses within 1e-9: see test_a_worker_s_trials_do_not_depend_on_the_trials_before_them
+            if k in ("final_base", "final_objects"):
+                np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=f"{label} {k}")
+            else:
+                assert a[k] == b[k], (label, k, a[k], b[k])
         ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
-        assert np.array_equal(ta, tb), f"{label}: the 50 Hz base and wrist trajectories differ"
+        assert ta.shape == tb.shape and np.allclose(ta, tb, rtol=0, atol=1e-9), (
+            f"{label}: the 50 Hz trajectories differ"
+        )
     oracle, zero = recs["inproc"]["oracle"], recs["inproc"]["zero"]
     assert oracle["stages"] == {"approach": True, "insert": False} and oracle["score"] == 0.5
     assert oracle["ended"] == "time_limit" and oracle["failure"]["stage"] == "insert"
@@ -434,7 +448,11 @@ def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
 def test_a_worker_s_trials_do_not_depend_on_the_trials_before_them(tmp_path):
     """One worker runs starts 3, 7, 3 (trash, lab) of the oracle and of a VLA (an untrained
     checkpoint, which reads the camera): the second run of start 3 equals its first, and both equal
-    start 3 run alone in a fresh worker, to the bit (the 50 Hz trajectory too)."""
+    start 3 run alone in a fresh worker: every discrete outcome exactly, poses and the 50 Hz
+    trajectory within 1e-9 (state carried over from an earlier trial would show as millimetres; runs
+    in different processes were seen to differ in the last bit of a pose, ~3e-17 m, about 1 run in
+    3: a floating-point summation that depends on where an array was allocated, not on the trials
+    before)."""
     from egohumanoid.bench.policy import untrained_checkpoint
 
     ckpt = untrained_checkpoint(tmp_path / "vla")
@@ -449,9 +467,12 @@ def test_a_worker_s_trials_do_not_depend_on_the_trials_before_them(tmp_path):
         assert seq[(label, 1)]["final_objects"] != seq[(label, 0)]["final_objects"], "another start"
         for a, b in ((seq[(label, 0)], seq[(label, 2)]), (seq[(label, 0)], alone[label])):
             for k in TRIAL_KEYS:
-                assert a[k] == b[k], (label, k)
+                if k in ("final_base", "final_objects"):
+                    np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=f"{label} {k}")
+                else:
+                    assert a[k] == b[k], (label, k)
             ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
-            assert np.array_equal(ta, tb), label
+            assert ta.shape == tb.shape and np.allclose(ta, tb, rtol=0, atol=1e-9), label
     vla = seq[("vla", 0)]
     assert vla["cpu_breakdown_s"]["rendering"] > 0 and vla["cpu_breakdown_s"]["policy"] > 0
     assert sum("worker_startup" in r["cpu_s"] for r in seq.values()) == 1, "one worker, started once"
@@ -646,9 +667,10 @@ def test_bench_eval_refuses_a_task_without_an_oracle_and_unknown_paths():
 @pytest.mark.slow
 @pytest.mark.parametrize("path", ["inproc", "lcm"])
 def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path, path):
-    """SIGKILL the eval during an oracle trial (~20 sim s): the trial's processes (lcm: controller, sim,
-    client in their namespace; inproc: the worker) stop within seconds instead of running the trial to
-    its end."""
+    """SIGKILL the eval 0.5 s into an oracle trial of Toy Transfer (~48 sim s: >= 6 s of wall time even
+    in process; a Pillow trial in process sometimes ended before a kill 2 s in): the trial's processes
+    (lcm: controller, sim, client in their namespace; inproc: the worker) stop within seconds instead of
+    running the trial to its end."""
     p = subprocess.Popen(
         [
             sys.executable,
@@ -658,7 +680,7 @@ def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path, path):
             "--out",
             str(tmp_path / "ev"),
             "--task",
-            "pillow_placement",
+            "toy_transfer",
             "--policy",
             "oracle",
             "--trials",
@@ -682,7 +704,7 @@ def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path, path):
     ):
         assert p.poll() is None and time.monotonic() - t0 < 300
         time.sleep(0.2)
-    time.sleep(2.0)
+    time.sleep(0.5)
     p.kill()
     p.wait(timeout=30)
     t0 = time.monotonic()
@@ -693,4 +715,4 @@ def test_a_killed_eval_takes_its_running_trials_with_it(tmp_path, path):
     finally:
         for pid in _processes_of_eval(p.pid):  # do not leave them running when the test fails
             os.kill(pid, signal.SIGKILL)
-    assert not (tmp_path / "ev" / "runs" / "oracle" / "0000" / "result.json").exists(), "the trial was cut short"
+    assert not (run / "result.json").exists(), "the trial was cut short"
