@@ -363,8 +363,10 @@ def test_same_seed_same_result(tmp_path):
     a, b = (read_records(tmp_path / d / "trials.jsonl")[0] for d in "ab")
     assert a["ended"] == "time_limit" and a["t_end_s"] == pytest.approx(3.0, abs=0.051)
     assert np.linalg.norm(np.subtract(a["final_base"][:2], [0, 0])) > 0.1, "the oracle walked"
-    for k in ("trial_seed", "style", "stages", "ended", "failure", "t_end_s", "steps", "final_base", "final_objects"):
+    for k in ("trial_seed", "style", "stages", "ended", "failure", "t_end_s", "steps"):
         assert a[k] == b[k], k
+    for k in ("final_base", "final_objects"):  # within 1e-9: runs in two processes may differ in a last bit
+        np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=k)
 
 
 #: What a trial's record says about the trial itself (not how it was run: path, timing, CPU).
