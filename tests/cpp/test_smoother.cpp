@@ -6,8 +6,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 #include <random>
+#include <vector>
 
 #include "loop/smoother_limits.hpp"
 #include "smooth/smoother.hpp"
@@ -370,6 +372,37 @@ TEST(LocomotionSmoother, JerkLimitedVelocityAndHeight) {
   EXPECT_NEAR(out.vy_m_s, -0.2, 1e-9);
   EXPECT_NEAR(out.yaw_rate_rad_s, 0.3, 1e-9);
   EXPECT_NEAR(out.height_m, 0.7, 1e-9);
+}
+
+// The same command stream gives the same output bits whatever the heap held before the smoother was
+// made: ruckig leaves positions uninitialised and compares its whole input to decide whether to
+// recompute, so an unset field made the last bits of a velocity ramp depend on old heap contents
+// (seen as an in-process and a multi-process run differing by 1 ulp in a yaw rate).
+TEST(LocomotionSmoother, OutputDoesNotDependOnOldHeapContents) {
+  auto run = [](int fill) {
+    g_fill = fill;
+    LocomotionSmoother sm{LocomotionSmootherConfig{}};
+    g_fill = -1;
+    sm.reset(0.75);
+    std::vector<double> bits;
+    LocomotionCommand target, out;
+    const double yaw[] = {0.0, 0.3, 0.3, 0.0, -0.3, 0.0};
+    for (double w : yaw) {
+      target = {0.0, 0.0, w, 0.75};
+      for (int cyc = 0; cyc < 150; ++cyc) {
+        sm.update(target, out);
+        bits.insert(bits.end(), {out.vx_m_s, out.vy_m_s, out.yaw_rate_rad_s, out.height_m});
+      }
+    }
+    return bits;
+  };
+  const std::vector<double> zeros = run(0x00);
+  for (int fill : {0xff, 0x3f, 0x7f, 0x01}) {  // NaNs, ~5e-4, ~1e304, a denormal
+    const std::vector<double> other = run(fill);
+    ASSERT_EQ(other.size(), zeros.size());
+    EXPECT_EQ(0, std::memcmp(other.data(), zeros.data(), zeros.size() * sizeof(double)))
+        << "fill 0x" << std::hex << fill;
+  }
 }
 
 // ruckig 0.19.4 returns ErrorExecutionTimeCalculation for a rest-to-rest move of 2 a^3 / j^2 plus

@@ -64,7 +64,10 @@ void LocomotionSmoother::reset(double height_m) noexcept {
   const double h0 = std::isfinite(height_m) ? std::clamp(height_m, config_.height_min_m, config_.height_max_m) : mid;
   auto& v = impl_->vin;
   for (int i = 0; i < 3; ++i) {
-    v.current_position[i] = 0.0;
+    // ruckig leaves positions uninitialised and compares the whole input to decide whether to
+    // recompute: an unset target position made that choice (and a result's last bits) depend on
+    // what the heap held before. Every field it compares is set here.
+    v.current_position[i] = v.target_position[i] = 0.0;
     v.current_velocity[i] = v.current_acceleration[i] = 0.0;
     v.target_velocity[i] = v.target_acceleration[i] = 0.0;
   }

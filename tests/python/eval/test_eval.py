@@ -363,22 +363,11 @@ def test_same_seed_same_result(tmp_path):
     a, b = (read_records(tmp_path / d / "trials.jsonl")[0] for d in "ab")
     assert a["ended"] == "time_limit" and a["t_end_s"] == pytest.approx(3.0, abs=0.051)
     assert np.linalg.norm(np.subtract(a["final_base"][:2], [0, 0])) > 0.1, "the oracle walked"
-    for k in ("trial_seed", "style", "stages", "ended", "failure", "t_end_s", "steps"):
+    for k in ("trial_seed", "style", "stages", "ended", "failure", "t_end_s", "steps", "final_base", "final_objects"):
         assert a[k] == b[k], k
-    for k in ("final_base", "final_objects"):  # within 1e-9: runs in two processes may differ in a last bit
-        np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=k)
 
 
 #: What a trial's record says about the trial itself (not how it was run: path, timing, CPU).
-def _floats(v) -> list[float]:
-    """Every number in a nested record value, in order (dicts by key)."""
-    if isinstance(v, dict):
-        return [x for k in sorted(v) for x in _floats(v[k])]
-    if isinstance(v, (list, tuple)):
-        return [x for e in v for x in _floats(e)]
-    return [float(v)]
-
-
 TRIAL_KEYS = (
     "trial_seed",
     "style",
@@ -394,6 +383,16 @@ TRIAL_KEYS = (
     "final_base",
     "final_objects",
 )
+
+
+def _assert_same_trial(a: dict, b: dict, label: str) -> None:
+    """Two records of one start agree to the bit: every TRIAL_KEYS entry and the 50 Hz base and wrist
+    trajectory (both paths are lock-step and deterministic; a last-bit difference once came from an
+    uninitialised ruckig input, see tests/cpp/test_smoother.cpp)."""
+    for k in TRIAL_KEYS:
+        assert a[k] == b[k], (label, k, a[k], b[k])
+    ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
+    assert np.array_equal(ta, tb), f"{label}: the 50 Hz trajectories differ"
 
 
 @needs_model
@@ -424,15 +423,7 @@ def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
     for label in ("oracle", "zero"):
         a, b = recs["lcm"][label], recs["inproc"][label]
         assert a["path"] == "lcm" and b["path"] == "inproc" and not a["error"] and not b["error"]
-        for k in TRIAL_KEYS:  # poses within 1e-9: see test_a_worker_s_trials_do_not_depend_on_the_trials_before_them
-            if k in ("final_base", "final_objects"):
-                np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=f"{label} {k}")
-            else:
-                assert a[k] == b[k], (label, k, a[k], b[k])
-        ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
-        assert ta.shape == tb.shape and np.allclose(ta, tb, rtol=0, atol=1e-9), (
-            f"{label}: the 50 Hz trajectories differ"
-        )
+        _assert_same_trial(a, b, label)
     oracle, zero = recs["inproc"]["oracle"], recs["inproc"]["zero"]
     assert oracle["stages"] == {"approach": True, "insert": False} and oracle["score"] == 0.5
     assert oracle["ended"] == "time_limit" and oracle["failure"]["stage"] == "insert"
@@ -450,11 +441,7 @@ def test_inproc_and_lcm_trials_of_a_start_agree(tmp_path):
 def test_a_worker_s_trials_do_not_depend_on_the_trials_before_them(tmp_path):
     """One worker runs starts 3, 7, 3 (trash, lab) of the oracle and of a VLA (an untrained
     checkpoint, which reads the camera): the second run of start 3 equals its first, and both equal
-    start 3 run alone in a fresh worker: every discrete outcome exactly, poses and the 50 Hz
-    trajectory within 1e-9 (state carried over from an earlier trial would show as millimetres; runs
-    in different processes were seen to differ in the last bit of a pose, ~3e-17 m, about 1 run in
-    3: a floating-point summation that depends on where an array was allocated, not on the trials
-    before)."""
+    start 3 run alone in a fresh worker, to the bit (the 50 Hz trajectory too)."""
     from egohumanoid.bench.policy import untrained_checkpoint
 
     ckpt = untrained_checkpoint(tmp_path / "vla")
@@ -468,13 +455,7 @@ def test_a_worker_s_trials_do_not_depend_on_the_trials_before_them(tmp_path):
     for label in ("oracle", "vla"):
         assert seq[(label, 1)]["final_objects"] != seq[(label, 0)]["final_objects"], "another start"
         for a, b in ((seq[(label, 0)], seq[(label, 2)]), (seq[(label, 0)], alone[label])):
-            for k in TRIAL_KEYS:
-                if k in ("final_base", "final_objects"):
-                    np.testing.assert_allclose(_floats(a[k]), _floats(b[k]), rtol=0, atol=1e-9, err_msg=f"{label} {k}")
-                else:
-                    assert a[k] == b[k], (label, k)
-            ta, tb = (np.load(Path(r["run_dir"]) / "trajectory.npy") for r in (a, b))
-            assert ta.shape == tb.shape and np.allclose(ta, tb, rtol=0, atol=1e-9), label
+            _assert_same_trial(a, b, label)
     vla = seq[("vla", 0)]
     assert vla["cpu_breakdown_s"]["rendering"] > 0 and vla["cpu_breakdown_s"]["policy"] > 0
     assert sum("worker_startup" in r["cpu_s"] for r in seq.values()) == 1, "one worker, started once"
