@@ -76,7 +76,7 @@ class BuildPlan:
                                            # does not reproduce its stages is kept out of the export
     robot_path: str = DEFAULT_ROBOT_PATH   # how robot runs are made (jobs.py ROBOT_PATHS): inproc | lcm
     referee_every: int | None = None       # the referee re-simulates every Nth robot episode (0: none; None: REFEREE_EVERY)
-    compact: bool = True                   # robot runs stored compact, old ones compacted when reused (dataset/robot.py
+    compact: bool = True                   # robot runs stored compact, old ones compacted when reused (dataset/robot_store.py
                                            # compact_episode); False: raw LCM logs and ego.mp4 (--keep-raw-logs)
 
 
@@ -183,7 +183,8 @@ def generate(plan: BuildPlan, jobs: list[tuple[str, object]], executor: str, wor
     compacted = 0
     compact = None          # finished robot episodes stored the older way get compact (default jobs only)
     if plan.robot_fn == ROBOT_FN:
-        from egohumanoid.dataset.robot import compact_episode, refresh_labels
+        from egohumanoid.dataset.robot_labels import refresh_labels
+        from egohumanoid.dataset.robot_store import compact_episode
         refreshers["robot"] = refresh_labels
         compact = compact_episode if plan.compact else None
     if plan.human_fn == HUMAN_FN:

@@ -20,6 +20,8 @@ stage detectors (or could not be made) and is kept out of the dataset; ``reason`
 from __future__ import annotations
 
 import json
+import resource
+import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -53,7 +55,7 @@ class RobotJob:
     out_dir: Path
     path: str = "lcm"  # how the run is made (ROBOT_PATHS): lcm | inproc
     referee: bool = True  # re-simulate the run to check its score (False: the run's own monitor scores it)
-    compact: bool = True  # store the run compact (dataset/robot.py compact_episode); False: raw log + ego.mp4
+    compact: bool = True  # store the run compact (dataset/robot_store.py compact_episode); False: raw log + ego.mp4
 
 
 @dataclass(frozen=True)
@@ -126,3 +128,22 @@ def step_frames(outcome: EpisodeOutcome, ep, n_video: int):
     if not steps and len(ep) and ep.frame_index.min() >= 0 and n_video > int(ep.frame_index.max()):
         return np.asarray(ep.frame_index)
     raise ValueError(f"{outcome.video_path}: {n_video} frames match neither the {len(ep)} steps nor the frame index")
+
+
+def cpu_s() -> float:
+    """CPU seconds of this process and its waited-for children (the run's processes)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+class Stages:
+    """Wall and CPU seconds per pipeline stage: ``secs[name]`` wall, ``secs[name + '_cpu']`` CPU."""
+
+    def __init__(self):
+        self.secs: dict[str, float] = {}
+        self._t, self._c = time.monotonic(), cpu_s()
+
+    def done(self, name: str) -> None:
+        t, c = time.monotonic(), cpu_s()
+        self.secs[name], self.secs[f"{name}_cpu"] = t - self._t, c - self._c
+        self._t, self._c = t, c

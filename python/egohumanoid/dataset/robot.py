@@ -18,16 +18,15 @@
    keeps the raw log and gets ``OUT/ego.mp4``, the camera frame of every aligned step (step 4 as it was).
 
 ``OUT/outcome.json`` (jobs.py) is written last: a job whose outcome exists is finished (resume).
-``compact_episode`` stores a finished episode of the older form (raw log, ``ego.mp4``) compact, as a
-build that reuses it does.
+Step 3's cut, flags and re-alignment of old episodes are in robot_labels.py; step 4's storage, and
+``compact_episode`` (an episode of the older form, raw log and ``ego.mp4``, stored compact, as a build
+that reuses it does), in robot_store.py.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
-import resource
 import shutil
 import subprocess
 import sys
@@ -38,22 +37,19 @@ from pathlib import Path
 import numpy as np
 
 from egohumanoid import spec
-from egohumanoid.dataset.jobs import (
-    ROBOT_PATHS,
-    VIDEO_FRAME_INDEX,
-    VIDEO_STEPS,
-    EpisodeOutcome,
-    RobotJob,
-    load_outcome,
+from egohumanoid.dataset.jobs import ROBOT_PATHS, VIDEO_STEPS, EpisodeOutcome, RobotJob, Stages, load_outcome
+from egohumanoid.dataset.robot_labels import (
+    MARKS_FILE,
+    ROBOT_LABELS_VERSION,
+    mark_perturbed,
+    trim,
 )
+from egohumanoid.dataset.robot_store import RUN_LOG, STEP_VIDEO, drop_logs, store_compact, write_step_video
 from egohumanoid.deploy import netns
-from egohumanoid.formats.lcm_compact import camera_video_name, compact_log, fsync_path
 from egohumanoid.formats.robot_lcm import read_robot_log
-from egohumanoid.formats.video import write_mp4
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.tasks.config import default_config
 from egohumanoid.tasks.monitor import TaskMonitor
-from egohumanoid.transport.log import compressed_name
 
 TAIL_S = 1.0  # aligned steps kept after the last stage succeeded [s]
 TELEOP_POLICY = "python:egohumanoid.demos.teleop:from_env"
@@ -64,25 +60,6 @@ REPRODUCE_TOL_M = 1e-4
 #: without them (config/sim.yaml's few seconds are for interactive runs; a dead process ends the run
 #: anyway): a wait that times out makes the episode depend on the machine's load.
 LOCKSTEP_TIMEOUT_S = 300.0
-
-
-def cpu_s() -> float:
-    """CPU seconds of this process and its waited-for children (the run's processes)."""
-    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
-
-
-class _Stages:
-    """Wall and CPU seconds per pipeline stage: ``secs[name]`` wall, ``secs[name + '_cpu']`` CPU."""
-
-    def __init__(self):
-        self.secs: dict[str, float] = {}
-        self._t, self._c = time.monotonic(), cpu_s()
-
-    def done(self, name: str) -> None:
-        t, c = time.monotonic(), cpu_s()
-        self.secs[name], self.secs[f"{name}_cpu"] = t - self._t, c - self._c
-        self._t, self._c = t, c
 
 
 def time_limit_s(task: str) -> float:
@@ -239,151 +216,6 @@ def monitor_result(run_dir: Path):
     return result, {"reproduced": None, "max_error_m": None, "monitor_agrees": True, "refereed": False}
 
 
-def trim(ep, t_end_s: float):
-    """The aligned episode up to ``t_end_s`` (recording clock) inclusive."""
-    from egohumanoid.align.episode import AlignedEpisode, Flag
-
-    n = max(2, int(np.searchsorted(ep.timestamps_s, t_end_s, side="right")))
-    if n >= len(ep):
-        return ep
-    kw = {k: getattr(ep, k)[:n] for k in ("actions", "timestamps_s", "frame_index", "wrist_poses", "flags")}
-    for k in ("velocities", "grasp_signal", "base_poses"):
-        v = getattr(ep, k)
-        kw[k] = None if v is None else v[:n]
-    kw["flags"] = kw["flags"].copy()
-    kw["flags"][-1] |= np.uint8(Flag.FINAL_STEP)
-    return AlignedEpisode(source=ep.source, meta=dict(ep.meta), **kw)
-
-
-MARKS_FILE = "teleop_marks.jsonl"
-
-
-def executed_lag_s() -> float:
-    """How long after a command is sent the controller executes it: a new chunk's discrete dims take
-    over at the blend's midpoint (blender.hpp ``switch_to_new``: overlap step ceil((m - 1) / 2), m =
-    chunk.max_overlap), one step period each."""
-    from egohumanoid.native.controller_config import load_controller_config
-
-    m = load_controller_config().chunk.max_overlap
-    return math.ceil((m - 1) / 2) * spec.STEP_PERIOD_S if m >= 2 else 0.0
-
-
-def mark_perturbed(ep, marks_path: Path) -> int:
-    """Set ``Flag.PERTURBED`` on the steps whose executed commands came from the operator's mistakes
-    (``marks_path``: demos/teleop.py ``MARKS_ENV``'s file, observation times): [t0, t1] shifted by
-    ``executed_lag_s``. Returns how many steps it marked (0 without a file)."""
-    from egohumanoid.align.episode import Flag
-
-    if not Path(marks_path).exists():
-        return 0
-    lag = executed_lag_s()
-    t = np.asarray(ep.timestamps_s, float)
-    hit = np.zeros(len(t), bool)
-    for line in Path(marks_path).read_text().splitlines():
-        if line.strip():
-            m = json.loads(line)
-            hit |= (t >= m["t0_us"] * 1e-6 + lag) & (t <= m["t1_us"] * 1e-6 + lag)
-    ep.flags[hit] |= np.uint8(Flag.PERTURBED)
-    return int(hit.sum())
-
-
-def write_step_video(rec, ep, path: Path) -> int:
-    """The camera frame of every aligned step, as an mp4 at the action rate."""
-    tmp = path.with_name(f".{path.name}.tmp.mp4")
-    n = write_mp4(tmp, rec.camera_frames(ep.frame_index), spec.RATE_HZ)
-    tmp.replace(path)
-    return n
-
-
-#: A run's raw LCM log, and the step video of an episode stored the older way (``compact`` False).
-RUN_LOG, STEP_VIDEO = "lcm.log", "ego.mp4"
-
-
-def run_log_files(run_dir: Path) -> list[Path]:
-    """The run's log in both forms: the raw ``lcm.log``, ``lcm.log.xz`` and its camera video."""
-    raw = Path(run_dir) / RUN_LOG
-    return [raw, compressed_name(raw), camera_video_name(raw)]
-
-
-def compact_run(run_dir: Path) -> tuple[Path, bool, dict]:
-    """Make the compact form of the run's log beside its raw ``lcm.log`` (formats/lcm_compact.py; the raw
-    log is left for the caller to remove). Returns (camera video, whether the video's frames are the
-    reader's camera frames one for one, the figures of ``compact_log``). A run whose raw log is gone and
-    whose compact form is there (a compaction that stopped after it) is taken as it is."""
-    raw = Path(run_dir) / RUN_LOG
-    video = camera_video_name(raw)
-    if raw.exists():
-        st = compact_log(raw)
-        return video, bool(st["indexed"]) and st["frames"] > 0, st
-    if not compressed_name(raw).exists():
-        raise FileNotFoundError(f"{run_dir}: the run has no log ({RUN_LOG} or {compressed_name(raw).name})")
-    rec = read_robot_log(run_dir)
-    n = len(rec.camera_t_s)
-    return video, n > 0 and rec.camera_video_frames == list(range(n)), {}
-
-
-def _store_compact(out: Path, run_dir: Path, outcome: EpisodeOutcome, ep=None) -> EpisodeOutcome:
-    """Compact the run of a kept episode and point its outcome at the camera video (written last, flushed
-    to the disk), then remove what the compact form replaces: the raw log and the step video. When the
-    video is not the reader's frames one for one (a log with frames of another size), the episode's
-    frames stay (or are written) in ``ego.mp4``, one per step."""
-    st = _Stages()
-    video, indexed, _ = compact_run(run_dir)
-    step_video = out / STEP_VIDEO
-    if not indexed:
-        if not step_video.exists():
-            from egohumanoid.align.episode import AlignedEpisode
-
-            ep = ep if ep is not None else AlignedEpisode.load(outcome.aligned_path)
-            write_step_video(read_robot_log(compressed_name(run_dir / RUN_LOG)), ep, step_video)
-        video = step_video
-    st.done("compact")
-    outcome = replace(
-        outcome,
-        video_path=video,
-        video_index=VIDEO_FRAME_INDEX if indexed else VIDEO_STEPS,
-        seconds_per_stage={**outcome.seconds_per_stage, **st.secs},
-    )
-    fsync_path(outcome.save(out))
-    fsync_path(out)
-    (run_dir / RUN_LOG).unlink(missing_ok=True)
-    if indexed:
-        step_video.unlink(missing_ok=True)
-    return outcome
-
-
-def _drop_logs(run_dir: Path) -> None:
-    for p in run_log_files(run_dir):
-        p.unlink(missing_ok=True)
-
-
-def compact_episode(out_dir: Path) -> EpisodeOutcome | None:
-    """Store a finished robot episode of the older form compact, as ``build_robot_episode`` stores new
-    ones (a build reusing it calls this): a kept one gets its run's compact log and camera video and
-    loses its raw log, ``ego.mp4`` and its replay's raw log; a failed one loses its run's log. Nothing
-    for an episode already stored so (idempotent), a human one, or one not finished; a crash part way
-    leaves the episode readable, the outcome pointing at what is there. Returns the outcome as it is now."""
-    out = Path(out_dir)
-    outcome = load_outcome(out)
-    if outcome is None or outcome.kind != "robot":
-        return outcome
-    run_dir = out / "run"
-    if not outcome.ok:
-        _drop_logs(run_dir)
-        return outcome
-    raw, video = run_dir / RUN_LOG, camera_video_name(run_dir / RUN_LOG)
-    done = outcome.video_index == VIDEO_FRAME_INDEX and outcome.video_path is not None
-    # ... or compact with its frames in ego.mp4 (compact_run's video was not the reader's frames one for one)
-    done = done or (outcome.video_index == VIDEO_STEPS and compressed_name(raw).exists() and not raw.exists())
-    if not done:
-        outcome = _store_compact(out, run_dir, outcome)
-    elif Path(outcome.video_path) == video:
-        (out / STEP_VIDEO).unlink(missing_ok=True)
-    (run_dir / RUN_LOG).unlink(missing_ok=True)  # after the outcome points at the compact form
-    (out / "replay" / RUN_LOG).unlink(missing_ok=True)
-    return outcome
-
-
 def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> EpisodeOutcome:
     """Generate, score, align and store one robot episode; see the module docstring. ``time_limit``:
     the trial's [s] (default the task's, config/tasks.yaml)."""
@@ -398,7 +230,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
         return done
     out = Path(job.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    st = _Stages()
+    st = Stages()
     secs = st.secs
     scene = write_task_scene(out, job.task, "lab", job.trial_seed)
     style = default_config().family(job.task).lab
@@ -434,7 +266,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
         f = result.failure or {}
         reason = f"stage {f.get('stage')} failed: {f.get('reason')} at {f.get('t_s', 0):.1f} s" if f else result.ended
         if job.compact:  # what explains the failure stays (outcome, sim summary, report, trajectory, scene)
-            _drop_logs(run_dir)
+            drop_logs(run_dir)
         outcome = EpisodeOutcome(ok=False, reason=reason, seconds_per_stage=secs, **base)
         outcome.save(out)
         return outcome
@@ -461,7 +293,7 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
     st.done("align")
     outcome = EpisodeOutcome(ok=True, aligned_path=aligned, frames=len(ep), seconds_per_stage=secs, **base)
     if job.compact:
-        return _store_compact(out, run_dir, outcome, ep)
+        return store_compact(out, run_dir, outcome, ep)
     video = out / STEP_VIDEO
     n = write_step_video(read_robot_log(run_dir), ep, video)
     if n != len(ep):
@@ -473,57 +305,6 @@ def build_robot_episode(job: RobotJob, time_limit: float | None = None) -> Episo
 
 
 REPLAY_FILE = "replay.json"
-#: Version of a robot episode's labels (aligned.npz meta ``labels_version``). A kept episode aligned
-#: by an older version is re-aligned from its run's LCM log when a build reuses it (nothing is
-#: re-simulated). 2: the locomotion bins the controller executed (align.yaml ``robot.loco_source``);
-#: 3: delta height a forward difference (step k -> k + 1), as the wrist deltas (was one step late), and
-#: the operator's mistakes flagged (``Flag.PERTURBED``, ``mark_perturbed``).
-ROBOT_LABELS_VERSION = 3
-#: What a robot episode's aligned meta carries beside the aligner's own keys.
-_EPISODE_META = (
-    "task",
-    "style",
-    "tier",
-    "trial_seed",
-    "scene",
-    "stages",
-    "referee_max_error_m",
-    "stage_times_s",
-    "instruction",
-)
-
-
-def refresh_labels(outcome: EpisodeOutcome) -> bool:
-    """Re-derive ``outcome``'s aligned actions from its run's log by today's aligner when they were made
-    by an older labels version (same steps and trim point; the step video is rewritten only if the
-    frames changed). True when it did; failed episodes and current ones are left as they are."""
-    from egohumanoid.align.actions import align_robot_episode
-    from egohumanoid.align.episode import AlignedEpisode
-
-    if outcome.kind != "robot" or not outcome.ok or outcome.aligned_path is None:
-        return False
-    path = Path(outcome.aligned_path)
-    old = AlignedEpisode.load(path)
-    if old.meta.get("labels_version") == ROBOT_LABELS_VERSION:
-        return False
-    run_dir = path.parent / "run"
-    if not any(p.exists() for p in run_log_files(run_dir)[:2]):
-        raise FileNotFoundError(
-            f"{path} has labels version {old.meta.get('labels_version', 1)} (today's: "
-            f"{ROBOT_LABELS_VERSION}) and its log {run_dir / RUN_LOG} is gone: delete the episode "
-            "directory to record it again"
-        )
-    ep = trim(align_robot_episode(run_dir), float(old.timestamps_s[-1]) + 1e-6)
-    if len(ep) != len(old):
-        raise ValueError(f"{path}: re-aligned to {len(ep)} steps, was {len(old)}")
-    ep.meta["perturbed_steps"] = mark_perturbed(ep, path.parent / MARKS_FILE)
-    ep.meta.update({k: old.meta[k] for k in _EPISODE_META if k in old.meta})
-    ep.meta["labels_version"] = ROBOT_LABELS_VERSION
-    ep.save(path)
-    steps = outcome.video_index != VIDEO_FRAME_INDEX  # a video indexed by frame_index needs nothing new
-    if steps and not np.array_equal(ep.frame_index, old.frame_index) and outcome.video_path is not None:
-        write_step_video(read_robot_log(run_dir), ep, Path(outcome.video_path))
-    return True
 
 
 def replay_robot_episode(out_dir: Path, keep_log: bool = False) -> dict:

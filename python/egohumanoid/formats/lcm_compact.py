@@ -20,7 +20,7 @@ is doubles that compress ~4x. The compact form keeps everything, bit for bit:
 
 ``restore_log`` writes the original log back, byte for byte; the readers (transport/log.py,
 formats/robot_lcm.py) read the compact form as it is. ``compact_log`` leaves the raw log in place:
-the caller removes it once the compact form is where it is wanted (dataset/robot.py).
+the caller removes it once the compact form is where it is wanted (dataset/robot_store.py).
 """
 
 from __future__ import annotations

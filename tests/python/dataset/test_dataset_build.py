@@ -172,7 +172,7 @@ def test_dart_perturbations_are_marked_and_corrected():
 
 def test_marked_mistakes_flag_the_steps_they_drove(tmp_path):
     from egohumanoid.align.episode import AlignedEpisode, Flag
-    from egohumanoid.dataset.robot import executed_lag_s, mark_perturbed
+    from egohumanoid.dataset.robot_labels import executed_lag_s, mark_perturbed
 
     n = 40
     t = 1.0 + np.arange(n) * 0.05
@@ -731,7 +731,7 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     assert replay["per_episode"][0]["final_base_distance_m"] < 0.01, replay
     # labels made by an older aligner are re-derived from the kept log when a build reuses the
     # episode (nothing re-simulated), and the dataset is exported again
-    from egohumanoid.dataset.robot import ROBOT_LABELS_VERSION
+    from egohumanoid.dataset.robot_labels import ROBOT_LABELS_VERSION
 
     assert ep.meta["labels_version"] == ROBOT_LABELS_VERSION
     stale = AlignedEpisode.load(job / "aligned.npz")

@@ -29,7 +29,8 @@ def _old_episode(out: Path, ok: bool = True) -> EpisodeOutcome:
     """A finished episode as builds stored them before runs were compacted: run/lcm.log, aligned.npz,
     ego.mp4 (one frame per step), outcome.json without ``video_index``, where build() plans seed 0."""
     from egohumanoid.align import align_robot_episode
-    from egohumanoid.dataset.robot import ROBOT_LABELS_VERSION, write_step_video
+    from egohumanoid.dataset.robot_labels import ROBOT_LABELS_VERSION
+    from egohumanoid.dataset.robot_store import write_step_video
     from egohumanoid.formats.robot_lcm import read_robot_log
     from egohumanoid.native._lib import NativeLibraryMissing
 
@@ -97,7 +98,7 @@ def test_an_old_episode_is_stored_compact_and_exports_the_same(tmp_path):
     from egohumanoid.align import align_robot_episode
     from egohumanoid.align.episode import AlignedEpisode
     from egohumanoid.dataset.build import build
-    from egohumanoid.dataset.robot import compact_episode
+    from egohumanoid.dataset.robot_store import compact_episode
 
     out = tmp_path / "out"
     job = _job_dir(out)
@@ -151,7 +152,7 @@ def test_an_old_episode_is_stored_compact_and_exports_the_same(tmp_path):
 
 
 def test_a_compaction_stopped_part_way_leaves_a_readable_episode(tmp_path, monkeypatch):
-    from egohumanoid.dataset import robot
+    from egohumanoid.dataset import robot_store
     from egohumanoid.dataset.build import _frames
     from egohumanoid.formats import lcm_compact
     from egohumanoid.formats.robot_lcm import read_robot_log
@@ -178,7 +179,7 @@ def test_a_compaction_stopped_part_way_leaves_a_readable_episode(tmp_path, monke
     # 1. in the middle of the compaction (the video written, not yet checked): nothing moved
     monkeypatch.setattr(lcm_compact, "_check_video", stop)
     with pytest.raises(OSError, match="stopped"):
-        robot.compact_episode(job)
+        robot_store.compact_episode(job)
     monkeypatch.undo()
     assert load_outcome(job) == old and sorted(p.name for p in run.iterdir()) == [
         "lcm.log",
@@ -189,7 +190,7 @@ def test_a_compaction_stopped_part_way_leaves_a_readable_episode(tmp_path, monke
     # 2. the compact form written, the outcome not yet: the raw log is still the log
     monkeypatch.setattr(EpisodeOutcome, "save", stop)
     with pytest.raises(OSError, match="stopped"):
-        robot.compact_episode(job)
+        robot_store.compact_episode(job)
     monkeypatch.undo()
     assert load_outcome(job) == old and (run / "lcm.log.xz").exists() and (run / "lcm.log").exists()
     assert readable() == n
@@ -203,19 +204,20 @@ def test_a_compaction_stopped_part_way_leaves_a_readable_episode(tmp_path, monke
 
     monkeypatch.setattr(Path, "unlink", unlink)
     with pytest.raises(OSError, match="stopped"):
-        robot.compact_episode(job)
+        robot_store.compact_episode(job)
     monkeypatch.undo()
     assert load_outcome(job).video_index == VIDEO_FRAME_INDEX and (run / "lcm.log").exists()
     assert readable() == n
     # ... and the next build's pass finishes it
-    done = robot.compact_episode(job)
+    done = robot_store.compact_episode(job)
     assert done.video_index == VIDEO_FRAME_INDEX and not (run / "lcm.log").exists()
     assert not (job / "ego.mp4").exists() and readable() == n
 
 
 def test_a_failed_episode_keeps_what_explains_it_and_labels_refresh_from_a_compact_log(tmp_path):
     from egohumanoid.align.episode import AlignedEpisode
-    from egohumanoid.dataset.robot import compact_episode, refresh_labels
+    from egohumanoid.dataset.robot_labels import refresh_labels
+    from egohumanoid.dataset.robot_store import compact_episode
 
     bad = tmp_path / "bad"
     _old_episode(bad, ok=False)
