@@ -148,7 +148,7 @@ def test_blender_config_from_the_controller_yaml_is_unchanged():
 
 
 def test_run_and_teleop_read_the_same_chunk_bounds():
-    from egohumanoid.demos.teleop import chunk_bounds
+    from egohumanoid.demos.teleop_script import chunk_bounds
 
     chunk = _raw()["chunk"]
     before = (
