@@ -203,7 +203,7 @@ def _args(b: dict, noise, t) -> tuple:
 
 
 def _make_arm(name: str, cfg, init_state: dict, base_model, loss_fn=None) -> _Arm:
-    from egohumanoid.learn.train import Ema, make_optimizer
+    from egohumanoid.learn.optim import Ema, make_optimizer
 
     model = copy.deepcopy(base_model)
     model.load_state_dict(init_state)
@@ -217,17 +217,17 @@ def _make_arm(name: str, cfg, init_state: dict, base_model, loss_fn=None) -> _Ar
 def _batch(shared: dict, cfg, step: int):
     import torch
 
-    from egohumanoid.learn.train import _noise, _to_tensors
+    from egohumanoid.learn.train import flow_noise, to_tensors
 
     r_idx, h_idx = shared["sampler"].batch(step)
-    b = _to_tensors(shared["data"].batch([("robot", r_idx), ("human", h_idx)]), shared["norm"], torch.device("cpu"))
-    noise, t = _noise(cfg, step, cfg.batch_size)
+    b = to_tensors(shared["data"].batch([("robot", r_idx), ("human", h_idx)]), shared["norm"], torch.device("cpu"))
+    noise, t = flow_noise(cfg, step, cfg.batch_size)
     return b, noise, t
 
 
 def _step(arm: _Arm, shared: dict, step: int, record: bool) -> None:
     """One training step of ``arm`` as learn/train.py's loop runs it, timed per part."""
-    from egohumanoid.learn.train import clip_gradients, lr_at
+    from egohumanoid.learn.optim import clip_gradients, lr_at
 
     cfg = arm.cfg
     c0 = time.process_time()

@@ -1,5 +1,6 @@
 """The training loop: co-training batches, AdamW + warmup/cosine + clipping + EMA, bf16 autocast,
-CSV log + PNG loss curve, safetensors checkpoints with exact resume, DistributedDataParallel.
+CSV log + PNG loss curve, safetensors checkpoints with exact resume, DistributedDataParallel (the
+step's parts in learn/optim.py, the process group in learn/distributed.py).
 
 Everything random is a function of ``(seed, step)`` (the sampler's batches, the flow noise and
 times, drawn for the whole global batch and sliced per process), so a resumed run reproduces the
@@ -15,10 +16,8 @@ import dataclasses
 import json
 import logging
 import math
-import os
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +28,11 @@ from egohumanoid.learn import checkpoint
 from egohumanoid.learn.augment import augment, generator
 from egohumanoid.learn.configs import TrainConfig, to_dict
 from egohumanoid.learn.data import TrainingData
+from egohumanoid.learn.distributed import Dist, global_mean, init_distributed
 from egohumanoid.learn.idle import IdleFilter
 from egohumanoid.learn.model import VLA, sample_time
 from egohumanoid.learn.norm import CONTINUOUS_DIMS, QuantileNorm
+from egohumanoid.learn.optim import Ema, clip_gradients, lr_at, make_optimizer
 from egohumanoid.learn.sampler import RatioSampler
 
 log = logging.getLogger(__name__)
@@ -49,16 +50,6 @@ CSV_FIELDS = (
     "human_epochs",
     "wall_s",
 )
-
-
-def lr_at(cfg: TrainConfig, step: int) -> float:
-    """Linear warmup to cfg.lr over warmup_steps, then cosine to cfg.lr * final_lr_ratio at cfg.steps."""
-    if step < cfg.warmup_steps:
-        return cfg.lr * (step + 1) / cfg.warmup_steps
-    span = max(1, cfg.steps - cfg.warmup_steps)
-    p = min(1.0, (step - cfg.warmup_steps) / span)
-    lo = cfg.lr * cfg.final_lr_ratio
-    return lo + (cfg.lr - lo) * 0.5 * (1 + math.cos(math.pi * p))
 
 
 def resolve_steps(cfg: TrainConfig, robot_samples: int, human_samples: int) -> TrainConfig:
@@ -92,36 +83,7 @@ def resolve_precision(choice: str, device: torch.device) -> str:
     return choice
 
 
-@dataclass
-class Dist:
-    rank: int = 0
-    world: int = 1
-    local_rank: int = 0
-
-    @property
-    def main(self) -> bool:
-        return self.rank == 0
-
-
-def init_distributed() -> tuple[Dist, torch.device]:
-    """torchrun sets WORLD_SIZE/RANK/LOCAL_RANK: gloo on CPU, NCCL on GPUs."""
-    world = int(os.environ.get("WORLD_SIZE", "1"))
-    if world <= 1:
-        dev = torch.device("cuda" if torch.cuda.is_available() else "cpu")
-        return Dist(), dev
-    import torch.distributed as dist
-
-    local = int(os.environ.get("LOCAL_RANK", "0"))
-    if torch.cuda.is_available():
-        torch.cuda.set_device(local)
-        dev, backend = torch.device("cuda", local), "nccl"
-    else:
-        dev, backend = torch.device("cpu"), "gloo"
-    dist.init_process_group(backend)
-    return Dist(dist.get_rank(), dist.get_world_size(), local), dev
-
-
-def _to_tensors(b: dict, norm: QuantileNorm, dev: torch.device) -> dict[str, torch.Tensor]:
+def to_tensors(b: dict, norm: QuantileNorm, dev: torch.device) -> dict[str, torch.Tensor]:
     a = b["actions"]
     cont = norm.normalize(a[..., list(CONTINUOUS_DIMS)])
     return {
@@ -134,62 +96,7 @@ def _to_tensors(b: dict, norm: QuantileNorm, dev: torch.device) -> dict[str, tor
     }
 
 
-def make_optimizer(cfg: TrainConfig, model: torch.nn.Module) -> torch.optim.AdamW:
-    """AdamW: one fused kernel per parameter with ``fast_step`` (the reference: torch's foreach
-    path, a chain of list-wide ops); the same update to float rounding, the same state_dict."""
-    kw = {"fused": True} if cfg.fast_step else {"foreach": True}
-    return torch.optim.AdamW(model.parameters(), lr=cfg.lr, betas=cfg.betas, weight_decay=cfg.weight_decay, **kw)
-
-
-def clip_gradients(cfg: TrainConfig, model: torch.nn.Module) -> float:
-    """Clip the global gradient norm to cfg.clip_grad_norm; returns the norm before clipping.
-
-    With ``fast_step`` every gradient is first laid out as its parameter: fused AdamW reads
-    parameter, gradient and moments as flat arrays of the same order, so a gradient with other
-    strides (a channels-last convolution weight gradient, say) would be misread, silently."""
-    if not cfg.fast_step:
-        return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm))
-    for p in model.parameters():
-        if p.grad is not None and not _same_layout(p.grad, p):
-            p.grad = p.grad.contiguous() if p.is_contiguous() else torch.empty_like(p).copy_(p.grad)
-    return float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.clip_grad_norm, foreach=True))
-
-
-def _same_layout(a: torch.Tensor, b: torch.Tensor) -> bool:
-    """Whether a and b store their elements in the same order (strides of size-1 dims do not count)."""
-    return a.shape == b.shape and all(sa == sb for n, sa, sb in zip(a.shape, a.stride(), b.stride()) if n > 1)
-
-
-class Ema:
-    """The EMA of the weights (``ema`` maps state_dict names to tensors, as checkpoints store it),
-    warmed up: decay min(cfg.ema_decay, (1 + k) / (10 + k)) at step k. ``fast_step``: one
-    ``_foreach_lerp_`` over every floating tensor (the reference: two ops per tensor)."""
-
-    def __init__(self, cfg: TrainConfig, model: torch.nn.Module, ema: dict[str, torch.Tensor] | None = None):
-        self.cfg, self.model = cfg, model
-        sd = model.state_dict()
-        self.ema = ema if ema is not None else {k: v.detach().clone() for k, v in sd.items()}
-        keys = [k for k, v in sd.items() if v.dtype.is_floating_point]
-        self._dst = [self.ema[k] for k in keys]
-        self._src = [sd[k] for k in keys]  # the live tensors: the optimizer updates them in place
-        self._other = [(self.ema[k], v) for k, v in sd.items() if not v.dtype.is_floating_point]
-
-    @torch.no_grad()
-    def update(self, step: int) -> None:
-        d = min(self.cfg.ema_decay, (1 + step) / (10 + step))
-        if self.cfg.fast_step:
-            torch._foreach_lerp_(self._dst, self._src, 1 - d)
-            for e, v in self._other:
-                e.copy_(v)
-            return
-        for k, v in self.model.state_dict().items():
-            if v.dtype.is_floating_point:
-                self.ema[k].mul_(d).add_(v.detach(), alpha=1 - d)
-            else:
-                self.ema[k].copy_(v)
-
-
-def _noise(cfg: TrainConfig, step: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
+def flow_noise(cfg: TrainConfig, step: int, n: int) -> tuple[torch.Tensor, torch.Tensor]:
     g = torch.Generator().manual_seed(int(np.random.default_rng([cfg.seed, step, 7]).integers(2**62)))
     noise = torch.randn(n, cfg.model.chunk_length, len(CONTINUOUS_DIMS), generator=g)
     return noise, sample_time(g, n, cfg.model.time_beta)
@@ -343,11 +250,11 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
             groups = [
                 (name, np.array([j for n, j in mine if n == name], dtype=np.int64)) for name in ("robot", "human")
             ]
-            b = _to_tensors(data.batch(groups), norm, dev)
+            b = to_tensors(data.batch(groups), norm, dev)
             if cfg.augment.enabled:  # drawn for the global batch's samples of this process, from (seed, step)
                 g = generator(cfg.seed, step)
                 b["images"] = augment(b["images"].cpu(), cfg.augment, g, dd.rank * per, cfg.batch_size).to(dev)
-            noise, t = _noise(cfg, step, cfg.batch_size)
+            noise, t = flow_noise(cfg, step, cfg.batch_size)
             noise, t = (
                 noise[dd.rank * per : (dd.rank + 1) * per].to(dev),
                 t[dd.rank * per : (dd.rank + 1) * per].to(dev),
@@ -364,7 +271,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
             if averager is not None:
                 averager.update(step)
             step += 1
-            loss_v, parts = _global_mean(float(loss.detach()), parts, dd)
+            loss_v, parts = global_mean(float(loss.detach()), parts, dd)
             if step % cfg.log_every == 0 or step == cfg.steps:
                 now = time.monotonic()
                 sps = (step - last_step) * cfg.batch_size / max(now - t_last, 1e-9)
@@ -440,25 +347,13 @@ def _time_one_step(model, data, norm, sampler, cfg, precision, dev) -> float:
 
     m = copy.deepcopy(model)
     r_idx, h_idx = sampler.batch(0)
-    b = _to_tensors(data.batch([("robot", np.asarray(r_idx)), ("human", np.asarray(h_idx))]), norm, dev)
-    noise, t = _noise(cfg, 0, cfg.batch_size)
+    b = to_tensors(data.batch([("robot", np.asarray(r_idx)), ("human", np.asarray(h_idx))]), norm, dev)
+    noise, t = flow_noise(cfg, 0, cfg.batch_size)
     t0 = time.perf_counter()
     with torch.autocast(dev.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
         loss, _ = m(b["images"], b["tokens"], b["cont"], b["bins_cls"], b["grip"], b["mask"], noise.to(dev), t.to(dev))
     loss.backward()
     return (time.perf_counter() - t0) * 1.15  # + the optimizer, EMA and batch assembly (~15 % here)
-
-
-def _global_mean(loss: float, parts: dict, dd: Dist) -> tuple[float, dict]:
-    if dd.world == 1:
-        return loss, parts
-    import torch.distributed as dist
-
-    keys = sorted(parts)
-    v = torch.tensor([loss] + [parts[k] for k in keys], dtype=torch.float64)
-    dist.all_reduce(v)
-    v /= dd.world
-    return float(v[0]), {k: float(x) for k, x in zip(keys, v[1:])}
 
 
 def _save(run_dir, step, cfg, model, ema, opt, norm, tasks, precision, dd: Dist, training_starts=None) -> None:

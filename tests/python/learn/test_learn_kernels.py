@@ -165,7 +165,7 @@ def test_set_fast_switches_every_module_and_keeps_the_parameters():
 
 
 def test_fast_optimizer_clipping_and_ema_follow_the_reference():
-    from egohumanoid.learn.train import Ema, clip_gradients, make_optimizer
+    from egohumanoid.learn.optim import Ema, clip_gradients, make_optimizer
 
     base = dataclasses.replace(get_config("tiny"), ema_decay=0.9)
     runs = {}
@@ -195,7 +195,7 @@ def test_fast_optimizer_clipping_and_ema_follow_the_reference():
 def test_fast_clipping_lays_gradients_out_as_their_parameters():
     """Fused AdamW reads parameter, gradient and moments as flat arrays: a channels-last gradient of
     a contiguous 3 x 3 convolution weight must be reordered first, or the update is wrong."""
-    from egohumanoid.learn.train import clip_gradients, make_optimizer
+    from egohumanoid.learn.optim import clip_gradients, make_optimizer
 
     cfg = dataclasses.replace(get_config("tiny"), clip_grad_norm=1e9)
     torch.manual_seed(0)

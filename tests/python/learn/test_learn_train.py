@@ -53,7 +53,7 @@ def test_config_registry_suggests_and_overrides():
 
 def test_learning_rate_warms_up_then_decays_by_cosine():
     from egohumanoid.learn.configs import get_config
-    from egohumanoid.learn.train import lr_at
+    from egohumanoid.learn.optim import lr_at
 
     cfg = get_config("cotrain")
     lrs = np.array([lr_at(cfg, k) for k in range(cfg.steps)])
