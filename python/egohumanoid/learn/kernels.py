@@ -136,9 +136,12 @@ def temporal_conv(y: torch.Tensor, conv: nn.Conv1d) -> torch.Tensor:
     if y.device.type != "cpu" or y.dtype != torch.float32 or not y.is_contiguous():
         return conv(y.transpose(1, 2)).transpose(1, 2)
     b, length, c = y.shape
+    w = conv.weight
     out = F.conv2d(
         y.view(b, 1, length, c).permute(0, 3, 1, 2),
-        conv.weight[:, :, None, :],
+        # a view, not w[:, :, None, :]: its gradient then has the weight's own strides (the indexing's
+        # came back with another stride on the size-1 dim, and DDP warned and copied it every step)
+        conv.weight.view(w.shape[0], w.shape[1], 1, w.shape[2]),
         conv.bias,
         stride=(1, conv.stride[0]),
         padding=(0, conv.padding[0]),

@@ -97,6 +97,9 @@ def test_flow_head_token_ops_equal_the_modules():
     gb = torch.autograd.grad(b.square().sum(), (y, conv.weight, conv.bias))
     for u, v in zip(gb, ga):
         torch.testing.assert_close(u, v, rtol=1e-4, atol=1e-5)
+    # the weight's gradient has the weight's strides, size-1 dims included (DDP's buckets compare them)
+    kernels.temporal_conv(y, conv).sum().backward()
+    assert conv.weight.grad.stride() == conv.weight.stride()
     torch.testing.assert_close(kernels.token_linear(y, lin), lin(y), rtol=1e-5, atol=1e-6)
 
 
