@@ -133,6 +133,20 @@ def _summary_line(recs: dict[str, list[dict]]) -> str:
     )
 
 
+def _check_build(path: str) -> None:
+    """The C++ build the trials need, before any trial starts (without it every trial would error):
+    the shared library for ``inproc`` (the controller in the worker), the controller binary for ``lcm``.
+    Raises NativeLibraryMissing (an ImportError) or FileNotFoundError saying what to build."""
+    if path == "inproc":
+        from egohumanoid.native import _lib
+
+        _lib.lib()
+    else:
+        from egohumanoid.paths import build_binary
+
+        build_binary("ego_controller")
+
+
 def main(args: argparse.Namespace) -> int:
     from egohumanoid.eval.report import write_outputs
 
@@ -140,6 +154,7 @@ def main(args: argparse.Namespace) -> int:
         check_task(args.task)
         if args.trials < 1 or args.workers < 1 or args.video < 0:
             raise ValueError("--trials and --workers must be >= 1, --video >= 0")
+        _check_build(args.path)
         if args.time_limit is not None and not args.time_limit > 0:
             raise ValueError(f"--time-limit must be > 0 s, got {args.time_limit}")
         cfg = default_config()
@@ -164,7 +179,7 @@ def main(args: argparse.Namespace) -> int:
             args.path,
         )
         check_identity(plan)
-    except (ConfigError, ValueError, FileNotFoundError) as e:
+    except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:
         print(f"egohumanoid eval: {e}", file=sys.stderr)
         return 2
     path = plan.out / TRIALS_FILE

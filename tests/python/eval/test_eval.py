@@ -615,6 +615,26 @@ def test_cpu_breakdown_of_an_in_process_trial():
     assert _breakdown_inproc(None) == {}
 
 
+@pytest.mark.integration
+@pytest.mark.parametrize("path", ["inproc", "lcm"])
+def test_eval_without_the_cpp_build_stops_before_any_trial(tmp_path, path):
+    """A missing C++ build is one clear error up front (exit 2, what to build), not N trials that each
+    error with it."""
+    env = dict(os.environ, EGOHUMANOID_BUILD_DIR=str(tmp_path / "no_build"))
+    env.pop("EGOHUMANOID_LIB", None)
+    args = ["--task", "pillow_placement", "--policy", "zero", "--trials", "3", "--path", path]
+    r = subprocess.run(
+        [sys.executable, "-m", "egohumanoid.cli", "eval", "--out", str(tmp_path / "ev"), *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    want = "libegohumanoid_c.so not found" if path == "inproc" else "ego_controller not found"
+    assert r.returncode == 2 and want in r.stderr and "make build" in r.stderr, r.stderr[-2000:]
+    assert not (tmp_path / "ev").exists(), "no trial ran"
+
+
 def test_an_in_process_run_refuses_an_unknown_record_level(tmp_path):
     from egohumanoid.deploy.inproc import run_inproc
 
