@@ -355,6 +355,7 @@ def run_inproc(
     from egohumanoid.deploy.launcher import absolute_policy_spec
     from egohumanoid.deploy.report import build_report
     from egohumanoid.native.controller import LockstepController
+    from egohumanoid.native.controller_config import check_chunk_timeout, load_controller_config
     from egohumanoid.policy.base import uses_image
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.sim.config import load_sim_config
@@ -365,6 +366,7 @@ def run_inproc(
     run_dir.mkdir(parents=True, exist_ok=True)
     t0, cpu0 = time.monotonic(), time.process_time()
     every = chunk_every_n_frames or load_client_config().chunk_every_n_frames
+    check_chunk_timeout(load_controller_config(controller_config), every, str(controller_config))
     policy = absolute_policy_spec(policy)
     with _environ(env or {}):
         pol = make_policy(policy)

@@ -133,6 +133,11 @@ class Launcher:
         spec.policy = absolute_policy_spec(spec.policy)
         self.spec = spec
         check_url(spec.lcm_url)
+        if spec.policy:  # the controller must not HOLD between the client's chunks
+            from egohumanoid.native.controller_config import check_chunk_timeout, load_controller_config
+
+            every = spec.chunk_every_n_frames or load_client_config().chunk_every_n_frames
+            check_chunk_timeout(load_controller_config(spec.controller_config), every, str(spec.controller_config))
         spec.run_dir.mkdir(parents=True, exist_ok=True)
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}

@@ -26,6 +26,7 @@ from pathlib import Path
 
 from egohumanoid.config import ConfigError
 from egohumanoid.deploy.launcher import absolute_policy_spec
+from egohumanoid.deploy.policy_client import load_client_config
 from egohumanoid.deploy.run_cli import check_policy
 from egohumanoid.eval.runner import (
     TRIALS_FILE,
@@ -87,6 +88,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="how trials run: inproc (default: sim, C++ controller and policy in one process per trial, "
         "deploy/inproc.py) or lcm (the controller, sim and policy client as processes over LCM, the "
         "deployment path); both give the same trials",
+    )
+    p.add_argument(
+        "--chunk-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the policy infers on every Nth camera frame (default: config/policy.yaml's "
+        "client.chunk_every_n_frames); the controller's chunk timeout is raised to match",
     )
     p.add_argument(
         "--no-netns",
@@ -155,6 +164,8 @@ def main(args: argparse.Namespace) -> int:
         if args.trials < 1 or args.workers < 1 or args.video < 0:
             raise ValueError("--trials and --workers must be >= 1, --video >= 0")
         _check_build(args.path)
+        if args.chunk_every is not None and args.chunk_every < 1:
+            raise ValueError(f"--chunk-every must be >= 1 (camera frames per inference), got {args.chunk_every}")
         if args.time_limit is not None and not args.time_limit > 0:
             raise ValueError(f"--time-limit must be > 0 s, got {args.time_limit}")
         cfg = default_config()
@@ -177,6 +188,7 @@ def main(args: argparse.Namespace) -> int:
             args.workers,
             not args.no_netns,
             args.path,
+            args.chunk_every or load_client_config().chunk_every_n_frames,
         )
         check_identity(plan)
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:

@@ -52,6 +52,7 @@ class EvalPlan:
     workers: int = 1
     use_netns: bool = True
     path: str = "inproc"  # how trials run (eval/trial.py PATHS): in one process, or over LCM
+    chunk_every: int = 1  # the policy infers on every Nth camera frame (config/policy.yaml's by default)
     jobs: list[dict] = field(default_factory=list)
 
     def identity(self) -> dict:
@@ -61,6 +62,7 @@ class EvalPlan:
             "seed": self.seed,
             "prompt": self.prompt,
             "time_limit_s": self.time_limit_s,
+            "chunk_every": self.chunk_every,
             "policies": dict(self.policies),
         }
 
@@ -94,7 +96,8 @@ def check_identity(plan: EvalPlan) -> None:
     ident = plan.identity()
     if f.exists():
         old = json.loads(f.read_text())
-        diff = [k for k in ("task", "scene", "seed", "prompt", "time_limit_s") if old.get(k) != ident[k]]
+        old.setdefault("chunk_every", 1)  # evals from before the option inferred on every frame
+        diff = [k for k in ("task", "scene", "seed", "prompt", "time_limit_s", "chunk_every") if old.get(k) != ident[k]]
         diff += [
             f"policy {lab}" for lab, spec in plan.policies if lab in old["policies"] and old["policies"][lab] != spec
         ]
@@ -127,6 +130,7 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
                     "prompt": plan.prompt,
                     "time_limit_s": plan.time_limit_s,
                     "path": plan.path,
+                    "chunk_every": plan.chunk_every,
                     "video": st.index < plan.video,
                     "run_dir": str(d),
                     "video_path": str(plan.out / "videos" / f"{label}_{st.index:04d}.mp4"),

@@ -156,6 +156,7 @@ def run_trial(req: dict, cpu_base: float | None = None) -> dict:
             "prompt": req["prompt"],
             "time_limit_s": tl,
             "path": path,
+            "chunk_every": int(req.get("chunk_every") or 1),
             "error": None,
         }
     )
@@ -193,6 +194,7 @@ def _run_inproc(
                 suffix=req["suffix"],
                 record="no_camera" if req["video"] else "none",
                 render=None,
+                **_chunk_kwargs(req),
             )
     except Exception as e:  # noqa: BLE001 - what a process dying is on the LCM path: an errored trial
         tb = "".join(traceback.format_exception(e)[-6:])
@@ -203,6 +205,18 @@ def _run_inproc(
     rec["cpu_s"] = {"inproc": sim["cpu_s"] - c0 if sim else None}
     rec["cpu_breakdown_s"] = _breakdown_inproc(sim, c0)
     return None  # run_inproc wrote report.json
+
+
+def _chunk_kwargs(req: dict) -> dict:
+    """How often the trial's policy infers (``chunk_every``, default every frame) and the controller
+    config that goes with it (its chunk timeout raised when the chunks come further apart)."""
+    from egohumanoid.native.controller_config import config_for_chunk_every
+
+    every = int(req.get("chunk_every") or 1)
+    return {
+        "chunk_every_n_frames": every,
+        "controller_config": config_for_chunk_every(every, Path(req["run_dir"]) / "config"),
+    }
 
 
 def _finish_record(rec: dict, sim: dict | None, task: str) -> None:
@@ -254,6 +268,7 @@ def _run_lcm(req: dict, rec: dict, scene: Path, tl: float, duration_s: float, wa
         monitor=MONITOR,
         monitor_args=[f"time_limit_s={tl}"],
         env={SCENE_ENV: str(scene)},
+        **_chunk_kwargs(req),
     )
     cpu: dict = {}
     launcher = Launcher(spec)

@@ -172,3 +172,50 @@ def load_controller_config(path: str | Path = DEFAULT_PATH) -> ControllerConfig:
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: YAML syntax error: {e}") from None
     return parse_controller_config(data, path.name)
+
+
+#: Camera frames come at the action rate (20 Hz); a policy that infers on every Nth frame sends a chunk
+#: every N * 50 ms. The controller's chunk timeout must exceed that by this much (config/controller.yaml's
+#: 90 ms default is one frame plus this), or it HOLDs between chunks.
+CHUNK_TIMEOUT_MARGIN_MS = 40.0
+
+
+def chunk_timeout_needed_ms(every: int) -> float:
+    """The least ``timeouts.chunk_timeout_ms`` for chunks every ``every`` camera frames."""
+    from egohumanoid import spec
+
+    return round(int(every) * spec.STEP_PERIOD_S * 1000.0, 6) + CHUNK_TIMEOUT_MARGIN_MS
+
+
+def check_chunk_timeout(cfg: ControllerConfig, every: int, where: str = "controller.yaml") -> None:
+    """ValueError, saying what to change, when chunks every ``every`` frames would leave the controller
+    without a fresh chunk for longer than its timeout (it would HOLD between them)."""
+    need = chunk_timeout_needed_ms(every)
+    if cfg.timeouts.chunk_timeout_ms < need:
+        raise ValueError(
+            f"chunks every {every} camera frames ({every * 50} ms apart) with {where} timeouts.chunk_timeout_ms "
+            f"= {cfg.timeouts.chunk_timeout_ms:g}: the controller would HOLD between chunks; set it to at least "
+            f"{need:g} ms, or infer more often"
+        )
+
+
+def config_for_chunk_every(every: int, out_dir: str | Path, base: str | Path = DEFAULT_PATH) -> Path:
+    """``base`` when its chunk timeout suits chunks every ``every`` frames, else a copy in ``out_dir``
+    (``controller.yaml``) with ``timeouts.chunk_timeout_ms`` raised to ``chunk_timeout_needed_ms(every)``,
+    everything else as in ``base`` (what ``egohumanoid eval --chunk-every N`` runs the controller with)."""
+    base = Path(base)
+    if load_controller_config(base).timeouts.chunk_timeout_ms >= chunk_timeout_needed_ms(every):
+        return base
+    data = yaml.safe_load(base.read_text()) or {}
+    data.setdefault("timeouts", {})
+    if data["timeouts"] is None:
+        data["timeouts"] = {}
+    data["timeouts"]["chunk_timeout_ms"] = chunk_timeout_needed_ms(every)
+    out = Path(out_dir) / "controller.yaml"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(
+        f"# {base} with timeouts.chunk_timeout_ms raised for chunks every {every} frames "
+        "(native/controller_config.py config_for_chunk_every)\n" + yaml.safe_dump(data, sort_keys=False)
+    )
+    load_controller_config(out)  # the copy reads as a controller config
+    return out

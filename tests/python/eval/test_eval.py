@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from egohumanoid.eval.report import build_results, plot_results
 from egohumanoid.eval.runner import read_records
@@ -613,6 +614,28 @@ def test_cpu_breakdown_of_an_in_process_trial():
     )
     assert sum(b.values()) == pytest.approx(7.0)
     assert _breakdown_inproc(None) == {}
+
+
+@needs_model
+@pytest.mark.integration
+def test_chunk_every_n_frames_infers_on_every_nth_frame_without_holding(tmp_path):
+    """``--chunk-every 3``: the oracle's chunks come on every third camera frame, the controller runs with
+    a chunk timeout raised to match (a copy of its config beside the trial), and the oracle still walks
+    (with the 90 ms default the robot would HOLD between chunks). The setting is part of the eval's
+    identity: a resume with another is refused."""
+    args = ["--task", "pillow_placement", "--policy", "oracle", "--trials", "1", "--seed", "5", "--time-limit", "3"]
+    _eval(tmp_path / "ev", *args, "--chunk-every", "3", "--workers", "1")
+    (rec,) = read_records(tmp_path / "ev" / "trials.jsonl")
+    sim = json.loads((Path(rec["run_dir"]) / "sim_summary.json").read_text())
+    assert rec["chunk_every"] == 3 and not rec["error"]
+    assert sim["chunks_seen"] == -(-sim["camera_frames"] // 3), (sim["chunks_seen"], sim["camera_frames"])
+    cfg = yaml.safe_load((Path(rec["run_dir"]) / "config" / "controller.yaml").read_text())
+    assert cfg["timeouts"]["chunk_timeout_ms"] == 190.0
+    assert np.linalg.norm(rec["final_base"][:2]) > 0.4, "the oracle walked (no HOLD between chunks)"
+    r = _eval(tmp_path / "ev", *args, "--chunk-every", "2", check=False)
+    assert r.returncode == 2 and "other settings (chunk_every)" in r.stderr
+    r = _eval(tmp_path / "x", *args, "--chunk-every", "0", check=False)
+    assert r.returncode == 2 and "--chunk-every must be >= 1" in r.stderr
 
 
 @pytest.mark.integration

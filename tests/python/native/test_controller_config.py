@@ -182,3 +182,36 @@ def test_run_checks_replay_files_against_the_bounds(tmp_path):
     typo.write_text("chunk: {max_wrist_translation: 0.1}\n")
     with pytest.raises(ConfigError, match="did you mean 'max_wrist_translation_m'"):
         check_policy(f"replay:{path}", typo)
+
+
+def test_chunks_further_apart_than_the_timeout_are_refused_and_a_matching_config_written(tmp_path):
+    """Chunks every N camera frames arrive N x 50 ms apart: a chunk timeout below that (+ margin) would
+    HOLD the robot between them. The check says what to set; config_for_chunk_every writes the copy."""
+    from egohumanoid.native.controller_config import (
+        DEFAULT_PATH,
+        check_chunk_timeout,
+        chunk_timeout_needed_ms,
+        config_for_chunk_every,
+        load_controller_config,
+    )
+
+    base = load_controller_config()
+    assert base.timeouts.chunk_timeout_ms == chunk_timeout_needed_ms(1) == 90.0
+    check_chunk_timeout(base, 1)
+    with pytest.raises(ValueError, match=r"chunks every 5 camera frames \(250 ms apart\).*at least 290 ms"):
+        check_chunk_timeout(base, 5)
+    assert config_for_chunk_every(1, tmp_path) == DEFAULT_PATH and not list(tmp_path.iterdir())
+    p = config_for_chunk_every(5, tmp_path)
+    assert p == tmp_path / "controller.yaml"
+    c = load_controller_config(p)
+    assert c.timeouts.chunk_timeout_ms == 290.0
+    check_chunk_timeout(c, 5)
+    assert dataclasses.replace(c, timeouts=base.timeouts) == base, "only the chunk timeout differs"
+
+
+def test_an_in_process_run_refuses_chunks_further_apart_than_the_timeout(tmp_path):
+    from egohumanoid.deploy.inproc import run_inproc
+
+    with pytest.raises(ValueError, match="would HOLD between chunks"):
+        run_inproc(tmp_path / "r", "empty", "scripted:demo", 1.0, chunk_every_n_frames=3)
+    assert not (tmp_path / "r" / "sim_summary.json").exists()
