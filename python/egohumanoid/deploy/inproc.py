@@ -391,6 +391,8 @@ def run_inproc(
     )
     proto = InprocLockstep(cfg.lockstep, link, node.inputs, ctl, pol, every, prompt)
     node.protocol = proto
+    if record != "all":  # no frame goes into the log: render only those the policy reads
+        node.frame_needed = lambda seq: seq % every == 0
     try:
         node.run()
     finally:

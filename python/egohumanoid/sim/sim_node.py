@@ -110,6 +110,9 @@ class SimNode:
         )
         self.link = link if link is not None else SimLink(url, suffix)
         self.ch = self.link.ch
+        #: frame seq -> whether its image is rendered (None: every frame). An in-process run whose log
+        #: keeps no camera frames renders only the frames its policy reads (deploy/inproc.py).
+        self.frame_needed = None
         self.lockstep = lockstep
         self.duration_s = duration_s
         self.rej = Rejections(log)
@@ -167,7 +170,7 @@ class SimNode:
     def capture(self, ts: int) -> list[tuple[str, bytes]]:
         """Render the head camera; return the encoded messages (published by the caller). Without a
         camera (``render=False``) only the kinematics refresh that precedes a render."""
-        if self.camera is None:
+        if self.camera is None or (self.frame_needed is not None and not self.frame_needed(self.frame_seq)):
             self.robot.forward_kinematics()
             return []
         t0, c0 = time.perf_counter(), time.process_time()

@@ -638,6 +638,33 @@ def test_chunk_every_n_frames_infers_on_every_nth_frame_without_holding(tmp_path
     assert r.returncode == 2 and "--chunk-every must be >= 1" in r.stderr
 
 
+@needs_model
+@pytest.mark.integration
+def test_an_in_process_run_without_camera_frames_in_its_log_renders_only_the_policys_frames(tmp_path):
+    """A camera-reading policy (an untrained VLA) inferring on every 3rd frame: without camera frames in
+    the log only those frames are rendered, and the run is the same, to the bit, as one that renders
+    (and logs) every frame."""
+    from egohumanoid.bench.policy import untrained_checkpoint
+    from egohumanoid.deploy.inproc import run_inproc
+    from egohumanoid.native.controller_config import config_for_chunk_every
+    from egohumanoid.tasks.scene import write_task_scene
+
+    scene = write_task_scene(tmp_path, "pillow_placement", "lab", 3)
+    pol = f"vla:{untrained_checkpoint(tmp_path / 'vla')}"
+    cc = config_for_chunk_every(3, tmp_path / "cfg")
+    sims = {}
+    for rec in ("all", "none"):
+        run_inproc(tmp_path / rec, f"file:{scene}", pol, 1.5, record=rec, chunk_every_n_frames=3, controller_config=cc)
+        sims[rec] = json.loads((tmp_path / rec / "sim_summary.json").read_text())
+    frames = sims["all"]["camera_frames"]
+    assert sims["all"]["render_ms"]["n"] == frames and sims["none"]["render_ms"]["n"] == -(-frames // 3)
+    assert sims["none"]["chunks_seen"] == sims["all"]["chunks_seen"] == -(-frames // 3)
+    for k in ("final_base", "final_wrists_base", "objects_world", "joint_commands"):
+        assert sims["all"][k] == sims["none"][k], k
+    ta, tb = (np.load(tmp_path / r / "trajectory.npy") for r in ("all", "none"))
+    assert np.array_equal(ta, tb)
+
+
 @pytest.mark.integration
 @pytest.mark.parametrize("path", ["inproc", "lcm"])
 def test_eval_without_the_cpp_build_stops_before_any_trial(tmp_path, path):
