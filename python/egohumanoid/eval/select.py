@@ -36,6 +36,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="trials run in parallel")
     p.add_argument("--steps", default=None, help="only these checkpoint steps (comma-separated; default: all)")
     p.add_argument("--export", type=Path, default=None, help="copy the chosen checkpoint's inference files here")
+    p.add_argument(
+        "--chunk-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the candidates infer on every Nth camera frame, as `eval --chunk-every` (default: config/policy.yaml's)",
+    )
 
 
 def choose(candidates: list[dict]) -> dict:
@@ -73,9 +80,11 @@ def main(args: argparse.Namespace) -> int:
         print(f"egohumanoid select: --trials must be 1..{MAX_TRIALS}, got {args.trials}", file=sys.stderr)
         return 2
     (run / SELECTION_FILE).unlink(missing_ok=True)  # a stale record would make its own starts refused
-    ev = run / f"selection-eval-seed{args.seed}"
+    ev = run / (f"selection-eval-seed{args.seed}" + (f"-every{args.chunk_every}" if args.chunk_every else ""))
     cmd = [sys.executable, "-m", "egohumanoid.cli", "eval", "--task", args.task, "--scene", "lab"]
     cmd += ["--seed", str(args.seed), "--trials", str(args.trials), "--workers", str(args.workers), "--out", str(ev)]
+    if args.chunk_every is not None:
+        cmd += ["--chunk-every", str(args.chunk_every)]
     for c in cks:
         cmd += ["--policy", f"{c.name}=vla:{c}"]
     r = subprocess.run(cmd)
@@ -100,6 +109,7 @@ def main(args: argparse.Namespace) -> int:
         "scene": "lab",
         "seed": args.seed,
         "trials": args.trials,
+        "chunk_every": json.loads((ev / "eval.json").read_text()).get("chunk_every", 1),
         "starts": res["starts"],
         "candidates": cands,
         "selected": best,

@@ -51,3 +51,25 @@ def test_bad_input_is_refused(tmp_path, capsys):
         main(p.parse_args([str(tmp_path / "run"), "--task", "pillow_placement", "--seed", "1", "--trials", "11"])) == 2
     )
     assert "--trials must be 1..10" in capsys.readouterr().err
+
+
+def test_chunk_every_is_passed_to_the_validation_eval(tmp_path, monkeypatch):
+    """``select --chunk-every 5`` scores the candidates as ``eval --chunk-every 5`` would run them (its
+    validation eval in a folder of its own: another setting is another eval)."""
+    import argparse
+    import subprocess
+
+    from egohumanoid.bench.policy import untrained_checkpoint
+    from egohumanoid.eval import select
+    from egohumanoid.eval.select import add_arguments
+
+    untrained_checkpoint(tmp_path / "run")
+    seen = []
+    monkeypatch.setattr(select.subprocess, "run", lambda cmd: seen.append(cmd) or subprocess.CompletedProcess(cmd, 3))
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    args = [str(tmp_path / "run"), "--task", "pillow_placement", "--seed", "1", "--chunk-every", "5"]
+    assert main(p.parse_args(args)) == 3, "the eval's failure is the selection's"
+    (cmd,) = seen
+    assert cmd[cmd.index("--chunk-every") + 1] == "5"
+    assert cmd[cmd.index("--out") + 1].endswith("selection-eval-seed1-every5")
