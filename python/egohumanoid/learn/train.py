@@ -312,6 +312,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
             f"{cfg.name} ({precision}, ratio "
             f"{cfg.ratio[0]}:{cfg.ratio[1]}, batch {cfg.batch_size}, {dd.world} process(es))",
         )
+    cpu_all, _ = global_mean(time.process_time(), {}, dd)  # the processes' mean
     summary = {
         "config": cfg.name,
         "step": step,
@@ -326,8 +327,8 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         "idle_frames_dropped": data.idle_dropped,
         "perturbed_frames_dropped": data.perturbed_dropped,
         "wall_s": time.monotonic() - t_start,
-        # this process's CPU seconds (rank 0 of a distributed run: the others spend about as much)
-        "cpu_s": time.process_time(),
+        # CPU seconds of all the processes together (of this run: a resumed run's own part)
+        "cpu_s": cpu_all * dd.world,
         "run_dir": str(run_dir),
         "checkpoint": str(checkpoint.latest(run_dir)),
     }
