@@ -86,26 +86,32 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     return out
 
 
-def executed_actions(chunks: np.ndarray, blender_config=None) -> np.ndarray:
+def executed_actions(chunks: np.ndarray, blender_config=None, rejected: list | None = None) -> np.ndarray:
     """(n, 18) actions the controller executes at steps 0..n-1 of an episode when the policy's chunk
     ``chunks[t]`` (n, chunk, 18) arrives at step t (lock-step, no latency): the C++ blender, fed as the
-    controller feeds it (the chunk, then the step's action)."""
+    controller feeds it (the chunk, then the step's action). A chunk the blender rejects (a step beyond
+    config/controller.yaml's chunk bounds, say) is dropped as the controller drops it: the plan before
+    it goes on, and ``(t, reason)`` is appended to ``rejected``; a step no plan covers (the first chunks
+    all rejected) is a hold: no motion, no bins, the grippers as they were."""
     from egohumanoid.native.actions import Blender, BlenderConfig
     from egohumanoid.paths import CONFIG_DIR
 
     cfg = blender_config or BlenderConfig.from_controller_yaml(CONFIG_DIR / "controller.yaml")
     period_us = int(round(cfg.step_period_s * 1e6))
     out = np.zeros((len(chunks), spec.ACTION_DIM), np.float32)
+    grip = np.zeros(2, np.float32)
     with Blender(cfg) as b:
         for t, c in enumerate(chunks):
             now = t * period_us
             r = b.submit(c[: cfg.chunk_length], seq=t, t_obs_us=now, t_now_us=now)
-            if not r.accepted:
-                raise ValueError(f"step {t}: the blender rejected the chunk ({r.reason}: {r.message})")
+            if not r.accepted and rejected is not None:
+                rejected.append((t, r.reason))
             a = b.next_action(now)
-            if not a.available:
-                raise ValueError(f"step {t}: no plan covers the step")
-            out[t] = a.action
+            if a.available:
+                out[t] = a.action
+                grip = out[t, spec.GRIPPER]
+            else:
+                out[t, spec.GRIPPER] = grip
     return out
 
 
@@ -127,7 +133,8 @@ def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilt
         s, n = int(src.ep_start[e]), int(src.ep_len[e])
         win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])  # (n, steps, 18)
         b0, g0, c0 = _agreement(pred[s : s + n, :steps], win)
-        run = executed_actions(pred[s : s + n])
+        rejected: list = []
+        run = executed_actions(pred[s : s + n], rejected=rejected)
         bins_ok, grip_ok, cont_err = _agreement(run[:, None], src.actions[s : s + n, None])
         k = kept[s : s + n]
         demo = integrate_path(src.actions[s : s + n, spec.LOCOMOTION])
@@ -142,6 +149,7 @@ def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilt
                 "bins_exact": {"all": float(bins_ok.mean()), "kept": float(bins_ok[k].mean()) if k.any() else None},
                 "gripper_exact": {"all": float(grip_ok.mean()), "kept": float(grip_ok[k].mean()) if k.any() else None},
                 "continuous_mae": float(cont_err.mean()),
+                "chunks_rejected": {str(k): sum(1 for _, w in rejected if w == k) for k in sorted({w for _, w in rejected})},
                 "bins_wrong_frames": _ranges(wrong),
                 "path_end_demo_xy_yaw": demo[-1].round(3).tolist(),
                 "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),

@@ -77,3 +77,23 @@ def test_executed_actions_are_what_the_blender_hands_out():
     assert np.all(vx[:15] == 1) and np.all(vx[15:] == 0)  # the stop is executed 5 steps after it is seen
     assert run[10, h] == pytest.approx(-0.01) and run[19, h] == pytest.approx(0.01)  # old, then new
     assert -0.01 < run[12, h] < 0.01 and np.all(np.diff(run[10:20, h]) >= -1e-7)  # a blend in between
+
+
+def test_a_chunk_the_blender_rejects_is_dropped_as_the_controller_drops_it():
+    """A chunk with a step beyond the chunk bounds (a wrist jump of 1 m) is rejected and counted; the plan
+    before it goes on (the open-loop check ran into this with a trained model and stopped instead). A
+    rejected first chunk leaves nothing to execute: a hold."""
+    from egohumanoid.learn.openloop import executed_actions
+
+    n, h = 12, spec.DELTA_HEIGHT
+    chunks = np.zeros((n, spec.CHUNK_LENGTH, spec.ACTION_DIM), np.float32)
+    chunks[:, :, h] = -0.01
+    chunks[:, :, spec.GRIPPER] = 1.0
+    bad = chunks.copy()
+    bad[[0, 6], 3, spec.LEFT_WRIST.start] = 1.0  # 1 m in one step: far beyond the bound
+    rejected: list = []
+    run = executed_actions(bad, rejected=rejected)
+    assert [t for t, _ in rejected] == [0, 6] and all(str(w) == "wrist_translation" for _, w in rejected)
+    assert np.all(run[0] == 0), "no plan at step 0: a hold"
+    np.testing.assert_array_equal(run[7:], executed_actions(chunks)[7:])  # chunk 6 dropped, chunk 5's plan went on
+    assert np.all(np.abs(run[:, spec.LEFT_WRIST.start]) < 0.05)
