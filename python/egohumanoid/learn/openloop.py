@@ -47,8 +47,11 @@ def integrate_path(bins: np.ndarray) -> np.ndarray:
     return out
 
 
-def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0) -> np.ndarray:
-    """(N, chunk, 18) chunks of the checkpoint for every frame of ``src`` (in the model's units)."""
+def predict(
+    checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0, frames: np.ndarray | None = None
+) -> np.ndarray:
+    """(N, chunk, 18) chunks of the checkpoint for every frame of ``src`` (in the model's units);
+    ``frames``: only those frame indices (the other chunks stay zero)."""
     import torch
 
     from egohumanoid.learn.checkpoint import load_for_inference
@@ -60,9 +63,10 @@ def predict(checkpoint: str, src: LeRobotSource, batch: int = 32, seed: int = 0)
     chunk_length, n = m.chunk_length, len(src)
     out = np.zeros((n, chunk_length, spec.ACTION_DIM), dtype=np.float32)
     toks = {t: torch.from_numpy(text.encode(task, m.text_buckets, m.text_max_tokens)) for t, task in src.tasks.items()}
+    todo = np.arange(n) if frames is None else np.asarray(frames, dtype=np.int64)
     with torch.inference_mode():
-        for s in range(0, n, batch):
-            idx = np.arange(s, min(n, s + batch))
+        for s in range(0, len(todo), batch):
+            idx = todo[s : s + batch]
             img = torch.from_numpy(np.ascontiguousarray(src.frames[idx]))
             tok = torch.stack([toks[int(src.task_index[i])] for i in idx])
             ctx = model.context(img, model.embed_text(tok))
@@ -123,13 +127,24 @@ def _agreement(pw: np.ndarray, win: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return bins_ok, grip_ok, cont_err
 
 
-def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilter | None = IdleFilter()) -> dict:  # noqa: B008 - a frozen dataclass, never mutated
+def compare(
+    src: LeRobotSource,
+    pred: np.ndarray,
+    steps: int = 1,
+    idle: IdleFilter | None = IdleFilter(),  # noqa: B008 - a frozen dataclass, never mutated
+    episodes: list[int] | None = None,
+) -> dict:
     """Per-episode agreement of what the blender executes from ``pred`` (N, chunk, 18) with the
-    demonstration's actions; ``step0``: the chunks' first ``steps`` steps against the frames' windows."""
+    demonstration's actions; ``step0``: the chunks' first ``steps`` steps against the frames' windows;
+    ``integrated``: the episode's summed wrist translations and delta height, demonstration against
+    executed (a delta action space integrates every error). ``episodes``: only those (positions in
+    ``src.episodes``)."""
     chunk_length = pred.shape[1]
     kept = sample_mask(src.actions, src.ep_start, src.ep_len, idle) if idle is not None else np.ones(len(src), bool)
     eps = []
     for e, ep in enumerate(src.episodes):
+        if episodes is not None and e not in episodes:
+            continue
         s, n = int(src.ep_start[e]), int(src.ep_len[e])
         win = np.stack([src.window(i, chunk_length)[0][:steps] for i in range(s, s + n)])  # (n, steps, 18)
         b0, g0, c0 = _agreement(pred[s : s + n, :steps], win)
@@ -149,7 +164,10 @@ def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilt
                 "bins_exact": {"all": float(bins_ok.mean()), "kept": float(bins_ok[k].mean()) if k.any() else None},
                 "gripper_exact": {"all": float(grip_ok.mean()), "kept": float(grip_ok[k].mean()) if k.any() else None},
                 "continuous_mae": float(cont_err.mean()),
-                "chunks_rejected": {str(k): sum(1 for _, w in rejected if w == k) for k in sorted({w for _, w in rejected})},
+                "chunks_rejected": {
+                    str(k): sum(1 for _, w in rejected if w == k) for k in sorted({w for _, w in rejected})
+                },
+                "integrated": _integrated(src.actions[s : s + n], run),
                 "bins_wrong_frames": _ranges(wrong),
                 "path_end_demo_xy_yaw": demo[-1].round(3).tolist(),
                 "path_end_pred_xy_yaw": mine[-1].round(3).tolist(),
@@ -171,6 +189,19 @@ def compare(src: LeRobotSource, pred: np.ndarray, steps: int = 1, idle: IdleFilt
     }
 
 
+def _integrated(demo: np.ndarray, run: np.ndarray) -> dict:
+    """Summed translations of each wrist [m, xyz] and delta height [m]: [demonstration, executed]."""
+    out = {}
+    for name, sl in (("left_xyz_m", spec.LEFT_WRIST), ("right_xyz_m", spec.RIGHT_WRIST)):
+        cols = slice(sl.start, sl.start + 3)
+        out[name] = [demo[:, cols].sum(0).round(4).tolist(), run[:, cols].sum(0).round(4).tolist()]
+    out["delta_height_m"] = [
+        round(float(demo[:, spec.DELTA_HEIGHT].sum()), 4),
+        round(float(run[:, spec.DELTA_HEIGHT].sum()), 4),
+    ]
+    return out
+
+
 def _ranges(idx: np.ndarray) -> list[list[int]]:
     """Sorted frame indices -> [[first, last], ...] runs."""
     out: list[list[int]] = []
@@ -189,6 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=1, help="step0 figures: compare the first N actions of each chunk")
     p.add_argument("--cache-dir", default=None, help="frame cache folder (default: the dataset's)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (1: see TrainConfig.threads)")
+    p.add_argument("--episodes", default=None, help="only these episodes (comma-separated episode_index values)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     a = p.parse_args(argv)
     import torch
@@ -199,7 +231,17 @@ def main(argv: list[str] | None = None) -> int:
     _, _, cfg, _ = load_for_inference(a.checkpoint)
     src = LeRobotSource(a.dataset, cfg.model.image_size, a.cache_dir or cfg.cache_dir or None)
     idle = IdleFilter(cfg.idle_eps, cfg.idle_keep_frames) if cfg.idle_filter else None
-    rep = compare(src, predict(a.checkpoint, src), a.steps, idle)
+    pick = None
+    if a.episodes:
+        want = {int(x) for x in a.episodes.split(",")}
+        pick = [e for e, ep in enumerate(src.episodes) if int(ep["episode_index"]) in want]
+        missing = want - {int(src.episodes[e]["episode_index"]) for e in pick}
+        if missing:
+            p.error(f"--episodes: {sorted(missing)} not in {a.dataset} ({len(src.episodes)} episodes)")
+    frames = None
+    if pick is not None:
+        frames = np.concatenate([np.arange(src.ep_start[e], src.ep_start[e] + src.ep_len[e]) for e in pick])
+    rep = compare(src, predict(a.checkpoint, src, frames=frames), a.steps, idle, pick)
     if a.json:
         print(json.dumps(rep))
     else:
@@ -208,7 +250,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"episode {e['episode_index']} (trial seed {e['trial_seed']}): executed bins {e['bins_exact']['kept']:.3f} "
                 f"kept / {e['bins_exact']['all']:.3f} all, gripper {e['gripper_exact']['kept']:.3f}, continuous "
                 f"MAE {e['continuous_mae']:.2e}; path end demo {e['path_end_demo_xy_yaw']} vs "
-                f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m)"
+                f"{e['path_end_pred_xy_yaw']} (max gap {e['path_max_gap_m']:.2f} m); summed delta height "
+                f"demo {e['integrated']['delta_height_m'][0]:+.3f} m vs executed {e['integrated']['delta_height_m'][1]:+.3f} m"
             )
     return 0
 

@@ -59,6 +59,22 @@ def test_open_loop_report_of_an_overfit_policy(tmp_path, capsys):
     assert walk["path_end_pred_xy_yaw"] == pytest.approx([0.3, 0.0, 0.0], abs=1e-3)  # 30 steps at 0.2 m/s
     assert turn["path_end_pred_xy_yaw"][2] == pytest.approx(30 * 0.3 / spec.RATE_HZ, abs=1e-3)
     assert walk["path_max_gap_m"] < 1e-9
+    # the summed deltas: the toy episodes do not move the arms or the height; demo and executed agree
+    for e in (walk, turn):
+        demo, run_ = e["integrated"]["delta_height_m"]
+        assert demo == pytest.approx(0.0, abs=1e-6) and run_ == pytest.approx(demo, abs=0.02)
+        assert len(e["integrated"]["left_xyz_m"][0]) == 3
+    # --episodes: only that one, the same figures as in the whole report
+    ep1 = turn["episode_index"]
+    assert (
+        main([str(run), str(ds), "--steps", "5", "--json", "--cache-dir", str(tmp_path / "c"), "--episodes", str(ep1)])
+        == 0
+    )
+    (only,) = json.loads(capsys.readouterr().out)["episodes"]
+    assert only == turn
+    with pytest.raises(SystemExit):
+        main([str(run), str(ds), "--cache-dir", str(tmp_path / "c"), "--episodes", "99"])
+    assert "[99] not in" in capsys.readouterr().err
 
 
 def test_executed_actions_are_what_the_blender_hands_out():
