@@ -448,6 +448,20 @@ def test_a_dying_process_is_named_with_the_tail_of_its_log(run_spec, tmp_path):
     assert all(p.poll() is not None for p in la.procs.values()), "every process is stopped"
 
 
+def test_chunks_further_apart_than_the_controllers_timeout_are_refused(run_spec, tmp_path):
+    """A client inferring on every 3rd frame (150 ms apart) with the default 90 ms chunk timeout would
+    leave the robot in HOLD between chunks: refused before any process starts, saying what to set; a
+    config with the timeout raised (config_for_chunk_every) is accepted."""
+    from egohumanoid.native.controller_config import config_for_chunk_every
+
+    spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=1.0, chunk_every_n_frames=3)
+    with pytest.raises(ValueError, match=r"would HOLD between chunks; set it to at least 190 ms"):
+        Launcher(spec)
+    ok = run_spec(policy="scripted:walk", lockstep=True, duration_s=1.0, chunk_every_n_frames=3)
+    ok.controller_config = config_for_chunk_every(3, tmp_path / "cfg")
+    Launcher(ok)  # accepted (nothing started)
+
+
 def test_run_cli_writes_report_and_plot(run_spec, tmp_path):
     import subprocess
     import sys

@@ -134,10 +134,16 @@ class Launcher:
         self.spec = spec
         check_url(spec.lcm_url)
         if spec.policy:  # the controller must not HOLD between the client's chunks
+            from egohumanoid.config import ConfigError
             from egohumanoid.native.controller_config import check_chunk_timeout, load_controller_config
 
             every = spec.chunk_every_n_frames or load_client_config().chunk_every_n_frames
-            check_chunk_timeout(load_controller_config(spec.controller_config), every, str(spec.controller_config))
+            try:
+                cc = load_controller_config(spec.controller_config)
+            except ConfigError:
+                cc = None  # the controller reports its own config's errors when it starts (its log's tail)
+            if cc is not None:
+                check_chunk_timeout(cc, every, str(spec.controller_config))
         spec.run_dir.mkdir(parents=True, exist_ok=True)
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
