@@ -48,6 +48,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
         "egohumanoid.eval.cli",
         "evaluate policies on a task: stage-wise scores, Wilson CIs, plots, videos",
     ),
+    ("record", "human"): (
+        "egohumanoid.capture.record_cli",
+        "record human takes from a PICO headset (or a simulated one)",
+    ),
     ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
 }
 
@@ -57,6 +61,7 @@ GROUP_HELP = {
     "export": "dataset export",
     "dataset": "demonstration datasets (robot teleoperation + human egocentric)",
     "model": "the project's G1 model",
+    "record": "capture demonstrations (PICO headset, head camera)",
 }
 
 

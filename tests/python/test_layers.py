@@ -35,6 +35,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("eval",),
     ("demos",),
     ("dataset",),
+    ("capture",),
     ("serve",),
     ("bench",),
     ("cli",),

@@ -1,0 +1,71 @@
+"""The XRoboToolkit SDK's conventions, written down once (docs/capture.md, "Conventions").
+
+What ``xrobotoolkit_sdk`` (PyPI ``xrobotoolkit-sdk`` 1.1.0) returns, as checked against its
+documentation, XRoboToolkit's teleop sample and the official EgoHumanoid recorder:
+
+- every pose is a row ``x y z qx qy qz qw`` (metres, scalar-last quaternion) in the VR app's
+  tracking world: OpenXR axes, y up, x right, z backwards (the user looks along -z when the app
+  starts); origin and heading are fixed when the app starts, so two sessions do not share a world;
+- ``get_body_joints_pose()``: 24 rows in SMPL order (formats/human_hdf5.py ``BODY_JOINTS``);
+  ``get_left/right_hand_tracking_state()``: 26 rows in OpenXR hand-joint order (``HAND_JOINTS``);
+- ``get_*_hand_is_active()`` is a tracking quality (0 lost, > 0 tracked), not a boolean;
+- ``get_body_timestamp_ns()`` and ``get_time_stamp_ns()`` are on the headset's clock, not the PC's;
+- when the PC Service or a device drops, the binding returns zeros (poses, timestamps unchanged)
+  rather than raising; ``is_body_data_available()`` stays true once body data was seen. So a
+  stale sample is recognised by its body timestamp not advancing, a lost one by zero rows.
+
+The recorder stores the rows as they come (the official HDF5 layout keeps this convention;
+formats/human_hdf5.py converts when reading). Teleoperation converts here, once, with
+:func:`pose_row_to_matrix` (to the project's z-up world: x forward, y left).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from egohumanoid.formats.human_hdf5 import BODY, HAND, Y_UP_TO_Z_UP
+
+__all__ = ["BODY", "HAND", "Y_UP_TO_Z_UP", "is_zero_row", "pose_row_to_matrix", "yaw_only"]
+
+#: Rows of the SDK's pose calls.
+BODY_JOINT_COUNT = 24
+HAND_JOINT_COUNT = 26
+
+
+def is_zero_row(rows: np.ndarray) -> np.ndarray:
+    """(..., 7) -> (...) True where a row is all zeros: the binding's value for a lost device."""
+    rows = np.asarray(rows, dtype=np.float64)
+    return np.all(rows == 0.0, axis=-1)
+
+
+def pose_row_to_matrix(row) -> np.ndarray:
+    """One SDK pose row ``x y z qx qy qz qw`` (y-up tracking world) -> a 4x4 pose in the z-up world
+    (x forward, y left, z up). Both the position and the device's axes are re-expressed
+    (``C @ R @ C.T``, C = ``Y_UP_TO_Z_UP``), as XRoboToolkit's teleop sample does, so a device held
+    level and pointing forward has x forward and z up. Raises ValueError on a zero, non-finite or
+    non-unit quaternion (a lost device)."""
+    r = np.asarray(row, dtype=np.float64).reshape(-1)
+    if r.shape != (7,):
+        raise ValueError(f"a pose row has 7 values (x y z qx qy qz qw), got {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"pose row is not finite: {r.tolist()}")
+    n = float(np.linalg.norm(r[3:]))
+    if abs(n - 1.0) > 0.05:
+        raise ValueError(f"pose row's quaternion has norm {n:.3f} (a lost device reads as zeros)")
+    C = Y_UP_TO_Z_UP
+    T = np.eye(4)
+    T[:3, :3] = C @ Rotation.from_quat(r[3:] / n).as_matrix() @ C.T
+    T[:3, 3] = C @ r[:3]
+    return T
+
+
+def yaw_only(T: np.ndarray) -> np.ndarray:
+    """The z-up pose ``T`` with its rotation reduced to the yaw of its x axis (the headset's
+    heading frame: teleop wrist targets are expressed in it, so nodding does not move the arms)."""
+    x = T[:3, 0]
+    yaw = float(np.arctan2(x[1], x[0]))
+    out = np.eye(4)
+    out[:3, :3] = Rotation.from_rotvec([0.0, 0.0, yaw]).as_matrix()
+    out[:3, 3] = T[:3, 3]
+    return out
