@@ -1,7 +1,8 @@
 """Action alignment, public entry points.
 
-``align_human_episode(hdf5_path, video=None, config=None)`` and
-``align_robot_episode(log_path, config=None, fk=None)`` both return an
+``align_human_episode(hdf5_path, video=None, config=None)``,
+``align_robot_episode(log_path, config=None, fk=None)`` and ``align_robot_hdf5_episode(path)`` (the
+official release's robot HDF5 layout, formats/robot_hdf5.py) return an
 :class:`~egohumanoid.align.episode.AlignedEpisode` at the action rate (20 Hz).
 """
 
@@ -63,4 +64,27 @@ def align_robot_episode(
     cfg = _config(config)
     rec = read_robot_log(log_path, channel_suffix=channel_suffix)
     ep = align_robot_recording(rec, cfg, fk=fk)
+    return ep
+
+
+def align_robot_hdf5_episode(
+    path: str | Path, video: str | Path | None = None, config: AlignConfig | str | Path | dict | None = None
+) -> AlignedEpisode:
+    """Align one robot episode in the official release's HDF5 layout (its teleop exporter's files)
+    and, optionally, a video beside it whose ``.timestamps.txt`` is on the file's clock (ns)."""
+    from egohumanoid.align.robot_hdf5_actions import align_official_robot
+    from egohumanoid.formats.robot_hdf5 import read_robot_hdf5
+
+    cfg = _config(config)
+    rec = read_robot_hdf5(path)
+    video_times = None
+    if rec.image_rows is not None:  # frames in the file (the release's merged episodes), one per row
+        video_times = rec.t_s
+        video = None
+    elif video is not None:
+        with open_video(video, recording_t0_ns=int(round(rec.t_s[0] * 1e9))) as v:
+            video_times = v.timestamps_s
+    ep = align_official_robot(rec, cfg, video_times)
+    ep.meta["video"] = str(video) if video is not None else None
+    ep.meta["image_rows"] = rec.image_rows.tolist() if rec.image_rows is not None else None
     return ep

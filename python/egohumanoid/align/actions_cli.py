@@ -42,13 +42,22 @@ def add_arguments(p) -> None:
     p.add_argument("--timestamp-unit", default="ns", help="unit of local_timestamps_ns (ns, us, ms, s)")
 
 
+def _hdf5_kind(p: Path) -> str:
+    """'robot_hdf5' for the official release's robot layout (formats/robot_hdf5.py), else 'human'."""
+    from egohumanoid.formats.robot_hdf5 import is_official_robot_hdf5
+
+    return "robot_hdf5" if is_official_robot_hdf5(p) else "human"
+
+
 def discover(inputs: list[str]) -> list[tuple[str, Path]]:
-    """-> [(kind, path)] with kind 'human', 'robot' or 'unknown'."""
+    """-> [(kind, path)] with kind 'human', 'robot' (LCM log), 'robot_hdf5' (the official robot layout) or 'unknown'."""
     out: list[tuple[str, Path]] = []
     for s in inputs:
         p = Path(s)
         if p.is_file():
-            out.append(("human" if p.suffix.lower() in HUMAN_EXTS else "robot" if is_lcm_log(p) else "unknown", p))
+            out.append(
+                (_hdf5_kind(p) if p.suffix.lower() in HUMAN_EXTS else "robot" if is_lcm_log(p) else "unknown", p)
+            )
         elif p.is_dir():
             humans = sorted(x for x in p.rglob("*") if x.suffix.lower() in HUMAN_EXTS)
             logs = sorted(x for x in p.rglob("*") if x.is_file() and is_lcm_log(x))
@@ -60,7 +69,7 @@ def discover(inputs: list[str]) -> list[tuple[str, Path]]:
             ]
             if not humans and not logs:
                 out.append(("unknown", p))
-            out += [("human", x) for x in humans] + [("robot", x) for x in logs]
+            out += [(_hdf5_kind(x), x) for x in humans] + [("robot", x) for x in logs]
         else:
             out.append(("missing", p))
     return out
@@ -70,7 +79,7 @@ def _episode_name(kind: str, p: Path, taken: set[str]) -> str:
     if kind == "robot" and p.name.endswith(COMPRESSED_SUFFIX):  # a compact run's lcm.log.xz: named as its lcm.log
         p = p.with_name(p.name[: -len(COMPRESSED_SUFFIX)])
     generic = p.stem.lower() in ("lcm", "log", "lcmlog", "lcm_log", "recording", "episode")
-    base = f"{p.parent.name}_{p.stem}" if kind == "robot" and generic and p.parent.name else p.stem
+    base = f"{p.parent.name}_{p.stem}" if kind.startswith("robot") and generic and p.parent.name else p.stem
     name, i = base, 1
     while name in taken:
         i += 1
@@ -89,6 +98,10 @@ def _work(kind: str, path: str, out: str, config: str | None, overrides: dict, u
         ep = align_human_episode(path, video=video, config=cfg, timestamp_unit=unit)
     elif kind == "robot":
         ep = align_robot_episode(path, config=cfg)
+    elif kind == "robot_hdf5":
+        from egohumanoid.align.actions import align_robot_hdf5_episode
+
+        ep = align_robot_hdf5_episode(path, video=find_video(Path(path)) if use_video else None, config=cfg)
     elif kind == "missing":
         raise FileNotFoundError("no such file or folder")
     elif Path(path).is_dir():

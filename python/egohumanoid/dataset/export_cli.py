@@ -54,6 +54,12 @@ def _load(path: Path, config):
     if path.suffix == ".npz":
         return AlignedEpisode.load(path)
     if path.suffix.lower() in (".hdf5", ".h5"):
+        from egohumanoid.formats.robot_hdf5 import is_official_robot_hdf5
+
+        if is_official_robot_hdf5(path):  # the official release's robot layout
+            from egohumanoid.align.actions import align_robot_hdf5_episode
+
+            return align_robot_hdf5_episode(path, video=find_video(path), config=config)
         return align_human_episode(path, video=find_video(path), config=config)
     return align_robot_episode(path, config=config)
 
@@ -92,7 +98,12 @@ def frame_provider(ep, name: str, aligned_dir: str | None, source: Path | None =
         raise ValueError(
             f"episode '{name}' has no video frames (align it with its ego video, or pass --aligned-frames)"
         )
-    if ep.source == "robot":
+    if ep.meta.get("format") == "official_robot_hdf5" and ep.meta.get("image_rows") is not None:
+        from egohumanoid.formats.robot_hdf5 import read_robot_hdf5_frames
+
+        rows = np.asarray(ep.meta["image_rows"])[ep.frame_index]
+        return lambda: iter(read_robot_hdf5_frames(ep.meta["path"], rows))
+    if ep.source == "robot" and ep.meta.get("format") != "official_robot_hdf5":
         rec = read_robot_log(_robot_log(ep, source))
         return lambda: rec.camera_frames(ep.frame_index)
     video = ep.meta.get("video")
