@@ -52,6 +52,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
         "egohumanoid.capture.record_cli",
         "record human takes from a PICO headset (or a simulated one)",
     ),
+    (None, "teleop"): (
+        "egohumanoid.capture.teleop_cli",
+        "teleoperate the robot (sim) from PICO controllers, recorded as robot episodes",
+    ),
     ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
 }
 

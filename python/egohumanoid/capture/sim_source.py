@@ -302,11 +302,14 @@ def _drops(text: str) -> tuple[tuple[float, float], ...]:
 
 
 def parse_sim_spec(spec: str, clock=None) -> SimSource:
-    """``sim:synthetic[:SEED]`` or ``sim:PATH.hdf5``, then ``,key=value`` options: ``offset_s``,
-    ``drift_ppm``, ``latency_ms``, ``delay_s`` (the stream starts after init), ``drop=A-B[+C-D]``."""
+    """``sim:synthetic[:SEED]``, ``sim:PATH.hdf5`` or ``sim:static[:SECONDS]`` (a standing operator,
+    capture/controls.py), then ``,key=value`` options: ``offset_s``, ``drift_ppm``, ``latency_ms``,
+    ``delay_s`` (the stream starts after init), ``drop=A-B[+C-D]``, ``controls=PATH.yaml`` (scripted
+    controller input)."""
     body = spec.removeprefix("sim:")
     stream_spec, *opts = body.split(",")
     kw: dict = {}
+    controls = None
     for o in opts:
         k, _, v = o.partition("=")
         try:
@@ -316,11 +319,20 @@ def parse_sim_spec(spec: str, clock=None) -> SimSource:
                 kw[k] = float(v)
             elif k == "delay_s":
                 kw["stream_delay_s"] = float(v)
+            elif k == "controls":
+                from egohumanoid.capture.controls import ControlScript
+
+                controls = ControlScript.load(v)
             else:
-                raise ValueError(f"unknown option {k!r} (offset_s, drift_ppm, latency_ms, delay_s, drop)")
+                raise ValueError(f"unknown option {k!r} (offset_s, drift_ppm, latency_ms, delay_s, drop, controls)")
         except ValueError as e:
             raise ValueError(f"capture source {spec!r}: {e}") from None
-    if stream_spec == "synthetic" or stream_spec.startswith("synthetic:"):
+    if stream_spec == "static" or stream_spec.startswith("static:"):
+        from egohumanoid.capture.controls import static_stream
+
+        secs = stream_spec.partition(":")[2]
+        stream = static_stream(float(secs) if secs else 600.0)
+    elif stream_spec == "synthetic" or stream_spec.startswith("synthetic:"):
         seed = stream_spec.partition(":")[2]
         stream = synthetic_stream(int(seed) if seed else 0)
     else:
@@ -328,4 +340,6 @@ def parse_sim_spec(spec: str, clock=None) -> SimSource:
         if not p.is_file():
             raise ValueError(f"capture source {spec!r}: {p} is not a file (use sim:synthetic or sim:PATH.hdf5)")
         stream = stream_from_hdf5(p)
-    return SimSource(stream, clock=clock if clock is not None else WallClock(), behaviour=SimBehaviour(**kw))
+    return SimSource(
+        stream, clock=clock if clock is not None else WallClock(), behaviour=SimBehaviour(**kw), controls=controls
+    )
