@@ -96,6 +96,8 @@ class Recorder:
         self.preview = None  # the newest camera frame (RGB)
         self.last_sample = None
         self.state = "idle"
+        self.status_cache: dict = {"state": "starting", "take": None, "takes": []}  # for the web page
+        self._preview_lock = threading.Lock()
         opts.out.mkdir(parents=True, exist_ok=True)
 
     # --- takes --------------------------------------------------------------------------------
@@ -142,6 +144,7 @@ class Recorder:
         os.replace(tmp, out / f"{name}.json")
         self.mp4 = None
         self.saved.append({"take": name, **qa})
+        self.status_cache = self.status()
         self.echo(
             f"[record] {name}: saved {qa['samples']} samples, {qa['duration_s']:.1f} s at {qa['service_rate_hz']:.1f} Hz, "
             f"{qa['camera_frames']} frames; problems: {', '.join(qa['problems']) or 'none'}"
@@ -162,6 +165,26 @@ class Recorder:
             out["body_available"] = s.body_available
             out["hand_active"] = [float(v) for v in s.hand_active]
         return out
+
+    def readiness(self) -> dict:
+        """What ``prepare`` checks: the headset sends, the body and both hands are tracked, the camera runs."""
+        s = self.last_sample
+        return {
+            "headset": bool(s is not None and s.device_ns != 0),
+            "body": bool(s is not None and s.body_available and s.body.any()),
+            "left_hand": bool(s is not None and s.hand_active[0] > 0),
+            "right_hand": bool(s is not None and s.hand_active[1] > 0),
+            "camera": self.camera is None or (self.preview is not None and not self.camera.stopped),
+        }
+
+    def preview_jpeg(self) -> bytes | None:
+        with self._preview_lock:
+            img = self.preview
+        if img is None:
+            return None
+        import cv2
+
+        return cv2.imencode(".jpg", img[..., ::-1])[1].tobytes()
 
     def _status_line(self, now: int) -> None:
         t = self.take
@@ -195,7 +218,8 @@ class Recorder:
                     self.commands.from_buttons(s.buttons)
                 frames = self.camera.poll(now) if self.camera is not None else []
                 if frames:
-                    self.preview = frames[-1][1]
+                    with self._preview_lock:
+                        self.preview = frames[-1][1]
                 if self.take is not None:
                     for msg in self.take.add(s):
                         self.echo(f"[{self.name}] QA: {msg}")
@@ -209,6 +233,9 @@ class Recorder:
                     if now >= self.next_status:
                         self._status_line(now)
                         self.next_status = now + int(o.status_every_s * 1e9)
+                if now >= getattr(self, "_next_cache", 0):  # the page's view, made in this thread
+                    self.status_cache = self.status()
+                    self._next_cache = now + 200_000_000
                 cmds = self.commands.drain()
                 if auto and self.take is None:
                     if len(self.saved) >= o.takes:

@@ -1,7 +1,8 @@
 """``egohumanoid record human --out DIR``: record human takes from the PICO headset (or a simulated
 one) and the head camera, one episode per take in the official HDF5 layout plus an mp4.
 
-Start / save a take with the right controller's A button or Enter on the keyboard; B or ``d``
+Start / save a take with the right controller's A button, Enter on the keyboard, or the recording
+page (``--ui``, http://127.0.0.1:8765/); B or ``d``
 discards it; ``q`` or Ctrl-C ends (Ctrl-C saves the take in progress, flagged ``interrupted``).
 ``--duration S`` records ``--takes N`` takes of S seconds each without waiting for a command
 (scripted takes). See docs/capture.md.
@@ -39,6 +40,11 @@ def add_arguments(p) -> None:
         help="virtual: a sim source's take runs as fast as the CPU allows, on a simulated clock",
     )
     p.add_argument("--no-keyboard", action="store_true", help="do not read commands from stdin")
+    p.add_argument(
+        "--ui", action="store_true", help="serve the recording page (prepare/start/save/discard, preview, QA)"
+    )
+    p.add_argument("--ui-port", type=int, default=8765, help="the page's port (0: any free one)")
+    p.add_argument("--ui-host", default="127.0.0.1", help="the page's address (loopback unless you mean otherwise)")
 
 
 def main(args) -> int:
@@ -79,6 +85,12 @@ def main(args) -> int:
     if not args.no_keyboard and args.duration is None and sys.stdin.isatty():
         cmds.keyboard()
         print("Enter: start/save a take, d: discard, q: quit (or A / B on the right controller)", file=sys.stderr)
+    server = None
+    if args.ui:
+        from egohumanoid.capture.ui import serve_ui
+
+        server = serve_ui(rec, args.ui_host, args.ui_port)
+        print(f"recording page: http://{args.ui_host}:{server.server_address[1]}/", file=sys.stderr)
     try:
         saved = rec.run()
     except KeyboardInterrupt:
@@ -87,6 +99,9 @@ def main(args) -> int:
     except TimeoutError as e:
         print(f"egohumanoid record human: {e}", file=sys.stderr)
         return 2
+    finally:
+        if server is not None:
+            server.shutdown()
     for q in saved:
         print(
             f"{q['take']}: {q['samples']} samples, {q['duration_s']:.1f} s, {q['service_rate_hz']:.1f} Hz, "

@@ -232,3 +232,24 @@ def test_cli_records_a_scripted_take_and_refuses_a_missing_sdk(synthetic, tmp_pa
     assert cli_main(["record", "human", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "pip install xrobotoolkit-sdk" in err
+
+
+def test_ctrl_c_saves_the_take_in_progress_flagged_interrupted(synthetic, tmp_path):
+    class Interrupted(SimSource):
+        def get_body_joints_pose(self):
+            if self._t() > 1.0:
+                raise KeyboardInterrupt
+            return super().get_body_joints_pose()
+
+    clk = VirtualClock()
+    rec = Recorder(
+        Interrupted(stream_from_hdf5(synthetic), clock=clk), clk, None, RecordOptions(out=tmp_path), echo=lambda m: None
+    )
+    rec.commands.put("start")
+    with pytest.raises(KeyboardInterrupt):
+        rec.run()
+    meta = json.loads((tmp_path / "take_0000.json").read_text())
+    assert meta["qa"]["interrupted"] is True and 95 < meta["qa"]["samples"] < 105
+    with h5py.File(tmp_path / "take_0000.hdf5") as f:
+        assert bool(f.attrs["interrupted"])
+    assert not list(tmp_path.glob("*.partial"))
