@@ -9,7 +9,9 @@ span the operator closed with A (save) is also written aligned as ``DIR/episodes
 in ``DIR/preview.png`` (``--preview``), replaced once a second. Lock-step runs as fast as the CPU
 allows, not in real time: it is for scripted sessions (``--source sim:static,controls=FILE``); a
 person in a real headset drives the real-time stack: ``EGOHUMANOID_CAPTURE_SOURCE=xrt egohumanoid
-run --policy python:egohumanoid.capture.teleop:from_env``. See docs/capture.md.
+run --policy python:egohumanoid.capture.teleop:from_env``. ``--robot dds`` runs the same session
+through ``egohumanoid run --robot dds --lockstep`` (controller, ``ego_dds_bridge`` with its safety
+unchanged, the DDS fake G1). See docs/capture.md.
 """
 
 from __future__ import annotations
@@ -22,7 +24,14 @@ import numpy as np
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--robot", choices=("sim",), default="sim", help="sim: the MuJoCo fake G1 (dds: not yet)")
+    p.add_argument(
+        "--robot",
+        choices=("sim", "dds"),
+        default="sim",
+        help="sim: the MuJoCo fake G1 in this process; dds: through ego_dds_bridge (egohumanoid run --robot dds: "
+        "the DDS fake G1, or the real one per --bridge-config), in a private network namespace",
+    )
+    p.add_argument("--bridge-config", default=None, help="with --robot dds: the bridge's YAML (config/dds_bridge.yaml)")
     p.add_argument("--source", default="xrt", help="xrt (the PICO SDK) or sim:... (e.g. sim:static,controls=FILE.yaml)")
     p.add_argument("--out", required=True, help="session folder (run/, episodes/, marks.jsonl, preview.png)")
     p.add_argument("--duration", type=float, required=True, help="session length [s of sim time]")
@@ -71,7 +80,11 @@ def split_episodes(ep, marks: list[dict]) -> list[tuple[str, object]]:
 
 def main(args) -> int:
     from egohumanoid.capture.teleop import MARKS_ENV, PREVIEW_ENV, SOURCE_ENV
+    from egohumanoid.deploy import netns
     from egohumanoid.deploy.inproc import run_inproc
+
+    if args.robot == "dds" and (rc := netns.cli_enter()) is not None:  # LCM between the processes: a private loopback
+        return rc
 
     if not args.source.startswith("sim:"):
         print(
@@ -95,14 +108,27 @@ def main(args) -> int:
     env = {SOURCE_ENV: args.source, MARKS_ENV: str(marks)}
     if args.preview:
         env[PREVIEW_ENV] = str(out / "preview.png")
-    report = run_inproc(
-        out / "run",
-        args.scene,
-        "python:egohumanoid.capture.teleop:from_env",
-        args.duration,
-        env=env,
-        render=bool(args.preview),
-    )
+    policy = "python:egohumanoid.capture.teleop:from_env"
+    if args.robot == "sim":
+        report = run_inproc(out / "run", args.scene, policy, args.duration, env=env, render=bool(args.preview))
+    else:  # the launcher's processes (controller, bridge, DDS fake G1, policy client) inherit the environment
+        import argparse
+        import os
+
+        from egohumanoid.deploy import run_cli
+
+        rp = argparse.ArgumentParser()
+        run_cli.add_arguments(rp)
+        argv = ["--robot", "dds", "--lockstep", "--policy", policy, "--duration", str(args.duration)]
+        argv += ["--record", str(out / "run"), "--scene", args.scene, "--no-plot", "--no-netns"]
+        if args.bridge_config:
+            argv += ["--bridge-config", args.bridge_config]
+        os.environ.update(env)
+        rc = run_cli.main(rp.parse_args(argv))
+        if rc != 0:
+            print(f"egohumanoid teleop: the run failed (exit {rc}); see {out / 'run'}", file=sys.stderr)
+            return rc
+        report = json.loads((out / "run" / "report.json").read_text())
     from egohumanoid.align.actions import align_robot_episode
 
     ep = align_robot_episode(out / "run")
