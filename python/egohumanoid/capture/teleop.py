@@ -58,22 +58,10 @@ class TeleopMapping:
 
 
 def _integrator_config(path):
-    """The controller's integrator rules from its YAML (workspace clamp, height limits)."""
-    import dataclasses
-
+    """The controller's integrator rules from its YAML (workspace clamp, height limits, bin velocities)."""
     from egohumanoid.native.actions import IntegratorConfig
 
-    y = yaml.safe_load(Path(path).read_text())
-    w, lo = y["workspace"], y["locomotion"]
-    return dataclasses.replace(
-        IntegratorConfig.default(),
-        left_workspace_min_m=tuple(w["left_min_m"]),
-        left_workspace_max_m=tuple(w["left_max_m"]),
-        right_workspace_min_m=tuple(w["right_min_m"]),
-        right_workspace_max_m=tuple(w["right_max_m"]),
-        height_min_m=float(lo["min_base_height_m"]),
-        height_max_m=float(lo["max_base_height_m"]),
-    )
+    return IntegratorConfig.from_controller_yaml(path)
 
 
 def _workspace() -> tuple[np.ndarray, np.ndarray]:

@@ -336,6 +336,31 @@ class IntegratorConfig:
         return IntegratorConfig(**d)
 
     @staticmethod
+    def from_controller_yaml(path) -> IntegratorConfig:
+        """The integrator the controller builds from its config file (config/controller.yaml's
+        ``workspace`` and ``locomotion`` sections; cpp/src/loop/controller.cpp ``integrator_config``):
+        the controller's values, the C++ defaults for what it does not configure (the Dex3 postures, the
+        gripper threshold). ``default()`` is the C++ struct's own defaults, which differ (another box,
+        heights 0.55-0.8 m)."""
+        from egohumanoid.native.controller_config import load_controller_config
+
+        c = load_controller_config(path)
+        w, lo = c.workspace, c.locomotion
+        return dataclasses.replace(
+            IntegratorConfig.default(),
+            left_workspace_min_m=tuple(w.left_min_m),
+            left_workspace_max_m=tuple(w.left_max_m),
+            right_workspace_min_m=tuple(w.right_min_m),
+            right_workspace_max_m=tuple(w.right_max_m),
+            height_min_m=lo.min_base_height_m,
+            height_max_m=lo.max_base_height_m,
+            vx_forward_m_s=lo.vx_forward_m_s,
+            vx_backward_m_s=lo.vx_backward_m_s,
+            vy_m_s=lo.vy_m_s,
+            yaw_rate_rad_s=lo.yaw_rad_s,
+        )
+
+    @staticmethod
     def unbounded() -> IntegratorConfig:
         """Defaults without workspace or height clamping."""
         inf = float("inf")

@@ -215,3 +215,25 @@ def test_an_in_process_run_refuses_chunks_further_apart_than_the_timeout(tmp_pat
     with pytest.raises(ValueError, match="would HOLD between chunks"):
         run_inproc(tmp_path / "r", "empty", "scripted:demo", 1.0, chunk_every_n_frames=3)
     assert not (tmp_path / "r" / "sim_summary.json").exists()
+
+
+def test_integrator_config_from_the_controller_yaml_is_the_files(tmp_path):
+    """The integrator the controller builds: the file's workspace box, height range and bin velocities
+    (not the C++ struct's defaults, which differ: heights 0.55-0.8 m); read from the file given."""
+    from egohumanoid.native.actions import IntegratorConfig
+
+    raw = _raw()
+    c = IntegratorConfig.from_controller_yaml(DEFAULT_PATH)
+    assert c.left_workspace_min_m == tuple(raw["workspace"]["left_min_m"])
+    assert c.right_workspace_max_m == tuple(raw["workspace"]["right_max_m"])
+    assert (c.height_min_m, c.height_max_m) == (
+        raw["locomotion"]["min_base_height_m"],
+        raw["locomotion"]["max_base_height_m"],
+    )
+    assert c.height_min_m != IntegratorConfig.default().height_min_m, "the C++ default differs: the file wins"
+    raw["locomotion"]["min_base_height_m"] = 0.5
+    raw["locomotion"]["vy_m_s"] = 0.15
+    p = tmp_path / "controller.yaml"
+    p.write_text(yaml.safe_dump(raw))
+    c2 = IntegratorConfig.from_controller_yaml(p)
+    assert (c2.height_min_m, c2.vy_m_s) == (0.5, 0.15) and c2.left_open_rad == c.left_open_rad
