@@ -59,6 +59,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "e.g. vla:CHECKPOINT; a policy other than oracle counts as learned (the overhead target)",
     )
     p.add_argument(
+        "--chunk-every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="the policies infer on every Nth camera frame, as `eval --chunk-every` (default 1: every frame)",
+    )
+    p.add_argument(
         "--paths",
         default=",".join(PATHS),
         help=f"comma-separated trial paths to measure, in this order (default {','.join(PATHS)})",
@@ -126,7 +133,15 @@ def summarize(recs: list[dict], wall: float, workers: int, learned: bool) -> dic
 
 
 def bench_one(
-    task: str, family: str, policy: tuple[str, str], path: str, trials: int, workers: int, seed: int, out: Path
+    task: str,
+    family: str,
+    policy: tuple[str, str],
+    path: str,
+    trials: int,
+    workers: int,
+    seed: int,
+    out: Path,
+    chunk_every: int = 1,
 ) -> dict:
     cfg = default_config().task(task)
     plan = EvalPlan(
@@ -141,6 +156,7 @@ def bench_one(
         0,
         workers,
         path=path,
+        chunk_every=chunk_every,
     )
     recs: list[dict] = []
     load0, t0 = os.getloadavg()[0], time.monotonic()
@@ -166,8 +182,8 @@ def main(args: argparse.Namespace) -> int:
     if not paths or any(p not in PATHS for p in paths):
         print(f"bench eval: --paths takes {', '.join(PATHS)} (comma-separated), got {args.paths!r}", file=sys.stderr)
         return 2
-    if args.trials < 1 or args.workers < 1:
-        print("bench eval: --trials and --workers must be >= 1", file=sys.stderr)
+    if args.trials < 1 or args.workers < 1 or args.chunk_every < 1:
+        print("bench eval: --trials, --workers and --chunk-every must be >= 1", file=sys.stderr)
         return 2
     out = {
         "benchmark": "eval",
@@ -176,6 +192,7 @@ def main(args: argparse.Namespace) -> int:
         "trials": args.trials,
         "workers": args.workers,
         "paths": paths,
+        "chunk_every": args.chunk_every,
         "targets": {
             "oracle_cpu_s_per_trial": ORACLE_TARGET_CPU_S,
             "learned_overhead_cpu_s_per_trial": LEARNED_OVERHEAD_TARGET_CPU_S,
@@ -197,7 +214,7 @@ def main(args: argparse.Namespace) -> int:
                     )
                     d = Path(tmp) / task / label / path
                     row[path] = bench_one(
-                        task, args.scene, (label, spec), path, args.trials, args.workers, args.seed, d
+                        task, args.scene, (label, spec), path, args.trials, args.workers, args.seed, d, args.chunk_every
                     )
                 if "inproc" in row and "lcm" in row and row["inproc"]["cpu_s_per_trial"] > 0:
                     row["lcm_over_inproc_cpu"] = row["lcm"]["cpu_s_per_trial"] / row["inproc"]["cpu_s_per_trial"]

@@ -713,6 +713,8 @@ def test_bench_eval_refuses_a_task_without_an_oracle_and_unknown_paths():
     assert r.returncode == 2 and "no oracle for no_such_task" in r.stderr
     r = bench("--tasks", "pillow_placement", "--paths", "inproc,tcp")
     assert r.returncode == 2 and "--paths takes inproc, lcm" in r.stderr
+    r = bench("--tasks", "pillow_placement", "--chunk-every", "0")
+    assert r.returncode == 2 and "--chunk-every must be >= 1" in r.stderr
 
 
 @needs_model
