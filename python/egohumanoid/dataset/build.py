@@ -312,8 +312,10 @@ def replay_check(plan: BuildPlan, outcomes: dict, executor: str, workers: int, r
             make_executor(executor, workers) as ex:
         for (d, _), res, err in ex.map_unordered(_replay, todo):
             t = task_of[d]
-            if err is not None:
+            if err is not None:        # said at once (the summary keeps it too); the episode stays unchecked
                 reports[t].errors.append({"episode": f"robot replay {Path(d).name}", "error": f"{type(err).__name__}: {err}"})
+                bar.write(f"dataset build: replay check {t}/{Path(d).name}: error: {type(err).__name__}: "
+                          f"{str(err)[-600:]}", file=sys.stderr)
             else:
                 results[t].append(res)
             bar.update()

@@ -861,3 +861,21 @@ def test_demonstrations_get_longer_than_an_eval_trial(tmp_path):
     (tmp_path / "teleop.yaml").write_text(bad)
     with pytest.raises(ConfigError, match="episode_time_limit_factor must be a number >= 1"):
         load_teleop_config(str(tmp_path / "teleop.yaml"))
+
+
+def test_a_replay_that_cannot_run_is_said_at_once_and_kept_in_the_summary(tmp_path, capsys):
+    """The replay check of an episode whose files are gone: an error line on stderr naming it, an
+    entry in the task's errors, no replay figures (nothing was checked), and the build goes on."""
+    from egohumanoid.dataset.build import BuildPlan, TaskReport, replay_check
+    from egohumanoid.dataset.jobs import EpisodeOutcome
+
+    gone = tmp_path / "robot" / "proficient-7"
+    o = EpisodeOutcome(ok=True, kind="robot", task="trash_disposal", style="lab_bin", trial_seed=7,
+                       aligned_path=gone / "aligned.npz", frames=10)  # fmt: skip
+    plan = BuildPlan(tasks=["trash_disposal"], robot_episodes=1, human_episodes=0, out=tmp_path, replay_check=-1)
+    reports = {"trash_disposal": TaskReport("trash_disposal")}
+    replay_check(plan, {"trash_disposal": [o]}, "local", 1, reports)
+    err = capsys.readouterr().err
+    assert "replay check trash_disposal/proficient-7: error:" in err, err
+    (e,) = reports["trash_disposal"].errors
+    assert e["episode"] == "robot replay proficient-7" and reports["trash_disposal"].replay == {}
