@@ -16,12 +16,15 @@ from dataclasses import dataclass, field
 from egohumanoid.config import load_dataclass
 from egohumanoid.learn.augment import AugmentConfig
 from egohumanoid.learn.model import ModelConfig
+from egohumanoid.learn.subset import EpisodeSubset
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     name: str  # registry name (reported in the run)
     datasets: tuple[str, ...] = ()  # LeRobot v2.1 folders; each frame's `source` column says robot/human
+    subsets: tuple[EpisodeSubset, ...] = ()  # one per dataset: the episodes trained on, chosen at load time
+    # (learn/subset.py: episodes, styles, actions_from); empty: every episode of every dataset
     ratio: tuple[int, int] = (1, 1)  # robot:human samples per batch, exact ((1, 0) robot-only)
     batch_size: int = 32  # global batch (split across processes under torchrun)
     steps: int = 2000  # optimizer steps (ignored when epochs > 0)

@@ -25,6 +25,7 @@ import numpy as np
 from egohumanoid import spec
 from egohumanoid.learn import text
 from egohumanoid.learn.idle import IdleFilter, sample_mask
+from egohumanoid.learn.subset import EpisodeSubset, SubsetError, borrowed_actions, choose_episodes
 
 log = logging.getLogger(__name__)
 
@@ -102,11 +103,31 @@ class LeRobotSource:
         self.ep_start = np.asarray(starts, dtype=np.int64)
         self.ep_len = np.asarray(lens, dtype=np.int64)
         self.frame_ep = np.repeat(np.arange(len(lens)), lens)
+        #: (E,) / (N,) the episodes and frames a subset chose (learn/subset.py; all until ``choose``)
+        self.chosen_episodes = list(range(len(lens)))
+        self.episode_chosen = np.ones(len(lens), dtype=bool)
+        self.frame_chosen = np.ones(n, dtype=bool)
         self.image_size = int(image_size)
         self.frames = FrameCache(self, cache_dir).open()
 
     def __len__(self) -> int:
         return len(self.actions)
+
+    def choose(self, subset: EpisodeSubset) -> None:
+        """Train on ``subset``'s episodes only (the others stay in the frame cache, never samples); with
+        ``actions_from="other"`` the chosen episodes swap actions (learn/subset.py)."""
+        try:
+            chosen = choose_episodes(self.episodes, subset, str(self.root))
+            if subset.actions_from == "other":
+                self.actions, self.perturbed = borrowed_actions(
+                    self.actions, self.perturbed, self.ep_start, self.ep_len, chosen
+                )
+        except SubsetError as e:
+            raise DatasetError(str(e)) from None
+        self.chosen_episodes = chosen
+        self.episode_chosen = np.zeros(len(self.episodes), dtype=bool)
+        self.episode_chosen[chosen] = True
+        self.frame_chosen = self.episode_chosen[self.frame_ep]
 
     def video_path(self, ep: dict) -> Path:
         e = ep["episode_index"]
@@ -233,10 +254,17 @@ class TrainingData:
         cache_dir: str | Path | None = None,
         idle: IdleFilter | None = None,
         idle_compress: bool = False,
+        subsets: list[EpisodeSubset] | tuple = (),
     ):
         if not roots:
             raise DatasetError("no datasets given: set datasets=[DIR, ...] (LeRobot v2.1 folders)")
+        if subsets and len(subsets) != len(roots):
+            raise DatasetError(
+                f"subsets: {len(subsets)} given for {len(roots)} datasets; give one per dataset ({{}}: all of it)"
+            )
         self.sources = [LeRobotSource(r, image_size, cache_dir) for r in roots]
+        for s, sub in zip(self.sources, subsets):
+            s.choose(sub)
         self.chunk_length = chunk_length
         self.tb, self.tm = text_buckets, text_max_tokens
         self.pools = {}
@@ -249,7 +277,7 @@ class TrainingData:
         for name in ("robot", "human"):
             ds, fr, dropped = [], [], 0
             for k, s in enumerate(self.sources):
-                mine = s.source == name
+                mine = (s.source == name) & s.frame_chosen
                 idle_ok = mine & (masks[k] if masks[k] is not None else True)
                 ok = idle_ok & ~s.perturbed
                 self.perturbed_dropped[name] = self.perturbed_dropped.get(name, 0) + int((idle_ok & s.perturbed).sum())
@@ -273,19 +301,27 @@ class TrainingData:
         self.tasks = sorted({t for s in self.sources for t in s.tasks.values()})
 
     def training_starts(self) -> list[list]:
-        """[task, style, trial seed] of every episode of the datasets that carries them (the export's
+        """[task, style, trial seed] of every chosen episode of the datasets that carries them (the export's
         episode tags ``task_name``, ``scene_style``, ``trial_seed``), sorted; an episode without them
         is [task string, None, None]."""
         rows = set()
         for s in self.sources:
-            for ep in s.episodes:
+            for ep in (s.episodes[k] for k in s.chosen_episodes):
                 task = ep.get("task_name") or (ep.get("tasks") or [""])[0]
                 seed = ep.get("trial_seed")
                 rows.add((task, ep.get("scene_style"), None if seed is None else int(seed)))
         return [list(r) for r in sorted(rows, key=lambda r: (r[0], str(r[1]), -1 if r[2] is None else r[2]))]
 
     def all_actions(self) -> np.ndarray:
-        return np.concatenate([s.actions for s in self.sources])
+        """The chosen episodes' actions (the norm statistics' input)."""
+        return np.concatenate([s.actions[s.frame_chosen] for s in self.sources])
+
+    def episodes_chosen(self) -> list[dict]:
+        """Per dataset: its path, episodes and the chosen ones (the run's summary)."""
+        return [
+            {"dataset": str(s.root), "episodes": len(s.episodes), "chosen": len(s.chosen_episodes)}
+            for s in self.sources
+        ]
 
     def tokens(self, task: str) -> np.ndarray:
         return text.encode(task, self.tb, self.tm)

@@ -188,6 +188,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         cfg.cache_dir or None,
         idle,
         cfg.idle_compress,
+        cfg.subsets,
     )
     cfg = resolve_steps(cfg, len(data.pools["robot"]), len(data.pools["human"]))
     starts = data.training_starts()
@@ -323,6 +324,7 @@ def _train(cfg, run_dir, resume, until, progress, dd: Dist, dev) -> dict:
         "batch_robot_human": [nr, nh],
         "robot_frames": len(data.pools["robot"]),
         "human_frames": len(data.pools["human"]),
+        "episodes_chosen": data.episodes_chosen(),
         "idle_frames_dropped": data.idle_dropped,
         "perturbed_frames_dropped": data.perturbed_dropped,
         "wall_s": time.monotonic() - t_start,
