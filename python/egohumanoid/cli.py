@@ -49,6 +49,12 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
         "evaluate policies on a task: stage-wise scores, Wilson CIs, plots, videos",
     ),
     ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
+    ("experiment", "run"): (
+        "egohumanoid.experiment.cli",
+        "run a study plan (config/experiments/): cost first, resumable",
+    ),
+    ("experiment", "status"): ("egohumanoid.experiment.cli", "where a study plan stands: done, running, left, CPU-h"),
+    ("experiment", "report"): ("egohumanoid.experiment.cli", "write docs/results/<plan>/ from a plan's results"),
 }
 
 GROUP_HELP = {
@@ -57,6 +63,7 @@ GROUP_HELP = {
     "export": "dataset export",
     "dataset": "demonstration datasets (robot teleoperation + human egocentric)",
     "model": "the project's G1 model",
+    "experiment": "the paper's study: plans of datasets, trainings and evaluations",
 }
 
 

@@ -36,6 +36,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("demos",),
     ("dataset",),
     ("serve",),
+    ("experiment",),
     ("bench",),
     ("cli",),
 )

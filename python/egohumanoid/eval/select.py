@@ -35,6 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trials", type=int, default=MAX_TRIALS, help=f"validation trials per checkpoint (<= {MAX_TRIALS})")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1), help="trials run in parallel")
     p.add_argument("--steps", default=None, help="only these checkpoint steps (comma-separated; default: all)")
+    p.add_argument("--time-limit", type=float, default=None,
+                   help="simulated seconds per validation trial (default: the task's; a smoke run's short one)")  # fmt: skip
     p.add_argument("--export", type=Path, default=None, help="copy the chosen checkpoint's inference files here")
 
 
@@ -72,10 +74,15 @@ def main(args: argparse.Namespace) -> int:
     if not 1 <= args.trials <= MAX_TRIALS:
         print(f"egohumanoid select: --trials must be 1..{MAX_TRIALS}, got {args.trials}", file=sys.stderr)
         return 2
+    if args.time_limit is not None and not args.time_limit > 0:
+        print(f"egohumanoid select: --time-limit must be > 0 s, got {args.time_limit}", file=sys.stderr)
+        return 2
     (run / SELECTION_FILE).unlink(missing_ok=True)  # a stale record would make its own starts refused
     ev = run / f"selection-eval-seed{args.seed}"
     cmd = [sys.executable, "-m", "egohumanoid.cli", "eval", "--task", args.task, "--scene", "lab"]
     cmd += ["--seed", str(args.seed), "--trials", str(args.trials), "--workers", str(args.workers), "--out", str(ev)]
+    if args.time_limit is not None:
+        cmd += ["--time-limit", f"{args.time_limit:g}"]
     for c in cks:
         cmd += ["--policy", f"{c.name}=vla:{c}"]
     r = subprocess.run(cmd)
@@ -100,6 +107,7 @@ def main(args: argparse.Namespace) -> int:
         "scene": "lab",
         "seed": args.seed,
         "trials": args.trials,
+        "time_limit_s": res["time_limit_s"],
         "starts": res["starts"],
         "candidates": cands,
         "selected": best,

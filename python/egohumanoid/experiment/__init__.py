@@ -1,0 +1,1 @@
+"""The paper's study: plans -> datasets, trainings, evaluations; status; report -> docs/results."""
