@@ -100,5 +100,8 @@ comparisons:
   eval: generalized
   expect: greater
 figures: [view_bars]
-notes: 'Needs a raw-frame export of the human episodes (`human_view: raw`), which `egohumanoid dataset build` does
-  not have yet: the raw datasets'' stage stops with that message.'
+notes: 'The raw arm''s human data is the aligned build''s kept episodes exported again by `egohumanoid export lerobot
+  --episode-tags` with their raw head-camera frames (640 x 360 stretched to 224 x 224, the paper''s resize) instead
+  of the view-aligned ones (`human_view: raw`): same episodes, same labels, only the frames differ. The simulated
+  human''s camera is at the human''s eye height with the human''s intrinsics, so raw frames differ from the robot''s
+  in both height and field of view.'

@@ -45,6 +45,21 @@ def add_arguments(p) -> None:
         "what training needs) or a lossy encoder (libx264 yuv420p, libsvtav1) for a smaller copy",
     )
     p.add_argument("--config", default=None, help="alignment YAML for raw inputs")
+    p.add_argument(
+        "--episode-tags",
+        action="store_true",
+        help="tag each episode with the task, scene style and trial seed its aligned meta records "
+        "(task_name, scene_style, trial_seed, as `dataset build` tags them: episode subsets and seed checks use them)",
+    )
+
+
+#: Aligned-episode meta key -> the episode tag `dataset build` writes (dataset/build.py export).
+META_TAGS = {"task": "task_name", "style": "scene_style", "trial_seed": "trial_seed"}
+
+
+def episode_tags(meta: dict) -> dict:
+    """The tags of an episode from its aligned meta (those it has)."""
+    return {tag: meta[k] for k, tag in META_TAGS.items() if meta.get(k) is not None}
 
 
 def _load(path: Path, config):
@@ -125,6 +140,7 @@ def main(args) -> int:
                     source=ep.source,
                     frames=frame_provider(ep, p.stem, args.aligned_frames, p),
                     name=p.stem,
+                    tags=episode_tags(ep.meta) if args.episode_tags else {},
                 )
             )
         except Exception as e:  # reported by name; the others go on

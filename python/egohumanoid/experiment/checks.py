@@ -84,6 +84,10 @@ def check_plan(plan, where: str) -> None:
             raise ConfigError(f"{w}: robot_episodes and human_episodes must be >= 0, not both 0")
         if ds.human_view not in ("aligned", "raw"):
             raise ConfigError(f"{w}.human_view: aligned or raw, got '{ds.human_view}'")
+        if ds.human_view == "raw" and (ds.robot_episodes or not ds.human_episodes):
+            raise ConfigError(
+                f"{w}.human_view: raw re-exports human episodes only; give human_episodes, no robot_episodes"
+            )
         if ds.human_episodes:
             try:
                 human_styles(ds.task, ds.human_styles)

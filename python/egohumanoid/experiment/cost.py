@@ -8,10 +8,11 @@ Units and their defaults (each from a run on the 2-vCPU development VM, loaded, 
   (run + referee + align + video; generate + align + view alignment), plus the export's share;
 - a training sample (one batch element of one step), per training config: the robot-only Pillow
   model (docs/results/robot_only/README.md: 5,293 steps x 32 in 2,869 s on 2 processes, so
-  0.034 CPU-s per sample, before the fast step); the tiny test model: this module's smoke run;
+  0.034 CPU-s per sample, before the fast step); the tiny test model: the smoke plan's run
+  (docs/results/smoke/: 0.0068);
 - an evaluation trial-second (one simulated second of a trial's time limit, an upper bound on its
-  length), per task: the robot-only Pillow eval (31.4 CPU-s per trial at a 40 s limit: 0.8), plus a
-  fixed cost per trial and per eval process (the smoke run's).
+  length), per task: the robot-only Pillow eval (31.4 CPU-s per trial at a 40 s limit: 0.8; the smoke
+  run's 1 s Trash trials measured 0.68), plus a fixed cost per trial and per eval process.
 
 ``<data-dir>/rates.json`` keeps the sums (CPU-s, units) of every stage run under that folder;
 the estimate uses a measured rate where one exists, else the default, and says which.
@@ -45,9 +46,11 @@ DEFAULT_RATES: dict[str, dict[str, float]] = {
         "cart_stowing": 50.0 + 2.4,
     },
     # CPU-s per training sample, by training config (model); "*": any other config (the default model)
-    "train_sample": {"*": 0.034, "tiny": 0.004},
+    "train_sample": {"*": 0.034, "tiny": 0.0068},
     # CPU-s per simulated second of an eval trial's time limit, by task
     "eval_trial_s": {"*": 0.8},
+    # CPU-s per human episode re-exported with raw frames (the view ablation): about the build's export share
+    "raw_export_episode": {"*": 2.5},
 }
 #: CPU-s per trial beyond its simulated seconds (scene, reset), and per eval process (imports, worker start)
 TRIAL_FIXED_CPU_S = 0.5

@@ -7,6 +7,7 @@ done, marked as such.
 
 from __future__ import annotations
 
+import json
 import shlex
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from egohumanoid.eval.stats import bootstrap_mean, rate
 from egohumanoid.experiment import cost
 from egohumanoid.experiment.plan import Plan, load_plan
 from egohumanoid.experiment.results import collect, write_json
+from egohumanoid.experiment.stages import plan_dir
 from egohumanoid.paths import REPO_ROOT
 
 
@@ -105,6 +107,9 @@ def write_report(plan: Plan, data_dir: Path, out: Path | None, argv: list[str]) 
     )
     out.mkdir(parents=True, exist_ok=True)
     res = collect(plan, data_dir)
+    ran = plan_dir(data_dir, plan) / "results.json"  # written by the run that finished the plan: its provenance
+    if ran.exists():
+        res["provenance"] = {**json.loads(ran.read_text())["provenance"], "report": res["provenance"]}
     table = cells_table(res)
     figs = draw(plan, res, table, out)
     rows = estimate(plan, data_dir)
@@ -134,12 +139,13 @@ def write_report(plan: Plan, data_dir: Path, out: Path | None, argv: list[str]) 
     md += ["", "## How it was run", "", "| | |", "|---|---|"]
     run_cmd = f"egohumanoid experiment run {shlex.quote(plan.name)} --scale {plan.scale:g}"
     report_cmd = " ".join(shlex.quote(a) for a in ["egohumanoid", *argv[1:]])
-    md += [f"| commit | `{pv['commit']}`{' (with uncommitted changes)' if pv['dirty'] else ''} |",
-           f"| machine | {pv['machine']}, load average {', '.join(f'{x:.1f}' for x in pv['load_average'])} |",
+    md += [f"| commit (of the run that finished the plan) | `{pv['commit']}`{' (with uncommitted changes)' if pv['dirty'] else ''} |",
+           f"| machine | {pv['machine']}, load average {', '.join(f'{x:.1f}' for x in pv['load_average'])} "
+           f"at the end, {pv['written']} |",
            f"| commands | `{run_cmd}`, then `{report_cmd}` |",
            "| compute spent | " + ", ".join(f"{k} {v:.3f} CPU-h" for k, v in led.items()) + " |",
            f"| estimated left | {left:.3f} CPU-h |",
-           f"| the full plan (scale 1) by the estimator | {full:.1f} CPU-h (~{full / 2:.0f} h on 2 idle cores) |"]  # fmt: skip
+           f"| the full plan (scale 1) by the estimator | {cost.fmt_hours(full * 3600)} (~{full / 2:.2f} h on 2 idle cores) |"]  # fmt: skip
     md += [
         "",
         "Each stage's command and log: `<data-dir>/plans/<plan>/logs/`; every trial: `results.json` `runs[].evals`.",

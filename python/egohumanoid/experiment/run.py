@@ -87,6 +87,7 @@ def _run_one(stage: Stage, log_path: Path, rates: cost.Rates, ledger: cost.Ledge
     cpu, wall = _children_cpu_s() - c0, time.monotonic() - t0
     if rc != 0:
         raise StageFailed(f"{stage.key}: `{' '.join(cmd[2:5])} ...` exited with status {rc}; its log: {log_path}")
+    stage.after()
     if not stage.done():
         raise StageFailed(f"{stage.key}: the command finished but the stage is not complete; its log: {log_path}")
     units = stage.measure(rates, cpu, before)

@@ -13,6 +13,7 @@ Layout under the data folder (``--data-dir``, default ~/.cache/egohumanoid/exper
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -79,6 +80,9 @@ class Stage:
         """Add this invocation's CPU to the rates; returns the ledger's units."""
         return {}
 
+    def after(self) -> None:
+        """What the stage records once its command succeeded (before ``done`` is asked)."""
+
 
 @dataclass
 class DatasetStage(Stage):
@@ -102,11 +106,6 @@ class DatasetStage(Stage):
         return made == want and not t["errors"] and not t["skipped"] and all(k in t["datasets"] for k in kinds)
 
     def command(self) -> list[str]:
-        if self.ds.human_view != "aligned":
-            raise RuntimeError(
-                f"{self.key}: human_view {self.ds.human_view}: `egohumanoid dataset build` exports view-aligned human "
-                "frames only (no raw-frame export yet), so this dataset cannot be built"
-            )
         c = PY + ["dataset", "build", "--task", self.ds.task, "--robot-episodes", str(self.ds.robot_episodes)]
         c += ["--human-episodes", str(self.ds.human_episodes), "--seed", str(self.ds.seed)]
         if self.ds.human_styles is not None:
@@ -143,6 +142,59 @@ class DatasetStage(Stage):
                 )
                 rates.add(f"{k}_episode", self.ds.task, share, len(paths))
         return {f"{k}_episodes": len(v) for k, v in new.items()}
+
+
+@dataclass
+class RawHumanStage(Stage):
+    """The view ablation's human data: the kept human episodes of the aligned build ``source``,
+    exported again with their raw head-camera frames (``egohumanoid export lerobot`` of the aligned
+    episodes, tagged; stretched to 224 x 224 as the paper's frames) instead of the view-aligned ones."""
+
+    ds: DatasetSpec = None
+    source: Path = None  # the aligned build's folder
+
+    MANIFEST = "raw_export.json"
+
+    def _kept(self) -> list[str]:
+        outs = [
+            json.loads(p.read_text())
+            for p in (self.source / self.ds.task / "episodes" / "human").glob("*/outcome.json")
+        ]
+        return [o["aligned_path"] for o in sorted((o for o in outs if o.get("ok")), key=lambda o: o["trial_seed"])]
+
+    def done(self) -> bool:
+        m = self.folder / self.MANIFEST
+        return (
+            m.exists()
+            and json.loads(m.read_text()) == self._kept()
+            and (self.folder / self.ds.task / "human" / "meta").is_dir()
+        )
+
+    def command(self) -> list[str]:
+        from egohumanoid.tasks.config import default_config
+
+        kept = self._kept()
+        if not kept:
+            raise RuntimeError(f"{self.key}: the aligned build {self.source} has no kept human episodes to export")
+        out = self.folder / self.ds.task / "human"
+        instr = default_config().task(self.ds.task).instruction
+        return PY + ["export", "lerobot", *kept, "--out", str(out), "--task", instr, "--episode-tags", "--force"]
+
+    def after(self) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        (self.folder / self.MANIFEST).write_text(json.dumps(self._kept()))
+
+    def estimate_cpu_s(self, rates):
+        r, src = rates.get("raw_export_episode", self.ds.task)
+        return self.ds.human_episodes * r, src
+
+    def before(self):
+        return {}
+
+    def measure(self, rates, cpu_s, before):
+        n = len(self._kept())
+        rates.add("raw_export_episode", self.ds.task, cpu_s, n)
+        return {"human_episodes": n}
 
 
 @dataclass
@@ -348,10 +400,23 @@ def stages(plan: Plan, data_dir: Path, workers: int = 2) -> list[Stage]:
     out: list[Stage] = []
     dsd = {}
     used = {ref.dataset for c in plan.cells for ref in c.data}
+    aligned = {}  # folder -> its stage (a raw dataset's aligned build, shared when the plan names it too)
     for name, ds in plan.datasets.items():
-        if name in used:
+        if name not in used:
+            continue
+        if ds.human_view == "raw":
+            src = dataclasses.replace(ds, human_view="aligned")
+            sd = dataset_dir(data_dir, src)
+            if sd not in aligned:
+                aligned[sd] = DatasetStage("dataset", f"dataset/{name}.aligned", sd, ds=src, workers=workers)
+                out.append(aligned[sd])
             dsd[name] = dataset_dir(data_dir, ds)
-            out.append(DatasetStage("dataset", f"dataset/{name}", dsd[name], ds=ds, workers=workers))
+            out.append(RawHumanStage("dataset", f"dataset/{name}", dsd[name], ds=ds, source=sd))
+            continue
+        dsd[name] = dataset_dir(data_dir, ds)
+        if dsd[name] not in aligned:
+            aligned[dsd[name]] = DatasetStage("dataset", f"dataset/{name}", dsd[name], ds=ds, workers=workers)
+            out.append(aligned[dsd[name]])
     pd = plan_dir(data_dir, plan)
     for cell, seed in plan.runs():
         rn = run_name(cell, seed)

@@ -60,6 +60,8 @@ BAD = [
     (lambda d: _cells(d)[1].update(name="robot_only"), r"names \['robot_only'\] given twice"),
     (lambda d: d["datasets"]["trash"].update(task="trash"), r"datasets\.trash\.task: unknown task 'trash'"),
     (lambda d: d["datasets"]["trash"].update(human_styles=9), r"datasets\.trash\.human_styles"),
+    (lambda d: d["datasets"]["trash"].update(human_view="raw"), r"datasets\.trash\.human_view: raw re-exports human"),
+    (lambda d: d["datasets"]["trash"].update(human_view="warped"), r"datasets\.trash\.human_view: aligned or raw"),
     (
         lambda d: d["comparisons"][0].update(baseline="robot"),
         r"comparisons\[0\] .*\.baseline: 'robot' is no cell's method",
@@ -120,3 +122,23 @@ def test_the_cli_refuses_a_data_dir_in_the_checkout(capsys):
 
     assert cli.main(["experiment", "status", "smoke", "--data-dir", str(REPO_ROOT / "runs")]) == 2
     assert "inside the checkout" in capsys.readouterr().err
+
+
+def test_builds_are_shared_between_plans_and_the_raw_view_reuses_its_aligned_build(tmp_path):
+    from egohumanoid.experiment.stages import DatasetStage, RawHumanStage, stages
+
+    folders = {}
+    for name in ("main", "scaling", "scene_diversity"):
+        for s in stages(load_plan(name), tmp_path):
+            if isinstance(s, DatasetStage):
+                folders.setdefault(s.folder.name, set()).add(name)
+    trash = [f for f in folders if f.startswith("trash_disposal-r100-h0-")]
+    assert len(trash) == 1 and folders[trash[0]] == {"main", "scene_diversity"}, "one robot build for both plans"
+    st = {s.key: s for s in stages(load_plan("view_ablation"), tmp_path)}
+    raw, aligned = st["dataset/toy_human_raw"], st["dataset/toy_human"]
+    assert isinstance(raw, RawHumanStage) and raw.source == aligned.folder and raw.folder != aligned.folder
+    assert [k for k in st if k.startswith("dataset/")].index("dataset/toy_human") < list(st).index(
+        "dataset/toy_human_raw"
+    )
+    train = st["train/toy_cotrain_raw-seed0"]
+    assert train.datasets[1] == str(raw.folder / "toy_transfer" / "human")
