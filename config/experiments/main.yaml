@@ -546,10 +546,10 @@ comparisons:
   eval: generalized
   metric: score
   paper:
-    pillow_placement: [0.31, 0.82]
-    trash_disposal: [0.31, 0.82]
-    toy_transfer: [0.31, 0.82]
-    cart_stowing: [0.31, 0.82]
+    pillow_placement: [0.0, 0.975]
+    trash_disposal: [0.55, 0.875]
+    toy_transfer: [0.375, 0.7875]
+    cart_stowing: [0.3125, 0.65]
 - name: cotrain_vs_robot_only_generalized_success
   claim: co-training succeeds more often than robot-only (generalized)
   baseline: robot_only
@@ -570,7 +570,11 @@ comparisons:
   treatment: human_only
   eval: generalized
   metric: score
-  expect: greater
+  paper:
+    pillow_placement: [0.0, 0.975]
+    trash_disposal: [0.55, 0.9]
+    toy_transfer: [0.375, 0.7]
+    cart_stowing: [0.3125, 0.2625]
 - name: transfer_not_more_images
   claim: co-training beats the same images with another episode's actions (transfer, not more data)
   baseline: cotrain_borrowed
@@ -602,19 +606,43 @@ paper:
       cotrain: 0.78
   generalized:
     pillow_placement:
-      robot_only: 0.31
-      cotrain: 0.82
+      robot_only: 0.0
+      human_only: 0.975
+      cotrain: 0.975
     trash_disposal:
-      robot_only: 0.31
-      cotrain: 0.82
+      robot_only: 0.55
+      human_only: 0.9
+      cotrain: 0.875
     toy_transfer:
-      robot_only: 0.31
-      cotrain: 0.82
+      robot_only: 0.375
+      human_only: 0.7
+      cotrain: 0.7875
     cart_stowing:
-      robot_only: 0.31
-      cotrain: 0.82
-notes: 'The paper''s per-task bars of Fig. 4 are only in its figure; the numbers beside ours are its four-task averages
-  (78 % vs 59 % in-domain, 82 % vs 31 % generalized). Training budgets: robot-only 20 epochs of the robot samples
+      robot_only: 0.3125
+      human_only: 0.2625
+      cotrain: 0.65
+  table1:
+    generalized:
+      pillow_placement:
+        robot_only: [0, 0]
+        human_only: [100, 95]
+        cotrain: [100, 95]
+      trash_disposal:
+        robot_only: [65, 45]
+        human_only: [100, 80]
+        cotrain: [100, 75]
+      toy_transfer:
+        robot_only: [100, 50, 0, 0]
+        human_only: [100, 100, 45, 35]
+        cotrain: [100, 100, 60, 55]
+      cart_stowing:
+        robot_only: [100, 15, 5, 5]
+        human_only: [100, 5, 0, 0]
+        cotrain: [100, 60, 50, 50]
+notes: 'The paper''s per-task bars of Fig. 4 are only in its figure. In the lab the numbers beside ours are its
+  four-task in-domain averages (78 % vs 59 %); in the generalized styles they are each task''s mean of its Table
+  I stage rates (Table I is the generalization setting: its robot-only stage rates average to the text''s 31 %;
+  its co-training ones to 79 %, the text says 82 %). Training budgets: robot-only 20 epochs of the robot samples
   (its per-task model recipe, issue 23); co-training 20 robot epochs at the paper''s ratio (so more steps); human-only
   8 epochs of the human samples (about co-training 1:1''s human epochs); the long robot-only control as many steps
   as co-training. Where the simulation idealises the paper: the synthetic human walks at the bins'' pace and turns

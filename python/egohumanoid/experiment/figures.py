@@ -61,16 +61,22 @@ def fig4(table: dict, path: Path) -> Path | None:
     return path
 
 
-def table1(table: dict, path: Path) -> Path | None:
-    """A markdown table file: stage-wise consecutive success per evaluation, task and method."""
+def table1(table: dict, path: Path, paper: dict | None = None) -> Path | None:
+    """A markdown table file: stage-wise consecutive success per evaluation, task and method, ours
+    (percent) with the paper's in brackets where the plan gives them (``paper.table1.<eval>``)."""
     if not table:
         return None
-    lines = ["# Stage-wise consecutive success (the paper's Table I)", ""]
+    paper = paper or {}
+    lines = ["# Stage-wise consecutive success (the paper's Table I; [the paper's])", ""]
     for ev in sorted({k[0] for k in table}):
         lines += [f"## `{ev}`", "", "| task | method | stages | Average Score | trials |", "|---|---|---|---|---|"]
         for (e, task, method, _cell), p in sorted(table.items()):
             if e == ev:
-                st = ", ".join(f"s{i + 1} {s['name']} {100 * s['rate']:.0f}" for i, s in enumerate(p["stages"]))
+                theirs = (paper.get(ev) or {}).get(task, {}).get(method)
+                st = ", ".join(
+                    f"s{i + 1} {s['name']} {100 * s['rate']:.0f}" + (f" [{theirs[i]:g}]" if theirs else "")
+                    for i, s in enumerate(p["stages"])
+                )
                 lines.append(f"| {task} | {method} | {st} | {100 * p['score']:.1f} | {p['trials']} |")
         lines.append("")
     path.write_text("\n".join(lines))
@@ -158,7 +164,7 @@ def draw(plan: Plan, res: dict, table: dict, out: Path) -> dict[str, Path]:
     made = {}
     for name in plan.figures:
         fn, fname = DRAW[name]
-        f = fn(table, out / fname)
+        f = fn(table, out / fname, plan.paper.get("table1")) if name == "table1" else fn(table, out / fname)
         if f is not None:
             made[name] = f
     return made

@@ -142,3 +142,28 @@ def test_builds_are_shared_between_plans_and_the_raw_view_reuses_its_aligned_bui
     )
     train = st["train/toy_cotrain_raw-seed0"]
     assert train.datasets[1] == str(raw.folder / "toy_transfer" / "human")
+
+
+def test_status_says_what_a_live_run_is_on_and_what_is_left(tmp_path):
+    """A run holds the plan's lock and names its stage (run.py); status reads both, and counts every
+    stage of a fresh folder as left with the estimate from the stated defaults."""
+    import fcntl
+    import json
+
+    from egohumanoid.experiment.run import LOCK_FILE, RUNNING_FILE, format_status, status
+    from egohumanoid.experiment.stages import plan_dir
+
+    plan = load_plan("smoke")
+    st = status(plan, tmp_path)
+    assert st["running"] is None and st["spent_cpu_h"] == {"total": 0.0}
+    assert {k: v["left"] for k, v in st["kinds"].items()} == {"dataset": 1, "train": 2, "select": 2, "eval": 2}
+    assert st["est_left_cpu_h"] > 0
+    pd = plan_dir(tmp_path, plan)
+    pd.mkdir(parents=True)
+    with open(pd / LOCK_FILE, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        (pd / RUNNING_FILE).write_text(json.dumps({"pid": 1, "stage": "train/cotrain-seed0", "since": 0}))
+        st = status(plan, tmp_path)
+    assert st["running"] == "train/cotrain-seed0" and st["kinds"]["train"]["running"] == 1
+    assert "running train/cotrain-seed0" in format_status(st)
+    assert status(plan, tmp_path)["running"] is None, "the lock released: nothing runs (a stale running.json)"
