@@ -197,6 +197,15 @@ def check_plan(plan, where: str) -> None:
             for e in c.evals:
                 if e.name == cmp.eval and c.method in (cmp.baseline, cmp.treatment):
                     per_task.setdefault(c.task, set()).add(e.seed)
+        for task in sorted({c.task for c in plan.cells}):
+            for m, where in ((cmp.baseline, {}), (cmp.treatment, cmp.where)):
+                cells = [
+                    c.name
+                    for c in plan.cells
+                    if c.task == task and c.method == m and all(c.group.get(k, v) == v for k, v in where.items())
+                ]
+                if len(cells) > 1:
+                    raise ConfigError(f"{w}.where: method {m} on {task} matches cells {cells}; narrow it to one")
         if any(len(s) > 1 for s in per_task.values()):
             raise ConfigError(
                 f"{w}.eval: '{cmp.eval}' has several seeds {sorted(seeds)}; a paired comparison needs one"

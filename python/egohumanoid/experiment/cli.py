@@ -38,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", type=float, default=None, metavar="HOURS",
                    help="run: refuse when the estimated CPU-hours left exceed this")  # fmt: skip
     p.add_argument("--force", action="store_true", help="run: go on even over --budget")
+    p.add_argument("--tasks", default=None, metavar="T,T",
+                   help="only the cells of these tasks (comma-separated): part of the plan, in the plan's folder")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, help="report: the folder (default docs/results/<plan>/)")
     p.add_argument("--json", action="store_true", help="status: one JSON object on stdout")
 
@@ -53,10 +55,12 @@ def data_dir(args) -> Path:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.experiment.plan import load_plan
+    from egohumanoid.experiment.plan import load_plan, restrict
 
     try:
         plan = load_plan(args.plan, args.scale)
+        if args.tasks:
+            plan = restrict(plan, [t.strip() for t in args.tasks.split(",") if t.strip()])
         dd = data_dir(args)
         if args.workers < 1:
             raise ValueError(f"--workers must be >= 1, got {args.workers}")

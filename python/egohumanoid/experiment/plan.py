@@ -91,7 +91,8 @@ class Comparison:
     treatment: str  # method B; the claim is B > A (or B < A where the paper's numbers say so)
     eval: str  # the evaluation both are compared on
     metric: str = "score"  # score (paired permutation test) | success (McNemar)
-    where: dict[str, Any] = field(default_factory=dict)  # group tags both cells must have (e.g. human_episodes)
+    where: dict[str, Any] = field(default_factory=dict)  # group tags the treatment's cell must have (e.g.
+    # human_episodes: 300 of the scaling grid); each method must leave one cell per task
     paper: dict[str, tuple[float, float]] = field(default_factory=dict)  # task -> (A, B) as the paper reports
     expect: str = ""  # greater | less: B's expected direction where the paper gives no numbers (the controls)
 
@@ -111,6 +112,16 @@ class Plan:
 
     def runs(self) -> list[tuple[CellSpec, int]]:
         return [(c, s) for c in self.cells for s in c.seeds]
+
+
+def restrict(plan: Plan, tasks: list[str]) -> Plan:
+    """The plan's cells of ``tasks`` only (its datasets, comparisons and folder stay: a restricted run
+    does part of the plan, and a later run or report of the whole plan finds it done)."""
+    have = sorted({c.task for c in plan.cells})
+    bad = [t for t in tasks if t not in have]
+    if bad:
+        raise ConfigError(f"--tasks {','.join(bad)}: the plan {plan.name} has cells of {', '.join(have)} only")
+    return dataclasses.replace(plan, cells=tuple(c for c in plan.cells if c.task in tasks))
 
 
 def run_name(cell: CellSpec, seed: int) -> str:

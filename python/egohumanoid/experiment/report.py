@@ -139,9 +139,9 @@ def write_report(plan: Plan, data_dir: Path, out: Path | None, argv: list[str]) 
     md += ["", "## How it was run", "", "| | |", "|---|---|"]
     run_cmd = f"egohumanoid experiment run {shlex.quote(plan.name)} --scale {plan.scale:g}"
     report_cmd = " ".join(shlex.quote(a) for a in ["egohumanoid", *argv[1:]])
-    md += [f"| commit (of the run that finished the plan) | `{pv['commit']}`{' (with uncommitted changes)' if pv['dirty'] else ''} |",
+    md += [f"| commit (of the run that finished the plan, at its start) | `{pv['commit']}`{' (with uncommitted changes)' if pv['dirty'] else ''} |",
            f"| machine | {pv['machine']}, load average {', '.join(f'{x:.1f}' for x in pv['load_average'])} "
-           f"at the end, {pv['written']} |",
+           f"at the start ({pv['written']}) |",
            f"| commands | `{run_cmd}`, then `{report_cmd}` |",
            "| compute spent | " + ", ".join(f"{k} {v:.3f} CPU-h" for k, v in led.items()) + " |",
            f"| estimated left | {left:.3f} CPU-h |",

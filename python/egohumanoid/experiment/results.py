@@ -131,7 +131,8 @@ def compare(plan: Plan, runs: list[dict]) -> list[dict]:
         for task in tasks:
             sides = {}
             for m in (cmp.baseline, cmp.treatment):
-                rs = [r for r in runs if r["method"] == m and r["task"] == task and _matches(r, cmp.where)]
+                where = cmp.where if m == cmp.treatment else {}
+                rs = [r for r in runs if r["method"] == m and r["task"] == task and _matches(r, where)]
                 cells = sorted({r["cell"] for r in rs})
                 if len(cells) > 1:
                     raise ValueError(

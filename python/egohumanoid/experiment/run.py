@@ -114,6 +114,9 @@ def run_plan(plan: Plan, data_dir: Path, budget_h: float | None, force: bool, wo
     except BlockingIOError:
         print(f"experiment run: another run of this plan is going on ({pd / RUNNING_FILE})", file=sys.stderr)
         return 1
+    from egohumanoid.experiment.results import collect, provenance, write_json
+
+    started = provenance()  # the code that runs the stages is the checkout's now, not at the end
     rates, ledger = cost.Rates(data_dir), cost.Ledger(pd / "ledger.jsonl")
     todo = [s for s in stages(plan, data_dir, workers) if not s.done()]
     try:
@@ -134,9 +137,13 @@ def run_plan(plan: Plan, data_dir: Path, budget_h: float | None, force: bool, wo
     finally:
         (pd / RUNNING_FILE).unlink(missing_ok=True)
         lock.close()
-    from egohumanoid.experiment.results import collect, write_json
-
-    write_json(pd / "results.json", collect(plan, data_dir))
+    res = collect(plan, data_dir)
+    res["provenance"] = {
+        **started,
+        "finished": res["provenance"]["written"],
+        "load_average_end": res["provenance"]["load_average"],
+    }
+    write_json(pd / "results.json", res)
     print(f"experiment run: all {len(rows)} stages done -> {pd / 'results.json'}", file=sys.stderr)
     return 0
 

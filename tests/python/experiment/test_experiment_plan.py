@@ -68,6 +68,10 @@ BAD = [
     ),
     (lambda d: d["comparisons"][0].update(eval="generalized"), r"\.eval: no robot_only cell has an evaluation"),
     (lambda d: d.update(figures=["fig9"]), r"figures: 'fig9' is not one of"),
+    (
+        lambda d: _cells(d).append({**_cells(d)[1], "name": "cotrain2"}),
+        r"\.where: method cotrain on trash_disposal matches",
+    ),
     (lambda d: _cells(d)[0].update(set={"seed": 3}), r"\.set: datasets, subsets and seed come from"),
 ]
 
@@ -167,3 +171,17 @@ def test_status_says_what_a_live_run_is_on_and_what_is_left(tmp_path):
     assert st["running"] == "train/cotrain-seed0" and st["kinds"]["train"]["running"] == 1
     assert "running train/cotrain-seed0" in format_status(st)
     assert status(plan, tmp_path)["running"] is None, "the lock released: nothing runs (a stale running.json)"
+
+
+def test_tasks_restrict_a_plan_to_part_of_its_cells(tmp_path):
+    from egohumanoid.experiment.plan import restrict
+    from egohumanoid.experiment.stages import DatasetStage, plan_dir, stages
+
+    full = load_plan("main")
+    part = restrict(full, ["pillow_placement", "trash_disposal"])
+    assert {c.task for c in part.cells} == {"pillow_placement", "trash_disposal"} and len(part.cells) == 10
+    assert plan_dir(tmp_path, part) == plan_dir(tmp_path, full), "the same folder: part of the same plan"
+    built = {s.ds.task for s in stages(part, tmp_path) if isinstance(s, DatasetStage)}
+    assert built == {"pillow_placement", "trash_disposal"}, "only the datasets its cells read"
+    with pytest.raises(ConfigError, match="--tasks toy: the plan main has cells of"):
+        restrict(full, ["toy"])
