@@ -61,9 +61,20 @@ def _kill_when(p: subprocess.Popen, cond, what: str, limit_s: float = 1800) -> N
 
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
-    data = tmp_path_factory.mktemp("smoke") / "A"
-    r = _cli("run", "smoke", "--data-dir", str(data), "--budget", "1")
-    return data, json.loads((data / "plans" / "smoke" / "results.json").read_text()), r.stderr
+    """The smoke plan run once per test session: under pytest-xdist the workers share it (the folder
+    above each worker's base temp, a lock; the pattern pytest-xdist documents), so it runs once."""
+    import fcntl
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    data, log = root / "experiment_smoke" / "A", root / "experiment_smoke" / "run.stderr"
+    data.parent.mkdir(parents=True, exist_ok=True)
+    with open(root / "experiment_smoke.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not log.exists():
+            log.write_text(_cli("run", "smoke", "--data-dir", str(data), "--budget", "1").stderr)
+    return data, json.loads((data / "plans" / "smoke" / "results.json").read_text()), log.read_text()
 
 
 def test_the_smoke_plan_end_to_end(uninterrupted, tmp_path):
