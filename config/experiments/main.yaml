@@ -575,6 +575,26 @@ comparisons:
     trash_disposal: [0.55, 0.9]
     toy_transfer: [0.375, 0.7]
     cart_stowing: [0.3125, 0.2625]
+- name: navigation_transfers_s1
+  claim: 'navigation transfers from human data alone (Table I s1: human-only vs robot-only)'
+  baseline: robot_only
+  treatment: human_only
+  eval: generalized
+  metric: stage:1
+  tasks: [pillow_placement, trash_disposal]
+  paper:
+    pillow_placement: [0.0, 1.0]
+    trash_disposal: [0.65, 1.0]
+- name: precise_manipulation_needs_robot_data
+  claim: 'precise manipulation needs robot data (Table I Cart s2: human-only 5 % vs robot-only 15 %, co-training
+    60 %)'
+  baseline: human_only
+  treatment: cotrain
+  eval: generalized
+  metric: stage:2
+  tasks: [cart_stowing]
+  paper:
+    cart_stowing: [0.05, 0.6]
 - name: transfer_not_more_images
   claim: co-training beats the same images with another episode's actions (transfer, not more data)
   baseline: cotrain_borrowed

@@ -87,22 +87,32 @@ def trials_per_arm(p1: float, p2: float, alpha: float = ALPHA, power: float = 0.
     return math.ceil(n)
 
 
-def compare_task(a_runs: list[dict], b_runs: list[dict], metric: str) -> dict:
+def trial_value(t: dict, metric: str, stage: str | None = None) -> float:
+    """A trial's value under ``metric``: its Average Score, success (0/1), or one stage passed (0/1;
+    ``stage:K`` metrics, ``stage`` the task's K-th stage name)."""
+    if metric == "score":
+        return float(t["score"])
+    if metric == "success":
+        return float(bool(t["success"]))
+    return float(bool((t.get("stages") or {}).get(stage)))
+
+
+def compare_task(a_runs: list[dict], b_runs: list[dict], metric: str, stage: str | None = None) -> dict:
     """One task of a comparison: ``a_runs`` / ``b_runs`` are the per-trial lists (one per training
     seed) of methods A and B on the same eval. Returns means, the difference, its paired bootstrap
-    interval, the raw p and what was paired."""
+    interval, the raw p and what was paired. ``metric``: score (the permutation test), success or
+    stage:K (McNemar on the pass / fail pairs; ``stage`` the K-th stage's name)."""
     from egohumanoid.eval.stats import bootstrap_mean
 
     idx = sorted(set.intersection(*[{t["index"] for t in r} for r in a_runs + b_runs]))
     if not idx:
         raise ValueError("no start was run by both methods")
 
-    def per_start(runs, key):
-        by = [{t["index"]: float(t[key]) for t in r} for r in runs]
+    def per_start(runs):
+        by = [{t["index"]: trial_value(t, metric, stage) for t in r} for r in runs]
         return [float(np.mean([m[i] for m in by])) for i in idx]
 
-    key = "score" if metric == "score" else "success"
-    a, b = per_start(a_runs, key), per_start(b_runs, key)
+    a, b = per_start(a_runs), per_start(b_runs)
     d = [y - x for x, y in zip(a, b)]
     out = {"pairs": len(idx), "seeds": [len(a_runs), len(b_runs)], "a": float(np.mean(a)), "b": float(np.mean(b))}
     out["diff"] = float(np.mean(d))
@@ -113,7 +123,7 @@ def compare_task(a_runs: list[dict], b_runs: list[dict], metric: str) -> dict:
     else:
         pa, pb = [], []
         for ra, rb in zip(a_runs, b_runs):
-            ma, mb = ({t["index"]: bool(t["success"]) for t in r} for r in (ra, rb))
+            ma, mb = ({t["index"]: trial_value(t, metric, stage) > 0 for t in r} for r in (ra, rb))
             pa += [ma[i] for i in idx]
             pb += [mb[i] for i in idx]
         out["test"] = "McNemar exact (binomial test of discordant pairs)"

@@ -181,8 +181,23 @@ def check_plan(plan, where: str) -> None:
             raise ConfigError(
                 f"{w}: give the paper's numbers (paper: {{task: [A, B]}}) or the expected direction (expect)"
             )
-        if cmp.metric not in ("score", "success"):
-            raise ConfigError(f"{w}.metric: score or success, got '{cmp.metric}'")
+        cmp_tasks = sorted({c.task for c in plan.cells if c.method in (cmp.baseline, cmp.treatment)})
+        for t in cmp.tasks:
+            if t not in cmp_tasks:
+                raise ConfigError(
+                    f"{w}.tasks: '{t}' has no {cmp.baseline} / {cmp.treatment} cells ({', '.join(cmp_tasks)})"
+                )
+        if cmp.metric.startswith("stage:"):
+            from egohumanoid.tasks.scene import STAGES
+
+            k = cmp.metric.split(":", 1)[1]
+            n = min(len(STAGES[t]) for t in (cmp.tasks or cmp_tasks))
+            if not k.isdigit() or not 1 <= int(k) <= n:
+                raise ConfigError(
+                    f"{w}.metric: stage:K with K in 1..{n} (the tasks' stages, in order), got '{cmp.metric}'"
+                )
+        elif cmp.metric not in ("score", "success"):
+            raise ConfigError(f"{w}.metric: score, success or stage:K, got '{cmp.metric}'")
         if not any(cmp.eval in [e.name for e in c.evals] for c in plan.cells if c.method == cmp.baseline):
             raise ConfigError(f"{w}.eval: no {cmp.baseline} cell has an evaluation '{cmp.eval}'")
         seeds = {

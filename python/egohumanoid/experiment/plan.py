@@ -90,7 +90,8 @@ class Comparison:
     baseline: str  # method A
     treatment: str  # method B; the claim is B > A (or B < A where the paper's numbers say so)
     eval: str  # the evaluation both are compared on
-    metric: str = "score"  # score (paired permutation test) | success (McNemar)
+    metric: str = "score"  # score (paired permutation test) | success | stage:K (the K-th stage passed; McNemar)
+    tasks: tuple[str, ...] = ()  # only these tasks (default: every task both methods have cells of)
     where: dict[str, Any] = field(default_factory=dict)  # group tags the treatment's cell must have (e.g.
     # human_episodes: 300 of the scaling grid); each method must leave one cell per task
     paper: dict[str, tuple[float, float]] = field(default_factory=dict)  # task -> (A, B) as the paper reports

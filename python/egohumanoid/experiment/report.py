@@ -73,8 +73,9 @@ def summary_lines(res: dict) -> list[str]:
             if "p" not in t:
                 lines.append(f"| {c['claim']} | {t['task']} | {paper} | {t['state']} | | | | |")
                 continue
+            metric = c["metric"] + (f" {t['stage']}" if t.get("stage") else "")
             lines.append(
-                f"| {c['claim']} ({c['baseline']} vs {c['treatment']}, {c['eval']}, {c['metric']}) | {t['task']} | "
+                f"| {c['claim']} ({c['baseline']} vs {c['treatment']}, {c['eval']}, {metric}) | {t['task']} | "
                 f"{paper} | {t['a']:.2f} -> {t['b']:.2f} | {t['diff']:+.2f} {_ci(t['diff_ci95'])} | {t['pairs']} x "
                 f"{min(t['seeds'])} seed(s) | {t['p']:.3g} ({t['p_holm']:.3g}) | **{t['verdict']}** |"
             )

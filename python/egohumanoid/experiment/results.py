@@ -127,6 +127,7 @@ def compare(plan: Plan, runs: list[dict]) -> list[dict]:
     out = []
     for cmp in plan.comparisons:
         tasks = sorted({r["task"] for r in runs if r["method"] in (cmp.baseline, cmp.treatment)})
+        tasks = [t for t in tasks if not cmp.tasks or t in cmp.tasks]
         rows = []
         for task in tasks:
             sides = {}
@@ -146,7 +147,14 @@ def compare(plan: Plan, runs: list[dict]) -> list[dict]:
                 row["state"] = "not run yet" if a and b else "no such cells"
                 rows.append(row)
                 continue
-            row.update(analysis.compare_task([x["per_trial"] for x in a], [x["per_trial"] for x in b], cmp.metric))
+            stage = None
+            if cmp.metric.startswith("stage:"):
+                from egohumanoid.tasks.scene import STAGES
+
+                stage = STAGES[task][int(cmp.metric.split(":")[1]) - 1][0]
+                row["stage"] = stage
+            pa, pb = [x["per_trial"] for x in a], [x["per_trial"] for x in b]
+            row.update(analysis.compare_task(pa, pb, cmp.metric, stage))
             rows.append(row)
         tested = [r for r in rows if "p" in r]
         for r, padj in zip(tested, analysis.holm([r["p"] for r in tested])):

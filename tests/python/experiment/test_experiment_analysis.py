@@ -81,3 +81,13 @@ def test_compare_task_pairs_by_start_and_averages_the_seeds():
     # a start only one side ran is left out of the pairs
     r = compare_task([_trials([0.0, 0.0, 0.0])], [_trials([1.0, 1.0])], "score")
     assert r["pairs"] == 2
+
+
+def test_a_stage_metric_pairs_that_stage_s_pass_or_fail():
+    def trials(carry):
+        return [{"index": i, "score": 0.5 * c, "success": False, "stages": {"carry": bool(c), "place": False}}
+                for i, c in enumerate(carry)]  # fmt: skip
+
+    r = compare_task([trials([0] * 8 + [1, 1])], [trials([1] * 10)], "stage:1", stage="carry")
+    assert r["test"].startswith("McNemar") and (r["only_b"], r["only_a"]) == (8, 0)
+    assert r["a"] == 0.2 and r["b"] == 1.0 and r["p"] == pytest.approx(2 * 0.5**8)

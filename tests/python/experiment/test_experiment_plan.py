@@ -68,6 +68,9 @@ BAD = [
     ),
     (lambda d: d["comparisons"][0].update(eval="generalized"), r"\.eval: no robot_only cell has an evaluation"),
     (lambda d: d.update(figures=["fig9"]), r"figures: 'fig9' is not one of"),
+    (lambda d: d["comparisons"][0].update(metric="stage:3"), r"\.metric: stage:K with K in 1\.\.2"),
+    (lambda d: d["comparisons"][0].update(metric="rate"), r"\.metric: score, success or stage:K"),
+    (lambda d: d["comparisons"][0].update(tasks=["toy_transfer"]), r"\.tasks: 'toy_transfer' has no robot_only"),
     (
         lambda d: _cells(d).append({**_cells(d)[1], "name": "cotrain2"}),
         r"\.where: method cotrain on trash_disposal matches",

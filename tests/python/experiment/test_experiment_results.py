@@ -39,3 +39,23 @@ def test_where_picks_the_treatment_cell_of_the_grid_and_holm_runs_across_tasks()
 def test_outcome_part_leaves_out_how_it_was_run():
     res = {"plan": "p", "runs": [], "compute": {"cpu_hours": {"total": 1.0}}, "provenance": {"commit": "x"}}
     assert outcome_part(res) == {"plan": "p", "runs": []}
+
+
+def test_a_table_i_claim_tests_the_task_s_own_stage():
+    plan = load_plan("main")
+    runs = []
+    for seed in (0, 1):  # robot-only has two seeds, human-only one: seeds pair by order
+        per = [
+            {"index": i, "score": 0.0, "success": False, "stages": {"carry": False, "place": False}} for i in range(10)
+        ]
+        runs.append({**_run("pillow_robot_only", "robot_only", "pillow_placement", {}, [0.0] * 10, seed),
+                     "evals": {"generalized": {"per_trial": per}}})  # fmt: skip
+    per = [{"index": i, "score": 0.5, "success": False, "stages": {"carry": True, "place": False}} for i in range(10)]
+    runs.append({**_run("pillow_human_only", "human_only", "pillow_placement", {}, [0.5] * 10),
+                 "evals": {"generalized": {"per_trial": per}}})  # fmt: skip
+    c = next(x for x in compare(plan, runs) if x["name"] == "navigation_transfers_s1")
+    row = {r["task"]: r for r in c["tasks"]}
+    assert set(row) == {"pillow_placement"}, "the comparison's own tasks (trash has no cells here)"
+    r = row["pillow_placement"]
+    assert r["stage"] == "carry" and r["paper"] == [0.0, 1.0] and (r["only_b"], r["only_a"]) == (10, 0)
+    assert r["seeds"] == [2, 1] and r["verdict"] == "reproduced"
