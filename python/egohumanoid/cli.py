@@ -57,6 +57,12 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
         "teleoperate the robot (sim) from PICO controllers, recorded as robot episodes",
     ),
     ("bench", "eval"): ("egohumanoid.bench.eval", "evaluation rollouts per hour with a CPU breakdown, oracle per task"),
+    ("experiment", "run"): (
+        "egohumanoid.experiment.cli",
+        "run a study plan (config/experiments/): cost first, resumable",
+    ),
+    ("experiment", "status"): ("egohumanoid.experiment.cli", "where a study plan stands: done, running, left, CPU-h"),
+    ("experiment", "report"): ("egohumanoid.experiment.cli", "write docs/results/<plan>/ from a plan's results"),
 }
 
 GROUP_HELP = {
@@ -66,6 +72,7 @@ GROUP_HELP = {
     "dataset": "demonstration datasets (robot teleoperation + human egocentric)",
     "model": "the project's G1 model",
     "record": "capture demonstrations (PICO headset, head camera)",
+    "experiment": "the paper's study: plans of datasets, trainings and evaluations",
 }
 
 

@@ -37,6 +37,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("dataset",),
     ("capture",),
     ("serve",),
+    ("experiment",),
     ("bench",),
     ("cli",),
 )
