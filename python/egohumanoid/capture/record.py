@@ -39,6 +39,7 @@ class RecordOptions:
     qa: QAConfig = field(default_factory=QAConfig)
     source_name: str = ""
     buttons: bool = True  # A starts / saves, B discards
+    stale_after_s: float = 0.5  # ``prepare``: a headset whose timestamp has not moved this long is not sending
 
 
 class Commands:
@@ -95,6 +96,7 @@ class Recorder:
         self.saved: list[dict] = []
         self.preview = None  # the newest camera frame (RGB)
         self.last_sample = None
+        self._fresh_pc_ns: int | None = None  # PC time the headset's timestamp last moved
         self.state = "idle"
         self.status_cache: dict = {"state": "starting", "take": None, "takes": []}  # for the web page
         self._preview_lock = threading.Lock()
@@ -167,13 +169,20 @@ class Recorder:
         return out
 
     def readiness(self) -> dict:
-        """What ``prepare`` checks: the headset sends, the body and both hands are tracked, the camera runs."""
-        s = self.last_sample
+        """What ``prepare`` checks: the headset sends (its timestamp moved within
+        ``stale_after_s``), the body and both hands are tracked in what it sends, the camera runs."""
+        s, fresh = self.last_sample, self._fresh_pc_ns
+        sending = bool(
+            s is not None
+            and s.device_ns != 0
+            and fresh is not None
+            and (self.clock() - fresh) * 1e-9 <= self.opts.stale_after_s
+        )
         return {
-            "headset": bool(s is not None and s.device_ns != 0),
-            "body": bool(s is not None and s.body_available and s.body.any()),
-            "left_hand": bool(s is not None and s.hand_active[0] > 0),
-            "right_hand": bool(s is not None and s.hand_active[1] > 0),
+            "headset": sending,
+            "body": bool(sending and s.body_available and s.body.any()),
+            "left_hand": bool(sending and s.hand_active[0] > 0),
+            "right_hand": bool(sending and s.hand_active[1] > 0),
             "camera": self.camera is None or (self.preview is not None and not self.camera.stopped),
         }
 
@@ -213,6 +222,9 @@ class Recorder:
             while True:
                 now = clock()
                 s = read_sample(self.source, clock)
+                prev = self.last_sample
+                if s.device_ns != 0 and (prev is None or s.device_ns != prev.device_ns):
+                    self._fresh_pc_ns = now
                 self.last_sample = s
                 if o.buttons:
                     self.commands.from_buttons(s.buttons)
