@@ -40,6 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="run: go on even over --budget")
     p.add_argument("--tasks", default=None, metavar="T,T",
                    help="only the cells of these tasks (comma-separated): part of the plan, in the plan's folder")  # fmt: skip
+    p.add_argument("--cells", default=None, metavar="C,C",
+                   help="only these cells (comma-separated names): part of the plan, in the plan's folder")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, help="report: the folder (default docs/results/<plan>/)")
     p.add_argument("--json", action="store_true", help="status: one JSON object on stdout")
 
@@ -55,12 +57,14 @@ def data_dir(args) -> Path:
 
 
 def main(args: argparse.Namespace) -> int:
-    from egohumanoid.experiment.plan import load_plan, restrict
+    from egohumanoid.experiment.plan import load_plan, restrict, restrict_cells
 
     try:
         plan = load_plan(args.plan, args.scale)
         if args.tasks:
             plan = restrict(plan, [t.strip() for t in args.tasks.split(",") if t.strip()])
+        if args.cells:
+            plan = restrict_cells(plan, [c.strip() for c in args.cells.split(",") if c.strip()])
         dd = data_dir(args)
         if args.workers < 1:
             raise ValueError(f"--workers must be >= 1, got {args.workers}")

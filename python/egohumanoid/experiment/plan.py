@@ -125,6 +125,20 @@ def restrict(plan: Plan, tasks: list[str]) -> Plan:
     return dataclasses.replace(plan, cells=tuple(c for c in plan.cells if c.task in tasks))
 
 
+def restrict_cells(plan: Plan, names: list[str]) -> Plan:
+    """The plan's cells named ``names`` only (as :func:`restrict`: the plan's folder stays, so a later
+    run of the whole plan reuses what these did)."""
+    have = [c.name for c in plan.cells]
+    bad = [n for n in names if n not in have]
+    if bad:
+        hints = []
+        for n in bad:
+            close = difflib.get_close_matches(n, have, n=1)
+            hints.append(f"{n} (did you mean '{close[0]}'?)" if close else n)
+        raise ConfigError(f"--cells {', '.join(hints)}: the plan {plan.name} has cells {', '.join(have)}")
+    return dataclasses.replace(plan, cells=tuple(c for c in plan.cells if c.name in names))
+
+
 def run_name(cell: CellSpec, seed: int) -> str:
     return f"{cell.name}-seed{seed}"
 

@@ -188,3 +188,17 @@ def test_tasks_restrict_a_plan_to_part_of_its_cells(tmp_path):
     assert built == {"pillow_placement", "trash_disposal"}, "only the datasets its cells read"
     with pytest.raises(ConfigError, match="--tasks toy: the plan main has cells of"):
         restrict(full, ["toy"])
+
+
+def test_cells_restrict_a_plan_to_the_named_cells(tmp_path):
+    from egohumanoid.experiment.plan import restrict_cells
+    from egohumanoid.experiment.stages import plan_dir, stages
+
+    full = load_plan("smoke")
+    part = restrict_cells(full, ["robot_only"])
+    assert [c.name for c in part.cells] == ["robot_only"]
+    assert plan_dir(tmp_path, part) == plan_dir(tmp_path, full)
+    keys = [s.key for s in stages(part, tmp_path)]
+    assert keys == ["dataset/trash", "train/robot_only-seed0", "select/robot_only-seed0", "eval/robot_only-seed0/lab"]
+    with pytest.raises(ConfigError, match=r"--cells robot_onyl \(did you mean 'robot_only'\?\): the plan smoke"):
+        restrict_cells(full, ["robot_onyl"])

@@ -39,9 +39,9 @@ def _cli(*args, check=True, timeout=3600):
     return r
 
 
-def _start(data: Path) -> subprocess.Popen:
+def _start(data: Path, *args) -> subprocess.Popen:
     return subprocess.Popen(
-        [*CMD, "run", "smoke", "--data-dir", str(data)],
+        [*CMD, "run", "smoke", "--data-dir", str(data), *args],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,  # its own process group: the kill takes every process it started
@@ -110,14 +110,14 @@ def test_the_smoke_plan_end_to_end(uninterrupted, tmp_path):
 
 
 def test_killed_mid_training_and_mid_eval_the_rerun_gives_the_same_results(uninterrupted, tmp_path):
-    from egohumanoid.experiment.results import outcome_part
-
+    """Only the robot-only cell (``--cells``: the resume paths are the same for every cell, and the
+    suite's time is short): its run, killed twice, ends with the uninterrupted run's results."""
     a_data, a_res, _ = uninterrupted
     data = tmp_path / "B"
     shutil.copytree(a_data / "datasets", data / "datasets")  # a finished dataset is reused, not rebuilt
     pd = data / "plans" / "smoke"
     train = pd / "runs" / "robot_only-seed0" / "train"
-    p = _start(data)
+    p = _start(data, "--cells", "robot_only")
     _kill_when(p, lambda: (train / "checkpoints" / "step_000020").is_dir(), "the first checkpoint")
     assert not (train / "summary.json").exists(), "killed mid-training"
     st = json.loads(_cli("status", "smoke", "--data-dir", str(data), "--json").stdout)
@@ -127,17 +127,18 @@ def test_killed_mid_training_and_mid_eval_the_rerun_gives_the_same_results(unint
     _cli("report", "smoke", "--data-dir", str(data), "--out", str(part))
     assert "**Partly run**: 0 of 2 runs finished" in (part / "README.md").read_text()
     jsonl = pd / "runs" / "robot_only-seed0" / "eval" / "lab" / "trials.jsonl"
-    p = _start(data)
+    p = _start(data, "--cells", "robot_only")
     _kill_when(p, lambda: jsonl.exists() and jsonl.read_text().count("\n") >= 1, "a finished eval trial")
     assert jsonl.read_text().count("\n") < 20, "killed mid-eval"
-    _cli("run", "smoke", "--data-dir", str(data))
+    _cli("run", "smoke", "--data-dir", str(data), "--cells", "robot_only")
     logs = pd / "logs"
     assert "--resume" in (logs / "train_robot_only-seed0.log").read_text(), "the cut-off training resumed"
     assert "resuming" in (logs / "eval_robot_only-seed0_lab.log").read_text(), "the cut-off eval resumed"
     stages = {r["stage"] for r in json.loads((pd / "results.json").read_text())["compute"]["stages"]}
     assert "dataset" not in stages, "the copied dataset was not rebuilt"
     b_res = json.loads((pd / "results.json").read_text())
-    assert outcome_part(b_res) == outcome_part(a_res)
+    only = lambda res: [r for r in res["runs"] if r["run"] == "robot_only-seed0"]  # noqa: E731
+    assert only(b_res) == only(a_res) and len(only(a_res)) == 1
 
 
 def test_the_view_ablation_s_raw_frames_are_the_build_s_human_episodes_re_exported(uninterrupted, tmp_path):
