@@ -448,18 +448,28 @@ def test_a_dying_process_is_named_with_the_tail_of_its_log(run_spec, tmp_path):
     assert all(p.poll() is not None for p in la.procs.values()), "every process is stopped"
 
 
-def test_chunks_further_apart_than_the_controllers_timeout_are_refused(run_spec, tmp_path):
-    """A client inferring on every 3rd frame (150 ms apart) with the default 90 ms chunk timeout would
-    leave the robot in HOLD between chunks: refused before any process starts, saying what to set; a
-    config with the timeout raised (config_for_chunk_every) is accepted."""
+def test_chunks_further_apart_than_the_controllers_timeout_are_paired_or_refused(run_spec, tmp_path):
+    """A client inferring on every 3rd frame (150 ms apart) with the 90 ms chunk timeout would leave the
+    robot in HOLD between chunks. With the default config/controller.yaml the run gets a copy with the
+    timeout raised (as eval does, said on stderr); a config the user gave is refused before any process
+    starts, saying what to set; a config with the timeout raised is accepted as it is."""
+
     from egohumanoid.native.controller_config import config_for_chunk_every
 
     spec = run_spec(policy="scripted:walk", lockstep=True, duration_s=1.0, chunk_every_n_frames=3)
+    Launcher(spec)  # nothing started
+    assert spec.controller_config == (spec.run_dir / "config" / "controller.yaml").resolve()
+    assert yaml.safe_load(spec.controller_config.read_text())["timeouts"]["chunk_timeout_ms"] == 190.0
+    mine = tmp_path / "mine.yaml"
+    mine.write_text((CONFIG_DIR / "controller.yaml").read_text())
+    bad = run_spec(policy="scripted:walk", lockstep=True, duration_s=1.0, chunk_every_n_frames=3)
+    bad.controller_config = mine
     with pytest.raises(ValueError, match=r"would HOLD between chunks; set it to at least 190 ms"):
-        Launcher(spec)
+        Launcher(bad)
     ok = run_spec(policy="scripted:walk", lockstep=True, duration_s=1.0, chunk_every_n_frames=3)
     ok.controller_config = config_for_chunk_every(3, tmp_path / "cfg")
-    Launcher(ok)  # accepted (nothing started)
+    Launcher(ok)
+    assert ok.controller_config == (tmp_path / "cfg" / "controller.yaml").resolve()
 
 
 def test_run_cli_writes_report_and_plot(run_spec, tmp_path):

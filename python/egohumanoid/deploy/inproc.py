@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from egohumanoid.deploy.policy_client import PalmPoses, infer_chunk, load_client_config, observation
+from egohumanoid.deploy.policy_client import PalmPoses, infer_chunk, observation
 from egohumanoid.paths import CONFIG_DIR
 from egohumanoid.policy.base import PolicyUnavailable
 from egohumanoid.transport import messages as msgs
@@ -355,8 +355,8 @@ def run_inproc(
     from egohumanoid.deploy.launcher import absolute_policy_spec
     from egohumanoid.deploy.report import build_report
     from egohumanoid.native.controller import LockstepController
-    from egohumanoid.native.controller_config import check_chunk_timeout, load_controller_config
     from egohumanoid.policy.base import uses_image
+    from egohumanoid.policy.deploy_settings import paired_controller_config
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.node import monitor_kwargs
@@ -365,9 +365,10 @@ def run_inproc(
     run_dir = Path(run_dir).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
     t0, cpu0 = time.monotonic(), time.process_time()
-    every = chunk_every_n_frames or load_client_config().chunk_every_n_frames
-    check_chunk_timeout(load_controller_config(controller_config), every, str(controller_config))
     policy = absolute_policy_spec(policy)
+    every, controller_config, note = paired_controller_config(policy, chunk_every_n_frames, controller_config, run_dir)
+    if note:
+        log.info("%s", note)
     with _environ(env or {}):
         pol = make_policy(policy)
     if render is None:

@@ -133,18 +133,9 @@ class Launcher:
         spec.policy = absolute_policy_spec(spec.policy)
         self.spec = spec
         check_url(spec.lcm_url)
-        if spec.policy:  # the controller must not HOLD between the client's chunks
-            from egohumanoid.config import ConfigError
-            from egohumanoid.native.controller_config import check_chunk_timeout, load_controller_config
-
-            every = spec.chunk_every_n_frames or load_client_config().chunk_every_n_frames
-            try:
-                cc = load_controller_config(spec.controller_config)
-            except ConfigError:
-                cc = None  # the controller reports its own config's errors when it starts (its log's tail)
-            if cc is not None:
-                check_chunk_timeout(cc, every, str(spec.controller_config))
         spec.run_dir.mkdir(parents=True, exist_ok=True)
+        if spec.policy:  # the controller must not HOLD between the client's chunks
+            self._pair_chunk_timeout(spec)
         self.procs: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
         self._files = []
@@ -152,6 +143,24 @@ class Launcher:
         self.client_generation = 0
         self.killed: set[str] = set()  # stopped on purpose (kill()): not reported as died
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"), **spec.env)
+
+    @staticmethod
+    def _pair_chunk_timeout(spec: RunSpec) -> None:
+        """How often the client infers (``--every``, else the checkpoint's deploy.json, else
+        config/policy.yaml), and a controller whose chunk timeout suits it
+        (policy/deploy_settings.py ``paired_controller_config``)."""
+        from egohumanoid.config import ConfigError
+        from egohumanoid.policy.deploy_settings import chunk_every_for, paired_controller_config
+
+        spec.chunk_every_n_frames = chunk_every_for(spec.policy, spec.chunk_every_n_frames)[0]  # the client is told
+        try:
+            _, spec.controller_config, note = paired_controller_config(
+                spec.policy, spec.chunk_every_n_frames, spec.controller_config, spec.run_dir
+            )
+        except ConfigError:
+            return  # the controller reports its own config's errors when it starts (its log's tail)
+        if note:
+            print(f"egohumanoid run: {note}", file=sys.stderr)
 
     # ---- process management ------------------------------------------------------------------
     def _spawn(self, name: str, argv: list[str], log_name: str | None = None) -> subprocess.Popen:

@@ -292,7 +292,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--prompt", default=None, help="the task instruction on every observation (default: the policy's)")
     p.add_argument("--config", default=None, help="client config YAML (default config/policy.yaml)")
-    p.add_argument("--every", type=int, default=None, help="override client.chunk_every_n_frames")
+    p.add_argument(
+        "--every",
+        type=int,
+        default=None,
+        help="infer on every Nth frame (default: the checkpoint's deploy.json, else client.chunk_every_n_frames)",
+    )
     p.add_argument("--lcm-url", default=lcm_url())
     p.add_argument("--channel-suffix", default="")
     p.add_argument("--lockstep", action="store_true", help="answer every due frame exactly once (sim clock)")
@@ -310,8 +315,16 @@ def main(argv: list[str] | None = None) -> int:
         stream=sys.stderr,
     )
     cfg = load_client_config(args.config)
-    if args.every is not None:
-        cfg = dataclasses.replace(cfg, chunk_every_n_frames=args.every)
+    from egohumanoid.policy.deploy_settings import read_deploy_settings
+
+    d = read_deploy_settings(args.policy) if args.every is None else None
+    every = args.every if args.every is not None else (d.chunk_every_n_frames if d else None)
+    if every is not None:
+        if every < 1:
+            p.error(f"--every must be >= 1, got {every}")
+        cfg = dataclasses.replace(cfg, chunk_every_n_frames=every)
+    if d is not None:
+        print(f"policy client: inferring on every {every} frame(s), from {d.path}", file=sys.stderr)
     client = PolicyClient(
         make_policy(args.policy), cfg, args.lcm_url, args.channel_suffix, args.lockstep, prompt=args.prompt
     )

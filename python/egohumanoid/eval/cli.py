@@ -26,7 +26,6 @@ from pathlib import Path
 
 from egohumanoid.config import ConfigError
 from egohumanoid.deploy.launcher import absolute_policy_spec
-from egohumanoid.deploy.policy_client import load_client_config
 from egohumanoid.deploy.run_cli import check_policy
 from egohumanoid.eval.runner import (
     TRIALS_FILE,
@@ -42,6 +41,7 @@ from egohumanoid.eval.seeds import check_disjoint
 from egohumanoid.eval.starts import explicit_starts, trial_starts
 from egohumanoid.eval.trial import DEFAULT_PATH, PATHS
 from egohumanoid.paths import CONFIG_DIR
+from egohumanoid.policy.deploy_settings import DEPLOY_FILE, chunk_every_for
 from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
 
 ALIASES = {"oracle": "python:egohumanoid.tasks.oracle:from_env", "zero": "python:egohumanoid.tasks.oracle:ZeroPolicy"}
@@ -94,8 +94,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="the policy infers on every Nth camera frame (default: config/policy.yaml's "
-        "client.chunk_every_n_frames); the controller's chunk timeout is raised to match",
+        help="every policy infers on every Nth camera frame (default: a checkpoint's own deploy.json, "
+        "else config/policy.yaml's client.chunk_every_n_frames); the controller's chunk timeout is raised to match",
     )
     p.add_argument(
         "--no-netns",
@@ -175,6 +175,13 @@ def main(args: argparse.Namespace) -> int:
         else:
             starts = trial_starts(args.task, args.scene, args.seed, args.trials, cfg)
         check_disjoint(policies, starts, args.allow_training_starts)
+        every = {}
+        for label, spec in policies:
+            every[label], source = chunk_every_for(spec, args.chunk_every)
+            if source.endswith(DEPLOY_FILE):
+                print(
+                    f"egohumanoid eval: {label} infers on every {every[label]} frame(s), from {source}", file=sys.stderr
+                )
         plan = EvalPlan(
             args.task,
             args.scene,
@@ -188,7 +195,7 @@ def main(args: argparse.Namespace) -> int:
             args.workers,
             not args.no_netns,
             args.path,
-            args.chunk_every or load_client_config().chunk_every_n_frames,
+            every,
         )
         check_identity(plan)
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:

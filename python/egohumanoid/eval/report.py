@@ -20,6 +20,12 @@ KIND_COLOUR = {"L": "#4C72B0", "M": "#DD8452"}
 KIND_NAME = {"L": "locomotion", "M": "manipulation"}
 
 
+def _every(ident: dict, label: str) -> int:
+    """The policy's camera frames per inference (eval.json: one N for all before per-policy settings)."""
+    every = ident.get("chunk_every", 1)
+    return int(every.get(label, 1) if isinstance(every, dict) else every)
+
+
 def build_results(ident: dict, policies: list[tuple[str, str]], records: list[dict], starts) -> dict:
     stages = list(STAGES[ident["task"]])
     out = {
@@ -40,6 +46,7 @@ def build_results(ident: dict, policies: list[tuple[str, str]], records: list[di
             {
                 "label": label,
                 "spec": spec,
+                "chunk_every": _every(ident, label),
                 **agg,
                 "trial_seeds": [r["trial_seed"] for r in recs],
                 "styles": [r["style"] for r in recs],

@@ -52,8 +52,12 @@ class EvalPlan:
     workers: int = 1
     use_netns: bool = True
     path: str = "inproc"  # how trials run (eval/trial.py PATHS): in one process, or over LCM
-    chunk_every: int = 1  # the policy infers on every Nth camera frame (config/policy.yaml's by default)
+    chunk_every: int | dict[str, int] = 1  # each policy infers on every Nth camera frame: one N for all,
+    # or {label: N} (eval/cli.py: --chunk-every, else each checkpoint's deploy.json, else config/policy.yaml)
     jobs: list[dict] = field(default_factory=list)
+
+    def chunk_every_of(self, label: str) -> int:
+        return int(self.chunk_every[label] if isinstance(self.chunk_every, dict) else self.chunk_every)
 
     def identity(self) -> dict:
         return {
@@ -62,7 +66,7 @@ class EvalPlan:
             "seed": self.seed,
             "prompt": self.prompt,
             "time_limit_s": self.time_limit_s,
-            "chunk_every": self.chunk_every,
+            "chunk_every": {lab: self.chunk_every_of(lab) for lab, _ in self.policies},
             "policies": dict(self.policies),
         }
 
@@ -96,10 +100,17 @@ def check_identity(plan: EvalPlan) -> None:
     ident = plan.identity()
     if f.exists():
         old = json.loads(f.read_text())
-        old.setdefault("chunk_every", 1)  # evals from before the option inferred on every frame
-        diff = [k for k in ("task", "scene", "seed", "prompt", "time_limit_s", "chunk_every") if old.get(k) != ident[k]]
+        every = old.get("chunk_every", 1)  # evals from before the option inferred on every frame
+        if not isinstance(every, dict):  # evals from before per-policy settings: one N for all
+            every = {lab: every for lab in old["policies"]}
+        diff = [k for k in ("task", "scene", "seed", "prompt", "time_limit_s") if old.get(k) != ident[k]]
         diff += [
             f"policy {lab}" for lab, spec in plan.policies if lab in old["policies"] and old["policies"][lab] != spec
+        ]
+        diff += [
+            f"chunk_every of {lab}"
+            for lab, _ in plan.policies
+            if lab in every and every[lab] != ident["chunk_every"][lab]
         ]
         if diff:
             raise ValueError(
@@ -107,6 +118,7 @@ def check_identity(plan: EvalPlan) -> None:
                 "or delete that folder"
             )
         ident["policies"] = {**old["policies"], **ident["policies"]}
+        ident["chunk_every"] = {**every, **ident["chunk_every"]}
     plan.out.mkdir(parents=True, exist_ok=True)
     f.write_text(json.dumps(ident, indent=2))
 
@@ -130,7 +142,7 @@ def pending_jobs(plan: EvalPlan, done: list[dict]) -> list[dict]:
                     "prompt": plan.prompt,
                     "time_limit_s": plan.time_limit_s,
                     "path": plan.path,
-                    "chunk_every": plan.chunk_every,
+                    "chunk_every": plan.chunk_every_of(label),
                     "video": st.index < plan.video,
                     "run_dir": str(d),
                     "video_path": str(plan.out / "videos" / f"{label}_{st.index:04d}.mp4"),

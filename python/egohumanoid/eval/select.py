@@ -110,13 +110,16 @@ def main(args: argparse.Namespace) -> int:
         for p in res["policies"]
     ]
     best = choose(cands)
+    every = json.loads((ev / "eval.json").read_text()).get("chunk_every", 1)
+    if isinstance(every, dict) and len(set(every.values())) == 1:
+        every = next(iter(every.values()))  # one N for every candidate (the usual case)
     selection = {
         "rule": "highest Average Score on the lab validation starts, then success rate, then the later step",
         "task": args.task,
         "scene": "lab",
         "seed": args.seed,
         "trials": args.trials,
-        "chunk_every": json.loads((ev / "eval.json").read_text()).get("chunk_every", 1),
+        "chunk_every": every,
         "time_limit_s": res["time_limit_s"],
         "starts": res["starts"],
         "candidates": cands,

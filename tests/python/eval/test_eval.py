@@ -633,7 +633,7 @@ def test_chunk_every_n_frames_infers_on_every_nth_frame_without_holding(tmp_path
     assert cfg["timeouts"]["chunk_timeout_ms"] == 190.0
     assert np.linalg.norm(rec["final_base"][:2]) > 0.4, "the oracle walked (no HOLD between chunks)"
     r = _eval(tmp_path / "ev", *args, "--chunk-every", "2", check=False)
-    assert r.returncode == 2 and "other settings (chunk_every)" in r.stderr
+    assert r.returncode == 2 and "other settings (chunk_every of oracle)" in r.stderr
     r = _eval(tmp_path / "x", *args, "--chunk-every", "0", check=False)
     assert r.returncode == 2 and "--chunk-every must be >= 1" in r.stderr
 

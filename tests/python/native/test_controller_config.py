@@ -209,11 +209,14 @@ def test_chunks_further_apart_than_the_timeout_are_refused_and_a_matching_config
     assert dataclasses.replace(c, timeouts=base.timeouts) == base, "only the chunk timeout differs"
 
 
-def test_an_in_process_run_refuses_chunks_further_apart_than_the_timeout(tmp_path):
+def test_an_in_process_run_refuses_chunks_further_apart_than_a_given_configs_timeout(tmp_path):
     from egohumanoid.deploy.inproc import run_inproc
+    from egohumanoid.native.controller_config import DEFAULT_PATH
 
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(DEFAULT_PATH.read_text())
     with pytest.raises(ValueError, match="would HOLD between chunks"):
-        run_inproc(tmp_path / "r", "empty", "scripted:demo", 1.0, chunk_every_n_frames=3)
+        run_inproc(tmp_path / "r", "empty", "scripted:demo", 1.0, chunk_every_n_frames=3, controller_config=mine)
     assert not (tmp_path / "r" / "sim_summary.json").exists()
 
 
