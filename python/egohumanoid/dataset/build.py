@@ -281,7 +281,8 @@ def export(plan: BuildPlan, task: str, kind: str, outcomes: list[EpisodeOutcome]
     items = []
     for o in kept:
         ep = AlignedEpisode.load(o.aligned_path)
-        tags = {"task_name": task, "scene_style": o.style, "operator_tier": o.tier, "trial_seed": o.trial_seed}
+        tags = {"task_name": task, "scene_style": o.style, "operator_tier": o.tier, "trial_seed": o.trial_seed,
+                **ep.meta.get("episode_tags", {})}   # what the episode adds (dataset ingest: its recording, view)
         perturbed = (ep.flags & np.uint8(Flag.PERTURBED)) != 0
         items.append(ExportItem(actions=ep.actions, task=instruction, source=kind, frames=_frames(o, ep),
                                 name=Path(o.aligned_path).parent.name, tags=tags, perturbed=perturbed))

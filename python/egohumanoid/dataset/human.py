@@ -49,13 +49,17 @@ def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcom
     )
 
 
-def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None) -> int:
-    """View-align the frames of ``aligned``'s steps and write them (one per step) to ``out_video``."""
+def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=None, K_src=None) -> int:
+    """View-align the frames of ``aligned``'s steps and write them (one per step) to ``out_video``.
+
+    ``ep``: what the frames come from: ``ep.video`` (its video), ``ep.target_transforms(frame_ids,
+    view_cfg)`` and, for ``depth_spec`` "sim", ``ep.depth_frames(frame_ids)`` (a generated episode, or a
+    recorded take: dataset/ingest_human.py). ``K_src``: the frames' intrinsics (default: the view
+    config's camera at the frames' size)."""
     from egohumanoid.align.view import align_view, load_view_config, make_depth_provider
 
     vcfg = view_cfg or load_view_config()
-    ep.info.get("video_hw") or (vcfg.camera.height_px, vcfg.camera.width_px)
-    provider = None if depth_spec == "sim" else make_depth_provider(vcfg, depth_spec)
+    provider = None if depth_spec == "sim" else make_depth_provider(vcfg, depth_spec, K_src)
     idx = np.asarray(aligned.frame_index)
     if idx.min() < 0:
         raise ValueError("some aligned steps have no video frame")
@@ -74,7 +78,7 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
                 # down while manipulating, and a drop along the mount's fixed 30 deg would move the
                 # target camera forward as well
                 for f, dz, T in zip(frames, depth, ep.target_transforms(ids, vcfg)):
-                    yield align_view([f], [dz], vcfg, T_src_to_dst=T)[0]
+                    yield align_view([f], [dz], vcfg, K_src=K_src, T_src_to_dst=T)[0]
 
     out_video.parent.mkdir(parents=True, exist_ok=True)
     return write_mp4(out_video, batches(), 20.0)

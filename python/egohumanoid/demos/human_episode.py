@@ -118,18 +118,8 @@ class HumanEpisode:
     def target_transforms(self, frame_ids, view_cfg) -> np.ndarray:
         """(K, 4, 4) ``T_src_to_dst`` of the view alignment at those frames: the configured drop along
         gravity with each frame's own pitch (the config's fixed pitch when ``along_gravity`` is off
-        or a calibrated matrix is set)."""
-        from egohumanoid.align.view import camera as vcam
-
-        t = view_cfg.target
-        if t.T_src_to_dst or not t.along_gravity:
-            return np.repeat(view_cfg.target_transform()[None], len(frame_ids), axis=0)
-        return np.stack(
-            [
-                vcam.lowered_camera_transform(t.drop_m, float(p), math.radians(t.extra_pitch_down_deg))
-                for p in self.pitch_down_rad(frame_ids)
-            ]
-        )
+        or a calibrated matrix is set; ViewConfig.target_transforms)."""
+        return view_cfg.target_transforms(self.pitch_down_rad(frame_ids))
 
     def depth_frames(self, frame_ids) -> np.ndarray:
         """z-depth (K, H, W) [m] of video frames ``frame_ids`` from the head camera, the human's

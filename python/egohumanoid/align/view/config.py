@@ -119,6 +119,17 @@ class ViewConfig:
             t.drop_m if drop_m is None else drop_m, pitch, math.radians(t.extra_pitch_down_deg)
         )
 
+    def target_transforms(self, pitch_down_rad) -> np.ndarray:
+        """(K, 4, 4) ``T_src_to_dst`` for frames whose camera is pitched ``pitch_down_rad`` (K,) below the
+        horizon [rad] (the headset's IMU): the configured drop along gravity at each frame's own pitch; the
+        fixed :meth:`target_transform` when ``along_gravity`` is off or a calibrated matrix is set."""
+        t = self.target
+        pitch = np.atleast_1d(np.asarray(pitch_down_rad, dtype=np.float64))
+        if t.T_src_to_dst or not t.along_gravity:
+            return np.repeat(self.target_transform()[None], len(pitch), axis=0)
+        extra = math.radians(t.extra_pitch_down_deg)
+        return np.stack([cam.lowered_camera_transform(t.drop_m, float(p), extra) for p in pitch])
+
 
 DEFAULT_PATH = CONFIG_DIR / "view.yaml"
 
