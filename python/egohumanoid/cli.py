@@ -41,6 +41,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ("align", "view"): ("egohumanoid.align.view.cli", "reproject + inpaint human frames to the robot viewpoint"),
     ("export", "lerobot"): ("egohumanoid.dataset.export_cli", "write a LeRobot v2.1 dataset"),
     ("dataset", "build"): ("egohumanoid.dataset.build_cli", "robot + human episodes for the tasks -> LeRobot datasets"),
+    ("dataset", "ingest"): (
+        "egohumanoid.dataset.ingest_cli",
+        "recorded takes and teleop sessions -> the task's robot + human LeRobot datasets",
+    ),
     ("dataset", "status"): ("egohumanoid.dataset.status_cli", "where a dataset build stands: kept, left, hours left"),
     ("model", "generate"): ("egohumanoid.model.cli", "generate the G1 MJCF, URDF and C++ tables from the spec"),
     (None, "tasks"): ("egohumanoid.tasks.cli", "the four evaluation tasks: write scene files, render pictures"),
