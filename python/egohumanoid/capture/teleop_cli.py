@@ -110,7 +110,8 @@ def main(args) -> int:
         env[PREVIEW_ENV] = str(out / "preview.png")
     policy = "python:egohumanoid.capture.teleop:from_env"
     if args.robot == "sim":
-        report = run_inproc(out / "run", args.scene, policy, args.duration, env=env, render=bool(args.preview))
+        # the head camera is always rendered and logged: the episodes are training data (dataset ingest)
+        report = run_inproc(out / "run", args.scene, policy, args.duration, env=env, render=True)
     else:  # the launcher's processes (controller, bridge, DDS fake G1, policy client) inherit the environment
         import argparse
         import os

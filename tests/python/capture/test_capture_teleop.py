@@ -103,6 +103,12 @@ def test_the_span_closed_with_A_is_a_robot_episode(session):
     assert (
         e.source == "robot" and abs(e.timestamps_s[-1] - (T0 + 4.5)) < 0.06 and e.timestamps_s[0] == ep.timestamps_s[0]
     )
+    # the head camera is in the session's log for every frame of the episode (without --preview too):
+    # the episode is training data (dataset ingest reads its frames from there)
+    log = read_robot_log(out / "run")
+    idx = e.frame_index[[0, len(e) // 2, len(e) - 1]]
+    frames = list(log.camera_frames(idx))
+    assert len(frames) == 3 and all(f.ndim == 3 and f.shape[2] == 3 and f.std() > 0 for f in frames)
 
 
 def test_controls_and_sources_refused_with_a_reason(tmp_path, capsys):
