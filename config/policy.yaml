@@ -7,7 +7,7 @@ input:
 # The policy client (python/egohumanoid/deploy/policy_client.py). Units in key names.
 client:
   chunk_every_n_frames: 1    # infer on every Nth camera frame (20 Hz camera -> 20 Hz chunks), unless a
-                             # checkpoint's deploy.json says otherwise (policy/deploy_settings.py); the
+                             # checkpoint's deploy.json says otherwise (deploy/settings.py); the
                              # controller's timeouts.chunk_timeout_ms (90) must exceed N * 50 ms
   check_image_size: true     # reject camera images whose size is not the head camera's (config/robot/g1.yaml)
   state_max_age_ms: 100.0    # observations pair the frame with the newest state no older than this

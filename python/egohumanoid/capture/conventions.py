@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from egohumanoid.formats.human_hdf5 import BODY, HAND, Y_UP_TO_Z_UP
+from egohumanoid.formats.human_hdf5 import BODY, HAND, Y_UP_TO_Z_UP, pose_row_to_matrix
 
 __all__ = ["BODY", "HAND", "Y_UP_TO_Z_UP", "is_zero_row", "pose_row_to_matrix", "yaw_only"]
 
@@ -37,27 +37,6 @@ def is_zero_row(rows: np.ndarray) -> np.ndarray:
     """(..., 7) -> (...) True where a row is all zeros: the binding's value for a lost device."""
     rows = np.asarray(rows, dtype=np.float64)
     return np.all(rows == 0.0, axis=-1)
-
-
-def pose_row_to_matrix(row) -> np.ndarray:
-    """One SDK pose row ``x y z qx qy qz qw`` (y-up tracking world) -> a 4x4 pose in the z-up world
-    (x forward, y left, z up). Both the position and the device's axes are re-expressed
-    (``C @ R @ C.T``, C = ``Y_UP_TO_Z_UP``), as XRoboToolkit's teleop sample does, so a device held
-    level and pointing forward has x forward and z up. Raises ValueError on a zero, non-finite or
-    non-unit quaternion (a lost device)."""
-    r = np.asarray(row, dtype=np.float64).reshape(-1)
-    if r.shape != (7,):
-        raise ValueError(f"a pose row has 7 values (x y z qx qy qz qw), got {r.shape}")
-    if not np.all(np.isfinite(r)):
-        raise ValueError(f"pose row is not finite: {r.tolist()}")
-    n = float(np.linalg.norm(r[3:]))
-    if abs(n - 1.0) > 0.05:
-        raise ValueError(f"pose row's quaternion has norm {n:.3f} (a lost device reads as zeros)")
-    C = Y_UP_TO_Z_UP
-    T = np.eye(4)
-    T[:3, :3] = C @ Rotation.from_quat(r[3:] / n).as_matrix() @ C.T
-    T[:3, 3] = C @ r[:3]
-    return T
 
 
 def yaw_only(T: np.ndarray) -> np.ndarray:

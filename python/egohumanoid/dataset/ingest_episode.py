@@ -150,7 +150,7 @@ class TakeView:
             self._pitch = np.array([self._row_pitch(r, T[:3, :3], calibrated) for r in rows])
 
     def _row_pitch(self, row: np.ndarray, R_hc: np.ndarray, calibrated: bool) -> float:
-        from egohumanoid.capture.conventions import pose_row_to_matrix
+        from egohumanoid.formats.human_hdf5 import pose_row_to_matrix
 
         try:
             R = pose_row_to_matrix(row)[:3, :3]

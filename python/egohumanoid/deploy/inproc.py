@@ -354,9 +354,9 @@ def run_inproc(
     os.environ.setdefault("MUJOCO_GL", "egl")
     from egohumanoid.deploy.launcher import absolute_policy_spec
     from egohumanoid.deploy.report import build_report
+    from egohumanoid.deploy.settings import paired_controller_config
     from egohumanoid.native.controller import LockstepController
     from egohumanoid.policy.base import uses_image
-    from egohumanoid.policy.deploy_settings import paired_controller_config
     from egohumanoid.policy.registry import make_policy
     from egohumanoid.sim.config import load_sim_config
     from egohumanoid.sim.node import monitor_kwargs

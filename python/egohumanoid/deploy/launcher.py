@@ -148,9 +148,9 @@ class Launcher:
     def _pair_chunk_timeout(spec: RunSpec) -> None:
         """How often the client infers (``--every``, else the checkpoint's deploy.json, else
         config/policy.yaml), and a controller whose chunk timeout suits it
-        (policy/deploy_settings.py ``paired_controller_config``)."""
+        (deploy/settings.py ``paired_controller_config``)."""
         from egohumanoid.config import ConfigError
-        from egohumanoid.policy.deploy_settings import chunk_every_for, paired_controller_config
+        from egohumanoid.deploy.settings import chunk_every_for, paired_controller_config
 
         spec.chunk_every_n_frames = chunk_every_for(spec.policy, spec.chunk_every_n_frames)[0]  # the client is told
         try:

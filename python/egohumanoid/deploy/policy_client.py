@@ -315,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
         stream=sys.stderr,
     )
     cfg = load_client_config(args.config)
-    from egohumanoid.policy.deploy_settings import read_deploy_settings
+    from egohumanoid.deploy.settings import read_deploy_settings
 
     d = read_deploy_settings(args.policy) if args.every is None else None
     every = args.every if args.every is not None else (d.chunk_every_n_frames if d else None)

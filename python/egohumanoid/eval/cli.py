@@ -27,6 +27,7 @@ from pathlib import Path
 from egohumanoid.config import ConfigError
 from egohumanoid.deploy.launcher import absolute_policy_spec
 from egohumanoid.deploy.run_cli import check_policy
+from egohumanoid.deploy.settings import DEPLOY_FILE, chunk_every_for
 from egohumanoid.eval.runner import (
     TRIALS_FILE,
     EvalPlan,
@@ -41,7 +42,6 @@ from egohumanoid.eval.seeds import check_disjoint
 from egohumanoid.eval.starts import explicit_starts, trial_starts
 from egohumanoid.eval.trial import DEFAULT_PATH, PATHS
 from egohumanoid.paths import CONFIG_DIR
-from egohumanoid.policy.deploy_settings import DEPLOY_FILE, chunk_every_for
 from egohumanoid.tasks.config import FAMILIES, TASKS, check_task, default_config
 
 ALIASES = {"oracle": "python:egohumanoid.tasks.oracle:from_env", "zero": "python:egohumanoid.tasks.oracle:ZeroPolicy"}

@@ -123,6 +123,28 @@ class HumanRecording:
     body_lost_samples: int = 0  # samples removed because body tracking was lost (NaN or collapsed rows)
 
 
+def pose_row_to_matrix(row) -> np.ndarray:
+    """One SDK pose row ``x y z qx qy qz qw`` (y-up tracking world) -> a 4x4 pose in the z-up world
+    (x forward, y left, z up). Both the position and the device's axes are re-expressed
+    (``C @ R @ C.T``, C = ``Y_UP_TO_Z_UP``), as XRoboToolkit's teleop sample does, so a device held
+    level and pointing forward has x forward and z up (the PICO SDK's and the official recorder's
+    rows: capture/conventions.py). Raises ValueError on a zero, non-finite or non-unit quaternion (a
+    lost device)."""
+    r = np.asarray(row, dtype=np.float64).reshape(-1)
+    if r.shape != (7,):
+        raise ValueError(f"a pose row has 7 values (x y z qx qy qz qw), got {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"pose row is not finite: {r.tolist()}")
+    n = float(np.linalg.norm(r[3:]))
+    if abs(n - 1.0) > 0.05:
+        raise ValueError(f"pose row's quaternion has norm {n:.3f} (a lost device reads as zeros)")
+    C = Y_UP_TO_Z_UP
+    T = np.eye(4)
+    T[:3, :3] = C @ Rotation.from_quat(r[3:] / n).as_matrix() @ C.T
+    T[:3, 3] = C @ r[:3]
+    return T
+
+
 def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
     """Scalar-last (file) -> scalar-first (project)."""
     q = np.asarray(q)

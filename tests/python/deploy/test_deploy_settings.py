@@ -1,4 +1,4 @@
-"""A checkpoint's own deploy.json (policy/deploy_settings.py): read and checked, used by eval and run
+"""A checkpoint's own deploy.json (deploy/settings.py): read and checked, used by eval and run
 before config/policy.yaml and after the command line, and paired with a controller whose chunk
 timeout suits it."""
 
@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from egohumanoid.config import ConfigError
-from egohumanoid.policy.deploy_settings import (
+from egohumanoid.deploy.settings import (
     DEPLOY_FILE,
     chunk_every_for,
     paired_controller_config,
