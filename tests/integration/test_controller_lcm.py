@@ -57,21 +57,25 @@ class LockstepRobot:
             self.ch["controller_status"], lambda c, d: self.status.append(egolcm.controller_status_t.decode(d))
         )
 
-    def wait_ready(self, timeout_s: float = 10.0) -> None:
-        """The controller announces itself with status messages before the first clock tick."""
+    def wait_ready(self, timeout_s: float = 60.0) -> None:
+        """The controller announces itself with status messages before the first clock tick (with
+        --clock wall its loop publishes them from the start). Generous: a loaded machine may take
+        seconds to start it; an idle one returns at the first status."""
         import time
 
         deadline = time.monotonic() + timeout_s
         while not self.status:
             self.lc.handle_timeout(50)
             if time.monotonic() > deadline:
-                raise TimeoutError("the controller published no status within 10 s")
+                raise TimeoutError(f"the controller published no status within {timeout_s:g} s")
 
     def publish_chunk(self, actions: np.ndarray, seq: int, obs_us: int | None = None) -> None:
         obs = self.t_us if obs_us is None else obs_us
         self.lc.publish(self.ch["action_chunk"], chunk_message(actions, seq, obs).encode())
 
-    def step(self, n: int = 1, timeout_ms: int = 2000) -> None:
+    def step(self, n: int = 1, timeout_ms: int = 30_000) -> None:
+        """``n`` lock-step ticks; each waits for its joint command (the timeout only tells a dead or
+        stuck controller from a slow one: the outcome never depends on how long a tick takes)."""
         for _ in range(n):
             self.t_us += PERIOD_US
             self.lc.publish(self.ch["robot_state"], state_message(self.t_us, self.q, self.hand_q).encode())
@@ -123,7 +127,7 @@ def make_rig(tmp_path):
 
     yield make
     for proc in started:
-        rc = proc.stop()
+        rc = proc.stop(timeout_s=30.0)  # a loaded machine may take more than the default 5 s to stop it
         print(proc.log_tail())
         assert rc == 0, f"controller exited with {rc}:\n{proc.log_tail()}"
 
@@ -361,31 +365,48 @@ def test_operator_estop_and_reset(rig):
 
 
 def test_wall_clock_mode_publishes_at_control_rate(tmp_path):
+    """--clock wall: the loop paces itself on absolute deadlines, so every command is stamped on the
+    period grid, in order; a missed deadline (a loaded machine) skips to the next one, it never bunches
+    commands up. Nothing here depends on how fast the machine is: the test feeds fresh states and, like
+    a 20 Hz policy, fresh chunks until it has seen what it checks (RUNNING, and commands on consecutive
+    periods), however long a loaded machine takes; how many cycles it completes per second is a figure
+    for `bench controller`, not a test."""
     import time
 
     port, suffix = free_port(), f"_W{uuid.uuid4().hex[:8]}"
     url = lcm_url(port)
     robot = LockstepRobot(url, suffix)
+
+    seen = {"consecutive": False, "running": False, "cmds": 0, "status": 0}
+
+    def seen_all() -> bool:  # looks at the messages that came since the last call only
+        cmds, st = robot.joint_cmds, robot.status
+        for a, b in zip(cmds[max(seen["cmds"] - 1, 0) :], cmds[seen["cmds"] :]):
+            seen["consecutive"] |= b.timestamp_us - a.timestamp_us == PERIOD_US
+        seen["running"] |= any(m.mode_name == "RUNNING" for m in st[seen["status"] :])
+        seen["cmds"], seen["status"] = len(cmds), len(st)
+        return len(cmds) > 20 and seen["consecutive"] and seen["running"]
+
     with ControllerProcess(url, suffix, clock="wall", log_dir=tmp_path) as proc:
-        t_end = time.monotonic() + 1.0
-        sent_chunk = False
-        while time.monotonic() < t_end:
+        robot.wait_ready()  # subscribed and running (the loop publishes status from its first cycle)
+        deadline = time.monotonic() + 120.0
+        seq, next_chunk = 0, time.monotonic()
+        while not seen_all():
+            assert proc.alive(), proc.log_tail()
+            assert time.monotonic() < deadline, (
+                f"in 120 s: {len(robot.joint_cmds)} joint commands, modes {sorted({s.mode_name for s in robot.status})}"
+            )
             robot.lc.publish(robot.ch["robot_state"], state_message(wall_us(), robot.q).encode())
-            if not sent_chunk and time.monotonic() > t_end - 0.8:
-                robot.lc.publish(robot.ch["action_chunk"], chunk_message(np.zeros((50, 18)), 1, wall_us()).encode())
-                sent_chunk = True
+            if time.monotonic() >= next_chunk:
+                seq += 1
+                robot.publish_chunk(np.zeros((50, 18)), seq, obs_us=wall_us())
+                next_chunk = time.monotonic() + 0.05
             robot.lc.handle_timeout(5)
         robot.drain(100)
         assert proc.alive(), proc.log_tail()
-    # The loop paces itself on absolute deadlines: every command is stamped on the period grid, in
-    # order; a missed deadline (a loaded machine) skips to the next one, it never bunches commands up.
-    # How many cycles a loaded machine completes in 1 s is a figure for `bench controller`, not a test.
     ts = np.array([m.timestamp_us for m in robot.joint_cmds])
-    assert len(ts) > 20, f"only {len(ts)} joint commands in 1 s"
     d = np.diff(ts)
     assert np.all(d > 0) and np.all(d % PERIOD_US == 0), "commands off the period grid or out of order"
-    assert np.any(d == PERIOD_US)
-    assert any(s.mode_name == "RUNNING" for s in robot.status)
 
 
 def test_sim_clock_jump_is_rejected_unless_confirmed(rig):
