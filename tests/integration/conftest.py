@@ -43,7 +43,11 @@ def controller_bin():
 
 @pytest.fixture
 def run_spec(request, tmp_path, lcm_netns, controller_bin):
-    """A RunSpec factory with this test's own port and suffix; logs are shown if the test fails."""
+    """A RunSpec factory with this test's own port and suffix; logs are shown if the test fails.
+    A lock-step run's waits give up only on a process that is gone (lockstep_waits.py), never on a
+    slow one; a test's own ``sim_overrides`` come after and win."""
+    from lockstep_waits import OVERRIDES
+
     from egohumanoid.deploy.launcher import RunSpec
     from egohumanoid.transport.channels import lcm_url
 
@@ -55,6 +59,8 @@ def run_spec(request, tmp_path, lcm_netns, controller_bin):
         d = tmp_path / f"run{i}"
         dirs.append(d)
         kw.setdefault("suffix", f"_T{os.getpid()}_{i}")
+        if kw.get("lockstep"):
+            kw["sim_overrides"] = [*OVERRIDES, *kw.get("sim_overrides", [])]
         return RunSpec(run_dir=d, lcm_url=lcm_url(next(_ports)), **kw)
 
     return make

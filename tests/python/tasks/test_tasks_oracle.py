@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 import pytest
+from lockstep_waits import sim_set_args
 
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.scenes import model_path
@@ -62,6 +63,7 @@ def _run(tmp_path, name: str, policy: str, duration: float, scene) -> dict:
             str(d),
             "--monitor",
             "egohumanoid.tasks.monitor:TaskMonitor",
+            *sim_set_args(),  # the outcome is the lock-step run's: no wait gives up on a slow process
         ],
         capture_output=True,
         text=True,
