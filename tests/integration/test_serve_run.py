@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 import pytest
+from lockstep_waits import sim_set_args
 
 from egohumanoid import spec as aspec
 from egohumanoid.deploy.launcher import Launcher
@@ -45,6 +46,7 @@ def _run_cli(spec, policy: str, duration_s: float) -> dict:
             port,
             "--channel-suffix",
             spec.suffix,
+            *sim_set_args(),  # the waits give up only on a dead process: the runs compared are lock-step
         ],
         capture_output=True,
         text=True,
@@ -72,7 +74,10 @@ def test_remote_scripted_demo_reproduces_the_local_run_in_lockstep(run_spec, tmp
     local, remote = run_spec(), run_spec()
     rep_local = _run_cli(local, "scripted:demo", duration)
     with ServerProcess("scripted:demo", tmp_path / "serve.log") as server:
-        rep_remote = _run_cli(remote, f"openpi:{server.url}", duration)
+        # lock-step has no real-time deadline: the client's wall-clock timeouts (0.5 s reply, 1 s connect
+        # in config/policy.yaml) must not drop a slow reply on a loaded machine and change the run
+        slow_ok = "?reply_timeout_s=300&connect_timeout_s=300"
+        rep_remote = _run_cli(remote, f"openpi:{server.url}{slow_ok}", duration)
     a, b = _recorded(local), _recorded(remote)
     n = int(round(duration / 0.002))
     for key in ("joint_command", "locomotion_command"):
