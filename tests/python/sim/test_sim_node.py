@@ -12,6 +12,7 @@ import sys
 import time
 
 import pytest
+from lockstep_waits import OVERRIDES, WAIT_S
 
 from egohumanoid.sim.config import load_sim_config
 from egohumanoid.sim.scenes import model_path
@@ -50,6 +51,8 @@ def test_lockstep_protocol_with_a_stand_in_controller(tmp_path, netns_ok):
 
     def on_frame(c, d):
         m = camera_image_t.decode(d)
+        if frames and frames[-1][0] == m.seq:
+            return  # a re-send while the sim waits for the chunk (retry_s): already answered, as the client does
         frames.append((m.seq, m.timestamp_us, m.width, m.height, len(m.data)))
         chunk = action_chunk_t()  # the stand-in policy answers every frame
         chunk.seq, chunk.obs_timestamp_us, chunk.publish_timestamp_us = m.seq, m.timestamp_us, m.timestamp_us
@@ -96,6 +99,7 @@ def test_lockstep_protocol_with_a_stand_in_controller(tmp_path, netns_ok):
             "_SIMNODE",
             "--summary",
             str(summary),
+            *(a for o in OVERRIDES for a in ("--set", o)),  # no wait gives up on this test's slow stand-ins
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -103,10 +107,11 @@ def test_lockstep_protocol_with_a_stand_in_controller(tmp_path, netns_ok):
     )
     try:
         t0 = time.monotonic()
-        while proc.poll() is None and time.monotonic() - t0 < 60:
+        while proc.poll() is None:
+            assert time.monotonic() - t0 < WAIT_S, f"the sim did not finish its 500 steps in {WAIT_S:g} s"
             if select.select([lc.fileno()], [], [], 0.05)[0]:
                 lc.handle()
-        out = proc.communicate(timeout=10)[0]
+        out = proc.communicate(timeout=60)[0]
     finally:
         if proc.poll() is None:
             proc.kill()
