@@ -227,7 +227,9 @@ def pump(
         time.sleep(0.002)
 
 
-def wait_status(robot, ctl, pred, timeout=10.0, **kw):
+def wait_status(robot, ctl, pred, timeout=60.0, **kw):
+    """Pump until the bridge's newest status satisfies ``pred``; the timeout only tells a broken bridge
+    from a slow one (an idle machine returns in well under a second)."""
     pump(robot, ctl, timeout, until=lambda: ctl.last_status() is not None and pred(ctl.last_status()), **kw)
     s = ctl.last_status()
     assert s is not None and pred(s), f"status never matched; last: {s and (s.phase, s.trip_reason, s.last_error)}"
@@ -239,6 +241,16 @@ def test_lowcmd_fields_crc_hands_rpc_and_state_on_lcm(rig):
     q_cmd = Q0.copy()
     q_cmd[15:29] += 0.02  # arms move a little from the measured posture
     s = wait_status(robot, ctl, lambda s: s.phase == "ACTIVE", q_cmd=q_cmd, vx=0.2)
+    # The ACTIVE status (LCM) may overtake the LowCmd_ samples (DDS) on a loaded machine: pump until the
+    # commands made in ACTIVE have come, and a little longer (resent requests, forwarded states)
+    pump(
+        robot,
+        ctl,
+        60.0,
+        q_cmd=q_cmd,
+        vx=0.2,
+        until=lambda: bool(robot.arm) and robot.arm[-1][1].motor_cmd[29].q >= 1.0 and all(robot.hand),
+    )
     pump(robot, ctl, 0.3, q_cmd=q_cmd, vx=0.2)
     assert robot.arm, "no LowCmd_ on rt/arm_sdk"
     _, m = robot.arm[-1]
@@ -288,7 +300,8 @@ def test_bad_crc_dropped_and_counted_malformed_samples_survived(rig):
         robot, ctl, lambda s: s.states_bad_crc >= 5 and s.states_rejected >= 2 and s.hand_states_rejected >= 2
     )
     assert s.states_bad_crc == 5
-    pump(robot, ctl, 0.3)
+    # good states go on being forwarded (however long a loaded machine takes for six of them)
+    pump(robot, ctl, 60.0, until=lambda: len(ctl.states) > n_before + 5 or p.poll() is not None)
     assert p.poll() is None, "the bridge died on malformed samples"
     assert len(ctl.states) > n_before + 5 and np.all(np.isfinite(ctl.states[-1].q))
     assert not ctl.last_status().tripped
@@ -330,12 +343,12 @@ def test_each_guard_trips_and_the_weight_ramps_down(rig, fault, expect):
         "silent_controller": dict(command=False),
     }[fault]
     t_fault = time.monotonic()
-    s = wait_status(robot, ctl, lambda s: s.tripped, timeout=5.0, **faults)
+    s = wait_status(robot, ctl, lambda s: s.tripped, **faults)
     assert expect in s.trip_reason, s.trip_reason
     n_vel = len(robot.sport(7105))
-    s = wait_status(robot, ctl, lambda s: s.phase == "STOPPED", timeout=8.0, **faults)
+    s = wait_status(robot, ctl, lambda s: s.phase == "STOPPED", **faults)
     # the STOPPED status (LCM) may overtake the last LowCmd_ (DDS) on a loaded machine: read DDS on a while
-    pump(robot, ctl, 2.0, until=lambda: bool(robot.arm) and robot.arm[-1][1].motor_cmd[29].q == 0.0, **faults)
+    pump(robot, ctl, 60.0, until=lambda: bool(robot.arm) and robot.arm[-1][1].motor_cmd[29].q == 0.0, **faults)
     ramp = _ramp_after_trip(robot, t_fault)
     w = [x for _, x in ramp]
     assert w and w[-1] == 0.0 and max(w) > 0.5
@@ -367,8 +380,10 @@ def test_dry_run_publishes_nothing_but_reports(rig):
 
 
 def test_lowcmd_mode_refused_while_the_builtin_controller_runs(rig):
-    p, robot, ctl = rig(dds={"mode": "lowcmd"})  # waits up to 5 x rpc_timeout_ms (5 s) for the answer
-    t_end = time.monotonic() + 15
+    # the bridge waits up to 5 x rpc_timeout_ms (discovery included) for CheckMode's answer: 100 s here, not
+    # the default 5 s a loaded machine may need for discovery alone (an idle one answers at once)
+    p, robot, ctl = rig(dds={"mode": "lowcmd"}, locomotion={"rpc_timeout_ms": 20000.0})
+    t_end = time.monotonic() + 120  # returns when the bridge exits (~5 s idle); only a hung bridge waits it out
     while p.poll() is None and time.monotonic() < t_end:
         robot.serve()
         time.sleep(0.01)
