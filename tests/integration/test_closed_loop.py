@@ -124,35 +124,45 @@ def test_replay_wrist_reach_then_walk(run_spec, tmp_path):
 
 def test_killing_the_client_holds_then_a_new_client_resumes(run_spec):
     chunk_timeout_s = yaml.safe_load((CONFIG_DIR / "controller.yaml").read_text())["timeouts"]["chunk_timeout_ms"] / 1e3
-    # 9 s: after the restart the sim runs on (faster than real time) while the new client starts
+    # The sim gives up on the dead client after give_up_s of wall time (then steps on without it). Not
+    # shorter: a live client that a loaded machine delays that long would be given up on too, and the
+    # run would no longer be the one checked here (an early HOLD, chunk_timeouts 2).
+    give_up_s = 30.0
     spec = run_spec(
-        policy="scripted:walk", lockstep=True, duration_s=9.0, sim_overrides=["lockstep.chunk_timeout_s=0.5"]
+        policy="scripted:walk", lockstep=True, duration_s=9.0, sim_overrides=[f"lockstep.chunk_timeout_s={give_up_s:g}"]
     )
     lc, seen, pump = _status_listener(spec)
     with Launcher(spec) as la:
         la.start()
-        t0 = time.monotonic()
-        _wait_running(la, seen, pump, START_US + 2_000_000, t0=t0, what="never reached 2 s of RUNNING")
+        # 300 s: only a run that never gets there waits it out (an idle machine: seconds)
+        _wait_running(la, seen, pump, START_US + 2_000_000, timeout_s=300, what="never reached 2 s of RUNNING")
         la.kill("client", signal.SIGKILL)
+        t_kill = time.monotonic()
         while not (seen and seen[-1].mode_name == "HOLD"):
             pump()
             la.check()
-            assert time.monotonic() - t0 < 60, "the controller never went to HOLD after the client died"
+            assert time.monotonic() - t_kill < give_up_s + 90, "the controller never went to HOLD after the client died"
         t_hold_seen = seen[-1].timestamp_us
         while seen[-1].timestamp_us < t_hold_seen + 300_000:  # stay in HOLD a while (sim time)
             pump()
             la.check()
-        la.restart_client()
+        # Without the policy the sim no longer waits for chunks: pause it while the new client starts (until
+        # its "ready" line), so the run cannot end before the new client is there, however slow its start.
+        sim = la.procs["sim"]
+        os.killpg(sim.pid, signal.SIGSTOP)
+        try:
+            la.restart_client()
+        finally:
+            os.killpg(sim.pid, signal.SIGCONT)
         _wait_running(
             la,
             seen,
             pump,
             t_hold_seen + 1,
             timeout_s=90,
-            t0=t0,
             what="the controller did not resume RUNNING with a new client",
         )
-        _wait_sim(la, 60)
+        _wait_sim(la, 120)
     summ = json.loads(la.sim_summary.read_text())
     # From the recorded log: the last chunk of the first client, the first HOLD status, loco commands.
     chunks, statuses, loco = [], [], []
