@@ -270,7 +270,7 @@ def ingest_robot(job: IngestJob) -> EpisodeOutcome:
     st.done("align_actions")
     why = _short(job, ep) or _no_frames(ep)
     if why and job.source == "teleop" and why.endswith("no video frame"):
-        why += " (its run's log holds no head-camera frames: `egohumanoid teleop` records them with --preview)"
+        why += " (its run's log holds no head-camera frames: a session recorded before `teleop` always logged them)"
     if why:
         return _outcome(job, False, why, frames=len(ep), seconds_per_stage=st.secs)
     video = out / "frames.mp4"
