@@ -152,13 +152,13 @@ class Launcher:
         from egohumanoid.config import ConfigError
         from egohumanoid.deploy.settings import chunk_every_for, paired_controller_config
 
-        spec.chunk_every_n_frames = chunk_every_for(spec.policy, spec.chunk_every_n_frames)[0]  # the client is told
         try:
-            _, spec.controller_config, note = paired_controller_config(
+            every, spec.controller_config, note = paired_controller_config(
                 spec.policy, spec.chunk_every_n_frames, spec.controller_config, spec.run_dir
             )
-        except ConfigError:
-            return  # the controller reports its own config's errors when it starts (its log's tail)
+        except ConfigError:  # the controller reports its own config's errors when it starts (its log's tail)
+            every, note = chunk_every_for(spec.policy, spec.chunk_every_n_frames)[0], None
+        spec.chunk_every_n_frames = every  # the client is told (--every)
         if note:
             print(f"egohumanoid run: {note}", file=sys.stderr)
 
