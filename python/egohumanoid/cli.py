@@ -35,6 +35,10 @@ COMMANDS: dict[tuple[str | None, str], tuple[str, str]] = {
     ),
     ("bench", "serve"): ("egohumanoid.bench.serve", "openpi-protocol round trip against a local policy call"),
     ("bench", "dataset"): ("egohumanoid.bench.dataset", "dataset build throughput: episodes per hour per stage"),
+    ("bench", "human"): (
+        "egohumanoid.bench.human",
+        "human episode CPU seconds per way of recording its head camera, and view quality",
+    ),
     ("bench", "bridge"): ("egohumanoid.bench.bridge", "DDS bridge: LCM joint command -> LowCmd_ latency and rate"),
     ("align", "actions"): ("egohumanoid.align.actions_cli", "align human/robot episodes to the 18-D action space"),
     ("align", "plot"): ("egohumanoid.align.plot_cli", "plot an aligned episode to a PNG"),

@@ -24,6 +24,14 @@ log = logging.getLogger(__name__)
 Outcome = tuple[tuple, Any, BaseException | None]
 
 
+def _one_render_thread() -> None:
+    """In a pool worker: Mesa's software renderer (llvmpipe) rasterises in the calling thread instead of
+    a thread per core, unless the user chose (``LP_NUM_THREADS``). With one worker per core its
+    threads only add hand-offs: 10-15 % more CPU per rendered frame, the same pixels
+    (docs/human_episodes.md "Cost"; tests/python/test_executors.py)."""
+    os.environ.setdefault("LP_NUM_THREADS", "0")
+
+
 class LocalExecutor:
     """A process pool with ``jobs`` workers; in this process when ``jobs <= 1``."""
 
@@ -47,7 +55,7 @@ class LocalExecutor:
                 except Exception as e:  # returned to the caller, who reports it by item
                     yield it, None, e
             return
-        with ProcessPoolExecutor(max_workers=min(self.jobs, len(items))) as pool:
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(items)), initializer=_one_render_thread) as pool:
             futs = {pool.submit(fn, *it): it for it in items}
             for fut in as_completed(futs):
                 try:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from egohumanoid.align.config import AlignConfig, load_align_config
 from egohumanoid.align.episode import AlignedEpisode
 from egohumanoid.align.human_actions import align_human_recording
@@ -48,6 +50,23 @@ def align_human_episode(
     ep = align_human_recording(rec, cfg, video_times)
     ep.meta["video"] = str(video) if video is not None else None
     return ep
+
+
+def human_step_frames(
+    hdf5_path: str | Path, frame_times_ns: np.ndarray, config: AlignConfig | str | Path | dict | None = None
+) -> np.ndarray:
+    """The video frame (an index into ``frame_times_ns``, the video's frame times on the file's clock
+    [ns]) that ``align_human_episode`` gives each 20 Hz step of the episode, -1 where none is near:
+    the frames the aligned episode uses, known before any is rendered or decoded. A video holding
+    only these frames (with their times) gets the same frames from the aligner, re-indexed: each
+    step's nearest frame is among them."""
+    from egohumanoid.formats.human_hdf5 import read_human_hdf5
+
+    rec = read_human_hdf5(hdf5_path)
+    times = np.asarray(frame_times_ns, dtype=np.int64)
+    if times.ndim != 1 or (len(times) > 1 and np.any(np.diff(times) <= 0)):
+        raise ValueError("frame_times_ns must be one strictly increasing sequence of ns timestamps")
+    return align_human_recording(rec, _config(config), times.astype(np.float64) * 1e-9).frame_index
 
 
 def align_robot_episode(

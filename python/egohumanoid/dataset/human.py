@@ -31,8 +31,20 @@ from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
 from egohumanoid.formats.video import open_video, write_mp4
 from egohumanoid.tasks.config import default_config
 
-#: Frames per view-alignment call (bounds the memory of decoded 640x360 frames).
+#: Frames per view-alignment call (bounds the memory of decoded frames).
 VIEW_BATCH = 32
+#: How a generated episode's head camera is recorded (``HumanJob.recording``; docs/human_episodes.md
+#: "Cost" has the measurements behind the default):
+#: - ``steps`` (default): 320x180, and only the frames the aligner gives its 20 Hz steps are rendered
+#:   and written (2 of every 3 at 30 fps); the view alignment reads them from memory. Its output
+#:   (224x224, magnified 1.2-3x by the lower viewpoint) is as close to the robot camera's render
+#:   from 320x180 as from 640x360.
+#: - ``full``: the ZED-like 640x360 recording at 30 fps, every frame, decoded back for the view
+#:   alignment (what a real take gives; the path before, kept as the benchmark's baseline).
+RECORDINGS = {
+    "steps": {"width_px": 320, "height_px": 180, "frames": "steps", "keep_frames": True},
+    "full": {},
+}
 #: Version of a human episode's labels (aligned .npz meta ``labels_version``). A kept episode aligned by
 #: an older version is re-aligned from its raw recording when a build reuses it (nothing is generated or
 #: view-aligned again). 3: delta height is a forward difference (step k -> k + 1), as the wrist deltas;
@@ -40,7 +52,7 @@ VIEW_BATCH = 32
 #: 1 (no ``labels_version``): plain differences of the pelvis height.
 HUMAN_LABELS_VERSION = 3
 #: What a human episode's aligned meta carries beside the aligner's own keys.
-_EPISODE_META = ("task", "style", "family", "trial_seed", "instruction", "scene", "height_m", "stages")
+_EPISODE_META = ("task", "style", "family", "trial_seed", "instruction", "scene", "height_m", "stages", "recording")
 
 
 def _outcome(job: HumanJob, ok: bool, reason: str | None, **kw) -> EpisodeOutcome:
@@ -66,7 +78,8 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
 
     def batches():
         with open_video(ep.video) as v:
-            decoded = v.frames(idx)  # one sequential decode of the whole video
+            cache = getattr(ep, "frame_cache", None)  # the frames as written (generated episodes)
+            decoded = (cache[i] for i in idx) if cache is not None else v.frames(idx)  # else one sequential decode
             for s in range(0, len(idx), VIEW_BATCH):
                 ids = idx[s : s + VIEW_BATCH]
                 frames = list(itertools.islice(decoded, len(ids)))
@@ -84,13 +97,16 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
     return write_mp4(out_video, batches(), 20.0)
 
 
-def build_human_episode(job: HumanJob) -> EpisodeOutcome:
-    """Generate, score, write, read back, align (actions and views) one human episode."""
+def build_human_episode(job: HumanJob, view_cfg=None) -> EpisodeOutcome:
+    """Generate, score, write, read back, align (actions and views) one human episode; ``view_cfg``: a
+    ViewConfig for the view alignment (default config/view.yaml)."""
     from egohumanoid.align import align_human_episode
     from egohumanoid.demos.human_episode import HumanEpisodeConfig, generate_human_episode
 
     if job.depth != "sim" and not (job.depth.startswith("file:") or job.depth.startswith("moge")):
         return _outcome(job, False, f"unknown depth '{job.depth}' (sim, file:DIR or moge)")
+    if job.recording not in RECORDINGS:
+        return _outcome(job, False, f"unknown recording '{job.recording}' ({' or '.join(RECORDINGS)})")
     out = Path(job.out_dir)
     times: dict[str, float] = {}
     t0, c0 = time.perf_counter(), time.process_time()
@@ -102,7 +118,11 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
 
     try:
         ep = generate_human_episode(
-            job.task, job.style, job.trial_seed, out / "raw", HumanEpisodeConfig(keep_depth=job.depth == "sim")
+            job.task,
+            job.style,
+            job.trial_seed,
+            out / "raw",
+            HumanEpisodeConfig(keep_depth=job.depth == "sim", **RECORDINGS[job.recording]),
         )
     except (ValueError, FileNotFoundError) as e:
         return _outcome(job, False, f"bad input: {e}")
@@ -126,10 +146,11 @@ def build_human_episode(job: HumanJob) -> EpisodeOutcome:
                 "height_m": ep.info["height_m"],
                 "stages": stages,
                 "labels_version": HUMAN_LABELS_VERSION,
+                "recording": {"kind": job.recording, "video_hw": ep.info["video_hw"], "fps": ep.info["fps"]},
             }
         )
         video = out / "views" / f"{ep.name}.mp4"
-        n = view_align_episode(ep, aligned, job.depth, video)
+        n = view_align_episode(ep, aligned, job.depth, video, view_cfg)
         done("align_view", t2, c2)
         if n != len(aligned):
             return _outcome(

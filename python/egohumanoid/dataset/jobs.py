@@ -45,6 +45,7 @@ class HumanJob:
     trial_seed: int
     out_dir: Path
     depth: str = "sim"  # view alignment depth: sim (the simulator's), file or moge
+    recording: str = "steps"  # how its head camera is recorded (dataset/human.py RECORDINGS): steps | full
 
 
 @dataclass(frozen=True)

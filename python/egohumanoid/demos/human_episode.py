@@ -14,7 +14,7 @@ import argparse
 import json
 import math
 import tempfile
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +22,13 @@ import numpy as np
 from egohumanoid.demos.human_body import BodyShape
 from egohumanoid.demos.human_cart import plan_cart_stowing
 from egohumanoid.demos.human_motion import GaitConfig, Motion
-from egohumanoid.demos.human_record import TrackerNoise, sample_times, write_episode_hdf5, write_video
+from egohumanoid.demos.human_record import (
+    TrackerNoise,
+    frame_timestamps_ns,
+    sample_times,
+    write_episode_hdf5,
+    write_video,
+)
 from egohumanoid.demos.human_scene import HumanScene
 from egohumanoid.demos.human_tasks import SceneInfo, plan_pillow_placement, plan_toy_transfer, plan_trash_disposal
 from egohumanoid.tasks.config import default_config
@@ -50,9 +56,24 @@ class HumanEpisodeConfig:
     gait: GaitConfig = field(default_factory=GaitConfig)
     noise: TrackerNoise = field(default_factory=TrackerNoise)
     video: bool = True
+    # which frames the video holds: "all" (every frame at fps, as the headset records) or "steps"
+    # (only the frames the action aligner gives its 20 Hz steps, align.actions.human_step_frames, with
+    # their own timestamps: the rest are never rendered; the aligner picks the same frames from it)
+    frames: str = "all"
     # also keep each video frame's z-depth, read back from the colour pass (a temporary file in the
     # output folder, gone at close()): the view alignment's depth then costs no second render
     keep_depth: bool = False
+    # also keep each video frame's RGB as written (a temporary file, gone at close()): the view
+    # alignment then reads it instead of decoding the video (the same pixels: the video is lossless)
+    keep_frames: bool = False
+
+    def __post_init__(self):
+        if self.frames not in ("all", "steps"):
+            raise ValueError(f"HumanEpisodeConfig.frames must be 'all' or 'steps', got {self.frames!r}")
+        if self.width_px < 16 or self.height_px < 16 or self.fps <= 0:
+            raise ValueError(
+                f"head camera {self.width_px}x{self.height_px} at {self.fps} fps: need at least 16x16 px and fps > 0"
+            )
 
 
 def check_style(task: str, style: str) -> str:
@@ -104,9 +125,10 @@ class HumanEpisode:
     cam_T: np.ndarray  # (F, 4, 4) head-camera poses at the frames (world = task frame)
     start: np.ndarray  # the human's start (x, y, yaw) in the task frame
     depth_cache: np.ndarray | None = None  # (F, H, W) z-depth of every video frame (keep_depth)
+    frame_cache: np.ndarray | None = None  # (F, H, W, 3) RGB of every video frame as written (keep_frames)
 
     def close(self) -> None:
-        self.depth_cache = None  # its temporary file is deleted with the last reference
+        self.depth_cache = self.frame_cache = None  # their temporary files go with the last reference
         self.scene.close()
 
     def pitch_down_rad(self, frame_ids) -> np.ndarray:
@@ -197,27 +219,32 @@ def generate_human_episode(
     t0 = T0_NS + int(rng.integers(0, 10**12))
     h5 = out / f"{name}.hdf5"
     noise_info = write_episode_hdf5(h5, t, t0, body, hands, post.heading, post.ee_world, cfg.noise, rng)
+    simulated_frames = len(rec.frame_t)
+    if cfg.video and cfg.frames == "steps":
+        from egohumanoid.align.actions import human_step_frames
+
+        pick = human_step_frames(h5, frame_timestamps_ns(t0, rec.frame_t))
+        rec = _frames_of(rec, np.unique(pick[pick >= 0]))
     fb, fh, fpost = scene.joints_at(motion, rec.frame_t)
     cam_T = motion.head_camera(rec.frame_t, fb, fpost.heading, fpost.lean, math.radians(cfg.pitch_down_deg))
-    video = depth = None
+    video = depth = rgb_cache = None
     if cfg.video:
         hw = (cfg.height_px, cfg.width_px)
         if cfg.keep_depth:
-            depth = np.memmap(
-                tempfile.TemporaryFile(dir=out, prefix=f".{name}.depth."),  # noqa: SIM115 - lives as long as the memmap over it
-                np.float32,
-                "w+",
-                shape=(len(rec.frame_t), *hw),
-            )
+            depth = _scratch(out, f".{name}.depth.", np.float32, (len(rec.frame_t), *hw))
+        if cfg.keep_frames:
+            rgb_cache = _scratch(out, f".{name}.rgb.", np.uint8, (len(rec.frame_t), *hw, 3))
 
         def frames():
             for i in range(len(rec.frame_t)):
                 scene.pose_avatar(fb[i], fh[i])
                 if depth is None:
-                    yield scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw)
+                    rgb = scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw)
                 else:
                     rgb, depth[i] = scene.render(rec.frame_qpos[i], cam_T[i], cfg.fovy_deg, hw, depth=True)
-                    yield rgb
+                if rgb_cache is not None:
+                    rgb_cache[i] = rgb
+                yield rgb
 
         video = out / f"{name}.mp4"
         write_video(video, frames(), cfg.fps, t0, rec.frame_t)
@@ -234,6 +261,10 @@ def generate_human_episode(
         "fovy_deg": cfg.fovy_deg,
         "video_hw": [cfg.height_px, cfg.width_px],
         "fps": cfg.fps,
+        "clock_t0_ns": int(t0),  # the HDF5's (and the video timestamps') clock at simulation time 0
+        "video_frames": cfg.frames if cfg.video else None,  # all, or only the aligned steps' frames
+        "frames_simulated": int(simulated_frames),
+        "frames_recorded": int(len(rec.frame_t)) if cfg.video else 0,
         "marks": motion.marks,
         "events": [[e[0], e[1], list(e[2]), e[3]] for e in rec.events],
         "tracker": noise_info,
@@ -258,6 +289,29 @@ def generate_human_episode(
         cam_T,
         np.asarray(scene.meta["robot_start"], float),
         depth,
+        rgb_cache,
+    )
+
+
+def _frames_of(rec, keep: np.ndarray):
+    """``rec`` (a SimRecord) with only the frames ``keep`` (its per-frame arrays indexed by them)."""
+    if len(keep) == 0:
+        raise ValueError("the aligner found no video frame near any 20 Hz step of the episode")
+    return replace(
+        rec,
+        frame_t=rec.frame_t[keep],
+        frame_qpos=rec.frame_qpos[keep],
+        object_paths={k: np.asarray(v)[keep] for k, v in rec.object_paths.items()},
+    )
+
+
+def _scratch(folder: Path, prefix: str, dtype, shape) -> np.ndarray:
+    """A temporary memory-mapped array in ``folder`` (the file is gone once the array is)."""
+    return np.memmap(
+        tempfile.TemporaryFile(dir=folder, prefix=prefix),  # noqa: SIM115 - lives as long as the memmap over it
+        dtype,
+        "w+",
+        shape=shape,
     )
 
 

@@ -104,7 +104,10 @@ def write_video(path: str | Path, frames, fps: float, t0_ns: int, frame_t: np.nd
     """The head camera's mp4 and its frame timestamps (``PATH.timestamps.txt``, ns, the HDF5's clock)."""
     path = Path(path)
     count = write_mp4(path, frames, fps)
-    np.savetxt(
-        path.with_name(path.name + ".timestamps.txt"), int(t0_ns) + np.round(frame_t * 1e9).astype(np.int64), fmt="%d"
-    )
+    np.savetxt(path.with_name(path.name + ".timestamps.txt"), frame_timestamps_ns(t0_ns, frame_t), fmt="%d")
     return count
+
+
+def frame_timestamps_ns(t0_ns: int, frame_t: np.ndarray) -> np.ndarray:
+    """The head camera's frame timestamps on the HDF5's clock [ns], as its ``.timestamps.txt`` holds them."""
+    return int(t0_ns) + np.round(np.asarray(frame_t) * 1e9).astype(np.int64)

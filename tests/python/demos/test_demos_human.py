@@ -12,13 +12,16 @@ import numpy as np
 import pytest
 
 from egohumanoid.align import align_human_episode
+from egohumanoid.align.actions import human_step_frames
+from egohumanoid.align.config import load_align_config
+from egohumanoid.align.human_actions import align_human_recording
 from egohumanoid.dataset.human import build_human_episode
 from egohumanoid.dataset.jobs import HumanJob
 from egohumanoid.demos.human_body import RATIOS, BodyShape
 from egohumanoid.demos.human_cart import plan_cart_stowing
 from egohumanoid.demos.human_episode import HumanEpisodeConfig, check_style, generate_human_episode
 from egohumanoid.demos.human_motion import COL
-from egohumanoid.demos.human_record import TrackerNoise
+from egohumanoid.demos.human_record import TrackerNoise, frame_timestamps_ns
 from egohumanoid.demos.human_tasks import plan_trash_disposal
 from egohumanoid.demos.human_transfer import TransferTolerances, action_transfer, view_transfer
 from egohumanoid.formats.human_hdf5 import BODY, DATASETS, read_human_hdf5
@@ -236,6 +239,52 @@ def test_depth_alone_is_the_depth_rendered_with_the_colour(trash):
     np.testing.assert_array_equal(trash.render_frames(ids, depth=True)[1], np.stack(own))
     assert (own[0] > 0).mean() > 0.5
     assert not [p for p in trash.hdf5.parent.iterdir() if "depth" in p.name]  # the cache leaves no file
+
+
+def test_a_video_of_the_aligned_steps_frames_only(tmp_path):
+    """``frames="steps"`` renders and writes only the frames the aligner gives its 20 Hz steps (here 2 of
+    every 3 at 30 fps), with their own timestamps: the aligner reading the written files picks the same
+    frames (the same timestamps, re-indexed) and labels the steps exactly as with every frame, and each
+    frame, as written, kept (keep_frames) and decoded, is bit for bit the render of that frame."""
+    tiny = dataclasses.replace(SMALL, width_px=96, height_px=54, fps=30.0)
+    every = generate_human_episode(
+        "trash_disposal", "lab_bin", 0, tmp_path / "all", dataclasses.replace(tiny, video=False)
+    )
+    steps = generate_human_episode(
+        "trash_disposal", "lab_bin", 0, tmp_path / "steps", dataclasses.replace(tiny, frames="steps", keep_frames=True)
+    )
+    try:
+        with h5py.File(every.hdf5, "r") as a, h5py.File(steps.hdf5, "r") as b:
+            for k in ("local_timestamps_ns", "body_pose", "right_hand_pose"):
+                np.testing.assert_array_equal(a[k][()], b[k][()])
+        t0 = int(np.loadtxt(steps.video.with_name(steps.video.name + ".timestamps.txt"), dtype=np.int64)[0])
+        all_ts = frame_timestamps_ns(t0 - int(round(steps.record.frame_t[0] * 1e9)), every.record.frame_t)
+        pick = human_step_frames(every.hdf5, all_ts)
+        assert pick.min() >= 0
+        used = np.unique(pick)
+        assert steps.info["frames_simulated"] == len(every.record.frame_t)
+        assert steps.info["frames_recorded"] == len(used) < 0.75 * len(every.record.frame_t)
+        np.testing.assert_array_equal(steps.record.frame_t, every.record.frame_t[used])
+
+        aligned = align_human_episode(steps.hdf5, video=steps.video)
+        with open_video(steps.video) as v:
+            assert len(v) == len(used)
+            np.testing.assert_array_equal(v.timestamps_ns[aligned.frame_index], all_ts[pick])
+            decoded = np.stack(list(v.frames(range(len(v)))))
+        np.testing.assert_array_equal(decoded, steps.frame_cache)
+        probe = [0, len(used) // 2, len(used) - 1]
+        np.testing.assert_array_equal(every.render_frames(used[probe], hw=(54, 96))[0], decoded[probe])
+        np.testing.assert_array_equal(steps.render_frames(probe)[0], decoded[probe])
+        # a video of every frame labels the steps the same
+        full = align_human_recording(read_human_hdf5(every.hdf5), load_align_config(), all_ts * 1e-9)
+        np.testing.assert_array_equal(full.actions, aligned.actions)
+        np.testing.assert_array_equal(full.flags, aligned.flags)
+    finally:
+        every.close()
+        steps.close()
+    assert not [p for p in (tmp_path / "steps").iterdir() if p.name.startswith(".")]  # no scratch left
+    with pytest.raises(ValueError, match="'all' or 'steps'"):
+        HumanEpisodeConfig(frames="some")
 
 
 def test_held_out_styles_are_refused(tmp_path):

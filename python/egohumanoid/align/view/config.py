@@ -69,6 +69,7 @@ class InpaintConfig:
     provider: str = "opencv"  # opencv | sd2
     method: str = "telea"  # opencv method: telea | ns
     radius_px: float = 3.0  # opencv radius [px]
+    pyramid_levels: int = 1  # opencv: fill at 1/2^L resolution (0: full; inpaint.py OpenCVInpainter)
     feather_px: float = 4.0  # paste-back feathering [px]
     sd2_model_path: str = ""  # local diffusers folder
     sd2_steps: int = 20

@@ -99,7 +99,7 @@ def quality(
     replaces the true depth (for the depth-error study); ``shift_oracle`` adds
     ``psnr_shift_oracle`` (see :func:`best_shift_psnr`)."""
     rows = []
-    inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px)
+    inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px, cfg.inpaint.pyramid_levels)
     for s in tqdm(samples, desc="align", disable=not progress, leave=False):
         depth = s.human_depth if depth_fn is None else depth_fn(s)
         res = align_view([s.human_rgb], [depth], cfg, K_src=s.K, T_src_to_dst=s.T, inpainter=inp, details=True)
@@ -223,7 +223,7 @@ def reproject_cpu_ms_moving(
 
 def inpaint_fps(samples, cfg: ViewConfig, iterations: int = 300) -> dict:
     """OpenCV inpainting and paste-back rate at the output size on the scene set's real holes."""
-    inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px)
+    inp = OpenCVInpainter(cfg.inpaint.method, cfg.inpaint.radius_px, cfg.inpaint.pyramid_levels)
     warped = []
     for s in samples:
         K_dst = cam.scale_intrinsics(s.K, s.human_rgb.shape[:2], cfg.out_hw)

@@ -46,13 +46,23 @@ def _check(image: np.ndarray, hole: np.ndarray) -> None:
 
 
 class OpenCVInpainter:
-    """cv2.inpaint: ``method`` "telea" (Telea 2004, fast marching) or "ns" (Navier-Stokes)."""
+    """cv2.inpaint: ``method`` "telea" (Telea 2004, fast marching) or "ns" (Navier-Stokes).
 
-    def __init__(self, method: str = "telea", radius_px: float = 3.0):
+    ``pyramid_levels`` L > 0 fills at 1/2^L of the resolution: the image is halved L times (a coarse
+    pixel is known when at least a quarter of its fine pixels are, and is their mean), inpainted
+    there at ``radius_px`` / 2^L, and the fill is scaled back up (bilinear) into the holes; known
+    pixels are left as they are. The cost falls with the hole area (~10x for L = 1 on a 224x224
+    frame with 20 % holes), and the fill is as close to the true view as at full resolution
+    (docs/human_episodes.md "Cost"): the holes hold smooth continuations either way."""
+
+    def __init__(self, method: str = "telea", radius_px: float = 3.0, pyramid_levels: int = 0):
         flags = {"telea": cv2.INPAINT_TELEA, "ns": cv2.INPAINT_NS}
         if method not in flags:
             raise ValueError(f"opencv inpainting method must be one of {sorted(flags)}, got '{method}'")
+        if int(pyramid_levels) != pyramid_levels or not 0 <= pyramid_levels <= 4:
+            raise ValueError(f"inpainting pyramid_levels must be an integer from 0 to 4, got {pyramid_levels!r}")
         self.method, self.flag, self.radius_px = method, flags[method], float(radius_px)
+        self.pyramid_levels = int(pyramid_levels)
         self.name = f"opencv-{method}"
 
     def fill(self, images, holes):
@@ -65,8 +75,30 @@ class OpenCVInpainter:
             if hole.all():
                 out.append(np.zeros_like(img))
                 continue
-            out.append(cv2.inpaint(img, hole.astype(np.uint8), self.radius_px, self.flag))
+            out.append(self._fill_one(img, hole.astype(bool)))
         return out
+
+    def _fill_one(self, img: np.ndarray, hole: np.ndarray) -> np.ndarray:
+        levels = self.pyramid_levels
+        # each level halves the size; stop before a side would drop below 8 px
+        while levels > 0 and min(img.shape[:2]) >> levels < 8:
+            levels -= 1
+        if levels == 0:
+            return cv2.inpaint(img, hole.astype(np.uint8), self.radius_px, self.flag)
+        im, known = img.astype(np.float32), (~hole).astype(np.float32)
+        im *= known[..., None]
+        for _ in range(levels):  # known-weighted means: holes never bleed into the coarse colours
+            im = cv2.resize(im, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+            known = cv2.resize(known, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+        coarse_hole = known < 0.25
+        if coarse_hole.all():
+            return cv2.inpaint(img, hole.astype(np.uint8), self.radius_px, self.flag)
+        coarse = np.clip(np.rint(im / np.maximum(known, 1e-6)[..., None]), 0, 255).astype(np.uint8)
+        filled = cv2.inpaint(coarse, coarse_hole.astype(np.uint8), self.radius_px / 2**levels, self.flag)
+        up = cv2.resize(filled, (img.shape[1], img.shape[0]), interpolation=cv2.INTER_LINEAR)
+        res = img.copy()
+        res[hole] = up[hole]
+        return res
 
 
 class SD2Inpainter:

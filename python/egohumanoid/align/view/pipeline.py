@@ -74,7 +74,7 @@ def make_depth_provider(cfg: ViewConfig, spec: str | None = None, K: np.ndarray 
 def make_inpainter_from_config(cfg: ViewConfig) -> Inpainter:
     ic = cfg.inpaint
     if ic.provider == "opencv":
-        return OpenCVInpainter(ic.method, ic.radius_px)
+        return OpenCVInpainter(ic.method, ic.radius_px, ic.pyramid_levels)
     return SD2Inpainter(
         ic.sd2_model_path or None,
         ic.sd2_steps,

@@ -41,6 +41,43 @@ def test_opencv_fills_holes_and_keeps_known_pixels(method):
     assert psnr(out, img, hole) > psnr(warped, img, hole) + 10
 
 
+@pytest.mark.parametrize("levels", [1, 2])
+def test_the_pyramid_fill_is_as_close_as_the_full_resolution_one(levels):
+    """Filling at 1/2^L resolution keeps every known pixel, takes no colour from the holes' content,
+    and continues the smooth channels about as well as the full-resolution fill (PSNR in the holes
+    within 1 dB on average, 2 dB at worst), over random masks
+    (the pipeline's default: config/view.yaml inpaint.pyramid_levels)."""
+    rng = np.random.default_rng(levels)
+    diffs = []
+    for seed in range(6):
+        img, hole = _scene(seed, h=int(rng.integers(60, 140)), w=int(rng.integers(60, 140)))
+        hole |= _random_mask(rng, *hole.shape, "blobs")
+        warped = img.copy()
+        warped[hole] = rng.integers(0, 256, (int(hole.sum()), 3), dtype=np.uint8)  # garbage in the holes
+        full = OpenCVInpainter("telea", 3).fill([warped], [hole])[0]
+        pyr = OpenCVInpainter("telea", 3, pyramid_levels=levels).fill([warped], [hole])[0]
+        np.testing.assert_array_equal(pyr[~hole], warped[~hole])
+        diffs.append(psnr(pyr, img, hole) - psnr(full, img, hole))
+        other = warped.copy()
+        other[hole] = 255 - other[hole]  # other garbage: the fill must not see it
+        np.testing.assert_array_equal(OpenCVInpainter("telea", 3, pyramid_levels=levels).fill([other], [hole])[0], pyr)
+    assert np.mean(diffs) > -1.0 and min(diffs) > -2.0, diffs
+    # level 0 is cv2.inpaint itself; a frame too small for a level is filled at full resolution
+    img, hole = _scene()
+    np.testing.assert_array_equal(
+        OpenCVInpainter("telea", 3, 0).fill([img], [hole])[0], OpenCVInpainter("telea", 3).fill([img], [hole])[0]
+    )
+    small, small_hole = img[:12, :12].copy(), hole[:12, :12].copy()
+    small_hole[2:6, 2:6] = True
+    np.testing.assert_array_equal(
+        OpenCVInpainter("telea", 3, 2).fill([small], [small_hole])[0],
+        OpenCVInpainter("telea", 3, 0).fill([small], [small_hole])[0],
+    )
+    for bad in (-1, 1.5, 9):
+        with pytest.raises(ValueError, match="pyramid_levels"):
+            OpenCVInpainter("telea", 3, bad)
+
+
 @pytest.mark.parametrize("feather", [0.0, 2.0, 6.0])
 def test_paste_back_leaves_known_pixels_untouched_bit_for_bit(feather):
     img, hole = _scene(1)
