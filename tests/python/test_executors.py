@@ -59,3 +59,13 @@ def test_the_renderer_gives_the_same_pixels_in_one_thread_as_in_many(tmp_path):
         imgs.append(np.load(out))
     assert imgs[0].std() > 10  # a scene, not a blank frame
     np.testing.assert_array_equal(imgs[0], imgs[1])
+
+
+def test_eval_trial_processes_render_in_their_own_thread_unless_told(monkeypatch, tmp_path):
+    from egohumanoid.eval.runner import EvalPlan, Runner
+
+    plan = EvalPlan("pillow_placement", "lab", 0, [], [], tmp_path, "", 10.0)
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    assert Runner(plan, print).env["LP_NUM_THREADS"] == "0"
+    monkeypatch.setenv("LP_NUM_THREADS", "2")
+    assert Runner(plan, print).env["LP_NUM_THREADS"] == "2"

@@ -207,6 +207,9 @@ class Runner:
         self.workers: dict[int, _Worker] = {}
         self.env = {k: v for k, v in os.environ.items() if k != netns.ENV}  # each trial makes its own namespace
         self.env["EGOHUMANOID_EVAL_PID"] = str(os.getpid())
+        # each trial process renders single-threaded (Mesa llvmpipe) unless the user chose: the trials
+        # run side by side, so the renderer's own threads only add hand-offs (executors.py)
+        self.env.setdefault("LP_NUM_THREADS", "0")
 
     def _argv(self, argv: list[str]) -> list[str]:
         if self.plan.use_netns:
