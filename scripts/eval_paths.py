@@ -129,7 +129,9 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError) as e:
             print(f"eval_paths: {label}: {e}", file=sys.stderr)
             return 1
-    print("| eval | success | start->goal | path walked | walked > 1 m | end->goal | heading cos | lateral corr | first / last move | trial end |")
+    print(
+        "| eval | success | start->goal | path walked | walked > 1 m | end->goal | heading cos | lateral corr | first / last move | trial end |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for label, r in out.items():
         s = r["summary"]

@@ -35,8 +35,17 @@ def _eval_dir(tmp_path, walks):
         np.save(run / "trajectory.npy", traj)
         lines.append(
             json.dumps(
-                {"index": k, "style": "lab_bed", "success": frac == 1.0, "ended": "success", "scene_file": str(scene),
-                 "run_dir": str(run), "final_base": [*xy[-1], 0.0], "t_end_s": 20.0, "error": None}
+                {
+                    "index": k,
+                    "style": "lab_bed",
+                    "success": frac == 1.0,
+                    "ended": "success",
+                    "scene_file": str(scene),
+                    "run_dir": str(run),
+                    "final_base": [*xy[-1], 0.0],
+                    "t_end_s": 20.0,
+                    "error": None,
+                }
             )
         )
     (d / "trials.jsonl").write_text("\n".join(lines) + "\n")
