@@ -319,14 +319,21 @@ def replay_robot_episode(out_dir: Path, keep_log: bool = False) -> dict:
     out = Path(out_dir)
     done = out / REPLAY_FILE
     if done.exists():
-        return json.loads(done.read_text())
+        prev = json.loads(done.read_text())
+        # one made before replays were scored with the demonstration's time limit counts unless it
+        # failed (a later stage may have missed only the task's shorter limit): that one is redone
+        if "time_limit_s" in prev or prev.get("reproduced"):
+            return prev
     ep = AlignedEpisode.load(out / "aligned.npz")
     actions = out / "replay_actions.npy"
     np.save(actions, ep.actions)
     t0 = time.monotonic()
     run = record_run if ep.meta.get("path", "lcm") == "lcm" else record_run_inproc  # as the episode was run
     report = run(Path(ep.meta["scene"]), out / "replay", f"replay:{actions}", len(ep) * spec.STEP_PERIOD_S + 1.0, {})
-    result, check = referee(out / "replay", tol_m=REPRODUCE_TOL_M)
+    # scored as the demonstration was: with its time limit (an operator may take longer than a policy
+    # is allowed, time_limit_s), not the task's, which a slow demonstration's late stages would miss
+    limit = time_limit_s(ep.meta["task"])
+    result, check = referee(out / "replay", tol_m=REPRODUCE_TOL_M, time_limit_s=limit)
     stages = result.as_dict()["stages"]
     base_ep = np.asarray(ep.base_poses[-1][:2, 3]) if ep.base_poses is not None else None
     base_re = np.asarray(report["final_base"]["pos"][:2]) if report.get("final_base") else None
@@ -336,6 +343,7 @@ def replay_robot_episode(out_dir: Path, keep_log: bool = False) -> dict:
         "episode_stages": ep.meta.get("stages"),
         "reproduced": stages == ep.meta.get("stages"),
         "replay_success": result.success,
+        "time_limit_s": limit,
         "final_base_distance_m": None
         if base_ep is None or base_re is None
         else float(np.linalg.norm(base_ep - base_re)),

@@ -53,8 +53,12 @@ def _commands(log_path: Path, suffix: str):
     return joints, locos
 
 
-def referee(run_dir: str | Path, tol_m: float = 1e-6, on_frame=None) -> tuple[TrialResult, dict]:
-    """Re-simulate the lock-step run in ``run_dir`` and score it; returns the result and a check dict."""
+def referee(
+    run_dir: str | Path, tol_m: float = 1e-6, on_frame=None, time_limit_s: float | None = None
+) -> tuple[TrialResult, dict]:
+    """Re-simulate the lock-step run in ``run_dir`` and score it; returns the result and a check dict.
+    ``time_limit_s``: the trial's limit (default: the one the run's monitor had, else the task's,
+    config/tasks.yaml)."""
     run_dir = Path(run_dir)
     report = json.loads((run_dir / "report.json").read_text())
     summary = json.loads((run_dir / "sim_summary.json").read_text())
@@ -68,7 +72,9 @@ def referee(run_dir: str | Path, tol_m: float = 1e-6, on_frame=None) -> tuple[Tr
     task = scene.meta.get("task")
     robot = FakeRobot(scene, cfg)
     monitor = summary.get("monitor")
-    reader, tracker = StateReader(robot), tracker_for(task, monitor["time_limit_s"] if monitor else None)
+    if time_limit_s is None and monitor:
+        time_limit_s = monitor["time_limit_s"]
+    reader, tracker = StateReader(robot), tracker_for(task, time_limit_s)
     joints, locos = _commands(run_dir / "lcm.log", run.get("channel_suffix", ""))
     jt, lt = np.array(sorted(joints)), np.array(sorted(locos))
     t0, dt_us = cfg.lockstep.start_time_us, int(round(robot.dt * 1e6))

@@ -725,6 +725,10 @@ def test_robot_episode_recorded_exported_and_reexecuted(tmp_path):
     replay = task["replay"]
     assert replay["episodes"] == 1 and replay["reproduced"] == 1, replay
     assert replay["per_episode"][0]["stages"] == outcome["stages"]
+    from egohumanoid.dataset.robot import time_limit_s
+
+    # scored with the demonstration's time limit (an operator's), not the shorter one a policy gets
+    assert replay["per_episode"][0]["time_limit_s"] == time_limit_s("pillow_placement") > 40.0
     assert "replay check: 1/1" in r.stdout
     # the labels are the locomotion bins the controller executed, so the replay walks the same path
     # (thresholding the jerk-limited velocity instead left this episode's replay 6.6 cm off)

@@ -89,6 +89,14 @@ def test_oracle_places_the_pillow_and_zero_policy_scores_zero(tmp_path):
     res = _run(tmp_path, "oracle", "python:egohumanoid.tasks.oracle:from_env", 25.0, scene)
     assert res["check"]["reproduced"] and res["check"]["max_error_m"] < 1e-6 and res["check"]["monitor_agrees"]
     assert res["success"] and res["stages"] == {"carry": True, "place": True}, res
+    # scored against another time limit (a replay of a slow demonstration is scored with the
+    # demonstration's, dataset/robot.py): the stage that ends after it fails on time, the one before holds
+    from egohumanoid.tasks.referee import referee
+
+    t_place, t_carry = res["stage_times_s"]["place"], res["stage_times_s"]["carry"]
+    short, _ = referee(tmp_path / "oracle", time_limit_s=(t_carry + t_place) / 2)
+    assert short.as_dict()["stages"] == {"carry": True, "place": False} and short.ended == "time_limit"
+    assert referee(tmp_path / "oracle", time_limit_s=t_place + 5.0)[0].success
     zero = _run(tmp_path, "zero", "python:egohumanoid.tasks.oracle:ZeroPolicy", 3.0, scene)
     assert zero["score"] == 0.0 and zero["stages"] == {"carry": False, "place": False}
     assert "dropped" in zero["failure"]["reason"]
