@@ -76,22 +76,28 @@ def view_align_episode(ep, aligned, depth_spec: str, out_video: Path, view_cfg=N
     if idx.min() < 0:
         raise ValueError("some aligned steps have no video frame")
 
-    def batches():
+    def source_frames():
+        cache = getattr(ep, "frame_cache", None)  # the frames as written (generated episodes): no decode
+        if cache is not None:
+            yield from (cache[i] for i in idx)
+            return
         with open_video(ep.video) as v:
-            cache = getattr(ep, "frame_cache", None)  # the frames as written (generated episodes)
-            decoded = (cache[i] for i in idx) if cache is not None else v.frames(idx)  # else one sequential decode
-            for s in range(0, len(idx), VIEW_BATCH):
-                ids = idx[s : s + VIEW_BATCH]
-                frames = list(itertools.islice(decoded, len(ids)))
-                if provider is None:
-                    depth = ep.depth_frames(ids)
-                else:
-                    depth = [provider.depth(f, f"{i:06d}") for f, i in zip(frames, ids)]
-                # the drop along gravity with each frame's pitch (the headset's IMU): the head tilts
-                # down while manipulating, and a drop along the mount's fixed 30 deg would move the
-                # target camera forward as well
-                for f, dz, T in zip(frames, depth, ep.target_transforms(ids, vcfg)):
-                    yield align_view([f], [dz], vcfg, K_src=K_src, T_src_to_dst=T)[0]
+            yield from v.frames(idx)  # one sequential decode of the whole video
+
+    def batches():
+        decoded = source_frames()
+        for s in range(0, len(idx), VIEW_BATCH):
+            ids = idx[s : s + VIEW_BATCH]
+            frames = list(itertools.islice(decoded, len(ids)))
+            if provider is None:
+                depth = ep.depth_frames(ids)
+            else:
+                depth = [provider.depth(f, f"{i:06d}") for f, i in zip(frames, ids)]
+            # the drop along gravity with each frame's pitch (the headset's IMU): the head tilts
+            # down while manipulating, and a drop along the mount's fixed 30 deg would move the
+            # target camera forward as well
+            for f, dz, T in zip(frames, depth, ep.target_transforms(ids, vcfg)):
+                yield align_view([f], [dz], vcfg, K_src=K_src, T_src_to_dst=T)[0]
 
     out_video.parent.mkdir(parents=True, exist_ok=True)
     return write_mp4(out_video, batches(), 20.0)
