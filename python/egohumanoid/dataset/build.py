@@ -69,6 +69,7 @@ class BuildPlan:
     fmt: str = "v2.1"
     tiers: tuple[str, ...] = ("proficient", "mixed")
     depth: str = "sim"
+    human_recording: str = "steps"         # how human head cameras are recorded (jobs.py HUMAN_RECORDINGS)
     human_fn: str = HUMAN_FN
     robot_fn: str = ROBOT_FN
     plot: bool = True
@@ -149,7 +150,8 @@ def plan_jobs(plan: BuildPlan, task: str) -> tuple[list[RobotJob], list[HumanJob
         styles = human_styles(task, plan.human_styles)
         for j in range(plan.human_episodes):
             st, s = styles[j % len(styles)], base + HUMAN_SEED_OFFSET + j
-            humans.append(HumanJob(task, st, s, (root / "human" / f"{st}-{s}").resolve(), plan.depth))
+            humans.append(HumanJob(task, st, s, (root / "human" / f"{st}-{s}").resolve(), plan.depth,
+                                   plan.human_recording))
     return robots, humans
 
 

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from egohumanoid.dataset.build import DEFAULT_ROBOT_PATH, REFEREE_EVERY, ROBOT_PATHS, BuildPlan, build, human_styles
+from egohumanoid.dataset.jobs import HUMAN_RECORDINGS
 from egohumanoid.executors import make_executor
 from egohumanoid.tasks.config import TASKS, check_task
 
@@ -38,6 +39,10 @@ def add_arguments(p) -> None:
                    help="parallel episodes (each robot episode runs controller + sim + client: ~1.2 cores)")
     p.add_argument("--tiers", default="proficient,mixed", help="operator tiers, alternating over robot episodes")
     p.add_argument("--depth", choices=("sim", "file", "moge"), default="sim", help="depth for human view alignment")
+    p.add_argument("--human-recording", choices=HUMAN_RECORDINGS, default="steps",
+                   help="how a human episode's head camera is recorded: steps (default: only the frames of the "
+                        "aligned 20 Hz steps, at 320x180: half the CPU, the same labels) or full (every 30 fps "
+                        "frame at 640x360, as a headset records; docs/human_episodes.md#cost)")
     p.add_argument("--no-plot", action="store_true", help="skip OUT/<task>/dataset.png")
     p.add_argument("--path", choices=ROBOT_PATHS, default=DEFAULT_ROBOT_PATH,
                    help="how robot episodes are run: inproc (default: sim, C++ controller and teleoperator in one "
@@ -153,6 +158,7 @@ def main(args) -> int:
         plan = BuildPlan(tasks=tasks, robot_episodes=args.robot_episodes, human_episodes=args.human_episodes,
                          human_styles=args.human_styles, seed=args.seed, out=args.out.resolve(), fmt=args.fmt,
                          tiers=tuple(t.strip() for t in args.tiers.split(",") if t.strip()), depth=args.depth,
+                         human_recording=args.human_recording,
                          plot=not args.no_plot, replay_check=args.replay_check, robot_path=args.path,
                          referee_every=REFEREE_EVERY[args.path] if args.referee_every is None else args.referee_every,
                          compact=not args.keep_raw_logs)

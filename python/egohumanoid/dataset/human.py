@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from egohumanoid.dataset.jobs import EpisodeOutcome, HumanJob
+from egohumanoid.dataset.jobs import HUMAN_RECORDINGS, EpisodeOutcome, HumanJob
 from egohumanoid.formats.video import open_video, write_mp4
 from egohumanoid.tasks.config import default_config
 
@@ -45,6 +45,7 @@ RECORDINGS = {
     "steps": {"width_px": 320, "height_px": 180, "frames": "steps", "keep_frames": True},
     "full": {},
 }
+assert tuple(RECORDINGS) == HUMAN_RECORDINGS
 #: Version of a human episode's labels (aligned .npz meta ``labels_version``). A kept episode aligned by
 #: an older version is re-aligned from its raw recording when a build reuses it (nothing is generated or
 #: view-aligned again). 3: delta height is a forward difference (step k -> k + 1), as the wrist deltas;

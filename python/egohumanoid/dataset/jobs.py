@@ -31,6 +31,9 @@ TIERS = ("proficient", "mixed")
 #: deployment path), ``inproc`` the same sim node, C++ controller and policy in one process
 #: (deploy/inproc.py). Both give the same episode (tests/integration/test_inproc_equivalence.py).
 ROBOT_PATHS = ("lcm", "inproc")
+#: How a generated human episode's head camera is recorded (dataset/human.py ``RECORDINGS``): ``steps``
+#: (default: only the aligned steps' frames, 320x180) or ``full`` (every 30 fps frame at 640x360).
+HUMAN_RECORDINGS = ("steps", "full")
 OUTCOME_FILE = "outcome.json"
 #: ``EpisodeOutcome.video_index``: the video has one frame per aligned step ...
 VIDEO_STEPS = "steps"

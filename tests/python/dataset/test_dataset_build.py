@@ -883,3 +883,23 @@ def test_a_replay_that_cannot_run_is_said_at_once_and_kept_in_the_summary(tmp_pa
     assert "replay check trash_disposal/proficient-7: error:" in err, err
     (e,) = reports["trash_disposal"].errors
     assert e["episode"] == "robot replay proficient-7" and reports["trash_disposal"].replay == {}
+
+
+def test_the_human_recording_reaches_every_human_job(tmp_path):
+    """``--human-recording`` (``BuildPlan.human_recording``) is each human job's; a name it does not know is
+    refused by the CLI before any work and by the job itself."""
+    from egohumanoid.dataset.build import BuildPlan, plan_jobs
+    from egohumanoid.dataset.human import build_human_episode
+    from egohumanoid.dataset.jobs import HUMAN_RECORDINGS, HumanJob
+
+    assert HUMAN_RECORDINGS[0] == "steps"  # the default
+    for rec in HUMAN_RECORDINGS:
+        plan = BuildPlan(
+            tasks=["pillow_placement"], robot_episodes=0, human_episodes=3, out=tmp_path, human_recording=rec
+        )
+        _, humans = plan_jobs(plan, "pillow_placement")
+        assert len(humans) == 3 and {h.recording for h in humans} == {rec}
+    with pytest.raises(SystemExit):
+        cli_main(["dataset", "build", "--task", "pillow_placement", "--human-recording", "raw", "--out", str(tmp_path)])
+    bad = build_human_episode(HumanJob("pillow_placement", "bedroom_oak", 0, tmp_path / "j", recording="raw"))
+    assert not bad.ok and "unknown recording 'raw'" in bad.reason and not (tmp_path / "j").exists()
