@@ -36,7 +36,7 @@ inpaint:
   provider: opencv            # opencv | sd2
   method: telea               # opencv: telea | ns
   radius_px: 3.0              # opencv inpainting radius [px]
-  pyramid_levels: 1           # opencv: fill the holes at 1/2^L resolution (0: full; ~10x cheaper at 1, as close to the true view)
+  pyramid_levels: 1           # opencv: fill the holes at 1/2^L resolution (0: full; ~6x cheaper at 1, as close to the true view)
   feather_px: 4.0             # paste-back seam feathering inside holes [px]
   sd2_model_path: ""          # local diffusers stable-diffusion-2-inpainting folder (or env EGOHUMANOID_SD2_INPAINT)
   sd2_steps: 20               # paper

@@ -51,7 +51,7 @@ class OpenCVInpainter:
     ``pyramid_levels`` L > 0 fills at 1/2^L of the resolution: the image is halved L times (a coarse
     pixel is known when at least a quarter of its fine pixels are, and is their mean), inpainted
     there at ``radius_px`` / 2^L, and the fill is scaled back up (bilinear) into the holes; known
-    pixels are left as they are. The cost falls with the hole area (~10x for L = 1 on a 224x224
+    pixels are left as they are. The cost falls with the hole area (~6x for L = 1 on a 224x224
     frame with 20 % holes), and the fill is as close to the true view as at full resolution
     (docs/human_episodes.md "Cost"): the holes hold smooth continuations either way."""
 
